@@ -1,0 +1,56 @@
+"""Command line: ``python3 -m light_transfer COMMAND ...`` (argparse, one module per command)."""
+
+import argparse
+import importlib
+import sys
+
+# Each command module defines add_arguments(parser) and run(args) -> exit code.
+COMMANDS = {
+    "segment": "segment faces into parts by the Shape Diameter Function",
+    "voxelize": "voxelize a mesh's surface shell and print voxel counts and seconds",
+    "transfer": "transfer an example's lights onto target meshes",
+}
+
+
+class UsageError(Exception):
+    """A bad argument or unreadable input: one line on stderr and exit code 2."""
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(prog="python3 -m light_transfer", description=__doc__)
+    parser.add_argument("--version", action="version", version=_version())
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, help_text in COMMANDS.items():
+        module = _command_module(name)
+        command_parser = sub.add_parser(name, help=help_text, description=help_text)
+        if module is not None:
+            module.add_arguments(command_parser)
+        command_parser.set_defaults(_module=module, _name=name)
+    return parser
+
+
+def main(argv=None):
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args._module is None:
+        parser.error(f"command {args._name!r} is not available in this build")
+    try:
+        return args._module.run(args)
+    except (UsageError, ValueError, OSError) as error:
+        print(f"light_transfer {args._name}: error: {error}", file=sys.stderr)
+        return 2
+
+
+def _command_module(name):
+    try:
+        return importlib.import_module(f"{__package__}.commands.{name}")
+    except ModuleNotFoundError as error:
+        if error.name == f"{__package__}.commands.{name}":
+            return None
+        raise
+
+
+def _version():
+    from . import __version__
+
+    return f"light_transfer {__version__}"

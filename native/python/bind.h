@@ -1,0 +1,34 @@
+// One function per area of the core; each adds its functions to the module.
+#pragma once
+
+#include <pybind11/functional.h>
+#include <pybind11/pybind11.h>
+
+#include <memory>
+
+#include "progress.h"
+
+namespace light_transfer::python {
+
+void bind_mesh(pybind11::module_& m);          // mesh intake, mesh file reading
+void bind_segmentation(pybind11::module_& m);  // SDF values and segmentation
+void bind_voxels(pybind11::module_& m);        // voxel shell, PCA frame, geodesics
+void bind_transfer(pybind11::module_& m);      // matching, MST / synthesis transfer, pipeline
+
+/// Wraps an optional Python callable progress(fraction, stage) -> bool|None so that the native
+/// code may call it with the GIL released; a None return means "go on".
+inline ProgressCallback wrap_progress(const pybind11::object& callable) {
+  if (callable.is_none()) return {};
+  // The reference is dropped under the GIL whichever thread releases the last copy.
+  std::shared_ptr<pybind11::object> held(new pybind11::object(callable), [](pybind11::object* o) {
+    pybind11::gil_scoped_acquire gil;
+    delete o;
+  });
+  return [held](double fraction, const std::string& stage) {
+    pybind11::gil_scoped_acquire gil;
+    pybind11::object r = (*held)(fraction, stage);
+    return r.is_none() || r.cast<bool>();
+  };
+}
+
+}  // namespace light_transfer::python

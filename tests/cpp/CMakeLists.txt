@@ -1,0 +1,8 @@
+find_package(GTest REQUIRED)
+file(GLOB LIGHT_TRANSFER_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+add_executable(light_transfer_tests ${LIGHT_TRANSFER_TEST_SOURCES})
+target_link_libraries(light_transfer_tests PRIVATE light_transfer_core GTest::gtest_main)
+target_compile_definitions(light_transfer_tests PRIVATE
+  LIGHT_TRANSFER_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+include(GoogleTest)
+gtest_discover_tests(light_transfer_tests DISCOVERY_TIMEOUT 60)
