@@ -13,7 +13,9 @@ namespace light_transfer::python {
 void bind_mesh(pybind11::module_& m);          // mesh intake, mesh file reading
 void bind_segmentation(pybind11::module_& m);  // SDF values and segmentation
 void bind_voxels(pybind11::module_& m);        // voxel shell, PCA frame, geodesics
-void bind_transfer(pybind11::module_& m);      // matching, MST / synthesis transfer, pipeline
+void bind_transfer(pybind11::module_& m);      // part matching, auto method, the one-call pipeline
+void bind_mst(pybind11::module_& m);           // MST transfer and refinement
+void bind_synthesis(pybind11::module_& m);     // patch-synthesis transfer
 
 /// Wraps an optional Python callable progress(fraction, stage) -> bool|None so that the native
 /// code may call it with the GIL released; a None return means "go on".

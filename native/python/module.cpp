@@ -14,4 +14,6 @@ PYBIND11_MODULE(_native, m) {
   light_transfer::python::bind_segmentation(m);
   light_transfer::python::bind_voxels(m);
   light_transfer::python::bind_transfer(m);
+  light_transfer::python::bind_mst(m);
+  light_transfer::python::bind_synthesis(m);
 }

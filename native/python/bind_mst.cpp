@@ -1,0 +1,9 @@
+#include "bind.h"
+
+namespace py = pybind11;
+
+namespace light_transfer::python {
+
+void bind_mst(py::module_& m) { (void)m; }
+
+}  // namespace light_transfer::python
