@@ -20,14 +20,31 @@ struct IntakeResult {
   VectorXi input_to_face;
   /// Number of input faces dropped because they had (near) zero area or repeated vertices.
   int dropped_degenerate = 0;
+  /// Number of input vertices merged into another one by welding.
+  int welded_vertices = 0;
+  /// Number of vertices added to split non-manifold edges and vertices or to resolve
+  /// orientation conflicts (CGAL orient_polygon_soup); 0 for a clean manifold input.
+  int split_vertices = 0;
+  /// Number of closed connected components whose faces were all reversed to face outward.
+  int flipped_components = 0;
 };
 
-/// Validates and repairs a triangle soup.
+/// Validates and repairs a triangle soup: validates the input, welds vertices within
+/// params.weld_tolerance x bounding-box diagonal of each other (the first vertex of a cluster in
+/// index order is kept), drops faces with repeated or collinear vertices, then runs CGAL's
+/// polygon-soup repair steps that keep every polygon (merge_duplicate_points_in_polygon_soup,
+/// remove_isolated_points_in_polygon_soup; not repair_polygon_soup as a whole, whose duplicate
+/// polygon removal would lose input faces such as two-sided glass) and orient_polygon_soup,
+/// which duplicates the points of non-manifold edges and vertices; finally every closed
+/// component is turned to enclose positive volume (outward normals, as SDF needs).  The output
+/// is checked to convert to a CGAL Surface_mesh with every face kept.
 /// @param[in] V  #V x 3 vertex positions, world units; every coordinate must be finite.
 /// @param[in] F  #F x 3 vertex indices into V.
 /// @return the repaired mesh and the maps between its faces and the input faces.
 /// @throws std::invalid_argument "mesh intake: ..." for empty arrays, non-finite coordinates,
-///         indices out of range, or a mesh without a single non-degenerate triangle.
+///         indices out of range, or a mesh without a single non-degenerate triangle, or a
+///         weld_tolerance outside [0, 1e-3].
+/// @throws std::runtime_error "mesh intake: ..." if the repaired soup still is not a mesh.
 IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F, const IntakeParameters& params = {});
 
 }  // namespace light_transfer

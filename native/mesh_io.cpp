@@ -1,0 +1,72 @@
+#include "mesh_io.h"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/IO/polygon_soup_io.h>
+
+#include <cstddef>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <vector>
+
+namespace light_transfer {
+
+namespace {
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point = Kernel::Point_3;
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) {
+  throw std::invalid_argument("mesh file: " + what + ": '" + path + "'");
+}
+}  // namespace
+
+MeshFile read_mesh_file(const std::string& path) {
+  std::error_code error;
+  if (!std::filesystem::exists(path, error)) fail(path, "no such file");
+  if (!std::filesystem::is_regular_file(path, error)) fail(path, "not a regular file");
+  if (!std::ifstream(path).good()) fail(path, "cannot open");
+
+  std::vector<Point> points;
+  std::vector<std::vector<std::size_t>> polygons;
+  bool ok = false;
+  try {
+    ok = CGAL::IO::read_polygon_soup(path, points, polygons, CGAL::parameters::verbose(false));
+  } catch (const std::exception& e) {
+    fail(path, std::string("cannot read (") + e.what() + ")");
+  }
+  if (!ok) fail(path, "cannot read (unknown format or broken file)");
+  if (points.empty() || polygons.empty()) fail(path, "no vertices or no faces");
+
+  std::size_t triangle_count = 0;
+  for (const auto& polygon : polygons) {
+    for (std::size_t index : polygon) {
+      if (index >= points.size()) fail(path, "a face refers to a vertex the file does not have");
+    }
+    if (polygon.size() >= 3) triangle_count += polygon.size() - 2;
+  }
+
+  MeshFile file;
+  file.polygon_count = static_cast<int>(polygons.size());
+  file.mesh.V.resize(static_cast<Eigen::Index>(points.size()), 3);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const auto row = static_cast<Eigen::Index>(i);
+    file.mesh.V(row, 0) = points[i].x();
+    file.mesh.V(row, 1) = points[i].y();
+    file.mesh.V(row, 2) = points[i].z();
+  }
+  file.mesh.F.resize(static_cast<Eigen::Index>(triangle_count), 3);
+  file.face_to_polygon.resize(static_cast<Eigen::Index>(triangle_count));
+  Eigen::Index t = 0;
+  for (std::size_t p = 0; p < polygons.size(); ++p) {
+    const auto& polygon = polygons[p];
+    for (std::size_t i = 1; i + 1 < polygon.size(); ++i, ++t) {
+      file.mesh.F(t, 0) = static_cast<int>(polygon[0]);
+      file.mesh.F(t, 1) = static_cast<int>(polygon[i]);
+      file.mesh.F(t, 2) = static_cast<int>(polygon[i + 1]);
+      file.face_to_polygon(t) = static_cast<int>(p);
+    }
+  }
+  return file;
+}
+
+}  // namespace light_transfer
