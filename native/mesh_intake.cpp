@@ -145,8 +145,8 @@ int orient_closed_components_outward(const std::vector<Point>& points,
     const Point& a = points[polygons[p][0]];
     const Point& b = points[polygons[p][1]];
     const Point& c = points[polygons[p][2]];
-    volume[find(p)] += CGAL::scalar_product(a - CGAL::ORIGIN,
-                                            CGAL::cross_product(b - CGAL::ORIGIN, c - CGAL::ORIGIN));
+    volume[find(p)] += CGAL::scalar_product(
+        a - CGAL::ORIGIN, CGAL::cross_product(b - CGAL::ORIGIN, c - CGAL::ORIGIN));
   }
   int flipped = 0;
   std::vector<char> flip(m, 0);
@@ -222,9 +222,9 @@ IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F, const IntakePar
     CGAL::Surface_mesh<Point> check;
     PMP::polygon_soup_to_polygon_mesh(points, polygons, check);
     if (check.number_of_faces() != polygons.size()) {
-      throw std::runtime_error("mesh intake: " +
-                               std::to_string(polygons.size() - check.number_of_faces()) +
-                               " faces were refused by the surface mesh");
+      throw std::runtime_error(
+          "mesh intake: " + std::to_string(polygons.size() - check.number_of_faces()) +
+          " faces were refused by the surface mesh");
     }
   }
 

@@ -45,6 +45,7 @@ struct IntakeResult {
 ///         indices out of range, or a mesh without a single non-degenerate triangle, or a
 ///         weld_tolerance outside [0, 1e-3].
 /// @throws std::runtime_error "mesh intake: ..." if the repaired soup still is not a mesh.
-IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F, const IntakeParameters& params = {});
+IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F,
+                         const IntakeParameters& params = {});
 
 }  // namespace light_transfer

@@ -6,6 +6,10 @@
 
 namespace light_transfer {
 
+/// Defaults: CGAL's SDF cone and ray count (METHOD.md stage 1); k = 5 and lambda = 0.1 chosen
+/// on the Princeton segmentation benchmark subset (53 meshes, Rand Index error against the
+/// human segmentations: lambda = 0.26, CGAL's default, collapses thin-limbed shapes such as the
+/// hand into one part).
 struct SegmentationParameters {
   double cone_angle = 2.0 * 3.14159265358979323846 / 3.0;  ///< SDF cone aperture, radians. (0, pi)
   int rays = 25;                                           ///< rays per face for SDF. [1, 1000]
@@ -15,7 +19,8 @@ struct SegmentationParameters {
 };
 
 struct Segmentation {
-  /// #F raw SDF value per face in world units (after CGAL's post-processing; -1 never remains).
+  /// #F SDF value per face in world units: CGAL's post-processed values (holes filled from the
+  /// neighbours, bilateral smoothing) scaled back from [0, 1] with the min/max CGAL returns.
   VectorXd sdf;
   /// #F part label per face: connected components of one CGAL segment id, small parts merged
   /// into their largest neighbour, labels 0..part_count-1 in order of first face.
@@ -23,10 +28,39 @@ struct Segmentation {
   int part_count = 0;
 };
 
-/// Segments a clean triangle mesh (from intake_mesh) into parts.
+/// Post-processed SDF per face (CGAL sdf_values with params.cone_angle and params.rays, then
+/// sdf_values_postprocessing), in world units.  Faces where no ray hit anything get their
+/// neighbours' average; if no face has a value at all (e.g. a lone open triangle) every value is 0.
+/// @param[in] mesh  a mesh from intake_mesh (manifold, triangles); may be open.
+/// @throws std::invalid_argument for parameters out of range or an empty mesh;
+///         Cancelled when progress says stop.
+VectorXd shape_diameter(const TriangleMesh& mesh, const SegmentationParameters& params = {},
+                        const ProgressCallback& progress = {});
+
+/// Segments a mesh from per-face SDF values (as from shape_diameter; world units, any scale:
+/// they are normalised linearly to [0, 1] as CGAL expects) with CGAL
+/// segmentation_from_sdf_values (params.clusters, params.smoothing), then forms parts.
+/// @param[in] sdf  #F SDF values, finite and >= 0.
+/// @throws std::invalid_argument for parameters out of range or sdf of the wrong size.
+Segmentation segment_from_sdf(const TriangleMesh& mesh, const VectorXd& sdf,
+                              const SegmentationParameters& params = {},
+                              const ProgressCallback& progress = {});
+
+/// Segments a clean triangle mesh (from intake_mesh) into parts: shape_diameter followed by
+/// segment_from_sdf on CGAL's own normalised values (so labels equal CGAL's segments as a
+/// partition when params.min_part_area = 0).
 /// @param[in] mesh  a mesh from intake_mesh; may be open.
 /// @throws std::invalid_argument for parameters out of range; Cancelled when progress says stop.
 Segmentation segment_sdf(const TriangleMesh& mesh, const SegmentationParameters& params = {},
                          const ProgressCallback& progress = {});
+
+/// A plain call of CGAL::sdf_values (no post-processing) on the mesh built from V, F by
+/// CGAL polygon_soup_to_polygon_mesh: the baseline of the benchmark.
+/// @return #F raw SDF values in world units, -1 where CGAL found none.
+/// @throws std::invalid_argument for empty input, bad indices or parameters out of range,
+///         std::runtime_error if CGAL refuses a face (non-manifold input: use intake_mesh first).
+VectorXd cgal_sdf_values(const MatrixX3d& V, const MatrixX3i& F,
+                         double cone_angle = SegmentationParameters{}.cone_angle,
+                         int rays = SegmentationParameters{}.rays);
 
 }  // namespace light_transfer

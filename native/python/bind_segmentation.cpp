@@ -1,9 +1,122 @@
+#include <pybind11/eigen.h>
+#include <pybind11/stl.h>
+
 #include "bind.h"
+#include "sdf_segmentation.h"
 
 namespace py = pybind11;
 
 namespace light_transfer::python {
 
-void bind_segmentation(py::module_& m) { (void)m; }
+namespace {
+
+SegmentationParameters make_parameters(double cone_angle, int rays, int clusters, double smoothing,
+                                       double min_part_area) {
+  SegmentationParameters params;
+  params.cone_angle = cone_angle;
+  params.rays = rays;
+  params.clusters = clusters;
+  params.smoothing = smoothing;
+  params.min_part_area = min_part_area;
+  return params;
+}
+
+py::tuple to_tuple(const Segmentation& s) { return py::make_tuple(s.labels, s.sdf, s.part_count); }
+
+}  // namespace
+
+void bind_segmentation(py::module_& m) {
+  const SegmentationParameters defaults;
+  m.attr("SEGMENTATION_DEFAULTS") =
+      py::dict(py::arg("cone_angle") = defaults.cone_angle, py::arg("rays") = defaults.rays,
+               py::arg("clusters") = defaults.clusters, py::arg("smoothing") = defaults.smoothing,
+               py::arg("min_part_area") = defaults.min_part_area);
+
+  m.def(
+      "segment_sdf",
+      [](const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const MatrixX3i>& F,
+         double cone_angle, int rays, int clusters, double smoothing, double min_part_area,
+         const py::object& progress) {
+        const TriangleMesh mesh{V, F};
+        const SegmentationParameters params =
+            make_parameters(cone_angle, rays, clusters, smoothing, min_part_area);
+        const ProgressCallback callback = wrap_progress(progress);
+        Segmentation result;
+        {
+          py::gil_scoped_release release;
+          result = segment_sdf(mesh, params, callback);
+        }
+        return to_tuple(result);
+      },
+      py::arg("V"), py::arg("F"), py::arg("cone_angle") = defaults.cone_angle,
+      py::arg("rays") = defaults.rays, py::arg("clusters") = defaults.clusters,
+      py::arg("smoothing") = defaults.smoothing, py::arg("min_part_area") = defaults.min_part_area,
+      py::arg("progress") = py::none(),
+      "SDF segmentation of a clean mesh (from intake_mesh) with CGAL: returns (labels int32 (m,),\n"
+      "sdf float64 (m,) world units, part_count).  Parts are connected components of one CGAL\n"
+      "segment; parts below min_part_area of the total area merge into their neighbour.");
+
+  m.def(
+      "shape_diameter",
+      [](const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const MatrixX3i>& F,
+         double cone_angle, int rays, const py::object& progress) {
+        const TriangleMesh mesh{V, F};
+        SegmentationParameters params;
+        params.cone_angle = cone_angle;
+        params.rays = rays;
+        const ProgressCallback callback = wrap_progress(progress);
+        VectorXd sdf;
+        {
+          py::gil_scoped_release release;
+          sdf = shape_diameter(mesh, params, callback);
+        }
+        return sdf;
+      },
+      py::arg("V"), py::arg("F"), py::arg("cone_angle") = defaults.cone_angle,
+      py::arg("rays") = defaults.rays, py::arg("progress") = py::none(),
+      "Post-processed SDF per face in world units (CGAL sdf_values + sdf_values_postprocessing).");
+
+  m.def(
+      "segment_from_sdf",
+      [](const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const MatrixX3i>& F,
+         const Eigen::Ref<const VectorXd>& sdf, int clusters, double smoothing,
+         double min_part_area, const py::object& progress) {
+        const TriangleMesh mesh{V, F};
+        const VectorXd values = sdf;
+        const SegmentationParameters params =
+            make_parameters(SegmentationParameters{}.cone_angle, SegmentationParameters{}.rays,
+                            clusters, smoothing, min_part_area);
+        const ProgressCallback callback = wrap_progress(progress);
+        Segmentation result;
+        {
+          py::gil_scoped_release release;
+          result = segment_from_sdf(mesh, values, params, callback);
+        }
+        return to_tuple(result);
+      },
+      py::arg("V"), py::arg("F"), py::arg("sdf"), py::arg("clusters") = defaults.clusters,
+      py::arg("smoothing") = defaults.smoothing, py::arg("min_part_area") = defaults.min_part_area,
+      py::arg("progress") = py::none(),
+      "Segmentation from given per-face SDF values (e.g. from shape_diameter, to try several\n"
+      "clusters/smoothing without recomputing SDF).  Returns (labels, sdf, part_count).");
+
+  m.def(
+      "cgal_sdf_values",
+      [](const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const MatrixX3i>& F,
+         double cone_angle, int rays) {
+        const MatrixX3d vertices = V;
+        const MatrixX3i faces = F;
+        VectorXd sdf;
+        {
+          py::gil_scoped_release release;
+          sdf = cgal_sdf_values(vertices, faces, cone_angle, rays);
+        }
+        return sdf;
+      },
+      py::arg("V"), py::arg("F"), py::arg("cone_angle") = defaults.cone_angle,
+      py::arg("rays") = defaults.rays,
+      "A plain CGAL::sdf_values call (no post-processing; -1 = no value) on the mesh V, F as\n"
+      "given: the benchmark baseline.");
+}
 
 }  // namespace light_transfer::python

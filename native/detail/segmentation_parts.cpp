@@ -1,0 +1,161 @@
+#include "detail/segmentation_parts.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cstdint>
+#include <map>
+#include <numeric>
+#include <set>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+namespace light_transfer::detail {
+
+namespace {
+
+std::uint64_t edge_key(int a, int b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
+         static_cast<std::uint32_t>(b);
+}
+
+/// Faces around each undirected edge, edges in first-appearance order (deterministic).
+struct EdgeFaces {
+  std::vector<std::pair<int, int>> vertices;  // the edge's two vertices
+  std::vector<std::vector<int>> faces;        // the faces sharing it
+};
+
+EdgeFaces edge_faces(const MatrixX3i& F) {
+  EdgeFaces edges;
+  std::unordered_map<std::uint64_t, std::size_t> index;
+  index.reserve(static_cast<std::size_t>(3 * F.rows()));
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    for (int c = 0; c < 3; ++c) {
+      const int a = F(f, c), b = F(f, (c + 1) % 3);
+      const auto [it, inserted] = index.emplace(edge_key(a, b), edges.faces.size());
+      if (inserted) {
+        edges.vertices.emplace_back(a, b);
+        edges.faces.emplace_back();
+      }
+      edges.faces[it->second].push_back(static_cast<int>(f));
+    }
+  }
+  return edges;
+}
+
+struct UnionFind {
+  std::vector<int> parent;
+  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  int find(int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(int a, int b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+}  // namespace
+
+int renumber_by_first_face(VectorXi& labels) {
+  std::unordered_map<int, int> renumbered;
+  for (Eigen::Index f = 0; f < labels.size(); ++f) {
+    const auto [it, inserted] = renumbered.emplace(labels(f), static_cast<int>(renumbered.size()));
+    labels(f) = it->second;
+  }
+  return static_cast<int>(renumbered.size());
+}
+
+VectorXi connected_parts(const MatrixX3i& F, const std::vector<int>& segment, int& part_count) {
+  const auto m = static_cast<std::size_t>(F.rows());
+  UnionFind components(m);
+  const EdgeFaces edges = edge_faces(F);
+  for (const auto& faces : edges.faces) {
+    for (std::size_t i = 1; i < faces.size(); ++i) {
+      for (std::size_t j = 0; j < i; ++j) {
+        if (segment[faces[i]] == segment[faces[j]]) components.unite(faces[i], faces[j]);
+      }
+    }
+  }
+  VectorXi labels(F.rows());
+  for (std::size_t f = 0; f < m; ++f) labels(static_cast<Eigen::Index>(f)) = components.find(f);
+  part_count = renumber_by_first_face(labels);
+  return labels;
+}
+
+void merge_small_parts(const MatrixX3d& V, const MatrixX3i& F, double min_share, VectorXi& labels,
+                       int& part_count) {
+  if (!(min_share > 0.0) || part_count <= 1) return;
+  std::vector<double> area(static_cast<std::size_t>(part_count), 0.0);
+  double total = 0.0;
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const Vector3d a = V.row(F(f, 0)).transpose();
+    const Vector3d b = V.row(F(f, 1)).transpose();
+    const Vector3d c = V.row(F(f, 2)).transpose();
+    const double face_area = 0.5 * (b - a).cross(c - a).norm();
+    area[static_cast<std::size_t>(labels(f))] += face_area;
+    total += face_area;
+  }
+  const double threshold = min_share * total;
+
+  // Shared boundary length between adjacent parts.
+  std::vector<std::map<int, double>> boundary(static_cast<std::size_t>(part_count));
+  const EdgeFaces edges = edge_faces(F);
+  for (std::size_t e = 0; e < edges.faces.size(); ++e) {
+    const auto& faces = edges.faces[e];
+    if (faces.size() < 2) continue;
+    const double length = (V.row(edges.vertices[e].first) - V.row(edges.vertices[e].second)).norm();
+    for (std::size_t i = 1; i < faces.size(); ++i) {
+      for (std::size_t j = 0; j < i; ++j) {
+        const int p = labels(faces[i]), q = labels(faces[j]);
+        if (p == q) continue;
+        boundary[static_cast<std::size_t>(p)][q] += length;
+        boundary[static_cast<std::size_t>(q)][p] += length;
+      }
+    }
+  }
+
+  std::vector<int> merged_into(static_cast<std::size_t>(part_count));
+  std::iota(merged_into.begin(), merged_into.end(), 0);
+  std::set<std::pair<double, int>> small;  // (area, part) of live parts below the threshold
+  for (int p = 0; p < part_count; ++p) {
+    if (area[p] < threshold && !boundary[p].empty()) small.emplace(area[p], p);
+  }
+  while (!small.empty()) {
+    const int p = small.begin()->second;
+    small.erase(small.begin());
+    int best = -1;
+    for (const auto& [q, length] : boundary[p]) {
+      if (best < 0) {
+        best = q;
+        continue;
+      }
+      const double best_length = boundary[p][best];
+      if (length > best_length || (length == best_length && area[q] > area[best])) best = q;
+    }
+    // Merge p into best.
+    small.erase({area[best], best});
+    area[best] += area[p];
+    merged_into[p] = best;
+    for (const auto& [q, length] : boundary[p]) {
+      if (q == best) continue;
+      boundary[best][q] += length;
+      boundary[q][best] += length;
+      boundary[q].erase(p);
+    }
+    boundary[best].erase(p);
+    boundary[p].clear();
+    if (area[best] < threshold && !boundary[best].empty()) small.emplace(area[best], best);
+  }
+  for (Eigen::Index f = 0; f < labels.size(); ++f) {
+    int p = labels(f);
+    while (merged_into[p] != p) p = merged_into[p];
+    labels(f) = p;
+  }
+  part_count = renumber_by_first_face(labels);
+}
+
+}  // namespace light_transfer::detail

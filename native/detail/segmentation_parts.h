@@ -1,0 +1,29 @@
+// Parts from per-face segment ids: connected components and small-part merging (no CGAL).
+#pragma once
+
+#include <vector>
+
+#include "types.h"
+
+namespace light_transfer::detail {
+
+/// Connected components of faces with equal segment id, where faces connect through a shared
+/// edge (two vertex indices).  Labels are 0..P-1 in order of first face.
+/// @param[in] F  #F x 3 vertex indices.
+/// @param[in] segment  #F segment id per face.
+/// @param[out] part_count  P.
+VectorXi connected_parts(const MatrixX3i& F, const std::vector<int>& segment, int& part_count);
+
+/// Repeatedly merges the smallest part whose area is below min_share x total area into the
+/// edge-adjacent part it shares the longest boundary with (ties: the larger part, then the lower
+/// label); parts without neighbours stay.  Labels are then renumbered 0..P-1 in first-face order.
+/// @param[in] V, F  the mesh (world units).
+/// @param[in,out] labels  #F part labels 0..part_count-1.
+/// @param[in,out] part_count  the number of parts.
+void merge_small_parts(const MatrixX3d& V, const MatrixX3i& F, double min_share, VectorXi& labels,
+                       int& part_count);
+
+/// Renumbers labels 0..P-1 in order of first face; returns P.
+int renumber_by_first_face(VectorXi& labels);
+
+}  // namespace light_transfer::detail

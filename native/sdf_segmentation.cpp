@@ -1,0 +1,159 @@
+#include "sdf_segmentation.h"
+
+#include <CGAL/mesh_segmentation.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "detail/cgal_surface_mesh.h"
+#include "detail/segmentation_parts.h"
+
+namespace light_transfer {
+
+namespace {
+
+using detail::CgalSurfaceMesh;
+using Face = CgalSurfaceMesh::Face_index;
+constexpr double kPi = 3.14159265358979323846;
+constexpr const char* kStage = "segmentation";
+
+[[noreturn]] void invalid(const std::string& what) {
+  throw std::invalid_argument(std::string(kStage) + ": " + what);
+}
+
+void validate_sdf_parameters(double cone_angle, int rays) {
+  if (!(cone_angle > 0.0 && cone_angle < kPi)) {
+    invalid("cone_angle must be in (0, pi) radians, got " + std::to_string(cone_angle));
+  }
+  if (rays < 1 || rays > 1000) invalid("rays must be in [1, 1000], got " + std::to_string(rays));
+}
+
+void validate(const SegmentationParameters& params) {
+  validate_sdf_parameters(params.cone_angle, params.rays);
+  if (params.clusters < 1 || params.clusters > 20) {
+    invalid("clusters must be in [1, 20], got " + std::to_string(params.clusters));
+  }
+  if (!(params.smoothing >= 0.0 && params.smoothing <= 1.0)) {
+    invalid("smoothing must be in [0, 1], got " + std::to_string(params.smoothing));
+  }
+  if (!(params.min_part_area >= 0.0 && params.min_part_area < 0.5)) {
+    invalid("min_part_area must be in [0, 0.5), got " + std::to_string(params.min_part_area));
+  }
+}
+
+/// CGAL SDF with post-processing.  Returns CGAL's normalised [0, 1] values and the world-unit
+/// values; both empty-range cases (no value at all, all equal) give a constant field.
+struct SdfField {
+  std::vector<double> normalized;
+  VectorXd world;
+  bool constant = false;
+};
+
+SdfField compute_sdf(CgalSurfaceMesh& mesh, const SegmentationParameters& params,
+                     const ProgressCallback& progress) {
+  const std::size_t m = mesh.number_of_faces();
+  auto face_map = mesh.add_property_map<Face, double>("f:light_transfer_sdf", 0.0).first;
+  report_progress(progress, 0.0, kStage);
+  CGAL::sdf_values(mesh, face_map, params.cone_angle, static_cast<std::size_t>(params.rays), false);
+  report_progress(progress, 0.6, kStage);
+  std::vector<double> values(m);
+  for (Face f : mesh.faces()) values[f.idx()] = face_map[f];
+
+  SdfField field;
+  field.world = VectorXd::Zero(static_cast<Eigen::Index>(m));
+  const bool any_value = std::any_of(values.begin(), values.end(), [](double v) { return v >= 0; });
+  if (!any_value) {
+    field.normalized.assign(m, 0.0);
+    field.constant = true;
+    return field;
+  }
+  const auto [lo, hi] = CGAL::sdf_values_postprocessing(mesh, face_map);
+  for (Face f : mesh.faces()) values[f.idx()] = face_map[f];
+  field.constant = !(hi > lo);
+  for (std::size_t f = 0; f < m; ++f) {
+    // CGAL leaves the values un-normalised when they are all equal.
+    field.world(static_cast<Eigen::Index>(f)) =
+        field.constant ? values[f] : lo + values[f] * (hi - lo);
+  }
+  field.normalized = std::move(values);
+  return field;
+}
+
+Segmentation segment_normalized(const TriangleMesh& mesh, CgalSurfaceMesh& surface,
+                                std::vector<double> normalized, bool constant, VectorXd world,
+                                const SegmentationParameters& params,
+                                const ProgressCallback& progress) {
+  const std::size_t m = surface.number_of_faces();
+  std::vector<int> segment(m, 0);
+  if (!constant) {
+    auto sdf_map = surface.add_property_map<Face, double>("f:light_transfer_sdf01", 0.0).first;
+    auto id_map = surface.add_property_map<Face, std::size_t>("f:light_transfer_segment", 0).first;
+    for (Face f : surface.faces()) sdf_map[f] = normalized[f.idx()];
+    // CGAL's soft clustering needs at least as many faces as clusters.
+    const auto clusters = std::min<std::size_t>(static_cast<std::size_t>(params.clusters), m);
+    CGAL::segmentation_from_sdf_values(surface, sdf_map, id_map, clusters, params.smoothing, false);
+    for (Face f : surface.faces()) segment[f.idx()] = static_cast<int>(id_map[f]);
+  }
+  report_progress(progress, 0.9, kStage);
+
+  Segmentation result;
+  result.sdf = std::move(world);
+  result.labels = detail::connected_parts(mesh.F, segment, result.part_count);
+  detail::merge_small_parts(mesh.V, mesh.F, params.min_part_area, result.labels, result.part_count);
+  report_progress(progress, 1.0, kStage);
+  return result;
+}
+
+}  // namespace
+
+VectorXd shape_diameter(const TriangleMesh& mesh, const SegmentationParameters& params,
+                        const ProgressCallback& progress) {
+  validate(params);
+  CgalSurfaceMesh surface = detail::to_surface_mesh(mesh.V, mesh.F, kStage);
+  return compute_sdf(surface, params, progress).world;
+}
+
+Segmentation segment_from_sdf(const TriangleMesh& mesh, const VectorXd& sdf,
+                              const SegmentationParameters& params,
+                              const ProgressCallback& progress) {
+  validate(params);
+  CgalSurfaceMesh surface = detail::to_surface_mesh(mesh.V, mesh.F, kStage);
+  if (sdf.size() != mesh.F.rows()) {
+    invalid("sdf has " + std::to_string(sdf.size()) + " values for " +
+            std::to_string(mesh.F.rows()) + " faces");
+  }
+  if (!sdf.allFinite() || (sdf.array() < 0.0).any()) invalid("sdf values must be finite and >= 0");
+  const double lo = sdf.minCoeff(), hi = sdf.maxCoeff();
+  const bool constant = !(hi > lo);
+  std::vector<double> normalized(static_cast<std::size_t>(sdf.size()), 0.0);
+  if (!constant) {
+    for (Eigen::Index f = 0; f < sdf.size(); ++f) {
+      normalized[static_cast<std::size_t>(f)] = (sdf(f) - lo) / (hi - lo);
+    }
+  }
+  return segment_normalized(mesh, surface, std::move(normalized), constant, sdf, params, progress);
+}
+
+Segmentation segment_sdf(const TriangleMesh& mesh, const SegmentationParameters& params,
+                         const ProgressCallback& progress) {
+  validate(params);
+  CgalSurfaceMesh surface = detail::to_surface_mesh(mesh.V, mesh.F, kStage);
+  SdfField field = compute_sdf(surface, params, progress);
+  return segment_normalized(mesh, surface, std::move(field.normalized), field.constant,
+                            std::move(field.world), params, progress);
+}
+
+VectorXd cgal_sdf_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angle, int rays) {
+  validate_sdf_parameters(cone_angle, rays);
+  CgalSurfaceMesh surface = detail::to_surface_mesh(V, F, "cgal sdf values");
+  auto map = surface.add_property_map<Face, double>("f:sdf", 0.0).first;
+  CGAL::sdf_values(surface, map, cone_angle, static_cast<std::size_t>(rays), false);
+  VectorXd out(F.rows());
+  for (Face f : surface.faces()) out(static_cast<Eigen::Index>(f.idx())) = map[f];
+  return out;
+}
+
+}  // namespace light_transfer
