@@ -1,0 +1,45 @@
+"""``segment MESH --out LABELS.txt``: one part label per input face, one per line (.seg)."""
+
+import pathlib
+
+from ..cli import UsageError
+
+
+def add_arguments(parser):
+    from ..segmentation import DEFAULTS
+
+    parser.add_argument("mesh", help="mesh file (OBJ, OFF, PLY, STL, ...)")
+    parser.add_argument("--out", required=True, help="labels file to write (one int per face)")
+    parser.add_argument(
+        "--clusters", type=int, default=DEFAULTS["clusters"], help="SDF soft clusters k [1, 20]"
+    )
+    parser.add_argument(
+        "--smoothing",
+        type=float,
+        default=DEFAULTS["smoothing"],
+        help="graph-cut smoothing lambda [0, 1] (default %(default)s)",
+    )
+    parser.add_argument(
+        "--min-part-area",
+        type=float,
+        default=DEFAULTS["min_part_area"],
+        help="parts below this share of the area merge into a neighbour [0, 0.5)",
+    )
+
+
+def run(args) -> int:
+    from ..segmentation import segment_mesh_file
+
+    path = pathlib.Path(args.mesh)
+    if not path.is_file():
+        raise UsageError(f"no such mesh file: '{path}'")
+    labels = segment_mesh_file(
+        path,
+        clusters=args.clusters,
+        smoothing=args.smoothing,
+        min_part_area=args.min_part_area,
+    )
+    out = pathlib.Path(args.out)
+    out.write_text("".join(f"{int(label)}\n" for label in labels))
+    print(f"{len(labels)} faces, {int(labels.max()) + 1 if len(labels) else 0} parts -> {out}")
+    return 0

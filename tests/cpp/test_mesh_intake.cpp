@@ -1,0 +1,217 @@
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Surface_mesh.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "mesh_intake.h"
+#include "mesh_io.h"
+
+namespace lt = light_transfer;
+
+namespace {
+
+using Point = CGAL::Exact_predicates_inexact_constructions_kernel::Point_3;
+using SurfaceMesh = CGAL::Surface_mesh<Point>;
+
+double face_area(const lt::MatrixX3d& V, const Eigen::RowVector3i& f) {
+  const Eigen::Vector3d a = V.row(f(0)).transpose(), b = V.row(f(1)).transpose(),
+                        c = V.row(f(2)).transpose();
+  return 0.5 * (b - a).cross(c - a).norm();
+}
+
+double signed_volume(const lt::TriangleMesh& mesh) {
+  double volume = 0.0;
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    const Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)).transpose();
+    const Eigen::Vector3d b = mesh.V.row(mesh.F(f, 1)).transpose();
+    const Eigen::Vector3d c = mesh.V.row(mesh.F(f, 2)).transpose();
+    volume += a.dot(b.cross(c)) / 6.0;
+  }
+  return volume;
+}
+
+/// Faces that Surface_mesh::add_face accepts when the triangles are added one by one.
+std::size_t faces_accepted_by_add_face(const lt::MatrixX3d& V, const lt::MatrixX3i& F) {
+  SurfaceMesh mesh;
+  std::vector<SurfaceMesh::Vertex_index> vertices;
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
+    vertices.push_back(mesh.add_vertex(Point(V(i, 0), V(i, 1), V(i, 2))));
+  }
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    mesh.add_face(vertices[F(f, 0)], vertices[F(f, 1)], vertices[F(f, 2)]);
+  }
+  return mesh.number_of_faces();
+}
+
+/// Every output face is its input face (same corner positions, up to rotation and reversal),
+/// every non-degenerate input face is kept exactly once, and Surface_mesh takes every face.
+void expect_accounts_for_every_face(const lt::MatrixX3d& V, const lt::MatrixX3i& F,
+                                    const lt::IntakeResult& r, const std::string& name) {
+  ASSERT_EQ(r.input_to_face.size(), F.rows()) << name;
+  ASSERT_EQ(r.face_to_input.size(), r.mesh.F.rows()) << name;
+  int dropped = 0;
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const int out = r.input_to_face(f);
+    if (out < 0) {
+      ++dropped;
+      EXPECT_LT(face_area(V, F.row(f)), 1e-9 * (1.0 + V.cwiseAbs().maxCoeff()))
+          << name << ": dropped a face with area, input face " << f;
+      continue;
+    }
+    ASSERT_LT(out, r.mesh.F.rows());
+    EXPECT_EQ(r.face_to_input(out), f) << name;
+    // Same triangle: each output corner is within welding distance of an input corner.
+    for (int c = 0; c < 3; ++c) {
+      double best = std::numeric_limits<double>::infinity();
+      for (int d = 0; d < 3; ++d) {
+        best = std::min(best, (r.mesh.V.row(r.mesh.F(out, c)) - V.row(F(f, d))).norm());
+      }
+      EXPECT_LT(best, 1e-5) << name << " face " << f;
+    }
+  }
+  EXPECT_EQ(dropped, r.dropped_degenerate) << name;
+  EXPECT_EQ(r.mesh.F.rows() + dropped, F.rows()) << name;
+  EXPECT_EQ(faces_accepted_by_add_face(r.mesh.V, r.mesh.F),
+            static_cast<std::size_t>(r.mesh.F.rows()))
+      << name << ": Surface_mesh refuses faces of the intake's output";
+}
+
+}  // namespace
+
+TEST(MeshIntake, WeldsDuplicatesAndDropsDegenerateFaces) {
+  // A unit square whose two triangles do not share vertex indices, plus three degenerate faces:
+  // a repeated index, a collinear triple, and one that degenerates only after welding.
+  lt::MatrixX3d V(9, 3);
+  V << 0, 0, 0,     //
+      1, 0, 0,      //
+      1, 1, 0,      //
+      0, 0, 0,      // duplicate of 0
+      1, 1, 0,      // duplicate of 2
+      0, 1, 0,      //
+      2, 0, 0,      // collinear with 0 and 1
+      1, 1, 1e-12,  // within welding distance of 2
+      0.5, 0.5, 7;
+  lt::MatrixX3i F(5, 3);
+  F << 0, 1, 2,  //
+      3, 4, 5,   //
+      0, 0, 1,   // repeated index
+      0, 1, 6,   // collinear
+      2, 7, 8;   // 2 and 7 weld
+  const lt::IntakeResult r = lt::intake_mesh(V, F);
+  EXPECT_EQ(r.mesh.F.rows(), 2);
+  EXPECT_EQ(r.mesh.V.rows(), 4);
+  EXPECT_EQ(r.dropped_degenerate, 3);
+  EXPECT_EQ(r.welded_vertices, 3);
+  EXPECT_EQ(r.input_to_face(0), 0);
+  EXPECT_EQ(r.input_to_face(1), 1);
+  EXPECT_EQ(r.input_to_face(2), -1);
+  EXPECT_EQ(r.input_to_face(3), -1);
+  EXPECT_EQ(r.input_to_face(4), -1);
+  // Welded: the two triangles share an edge (two vertex indices).
+  int shared = 0;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) shared += r.mesh.F(0, a) == r.mesh.F(1, b);
+  EXPECT_EQ(shared, 2);
+
+  // With welding off, vertex 7 stays apart and face 4 is kept.
+  lt::IntakeParameters exact;
+  exact.weld_tolerance = 0.0;
+  EXPECT_EQ(lt::intake_mesh(V, F, exact).mesh.F.rows(), 3);
+}
+
+TEST(MeshIntake, RejectsBadInput) {
+  lt::MatrixX3d V(3, 3);
+  V << 0, 0, 0, 1, 0, 0, 0, 1, 0;
+  lt::MatrixX3i F(1, 3);
+  F << 0, 1, 2;
+  EXPECT_NO_THROW(lt::intake_mesh(V, F));
+  EXPECT_THROW(lt::intake_mesh(lt::MatrixX3d(0, 3), F), std::invalid_argument);
+  EXPECT_THROW(lt::intake_mesh(V, lt::MatrixX3i(0, 3)), std::invalid_argument);
+  lt::MatrixX3d nan = V;
+  nan(1, 2) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(lt::intake_mesh(nan, F), std::invalid_argument);
+  lt::MatrixX3d inf = V;
+  inf(0, 0) = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(lt::intake_mesh(inf, F), std::invalid_argument);
+  lt::MatrixX3i out_of_range = F;
+  out_of_range(0, 2) = 3;
+  EXPECT_THROW(lt::intake_mesh(V, out_of_range), std::invalid_argument);
+  out_of_range(0, 2) = -1;
+  EXPECT_THROW(lt::intake_mesh(V, out_of_range), std::invalid_argument);
+  lt::MatrixX3d line(3, 3);
+  line << 0, 0, 0, 1, 1, 1, 2, 2, 2;
+  try {
+    lt::intake_mesh(line, F);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("non-degenerate"), std::string::npos) << e.what();
+  }
+  lt::IntakeParameters absurd;
+  absurd.weld_tolerance = 0.5;
+  EXPECT_THROW(lt::intake_mesh(V, F, absurd), std::invalid_argument);
+}
+
+TEST(MeshIntake, KeepsNonManifoldEdgesAndTwoSidedFaces) {
+  // Three fins around one edge (non-manifold) and a two-sided triangle (same corners twice).
+  lt::MatrixX3d V(7, 3);
+  V << 0, 0, 0, 0, 0, 1, 1, 0, 0, -1, 0, 0, 0, 1, 0, 5, 5, 5, 6, 5, 5;
+  lt::MatrixX3i F(5, 3);
+  F << 0, 1, 2, 0, 1, 3, 0, 1, 4, 2, 5, 6, 2, 6, 5;
+  EXPECT_LT(faces_accepted_by_add_face(V, F), 5u);  // the pitfall this intake avoids
+  const lt::IntakeResult r = lt::intake_mesh(V, F);
+  expect_accounts_for_every_face(V, F, r, "fins");
+  EXPECT_EQ(r.mesh.F.rows(), 5);
+  EXPECT_GT(r.split_vertices, 0);
+}
+
+TEST(MeshIntake, TurnsAnInsideOutClosedMeshOutward) {
+  // A tetrahedron with every face reversed.
+  lt::MatrixX3d V(4, 3);
+  V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1;
+  lt::MatrixX3i F(4, 3);
+  F << 0, 1, 2, 0, 3, 1, 0, 2, 3, 1, 3, 2;  // outward would be 0 2 1, ...
+  const lt::IntakeResult r = lt::intake_mesh(V, F);
+  EXPECT_EQ(r.flipped_components, 1);
+  EXPECT_NEAR(signed_volume(r.mesh), 1.0 / 6.0, 1e-12);
+  // Already outward: nothing flipped.
+  lt::MatrixX3i outward = F;
+  outward.col(1).swap(outward.col(2));
+  const lt::IntakeResult s = lt::intake_mesh(V, outward);
+  EXPECT_EQ(s.flipped_components, 0);
+  EXPECT_NEAR(signed_volume(s.mesh), 1.0 / 6.0, 1e-12);
+}
+
+TEST(MeshIntake, KenneyLanternKeepsEveryFace) {
+  const std::string path =
+      std::string(LIGHT_TRANSFER_SHARED_DATA) + "/kenney_graveyard_kit/obj/lanternSingle.obj";
+  const lt::MeshFile file = lt::read_mesh_file(path);
+  ASSERT_EQ(file.mesh.F.rows(), 396);
+  // Surface_mesh alone refuses some faces of this soup (among them the glass).
+  EXPECT_LT(faces_accepted_by_add_face(file.mesh.V, file.mesh.F), 396u - 8u);
+  const lt::IntakeResult r = lt::intake_mesh(file.mesh.V, file.mesh.F);
+  expect_accounts_for_every_face(file.mesh.V, file.mesh.F, r, "lanternSingle");
+  EXPECT_EQ(r.dropped_degenerate, 8);  // 8 zero-area triangles in the file
+}
+
+TEST(MeshIntake, EveryKenneyMeshKeepsEveryNonDegenerateFace) {
+  int meshes = 0;
+  for (const char* kit : {"kenney_graveyard_kit", "kenney_castle_kit", "kenney_city_builder"}) {
+    const auto folder = std::filesystem::path(LIGHT_TRANSFER_SHARED_DATA) / kit / "obj";
+    ASSERT_TRUE(std::filesystem::is_directory(folder)) << folder;
+    for (const auto& entry : std::filesystem::directory_iterator(folder)) {
+      if (entry.path().extension() != ".obj") continue;
+      const lt::MeshFile file = lt::read_mesh_file(entry.path().string());
+      const lt::IntakeResult r = lt::intake_mesh(file.mesh.V, file.mesh.F);
+      expect_accounts_for_every_face(file.mesh.V, file.mesh.F, r, entry.path().filename());
+      ++meshes;
+    }
+  }
+  EXPECT_GT(meshes, 50);
+}

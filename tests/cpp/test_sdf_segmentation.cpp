@@ -1,0 +1,220 @@
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/IO/polygon_mesh_io.h>
+#include <CGAL/Polygon_mesh_processing/connected_components.h>
+#include <CGAL/Surface_mesh.h>
+#include <CGAL/mesh_segmentation.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <map>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "mesh_intake.h"
+#include "mesh_io.h"
+#include "sdf_segmentation.h"
+
+namespace lt = light_transfer;
+
+namespace {
+
+using Point = CGAL::Exact_predicates_inexact_constructions_kernel::Point_3;
+using SurfaceMesh = CGAL::Surface_mesh<Point>;
+using Face = SurfaceMesh::Face_index;
+namespace PMP = CGAL::Polygon_mesh_processing;
+
+const std::string kData = LIGHT_TRANSFER_SHARED_DATA;
+
+lt::TriangleMesh load(const std::string& relative) {
+  const lt::MeshFile file = lt::read_mesh_file(kData + "/" + relative);
+  const lt::IntakeResult intake = lt::intake_mesh(file.mesh.V, file.mesh.F);
+  return intake.mesh;
+}
+
+struct Direct {
+  std::vector<int> parts;   // connected components of one CGAL segment id, per face
+  std::vector<double> sdf;  // CGAL's post-processed values scaled back to world units
+};
+
+/// CGAL called directly as its manual shows: read the mesh, sdf_values (with post-processing),
+/// segmentation_from_sdf_values; parts are the edge-connected components of one segment id.
+Direct direct_cgal(const std::string& relative, const lt::SegmentationParameters& params) {
+  SurfaceMesh mesh;
+  EXPECT_TRUE(PMP::IO::read_polygon_mesh(kData + "/" + relative, mesh));
+  auto sdf = mesh.add_property_map<Face, double>("f:sdf", 0.0).first;
+  const auto [lo, hi] =
+      CGAL::sdf_values(mesh, sdf, params.cone_angle, static_cast<std::size_t>(params.rays), true);
+  auto segment = mesh.add_property_map<Face, std::size_t>("f:segment", 0).first;
+  CGAL::segmentation_from_sdf_values(mesh, sdf, segment, static_cast<std::size_t>(params.clusters),
+                                     params.smoothing);
+  auto boundary = mesh.add_property_map<SurfaceMesh::Edge_index, bool>("e:boundary", false).first;
+  for (auto e : mesh.edges()) {
+    const auto h = mesh.halfedge(e);
+    if (mesh.is_border(e)) continue;
+    boundary[e] = segment[mesh.face(h)] != segment[mesh.face(mesh.opposite(h))];
+  }
+  auto component = mesh.add_property_map<Face, std::size_t>("f:component", 0).first;
+  PMP::connected_components(mesh, component, CGAL::parameters::edge_is_constrained_map(boundary));
+  Direct direct;
+  for (Face f : mesh.faces()) {
+    direct.parts.push_back(static_cast<int>(component[f]));
+    direct.sdf.push_back(lo + sdf[f] * (hi - lo));
+  }
+  return direct;
+}
+
+/// True when the two labelings define the same partition (a bijection between labels).
+bool same_partition(const lt::VectorXi& a, const std::vector<int>& b) {
+  if (static_cast<std::size_t>(a.size()) != b.size()) return false;
+  std::map<int, int> ab, ba;
+  for (std::size_t f = 0; f < b.size(); ++f) {
+    const auto [i, new_a] = ab.emplace(a(static_cast<Eigen::Index>(f)), b[f]);
+    const auto [j, new_b] = ba.emplace(b[f], a(static_cast<Eigen::Index>(f)));
+    if (i->second != b[f] || j->second != a(static_cast<Eigen::Index>(f))) return false;
+  }
+  return true;
+}
+
+void expect_labels_well_formed(const lt::Segmentation& s, Eigen::Index faces) {
+  ASSERT_EQ(s.labels.size(), faces);
+  ASSERT_EQ(s.sdf.size(), faces);
+  EXPECT_TRUE(s.sdf.allFinite());
+  EXPECT_GE(s.sdf.minCoeff(), 0.0);
+  int next = 0;  // labels appear in order of first face: 0, 1, 2, ...
+  for (Eigen::Index f = 0; f < faces; ++f) {
+    ASSERT_GE(s.labels(f), 0);
+    ASSERT_LE(s.labels(f), next);
+    if (s.labels(f) == next) ++next;
+  }
+  EXPECT_EQ(next, s.part_count);
+}
+
+}  // namespace
+
+TEST(SdfSegmentation, CactusEqualsADirectCgalCall) {
+  for (double smoothing : {0.26, 0.1}) {
+    lt::SegmentationParameters params;
+    params.smoothing = smoothing;
+    params.min_part_area = 0.0;
+    const lt::TriangleMesh mesh = load("cgal/cactus.off");
+    const lt::Segmentation ours = lt::segment_sdf(mesh, params);
+    const Direct direct = direct_cgal("cgal/cactus.off", params);
+    expect_labels_well_formed(ours, mesh.F.rows());
+    EXPECT_TRUE(same_partition(ours.labels, direct.parts)) << "smoothing " << smoothing;
+    EXPECT_EQ(ours.part_count,
+              static_cast<int>(std::set<int>(direct.parts.begin(), direct.parts.end()).size()));
+    for (std::size_t f = 0; f < direct.sdf.size(); ++f) {
+      ASSERT_NEAR(ours.sdf(static_cast<Eigen::Index>(f)), direct.sdf[f], 1e-9);
+    }
+  }
+  // CGAL's own test asserts 3 segments on the cactus with its defaults (k = 5, lambda = 0.26).
+  lt::SegmentationParameters cgal_defaults;
+  cgal_defaults.smoothing = 0.26;
+  cgal_defaults.min_part_area = 0.0;
+  EXPECT_EQ(lt::segment_sdf(load("cgal/cactus.off"), cgal_defaults).part_count, 3);
+}
+
+TEST(SdfSegmentation, SdfIsInWorldUnits) {
+  lt::TriangleMesh mesh = load("cgal/cactus.off");
+  const lt::VectorXd sdf = lt::shape_diameter(mesh);
+  mesh.V *= 3.0;
+  const lt::VectorXd scaled = lt::shape_diameter(mesh);
+  EXPECT_NEAR((scaled - 3.0 * sdf).cwiseAbs().maxCoeff(), 0.0, 1e-9 * scaled.maxCoeff());
+  // A diameter is at most the bounding-box diagonal and positive on a closed mesh.
+  const double diagonal = (mesh.V.colwise().maxCoeff() - mesh.V.colwise().minCoeff()).norm();
+  EXPECT_GT(scaled.minCoeff(), 0.0);
+  EXPECT_LT(scaled.maxCoeff(), diagonal);
+  // segment_from_sdf on those values gives the same parts as segment_sdf.
+  const lt::Segmentation a = lt::segment_sdf(mesh);
+  const lt::Segmentation b = lt::segment_from_sdf(mesh, scaled);
+  EXPECT_TRUE(same_partition(a.labels,
+                             std::vector<int>(b.labels.data(), b.labels.data() + b.labels.size())));
+}
+
+TEST(SdfSegmentation, SmallPartsMergeIntoNeighbours) {
+  const lt::TriangleMesh mesh = load("cgal/cactus.off");
+  lt::SegmentationParameters params;
+  params.smoothing = 0.05;  // over-segments: many small parts
+  params.min_part_area = 0.0;
+  const lt::Segmentation fine = lt::segment_sdf(mesh, params);
+  params.min_part_area = 0.05;
+  const lt::Segmentation merged = lt::segment_sdf(mesh, params);
+  expect_labels_well_formed(merged, mesh.F.rows());
+  ASSERT_GT(fine.part_count, merged.part_count);
+  std::vector<double> area(static_cast<std::size_t>(merged.part_count), 0.0);
+  double total = 0.0;
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    const Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)).transpose();
+    const Eigen::Vector3d b = mesh.V.row(mesh.F(f, 1)).transpose();
+    const Eigen::Vector3d c = mesh.V.row(mesh.F(f, 2)).transpose();
+    const double face = 0.5 * (b - a).cross(c - a).norm();
+    area[static_cast<std::size_t>(merged.labels(f))] += face;
+    total += face;
+  }
+  for (double part : area) EXPECT_GE(part, 0.05 * total);  // the cactus is one component
+  // Merging only joins parts: each fine part lies inside one merged part.
+  std::map<int, int> inside;
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    const auto [it, inserted] = inside.emplace(fine.labels(f), merged.labels(f));
+    EXPECT_EQ(it->second, merged.labels(f));
+  }
+}
+
+TEST(SdfSegmentation, OpenMeshesAndDeterminism) {
+  const lt::TriangleMesh mesh = load("kenney_graveyard_kit/obj/lanternSingle.obj");
+  const lt::Segmentation a = lt::segment_sdf(mesh);
+  const lt::Segmentation b = lt::segment_sdf(mesh);
+  expect_labels_well_formed(a, mesh.F.rows());
+  EXPECT_EQ(a.labels, b.labels);
+  EXPECT_EQ(a.sdf, b.sdf);
+  // A lone triangle: no ray hits anything, one part, SDF 0.
+  lt::TriangleMesh triangle;
+  triangle.V.resize(3, 3);
+  triangle.V << 0, 0, 0, 1, 0, 0, 0, 1, 0;
+  triangle.F.resize(1, 3);
+  triangle.F << 0, 1, 2;
+  const lt::Segmentation one = lt::segment_sdf(triangle);
+  EXPECT_EQ(one.part_count, 1);
+  EXPECT_EQ(one.sdf(0), 0.0);
+}
+
+TEST(SdfSegmentation, RejectsBadParametersAndCancels) {
+  const lt::TriangleMesh mesh = load("cgal/cactus.off");
+  lt::SegmentationParameters p;
+  p.clusters = 0;
+  EXPECT_THROW(lt::segment_sdf(mesh, p), std::invalid_argument);
+  p = {};
+  p.smoothing = -1;
+  EXPECT_THROW(lt::segment_sdf(mesh, p), std::invalid_argument);
+  p = {};
+  p.cone_angle = 4.0;
+  EXPECT_THROW(lt::segment_sdf(mesh, p), std::invalid_argument);
+  p = {};
+  p.rays = 0;
+  EXPECT_THROW(lt::segment_sdf(mesh, p), std::invalid_argument);
+  p = {};
+  p.min_part_area = 0.7;
+  EXPECT_THROW(lt::segment_sdf(mesh, p), std::invalid_argument);
+  EXPECT_THROW(lt::segment_from_sdf(mesh, lt::VectorXd::Ones(3)), std::invalid_argument);
+  EXPECT_THROW(lt::cgal_sdf_values(lt::MatrixX3d(0, 3), lt::MatrixX3i(0, 3)),
+               std::invalid_argument);
+  int calls = 0;
+  const lt::ProgressCallback stop = [&calls](double, const std::string&) { return ++calls < 2; };
+  EXPECT_THROW(lt::segment_sdf(mesh, {}, stop), lt::Cancelled);
+  EXPECT_EQ(calls, 2);
+}
+
+TEST(SdfSegmentation, PlainCgalSdfMatchesOurRawStage) {
+  const lt::TriangleMesh mesh = load("cgal/cactus.off");
+  const lt::VectorXd raw = lt::cgal_sdf_values(mesh.V, mesh.F);
+  ASSERT_EQ(raw.size(), mesh.F.rows());
+  const lt::VectorXd smoothed = lt::shape_diameter(mesh);
+  // Post-processing smooths but keeps the scale: medians within 20 %.
+  std::vector<double> r(raw.data(), raw.data() + raw.size());
+  std::vector<double> s(smoothed.data(), smoothed.data() + smoothed.size());
+  std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+  std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
+  EXPECT_NEAR(s[s.size() / 2], r[r.size() / 2], 0.2 * r[r.size() / 2]);
+}
