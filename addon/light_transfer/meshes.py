@@ -67,9 +67,7 @@ def as_arrays(V, F):
             raise ValueError("mesh intake: face indices must be integers")
     if F.size and (F.min() < 0 or F.max() >= max(len(V), 1)):
         bad = int(F.min()) if F.min() < 0 else int(F.max())
-        raise ValueError(
-            f"mesh intake: a face refers to vertex {bad}, out of range [0, {len(V)})"
-        )
+        raise ValueError(f"mesh intake: a face refers to vertex {bad}, out of range [0, {len(V)})")
     return (
         np.ascontiguousarray(V, dtype=np.float64),
         np.ascontiguousarray(F, dtype=np.int32),
