@@ -1,9 +1,166 @@
+// Bindings for the voxel shell, PCA frames and shell geodesics (numpy in, numpy out).
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
 #include "bind.h"
+#include "shell_geodesics.h"
+#include "voxel_shell.h"
 
 namespace py = pybind11;
 
 namespace light_transfer::python {
+namespace {
 
-void bind_voxels(py::module_& m) { (void)m; }
+/// Converts an (N, 3) array-like of numbers into a MatrixX3d, with a ValueError naming `what`.
+MatrixX3d points_from(const py::object& obj, const std::string& stage, const char* what) {
+  py::array arr = py::array::ensure(obj);
+  if (!arr) throw std::invalid_argument(stage + ": " + what + " must be an array of numbers");
+  const char kind = arr.dtype().kind();
+  if (kind != 'f' && kind != 'i' && kind != 'u')
+    throw std::invalid_argument(stage + ": " + what + " must hold numbers");
+  if (arr.ndim() != 2 || arr.shape(1) != 3) {
+    std::ostringstream msg;
+    msg << stage << ": " << what << " must have shape (N, 3), got (";
+    for (py::ssize_t d = 0; d < arr.ndim(); ++d) msg << (d ? ", " : "") << arr.shape(d);
+    msg << ")";
+    throw std::invalid_argument(msg.str());
+  }
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(arr);
+  MatrixX3d out(a.shape(0), 3);
+  if (a.shape(0) > 0) std::copy(a.data(), a.data() + a.size(), out.data());
+  return out;
+}
+
+/// Converts an (F, 3) integer array into a MatrixX3i, checking the indices against nv.
+MatrixX3i faces_from(const py::object& obj, Eigen::Index nv, const std::string& stage) {
+  py::array arr = py::array::ensure(obj);
+  if (!arr) throw std::invalid_argument(stage + ": F must be an array of integers");
+  const char kind = arr.dtype().kind();
+  if (kind != 'i' && kind != 'u')
+    throw std::invalid_argument(stage + ": F must hold integer vertex indices");
+  if (arr.ndim() != 2 || arr.shape(1) != 3)
+    throw std::invalid_argument(stage + ": F must have shape (F, 3)");
+  auto a = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(arr);
+  MatrixX3i out(a.shape(0), 3);
+  const std::int64_t* p = a.data();
+  for (py::ssize_t i = 0; i < a.size(); ++i) {
+    if (p[i] < 0 || p[i] >= nv) {
+      std::ostringstream msg;
+      msg << stage << ": face " << i / 3 << " has vertex index " << p[i] << " outside [0, " << nv
+          << ")";
+      throw std::invalid_argument(msg.str());
+    }
+    out.data()[i] = static_cast<int>(p[i]);
+  }
+  return out;
+}
+
+}  // namespace
+
+void bind_voxels(py::module_& m) {
+  m.attr("DEFAULT_VOXEL_BUDGET") = kDefaultVoxelBudget;
+
+  py::class_<VoxelShell>(m, "VoxelShell",
+                         "Surface-shell voxels: centres within h*sqrt(3)/2 of the surface, sorted "
+                         "by (i, j, k); voxel (i, j, k) is centred at (i, j, k) * voxel_size.")
+      .def_readonly("voxel_size", &VoxelShell::voxel_size, "h, world units")
+      .def_readonly("ijk", &VoxelShell::ijk, "(N, 3) int32 voxel coordinates")
+      .def_readonly("centers", &VoxelShell::centers, "(N, 3) world-space voxel centres")
+      .def_readonly("closest_face", &VoxelShell::closest_face,
+                    "(N,) index of the closest input triangle")
+      .def_readonly("closest_point", &VoxelShell::closest_point,
+                    "(N, 3) closest surface point, world units")
+      .def_readonly("normal", &VoxelShell::normal, "(N, 3) unit normal of the closest triangle")
+      .def("__len__", [](const VoxelShell& s) { return s.ijk.rows(); })
+      .def("find", &VoxelShell::find, py::arg("i"), py::arg("j"), py::arg("k"),
+           "Index of voxel (i, j, k), or -1 when it is not a shell voxel.")
+      .def("__repr__", [](const VoxelShell& s) {
+        std::ostringstream o;
+        o << "<VoxelShell " << s.ijk.rows() << " voxels, voxel_size=" << s.voxel_size << ">";
+        return o.str();
+      });
+
+  m.def(
+      "voxelize_shell",
+      [](const py::object& V, const py::object& F, double voxel_size, std::int64_t voxel_budget,
+         const py::object& progress) {
+        TriangleMesh mesh;
+        mesh.V = points_from(V, "voxelize", "V");
+        mesh.F = faces_from(F, mesh.V.rows(), "voxelize");
+        ProgressCallback callback = wrap_progress(progress);
+        py::gil_scoped_release release;
+        return voxelize_shell(mesh, voxel_size, voxel_budget, callback);
+      },
+      py::arg("V"), py::arg("F"), py::arg("voxel_size"),
+      py::arg("voxel_budget") = kDefaultVoxelBudget, py::arg("progress") = py::none(),
+      "Voxelizes the surface shell of the triangles (V: (N, 3) floats, F: (F, 3) ints) at voxel "
+      "size h (world units): every voxel whose centre lies within h*sqrt(3)/2 of the surface. "
+      "Raises ValueError for bad input or when about more than voxel_budget voxels would be made, "
+      "Cancelled when progress(fraction, stage) returns False.");
+
+  m.def(
+      "voxel_size_for",
+      [](const py::object& V, int resolution) {
+        return voxel_size_for(points_from(V, "voxel size", "V"), resolution);
+      },
+      py::arg("V"), py::arg("resolution"),
+      "Voxel size h = longest bounding-box side of the points V / resolution.");
+
+  py::class_<ShellGraph>(m, "ShellGraph",
+                         "26-neighbour graph of a voxel shell with edge lengths h, h*sqrt(2), "
+                         "h*sqrt(3), for geodesic distances and paths (Dijkstra).")
+      .def(py::init([](const VoxelShell& shell) {
+             py::gil_scoped_release release;
+             return std::make_unique<ShellGraph>(shell);
+           }),
+           py::arg("shell"))
+      .def_property_readonly("voxel_count", &ShellGraph::voxel_count)
+      .def(
+          "distances",
+          [](const ShellGraph& g, int source) {
+            py::gil_scoped_release release;
+            return g.distances(source);
+          },
+          py::arg("source"),
+          "(N,) geodesic distances in world units from voxel `source` (inf where unreachable).")
+      .def(
+          "distances_multi",
+          [](const ShellGraph& g, const std::vector<int>& sources) {
+            std::vector<int> nearest;
+            VectorXd d;
+            {
+              py::gil_scoped_release release;
+              d = g.distances(sources, &nearest);
+            }
+            return py::make_tuple(
+                d, VectorXi(Eigen::Map<VectorXi>(nearest.data(),
+                                                 static_cast<Eigen::Index>(nearest.size()))));
+          },
+          py::arg("sources"),
+          "(dist, nearest): distance to the nearest of the source voxels and the index into "
+          "`sources` of that source (-1 where unreachable).")
+      .def(
+          "path",
+          [](const ShellGraph& g, int a, int b) {
+            double length = 0.0;
+            std::vector<int> p;
+            {
+              py::gil_scoped_release release;
+              p = g.path(a, b, &length);
+            }
+            return py::make_tuple(
+                VectorXi(Eigen::Map<VectorXi>(p.data(), static_cast<Eigen::Index>(p.size()))),
+                length);
+          },
+          py::arg("a"), py::arg("b"),
+          "(indices, length): the shortest voxel path from a to b (both included; empty when "
+          "unreachable) and its length in world units (inf when unreachable).");
+}
 
 }  // namespace light_transfer::python

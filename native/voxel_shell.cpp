@@ -1,0 +1,253 @@
+// Surface-shell voxelization: OpenVDB candidates, then exact closest points in double precision.
+#include "voxel_shell.h"
+
+#include <Eigen/Geometry>
+#include <openvdb/math/Proximity.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "detail/voxel_vdb.h"
+
+namespace light_transfer {
+
+// ---------------------------------------------------------------------------------------------
+// Lookup: an open-addressing hash table of voxel indices keyed by their (i, j, k).
+
+struct VoxelShell::Index {
+  std::vector<std::int32_t> slots;  // voxel index or -1; size a power of two >= 2 N.
+  std::uint64_t mask = 0;
+};
+
+namespace {
+
+std::uint64_t hash_ijk(std::int32_t i, std::int32_t j, std::int32_t k) {
+  // splitmix64 finaliser over the packed coordinates.
+  std::uint64_t x =
+      static_cast<std::uint64_t>(static_cast<std::uint32_t>(i)) * 0x9E3779B97F4A7C15ULL;
+  x ^= static_cast<std::uint64_t>(static_cast<std::uint32_t>(j)) * 0xC2B2AE3D27D4EB4FULL;
+  x ^= static_cast<std::uint64_t>(static_cast<std::uint32_t>(k)) * 0x165667B19E3779F9ULL;
+  x ^= x >> 30;
+  x *= 0xBF58476D1CE4E5B9ULL;
+  x ^= x >> 27;
+  x *= 0x94D049BB133111EBULL;
+  x ^= x >> 31;
+  return x;
+}
+
+}  // namespace
+
+void VoxelShell::build_index() {
+  auto index = std::make_shared<Index>();
+  const std::size_t n = static_cast<std::size_t>(ijk.rows());
+  std::size_t size = 16;
+  while (size < 2 * n) size <<= 1;
+  index->slots.assign(size, -1);
+  index->mask = size - 1;
+  for (std::size_t v = 0; v < n; ++v) {
+    const auto r = static_cast<Eigen::Index>(v);
+    std::uint64_t s = hash_ijk(ijk(r, 0), ijk(r, 1), ijk(r, 2)) & index->mask;
+    while (index->slots[s] >= 0) {
+      const auto o = static_cast<Eigen::Index>(index->slots[s]);
+      if (ijk(o, 0) == ijk(r, 0) && ijk(o, 1) == ijk(r, 1) && ijk(o, 2) == ijk(r, 2))
+        throw std::invalid_argument("voxel shell: duplicate voxel coordinates");
+      s = (s + 1) & index->mask;
+    }
+    index->slots[s] = static_cast<std::int32_t>(v);
+  }
+  index_ = std::move(index);
+}
+
+int VoxelShell::find(int i, int j, int k) const {
+  if (!index_) return -1;
+  std::uint64_t s = hash_ijk(i, j, k) & index_->mask;
+  for (;;) {
+    const std::int32_t v = index_->slots[s];
+    if (v < 0) return -1;
+    if (ijk(v, 0) == i && ijk(v, 1) == j && ijk(v, 2) == k) return v;
+    s = (s + 1) & index_->mask;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+
+constexpr double kHalfDiagonal = 0.86602540378443864676;  // sqrt(3) / 2
+constexpr double kPi = 3.14159265358979323846;
+// Voxels whose distance equals the half diagonal up to rounding still count as inside.
+constexpr double kInclusiveTolerance = 1e-9;
+
+void validate_mesh(const TriangleMesh& mesh) {
+  if (mesh.V.rows() == 0) throw std::invalid_argument("voxelize: the mesh has no vertices");
+  if (mesh.F.rows() == 0) throw std::invalid_argument("voxelize: the mesh has no triangles");
+  if (!mesh.V.allFinite())
+    throw std::invalid_argument("voxelize: vertex coordinates must be finite (found NaN or inf)");
+  const int n = static_cast<int>(mesh.V.rows());
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c)
+      if (mesh.F(f, c) < 0 || mesh.F(f, c) >= n) {
+        std::ostringstream msg;
+        msg << "voxelize: face " << f << " has vertex index " << mesh.F(f, c) << " outside [0, "
+            << n << ")";
+        throw std::invalid_argument(msg.str());
+      }
+}
+
+struct Triangle {
+  Vector3d a, b, c;
+};
+
+Triangle triangle_of(const TriangleMesh& mesh, int f) {
+  return {mesh.V.row(mesh.F(f, 0)).transpose(), mesh.V.row(mesh.F(f, 1)).transpose(),
+          mesh.V.row(mesh.F(f, 2)).transpose()};
+}
+
+}  // namespace
+
+double voxel_size_for(const MatrixX3d& V, int resolution) {
+  if (resolution < 1) throw std::invalid_argument("voxel size: resolution must be at least 1");
+  if (V.rows() == 0) throw std::invalid_argument("voxel size: no points");
+  if (!V.allFinite()) throw std::invalid_argument("voxel size: points must be finite");
+  const double side = (V.colwise().maxCoeff() - V.colwise().minCoeff()).maxCoeff();
+  if (!(side > 0.0)) throw std::invalid_argument("voxel size: the bounding box is a single point");
+  return side / resolution;
+}
+
+VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size, std::int64_t voxel_budget,
+                          const ProgressCallback& progress) {
+  if (!std::isfinite(voxel_size) || !(voxel_size > 0.0))
+    throw std::invalid_argument("voxelize: the voxel size must be finite and > 0");
+  if (voxel_budget < 1) throw std::invalid_argument("voxelize: the voxel budget must be >= 1");
+  validate_mesh(mesh);
+  const double h = voxel_size;
+  report_progress(progress, 0.0, "voxelize");
+
+  // Non-degenerate triangles, and the estimated shell size (sum of the volumes of each
+  // triangle's h*sqrt(3)/2 neighbourhood in voxels, capped by the lattice points of the box).
+  const Vector3d lo = mesh.V.colwise().minCoeff().transpose();
+  const Vector3d hi = mesh.V.colwise().maxCoeff().transpose();
+  const double extent = (hi - lo).norm();
+  if (lo.cwiseAbs().maxCoeff() / h > 1e9 || hi.cwiseAbs().maxCoeff() / h > 1e9)
+    throw std::invalid_argument("voxelize: the voxel size is too small for the coordinates");
+  std::vector<std::array<int, 3>> tris;
+  std::vector<int> tri_face;
+  tris.reserve(static_cast<std::size_t>(mesh.F.rows()));
+  const double r = kHalfDiagonal * h;
+  double estimate = 0.0;
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    const Triangle t = triangle_of(mesh, static_cast<int>(f));
+    const double area2 = (t.b - t.a).cross(t.c - t.a).norm();
+    if (!(area2 > 1e-24 * extent * extent)) continue;
+    tris.push_back({mesh.F(f, 0), mesh.F(f, 1), mesh.F(f, 2)});
+    tri_face.push_back(static_cast<int>(f));
+    const double perimeter = (t.b - t.a).norm() + (t.c - t.b).norm() + (t.a - t.c).norm();
+    estimate +=
+        (2.0 * r * 0.5 * area2 + 0.5 * kPi * r * r * perimeter + 4.0 / 3.0 * kPi * r * r * r) /
+        (h * h * h);
+  }
+  if (tris.empty()) throw std::invalid_argument("voxelize: every triangle is degenerate");
+  double box = 1.0;
+  for (int a = 0; a < 3; ++a) box *= std::floor((hi[a] - lo[a]) / h + 2.0 * kHalfDiagonal) + 1.0;
+  estimate = std::min(estimate, box);
+  if (estimate > static_cast<double>(voxel_budget)) {
+    const double side = (hi - lo).maxCoeff();
+    const double resolution = side / h;
+    const int lower = std::max(
+        1, static_cast<int>(std::floor(0.9 * resolution *
+                                       std::sqrt(static_cast<double>(voxel_budget) / estimate))));
+    std::ostringstream msg;
+    msg << "voxelize: about " << static_cast<std::int64_t>(estimate)
+        << " voxels exceed the budget of " << voxel_budget << "; lower the resolution to " << lower;
+    throw std::invalid_argument(msg.str());
+  }
+
+  // OpenVDB: candidate voxels (within the half diagonal, with a margin for its float arithmetic)
+  // and, per voxel, the closest polygons of it and its neighbours.
+  const detail::VoxelCandidates cand =
+      detail::vdb_shell_candidates(mesh.V, tris, h, kHalfDiagonal + 0.02, progress, 0.0, 0.6);
+  const std::size_t n = cand.ijk.size();
+  if (static_cast<double>(n) > 1.5 * static_cast<double>(voxel_budget) + 1024.0) {
+    std::ostringstream msg;
+    msg << "voxelize: " << n << " candidate voxels exceed the budget of " << voxel_budget;
+    throw std::invalid_argument(msg.str());
+  }
+
+  // Exact closest point over the candidates, in chunks with progress in between.
+  std::vector<std::int32_t> best(n, -1);
+  std::vector<std::array<double, 3>> closest(n);
+  constexpr std::size_t kChunk = 1 << 16;
+  for (std::size_t begin = 0; begin < n; begin += kChunk) {
+    const std::size_t end = std::min(n, begin + kChunk);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 1024),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t v = range.begin(); v != range.end(); ++v) {
+                          const auto& c = cand.ijk[v];
+                          const openvdb::math::Vec3d p(c[0] * h, c[1] * h, c[2] * h);
+                          double best_d2 = std::numeric_limits<double>::infinity();
+                          for (std::int64_t q = cand.offsets[v]; q < cand.offsets[v + 1]; ++q) {
+                            const int t = cand.triangles[static_cast<std::size_t>(q)];
+                            const auto& tri = tris[static_cast<std::size_t>(t)];
+                            const auto vec = [&](int i) {
+                              return openvdb::math::Vec3d(mesh.V(i, 0), mesh.V(i, 1), mesh.V(i, 2));
+                            };
+                            openvdb::math::Vec3d uvw;
+                            const openvdb::math::Vec3d x =
+                                openvdb::math::closestPointOnTriangleToPoint(
+                                    vec(tri[0]), vec(tri[1]), vec(tri[2]), p, uvw);
+                            const double d2 = (x - p).lengthSqr();
+                            if (d2 < best_d2) {  // candidates are sorted: ties keep the lowest id
+                              best_d2 = d2;
+                              best[v] = t;
+                              closest[v] = {x[0], x[1], x[2]};
+                            }
+                          }
+                          if (!(best_d2 <= r * r * (1.0 + kInclusiveTolerance))) best[v] = -1;
+                        }
+                      });
+    report_progress(progress, 0.6 + 0.4 * static_cast<double>(end) / static_cast<double>(n),
+                    "voxelize: closest points");
+  }
+
+  std::size_t count = 0;
+  for (std::size_t v = 0; v < n; ++v) count += best[v] >= 0;
+  if (static_cast<std::int64_t>(count) > voxel_budget) {
+    std::ostringstream msg;
+    msg << "voxelize: " << count << " voxels exceed the budget of " << voxel_budget;
+    throw std::invalid_argument(msg.str());
+  }
+  VoxelShell shell;
+  shell.voxel_size = h;
+  const auto rows = static_cast<Eigen::Index>(count);
+  shell.ijk.resize(rows, 3);
+  shell.centers.resize(rows, 3);
+  shell.closest_face.resize(rows);
+  shell.closest_point.resize(rows, 3);
+  shell.normal.resize(rows, 3);
+  Eigen::Index o = 0;
+  for (std::size_t v = 0; v < n; ++v) {
+    if (best[v] < 0) continue;
+    const auto& c = cand.ijk[v];
+    const int t = best[v];
+    const int f = tri_face[static_cast<std::size_t>(t)];
+    shell.ijk.row(o) << c[0], c[1], c[2];
+    shell.centers.row(o) << c[0] * h, c[1] * h, c[2] * h;
+    shell.closest_face[o] = f;
+    shell.closest_point.row(o) << closest[v][0], closest[v][1], closest[v][2];
+    const Triangle tri = triangle_of(mesh, f);
+    shell.normal.row(o) = (tri.b - tri.a).cross(tri.c - tri.a).normalized().transpose();
+    ++o;
+  }
+  shell.build_index();
+  report_progress(progress, 1.0, "voxelize");
+  return shell;
+}
+
+}  // namespace light_transfer
