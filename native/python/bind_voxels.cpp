@@ -9,6 +9,7 @@
 #include <string>
 
 #include "bind.h"
+#include "pca_frame.h"
 #include "shell_geodesics.h"
 #include "voxel_shell.h"
 
@@ -161,6 +162,71 @@ void bind_voxels(py::module_& m) {
           py::arg("a"), py::arg("b"),
           "(indices, length): the shortest voxel path from a to b (both included; empty when "
           "unreachable) and its length in world units (inf when unreachable).");
+
+  py::class_<PartFrame>(m, "PartFrame",
+                        "A part's PCA frame: p_local = axes^T (p - centroid); "
+                        "unit = (p_local - lo) / (hi - lo).")
+      .def(py::init<>())
+      .def_readwrite("centroid", &PartFrame::centroid, "(3,) centroid, world units")
+      .def_readwrite("axes", &PartFrame::axes,
+                     "(3, 3) columns: principal axes by decreasing variance, det +1")
+      .def_readwrite("variances", &PartFrame::variances, "(3,) variances along the axes")
+      .def_readwrite("lo", &PartFrame::lo, "(3,) per-axis minimum in the local frame")
+      .def_readwrite("hi", &PartFrame::hi, "(3,) per-axis maximum in the local frame")
+      .def_readwrite("ambiguous", &PartFrame::ambiguous,
+                     "(3,) 1 where an axis sign (or order) is unsure")
+      .def("__repr__", [](const PartFrame& f) {
+        std::ostringstream o;
+        o << "<PartFrame centroid=(" << f.centroid.transpose() << ") variances=("
+          << f.variances.transpose() << ") ambiguous=(" << f.ambiguous.transpose() << ")>";
+        return o.str();
+      });
+
+  m.def(
+      "pca_frame",
+      [](const py::object& points, double skew_tolerance) {
+        const MatrixX3d p = points_from(points, "pca frame", "points");
+        py::gil_scoped_release release;
+        return pca_frame(p, skew_tolerance);
+      },
+      py::arg("points"), py::arg("skew_tolerance") = 0.05,
+      "PCA frame of (N, 3) points: axes by decreasing variance, each signed by its third "
+      "moment; weakly skewed or tied axes are flagged in `ambiguous`.");
+  m.def(
+      "to_unit_cube",
+      [](const PartFrame& frame, const py::object& world) {
+        return to_unit_cube(frame, points_from(world, "unit cube", "world"));
+      },
+      py::arg("frame"), py::arg("world"), "Maps (N, 3) world points into the frame's unit cube.");
+  m.def(
+      "from_unit_cube",
+      [](const PartFrame& frame, const py::object& unit) {
+        return from_unit_cube(frame, points_from(unit, "unit cube", "unit"));
+      },
+      py::arg("frame"), py::arg("unit"), "Inverse of to_unit_cube.");
+  m.def(
+      "align_frame",
+      [](const PartFrame& example, const py::object& example_points, const PartFrame& target,
+         const py::object& target_points) {
+        const MatrixX3d e = points_from(example_points, "align frame", "example_points");
+        const MatrixX3d t = points_from(target_points, "align frame", "target_points");
+        py::gil_scoped_release release;
+        return align_frame(example, e, target, t);
+      },
+      py::arg("example"), py::arg("example_points"), py::arg("target"), py::arg("target_points"),
+      "Re-orients the target frame to match the example: where a frame is ambiguous, tries the "
+      "allowed proper signed axis permutations and keeps the smallest unit-cube Chamfer distance.");
+  m.def(
+      "chamfer_distance",
+      [](const py::object& a, const py::object& b) {
+        const MatrixX3d pa = points_from(a, "chamfer distance", "a");
+        const MatrixX3d pb = points_from(b, "chamfer distance", "b");
+        py::gil_scoped_release release;
+        return chamfer_distance(pa, pb);
+      },
+      py::arg("a"), py::arg("b"),
+      "Symmetric Chamfer distance: the mean of the two directed mean nearest-neighbour "
+      "distances.");
 }
 
 }  // namespace light_transfer::python
