@@ -164,6 +164,13 @@ TEST(VoxelShell, UnitCubeCountIsKnown) {
 
 TEST(VoxelShell, UnitCubeMatchesBruteForce) { check_shell(unit_cube(), 1.0 / 13.7, 20000); }
 
+TEST(VoxelShell, RotatedCubeMatchesBruteForce) {
+  TriangleMesh m = unit_cube();
+  const Matrix3d rot = Eigen::AngleAxisd(0.7, Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  m.V = (m.V * rot.transpose()).rowwise() + Eigen::RowVector3d(0.31, -0.17, 2.05);
+  check_shell(m, 1.0 / 12.3, 20000);
+}
+
 TEST(VoxelShell, CactusMatchesBruteForce) {
   const TriangleMesh m = read_mesh("cgal/cactus.off");
   check_shell(m, voxel_size_for(m.V, 20), 20000);
@@ -171,7 +178,7 @@ TEST(VoxelShell, CactusMatchesBruteForce) {
 
 TEST(VoxelShell, OpenKenneyRoadMatchesBruteForce) {
   const TriangleMesh m = read_mesh("kenney_city_builder/obj/road-straight-lightposts.obj");
-  check_shell(m, voxel_size_for(m.V, 40), 20000);
+  check_shell(m, voxel_size_for(m.V, 40) * 1.0137, 20000);
 }
 
 TEST(VoxelShell, Deterministic) {
