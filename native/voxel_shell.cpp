@@ -1,17 +1,18 @@
 // Surface-shell voxelization: OpenVDB candidates, then exact closest points in double precision.
 #include "voxel_shell.h"
 
-#include <Eigen/Geometry>
 #include <openvdb/math/Proximity.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 #include <vector>
 
 #include "detail/voxel_vdb.h"
@@ -110,6 +111,73 @@ Triangle triangle_of(const TriangleMesh& mesh, int f) {
           mesh.V.row(mesh.F(f, 2)).transpose()};
 }
 
+/// Estimated shell voxel count: the volume of the surface's h*sqrt(3)/2 tube over h^3, by the
+/// polyhedral tube (Steiner) formula 2 r A + sum over edges of (exterior angle / 2) r^2 L + a
+/// ball, capped by the per-triangle sum of tube volumes and by the lattice points of the box.
+/// Boundary and non-manifold edges count as folds of pi (conservative for unwelded soups).
+double estimate_shell_voxels(const TriangleMesh& mesh, const std::vector<std::array<int, 3>>& tris,
+                             double h) {
+  const double r = kHalfDiagonal * h;
+  const double h3 = h * h * h;
+  std::vector<Vector3d> normal(tris.size());
+  double area = 0.0, per_triangle = 0.0;
+  struct HalfEdge {
+    int a, b, face;
+    bool forward;
+  };
+  std::vector<HalfEdge> edges;
+  edges.reserve(3 * tris.size());
+  for (std::size_t t = 0; t < tris.size(); ++t) {
+    const Vector3d a = mesh.V.row(tris[t][0]), b = mesh.V.row(tris[t][1]),
+                   c = mesh.V.row(tris[t][2]);
+    const Vector3d n = (b - a).cross(c - a);
+    normal[t] = n.normalized();
+    area += 0.5 * n.norm();
+    const double perimeter = (b - a).norm() + (c - b).norm() + (a - c).norm();
+    per_triangle += r * n.norm() + 0.5 * kPi * r * r * perimeter + 4.0 / 3.0 * kPi * r * r * r;
+    for (int e = 0; e < 3; ++e) {
+      const int u = tris[t][static_cast<std::size_t>(e)],
+                v = tris[t][static_cast<std::size_t>((e + 1) % 3)];
+      edges.push_back({std::min(u, v), std::max(u, v), static_cast<int>(t), u < v});
+    }
+  }
+  std::sort(edges.begin(), edges.end(), [](const HalfEdge& x, const HalfEdge& y) {
+    return std::tie(x.a, x.b, x.face) < std::tie(y.a, y.b, y.face);
+  });
+  double folds = 0.0;  // sum of exterior angle / 2 * length
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i;
+    while (j < edges.size() && edges[j].a == edges[i].a && edges[j].b == edges[i].b) ++j;
+    const double length = (mesh.V.row(edges[i].a) - mesh.V.row(edges[i].b)).norm();
+    double angle = 0.5 * kPi * static_cast<double>(j - i);  // boundary or non-manifold
+    if (j - i == 2) {
+      const double dot = normal[static_cast<std::size_t>(edges[i].face)].dot(
+          normal[static_cast<std::size_t>(edges[i + 1].face)]);
+      const double oriented = edges[i].forward != edges[i + 1].forward ? dot : -dot;
+      angle = std::acos(std::clamp(oriented, -1.0, 1.0));
+    }
+    folds += 0.5 * angle * length;
+    i = j;
+  }
+  const double tube = (2.0 * r * area + folds * r * r + 4.0 / 3.0 * kPi * r * r * r) / h3;
+  const Vector3d lo = mesh.V.colwise().minCoeff().transpose();
+  const Vector3d hi = mesh.V.colwise().maxCoeff().transpose();
+  double box = 1.0;
+  for (int a = 0; a < 3; ++a) box *= std::floor((hi[a] - lo[a]) / h + 2.0 * kHalfDiagonal) + 1.0;
+  return std::min({tube, per_triangle / h3, box});
+}
+
+/// Throws the budget error, with a resolution whose estimate fits (the count scales as 1/h^2).
+[[noreturn]] void throw_over_budget(double count, std::int64_t budget, double resolution,
+                                    bool estimated) {
+  const int lower =
+      std::max(1, static_cast<int>(std::floor(0.9 * resolution *
+                                              std::sqrt(static_cast<double>(budget) / count))));
+  std::ostringstream msg;
+  msg << "voxelize: " << (estimated ? "about " : "") << static_cast<std::int64_t>(count)
+      << " voxels exceed the budget of " << budget << "; lower the resolution to " << lower;
+  throw std::invalid_argument(msg.str());
+}
 }  // namespace
 
 double voxel_size_for(const MatrixX3d& V, int resolution) {
@@ -130,8 +198,6 @@ VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size, std::int6
   const double h = voxel_size;
   report_progress(progress, 0.0, "voxelize");
 
-  // Non-degenerate triangles, and the estimated shell size (sum of the volumes of each
-  // triangle's h*sqrt(3)/2 neighbourhood in voxels, capped by the lattice points of the box).
   const Vector3d lo = mesh.V.colwise().minCoeff().transpose();
   const Vector3d hi = mesh.V.colwise().maxCoeff().transpose();
   const double extent = (hi - lo).norm();
@@ -140,45 +206,26 @@ VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size, std::int6
   std::vector<std::array<int, 3>> tris;
   std::vector<int> tri_face;
   tris.reserve(static_cast<std::size_t>(mesh.F.rows()));
-  const double r = kHalfDiagonal * h;
-  double estimate = 0.0;
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
     const Triangle t = triangle_of(mesh, static_cast<int>(f));
-    const double area2 = (t.b - t.a).cross(t.c - t.a).norm();
-    if (!(area2 > 1e-24 * extent * extent)) continue;
+    if (!((t.b - t.a).cross(t.c - t.a).norm() > 1e-24 * extent * extent)) continue;
     tris.push_back({mesh.F(f, 0), mesh.F(f, 1), mesh.F(f, 2)});
     tri_face.push_back(static_cast<int>(f));
-    const double perimeter = (t.b - t.a).norm() + (t.c - t.b).norm() + (t.a - t.c).norm();
-    estimate +=
-        (2.0 * r * 0.5 * area2 + 0.5 * kPi * r * r * perimeter + 4.0 / 3.0 * kPi * r * r * r) /
-        (h * h * h);
   }
   if (tris.empty()) throw std::invalid_argument("voxelize: every triangle is degenerate");
-  double box = 1.0;
-  for (int a = 0; a < 3; ++a) box *= std::floor((hi[a] - lo[a]) / h + 2.0 * kHalfDiagonal) + 1.0;
-  estimate = std::min(estimate, box);
-  if (estimate > static_cast<double>(voxel_budget)) {
-    const double side = (hi - lo).maxCoeff();
-    const double resolution = side / h;
-    const int lower = std::max(
-        1, static_cast<int>(std::floor(0.9 * resolution *
-                                       std::sqrt(static_cast<double>(voxel_budget) / estimate))));
-    std::ostringstream msg;
-    msg << "voxelize: about " << static_cast<std::int64_t>(estimate)
-        << " voxels exceed the budget of " << voxel_budget << "; lower the resolution to " << lower;
-    throw std::invalid_argument(msg.str());
-  }
+  const double side = (hi - lo).maxCoeff();
+  const double r = kHalfDiagonal * h;
+  const double estimate = estimate_shell_voxels(mesh, tris, h);
+  if (estimate > static_cast<double>(voxel_budget))
+    throw_over_budget(estimate, voxel_budget, side / h, true);
 
   // OpenVDB: candidate voxels (within the half diagonal, with a margin for its float arithmetic)
   // and, per voxel, the closest polygons of it and its neighbours.
   const detail::VoxelCandidates cand =
       detail::vdb_shell_candidates(mesh.V, tris, h, kHalfDiagonal + 0.02, progress, 0.0, 0.6);
   const std::size_t n = cand.ijk.size();
-  if (static_cast<double>(n) > 1.5 * static_cast<double>(voxel_budget) + 1024.0) {
-    std::ostringstream msg;
-    msg << "voxelize: " << n << " candidate voxels exceed the budget of " << voxel_budget;
-    throw std::invalid_argument(msg.str());
-  }
+  if (static_cast<double>(n) > 1.5 * static_cast<double>(voxel_budget) + 1024.0)
+    throw_over_budget(static_cast<double>(n) / 1.5, voxel_budget, side / h, true);
 
   // Exact closest point over the candidates, in chunks with progress in between.
   std::vector<std::int32_t> best(n, -1);
@@ -218,11 +265,8 @@ VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size, std::int6
 
   std::size_t count = 0;
   for (std::size_t v = 0; v < n; ++v) count += best[v] >= 0;
-  if (static_cast<std::int64_t>(count) > voxel_budget) {
-    std::ostringstream msg;
-    msg << "voxelize: " << count << " voxels exceed the budget of " << voxel_budget;
-    throw std::invalid_argument(msg.str());
-  }
+  if (static_cast<std::int64_t>(count) > voxel_budget)
+    throw_over_budget(static_cast<double>(count), voxel_budget, side / h, false);
   VoxelShell shell;
   shell.voxel_size = h;
   const auto rows = static_cast<Eigen::Index>(count);
