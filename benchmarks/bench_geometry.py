@@ -164,12 +164,12 @@ def main():
     V, F, _ = meshes.read_mesh(DATA / "cgal" / "man.off")
     bench("cgal/man.off", V, F, 64, args.repeat)
     # Scale: a shell of about a million voxels.
-    h = voxels.voxel_size_for(V, 600)
+    h = voxels.voxel_size_for(V, 1000)
     t_vox, shell = timed(1, lambda: voxels.voxelize_shell(V, F, h))
     t_graph, graph = timed(1, lambda: voxels.ShellGraph(shell))
     t_dij, _ = timed(1, lambda: graph.distances(0))
     t_path, _ = timed(1, lambda: graph.path(0, len(shell) // 2))
-    print(f"\nscale, man.off at resolution 600: {len(shell)} shell voxels")
+    print(f"\nscale, man.off at resolution 1000: {len(shell)} shell voxels")
     print(
         f"  voxelization {t_vox:.3f} s, graph {t_graph:.3f} s, "
         f"Dijkstra {t_dij:.3f} s, path {t_path:.3f} s"

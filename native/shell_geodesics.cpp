@@ -5,6 +5,8 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
+#include <boost/graph/astar_search.hpp>
 #include <boost/graph/compressed_sparse_row_graph.hpp>
 #include <boost/graph/dijkstra_shortest_paths.hpp>
 #include <boost/property_map/function_property_map.hpp>
@@ -13,6 +15,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 #include <utility>
 
 namespace light_transfer {
@@ -56,10 +59,43 @@ class NearestSource : public boost::default_dijkstra_visitor {
   std::vector<int>* nearest_;
 };
 
+/// The A* counterpart of StopAtTarget.
+class AstarStopAtTarget : public boost::default_astar_visitor {
+ public:
+  explicit AstarStopAtTarget(Vertex target) : target_(target) {}
+  void examine_vertex(Vertex u, const Graph&) const {
+    if (u == target_) throw TargetReached{};
+  }
+
+ private:
+  Vertex target_;
+};
+
+/// Straight-line distance between voxel centres: a consistent A* heuristic, since every edge is
+/// exactly as long as the straight line between its voxel centres.
+class StraightLine : public boost::astar_heuristic<Graph, double> {
+ public:
+  StraightLine(const std::vector<std::array<std::int32_t, 3>>* ijk, Vertex target, double h)
+      : ijk_(ijk), target_(target), h_(h) {}
+  double operator()(Vertex u) const {
+    const auto& a = (*ijk_)[u];
+    const auto& b = (*ijk_)[target_];
+    const double x = a[0] - b[0], y = a[1] - b[1], z = a[2] - b[2];
+    return h_ * std::sqrt(x * x + y * y + z * z);
+  }
+
+ private:
+  const std::vector<std::array<std::int32_t, 3>>* ijk_;
+  Vertex target_;
+  double h_;
+};
+
 }  // namespace
 
 struct ShellGraph::Impl {
   Graph graph;
+  std::vector<std::array<std::int32_t, 3>> ijk;  // voxel coordinates, for the A* heuristic
+  double h = 0.0;
   std::array<double, 4> length{};  // world length of a step of each order
   int n = 0;
 
@@ -74,6 +110,27 @@ struct ShellGraph::Impl {
   auto weights() const {
     return boost::make_function_property_map<Edge, double>(
         [this](const Edge& e) { return length[graph[e].order]; });
+  }
+
+  /// A* from a to b with the straight-line heuristic, stopping once b is settled.
+  void astar(int a, int b, std::vector<double>& dist, std::vector<Vertex>& pred) const {
+    const auto size = static_cast<std::size_t>(n);
+    dist.assign(size, kInfinity);
+    pred.resize(size);
+    std::vector<double> cost(size, kInfinity);
+    std::vector<boost::default_color_type> color(size);
+    auto index = boost::get(boost::vertex_index, graph);
+    try {
+      boost::astar_search(graph, static_cast<Vertex>(a),
+                          StraightLine(&ijk, static_cast<Vertex>(b), h),
+                          AstarStopAtTarget(static_cast<Vertex>(b)),
+                          boost::make_iterator_property_map(pred.begin(), index),
+                          boost::make_iterator_property_map(cost.begin(), index),
+                          boost::make_iterator_property_map(dist.begin(), index), weights(), index,
+                          boost::make_iterator_property_map(color.begin(), index),
+                          std::less<double>(), std::plus<double>(), kInfinity, 0.0);
+    } catch (const TargetReached&) {
+    }
   }
 
   /// Runs Dijkstra from the sources, filling dist and pred.  With a target, stops once it is
@@ -130,42 +187,117 @@ ShellGraph::ShellGraph(const VoxelShell& shell) : impl_(std::make_unique<Impl>()
   impl_->n = n;
   const double h = shell.voxel_size;
   impl_->length = {0.0, h, h * std::sqrt(2.0), h * std::sqrt(3.0)};
-  if (n > 0 && shell.find(shell.ijk(0, 0), shell.ijk(0, 1), shell.ijk(0, 2)) != 0)
-    throw std::invalid_argument("shell graph: the shell has no index (call build_index)");
-
-  // Neighbours of each voxel, counted then filled (sorted by target for the CSR graph).
-  std::vector<std::uint32_t> degree(static_cast<std::size_t>(n) + 1, 0);
-  const auto neighbours = [&](int v, auto&& emit) {
-    const int i = shell.ijk(v, 0), j = shell.ijk(v, 1), k = shell.ijk(v, 2);
-    for (int di = -1; di <= 1; ++di)
-      for (int dj = -1; dj <= 1; ++dj)
-        for (int dk = -1; dk <= 1; ++dk) {
-          if (di == 0 && dj == 0 && dk == 0) continue;
-          const int u = shell.find(i + di, j + dj, k + dk);
-          if (u >= 0) emit(u, static_cast<std::uint8_t>((di != 0) + (dj != 0) + (dk != 0)));
-        }
+  impl_->h = h;
+  impl_->ijk.resize(static_cast<std::size_t>(n));
+  for (int v = 0; v < n; ++v)
+    impl_->ijk[static_cast<std::size_t>(v)] = {shell.ijk(v, 0), shell.ijk(v, 1), shell.ijk(v, 2)};
+  const auto less = [&](Eigen::Index a, Eigen::Index b) {
+    return std::tie(shell.ijk(a, 0), shell.ijk(a, 1), shell.ijk(a, 2)) <
+           std::tie(shell.ijk(b, 0), shell.ijk(b, 1), shell.ijk(b, 2));
   };
-  tbb::parallel_for(tbb::blocked_range<int>(0, n, 4096), [&](const tbb::blocked_range<int>& r) {
-    for (int v = r.begin(); v != r.end(); ++v) {
-      std::uint32_t d = 0;
-      neighbours(v, [&](int, std::uint8_t) { ++d; });
-      degree[static_cast<std::size_t>(v) + 1] = d;
+  bool sorted = true;
+  for (Eigen::Index v = 1; v < rows && sorted; ++v) sorted = less(v - 1, v);
+  if (!sorted && n > 0 && shell.find(shell.ijk(0, 0), shell.ijk(0, 1), shell.ijk(0, 2)) != 0)
+    throw std::invalid_argument(
+        "shell graph: the voxels are neither sorted by (i, j, k) nor indexed (call build_index)");
+
+  // Each worker fills the edges of a fixed block of voxels (rows sorted by target); blocks are
+  // joined in order, so the graph does not depend on the thread schedule.
+  using EdgeList = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
+  std::vector<EdgeList> chunk_edges;
+  std::vector<std::vector<Step>> chunk_steps;
+  const auto emit_to = [](EdgeList& e, std::vector<Step>& st, int v, int u, int order) {
+    e.emplace_back(static_cast<std::uint32_t>(v), static_cast<std::uint32_t>(u));
+    st.push_back(Step{static_cast<std::uint8_t>(order)});
+  };
+  if (sorted) {
+    // Sorted voxels form columns of equal (i, j) with increasing k: look up the 9 neighbouring
+    // columns once per column (binary search), then sweep each with a pointer.
+    std::vector<std::pair<int, int>> key;
+    std::vector<int> first;
+    for (int v = 0; v < n; ++v) {
+      const std::pair<int, int> ij{shell.ijk(v, 0), shell.ijk(v, 1)};
+      if (key.empty() || key.back() != ij) {
+        key.push_back(ij);
+        first.push_back(v);
+      }
     }
-  });
-  for (std::size_t v = 0; v < static_cast<std::size_t>(n); ++v) degree[v + 1] += degree[v];
-  const std::size_t m = degree[static_cast<std::size_t>(n)];
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges(m);
-  std::vector<Step> steps(m);
-  tbb::parallel_for(tbb::blocked_range<int>(0, n, 4096), [&](const tbb::blocked_range<int>& r) {
-    for (int v = r.begin(); v != r.end(); ++v) {
-      std::size_t e = degree[static_cast<std::size_t>(v)];
-      neighbours(v, [&](int u, std::uint8_t order) {
-        edges[e] = {static_cast<std::uint32_t>(v), static_cast<std::uint32_t>(u)};
-        steps[e].order = order;
-        ++e;
-      });
-    }
-  });
+    first.push_back(n);
+    const int columns = static_cast<int>(key.size());
+    constexpr int kColumnsPerChunk = 1024;
+    const int chunks = (columns + kColumnsPerChunk - 1) / kColumnsPerChunk;
+    chunk_edges.resize(static_cast<std::size_t>(chunks));
+    chunk_steps.resize(static_cast<std::size_t>(chunks));
+    tbb::parallel_for(0, chunks, [&](int chunk) {
+      auto& e = chunk_edges[static_cast<std::size_t>(chunk)];
+      auto& st = chunk_steps[static_cast<std::size_t>(chunk)];
+      const int end = std::min(columns, (chunk + 1) * kColumnsPerChunk);
+      for (int c = chunk * kColumnsPerChunk; c < end; ++c) {
+        std::array<int, 9> ptr{}, stop{}, lateral{};
+        int count = 0;
+        for (int di = -1; di <= 1; ++di)
+          for (int dj = -1; dj <= 1; ++dj) {
+            const std::pair<int, int> want{key[static_cast<std::size_t>(c)].first + di,
+                                           key[static_cast<std::size_t>(c)].second + dj};
+            const auto it = std::lower_bound(key.begin(), key.end(), want);
+            if (it == key.end() || *it != want) continue;
+            const auto col = static_cast<std::size_t>(it - key.begin());
+            ptr[static_cast<std::size_t>(count)] = first[col];
+            stop[static_cast<std::size_t>(count)] = first[col + 1];
+            lateral[static_cast<std::size_t>(count)] = (di != 0) + (dj != 0);
+            ++count;
+          }
+        for (int v = first[static_cast<std::size_t>(c)]; v < first[static_cast<std::size_t>(c) + 1];
+             ++v) {
+          const int k = shell.ijk(v, 2);
+          for (std::size_t q = 0; q < static_cast<std::size_t>(count); ++q) {
+            while (ptr[q] < stop[q] && shell.ijk(ptr[q], 2) < k - 1) ++ptr[q];
+            for (int u = ptr[q]; u < stop[q] && shell.ijk(u, 2) <= k + 1; ++u)
+              if (u != v) emit_to(e, st, v, u, lateral[q] + (shell.ijk(u, 2) != k));
+          }
+        }
+      }
+    });
+  } else {
+    constexpr int kChunk = 8192;
+    const int chunks = (n + kChunk - 1) / kChunk;
+    chunk_edges.resize(static_cast<std::size_t>(chunks));
+    chunk_steps.resize(static_cast<std::size_t>(chunks));
+    tbb::parallel_for(0, chunks, [&](int chunk) {
+      auto& e = chunk_edges[static_cast<std::size_t>(chunk)];
+      auto& st = chunk_steps[static_cast<std::size_t>(chunk)];
+      const int end = std::min(n, (chunk + 1) * kChunk);
+      for (int v = chunk * kChunk; v < end; ++v) {
+        std::array<std::pair<int, int>, 26> row{};
+        std::size_t m = 0;
+        const int i = shell.ijk(v, 0), j = shell.ijk(v, 1), k = shell.ijk(v, 2);
+        for (int di = -1; di <= 1; ++di)
+          for (int dj = -1; dj <= 1; ++dj)
+            for (int dk = -1; dk <= 1; ++dk) {
+              if (di == 0 && dj == 0 && dk == 0) continue;
+              const int u = shell.find(i + di, j + dj, k + dk);
+              if (u >= 0) row[m++] = {u, (di != 0) + (dj != 0) + (dk != 0)};
+            }
+        std::sort(row.begin(), row.begin() + static_cast<std::ptrdiff_t>(m));
+        for (std::size_t q = 0; q < m; ++q) emit_to(e, st, v, row[q].first, row[q].second);
+      }
+    });
+  }
+  const int chunks = static_cast<int>(chunk_edges.size());
+  std::size_t m = 0;
+  for (const auto& e : chunk_edges) m += e.size();
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+  std::vector<Step> steps;
+  edges.reserve(m);
+  steps.reserve(m);
+  for (int c = 0; c < chunks; ++c) {
+    auto& e = chunk_edges[static_cast<std::size_t>(c)];
+    auto& st = chunk_steps[static_cast<std::size_t>(c)];
+    edges.insert(edges.end(), e.begin(), e.end());
+    steps.insert(steps.end(), st.begin(), st.end());
+    std::vector<std::pair<std::uint32_t, std::uint32_t>>().swap(e);
+    std::vector<Step>().swap(st);
+  }
   impl_->graph = Graph(boost::edges_are_sorted, edges.begin(), edges.end(), steps.begin(),
                        static_cast<std::uint32_t>(n));
 }
@@ -193,7 +325,7 @@ std::vector<int> ShellGraph::path(int a, int b, double* length) const {
   impl_->check(b, "path end");
   std::vector<double> dist;
   std::vector<Vertex> pred;
-  impl_->run({a}, dist, pred, b, nullptr);
+  impl_->astar(a, b, dist, pred);
   const double d = dist[static_cast<std::size_t>(b)];
   if (length) *length = d;
   std::vector<int> out;

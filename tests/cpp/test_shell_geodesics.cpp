@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <stdexcept>
 #include <vector>
 
@@ -141,6 +142,21 @@ TEST(ShellGeodesics, MultiSourceGivesTheNearestSource) {
   }
 }
 
+TEST(ShellGeodesics, SortedAndIndexedConstructionsAgree) {
+  // The same voxels in shuffled order (indexed) give the same distances, permuted.
+  const VoxelShell s = voxelize_shell(cube(Vector3d(0.05, 0.1, -0.2), 0.9), 0.9 / 14.5);
+  const int n = static_cast<int>(s.ijk.rows());
+  VoxelShell shuffled = s;
+  std::vector<int> perm(static_cast<std::size_t>(n));
+  for (int v = 0; v < n; ++v) perm[static_cast<std::size_t>(v)] = (v * 7919) % n;
+  ASSERT_EQ(std::gcd(7919, n), 1);
+  for (int v = 0; v < n; ++v) shuffled.ijk.row(v) = s.ijk.row(perm[static_cast<std::size_t>(v)]);
+  shuffled.build_index();
+  const VectorXd a = ShellGraph(s).distances(perm[0]);
+  const VectorXd b = ShellGraph(shuffled).distances(0);
+  for (int v = 0; v < n; ++v) EXPECT_NEAR(b[v], a[perm[static_cast<std::size_t>(v)]], 1e-12);
+}
+
 TEST(ShellGeodesics, DisconnectedPartsAreUnreachable) {
   TriangleMesh a = cube(Vector3d::Zero(), 1.0), b = cube(Vector3d(3, 0, 0), 1.0);
   TriangleMesh m;
@@ -169,9 +185,11 @@ TEST(ShellGeodesics, BadIndicesThrow) {
   EXPECT_THROW(g.distances(g.voxel_count()), std::invalid_argument);
   EXPECT_THROW(g.distances(std::vector<int>{}, nullptr), std::invalid_argument);
   EXPECT_THROW(g.path(0, g.voxel_count()), std::invalid_argument);
-  VoxelShell unindexed;
-  unindexed.voxel_size = 1.0;
-  unindexed.ijk.resize(1, 3);
-  unindexed.ijk << 0, 0, 0;
-  EXPECT_THROW(ShellGraph{unindexed}, std::invalid_argument);
+  VoxelShell unsorted;  // neither sorted nor indexed
+  unsorted.voxel_size = 1.0;
+  unsorted.ijk.resize(2, 3);
+  unsorted.ijk << 0, 0, 1, 0, 0, 0;
+  EXPECT_THROW(ShellGraph{unsorted}, std::invalid_argument);
+  unsorted.build_index();
+  EXPECT_NO_THROW(ShellGraph{unsorted});
 }
