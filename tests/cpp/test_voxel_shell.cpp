@@ -2,6 +2,7 @@
 #include <CGAL/IO/polygon_soup_io.h>
 #include <CGAL/Simple_cartesian.h>
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -188,6 +189,12 @@ TEST(VoxelShell, Deterministic) {
   EXPECT_EQ(a.ijk, b.ijk);
   EXPECT_EQ(a.closest_face, b.closest_face);
   EXPECT_EQ(a.closest_point, b.closest_point);
+  // The same on one thread: nothing depends on the schedule.
+  const tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+  const VoxelShell c = voxelize_shell(m, h);
+  EXPECT_EQ(a.ijk, c.ijk);
+  EXPECT_EQ(a.closest_face, c.closest_face);
+  EXPECT_EQ(a.closest_point, c.closest_point);
 }
 
 TEST(VoxelShell, FindOutsideIsMinusOne) {
