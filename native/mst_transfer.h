@@ -10,18 +10,52 @@ namespace light_transfer {
 
 struct MstParameters {
   double insertion_factor = 1.0;  ///< alpha: segments per example spacing. (0, 10]
-  double merge_ratio = 0.5;       ///< edges shorter than this share of the example's collapse. [0, 1)
+  double merge_ratio = 0.5;  ///< edges shorter than this share of the example's collapse. [0, 1)
+};
+
+/// How an edge of the example tree was measured.
+enum class MstEdgeKind : int {
+  kGeodesic = 0,   ///< geodesic on the example shell; lights are inserted along it on the target.
+  kJoin = 1,       ///< Euclidean join between disconnected shell components; nothing inserted.
+  kCoincident = 2  ///< both lights attach to one voxel; both kept, nothing inserted.
+};
+
+/// The example's light tree and its re-measurement on the target (for reports and tests).
+struct MstTree {
+  Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor> edges;  ///< (K-1) x 2 light indices.
+  VectorXd example_length;  ///< (K-1) g_s, world units (Euclidean for joins).
+  VectorXd target_length;   ///< (K-1) g_t between the mapped endpoints, world units.
+  VectorXi kind;            ///< (K-1) MstEdgeKind values.
+  VectorXi attach;          ///< K example shell voxel each light attaches to.
+  VectorXi mapped;          ///< K target shell voxel each attach voxel maps to.
 };
 
 /// Transfers the example part's lights onto the target part by the geodesic MST pattern, carrying
 /// the fractional insertion remainder along each chain of the tree.
+///
+/// Steps: each light attaches to its nearest example shell voxel; the MST over the lights uses
+/// exact pairwise geodesics (one Dijkstra per light, Kruskal).  Lights on disconnected shell
+/// components are joined by the shortest Euclidean edges (kind kJoin), so one tree spans all
+/// lights.  Attach voxels map to the nearest target shell voxel in the aligned unit-cube frame.
+/// The tree is cut into chains (paths between nodes of degree != 2; join and coincident edges are
+/// chains of their own).  A chain of edges with example lengths g_s,i and target geodesic lengths
+/// g_t,i spans U = alpha * sum(g_t,i / g_s,i) example spacings; it gets M = max(1, round(U))
+/// segments: its two end nodes stay where the mapping puts them and M - 1 lights are placed at
+/// equal steps of U / M along the chain's target path (the remainder is carried along the chain,
+/// so a chain 1.4x longer gets 1.4x the lights, and the example's local spacing is kept).  A chain
+/// with sum(g_t,i / g_s,i) < merge_ratio collapses: all its nodes become one light (the member
+/// whose mapped voxel is nearest their centroid).  For K = 1 the result is the mapped light.
 /// @param[in] example_lights  K x 3 world positions of the example part's lights (K >= 1).
 /// @param[in] example_frame, target_frame  frames already aligned by align_frame.
-/// @return placements on the target shell (source indices into example_lights).
-/// @throws std::invalid_argument for empty shells or lights; Cancelled on request.
+/// @param[out] tree  if not null, the example tree and its target lengths.
+/// @return placements on the target shell (source indices into example_lights; blend is the
+///         arc-length fraction between the two example lights of the edge a light was put on).
+///         Deterministic: end nodes first (by example index), then inserted lights chain by chain.
+/// @throws std::invalid_argument "mst transfer: ..." for empty shells, no lights, non-finite
+///         lights or parameters out of range; Cancelled on request.
 Placements transfer_mst(const VoxelShell& example_shell, const PartFrame& example_frame,
                         const MatrixX3d& example_lights, const VoxelShell& target_shell,
                         const PartFrame& target_frame, const MstParameters& params = {},
-                        const ProgressCallback& progress = {});
+                        const ProgressCallback& progress = {}, MstTree* tree = nullptr);
 
 }  // namespace light_transfer

@@ -1,0 +1,371 @@
+#include "mst_transfer.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <boost/graph/adjacency_list.hpp>
+#include <boost/graph/kruskal_min_spanning_tree.hpp>
+#include <cmath>
+#include <iterator>
+#include <limits>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+#include "detail/mst_nearest.h"
+#include "shell_geodesics.h"
+
+namespace light_transfer {
+
+namespace {
+
+constexpr char kStage[] = "mst transfer";
+constexpr double kInf = std::numeric_limits<double>::infinity();
+/// Blend fractions this close to 0 or 1 count as the edge's end light itself.
+constexpr double kSnapFraction = 1e-9;
+
+/// Union-find whose root is always the lowest index of its set (deterministic representatives).
+class LowestRootSets {
+ public:
+  explicit LowestRootSets(int n) : parent_(static_cast<std::size_t>(n)) {
+    for (int i = 0; i < n; ++i) parent_[static_cast<std::size_t>(i)] = i;
+  }
+  int find(int i) {
+    while (parent_[static_cast<std::size_t>(i)] != i) {
+      auto& p = parent_[static_cast<std::size_t>(i)];
+      p = parent_[static_cast<std::size_t>(p)];
+      i = p;
+    }
+    return i;
+  }
+  void unite(int a, int b) {
+    a = find(a);
+    b = find(b);
+    if (a == b) return;
+    if (a < b) std::swap(a, b);
+    parent_[static_cast<std::size_t>(a)] = b;
+  }
+
+ private:
+  std::vector<int> parent_;
+};
+
+struct EdgeWeight {
+  double weight = 0.0;
+};
+using LightGraph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS,
+                                         boost::no_property, EdgeWeight>;
+
+Vector3d row(const MatrixX3d& m, Eigen::Index i) { return Vector3d(m(i, 0), m(i, 1), m(i, 2)); }
+
+void validate(const VoxelShell& example_shell, const MatrixX3d& example_lights,
+              const VoxelShell& target_shell, const MstParameters& params) {
+  if (example_lights.rows() == 0) throw std::invalid_argument("mst transfer: no example lights");
+  if (!example_lights.allFinite())
+    throw std::invalid_argument("mst transfer: example light positions must be finite");
+  if (example_shell.centers.rows() == 0)
+    throw std::invalid_argument("mst transfer: the example shell has no voxels");
+  if (target_shell.centers.rows() == 0)
+    throw std::invalid_argument("mst transfer: the target shell has no voxels");
+  if (!(params.insertion_factor > 0.0 && params.insertion_factor <= 10.0))
+    throw std::invalid_argument("mst transfer: insertion_factor must be in (0, 10]");
+  if (!(params.merge_ratio >= 0.0 && params.merge_ratio < 1.0))
+    throw std::invalid_argument("mst transfer: merge_ratio must be in [0, 1)");
+}
+
+/// The example tree: pairwise geodesics (one Dijkstra per light), then Kruskal.  Pairs on
+/// different shell components get a Euclidean weight above every geodesic, so Kruskal first spans
+/// each component geodesically and then joins the components by their shortest Euclidean edges.
+MstTree example_tree(const VoxelShell& shell, const VectorXi& attach,
+                     const ProgressCallback& progress) {
+  const int k = static_cast<int>(attach.size());
+  const ShellGraph graph(shell);
+  Eigen::MatrixXd geo(k, k);
+  constexpr int kChunk = 16;
+  for (int begin = 0; begin < k; begin += kChunk) {
+    report_progress(progress, 0.05 + 0.6 * begin / k, kStage);
+    const int end = std::min(k, begin + kChunk);
+    tbb::parallel_for(begin, end, [&](int i) {
+      const VectorXd d = graph.distances(attach[i]);
+      for (int j = 0; j < k; ++j) geo(i, j) = d[attach[j]];
+    });
+  }
+  double max_geodesic = 0.0;
+  for (int i = 0; i < k; ++i)
+    for (int j = i + 1; j < k; ++j) {
+      geo(i, j) = std::min(geo(i, j), geo(j, i));
+      if (std::isfinite(geo(i, j))) max_geodesic = std::max(max_geodesic, geo(i, j));
+    }
+  const double join_offset = 2.0 * max_geodesic + 1.0;
+
+  LightGraph g(static_cast<std::size_t>(k));
+  for (int i = 0; i < k; ++i)
+    for (int j = i + 1; j < k; ++j) {
+      const double w =
+          std::isfinite(geo(i, j))
+              ? geo(i, j)
+              : join_offset +
+                    (row(shell.centers, attach[i]) - row(shell.centers, attach[j])).norm();
+      boost::add_edge(static_cast<std::size_t>(i), static_cast<std::size_t>(j), EdgeWeight{w}, g);
+    }
+  std::vector<LightGraph::edge_descriptor> chosen;
+  boost::kruskal_minimum_spanning_tree(g, std::back_inserter(chosen),
+                                       boost::weight_map(boost::get(&EdgeWeight::weight, g)));
+  std::vector<std::pair<int, int>> pairs;
+  for (const auto& e : chosen) {
+    int a = static_cast<int>(boost::source(e, g));
+    int b = static_cast<int>(boost::target(e, g));
+    pairs.emplace_back(std::min(a, b), std::max(a, b));
+  }
+  std::sort(pairs.begin(), pairs.end());
+
+  MstTree tree;
+  const auto n = static_cast<Eigen::Index>(pairs.size());
+  tree.edges.resize(n, 2);
+  tree.example_length.resize(n);
+  tree.target_length = VectorXd::Zero(n);
+  tree.kind.resize(n);
+  tree.attach = attach;
+  for (Eigen::Index e = 0; e < n; ++e) {
+    const auto [a, b] = pairs[static_cast<std::size_t>(e)];
+    tree.edges(e, 0) = a;
+    tree.edges(e, 1) = b;
+    if (attach[a] == attach[b]) {
+      tree.kind[e] = static_cast<int>(MstEdgeKind::kCoincident);
+      tree.example_length[e] = 0.0;
+    } else if (std::isfinite(geo(a, b))) {
+      tree.kind[e] = static_cast<int>(MstEdgeKind::kGeodesic);
+      tree.example_length[e] = geo(a, b);
+    } else {
+      tree.kind[e] = static_cast<int>(MstEdgeKind::kJoin);
+      tree.example_length[e] =
+          (row(shell.centers, attach[a]) - row(shell.centers, attach[b])).norm();
+    }
+  }
+  return tree;
+}
+
+/// A target path of one tree edge as a polyline of voxels, oriented from edges(e, 0) to (e, 1).
+struct EdgePath {
+  std::vector<int> voxels;
+  std::vector<double> arc;  ///< cumulative arc length at each voxel, world units
+  double length() const { return arc.empty() ? 0.0 : arc.back(); }
+};
+
+EdgePath target_path(const ShellGraph& graph, const VoxelShell& shell, int from, int to) {
+  EdgePath p;
+  if (from == to) {
+    p.voxels = {from};
+  } else {
+    p.voxels = graph.path(from, to);
+    if (p.voxels.empty()) p.voxels = {from, to};  // other component: a straight segment
+  }
+  p.arc.resize(p.voxels.size(), 0.0);
+  for (std::size_t i = 1; i < p.voxels.size(); ++i)
+    p.arc[i] = p.arc[i - 1] +
+               (row(shell.centers, p.voxels[i]) - row(shell.centers, p.voxels[i - 1])).norm();
+  return p;
+}
+
+/// The point at arc-length fraction f of a path, and the path voxel nearest to it.
+std::pair<Vector3d, int> point_on_path(const EdgePath& p, const VoxelShell& shell, double f) {
+  const double s = std::clamp(f, 0.0, 1.0) * p.length();
+  const auto it = std::upper_bound(p.arc.begin(), p.arc.end(), s);
+  if (it == p.arc.end()) return {row(shell.centers, p.voxels.back()), p.voxels.back()};
+  const auto hi = static_cast<std::size_t>(it - p.arc.begin());
+  if (hi == 0) return {row(shell.centers, p.voxels.front()), p.voxels.front()};
+  const std::size_t lo = hi - 1;
+  const double span = p.arc[hi] - p.arc[lo];
+  const double t = span > 0.0 ? (s - p.arc[lo]) / span : 0.0;
+  const Vector3d a = row(shell.centers, p.voxels[lo]);
+  const Vector3d b = row(shell.centers, p.voxels[hi]);
+  return {a + t * (b - a), t < 0.5 ? p.voxels[lo] : p.voxels[hi]};
+}
+
+struct Placement {
+  int voxel;
+  Vector3d position;
+  int a, b;
+  double blend;
+};
+
+}  // namespace
+
+Placements transfer_mst(const VoxelShell& example_shell, const PartFrame& example_frame,
+                        const MatrixX3d& example_lights, const VoxelShell& target_shell,
+                        const PartFrame& target_frame, const MstParameters& params,
+                        const ProgressCallback& progress, MstTree* tree_out) {
+  validate(example_shell, example_lights, target_shell, params);
+  report_progress(progress, 0.0, kStage);
+  const int k = static_cast<int>(example_lights.rows());
+
+  // Attach to the example shell, map into the target through the aligned unit cubes.
+  const VectorXi attach = detail::NearestPointIndex(example_shell.centers).nearest(example_lights);
+  MatrixX3d attach_centers(k, 3);
+  for (int i = 0; i < k; ++i) attach_centers.row(i) = example_shell.centers.row(attach[i]);
+  const VectorXi mapped =
+      detail::NearestPointIndex(to_unit_cube(target_frame, target_shell.centers))
+          .nearest(to_unit_cube(example_frame, attach_centers));
+
+  MstTree tree = k > 1 ? example_tree(example_shell, attach, progress) : MstTree{};
+  tree.attach = attach;
+  tree.mapped = mapped;
+  const auto n_edges = static_cast<int>(tree.edges.rows());
+  tree.target_length = VectorXd::Zero(n_edges);
+  tree.kind.conservativeResize(n_edges);
+  tree.example_length.conservativeResize(n_edges);
+
+  // Re-measure each geodesic edge on the target.
+  std::vector<EdgePath> paths(static_cast<std::size_t>(n_edges));
+  if (n_edges > 0) {
+    const ShellGraph target_graph(target_shell);
+    constexpr int kChunk = 32;
+    for (int begin = 0; begin < n_edges; begin += kChunk) {
+      report_progress(progress, 0.65 + 0.3 * begin / n_edges, kStage);
+      const int end = std::min(n_edges, begin + kChunk);
+      tbb::parallel_for(begin, end, [&](int e) {
+        const int a = mapped[tree.edges(e, 0)];
+        const int b = mapped[tree.edges(e, 1)];
+        if (tree.kind[e] == static_cast<int>(MstEdgeKind::kGeodesic)) {
+          paths[static_cast<std::size_t>(e)] = target_path(target_graph, target_shell, a, b);
+          tree.target_length[e] = paths[static_cast<std::size_t>(e)].length();
+        } else {
+          tree.target_length[e] =
+              (row(target_shell.centers, a) - row(target_shell.centers, b)).norm();
+        }
+      });
+    }
+  }
+
+  // Cut the tree into chains: paths between nodes of degree != 2; non-geodesic edges alone.
+  std::vector<std::vector<std::pair<int, int>>> adj(static_cast<std::size_t>(k));
+  for (int e = 0; e < n_edges; ++e) {
+    adj[static_cast<std::size_t>(tree.edges(e, 0))].emplace_back(tree.edges(e, 1), e);
+    adj[static_cast<std::size_t>(tree.edges(e, 1))].emplace_back(tree.edges(e, 0), e);
+  }
+  std::vector<char> is_end(static_cast<std::size_t>(k), 0);
+  for (int v = 0; v < k; ++v) {
+    auto& nb = adj[static_cast<std::size_t>(v)];
+    std::sort(nb.begin(), nb.end());
+    bool end = nb.size() != 2;
+    for (const auto& [w, e] : nb)
+      end = end || tree.kind[e] != static_cast<int>(MstEdgeKind::kGeodesic);
+    is_end[static_cast<std::size_t>(v)] = end;
+  }
+
+  LowestRootSets sets(k);
+  std::vector<Placement> inserted;
+  std::vector<char> used(static_cast<std::size_t>(n_edges), 0);
+  const double alpha = params.insertion_factor;
+  for (int start = 0; start < k; ++start) {
+    if (!is_end[static_cast<std::size_t>(start)]) continue;
+    for (const auto& [first_nb, first_edge] : adj[static_cast<std::size_t>(start)]) {
+      if (used[static_cast<std::size_t>(first_edge)]) continue;
+      // Walk the chain.
+      std::vector<int> nodes{start};
+      std::vector<int> edges;
+      int cur = start;
+      int e = first_edge;
+      while (true) {
+        used[static_cast<std::size_t>(e)] = 1;
+        edges.push_back(e);
+        const int next = tree.edges(e, 0) == cur ? tree.edges(e, 1) : tree.edges(e, 0);
+        nodes.push_back(next);
+        if (is_end[static_cast<std::size_t>(next)]) break;
+        const auto& nb = adj[static_cast<std::size_t>(next)];
+        e = nb[0].second == e ? nb[1].second : nb[0].second;
+        cur = next;
+      }
+      const auto kind = static_cast<MstEdgeKind>(tree.kind[edges[0]]);
+      if (kind == MstEdgeKind::kCoincident) continue;  // both lights kept, nothing inserted
+      if (kind == MstEdgeKind::kJoin) {
+        if (tree.target_length[edges[0]] < params.merge_ratio * tree.example_length[edges[0]])
+          sets.unite(nodes[0], nodes[1]);
+        continue;
+      }
+      // Geodesic chain: spacings in example units, the remainder carried along the chain.
+      std::vector<double> cum{0.0};
+      for (int ce : edges)
+        cum.push_back(cum.back() + tree.target_length[ce] / tree.example_length[ce]);
+      const double spans = cum.back();
+      if (spans < params.merge_ratio) {
+        for (int v : nodes) sets.unite(nodes[0], v);
+        continue;
+      }
+      const double total = alpha * spans;
+      const long m = std::max(1L, std::lround(total));
+      std::size_t i = 1;
+      for (long j = 1; j < m; ++j) {
+        const double u = spans * static_cast<double>(j) / static_cast<double>(m);
+        while (i + 1 < cum.size() && u >= cum[i]) ++i;
+        const double width = cum[i] - cum[i - 1];
+        double f = width > 0.0 ? (u - cum[i - 1]) / width : 0.0;
+        f = std::clamp(f, 0.0, 1.0);
+        const int ce = edges[i - 1];
+        int a = nodes[i - 1];
+        int b = nodes[i];
+        const bool forward = tree.edges(ce, 0) == a;
+        auto [pos, vox] =
+            point_on_path(paths[static_cast<std::size_t>(ce)], target_shell, forward ? f : 1.0 - f);
+        double blend = f;
+        if (f < kSnapFraction) {
+          b = a;
+          blend = 0.0;
+        } else if (f > 1.0 - kSnapFraction) {
+          a = b;
+          blend = 0.0;
+        }
+        inserted.push_back({vox, pos, a, b, blend});
+      }
+    }
+  }
+
+  // End nodes (one light per collapsed set), then the inserted lights.
+  std::vector<Placement> out;
+  std::vector<std::vector<int>> members(static_cast<std::size_t>(k));
+  for (int v = 0; v < k; ++v) members[static_cast<std::size_t>(sets.find(v))].push_back(v);
+  std::vector<char> done(static_cast<std::size_t>(k), 0);
+  for (int v = 0; v < k; ++v) {
+    if (!is_end[static_cast<std::size_t>(v)] && sets.find(v) == v && members[v].size() == 1)
+      continue;  // an interior chain node: replaced by the lights placed along its chain
+    const int root = sets.find(v);
+    if (done[static_cast<std::size_t>(root)]) continue;
+    done[static_cast<std::size_t>(root)] = 1;
+    const auto& set = members[static_cast<std::size_t>(root)];
+    Vector3d centroid = Vector3d::Zero();
+    for (int w : set) centroid += row(target_shell.centers, mapped[w]);
+    centroid /= static_cast<double>(set.size());
+    int best = set.front();
+    double best_d = kInf;
+    for (int w : set) {
+      const double d = (row(target_shell.centers, mapped[w]) - centroid).squaredNorm();
+      if (d < best_d) {
+        best_d = d;
+        best = w;
+      }
+    }
+    out.push_back({mapped[best], row(target_shell.centers, mapped[best]), best, best, 0.0});
+  }
+  out.insert(out.end(), inserted.begin(), inserted.end());
+
+  Placements result;
+  const auto n = static_cast<Eigen::Index>(out.size());
+  result.voxel.resize(n);
+  result.positions.resize(n, 3);
+  result.source_a.resize(n);
+  result.source_b.resize(n);
+  result.blend.resize(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto& p = out[static_cast<std::size_t>(i)];
+    result.voxel[i] = p.voxel;
+    result.positions.row(i) = p.position.transpose();
+    result.source_a[i] = p.a;
+    result.source_b[i] = p.b;
+    result.blend[i] = p.blend;
+  }
+  if (tree_out) *tree_out = std::move(tree);
+  report_progress(progress, 1.0, kStage);
+  return result;
+}
+
+}  // namespace light_transfer

@@ -1,0 +1,156 @@
+#include "refine_lights.h"
+
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <unordered_map>
+#include <vector>
+
+#include "detail/refine_surface_query.h"
+
+namespace light_transfer {
+
+namespace {
+
+/// Halvings of an offset that would put a light on the wrong side of the target surface.
+constexpr int kMaxOffsetHalvings = 30;
+
+Vector3d row(const MatrixX3d& m, Eigen::Index i) { return Vector3d(m(i, 0), m(i, 1), m(i, 2)); }
+
+void validate(const Placements& pl, const Lights& ex, const VectorXd& offsets,
+              const RefineParameters& params) {
+  const auto k = ex.positions.rows();
+  if (ex.colors.rows() != k || ex.energies.size() != k || ex.radii.size() != k)
+    throw std::invalid_argument("refine: example light arrays have different lengths");
+  if (offsets.size() != k)
+    throw std::invalid_argument("refine: example_offsets must have one value per example light");
+  if (!offsets.allFinite() || !ex.colors.allFinite() || !ex.energies.allFinite() ||
+      !ex.radii.allFinite())
+    throw std::invalid_argument("refine: example light attributes must be finite");
+  const auto n = pl.positions.rows();
+  if (pl.source_a.size() != n || pl.source_b.size() != n || pl.blend.size() != n)
+    throw std::invalid_argument("refine: placement arrays have different lengths");
+  if (!pl.positions.allFinite()) throw std::invalid_argument("refine: placements must be finite");
+  if (n > 0) {
+    if (k == 0) throw std::invalid_argument("refine: placements but no example lights");
+    if (pl.source_a.minCoeff() < 0 || pl.source_a.maxCoeff() >= k || pl.source_b.minCoeff() < 0 ||
+        pl.source_b.maxCoeff() >= k)
+      throw std::invalid_argument("refine: placement source index out of range");
+    if (!(pl.blend.minCoeff() >= 0.0 && pl.blend.maxCoeff() <= 1.0))
+      throw std::invalid_argument("refine: placement blend must be in [0, 1]");
+  }
+  if (!(params.merge_distance >= 0.0 && std::isfinite(params.merge_distance)))
+    throw std::invalid_argument("refine: merge_distance must be finite and >= 0");
+}
+
+/// Indices (ascending) of the lights kept when every light closer than `distance` to an earlier
+/// kept light is dropped: deterministic, keeps the lower index, averages nothing.
+std::vector<int> merge_near(const MatrixX3d& p, double distance) {
+  std::vector<int> kept;
+  if (!(distance > 0.0)) {
+    for (Eigen::Index i = 0; i < p.rows(); ++i) kept.push_back(static_cast<int>(i));
+    return kept;
+  }
+  auto cell = [&](const Vector3d& x) {
+    return Eigen::Vector3i((x / distance).array().floor().cast<int>());
+  };
+  auto key = [](const Eigen::Vector3i& c) {
+    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.x()) & 0x1fffff) << 42) |
+           (static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.y()) & 0x1fffff) << 21) |
+           (static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.z()) & 0x1fffff));
+  };
+  std::unordered_map<std::uint64_t, std::vector<int>> grid;
+  for (Eigen::Index i = 0; i < p.rows(); ++i) {
+    const Vector3d x = row(p, i);
+    const Eigen::Vector3i c = cell(x);
+    bool near = false;
+    for (int dx = -1; dx <= 1 && !near; ++dx)
+      for (int dy = -1; dy <= 1 && !near; ++dy)
+        for (int dz = -1; dz <= 1 && !near; ++dz) {
+          const auto it = grid.find(key(c + Eigen::Vector3i(dx, dy, dz)));
+          if (it == grid.end()) continue;
+          for (int j : it->second)
+            if ((row(p, j) - x).norm() < distance) {
+              near = true;
+              break;
+            }
+        }
+    if (near) continue;
+    kept.push_back(static_cast<int>(i));
+    grid[key(c)].push_back(static_cast<int>(i));
+  }
+  return kept;
+}
+
+}  // namespace
+
+VectorXd signed_surface_offsets(const TriangleMesh& mesh, const MatrixX3d& points,
+                                VectorXi* closest_face) {
+  if (!points.allFinite()) throw std::invalid_argument("refine: points must be finite");
+  const detail::SurfaceQuery query(mesh);
+  VectorXd out(points.rows());
+  VectorXi faces(points.rows());
+  tbb::parallel_for(Eigen::Index(0), points.rows(), [&](Eigen::Index i) {
+    const detail::SurfaceHit hit = query.closest(row(points, i));
+    out[i] = hit.signed_distance;
+    faces[i] = hit.face;
+  });
+  if (closest_face) *closest_face = std::move(faces);
+  return out;
+}
+
+Lights refine_lights(const TriangleMesh& target, const Placements& placements,
+                     const Lights& example_lights, const VectorXd& example_offsets,
+                     const RefineParameters& params, VectorXi* kept_out) {
+  validate(placements, example_lights, example_offsets, params);
+  const detail::SurfaceQuery query(target);
+  const auto n = placements.positions.rows();
+  Lights all;
+  all.positions.resize(n, 3);
+  all.colors.resize(n, 3);
+  all.energies.resize(n);
+  all.radii.resize(n);
+  tbb::parallel_for(Eigen::Index(0), n, [&](Eigen::Index i) {
+    const int a = placements.source_a[i];
+    const int b = placements.source_b[i];
+    const double t = placements.blend[i];
+    const double offset = (1.0 - t) * example_offsets[a] + t * example_offsets[b];
+    const detail::SurfaceHit hit = query.closest(row(placements.positions, i));
+    // Offset along the pseudo-normal; shorten it if it would cross to the other side of a wall.
+    double o = offset;
+    Vector3d p = hit.point + o * hit.normal;
+    for (int h = 0; o != 0.0 && h < kMaxOffsetHalvings; ++h) {
+      const double check = query.closest(p).signed_distance;
+      if ((check > 0.0) == (o > 0.0) && check != 0.0) break;
+      o *= 0.5;
+      p = hit.point + o * hit.normal;
+    }
+    all.positions.row(i) = p.transpose();
+    all.colors.row(i) = (1.0 - t) * example_lights.colors.row(a) + t * example_lights.colors.row(b);
+    all.energies[i] = (1.0 - t) * example_lights.energies[a] + t * example_lights.energies[b];
+    all.radii[i] = (1.0 - t) * example_lights.radii[a] + t * example_lights.radii[b];
+  });
+
+  const std::vector<int> kept = merge_near(all.positions, params.merge_distance);
+  const auto m = static_cast<Eigen::Index>(kept.size());
+  Lights out;
+  out.positions.resize(m, 3);
+  out.colors.resize(m, 3);
+  out.energies.resize(m);
+  out.radii.resize(m);
+  VectorXi kept_index(m);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    const int j = kept[static_cast<std::size_t>(i)];
+    out.positions.row(i) = all.positions.row(j);
+    out.colors.row(i) = all.colors.row(j);
+    out.energies[i] = all.energies[j];
+    out.radii[i] = all.radii[j];
+    kept_index[i] = j;
+  }
+  if (kept_out) *kept_out = std::move(kept_index);
+  return out;
+}
+
+}  // namespace light_transfer
