@@ -1,0 +1,301 @@
+// MST transfer (METHOD.md 6a) on generated shapes with known answers.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+#include <vector>
+
+#include "mst_transfer.h"
+#include "pca_frame.h"
+#include "progress.h"
+#include "voxel_shell.h"
+
+namespace light_transfer {
+namespace {
+
+/// Closed box [lo, hi] with outward normals (12 triangles).
+TriangleMesh box(const Vector3d& lo, const Vector3d& hi) {
+  TriangleMesh m;
+  m.V.resize(8, 3);
+  for (int i = 0; i < 8; ++i)
+    m.V.row(i) << ((i & 1) ? hi.x() : lo.x()), ((i & 2) ? hi.y() : lo.y()),
+        ((i & 4) ? hi.z() : lo.z());
+  m.F.resize(12, 3);
+  m.F << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6,
+      1, 3, 5, 3, 7, 5;
+  return m;
+}
+
+/// Two meshes as one.
+TriangleMesh join(const TriangleMesh& a, const TriangleMesh& b) {
+  TriangleMesh m;
+  m.V.resize(a.V.rows() + b.V.rows(), 3);
+  m.V << a.V, b.V;
+  m.F.resize(a.F.rows() + b.F.rows(), 3);
+  m.F << a.F, (b.F.array() + static_cast<int>(a.V.rows())).matrix();
+  return m;
+}
+
+struct Part {
+  VoxelShell shell;
+  PartFrame frame;
+};
+
+/// An axis-aligned frame over the shell's bounding box.  The tests fix the alignment this way so
+/// that the known answers do not depend on how PCA breaks the sign ties of symmetric boxes
+/// (tests/python/test_mst.py runs the same cases through pca_frame and align_frame).
+PartFrame box_frame(const MatrixX3d& points) {
+  PartFrame f;
+  f.centroid = points.colwise().mean().transpose();
+  f.axes = Matrix3d::Identity();
+  f.lo = points.colwise().minCoeff().transpose() - f.centroid;
+  f.hi = points.colwise().maxCoeff().transpose() - f.centroid;
+  return f;
+}
+
+Part make_part(const TriangleMesh& mesh, double h) {
+  Part p;
+  p.shell = voxelize_shell(mesh, h);
+  p.frame = box_frame(p.shell.centers);
+  return p;
+}
+
+/// Example lights every `spacing` along x at (x, y, z) for x in [x0, x1].
+MatrixX3d line_of_lights(double x0, double x1, double spacing, double y, double z) {
+  const int n = static_cast<int>(std::floor((x1 - x0) / spacing + 1e-9)) + 1;
+  MatrixX3d p(n, 3);
+  for (int i = 0; i < n; ++i) p.row(i) << x0 + spacing * i, y, z;
+  return p;
+}
+
+/// Median edge of the Euclidean MST of points (Prim, O(n^2)).
+double median_mst_edge(const MatrixX3d& p) {
+  const auto n = p.rows();
+  std::vector<double> best(static_cast<std::size_t>(n), std::numeric_limits<double>::infinity());
+  std::vector<char> in(static_cast<std::size_t>(n), 0);
+  std::vector<double> edges;
+  best[0] = 0.0;
+  for (Eigen::Index it = 0; it < n; ++it) {
+    Eigen::Index u = -1;
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (!in[i] && (u < 0 || best[i] < best[u])) u = i;
+    in[u] = 1;
+    if (it > 0) edges.push_back(best[u]);
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (!in[i]) best[i] = std::min(best[i], (p.row(i) - p.row(u)).norm());
+  }
+  std::sort(edges.begin(), edges.end());
+  return edges.empty() ? 0.0 : edges[edges.size() / 2];
+}
+
+struct Match {
+  double found = 0.0;  ///< share of expected points with an output within tol
+  double extra = 0.0;  ///< outputs near no expected point, as a share of the expected count
+};
+
+Match match(const MatrixX3d& out, const MatrixX3d& expected, double tol) {
+  int found = 0;
+  for (Eigen::Index i = 0; i < expected.rows(); ++i) {
+    bool hit = false;
+    for (Eigen::Index j = 0; j < out.rows() && !hit; ++j)
+      hit = (out.row(j) - expected.row(i)).norm() <= tol;
+    found += hit;
+  }
+  int extra = 0;
+  for (Eigen::Index j = 0; j < out.rows(); ++j) {
+    bool hit = false;
+    for (Eigen::Index i = 0; i < expected.rows() && !hit; ++i)
+      hit = (out.row(j) - expected.row(i)).norm() <= tol;
+    extra += !hit;
+  }
+  return {static_cast<double>(found) / expected.rows(),
+          static_cast<double>(extra) / expected.rows()};
+}
+
+MatrixX3d attach_centers(const VoxelShell& shell, const MatrixX3d& lights) {
+  MatrixX3d c(lights.rows(), 3);
+  for (Eigen::Index i = 0; i < lights.rows(); ++i) {
+    Eigen::Index best = 0;
+    (shell.centers.rowwise() - lights.row(i)).rowwise().squaredNorm().minCoeff(&best);
+    c.row(i) = shell.centers.row(best);
+  }
+  return c;
+}
+
+/// The bar [0, length] x [0, 1] x [0, 0.6] with lights 1 m apart, 0.25 m above its top.
+constexpr double kBarTop = 0.6;
+TriangleMesh bar(double length) { return box({0, 0, 0}, {length, 1.0, kBarTop}); }
+MatrixX3d bar_lights() { return line_of_lights(0.5, 9.5, 1.0, 0.5, kBarTop + 0.25); }
+
+struct Stretch {
+  Placements out;
+  MstTree tree;
+  double h = 0.0;
+};
+
+/// Transfers the 10 m bar's lights onto a bar `factor` times as long (one h for the pair).
+Stretch stretch_bar(double factor, const MatrixX3d& lights, const MstParameters& params = {}) {
+  const double h = std::max(10.0, 10.0 * factor) / 64.0;
+  const Part ex = make_part(bar(10.0), h);
+  const Part tg = make_part(bar(10.0 * factor), h);
+  Stretch s;
+  s.h = h;
+  s.out = transfer_mst(ex.shell, ex.frame, lights, tg.shell, tg.frame, params, {}, &s.tree);
+  return s;
+}
+
+TEST(MstTransfer, IdentityReproducesRectangleOutline) {
+  // A plate 8 x 4 x 0.5 with lights every metre along a rectangle 0.2 m above its top.
+  const double h = 8.0 / 64.0;
+  const Part plate = make_part(box({0, 0, 0}, {8, 4, 0.5}), h);
+  std::vector<Vector3d> ring;
+  for (int x = 0; x < 7; ++x) ring.emplace_back(0.5 + x, 0.5, 0.7);
+  for (int y = 0; y < 3; ++y) ring.emplace_back(7.5, 0.5 + y, 0.7);
+  for (int x = 0; x < 7; ++x) ring.emplace_back(7.5 - x, 3.5, 0.7);
+  for (int y = 0; y < 3; ++y) ring.emplace_back(0.5, 3.5 - y, 0.7);
+  MatrixX3d lights(static_cast<Eigen::Index>(ring.size()), 3);
+  for (std::size_t i = 0; i < ring.size(); ++i) lights.row(static_cast<Eigen::Index>(i)) = ring[i];
+  MstTree tree;
+  const Placements out =
+      transfer_mst(plate.shell, plate.frame, lights, plate.shell, plate.frame, {}, {}, &tree);
+  ASSERT_EQ(tree.edges.rows(), 19);
+  const Match m = match(out.positions, attach_centers(plate.shell, lights), 1.5 * h);
+  std::printf("identity rectangle: found %.1f %%, extra %.1f %%\n", 100 * m.found, 100 * m.extra);
+  EXPECT_GE(m.found, 0.95);
+  EXPECT_LE(m.extra, 0.05);
+  EXPECT_EQ(out.size(), lights.rows());
+  for (Eigen::Index e = 0; e < tree.edges.rows(); ++e)
+    EXPECT_NEAR(tree.target_length[e], tree.example_length[e], 1e-9);
+}
+
+TEST(MstTransfer, IdentityOnBarKeepsEveryLightAndItsSource) {
+  const double h = 10.0 / 64.0;
+  const Part b = make_part(bar(10.0), h);
+  const MatrixX3d lights = bar_lights();
+  const Placements out = transfer_mst(b.shell, b.frame, lights, b.shell, b.frame);
+  ASSERT_EQ(out.size(), lights.rows());
+  const MatrixX3d centers = attach_centers(b.shell, lights);
+  for (int i = 0; i < out.size(); ++i) {
+    // every placement is one example light copied onto its own attach voxel
+    EXPECT_EQ(out.source_a[i], out.source_b[i]);
+    EXPECT_LE((out.positions.row(i) - centers.row(out.source_a[i])).norm(), 1e-9);
+    EXPECT_EQ(out.voxel[i] >= 0 && out.voxel[i] < b.shell.centers.rows(), true);
+  }
+}
+
+TEST(MstTransfer, StretchTwiceKeepsSpacingAndDoublesCount) {
+  const MatrixX3d lights = bar_lights();
+  const Stretch s = stretch_bar(2.0, lights);
+  const double ratio = static_cast<double>(s.out.size()) / lights.rows();
+  EXPECT_GE(ratio, 1.7);
+  EXPECT_LE(ratio, 2.3);
+  const double spacing = median_mst_edge(s.out.positions) / median_mst_edge(lights);
+  std::printf("stretch 2x: %d -> %d lights (x%.3f), median spacing ratio %.3f\n",
+              static_cast<int>(lights.rows()), s.out.size(), ratio, spacing);
+  EXPECT_GE(spacing, 1.0 / 1.25);
+  EXPECT_LE(spacing, 1.25);
+}
+
+TEST(MstTransfer, ChainRemainderGivesProportionalCount) {
+  // Per-edge rounding would give every edge one segment (10 lights, spacing 1.4 m).
+  const MatrixX3d lights = bar_lights();
+  const Stretch s = stretch_bar(1.4, lights);
+  const double ratio = static_cast<double>(s.out.size()) / lights.rows();
+  EXPECT_GE(ratio, 1.3);
+  EXPECT_LE(ratio, 1.5);
+  const double spacing = median_mst_edge(s.out.positions) / median_mst_edge(lights);
+  std::printf("stretch 1.4x: %d -> %d lights (x%.3f), median spacing ratio %.3f\n",
+              static_cast<int>(lights.rows()), s.out.size(), ratio, spacing);
+  EXPECT_GE(spacing, 0.85);
+  EXPECT_LE(spacing, 1.15);
+  // The inserted lights blend two neighbouring example lights.
+  for (int i = 0; i < s.out.size(); ++i) {
+    EXPECT_LE(std::abs(s.out.source_a[i] - s.out.source_b[i]), 1);
+    EXPECT_GE(s.out.blend[i], 0.0);
+    EXPECT_LE(s.out.blend[i], 1.0);
+  }
+}
+
+TEST(MstTransfer, InsertionFactorScalesCount) {
+  MstParameters params;
+  params.insertion_factor = 2.0;
+  const MatrixX3d lights = bar_lights();
+  const Stretch s = stretch_bar(1.0, lights, params);
+  EXPECT_NEAR(static_cast<double>(s.out.size()), 2.0 * lights.rows() - 1.0, 1.0);
+}
+
+TEST(MstTransfer, ShrunkEdgeCollapses) {
+  // Two lights 4 m apart on a bar shrunk to 0.3x: the edge is 0.3x as long and collapses.
+  MatrixX3d two(2, 3);
+  two << 3.0, 0.5, kBarTop + 0.25, 7.0, 0.5, kBarTop + 0.25;
+  const Stretch s = stretch_bar(0.3, two);
+  ASSERT_EQ(s.tree.edges.rows(), 1);
+  EXPECT_LT(s.tree.target_length[0], 0.5 * s.tree.example_length[0]);
+  EXPECT_EQ(s.out.size(), 1);
+  // At 0.6x the same edge stays (two lights, nothing inserted).
+  EXPECT_EQ(stretch_bar(0.6, two).out.size(), 2);
+  // A chain of 10 lights on the 0.3x bar keeps the example's spacing: about 0.3 x 9 + 1 lights.
+  const Stretch chain = stretch_bar(0.3, bar_lights());
+  std::printf("shrink 0.3x: 10 -> %d lights\n", chain.out.size());
+  EXPECT_GE(chain.out.size(), 3);
+  EXPECT_LE(chain.out.size(), 5);
+}
+
+TEST(MstTransfer, DisconnectedComponentsAreJoined) {
+  const double h = 10.0 / 64.0;
+  const TriangleMesh two_bars = join(box({0, 0, 0}, {4, 1, 0.6}), box({6, 0, 0}, {10, 1, 0.6}));
+  const Part p = make_part(two_bars, h);
+  MatrixX3d lights(6, 3);
+  lights << 0.5, 0.5, 0.85, 2.0, 0.5, 0.85, 3.5, 0.5, 0.85, 6.5, 0.5, 0.85, 8.0, 0.5, 0.85, 9.5,
+      0.5, 0.85;
+  MstTree tree;
+  const Placements out = transfer_mst(p.shell, p.frame, lights, p.shell, p.frame, {}, {}, &tree);
+  ASSERT_EQ(tree.edges.rows(), 5);
+  int joins = 0;
+  for (Eigen::Index e = 0; e < 5; ++e) joins += tree.kind[e] == static_cast<int>(MstEdgeKind::kJoin);
+  EXPECT_EQ(joins, 1);
+  EXPECT_EQ(out.size(), 6);
+  const Match m = match(out.positions, attach_centers(p.shell, lights), 1.5 * h);
+  EXPECT_GE(m.found, 1.0);
+}
+
+TEST(MstTransfer, SingleLightAndBadInput) {
+  const double h = 10.0 / 64.0;
+  const Part b = make_part(bar(10.0), h);
+  MatrixX3d one(1, 3);
+  one << 5.0, 0.5, 0.85;
+  const Placements out = transfer_mst(b.shell, b.frame, one, b.shell, b.frame);
+  ASSERT_EQ(out.size(), 1);
+  EXPECT_EQ(out.source_a[0], 0);
+  EXPECT_THROW(transfer_mst(b.shell, b.frame, MatrixX3d(0, 3), b.shell, b.frame),
+               std::invalid_argument);
+  MatrixX3d nan = one;
+  nan(0, 0) = std::nan("");
+  EXPECT_THROW(transfer_mst(b.shell, b.frame, nan, b.shell, b.frame), std::invalid_argument);
+  MstParameters bad;
+  bad.insertion_factor = 0.0;
+  EXPECT_THROW(transfer_mst(b.shell, b.frame, one, b.shell, b.frame, bad), std::invalid_argument);
+  bad = {};
+  bad.merge_ratio = 1.0;
+  EXPECT_THROW(transfer_mst(b.shell, b.frame, one, b.shell, b.frame, bad), std::invalid_argument);
+  EXPECT_THROW(transfer_mst(VoxelShell{}, b.frame, one, b.shell, b.frame), std::invalid_argument);
+}
+
+TEST(MstTransfer, DeterministicAndCancellable) {
+  const MatrixX3d lights = bar_lights();
+  const Stretch a = stretch_bar(1.7, lights);
+  const Stretch b = stretch_bar(1.7, lights);
+  EXPECT_EQ(a.out.positions, b.out.positions);
+  EXPECT_EQ(a.out.source_a, b.out.source_a);
+  EXPECT_EQ(a.out.blend, b.out.blend);
+  const double h = 10.0 / 64.0;
+  const Part p = make_part(bar(10.0), h);
+  const ProgressCallback stop = [](double, const std::string&) { return false; };
+  EXPECT_THROW(transfer_mst(p.shell, p.frame, lights, p.shell, p.frame, {}, stop), Cancelled);
+}
+
+}  // namespace
+}  // namespace light_transfer
