@@ -16,6 +16,8 @@ namespace {
 
 /// Halvings of an offset that would put a light on the wrong side of the target surface.
 constexpr int kMaxOffsetHalvings = 30;
+/// Re-snap steps that bring an offset light to the wanted distance from the surface.
+constexpr int kOffsetSteps = 8;
 
 Vector3d row(const MatrixX3d& m, Eigen::Index i) { return Vector3d(m(i, 0), m(i, 1), m(i, 2)); }
 
@@ -84,6 +86,37 @@ std::vector<int> merge_near(const MatrixX3d& p, double distance) {
   return kept;
 }
 
+/// A point at signed distance `offset` from the surface near the snapped point: offset along the
+/// pseudo-normal, then re-snap and re-offset (p <- closest(p) + offset * normal(p)) until the
+/// distance is right.  The iteration settles where one offset along the normal is not enough:
+/// near concave edges (the bisector is only o / sqrt(2) from the walls) and, for lights inside a
+/// solid, near convex edges.  If a step lands on the wrong side of the surface (a thin wall), the
+/// last good point is kept; if the first one already does, the offset is halved until it does not.
+Vector3d offset_point(const detail::SurfaceQuery& query, const detail::SurfaceHit& hit,
+                      double offset) {
+  if (offset == 0.0) return hit.point;
+  const double want = std::abs(offset);
+  const auto signed_ok = [&](double d) { return d != 0.0 && (d > 0.0) == (offset > 0.0); };
+  Vector3d p = hit.point + offset * hit.normal;
+  bool have_good = false;
+  Vector3d good = p;
+  for (int s = 0; s < kOffsetSteps; ++s) {
+    const detail::SurfaceHit at = query.closest(p);
+    if (!signed_ok(at.signed_distance)) break;
+    have_good = true;
+    good = p;
+    if (std::abs(std::abs(at.signed_distance) - want) <= 1e-6 * want) break;
+    p = at.point + offset * at.normal;
+  }
+  if (have_good) return good;
+  double t = 0.5 * offset;
+  for (int h = 0; h < kMaxOffsetHalvings; ++h, t *= 0.5) {
+    const Vector3d q = hit.point + t * hit.normal;
+    if (signed_ok(query.closest(q).signed_distance)) return q;
+  }
+  return hit.point;
+}
+
 }  // namespace
 
 VectorXd signed_surface_offsets(const TriangleMesh& mesh, const MatrixX3d& points,
@@ -118,16 +151,7 @@ Lights refine_lights(const TriangleMesh& target, const Placements& placements,
     const double t = placements.blend[i];
     const double offset = (1.0 - t) * example_offsets[a] + t * example_offsets[b];
     const detail::SurfaceHit hit = query.closest(row(placements.positions, i));
-    // Offset along the pseudo-normal; shorten it if it would cross to the other side of a wall.
-    double o = offset;
-    Vector3d p = hit.point + o * hit.normal;
-    for (int h = 0; o != 0.0 && h < kMaxOffsetHalvings; ++h) {
-      const double check = query.closest(p).signed_distance;
-      if ((check > 0.0) == (o > 0.0) && check != 0.0) break;
-      o *= 0.5;
-      p = hit.point + o * hit.normal;
-    }
-    all.positions.row(i) = p.transpose();
+    all.positions.row(i) = offset_point(query, hit, offset).transpose();
     all.colors.row(i) = (1.0 - t) * example_lights.colors.row(a) + t * example_lights.colors.row(b);
     all.energies[i] = (1.0 - t) * example_lights.energies[a] + t * example_lights.energies[b];
     all.radii[i] = (1.0 - t) * example_lights.radii[a] + t * example_lights.radii[b];

@@ -255,7 +255,8 @@ TEST(MstTransfer, DisconnectedComponentsAreJoined) {
   const Placements out = transfer_mst(p.shell, p.frame, lights, p.shell, p.frame, {}, {}, &tree);
   ASSERT_EQ(tree.edges.rows(), 5);
   int joins = 0;
-  for (Eigen::Index e = 0; e < 5; ++e) joins += tree.kind[e] == static_cast<int>(MstEdgeKind::kJoin);
+  for (Eigen::Index e = 0; e < 5; ++e)
+    joins += tree.kind[e] == static_cast<int>(MstEdgeKind::kJoin);
   EXPECT_EQ(joins, 1);
   EXPECT_EQ(out.size(), 6);
   const Match m = match(out.positions, attach_centers(p.shell, lights), 1.5 * h);
