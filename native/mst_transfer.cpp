@@ -76,10 +76,9 @@ void validate(const VoxelShell& example_shell, const MatrixX3d& example_lights,
 /// The example tree: pairwise geodesics (one Dijkstra per light), then Kruskal.  Pairs on
 /// different shell components get a Euclidean weight above every geodesic, so Kruskal first spans
 /// each component geodesically and then joins the components by their shortest Euclidean edges.
-MstTree example_tree(const VoxelShell& shell, const VectorXi& attach,
+MstTree example_tree(const VoxelShell& shell, const ShellGraph& graph, const VectorXi& attach,
                      const ProgressCallback& progress) {
   const int k = static_cast<int>(attach.size());
-  const ShellGraph graph(shell);
   Eigen::MatrixXd geo(k, k);
   constexpr int kChunk = 16;
   for (int begin = 0; begin < k; begin += kChunk) {
@@ -145,41 +144,67 @@ MstTree example_tree(const VoxelShell& shell, const VectorXi& attach,
   return tree;
 }
 
-/// A target path of one tree edge as a polyline of voxels, oriented from edges(e, 0) to (e, 1).
+/// Smoothing passes ([1 2 1] / 4, ends fixed) applied to a voxel path before measuring it.  The
+/// 26-neighbour staircase overestimates a straight line by up to 8 % depending on its direction
+/// against the grid (so a rotated target would measure longer than its example); smoothing over a
+/// few voxels removes that anisotropy while keeping the path's shape at the light spacing.
+constexpr int kPathSmoothing = 12;
+
+/// One tree edge's path on a shell: its voxels and a smoothed polyline (one point per voxel) from
+/// the exact foot point of one light to the other's, with cumulative arc length.
 struct EdgePath {
   std::vector<int> voxels;
-  std::vector<double> arc;  ///< cumulative arc length at each voxel, world units
+  std::vector<Vector3d> points;
+  std::vector<double> arc;  ///< cumulative arc length at each point, world units
   double length() const { return arc.empty() ? 0.0 : arc.back(); }
 };
 
-EdgePath target_path(const ShellGraph& graph, const VoxelShell& shell, int from, int to) {
+EdgePath shell_path(const ShellGraph& graph, const VoxelShell& shell, int from, int to,
+                    const Vector3d& foot_from, const Vector3d& foot_to) {
   EdgePath p;
   if (from == to) {
-    p.voxels = {from};
+    p.voxels = {from, to};
   } else {
     p.voxels = graph.path(from, to);
     if (p.voxels.empty()) p.voxels = {from, to};  // other component: a straight segment
   }
-  p.arc.resize(p.voxels.size(), 0.0);
-  for (std::size_t i = 1; i < p.voxels.size(); ++i)
-    p.arc[i] = p.arc[i - 1] +
-               (row(shell.centers, p.voxels[i]) - row(shell.centers, p.voxels[i - 1])).norm();
+  const std::size_t n = p.voxels.size();
+  p.points.resize(n);
+  for (std::size_t i = 0; i < n; ++i) p.points[i] = row(shell.centers, p.voxels[i]);
+  p.points.front() = foot_from;
+  p.points.back() = foot_to;
+  std::vector<Vector3d> next = p.points;
+  for (int pass = 0; pass < kPathSmoothing && n > 2; ++pass) {
+    for (std::size_t i = 1; i + 1 < n; ++i)
+      next[i] = 0.25 * (p.points[i - 1] + p.points[i + 1]) + 0.5 * p.points[i];
+    std::swap(next, p.points);
+  }
+  p.arc.assign(n, 0.0);
+  for (std::size_t i = 1; i < n; ++i)
+    p.arc[i] = p.arc[i - 1] + (p.points[i] - p.points[i - 1]).norm();
   return p;
 }
 
 /// The point at arc-length fraction f of a path, and the path voxel nearest to it.
-std::pair<Vector3d, int> point_on_path(const EdgePath& p, const VoxelShell& shell, double f) {
+std::pair<Vector3d, int> point_on_path(const EdgePath& p, double f) {
   const double s = std::clamp(f, 0.0, 1.0) * p.length();
   const auto it = std::upper_bound(p.arc.begin(), p.arc.end(), s);
-  if (it == p.arc.end()) return {row(shell.centers, p.voxels.back()), p.voxels.back()};
+  if (it == p.arc.end()) return {p.points.back(), p.voxels.back()};
   const auto hi = static_cast<std::size_t>(it - p.arc.begin());
-  if (hi == 0) return {row(shell.centers, p.voxels.front()), p.voxels.front()};
+  if (hi == 0) return {p.points.front(), p.voxels.front()};
   const std::size_t lo = hi - 1;
   const double span = p.arc[hi] - p.arc[lo];
   const double t = span > 0.0 ? (s - p.arc[lo]) / span : 0.0;
-  const Vector3d a = row(shell.centers, p.voxels[lo]);
-  const Vector3d b = row(shell.centers, p.voxels[hi]);
-  return {a + t * (b - a), t < 0.5 ? p.voxels[lo] : p.voxels[hi]};
+  return {p.points[lo] + t * (p.points[hi] - p.points[lo]), t < 0.5 ? p.voxels[lo] : p.voxels[hi]};
+}
+
+/// The foot of point q on the surface near shell voxel v: q projected onto the tangent plane of
+/// v's closest surface point, or that closest point when the projection strays beyond one voxel.
+Vector3d foot_on_shell(const VoxelShell& shell, int v, const Vector3d& q) {
+  const Vector3d c = row(shell.closest_point, v);
+  const Vector3d n = row(shell.normal, v);
+  const Vector3d foot = q - (q - c).dot(n) * n;
+  return (foot - row(shell.centers, v)).norm() <= shell.voxel_size ? foot : c;
 }
 
 struct Placement {
@@ -199,15 +224,22 @@ Placements transfer_mst(const VoxelShell& example_shell, const PartFrame& exampl
   report_progress(progress, 0.0, kStage);
   const int k = static_cast<int>(example_lights.rows());
 
-  // Attach to the example shell, map into the target through the aligned unit cubes.
+  // Attach to the example shell, map the lights' feet into the target through the unit cubes.
   const VectorXi attach = detail::NearestPointIndex(example_shell.centers).nearest(example_lights);
-  MatrixX3d attach_centers(k, 3);
-  for (int i = 0; i < k; ++i) attach_centers.row(i) = example_shell.centers.row(attach[i]);
+  MatrixX3d example_feet(k, 3);
+  for (int i = 0; i < k; ++i)
+    example_feet.row(i) =
+        foot_on_shell(example_shell, attach[i], row(example_lights, i)).transpose();
+  const MatrixX3d unit = to_unit_cube(example_frame, example_feet);
   const VectorXi mapped =
-      detail::NearestPointIndex(to_unit_cube(target_frame, target_shell.centers))
-          .nearest(to_unit_cube(example_frame, attach_centers));
+      detail::NearestPointIndex(to_unit_cube(target_frame, target_shell.centers)).nearest(unit);
+  const MatrixX3d mapped_points = from_unit_cube(target_frame, unit);
+  MatrixX3d target_feet(k, 3);
+  for (int i = 0; i < k; ++i)
+    target_feet.row(i) = foot_on_shell(target_shell, mapped[i], row(mapped_points, i)).transpose();
 
-  MstTree tree = k > 1 ? example_tree(example_shell, attach, progress) : MstTree{};
+  const ShellGraph example_graph(example_shell);
+  MstTree tree = k > 1 ? example_tree(example_shell, example_graph, attach, progress) : MstTree{};
   tree.attach = attach;
   tree.mapped = mapped;
   const auto n_edges = static_cast<int>(tree.edges.rows());
@@ -215,23 +247,33 @@ Placements transfer_mst(const VoxelShell& example_shell, const PartFrame& exampl
   tree.kind.conservativeResize(n_edges);
   tree.example_length.conservativeResize(n_edges);
 
-  // Re-measure each geodesic edge on the target.
+  // Measure each geodesic edge on both shells along smoothed paths between the lights' feet.
   std::vector<EdgePath> paths(static_cast<std::size_t>(n_edges));
   if (n_edges > 0) {
     const ShellGraph target_graph(target_shell);
     constexpr int kChunk = 32;
+    const double coincident = 1e-6 * example_shell.voxel_size;
     for (int begin = 0; begin < n_edges; begin += kChunk) {
       report_progress(progress, 0.65 + 0.3 * begin / n_edges, kStage);
       const int end = std::min(n_edges, begin + kChunk);
       tbb::parallel_for(begin, end, [&](int e) {
-        const int a = mapped[tree.edges(e, 0)];
-        const int b = mapped[tree.edges(e, 1)];
+        const int a = tree.edges(e, 0);
+        const int b = tree.edges(e, 1);
         if (tree.kind[e] == static_cast<int>(MstEdgeKind::kGeodesic)) {
-          paths[static_cast<std::size_t>(e)] = target_path(target_graph, target_shell, a, b);
-          tree.target_length[e] = paths[static_cast<std::size_t>(e)].length();
-        } else {
-          tree.target_length[e] =
-              (row(target_shell.centers, a) - row(target_shell.centers, b)).norm();
+          tree.example_length[e] = shell_path(example_graph, example_shell, attach[a], attach[b],
+                                              row(example_feet, a), row(example_feet, b))
+                                       .length();
+          if (tree.example_length[e] <= coincident)
+            tree.kind[e] = static_cast<int>(MstEdgeKind::kCoincident);
+        }
+        if (tree.kind[e] == static_cast<int>(MstEdgeKind::kGeodesic)) {
+          auto& path = paths[static_cast<std::size_t>(e)];
+          path = shell_path(target_graph, target_shell, mapped[a], mapped[b], row(target_feet, a),
+                            row(target_feet, b));
+          tree.target_length[e] = path.length();
+        } else if (tree.kind[e] == static_cast<int>(MstEdgeKind::kJoin)) {
+          tree.example_length[e] = (row(example_feet, a) - row(example_feet, b)).norm();
+          tree.target_length[e] = (row(target_feet, a) - row(target_feet, b)).norm();
         }
       });
     }
@@ -305,8 +347,7 @@ Placements transfer_mst(const VoxelShell& example_shell, const PartFrame& exampl
         int a = nodes[i - 1];
         int b = nodes[i];
         const bool forward = tree.edges(ce, 0) == a;
-        auto [pos, vox] =
-            point_on_path(paths[static_cast<std::size_t>(ce)], target_shell, forward ? f : 1.0 - f);
+        auto [pos, vox] = point_on_path(paths[static_cast<std::size_t>(ce)], forward ? f : 1.0 - f);
         double blend = f;
         if (f < kSnapFraction) {
           b = a;
@@ -333,18 +374,18 @@ Placements transfer_mst(const VoxelShell& example_shell, const PartFrame& exampl
     done[static_cast<std::size_t>(root)] = 1;
     const auto& set = members[static_cast<std::size_t>(root)];
     Vector3d centroid = Vector3d::Zero();
-    for (int w : set) centroid += row(target_shell.centers, mapped[w]);
+    for (int w : set) centroid += row(target_feet, w);
     centroid /= static_cast<double>(set.size());
     int best = set.front();
     double best_d = kInf;
     for (int w : set) {
-      const double d = (row(target_shell.centers, mapped[w]) - centroid).squaredNorm();
+      const double d = (row(target_feet, w) - centroid).squaredNorm();
       if (d < best_d) {
         best_d = d;
         best = w;
       }
     }
-    out.push_back({mapped[best], row(target_shell.centers, mapped[best]), best, best, 0.0});
+    out.push_back({mapped[best], row(target_feet, best), best, best, 0.0});
   }
   out.insert(out.end(), inserted.begin(), inserted.end());
 

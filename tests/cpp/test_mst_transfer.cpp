@@ -162,7 +162,9 @@ TEST(MstTransfer, IdentityReproducesRectangleOutline) {
   const Placements out =
       transfer_mst(plate.shell, plate.frame, lights, plate.shell, plate.frame, {}, {}, &tree);
   ASSERT_EQ(tree.edges.rows(), 19);
-  const Match m = match(out.positions, attach_centers(plate.shell, lights), 1.5 * h);
+  MatrixX3d feet = lights;
+  feet.col(2).setConstant(0.5);
+  const Match m = match(out.positions, feet, 0.5 * h);
   std::printf("identity rectangle: found %.1f %%, extra %.1f %%\n", 100 * m.found, 100 * m.extra);
   EXPECT_GE(m.found, 0.95);
   EXPECT_LE(m.extra, 0.05);
@@ -177,11 +179,12 @@ TEST(MstTransfer, IdentityOnBarKeepsEveryLightAndItsSource) {
   const MatrixX3d lights = bar_lights();
   const Placements out = transfer_mst(b.shell, b.frame, lights, b.shell, b.frame);
   ASSERT_EQ(out.size(), lights.rows());
-  const MatrixX3d centers = attach_centers(b.shell, lights);
+  MatrixX3d feet = lights;
+  feet.col(2).setConstant(kBarTop);
   for (int i = 0; i < out.size(); ++i) {
-    // every placement is one example light copied onto its own attach voxel
+    // every placement is one example light copied onto its foot on the bar's top
     EXPECT_EQ(out.source_a[i], out.source_b[i]);
-    EXPECT_LE((out.positions.row(i) - centers.row(out.source_a[i])).norm(), 1e-9);
+    EXPECT_LE((out.positions.row(i) - feet.row(out.source_a[i])).norm(), 1e-9);
     EXPECT_EQ(out.voxel[i] >= 0 && out.voxel[i] < b.shell.centers.rows(), true);
   }
 }
