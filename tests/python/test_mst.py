@@ -11,10 +11,54 @@ TAB_TOP = 1.8
 
 
 def box(lo, hi):
-    V = np.array([[hi[0] if i & 1 else lo[0], hi[1] if i & 2 else lo[1], hi[2] if i & 4 else lo[2]]
-                  for i in range(8)], dtype=float)
-    F = np.array([0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2,
-                  2, 4, 6, 1, 3, 5, 3, 7, 5], dtype=np.int64).reshape(-1, 3)
+    V = np.array(
+        [
+            [hi[0] if i & 1 else lo[0], hi[1] if i & 2 else lo[1], hi[2] if i & 4 else lo[2]]
+            for i in range(8)
+        ],
+        dtype=float,
+    )
+    F = np.array(
+        [
+            0,
+            2,
+            1,
+            1,
+            2,
+            3,
+            4,
+            5,
+            6,
+            5,
+            7,
+            6,
+            0,
+            1,
+            4,
+            1,
+            5,
+            4,
+            2,
+            6,
+            3,
+            3,
+            6,
+            7,
+            0,
+            4,
+            2,
+            2,
+            4,
+            6,
+            1,
+            3,
+            5,
+            3,
+            7,
+            5,
+        ],
+        dtype=np.int64,
+    ).reshape(-1, 3)
     return V, F
 
 
@@ -77,12 +121,17 @@ def test_identity_reproduces_lights(native):
     # every light copies one example light: same colour and energy
     idx = refined["kept"]
     a = placed["source_a"][idx]
-    assert np.allclose(refined["colors"], lights["colors"][a] * (1 - placed["blend"][idx, None])
-                       + lights["colors"][placed["source_b"][idx]] * placed["blend"][idx, None])
+    assert np.allclose(
+        refined["colors"],
+        lights["colors"][a] * (1 - placed["blend"][idx, None])
+        + lights["colors"][placed["source_b"][idx]] * placed["blend"][idx, None],
+    )
 
 
-@pytest.mark.parametrize("angle,axis,shift", [(0.7, (0.3, -0.5, 1.0), (4.0, -2.0, 7.5)),
-                                              (2.2, (1.0, 1.0, 0.2), (-30.0, 11.0, 0.5))])
+@pytest.mark.parametrize(
+    "angle,axis,shift",
+    [(0.7, (0.3, -0.5, 1.0), (4.0, -2.0, 7.5)), (2.2, (1.0, 1.0, 0.2), (-30.0, 11.0, 0.5))],
+)
 def test_rigid_motion_moves_lights(native, angle, axis, shift):
     V, F = bar_with_tab()
     lights = example_light_set(bar_lights())
@@ -128,8 +177,13 @@ def test_bad_input_is_a_value_error(native):
     with pytest.raises(ValueError):
         native.transfer_mst(s, f, bar_lights(), s, f, insertion_factor=-1.0)
     with pytest.raises(ValueError):
-        native.refine_lights(V, F, {"positions": np.zeros((1, 3))}, example_light_set(bar_lights()),
-                             np.zeros(len(bar_lights())))
+        native.refine_lights(
+            V,
+            F,
+            {"positions": np.zeros((1, 3))},
+            example_light_set(bar_lights()),
+            np.zeros(len(bar_lights())),
+        )
     with pytest.raises(ValueError):
         native.signed_surface_offsets(V, F + 100, np.zeros((1, 3)))
 
