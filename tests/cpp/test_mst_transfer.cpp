@@ -222,6 +222,32 @@ TEST(MstTransfer, ChainRemainderGivesProportionalCount) {
   }
 }
 
+TEST(MstTransfer, BranchPointStaysWhereTheMappingPutsIt) {
+  // A T of lights 1 m apart on a 10 x 10 plate: a bar y = 5 (x = 1..9) and a stem x = 5 (y = 6..9).
+  // On the plate stretched 2x along x, the branch light maps to (10, 5), the bar's two chains get
+  // twice the lights and the stem keeps its four.
+  const double h = 20.0 / 64.0;
+  const Part ex = make_part(box({0, 0, 0}, {10, 10, 0.5}), h);
+  const Part tg = make_part(box({0, 0, 0}, {20, 10, 0.5}), h);
+  MatrixX3d lights(13, 3);
+  for (int i = 0; i < 9; ++i) lights.row(i) << 1.0 + i, 5.0, 0.7;
+  for (int i = 0; i < 4; ++i) lights.row(9 + i) << 5.0, 6.0 + i, 0.7;
+  MstTree tree;
+  const Placements out =
+      transfer_mst(ex.shell, ex.frame, lights, tg.shell, tg.frame, {}, {}, &tree);
+  ASSERT_EQ(tree.edges.rows(), 12);
+  EXPECT_NEAR(out.size(), 21, 1);
+  int branch = -1;
+  for (int i = 0; i < out.size(); ++i)
+    if (out.source_a[i] == 4 && out.source_b[i] == 4) branch = i;
+  ASSERT_GE(branch, 0) << "the branch light was not kept";
+  EXPECT_LE((out.positions.row(branch) - Eigen::RowVector3d(10.0, 5.0, 0.5)).norm(), 1.5 * h);
+  int stem = 0;  // lights on the stem: x near 10, y > 5.5
+  for (int i = 0; i < out.size(); ++i)
+    stem += std::abs(out.positions(i, 0) - 10.0) < 1.5 * h && out.positions(i, 1) > 5.5;
+  EXPECT_EQ(stem, 4);
+}
+
 TEST(MstTransfer, InsertionFactorScalesCount) {
   MstParameters params;
   params.insertion_factor = 2.0;
