@@ -23,7 +23,7 @@ enum class MstEdgeKind : int {
 /// The example's light tree and its re-measurement on the target (for reports and tests).
 struct MstTree {
   Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor> edges;  ///< (K-1) x 2 light indices.
-  VectorXd example_length;  ///< (K-1) g_s, world units (Euclidean for joins).
+  VectorXd example_length;  ///< (K-1) g_s, world units (smoothed path; Euclidean for joins).
   VectorXd target_length;   ///< (K-1) g_t between the mapped endpoints, world units.
   VectorXi kind;            ///< (K-1) MstEdgeKind values.
   VectorXi attach;          ///< K example shell voxel each light attaches to.
@@ -33,10 +33,14 @@ struct MstTree {
 /// Transfers the example part's lights onto the target part by the geodesic MST pattern, carrying
 /// the fractional insertion remainder along each chain of the tree.
 ///
-/// Steps: each light attaches to its nearest example shell voxel; the MST over the lights uses
-/// exact pairwise geodesics (one Dijkstra per light, Kruskal).  Lights on disconnected shell
+/// Steps: each light attaches to its nearest example shell voxel (its foot: the light projected
+/// onto that voxel's tangent plane); the MST over the lights uses pairwise shell geodesics (one
+/// Dijkstra per light, BGL Kruskal).  Lights on disconnected shell
 /// components are joined by the shortest Euclidean edges (kind kJoin), so one tree spans all
-/// lights.  Attach voxels map to the nearest target shell voxel in the aligned unit-cube frame.
+/// lights.  Feet map through the aligned unit cubes to the nearest target shell voxel.  Each tree
+/// edge is then measured on both shells as the length of its voxel path from foot to foot after
+/// light smoothing (which removes the up-to-8 % direction bias of 26-neighbour paths, so a rotated
+/// target measures like its example).
 /// The tree is cut into chains (paths between nodes of degree != 2; join and coincident edges are
 /// chains of their own).  A chain of edges with example lengths g_s,i and target geodesic lengths
 /// g_t,i spans U = alpha * sum(g_t,i / g_s,i) example spacings; it gets M = max(1, round(U))
