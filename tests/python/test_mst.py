@@ -194,3 +194,26 @@ def test_cancel(native):
     f = native.pca_frame(s.centers)
     with pytest.raises(native.Cancelled):
         native.transfer_mst(s, f, bar_lights(), s, f, progress=lambda fraction, stage: False)
+
+
+def test_same_inputs_same_lights(native):
+    V, F = bar_with_tab()
+    lights = example_light_set(bar_lights())
+    Vt = V * np.array([1.7, 1.0, 1.0])
+    _, p1, r1 = run(native, V, F, lights, Vt, F)
+    _, p2, r2 = run(native, V, F, lights, Vt, F)
+    for key in ("voxel", "positions", "source_a", "source_b", "blend"):
+        assert np.array_equal(p1[key], p2[key]), key
+    for key in ("positions", "colors", "energies", "radii", "kept"):
+        assert np.array_equal(r1[key], r2[key]), key
+
+
+def test_merge_distance_drops_near_duplicates(native):
+    V, F = bar_with_tab()
+    lights = example_light_set(bar_lights())
+    h, placed, refined = run(native, V, F, lights, V, F)
+    doubled = {key: np.concatenate([placed[key], placed[key]]) for key in placed if key != "tree"}
+    offsets = native.signed_surface_offsets(V, F, lights["positions"])
+    merged = native.refine_lights(V, F, doubled, lights, offsets, merge_distance=0.5 * h)
+    assert np.array_equal(merged["kept"], np.arange(len(placed["positions"])))
+    assert np.allclose(merged["positions"], refined["positions"])
