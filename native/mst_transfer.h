@@ -10,7 +10,9 @@ namespace light_transfer {
 
 struct MstParameters {
   double insertion_factor = 1.0;  ///< alpha: segments per example spacing. (0, 10]
-  double merge_ratio = 0.5;  ///< edges shorter than this share of the example's collapse. [0, 1)
+  /// A chain (or join edge) whose target length is below this share of the example's (in example
+  /// spacings) collapses into one light. [0, 1)
+  double merge_ratio = 0.5;
 };
 
 /// How an edge of the example tree was measured.
