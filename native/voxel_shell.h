@@ -33,12 +33,26 @@ struct VoxelShell {
   std::shared_ptr<const Index> index_;
 };
 
-/// Voxelizes the surface shell of a mesh.
-/// @param[in] mesh         a mesh from intake_mesh (may be open).
+/// Voxelizes the surface shell of a mesh: OpenVDB's unsigned-distance meshToVolume (with its
+/// closest-polygon index grid) finds the candidate voxels, then the distance from each candidate
+/// centre to its candidate triangles (its own and its 26 neighbours' closest polygons) is
+/// recomputed in double precision, so that "within h*sqrt(3)/2" holds exactly (up to 1e-9
+/// relative) and closest_face / closest_point are the true closest ones.  Deterministic (ties go
+/// to the lowest face index).  Degenerate (zero-area) triangles are skipped.
+/// @param[in] mesh         triangles in world units: a mesh from intake_mesh or a raw soup (may be
+///                         open); V finite, F indices in range, at least one non-degenerate face.
 /// @param[in] voxel_size   h > 0, world units.
-/// @param[in] voxel_budget maximum shell voxels; the count is estimated before allocating.
-/// @throws std::invalid_argument "voxelize: ..." for h <= 0 or not finite, and when the estimated
-///         voxel count exceeds the budget (the message gives both numbers and a smaller resolution).
+/// @param[in] voxel_budget maximum shell voxels.  The count is estimated before anything is
+///                         allocated, by the polyhedral tube formula (2 r A + sum of edge fold
+///                         angle / 2 * r^2 * L, r = h*sqrt(3)/2, over h^3; 1.0 to 1.7 times the
+///                         real count on the project's meshes), and checked again exactly.
+/// @param[in] progress     called between chunks with fractions in [0, 1]; false cancels.
+/// @return the shell; closest_face indexes rows of mesh.F.
+/// @throws std::invalid_argument "voxelize: ..." for h <= 0 or not finite, empty arrays,
+///         non-finite coordinates, indices out of range, only degenerate faces, and when the
+///         voxel count exceeds the budget ("voxelize: about N voxels exceed the budget of M;
+///         lower the resolution to R").
+/// @throws Cancelled when progress returns false.
 VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size,
                           std::int64_t voxel_budget = kDefaultVoxelBudget,
                           const ProgressCallback& progress = {});
