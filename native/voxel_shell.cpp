@@ -219,10 +219,17 @@ VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size, std::int6
   if (estimate > static_cast<double>(voxel_budget))
     throw_over_budget(estimate, voxel_budget, side / h, true);
 
+  // Work near the origin: shift by a whole number of voxels so that OpenVDB's float index
+  // coordinates (and the double distances) keep their precision far from the world origin.
+  const Eigen::Array3d shift_voxels = (lo.array() / h).floor();
+  const Eigen::RowVector3d shift = (shift_voxels * h).matrix().transpose();
+  const MatrixX3d local = mesh.V.rowwise() - shift;
+  // OpenVDB computes in float: allow for its rounding over the extent, in voxels.
+  const double margin = 0.02 + 1e-6 * side / h;
   // OpenVDB: candidate voxels (within the half diagonal, with a margin for its float arithmetic)
   // and, per voxel, the closest polygons of it and its neighbours.
   const detail::VoxelCandidates cand =
-      detail::vdb_shell_candidates(mesh.V, tris, h, kHalfDiagonal + 0.02, progress, 0.0, 0.6);
+      detail::vdb_shell_candidates(local, tris, h, kHalfDiagonal + margin, progress, 0.0, 0.6);
   const std::size_t n = cand.ijk.size();
   if (static_cast<double>(n) > 1.5 * static_cast<double>(voxel_budget) + 1024.0)
     throw_over_budget(static_cast<double>(n) / 1.5, voxel_budget, side / h, true);
@@ -243,7 +250,7 @@ VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size, std::int6
                             const int t = cand.triangles[static_cast<std::size_t>(q)];
                             const auto& tri = tris[static_cast<std::size_t>(t)];
                             const auto vec = [&](int i) {
-                              return openvdb::math::Vec3d(mesh.V(i, 0), mesh.V(i, 1), mesh.V(i, 2));
+                              return openvdb::math::Vec3d(local(i, 0), local(i, 1), local(i, 2));
                             };
                             openvdb::math::Vec3d uvw;
                             const openvdb::math::Vec3d x =
@@ -267,6 +274,7 @@ VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size, std::int6
   for (std::size_t v = 0; v < n; ++v) count += best[v] >= 0;
   if (static_cast<std::int64_t>(count) > voxel_budget)
     throw_over_budget(static_cast<double>(count), voxel_budget, side / h, false);
+  const Eigen::Array3i ijk_shift = shift_voxels.cast<int>();
   VoxelShell shell;
   shell.voxel_size = h;
   const auto rows = static_cast<Eigen::Index>(count);
@@ -281,10 +289,11 @@ VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size, std::int6
     const auto& c = cand.ijk[v];
     const int t = best[v];
     const int f = tri_face[static_cast<std::size_t>(t)];
-    shell.ijk.row(o) << c[0], c[1], c[2];
-    shell.centers.row(o) << c[0] * h, c[1] * h, c[2] * h;
+    shell.ijk.row(o) << c[0] + ijk_shift[0], c[1] + ijk_shift[1], c[2] + ijk_shift[2];
+    shell.centers.row(o) = shell.ijk.row(o).cast<double>() * h;
     shell.closest_face[o] = f;
-    shell.closest_point.row(o) << closest[v][0], closest[v][1], closest[v][2];
+    shell.closest_point.row(o) << closest[v][0] + shift[0], closest[v][1] + shift[1],
+        closest[v][2] + shift[2];
     const Triangle tri = triangle_of(mesh, f);
     shell.normal.row(o) = (tri.b - tri.a).cross(tri.c - tri.a).normalized().transpose();
     ++o;

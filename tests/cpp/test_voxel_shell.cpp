@@ -105,8 +105,9 @@ void check_shell(const TriangleMesh& m, double h, int samples) {
     ASSERT_NEAR((c - s.ijk.row(v).cast<double>().transpose() * h).norm(), 0.0, 1e-12);
     const double d = brute_distance(m, c);
     ASSERT_LE(d, r * (1 + 1e-9)) << "voxel " << v << " is outside the shell";
-    ASSERT_NEAR((s.closest_point.row(v) - c.transpose()).norm(), d, 1e-9 * h);
-    ASSERT_NEAR(face_distance(m, s.closest_face[v], c), d, 1e-9 * h);
+    const double tol = 1e-9 * h + 1e-13 * c.norm();  // double rounding of the coordinates
+    ASSERT_NEAR((s.closest_point.row(v) - c.transpose()).norm(), d, tol);
+    ASSERT_NEAR(face_distance(m, s.closest_face[v], c), d, tol);
     ASSERT_NEAR(s.normal.row(v).norm(), 1.0, 1e-12);
     const int f = s.closest_face[v];
     const Vector3d a = m.V.row(m.F(f, 0)), b = m.V.row(m.F(f, 1));
@@ -175,6 +176,15 @@ TEST(VoxelShell, RotatedCubeMatchesBruteForce) {
 TEST(VoxelShell, CactusMatchesBruteForce) {
   const TriangleMesh m = read_mesh("cgal/cactus.off");
   check_shell(m, voxel_size_for(m.V, 20), 20000);
+}
+
+TEST(VoxelShell, FarFromTheOriginMatchesBruteForce) {
+  // Millions of voxels away from the origin (a Blender scene's far corner): float index-space
+  // coordinates there would be off by a fraction of a voxel.
+  TriangleMesh m = read_mesh("cgal/cactus.off");
+  const double h = voxel_size_for(m.V, 24);
+  m.V.rowwise() += Eigen::RowVector3d(3e6 * h, -2.5e6 * h, 1.7e6 * h);
+  check_shell(m, h, 20000);
 }
 
 TEST(VoxelShell, OpenKenneyRoadMatchesBruteForce) {
