@@ -176,6 +176,31 @@ def test_cancel_from_progress(shared_data):
     assert fractions[-1] == 1.0 and fractions == sorted(fractions)
 
 
+def test_an_error_in_the_progress_callback_propagates(shared_data):
+    V, F, _ = read_mesh(shared_data / "cgal/man.off")
+    calls = []
+
+    def fail(fraction, stage):
+        calls.append(stage)
+        if len(calls) == 3:
+            raise KeyError("stop here")
+
+    with pytest.raises(KeyError, match="stop here"):
+        voxels.voxelize(V, F, resolution=200, progress=fail)
+    assert len(calls) == 3
+
+
+def test_shell_arrays_are_read_only_views():
+    V, F = unit_cube()
+    shell = voxels.voxelize_shell(V, F, 0.25)
+    assert shell.centers.shape == (len(shell), 3) and shell.closest_face.shape == (len(shell),)
+    with pytest.raises(ValueError):
+        shell.centers[0, 0] = 5.0
+    centers = shell.centers
+    del shell
+    assert np.isfinite(centers).all()  # the view keeps its shell alive
+
+
 def test_pca_frames_align_a_rotated_copy(shared_data):
     V, F, _ = read_mesh(shared_data / "cgal/cactus.off")
     h = voxels.voxel_size_for(V, 40)
