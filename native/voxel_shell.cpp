@@ -189,6 +189,18 @@ double voxel_size_for(const MatrixX3d& V, int resolution) {
   return side / resolution;
 }
 
+double voxel_size_for(const MatrixX3d& A, const MatrixX3d& B, int resolution) {
+  if (resolution < 1) throw std::invalid_argument("voxel size: resolution must be at least 1");
+  double side = 0.0;
+  for (const MatrixX3d* V : {&A, &B}) {
+    if (V->rows() == 0) throw std::invalid_argument("voxel size: no points");
+    if (!V->allFinite()) throw std::invalid_argument("voxel size: points must be finite");
+    side = std::max(side, (V->colwise().maxCoeff() - V->colwise().minCoeff()).maxCoeff());
+  }
+  if (!(side > 0.0)) throw std::invalid_argument("voxel size: both bounding boxes are points");
+  return side / resolution;
+}
+
 VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size, std::int64_t voxel_budget,
                           const ProgressCallback& progress) {
   if (!std::isfinite(voxel_size) || !(voxel_size > 0.0))

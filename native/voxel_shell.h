@@ -61,4 +61,10 @@ VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size,
 /// @throws std::invalid_argument for resolution < 1 or an empty / degenerate box.
 double voxel_size_for(const MatrixX3d& V, int resolution);
 
+/// h for a pair of parts measured in the same units (METHOD.md stage 3): the longest
+/// bounding-box side of the larger part (each box taken on its own, wherever the parts are)
+/// / resolution.
+/// @throws std::invalid_argument for resolution < 1, or when both boxes are single points.
+double voxel_size_for(const MatrixX3d& A, const MatrixX3d& B, int resolution);
+
 }  // namespace light_transfer

@@ -24,6 +24,7 @@ __all__ = [
     "pca_frame",
     "to_unit_cube",
     "voxel_size_for",
+    "voxel_size_for_pair",
     "voxelize",
     "voxelize_shell",
 ]
@@ -37,6 +38,7 @@ ShellGraph = _native.ShellGraph
 PartFrame = _native.PartFrame
 voxelize_shell = _native.voxelize_shell
 voxel_size_for = _native.voxel_size_for
+voxel_size_for_pair = _native.voxel_size_for_pair
 pca_frame = _native.pca_frame
 to_unit_cube = _native.to_unit_cube
 from_unit_cube = _native.from_unit_cube

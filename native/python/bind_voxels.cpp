@@ -112,6 +112,15 @@ void bind_voxels(py::module_& m) {
       },
       py::arg("V"), py::arg("resolution"),
       "Voxel size h = longest bounding-box side of the points V / resolution.");
+  m.def(
+      "voxel_size_for_pair",
+      [](const py::object& A, const py::object& B, int resolution) {
+        return voxel_size_for(points_from(A, "voxel size", "A"), points_from(B, "voxel size", "B"),
+                              resolution);
+      },
+      py::arg("A"), py::arg("B"), py::arg("resolution"),
+      "Voxel size for a pair of parts: the longest bounding-box side of the larger part / "
+      "resolution (each box on its own).");
 
   py::class_<ShellGraph>(m, "ShellGraph",
                          "26-neighbour graph of a voxel shell with edge lengths h, h*sqrt(2), "

@@ -254,6 +254,12 @@ TEST(VoxelShell, VoxelSizeFor) {
   TriangleMesh m = unit_cube();
   m.V.col(1) *= 3.0;
   EXPECT_DOUBLE_EQ(voxel_size_for(m.V, 30), 0.1);
+  // A pair: the larger box decides, wherever the parts are.
+  const MatrixX3d far = (unit_cube().V.array() + 100.0).matrix();
+  EXPECT_DOUBLE_EQ(voxel_size_for(far, m.V, 30), 0.1);
+  EXPECT_DOUBLE_EQ(voxel_size_for(far, far, 10), 0.1);
+  EXPECT_THROW(voxel_size_for(MatrixX3d::Zero(2, 3), MatrixX3d::Ones(2, 3), 10),
+               std::invalid_argument);
 }
 
 TEST(VoxelShell, CancelFromProgress) {
