@@ -105,8 +105,9 @@ void check_shell(const TriangleMesh& m, double h, int samples) {
     ASSERT_NEAR((c - s.ijk.row(v).cast<double>().transpose() * h).norm(), 0.0, 1e-12);
     const double d = brute_distance(m, c);
     ASSERT_LE(d, r * (1 + 1e-9)) << "voxel " << v << " is outside the shell";
-    ASSERT_NEAR((s.closest_point.row(v) - c.transpose()).norm(), d, 1e-9 * h);
-    ASSERT_NEAR(face_distance(m, s.closest_face[v], c), d, 1e-9 * h);
+    const double tol = 1e-9 * h + 1e-13 * c.norm();  // double rounding of the coordinates
+    ASSERT_NEAR((s.closest_point.row(v) - c.transpose()).norm(), d, tol);
+    ASSERT_NEAR(face_distance(m, s.closest_face[v], c), d, tol);
     ASSERT_NEAR(s.normal.row(v).norm(), 1.0, 1e-12);
     const int f = s.closest_face[v];
     const Vector3d a = m.V.row(m.F(f, 0)), b = m.V.row(m.F(f, 1));
@@ -177,6 +178,15 @@ TEST(VoxelShell, CactusMatchesBruteForce) {
   check_shell(m, voxel_size_for(m.V, 20), 20000);
 }
 
+TEST(VoxelShell, FarFromTheOriginMatchesBruteForce) {
+  // Millions of voxels away from the origin (a Blender scene's far corner): float index-space
+  // coordinates there would be off by a fraction of a voxel.
+  TriangleMesh m = read_mesh("cgal/cactus.off");
+  const double h = voxel_size_for(m.V, 24);
+  m.V.rowwise() += Eigen::RowVector3d(3e6 * h, -2.5e6 * h, 1.7e6 * h);
+  check_shell(m, h, 20000);
+}
+
 TEST(VoxelShell, OpenKenneyRoadMatchesBruteForce) {
   const TriangleMesh m = read_mesh("kenney_city_builder/obj/road-straight-lightposts.obj");
   check_shell(m, voxel_size_for(m.V, 40) * 1.0137, 20000);
@@ -244,6 +254,12 @@ TEST(VoxelShell, VoxelSizeFor) {
   TriangleMesh m = unit_cube();
   m.V.col(1) *= 3.0;
   EXPECT_DOUBLE_EQ(voxel_size_for(m.V, 30), 0.1);
+  // A pair: the larger box decides, wherever the parts are.
+  const MatrixX3d far = (unit_cube().V.array() + 100.0).matrix();
+  EXPECT_DOUBLE_EQ(voxel_size_for(far, m.V, 30), 0.1);
+  EXPECT_DOUBLE_EQ(voxel_size_for(far, far, 10), 0.1);
+  EXPECT_THROW(voxel_size_for(MatrixX3d::Zero(2, 3), MatrixX3d::Ones(2, 3), 10),
+               std::invalid_argument);
 }
 
 TEST(VoxelShell, CancelFromProgress) {
