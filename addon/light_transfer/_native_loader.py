@@ -4,7 +4,7 @@ import functools
 import importlib
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def native():
     try:
         return importlib.import_module(f"{__package__}._native")
