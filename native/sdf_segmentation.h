@@ -6,15 +6,16 @@
 
 namespace light_transfer {
 
-/// Defaults: CGAL's SDF cone and ray count (METHOD.md stage 1); k = 5 and lambda = 0.1 chosen
-/// on the Princeton segmentation benchmark subset (53 meshes, Rand Index error against the
-/// human segmentations: lambda = 0.26, CGAL's default, collapses thin-limbed shapes such as the
-/// hand into one part).
+/// Defaults: CGAL's SDF cone and ray count and k = 5 (METHOD.md stage 1); lambda = 0.08 chosen
+/// on the Princeton segmentation benchmark subset (53 meshes; mean Rand Index error against the
+/// human segmentations, k = 5: lambda 0 -> 0.261, 0.05 -> 0.257, 0.08 -> 0.252, 0.1 -> 0.269,
+/// 0.15 -> 0.333, 0.26 (CGAL's default) -> 0.360, which collapses thin-limbed shapes such as
+/// the hand into one part).  k = 4 measured the same within noise (0.251 at lambda 0.08).
 struct SegmentationParameters {
   double cone_angle = 2.0 * 3.14159265358979323846 / 3.0;  ///< SDF cone aperture, radians. (0, pi)
   int rays = 25;                                           ///< rays per face for SDF. [1, 1000]
   int clusters = 5;                                        ///< soft clusters k. [1, 20]
-  double smoothing = 0.26;                                 ///< graph-cut smoothing lambda. [0, 1]
+  double smoothing = 0.08;                                 ///< graph-cut smoothing lambda. [0, 1]
   double min_part_area = 0.005;  ///< parts below this share of total area are merged. [0, 0.5)
 };
 
