@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
@@ -43,6 +44,11 @@ MeshFile read_mesh_file(const std::string& path) {
       if (index >= points.size()) fail(path, "a face refers to a vertex the file does not have");
     }
     if (polygon.size() >= 3) triangle_count += polygon.size() - 2;
+  }
+
+  constexpr std::size_t kMaxIndex = static_cast<std::size_t>(std::numeric_limits<int>::max());
+  if (points.size() > kMaxIndex || polygons.size() > kMaxIndex || triangle_count > kMaxIndex) {
+    fail(path, "too many vertices or faces for 32-bit indices");
   }
 
   MeshFile file;
