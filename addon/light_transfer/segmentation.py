@@ -85,9 +85,28 @@ def polygon_labels(triangle_labels, face_to_polygon, polygon_count, V=None, F=No
 
 def segment_mesh_file(path, **options) -> np.ndarray:
     """Reads a mesh file and returns one part label per polygon of the file (the Princeton .seg
-    order).  options are those of segment().  Raises ValueError for an unreadable file."""
+    order); degenerate polygons take the part of the nearest polygon.  options are those of
+    segment().  Raises ValueError for an unreadable file."""
     mesh_file = meshes.read_mesh_file(path)
     result = segment(mesh_file.V, mesh_file.F, **options)
-    return polygon_labels(
+    labels = polygon_labels(
         result.labels, mesh_file.face_to_input, mesh_file.polygon_count, mesh_file.V, mesh_file.F
     )
+    return _fill_dropped(labels, mesh_file)
+
+
+def _fill_dropped(labels, mesh_file):
+    """A .seg file needs a part for every polygon: a degenerate polygon that intake dropped gets
+    the part of the labelled polygon whose centroid is nearest (they are few, so brute force)."""
+    missing = np.flatnonzero(labels < 0)
+    if len(missing) == 0:
+        return labels
+    V, F, poly = mesh_file.V, mesh_file.F, np.asarray(mesh_file.face_to_input)
+    centroid = np.zeros((mesh_file.polygon_count, 3))
+    np.add.at(centroid, poly, V[F].mean(axis=1))
+    centroid /= np.maximum(np.bincount(poly, minlength=mesh_file.polygon_count), 1)[:, None]
+    have = np.flatnonzero(labels >= 0)
+    for m in missing:
+        nearest = have[np.argmin(((centroid[have] - centroid[m]) ** 2).sum(axis=1))]
+        labels[m] = labels[nearest]
+    return labels

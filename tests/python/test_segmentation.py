@@ -168,3 +168,19 @@ def test_cli_missing_or_broken_file_exits_2(tmp_path):
     assert done.returncode == 2
     assert "broken.off" in done.stderr and len(done.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "x.seg").exists()
+
+
+def test_cli_gives_degenerate_polygons_a_neighbour_part(shared_data, tmp_path):
+    V, F, _ = meshes.read_mesh(shared_data / "cgal" / "cactus.off")
+    soup = tmp_path / "cactus_degenerate.obj"
+    lines = [f"v {x} {y} {z}" for x, y, z in V]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in F]
+    lines.append(f"f {F[5][0] + 1} {F[5][0] + 1} {F[5][1] + 1}")  # zero area, beside face 5
+    soup.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "labels.seg"
+    done = _cli(soup, "--out", out)
+    assert done.returncode == 0, done.stderr
+    labels = np.loadtxt(out, dtype=int)
+    assert len(labels) == len(F) + 1
+    assert labels.min() >= 0
+    assert labels[-1] == labels[5]
