@@ -7,6 +7,8 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "detail/pca_nearest.h"
 
@@ -20,6 +22,31 @@ constexpr double kTieTolerance = 0.05;
 constexpr double kMinSpanFraction = 1e-6;
 /// align_frame compares at most this many points per set (an even stride over the set).
 constexpr Eigen::Index kAlignSamples = 8192;
+
+// Voxel quantisation of the skewness.  Shell voxel centres are not area-weighted samples of the
+// surface: a flat face gets one or two layers of centres depending on where it cuts the lattice
+// (the shell keeps centres within h*sqrt(3)/2, a band 1.73 h wide), and each layer sits up to
+// about h/2 off the face.  Both errors are coherent over a whole face, so they do not average
+// out with resolution.  On a slab a few voxels thick, whose distribution along the thin axis is
+// two faces, a 2:1 layer count between the faces alone gives a normalised skewness of 0.7 (0.27
+// was measured on a 10 x 2.5 x 0.6 L-slab), with nothing in the shape behind it.  Perturbing the
+// weights by a relative eps changes E[x^3] by at most eps * E[|x|^3]; moving the points by delta
+// along x changes it by at most 3 * delta * E[x^2].  So on a lattice point set an axis's sign is
+// trusted only when |skew| > eps * E|x|^3 / sigma^3 + 3 * delta / sigma: an axis spanning a few
+// voxels (small sigma / h) or whose skewness could come from reweighting its end faces is
+// ambiguous, and align_frame settles it by the Chamfer distance.  The alternative of taking the
+// moments of the closest surface points removes the offsets but not the layer weights; exact
+// area-weighted surface samples (what the pipeline feeds in) need none of this and are not on a
+// lattice, so they keep the plain skew_tolerance.
+
+/// Relative weight error of a face's voxel layers: 1 or 2 layers, i.e. +-1/3 about the mean 1.5.
+constexpr double kLayerWeightNoise = 1.0 / 3.0;
+/// Coherent offset of a face's voxel layers from the face, in voxels (at most 0.37 h; rounded up).
+constexpr double kCentreOffset = 0.5;
+/// Two coordinate values closer than this fraction of the set's extent count as one.
+constexpr double kSameCoordinate = 1e-9;
+/// A coordinate is on the lattice when it is within this many spacings of a lattice plane.
+constexpr double kLatticeTolerance = 1e-6;
 
 void check_points(const MatrixX3d& points, const char* stage) {
   if (points.rows() < 1) throw std::invalid_argument(std::string(stage) + ": no points");
@@ -55,6 +82,33 @@ std::array<bool, 2> ties(const Vector3d& variances) {
   return t;
 }
 
+/// The spacing h when every point lies on one cubic lattice (p = p_min + (i, j, k) * h, as voxel
+/// centres do), else 0.  h is the smallest gap between distinct coordinate values.
+double lattice_spacing(const MatrixX3d& points) {
+  if (points.rows() < 2) return 0.0;
+  const Eigen::RowVector3d lo = points.colwise().minCoeff();
+  const double extent = (points.colwise().maxCoeff() - lo).maxCoeff();
+  if (!(extent > 0.0)) return 0.0;
+  double h = std::numeric_limits<double>::infinity();
+  std::vector<double> values(static_cast<std::size_t>(points.rows()));
+  for (int c = 0; c < 3; ++c) {
+    for (Eigen::Index i = 0; i < points.rows(); ++i)
+      values[static_cast<std::size_t>(i)] = points(i, c);
+    std::sort(values.begin(), values.end());
+    for (std::size_t i = 1; i < values.size(); ++i) {
+      const double gap = values[i] - values[i - 1];
+      if (gap > kSameCoordinate * extent) h = std::min(h, gap);
+    }
+  }
+  if (!std::isfinite(h)) return 0.0;
+  for (int c = 0; c < 3; ++c)
+    for (Eigen::Index i = 0; i < points.rows(); ++i) {
+      const double t = (points(i, c) - lo[c]) / h;
+      if (std::abs(t - std::round(t)) > kLatticeTolerance) return 0.0;
+    }
+  return h;
+}
+
 /// An even-stride subsample of at most `count` rows.
 MatrixX3d subsample(const MatrixX3d& points, Eigen::Index count) {
   if (points.rows() <= count) return points;
@@ -79,28 +133,55 @@ PartFrame pca_frame(const MatrixX3d& points, double skew_tolerance) {
     f.axes.col(a) = eig.eigenvectors().col(2 - a);
     f.variances[a] = std::max(0.0, eig.eigenvalues()[2 - a]);
   }
+  const double spacing = lattice_spacing(points);
 
-  // Sign of each axis: positive third moment; weak skewness marks the axis ambiguous.
-  std::array<double, 3> skew{};
+  // Skewness of each axis and how far it clears its tolerance (confidence > 1: a sure sign).
+  std::array<double, 3> skew{}, confidence{};
   for (int a = 0; a < 3; ++a) {
     const VectorXd x = centred * f.axes.col(a);
     const double m2 = x.array().square().mean();
     const double m3 = x.array().cube().mean();
-    const double s = m2 > 0.0 ? m3 / std::pow(m2, 1.5) : 0.0;
-    if (s < 0.0) f.axes.col(a) = -f.axes.col(a);
-    skew[static_cast<std::size_t>(a)] = std::abs(s);
-    if (!(std::abs(s) > skew_tolerance)) f.ambiguous[a] = 1;
+    const double abs_m3 = x.array().abs().cube().mean();
+    const double sigma = std::sqrt(m2);
+    double tolerance = skew_tolerance;
+    if (spacing > 0.0 && sigma > 0.0)
+      tolerance = std::max(tolerance, kLayerWeightNoise * abs_m3 / (m2 * sigma) +
+                                          3.0 * kCentreOffset * spacing / sigma);
+    const auto i = static_cast<std::size_t>(a);
+    skew[i] = m2 > 0.0 ? m3 / (m2 * sigma) : 0.0;
+    confidence[i] = tolerance > 0.0
+                        ? std::abs(skew[i]) / tolerance
+                        : (skew[i] != 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
+    if (!(confidence[i] > 1.0)) f.ambiguous[a] = 1;
+  }
+
+  // The two surest axes take the sign of their skewness; the third follows from det = +1 (so its
+  // sign is a consequence of theirs, never of its own, possibly weak, skewness).  Ties in
+  // confidence go to the lower axis index (deterministic).
+  std::array<int, 3> order{0, 1, 2};
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return confidence[static_cast<std::size_t>(a)] > confidence[static_cast<std::size_t>(b)];
+  });
+  for (int k = 0; k < 2; ++k) {
+    const int a = order[static_cast<std::size_t>(k)];
+    if (skew[static_cast<std::size_t>(a)] < 0.0) f.axes.col(a) = -f.axes.col(a);
+  }
+  const int forced = order[2];
+  if (f.axes.determinant() < 0.0) f.axes.col(forced) = -f.axes.col(forced);
+  // An unsure sign among the two surest makes the forced one unsure too (they flip together).
+  if (f.ambiguous[order[0]] || f.ambiguous[order[1]]) f.ambiguous[forced] = 1;
+  // The forced axis is skewed clearly against the sign det = +1 gives it (a chiral skewness
+  // pattern, or one of the three signs is an artefact): do not trust the weaker of the two
+  // others either, so that align_frame may flip that pair.
+  const double forced_skew = skew[static_cast<std::size_t>(forced)];
+  if (confidence[static_cast<std::size_t>(forced)] > 1.0 &&
+      f.axes.col(forced).dot(eig.eigenvectors().col(2 - forced)) * forced_skew < 0.0) {
+    f.ambiguous[forced] = 1;
+    f.ambiguous[order[1]] = 1;
   }
   const auto tied = ties(f.variances);
   for (int a = 0; a < 2; ++a)
     if (tied[static_cast<std::size_t>(a)]) f.ambiguous[a] = f.ambiguous[a + 1] = 1;
-
-  // A proper rotation: flip the axis whose sign is least sure.
-  if (f.axes.determinant() < 0.0) {
-    const auto weakest =
-        static_cast<int>(std::min_element(skew.begin(), skew.end()) - skew.begin());
-    f.axes.col(weakest) = -f.axes.col(weakest);
-  }
   fit_bounds(f, points);
   return f;
 }

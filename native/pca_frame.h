@@ -16,10 +16,21 @@ struct PartFrame {
   Eigen::Vector3i ambiguous = Eigen::Vector3i::Zero();  ///< 1 where the sign (or order) is unsure.
 };
 
-/// PCA frame of points (e.g. shell voxel centres): axes sorted by variance, each sign chosen so
-/// that the third moment along it is positive.  Axes whose skewness is below
-/// `skew_tolerance` times the spread, or whose variance ties a neighbour's, are marked ambiguous.
-/// @throws std::invalid_argument for fewer than 1 point or non-finite points.
+/// PCA frame of points (e.g. shell voxel centres or area-weighted surface samples): axes sorted
+/// by decreasing variance.  The two axes whose skewness (third moment / sigma^3) is surest take
+/// the sign that makes it positive; the third follows from det = +1.  An axis is marked
+/// ambiguous when its |skewness| does not clear its tolerance, when its variance ties a
+/// neighbour's (within 5 %), when it is the det-forced axis and either other axis is ambiguous,
+/// or when the det-forced sign goes clearly against the forced axis's own skewness (then the
+/// weaker of the two others is marked too, so that align_frame may flip that pair).
+/// The tolerance is `skew_tolerance`; for points on a cubic lattice of spacing h (voxel centres)
+/// it is at least eps * E|x|^3 / sigma^3 + 3 * delta / sigma (eps = 1/3, delta = h / 2), the
+/// skewness that voxel layer counts and offsets alone can produce, so that an axis only a few
+/// voxels thick is ambiguous (see pca_frame.cpp).
+/// @param[in] points          #N x 3, N >= 1, finite.
+/// @param[in] skew_tolerance  >= 0: the least |skewness| trusted for a sign (default 0.05).
+/// @throws std::invalid_argument for fewer than 1 point, non-finite points or a negative or
+///         non-finite skew_tolerance.
 PartFrame pca_frame(const MatrixX3d& points, double skew_tolerance = 0.05);
 
 /// Maps world points (#N x 3) into the frame's unit cube (per-axis normalisation, as the paper
@@ -32,8 +43,10 @@ MatrixX3d from_unit_cube(const PartFrame& frame, const MatrixX3d& unit);
 /// rotations (signed axis permutations, det = +1) of the target frame and keeps the one with the
 /// smallest Chamfer distance between the unit-cube point sets.  Returns the re-oriented frame.
 /// Only what the ambiguity allows is tried: an axis may swap with one whose variance ties it
-/// (within 5 %) in either frame, and change sign only where either frame flags it ambiguous; the
-/// identity is tried first and kept on ties.  At most 8192 points per set (an even stride) are
+/// (within 5 %) in either frame, and change sign only where either frame flags it ambiguous
+/// (pca_frame flags a det-forced axis together with the axis it follows, so every proper
+/// rotation consistent with the unsure signs is tried); the identity is tried first and kept on
+/// ties.  At most 8192 points per set (an even stride) are
 /// compared.  Deterministic.
 /// @throws std::invalid_argument for empty or non-finite point sets.
 PartFrame align_frame(const PartFrame& example, const MatrixX3d& example_points,

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <cmath>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -114,6 +115,73 @@ TEST(PcaFrame, KnownAxesAndSigns) {
   EXPECT_LT((g.axes.col(1) - Vector3d(0, 1, 0)).norm(), 0.05);
   EXPECT_LT((g.axes.col(2) - Vector3d(0, 0, -1)).norm(), 0.05);
   EXPECT_NEAR(g.axes.determinant(), 1.0, 1e-9);
+}
+
+TEST(PcaFrame, ForcedAxisFollowsTheSurerAxes) {
+  // Skewed along x (strongly) and z, symmetric along y: y's sign follows from x, z and det = +1,
+  // so the frame is fully determined although y is ambiguous.
+  std::mt19937_64 rng(7);
+  std::exponential_distribution<double> e(1.0);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::gamma_distribution<double> g2(2.0, 0.5);
+  MatrixX3d p(20000, 3);
+  for (Eigen::Index i = 0; i < p.rows(); ++i) p.row(i) << 4 * e(rng), 2 * g(rng), g2(rng);
+  const PartFrame f = pca_frame(p);
+  EXPECT_EQ(f.ambiguous, Eigen::Vector3i(0, 1, 0));
+  EXPECT_LT((f.axes - Matrix3d::Identity()).norm(), 0.05);
+  // Mirrored in z: z turns round (its skewness says so) and y with it (det), with no new doubt.
+  MatrixX3d q = p;
+  q.col(2) *= -1;
+  const PartFrame m = pca_frame(q);
+  EXPECT_EQ(m.ambiguous, Eigen::Vector3i(0, 1, 0));
+  EXPECT_LT((m.axes - Vector3d(1, -1, -1).asDiagonal().toDenseMatrix()).norm(), 0.05);
+}
+
+TEST(PcaFrame, ChiralSkewnessMarksTheForcedPairAmbiguous) {
+  // Skewed towards + along x and y and towards - along z: the skewness signs make a left-handed
+  // frame, so the least sure axis (z) cannot keep its own sign: it and the next least sure (y)
+  // are marked, and align_frame can turn that pair over.
+  // Skewness 2, 1.41 and -0.67; variances 16, 2 and 0.36.
+  std::mt19937_64 rng(5);
+  std::exponential_distribution<double> e(1.0);
+  std::gamma_distribution<double> g2(2.0, 1.0), g9(9.0, 0.2);
+  MatrixX3d p(20000, 3);
+  for (Eigen::Index i = 0; i < p.rows(); ++i) p.row(i) << 4 * e(rng), g2(rng), -g9(rng);
+  const PartFrame f = pca_frame(p);
+  EXPECT_EQ(f.ambiguous, Eigen::Vector3i(0, 1, 1));
+  EXPECT_NEAR(f.axes.determinant(), 1.0, 1e-9);
+  EXPECT_LT((f.axes.col(0) - Vector3d(1, 0, 0)).norm(), 0.05);
+  // The same set with that pair turned over is found back by the Chamfer distance.
+  PartFrame flipped = f;
+  flipped.axes.col(1) *= -1;
+  flipped.axes.col(2) *= -1;
+  const PartFrame back = align_frame(f, p, flipped, p);
+  EXPECT_LT((back.axes - f.axes).norm(), 1e-12);
+}
+
+TEST(PcaFrame, VoxelLayersAloneDoNotSignAThinAxis) {
+  // An axis-aligned slab 4.5 voxels thick whose lower face lies on a lattice plane (one layer of
+  // shell centres) and whose upper face lies half-way between two (two layers): the centres are
+  // skewed along the thin axis by the layer counts alone, which must not be trusted.
+  const double h = 0.1;
+  TriangleMesh slab;
+  slab.V.resize(8, 3);
+  slab.V << 0, 0, 0, 6, 0, 0, 6, 4, 0, 0, 4, 0, 0, 0, 0.45, 6, 0, 0.45, 6, 4, 0.45, 0, 4, 0.45;
+  slab.F.resize(12, 3);
+  slab.F << 0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4, 1, 2, 6, 1, 6, 5, 2, 3, 7, 2, 7,
+      6, 3, 0, 4, 3, 4, 7;
+  const VoxelShell s = voxelize_shell(slab, h);
+  const PartFrame f = pca_frame(s.centers);
+  const VectorXd z = s.centers.col(2).array() - s.centers.col(2).mean();
+  const double skew = z.array().cube().mean() / std::pow(z.array().square().mean(), 1.5);
+  EXPECT_GT(std::abs(skew), 0.2);  // what the old plain threshold (0.05) trusted
+  EXPECT_GT(std::abs(f.axes(2, 2)), 0.999);
+  EXPECT_EQ(f.ambiguous[2], 1);
+  // The same slab as exact (non-lattice) points keeps the plain threshold.
+  MatrixX3d jittered = s.centers;
+  jittered.col(0).array() += 1e-3 * h;
+  jittered(0, 1) += 0.37e-3 * h;
+  EXPECT_EQ(pca_frame(jittered).ambiguous[2], 0);
 }
 
 TEST(PcaFrame, SymmetricSetsAreAmbiguous) {

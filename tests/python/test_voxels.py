@@ -227,6 +227,66 @@ def test_pca_frames_align_a_rotated_copy(shared_data):
         voxels.pca_frame(np.full((4, 3), np.nan))
 
 
+def prism(polygon, triangles, z0, z1):
+    """A closed prism over a counter-clockwise polygon (its triangulation given), from z0 to z1."""
+    n = len(polygon)
+    P = np.asarray(polygon, float)
+    V = np.vstack([np.c_[P, np.full(n, z0)], np.c_[P, np.full(n, z1)]])
+    F = [[a, c, b] for a, b, c in triangles] + [[a + n, b + n, c + n] for a, b, c in triangles]
+    for i in range(n):
+        j = (i + 1) % n
+        F += [[i, j, j + n], [i, j + n, i + n]]
+    return V, np.array(F)
+
+
+def l_slab():
+    """The 10 x 2.5 x 0.6 L-shaped slab of the MST report: 3.8 voxels thick at resolution 64."""
+    L = [[0, 0], [10, 0], [10, 1], [1.2, 1], [1.2, 2.5], [0, 2.5]]
+    return prism(L, [(3, 4, 5), (3, 5, 0), (3, 0, 1), (3, 1, 2)], 0.0, 0.6)
+
+
+def stepped_t():
+    """A T whose bar (10 x 1.5, 2 thick) is mirror-symmetric along its length and whose stem
+    (1.5 x 5, 1 thick) is flush with the bar's lower face: the longest axis has no skewness, the
+    two others do, so the longest axis's sign follows from theirs (det = +1)."""
+    bar = prism([[0, 5], [10, 5], [10, 6.5], [0, 6.5]], [(0, 1, 2), (0, 2, 3)], 0.0, 2.0)
+    stem = prism([[4.25, 0], [5.75, 0], [5.75, 5], [4.25, 5]], [(0, 1, 2), (0, 2, 3)], 0.0, 1.0)
+    return np.vstack([bar[0], stem[0]]), np.vstack([bar[1], stem[1] + len(bar[0])])
+
+
+def check_rigid_copies_align(V, F, resolution, seed, trials=6):
+    """Random rigid motions of (V, F) align back onto it: Chamfer below a voxel, and the aligned
+    frame's axes are the example's axes rotated (the shapes have no proper symmetry)."""
+    h = voxels.voxel_size_for(V, resolution)
+    example = voxels.voxelize_shell(V, F, h)
+    fe = voxels.pca_frame(example.centers)
+    rng = np.random.default_rng(seed)
+    for trial in range(trials):
+        R, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        R *= np.sign(np.linalg.det(R))
+        target = voxels.voxelize_shell(V @ R.T + rng.normal(size=3) * 5, F, h)
+        ft = voxels.align_frame(
+            fe, example.centers, voxels.pca_frame(target.centers), target.centers
+        )
+        mapped = voxels.from_unit_cube(fe, voxels.to_unit_cube(ft, target.centers))
+        chamfer = voxels.chamfer_distance(mapped, example.centers) / h
+        assert chamfer < 1.0, f"trial {trial}: Chamfer {chamfer:.2f} voxels"
+        error = np.linalg.norm(R @ fe.axes - ft.axes, axis=0)
+        assert error.max() < 0.1, f"trial {trial}: axis errors {error}"
+    return fe
+
+
+def test_thin_l_slab_and_its_rigid_motions_align_back():
+    fe = check_rigid_copies_align(*l_slab(), resolution=64, seed=3, trials=8)
+    # The thin axis spans a few voxels: its skewness is voxel layering, not shape.
+    assert fe.ambiguous[2] == 1
+
+
+def test_a_shape_whose_longest_axis_is_ambiguous_aligns():
+    fe = check_rigid_copies_align(*stepped_t(), resolution=64, seed=4)
+    assert fe.ambiguous[0] == 1
+
+
 def test_geodesics_on_a_plane_and_paths():
     V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
     F = np.array([[0, 1, 2], [0, 2, 3]])
