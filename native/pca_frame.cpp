@@ -6,8 +6,10 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "detail/pca_nearest.h"
@@ -38,6 +40,15 @@ constexpr Eigen::Index kAlignSamples = 8192;
 // moments of the closest surface points removes the offsets but not the layer weights; exact
 // area-weighted surface samples (what the pipeline feeds in) need none of this and are not on a
 // lattice, so they keep the plain skew_tolerance.
+
+/// align_frames turns a tied example plane in steps of kTurnStep over a quarter turn, then refines
+/// the best turn by golden-section search over +-kTurnStep (about 0.02 degrees after 16 steps).
+constexpr int kTurnSteps = 12;
+constexpr double kTurnStep = 3.14159265358979323846 / 2.0 / kTurnSteps;
+constexpr int kTurnRefinements = 16;
+/// Then small turns about each axis within +-kTiltRange, kTiltRounds times over the three axes.
+constexpr double kTiltRange = kTurnStep;
+constexpr int kTiltRounds = 2;
 
 /// Relative weight error of a face's voxel layers: 1 or 2 layers, i.e. +-1/3 about the mean 1.5.
 constexpr double kLayerWeightNoise = 1.0 / 3.0;
@@ -206,15 +217,38 @@ double chamfer_distance(const MatrixX3d& a, const MatrixX3d& b) {
   return 0.5 * (tb.mean_distance(a) + ta.mean_distance(b));
 }
 
-PartFrame align_frame(const PartFrame& example, const MatrixX3d& example_points,
-                      const PartFrame& target, const MatrixX3d& target_points) {
-  check_points(example_points, "align frame");
-  check_points(target_points, "align frame");
-  if (example.ambiguous.isZero() && target.ambiguous.isZero()) return target;
+namespace {
 
+/// The example side of an alignment: its frame and its unit-cube sample with a Kd-tree on it.
+struct ExampleSide {
+  PartFrame frame;
+  MatrixX3d unit;
+  std::unique_ptr<detail::NearestNeighbours> tree;
+  ExampleSide(const PartFrame& f, const MatrixX3d& sample)
+      : frame(f),
+        unit(to_unit_cube(f, sample)),
+        tree(std::make_unique<detail::NearestNeighbours>(unit)) {}
+};
+
+/// Chamfer distance in the unit cube between the example side and the target seen in `frame`.
+double unit_chamfer(const ExampleSide& example, const PartFrame& frame,
+                    const MatrixX3d& target_sample) {
+  const MatrixX3d target_unit = to_unit_cube(frame, target_sample);
+  const detail::NearestNeighbours target_tree(target_unit);
+  return 0.5 * (example.tree->mean_distance(target_unit) + target_tree.mean_distance(example.unit));
+}
+
+struct Oriented {
+  PartFrame frame;
+  double distance = std::numeric_limits<double>::infinity();
+};
+
+/// The best allowed signed permutation of the target frame against the example side.
+Oriented best_orientation(const ExampleSide& example, const PartFrame& target,
+                          const MatrixX3d& target_points, const MatrixX3d& target_sample) {
   // Allowed: new axis c takes old axis p(c) only where c and p(c) are in one tie group of either
   // frame, and a flipped sign only on an axis ambiguous in either frame; det = +1.
-  const auto te = ties(example.variances), tt = ties(target.variances);
+  const auto te = ties(example.frame.variances), tt = ties(target.variances);
   const auto group_link = [&](int a) {
     return te[static_cast<std::size_t>(a)] || tt[static_cast<std::size_t>(a)];
   };
@@ -222,14 +256,9 @@ PartFrame align_frame(const PartFrame& example, const MatrixX3d& example_points,
   for (int a = 1; a < 3; ++a)
     group[static_cast<std::size_t>(a)] = group_link(a - 1) ? group[a - 1] : a;
   const Eigen::Vector3i sign_free =
-      (example.ambiguous.array() + target.ambiguous.array() > 0).cast<int>();
+      (example.frame.ambiguous.array() + target.ambiguous.array() > 0).cast<int>();
 
-  const MatrixX3d example_unit = to_unit_cube(example, subsample(example_points, kAlignSamples));
-  const MatrixX3d target_sample = subsample(target_points, kAlignSamples);
-  const detail::NearestNeighbours example_tree(example_unit);
-
-  PartFrame best = target;
-  double best_distance = std::numeric_limits<double>::infinity();
+  Oriented best{target, std::numeric_limits<double>::infinity()};
   std::array<int, 3> perm{0, 1, 2};
   do {  // permutations in lexicographic order, identity first
     bool ok = true;
@@ -252,17 +281,115 @@ PartFrame align_frame(const PartFrame& example, const MatrixX3d& example_points,
         candidate.ambiguous[c] = target.ambiguous[perm[static_cast<std::size_t>(c)]];
       }
       fit_bounds(candidate, target_points);
-      const MatrixX3d target_unit = to_unit_cube(candidate, target_sample);
-      const detail::NearestNeighbours target_tree(target_unit);
-      const double d =
-          0.5 * (example_tree.mean_distance(target_unit) + target_tree.mean_distance(example_unit));
-      if (d < best_distance) {
-        best_distance = d;
-        best = candidate;
-      }
+      const double d = unit_chamfer(example, candidate, target_sample);
+      if (d < best.distance) best = {candidate, d};
     }
   } while (std::next_permutation(perm.begin(), perm.end()));
   return best;
+}
+
+/// The example frame turned by theta (radians) in the plane of its axes i and j.
+PartFrame turned(const PartFrame& f, int i, int j, double theta, const MatrixX3d& points) {
+  PartFrame g = f;
+  const double c = std::cos(theta), s = std::sin(theta);
+  g.axes.col(i) = c * f.axes.col(i) + s * f.axes.col(j);
+  g.axes.col(j) = -s * f.axes.col(i) + c * f.axes.col(j);
+  fit_bounds(g, points);
+  return g;
+}
+
+/// Golden-section search of a unimodal cost over [a, b]: (argmin, min) after `steps` steps.
+template <class Cost>
+std::pair<double, double> golden_section(const Cost& cost, double a, double b, int steps) {
+  constexpr double kGolden = 0.6180339887498949;
+  double x1 = b - kGolden * (b - a), x2 = a + kGolden * (b - a);
+  double f1 = cost(x1), f2 = cost(x2);
+  for (int it = 0; it < steps; ++it) {
+    if (f1 < f2) {
+      b = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = b - kGolden * (b - a);
+      f1 = cost(x1);
+    } else {
+      a = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = a + kGolden * (b - a);
+      f2 = cost(x2);
+    }
+  }
+  return f1 < f2 ? std::make_pair(x1, f1) : std::make_pair(x2, f2);
+}
+
+}  // namespace
+
+PartFrame align_frame(const PartFrame& example, const MatrixX3d& example_points,
+                      const PartFrame& target, const MatrixX3d& target_points) {
+  check_points(example_points, "align frame");
+  check_points(target_points, "align frame");
+  if (example.ambiguous.isZero() && target.ambiguous.isZero()) return target;
+  const ExampleSide side(example, subsample(example_points, kAlignSamples));
+  return best_orientation(side, target, target_points, subsample(target_points, kAlignSamples))
+      .frame;
+}
+
+std::pair<PartFrame, PartFrame> align_frames(const PartFrame& example,
+                                             const MatrixX3d& example_points,
+                                             const PartFrame& target,
+                                             const MatrixX3d& target_points) {
+  check_points(example_points, "align frames");
+  check_points(target_points, "align frames");
+  const auto tied = ties(example.variances);
+  if (!tied[0] && !tied[1])
+    return {example, align_frame(example, example_points, target, target_points)};
+  const MatrixX3d example_sample = subsample(example_points, kAlignSamples);
+  const MatrixX3d target_sample = subsample(target_points, kAlignSamples);
+  PartFrame best_example = example;
+  Oriented best;
+  for (int plane = 0; plane < 2; ++plane) {
+    if (!tied[static_cast<std::size_t>(plane)]) continue;
+    const int i = plane, j = plane + 1;
+    PartFrame tied_example = example;
+    tied_example.ambiguous[i] = tied_example.ambiguous[j] = 1;
+    // Coarse: the turns over a quarter (the signed permutations cover the rest), unturned first.
+    double best_theta = 0.0;
+    Oriented plane_best;
+    for (int k = 0; k < kTurnSteps; ++k) {
+      const double theta = k * kTurnStep;
+      const ExampleSide side(turned(tied_example, i, j, theta, example_points), example_sample);
+      Oriented o = best_orientation(side, target, target_points, target_sample);
+      if (o.distance < plane_best.distance) {
+        plane_best = std::move(o);
+        best_theta = theta;
+      }
+    }
+    // Fine: the turn, then small turns about every axis (the stretch that split the tie also
+    // tilts the other axes), each by golden-section search, the target's choice kept.
+    const PartFrame target_choice = plane_best.frame;
+    PartFrame current = turned(tied_example, i, j, best_theta, example_points);
+    double current_distance = plane_best.distance;
+    const auto refine = [&](int p, int q, double half_width) {
+      const auto cost = [&](double theta) {
+        const ExampleSide side(turned(current, p, q, theta, example_points), example_sample);
+        return unit_chamfer(side, target_choice, target_sample);
+      };
+      const auto [theta, d] = golden_section(cost, -half_width, half_width, kTurnRefinements);
+      if (d < current_distance) {
+        current = turned(current, p, q, theta, example_points);
+        current_distance = d;
+      }
+    };
+    refine(i, j, kTurnStep);
+    for (int round = 0; round < kTiltRounds; ++round)
+      for (const auto& [p, q] : {std::pair{0, 1}, std::pair{0, 2}, std::pair{1, 2}})
+        refine(p, q, kTiltRange);
+    if (current_distance < best.distance) {
+      best = {target_choice, current_distance};
+      best_example = current;
+    }
+  }
+  return {best_example, best.frame};
 }
 
 }  // namespace light_transfer

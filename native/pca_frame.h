@@ -1,6 +1,8 @@
 // PCA frames of voxel sets, with axis signs resolved so that similar parts align.
 #pragma once
 
+#include <utility>
+
 #include "types.h"
 
 namespace light_transfer {
@@ -51,6 +53,20 @@ MatrixX3d from_unit_cube(const PartFrame& frame, const MatrixX3d& unit);
 /// @throws std::invalid_argument for empty or non-finite point sets.
 PartFrame align_frame(const PartFrame& example, const MatrixX3d& example_points,
                       const PartFrame& target, const MatrixX3d& target_points);
+
+/// align_frame for both frames: where the example's variances tie (within 5 %), its principal
+/// axes in the tied plane are arbitrary (an L with equal arms has its diagonals as axes, and a
+/// target stretched along one arm has the arms as axes, 45 degrees away, which no signed
+/// permutation reaches).  The example frame is then also turned about the untied axis (12 steps
+/// over 90 degrees, refined by golden-section search to about 0.02 degrees) and, for each turn,
+/// the target is aligned as align_frame does; the pair with the smallest unit-cube Chamfer
+/// distance is returned (example first).  Without a tie, returns {example, align_frame(...)}.
+/// Use both returned frames for the pair's mapping.  Deterministic.
+/// @throws std::invalid_argument for empty or non-finite point sets.
+std::pair<PartFrame, PartFrame> align_frames(const PartFrame& example,
+                                             const MatrixX3d& example_points,
+                                             const PartFrame& target,
+                                             const MatrixX3d& target_points);
 
 /// Symmetric mean nearest-neighbour (Chamfer) distance between two point sets: the mean of the
 /// two directed mean nearest-neighbour distances (CGAL Kd-tree), in the points' units.

@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -182,6 +183,44 @@ TEST(PcaFrame, VoxelLayersAloneDoNotSignAThinAxis) {
   jittered.col(0).array() += 1e-3 * h;
   jittered(0, 1) += 0.37e-3 * h;
   EXPECT_EQ(pca_frame(jittered).ambiguous[2], 0);
+}
+
+TEST(PcaFrame, StretchedEqualArmCornerAlignsByTurningTheTiedPlane) {
+  // Kenney's wallCorner: an L of two equal 10-unit arms, 13.1 high.  Its two smaller variances
+  // tie, so its axes in that plane are the diagonals; stretched 2x along one arm, the target's
+  // axes are the arms.  Only turning the example's tied plane maps one onto the other.
+  const TriangleMesh m = read_off("kenney_castle_kit/obj/wallCorner.obj");
+  TriangleMesh stretched = m;
+  stretched.V.col(0) *= 2.0;
+  const double h = voxel_size_for(m.V, stretched.V, 64);
+  const VoxelShell e = voxelize_shell(m, h), t = voxelize_shell(stretched, h);
+  const PartFrame fe = pca_frame(e.centers), ft = pca_frame(t.centers);
+  const double plain = chamfer_distance(
+      map_to_example(fe, align_frame(fe, e.centers, ft, t.centers), t.centers), e.centers);
+  const auto [ge, gt] = align_frames(fe, e.centers, ft, t.centers);
+  const double turned = chamfer_distance(map_to_example(ge, gt, t.centers), e.centers);
+  // The floor: the exact inverse of the stretch, which the voxels of the two shapes allow.
+  MatrixX3d unstretched = t.centers;
+  unstretched.col(0) /= 2.0;
+  const double exact = chamfer_distance(unstretched, e.centers);
+  std::printf(
+      "wallCorner x2: Chamfer %.2f voxels (align_frame), %.2f (align_frames), %.2f "
+      "(exact inverse)\n",
+      plain / h, turned / h, exact / h);
+  EXPECT_GT(plain, 2.0 * h);  // the diagonal frame against the arms' frame
+  // Measured 4.39 -> 0.99 voxels (floor 0.12): the stretch also tilts the untied axis by a few
+  // degrees, which the small turns follow only in part.
+  EXPECT_LT(turned, 0.3 * plain);
+  EXPECT_LT(turned, 1.25 * h);
+  EXPECT_NEAR(ge.axes.determinant(), 1.0, 1e-9);
+  EXPECT_LT((ge.axes.transpose() * ge.axes - Matrix3d::Identity()).norm(), 1e-9);
+  // Without a tie the example frame is kept and the target is align_frame's.
+  const TriangleMesh cactus = read_off("cgal/cactus.off");
+  const VoxelShell c = voxelize_shell(cactus, voxel_size_for(cactus.V, 32));
+  const PartFrame fc = pca_frame(c.centers);
+  const auto [ce, ct] = align_frames(fc, c.centers, fc, c.centers);
+  EXPECT_EQ(ce.axes, fc.axes);
+  EXPECT_EQ(ct.axes, align_frame(fc, c.centers, fc, c.centers).axes);
 }
 
 TEST(PcaFrame, SymmetricSetsAreAmbiguous) {
