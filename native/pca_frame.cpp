@@ -367,12 +367,14 @@ std::pair<PartFrame, PartFrame> align_frames(const PartFrame& example,
     // Fine: the turn, then small turns about every axis (the stretch that split the tie also
     // tilts the other axes), each by golden-section search, the target's choice kept.
     const PartFrame target_choice = plane_best.frame;
+    const MatrixX3d target_unit = to_unit_cube(target_choice, target_sample);
+    const detail::NearestNeighbours target_tree(target_unit);
     PartFrame current = turned(tied_example, i, j, best_theta, example_points);
     double current_distance = plane_best.distance;
     const auto refine = [&](int p, int q, double half_width) {
       const auto cost = [&](double theta) {
         const ExampleSide side(turned(current, p, q, theta, example_points), example_sample);
-        return unit_chamfer(side, target_choice, target_sample);
+        return 0.5 * (side.tree->mean_distance(target_unit) + target_tree.mean_distance(side.unit));
       };
       const auto [theta, d] = golden_section(cost, -half_width, half_width, kTurnRefinements);
       if (d < current_distance) {
