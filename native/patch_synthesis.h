@@ -3,28 +3,69 @@
 
 #include <cstdint>
 
+#include "image_quilting.h"
 #include "lights.h"
 #include "pca_frame.h"
 #include "progress.h"
+#include "surface_parameterization.h"
 #include "voxel_shell.h"
 
 namespace light_transfer {
 
 struct SynthesisParameters {
-  int block_size = 0;          ///< B in texels; 0 = 4 x median light spacing clamped to [8, 64].
-  double overlap = 1.0 / 6.0;  ///< overlap as a share of B. (0, 0.5]
-  double tolerance = 0.1;      ///< candidates within (1 + tolerance) x best error. [0, 10]
-  double threshold = 0.5;      ///< light-texture threshold for peaks. (0, 1)
-  std::uint64_t seed = 0;      ///< seeds the random candidate choice.
+  int block_size = 0;             ///< B in texels; 0 = 4 x median light spacing clamped to [8, 64].
+  double overlap = 1.0 / 6.0;     ///< overlap as a share of B. (0, 0.5]
+  double tolerance = 0.1;         ///< candidates within (1 + tolerance) x best error. [0, 10]
+  double threshold = 0.5;         ///< light-texture threshold for peaks. (0, 1)
+  std::uint64_t seed = 0;         ///< seeds the random candidate choice.
+  double footprint_sigma = 0.75;  ///< Gaussian footprint of a light, texels. [0.3, 4]
+  /// Cost per squared texel of deviating from the aligned source position (same texel offset
+  /// from the grid origin), where that position exists in the example; keeps an example on itself
+  /// an exact copy and window rows on floors.  [0, 1]; 0 = plain quilting.  One light's footprint
+  /// mismatch costs about pi sigma^2 = 1.8, so the default only breaks near-ties.
+  double align_weight = 2e-3;
+  int nms_radius = 0;  ///< non-maximum suppression window half-size, texels; 0 = automatic. [0, 64]
+};
+
+/// Everything transfer_synthesis computes, for diagnostics and tests.
+struct SynthesisReport {
+  Placements placements;
+  TexelGrid example_grid, target_grid;  ///< the two parameterisations (same kind and axis).
+  MaskedImage example_texture;          ///< painted light texture; label = example light index.
+  MaskedImage target_texture;           ///< the quilted texture.
+  int block_size = 0, overlap = 0, nms_radius = 0;  ///< texels, as used.
+  double median_spacing = 0.0;  ///< median nearest-neighbour light spacing, texels.
+  int lights_painted = 0;       ///< example lights represented in the texture (not on caps).
 };
 
 /// Synthesises the target part's light texture from the example part's by image quilting and
 /// turns it back into placements on target shell voxels.  Texels keep the voxels' world size, so
 /// the density in lights per square metre is kept.
-/// @throws std::invalid_argument for empty shells or lights; Cancelled on request.
+///
+/// Steps: choose_parameterization on the example shell and lights (the target gets the same kind
+/// and axis, the frames being aligned); parameterize_shell both; paint each example light as a
+/// Gaussian footprint (peak 1, max-combined) at the mean texel position of the usable example
+/// voxels within 1.5 h of it, its index in the label channel; quilt_image at the target's grid
+/// size and mask with B, overlap B x overlap, the tolerance, the seed and align_weight (aligned
+/// position = same texel offset from the grid origin); peaks = texels >= threshold that are the
+/// maximum of their (2r + 1)^2 window (r = nms_radius, automatic: 0.45 x the 10th percentile of
+/// the example's nearest-neighbour spacing, at least 1); each peak goes to the target voxel of its
+/// 3 x 3 texels nearest to its value-weighted sub-texel position (distance off the surface
+/// counting a quarter), one placement per voxel.  Placements sit on voxel centres with
+/// source_a = source_b = the example light of the peak's label and blend 0.
+/// Lights on the caps of a tower unwrap (roofs) are not represented (see lights_painted).
+/// @param[in] example_lights  K x 3 world positions of the example part's lights (K >= 1).
+/// @throws std::invalid_argument "synthesis: ..." for empty shells or lights, non-finite
+///         positions, or parameters out of range; Cancelled on request.
 Placements transfer_synthesis(const VoxelShell& example_shell, const PartFrame& example_frame,
                               const MatrixX3d& example_lights, const VoxelShell& target_shell,
                               const PartFrame& target_frame, const SynthesisParameters& params = {},
                               const ProgressCallback& progress = {});
+
+/// transfer_synthesis with its intermediate grids and textures.  Same arguments and errors.
+SynthesisReport transfer_synthesis_report(
+    const VoxelShell& example_shell, const PartFrame& example_frame,
+    const MatrixX3d& example_lights, const VoxelShell& target_shell, const PartFrame& target_frame,
+    const SynthesisParameters& params = {}, const ProgressCallback& progress = {});
 
 }  // namespace light_transfer

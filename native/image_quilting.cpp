@@ -1,0 +1,240 @@
+#include "image_quilting.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+namespace light_transfer {
+
+namespace {
+
+void check_source(const MaskedImage& s) {
+  if (s.rows() < 1 || s.cols() < 1) throw std::invalid_argument("quilt: the source is empty");
+  if (s.valid.rows() != s.rows() || s.valid.cols() != s.cols() || s.label.rows() != s.rows() ||
+      s.label.cols() != s.cols())
+    throw std::invalid_argument("quilt: source value, valid and label must have the same shape");
+  if (!s.value.allFinite()) throw std::invalid_argument("quilt: source values must be finite");
+  bool any = false;
+  for (Eigen::Index k = 0; k < s.valid.size() && !any; ++k) any = s.valid.data()[k] != 0;
+  if (!any) throw std::invalid_argument("quilt: the source has no valid texel");
+}
+
+void check_params(const QuiltParameters& p) {
+  if (p.block_size < 2 || p.block_size > 1024)
+    throw std::invalid_argument("quilt: block_size must be in [2, 1024]");
+  if (p.overlap < 1 || p.overlap > p.block_size / 2)
+    throw std::invalid_argument("quilt: overlap must be in [1, block_size / 2]");
+  if (!(p.tolerance >= 0.0 && p.tolerance <= 10.0))
+    throw std::invalid_argument("quilt: tolerance must be in [0, 10]");
+  if (!(p.align_weight >= 0.0) || !std::isfinite(p.align_weight))
+    throw std::invalid_argument("quilt: align_weight must be finite and >= 0");
+  if (!std::isfinite(p.coverage_weight))
+    throw std::invalid_argument("quilt: coverage_weight must be finite");
+}
+
+struct OverlapTexel {
+  int i, j;     // offset inside the block
+  float value;  // current canvas value
+};
+
+}  // namespace
+
+std::vector<int> min_error_boundary_cut(const Eigen::MatrixXd& cost) {
+  const int rows = static_cast<int>(cost.rows()), cols = static_cast<int>(cost.cols());
+  if (rows < 1 || cols < 1) throw std::invalid_argument("quilt: the cut cost is empty");
+  if (!cost.allFinite()) throw std::invalid_argument("quilt: the cut cost must be finite");
+  Eigen::MatrixXd acc(rows, cols);
+  acc.row(0) = cost.row(0);
+  for (int i = 1; i < rows; ++i)
+    for (int j = 0; j < cols; ++j) {
+      double best = acc(i - 1, j);
+      if (j > 0) best = std::min(best, acc(i - 1, j - 1));
+      if (j + 1 < cols) best = std::min(best, acc(i - 1, j + 1));
+      acc(i, j) = cost(i, j) + best;
+    }
+  std::vector<int> path(rows);
+  int j = 0;
+  for (int k = 1; k < cols; ++k)
+    if (acc(rows - 1, k) < acc(rows - 1, j)) j = k;
+  path[rows - 1] = j;
+  for (int i = rows - 1; i > 0; --i) {
+    // Re-trace: the predecessor with the smallest accumulated cost, smaller column on ties.
+    int best_j = j;
+    double best = std::numeric_limits<double>::infinity();
+    for (int d = -1; d <= 1; ++d) {
+      const int k = j + d;
+      if (k < 0 || k >= cols) continue;
+      if (acc(i - 1, k) < best) {
+        best = acc(i - 1, k);
+        best_j = k;
+      }
+    }
+    j = best_j;
+    path[i - 1] = j;
+  }
+  return path;
+}
+
+QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
+                        const QuiltParameters& params, const ProgressCallback& progress) {
+  check_source(source);
+  check_params(params);
+  const int rows = static_cast<int>(canvas_valid.rows()),
+            cols = static_cast<int>(canvas_valid.cols());
+  if (rows < 1 || cols < 1) throw std::invalid_argument("quilt: the canvas is empty");
+
+  const int hs = source.rows(), ws = source.cols();
+  const int bh = std::min(params.block_size, hs), bw = std::min(params.block_size, ws);
+  const int oh = std::min(params.overlap, std::max(bh - 1, 0));
+  const int ow = std::min(params.overlap, std::max(bw - 1, 0));
+  const int step_r = bh - oh, step_c = bw - ow;
+  const int cand_rows = hs - bh + 1, cand_cols = ws - bw + 1;
+
+  double coverage_weight = params.coverage_weight;
+  if (coverage_weight < 0.0) {
+    double sum = 0.0;
+    long n = 0;
+    for (Eigen::Index k = 0; k < source.value.size(); ++k)
+      if (source.valid.data()[k]) {
+        sum += double(source.value.data()[k]) * source.value.data()[k];
+        ++n;
+      }
+    coverage_weight = n ? 2.0 * sum / double(n) : 0.0;
+    if (coverage_weight <= 0.0) coverage_weight = 1e-6;
+  }
+
+  // Integral image of invalid source texels: holes of a candidate under a fully valid block.
+  Eigen::MatrixXi invalid_sum = Eigen::MatrixXi::Zero(hs + 1, ws + 1);
+  for (int i = 0; i < hs; ++i)
+    for (int j = 0; j < ws; ++j)
+      invalid_sum(i + 1, j + 1) = invalid_sum(i, j + 1) + invalid_sum(i + 1, j) -
+                                  invalid_sum(i, j) + (source.valid(i, j) ? 0 : 1);
+  auto invalid_in = [&](int r0, int c0, int h, int w) {
+    return invalid_sum(r0 + h, c0 + w) - invalid_sum(r0, c0 + w) - invalid_sum(r0 + h, c0) +
+           invalid_sum(r0, c0);
+  };
+
+  QuiltResult result;
+  MaskedImage& out = result.image;
+  out.value = ImageF::Zero(rows, cols);
+  out.valid = canvas_valid;
+  out.label = LabelI::Constant(rows, cols, -1);
+  MaskU8 filled = MaskU8::Zero(rows, cols);
+  std::mt19937_64 rng(params.seed);
+  std::vector<double> errors(static_cast<std::size_t>(cand_rows) * cand_cols);
+
+  int block_rows = 1;
+  for (int r = 0; r + bh < rows; r += step_r) ++block_rows;
+  int row_index = 0;
+  for (int r = 0;; r += step_r, ++row_index) {
+    report_progress(progress, double(row_index) / block_rows, "synthesis: quilting");
+    for (int c = 0;; c += step_c) {
+      const int ch = std::min(bh, rows - r), cw = std::min(bw, cols - c);
+      std::vector<OverlapTexel> overlap;
+      std::vector<std::pair<int, int>> covered;
+      for (int i = 0; i < ch; ++i)
+        for (int j = 0; j < cw; ++j) {
+          if (!canvas_valid(r + i, c + j)) continue;
+          covered.emplace_back(i, j);
+          if (filled(r + i, c + j)) overlap.push_back({i, j, out.value(r + i, c + j)});
+        }
+      const bool all_valid = static_cast<int>(covered.size()) == ch * cw;
+      const int ar = r + params.align_row, ac = c + params.align_col;
+      const bool align_r = params.align_weight > 0 && ar >= 0 && ar < cand_rows;
+      const bool align_c = params.align_weight > 0 && ac >= 0 && ac < cand_cols;
+
+      tbb::parallel_for(tbb::blocked_range<int>(0, cand_rows),
+                        [&](const tbb::blocked_range<int>& rr) {
+                          for (int sr = rr.begin(); sr != rr.end(); ++sr)
+                            for (int sc = 0; sc < cand_cols; ++sc) {
+                              double ssd = 0.0;
+                              for (const OverlapTexel& t : overlap) {
+                                if (!source.valid(sr + t.i, sc + t.j)) continue;
+                                const double d = double(source.value(sr + t.i, sc + t.j)) - t.value;
+                                ssd += d * d;
+                              }
+                              int holes = 0;
+                              if (all_valid) {
+                                holes = invalid_in(sr, sc, ch, cw);
+                              } else {
+                                for (const auto& [i, j] : covered)
+                                  holes += source.valid(sr + i, sc + j) ? 0 : 1;
+                              }
+                              double e = ssd + coverage_weight * holes;
+                              if (align_r) e += params.align_weight * double(sr - ar) * (sr - ar);
+                              if (align_c) e += params.align_weight * double(sc - ac) * (sc - ac);
+                              errors[static_cast<std::size_t>(sr) * cand_cols + sc] = e;
+                            }
+                        });
+
+      const double best = *std::min_element(errors.begin(), errors.end());
+      const double limit = best * (1.0 + params.tolerance) + 1e-9 * (1.0 + best);
+      std::vector<int> candidates;
+      for (std::size_t k = 0; k < errors.size(); ++k)
+        if (errors[k] <= limit) candidates.push_back(static_cast<int>(k));
+      const int pick =
+          candidates[std::uniform_int_distribution<std::size_t>(0, candidates.size() - 1)(rng)];
+      const int sr = pick / cand_cols, sc = pick % cand_cols;
+      result.blocks.push_back({r, c, sr, sc, errors[pick]});
+
+      // Minimum-error boundary cuts through the left and top overlaps.
+      auto seam_cost = [&](int i, int j) {
+        if (!filled(r + i, c + j) || !canvas_valid(r + i, c + j) || !source.valid(sr + i, sc + j))
+          return 0.0;
+        const double d = double(source.value(sr + i, sc + j)) - out.value(r + i, c + j);
+        return d * d;
+      };
+      const int owc = (c > 0) ? std::min(ow, cw) : 0;
+      const int ohc = (r > 0) ? std::min(oh, ch) : 0;
+      std::vector<int> left(ch, 0), top(cw, 0);
+      if (owc > 0) {
+        Eigen::MatrixXd cost(ch, owc);
+        for (int i = 0; i < ch; ++i)
+          for (int j = 0; j < owc; ++j) cost(i, j) = seam_cost(i, j);
+        left = min_error_boundary_cut(cost);
+      }
+      if (ohc > 0) {
+        Eigen::MatrixXd cost(cw, ohc);  // transposed: one row per block column
+        for (int j = 0; j < cw; ++j)
+          for (int i = 0; i < ohc; ++i) cost(j, i) = seam_cost(i, j);
+        top = min_error_boundary_cut(cost);
+      }
+      for (int i = 0; i < ch; ++i)
+        for (int j = 0; j < cw; ++j) {
+          const int y = r + i, x = c + j;
+          bool take = true;
+          if (filled(y, x)) {
+            if (owc > 0 && j < owc && j < left[i]) take = false;
+            if (ohc > 0 && i < ohc && i < top[j]) take = false;
+          }
+          filled(y, x) = 1;
+          if (!take) continue;
+          if (source.valid(sr + i, sc + j)) {
+            out.value(y, x) = source.value(sr + i, sc + j);
+            out.label(y, x) = source.label(sr + i, sc + j);
+          } else {
+            out.value(y, x) = 0.0f;
+            out.label(y, x) = -1;
+          }
+        }
+      if (c + bw >= cols) break;
+    }
+    if (r + bh >= rows) break;
+  }
+  for (int y = 0; y < rows; ++y)
+    for (int x = 0; x < cols; ++x)
+      if (!canvas_valid(y, x)) {
+        out.value(y, x) = 0.0f;
+        out.label(y, x) = -1;
+      }
+  report_progress(progress, 1.0, "synthesis: quilting");
+  return result;
+}
+
+}  // namespace light_transfer

@@ -1,0 +1,237 @@
+#include "surface_parameterization.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+#include "detail/synth_voxel_lookup.h"
+
+namespace light_transfer {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr long kMaxTexels = 1L << 26;
+
+/// Local frame coordinates of the shell voxel centres (#N x 3).
+MatrixX3d local_coordinates(const VoxelShell& shell, const PartFrame& frame) {
+  MatrixX3d local(shell.centers.rows(), 3);
+  for (Eigen::Index n = 0; n < shell.centers.rows(); ++n)
+    local.row(n) =
+        (frame.axes.transpose() * (shell.centers.row(n).transpose() - frame.centroid)).transpose();
+  return local;
+}
+
+/// The cylinder unwrap of the voxels in `use` around local axis a: per voxel row and u (texels),
+/// per row perimeter (texels), and the mean angular coverage of the layers.
+struct Unwrap {
+  VectorXi row;
+  VectorXd u;
+  VectorXd perimeter;
+  int rows = 0;
+  double coverage = 0.0;
+};
+
+Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int a, double h,
+                       double bin_length) {
+  const int n = static_cast<int>(local.rows());
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  Unwrap w;
+  w.row = VectorXi::Constant(n, -1);
+  w.u = VectorXd::Zero(n);
+  double tmin = std::numeric_limits<double>::infinity(), tmax = -tmin;
+  for (int k = 0; k < n; ++k)
+    if (use[k]) {
+      tmin = std::min(tmin, local(k, a));
+      tmax = std::max(tmax, local(k, a));
+    }
+  if (!(tmax >= tmin)) return w;
+  w.rows = static_cast<int>(std::floor((tmax - tmin) / h)) + 1;
+  std::vector<std::vector<int>> layers(w.rows);
+  for (int k = 0; k < n; ++k)
+    if (use[k]) {
+      const int r = std::min(w.rows - 1, static_cast<int>(std::floor((local(k, a) - tmin) / h)));
+      w.row[k] = r;
+      layers[r].push_back(k);
+    }
+  w.perimeter = VectorXd::Zero(w.rows);
+  double coverage_sum = 0.0;
+  long coverage_weight = 0;
+  for (int r = 0; r < w.rows; ++r) {
+    const std::vector<int>& layer = layers[r];
+    if (layer.empty()) continue;
+    double radius = 0.0;
+    for (int k : layer) radius += std::hypot(local(k, b), local(k, c));
+    radius /= layer.size();
+    const int bins =
+        std::clamp(static_cast<int>(std::ceil(2 * kPi * radius / bin_length)), 8, 1 << 16);
+    std::vector<Eigen::Vector2d> sum(bins, Eigen::Vector2d::Zero());
+    std::vector<int> count(bins, 0);
+    std::vector<double> phi(n > 0 ? layer.size() : 0);
+    for (std::size_t q = 0; q < layer.size(); ++q) {
+      const int k = layer[q];
+      phi[q] = std::atan2(local(k, c), local(k, b));
+      const int bin = std::clamp(static_cast<int>((phi[q] + kPi) / (2 * kPi) * bins), 0, bins - 1);
+      sum[bin] += Eigen::Vector2d(local(k, b), local(k, c));
+      ++count[bin];
+    }
+    // Coverage on coarser bins (about two voxels long) so voxel discreteness leaves no gaps.
+    {
+      const int coarse = std::max(4, bins / 4);
+      std::vector<char> hit(coarse, 0);
+      for (int bin = 0; bin < bins; ++bin)
+        if (count[bin]) hit[static_cast<long>(bin) * coarse / bins] = 1;
+      coverage_sum += double(std::count(hit.begin(), hit.end(), 1)) / coarse * layer.size();
+      coverage_weight += static_cast<long>(layer.size());
+    }
+    std::vector<Eigen::Vector2d> pts;
+    std::vector<double> ang;
+    for (int bin = 0; bin < bins; ++bin)
+      if (count[bin]) {
+        pts.push_back(sum[bin] / count[bin]);
+        ang.push_back(std::atan2(pts.back().y(), pts.back().x()));
+      }
+    // Bins are ordered by angle, their mean points nearly so; force monotone angles.
+    for (std::size_t q = 1; q < ang.size(); ++q) ang[q] = std::max(ang[q], ang[q - 1]);
+    std::vector<double> s(pts.size(), 0.0);
+    for (std::size_t q = 1; q < pts.size(); ++q) s[q] = s[q - 1] + (pts[q] - pts[q - 1]).norm();
+    const double chord = (pts.front() - pts.back()).norm();
+    const double perimeter = std::max(s.back() + chord, h);
+    const double gap = ang.front() + 2 * kPi - ang.back();  // angle spanned by the closing chord
+    auto arc_at = [&](double p) {
+      if (pts.size() == 1 || p < ang.front() || p >= ang.back()) {
+        const double from = p >= ang.back() ? p - ang.back() : p + 2 * kPi - ang.back();
+        return s.back() + (gap > 0 ? std::clamp(from / gap, 0.0, 1.0) : 0.0) * chord;
+      }
+      const std::size_t q = std::upper_bound(ang.begin(), ang.end(), p) - ang.begin();  // >= 1
+      const double span = ang[q] - ang[q - 1];
+      const double f = span > 0 ? (p - ang[q - 1]) / span : 0.0;
+      return s[q - 1] + f * (s[q] - s[q - 1]);
+    };
+    const double anchor = arc_at(kPi);  // u = 0 at angle -pi (= pi)
+    for (std::size_t q = 0; q < layer.size(); ++q) {
+      double u = arc_at(phi[q]) - anchor;
+      u = std::fmod(u, perimeter);
+      if (u < 0) u += perimeter;
+      w.u[layer[q]] = u / h;
+    }
+    w.perimeter[r] = perimeter / h;
+  }
+  w.coverage = coverage_weight ? coverage_sum / coverage_weight : 0.0;
+  return w;
+}
+
+void check_shell(const VoxelShell& shell, const char* what) {
+  if (shell.centers.rows() == 0)
+    throw std::invalid_argument(std::string(what) + ": the voxel shell is empty");
+  if (!(shell.voxel_size > 0.0) || !std::isfinite(shell.voxel_size))
+    throw std::invalid_argument(std::string(what) + ": the voxel size must be > 0");
+  if (shell.normal.rows() != shell.centers.rows())
+    throw std::invalid_argument(std::string(what) + ": the shell needs one normal per voxel");
+}
+
+}  // namespace
+
+TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
+                             const ParameterizationParameters& params) {
+  check_shell(shell, "parameterize");
+  if (params.axis < 0 || params.axis > 2)
+    throw std::invalid_argument("parameterize: axis must be 0, 1 or 2");
+  if (!(params.cap_cosine > 0.0 && params.cap_cosine <= 1.0))
+    throw std::invalid_argument("parameterize: cap_cosine must be in (0, 1]");
+  const double h = shell.voxel_size;
+  const int n = static_cast<int>(shell.centers.rows());
+  const MatrixX3d local = local_coordinates(shell, frame);
+  TexelGrid g;
+  g.kind = params.kind;
+  g.axis = params.axis;
+  g.texel_size = h;
+  g.uv = Eigen::MatrixX2d::Zero(n, 2);
+  g.voxel_texel = VectorXi::Constant(n, -1);
+  std::vector<char> use(n, 1);
+  if (params.kind == ParameterizationKind::Plane) {
+    const int p = params.axis == 0 ? 1 : 0, q = params.axis == 2 ? 1 : 2;
+    const double vmin = local.col(p).minCoeff(), umin = local.col(q).minCoeff();
+    g.rows = static_cast<int>(std::floor((local.col(p).maxCoeff() - vmin) / h)) + 1;
+    g.cols = static_cast<int>(std::floor((local.col(q).maxCoeff() - umin) / h)) + 1;
+    for (int k = 0; k < n; ++k) g.uv.row(k) << (local(k, q) - umin) / h, (local(k, p) - vmin) / h;
+  } else {
+    const Vector3d axis = frame.axes.col(params.axis);
+    for (int k = 0; k < n; ++k)
+      use[k] = std::abs(shell.normal.row(k).dot(axis.transpose())) < params.cap_cosine ||
+               params.cap_cosine >= 1.0;
+    if (std::find(use.begin(), use.end(), 1) == use.end()) std::fill(use.begin(), use.end(), 1);
+    const Unwrap w = unwrap_cylinder(local, use, params.axis, h, 0.5 * h);
+    g.rows = w.rows;
+    g.cols = std::max(1, static_cast<int>(std::ceil(w.perimeter.maxCoeff() - 1e-9)));
+    g.row_perimeter = w.perimeter;
+    g.angular_coverage = w.coverage;
+    for (int k = 0; k < n; ++k)
+      if (use[k]) g.uv.row(k) << w.u[k], w.row[k] + 0.5;
+  }
+  if (static_cast<long>(g.rows) * g.cols > kMaxTexels)
+    throw std::invalid_argument("parameterize: the texel grid would exceed 2^26 texels");
+  std::vector<int> counts(static_cast<std::size_t>(g.rows) * g.cols + 1, 0);
+  for (int k = 0; k < n; ++k) {
+    if (!use[k]) continue;
+    const int col = std::clamp(static_cast<int>(std::floor(g.uv(k, 0))), 0, g.cols - 1);
+    const int row = std::clamp(static_cast<int>(std::floor(g.uv(k, 1))), 0, g.rows - 1);
+    g.voxel_texel[k] = row * g.cols + col;
+    ++counts[g.voxel_texel[k] + 1];
+  }
+  std::partial_sum(counts.begin(), counts.end(), counts.begin());
+  g.texel_start = counts;
+  g.texel_voxels.assign(counts.back(), 0);
+  std::vector<int> fill(counts.begin(), counts.end() - 1);
+  for (int k = 0; k < n; ++k)
+    if (g.voxel_texel[k] >= 0) g.texel_voxels[fill[g.voxel_texel[k]]++] = k;
+  return g;
+}
+
+ParameterizationParameters choose_parameterization(const VoxelShell& shell, const PartFrame& frame,
+                                                   const MatrixX3d& points) {
+  check_shell(shell, "parameterize");
+  const double h = shell.voxel_size;
+  const int n = static_cast<int>(shell.centers.rows());
+  const MatrixX3d local = local_coordinates(shell, frame);
+  ParameterizationParameters plane;
+  plane.kind = ParameterizationKind::Plane;
+  plane.axis = 2;
+  const double thickness = local.col(2).maxCoeff() - local.col(2).minCoeff();
+  const double v1 = std::max(frame.variances[1], 0.0), v2 = std::max(frame.variances[2], 0.0);
+  if (thickness <= 4.0 * h || (v1 > 0 && std::sqrt(v2 / v1) < 0.25)) return plane;
+
+  std::vector<int> attach;
+  if (points.rows() > 0) {
+    const detail::SynthVoxelLookup lookup(shell);
+    for (Eigen::Index k = 0; k < points.rows(); ++k)
+      attach.push_back(lookup.nearest(points.row(k).transpose()));
+  } else {
+    attach.resize(n);
+    std::iota(attach.begin(), attach.end(), 0);
+  }
+  ParameterizationParameters best = plane;
+  long best_side = -1;
+  for (int a = 0; a < 3; ++a) {
+    ParameterizationParameters p;
+    p.kind = ParameterizationKind::Cylinder;
+    p.axis = a;
+    const Vector3d axis = frame.axes.col(a);
+    std::vector<char> use(n);
+    for (int k = 0; k < n; ++k)
+      use[k] = std::abs(shell.normal.row(k).dot(axis.transpose())) < p.cap_cosine;
+    if (std::find(use.begin(), use.end(), 1) == use.end()) continue;
+    const Unwrap w = unwrap_cylinder(local, use, a, h, 0.5 * h);
+    if (w.coverage < 0.75) continue;
+    long side = 0;
+    for (int k : attach) side += use[k] ? 1 : 0;
+    if (side > best_side) {
+      best_side = side;
+      best = p;
+    }
+  }
+  return best;
+}
+
+}  // namespace light_transfer
