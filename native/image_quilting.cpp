@@ -94,7 +94,6 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
   const int oh = std::min(params.overlap, std::max(bh - 1, 0));
   const int ow = std::min(params.overlap, std::max(bw - 1, 0));
   const int step_r = bh - oh, step_c = bw - ow;
-  const int cand_rows = hs - bh + 1, cand_cols = ws - bw + 1;
 
   double coverage_weight = params.coverage_weight;
   if (coverage_weight < 0.0) {
@@ -127,7 +126,7 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
   out.label = LabelI::Constant(rows, cols, -1);
   MaskU8 filled = MaskU8::Zero(rows, cols);
   std::mt19937_64 rng(params.seed);
-  std::vector<double> errors(static_cast<std::size_t>(cand_rows) * cand_cols);
+  std::vector<double> errors;
 
   int block_rows = 1;
   for (int r = 0; r + bh < rows; r += step_r) ++block_rows;
@@ -136,6 +135,10 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
     report_progress(progress, double(row_index) / block_rows, "synthesis: quilting");
     for (int c = 0;; c += step_c) {
       const int ch = std::min(bh, rows - r), cw = std::min(bw, cols - c);
+      // A block clipped by the canvas edge takes a source block of its clipped size, which may
+      // then come from the source's own edge (where an aligned copy finds it).
+      const int cand_rows = hs - ch + 1, cand_cols = ws - cw + 1;
+      errors.assign(static_cast<std::size_t>(cand_rows) * cand_cols, 0.0);
       std::vector<OverlapTexel> overlap;
       std::vector<std::pair<int, int>> covered;
       for (int i = 0; i < ch; ++i)

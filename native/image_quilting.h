@@ -64,8 +64,9 @@ struct QuiltResult {
 /// (1 + tolerance) x the best, where the error is the SSD over the already-filled canvas texels of
 /// the block that are valid in both images (masked SSD), plus the hole and alignment costs of
 /// QuiltParameters; then joined along minimum-error boundary cuts (dynamic programming) through
-/// the left and top overlaps.  The candidate errors are computed in parallel (TBB) but the result
-/// depends only on the inputs and the seed.
+/// the left and top overlaps.  A block clipped by the canvas edge is matched against source blocks
+/// of its clipped size (so it may come from the source's edge).  The candidate errors are computed
+/// in parallel (TBB) but the result depends only on the inputs and the seed.
 /// @param[in] source        source image; its label channel is carried into the result.
 /// @param[in] canvas_valid  rows x cols mask of the canvas (both >= 1).
 /// @throws std::invalid_argument "quilt: ..." for empty or mis-shaped images, non-finite values,

@@ -27,8 +27,8 @@ void check_params(const SynthesisParameters& p) {
     throw std::invalid_argument("synthesis: footprint_sigma must be in [0.3, 4]");
   if (!(p.align_weight >= 0.0 && p.align_weight <= 1.0))
     throw std::invalid_argument("synthesis: align_weight must be in [0, 1]");
-  if (p.nms_radius < 0 || p.nms_radius > 64)
-    throw std::invalid_argument("synthesis: nms_radius must be in [0, 64]");
+  if (!(p.nms_distance >= 0.0 && p.nms_distance <= 64.0))
+    throw std::invalid_argument("synthesis: nms_distance must be in [0, 64]");
 }
 
 void check_shell(const VoxelShell& s, const char* which) {
@@ -78,8 +78,9 @@ SynthesisReport transfer_synthesis_report(
   const TexelGrid& tg = rep.target_grid;
   report_progress(progress, 0.1, "synthesis: light texture");
 
-  // Texel position of each light: mean (u, v) of the usable voxels within 1.5 h, relative to the
-  // nearest one so that a cylinder's seam does not split the mean.
+  // Texel position of each light: mean (u, v) of the usable voxels within 1.5 h whose normal is
+  // within 25 degrees of the nearest one's, relative to the nearest so that a cylinder's seam
+  // does not split the mean.
   const double he = example_shell.voxel_size;
   const detail::SynthVoxelLookup example_lookup(example_shell);
   const int k_lights = static_cast<int>(example_lights.rows());
@@ -108,7 +109,10 @@ SynthesisReport transfer_synthesis_report(
     Eigen::Vector2d sum = Eigen::Vector2d::Zero();
     int count = 0;
     for (int k : near) {
-      if (eg.voxel_texel[k] < 0) continue;
+      // Only voxels of the same face: across a corner they belong to another wall's columns.
+      if (eg.voxel_texel[k] < 0 ||
+          example_shell.normal.row(k).dot(example_shell.normal.row(ref)) < 0.9)
+        continue;
       sum.x() += eg.uv(ref, 0) + du_wrapped(eg, eg.uv(k, 0) - eg.uv(ref, 0), ref_row);
       sum.y() += eg.uv(k, 1);
       ++count;
@@ -145,7 +149,9 @@ SynthesisReport transfer_synthesis_report(
   rep.median_spacing = finite_nn.empty() ? 0.0 : finite_nn[finite_nn.size() / 2];
   const double q10 = finite_nn.empty() ? 0.0 : finite_nn[finite_nn.size() / 10];
 
-  // Paint the light texture.
+  // Paint the light texture: Gaussian footprints (max-combined) for the matching, and each
+  // light's index at its own texel only (its "impulse"), carried by the label channel, so that a
+  // quilted light is one labelled texel even where footprints of lights two texels apart merge.
   MaskedImage& tex = rep.example_texture;
   tex.value = ImageF::Zero(eg.rows, eg.cols);
   tex.label = LabelI::Constant(eg.rows, eg.cols, -1);
@@ -154,6 +160,9 @@ SynthesisReport transfer_synthesis_report(
     for (int c = 0; c < eg.cols; ++c) tex.valid(r, c) = eg.valid(r, c) ? 1 : 0;
   const double sigma = params.footprint_sigma;
   const int reach = static_cast<int>(std::ceil(3.0 * sigma));
+  std::vector<Eigen::Vector2d> fraction(k_lights, Eigen::Vector2d(0.5, 0.5));
+  std::vector<double> impulse_d2(static_cast<std::size_t>(eg.rows) * eg.cols,
+                                 std::numeric_limits<double>::infinity());
   for (std::size_t q = 0; q < light_uv.size(); ++q) {
     const double cu = light_uv[q].x() - 0.5, cv = light_uv[q].y() - 0.5;  // texel-index space
     const int r0 = static_cast<int>(std::lround(cv)), c0 = static_cast<int>(std::lround(cu));
@@ -162,11 +171,16 @@ SynthesisReport transfer_synthesis_report(
         if (r < 0 || r >= eg.rows || c < 0 || c >= eg.cols) continue;
         const double d2 = (r - cv) * (r - cv) + (c - cu) * (c - cu);
         const float g = static_cast<float>(std::exp(-d2 / (2 * sigma * sigma)));
-        if (g > tex.value(r, c)) {
-          tex.value(r, c) = g;
-          tex.label(r, c) = light_index[q];
-        }
+        tex.value(r, c) = std::max(tex.value(r, c), g);
       }
+    const int ir = std::clamp(r0, 0, eg.rows - 1), ic = std::clamp(c0, 0, eg.cols - 1);
+    const double d2 = (ir - cv) * (ir - cv) + (ic - cu) * (ic - cu);
+    std::size_t t = static_cast<std::size_t>(ir) * eg.cols + ic;
+    if (d2 < impulse_d2[t]) {  // two lights in one texel: the nearer to its centre stays
+      impulse_d2[t] = d2;
+      tex.label(ir, ic) = light_index[q];
+      fraction[light_index[q]] = Eigen::Vector2d(light_uv[q].x() - ic, light_uv[q].y() - ir);
+    }
   }
 
   // Quilt the target's texture.
@@ -208,41 +222,42 @@ SynthesisReport transfer_synthesis_report(
   }
   report_progress(progress, 0.9, "synthesis: peaks");
 
-  // Peaks: threshold and non-maximum suppression.
+  // Peaks: labelled texels whose value reaches the threshold, kept by non-maximum suppression
+  // among such texels (ties to the first in raster order).
   const MaskedImage& out = rep.target_texture;
-  const int nms = params.nms_radius > 0 ? params.nms_radius
-                                        : std::max(1, static_cast<int>(std::floor(0.45 * q10)));
-  rep.nms_radius = nms;
+  const double nms = params.nms_distance > 0 ? params.nms_distance : std::max(0.5, 0.5 * q10);
+  rep.nms_distance = nms;
+  const int reach_nms = static_cast<int>(std::ceil(nms)) + 1;
   const float thr = static_cast<float>(params.threshold);
   const double ht = target_shell.voxel_size;
+  auto candidate = [&](int y, int x) {
+    return canvas(y, x) && out.label(y, x) >= 0 && out.value(y, x) >= thr;
+  };
+  auto position = [&](int y, int x) {
+    return Eigen::Vector2d(x + fraction[out.label(y, x)].x(), y + fraction[out.label(y, x)].y());
+  };
   std::vector<int> voxels, sources;
   std::vector<char> used(target_shell.centers.rows(), 0);
   for (int r = 0; r < tg.rows; ++r)
     for (int c = 0; c < tg.cols; ++c) {
+      if (!candidate(r, c)) continue;
       const float v = out.value(r, c);
-      if (!canvas(r, c) || v < thr || out.label(r, c) < 0) continue;
+      const Eigen::Vector2d here = position(r, c);
       bool peak = true;
-      for (int y = std::max(0, r - nms); y <= std::min(tg.rows - 1, r + nms) && peak; ++y)
-        for (int x = std::max(0, c - nms); x <= std::min(tg.cols - 1, c + nms); ++x) {
-          if (y == r && x == c) continue;
+      for (int y = std::max(0, r - reach_nms); y <= std::min(tg.rows - 1, r + reach_nms) && peak;
+           ++y)
+        for (int x = std::max(0, c - reach_nms); x <= std::min(tg.cols - 1, c + reach_nms); ++x) {
+          if ((y == r && x == c) || !candidate(y, x)) continue;
+          if ((position(y, x) - here).norm() >= nms) continue;
           const float w = out.value(y, x);
-          // Ties go to the first texel in raster order.
           if (w > v || (w == v && (y < r || (y == r && x < c)))) {
             peak = false;
             break;
           }
         }
       if (!peak) continue;
-      double su = 0, sv = 0, sw = 0;
-      for (int y = std::max(0, r - 1); y <= std::min(tg.rows - 1, r + 1); ++y)
-        for (int x = std::max(0, c - 1); x <= std::min(tg.cols - 1, c + 1); ++x) {
-          if (!canvas(y, x)) continue;
-          const double w = out.value(y, x);
-          su += w * (x + 0.5);
-          sv += w * (y + 0.5);
-          sw += w;
-        }
-      const double pu = su / sw, pv = sv / sw;
+      const int source = out.label(r, c);
+      const double pu = here.x(), pv = here.y();
       int best = -1;
       double best_cost = std::numeric_limits<double>::infinity();
       for (int y = std::max(0, r - 1); y <= std::min(tg.rows - 1, r + 1); ++y)
@@ -263,7 +278,7 @@ SynthesisReport transfer_synthesis_report(
       if (best < 0 || used[best]) continue;
       used[best] = 1;
       voxels.push_back(best);
-      sources.push_back(out.label(r, c));
+      sources.push_back(source);
     }
 
   Placements& pl = rep.placements;

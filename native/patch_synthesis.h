@@ -24,7 +24,9 @@ struct SynthesisParameters {
   /// an exact copy and window rows on floors.  [0, 1]; 0 = plain quilting.  One light's footprint
   /// mismatch costs about pi sigma^2 = 1.8, so the default only breaks near-ties.
   double align_weight = 2e-3;
-  int nms_radius = 0;  ///< non-maximum suppression window half-size, texels; 0 = automatic. [0, 64]
+  /// Non-maximum suppression distance between light positions, texels; 0 = automatic
+  /// (half the 10th percentile of the example's nearest-neighbour spacing, at least 0.5). [0, 64]
+  double nms_distance = 0.0;
 };
 
 /// Everything transfer_synthesis computes, for diagnostics and tests.
@@ -33,9 +35,10 @@ struct SynthesisReport {
   TexelGrid example_grid, target_grid;  ///< the two parameterisations (same kind and axis).
   MaskedImage example_texture;          ///< painted light texture; label = example light index.
   MaskedImage target_texture;           ///< the quilted texture.
-  int block_size = 0, overlap = 0, nms_radius = 0;  ///< texels, as used.
-  double median_spacing = 0.0;  ///< median nearest-neighbour light spacing, texels.
-  int lights_painted = 0;       ///< example lights represented in the texture (not on caps).
+  int block_size = 0, overlap = 0;      ///< texels, as used.
+  double nms_distance = 0.0;            ///< texels, as used.
+  double median_spacing = 0.0;          ///< median nearest-neighbour light spacing, texels.
+  int lights_painted = 0;  ///< example lights represented in the texture (not on caps).
 };
 
 /// Synthesises the target part's light texture from the example part's by image quilting and
@@ -45,13 +48,17 @@ struct SynthesisReport {
 /// Steps: choose_parameterization on the example shell and lights (the target gets the same kind
 /// and axis, the frames being aligned); parameterize_shell both; paint each example light as a
 /// Gaussian footprint (peak 1, max-combined) at the mean texel position of the usable example
-/// voxels within 1.5 h of it, its index in the label channel; quilt_image at the target's grid
-/// size and mask with B, overlap B x overlap, the tolerance, the seed and align_weight (aligned
-/// position = same texel offset from the grid origin); peaks = texels >= threshold that are the
-/// maximum of their (2r + 1)^2 window (r = nms_radius, automatic: 0.45 x the 10th percentile of
-/// the example's nearest-neighbour spacing, at least 1); each peak goes to the target voxel of its
-/// 3 x 3 texels nearest to its value-weighted sub-texel position (distance off the surface
-/// counting a quarter), one placement per voxel.  Placements sit on voxel centres with
+/// voxels within 1.5 h of it on the same face (normals within 25 degrees of the nearest one's), and
+/// its index in the label channel at its own texel only (so a light stays one labelled texel where
+/// footprints of lights 2 texels apart merge into a ridge); quilt_image at the target's grid size
+/// and mask with B, overlap B x overlap, the tolerance, the seed and align_weight (aligned position
+/// = same texel offset from the grid origin; the first block and every block of a same-size target
+/// are then exact copies); candidates = labelled texels whose value is >= threshold, at the texel
+/// plus their source light's sub-texel offset; non-maximum suppression drops a candidate when one
+/// of larger value (ties: earlier in raster order) lies within nms_distance of it (continuous
+/// positions, so lights two texels apart that rounding put into adjacent texels both stay); each
+/// peak goes to the target voxel of its 3 x 3 texels nearest to its position (distance off the
+/// surface counting a quarter), one placement per voxel.  Placements sit on voxel centres with
 /// source_a = source_b = the example light of the peak's label and blend 0.
 /// Lights on the caps of a tower unwrap (roofs) are not represented (see lights_painted).
 /// @param[in] example_lights  K x 3 world positions of the example part's lights (K >= 1).

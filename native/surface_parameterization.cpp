@@ -13,13 +13,18 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr long kMaxTexels = 1L << 26;
+/// Angle bins (for the coverage test) are one voxel long at the layer's mean radius.  The
+/// contour itself is built from the voxels' closest surface points, which lie on the surface, so
+/// it does not zig-zag across the shell's thickness (which lengthens a round tower's unwrap by
+/// ~50 %) and, unlike averaged bins, keeps a box's corners (bins lose ~5 % of the perimeter).
+constexpr double kBinLength = 1.0;
 
-/// Local frame coordinates of the shell voxel centres (#N x 3).
-MatrixX3d local_coordinates(const VoxelShell& shell, const PartFrame& frame) {
-  MatrixX3d local(shell.centers.rows(), 3);
-  for (Eigen::Index n = 0; n < shell.centers.rows(); ++n)
+/// Local frame coordinates (#N x 3) of world points (#N x 3).
+MatrixX3d local_coordinates(const MatrixX3d& world, const PartFrame& frame) {
+  MatrixX3d local(world.rows(), 3);
+  for (Eigen::Index n = 0; n < world.rows(); ++n)
     local.row(n) =
-        (frame.axes.transpose() * (shell.centers.row(n).transpose() - frame.centroid)).transpose();
+        (frame.axes.transpose() * (world.row(n).transpose() - frame.centroid)).transpose();
   return local;
 }
 
@@ -30,7 +35,8 @@ struct Unwrap {
   VectorXd u;
   VectorXd perimeter;
   int rows = 0;
-  double coverage = 0.0;
+  double coverage = 0.0;  ///< voxel-weighted share of occupied angle bins
+  double closed = 0.0;    ///< voxel-weighted share of layers whose contour has no gap > 3 bins
 };
 
 Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int a, double h,
@@ -56,7 +62,7 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
       layers[r].push_back(k);
     }
   w.perimeter = VectorXd::Zero(w.rows);
-  double coverage_sum = 0.0;
+  double coverage_sum = 0.0, closed_sum = 0.0;
   long coverage_weight = 0;
   for (int r = 0; r < w.rows; ++r) {
     const std::vector<int>& layer = layers[r];
@@ -66,37 +72,43 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
     radius /= layer.size();
     const int bins =
         std::clamp(static_cast<int>(std::ceil(2 * kPi * radius / bin_length)), 8, 1 << 16);
-    std::vector<Eigen::Vector2d> sum(bins, Eigen::Vector2d::Zero());
     std::vector<int> count(bins, 0);
     std::vector<double> phi(n > 0 ? layer.size() : 0);
     for (std::size_t q = 0; q < layer.size(); ++q) {
       const int k = layer[q];
       phi[q] = std::atan2(local(k, c), local(k, b));
       const int bin = std::clamp(static_cast<int>((phi[q] + kPi) / (2 * kPi) * bins), 0, bins - 1);
-      sum[bin] += Eigen::Vector2d(local(k, b), local(k, c));
       ++count[bin];
     }
     // Coverage on coarser bins (about two voxels long) so voxel discreteness leaves no gaps.
     {
-      const int coarse = std::max(4, bins / 4);
+      const int coarse = std::max(4, bins / 2);
       std::vector<char> hit(coarse, 0);
       for (int bin = 0; bin < bins; ++bin)
         if (count[bin]) hit[static_cast<long>(bin) * coarse / bins] = 1;
       coverage_sum += double(std::count(hit.begin(), hit.end(), 1)) / coarse * layer.size();
       coverage_weight += static_cast<long>(layer.size());
     }
+    // The contour: the layer's surface points ordered by angle (ties by voxel index).  Points on
+    // a flat wall are collinear, so the arc length is the wall's length, corners included.
+    std::vector<int> order(layer.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](int x, int y) {
+      return phi[x] < phi[y] || (phi[x] == phi[y] && layer[x] < layer[y]);
+    });
     std::vector<Eigen::Vector2d> pts;
     std::vector<double> ang;
-    for (int bin = 0; bin < bins; ++bin)
-      if (count[bin]) {
-        pts.push_back(sum[bin] / count[bin]);
-        ang.push_back(std::atan2(pts.back().y(), pts.back().x()));
-      }
-    // Bins are ordered by angle, their mean points nearly so; force monotone angles.
-    for (std::size_t q = 1; q < ang.size(); ++q) ang[q] = std::max(ang[q], ang[q - 1]);
+    for (int q : order) {
+      pts.emplace_back(local(layer[q], b), local(layer[q], c));
+      ang.push_back(phi[q]);
+    }
     std::vector<double> s(pts.size(), 0.0);
     for (std::size_t q = 1; q < pts.size(); ++q) s[q] = s[q - 1] + (pts[q] - pts[q - 1]).norm();
     const double chord = (pts.front() - pts.back()).norm();
+    double max_gap = chord;
+    for (std::size_t q = 1; q < pts.size(); ++q)
+      max_gap = std::max(max_gap, (pts[q] - pts[q - 1]).norm());
+    if (max_gap <= 3.0 * h) closed_sum += layer.size();
     const double perimeter = std::max(s.back() + chord, h);
     const double gap = ang.front() + 2 * kPi - ang.back();  // angle spanned by the closing chord
     auto arc_at = [&](double p) {
@@ -119,6 +131,7 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
     w.perimeter[r] = perimeter / h;
   }
   w.coverage = coverage_weight ? coverage_sum / coverage_weight : 0.0;
+  w.closed = coverage_weight ? closed_sum / coverage_weight : 0.0;
   return w;
 }
 
@@ -142,7 +155,10 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
     throw std::invalid_argument("parameterize: cap_cosine must be in (0, 1]");
   const double h = shell.voxel_size;
   const int n = static_cast<int>(shell.centers.rows());
-  const MatrixX3d local = local_coordinates(shell, frame);
+  const MatrixX3d local = local_coordinates(shell.centers, frame);
+  const MatrixX3d surface = local_coordinates(
+      shell.closest_point.rows() == shell.centers.rows() ? shell.closest_point : shell.centers,
+      frame);
   TexelGrid g;
   g.kind = params.kind;
   g.axis = params.axis;
@@ -162,7 +178,7 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
       use[k] = std::abs(shell.normal.row(k).dot(axis.transpose())) < params.cap_cosine ||
                params.cap_cosine >= 1.0;
     if (std::find(use.begin(), use.end(), 1) == use.end()) std::fill(use.begin(), use.end(), 1);
-    const Unwrap w = unwrap_cylinder(local, use, params.axis, h, 0.5 * h);
+    const Unwrap w = unwrap_cylinder(surface, use, params.axis, h, kBinLength * h);
     g.rows = w.rows;
     g.cols = std::max(1, static_cast<int>(std::ceil(w.perimeter.maxCoeff() - 1e-9)));
     g.row_perimeter = w.perimeter;
@@ -194,7 +210,10 @@ ParameterizationParameters choose_parameterization(const VoxelShell& shell, cons
   check_shell(shell, "parameterize");
   const double h = shell.voxel_size;
   const int n = static_cast<int>(shell.centers.rows());
-  const MatrixX3d local = local_coordinates(shell, frame);
+  const MatrixX3d local = local_coordinates(shell.centers, frame);
+  const MatrixX3d surface = local_coordinates(
+      shell.closest_point.rows() == shell.centers.rows() ? shell.closest_point : shell.centers,
+      frame);
   ParameterizationParameters plane;
   plane.kind = ParameterizationKind::Plane;
   plane.axis = 2;
@@ -222,8 +241,8 @@ ParameterizationParameters choose_parameterization(const VoxelShell& shell, cons
     for (int k = 0; k < n; ++k)
       use[k] = std::abs(shell.normal.row(k).dot(axis.transpose())) < p.cap_cosine;
     if (std::find(use.begin(), use.end(), 1) == use.end()) continue;
-    const Unwrap w = unwrap_cylinder(local, use, a, h, 0.5 * h);
-    if (w.coverage < 0.75) continue;
+    const Unwrap w = unwrap_cylinder(surface, use, a, h, kBinLength * h);
+    if (w.coverage < 0.75 || w.closed < 0.75) continue;
     long side = 0;
     for (int k : attach) side += use[k] ? 1 : 0;
     if (side > best_side) {

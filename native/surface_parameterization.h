@@ -52,9 +52,9 @@ struct TexelGrid {
 /// Parameterises a shell in its (aligned) frame.  Plane: (u, v) = the local coordinates along the
 /// two axes other than `axis` (the smaller index gives rows), minus their minimum, over h.
 /// Cylinder: v = (local coordinate along `axis` - its minimum) / h; each row (layer of height h)
-/// orders its voxels by the angle around the axis line through the frame centroid (angle 0 along
-/// the next frame axis), averages them into a contour point per angle bin (bins ~h/2 long), and
-/// u = the arc length along that ordered contour from angle -pi, over h; so a flat wall of a box
+/// orders its voxels' closest surface points by the angle around the axis line through the frame
+/// centroid (angle 0 along the next frame axis), and u = the arc length along that ordered
+/// contour (closed by a chord) from angle -pi, over h; so a flat wall of a box
 /// keeps its metric (an angle x mean-radius unwrap would stretch the middle of a wall against its
 /// corners by up to 2x).
 /// @throws std::invalid_argument "parameterize: ..." for an empty shell, h <= 0, an axis outside
@@ -66,8 +66,9 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
 /// the example's lights; empty = every voxel):
 ///  - Plane (normal = frame axis 2) when the part is thin (its extent along axis 2 is at most 4
 ///    voxels, or sqrt(variance_2 / variance_1) < 0.25), or when no axis is closed around: a
-///    Cylinder unwrap covers under 75 % of the angle bins of its layers (an open sheet, a half
-///    pipe);
+///    Cylinder unwrap covers under 75 % of the angle bins of its layers, or under 75 % of its
+///    layers (by voxels) have a closed contour, with no gap over 3 bins (an open sheet, a half
+///    pipe, two parallel walls);
 ///  - otherwise Cylinder around the closed axis that keeps the most points on side walls
 ///    (normal within acos(cap_cosine) of perpendicular to it), ties to the principal axis 0: a
 ///    tower's windows on all four walls, not on the two walls a horizontal unwrap would see.

@@ -1,0 +1,155 @@
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "patch_synthesis.h"
+#include "synth_test_shapes.h"
+
+namespace lt = light_transfer;
+namespace st = light_transfer::synth_test;
+
+namespace {
+
+struct Building {
+  lt::VoxelShell shell;
+  lt::PartFrame frame;
+  lt::MatrixX3d lights;
+  double wall_area;
+};
+
+Building building(double w, double d, double height, double h, double spacing = 3.0) {
+  Building b;
+  b.shell = st::box_shell(lt::Vector3d(0, 0, 0), lt::Vector3d(w, d, height), h);
+  b.frame = st::frame_of(b.shell);
+  b.lights = st::window_lights(w, d, height, spacing);
+  b.wall_area = 2 * (w + d) * height;
+  return b;
+}
+
+void expect_identity(const Building& b, double h, const char* what) {
+  const lt::Placements p = lt::transfer_synthesis(b.shell, b.frame, b.lights, b.shell, b.frame);
+  const int found = st::matched_within(b.lights, p.positions, 1.5 * h);
+  const double found_share = double(found) / b.lights.rows();
+  const double extra_share = double(p.size() - found) / b.lights.rows();
+  EXPECT_GE(found_share, 0.95) << what;
+  EXPECT_LE(extra_share, 0.05) << what;
+  // Each placement copies the example light it lies at.
+  for (int q = 0; q < p.size(); ++q) {
+    ASSERT_GE(p.source_a[q], 0);
+    ASSERT_LT(p.source_a[q], b.lights.rows());
+    EXPECT_EQ(p.source_a[q], p.source_b[q]);
+    if ((b.lights.row(p.source_a[q]) - p.positions.row(q)).norm() > 1.5 * h) {
+      ADD_FAILURE() << what << ": placement " << q << " far from its source light";
+      break;
+    }
+  }
+  std::printf("[ synthesis ] %s identity: %d lights, found %.1f %%, extra %.1f %%\n", what,
+              static_cast<int>(b.lights.rows()), 100 * found_share, 100 * extra_share);
+}
+
+}  // namespace
+
+TEST(PatchSynthesis, IdentityOnABuildingReproducesItsWindows) {
+  const double h = 30.0 / 64;
+  expect_identity(building(15, 9, 30, h), h, "15x9x30 m, res 64");
+}
+
+TEST(PatchSynthesis, IdentityAtResolution32) {
+  const double h = 48.0 / 32;
+  expect_identity(building(15, 9, 48, h), h, "15x9x48 m, res 32");
+}
+
+TEST(PatchSynthesis, TallerTargetKeepsDensity) {
+  const double h = 60.0 / 64;  // one voxel size for the pair: the larger part's box / 64
+  const Building ex = building(15, 9, 30, h);
+  const Building tg = building(15, 9, 60, h);
+  const lt::SynthesisReport rep =
+      lt::transfer_synthesis_report(ex.shell, ex.frame, ex.lights, tg.shell, tg.frame);
+  const lt::Placements& p = rep.placements;
+  const double density_ex = ex.lights.rows() / ex.wall_area;
+  const double density_tg = p.size() / tg.wall_area;
+  const double ratio = density_tg / density_ex;
+  std::printf("[ synthesis ] 2x taller: %d -> %d lights, density ratio %.3f, B = %d\n",
+              static_cast<int>(ex.lights.rows()), p.size(), ratio, rep.block_size);
+  EXPECT_GT(ratio, 1 / 1.25);
+  EXPECT_LT(ratio, 1.25);
+  EXPECT_NEAR(double(p.size()) / ex.lights.rows(), 2.0, 0.4);
+  // Every face of the target gets windows.
+  int faces[4] = {0, 0, 0, 0};
+  for (int q = 0; q < p.size(); ++q) {
+    const lt::Vector3d n = tg.shell.normal.row(p.voxel[q]).transpose();
+    if (n.y() < -0.5) ++faces[0];
+    if (n.x() > 0.5) ++faces[1];
+    if (n.y() > 0.5) ++faces[2];
+    if (n.x() < -0.5) ++faces[3];
+  }
+  for (int f = 0; f < 4; ++f) EXPECT_GT(faces[f], 10) << "face " << f;
+}
+
+TEST(PatchSynthesis, WiderTargetKeepsDensity) {
+  const double h = 30.0 / 64;
+  const Building ex = building(15, 9, 30, h);
+  const Building tg = building(27, 15, 30, h);
+  const lt::Placements p =
+      lt::transfer_synthesis(ex.shell, ex.frame, ex.lights, tg.shell, tg.frame);
+  const double ratio = (p.size() / tg.wall_area) / (ex.lights.rows() / ex.wall_area);
+  std::printf("[ synthesis ] wider: %d -> %d lights, density ratio %.3f\n",
+              static_cast<int>(ex.lights.rows()), p.size(), ratio);
+  EXPECT_GT(ratio, 1 / 1.25);
+  EXPECT_LT(ratio, 1.25);
+}
+
+TEST(PatchSynthesis, FlatFacadeIdentityAndStretch) {
+  const double h = 0.25;
+  const lt::VoxelShell s = st::plate_shell(12, 18, h);
+  const lt::PartFrame f = st::frame_of(s);
+  lt::MatrixX3d lights(4 * 6, 3);
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 6; ++j) lights.row(i * 6 + j) << 1.5 + 3 * i, 1.5 + 3 * j, 0.05;
+  const lt::Placements p = lt::transfer_synthesis(s, f, lights, s, f);
+  EXPECT_GE(st::matched_within(lights, p.positions, 1.5 * h), 23);
+  EXPECT_LE(p.size(), 25);
+  const lt::VoxelShell big = st::plate_shell(24, 18, h);
+  const lt::Placements q = lt::transfer_synthesis(s, f, lights, big, st::frame_of(big));
+  EXPECT_NEAR(q.size() / 48.0, 1.0, 0.2);
+}
+
+TEST(PatchSynthesis, DeterministicPerSeed) {
+  const double h = 60.0 / 64;
+  const Building ex = building(15, 9, 30, h);
+  const Building tg = building(15, 9, 60, h);
+  lt::SynthesisParameters sp;
+  sp.seed = 4;
+  const lt::Placements a =
+      lt::transfer_synthesis(ex.shell, ex.frame, ex.lights, tg.shell, tg.frame, sp);
+  const lt::Placements b =
+      lt::transfer_synthesis(ex.shell, ex.frame, ex.lights, tg.shell, tg.frame, sp);
+  EXPECT_TRUE(a.voxel == b.voxel);
+  EXPECT_TRUE(a.source_a == b.source_a);
+  sp.seed = 5;
+  sp.tolerance = 1.0;
+  const lt::Placements c =
+      lt::transfer_synthesis(ex.shell, ex.frame, ex.lights, tg.shell, tg.frame, sp);
+  EXPECT_FALSE(a.voxel.size() == c.voxel.size() && a.voxel == c.voxel && a.source_a == c.source_a);
+}
+
+TEST(PatchSynthesis, BadInputThrows) {
+  const double h = 1.0;
+  const Building b = building(15, 9, 30, h);
+  EXPECT_THROW(lt::transfer_synthesis(b.shell, b.frame, lt::MatrixX3d(), b.shell, b.frame),
+               std::invalid_argument);
+  lt::MatrixX3d nan = b.lights;
+  nan(0, 0) = std::nan("");
+  EXPECT_THROW(lt::transfer_synthesis(b.shell, b.frame, nan, b.shell, b.frame),
+               std::invalid_argument);
+  lt::SynthesisParameters sp;
+  sp.threshold = 1.5;
+  EXPECT_THROW(lt::transfer_synthesis(b.shell, b.frame, b.lights, b.shell, b.frame, sp),
+               std::invalid_argument);
+  EXPECT_THROW(lt::transfer_synthesis(b.shell, b.frame, b.lights, lt::VoxelShell{}, b.frame),
+               std::invalid_argument);
+  EXPECT_THROW(lt::transfer_synthesis(b.shell, b.frame, b.lights, b.shell, b.frame, {},
+                                      [](double, const std::string&) { return false; }),
+               lt::Cancelled);
+}
