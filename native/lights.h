@@ -19,11 +19,11 @@ struct Lights {
 /// inherits from example lights source_a and source_b, blended by `blend` (0 = all a, 1 = all b;
 /// a == b for a light copied from one example light).
 struct Placements {
-  VectorXi voxel;       ///< target shell voxel index per placement
-  MatrixX3d positions;  ///< world position (a target voxel centre or a point on a geodesic path)
-  VectorXi source_a;    ///< index into the example part's lights
-  VectorXi source_b;    ///< index into the example part's lights
-  VectorXd blend;       ///< in [0, 1]
+  VectorXi voxel;        ///< target shell voxel index per placement
+  MatrixX3d positions;   ///< world position (a target voxel centre or a point on a geodesic path)
+  VectorXi source_a;     ///< index into the example part's lights
+  VectorXi source_b;     ///< index into the example part's lights
+  VectorXd blend;        ///< in [0, 1]
 
   int size() const { return static_cast<int>(positions.rows()); }
 };

@@ -28,7 +28,6 @@ struct IntakeResult {
 /// @return the repaired mesh and the maps between its faces and the input faces.
 /// @throws std::invalid_argument "mesh intake: ..." for empty arrays, non-finite coordinates,
 ///         indices out of range, or a mesh without a single non-degenerate triangle.
-IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F,
-                         const IntakeParameters& params = {});
+IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F, const IntakeParameters& params = {});
 
 }  // namespace light_transfer

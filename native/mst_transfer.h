@@ -10,7 +10,7 @@ namespace light_transfer {
 
 struct MstParameters {
   double insertion_factor = 1.0;  ///< alpha: segments per example spacing. (0, 10]
-  double merge_ratio = 0.5;  ///< edges shorter than this share of the example's collapse. [0, 1)
+  double merge_ratio = 0.5;       ///< edges shorter than this share of the example's collapse. [0, 1)
 };
 
 /// Transfers the example part's lights onto the target part by the geodesic MST pattern, carrying

@@ -16,10 +16,10 @@ struct PartDescriptor {
 };
 
 struct DescriptorParameters {
-  int d2_samples = 4096;   ///< point pairs for D2. [64, 1e6]
-  int d2_bins = 32;        ///< [4, 256]
-  int sdf_bins = 16;       ///< [4, 256]
-  std::uint64_t seed = 0;  ///< seeds the surface sampling.
+  int d2_samples = 4096;  ///< point pairs for D2. [64, 1e6]
+  int d2_bins = 32;       ///< [4, 256]
+  int sdf_bins = 16;      ///< [4, 256]
+  std::uint64_t seed = 0; ///< seeds the surface sampling.
 };
 
 /// Descriptor of one part.

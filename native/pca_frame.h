@@ -8,11 +8,10 @@ namespace light_transfer {
 /// A part's frame: p_local = axes^T (p_world - centroid); unit = (p_local - lo) / (hi - lo).
 struct PartFrame {
   Vector3d centroid = Vector3d::Zero();
-  Matrix3d axes =
-      Matrix3d::Identity();  ///< columns: principal axes by decreasing variance, det +1.
-  Vector3d variances = Vector3d::Zero();  ///< eigenvalues matching the columns of axes.
-  Vector3d lo = Vector3d::Zero();         ///< per-axis minimum of the points in the local frame.
-  Vector3d hi = Vector3d::Ones();  ///< per-axis maximum (hi > lo; flat axes get a tiny span).
+  Matrix3d axes = Matrix3d::Identity();  ///< columns: principal axes by decreasing variance, det +1.
+  Vector3d variances = Vector3d::Zero(); ///< eigenvalues matching the columns of axes.
+  Vector3d lo = Vector3d::Zero();        ///< per-axis minimum of the points in the local frame.
+  Vector3d hi = Vector3d::Ones();        ///< per-axis maximum (hi > lo; flat axes get a tiny span).
   Eigen::Vector3i ambiguous = Eigen::Vector3i::Zero();  ///< 1 where the sign (or order) is unsure.
 };
 

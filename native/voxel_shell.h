@@ -38,8 +38,7 @@ struct VoxelShell {
 /// @param[in] voxel_size   h > 0, world units.
 /// @param[in] voxel_budget maximum shell voxels; the count is estimated before allocating.
 /// @throws std::invalid_argument "voxelize: ..." for h <= 0 or not finite, and when the estimated
-///         voxel count exceeds the budget (the message gives both numbers and a smaller
-///         resolution).
+///         voxel count exceeds the budget (the message gives both numbers and a smaller resolution).
 VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size,
                           std::int64_t voxel_budget = kDefaultVoxelBudget,
                           const ProgressCallback& progress = {});

@@ -4,6 +4,4 @@
 
 #include "version.h"
 
-TEST(Version, MatchesProject) {
-  EXPECT_EQ(std::string(light_transfer::version()), LIGHT_TRANSFER_VERSION);
-}
+TEST(Version, MatchesProject) { EXPECT_EQ(std::string(light_transfer::version()), LIGHT_TRANSFER_VERSION); }
