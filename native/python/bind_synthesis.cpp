@@ -1,9 +1,145 @@
+// Bindings for the patch-synthesis transfer (METHOD.md 6b) and its image quilting.
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
 #include "bind.h"
+#include "image_quilting.h"
+#include "patch_synthesis.h"
+#include "surface_parameterization.h"
 
 namespace py = pybind11;
 
 namespace light_transfer::python {
+namespace {
 
-void bind_synthesis(py::module_& m) { (void)m; }
+MatrixX3d points3(const py::object& obj, const char* what) {
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  if (!a || a.ndim() != 2 || a.shape(1) != 3)
+    throw std::invalid_argument(std::string("synthesis: ") + what + " must have shape (N, 3)");
+  MatrixX3d out(a.shape(0), 3);
+  if (a.shape(0) > 0) std::copy(a.data(), a.data() + a.size(), out.data());
+  return out;
+}
+
+/// overlap as a share of B in (0, 0.5], the binding's overlap=1/6.
+SynthesisParameters synthesis_params(int block_size, double overlap, double tolerance,
+                                     double threshold, std::uint64_t seed) {
+  SynthesisParameters p;
+  p.block_size = block_size;
+  p.overlap = overlap;
+  p.tolerance = tolerance;
+  p.threshold = threshold;
+  p.seed = seed;
+  return p;
+}
+
+}  // namespace
+
+void bind_synthesis(py::module_& m) {
+  m.def(
+      "transfer_synthesis",
+      [](const VoxelShell& example_shell, const PartFrame& example_frame,
+         const py::object& example_lights, const VoxelShell& target_shell,
+         const PartFrame& target_frame, int block_size, double overlap, double tolerance,
+         double threshold, std::uint64_t seed, const py::object& progress) {
+        const MatrixX3d lights = points3(example_lights, "example_lights");
+        const SynthesisParameters p =
+            synthesis_params(block_size, overlap, tolerance, threshold, seed);
+        ProgressCallback callback = wrap_progress(progress);
+        Placements out;
+        {
+          py::gil_scoped_release release;
+          out = transfer_synthesis(example_shell, example_frame, lights, target_shell,
+                                   target_frame, p, callback);
+        }
+        py::dict d;
+        d["voxel"] = out.voxel;
+        d["positions"] = out.positions;
+        d["source_a"] = out.source_a;
+        d["source_b"] = out.source_b;
+        d["blend"] = out.blend;
+        return d;
+      },
+      py::arg("example_shell"), py::arg("example_frame"), py::arg("example_lights"),
+      py::arg("target_shell"), py::arg("target_frame"), py::arg("block_size") = 0,
+      py::arg("overlap") = 1.0 / 6.0, py::arg("tolerance") = 0.1, py::arg("threshold") = 0.5,
+      py::arg("seed") = 0, py::arg("progress") = py::none(),
+      "Patch-synthesis transfer (METHOD.md 6b): parameterises both shells (plane or tower "
+      "unwrap, texels of the voxel size), paints the example lights ((K, 3) world positions) as a "
+      "light texture, quilts the target's texture (block_size texels, 0 = 4 x median spacing in "
+      "[8, 64]; overlap share of the block; tolerance; seed) and turns peaks >= threshold into "
+      "placements. Returns a dict of numpy arrays: voxel (M,), positions (M, 3) target voxel "
+      "centres, source_a = source_b (M,) example light indices, blend (M,) zeros. Frames must be "
+      "aligned (align_frame). Raises ValueError for bad input, Cancelled on request.");
+
+  m.def(
+      "shell_texel_grid",
+      [](const VoxelShell& shell, const PartFrame& frame, const py::object& points) {
+        const MatrixX3d pts = points.is_none() ? MatrixX3d() : points3(points, "points");
+        TexelGrid g;
+        {
+          py::gil_scoped_release release;
+          g = parameterize_shell(shell, frame, choose_parameterization(shell, frame, pts));
+        }
+        py::dict d;
+        d["kind"] = g.kind == ParameterizationKind::Plane ? "plane" : "cylinder";
+        d["axis"] = g.axis;
+        d["rows"] = g.rows;
+        d["cols"] = g.cols;
+        d["texel_size"] = g.texel_size;
+        d["uv"] = g.uv;
+        d["voxel_texel"] = g.voxel_texel;
+        int valid = 0;
+        for (int t = 0; t < g.rows * g.cols; ++t) valid += g.texel_start[t + 1] > g.texel_start[t];
+        d["valid_texels"] = valid;
+        return d;
+      },
+      py::arg("shell"), py::arg("frame"), py::arg("points") = py::none(),
+      "The 2-D texel grid synthesis uses for a shell (kind chosen from the frame and the optional "
+      "(K, 3) points that matter, e.g. lights): dict with kind ('plane' | 'cylinder'), axis, "
+      "rows, cols, texel_size, uv (N, 2) texel coordinates per voxel, voxel_texel (N,) texel "
+      "index or -1, valid_texels.");
+
+  m.def(
+      "quilt_image",
+      [](const Eigen::Ref<const ImageF>& value, const Eigen::Ref<const MaskU8>& valid,
+         const Eigen::Ref<const LabelI>& label, const Eigen::Ref<const MaskU8>& canvas_valid,
+         int block_size, int overlap, double tolerance, std::uint64_t seed, double align_weight,
+         const py::object& progress) {
+        MaskedImage src;
+        src.value = value;
+        src.valid = valid;
+        src.label = label;
+        const MaskU8 canvas = canvas_valid;
+        QuiltParameters p;
+        p.block_size = block_size;
+        p.overlap = overlap;
+        p.tolerance = tolerance;
+        p.seed = seed;
+        p.align_weight = align_weight;
+        ProgressCallback callback = wrap_progress(progress);
+        QuiltResult r;
+        {
+          py::gil_scoped_release release;
+          r = quilt_image(src, canvas, p, callback);
+        }
+        Eigen::MatrixXi blocks(static_cast<Eigen::Index>(r.blocks.size()), 4);
+        for (std::size_t k = 0; k < r.blocks.size(); ++k)
+          blocks.row(static_cast<Eigen::Index>(k)) << r.blocks[k].row, r.blocks[k].col,
+              r.blocks[k].source_row, r.blocks[k].source_col;
+        return py::make_tuple(r.image.value, r.image.label, blocks);
+      },
+      py::arg("value"), py::arg("valid"), py::arg("label"), py::arg("canvas_valid"),
+      py::arg("block_size") = 16, py::arg("overlap") = 3, py::arg("tolerance") = 0.1,
+      py::arg("seed") = 0, py::arg("align_weight") = 0.0, py::arg("progress") = py::none(),
+      "Efros-Freeman quilting of a float32 image (value, uint8 valid, int32 label; all H x W) onto "
+      "a canvas with the uint8 mask canvas_valid: returns (value, label, blocks) with blocks rows "
+      "(row, col, source_row, source_col). Raises ValueError for bad input.");
+}
 
 }  // namespace light_transfer::python

@@ -1,0 +1,134 @@
+"""Patch-synthesis transfer (METHOD.md 6b) through the compiled bindings, on generated buildings."""
+
+import numpy as np
+import pytest
+
+SPACING = 3.0
+
+
+def box_mesh(w, d, h):
+    V = np.array(
+        [[0, 0, 0], [w, 0, 0], [w, d, 0], [0, d, 0], [0, 0, h], [w, 0, h], [w, d, h], [0, d, h]],
+        dtype=float,
+    )
+    F = np.array(
+        [
+            [0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4],
+            [1, 2, 6], [1, 6, 5], [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7],
+        ]
+    )  # fmt: skip
+    return V, F
+
+
+def window_lights(w, d, h, spacing=SPACING, offset=0.1):
+    """A grid of window lights on the four walls, half a spacing from every edge."""
+    out = []
+    floors = int(np.floor(h / spacing + 1e-9))
+
+    def wall(length, at):
+        for f in range(floors):
+            for c in range(int(np.floor(length / spacing + 1e-9))):
+                out.append(at((c + 0.5) * spacing, (f + 0.5) * spacing))
+
+    wall(w, lambda a, z: (a, -offset, z))
+    wall(d, lambda a, z: (w + offset, a, z))
+    wall(w, lambda a, z: (w - a, d + offset, z))
+    wall(d, lambda a, z: (-offset, d - a, z))
+    return np.array(out)
+
+
+def matched(expected, got, radius):
+    """Greedy one-to-one matches within radius."""
+    if len(got) == 0:
+        return 0
+    dist = np.linalg.norm(expected[:, None, :] - got[None, :, :], axis=2)
+    pairs = sorted(zip(*np.nonzero(dist <= radius), strict=True), key=lambda p: dist[p])
+    used_a, used_b, n = set(), set(), 0
+    for a, b in pairs:
+        if a not in used_a and b not in used_b:
+            used_a.add(a)
+            used_b.add(b)
+            n += 1
+    return n
+
+
+def part(native, V, F, h):
+    shell = native.voxelize_shell(V, F, h)
+    frame = native.pca_frame(shell.centers)
+    return shell, frame
+
+
+def test_identity_on_a_building(native):
+    V, F = box_mesh(15, 9, 30)
+    lights = window_lights(15, 9, 30)
+    h = native.voxel_size_for(V, 64)
+    shell, frame = part(native, V, F, h)
+    out = native.transfer_synthesis(shell, frame, lights, shell, frame)
+    n = len(out["positions"])
+    found = matched(lights, out["positions"], 1.5 * h)
+    assert found >= 0.95 * len(lights)
+    assert n - found <= 0.05 * len(lights)
+    assert np.array_equal(out["source_a"], out["source_b"])
+    assert np.all(out["blend"] == 0)
+    assert np.allclose(out["positions"], shell.centers[out["voxel"]])
+    # Each placement inherits from the example light it sits on.
+    near = np.linalg.norm(lights[out["source_a"]] - out["positions"], axis=1)
+    assert np.mean(near <= 1.5 * h) >= 0.95
+
+
+def test_taller_target_keeps_density_and_is_deterministic(native):
+    Ve, Fe = box_mesh(15, 9, 30)
+    Vt, Ft = box_mesh(15, 9, 60)
+    lights = window_lights(15, 9, 30)
+    h = native.voxel_size_for(np.vstack([Ve, Vt]), 64)
+    es, ef = part(native, Ve, Fe, h)
+    ts, tf = part(native, Vt, Ft, h)
+    tf = native.align_frame(ef, es.centers, tf, ts.centers)
+    out = native.transfer_synthesis(es, ef, lights, ts, tf, seed=3)
+    n = len(out["positions"])
+    density_ratio = (n / (2 * 24 * 60)) / (len(lights) / (2 * 24 * 30))
+    assert 1 / 1.25 < density_ratio < 1.25
+    assert 1.6 < n / len(lights) < 2.4
+    again = native.transfer_synthesis(es, ef, lights, ts, tf, seed=3)
+    for key in ("voxel", "positions", "source_a"):
+        assert np.array_equal(out[key], again[key])
+    # Every output sits on the target's shell, beside a wall.
+    assert np.all(out["positions"][:, 2] > -h) and np.all(out["positions"][:, 2] < 60 + h)
+
+
+def test_texel_grid_of_a_tower_covers_its_walls(native):
+    V, F = box_mesh(15, 9, 30)
+    h = native.voxel_size_for(V, 64)
+    shell, frame = part(native, V, F, h)
+    g = native.shell_texel_grid(shell, frame, window_lights(15, 9, 30))
+    assert g["kind"] == "cylinder"
+    assert abs(abs(frame.axes[2, g["axis"]]) - 1) < 1e-6  # unwrapped around the height
+    wall_area = 2 * (15 + 9) * 30
+    assert g["valid_texels"] * h * h == pytest.approx(wall_area, rel=0.08)
+
+
+def test_quilt_image_binding(native):
+    rng = np.random.default_rng(1)
+    value = (rng.random((30, 30)) > 0.9).astype(np.float32)
+    valid = np.ones((30, 30), np.uint8)
+    label = np.arange(900, dtype=np.int32).reshape(30, 30)
+    out, lab, blocks = native.quilt_image(value, valid, label, np.ones((50, 40), np.uint8), 10, 2)
+    assert out.shape == (50, 40) and lab.shape == (50, 40)
+    # Every output texel is a copy of the source texel its label names.
+    assert np.array_equal(out, value.reshape(-1)[lab])
+    assert blocks.shape[1] == 4
+
+
+def test_bad_input_and_cancel(native):
+    V, F = box_mesh(15, 9, 30)
+    h = native.voxel_size_for(V, 32)
+    shell, frame = part(native, V, F, h)
+    lights = window_lights(15, 9, 30)
+    with pytest.raises(ValueError, match="synthesis"):
+        native.transfer_synthesis(shell, frame, np.zeros((0, 3)), shell, frame)
+    with pytest.raises(ValueError, match="threshold"):
+        native.transfer_synthesis(shell, frame, lights, shell, frame, threshold=2.0)
+    with pytest.raises(ValueError, match="shape"):
+        native.transfer_synthesis(shell, frame, np.zeros((4, 2)), shell, frame)
+    with pytest.raises(native.Cancelled):
+        native.transfer_synthesis(shell, frame, lights, shell, frame, progress=lambda f, s: False)
