@@ -217,9 +217,11 @@ ParameterizationParameters choose_parameterization(const VoxelShell& shell, cons
   ParameterizationParameters plane;
   plane.kind = ParameterizationKind::Plane;
   plane.axis = 2;
-  const double thickness = local.col(2).maxCoeff() - local.col(2).minCoeff();
+  // The surface's own thickness (closest points), not the voxels', so the rule does not depend
+  // on the resolution.
+  const double thickness = surface.col(2).maxCoeff() - surface.col(2).minCoeff();
   const double v1 = std::max(frame.variances[1], 0.0), v2 = std::max(frame.variances[2], 0.0);
-  if (thickness <= 4.0 * h || (v1 > 0 && std::sqrt(v2 / v1) < 0.25)) return plane;
+  if (thickness <= 1.5 * h || (v1 > 0 && std::sqrt(v2 / v1) < 0.25)) return plane;
 
   std::vector<int> attach;
   if (points.rows() > 0) {

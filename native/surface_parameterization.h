@@ -64,8 +64,9 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
 
 /// Chooses the parameterisation of a shell from its frame and the points that matter on it (e.g.
 /// the example's lights; empty = every voxel):
-///  - Plane (normal = frame axis 2) when the part is thin (its extent along axis 2 is at most 4
-///    voxels, or sqrt(variance_2 / variance_1) < 0.25), or when no axis is closed around: a
+///  - Plane (normal = frame axis 2) when the part is thin (the extent of its closest surface
+///    points along axis 2 is at most 1.5 voxels, e.g. a wall panel with two faces; or
+///    sqrt(variance_2 / variance_1) < 0.25), or when no axis is closed around: a
 ///    Cylinder unwrap covers under 75 % of the angle bins of its layers, or under 75 % of its
 ///    layers (by voxels) have a closed contour, with no gap over 3 bins (an open sheet, a half
 ///    pipe, two parallel walls);
