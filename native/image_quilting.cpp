@@ -34,6 +34,7 @@ void check_params(const QuiltParameters& p) {
     throw std::invalid_argument("quilt: tolerance must be in [0, 10]");
   if (!(p.align_weight >= 0.0) || !std::isfinite(p.align_weight))
     throw std::invalid_argument("quilt: align_weight must be finite and >= 0");
+  if (p.align_col_period < 0) throw std::invalid_argument("quilt: align_col_period must be >= 0");
   if (!std::isfinite(p.coverage_weight))
     throw std::invalid_argument("quilt: coverage_weight must be finite");
 }
@@ -148,7 +149,12 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
           if (filled(r + i, c + j)) overlap.push_back({i, j, out.value(r + i, c + j)});
         }
       const bool all_valid = static_cast<int>(covered.size()) == ch * cw;
-      const int ar = r + params.align_row, ac = c + params.align_col;
+      const int ar = r + params.align_row;
+      int ac = c + params.align_col;
+      if (params.align_col_period > 0) {
+        ac %= params.align_col_period;
+        if (ac < 0) ac += params.align_col_period;
+      }
       const bool align_r = params.align_weight > 0 && ar >= 0 && ar < cand_rows;
       const bool align_c = params.align_weight > 0 && ac >= 0 && ac < cand_cols;
 

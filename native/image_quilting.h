@@ -41,6 +41,8 @@ struct QuiltParameters {
   int align_row = 0;
   int align_col = 0;
   double align_weight = 0.0;  ///< [0, inf); 0 = plain Efros–Freeman quilting.
+  /// > 0: the preferred source column is taken modulo this period (a cylinder unwrap's width).
+  int align_col_period = 0;
   /// Cost per canvas-valid texel of a block that a candidate would fill from an invalid source
   /// texel (a hole); < 0 = automatic (2 x the mean squared value of the valid source texels).
   double coverage_weight = -1.0;

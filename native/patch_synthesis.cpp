@@ -55,6 +55,74 @@ double du_wrapped(const TexelGrid& g, double du, int row) {
   return du;
 }
 
+/// Mean unit normal per texel in the part's frame (zero on invalid texels).
+std::vector<Eigen::Vector3f> texel_normals(const TexelGrid& g, const VoxelShell& shell,
+                                           const PartFrame& frame) {
+  std::vector<Eigen::Vector3f> out(static_cast<std::size_t>(g.rows) * g.cols,
+                                   Eigen::Vector3f::Zero());
+  for (int t = 0; t < g.rows * g.cols; ++t) {
+    Vector3d sum = Vector3d::Zero();
+    for (int q = g.texel_start[t]; q < g.texel_start[t + 1]; ++q)
+      sum += frame.axes.transpose() * shell.normal.row(g.texel_voxels[q]).transpose();
+    if (sum.norm() > 0) out[t] = sum.normalized().cast<float>();
+  }
+  return out;
+}
+
+/// The texel offset (dr, dc) that registers the target grid onto the example's: target texel
+/// (r, c) <-> example texel (r + dr, c + dc) (dc modulo the example's width on a cylinder).  The
+/// base offset makes the two grids' frame-local coordinates agree (the PCA alignment); around it,
+/// +-3 rows and +-4 columns are searched for the smallest mean squared difference of the texels'
+/// frame normals, so a wall's corners meet the example's when the frames' centroids differ a
+/// little; the smallest deviation from the base among shifts within 5 % of the best wins (walls
+/// without features keep the base).
+Eigen::Vector2i register_grids(const TexelGrid& eg, const std::vector<Eigen::Vector3f>& en,
+                               const TexelGrid& tg, const std::vector<Eigen::Vector3f>& tn) {
+  const bool cylinder = eg.kind == ParameterizationKind::Cylinder;
+  const double h = eg.texel_size;
+  const int base_r = static_cast<int>(std::lround((tg.origin.y() - eg.origin.y()) / h));
+  const int base_c =
+      cylinder ? 0 : static_cast<int>(std::lround((tg.origin.x() - eg.origin.x()) / h));
+  constexpr int kRows = 3, kCols = 4;
+  const int row_step = std::max(1, tg.rows / 64);
+  long valid_target = 0;
+  for (const Eigen::Vector3f& v : tn) valid_target += v.squaredNorm() > 0 ? 1 : 0;
+  struct Trial {
+    double cost;
+    int shift, dr, dc;
+  };
+  std::vector<Trial> trials;
+  for (int dr = base_r - kRows; dr <= base_r + kRows; ++dr)
+    for (int dc = base_c - kCols; dc <= base_c + kCols; ++dc) {
+      double sum = 0;
+      long n = 0;
+      for (int r = 0; r < tg.rows; r += row_step) {
+        const int er = r + dr;
+        if (er < 0 || er >= eg.rows) continue;
+        for (int c = 0; c < tg.cols; ++c) {
+          const Eigen::Vector3f& a = tn[static_cast<std::size_t>(r) * tg.cols + c];
+          if (a.squaredNorm() == 0) continue;
+          int ec = c + dc;
+          if (cylinder) ec = ((ec % eg.cols) + eg.cols) % eg.cols;
+          if (ec < 0 || ec >= eg.cols) continue;
+          const Eigen::Vector3f& b = en[static_cast<std::size_t>(er) * eg.cols + ec];
+          if (b.squaredNorm() == 0) continue;
+          sum += (a - b).squaredNorm();
+          ++n;
+        }
+      }
+      if (n == 0 || n < valid_target / (4 * row_step)) continue;
+      trials.push_back({sum / n, std::abs(dr - base_r) + std::abs(dc - base_c), dr, dc});
+    }
+  if (trials.empty()) return Eigen::Vector2i(base_r, base_c);
+  double best = std::numeric_limits<double>::infinity();
+  for (const Trial& t : trials) best = std::min(best, t.cost);
+  const Trial* pick = nullptr;
+  for (const Trial& t : trials)
+    if (t.cost <= best * 1.05 + 1e-6 && (!pick || t.shift < pick->shift)) pick = &t;
+  return Eigen::Vector2i(pick->dr, pick->dc);
+}
+
 }  // namespace
 
 SynthesisReport transfer_synthesis_report(
@@ -196,6 +264,15 @@ SynthesisReport transfer_synthesis_report(
   qp.tolerance = params.tolerance;
   qp.seed = params.seed;
   qp.align_weight = params.align_weight;
+  if (params.align_weight > 0) {
+    const Eigen::Vector2i offset =
+        register_grids(eg, texel_normals(eg, example_shell, example_frame), tg,
+                       texel_normals(tg, target_shell, target_frame));
+    qp.align_row = offset.x();
+    qp.align_col = offset.y();
+    if (eg.kind == ParameterizationKind::Cylinder) qp.align_col_period = eg.cols;
+    rep.align_offset = offset;
+  }
   rep.block_size = std::min({block, eg.rows, eg.cols});
   rep.overlap = qp.overlap;
   MaskU8 canvas = MaskU8::Zero(tg.rows, tg.cols);

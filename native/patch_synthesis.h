@@ -19,10 +19,10 @@ struct SynthesisParameters {
   double threshold = 0.5;         ///< light-texture threshold for peaks. (0, 1)
   std::uint64_t seed = 0;         ///< seeds the random candidate choice.
   double footprint_sigma = 0.75;  ///< Gaussian footprint of a light, texels. [0.3, 4]
-  /// Cost per squared texel of deviating from the aligned source position (same texel offset
-  /// from the grid origin), where that position exists in the example; keeps an example on itself
-  /// an exact copy and window rows on floors.  [0, 1]; 0 = plain quilting.  One light's footprint
-  /// mismatch costs about pi sigma^2 = 1.8, so the default only breaks near-ties.
+  /// Cost per squared texel of deviating from the aligned source position (the target texel
+  /// shifted by the normal-registration offset), where that position exists in the example; keeps
+  /// an example on itself an exact copy and window rows on floors.  [0, 1]; 0 = plain quilting. One
+  /// light's footprint mismatch costs about pi sigma^2 = 1.8, so the default only breaks near-ties.
   double align_weight = 2e-3;
   /// Non-maximum suppression distance between light positions, texels; 0 = automatic
   /// (half the 10th percentile of the example's nearest-neighbour spacing, at least 0.5). [0, 64]
@@ -38,6 +38,7 @@ struct SynthesisReport {
   int block_size = 0, overlap = 0;      ///< texels, as used.
   double nms_distance = 0.0;            ///< texels, as used.
   double median_spacing = 0.0;          ///< median nearest-neighbour light spacing, texels.
+  Eigen::Vector2i align_offset = Eigen::Vector2i::Zero();  ///< (rows, cols) target -> example.
   int lights_painted = 0;  ///< example lights represented in the texture (not on caps).
 };
 

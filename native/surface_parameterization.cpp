@@ -35,6 +35,7 @@ struct Unwrap {
   VectorXd u;
   VectorXd perimeter;
   int rows = 0;
+  double tmin = 0.0;      ///< local height of row 0's lower edge
   double coverage = 0.0;  ///< voxel-weighted share of occupied angle bins
   double closed = 0.0;    ///< voxel-weighted share of layers whose contour has no gap > 3 bins
 };
@@ -53,6 +54,7 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
       tmax = std::max(tmax, local(k, a));
     }
   if (!(tmax >= tmin)) return w;
+  w.tmin = tmin;
   w.rows = static_cast<int>(std::floor((tmax - tmin) / h)) + 1;
   std::vector<std::vector<int>> layers(w.rows);
   for (int k = 0; k < n; ++k)
@@ -172,6 +174,7 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
     g.rows = static_cast<int>(std::floor((local.col(p).maxCoeff() - vmin) / h)) + 1;
     g.cols = static_cast<int>(std::floor((local.col(q).maxCoeff() - umin) / h)) + 1;
     for (int k = 0; k < n; ++k) g.uv.row(k) << (local(k, q) - umin) / h, (local(k, p) - vmin) / h;
+    g.origin = Eigen::Vector2d(umin, vmin);
   } else {
     const Vector3d axis = frame.axes.col(params.axis);
     for (int k = 0; k < n; ++k)
@@ -183,6 +186,7 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
     g.cols = std::max(1, static_cast<int>(std::ceil(w.perimeter.maxCoeff() - 1e-9)));
     g.row_perimeter = w.perimeter;
     g.angular_coverage = w.coverage;
+    g.origin = Eigen::Vector2d(0.0, w.tmin);
     for (int k = 0; k < n; ++k)
       if (use[k]) g.uv.row(k) << w.u[k], w.row[k] + 0.5;
   }

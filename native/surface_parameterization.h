@@ -40,6 +40,10 @@ struct TexelGrid {
   /// Cylinder only: layer perimeter in texels per row (0 for empty rows); the u period.
   VectorXd row_perimeter;
   double angular_coverage = 0.0;  ///< Cylinder: mean share of occupied angle bins per layer.
+  /// Frame-local coordinates (world units) of (u, v) = (0, 0): (column axis, row axis) for a
+  /// Plane; (0, height) for a Cylinder, whose u = 0 is at angle -pi.  Grids of two aligned parts
+  /// correspond where their local coordinates agree.
+  Eigen::Vector2d origin = Eigen::Vector2d::Zero();
 
   /// True when at least one shell voxel maps to texel (row, col); false outside the grid.
   bool valid(int row, int col) const {

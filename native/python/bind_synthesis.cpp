@@ -51,13 +51,22 @@ void bind_synthesis(py::module_& m) {
         const SynthesisParameters p =
             synthesis_params(block_size, overlap, tolerance, threshold, seed);
         ProgressCallback callback = wrap_progress(progress);
-        Placements out;
+        SynthesisReport rep;
         {
           py::gil_scoped_release release;
-          out = transfer_synthesis(example_shell, example_frame, lights, target_shell,
-                                   target_frame, p, callback);
+          rep = transfer_synthesis_report(example_shell, example_frame, lights, target_shell,
+                                          target_frame, p, callback);
         }
+        const Placements& out = rep.placements;
         py::dict d;
+        d["block_size"] = rep.block_size;
+        d["overlap"] = rep.overlap;
+        d["align_offset"] = std::make_pair(rep.align_offset.x(), rep.align_offset.y());
+        d["median_spacing"] = rep.median_spacing;
+        d["lights_painted"] = rep.lights_painted;
+        d["kind"] = rep.example_grid.kind == ParameterizationKind::Plane ? "plane" : "cylinder";
+        d["example_grid"] = std::make_pair(rep.example_grid.rows, rep.example_grid.cols);
+        d["target_grid"] = std::make_pair(rep.target_grid.rows, rep.target_grid.cols);
         d["voxel"] = out.voxel;
         d["positions"] = out.positions;
         d["source_a"] = out.source_a;
@@ -74,8 +83,10 @@ void bind_synthesis(py::module_& m) {
       "light texture, quilts the target's texture (block_size texels, 0 = 4 x median spacing in "
       "[8, 64]; overlap share of the block; tolerance; seed) and turns peaks >= threshold into "
       "placements. Returns a dict of numpy arrays: voxel (M,), positions (M, 3) target voxel "
-      "centres, source_a = source_b (M,) example light indices, blend (M,) zeros. Frames must be "
-      "aligned (align_frame). Raises ValueError for bad input, Cancelled on request.");
+      "centres, source_a = source_b (M,) example light indices, blend (M,) zeros; and the figures "
+      "kind, example_grid and target_grid (rows, cols), block_size, overlap, align_offset, "
+      "median_spacing (texels), lights_painted. Frames must be aligned (align_frame). Raises "
+      "ValueError for bad input, Cancelled on request.");
 
   m.def(
       "shell_texel_grid",
