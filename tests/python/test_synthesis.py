@@ -132,3 +132,23 @@ def test_bad_input_and_cancel(native):
         native.transfer_synthesis(shell, frame, np.zeros((4, 2)), shell, frame)
     with pytest.raises(native.Cancelled):
         native.transfer_synthesis(shell, frame, lights, shell, frame, progress=lambda f, s: False)
+
+
+@pytest.mark.parametrize(("angle", "tilt"), [(1.0, 0.0), (2.5, 0.4)])
+def test_rigid_motion_moves_the_lights_with_the_target(native, angle, tilt):
+    # Off the voxel lattice on purpose: see the report on lattice-aligned boxes.
+    V, F = box_mesh(15, 9, 30)
+    V, lights = V + 0.1234, window_lights(15, 9, 30) + 0.1234
+    h = native.voxel_size_for(V, 64)
+    es, ef = part(native, V, F, h)
+    c, s = np.cos(angle), np.sin(angle)
+    R = np.array([[1, 0, 0], [0, np.cos(tilt), -np.sin(tilt)], [0, np.sin(tilt), np.cos(tilt)]])
+    R = R @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+    t = np.array([3.3, -7.1, 2.2])
+    ts, tf = part(native, V @ R.T + t, F, h)
+    tf = native.align_frame(ef, es.centers, tf, ts.centers)
+    out = native.transfer_synthesis(es, ef, lights, ts, tf)
+    moved = lights @ R.T + t
+    snapped = ts.closest_point[out["voxel"]]  # what refinement starts from
+    assert abs(len(snapped) / len(lights) - 1) <= 0.08
+    assert matched(moved, snapped, 1.5 * h) >= 0.9 * len(lights)
