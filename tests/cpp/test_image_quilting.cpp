@@ -82,7 +82,9 @@ TEST(ImageQuilting, BoundaryCutIsTheMinimumOverAllSeams) {
     for (int i = 0; i < rows; ++i) {
       ASSERT_GE(path[i], 0);
       ASSERT_LT(path[i], cols);
-      if (i > 0) EXPECT_LE(std::abs(path[i] - path[i - 1]), 1);
+      if (i > 0) {
+        EXPECT_LE(std::abs(path[i] - path[i - 1]), 1);
+      }
       sum += cost(i, path[i]);
     }
     // Brute force over every connected seam.
@@ -177,7 +179,9 @@ TEST(ImageQuilting, AlignedQuiltOfItselfIsACopy) {
   }
   for (int y = 0; y < 28; ++y)
     for (int x = 0; x < 40; ++x)
-      if (src.valid(y, x)) EXPECT_EQ(out.image.value(y, x), src.value(y, x)) << y << "," << x;
+      if (src.valid(y, x)) {
+        EXPECT_EQ(out.image.value(y, x), src.value(y, x)) << y << "," << x;
+      }
 }
 
 TEST(ImageQuilting, MaskedTexelsStayEmptyAndErrorsAreClear) {

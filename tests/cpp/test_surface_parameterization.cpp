@@ -88,7 +88,9 @@ TEST(SurfaceParameterization, BoxTowerUnwrapsAllFourWalls) {
             cols_of[0].size() + cols_of[1].size() + cols_of[2].size() + cols_of[3].size());
   // Roof and floor voxels are left out.
   for (int k = 0; k < s.centers.rows(); ++k)
-    if (std::abs(s.normal(k, 2)) > 0.9) EXPECT_EQ(g.voxel_texel[k], -1);
+    if (std::abs(s.normal(k, 2)) > 0.9) {
+      EXPECT_EQ(g.voxel_texel[k], -1);
+    }
 }
 
 TEST(SurfaceParameterization, TubeUnwrapKeepsCircumference) {
