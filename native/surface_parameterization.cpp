@@ -69,32 +69,43 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
   for (int r = 0; r < w.rows; ++r) {
     const std::vector<int>& layer = layers[r];
     if (layer.empty()) continue;
-    double radius = 0.0;
-    for (int k : layer) radius += std::hypot(local(k, b), local(k, c));
-    radius /= layer.size();
-    const int bins =
-        std::clamp(static_cast<int>(std::ceil(2 * kPi * radius / bin_length)), 8, 1 << 16);
-    std::vector<int> count(bins, 0);
-    std::vector<double> phi(n > 0 ? layer.size() : 0);
+    std::vector<double> phi(layer.size()), rad(layer.size());
+    double r_max = 0.0;
     for (std::size_t q = 0; q < layer.size(); ++q) {
       const int k = layer[q];
       phi[q] = std::atan2(local(k, c), local(k, b));
+      rad[q] = std::hypot(local(k, b), local(k, c));
+      r_max = std::max(r_max, rad[q]);
+    }
+    // Angle bins at most one voxel long on the outermost surface.
+    const int bins =
+        std::clamp(static_cast<int>(std::ceil(2 * kPi * r_max / bin_length)), 8, 1 << 16);
+    std::vector<int> outer(bins, -1);  // per bin, the layer point farthest from the axis
+    for (std::size_t q = 0; q < layer.size(); ++q) {
       const int bin = std::clamp(static_cast<int>((phi[q] + kPi) / (2 * kPi) * bins), 0, bins - 1);
-      ++count[bin];
+      const int o = outer[bin];
+      if (o < 0 || rad[q] > rad[o] || (rad[q] == rad[o] && layer[q] < layer[o]))
+        outer[bin] = static_cast<int>(q);
     }
     // Coverage on coarser bins (about two voxels long) so voxel discreteness leaves no gaps.
     {
       const int coarse = std::max(4, bins / 2);
       std::vector<char> hit(coarse, 0);
       for (int bin = 0; bin < bins; ++bin)
-        if (count[bin]) hit[static_cast<long>(bin) * coarse / bins] = 1;
+        if (outer[bin] >= 0) hit[static_cast<long>(bin) * coarse / bins] = 1;
       coverage_sum += double(std::count(hit.begin(), hit.end(), 1)) / coarse * layer.size();
       coverage_weight += static_cast<long>(layer.size());
     }
-    // The contour: the layer's surface points ordered by angle (ties by voxel index).  Points on
-    // a flat wall are collinear, so the arc length is the wall's length, corners included.
-    std::vector<int> order(layer.size());
-    std::iota(order.begin(), order.end(), 0);
+    // The contour: the layer's surface points ordered by angle (ties by voxel index), leaving
+    // out those more than 1.5 h inside the outermost point of their angle bin.  Surface points
+    // on a flat wall are collinear, so the arc length is the wall's length, corners included;
+    // inner walls, parapets' backs and interiors (same angle, smaller radius) do not zig-zag it,
+    // and take the u of the facade at their angle.
+    std::vector<int> order;
+    for (std::size_t q = 0; q < layer.size(); ++q) {
+      const int bin = std::clamp(static_cast<int>((phi[q] + kPi) / (2 * kPi) * bins), 0, bins - 1);
+      if (rad[q] >= rad[outer[bin]] - 1.5 * h) order.push_back(static_cast<int>(q));
+    }
     std::sort(order.begin(), order.end(), [&](int x, int y) {
       return phi[x] < phi[y] || (phi[x] == phi[y] && layer[x] < layer[y]);
     });
