@@ -105,6 +105,7 @@ void bind_synthesis(py::module_& m) {
         d["texel_size"] = g.texel_size;
         d["uv"] = g.uv;
         d["voxel_texel"] = g.voxel_texel;
+        d["row_perimeter"] = g.row_perimeter;
         int valid = 0;
         for (int t = 0; t < g.rows * g.cols; ++t) valid += g.texel_start[t + 1] > g.texel_start[t];
         d["valid_texels"] = valid;
@@ -114,7 +115,8 @@ void bind_synthesis(py::module_& m) {
       "The 2-D texel grid synthesis uses for a shell (kind chosen from the frame and the optional "
       "(K, 3) points that matter, e.g. lights): dict with kind ('plane' | 'cylinder'), axis, "
       "rows, cols, texel_size, uv (N, 2) texel coordinates per voxel, voxel_texel (N,) texel "
-      "index or -1, valid_texels.");
+      "index or -1, row_perimeter (rows,) texels per row of a tower unwrap (empty for a plane), "
+      "valid_texels.");
 
   m.def(
       "quilt_image",
