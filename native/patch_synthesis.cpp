@@ -154,6 +154,8 @@ SynthesisReport transfer_synthesis_report(
   const int k_lights = static_cast<int>(example_lights.rows());
   std::vector<Eigen::Vector2d> light_uv;
   std::vector<int> light_index;
+  std::vector<Vector3d> light_normal(k_lights, Vector3d::Zero());  // frame-local, per light
+  std::vector<double> light_depth(k_lights, 0.0);                  // below the facade, world units
   for (int l = 0; l < k_lights; ++l) {
     const Vector3d p = example_lights.row(l).transpose();
     std::vector<int> near = example_lookup.within(p, 1.5 * he);
@@ -186,6 +188,9 @@ SynthesisReport transfer_synthesis_report(
       ++count;
     }
     Eigen::Vector2d uv = sum / count;
+    // Where the neighbourhood straddles a step of the surface (a ledge), its mean can leave the
+    // light's own surface: keep the nearest voxel's position then.
+    if ((uv - eg.uv.row(ref).transpose()).norm() > 1.0) uv = eg.uv.row(ref).transpose();
     if (eg.kind == ParameterizationKind::Cylinder && ref_row < eg.row_perimeter.size() &&
         eg.row_perimeter[ref_row] > 0) {
       const double per = eg.row_perimeter[ref_row];
@@ -194,6 +199,8 @@ SynthesisReport transfer_synthesis_report(
     }
     light_uv.push_back(uv);
     light_index.push_back(l);
+    light_normal[l] = example_frame.axes.transpose() * example_shell.normal.row(ref).transpose();
+    light_depth[l] = eg.depth[ref];
   }
   rep.lights_painted = static_cast<int>(light_uv.size());
   if (light_uv.empty())
@@ -345,7 +352,14 @@ SynthesisReport transfer_synthesis_report(
             const double du = tg.uv(k, 0) - pu, dv = tg.uv(k, 1) - pv;
             const double off =
                 (target_shell.centers.row(k) - target_shell.closest_point.row(k)).norm() / ht;
-            const double cost = du * du + dv * dv + 0.25 * off * off;
+            // Facing like the source light's surface (frame-local normals): a plane projection
+            // puts a box's front and back walls on the same texels.
+            const Vector3d nt =
+                target_frame.axes.transpose() * target_shell.normal.row(k).transpose();
+            const double facing = 1.0 - nt.dot(light_normal[source]);
+            const double depth = (tg.depth[k] - light_depth[source]) / ht;
+            const double cost =
+                du * du + dv * dv + 0.25 * off * off + 2.0 * facing + 0.5 * depth * depth;
             if (cost < best_cost || (cost == best_cost && k < best)) {
               best_cost = cost;
               best = k;

@@ -58,10 +58,13 @@ struct SynthesisReport {
 /// plus their source light's sub-texel offset; non-maximum suppression drops a candidate when one
 /// of larger value (ties: earlier in raster order) lies within nms_distance of it (continuous
 /// positions, so lights two texels apart that rounding put into adjacent texels both stay); each
-/// peak goes to the target voxel of its 3 x 3 texels nearest to its position (distance off the
-/// surface counting a quarter), one placement per voxel.  Placements sit on voxel centres with
-/// source_a = source_b = the example light of the peak's label and blend 0.
-/// Lights on the caps of a tower unwrap (roofs) are not represented (see lights_painted).
+/// peak goes to the target voxel of its 3 x 3 texels minimising: squared texel distance to its
+/// position + 0.25 (distance off the surface / h)^2 + 2 (1 - cosine between the frame-local
+/// normals of the voxel and of the source light's surface; front and back walls share a plane
+/// projection's texels) + 0.5 (difference of depth below the facade / h)^2 (a tower's inner walls
+/// and ledges share the facade's texels); one placement per voxel.  Placements sit on voxel centres
+/// with source_a = source_b = the example light of the peak's label and blend 0. Lights on the caps
+/// of a tower unwrap (roofs) are not represented (see lights_painted).
 /// @param[in] example_lights  K x 3 world positions of the example part's lights (K >= 1).
 /// @throws std::invalid_argument "synthesis: ..." for empty shells or lights, non-finite
 ///         positions, or parameters out of range; Cancelled on request.

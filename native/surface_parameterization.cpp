@@ -33,6 +33,7 @@ MatrixX3d local_coordinates(const MatrixX3d& world, const PartFrame& frame) {
 struct Unwrap {
   VectorXi row;
   VectorXd u;
+  VectorXd depth;  ///< world units below the outermost surface point of the voxel's angle bin
   VectorXd perimeter;
   int rows = 0;
   double tmin = 0.0;      ///< local height of row 0's lower edge
@@ -47,6 +48,7 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
   Unwrap w;
   w.row = VectorXi::Constant(n, -1);
   w.u = VectorXd::Zero(n);
+  w.depth = VectorXd::Zero(n);
   double tmin = std::numeric_limits<double>::infinity(), tmax = -tmin;
   for (int k = 0; k < n; ++k)
     if (use[k]) {
@@ -140,6 +142,8 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
       u = std::fmod(u, perimeter);
       if (u < 0) u += perimeter;
       w.u[layer[q]] = u / h;
+      const int bin = std::clamp(static_cast<int>((phi[q] + kPi) / (2 * kPi) * bins), 0, bins - 1);
+      w.depth[layer[q]] = rad[outer[bin]] - rad[q];
     }
     w.perimeter[r] = perimeter / h;
   }
@@ -178,6 +182,7 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
   g.texel_size = h;
   g.uv = Eigen::MatrixX2d::Zero(n, 2);
   g.voxel_texel = VectorXi::Constant(n, -1);
+  g.depth = VectorXd::Zero(n);
   std::vector<char> use(n, 1);
   if (params.kind == ParameterizationKind::Plane) {
     const int p = params.axis == 0 ? 1 : 0, q = params.axis == 2 ? 1 : 2;
@@ -199,7 +204,10 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
     g.angular_coverage = w.coverage;
     g.origin = Eigen::Vector2d(0.0, w.tmin);
     for (int k = 0; k < n; ++k)
-      if (use[k]) g.uv.row(k) << w.u[k], w.row[k] + 0.5;
+      if (use[k]) {
+        g.uv.row(k) << w.u[k], w.row[k] + 0.5;
+        g.depth[k] = w.depth[k];
+      }
   }
   if (static_cast<long>(g.rows) * g.cols > kMaxTexels)
     throw std::invalid_argument("parameterize: the texel grid would exceed 2^26 texels");

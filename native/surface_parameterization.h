@@ -34,8 +34,11 @@ struct TexelGrid {
   int rows = 0, cols = 0;   ///< grid size in texels.
   double texel_size = 0.0;  ///< h, world units.
   Eigen::MatrixX2d uv;      ///< #voxels x 2 continuous (u = column, v = row) texel coordinates.
-  VectorXi voxel_texel;     ///< #voxels texel index row * cols + col, or -1 (left out: a cap).
-  std::vector<int> texel_start;   ///< rows * cols + 1 offsets into texel_voxels (CSR).
+  /// #voxels: Cylinder, world units of the voxel's surface point below the outermost surface
+  /// point of its angle bin (0 on the facade, > 0 on inner walls and recesses); Plane, 0.
+  VectorXd depth;
+  VectorXi voxel_texel;          ///< #voxels texel index row * cols + col, or -1 (left out: a cap).
+  std::vector<int> texel_start;  ///< rows * cols + 1 offsets into texel_voxels (CSR).
   std::vector<int> texel_voxels;  ///< shell voxel indices of each texel, ascending.
   /// Cylinder only: layer perimeter in texels per row (0 for empty rows); the u period.
   VectorXd row_perimeter;
