@@ -152,3 +152,55 @@ def test_rigid_motion_moves_the_lights_with_the_target(native, angle, tilt):
     snapped = ts.closest_point[out["voxel"]]  # what refinement starts from
     assert abs(len(snapped) / len(lights) - 1) <= 0.08
     assert matched(moved, snapped, 1.5 * h) >= 0.9 * len(lights)
+
+
+def facade_lights(native, shell, frame, every=6):
+    """One light per `every` x `every` texels of the tower unwrap, on outward-facing voxels only
+    (windows on the facade), 2 % of a voxel off the surface."""
+    g = native.shell_texel_grid(shell, frame)
+    assert g["kind"] == "cylinder"
+    local = (shell.closest_point - frame.centroid) @ frame.axes
+    normal = shell.normal @ frame.axes
+    radial = local.copy()
+    radial[:, g["axis"]] = 0
+    length = np.linalg.norm(radial, axis=1)
+    outward = np.einsum("ij,ij->i", normal, radial) > 0.7 * np.maximum(length, 1e-12)
+    off = np.linalg.norm(shell.centers - shell.closest_point, axis=1)
+    chosen = {}
+    for k in np.argsort(off, kind="stable"):
+        t = g["voxel_texel"][k]
+        r, c = divmod(int(t), g["cols"])
+        if t >= 0 and outward[k] and r % every == every // 2 and c % every == every // 2:
+            chosen.setdefault(t, k)
+    ks = np.array(sorted(chosen.values()))
+    return shell.closest_point[ks] + 0.02 * shell.voxel_size * shell.normal[ks]
+
+
+@pytest.mark.parametrize("name", ["towerSquare.obj", "towerBase.obj"])
+def test_real_tower_identity_and_stretch(native, shared_data, name):
+    from light_transfer.meshes import read_mesh
+
+    V, F, _ = read_mesh(shared_data / "kenney_castle_kit" / "obj" / name)
+    h = native.voxel_size_for(V, 64)
+    shell, frame = part(native, V, F, h)
+    lights = facade_lights(native, shell, frame)
+    assert len(lights) > 100
+    out = native.transfer_synthesis(shell, frame, lights, shell, frame)
+    snapped = shell.closest_point[out["voxel"]]
+    found = matched(lights, snapped, 1.5 * h)
+    assert found >= 0.95 * len(lights)
+    assert len(snapped) - found <= 0.05 * len(lights)
+
+    # Twice as tall (Kenney models are y-up): the lights per unwrapped area stay.
+    Vt = V.copy()
+    Vt[:, 1] *= 2
+    h2 = native.voxel_size_for(np.vstack([V, Vt]), 64)
+    es, ef = part(native, V, F, h2)
+    ts, tf = part(native, Vt, F, h2)
+    tf = native.align_frame(ef, es.centers, tf, ts.centers)
+    ge = native.shell_texel_grid(es, ef, lights)
+    gt = native.shell_texel_grid(ts, tf, lights)
+    out = native.transfer_synthesis(es, ef, lights, ts, tf)
+    density = (len(out["voxel"]) / gt["valid_texels"]) / (len(lights) / ge["valid_texels"])
+    assert 1 / 1.25 < density < 1.25
+    assert 1.5 < len(out["voxel"]) / len(lights) < 2.5
