@@ -156,6 +156,7 @@ SynthesisReport transfer_synthesis_report(
   std::vector<int> light_index;
   std::vector<Vector3d> light_normal(k_lights, Vector3d::Zero());  // frame-local, per light
   std::vector<double> light_depth(k_lights, 0.0);                  // below the facade, world units
+  std::vector<int> light_ref;  // per painted light, its nearest usable voxel
   for (int l = 0; l < k_lights; ++l) {
     const Vector3d p = example_lights.row(l).transpose();
     std::vector<int> near = example_lookup.within(p, 1.5 * he);
@@ -201,6 +202,7 @@ SynthesisReport transfer_synthesis_report(
     light_index.push_back(l);
     light_normal[l] = example_frame.axes.transpose() * example_shell.normal.row(ref).transpose();
     light_depth[l] = eg.depth[ref];
+    light_ref.push_back(ref);
   }
   rep.lights_painted = static_cast<int>(light_uv.size());
   if (light_uv.empty())
@@ -248,7 +250,11 @@ SynthesisReport transfer_synthesis_report(
         const float g = static_cast<float>(std::exp(-d2 / (2 * sigma * sigma)));
         tex.value(r, c) = std::max(tex.value(r, c), g);
       }
-    const int ir = std::clamp(r0, 0, eg.rows - 1), ic = std::clamp(c0, 0, eg.cols - 1);
+    int ir = std::clamp(r0, 0, eg.rows - 1), ic = std::clamp(c0, 0, eg.cols - 1);
+    if (!eg.valid(ir, ic)) {  // e.g. past the end of a short row: the nearest voxel's texel
+      ir = eg.voxel_texel[light_ref[q]] / eg.cols;
+      ic = eg.voxel_texel[light_ref[q]] % eg.cols;
+    }
     const double d2 = (ir - cv) * (ir - cv) + (ic - cu) * (ic - cu);
     std::size_t t = static_cast<std::size_t>(ir) * eg.cols + ic;
     if (d2 < impulse_d2[t]) {  // two lights in one texel: the nearer to its centre stays

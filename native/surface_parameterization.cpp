@@ -1,7 +1,9 @@
 #include "surface_parameterization.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <numeric>
 #include <stdexcept>
 
@@ -28,6 +30,36 @@ MatrixX3d local_coordinates(const MatrixX3d& world, const PartFrame& frame) {
   return local;
 }
 
+/// Local coordinates of the voxel centres and of their closest surface points, both relative to
+/// the centroid of the distinct surface points (closest points merged on an h/2 grid): the shell
+/// is 1 to 3 voxels thick depending on how each wall falls on the lattice, which biases the
+/// voxel centroid (the frame's) by up to a voxel per wall, and differently after a rigid motion.
+void surface_local_coordinates(const VoxelShell& shell, const PartFrame& frame, MatrixX3d& local,
+                               MatrixX3d& surface) {
+  const MatrixX3d& points =
+      shell.closest_point.rows() == shell.centers.rows() ? shell.closest_point : shell.centers;
+  local = local_coordinates(shell.centers, frame);
+  surface = local_coordinates(points, frame);
+  const double cell = 0.5 * shell.voxel_size;
+  std::vector<std::array<std::int64_t, 3>> keys(points.rows());
+  for (Eigen::Index k = 0; k < points.rows(); ++k)
+    for (int d = 0; d < 3; ++d) keys[k][d] = std::llround(points(k, d) / cell);
+  std::vector<int> order(points.rows());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return keys[a] < keys[b] || (keys[a] == keys[b] && a < b); });
+  Vector3d sum = Vector3d::Zero();
+  long count = 0;
+  for (std::size_t q = 0; q < order.size(); ++q) {
+    if (q > 0 && keys[order[q]] == keys[order[q - 1]]) continue;
+    sum += surface.row(order[q]).transpose();
+    ++count;
+  }
+  const Vector3d centre = sum / std::max<long>(count, 1);
+  local.rowwise() -= centre.transpose();
+  surface.rowwise() -= centre.transpose();
+}
+
 /// The cylinder unwrap of the voxels in `use` around local axis a: per voxel row and u (texels),
 /// per row perimeter (texels), and the mean angular coverage of the layers.
 struct Unwrap {
@@ -49,12 +81,16 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
   w.row = VectorXi::Constant(n, -1);
   w.u = VectorXd::Zero(n);
   w.depth = VectorXd::Zero(n);
+  // Rows span the whole surface, caps included: which voxels at a wall's edge count as cap is a
+  // matter of the lattice, the surface's extent is not.
   double tmin = std::numeric_limits<double>::infinity(), tmax = -tmin;
-  for (int k = 0; k < n; ++k)
-    if (use[k]) {
-      tmin = std::min(tmin, local(k, a));
-      tmax = std::max(tmax, local(k, a));
-    }
+  bool any = false;
+  for (int k = 0; k < n; ++k) {
+    tmin = std::min(tmin, local(k, a));
+    tmax = std::max(tmax, local(k, a));
+    any |= use[k] != 0;
+  }
+  if (!any) return w;
   if (!(tmax >= tmin)) return w;
   w.tmin = tmin;
   w.rows = static_cast<int>(std::floor((tmax - tmin) / h)) + 1;
@@ -172,10 +208,8 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
     throw std::invalid_argument("parameterize: cap_cosine must be in (0, 1]");
   const double h = shell.voxel_size;
   const int n = static_cast<int>(shell.centers.rows());
-  const MatrixX3d local = local_coordinates(shell.centers, frame);
-  const MatrixX3d surface = local_coordinates(
-      shell.closest_point.rows() == shell.centers.rows() ? shell.closest_point : shell.centers,
-      frame);
+  MatrixX3d local, surface;
+  surface_local_coordinates(shell, frame, local, surface);
   TexelGrid g;
   g.kind = params.kind;
   g.axis = params.axis;
@@ -233,10 +267,8 @@ ParameterizationParameters choose_parameterization(const VoxelShell& shell, cons
   check_shell(shell, "parameterize");
   const double h = shell.voxel_size;
   const int n = static_cast<int>(shell.centers.rows());
-  const MatrixX3d local = local_coordinates(shell.centers, frame);
-  const MatrixX3d surface = local_coordinates(
-      shell.closest_point.rows() == shell.centers.rows() ? shell.closest_point : shell.centers,
-      frame);
+  MatrixX3d local, surface;
+  surface_local_coordinates(shell, frame, local, surface);
   ParameterizationParameters plane;
   plane.kind = ParameterizationKind::Plane;
   plane.axis = 2;

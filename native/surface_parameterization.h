@@ -56,16 +56,17 @@ struct TexelGrid {
   }
 };
 
-/// Parameterises a shell in its (aligned) frame.  Plane: (u, v) = the local coordinates along the
-/// two axes other than `axis` (the smaller index gives rows), minus their minimum, over h.
-/// Cylinder: v = (local coordinate along `axis` - its minimum) / h; each row (layer of height h)
-/// orders its voxels' closest surface points by the angle around the axis line through the frame
-/// centroid (angle 0 along the next frame axis), leaving out points over 1.5 h inside the
-/// outermost one of their angle bin (bins at most h long); u = the arc length along that ordered
-/// contour (closed by a chord) from angle -pi, over h, at each voxel's angle (inner walls map
-/// onto the facade's columns); so a flat wall of a box
-/// keeps its metric (an angle x mean-radius unwrap would stretch the middle of a wall against its
-/// corners by up to 2x).
+/// Parameterises a shell in its (aligned) frame, with local coordinates taken from the centroid of
+/// the distinct closest surface points (not the voxel centroid, which the lattice biases).  Plane:
+/// (u, v) = the local coordinates along the two axes other than `axis` (the smaller index gives
+/// rows), minus their minimum, over h. Cylinder: v = (local coordinate along `axis` - its minimum)
+/// / h; each row (layer of height h) orders its voxels' closest surface points by the angle around
+/// the axis line through the frame surface centroid (angle 0 along the next frame axis), leaving
+/// out points over 1.5 h inside the outermost one of their angle bin (bins at most h long); u = the
+/// arc length along that ordered contour (closed by a chord) from angle -pi, over h, at each
+/// voxel's angle (inner walls map onto the facade's columns); so a flat wall of a box keeps its
+/// metric (an angle x mean-radius unwrap would stretch the middle of a wall against its corners by
+/// up to 2x).
 /// @throws std::invalid_argument "parameterize: ..." for an empty shell, h <= 0, an axis outside
 ///         0..2, or a grid over 2^26 texels.
 TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
