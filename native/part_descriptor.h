@@ -10,30 +10,68 @@ namespace light_transfer {
 
 /// Invariant to position, rotation and uniform scale.
 struct PartDescriptor {
-  VectorXd d2;          ///< D2 shape distribution histogram (sums to 1), distances / diameter.
-  Eigen::Vector2d pca;  ///< PCA extent ratios (lambda2/lambda1, lambda3/lambda1).
-  VectorXd sdf;         ///< area-weighted histogram of SDF / part diameter (sums to 1).
+  /// D2 shape distribution histogram (sums to 1) of pair distances / mean pair distance over
+  /// [0, kD2Range) (Osada et al. 2002 normalise by the mean, which is robust to outliers; the
+  /// last bin also holds the tail).
+  VectorXd d2;
+  /// PCA extent ratios (sigma2/sigma1, sigma3/sigma1): ratios of the standard deviations of the
+  /// surface along its principal axes (lambda2/lambda1 with lambda the extents), in [0, 1].
+  Eigen::Vector2d pca;
+  /// Area-weighted histogram (sums to 1) of SDF / mean pair distance over [0, kSdfRange), or empty
+  /// when no SDF was given (the SDF term is then left out of descriptor_distance).
+  VectorXd sdf;
+  double area = 0.0;        ///< surface area, world units squared (not part of the distance).
+  double mean_pair = 0.0;   ///< mean pair distance of the surface, world units (the scale).
 };
 
+/// Upper end of the D2 histogram, in mean pair distances.
+constexpr double kD2Range = 3.0;
+/// Upper end of the SDF histogram, in mean pair distances.
+constexpr double kSdfRange = 1.0;
+
 struct DescriptorParameters {
-  int d2_samples = 4096;  ///< point pairs for D2. [64, 1e6]
-  int d2_bins = 32;       ///< [4, 256]
-  int sdf_bins = 16;      ///< [4, 256]
-  std::uint64_t seed = 0; ///< seeds the surface sampling.
+  int d2_samples = 65536;  ///< independent point pairs for D2. [64, 1e6]
+  int d2_bins = 32;        ///< [4, 256]
+  int sdf_bins = 16;       ///< [4, 256]
+  std::uint64_t seed = 0;  ///< seeds the area-weighted surface sampling (mt19937_64).
+};
+
+/// Weights of the descriptor distance terms (see descriptor_distance).
+struct DescriptorWeights {
+  double d2 = 1.0;   ///< weight of the D2 term (half the L1 distance, in [0, 1]).
+  double pca = 1.0;  ///< weight of the PCA term (L1 distance of the two ratios, in [0, 2]).
+  double sdf = 0.5;  ///< weight of the SDF term (chi-squared distance, in [0, 1]).
 };
 
 /// Descriptor of one part.
-/// @param[in] sdf  #F SDF per face (world units), or empty to leave the SDF histogram uniform.
+/// @param[in] part  a triangle mesh with at least one face of non-zero area, finite coordinates.
+/// @param[in] sdf   #F SDF per face (world units), or empty to leave the SDF histogram out.
+/// @throws std::invalid_argument "part descriptor: ..." for an empty or zero-area mesh, non-finite
+///         coordinates, an SDF of the wrong size or parameters out of range.
 PartDescriptor describe_part(const TriangleMesh& part, const VectorXd& sdf,
                              const DescriptorParameters& params = {});
 
-/// Weighted sum of the L1 / chi-squared terms between two descriptors; 0 for identical parts.
-double descriptor_distance(const PartDescriptor& a, const PartDescriptor& b);
+/// Weighted sum of the distance terms between two descriptors; 0 for identical parts:
+///   w.d2 * 0.5 * L1(d2) + w.pca * L1(pca) + w.sdf * chi2(sdf),
+/// chi2(a, b) = 0.5 * sum (a - b)^2 / (a + b).  The SDF term is left out unless both descriptors
+/// have an SDF histogram of the same size.
+/// @throws std::invalid_argument when the D2 histograms differ in size.
+double descriptor_distance(const PartDescriptor& a, const PartDescriptor& b,
+                           const DescriptorWeights& weights = {});
 
-/// For each target descriptor the index of the nearest example descriptor, or -1 when the
-/// distance exceeds max_distance.  @param[out] distances  #targets distance to the chosen one.
+/// Default max_distance of match_parts, measured with the default weights (see
+/// tests/cpp/test_part_descriptor.cpp and the report of the match branch): rotated, scaled,
+/// translated and re-triangulated copies of a part lie within 0.08 of it, while distinct parts
+/// (CGAL sample animals, Kenney kit pieces, boxes vs. cylinders vs. spheres) lie 0.25 and farther
+/// apart, most beyond 0.4.  0.35 sits between those groups, leaning to accepting similar parts.
+constexpr double kDefaultMaxMatchDistance = 0.35;
+
+/// For each target descriptor the index of the nearest example descriptor (lowest index on ties),
+/// or -1 when that distance exceeds max_distance.
+/// @param[out] distances  #targets distance to the nearest example (also for -1).
+/// @throws std::invalid_argument for no examples, or max_distance negative or NaN.
 VectorXi match_parts(const std::vector<PartDescriptor>& examples,
                      const std::vector<PartDescriptor>& targets, double max_distance,
-                     VectorXd* distances = nullptr);
+                     VectorXd* distances = nullptr, const DescriptorWeights& weights = {});
 
 }  // namespace light_transfer

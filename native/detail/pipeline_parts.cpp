@@ -1,0 +1,61 @@
+#include "detail/pipeline_parts.h"
+
+#include "detail/match_point_stats.h"
+
+namespace light_transfer::detail {
+
+std::vector<TriangleMesh> split_parts(const TriangleMesh& mesh, const VectorXi& labels, int count,
+                                      std::vector<std::vector<int>>* faces) {
+  std::vector<std::vector<int>> by_part(count);
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    const int l = labels[f];
+    if (l >= 0 && l < count) by_part[l].push_back(static_cast<int>(f));
+  }
+  std::vector<TriangleMesh> parts(count);
+  std::vector<int> remap(mesh.V.rows(), -1);
+  for (int p = 0; p < count; ++p) {
+    std::vector<int> used;
+    TriangleMesh& part = parts[p];
+    part.F.resize(static_cast<Eigen::Index>(by_part[p].size()), 3);
+    for (std::size_t i = 0; i < by_part[p].size(); ++i) {
+      for (int c = 0; c < 3; ++c) {
+        const int v = mesh.F(by_part[p][i], c);
+        if (remap[v] < 0) {
+          remap[v] = static_cast<int>(used.size());
+          used.push_back(v);
+        }
+        part.F(static_cast<Eigen::Index>(i), c) = remap[v];
+      }
+    }
+    part.V.resize(static_cast<Eigen::Index>(used.size()), 3);
+    for (std::size_t i = 0; i < used.size(); ++i) {
+      part.V.row(static_cast<Eigen::Index>(i)) = mesh.V.row(used[i]);
+      remap[used[i]] = -1;
+    }
+  }
+  if (faces) *faces = std::move(by_part);
+  return parts;
+}
+
+PartFigures part_figures(const MatrixX3d& positions, double area) {
+  PartFigures out;
+  out.light_count = static_cast<int>(positions.rows());
+  out.area = area;
+  out.density = area > 0.0 ? out.light_count / area : 0.0;
+  if (out.light_count >= 2) {
+    std::vector<double> edges;
+    for (const auto& [a, b] : euclidean_mst(positions))
+      edges.push_back((positions.row(a) - positions.row(b)).norm());
+    out.median_mst_edge = median(edges);
+    const VectorXd nn = nearest_neighbour_distances(positions);
+    out.median_nn_distance = median(std::vector<double>(nn.data(), nn.data() + nn.size()));
+  }
+  return out;
+}
+
+double longest_side(const MatrixX3d& V) {
+  if (V.rows() == 0) return 0.0;
+  return (V.colwise().maxCoeff() - V.colwise().minCoeff()).maxCoeff();
+}
+
+}  // namespace light_transfer::detail

@@ -1,0 +1,95 @@
+#include "layout_classifier.h"
+
+#include <Eigen/Eigenvalues>
+
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include "detail/match_point_stats.h"
+
+namespace light_transfer {
+namespace {
+
+[[noreturn]] void fail(const std::string& what) {
+  throw std::invalid_argument("layout classifier: " + what);
+}
+
+}  // namespace
+
+const char* layout_method_name(LayoutMethod method) {
+  return method == LayoutMethod::mst ? "mst" : "synthesis";
+}
+
+LayoutMethod parse_layout_method(const std::string& text, const std::string& what) {
+  if (text == "mst") return LayoutMethod::mst;
+  if (text == "synthesis") return LayoutMethod::synthesis;
+  throw std::invalid_argument(what + ": expected 'mst' or 'synthesis', got '" + text + "'");
+}
+
+LayoutClassification classify_layout(const MatrixX3d& lights,
+                                     const LayoutClassifierParameters& params) {
+  if (!(params.neighbourhood >= 1.0 && params.neighbourhood <= 10.0))
+    fail("neighbourhood must be in [1, 10]");
+  if (!(params.min_linearity > 0.0 && params.min_linearity < 1.0))
+    fail("min_linearity must be in (0, 1)");
+  if (!(params.min_chain_share >= 0.0 && params.min_chain_share <= 1.0))
+    fail("min_chain_share must be in [0, 1]");
+  if (params.min_lattice_lights < 1 || params.min_lattice_lights > 100)
+    fail("min_lattice_lights must be in [1, 100]");
+  const int n = static_cast<int>(lights.rows());
+  if (n == 0) fail("no lights");
+  if (!lights.allFinite()) fail("non-finite light positions");
+
+  LayoutClassification out;
+  if (n < 2) return out;
+
+  // Chains of the Euclidean MST.
+  std::vector<int> degree(n, 0);
+  for (const auto& [a, b] : detail::euclidean_mst(lights)) {
+    ++degree[a];
+    ++degree[b];
+  }
+  int chain_nodes = 0;
+  for (int d : degree) chain_nodes += d <= 2 ? 1 : 0;
+  out.chain_share = static_cast<double>(chain_nodes) / n;
+
+  // Local PCA of the neighbourhood of each light (radius in median spacings).
+  const VectorXd nn = detail::nearest_neighbour_distances(lights);
+  out.median_spacing = detail::median(std::vector<double>(nn.data(), nn.data() + n));
+  const double r = params.neighbourhood * out.median_spacing;
+  double lin_sum = 0.0, plan_sum = 0.0;
+  int counted = 0;
+  for (int i = 0; i < n; ++i) {
+    Vector3d mean = lights.row(i).transpose();
+    std::vector<int> near{i};
+    for (int j = 0; j < n; ++j)
+      if (j != i && (lights.row(j) - lights.row(i)).norm() <= r) near.push_back(j);
+    if (near.size() < 3) continue;  // a lone light or a pair says nothing about the layout
+    mean.setZero();
+    for (int j : near) mean += lights.row(j).transpose();
+    mean /= static_cast<double>(near.size());
+    Matrix3d cov = Matrix3d::Zero();
+    for (int j : near) {
+      const Vector3d d = lights.row(j).transpose() - mean;
+      cov += d * d.transpose();
+    }
+    Eigen::SelfAdjointEigenSolver<Matrix3d> eig(cov);
+    const Vector3d s = eig.eigenvalues().cwiseMax(0.0).cwiseSqrt();  // increasing
+    if (!(s[2] > 0.0)) continue;
+    lin_sum += (s[2] - s[1]) / s[2];
+    plan_sum += (s[1] - s[0]) / s[2];
+    ++counted;
+  }
+  if (counted > 0) {
+    out.linearity = lin_sum / counted;
+    out.planarity = plan_sum / counted;
+  }
+  const bool lines = out.linearity >= params.min_linearity &&
+                     out.chain_share >= params.min_chain_share;
+  out.method = (n < params.min_lattice_lights || lines) ? LayoutMethod::mst
+                                                        : LayoutMethod::synthesis;
+  return out;
+}
+
+}  // namespace light_transfer
