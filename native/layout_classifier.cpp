@@ -1,7 +1,6 @@
 #include "layout_classifier.h"
 
 #include <Eigen/Eigenvalues>
-
 #include <cmath>
 #include <stdexcept>
 #include <vector>
@@ -85,10 +84,10 @@ LayoutClassification classify_layout(const MatrixX3d& lights,
     out.linearity = lin_sum / counted;
     out.planarity = plan_sum / counted;
   }
-  const bool lines = out.linearity >= params.min_linearity &&
-                     out.chain_share >= params.min_chain_share;
-  out.method = (n < params.min_lattice_lights || lines) ? LayoutMethod::mst
-                                                        : LayoutMethod::synthesis;
+  const bool lines =
+      out.linearity >= params.min_linearity && out.chain_share >= params.min_chain_share;
+  out.method =
+      (n < params.min_lattice_lights || lines) ? LayoutMethod::mst : LayoutMethod::synthesis;
   return out;
 }
 

@@ -24,7 +24,8 @@ struct LayoutClassifierParameters {
   /// Mean local linearity at or above which the lights are taken for lines (mst). (0, 1)
   double min_linearity = 0.5;
   /// Share of MST nodes of degree <= 2 at or above which the tree counts as mostly chains.
-  /// Random points in a plane give about 0.77, so this only rejects strongly branching trees. [0, 1]
+  /// Random points in a plane give about 0.77, so this only rejects strongly branching trees. [0,
+  /// 1]
   double min_chain_share = 0.6;
   /// Fewer lights than this are always mst (too few to form a 2-D lattice). [1, 100]
   int min_lattice_lights = 6;

@@ -1,7 +1,6 @@
 #include "part_descriptor.h"
 
 #include <Eigen/Eigenvalues>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -57,8 +56,8 @@ PartDescriptor describe_part(const TriangleMesh& part, const VectorXd& sdf,
     const Vector3d s = a + b + c;
     first += af * s / 3.0;
     // Uniform density on a triangle: E[x x^T] = (a a^T + b b^T + c c^T + s s^T) / 12.
-    second += af * (a * a.transpose() + b * b.transpose() + c * c.transpose() + s * s.transpose()) /
-              12.0;
+    second +=
+        af * (a * a.transpose() + b * b.transpose() + c * c.transpose() + s * s.transpose()) / 12.0;
   }
   if (!(area > 0.0) || !std::isfinite(area)) fail("the mesh has zero surface area");
 

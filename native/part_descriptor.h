@@ -20,8 +20,8 @@ struct PartDescriptor {
   /// Area-weighted histogram (sums to 1) of SDF / mean pair distance over [0, kSdfRange), or empty
   /// when no SDF was given (the SDF term is then left out of descriptor_distance).
   VectorXd sdf;
-  double area = 0.0;        ///< surface area, world units squared (not part of the distance).
-  double mean_pair = 0.0;   ///< mean pair distance of the surface, world units (the scale).
+  double area = 0.0;       ///< surface area, world units squared (not part of the distance).
+  double mean_pair = 0.0;  ///< mean pair distance of the surface, world units (the scale).
 };
 
 /// Upper end of the D2 histogram, in mean pair distances.
@@ -59,12 +59,16 @@ PartDescriptor describe_part(const TriangleMesh& part, const VectorXd& sdf,
 double descriptor_distance(const PartDescriptor& a, const PartDescriptor& b,
                            const DescriptorWeights& weights = {});
 
-/// Default max_distance of match_parts, measured with the default weights (see
-/// tests/cpp/test_part_descriptor.cpp and the report of the match branch): rotated, scaled,
-/// translated and re-triangulated copies of a part lie within 0.08 of it, while distinct parts
-/// (CGAL sample animals, Kenney kit pieces, boxes vs. cylinders vs. spheres) lie 0.25 and farther
-/// apart, most beyond 0.4.  0.35 sits between those groups, leaning to accepting similar parts.
-constexpr double kDefaultMaxMatchDistance = 0.35;
+/// Default max_distance of match_parts, measured with the default weights on 16 real parts (CGAL
+/// sample meshes, Kenney castle / graveyard / city pieces; tests/cpp/test_part_descriptor.cpp):
+/// rotated, scaled, translated, re-triangulated copies lie within 0.02 of their original; copies
+/// stretched 2x along one axis (targets of other heights and spans, which must still match) lie
+/// up to 0.97 away; distinct parts lie 0.06 (castle tower vs. wall) to over 1.5 apart, median
+/// about 0.76.  Stretch and shape differences overlap, so the threshold cannot separate them:
+/// matching takes the nearest part anyway, and 1.0 only turns away parts that are farther from
+/// every example part than any 2x-stretched variant of it (a third of the distinct pairs; 90th
+/// percentile 1.52).
+constexpr double kDefaultMaxMatchDistance = 1.0;
 
 /// For each target descriptor the index of the nearest example descriptor (lowest index on ties),
 /// or -1 when that distance exceeds max_distance.

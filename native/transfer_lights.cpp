@@ -58,9 +58,9 @@ struct Part {
 };
 
 /// Intake + (optional) segmentation of one mesh into parts.
-std::vector<Part> make_parts(const TriangleMesh& input, int index, const char* kind,
-                             bool segment, const TransferParameters& params,
-                             const ProgressCallback& progress, double* intake_s, double* segment_s) {
+std::vector<Part> make_parts(const TriangleMesh& input, int index, const char* kind, bool segment,
+                             const TransferParameters& params, const ProgressCallback& progress,
+                             double* intake_s, double* segment_s) {
   auto t0 = Clock::now();
   IntakeResult in;
   try {
@@ -87,7 +87,8 @@ std::vector<Part> make_parts(const TriangleMesh& input, int index, const char* k
     return parts;
   }
   std::vector<std::vector<int>> faces;
-  std::vector<TriangleMesh> pieces = detail::split_parts(in.mesh, seg.labels, seg.part_count, &faces);
+  std::vector<TriangleMesh> pieces =
+      detail::split_parts(in.mesh, seg.labels, seg.part_count, &faces);
   for (int l = 0; l < seg.part_count; ++l) {
     if (faces[l].empty()) continue;
     Part p;
@@ -130,7 +131,8 @@ void ratio(double t, double e, double* out) { *out = (t > 0.0 && e > 0.0) ? t / 
 }  // namespace
 
 void validate_transfer_parameters(const TransferParameters& p) {
-  if (!is_method(p.method)) bad("method must be 'auto', 'mst' or 'synthesis' (got '" + p.method + "')");
+  if (!is_method(p.method))
+    bad("method must be 'auto', 'mst' or 'synthesis' (got '" + p.method + "')");
   for (const auto& [part, m] : p.method_overrides) {
     if (part < 0) bad("method_overrides: negative example part " + str(part));
     if (!is_method(m))
@@ -156,8 +158,7 @@ void validate_transfer_parameters(const TransferParameters& p) {
 TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
                                const Lights& example_lights,
                                const std::vector<TriangleMesh>& targets,
-                               const TransferParameters& params,
-                               const ProgressCallback& progress) {
+                               const TransferParameters& params, const ProgressCallback& progress) {
   const auto t_start = Clock::now();
   validate_transfer_parameters(params);
   if (example_meshes.empty()) bad("no example parts");
@@ -172,8 +173,8 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
   if (!example_lights.positions.allFinite() || !example_lights.colors.allFinite() ||
       !example_lights.energies.allFinite() || !example_lights.radii.allFinite())
     bad("non-finite light positions, colours, energies or radii");
-  if ((example_lights.colors.array() < 0.0).any() || (example_lights.energies.array() < 0.0).any() ||
-      (example_lights.radii.array() < 0.0).any())
+  if ((example_lights.colors.array() < 0.0).any() ||
+      (example_lights.energies.array() < 0.0).any() || (example_lights.radii.array() < 0.0).any())
     bad("negative light colours, energies or radii");
 
   std::mutex progress_mutex;
@@ -315,62 +316,62 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
     std::vector<JobResult> done(jobs.size());
     int finished = 0;
     report(0.35, "transferring lights");
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, jobs.size(), 1),
-                      [&](const tbb::blocked_range<std::size_t>& range) {
-      for (std::size_t j = range.begin(); j != range.end(); ++j) {
-        const int t = jobs[j];
-        const int e = match[t];
-        const TriangleMesh& em = eparts[e].geometry;
-        const TriangleMesh& tm = tparts[t].geometry;
-        JobResult& out = done[j];
-        auto s = Clock::now();
-        const bool example_larger = detail::longest_side(em.V) >= detail::longest_side(tm.V);
-        const double h = voxel_size_for(example_larger ? em.V : tm.V, params.resolution);
-        out.voxel_size = h;
-        const VoxelShell es = voxelize_shell(em, h, params.voxel_budget, sub);
-        const VoxelShell ts = voxelize_shell(tm, h, params.voxel_budget, sub);
-        out.t_voxelize = seconds_since(s);
-        s = Clock::now();
-        const PartFrame ef = pca_frame(es.centers);
-        const PartFrame tf = align_frame(ef, es.centers, pca_frame(ts.centers), ts.centers);
-        out.t_align = seconds_since(s);
-        s = Clock::now();
-        Placements placed;
-        if (emethod[e] == LayoutMethod::mst) {
-          MstParameters mp;
-          mp.insertion_factor = params.insertion_factor;
-          mp.merge_ratio = params.merge_ratio;
-          placed = transfer_mst(es, ef, elights[e].positions, ts, tf, mp, sub);
-          out.t_mst = seconds_since(s);
-        } else {
-          SynthesisParameters spar;
-          spar.block_size = params.block_size;
-          spar.overlap = params.overlap;
-          spar.tolerance = params.tolerance;
-          spar.threshold = params.threshold;
-          spar.seed = params.seed;
-          placed = transfer_synthesis(es, ef, elights[e].positions, ts, tf, spar, sub);
-          out.t_synthesis = seconds_since(s);
-        }
-        s = Clock::now();
-        RefineParameters rp;
-        if (elights[e].size() >= 2) {
-          const VectorXd nn = detail::nearest_neighbour_distances(elights[e].positions);
-          rp.merge_distance = 0.25 * nn.minCoeff();
-        }
-        if (placed.size() > 0)
-          out.lights = refine_lights(tm, placed, elights[e], eoffsets[e], rp);
-        out.t_refine = seconds_since(s);
-        int now;
-        {
-          std::lock_guard<std::mutex> lock(progress_mutex);
-          now = ++finished;
-        }
-        report(0.35 + 0.6 * now / static_cast<double>(jobs.size()),
-               "transferred target " + str(tparts[t].mesh) + " part " +
-                   str(tparts[t].label));
-      }
-    });
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, jobs.size(), 1),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          for (std::size_t j = range.begin(); j != range.end(); ++j) {
+            const int t = jobs[j];
+            const int e = match[t];
+            const TriangleMesh& em = eparts[e].geometry;
+            const TriangleMesh& tm = tparts[t].geometry;
+            JobResult& out = done[j];
+            auto s = Clock::now();
+            const bool example_larger = detail::longest_side(em.V) >= detail::longest_side(tm.V);
+            const double h = voxel_size_for(example_larger ? em.V : tm.V, params.resolution);
+            out.voxel_size = h;
+            const VoxelShell es = voxelize_shell(em, h, params.voxel_budget, sub);
+            const VoxelShell ts = voxelize_shell(tm, h, params.voxel_budget, sub);
+            out.t_voxelize = seconds_since(s);
+            s = Clock::now();
+            const PartFrame ef = pca_frame(es.centers);
+            const PartFrame tf = align_frame(ef, es.centers, pca_frame(ts.centers), ts.centers);
+            out.t_align = seconds_since(s);
+            s = Clock::now();
+            Placements placed;
+            if (emethod[e] == LayoutMethod::mst) {
+              MstParameters mp;
+              mp.insertion_factor = params.insertion_factor;
+              mp.merge_ratio = params.merge_ratio;
+              placed = transfer_mst(es, ef, elights[e].positions, ts, tf, mp, sub);
+              out.t_mst = seconds_since(s);
+            } else {
+              SynthesisParameters spar;
+              spar.block_size = params.block_size;
+              spar.overlap = params.overlap;
+              spar.tolerance = params.tolerance;
+              spar.threshold = params.threshold;
+              spar.seed = params.seed;
+              placed = transfer_synthesis(es, ef, elights[e].positions, ts, tf, spar, sub);
+              out.t_synthesis = seconds_since(s);
+            }
+            s = Clock::now();
+            RefineParameters rp;
+            if (elights[e].size() >= 2) {
+              const VectorXd nn = detail::nearest_neighbour_distances(elights[e].positions);
+              rp.merge_distance = 0.25 * nn.minCoeff();
+            }
+            if (placed.size() > 0)
+              out.lights = refine_lights(tm, placed, elights[e], eoffsets[e], rp);
+            out.t_refine = seconds_since(s);
+            int now;
+            {
+              std::lock_guard<std::mutex> lock(progress_mutex);
+              now = ++finished;
+            }
+            report(0.35 + 0.6 * now / static_cast<double>(jobs.size()),
+                   "transferred target " + str(tparts[t].mesh) + " part " + str(tparts[t].label));
+          }
+        });
 
     // 6. Collect lights in target-part order and fill the report.
     t0 = Clock::now();
@@ -413,8 +414,8 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
       if (n > 0)
         tr.method = layout_method_name(emethod[e]);
       else
-        tr.skipped = std::string("the ") + layout_method_name(emethod[e]) +
-                     " transfer placed no lights";
+        tr.skipped =
+            std::string("the ") + layout_method_name(emethod[e]) + " transfer placed no lights";
       t_vox += d.t_voxelize;
       t_align += d.t_align;
       t_mst += d.t_mst;
@@ -423,12 +424,11 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
     }
     for (int t = 0; t < nt; ++t)
       if (match[t] >= 0) rep.target_parts[t].example_figures = rep.example_parts[match[t]].figures;
-    rep.timings = {{"intake", t_intake},          {"segmentation", t_segment},
-                   {"light_assignment", t_assign}, {"descriptors", t_describe},
-                   {"matching", t_match},          {"classification", t_classify},
-                   {"voxelization", t_vox},        {"alignment", t_align},
-                   {"mst", t_mst},                 {"synthesis", t_syn},
-                   {"refinement", t_ref},          {"report", seconds_since(t0)}};
+    rep.timings = {
+        {"intake", t_intake},        {"segmentation", t_segment}, {"light_assignment", t_assign},
+        {"descriptors", t_describe}, {"matching", t_match},       {"classification", t_classify},
+        {"voxelization", t_vox},     {"alignment", t_align},      {"mst", t_mst},
+        {"synthesis", t_syn},        {"refinement", t_ref},       {"report", seconds_since(t0)}};
   });
   report(1.0, "done");
   result.report.seconds = seconds_since(t_start);

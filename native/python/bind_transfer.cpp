@@ -128,8 +128,7 @@ void bind_transfer(py::module_& m) {
         VectorXi match = match_parts(examples, targets, max_distance, &distances);
         return py::make_tuple(match, distances);
       },
-      py::arg("examples"), py::arg("targets"),
-      py::arg("max_distance") = kDefaultMaxMatchDistance,
+      py::arg("examples"), py::arg("targets"), py::arg("max_distance") = kDefaultMaxMatchDistance,
       "(match, distances): nearest example per target, -1 past max_distance.");
   m.attr("DEFAULT_MAX_MATCH_DISTANCE") = kDefaultMaxMatchDistance;
 

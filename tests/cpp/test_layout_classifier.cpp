@@ -1,0 +1,83 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "layout_classifier.h"
+
+using namespace light_transfer;
+
+namespace {
+
+/// rows x cols lights on a facade (x along the width, z up), spacing sx, sz, jitter j.
+MatrixX3d window_grid(int rows, int cols, double sx, double sz, double jitter, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-jitter, jitter);
+  MatrixX3d p(rows * cols, 3);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) p.row(r * cols + c) << c * sx + u(rng), 0.0, r * sz + u(rng);
+  return p;
+}
+
+/// Lights every `step` along the outline of a w x h rectangle (a facade outline).
+MatrixX3d outline(double w, double h, double step) {
+  std::vector<Vector3d> pts;
+  const int nw = static_cast<int>(std::round(w / step)),
+            nh = static_cast<int>(std::round(h / step));
+  for (int i = 0; i < nw; ++i) pts.emplace_back(i * step, 0, 0);
+  for (int i = 0; i < nh; ++i) pts.emplace_back(w, 0, i * step);
+  for (int i = 0; i < nw; ++i) pts.emplace_back(w - i * step, 0, h);
+  for (int i = 0; i < nh; ++i) pts.emplace_back(0, 0, h - i * step);
+  MatrixX3d p(pts.size(), 3);
+  for (std::size_t i = 0; i < pts.size(); ++i) p.row(i) = pts[i];
+  return p;
+}
+
+}  // namespace
+
+TEST(LayoutClassifier, AStraightStringIsMst) {
+  MatrixX3d p(20, 3);
+  for (int i = 0; i < 20; ++i) p.row(i) << 0.5 * i, 1.0, 2.0;
+  const auto c = classify_layout(p);
+  EXPECT_EQ(c.method, LayoutMethod::mst);
+  EXPECT_DOUBLE_EQ(c.chain_share, 1.0);
+  EXPECT_NEAR(c.linearity, 1.0, 1e-9);
+  EXPECT_NEAR(c.median_spacing, 0.5, 1e-12);
+}
+
+TEST(LayoutClassifier, AnOutlineAndACableCurveAreMst) {
+  EXPECT_EQ(classify_layout(outline(10, 6, 0.5)).method, LayoutMethod::mst);
+  MatrixX3d cable(40, 3);  // a catenary-like sag between two towers, in 3-D
+  for (int i = 0; i < 40; ++i) {
+    const double x = i * 0.5 - 10.0;
+    cable.row(i) << x, 0.2 * x, 4.0 * std::cosh(x / 8.0);
+  }
+  EXPECT_EQ(classify_layout(cable).method, LayoutMethod::mst);
+}
+
+TEST(LayoutClassifier, AWindowGridIsSynthesis) {
+  const auto square = classify_layout(window_grid(8, 10, 1.0, 1.0, 0.05, 1));
+  EXPECT_EQ(square.method, LayoutMethod::synthesis);
+  EXPECT_LT(square.linearity, 0.5);
+  // Windows wider apart than storeys are high (up to 2x) still form a lattice.
+  EXPECT_EQ(classify_layout(window_grid(6, 12, 2.0, 1.0, 0.0, 2)).method, LayoutMethod::synthesis);
+  EXPECT_EQ(classify_layout(window_grid(10, 5, 1.0, 2.0, 0.1, 3)).method, LayoutMethod::synthesis);
+}
+
+TEST(LayoutClassifier, RowsFarApartAreSeparateStrings) {
+  // Rows 6 spacings apart: each row is a string of lights, not a lattice.
+  EXPECT_EQ(classify_layout(window_grid(3, 20, 0.5, 3.0, 0.0, 4)).method, LayoutMethod::mst);
+}
+
+TEST(LayoutClassifier, FewLightsAreMstAndBadInputThrows) {
+  EXPECT_EQ(classify_layout(window_grid(2, 2, 1.0, 1.0, 0.0, 5)).method, LayoutMethod::mst);
+  EXPECT_THROW(classify_layout(MatrixX3d(0, 3)), std::invalid_argument);
+  MatrixX3d nan = MatrixX3d::Zero(3, 3);
+  nan(1, 1) = std::nan("");
+  EXPECT_THROW(classify_layout(nan), std::invalid_argument);
+  LayoutClassifierParameters p;
+  p.min_linearity = 2.0;
+  EXPECT_THROW(classify_layout(window_grid(3, 3, 1, 1, 0, 6), p), std::invalid_argument);
+  EXPECT_EQ(parse_layout_method("synthesis"), LayoutMethod::synthesis);
+  EXPECT_THROW(parse_layout_method("quilt"), std::invalid_argument);
+}
