@@ -122,6 +122,8 @@ Lights select_lights(const Lights& all, const std::vector<int>& rows) {
 /// What the per-pair work of one target part produced.
 struct JobResult {
   Lights lights;
+  VectorXi source_a, source_b;  ///< global example light indices per output light
+  VectorXd blend;
   double voxel_size = 0.0;
   double t_voxelize = 0.0, t_align = 0.0, t_mst = 0.0, t_synthesis = 0.0, t_refine = 0.0;
 };
@@ -384,6 +386,9 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
     L.radii.resize(total);
     result.target.resize(total);
     result.example_part.resize(total);
+    result.source_a.resize(total);
+    result.source_b.resize(total);
+    result.blend.resize(total);
     result.method.clear();
     result.method.reserve(total);
     double t_vox = 0, t_align = 0, t_mst = 0, t_syn = 0, t_ref = 0;
@@ -400,6 +405,9 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
         L.radii.segment(row, n) = d.lights.radii;
         result.target.segment(row, n).setConstant(tparts[t].mesh);
         result.example_part.segment(row, n).setConstant(e);
+        result.source_a.segment(row, n) = d.source_a;
+        result.source_b.segment(row, n) = d.source_b;
+        result.blend.segment(row, n) = d.blend;
         for (int i = 0; i < n; ++i) result.method.emplace_back(layout_method_name(emethod[e]));
       }
       row += n;

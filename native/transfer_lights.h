@@ -96,6 +96,10 @@ struct TransferResult {
   VectorXi target;                  ///< #K index of the target each light belongs to.
   VectorXi example_part;            ///< #K example part it came from.
   std::vector<std::string> method;  ///< #K "mst" | "synthesis".
+  /// #K example lights (indices into example_lights) each light inherits from: source_a and
+  /// source_b blended by `blend` (0 = all a); a == b for a light copied from one example light.
+  VectorXi source_a, source_b;
+  VectorXd blend;
   TransferReport report;
 };
 

@@ -8,7 +8,25 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-__all__ = ["Mesh", "Lights", "TransferOptions", "TransferResult", "transfer", "METHODS"]
+from ._native_loader import native
+
+__all__ = [
+    "Mesh",
+    "Lights",
+    "TransferOptions",
+    "TransferResult",
+    "transfer",
+    "METHODS",
+    "Cancelled",
+    "DEFAULT_MAX_MATCH_DISTANCE",
+]
+
+#: Raised by transfer() when the progress callback returns False.
+Cancelled = native().Cancelled
+
+#: Default of TransferOptions.max_match_distance, measured on real parts (see
+#: native/part_descriptor.h): moved copies lie within 0.02, 2x-stretched copies within 0.97.
+DEFAULT_MAX_MATCH_DISTANCE = float(native().DEFAULT_MAX_MATCH_DISTANCE)
 
 METHODS = ("auto", "mst", "synthesis")
 
@@ -50,7 +68,7 @@ class TransferOptions:
     resolution: int = 64  # voxels along the longest side of the larger part of a pair
     insertion_factor: float = 1.0  # MST: segments per example spacing (alpha)
     merge_ratio: float = 0.5  # MST: edges shorter than this share of the example's collapse
-    max_match_distance: float = 1.0  # target parts farther than this from every example: unlit
+    max_match_distance: float = DEFAULT_MAX_MATCH_DISTANCE  # farther from every example: unlit
     block_size: int = 0  # synthesis: quilting block in texels (0 = from the light spacing)
     overlap: float = 1.0 / 6.0  # synthesis: overlap as a share of the block
     tolerance: float = 0.1  # synthesis: candidates within (1 + tolerance) x best error
@@ -67,6 +85,11 @@ class TransferResult:
     example_part: np.ndarray  # (K,) example part it came from
     method: list[str]  # (K,) layout method that placed it
     report: dict  # per-part figures and stage timings (METHOD.md "What a run reports")
+    # (K,) index into the example lights each light inherits from: source_a and source_b blended
+    # by blend (0 = all a; a == b for a light copied from one example light)
+    source_a: np.ndarray | None = None
+    source_b: np.ndarray | None = None
+    blend: np.ndarray | None = None
 
 
 def transfer(
@@ -81,5 +104,101 @@ def transfer(
     progress(fraction, stage) is called between chunks of work (from a worker thread when the
     caller runs this off the main thread); returning False cancels with light_transfer.Cancelled.
     Raises ValueError for bad input (empty or broken meshes, NaN, no lights, absurd parameters).
+
+    Each example light belongs to the nearest example part.  Example parts are numbered in
+    order of example_parts (and, with segment_example, of their segments); that number is
+    TransferResult.example_part and the key of TransferOptions.method_overrides.  The result's
+    lights are ordered by target, target part, then placement; report holds the figures of
+    METHOD.md "What a run reports" (report["example_parts"], report["target_parts"],
+    report["timings"] in seconds per stage, report["seconds"] in total).
     """
-    raise NotImplementedError("transfer: the native pipeline is not built yet (issue 3)")
+    options = TransferOptions() if options is None else options
+    if not isinstance(options, TransferOptions):
+        raise ValueError("transfer: options must be a TransferOptions")
+    params = _parameters(options)
+    examples = [_mesh_arrays(m, f"example part {i}") for i, m in enumerate(example_parts)]
+    target_arrays = [_mesh_arrays(m, f"target {i}") for i, m in enumerate(targets)]
+    positions, colors, energies, radii = _light_arrays(lights)
+    out = native().transfer_lights(
+        examples, positions, colors, energies, radii, target_arrays, params, progress
+    )
+    report = out["report"]
+    for part in report["example_parts"]:
+        part["mesh_name"] = getattr(example_parts[part["mesh"]], "name", "")
+    for part in report["target_parts"]:
+        part["target_name"] = getattr(targets[part["target"]], "name", "")
+    report["options"] = dataclasses.asdict(options)
+    return TransferResult(
+        lights=Lights(out["positions"], out["colors"], out["energies"], out["radii"]),
+        target=out["target"],
+        example_part=out["example_part"],
+        method=list(out["method"]),
+        report=report,
+        source_a=out["source_a"],
+        source_b=out["source_b"],
+        blend=out["blend"],
+    )
+
+
+def _parameters(options: TransferOptions):
+    params = native().TransferParameters()
+    for field in dataclasses.fields(TransferOptions):
+        value = getattr(options, field.name)
+        if field.name == "method_overrides":
+            try:
+                value = {int(k): str(v) for k, v in dict(value).items()}
+            except (TypeError, ValueError) as error:
+                raise ValueError(
+                    "transfer: method_overrides must map example part numbers to methods"
+                ) from error
+        elif isinstance(value, bool) != (field.type == "bool"):
+            raise ValueError(f"transfer: {field.name} must be a {field.type}, got {value!r}")
+        elif field.type == "int" and not isinstance(value, (int, np.integer)):
+            raise ValueError(f"transfer: {field.name} must be an integer, got {value!r}")
+        if field.name == "seed" and not 0 <= int(value) < 2**64:
+            raise ValueError(f"transfer: seed must be in [0, 2**64), got {value!r}")
+        try:
+            setattr(params, field.name, value)
+        except TypeError as error:
+            raise ValueError(
+                f"transfer: {field.name} has the wrong type ({type(value).__name__})"
+            ) from error
+    params.validate()
+    return params
+
+
+def _mesh_arrays(mesh, what):
+    try:
+        vertices = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
+        faces = np.asarray(mesh.faces)
+    except (AttributeError, TypeError, ValueError) as error:
+        raise ValueError(f"transfer: {what} is not a Mesh with vertices and faces") from error
+    if vertices.ndim != 2 or vertices.shape[1] != 3:
+        raise ValueError(f"transfer: {what}: vertices must have shape (n, 3), got {vertices.shape}")
+    if faces.ndim != 2 or faces.shape[1] != 3:
+        raise ValueError(f"transfer: {what}: faces must have shape (m, 3), got {faces.shape}")
+    if faces.size and not np.issubdtype(faces.dtype, np.integer):
+        raise ValueError(f"transfer: {what}: face indices must be integers")
+    if faces.size and (faces.min() < 0 or faces.max() >= len(vertices)):
+        raise ValueError(f"transfer: {what}: a face index is out of range [0, {len(vertices)})")
+    return vertices, np.ascontiguousarray(faces, dtype=np.int32)
+
+
+def _light_arrays(lights: Lights):
+    try:
+        positions = np.ascontiguousarray(lights.positions, dtype=np.float64)
+        colors = np.ascontiguousarray(lights.colors, dtype=np.float64)
+        energies = np.ascontiguousarray(lights.energies, dtype=np.float64).reshape(-1)
+        radii = np.ascontiguousarray(lights.radii, dtype=np.float64).reshape(-1)
+    except (AttributeError, TypeError, ValueError) as error:
+        raise ValueError("transfer: lights must be a Lights of numeric arrays") from error
+    if positions.size == 0:
+        raise ValueError("transfer: the example has no lights")
+    for name, array in (("positions", positions), ("colors", colors)):
+        if array.ndim != 2 or array.shape[1] != 3:
+            raise ValueError(f"transfer: light {name} must have shape (K, 3), got {array.shape}")
+    k = len(positions)
+    for name, array in (("colors", colors), ("energies", energies), ("radii", radii)):
+        if len(array) != k:
+            raise ValueError(f"transfer: light {name} has {len(array)} rows for {k} lights")
+    return positions, colors, energies, radii

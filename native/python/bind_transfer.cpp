@@ -194,6 +194,9 @@ void bind_transfer(py::module_& m) {
         d["target"] = r.target;
         d["example_part"] = r.example_part;
         d["method"] = r.method;
+        d["source_a"] = r.source_a;
+        d["source_b"] = r.source_b;
+        d["blend"] = r.blend;
         d["report"] = report_dict(r.report);
         return d;
       },

@@ -1,0 +1,160 @@
+"""``python3 -m light_transfer transfer``: light target meshes the way an example is lit.
+
+    python3 -m light_transfer transfer --example PART.obj [--example PART2.obj ...]
+        --lights LIGHTS.json --target TARGET.obj [--target T2.obj ...]
+        [--method auto|mst|synthesis] [--segment-example] [--no-segment-targets]
+        [--resolution 64] [--insertion-factor 1.0] [--seed 0]
+        --out OUT.json [--report REPORT.json]
+
+Every TransferOptions field is an option (``--max-match-distance``, ``--block-size``, ...;
+``--method-override PART=METHOD`` per example part).  The same inputs and seed give a
+byte-identical OUT.json.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import sys
+import time
+
+from .. import lights_json
+from ..api import METHODS, Mesh, TransferOptions, transfer
+
+_HELP = {
+    "clusters": "SDF soft clusters k [1, 20]",
+    "smoothing": "SDF graph-cut smoothing lambda [0, 1]",
+    "min_part_area": "parts below this share of the area merge into a neighbour [0, 0.5)",
+    "resolution": "voxels along the longest side of the larger part of a pair [4, 1024]",
+    "insertion_factor": "MST: segments per example spacing, alpha (0, 10]",
+    "merge_ratio": "MST: edges shorter than this share of the example's collapse [0, 1)",
+    "max_match_distance": "target parts farther than this from every example part get no lights",
+    "block_size": "synthesis: quilting block in texels, 0 = from the light spacing",
+    "overlap": "synthesis: overlap as a share of the block (0, 0.5]",
+    "tolerance": "synthesis: candidates within (1 + tolerance) x the best error [0, 10]",
+    "threshold": "synthesis: light-texture threshold (0, 1)",
+    "voxel_budget": "most shell voxels per part before a clear error",
+    "seed": "seeds every random choice",
+    "threads": "worker threads, 0 = all cores",
+}
+
+
+def add_arguments(parser):
+    defaults = TransferOptions()
+    parser.add_argument(
+        "--example",
+        action="append",
+        required=True,
+        metavar="PART.obj",
+        help="an example part mesh (repeat for several parts)",
+    )
+    parser.add_argument(
+        "--lights", required=True, metavar="LIGHTS.json", help="the example's lights"
+    )
+    parser.add_argument(
+        "--target",
+        action="append",
+        required=True,
+        metavar="TARGET.obj",
+        help="a target mesh (repeat for several targets)",
+    )
+    parser.add_argument("--out", required=True, metavar="OUT.json", help="the transferred lights")
+    parser.add_argument(
+        "--report", metavar="REPORT.json", help="per-part figures and stage timings"
+    )
+    parser.add_argument(
+        "--method",
+        choices=METHODS,
+        default=defaults.method,
+        help="layout method of every example part (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--method-override",
+        action="append",
+        default=[],
+        metavar="PART=METHOD",
+        help="layout method of one example part, e.g. 1=synthesis",
+    )
+    parser.add_argument(
+        "--segment-example",
+        action="store_true",
+        help="split the example meshes into parts by SDF segmentation",
+    )
+    parser.add_argument(
+        "--no-segment-targets",
+        dest="segment_targets",
+        action="store_false",
+        help="use each target whole instead of splitting it into parts",
+    )
+    parser.add_argument("--quiet", action="store_true", help="print nothing on success")
+    for field in dataclasses.fields(TransferOptions):
+        if field.name not in _HELP:
+            continue
+        kind = {"int": int, "float": float}[field.type]
+        parser.add_argument(
+            "--" + field.name.replace("_", "-"),
+            type=kind,
+            default=getattr(defaults, field.name),
+            help=_HELP[field.name] + " (default: %(default)s)",
+        )
+
+
+def run(args) -> int:
+    start = time.perf_counter()
+    overrides = {}
+    for text in args.method_override:
+        part, sep, method = text.partition("=")
+        if not sep or not part.strip().isdigit() or method not in METHODS:
+            raise ValueError(
+                f"--method-override {text!r}: expected PART=METHOD, "
+                f"METHOD one of {', '.join(METHODS)}"
+            )
+        overrides[int(part)] = method
+    fields = {
+        f.name: getattr(args, f.name)
+        for f in dataclasses.fields(TransferOptions)
+        if hasattr(args, f.name)
+    }
+    options = TransferOptions(**{**fields, "method_overrides": overrides})
+    examples = [_read_mesh(path, "--example") for path in args.example]
+    targets = [_read_mesh(path, "--target") for path in args.target]
+    _must_exist(args.lights, "--lights")
+    lights = lights_json.read_lights(args.lights)
+    try:
+        result = transfer(examples, lights, targets, options)
+    except ValueError as error:
+        raise ValueError(" ".join(str(error).split())) from None
+    lights_json.write_result(args.out, result)
+    if args.report:
+        report = dict(result.report)
+        report["inputs"] = {
+            "examples": list(args.example),
+            "lights": args.lights,
+            "targets": list(args.target),
+        }
+        lights_json.write_report(args.report, report)
+    if not args.quiet:
+        skipped = [p for p in result.report["target_parts"] if p["skipped"]]
+        print(
+            f"{len(result.lights)} lights on {len(targets)} target(s) "
+            f"({len(result.report['target_parts'])} parts, {len(skipped)} without lights) "
+            f"in {time.perf_counter() - start:.2f} s -> {args.out}",
+            file=sys.stderr,
+        )
+    return 0
+
+
+def _must_exist(path, option):
+    if not os.path.isfile(path):
+        raise OSError(f"{option} {path}: no such file")
+
+
+def _read_mesh(path, option):
+    from ..meshes import read_mesh
+
+    _must_exist(path, option)
+    try:
+        vertices, faces, _ = read_mesh(path)
+    except ValueError as error:
+        raise ValueError(f"{option} {path}: " + " ".join(str(error).split())) from None
+    return Mesh(vertices, faces, name=os.path.basename(path))

@@ -1,0 +1,393 @@
+"""End-to-end tests of light_transfer.api.transfer() on generated shapes with known answers."""
+
+import math
+
+import numpy as np
+import pytest
+from light_transfer.api import Cancelled, Lights, Mesh, TransferOptions, transfer
+
+# ---------------------------------------------------------------------------------------------
+# Generated shapes
+
+
+def box(lo, hi, name=""):
+    """A closed axis-aligned box with outward-facing triangles."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    v = np.array([[(hi if i & (1 << a) else lo)[a] for a in range(3)] for i in range(8)])
+    f = np.array(
+        [[0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4],
+         [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5]],
+        dtype=np.int32,
+    )  # fmt: skip
+    return Mesh(v, f, name)
+
+
+def combine(*meshes):
+    vs, fs, n = [], [], 0
+    for m in meshes:
+        vs.append(m.vertices)
+        fs.append(m.faces + n)
+        n += len(m.vertices)
+    return Mesh(np.vstack(vs), np.vstack(fs).astype(np.int32))
+
+
+def rotation(angle, axis):
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
+
+
+def moved(mesh, R=None, scale=1.0, shift=(0, 0, 0)):
+    R = np.eye(3) if R is None else R
+    return Mesh(scale * mesh.vertices @ R.T + np.asarray(shift, float), mesh.faces.copy())
+
+
+def box_signed_distance(points, lo, hi):
+    """Signed distance to an axis-aligned box: positive outside."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    c, h = (lo + hi) / 2, (hi - lo) / 2
+    q = np.abs(points - c) - h
+    outside = np.linalg.norm(np.maximum(q, 0), axis=1)
+    inside = np.minimum(q.max(axis=1), 0)
+    return outside + inside
+
+
+def lights_of(positions, colors=None, energies=None, radii=None):
+    positions = np.asarray(positions, float)
+    k = len(positions)
+    colors = np.tile([1.0, 0.8, 0.5], (k, 1)) if colors is None else np.asarray(colors, float)
+    energies = np.full(k, 25.0) if energies is None else np.asarray(energies, float)
+    radii = np.full(k, 0.05) if radii is None else np.asarray(radii, float)
+    return Lights(positions, colors, energies, radii)
+
+
+# A lamp post: an unlit pole and a lit head box above it.
+POLE = box([-0.1, -0.1, 0.0], [0.1, 0.1, 4.0], "pole")
+HEAD_LO, HEAD_HI = np.array([-0.4, -0.4, 4.1]), np.array([0.4, 0.4, 4.7])
+HEAD = box(HEAD_LO, HEAD_HI, "head")
+
+
+def head_lights():
+    """Four lights floating 5 cm off the head's sides, one inside it (15 cm below the top face)
+    and one on the bottom face, with distinct colours and energies."""
+    p = [[0.45, 0, 4.4], [-0.45, 0, 4.4], [0, 0.45, 4.4], [0, -0.45, 4.4], [0, 0, 4.55],
+         [0.2, 0.2, 4.1]]  # fmt: skip
+    colors = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [1, 1, 1], [0.5, 0.5, 0.5]]
+    return lights_of(p, colors, energies=[10, 20, 30, 40, 50, 60])
+
+
+def facade(width=10.0, height=6.0, depth=0.5):
+    return box([0, 0, 0], [width, depth, height], "facade")
+
+
+def outline_lights(width=10.0, height=6.0, step=0.5, off=0.05):
+    """Lights every `step` along the outline of the facade's front face (y = -off)."""
+    pts = []
+    nw, nh = round(width / step), round(height / step)
+    inset = 0.25
+    w, h = width - 2 * inset, height - 2 * inset
+    nw, nh = round(w / step), round(h / step)
+    for i in range(nw):
+        pts.append([inset + i * w / nw, -off, inset])
+        pts.append([inset + (i + 1) * w / nw, -off, inset + h])
+    for i in range(nh):
+        pts.append([inset + w, -off, inset + i * h / nh])
+        pts.append([inset, -off, inset + (i + 1) * h / nh])
+    return lights_of(pts)
+
+
+def window_lights(width=10.0, height=6.0, sx=1.0, sz=1.0, off=0.05):
+    """A lit window in every cell of a sx x sz lattice on the facade's front face."""
+    xs = np.arange(sx / 2, width, sx)
+    zs = np.arange(sz / 2, height, sz)
+    pts = [[x, -off, z] for z in zs for x in xs]
+    return lights_of(pts)
+
+
+def found_and_extra(expected, got, tol):
+    """Share of expected lights with a light within tol, share of got lights without one."""
+    if len(got) == 0:
+        return 0.0, 0.0
+    d = np.linalg.norm(expected[:, None, :] - got[None, :, :], axis=2)
+    found = np.mean(d.min(axis=1) <= tol)
+    extra = np.mean(d.min(axis=0) > tol)
+    return found, extra
+
+
+def median_mst_edge(points):
+    n = len(points)
+    d = np.linalg.norm(points[:, None] - points[None], axis=2)
+    inside = np.zeros(n, bool)
+    inside[0] = True
+    best = d[0].copy()
+    edges = []
+    for _ in range(n - 1):
+        best[inside] = np.inf
+        j = int(np.argmin(best))
+        edges.append(best[j])
+        inside[j] = True
+        best = np.minimum(best, d[j])
+    return float(np.median(edges))
+
+
+def target_report(result, target):
+    parts = [p for p in result.report["target_parts"] if p["target"] == target]
+    assert parts, f"no report for target {target}"
+    return parts
+
+
+# ---------------------------------------------------------------------------------------------
+# Multi-part: lit and unlit example parts
+
+
+def test_lit_parts_get_lights_and_unlit_parts_none():
+    tall_pole = box([2.0, 3.0, 0.0], [2.3, 3.3, 6.5])
+    big_head = box([1.55, 2.55, 6.6], [2.75, 3.75, 7.5])
+    turned_head = moved(HEAD, rotation(0.7, [0.2, 0.3, 1.0]), 1.7, [10, -4, 2])
+    result = transfer(
+        [POLE, HEAD],
+        head_lights(),
+        [tall_pole, big_head, turned_head],
+        TransferOptions(segment_targets=False),
+    )
+    assert set(result.example_part.tolist()) == {1}
+    assert np.count_nonzero(result.target == 0) == 0
+    pole_report = target_report(result, 0)[0]
+    assert pole_report["example_part"] == 0 and pole_report["skipped"]
+    for t, mesh in ((1, big_head), (2, turned_head)):
+        rep = target_report(result, t)[0]
+        assert rep["example_part"] == 1 and rep["method"] == "mst"
+        mine = result.lights.positions[result.target == t]
+        assert len(mine) >= 4
+        centre = mesh.vertices.mean(axis=0)
+        size = np.ptp(mesh.vertices, axis=0).max()
+        assert np.all(np.linalg.norm(mine - centre, axis=1) < size)
+    # The example part of each light is reported with its figures.
+    assert result.report["example_parts"][1]["figures"]["light_count"] == 6
+    assert result.report["example_parts"][0]["figures"]["light_count"] == 0
+
+
+def test_every_light_keeps_its_side_offset_and_attributes():
+    example = head_lights()
+    offsets = box_signed_distance(example.positions, HEAD_LO, HEAD_HI)
+    lo, hi = np.array([5.0, 5.0, 1.0]), np.array([6.2, 5.9, 1.9])  # a larger, squatter head
+    R = rotation(1.1, [1, 2, 0.5])
+    shift = np.array([-3.0, 7.0, 0.5])
+    for mesh, to_box in (
+        (box(lo, hi), lambda p: p),
+        (moved(box(lo, hi), R, 1.0, shift), lambda p: (p - shift) @ R),
+    ):
+        result = transfer([POLE, HEAD], example, [mesh], TransferOptions(segment_targets=False))
+        assert len(result.lights) >= 4
+        h = result.report["target_parts"][0]["voxel_size"]
+        got = box_signed_distance(to_box(result.lights.positions), lo, hi)
+        a, b, t = result.source_a, result.source_b, result.blend
+        want = (1 - t) * offsets[a] + t * offsets[b]
+        assert np.all(np.abs(got - want) <= h + 1e-9), (got, want, h)
+        assert np.all(np.sign(got) == np.sign(want))
+        colors = (1 - t)[:, None] * example.colors[a] + t[:, None] * example.colors[b]
+        np.testing.assert_allclose(result.lights.colors, colors, atol=1e-12)
+        energies = (1 - t) * example.energies[a] + t * example.energies[b]
+        np.testing.assert_allclose(result.lights.energies, energies, atol=1e-9)
+
+
+def test_segmented_example_lights_only_the_matching_target_part():
+    example = combine(POLE, HEAD)
+    target = combine(box([0, 0, 0], [0.25, 0.25, 5.0]), box([-0.4, -0.4, 5.1], [0.65, 0.65, 5.9]))
+    options = TransferOptions(segment_example=True, segment_targets=True)
+    result = transfer([example], head_lights(), [target], options)
+    parts = result.report["example_parts"]
+    assert len(parts) >= 2
+    lit = [p["index"] for p in parts if p["figures"]["light_count"] > 0]
+    assert set(result.example_part.tolist()) <= set(lit)
+    assert len(result.lights) >= 4
+    # Every light is at the head (z >= 5), none along the pole.
+    assert np.all(result.lights.positions[:, 2] > 4.9)
+    for rep in result.report["target_parts"]:
+        if rep["figures"]["light_count"] > 0:
+            assert rep["example_part"] in lit
+
+
+# ---------------------------------------------------------------------------------------------
+# Matching
+
+
+def test_a_moved_part_matches_its_original_over_other_parts(native):
+    parts = [POLE, HEAD, facade(), box([0, 0, 0], [3, 3, 0.2])]
+    descriptors = [native.describe_part(p.vertices, p.faces) for p in parts]
+    R = rotation(2.1, [1, -1, 0.4])
+    copies = [moved(p, R, 3.3, [7, 8, -9]) for p in parts]
+    moved_descriptors = [native.describe_part(p.vertices, p.faces, seed=5) for p in copies]
+    match, distances = native.match_parts(descriptors, moved_descriptors)
+    assert match.tolist() == [0, 1, 2, 3]
+    assert np.all(distances < 0.1)
+
+
+def test_no_match_beyond_max_match_distance():
+    result = transfer(
+        [HEAD],
+        head_lights(),
+        [POLE],
+        TransferOptions(segment_targets=False, max_match_distance=0.01),
+    )
+    assert len(result.lights) == 0
+    rep = result.report["target_parts"][0]
+    assert rep["example_part"] == -1 and "max_match_distance" in rep["skipped"]
+
+
+# ---------------------------------------------------------------------------------------------
+# Auto method and end-to-end identity / rigid / stretch per method
+
+
+def _voxel(result):
+    return result.report["target_parts"][0]["voxel_size"]
+
+
+@pytest.mark.parametrize(
+    "lights, method", [(outline_lights(), "mst"), (window_lights(), "synthesis")]
+)
+def test_auto_method_classifies(lights, method):
+    result = transfer([facade()], lights, [facade()], TransferOptions(segment_targets=False))
+    assert result.report["example_parts"][0]["method"] == method
+    assert set(result.method) == {method}
+
+
+@pytest.mark.parametrize("lights", [outline_lights(), window_lights()], ids=["mst", "synthesis"])
+def test_identity_and_rigid_motion(lights):
+    R = rotation(0.9, [0.3, 1.0, 0.2])
+    shift = np.array([20.0, -5.0, 3.0])
+    for target, back in (
+        (facade(), lambda p: p),
+        (moved(facade(), R, 1.0, shift), lambda p: (p - shift) @ R),
+    ):
+        result = transfer([facade()], lights, [target], TransferOptions(segment_targets=False))
+        found, extra = found_and_extra(
+            lights.positions, back(result.lights.positions), 1.5 * _voxel(result)
+        )
+        assert found >= 0.95 and extra <= 0.05, (found, extra)
+
+
+def test_stretch_keeps_mst_spacing():
+    lights = outline_lights()
+    result = transfer(
+        [facade()],
+        lights,
+        [facade(width=20.0)],
+        TransferOptions(segment_targets=False, method="mst"),
+    )
+    ratio = median_mst_edge(result.lights.positions) / median_mst_edge(lights.positions)
+    assert 1 / 1.25 <= ratio <= 1.25, ratio
+    assert len(result.lights) >= 1.3 * len(lights)
+    rep = result.report["target_parts"][0]
+    assert rep["ratios"]["median_mst_edge"] == pytest.approx(ratio, rel=1e-6)
+
+
+def test_stretch_keeps_synthesis_density():
+    lights = window_lights()
+    result = transfer(
+        [facade()],
+        lights,
+        [facade(width=20.0)],
+        TransferOptions(segment_targets=False, method="synthesis"),
+    )
+    # Lights per unit of front-face area (the lit face) on the example and the target.
+    ratio = (len(result.lights) / (20.0 * 6.0)) / (len(lights) / (10.0 * 6.0))
+    assert 1 / 1.25 <= ratio <= 1.25, ratio
+    assert len(result.lights) >= 1.5 * len(lights)
+
+
+# ---------------------------------------------------------------------------------------------
+# Determinism, errors, cancel
+
+
+def test_same_inputs_same_output_for_any_thread_count():
+    targets = [facade(width=14.0), moved(facade(), rotation(0.5, [0, 0, 1]), 1.2, [5, 5, 0])]
+    runs = [
+        transfer([facade()], window_lights(), targets, TransferOptions(threads=t, seed=3))
+        for t in (1, 2, 1)
+    ]
+    for r in runs[1:]:
+        np.testing.assert_array_equal(r.lights.positions, runs[0].lights.positions)
+        np.testing.assert_array_equal(r.target, runs[0].target)
+        assert r.method == runs[0].method
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("resolution", 0),
+        ("resolution", 100000),
+        ("insertion_factor", -1.0),
+        ("merge_ratio", 2.0),
+        ("threshold", 0.0),
+        ("overlap", 0.9),
+        ("clusters", 0),
+        ("smoothing", float("nan")),
+        ("max_match_distance", -0.5),
+        ("block_size", 2),
+        ("threads", -1),
+        ("voxel_budget", 10),
+        ("seed", -1),
+        ("method", "quilt"),
+        ("resolution", 6.5),
+        ("segment_targets", "yes"),
+    ],
+)
+def test_bad_parameters_raise_value_error_naming_them(field, value):
+    with pytest.raises(ValueError, match=field):
+        transfer([HEAD], head_lights(), [HEAD], TransferOptions(**{field: value}))
+
+
+def test_bad_method_override_and_unknown_part():
+    with pytest.raises(ValueError, match="method_overrides"):
+        transfer([HEAD], head_lights(), [HEAD], TransferOptions(method_overrides={0: "x"}))
+    with pytest.raises(ValueError, match="method_overrides"):
+        transfer([HEAD], head_lights(), [HEAD], TransferOptions(method_overrides={5: "mst"}))
+
+
+def test_method_override_wins_over_auto():
+    result = transfer(
+        [facade()],
+        window_lights(),
+        [facade()],
+        TransferOptions(segment_targets=False, method_overrides={0: "mst"}),
+    )
+    assert result.report["example_parts"][0]["method"] == "mst"
+    assert result.report["example_parts"][0]["method_source"] == "override"
+    assert set(result.method) == {"mst"}
+
+
+def test_bad_input_raises_value_error():
+    with pytest.raises(ValueError, match="no lights"):
+        transfer([HEAD], lights_of(np.zeros((0, 3))), [HEAD])
+    with pytest.raises(ValueError, match="no targets"):
+        transfer([HEAD], head_lights(), [])
+    with pytest.raises(ValueError, match="no example"):
+        transfer([], head_lights(), [HEAD])
+    broken = Mesh(HEAD.vertices.copy(), HEAD.faces)
+    broken.vertices[0, 0] = np.nan
+    with pytest.raises(ValueError, match="target 0"):
+        transfer([HEAD], head_lights(), [broken])
+    nan_lights = head_lights()
+    nan_lights.positions[0, 1] = np.inf
+    with pytest.raises(ValueError, match="non-finite"):
+        transfer([HEAD], nan_lights, [HEAD])
+    with pytest.raises(ValueError, match="colors"):
+        transfer([HEAD], Lights(np.zeros((3, 3)), np.zeros((2, 3)), np.ones(3), np.ones(3)), [HEAD])
+
+
+def test_cancel_from_progress():
+    calls = []
+
+    def stop_at_third(fraction, stage):
+        calls.append((fraction, stage))
+        return len(calls) < 3
+
+    with pytest.raises(Cancelled):
+        transfer([facade()], window_lights(), [facade(), facade(width=12)], progress=stop_at_third)
+    assert len(calls) == 3
+
+    seen = []
+    transfer([HEAD], head_lights(), [HEAD], progress=lambda f, s: seen.append(f))
+    assert seen and seen[-1] == 1.0
+    assert all(0.0 <= f <= 1.0 for f in seen)
