@@ -362,8 +362,22 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
               const VectorXd nn = detail::nearest_neighbour_distances(elights[e].positions);
               rp.merge_distance = 0.25 * nn.minCoeff();
             }
-            if (placed.size() > 0)
-              out.lights = refine_lights(tm, placed, elights[e], eoffsets[e], rp);
+            if (placed.size() > 0) {
+              VectorXi kept;
+              out.lights = refine_lights(tm, placed, elights[e], eoffsets[e], rp, &kept);
+              const auto n = static_cast<Eigen::Index>(out.lights.size());
+              if (kept.size() != n)
+                throw std::runtime_error("transfer: refinement lost track of its lights");
+              out.source_a.resize(n);
+              out.source_b.resize(n);
+              out.blend.resize(n);
+              for (Eigen::Index i = 0; i < n; ++i) {
+                const int q = kept[i];
+                out.source_a[i] = light_rows[e][placed.source_a[q]];
+                out.source_b[i] = light_rows[e][placed.source_b[q]];
+                out.blend[i] = placed.blend[q];
+              }
+            }
             out.t_refine = seconds_since(s);
             int now;
             {

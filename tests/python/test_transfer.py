@@ -71,7 +71,7 @@ def head_lights():
     """Four lights floating 5 cm off the head's sides, one inside it (15 cm below the top face)
     and one on the bottom face, with distinct colours and energies."""
     p = [[0.45, 0, 4.4], [-0.45, 0, 4.4], [0, 0.45, 4.4], [0, -0.45, 4.4], [0, 0, 4.55],
-         [0.2, 0.2, 4.1]]  # fmt: skip
+         [0.2, 0.2, 4.08]]  # fmt: skip
     colors = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [1, 1, 1], [0.5, 0.5, 0.5]]
     return lights_of(p, colors, energies=[10, 20, 30, 40, 50, 60])
 
