@@ -27,8 +27,8 @@ struct LayoutClassifierParameters {
   /// Random points in a plane give about 0.77, so this only rejects strongly branching trees. [0,
   /// 1]
   double min_chain_share = 0.6;
-  /// Fewer lights than this are always mst (too few to form a 2-D lattice). [1, 100]
-  int min_lattice_lights = 6;
+  /// Fewer lights than this are always mst (a 2-D lattice needs at least 3 x 3). [1, 100]
+  int min_lattice_lights = 9;
 };
 
 /// The figures the choice was made from.

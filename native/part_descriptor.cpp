@@ -4,9 +4,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <random>
 #include <stdexcept>
 #include <string>
+
+#include "detail/match_surface_sampling.h"
 
 namespace light_transfer {
 namespace {
@@ -14,10 +15,6 @@ namespace {
 [[noreturn]] void fail(const std::string& what) {
   throw std::invalid_argument("part descriptor: " + what);
 }
-
-/// Uniform double in [0, 1) from 53 bits of the engine: identical on every platform, unlike
-/// std::uniform_real_distribution.
-double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
 VectorXd normalized(VectorXd h) {
   const double s = h.sum();
@@ -72,23 +69,11 @@ PartDescriptor describe_part(const TriangleMesh& part, const VectorXd& sdf,
   out.pca = s1 > 0.0 ? Eigen::Vector2d(std::sqrt(lambda[1]) / s1, std::sqrt(lambda[0]) / s1)
                      : Eigen::Vector2d(0.0, 0.0);
 
-  // Seeded area-weighted sampling: face by inverse CDF, point by the square-root barycentric rule.
-  std::mt19937_64 rng(params.seed ^ 0x9e3779b97f4a7c15ULL);
-  auto sample = [&]() -> Vector3d {
-    const double u = uniform01(rng) * area;
-    Eigen::Index f = std::upper_bound(cdf.data(), cdf.data() + nf, u) - cdf.data();
-    if (f >= nf) f = nf - 1;
-    const double r1 = std::sqrt(uniform01(rng)), r2 = uniform01(rng);
-    const Vector3d a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
-    return (1.0 - r1) * a + r1 * (1.0 - r2) * b + r1 * r2 * c;
-  };
+  // Seeded area-weighted sampling: independent pairs of surface points.
   const int pairs = params.d2_samples;
+  const MatrixX3d samples = detail::sample_surface(part, 2 * pairs, params.seed);
   VectorXd dist(pairs);
-  for (int i = 0; i < pairs; ++i) {
-    const Vector3d p = sample();
-    const Vector3d q = sample();
-    dist[i] = (p - q).norm();
-  }
+  for (int i = 0; i < pairs; ++i) dist[i] = (samples.row(2 * i) - samples.row(2 * i + 1)).norm();
   const double mean_pair = dist.mean();
   out.mean_pair = mean_pair;
   out.d2 = VectorXd::Zero(params.d2_bins);

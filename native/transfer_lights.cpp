@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "detail/match_point_stats.h"
+#include "detail/match_surface_sampling.h"
 #include "detail/pipeline_parts.h"
 #include "layout_classifier.h"
 #include "mesh_intake.h"
@@ -127,6 +128,44 @@ struct JobResult {
   double voxel_size = 0.0;
   double t_voxelize = 0.0, t_align = 0.0, t_mst = 0.0, t_synthesis = 0.0, t_refine = 0.0;
 };
+
+/// Surface samples per part for its frame: enough for the PCA to settle well below a voxel.
+constexpr int kFrameSamples = 20000;
+
+/// The frame's per-axis bounds from the mesh vertices (exact extremes of the surface).
+void fit_vertex_bounds(PartFrame& f, const MatrixX3d& V) {
+  const MatrixX3d local = (V.rowwise() - f.centroid.transpose()) * f.axes;
+  f.lo = local.colwise().minCoeff().transpose();
+  f.hi = local.colwise().maxCoeff().transpose();
+  for (int a = 0; a < 3; ++a)
+    if (!(f.hi[a] - f.lo[a] > 1e-12)) {
+      f.lo[a] -= 0.5e-6;
+      f.hi[a] += 0.5e-6;
+    }
+}
+
+/// METHOD.md 4 computes the PCA frame of the shell voxels; the pipeline uses area-weighted
+/// samples of the surface the shell encloses instead (the same distribution without the voxel
+/// quantisation), so that a rigidly moved target gets exactly the moved frame (the samples are
+/// drawn per face in barycentric coordinates with one seed), and the unit cube spans the exact
+/// vertex extremes.  Rigid-motion errors of voxel-centre frames reached 1.7 voxels in tests.
+PartFrame surface_frame(const TriangleMesh& mesh, std::uint64_t seed) {
+  PartFrame f = pca_frame(detail::sample_surface(mesh, kFrameSamples, seed));
+  fit_vertex_bounds(f, mesh.V);
+  return f;
+}
+
+/// The target's surface frame re-oriented to the example's by align_frame (Chamfer distance of
+/// the surface samples where an axis sign or order is ambiguous).
+PartFrame aligned_surface_frame(const PartFrame& example_frame, const TriangleMesh& example,
+                                const TriangleMesh& target, std::uint64_t seed) {
+  const MatrixX3d es = detail::sample_surface(example, kFrameSamples, seed);
+  const MatrixX3d ts = detail::sample_surface(target, kFrameSamples, seed);
+  PartFrame example_sampled = example_frame;
+  PartFrame f = align_frame(example_sampled, es, surface_frame(target, seed), ts);
+  fit_vertex_bounds(f, target.V);
+  return f;
+}
 
 void ratio(double t, double e, double* out) { *out = (t > 0.0 && e > 0.0) ? t / e : 0.0; }
 
@@ -335,8 +374,8 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
             const VoxelShell ts = voxelize_shell(tm, h, params.voxel_budget, sub);
             out.t_voxelize = seconds_since(s);
             s = Clock::now();
-            const PartFrame ef = pca_frame(es.centers);
-            const PartFrame tf = align_frame(ef, es.centers, pca_frame(ts.centers), ts.centers);
+            const PartFrame ef = surface_frame(em, params.seed);
+            const PartFrame tf = aligned_surface_frame(ef, em, tm, params.seed);
             out.t_align = seconds_since(s);
             s = Clock::now();
             Placements placed;

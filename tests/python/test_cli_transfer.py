@@ -13,7 +13,7 @@ from test_transfer import HEAD, POLE, combine, facade, head_lights, window_light
 def write_obj(path, mesh):
     with open(path, "w") as f:
         for v in mesh.vertices:
-            f.write(f"v {v[0]!r} {v[1]!r} {v[2]!r}\n")
+            f.write(f"v {float(v[0])!r} {float(v[1])!r} {float(v[2])!r}\n")
         for t in mesh.faces:
             f.write(f"f {t[0] + 1} {t[1] + 1} {t[2] + 1}\n")
     return str(path)

@@ -80,6 +80,12 @@ def facade(width=10.0, height=6.0, depth=0.5):
     return box([0, 0, 0], [width, depth, height], "facade")
 
 
+def winged_facade(width=10.0, height=6.0, depth=0.5):
+    """The facade with a wing behind its right end: no symmetry, so alignment is unique."""
+    wing = box([0.8 * width, depth, 0], [width, depth + 2.0, 0.5 * height])
+    return combine(facade(width, height, depth), wing)
+
+
 def outline_lights(width=10.0, height=6.0, step=0.5, off=0.05):
     """Lights every `step` along the outline of the facade's front face (y = -off)."""
     pts = []
@@ -256,11 +262,12 @@ def test_auto_method_classifies(lights, method):
 def test_identity_and_rigid_motion(lights):
     R = rotation(0.9, [0.3, 1.0, 0.2])
     shift = np.array([20.0, -5.0, 3.0])
+    example = winged_facade()
     for target, back in (
-        (facade(), lambda p: p),
-        (moved(facade(), R, 1.0, shift), lambda p: (p - shift) @ R),
+        (example, lambda p: p),
+        (moved(example, R, 1.0, shift), lambda p: (p - shift) @ R),
     ):
-        result = transfer([facade()], lights, [target], TransferOptions(segment_targets=False))
+        result = transfer([example], lights, [target], TransferOptions(segment_targets=False))
         found, extra = found_and_extra(
             lights.positions, back(result.lights.positions), 1.5 * _voxel(result)
         )
