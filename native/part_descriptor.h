@@ -59,16 +59,17 @@ PartDescriptor describe_part(const TriangleMesh& part, const VectorXd& sdf,
 double descriptor_distance(const PartDescriptor& a, const PartDescriptor& b,
                            const DescriptorWeights& weights = {});
 
-/// Default max_distance of match_parts, measured with the default weights on 16 real parts (CGAL
-/// sample meshes, Kenney castle / graveyard / city pieces; tests/cpp/test_part_descriptor.cpp):
-/// rotated, scaled, translated, re-triangulated copies lie within 0.02 of their original; copies
-/// stretched 2x along one axis (targets of other heights and spans, which must still match) lie
-/// up to 0.97 away; distinct parts lie 0.06 (castle tower vs. wall) to over 1.5 apart, median
-/// about 0.76.  Stretch and shape differences overlap, so the threshold cannot separate them:
-/// matching takes the nearest part anyway, and 1.0 only turns away parts that are farther from
-/// every example part than any 2x-stretched variant of it (a third of the distinct pairs; 90th
-/// percentile 1.52).
-constexpr double kDefaultMaxMatchDistance = 1.0;
+/// Default max_distance of match_parts, measured with the default weights on 18 real parts (CGAL
+/// sample meshes, Kenney castle / graveyard / city pieces) with the SDF the pipeline computes:
+/// rotated, scaled, translated, re-triangulated copies lie within 0.02 of their original
+/// (tests/cpp/test_part_descriptor.cpp); copies stretched along one axis (targets of other
+/// heights and spans, which must still match) lie up to 1.30 away at 2x (90th percentile 0.99)
+/// and 1.68 at 3x (90th percentile 1.50); distinct parts lie 0.26 to over 2 apart (10th
+/// percentile 0.52, median 1.06, 90th percentile 1.73).  Stretch and shape differences overlap,
+/// so no threshold separates them; matching takes the nearest part anyway, and 1.5 only turns
+/// away parts that are farther from every example part than any 2x-stretched variant of it
+/// (it accepts all 2x and 91 % of 3x stretches and rejects the farthest 20 % of distinct pairs).
+constexpr double kDefaultMaxMatchDistance = 1.5;
 
 /// For each target descriptor the index of the nearest example descriptor (lowest index on ties),
 /// or -1 when that distance exceeds max_distance.

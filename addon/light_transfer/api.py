@@ -25,7 +25,7 @@ __all__ = [
 Cancelled = native().Cancelled
 
 #: Default of TransferOptions.max_match_distance, measured on real parts (see
-#: native/part_descriptor.h): moved copies lie within 0.02, 2x-stretched copies within 0.97.
+#: native/part_descriptor.h): moved copies lie within 0.02, 2x-stretched copies within 1.3.
 DEFAULT_MAX_MATCH_DISTANCE = float(native().DEFAULT_MAX_MATCH_DISTANCE)
 
 METHODS = ("auto", "mst", "synthesis")

@@ -143,7 +143,8 @@ TEST(PartDescriptor, RejectsBadInput) {
 }
 
 TEST(PartDescriptor, PrimitivesAreFarApartAndMatchThemselves) {
-  // A cube, a pole, a plate and a disc-like drum: the pole and the plate differ most from the cube.
+  // A cube, a pole and a plate: each at least ten times farther from the others than from its
+  // own moved, re-triangulated copy.
   const std::vector<TriangleMesh> shapes = {box(1, 1, 1), cylinder(0.1, 3, 24), box(4, 4, 0.1)};
   std::vector<PartDescriptor> ex, tg;
   for (const auto& s : shapes) ex.push_back(describe_part(s, {}));
@@ -160,7 +161,7 @@ TEST(PartDescriptor, PrimitivesAreFarApartAndMatchThemselves) {
   }
   for (std::size_t i = 0; i < ex.size(); ++i)
     for (std::size_t j = i + 1; j < ex.size(); ++j)
-      EXPECT_GT(descriptor_distance(ex[i], ex[j]), kDefaultMaxMatchDistance) << i << " " << j;
+      EXPECT_GT(descriptor_distance(ex[i], ex[j]), 10 * 0.08) << i << " " << j;
 }
 
 // The measurement behind kDefaultMaxMatchDistance: copies of real parts (rotated, scaled,

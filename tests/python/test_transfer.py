@@ -110,6 +110,27 @@ def window_lights(width=10.0, height=6.0, sx=1.0, sz=1.0, off=0.05):
     return lights_of(pts)
 
 
+TOWER = (6.0, 4.0, 12.0)
+
+
+def tower(w=TOWER[0], d=TOWER[1], h=TOWER[2]):
+    return box([0, 0, 0], [w, d, h], "tower")
+
+
+def tower_windows(w=TOWER[0], d=TOWER[1], h=TOWER[2], spacing=1.0, off=0.05):
+    """A lit window every `spacing` on all four walls, half a spacing from every edge."""
+    pts = []
+    for f in range(int(h / spacing + 1e-9)):
+        z = (f + 0.5) * spacing
+        for c in range(int(w / spacing + 1e-9)):
+            a = (c + 0.5) * spacing
+            pts += [[a, -off, z], [w - a, d + off, z]]
+        for c in range(int(d / spacing + 1e-9)):
+            a = (c + 0.5) * spacing
+            pts += [[w + off, a, z], [-off, d - a, z]]
+    return lights_of(pts)
+
+
 def found_and_extra(expected, got, tol):
     """Share of expected lights with a light within tol, share of got lights without one."""
     if len(got) == 0:
@@ -250,24 +271,29 @@ def _voxel(result):
 
 
 @pytest.mark.parametrize(
-    "lights, method", [(outline_lights(), "mst"), (window_lights(), "synthesis")]
+    "mesh, lights, method",
+    [(facade(), outline_lights(), "mst"), (tower(), tower_windows(), "synthesis")],
 )
-def test_auto_method_classifies(lights, method):
-    result = transfer([facade()], lights, [facade()], TransferOptions(segment_targets=False))
+def test_auto_method_classifies(mesh, lights, method):
+    result = transfer([mesh], lights, [mesh], TransferOptions(segment_targets=False))
     assert result.report["example_parts"][0]["method"] == method
     assert set(result.method) == {method}
 
 
-@pytest.mark.parametrize("lights", [outline_lights(), window_lights()], ids=["mst", "synthesis"])
-def test_identity_and_rigid_motion(lights):
+@pytest.mark.parametrize(
+    "example, lights, method",
+    [(winged_facade(), outline_lights(), "mst"), (tower(), tower_windows(), "synthesis")],
+    ids=["mst", "synthesis"],
+)
+def test_identity_and_rigid_motion(example, lights, method):
     R = rotation(0.9, [0.3, 1.0, 0.2])
     shift = np.array([20.0, -5.0, 3.0])
-    example = winged_facade()
     for target, back in (
         (example, lambda p: p),
         (moved(example, R, 1.0, shift), lambda p: (p - shift) @ R),
     ):
         result = transfer([example], lights, [target], TransferOptions(segment_targets=False))
+        assert set(result.method) == {method}
         found, extra = found_and_extra(
             lights.positions, back(result.lights.positions), 1.5 * _voxel(result)
         )
@@ -290,15 +316,17 @@ def test_stretch_keeps_mst_spacing():
 
 
 def test_stretch_keeps_synthesis_density():
-    lights = window_lights()
+    lights = tower_windows()
+    w, d, h = TOWER
     result = transfer(
-        [facade()],
+        [tower()],
         lights,
-        [facade(width=20.0)],
+        [tower(h=2 * h)],
         TransferOptions(segment_targets=False, method="synthesis"),
     )
-    # Lights per unit of front-face area (the lit face) on the example and the target.
-    ratio = (len(result.lights) / (20.0 * 6.0)) / (len(lights) / (10.0 * 6.0))
+    # Lights per unit of wall area (the lit walls) on the example and the target.
+    walls = 2 * (w + d)
+    ratio = (len(result.lights) / (walls * 2 * h)) / (len(lights) / (walls * h))
     assert 1 / 1.25 <= ratio <= 1.25, ratio
     assert len(result.lights) >= 1.5 * len(lights)
 
@@ -308,9 +336,9 @@ def test_stretch_keeps_synthesis_density():
 
 
 def test_same_inputs_same_output_for_any_thread_count():
-    targets = [facade(width=14.0), moved(facade(), rotation(0.5, [0, 0, 1]), 1.2, [5, 5, 0])]
+    targets = [tower(h=18.0), moved(tower(), rotation(0.5, [0, 0, 1]), 1.2, [5, 5, 0])]
     runs = [
-        transfer([facade()], window_lights(), targets, TransferOptions(threads=t, seed=3))
+        transfer([tower()], tower_windows(), targets, TransferOptions(threads=t, seed=3))
         for t in (1, 2, 1)
     ]
     for r in runs[1:]:
@@ -391,7 +419,7 @@ def test_cancel_from_progress():
         return len(calls) < 3
 
     with pytest.raises(Cancelled):
-        transfer([facade()], window_lights(), [facade(), facade(width=12)], progress=stop_at_third)
+        transfer([tower()], tower_windows(), [tower(), tower(w=8.0)], progress=stop_at_third)
     assert len(calls) == 3
 
     seen = []
