@@ -126,6 +126,8 @@ struct JobResult {
   VectorXi source_a, source_b;  ///< global example light indices per output light
   VectorXd blend;
   double voxel_size = 0.0;
+  double merge_radius = 0.0;    ///< duplicates from other parts of the target closer than this go
+  int merged_across_parts = 0;  ///< lights dropped as duplicates of another part's lights
   double t_voxelize = 0.0, t_align = 0.0, t_mst = 0.0, t_synthesis = 0.0, t_refine = 0.0;
 };
 
@@ -401,6 +403,7 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
               const VectorXd nn = detail::nearest_neighbour_distances(elights[e].positions);
               rp.merge_distance = 0.25 * nn.minCoeff();
             }
+            out.merge_radius = std::max(rp.merge_distance, 0.5 * h);
             if (placed.size() > 0) {
               VectorXi kept;
               out.lights = refine_lights(tm, placed, elights[e], eoffsets[e], rp, &kept);
@@ -428,7 +431,47 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
           }
         });
 
-    // 6. Collect lights in target-part order and fill the report.
+    // 6. Parts of one target matched to the same example part may place the same light twice
+    // (e.g. the panes of a lantern each bring the light inside it): drop a light closer than
+    // the larger merge radius to a light kept from an earlier part of the same target.
+    t0 = Clock::now();
+    for (std::size_t j = 0; j < jobs.size();) {
+      std::size_t end = j;
+      while (end < jobs.size() && tparts[jobs[end]].mesh == tparts[jobs[j]].mesh) ++end;
+      for (std::size_t b = j + 1; b < end; ++b) {
+        JobResult& d = done[b];
+        std::vector<int> keep;
+        for (int i = 0; i < d.lights.size(); ++i) {
+          bool duplicate = false;
+          for (std::size_t a = j; a < b && !duplicate; ++a) {
+            const double r = std::max(d.merge_radius, done[a].merge_radius);
+            const JobResult& o = done[a];
+            for (int k = 0; k < o.lights.size() && !duplicate; ++k)
+              duplicate = (o.lights.positions.row(k) - d.lights.positions.row(i)).norm() < r;
+          }
+          if (!duplicate) keep.push_back(i);
+        }
+        if (static_cast<int>(keep.size()) == d.lights.size()) continue;
+        d.merged_across_parts = d.lights.size() - static_cast<int>(keep.size());
+        std::vector<int> rows(keep.begin(), keep.end());
+        Lights kept = select_lights(d.lights, rows);
+        VectorXi sa(rows.size()), sb(rows.size());
+        VectorXd bl(rows.size());
+        for (std::size_t i = 0; i < rows.size(); ++i) {
+          sa[static_cast<Eigen::Index>(i)] = d.source_a[rows[i]];
+          sb[static_cast<Eigen::Index>(i)] = d.source_b[rows[i]];
+          bl[static_cast<Eigen::Index>(i)] = d.blend[rows[i]];
+        }
+        d.lights = std::move(kept);
+        d.source_a = std::move(sa);
+        d.source_b = std::move(sb);
+        d.blend = std::move(bl);
+      }
+      j = end;
+    }
+    const double t_dedupe = seconds_since(t0);
+
+    // 7. Collect lights in target-part order and fill the report.
     t0 = Clock::now();
     int total = 0;
     for (const auto& d : done) total += d.lights.size();
@@ -466,6 +509,7 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
       row += n;
       TargetPartReport& tr = rep.target_parts[t];
       tr.voxel_size = d.voxel_size;
+      tr.merged_across_parts = d.merged_across_parts;
       tr.figures = detail::part_figures(d.lights.positions, tdesc[t].area);
       tr.example_figures = rep.example_parts[e].figures;
       ratio(tr.figures.density, tr.example_figures.density, &tr.density_ratio);
@@ -486,10 +530,11 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
     for (int t = 0; t < nt; ++t)
       if (match[t] >= 0) rep.target_parts[t].example_figures = rep.example_parts[match[t]].figures;
     rep.timings = {
-        {"intake", t_intake},        {"segmentation", t_segment}, {"light_assignment", t_assign},
-        {"descriptors", t_describe}, {"matching", t_match},       {"classification", t_classify},
-        {"voxelization", t_vox},     {"alignment", t_align},      {"mst", t_mst},
-        {"synthesis", t_syn},        {"refinement", t_ref},       {"report", seconds_since(t0)}};
+        {"intake", t_intake},         {"segmentation", t_segment}, {"light_assignment", t_assign},
+        {"descriptors", t_describe},  {"matching", t_match},       {"classification", t_classify},
+        {"voxelization", t_vox},      {"alignment", t_align},      {"mst", t_mst},
+        {"synthesis", t_syn},         {"refinement", t_ref},       {"cross_part_merge", t_dedupe},
+        {"report", seconds_since(t0)}};
   });
   report(1.0, "done");
   result.report.seconds = seconds_since(t_start);

@@ -11,6 +11,7 @@
 #include "lights.h"
 #include "part_descriptor.h"
 #include "progress.h"
+#include "sdf_segmentation.h"
 #include "types.h"
 #include "voxel_shell.h"
 
@@ -72,6 +73,9 @@ struct TargetPartReport {
   double match_distance = 0.0;  ///< descriptor distance to the nearest example part.
   std::string method;           ///< method that placed its lights ("" when it got none).
   double voxel_size = 0.0;      ///< h of the pair, world units (0 when skipped).
+  /// Lights dropped because an earlier part of the same target already had one within the
+  /// merge radius (the larger of a quarter of the example spacing and half a voxel).
+  int merged_across_parts = 0;
   PartFigures figures;
   PartFigures example_figures;
   double density_ratio = 0.0;  ///< target / example (0 when either is 0).

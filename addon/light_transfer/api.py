@@ -28,6 +28,9 @@ Cancelled = native().Cancelled
 #: native/part_descriptor.h): moved copies lie within 0.02, 2x-stretched copies within 1.3.
 DEFAULT_MAX_MATCH_DISTANCE = float(native().DEFAULT_MAX_MATCH_DISTANCE)
 
+# The native parameter defaults (measured ones among them) are the single source of truth.
+_NATIVE_DEFAULTS = native().TransferParameters()
+
 METHODS = ("auto", "mst", "synthesis")
 
 
@@ -62,9 +65,9 @@ class TransferOptions:
     method_overrides: dict[int, str] = dataclasses.field(default_factory=dict)  # part -> method
     segment_example: bool = False  # split example meshes by SDF segmentation too
     segment_targets: bool = True  # split targets into parts (else each target is one part)
-    clusters: int = 5  # SDF soft clusters k
-    smoothing: float = 0.26  # SDF graph-cut smoothing lambda
-    min_part_area: float = 0.005  # parts below this share of the area merge into a neighbour
+    clusters: int = _NATIVE_DEFAULTS.clusters  # SDF soft clusters k
+    smoothing: float = _NATIVE_DEFAULTS.smoothing  # SDF graph-cut smoothing lambda
+    min_part_area: float = _NATIVE_DEFAULTS.min_part_area  # smaller area share: merged
     resolution: int = 64  # voxels along the longest side of the larger part of a pair
     insertion_factor: float = 1.0  # MST: segments per example spacing (alpha)
     merge_ratio: float = 0.5  # MST: edges shorter than this share of the example's collapse

@@ -1,7 +1,6 @@
 #include "detail/match_surface_sampling.h"
 
 #include <Eigen/Geometry>
-
 #include <algorithm>
 #include <cmath>
 #include <random>

@@ -67,6 +67,7 @@ py::dict report_dict(const TransferReport& r) {
     d["match_distance"] = t.match_distance;
     d["method"] = t.method.empty() ? py::object(py::none()) : py::object(py::str(t.method));
     d["voxel_size"] = t.voxel_size;
+    d["merged_across_parts"] = t.merged_across_parts;
     d["figures"] = figures_dict(t.figures);
     d["example_figures"] = figures_dict(t.example_figures);
     py::dict ratios;

@@ -66,7 +66,8 @@ TEST(TransferLights, ValidatesParametersByName) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("resolution"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(transfer_lights({kHead}, lights_of(MatrixX3d(0, 3)), {kHead}), std::invalid_argument);
+  EXPECT_THROW(transfer_lights({kHead}, lights_of(MatrixX3d(0, 3)), {kHead}),
+               std::invalid_argument);
   EXPECT_THROW(transfer_lights({}, head_lights(), {kHead}), std::invalid_argument);
 }
 
