@@ -71,7 +71,11 @@ def write_lights(path, lights: Lights, extra: dict | None = None) -> None:
             value = values[i]
             item[key] = int(value) if isinstance(value, (int, np.integer)) else value
         items.append(item)
-    _write_json(path, {"lights": items})
+    # One light per line: small, diff-friendly and byte-stable.
+    lines = [json.dumps(item, sort_keys=True, allow_nan=False) for item in items]
+    text = '{"lights": [\n' + ",\n".join(lines) + "\n]}\n"
+    with open(os.fspath(path), "w", encoding="utf-8", newline="\n") as stream:
+        stream.write(text)
 
 
 def write_result(path, result: TransferResult) -> None:
