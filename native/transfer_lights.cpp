@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <mutex>
 #include <sstream>
@@ -222,17 +223,26 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
 
   std::mutex progress_mutex;
   double overall = 0.0;
-  // Sub-stages report under a lock with the pipeline's overall fraction.
+  bool cancelled = false;
+  // The caller's callback under a lock; once it has said stop, it is not called again and every
+  // task still running stops at its next check.
+  const auto ask = [&](double fraction, const std::string& stage) {
+    if (cancelled) return false;
+    cancelled = !progress(fraction, stage);
+    return !cancelled;
+  };
+  // Sub-stages report under the lock with the pipeline's overall fraction.
   ProgressCallback sub;
   if (progress)
     sub = [&](double, const std::string& stage) {
       std::lock_guard<std::mutex> lock(progress_mutex);
-      return progress(overall, stage);
+      return ask(overall, stage);
     };
   auto report = [&](double fraction, const std::string& stage) {
+    if (!progress) return;
     std::lock_guard<std::mutex> lock(progress_mutex);
-    overall = fraction;
-    report_progress(progress, fraction, stage);
+    overall = std::max(overall, fraction);
+    if (!ask(overall, stage)) throw Cancelled();
   };
 
   tbb::task_arena arena(params.threads > 0 ? params.threads : tbb::task_arena::automatic);
@@ -242,20 +252,39 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
     rep.threads = arena.max_concurrency();
     double t_intake = 0.0, t_segment = 0.0;
 
-    // 1. Intake and segmentation.
+    // 1. Intake and segmentation, meshes in parallel; the first failing mesh (in input order)
+    // reports its error, whatever the scheduling.
     std::vector<Part> eparts, tparts;
-    const double n_meshes = static_cast<double>(example_meshes.size() + targets.size());
-    for (std::size_t i = 0; i < example_meshes.size(); ++i) {
-      report(0.25 * i / n_meshes, "segmentation: example " + str(i));
-      auto ps = make_parts(example_meshes[i], static_cast<int>(i), "example mesh",
-                           params.segment_example, params, sub, &t_intake, &t_segment);
-      for (auto& p : ps) eparts.push_back(std::move(p));
-    }
-    for (std::size_t i = 0; i < targets.size(); ++i) {
-      report(0.25 * (example_meshes.size() + i) / n_meshes, "segmentation: target " + str(i));
-      auto ps = make_parts(targets[i], static_cast<int>(i), "target", params.segment_targets,
-                           params, sub, &t_intake, &t_segment);
-      for (auto& p : ps) tparts.push_back(std::move(p));
+    const std::size_t n_examples = example_meshes.size();
+    const std::size_t n_meshes = n_examples + targets.size();
+    std::vector<std::vector<Part>> per_mesh(n_meshes);
+    std::vector<std::exception_ptr> failure(n_meshes);
+    std::vector<double> mesh_intake(n_meshes, 0.0), mesh_segment(n_meshes, 0.0);
+    int meshes_done = 0;
+    report(0.0, "segmentation");
+    tbb::parallel_for(std::size_t{0}, n_meshes, [&](std::size_t m) {
+      try {
+        const bool is_example = m < n_examples;
+        const std::size_t i = is_example ? m : m - n_examples;
+        per_mesh[m] = make_parts(is_example ? example_meshes[i] : targets[i], static_cast<int>(i),
+                                 is_example ? "example mesh" : "target",
+                                 is_example ? params.segment_example : params.segment_targets,
+                                 params, sub, &mesh_intake[m], &mesh_segment[m]);
+        int now;
+        {
+          std::lock_guard<std::mutex> lock(progress_mutex);
+          now = ++meshes_done;
+        }
+        report(0.25 * now / static_cast<double>(n_meshes), "segmentation");
+      } catch (...) {
+        failure[m] = std::current_exception();
+      }
+    });
+    for (std::size_t m = 0; m < n_meshes; ++m) {
+      if (failure[m]) std::rethrow_exception(failure[m]);
+      t_intake += mesh_intake[m];
+      t_segment += mesh_segment[m];
+      for (auto& p : per_mesh[m]) (m < n_examples ? eparts : tparts).push_back(std::move(p));
     }
     for (const auto& [part, m] : params.method_overrides)
       if (part >= static_cast<int>(eparts.size()))
