@@ -33,6 +33,7 @@ MatrixX3d local_coordinates(const MatrixX3d& world, const PartFrame& frame) {
 struct Unwrap {
   VectorXi row;
   VectorXd u;
+  VectorXd depth;  ///< world units below the outermost surface point of the voxel's angle bin
   VectorXd perimeter;
   int rows = 0;
   double tmin = 0.0;      ///< local height of row 0's lower edge
@@ -47,6 +48,7 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
   Unwrap w;
   w.row = VectorXi::Constant(n, -1);
   w.u = VectorXd::Zero(n);
+  w.depth = VectorXd::Zero(n);
   double tmin = std::numeric_limits<double>::infinity(), tmax = -tmin;
   for (int k = 0; k < n; ++k)
     if (use[k]) {
@@ -69,32 +71,43 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
   for (int r = 0; r < w.rows; ++r) {
     const std::vector<int>& layer = layers[r];
     if (layer.empty()) continue;
-    double radius = 0.0;
-    for (int k : layer) radius += std::hypot(local(k, b), local(k, c));
-    radius /= layer.size();
-    const int bins =
-        std::clamp(static_cast<int>(std::ceil(2 * kPi * radius / bin_length)), 8, 1 << 16);
-    std::vector<int> count(bins, 0);
-    std::vector<double> phi(n > 0 ? layer.size() : 0);
+    std::vector<double> phi(layer.size()), rad(layer.size());
+    double r_max = 0.0;
     for (std::size_t q = 0; q < layer.size(); ++q) {
       const int k = layer[q];
       phi[q] = std::atan2(local(k, c), local(k, b));
+      rad[q] = std::hypot(local(k, b), local(k, c));
+      r_max = std::max(r_max, rad[q]);
+    }
+    // Angle bins at most one voxel long on the outermost surface.
+    const int bins =
+        std::clamp(static_cast<int>(std::ceil(2 * kPi * r_max / bin_length)), 8, 1 << 16);
+    std::vector<int> outer(bins, -1);  // per bin, the layer point farthest from the axis
+    for (std::size_t q = 0; q < layer.size(); ++q) {
       const int bin = std::clamp(static_cast<int>((phi[q] + kPi) / (2 * kPi) * bins), 0, bins - 1);
-      ++count[bin];
+      const int o = outer[bin];
+      if (o < 0 || rad[q] > rad[o] || (rad[q] == rad[o] && layer[q] < layer[o]))
+        outer[bin] = static_cast<int>(q);
     }
     // Coverage on coarser bins (about two voxels long) so voxel discreteness leaves no gaps.
     {
       const int coarse = std::max(4, bins / 2);
       std::vector<char> hit(coarse, 0);
       for (int bin = 0; bin < bins; ++bin)
-        if (count[bin]) hit[static_cast<long>(bin) * coarse / bins] = 1;
+        if (outer[bin] >= 0) hit[static_cast<long>(bin) * coarse / bins] = 1;
       coverage_sum += double(std::count(hit.begin(), hit.end(), 1)) / coarse * layer.size();
       coverage_weight += static_cast<long>(layer.size());
     }
-    // The contour: the layer's surface points ordered by angle (ties by voxel index).  Points on
-    // a flat wall are collinear, so the arc length is the wall's length, corners included.
-    std::vector<int> order(layer.size());
-    std::iota(order.begin(), order.end(), 0);
+    // The contour: the layer's surface points ordered by angle (ties by voxel index), leaving
+    // out those more than 1.5 h inside the outermost point of their angle bin.  Surface points
+    // on a flat wall are collinear, so the arc length is the wall's length, corners included;
+    // inner walls, parapets' backs and interiors (same angle, smaller radius) do not zig-zag it,
+    // and take the u of the facade at their angle.
+    std::vector<int> order;
+    for (std::size_t q = 0; q < layer.size(); ++q) {
+      const int bin = std::clamp(static_cast<int>((phi[q] + kPi) / (2 * kPi) * bins), 0, bins - 1);
+      if (rad[q] >= rad[outer[bin]] - 1.5 * h) order.push_back(static_cast<int>(q));
+    }
     std::sort(order.begin(), order.end(), [&](int x, int y) {
       return phi[x] < phi[y] || (phi[x] == phi[y] && layer[x] < layer[y]);
     });
@@ -129,6 +142,8 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
       u = std::fmod(u, perimeter);
       if (u < 0) u += perimeter;
       w.u[layer[q]] = u / h;
+      const int bin = std::clamp(static_cast<int>((phi[q] + kPi) / (2 * kPi) * bins), 0, bins - 1);
+      w.depth[layer[q]] = rad[outer[bin]] - rad[q];
     }
     w.perimeter[r] = perimeter / h;
   }
@@ -167,6 +182,7 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
   g.texel_size = h;
   g.uv = Eigen::MatrixX2d::Zero(n, 2);
   g.voxel_texel = VectorXi::Constant(n, -1);
+  g.depth = VectorXd::Zero(n);
   std::vector<char> use(n, 1);
   if (params.kind == ParameterizationKind::Plane) {
     const int p = params.axis == 0 ? 1 : 0, q = params.axis == 2 ? 1 : 2;
@@ -188,7 +204,10 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
     g.angular_coverage = w.coverage;
     g.origin = Eigen::Vector2d(0.0, w.tmin);
     for (int k = 0; k < n; ++k)
-      if (use[k]) g.uv.row(k) << w.u[k], w.row[k] + 0.5;
+      if (use[k]) {
+        g.uv.row(k) << w.u[k], w.row[k] + 0.5;
+        g.depth[k] = w.depth[k];
+      }
   }
   if (static_cast<long>(g.rows) * g.cols > kMaxTexels)
     throw std::invalid_argument("parameterize: the texel grid would exceed 2^26 texels");

@@ -34,8 +34,11 @@ struct TexelGrid {
   int rows = 0, cols = 0;   ///< grid size in texels.
   double texel_size = 0.0;  ///< h, world units.
   Eigen::MatrixX2d uv;      ///< #voxels x 2 continuous (u = column, v = row) texel coordinates.
-  VectorXi voxel_texel;     ///< #voxels texel index row * cols + col, or -1 (left out: a cap).
-  std::vector<int> texel_start;   ///< rows * cols + 1 offsets into texel_voxels (CSR).
+  /// #voxels: Cylinder, world units of the voxel's surface point below the outermost surface
+  /// point of its angle bin (0 on the facade, > 0 on inner walls and recesses); Plane, 0.
+  VectorXd depth;
+  VectorXi voxel_texel;          ///< #voxels texel index row * cols + col, or -1 (left out: a cap).
+  std::vector<int> texel_start;  ///< rows * cols + 1 offsets into texel_voxels (CSR).
   std::vector<int> texel_voxels;  ///< shell voxel indices of each texel, ascending.
   /// Cylinder only: layer perimeter in texels per row (0 for empty rows); the u period.
   VectorXd row_perimeter;
@@ -57,8 +60,10 @@ struct TexelGrid {
 /// two axes other than `axis` (the smaller index gives rows), minus their minimum, over h.
 /// Cylinder: v = (local coordinate along `axis` - its minimum) / h; each row (layer of height h)
 /// orders its voxels' closest surface points by the angle around the axis line through the frame
-/// centroid (angle 0 along the next frame axis), and u = the arc length along that ordered
-/// contour (closed by a chord) from angle -pi, over h; so a flat wall of a box
+/// centroid (angle 0 along the next frame axis), leaving out points over 1.5 h inside the
+/// outermost one of their angle bin (bins at most h long); u = the arc length along that ordered
+/// contour (closed by a chord) from angle -pi, over h, at each voxel's angle (inner walls map
+/// onto the facade's columns); so a flat wall of a box
 /// keeps its metric (an angle x mean-radius unwrap would stretch the middle of a wall against its
 /// corners by up to 2x).
 /// @throws std::invalid_argument "parameterize: ..." for an empty shell, h <= 0, an axis outside
