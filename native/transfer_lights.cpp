@@ -398,8 +398,7 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
             const TriangleMesh& tm = tparts[t].geometry;
             JobResult& out = done[j];
             auto s = Clock::now();
-            const bool example_larger = detail::longest_side(em.V) >= detail::longest_side(tm.V);
-            const double h = voxel_size_for(example_larger ? em.V : tm.V, params.resolution);
+            const double h = voxel_size_for(em.V, tm.V, params.resolution);
             out.voxel_size = h;
             const VoxelShell es = voxelize_shell(em, h, params.voxel_budget, sub);
             const VoxelShell ts = voxelize_shell(tm, h, params.voxel_budget, sub);

@@ -53,9 +53,4 @@ PartFigures part_figures(const MatrixX3d& positions, double area) {
   return out;
 }
 
-double longest_side(const MatrixX3d& V) {
-  if (V.rows() == 0) return 0.0;
-  return (V.colwise().maxCoeff() - V.colwise().minCoeff()).maxCoeff();
-}
-
 }  // namespace light_transfer::detail

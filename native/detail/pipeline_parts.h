@@ -16,7 +16,4 @@ std::vector<TriangleMesh> split_parts(const TriangleMesh& mesh, const VectorXi& 
 /// Light count, density and spacing figures of lights on a part of the given area.
 PartFigures part_figures(const MatrixX3d& positions, double area);
 
-/// Longest side of the axis-aligned bounding box of the vertices.
-double longest_side(const MatrixX3d& V);
-
 }  // namespace light_transfer::detail
