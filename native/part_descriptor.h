@@ -38,8 +38,9 @@ struct DescriptorParameters {
 
 /// Weights of the descriptor distance terms (see descriptor_distance).  D2 (overall shape) and
 /// PCA ratios (proportions) count fully; the SDF term (thickness relative to size) counts half,
-/// because it moves most under the one-axis stretches that matching must tolerate (a 2x taller
-/// tower changes it more than its D2), and it is the noisiest (CGAL's ray sampling).
+/// because it adds the most under the one-axis stretches that matching must tolerate (with it,
+/// the largest 2x-stretch distance grew from 0.97 to 1.30 on the parts measured below), and it
+/// carries the noise of CGAL's ray sampling.
 struct DescriptorWeights {
   double d2 = 1.0;   ///< weight of the D2 term (half the L1 distance, in [0, 1]).
   double pca = 1.0;  ///< weight of the PCA term (L1 distance of the two ratios, in [0, 2]).
