@@ -1,0 +1,26 @@
+"""The Blender layer of Light Transfer: the only subpackage that imports bpy.
+
+register() registers the property groups, the operators and (outside background mode) the
+sidebar panels, in that order; unregister() removes them in reverse and leaves nothing behind.
+"""
+
+import bpy
+
+from . import operators, panels, properties
+
+_modules = (properties, operators, panels)
+_ui_modules = (panels,)  # UI only: skipped in background mode
+_registered = []
+
+
+def register():
+    for module in _modules:
+        if bpy.app.background and module in _ui_modules:
+            continue
+        module.register()
+        _registered.append(module)
+
+
+def unregister():
+    while _registered:
+        _registered.pop().unregister()

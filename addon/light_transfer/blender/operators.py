@@ -1,0 +1,252 @@
+"""Operators: Transfer Lights (modal with a worker thread from the UI, synchronous from scripts)
+and Clear Transferred Lights.  The core runs on plain data; every bpy write is on the main
+thread after it returns."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import bpy
+
+from .. import api
+from .._native_loader import native
+from . import properties, scene_io
+
+# The last run's full report (the core's report plus the add-on's summary), for headless.py.
+LAST_REPORT: dict = {}
+
+
+class Job:
+    """One run of the core on inputs read from the scene; run() may be called from a thread."""
+
+    def __init__(self, inputs: scene_io.Inputs, options: api.TransferOptions):
+        self.inputs = inputs
+        self.options = options
+        self.fraction = 0.0
+        self.stage = "starting"
+        self.cancel = False
+        self.result = None
+        self.error = None
+        self.seconds = 0.0
+
+    def _progress(self, fraction, stage):
+        self.fraction = float(fraction)
+        self.stage = str(stage)
+        return not self.cancel
+
+    def run(self):
+        start = time.perf_counter()
+        try:
+            self.result = api.transfer(self.inputs.example_parts, self.inputs.lights,
+                                       self.inputs.targets, self.options, self._progress)
+        except BaseException as error:  # handed to the main thread, which reports it
+            self.error = error
+        self.seconds = time.perf_counter() - start
+
+
+def _settings(context):
+    return context.scene.light_transfer
+
+
+def _resolve(op, context):
+    """(example collection, target objects, options) from the operator's properties where the
+    caller set them, else from the scene's settings."""
+    settings = _settings(context)
+    props = op.properties
+    if props.is_property_set("example") and op.example:
+        example = bpy.data.collections.get(op.example)
+        if example is None:
+            raise ValueError(f"no collection named '{op.example}'")
+    else:
+        example = settings.example
+    if props.is_property_set("targets") and op.targets:
+        collection = bpy.data.collections.get(op.targets)
+        if collection is None:
+            raise ValueError(f"no collection named '{op.targets}'")
+        source = "COLLECTION"
+    elif props.is_property_set("use_selected") and op.use_selected:
+        collection, source = None, "SELECTED"
+    else:
+        collection, source = settings.target_collection, settings.target_source
+    targets = scene_io.target_candidates(context, source, collection, example)
+    values = {}
+    for name in properties.OPTION_NAMES:
+        values[name] = getattr(op if props.is_property_set(name) else settings, name)
+    return example, targets, values
+
+
+def _prepare(op, context):
+    example, targets, values = _resolve(op, context)
+    if not targets:
+        raise ValueError("no targets: select mesh objects or set a target collection")
+    inputs = scene_io.read_inputs(context, example, targets)
+    options = api.TransferOptions(**values, method_overrides=inputs.method_overrides)
+    return Job(inputs, options)
+
+
+def _skipped_by_core(report, inputs, counts):
+    """Reasons for targets that got no light, from the core's report where it gives one."""
+    reasons = {}
+    per_target = report.get("targets") if isinstance(report, dict) else None
+    for index, obj in enumerate(inputs.target_objects):
+        name = obj.name
+        if counts.get(name, 0):
+            continue
+        reason = "no part matched a lit example part"
+        if isinstance(per_target, list) and index < len(per_target):
+            entry = per_target[index]
+            if isinstance(entry, dict) and entry.get("reason"):
+                reason = str(entry["reason"])
+        reasons[name] = reason
+    return reasons
+
+
+def _finish(op, context, job: Job):
+    """Main thread: writes the lights or reports why not; returns the operator's result."""
+    last = context.window_manager.light_transfer_last
+    last.running = False
+    last.valid = True
+    last.seconds = job.seconds
+    if job.error is not None:
+        cancelled = isinstance(job.error, native().Cancelled)
+        message = "cancelled; the scene is unchanged" if cancelled else f"{job.error}"
+        last.ok = False
+        last.message = message
+        LAST_REPORT.clear()
+        LAST_REPORT.update({"ok": False, "cancelled": cancelled, "error": message})
+        op.report({"WARNING"} if cancelled else {"ERROR"}, f"Light Transfer: {message}")
+        return {"CANCELLED"}
+    settings = _settings(context)
+    run_id = f"run-{settings.run_count + 1}"
+    try:
+        counts = scene_io.write_lights(context.scene, job.inputs, job.result, run_id)
+    except Exception as error:  # the scene was restored by write_lights
+        last.ok = False
+        last.message = f"writing the lights failed: {error}"
+        op.report({"ERROR"}, f"Light Transfer: {last.message}")
+        return {"CANCELLED"}
+    settings.run_count += 1
+    skipped = dict(job.inputs.skipped)
+    skipped.update(_skipped_by_core(job.result.report, job.inputs, counts))
+    created = sum(counts.values())
+    last.ok = True
+    last.lights_created = created
+    last.targets_lit = sum(1 for n in counts.values() if n)
+    last.skipped = "\n".join(f"{name}: {why}" for name, why in sorted(skipped.items()))
+    last.message = f"{created} lights on {last.targets_lit} targets in {job.seconds:.1f} s"
+    LAST_REPORT.clear()
+    LAST_REPORT.update({
+        "ok": True, "run": run_id, "lights_created": created, "lights_per_target": counts,
+        "skipped": skipped, "seconds": job.seconds, "core": job.result.report,
+    })
+    op.report({"INFO"}, f"Light Transfer: {last.message}")
+    return {"FINISHED"}
+
+
+def _operator_annotations():
+    return {
+        "example": bpy.props.StringProperty(
+            name="Example", description="Example collection name (default: the scene's setting)"),
+        "targets": bpy.props.StringProperty(
+            name="Targets", description="Target collection name (default: the scene's setting)"),
+        "use_selected": bpy.props.BoolProperty(
+            name="Selected", description="Light the selected objects instead of a collection"),
+        **properties.option_annotations(),
+    }
+
+
+class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
+    """Light every target the way the example collection is lit"""
+
+    bl_idname = "light_transfer.transfer"
+    bl_label = "Transfer Lights"
+    bl_options = {"REGISTER", "UNDO"}
+    __annotations__ = _operator_annotations()
+
+    _job = None
+    _thread = None
+    _timer = None
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None and not context.window_manager.light_transfer_last.running
+
+    def execute(self, context):
+        try:
+            job = _prepare(self, context)
+        except ValueError as error:
+            self.report({"ERROR"}, f"Light Transfer: {error}")
+            return {"CANCELLED"}
+        job.run()
+        return _finish(self, context, job)
+
+    def invoke(self, context, event):
+        if bpy.app.background or context.window is None:
+            return self.execute(context)
+        try:
+            self._job = _prepare(self, context)
+        except ValueError as error:
+            self.report({"ERROR"}, f"Light Transfer: {error}")
+            return {"CANCELLED"}
+        wm = context.window_manager
+        last = wm.light_transfer_last
+        last.running, last.progress, last.stage = True, 0.0, "starting"
+        self._thread = threading.Thread(target=self._job.run, name="light_transfer", daemon=True)
+        self._thread.start()
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.modal_handler_add(self)
+        wm.progress_begin(0, 100)
+        return {"RUNNING_MODAL"}
+
+    def _status(self, context, text):
+        if hasattr(context.workspace, "status_text_set"):
+            context.workspace.status_text_set(text)
+
+    def modal(self, context, event):
+        job = self._job
+        if event.type == "ESC" and event.value == "PRESS":
+            job.cancel = True
+        if event.type != "TIMER":
+            return {"RUNNING_MODAL"} if event.type == "ESC" else {"PASS_THROUGH"}
+        wm = context.window_manager
+        last = wm.light_transfer_last
+        last.progress, last.stage = job.fraction, job.stage
+        wm.progress_update(int(100 * job.fraction))
+        state = "cancelling" if job.cancel else f"{job.stage} {100 * job.fraction:.0f}%"
+        self._status(context, f"Light Transfer: {state} (Esc to cancel)")
+        for area in context.screen.areas if context.screen else ():
+            if area.type == "VIEW_3D":
+                area.tag_redraw()
+        if self._thread.is_alive():
+            return {"RUNNING_MODAL"}
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        self._status(context, None)
+        return _finish(self, context, job)
+
+
+class LIGHTTRANSFER_OT_clear(bpy.types.Operator):
+    """Remove every light, light datablock and collection that Light Transfer made"""
+
+    bl_idname = "light_transfer.clear"
+    bl_label = "Clear Transferred Lights"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        count = scene_io.clear_all()
+        self.report({"INFO"}, f"Light Transfer: removed {count} lights")
+        return {"FINISHED"}
+
+
+classes = (LIGHTTRANSFER_OT_transfer, LIGHTTRANSFER_OT_clear)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)
