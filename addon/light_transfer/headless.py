@@ -1,0 +1,86 @@
+"""Light Transfer without a window: the same operator as the Transfer Lights button.
+
+    blender -b SCENE.blend --python-exit-code 1 --python addon/light_transfer/headless.py -- \
+        --example COLLECTION --targets COLLECTION [--method mst] [--resolution 64] ... \
+        --save OUT.blend [--report REPORT.json]
+
+Options not given keep the scene's Light Transfer settings (which default to the core's
+defaults).  The package is imported from beside this script, so no install step is needed.
+Exits non-zero (with --python-exit-code 1) when the transfer fails.
+"""
+
+import argparse
+import json
+import os
+import sys
+
+
+def _import_package():
+    here = os.path.dirname(os.path.abspath(__file__))
+    parent = os.path.dirname(here)
+    if parent not in sys.path:
+        sys.path.insert(0, parent)
+    import light_transfer
+
+    return light_transfer
+
+
+def build_parser(properties):
+    parser = argparse.ArgumentParser(
+        prog="blender -b SCENE.blend --python headless.py --",
+        description="Transfer the example collection's lights onto the targets and save.")
+    parser.add_argument("--example", help="example collection (default: the scene's setting)")
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--targets", help="target collection (default: the scene's setting)")
+    group.add_argument("--selected", action="store_true", help="light the selected objects")
+    for name, _label, tooltip, _extra in properties.OPTION_SPECS:
+        default = getattr(properties._DEFAULTS, name)
+        flag = "--" + name.replace("_", "-")
+        if name == "method":
+            parser.add_argument(flag, choices=[m[0] for m in properties.METHOD_ITEMS],
+                                help=tooltip)
+        elif isinstance(default, bool):
+            parser.add_argument(flag, dest=name, action=argparse.BooleanOptionalAction,
+                                default=None, help=tooltip)
+        else:
+            parser.add_argument(flag, dest=name, type=type(default), help=tooltip)
+    parser.add_argument("--save", metavar="OUT.blend", help="write the lit scene here")
+    parser.add_argument("--report", metavar="REPORT.json", help="write the run's report here")
+    return parser
+
+
+def main(argv=None):
+    import bpy
+
+    light_transfer = _import_package()
+    if not hasattr(bpy.types.Scene, "light_transfer"):
+        light_transfer.register()
+    from light_transfer.blender import operators, properties
+
+    if argv is None:
+        argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    args = build_parser(properties).parse_args(argv)
+    kwargs = {name: getattr(args, name) for name in properties.OPTION_NAMES
+              if getattr(args, name) is not None}
+    if args.example:
+        kwargs["example"] = args.example
+    if args.targets:
+        kwargs["targets"] = args.targets
+    if args.selected:
+        kwargs["use_selected"] = True
+    try:
+        bpy.ops.light_transfer.transfer(**kwargs)
+    finally:
+        if args.report:
+            with open(args.report, "w") as f:
+                json.dump(operators.LAST_REPORT, f, indent=1, sort_keys=True, default=str)
+    report = operators.LAST_REPORT
+    print(f"light_transfer: {report.get('lights_created', 0)} lights in "
+          f"{report.get('seconds', 0.0):.2f} s; skipped {report.get('skipped') or 'none'}")
+    if args.save:
+        bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.save), copy=True)
+    return 0
+
+
+if __name__ == "__main__":
+    main()
