@@ -14,7 +14,7 @@ import sys
 
 import bmesh
 import bpy
-from mathutils import Matrix, Vector
+from mathutils import Vector
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "addon"))
@@ -82,7 +82,7 @@ def tube(bm, points, radius, sides=8):
             t = 2 * math.pi * s / sides
             ring.append(bm.verts.new(Vector(p) + radius * (math.cos(t) * u + math.sin(t) * v)))
         rings.append(ring)
-    for r0, r1 in zip(rings, rings[1:]):
+    for r0, r1 in zip(rings[:-1], rings[1:], strict=True):
         for s in range(sides):
             bm.faces.new((r0[s], r0[(s + 1) % sides], r1[(s + 1) % sides], r1[s]))
     bm.faces.new(list(reversed(rings[0])))
