@@ -45,10 +45,24 @@ def collection(scene, name):
     return coll
 
 
-def mesh_object(name, bm, coll, location=(0, 0, 0)):
+def material(name, color, roughness=0.7):
+    mat = bpy.data.materials.get(name)
+    if mat is None:
+        mat = bpy.data.materials.new(name)
+        mat.diffuse_color = (*color, 1.0)
+        mat.use_nodes = True
+        bsdf = mat.node_tree.nodes.get("Principled BSDF")
+        if bsdf is not None:
+            bsdf.inputs["Base Color"].default_value = (*color, 1.0)
+            bsdf.inputs["Roughness"].default_value = roughness
+    return mat
+
+
+def mesh_object(name, bm, coll, location=(0, 0, 0), color=(0.55, 0.55, 0.55)):
     mesh = bpy.data.meshes.new(name)
     bm.to_mesh(mesh)
     bm.free()
+    mesh.materials.append(material("Grey {:.2f} {:.2f} {:.2f}".format(*color), color))
     obj = bpy.data.objects.new(name, mesh)
     obj.location = location
     coll.objects.link(obj)
@@ -122,7 +136,7 @@ def ground_and_camera(scene, size, camera_location, look_at, lens=35):
     setting = collection(scene, "Set")
     bm = bmesh.new()
     bmesh.ops.create_grid(bm, x_segments=1, y_segments=1, size=size)
-    mesh_object("Ground", bm, setting)
+    mesh_object("Ground", bm, setting, color=(0.08, 0.08, 0.09))
     cam_data = bpy.data.cameras.new("Camera")
     cam_data.lens = lens
     cam = bpy.data.objects.new("Camera", cam_data)
@@ -186,7 +200,7 @@ def make_street():
         x += w / 2
         building(f"Building {i + 1}", targets, w, d, h, x)
         x += w / 2 + 3.0
-    ground_and_camera(scene, 60, (8, -48, 9), (10, 0, 9))
+    ground_and_camera(scene, 120, (16, -72, 14), (16, 0, 10), lens=30)
     preset(scene, example, targets, method="synthesis", segment_targets=False, resolution=48)
     save("street.blend")
 
