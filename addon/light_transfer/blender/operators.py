@@ -86,19 +86,16 @@ def _prepare(op, context):
 
 
 def _skipped_by_core(report, inputs, counts):
-    """Reasons for targets that got no light, from the core's report where it gives one."""
+    """Reasons for targets that got no light, from the core's per-part report where it has one
+    (report["target_parts"][i]["target"] and ["skipped"])."""
+    parts = report.get("target_parts", []) if isinstance(report, dict) else []
     reasons = {}
-    per_target = report.get("targets") if isinstance(report, dict) else None
     for index, obj in enumerate(inputs.target_objects):
-        name = obj.name
-        if counts.get(name, 0):
+        if counts.get(obj.name, 0):
             continue
-        reason = "no part matched a lit example part"
-        if isinstance(per_target, list) and index < len(per_target):
-            entry = per_target[index]
-            if isinstance(entry, dict) and entry.get("reason"):
-                reason = str(entry["reason"])
-        reasons[name] = reason
+        why = sorted({str(p["skipped"]) for p in parts
+                      if isinstance(p, dict) and p.get("target") == index and p.get("skipped")})
+        reasons[obj.name] = "; ".join(why) or "no part matched a lit example part"
     return reasons
 
 
