@@ -124,6 +124,8 @@ def _finish(op, context, job: Job):
         op.report({"ERROR"}, f"Light Transfer: {last.message}")
         return {"CANCELLED"}
     settings.run_count += 1
+    if context.view_layer is not None:
+        context.view_layer.update()  # world matrices of the new lights, for scripts reading them
     skipped = dict(job.inputs.skipped)
     skipped.update(_skipped_by_core(job.result.report, job.inputs, counts))
     created = sum(counts.values())
