@@ -30,7 +30,7 @@ def by_target(lights):
     return groups
 
 
-def test_register_defines_operators_and_settings_named_as_transfer_options():
+def test_register_defines_operators_and_settings_named_as_transfer_options(empty_scene):
     assert bpy.ops.light_transfer.transfer.poll()
     assert bpy.ops.light_transfer.clear.poll()
     rna = bpy.ops.light_transfer.transfer.get_rna_type()
@@ -39,7 +39,10 @@ def test_register_defines_operators_and_settings_named_as_transfer_options():
     for name in properties.OPTION_NAMES:
         value = getattr(settings, name)
         expected = getattr(defaults, name)
-        assert value == pytest.approx(expected, rel=1e-6), name
+        if isinstance(expected, float):
+            assert value == pytest.approx(expected, rel=1e-6), name
+        else:
+            assert value == expected, name
         assert name in rna.properties, f"operator lacks option {name}"
     fields = {f.name for f in __import__("dataclasses").fields(api.TransferOptions)}
     assert fields - set(properties.OPTION_NAMES) == {"method_overrides"}
