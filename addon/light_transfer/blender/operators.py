@@ -81,7 +81,9 @@ def _prepare(op, context):
     if not targets:
         raise ValueError("no targets: select mesh objects or set a target collection")
     inputs = scene_io.read_inputs(context, example, targets)
-    options = api.TransferOptions(**values, method_overrides=inputs.method_overrides)
+    # Overrides are per example object; with segment_example the core numbers segments instead.
+    overrides = {} if values["segment_example"] else inputs.method_overrides
+    options = api.TransferOptions(**values, method_overrides=overrides)
     return Job(inputs, options)
 
 

@@ -216,6 +216,20 @@ def remove_lights(objects):
     _remove_orphans()
 
 
+def _part_names(inputs, report):
+    """Object name per example part number (parts are objects, or their segments with
+    segment_example; the core's report maps each part to its mesh)."""
+    names = [o.name for o in inputs.part_objects]
+    parts = report.get("example_parts") if isinstance(report, dict) else None
+    if not parts:
+        return names
+    result = []
+    for part in parts:
+        mesh = part.get("mesh", -1) if isinstance(part, dict) else -1
+        result.append(names[mesh] if 0 <= mesh < len(names) else str(mesh))
+    return result
+
+
 def write_lights(scene, inputs: Inputs, result: api.TransferResult, run_id: str):
     """Replaces the lights made earlier for these targets by the result's lights.
 
@@ -236,7 +250,7 @@ def write_lights(scene, inputs: Inputs, result: api.TransferResult, run_id: str)
         root, root_created = _root_collection(scene, create=True)
         datablocks = {}
         lights = result.lights
-        part_names = [o.name for o in inputs.part_objects]
+        part_names = _part_names(inputs, result.report)
         target_colls = {}
         for k in range(len(lights)):
             target = targets[int(result.target[k])]
