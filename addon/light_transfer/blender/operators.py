@@ -101,30 +101,32 @@ def _skipped_by_core(report, inputs, counts):
     return reasons
 
 
+def _fail(op, context, message, cancelled=False, seconds=0.0):
+    """Records and reports a run that changed nothing."""
+    last = context.window_manager.light_transfer_last
+    last.running, last.valid, last.ok = False, True, False
+    last.message, last.seconds = message, seconds
+    LAST_REPORT.clear()
+    LAST_REPORT.update({"ok": False, "cancelled": cancelled, "error": message,
+                        "seconds": seconds})
+    op.report({"WARNING"} if cancelled else {"ERROR"}, f"Light Transfer: {message}")
+    return {"CANCELLED"}
+
+
 def _finish(op, context, job: Job):
     """Main thread: writes the lights or reports why not; returns the operator's result."""
-    last = context.window_manager.light_transfer_last
-    last.running = False
-    last.valid = True
-    last.seconds = job.seconds
     if job.error is not None:
         cancelled = isinstance(job.error, native().Cancelled)
         message = "cancelled; the scene is unchanged" if cancelled else f"{job.error}"
-        last.ok = False
-        last.message = message
-        LAST_REPORT.clear()
-        LAST_REPORT.update({"ok": False, "cancelled": cancelled, "error": message})
-        op.report({"WARNING"} if cancelled else {"ERROR"}, f"Light Transfer: {message}")
-        return {"CANCELLED"}
+        return _fail(op, context, message, cancelled, job.seconds)
     settings = _settings(context)
     run_id = f"run-{settings.run_count + 1}"
     try:
         counts = scene_io.write_lights(context.scene, job.inputs, job.result, run_id)
-    except Exception as error:  # the scene was restored by write_lights
-        last.ok = False
-        last.message = f"writing the lights failed: {error}"
-        op.report({"ERROR"}, f"Light Transfer: {last.message}")
-        return {"CANCELLED"}
+    except Exception as error:  # write_lights removed what it had made
+        return _fail(op, context, f"writing the lights failed: {error}", False, job.seconds)
+    last = context.window_manager.light_transfer_last
+    last.running, last.valid, last.seconds = False, True, job.seconds
     settings.run_count += 1
     if context.view_layer is not None:
         context.view_layer.update()  # world matrices of the new lights, for scripts reading them
@@ -177,8 +179,7 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         try:
             job = _prepare(self, context)
         except ValueError as error:
-            self.report({"ERROR"}, f"Light Transfer: {error}")
-            return {"CANCELLED"}
+            return _fail(self, context, str(error))
         job.run()
         return _finish(self, context, job)
 
@@ -188,8 +189,7 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         try:
             self._job = _prepare(self, context)
         except ValueError as error:
-            self.report({"ERROR"}, f"Light Transfer: {error}")
-            return {"CANCELLED"}
+            return _fail(self, context, str(error))
         wm = context.window_manager
         last = wm.light_transfer_last
         last.running, last.progress, last.stage = True, 0.0, "starting"

@@ -1,0 +1,40 @@
+"""headless.py: argparse front end over the same operator; saves the lit scene and a report."""
+
+import importlib.util
+import json
+
+import bpy
+import pytest
+from conftest import ROOT
+from helpers import generated_lights
+
+
+def _headless():
+    spec = importlib.util.spec_from_file_location(
+        "light_transfer_headless", ROOT / "addon" / "light_transfer" / "headless.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_headless_saves_the_lit_scene_and_a_report(open_sample, tmp_path):
+    open_sample("bridge")
+    out, report = tmp_path / "out.blend", tmp_path / "report.json"
+    assert _headless().main(["--example", "Example", "--targets", "Targets", "--method", "mst",
+                             "--resolution", "48", "--save", str(out),
+                             "--report", str(report)]) == 0
+    data = json.loads(report.read_text())
+    assert data["ok"] and data["lights_created"] == len(generated_lights()) > 0
+    assert data["core"]["options"]["resolution"] == 48
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    assert len(generated_lights()) == data["lights_created"]
+    assert sorted(data["lights_per_target"]) == sorted(
+        o.name for o in bpy.data.collections["Targets"].all_objects)
+
+
+def test_headless_fails_with_the_reason(open_sample, tmp_path):
+    open_sample("bridge")
+    with pytest.raises(RuntimeError, match="no collection named 'Nope'"):
+        _headless().main(["--example", "Nope", "--report", str(tmp_path / "r.json")])
+    with pytest.raises(SystemExit):
+        _headless().main(["--resolution", "many"])
