@@ -162,7 +162,9 @@ TEST(MstTransfer, IdentityReproducesRectangleOutline) {
   const Placements out =
       transfer_mst(plate.shell, plate.frame, lights, plate.shell, plate.frame, {}, {}, &tree);
   ASSERT_EQ(tree.edges.rows(), 19);
-  const Match m = match(out.positions, attach_centers(plate.shell, lights), 1.5 * h);
+  MatrixX3d feet = lights;
+  feet.col(2).setConstant(0.5);
+  const Match m = match(out.positions, feet, 0.5 * h);
   std::printf("identity rectangle: found %.1f %%, extra %.1f %%\n", 100 * m.found, 100 * m.extra);
   EXPECT_GE(m.found, 0.95);
   EXPECT_LE(m.extra, 0.05);
@@ -177,11 +179,12 @@ TEST(MstTransfer, IdentityOnBarKeepsEveryLightAndItsSource) {
   const MatrixX3d lights = bar_lights();
   const Placements out = transfer_mst(b.shell, b.frame, lights, b.shell, b.frame);
   ASSERT_EQ(out.size(), lights.rows());
-  const MatrixX3d centers = attach_centers(b.shell, lights);
+  MatrixX3d feet = lights;
+  feet.col(2).setConstant(kBarTop);
   for (int i = 0; i < out.size(); ++i) {
-    // every placement is one example light copied onto its own attach voxel
+    // every placement is one example light copied onto its foot on the bar's top
     EXPECT_EQ(out.source_a[i], out.source_b[i]);
-    EXPECT_LE((out.positions.row(i) - centers.row(out.source_a[i])).norm(), 1e-9);
+    EXPECT_LE((out.positions.row(i) - feet.row(out.source_a[i])).norm(), 1e-9);
     EXPECT_EQ(out.voxel[i] >= 0 && out.voxel[i] < b.shell.centers.rows(), true);
   }
 }
@@ -217,6 +220,32 @@ TEST(MstTransfer, ChainRemainderGivesProportionalCount) {
     EXPECT_GE(s.out.blend[i], 0.0);
     EXPECT_LE(s.out.blend[i], 1.0);
   }
+}
+
+TEST(MstTransfer, BranchPointStaysWhereTheMappingPutsIt) {
+  // A T of lights 1 m apart on a 10 x 10 plate: a bar y = 5 (x = 1..9) and a stem x = 5 (y = 6..9).
+  // On the plate stretched 2x along x, the branch light maps to (10, 5), the bar's two chains get
+  // twice the lights and the stem keeps its four.
+  const double h = 20.0 / 64.0;
+  const Part ex = make_part(box({0, 0, 0}, {10, 10, 0.5}), h);
+  const Part tg = make_part(box({0, 0, 0}, {20, 10, 0.5}), h);
+  MatrixX3d lights(13, 3);
+  for (int i = 0; i < 9; ++i) lights.row(i) << 1.0 + i, 5.0, 0.7;
+  for (int i = 0; i < 4; ++i) lights.row(9 + i) << 5.0, 6.0 + i, 0.7;
+  MstTree tree;
+  const Placements out =
+      transfer_mst(ex.shell, ex.frame, lights, tg.shell, tg.frame, {}, {}, &tree);
+  ASSERT_EQ(tree.edges.rows(), 12);
+  EXPECT_NEAR(out.size(), 21, 1);
+  int branch = -1;
+  for (int i = 0; i < out.size(); ++i)
+    if (out.source_a[i] == 4 && out.source_b[i] == 4) branch = i;
+  ASSERT_GE(branch, 0) << "the branch light was not kept";
+  EXPECT_LE((out.positions.row(branch) - Eigen::RowVector3d(10.0, 5.0, 0.5)).norm(), 1.5 * h);
+  int stem = 0;  // lights on the stem: x near 10, y > 5.5
+  for (int i = 0; i < out.size(); ++i)
+    stem += std::abs(out.positions(i, 0) - 10.0) < 1.5 * h && out.positions(i, 1) > 5.5;
+  EXPECT_EQ(stem, 4);
 }
 
 TEST(MstTransfer, InsertionFactorScalesCount) {
