@@ -97,10 +97,8 @@ TARGET_SOURCE_ITEMS = (
 )
 
 
-def _is_collection(_self, _collection):
-    return True
-
-
+# No poll= on the collection pointers: a PointerProperty with a poll function makes the PyPI
+# bpy module (4.5) hang at interpreter exit while the add-on is registered.
 LIGHTTRANSFER_PG_settings = type(
     "LIGHTTRANSFER_PG_settings",
     (bpy.types.PropertyGroup,),
@@ -108,14 +106,14 @@ LIGHTTRANSFER_PG_settings = type(
         "__doc__": "Light Transfer settings of a scene",
         "__annotations__": {
             "example": bpy.props.PointerProperty(
-                name="Example", type=bpy.types.Collection, poll=_is_collection,
+                name="Example", type=bpy.types.Collection,
                 description="Collection holding the lit example: its mesh objects are the example "
                 "parts, its point lights the example lights"),
             "target_source": bpy.props.EnumProperty(
                 name="Targets", items=TARGET_SOURCE_ITEMS, default="SELECTED",
                 description="Which objects receive lights"),
             "target_collection": bpy.props.PointerProperty(
-                name="Target Collection", type=bpy.types.Collection, poll=_is_collection,
+                name="Target Collection", type=bpy.types.Collection,
                 description="Collection whose mesh objects receive lights"),
             "run_count": bpy.props.IntProperty(
                 name="Runs", default=0, min=0, description="Transfers run in this scene"),
