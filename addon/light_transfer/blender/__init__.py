@@ -4,6 +4,8 @@ register() registers the property groups, the operators and (outside background 
 sidebar panels, in that order; unregister() removes them in reverse and leaves nothing behind.
 """
 
+import atexit
+
 import bpy
 
 from . import operators, panels, properties
@@ -19,8 +21,12 @@ def register():
             continue
         module.register()
         _registered.append(module)
+    if getattr(bpy.app, "module", False):
+        # The PyPI bpy module (4.5) hangs at interpreter exit while classes stay registered.
+        atexit.register(unregister)
 
 
 def unregister():
+    atexit.unregister(unregister)
     while _registered:
         _registered.pop().unregister()
