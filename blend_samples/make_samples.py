@@ -201,7 +201,8 @@ def make_street():
         building(f"Building {i + 1}", targets, w, d, h, x)
         x += w / 2 + 3.0
     ground_and_camera(scene, 120, (16, -72, 14), (16, 0, 10), lens=30)
-    preset(scene, example, targets, method="synthesis", segment_targets=False, resolution=48)
+    preset(scene, example, targets, method="synthesis", segment_targets=False, resolution=48,
+           max_match_distance=2.0)
     save("street.blend")
 
 
