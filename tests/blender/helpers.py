@@ -16,11 +16,11 @@ def world_mesh(obj):
     mesh = evaluated.to_mesh()
     if hasattr(mesh, "calc_loop_triangles"):
         mesh.calc_loop_triangles()
-    matrix = evaluated.matrix_world.copy()
-    vertices = [tuple(matrix @ v.co) for v in mesh.vertices]
-    triangles = [tuple(t.vertices) for t in mesh.loop_triangles]
+    matrix = np.array(evaluated.matrix_world, np.float64)  # float64 math (mathutils is float32)
+    co = np.array([v.co[:] for v in mesh.vertices], np.float64).reshape(-1, 3)
+    triangles = np.array([t.vertices[:] for t in mesh.loop_triangles], np.int32).reshape(-1, 3)
     evaluated.to_mesh_clear()
-    return np.array(vertices, np.float64), np.array(triangles, np.int32)
+    return co @ matrix[:3, :3].T + matrix[:3, 3], triangles
 
 
 def surface_distance(objects, points):

@@ -72,7 +72,8 @@ def _resolve(op, context):
     targets = scene_io.target_candidates(context, source, collection, example)
     values = {}
     for name in properties.OPTION_NAMES:
-        values[name] = getattr(op if props.is_property_set(name) else settings, name)
+        values[name] = properties.option_value(op if props.is_property_set(name) else settings,
+                                               name)
     return example, targets, values
 
 

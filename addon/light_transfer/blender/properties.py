@@ -2,6 +2,7 @@
 the per-object method override and the window manager's summary of the last run."""
 
 import bpy
+import numpy as np
 
 from ..api import METHODS, TransferOptions
 
@@ -85,9 +86,22 @@ def option_annotations():
     return annotations
 
 
+def option_value(source, name):
+    """The option's value as the core should see it.  Blender keeps float properties in single
+    precision: a value equal to the default in float32 is the default exactly (0.26, not
+    0.2599999904), any other is rounded to the 7 digits float32 holds."""
+    value = getattr(source, name)
+    default = getattr(_DEFAULTS, name)
+    if isinstance(default, float) and not isinstance(default, bool):
+        if np.float32(value) == np.float32(default):
+            return default
+        return float(f"{value:.7g}")
+    return value
+
+
 def options_from(source, method_overrides=None):
     """TransferOptions from any object carrying the option fields (settings or operator)."""
-    values = {name: getattr(source, name) for name in OPTION_NAMES}
+    values = {name: option_value(source, name) for name in OPTION_NAMES}
     return TransferOptions(**values, method_overrides=dict(method_overrides or {}))
 
 
