@@ -28,7 +28,7 @@ def surface_distance(objects, points):
     trees = []
     for obj in objects:
         v, f = world_mesh(obj)
-        trees.append(BVHTree.FromPolygons([tuple(x) for x in v], [tuple(x) for x in f]))
+        trees.append(BVHTree.FromPolygons(v.tolist(), f.tolist()))  # plain floats and ints
     result = []
     for p in points:
         best = float("inf")
