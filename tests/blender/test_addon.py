@@ -229,3 +229,35 @@ def test_unregister_leaves_nothing_behind(addon):
     finally:
         addon.register()
     assert hasattr(bpy.types.Scene, "light_transfer")
+
+
+def test_worker_thread_reports_progress_and_cancels_midway(open_sample):
+    """What invoke() does: the core on a worker thread while the main thread polls; cancelling
+    after the first progress report stops it with Cancelled and writes nothing."""
+    import threading
+
+    from light_transfer.blender import scene_io
+
+    scene = open_sample("street")
+    settings = scene.light_transfer
+    targets = scene_io.target_candidates(bpy.context, "COLLECTION", settings.target_collection,
+                                         settings.example)
+    inputs = scene_io.read_inputs(bpy.context, settings.example, targets)
+    before = snapshot()
+    stages = []
+
+    class CancellingJob(operators.Job):
+        def _progress(self, fraction, stage):
+            stages.append((threading.current_thread().name, stage))
+            self.cancel = True
+            return super()._progress(fraction, stage)
+
+    job = CancellingJob(inputs, properties.options_from(settings))
+    worker = threading.Thread(target=job.run, name="light_transfer")
+    worker.start()
+    worker.join(timeout=120)
+    assert not worker.is_alive()
+    assert isinstance(job.error, light_transfer_native().Cancelled)
+    assert stages and all(name != "MainThread" for name, _ in stages)
+    assert operators._finish(Reporter(), bpy.context, job) == {"CANCELLED"}
+    assert snapshot() == before
