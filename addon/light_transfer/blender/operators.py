@@ -206,6 +206,21 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
             context.workspace.status_text_set(text)
 
     def modal(self, context, event):
+        try:
+            return self._modal(context, event)
+        except Exception as error:  # never leave the panel locked in "running"
+            self._job.cancel = True
+            self._thread.join()
+            self._end(context)
+            return _fail(self, context, f"internal error: {error}")
+
+    def _end(self, context):
+        wm = context.window_manager
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        self._status(context, None)
+
+    def _modal(self, context, event):
         job = self._job
         if event.type == "ESC" and event.value == "PRESS":
             job.cancel = True
@@ -222,9 +237,7 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
                 area.tag_redraw()
         if self._thread.is_alive():
             return {"RUNNING_MODAL"}
-        wm.event_timer_remove(self._timer)
-        wm.progress_end()
-        self._status(context, None)
+        self._end(context)
         return _finish(self, context, job)
 
 

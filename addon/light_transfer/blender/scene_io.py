@@ -35,6 +35,7 @@ class Inputs:
     target_objects: list  # bpy Object per target mesh
     skipped: dict[str, str]  # target name -> reason it was not passed to the core
     method_overrides: dict[int, str]
+    part_names: list[str] = dataclasses.field(default_factory=list)  # read before the run
 
 
 def is_generated(obj) -> bool:
@@ -152,7 +153,8 @@ def read_inputs(context, example, target_objects) -> Inputs:
     if not targets:
         reasons = "; ".join(f"{k}: {v}" for k, v in skipped.items())
         raise ValueError("no target to light" + (f" ({reasons})" if reasons else ""))
-    return Inputs(parts, kept_parts, lights, targets, kept_targets, skipped, overrides)
+    return Inputs(parts, kept_parts, lights, targets, kept_targets, skipped, overrides,
+                  [o.name for o in kept_parts])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -219,7 +221,7 @@ def remove_lights(objects):
 def _part_names(inputs, report):
     """Object name per example part number (parts are objects, or their segments with
     segment_example; the core's report maps each part to its mesh)."""
-    names = [o.name for o in inputs.part_objects]
+    names = inputs.part_names
     parts = report.get("example_parts") if isinstance(report, dict) else None
     if not parts:
         return names
