@@ -261,3 +261,23 @@ def test_worker_thread_reports_progress_and_cancels_midway(open_sample):
     assert stages and all(name != "MainThread" for name, _ in stages)
     assert operators._finish(Reporter(), bpy.context, job) == {"CANCELLED"}
     assert snapshot() == before
+
+
+def test_modifiers_are_applied_before_the_transfer(open_sample):
+    """An Array modifier doubling a building's height: the lights cover the evaluated mesh."""
+    scene = open_sample("street")
+    building = bpy.data.objects["Building 1"]
+    height = max(v.co.z for v in building.data.vertices)
+    array = building.modifiers.new("Stack", "ARRAY")
+    array.relative_offset_displace = (0.0, 0.0, 1.0)
+    array.count = 2
+    for obj in bpy.context.view_layer.objects:
+        obj.select_set(obj == building)
+    assert bpy.ops.light_transfer.transfer(use_selected=True) == {"FINISHED"}
+    lights = [o for o in generated_lights() if o.parent == building]
+    heights = [o.matrix_world.translation.z for o in lights]
+    assert max(heights) > 1.5 * height, (max(heights), height)
+    voxel = bbox_longest_side(building) / scene.light_transfer.resolution
+    example_offset = 0.2  # make_samples puts the window lights 0.2 off the walls
+    distance = surface_distance([building], [tuple(o.matrix_world.translation) for o in lights])
+    assert distance.max() <= example_offset + 2.5 * voxel
