@@ -15,10 +15,22 @@ bl_info = {
 }
 
 from ._native_loader import native  # noqa: E402
+from .api import Cancelled, Lights, Mesh, TransferOptions, TransferResult, transfer  # noqa: E402
 
 __version__ = native().__version__
 
-__all__ = ["__version__", "native", "register", "unregister"]
+__all__ = [
+    "Cancelled",
+    "Lights",
+    "Mesh",
+    "TransferOptions",
+    "TransferResult",
+    "__version__",
+    "native",
+    "register",
+    "transfer",
+    "unregister",
+]
 
 
 def register():
