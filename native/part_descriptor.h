@@ -70,10 +70,11 @@ double descriptor_distance(const PartDescriptor& a, const PartDescriptor& b,
 /// heights and spans, which must still match) lie up to 1.30 away at 2x (90th percentile 0.99)
 /// and 1.68 at 3x (90th percentile 1.50); distinct parts lie 0.26 to over 2 apart (10th
 /// percentile 0.52, median 1.06, 90th percentile 1.73).  Stretch and shape differences overlap,
-/// so no threshold separates them; matching takes the nearest part anyway, and 1.5 only turns
-/// away parts that are farther from every example part than any 2x-stretched variant of it
-/// (it accepts all 2x and 91 % of 3x stretches and rejects the farthest 20 % of distinct pairs).
-constexpr double kDefaultMaxMatchDistance = 1.5;
+/// so no threshold separates them.  1.2 accepts 90 % of the 2x stretches and rejects what a user
+/// sees as wrong: on blend_samples/lampposts.blend the small base and cap discs of the targets lie
+/// 1.25 to 1.46 from the lit lamp head and from the unlit pole, and 1.5 lit them.  Scenes whose
+/// targets are stretched further than 2x (a street of buildings of many heights) raise it.
+constexpr double kDefaultMaxMatchDistance = 1.2;
 
 /// For each target descriptor the index of the nearest example descriptor (lowest index on ties),
 /// or -1 when that distance exceeds max_distance.
