@@ -1,0 +1,224 @@
+"""Rigid motion (issue 3): an example transferred onto a rotated and translated copy of itself
+reproduces >= 95 % of its lights within 1.5 voxels with <= 5 % extra, for an `mst` example (a
+bridge: deck + two arches, light strings along the deck edges and the arches) and a `synthesis`
+example (a box building with a window grid on its four walls).  The whole chain runs through the
+bindings: voxelize_shell, pca_frame + align_frame, transfer_mst / transfer_synthesis,
+signed_surface_offsets, refine_lights.  h = longest bbox side of the larger part / 64.
+
+Run as a script (`PYTHONPATH=addon python3 tests/python/test_rigid_motion.py`) for the table.
+"""
+
+import numpy as np
+import pytest
+
+RESOLUTION = 64
+TOL = 1.5  # voxels
+
+# ---------------------------------------------------------------- geometry
+
+
+def box_at(center, half, R=np.eye(3)):
+    """A closed box (8 vertices, 12 outward triangles) with half extents `half`, rotated by R."""
+    s = np.array([[(i >> d & 1) * 2 - 1 for d in range(3)] for i in range(8)], dtype=float)
+    V = (s * np.asarray(half)) @ R.T + np.asarray(center)
+    F = np.array(
+        [
+            [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4],
+            [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5],
+        ]
+    )  # fmt: skip
+    return V, F
+
+
+def merge(parts):
+    Vs, Fs, n = [], [], 0
+    for V, F in parts:
+        Vs.append(V)
+        Fs.append(F + n)
+        n += len(V)
+    return np.vstack(Vs), np.vstack(Fs)
+
+
+# The bridge: a 64 x 6 x 1 m deck, two parabolic arch ribs (rise 14 m, 0.6 x 0.6 m section) over
+# its long edges, vertical hangers every 8 m.  Lights 0.2 m above the deck's top along both long
+# edges and 0.2 m above the ribs' tops, about 2.5 m apart.
+DECK_L, DECK_W, DECK_T, RISE, RIB, LIFT, STEP = 64.0, 6.0, 1.0, 14.0, 0.6, 0.2, 2.5
+RIB_Y = (0.6, DECK_W - 0.6)
+
+
+def arch_z(x):
+    return DECK_T + RISE * (1 - (2 * x / DECK_L - 1) ** 2)
+
+
+def arch_dz(x):
+    return -RISE * 2 * (2 * x / DECK_L - 1) * 2 / DECK_L
+
+
+def bridge():
+    parts = [box_at((DECK_L / 2, DECK_W / 2, DECK_T / 2), (DECK_L / 2, DECK_W / 2, DECK_T / 2))]
+    xs = np.linspace(0, DECK_L, 33)
+    for y in RIB_Y:
+        for x0, x1 in zip(xs[:-1], xs[1:], strict=True):
+            a = np.array([x0, y, arch_z(x0) - RIB / 2])
+            b = np.array([x1, y, arch_z(x1) - RIB / 2])
+            d = b - a
+            ang = np.arctan2(d[2], d[0])
+            c, s = np.cos(ang), np.sin(ang)
+            R = np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])
+            parts.append(box_at((a + b) / 2, (np.linalg.norm(d) / 2 + RIB / 4, RIB / 2, RIB / 2), R))
+        for x in np.arange(8.0, DECK_L - 1, 8.0):
+            top = arch_z(x) - RIB
+            parts.append(box_at((x, y, (DECK_T + top) / 2), (0.1, 0.1, (top - DECK_T) / 2)))
+    return merge(parts)
+
+
+def bridge_lights():
+    pts = []
+    n = int(round(DECK_L / STEP))
+    for y in (0.15, DECK_W - 0.15):  # along the deck's long edges
+        pts += [((i + 0.5) * DECK_L / n, y, DECK_T + LIFT) for i in range(n)]
+    # along each rib's top at equal arc length, LIFT above it along the rib's normal
+    x = np.linspace(0, DECK_L, 4001)
+    z = arch_z(x)
+    arc = np.concatenate([[0], np.cumsum(np.hypot(np.diff(x), np.diff(z)))])
+    m = int(round(arc[-1] / STEP))
+    for y in RIB_Y:
+        for i in range(m):
+            s = (i + 0.5) * arc[-1] / m
+            xi = np.interp(s, arc, x)
+            t = np.array([1.0, arch_dz(xi)])
+            t /= np.linalg.norm(t)
+            nrm = np.array([-t[1], t[0]])
+            p = np.array([xi, arch_z(xi)]) + LIFT * nrm
+            if abs(xi - DECK_L / 2) < DECK_L / 2 - 4:  # not where the rib meets the deck
+                pts.append((p[0], y, p[1]))
+    return np.array(pts)
+
+
+SPACING = 3.0
+
+
+def building():
+    w, d, h = 15.0, 9.0, 30.0
+    return box_at((w / 2, d / 2, h / 2), (w / 2, d / 2, h / 2))
+
+
+def window_lights(w=15.0, d=9.0, h=30.0, spacing=SPACING, offset=0.1):
+    out = []
+    floors = int(np.floor(h / spacing + 1e-9))
+
+    def wall(length, at):
+        for f in range(floors):
+            for c in range(int(np.floor(length / spacing + 1e-9))):
+                out.append(at((c + 0.5) * spacing, (f + 0.5) * spacing))
+
+    wall(w, lambda a, z: (a, -offset, z))
+    wall(d, lambda a, z: (w + offset, a, z))
+    wall(w, lambda a, z: (w - a, d + offset, z))
+    wall(d, lambda a, z: (-offset, d - a, z))
+    return np.array(out)
+
+
+# ---------------------------------------------------------------- motions
+
+
+def rotation(axis, angle):
+    axis = np.asarray(axis, dtype=float)
+    axis = axis / np.linalg.norm(axis)
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def motions(n_random=4, seed=7):
+    """Named (R, t): oblique 35-degree turns about the up axis, tilts, and seeded random ones."""
+    out = [
+        ("yaw35", rotation((0, 0, 1), np.radians(35)), np.array([3.3, -7.1, 2.2])),
+        ("yaw35+tilt10", rotation((1, 0, 0), np.radians(10)) @ rotation((0, 0, 1), np.radians(35)),
+         np.array([-12.0, 4.4, 0.37])),
+        ("yaw57+tilt23", rotation((0.2, 1, 0), np.radians(23)) @ rotation((0, 0, 1), np.radians(57)),
+         np.array([0.5, 0.25, -9.0])),
+        ("shift", np.eye(3), np.array([0.37, -0.61, 0.23])),
+    ]  # fmt: skip
+    rng = np.random.default_rng(seed)
+    for i in range(n_random):
+        axis = rng.normal(size=3)
+        angle = rng.uniform(0.3, np.pi)
+        out.append((f"random{i}", rotation(axis, angle), rng.uniform(-20, 20, size=3)))
+    return out
+
+
+# ---------------------------------------------------------------- the chain
+
+
+def light_set(positions):
+    k = len(positions)
+    t = np.linspace(0.0, 1.0, k)
+    return {
+        "positions": positions,
+        "colors": np.stack([1 - t, np.full(k, 0.5), t], axis=1),
+        "energies": 10 + 90 * t,
+        "radii": 0.05 + 0.1 * t,
+    }
+
+
+def transfer(native, method, V, F, positions, Vt, Ft):
+    h = native.voxel_size_for_pair(V, Vt, RESOLUTION)
+    es = native.voxelize_shell(V, F, h)
+    ts = native.voxelize_shell(Vt, Ft, h)
+    ef = native.pca_frame(es.centers)
+    tf = native.align_frame(ef, es.centers, native.pca_frame(ts.centers), ts.centers)
+    if method == "mst":
+        placed = native.transfer_mst(es, ef, positions, ts, tf)
+    else:
+        placed = native.transfer_synthesis(es, ef, positions, ts, tf)
+    lights = light_set(positions)
+    offsets = native.signed_surface_offsets(V, F, positions)
+    refined = native.refine_lights(Vt, Ft, placed, lights, offsets)
+    return h, refined
+
+
+def found_extra(got, expected, radius):
+    """Share of expected lights with an output light within radius (one-to-one, greedy by
+    distance), and the unmatched outputs as a share of the expected count."""
+    if len(got) == 0:
+        return 0.0, 0.0
+    dist = np.linalg.norm(expected[:, None, :] - got[None, :, :], axis=2)
+    pairs = sorted(zip(*np.nonzero(dist <= radius), strict=True), key=lambda p: dist[p])
+    used_a, used_b = set(), set()
+    for a, b in pairs:
+        if a not in used_a and b not in used_b:
+            used_a.add(a)
+            used_b.add(b)
+    n = len(used_a)
+    return n / len(expected), (len(got) - n) / len(expected)
+
+
+CASES = {"mst": (bridge, bridge_lights), "synthesis": (building, window_lights)}
+
+
+def measure(native, method, R, t):
+    make, make_lights = CASES[method]
+    V, F = make()
+    lights = make_lights()
+    Vt = V @ R.T + t
+    h, refined = transfer(native, method, V, F, lights, Vt, F)
+    return found_extra(refined["positions"], lights @ R.T + t, TOL * h)
+
+
+@pytest.mark.parametrize("method", ["mst", "synthesis"])
+@pytest.mark.parametrize("name,R,t", motions(), ids=[m[0] for m in motions()])
+def test_rigid_motion_reproduces_lights(native, method, name, R, t):
+    found, extra = measure(native, method, R, t)
+    assert found >= 0.95, (name, found, extra)
+    assert extra <= 0.05, (name, found, extra)
+
+
+if __name__ == "__main__":
+    from light_transfer import native as load
+
+    nat = load()
+    print(f"{'motion':14s} {'method':10s} found   extra")
+    for method in CASES:
+        for name, R, t in [("identity", np.eye(3), np.zeros(3)), *motions()]:
+            found, extra = measure(nat, method, R, t)
+            print(f"{name:14s} {method:10s} {100 * found:5.1f} % {100 * extra:5.1f} %")
