@@ -207,6 +207,11 @@ Vector3d foot_on_shell(const VoxelShell& shell, int v, const Vector3d& q) {
   return (foot - row(shell.centers, v)).norm() <= shell.voxel_size ? foot : c;
 }
 
+/// A chain whose target length is within this share of the example's keeps the example's light
+/// count (twice the 26-neighbour direction bias left after smoothing, well below the 1.4x of a
+/// stretched target).
+constexpr double kKeepCount = 0.08;
+
 struct Placement {
   int voxel;
   Vector3d position;
@@ -231,9 +236,11 @@ Placements transfer_mst(const VoxelShell& example_shell, const PartFrame& exampl
     example_feet.row(i) =
         foot_on_shell(example_shell, attach[i], row(example_lights, i)).transpose();
   const MatrixX3d unit = to_unit_cube(example_frame, example_feet);
-  const VectorXi mapped =
-      detail::NearestPointIndex(to_unit_cube(target_frame, target_shell.centers)).nearest(unit);
+  // The nearest target voxel in world units: in the unit cube a part 10x longer than it is wide
+  // has its long axis compressed 10x, so "nearest" there jumps voxels along it (two lights 2.5
+  // voxels apart along a rotated bridge's deck mapped to one voxel).
   const MatrixX3d mapped_points = from_unit_cube(target_frame, unit);
+  const VectorXi mapped = detail::NearestPointIndex(target_shell.centers).nearest(mapped_points);
   MatrixX3d target_feet(k, 3);
   for (int i = 0; i < k; ++i)
     target_feet.row(i) = foot_on_shell(target_shell, mapped[i], row(mapped_points, i)).transpose();
@@ -335,9 +342,23 @@ Placements transfer_mst(const VoxelShell& example_shell, const PartFrame& exampl
         continue;
       }
       const double total = alpha * spans;
-      const long m = std::max(1L, std::lround(total));
+      // The example's own count alpha * K (K = the chain's example segments) where the target
+      // measures within kKeepCount of it: path lengths of a rigid copy differ by a few per cent
+      // with the direction of the chain against the lattice, which would otherwise add or drop a
+      // light on a long chain and shift every light along it.
+      const double expected = alpha * static_cast<double>(edges.size());
+      const bool keep = std::abs(total - expected) <= kKeepCount * expected;
+      const long m = std::max(1L, std::lround(keep ? expected : total));
+      // With the example's own segments (alpha = 1, a rigid or near-rigid copy) each interior light
+      // is its example light, at the point the mapping puts it; otherwise equal steps.
+      const bool own_nodes = keep && m == static_cast<long>(edges.size());
       std::size_t i = 1;
       for (long j = 1; j < m; ++j) {
+        if (own_nodes) {
+          const int v = nodes[static_cast<std::size_t>(j)];
+          inserted.push_back({mapped[v], row(target_feet, v), v, v, 0.0});
+          continue;
+        }
         const double u = spans * static_cast<double>(j) / static_cast<double>(m);
         while (i + 1 < cum.size() && u >= cum[i]) ++i;
         const double width = cum[i] - cum[i - 1];

@@ -1,10 +1,12 @@
 #include "patch_synthesis.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "detail/synth_voxel_lookup.h"
@@ -123,6 +125,36 @@ Eigen::Vector2i register_grids(const TexelGrid& eg, const std::vector<Eigen::Vec
   return Eigen::Vector2i(pick->dr, pick->dc);
 }
 
+/// World unit directions in which u and v grow on the surface at voxel k's closest point (the
+/// grid's local chart, tangent to the surface): a Plane's two in-plane frame axes; a Cylinder's
+/// direction of growing angle around its axis (u, arc length of the contour) and its axis (v).
+/// Zero vectors where the chart degenerates (a normal along the direction).
+std::pair<Vector3d, Vector3d> chart_axes(const TexelGrid& g, const VoxelShell& shell,
+                                         const PartFrame& frame, int k) {
+  const Vector3d n = shell.normal.row(k).transpose();
+  Vector3d tu, tv;
+  if (g.kind == ParameterizationKind::Plane) {
+    const int p = g.axis == 0 ? 1 : 0, q = g.axis == 2 ? 1 : 2;
+    tu = frame.axes.col(q);
+    tv = frame.axes.col(p);
+  } else {
+    const int a = g.axis, b = (a + 1) % 3, c = (a + 2) % 3;
+    const Vector3d local =
+        frame.axes.transpose() * (shell.closest_point.row(k).transpose() - frame.centroid);
+    Vector3d radial = Vector3d::Zero();
+    radial[b] = local[b];
+    radial[c] = local[c];
+    tu = frame.axes * Vector3d::Unit(a).cross(radial);  // e_a x e_b = e_c: growing angle
+    tv = frame.axes.col(a);
+  }
+  auto tangent = [&](Vector3d t) -> Vector3d {
+    t -= t.dot(n) * n;
+    const double len = t.norm();
+    return len > 0.3 ? Vector3d(t / len) : Vector3d::Zero();
+  };
+  return {tangent(tu), tangent(tv)};
+}
+
 }  // namespace
 
 SynthesisReport transfer_synthesis_report(
@@ -192,6 +224,18 @@ SynthesisReport transfer_synthesis_report(
     // Where the neighbourhood straddles a step of the surface (a ledge), its mean can leave the
     // light's own surface: keep the nearest voxel's position then.
     if ((uv - eg.uv.row(ref).transpose()).norm() > 1.0) uv = eg.uv.row(ref).transpose();
+    // On the surface's own chart: the nearest voxel's surface point's continuous (u, v) plus the
+    // light's tangential offset from it, so the texel position does not depend on how the
+    // voxels sit on the lattice (a rotated copy puts its voxels elsewhere on the surface).
+    {
+      const auto [tu, tv] = chart_axes(eg, example_shell, example_frame, ref);
+      const Vector3d d = p - example_shell.closest_point.row(ref).transpose();
+      const Eigen::Vector2d chart =
+          eg.surface_uv.row(ref).transpose() + Eigen::Vector2d(tu.dot(d), tv.dot(d)) / he;
+      if (tu.squaredNorm() > 0 && tv.squaredNorm() > 0 &&
+          (chart - eg.uv.row(ref).transpose()).norm() <= 1.5)
+        uv = chart;
+    }
     if (eg.kind == ParameterizationKind::Cylinder && ref_row < eg.row_perimeter.size() &&
         eg.row_perimeter[ref_row] > 0) {
       const double per = eg.row_perimeter[ref_row];
@@ -327,6 +371,7 @@ SynthesisReport transfer_synthesis_report(
     return Eigen::Vector2d(x + fraction[out.label(y, x)].x(), y + fraction[out.label(y, x)].y());
   };
   std::vector<int> voxels, sources;
+  std::vector<Vector3d> points;
   std::vector<char> used(target_shell.centers.rows(), 0);
   for (int r = 0; r < tg.rows; ++r)
     for (int c = 0; c < tg.cols; ++c) {
@@ -355,7 +400,8 @@ SynthesisReport transfer_synthesis_report(
           const int t = y * tg.cols + x;
           for (int q = tg.texel_start[t]; q < tg.texel_start[t + 1]; ++q) {
             const int k = tg.texel_voxels[q];
-            const double du = tg.uv(k, 0) - pu, dv = tg.uv(k, 1) - pv;
+            const double du = du_wrapped(tg, tg.surface_uv(k, 0) - pu, y),
+                         dv = tg.surface_uv(k, 1) - pv;
             const double off =
                 (target_shell.centers.row(k) - target_shell.closest_point.row(k)).norm() / ht;
             // Facing like the source light's surface (frame-local normals): a plane projection
@@ -376,6 +422,15 @@ SynthesisReport transfer_synthesis_report(
       used[best] = 1;
       voxels.push_back(best);
       sources.push_back(source);
+      // The continuous surface point of the peak: the chosen voxel's closest surface point moved
+      // along the chart by the peak's remaining (u, v) offset (at most 1.5 texels, else kept).
+      Vector3d at = target_shell.closest_point.row(best).transpose();
+      const auto [tu, tv] = chart_axes(tg, target_shell, target_frame, best);
+      const double du = du_wrapped(tg, pu - tg.surface_uv(best, 0), r);
+      const double dv = pv - tg.surface_uv(best, 1);
+      if (tu.squaredNorm() > 0 && tv.squaredNorm() > 0 && std::hypot(du, dv) <= 1.5)
+        at += ht * (du * tu + dv * tv);
+      points.push_back(at);
     }
 
   Placements& pl = rep.placements;
@@ -387,7 +442,7 @@ SynthesisReport transfer_synthesis_report(
   pl.blend = VectorXd::Zero(m);
   for (int q = 0; q < m; ++q) {
     pl.voxel[q] = voxels[q];
-    pl.positions.row(q) = target_shell.centers.row(voxels[q]);
+    pl.positions.row(q) = points[q].transpose();
     pl.source_a[q] = pl.source_b[q] = sources[q];
   }
   report_progress(progress, 1.0, "synthesis: peaks");

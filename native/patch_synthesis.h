@@ -48,8 +48,10 @@ struct SynthesisReport {
 ///
 /// Steps: choose_parameterization on the example shell and lights (the target gets the same kind
 /// and axis, the frames being aligned); parameterize_shell both; paint each example light as a
-/// Gaussian footprint (peak 1, max-combined) at the mean texel position of the usable example
-/// voxels within 1.5 h of it on the same face (normals within 25 degrees of the nearest one's), and
+/// Gaussian footprint (peak 1, max-combined) at its continuous texel position (the surface_uv of
+/// its nearest usable voxel plus its tangential offset from that voxel's surface point along the
+/// grid's chart; where that chart fails, the mean texel position of the usable example voxels
+/// within 1.5 h of it on the same face, normals within 25 degrees of the nearest one's), and
 /// its index in the label channel at its own texel only (so a light stays one labelled texel where
 /// footprints of lights 2 texels apart merge into a ridge); quilt_image at the target's grid size
 /// and mask with B, overlap B x overlap, the tolerance, the seed and align_weight (aligned position
@@ -58,13 +60,16 @@ struct SynthesisReport {
 /// plus their source light's sub-texel offset; non-maximum suppression drops a candidate when one
 /// of larger value (ties: earlier in raster order) lies within nms_distance of it (continuous
 /// positions, so lights two texels apart that rounding put into adjacent texels both stay); each
-/// peak goes to the target voxel of its 3 x 3 texels minimising: squared texel distance to its
-/// position + 0.25 (distance off the surface / h)^2 + 2 (1 - cosine between the frame-local
-/// normals of the voxel and of the source light's surface; front and back walls share a plane
-/// projection's texels) + 0.5 (difference of depth below the facade / h)^2 (a tower's inner walls
-/// and ledges share the facade's texels); one placement per voxel.  Placements sit on voxel centres
-/// with source_a = source_b = the example light of the peak's label and blend 0. Lights on the caps
-/// of a tower unwrap (roofs) are not represented (see lights_painted).
+/// peak goes to the target voxel of its 3 x 3 texels minimising: squared distance from its
+/// surface point's surface_uv to the peak's position + 0.25 (distance off the surface / h)^2 + 2 (1
+/// - cosine between the frame-local normals of the voxel and of the source light's surface; front
+/// and back walls share a plane projection's texels) + 0.5 (difference of depth below the facade /
+/// h)^2 (a tower's inner walls and ledges share the facade's texels); one placement per voxel.  A
+/// placement's position is the continuous surface point of its peak (the voxel's closest surface
+/// point moved along the chart by the peak's remaining texel offset, up to 1.5 texels), so it does
+/// not depend on where the voxels sit on the lattice; source_a = source_b = the example light of
+/// the peak's label, blend 0. Lights on the caps of a tower unwrap (roofs) are not represented (see
+/// lights_painted).
 /// @param[in] example_lights  K x 3 world positions of the example part's lights (K >= 1).
 /// @throws std::invalid_argument "synthesis: ..." for empty shells or lights, non-finite
 ///         positions, or parameters out of range; Cancelled on request.

@@ -31,31 +31,19 @@ MatrixX3d local_coordinates(const MatrixX3d& world, const PartFrame& frame) {
 }
 
 /// Local coordinates of the voxel centres and of their closest surface points, both relative to
-/// the centroid of the distinct surface points (closest points merged on an h/2 grid): the shell
-/// is 1 to 3 voxels thick depending on how each wall falls on the lattice, which biases the
-/// voxel centroid (the frame's) by up to a voxel per wall, and differently after a rigid motion.
+/// the middle of the closest surface points' box in the frame.  The surface points' extremes are
+/// where the surface is (a box's faces, continuous), so a rigidly moved copy gets the same
+/// centre; the centroid of the voxels (or of their surface points) is biased by the shell's
+/// thickness, 1 to 3 voxels depending on how each wall falls on the lattice, by up to a voxel per
+/// wall, and differently after a rigid motion, which shifted a rotated tower's rows by a voxel.
 void surface_local_coordinates(const VoxelShell& shell, const PartFrame& frame, MatrixX3d& local,
                                MatrixX3d& surface) {
   const MatrixX3d& points =
       shell.closest_point.rows() == shell.centers.rows() ? shell.closest_point : shell.centers;
   local = local_coordinates(shell.centers, frame);
   surface = local_coordinates(points, frame);
-  const double cell = 0.5 * shell.voxel_size;
-  std::vector<std::array<std::int64_t, 3>> keys(points.rows());
-  for (Eigen::Index k = 0; k < points.rows(); ++k)
-    for (int d = 0; d < 3; ++d) keys[k][d] = std::llround(points(k, d) / cell);
-  std::vector<int> order(points.rows());
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(),
-            [&](int a, int b) { return keys[a] < keys[b] || (keys[a] == keys[b] && a < b); });
-  Vector3d sum = Vector3d::Zero();
-  long count = 0;
-  for (std::size_t q = 0; q < order.size(); ++q) {
-    if (q > 0 && keys[order[q]] == keys[order[q - 1]]) continue;
-    sum += surface.row(order[q]).transpose();
-    ++count;
-  }
-  const Vector3d centre = sum / std::max<long>(count, 1);
+  const Vector3d centre =
+      0.5 * (surface.colwise().minCoeff() + surface.colwise().maxCoeff()).transpose();
   local.rowwise() -= centre.transpose();
   surface.rowwise() -= centre.transpose();
 }
@@ -220,10 +208,13 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
   std::vector<char> use(n, 1);
   if (params.kind == ParameterizationKind::Plane) {
     const int p = params.axis == 0 ? 1 : 0, q = params.axis == 2 ? 1 : 2;
-    const double vmin = local.col(p).minCoeff(), umin = local.col(q).minCoeff();
-    g.rows = static_cast<int>(std::floor((local.col(p).maxCoeff() - vmin) / h)) + 1;
-    g.cols = static_cast<int>(std::floor((local.col(q).maxCoeff() - umin) / h)) + 1;
-    for (int k = 0; k < n; ++k) g.uv.row(k) << (local(k, q) - umin) / h, (local(k, p) - vmin) / h;
+    // The voxels' closest surface points, projected: continuous, on the surface.
+    const double vmin = surface.col(p).minCoeff(), umin = surface.col(q).minCoeff();
+    g.rows = static_cast<int>(std::floor((surface.col(p).maxCoeff() - vmin) / h)) + 1;
+    g.cols = static_cast<int>(std::floor((surface.col(q).maxCoeff() - umin) / h)) + 1;
+    for (int k = 0; k < n; ++k)
+      g.uv.row(k) << (surface(k, q) - umin) / h, (surface(k, p) - vmin) / h;
+    g.surface_uv = g.uv;
     g.origin = Eigen::Vector2d(umin, vmin);
   } else {
     const Vector3d axis = frame.axes.col(params.axis);
@@ -237,9 +228,11 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
     g.row_perimeter = w.perimeter;
     g.angular_coverage = w.coverage;
     g.origin = Eigen::Vector2d(0.0, w.tmin);
+    g.surface_uv = Eigen::MatrixX2d::Zero(n, 2);
     for (int k = 0; k < n; ++k)
       if (use[k]) {
         g.uv.row(k) << w.u[k], w.row[k] + 0.5;
+        g.surface_uv.row(k) << w.u[k], (surface(k, params.axis) - w.tmin) / h;
         g.depth[k] = w.depth[k];
       }
   }

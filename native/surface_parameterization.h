@@ -34,6 +34,11 @@ struct TexelGrid {
   int rows = 0, cols = 0;   ///< grid size in texels.
   double texel_size = 0.0;  ///< h, world units.
   Eigen::MatrixX2d uv;      ///< #voxels x 2 continuous (u = column, v = row) texel coordinates.
+  /// #voxels x 2 texel coordinates of each voxel's closest surface point in the same (u, v) frame
+  /// as uv, but continuous in v too (a Cylinder's uv puts v at its row's middle): where on the
+  /// surface a texel position lies, independent of how the voxels sit on the lattice.  Rows
+  /// left out of the unwrap (caps) hold their uv.
+  Eigen::MatrixX2d surface_uv;
   /// #voxels: Cylinder, world units of the voxel's surface point below the outermost surface
   /// point of its angle bin (0 on the facade, > 0 on inner walls and recesses); Plane, 0.
   VectorXd depth;
@@ -56,9 +61,10 @@ struct TexelGrid {
   }
 };
 
-/// Parameterises a shell in its (aligned) frame, with local coordinates taken from the centroid of
-/// the distinct closest surface points (not the voxel centroid, which the lattice biases).  Plane:
-/// (u, v) = the local coordinates along the two axes other than `axis` (the smaller index gives
+/// Parameterises a shell in its (aligned) frame, with local coordinates of the voxels' closest
+/// surface points taken from the middle of their box in the frame (not the voxel centroid, which
+/// the lattice biases; a rigid copy gets the same centre).  Plane: (u, v) = the local coordinates
+/// of the closest surface points along the two axes other than `axis` (the smaller index gives
 /// rows), minus their minimum, over h. Cylinder: v = (local coordinate along `axis` - its minimum)
 /// / h; each row (layer of height h) orders its voxels' closest surface points by the angle around
 /// the axis line through the frame surface centroid (angle 0 along the next frame axis), leaving

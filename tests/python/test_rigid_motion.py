@@ -161,12 +161,41 @@ def light_set(positions):
     }
 
 
-def transfer(native, method, V, F, positions, Vt, Ft):
+def surface_samples(V, F, n=20000, seed=0):
+    """Area-weighted seeded samples of the triangles (barycentric per face), as the pipeline's
+    frames use: a rigidly moved copy with the same faces gets the moved samples."""
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    rng = np.random.default_rng(seed)
+    face = np.searchsorted(np.cumsum(area) / area.sum(), rng.random(n))
+    r1, r2 = np.sqrt(rng.random(n))[:, None], rng.random(n)[:, None]
+    f = np.minimum(face, len(F) - 1)
+    return (1 - r1) * a[f] + r1 * (1 - r2) * b[f] + r1 * r2 * c[f]
+
+
+def fit_bounds(frame, V):
+    local = (V - frame.centroid) @ frame.axes
+    frame.lo, frame.hi = local.min(axis=0), local.max(axis=0)
+    return frame
+
+
+def frames(native, frame_source, V, F, Vt, Ft, es, ts):
+    """(example, aligned target) frames: "voxels" = PCA of the shell voxel centres (METHOD.md 4);
+    "surface" = PCA of seeded surface samples with the vertices' extremes (the pipeline's)."""
+    if frame_source == "voxels":
+        ef = native.pca_frame(es.centers)
+        return ef, native.align_frame(ef, es.centers, native.pca_frame(ts.centers), ts.centers)
+    se, st = surface_samples(V, F), surface_samples(Vt, Ft)
+    ef = fit_bounds(native.pca_frame(se), V)
+    tf = native.align_frame(ef, se, fit_bounds(native.pca_frame(st), Vt), st)
+    return ef, fit_bounds(tf, Vt)
+
+
+def transfer(native, method, V, F, positions, Vt, Ft, frame_source="surface"):
     h = native.voxel_size_for_pair(V, Vt, RESOLUTION)
     es = native.voxelize_shell(V, F, h)
     ts = native.voxelize_shell(Vt, Ft, h)
-    ef = native.pca_frame(es.centers)
-    tf = native.align_frame(ef, es.centers, native.pca_frame(ts.centers), ts.centers)
+    ef, tf = frames(native, frame_source, V, F, Vt, Ft, es, ts)
     if method == "mst":
         placed = native.transfer_mst(es, ef, positions, ts, tf)
     else:
@@ -196,12 +225,12 @@ def found_extra(got, expected, radius):
 CASES = {"mst": (bridge, bridge_lights), "synthesis": (building, window_lights)}
 
 
-def measure(native, method, R, t):
+def measure(native, method, R, t, frame_source="surface"):
     make, make_lights = CASES[method]
     V, F = make()
     lights = make_lights()
     Vt = V @ R.T + t
-    h, refined = transfer(native, method, V, F, lights, Vt, F)
+    h, refined = transfer(native, method, V, F, lights, Vt, F, frame_source)
     return found_extra(refined["positions"], lights @ R.T + t, TOL * h)
 
 
@@ -217,8 +246,9 @@ if __name__ == "__main__":
     from light_transfer import native as load
 
     nat = load()
-    print(f"{'motion':14s} {'method':10s} found   extra")
+    print(f"{'motion':14s} {'method':10s} {'frames':8s} found   extra")
     for method in CASES:
-        for name, R, t in [("identity", np.eye(3), np.zeros(3)), *motions()]:
-            found, extra = measure(nat, method, R, t)
-            print(f"{name:14s} {method:10s} {100 * found:5.1f} % {100 * extra:5.1f} %")
+        for source in ("surface", "voxels"):
+            for name, R, t in [("identity", np.eye(3), np.zeros(3)), *motions()]:
+                found, extra = measure(nat, method, R, t, source)
+                print(f"{name:14s} {method:10s} {source:8s} {100 * found:5.1f} % {100 * extra:5.1f} %")
