@@ -241,6 +241,19 @@ SynthesisReport transfer_synthesis_report(
       const double per = eg.row_perimeter[ref_row];
       uv.x() = std::fmod(uv.x(), per);
       if (uv.x() < 0) uv.x() += per;
+      // At the seam (u = 0 = perimeter) the texel the light paints must exist: a light at
+      // u = per - 0.03 rounds into the column past the row's last voxel, where u = -0.03 paints
+      // column 0 (footprints do not wrap).
+      auto texel_ok = [&](double u) {
+        return eg.valid(std::clamp(static_cast<int>(std::lround(uv.y() - 0.5)), 0, eg.rows - 1),
+                        std::clamp(static_cast<int>(std::lround(u - 0.5)), 0, eg.cols - 1));
+      };
+      if (!texel_ok(uv.x())) {
+        if (texel_ok(uv.x() - per))
+          uv.x() -= per;
+        else if (texel_ok(uv.x() + per))
+          uv.x() += per;
+      }
     }
     light_uv.push_back(uv);
     light_index.push_back(l);

@@ -17,8 +17,9 @@ TOL = 1.5  # voxels
 # ---------------------------------------------------------------- geometry
 
 
-def box_at(center, half, R=np.eye(3)):
+def box_at(center, half, R=None):
     """A closed box (8 vertices, 12 outward triangles) with half extents `half`, rotated by R."""
+    R = np.eye(3) if R is None else R
     s = np.array([[(i >> d & 1) * 2 - 1 for d in range(3)] for i in range(8)], dtype=float)
     V = (s * np.asarray(half)) @ R.T + np.asarray(center)
     F = np.array(
@@ -65,7 +66,8 @@ def bridge():
             ang = np.arctan2(d[2], d[0])
             c, s = np.cos(ang), np.sin(ang)
             R = np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])
-            parts.append(box_at((a + b) / 2, (np.linalg.norm(d) / 2 + RIB / 4, RIB / 2, RIB / 2), R))
+            half = (np.linalg.norm(d) / 2 + RIB / 4, RIB / 2, RIB / 2)  # overlapping joints
+            parts.append(box_at((a + b) / 2, half, R))
         for x in np.arange(8.0, DECK_L - 1, 8.0):
             top = arch_z(x) - RIB
             parts.append(box_at((x, y, (DECK_T + top) / 2), (0.1, 0.1, (top - DECK_T) / 2)))
@@ -131,11 +133,12 @@ def rotation(axis, angle):
 
 def motions(n_random=4, seed=7):
     """Named (R, t): oblique 35-degree turns about the up axis, tilts, and seeded random ones."""
+    up = (0, 0, 1)
     out = [
-        ("yaw35", rotation((0, 0, 1), np.radians(35)), np.array([3.3, -7.1, 2.2])),
-        ("yaw35+tilt10", rotation((1, 0, 0), np.radians(10)) @ rotation((0, 0, 1), np.radians(35)),
+        ("yaw35", rotation(up, np.radians(35)), np.array([3.3, -7.1, 2.2])),
+        ("yaw35+tilt10", rotation((1, 0, 0), np.radians(10)) @ rotation(up, np.radians(35)),
          np.array([-12.0, 4.4, 0.37])),
-        ("yaw57+tilt23", rotation((0.2, 1, 0), np.radians(23)) @ rotation((0, 0, 1), np.radians(57)),
+        ("yaw57+tilt23", rotation((0.2, 1, 0), np.radians(23)) @ rotation(up, np.radians(57)),
          np.array([0.5, 0.25, -9.0])),
         ("shift", np.eye(3), np.array([0.37, -0.61, 0.23])),
     ]  # fmt: skip
@@ -234,12 +237,37 @@ def measure(native, method, R, t, frame_source="surface"):
     return found_extra(refined["positions"], lights @ R.T + t, TOL * h)
 
 
-@pytest.mark.parametrize("method", ["mst", "synthesis"])
+# Frames as the pipeline computes them (surface samples) for both methods; the MST transfer also
+# meets the thresholds with frames of the voxel centres (METHOD.md 4), which a rotation biases.
+@pytest.mark.parametrize(
+    "method,frame_source", [("mst", "surface"), ("synthesis", "surface"), ("mst", "voxels")]
+)
 @pytest.mark.parametrize("name,R,t", motions(), ids=[m[0] for m in motions()])
-def test_rigid_motion_reproduces_lights(native, method, name, R, t):
-    found, extra = measure(native, method, R, t)
+def test_rigid_motion_reproduces_lights(native, method, frame_source, name, R, t):
+    found, extra = measure(native, method, R, t, frame_source)
     assert found >= 0.95, (name, found, extra)
     assert extra <= 0.05, (name, found, extra)
+
+
+def test_bridge_and_building_are_what_the_cases_need():
+    """The bridge carries ~100 lights in four strings; the building 160 windows on four walls."""
+    V, F = bridge()
+    lights = bridge_lights()
+    assert 90 <= len(lights) <= 140
+    assert np.ptp(V, axis=0).max() == pytest.approx(DECK_L, rel=0.02)
+    assert len(window_lights()) == 2 * (5 + 3) * 10
+
+
+def test_lights_move_with_the_target(native):
+    """Refined MST lights on a moved bridge keep their example offsets (same side, +- a voxel)."""
+    name, R, t = motions()[2]
+    V, F = bridge()
+    lights = bridge_lights()
+    Vt = V @ R.T + t
+    h, refined = transfer(native, "mst", V, F, lights, Vt, F)
+    got = native.signed_surface_offsets(Vt, F, refined["positions"])
+    assert np.all(got > 0)
+    assert np.allclose(got, LIFT, atol=h)
 
 
 if __name__ == "__main__":
@@ -251,4 +279,5 @@ if __name__ == "__main__":
         for source in ("surface", "voxels"):
             for name, R, t in [("identity", np.eye(3), np.zeros(3)), *motions()]:
                 found, extra = measure(nat, method, R, t, source)
-                print(f"{name:14s} {method:10s} {source:8s} {100 * found:5.1f} % {100 * extra:5.1f} %")
+                row = f"{name:14s} {method:10s} {source:8s}"
+                print(f"{row} {100 * found:5.1f} % {100 * extra:5.1f} %")

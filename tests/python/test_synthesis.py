@@ -70,7 +70,9 @@ def test_identity_on_a_building(native):
     assert n - found <= 0.05 * len(lights)
     assert np.array_equal(out["source_a"], out["source_b"])
     assert np.all(out["blend"] == 0)
-    assert np.allclose(out["positions"], shell.centers[out["voxel"]])
+    # Placements are continuous surface points (on a wall, beside the voxel they belong to).
+    assert np.allclose(native.signed_surface_offsets(V, F, out["positions"]), 0, atol=1e-6 * h)
+    assert np.all(np.linalg.norm(out["positions"] - shell.centers[out["voxel"]], axis=1) <= h)
     # Each placement inherits from the example light it sits on.
     near = np.linalg.norm(lights[out["source_a"]] - out["positions"], axis=1)
     assert np.mean(near <= 1.5 * h) >= 0.95
