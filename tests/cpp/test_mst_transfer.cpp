@@ -1,6 +1,7 @@
 // MST transfer (METHOD.md 6a) on generated shapes with known answers.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -312,6 +313,44 @@ TEST(MstTransfer, SingleLightAndBadInput) {
   bad.merge_ratio = 1.0;
   EXPECT_THROW(transfer_mst(b.shell, b.frame, one, b.shell, b.frame, bad), std::invalid_argument);
   EXPECT_THROW(transfer_mst(VoxelShell{}, b.frame, one, b.shell, b.frame), std::invalid_argument);
+}
+
+/// A 40 m beam, 1 m square, turned 35 degrees about the vertical and shifted, with exact frames:
+/// every light must map to its moved place.  In the unit cube the long axis is compressed 40x
+/// against the short ones, and "nearest voxel" there put lights 2 voxels apart on one voxel.
+TEST(MstTransfer, RotatedLongBeamMapsEveryLightToItsMovedPlace) {
+  const double h = 40.0 / 64;
+  const TriangleMesh beam = box({0, 0, 0}, {40.0, 1.0, 1.0});
+  const Matrix3d R = Eigen::AngleAxisd(35.0 * 3.14159265358979 / 180, Vector3d::UnitZ()) *
+                     Eigen::AngleAxisd(0.2, Vector3d(1, 0, 0)).toRotationMatrix();
+  const Vector3d t(3.3, -7.1, 2.2);
+  TriangleMesh moved = beam;
+  for (Eigen::Index i = 0; i < moved.V.rows(); ++i)
+    moved.V.row(i) = (R * beam.V.row(i).transpose() + t).transpose();
+  const VoxelShell es = voxelize_shell(beam, h);
+  const VoxelShell ts = voxelize_shell(moved, h);
+  PartFrame ef;
+  ef.centroid = Vector3d(20.0, 0.5, 0.5);
+  ef.lo = Vector3d(-20.0, -0.5, -0.5);
+  ef.hi = -ef.lo;
+  PartFrame tf = ef;
+  tf.centroid = R * ef.centroid + t;
+  tf.axes = R;
+  const MatrixX3d lights = line_of_lights(0.6, 39.4, 1.25, 0.5, 1.0 + 0.2);
+  MstTree tree;
+  const Placements out = transfer_mst(es, ef, lights, ts, tf, {}, {}, &tree);
+  ASSERT_EQ(out.size(), lights.rows());  // a rigid copy keeps the example's count
+  MatrixX3d expected(lights.rows(), 3);  // the lights' feet on the top face, moved
+  for (Eigen::Index i = 0; i < lights.rows(); ++i)
+    expected.row(i) = (R * Vector3d(lights(i, 0), lights(i, 1), 1.0) + t).transpose();
+  const Match m = match(out.positions, expected, 0.5 * h);
+  std::printf("[ mst ] rotated 40 m beam: found %.1f %%, extra %.1f %% within 0.5 voxel\n",
+              100 * m.found, 100 * m.extra);
+  EXPECT_GE(m.found, 0.95);
+  EXPECT_LE(m.extra, 0.05);
+  for (Eigen::Index e = 0; e < tree.edges.rows(); ++e)  // no edge collapses to one voxel
+    EXPECT_NE(tree.mapped[tree.edges(e, 0)], tree.mapped[tree.edges(e, 1)]);
+  for (int i = 0; i < out.size(); ++i) EXPECT_EQ(out.source_a[i], out.source_b[i]);
 }
 
 TEST(MstTransfer, DeterministicAndCancellable) {
