@@ -3,7 +3,9 @@ reproduces >= 95 % of its lights within 1.5 voxels with <= 5 % extra, for an `ms
 bridge: deck + two arches, light strings along the deck edges and the arches) and a `synthesis`
 example (a box building with a window grid on its four walls).  The whole chain runs through the
 bindings: voxelize_shell, pca_frame + align_frame, transfer_mst / transfer_synthesis,
-signed_surface_offsets, refine_lights.  h = longest bbox side of the larger part / 64.
+signed_surface_offsets, refine_lights.  h = longest bbox side of the larger part / 64.  Frames
+come from seeded surface samples (as the pipeline, transfer_lights, computes them) or from the
+shell voxel centres (METHOD.md 4; a rotation biases these by up to a voxel per wall).
 
 Run as a script (`PYTHONPATH=addon python3 tests/python/test_rigid_motion.py`) for the table.
 """
