@@ -1,11 +1,13 @@
 // One function per area of the core; each adds its functions to the module.
 #pragma once
 
+#include <pybind11/eigen.h>
 #include <pybind11/functional.h>
 #include <pybind11/pybind11.h>
 
 #include <memory>
 
+#include "lights.h"
 #include "progress.h"
 
 namespace light_transfer::python {
@@ -31,6 +33,18 @@ inline ProgressCallback wrap_progress(const pybind11::object& callable) {
     pybind11::object r = (*held)(fraction, stage);
     return r.is_none() || r.cast<bool>();
   };
+}
+
+/// A layout method's placements as a dict of numpy arrays: voxel, positions, source_a,
+/// source_b, blend (the keys refine_lights takes back).
+inline pybind11::dict placements_dict(const Placements& placements) {
+  pybind11::dict d;
+  d["voxel"] = placements.voxel;
+  d["positions"] = placements.positions;
+  d["source_a"] = placements.source_a;
+  d["source_b"] = placements.source_b;
+  d["blend"] = placements.blend;
+  return d;
 }
 
 }  // namespace light_transfer::python

@@ -121,12 +121,7 @@ void bind_mst(py::module_& m) {
         t["kind"] = tree.kind;
         t["attach"] = tree.attach;
         t["mapped"] = tree.mapped;
-        py::dict d;
-        d["voxel"] = out.voxel;
-        d["positions"] = out.positions;
-        d["source_a"] = out.source_a;
-        d["source_b"] = out.source_b;
-        d["blend"] = out.blend;
+        py::dict d = placements_dict(out);
         d["tree"] = t;
         return d;
       },

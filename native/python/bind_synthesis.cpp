@@ -58,7 +58,7 @@ void bind_synthesis(py::module_& m) {
                                           target_frame, p, callback);
         }
         const Placements& out = rep.placements;
-        py::dict d;
+        py::dict d = placements_dict(out);
         d["block_size"] = rep.block_size;
         d["overlap"] = rep.overlap;
         d["align_offset"] = std::make_pair(rep.align_offset.x(), rep.align_offset.y());
@@ -67,11 +67,6 @@ void bind_synthesis(py::module_& m) {
         d["kind"] = rep.example_grid.kind == ParameterizationKind::Plane ? "plane" : "cylinder";
         d["example_grid"] = std::make_pair(rep.example_grid.rows, rep.example_grid.cols);
         d["target_grid"] = std::make_pair(rep.target_grid.rows, rep.target_grid.cols);
-        d["voxel"] = out.voxel;
-        d["positions"] = out.positions;
-        d["source_a"] = out.source_a;
-        d["source_b"] = out.source_b;
-        d["blend"] = out.blend;
         return d;
       },
       py::arg("example_shell"), py::arg("example_frame"), py::arg("example_lights"),
