@@ -158,19 +158,16 @@ PartFrame surface_frame(const TriangleMesh& mesh, std::uint64_t seed) {
   return f;
 }
 
-/// The example's and the target's surface frames aligned by align_frames: where an axis sign or
-/// order is ambiguous the Chamfer distance of the surface samples decides, and where the
-/// example's variances tie (an L with equal arms) its frame is turned too, so that a target
-/// stretched along one arm is not mapped 45 degrees off.
-std::pair<PartFrame, PartFrame> aligned_surface_frames(const TriangleMesh& example,
-                                                       const TriangleMesh& target,
-                                                       std::uint64_t seed) {
+/// The target's surface frame re-oriented to the example's by align_frame (Chamfer distance of
+/// the surface samples where an axis sign or order is ambiguous).
+PartFrame aligned_surface_frame(const PartFrame& example_frame, const TriangleMesh& example,
+                                const TriangleMesh& target, std::uint64_t seed) {
   const MatrixX3d es = detail::sample_surface(example, kFrameSamples, seed);
   const MatrixX3d ts = detail::sample_surface(target, kFrameSamples, seed);
-  auto frames = align_frames(surface_frame(example, seed), es, surface_frame(target, seed), ts);
-  fit_vertex_bounds(frames.first, example.V);
-  fit_vertex_bounds(frames.second, target.V);
-  return frames;
+  PartFrame example_sampled = example_frame;
+  PartFrame f = align_frame(example_sampled, es, surface_frame(target, seed), ts);
+  fit_vertex_bounds(f, target.V);
+  return f;
 }
 
 void ratio(double t, double e, double* out) { *out = (t > 0.0 && e > 0.0) ? t / e : 0.0; }
@@ -407,7 +404,8 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
             const VoxelShell ts = voxelize_shell(tm, h, params.voxel_budget, sub);
             out.t_voxelize = seconds_since(s);
             s = Clock::now();
-            const auto [ef, tf] = aligned_surface_frames(em, tm, params.seed);
+            const PartFrame ef = surface_frame(em, params.seed);
+            const PartFrame tf = aligned_surface_frame(ef, em, tm, params.seed);
             out.t_align = seconds_since(s);
             s = Clock::now();
             Placements placed;
