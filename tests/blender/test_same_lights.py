@@ -60,6 +60,20 @@ def _sorted_rows(target, positions):
     return rows[np.lexsort(rows.T[::-1])]
 
 
+def _pairing_error(a, b):
+    """Largest distance between the lights of two runs when each light of `a` is paired with the
+    nearest light of `b` on the same target; infinity unless that pairing is one-to-one.  (A sort
+    by coordinates would misalign symmetric lights whose x differs only by float noise.)"""
+    assert a.shape == b.shape
+    same_target = a[:, :1] == b[:, :1].T
+    d = np.linalg.norm(a[:, None, 1:] - b[None, :, 1:], axis=2)
+    d[~same_target] = np.inf
+    nearest = d.argmin(axis=1)
+    if len(set(nearest.tolist())) != len(a):
+        return np.inf
+    return float(d[np.arange(len(a)), nearest].max())
+
+
 def test_operator_api_and_command_line_agree(open_sample, tmp_path):
     scene = open_sample("lampposts")
     settings = scene.light_transfer
@@ -95,8 +109,7 @@ def test_operator_api_and_command_line_agree(open_sample, tmp_path):
     assert done.returncode == 0, done.stderr
     out = json.loads((tmp_path / "out.json").read_text())["lights"]
     from_cli = _sorted_rows([d["target"] for d in out], [d["position"] for d in out])
-    assert from_cli.shape == from_api.shape
-    assert np.abs(from_cli - from_api).max() <= 1e-6  # JSON and OBJ round-trips: float noise
+    assert _pairing_error(from_cli, from_api) <= 1e-6  # JSON and OBJ round-trips: float noise
 
     # The operator (its own reading of the same scene).
     assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
@@ -104,8 +117,7 @@ def test_operator_api_and_command_line_agree(open_sample, tmp_path):
     made = generated_lights()
     from_op = _sorted_rows([index[o.parent.name] for o in made],
                            [tuple(o.matrix_world.translation) for o in made])
-    assert from_op.shape == from_api.shape
-    assert np.allclose(from_op, from_api, atol=1e-4)  # Blender stores locations as float32
+    assert _pairing_error(from_op, from_api) <= 1e-4  # Blender stores locations as float32
 
 
 @pytest.mark.parametrize("degrees", [90, 35])
