@@ -12,30 +12,14 @@
 #include <vector>
 
 #include "pca_frame.h"
+#include "test_meshes.h"
 #include "voxel_shell.h"
 
 using namespace light_transfer;
 
 namespace {
 
-TriangleMesh read_off(const std::string& relative) {
-  using Point = CGAL::Simple_cartesian<double>::Point_3;
-  std::vector<Point> points;
-  std::vector<std::vector<std::size_t>> polygons;
-  const std::string path = std::string(LIGHT_TRANSFER_SHARED_DATA) + "/" + relative;
-  if (!CGAL::IO::read_polygon_soup(path, points, polygons))
-    throw std::runtime_error("cannot read " + path);
-  TriangleMesh m;
-  m.V.resize(static_cast<Eigen::Index>(points.size()), 3);
-  for (std::size_t i = 0; i < points.size(); ++i)
-    m.V.row(static_cast<Eigen::Index>(i)) << points[i].x(), points[i].y(), points[i].z();
-  m.F.resize(static_cast<Eigen::Index>(polygons.size()), 3);
-  for (std::size_t f = 0; f < polygons.size(); ++f)
-    for (int c = 0; c < 3; ++c)
-      m.F(static_cast<Eigen::Index>(f), c) =
-          static_cast<int>(polygons[f][static_cast<std::size_t>(c)]);
-  return m;
-}
+TriangleMesh read_off(const std::string& relative) { return test::shared_mesh(relative); }
 
 Matrix3d random_rotation(std::mt19937_64& rng) {
   std::normal_distribution<double> n(0, 1);

@@ -8,33 +8,14 @@
 
 #include "mst_transfer.h"
 #include "refine_lights.h"
+#include "test_meshes.h"
 #include "voxel_shell.h"
 
 namespace light_transfer {
 namespace {
 
-/// Closed box [lo, hi] with outward normals, or inward ones when `inward`.
-TriangleMesh box(const Vector3d& lo, const Vector3d& hi, bool inward = false) {
-  TriangleMesh m;
-  m.V.resize(8, 3);
-  for (int i = 0; i < 8; ++i)
-    m.V.row(i) << ((i & 1) ? hi.x() : lo.x()), ((i & 2) ? hi.y() : lo.y()),
-        ((i & 4) ? hi.z() : lo.z());
-  m.F.resize(12, 3);
-  m.F << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6,
-      1, 3, 5, 3, 7, 5;
-  if (inward) m.F.col(1).swap(m.F.col(2));
-  return m;
-}
-
-TriangleMesh join(const TriangleMesh& a, const TriangleMesh& b) {
-  TriangleMesh m;
-  m.V.resize(a.V.rows() + b.V.rows(), 3);
-  m.V << a.V, b.V;
-  m.F.resize(a.F.rows() + b.F.rows(), 3);
-  m.F << a.F, (b.F.array() + static_cast<int>(a.V.rows())).matrix();
-  return m;
-}
+using test::box;
+using test::join;
 
 TriangleMesh scaled(TriangleMesh m, double s) {
   m.V *= s;

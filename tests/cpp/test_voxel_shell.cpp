@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "test_meshes.h"
 #include "voxel_shell.h"
 
 using namespace light_transfer;
@@ -22,26 +23,7 @@ namespace {
 
 const double kHalfDiagonal = std::sqrt(3.0) / 2.0;
 
-TriangleMesh read_mesh(const std::string& relative) {
-  using Point = CGAL::Simple_cartesian<double>::Point_3;
-  std::vector<Point> points;
-  std::vector<std::vector<std::size_t>> polygons;
-  const std::string path = std::string(LIGHT_TRANSFER_SHARED_DATA) + "/" + relative;
-  if (!CGAL::IO::read_polygon_soup(path, points, polygons))
-    throw std::runtime_error("cannot read " + path);
-  TriangleMesh m;
-  m.V.resize(static_cast<Eigen::Index>(points.size()), 3);
-  for (std::size_t i = 0; i < points.size(); ++i)
-    m.V.row(static_cast<Eigen::Index>(i)) << points[i].x(), points[i].y(), points[i].z();
-  std::vector<std::array<int, 3>> tris;
-  for (const auto& p : polygons)
-    for (std::size_t k = 1; k + 1 < p.size(); ++k)
-      tris.push_back({static_cast<int>(p[0]), static_cast<int>(p[k]), static_cast<int>(p[k + 1])});
-  m.F.resize(static_cast<Eigen::Index>(tris.size()), 3);
-  for (std::size_t f = 0; f < tris.size(); ++f)
-    m.F.row(static_cast<Eigen::Index>(f)) << tris[f][0], tris[f][1], tris[f][2];
-  return m;
-}
+TriangleMesh read_mesh(const std::string& relative) { return test::shared_mesh(relative); }
 
 TriangleMesh unit_cube() {
   TriangleMesh m;
