@@ -45,6 +45,29 @@ void check_shell(const VoxelShell& s, const char* which) {
                                 " shell's voxel size must be > 0");
 }
 
+/// The texels on the surface: those with voxels, plus the holes between them (an invalid texel
+/// with valid texels within 2 on both sides along its row or along its column).  A rotated
+/// copy's voxels sit unevenly on the surface, so their (u, v) skip a texel here and there
+/// (~3 % of a rotated tower's wall texels); a light quilted onto such a hole was lost.
+MaskU8 surface_mask(const TexelGrid& g) {
+  MaskU8 m = MaskU8::Zero(g.rows, g.cols);
+  for (int r = 0; r < g.rows; ++r)
+    for (int c = 0; c < g.cols; ++c) m(r, c) = g.valid(r, c) ? 1 : 0;
+  MaskU8 out = m;
+  constexpr int kReach = 2;
+  auto any = [&](int r, int c, int dr, int dc) {
+    for (int s = 1; s <= kReach; ++s)
+      if (g.valid(r + s * dr, c + s * dc)) return true;
+    return false;
+  };
+  for (int r = 0; r < g.rows; ++r)
+    for (int c = 0; c < g.cols; ++c)
+      if (!m(r, c) &&
+          ((any(r, c, 0, -1) && any(r, c, 0, 1)) || (any(r, c, -1, 0) && any(r, c, 1, 0))))
+        out(r, c) = 1;
+  return out;
+}
+
 /// Shortest u difference on a cylinder grid (period = the row's perimeter), plain on a plane.
 double du_wrapped(const TexelGrid& g, double du, int row) {
   if (g.kind != ParameterizationKind::Cylinder || row < 0 || row >= g.row_perimeter.size())
@@ -289,9 +312,7 @@ SynthesisReport transfer_synthesis_report(
   MaskedImage& tex = rep.example_texture;
   tex.value = ImageF::Zero(eg.rows, eg.cols);
   tex.label = LabelI::Constant(eg.rows, eg.cols, -1);
-  tex.valid = MaskU8::Zero(eg.rows, eg.cols);
-  for (int r = 0; r < eg.rows; ++r)
-    for (int c = 0; c < eg.cols; ++c) tex.valid(r, c) = eg.valid(r, c) ? 1 : 0;
+  tex.valid = surface_mask(eg);
   const double sigma = params.footprint_sigma;
   const int reach = static_cast<int>(std::ceil(3.0 * sigma));
   std::vector<Eigen::Vector2d> fraction(k_lights, Eigen::Vector2d(0.5, 0.5));
@@ -308,7 +329,7 @@ SynthesisReport transfer_synthesis_report(
         tex.value(r, c) = std::max(tex.value(r, c), g);
       }
     int ir = std::clamp(r0, 0, eg.rows - 1), ic = std::clamp(c0, 0, eg.cols - 1);
-    if (!eg.valid(ir, ic)) {  // e.g. past the end of a short row: the nearest voxel's texel
+    if (!tex.valid(ir, ic)) {  // e.g. past the end of a short row: the nearest voxel's texel
       ir = eg.voxel_texel[light_ref[q]] / eg.cols;
       ic = eg.voxel_texel[light_ref[q]] % eg.cols;
     }
@@ -345,9 +366,7 @@ SynthesisReport transfer_synthesis_report(
   }
   rep.block_size = std::min({block, eg.rows, eg.cols});
   rep.overlap = qp.overlap;
-  MaskU8 canvas = MaskU8::Zero(tg.rows, tg.cols);
-  for (int r = 0; r < tg.rows; ++r)
-    for (int c = 0; c < tg.cols; ++c) canvas(r, c) = tg.valid(r, c) ? 1 : 0;
+  const MaskU8 canvas = surface_mask(tg);
   if (eg.rows < 2 || eg.cols < 2) {
     // A one-texel-wide example: quilting has nothing to choose; tile it instead of failing.
     qp.block_size = 2;

@@ -289,17 +289,7 @@ _ROTATE = (rotation(0.9, [0.3, 1.0, 0.2]), np.array([20.0, -5.0, 3.0]))
         (winged_facade(), outline_lights(), "mst", False),
         (winged_facade(), outline_lights(), "mst", True),
         (tower(), tower_windows(), "synthesis", False),
-        pytest.param(
-            tower(),
-            tower_windows(),
-            "synthesis",
-            True,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="synthesis finds 92.5 % of the windows on a rotated tower (needs 95 %): "
-                "peaks lost on the rotated voxel grid, reported to the synth area",
-            ),
-        ),
+        (tower(), tower_windows(), "synthesis", True),
     ],
     ids=["mst-identity", "mst-rigid", "synthesis-identity", "synthesis-rigid"],
 )
