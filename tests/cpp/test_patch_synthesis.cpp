@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "patch_synthesis.h"
 #include "synth_test_shapes.h"
@@ -152,4 +154,43 @@ TEST(PatchSynthesis, BadInputThrows) {
   EXPECT_THROW(lt::transfer_synthesis(b.shell, b.frame, b.lights, b.shell, b.frame, {},
                                       [](double, const std::string&) { return false; }),
                lt::Cancelled);
+}
+
+/// A 6 x 4 x 12 m tower with a window every metre, voxelised from its mesh, and a rotated and
+/// shifted copy of it with the exactly moved frame: the copy's voxels sit unevenly on its walls,
+/// so its unwrap skips texels here and there; every window must still come back.  (Before the
+/// quilting canvas covered those holes, 14 of 240 windows, 5.8 %, were lost.)
+TEST(PatchSynthesis, RotatedTowerKeepsEveryWindow) {
+  const double w = 6.0, d = 4.0, height = 12.0;
+  lt::TriangleMesh mesh;
+  mesh.V.resize(8, 3);
+  for (int i = 0; i < 8; ++i)
+    mesh.V.row(i) << ((i & 1) ? w : 0.0), ((i & 2) ? d : 0.0), ((i & 4) ? height : 0.0);
+  mesh.F.resize(12, 3);
+  mesh.F << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4,
+      6, 1, 3, 5, 3, 7, 5;
+  const lt::Matrix3d R =
+      Eigen::AngleAxisd(0.9, lt::Vector3d(0.3, 1.0, 0.2).normalized()).toRotationMatrix();
+  const lt::Vector3d t(20.0, -5.0, 3.0);
+  lt::TriangleMesh moved = mesh;
+  for (int i = 0; i < 8; ++i) moved.V.row(i) = (R * mesh.V.row(i).transpose() + t).transpose();
+  const double h = 0.206;
+  const lt::VoxelShell es = lt::voxelize_shell(mesh, h);
+  const lt::VoxelShell ts = lt::voxelize_shell(moved, h);
+  const lt::PartFrame ef = st::frame_of(es);
+  lt::PartFrame tf = ef;
+  tf.centroid = R * ef.centroid + t;
+  tf.axes = R * ef.axes;
+  const lt::MatrixX3d lights = st::window_lights(w, d, height, 1.0, 0.05);
+  const lt::Placements p = lt::transfer_synthesis(es, ef, lights, ts, tf);
+  lt::MatrixX3d expected(lights.rows(), 3);
+  for (Eigen::Index i = 0; i < lights.rows(); ++i)
+    expected.row(i) = (R * lights.row(i).transpose() + t).transpose();
+  const int found = st::matched_within(expected, p.positions, 1.5 * h);
+  const double found_share = double(found) / lights.rows();
+  const double extra_share = double(p.size() - found) / lights.rows();
+  std::printf("[ synthesis ] rotated tower: %d lights, found %.1f %%, extra %.1f %%\n",
+              static_cast<int>(lights.rows()), 100 * found_share, 100 * extra_share);
+  EXPECT_GE(found_share, 0.99);
+  EXPECT_LE(extra_share, 0.01);
 }
