@@ -48,7 +48,7 @@ void check_shell(const VoxelShell& s, const char* which) {
 /// The texels on the surface: those with voxels, plus the holes between them (an invalid texel
 /// with valid texels within 2 on both sides along its row or along its column).  A rotated
 /// copy's voxels sit unevenly on the surface, so their (u, v) skip a texel here and there
-/// (~3 % of a rotated tower's wall texels); a light quilted onto such a hole was lost.
+/// (5.5 % of a rotated tower's wall texels); a light quilted onto such a hole was lost.
 MaskU8 surface_mask(const TexelGrid& g) {
   MaskU8 m = MaskU8::Zero(g.rows, g.cols);
   for (int r = 0; r < g.rows; ++r)
