@@ -123,9 +123,9 @@ def test_operator_api_and_command_line_agree(open_sample, tmp_path):
 @pytest.mark.parametrize("degrees", [90, 35])
 def test_transformed_linked_duplicate_with_modifier_gets_moved_lights(open_sample, degrees):
     """A linked duplicate of the example, rotated and moved, with a modifier that does not change
-    its shape, is lit like the example moved the same way.  At 90 degrees the voxel grid maps
-    onto itself and the lights must come back; at 35 degrees the core re-measures the MST on
-    another grid (reported: about 60 % within 1.5 voxels), so only the count is checked."""
+    its shape, is lit like the example moved the same way: at 90 degrees the voxel grid maps onto
+    itself, at 35 degrees the core re-measures the MST on another grid (issue 3's rigid-motion
+    bar: at least 95 % within 1.5 voxels, at most 5 % extra)."""
     scene = open_sample("bridge")
     settings = scene.light_transfer
     (part,) = example_parts(settings.example)
@@ -145,6 +145,6 @@ def test_transformed_linked_duplicate_with_modifier_gets_moved_lights(open_sampl
     voxel = bbox_longest_side(duplicate) / settings.resolution
     nearest = np.linalg.norm(expected[:, None, :] - got[None, :, :], axis=2).min(axis=1)
     found = (nearest <= 1.5 * voxel).mean()
-    if degrees == 90:
-        assert found >= 0.9, f"{found:.0%} of the moved example lights were reproduced"
-    assert 0.8 * len(expected) <= len(got) <= 1.2 * len(expected) + 1
+    print(f"\n{degrees} degrees: {found:.1%} found, {len(got)} lights for {len(expected)}")
+    assert found >= 0.95, f"{found:.0%} of the moved example lights were reproduced"
+    assert 0.95 * len(expected) <= len(got) <= 1.05 * len(expected)
