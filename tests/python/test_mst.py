@@ -2,64 +2,13 @@
 
 import numpy as np
 import pytest
+from shapes import box, found_extra, light_set, rotation
 
 # A 10 m bar (1 m wide, 0.6 m thick) with a tall tab at one end: skewed along all three axes, so
 # pca_frame's skewness signs and align_frame recover a rotated copy.
 RESOLUTION = 64
 BAR_TOP = 0.6
 TAB_TOP = 1.8
-
-
-def box(lo, hi):
-    V = np.array(
-        [
-            [hi[0] if i & 1 else lo[0], hi[1] if i & 2 else lo[1], hi[2] if i & 4 else lo[2]]
-            for i in range(8)
-        ],
-        dtype=float,
-    )
-    F = np.array(
-        [
-            0,
-            2,
-            1,
-            1,
-            2,
-            3,
-            4,
-            5,
-            6,
-            5,
-            7,
-            6,
-            0,
-            1,
-            4,
-            1,
-            5,
-            4,
-            2,
-            6,
-            3,
-            3,
-            6,
-            7,
-            0,
-            4,
-            2,
-            2,
-            4,
-            6,
-            1,
-            3,
-            5,
-            3,
-            7,
-            5,
-        ],
-        dtype=np.int64,
-    ).reshape(-1, 3)
-    return V, F
 
 
 def bar_with_tab():
@@ -74,24 +23,6 @@ def bar_lights():
     return np.array(pts, dtype=float)
 
 
-def example_light_set(positions):
-    k = len(positions)
-    t = np.linspace(0.0, 1.0, k)
-    return {
-        "positions": positions,
-        "colors": np.stack([1 - t, np.full(k, 0.5), t], axis=1),
-        "energies": 10 + 90 * t,
-        "radii": 0.05 + 0.1 * t,
-    }
-
-
-def rotation(axis, angle):
-    axis = np.asarray(axis, dtype=float)
-    axis /= np.linalg.norm(axis)
-    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
-
-
 def run(native, V, F, lights, Vt, Ft, **kw):
     h = max(np.ptp(V, axis=0).max(), np.ptp(Vt, axis=0).max()) / RESOLUTION
     es = native.voxelize_shell(V, F, h)
@@ -104,16 +35,9 @@ def run(native, V, F, lights, Vt, Ft, **kw):
     return h, placed, refined
 
 
-def found_extra(out, expected, tol):
-    d = np.linalg.norm(out[:, None, :] - expected[None, :, :], axis=2)
-    found = np.mean(d.min(axis=0) <= tol)
-    extra = np.sum(d.min(axis=1) > tol) / len(expected)
-    return found, extra
-
-
 def test_identity_reproduces_lights(native):
     V, F = bar_with_tab()
-    lights = example_light_set(bar_lights())
+    lights = light_set(bar_lights())
     h, placed, refined = run(native, V, F, lights, V, F)
     found, extra = found_extra(refined["positions"], lights["positions"], 1.5 * h)
     assert found >= 0.95
@@ -134,7 +58,7 @@ def test_identity_reproduces_lights(native):
 )
 def test_rigid_motion_moves_lights(native, angle, axis, shift):
     V, F = bar_with_tab()
-    lights = example_light_set(bar_lights())
+    lights = light_set(bar_lights())
     R = rotation(axis, angle)
     t = np.array(shift)
     Vt = V @ R.T + t
@@ -151,7 +75,7 @@ def test_rigid_motion_moves_lights(native, angle, axis, shift):
 
 def test_stretch_keeps_spacing(native):
     V, F = bar_with_tab()
-    lights = example_light_set(bar_lights())
+    lights = light_set(bar_lights())
     Vt = V * np.array([2.0, 1.0, 1.0])
     h, placed, refined = run(native, V, F, lights, Vt, F)
     n_ex, n_out = len(lights["positions"]), len(refined["positions"])
@@ -181,7 +105,7 @@ def test_bad_input_is_a_value_error(native):
             V,
             F,
             {"positions": np.zeros((1, 3))},
-            example_light_set(bar_lights()),
+            light_set(bar_lights()),
             np.zeros(len(bar_lights())),
         )
     with pytest.raises(ValueError):
@@ -198,7 +122,7 @@ def test_cancel(native):
 
 def test_same_inputs_same_lights(native):
     V, F = bar_with_tab()
-    lights = example_light_set(bar_lights())
+    lights = light_set(bar_lights())
     Vt = V * np.array([1.7, 1.0, 1.0])
     _, p1, r1 = run(native, V, F, lights, Vt, F)
     _, p2, r2 = run(native, V, F, lights, Vt, F)
@@ -210,7 +134,7 @@ def test_same_inputs_same_lights(native):
 
 def test_merge_distance_drops_near_duplicates(native):
     V, F = bar_with_tab()
-    lights = example_light_set(bar_lights())
+    lights = light_set(bar_lights())
     h, placed, refined = run(native, V, F, lights, V, F)
     doubled = {key: np.concatenate([placed[key], placed[key]]) for key in placed if key != "tree"}
     offsets = native.signed_surface_offsets(V, F, lights["positions"])

@@ -12,6 +12,7 @@ Run as a script (`PYTHONPATH=addon python3 tests/python/test_rigid_motion.py`) f
 
 import numpy as np
 import pytest
+from shapes import box, found_extra, light_set, merge, rotation, surface_samples, window_lights
 
 RESOLUTION = 64
 TOL = 1.5  # voxels
@@ -22,29 +23,10 @@ TOL = 1.5  # voxels
 def box_at(center, half, R=None):
     """A closed box (8 vertices, 12 outward triangles) with half extents `half`, rotated by R."""
     R = np.eye(3) if R is None else R
-    s = np.array([[(i >> d & 1) * 2 - 1 for d in range(3)] for i in range(8)], dtype=float)
-    V = (s * np.asarray(half)) @ R.T + np.asarray(center)
-    F = np.array(
-        [
-            [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4],
-            [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5],
-        ]
-    )  # fmt: skip
-    return V, F
+    V, F = box(-np.asarray(half, float), np.asarray(half, float))
+    return V @ R.T + np.asarray(center), F
 
 
-def merge(parts):
-    Vs, Fs, n = [], [], 0
-    for V, F in parts:
-        Vs.append(V)
-        Fs.append(F + n)
-        n += len(V)
-    return np.vstack(Vs), np.vstack(Fs)
-
-
-# The bridge: a 64 x 6 x 1 m deck, two parabolic arch ribs (rise 14 m, 0.6 x 0.6 m section) over
-# its long edges, vertical hangers every 8 m.  Lights 0.2 m above the deck's top along both long
-# edges and 0.2 m above the ribs' tops, about 2.5 m apart.
 DECK_L, DECK_W, DECK_T, RISE, RIB, LIFT, STEP = 64.0, 6.0, 1.0, 14.0, 0.6, 0.2, 2.5
 RIB_Y = (0.6, DECK_W - 0.6)
 
@@ -107,32 +89,6 @@ def building():
     return box_at((w / 2, d / 2, h / 2), (w / 2, d / 2, h / 2))
 
 
-def window_lights(w=15.0, d=9.0, h=30.0, spacing=SPACING, offset=0.1):
-    out = []
-    floors = int(np.floor(h / spacing + 1e-9))
-
-    def wall(length, at):
-        for f in range(floors):
-            for c in range(int(np.floor(length / spacing + 1e-9))):
-                out.append(at((c + 0.5) * spacing, (f + 0.5) * spacing))
-
-    wall(w, lambda a, z: (a, -offset, z))
-    wall(d, lambda a, z: (w + offset, a, z))
-    wall(w, lambda a, z: (w - a, d + offset, z))
-    wall(d, lambda a, z: (-offset, d - a, z))
-    return np.array(out)
-
-
-# ---------------------------------------------------------------- motions
-
-
-def rotation(axis, angle):
-    axis = np.asarray(axis, dtype=float)
-    axis = axis / np.linalg.norm(axis)
-    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
-
-
 def motions(n_random=4, seed=7):
     """Named (R, t): oblique 35-degree turns about the up axis, tilts, and seeded random ones."""
     up = (0, 0, 1)
@@ -153,29 +109,6 @@ def motions(n_random=4, seed=7):
 
 
 # ---------------------------------------------------------------- the chain
-
-
-def light_set(positions):
-    k = len(positions)
-    t = np.linspace(0.0, 1.0, k)
-    return {
-        "positions": positions,
-        "colors": np.stack([1 - t, np.full(k, 0.5), t], axis=1),
-        "energies": 10 + 90 * t,
-        "radii": 0.05 + 0.1 * t,
-    }
-
-
-def surface_samples(V, F, n=20000, seed=0):
-    """Area-weighted seeded samples of the triangles (barycentric per face), as the pipeline's
-    frames use: a rigidly moved copy with the same faces gets the moved samples."""
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
-    rng = np.random.default_rng(seed)
-    face = np.searchsorted(np.cumsum(area) / area.sum(), rng.random(n))
-    r1, r2 = np.sqrt(rng.random(n))[:, None], rng.random(n)[:, None]
-    f = np.minimum(face, len(F) - 1)
-    return (1 - r1) * a[f] + r1 * (1 - r2) * b[f] + r1 * r2 * c[f]
 
 
 def fit_bounds(frame, V):
@@ -209,22 +142,6 @@ def transfer(native, method, V, F, positions, Vt, Ft, frame_source="surface"):
     offsets = native.signed_surface_offsets(V, F, positions)
     refined = native.refine_lights(Vt, Ft, placed, lights, offsets)
     return h, refined
-
-
-def found_extra(got, expected, radius):
-    """Share of expected lights with an output light within radius (one-to-one, greedy by
-    distance), and the unmatched outputs as a share of the expected count."""
-    if len(got) == 0:
-        return 0.0, 0.0
-    dist = np.linalg.norm(expected[:, None, :] - got[None, :, :], axis=2)
-    pairs = sorted(zip(*np.nonzero(dist <= radius), strict=True), key=lambda p: dist[p])
-    used_a, used_b = set(), set()
-    for a, b in pairs:
-        if a not in used_a and b not in used_b:
-            used_a.add(a)
-            used_b.add(b)
-    n = len(used_a)
-    return n / len(expected), (len(got) - n) / len(expected)
 
 
 CASES = {"mst": (bridge, bridge_lights), "synthesis": (building, window_lights)}

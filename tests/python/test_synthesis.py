@@ -2,54 +2,9 @@
 
 import numpy as np
 import pytest
+from shapes import box, found_extra, window_lights
 
 SPACING = 3.0
-
-
-def box_mesh(w, d, h):
-    V = np.array(
-        [[0, 0, 0], [w, 0, 0], [w, d, 0], [0, d, 0], [0, 0, h], [w, 0, h], [w, d, h], [0, d, h]],
-        dtype=float,
-    )
-    F = np.array(
-        [
-            [0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4],
-            [1, 2, 6], [1, 6, 5], [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7],
-        ]
-    )  # fmt: skip
-    return V, F
-
-
-def window_lights(w, d, h, spacing=SPACING, offset=0.1):
-    """A grid of window lights on the four walls, half a spacing from every edge."""
-    out = []
-    floors = int(np.floor(h / spacing + 1e-9))
-
-    def wall(length, at):
-        for f in range(floors):
-            for c in range(int(np.floor(length / spacing + 1e-9))):
-                out.append(at((c + 0.5) * spacing, (f + 0.5) * spacing))
-
-    wall(w, lambda a, z: (a, -offset, z))
-    wall(d, lambda a, z: (w + offset, a, z))
-    wall(w, lambda a, z: (w - a, d + offset, z))
-    wall(d, lambda a, z: (-offset, d - a, z))
-    return np.array(out)
-
-
-def matched(expected, got, radius):
-    """Greedy one-to-one matches within radius."""
-    if len(got) == 0:
-        return 0
-    dist = np.linalg.norm(expected[:, None, :] - got[None, :, :], axis=2)
-    pairs = sorted(zip(*np.nonzero(dist <= radius), strict=True), key=lambda p: dist[p])
-    used_a, used_b, n = set(), set(), 0
-    for a, b in pairs:
-        if a not in used_a and b not in used_b:
-            used_a.add(a)
-            used_b.add(b)
-            n += 1
-    return n
 
 
 def part(native, V, F, h):
@@ -59,15 +14,13 @@ def part(native, V, F, h):
 
 
 def test_identity_on_a_building(native):
-    V, F = box_mesh(15, 9, 30)
+    V, F = box((0, 0, 0), (15, 9, 30))
     lights = window_lights(15, 9, 30)
     h = native.voxel_size_for(V, 64)
     shell, frame = part(native, V, F, h)
     out = native.transfer_synthesis(shell, frame, lights, shell, frame)
-    n = len(out["positions"])
-    found = matched(lights, out["positions"], 1.5 * h)
-    assert found >= 0.95 * len(lights)
-    assert n - found <= 0.05 * len(lights)
+    found, extra = found_extra(out["positions"], lights, 1.5 * h)
+    assert found >= 0.95 and extra <= 0.05, (found, extra)
     assert np.array_equal(out["source_a"], out["source_b"])
     assert np.all(out["blend"] == 0)
     # Placements are continuous surface points (on a wall, beside the voxel they belong to).
@@ -79,8 +32,8 @@ def test_identity_on_a_building(native):
 
 
 def test_taller_target_keeps_density_and_is_deterministic(native):
-    Ve, Fe = box_mesh(15, 9, 30)
-    Vt, Ft = box_mesh(15, 9, 60)
+    Ve, Fe = box((0, 0, 0), (15, 9, 30))
+    Vt, Ft = box((0, 0, 0), (15, 9, 60))
     lights = window_lights(15, 9, 30)
     h = native.voxel_size_for(np.vstack([Ve, Vt]), 64)
     es, ef = part(native, Ve, Fe, h)
@@ -99,7 +52,7 @@ def test_taller_target_keeps_density_and_is_deterministic(native):
 
 
 def test_texel_grid_of_a_tower_covers_its_walls(native):
-    V, F = box_mesh(15, 9, 30)
+    V, F = box((0, 0, 0), (15, 9, 30))
     h = native.voxel_size_for(V, 64)
     shell, frame = part(native, V, F, h)
     g = native.shell_texel_grid(shell, frame, window_lights(15, 9, 30))
@@ -122,7 +75,7 @@ def test_quilt_image_binding(native):
 
 
 def test_bad_input_and_cancel(native):
-    V, F = box_mesh(15, 9, 30)
+    V, F = box((0, 0, 0), (15, 9, 30))
     h = native.voxel_size_for(V, 32)
     shell, frame = part(native, V, F, h)
     lights = window_lights(15, 9, 30)
@@ -139,7 +92,7 @@ def test_bad_input_and_cancel(native):
 @pytest.mark.parametrize(("angle", "tilt"), [(1.0, 0.0), (2.5, 0.4)])
 def test_rigid_motion_moves_the_lights_with_the_target(native, angle, tilt):
     # Off the voxel lattice on purpose: see the report on lattice-aligned boxes.
-    V, F = box_mesh(15, 9, 30)
+    V, F = box((0, 0, 0), (15, 9, 30))
     V, lights = V + 0.1234, window_lights(15, 9, 30) + 0.1234
     h = native.voxel_size_for(V, 64)
     es, ef = part(native, V, F, h)
@@ -153,7 +106,7 @@ def test_rigid_motion_moves_the_lights_with_the_target(native, angle, tilt):
     moved = lights @ R.T + t
     snapped = ts.closest_point[out["voxel"]]  # what refinement starts from
     assert abs(len(snapped) / len(lights) - 1) <= 0.08
-    assert matched(moved, snapped, 1.5 * h) >= 0.9 * len(lights)
+    assert found_extra(snapped, moved, 1.5 * h)[0] >= 0.9
 
 
 def facade_lights(native, shell, frame, every=6):
@@ -189,9 +142,8 @@ def test_real_tower_identity_and_stretch(native, shared_data, name):
     assert len(lights) > 100
     out = native.transfer_synthesis(shell, frame, lights, shell, frame)
     snapped = shell.closest_point[out["voxel"]]
-    found = matched(lights, snapped, 1.5 * h)
-    assert found >= 0.95 * len(lights)
-    assert len(snapped) - found <= 0.05 * len(lights)
+    found, extra = found_extra(snapped, lights, 1.5 * h)
+    assert found >= 0.95 and extra <= 0.05, (found, extra)
 
     # Twice as tall (Kenney models are y-up): the lights per unwrapped area stay.
     Vt = V.copy()

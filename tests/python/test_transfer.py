@@ -1,10 +1,11 @@
 """End-to-end tests of light_transfer.api.transfer() on generated shapes with known answers."""
 
-import math
 
 import numpy as np
 import pytest
+import shapes
 from light_transfer.api import Cancelled, Lights, Mesh, TransferOptions, transfer
+from shapes import found_extra, rotation
 
 # ---------------------------------------------------------------------------------------------
 # Generated shapes
@@ -12,14 +13,7 @@ from light_transfer.api import Cancelled, Lights, Mesh, TransferOptions, transfe
 
 def box(lo, hi, name=""):
     """A closed axis-aligned box with outward-facing triangles."""
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    v = np.array([[(hi if i & (1 << a) else lo)[a] for a in range(3)] for i in range(8)])
-    f = np.array(
-        [[0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4],
-         [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5]],
-        dtype=np.int32,
-    )  # fmt: skip
-    return Mesh(v, f, name)
+    return Mesh(*shapes.box(lo, hi), name)
 
 
 def combine(*meshes):
@@ -29,12 +23,6 @@ def combine(*meshes):
         fs.append(m.faces + n)
         n += len(m.vertices)
     return Mesh(np.vstack(vs), np.vstack(fs).astype(np.int32))
-
-
-def rotation(angle, axis):
-    axis = np.asarray(axis, float) / np.linalg.norm(axis)
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
 
 
 def moved(mesh, R=None, scale=1.0, shift=(0, 0, 0)):
@@ -131,16 +119,6 @@ def tower_windows(w=TOWER[0], d=TOWER[1], h=TOWER[2], spacing=1.0, off=0.05):
     return lights_of(pts)
 
 
-def found_and_extra(expected, got, tol):
-    """Share of expected lights with a light within tol, share of got lights without one."""
-    if len(got) == 0:
-        return 0.0, 0.0
-    d = np.linalg.norm(expected[:, None, :] - got[None, :, :], axis=2)
-    found = np.mean(d.min(axis=1) <= tol)
-    extra = np.mean(d.min(axis=0) > tol)
-    return found, extra
-
-
 def median_mst_edge(points):
     n = len(points)
     d = np.linalg.norm(points[:, None] - points[None], axis=2)
@@ -170,7 +148,7 @@ def target_report(result, target):
 def test_lit_parts_get_lights_and_unlit_parts_none():
     tall_pole = box([2.0, 3.0, 0.0], [2.3, 3.3, 6.5])
     big_head = box([1.55, 2.55, 6.6], [2.75, 3.75, 7.5])
-    turned_head = moved(HEAD, rotation(0.7, [0.2, 0.3, 1.0]), 1.7, [10, -4, 2])
+    turned_head = moved(HEAD, rotation([0.2, 0.3, 1.0], 0.7), 1.7, [10, -4, 2])
     result = transfer(
         [POLE, HEAD],
         head_lights(),
@@ -198,7 +176,7 @@ def test_every_light_keeps_its_side_offset_and_attributes():
     example = head_lights()
     offsets = box_signed_distance(example.positions, HEAD_LO, HEAD_HI)
     lo, hi = np.array([5.0, 5.0, 1.0]), np.array([6.2, 5.9, 1.9])  # a larger, squatter head
-    R = rotation(1.1, [1, 2, 0.5])
+    R = rotation([1, 2, 0.5], 1.1)
     shift = np.array([-3.0, 7.0, 0.5])
     for mesh, to_box in (
         (box(lo, hi), lambda p: p),
@@ -242,7 +220,7 @@ def test_segmented_example_lights_only_the_matching_target_part():
 def test_a_moved_part_matches_its_original_over_other_parts(native):
     parts = [POLE, HEAD, facade(), box([0, 0, 0], [3, 3, 0.2])]
     descriptors = [native.describe_part(p.vertices, p.faces) for p in parts]
-    R = rotation(2.1, [1, -1, 0.4])
+    R = rotation([1, -1, 0.4], 2.1)
     copies = [moved(p, R, 3.3, [7, 8, -9]) for p in parts]
     moved_descriptors = [native.describe_part(p.vertices, p.faces, seed=5) for p in copies]
     match, distances = native.match_parts(descriptors, moved_descriptors)
@@ -280,7 +258,7 @@ def test_auto_method_classifies(mesh, lights, method):
     assert set(result.method) == {method}
 
 
-_ROTATE = (rotation(0.9, [0.3, 1.0, 0.2]), np.array([20.0, -5.0, 3.0]))
+_ROTATE = (rotation([0.3, 1.0, 0.2], 0.9), np.array([20.0, -5.0, 3.0]))
 
 
 @pytest.mark.parametrize(
@@ -300,8 +278,8 @@ def test_identity_and_rigid_motion(example, lights, method, moved_target):
         target, back = moved(example, R, 1.0, shift), (lambda p: (p - shift) @ R)
     result = transfer([example], lights, [target], TransferOptions(segment_targets=False))
     assert set(result.method) == {method}
-    found, extra = found_and_extra(
-        lights.positions, back(result.lights.positions), 1.5 * _voxel(result)
+    found, extra = found_extra(
+        back(result.lights.positions), lights.positions, 1.5 * _voxel(result)
     )
     assert found >= 0.95 and extra <= 0.05, (found, extra)
 
@@ -342,7 +320,7 @@ def test_stretch_keeps_synthesis_density():
 
 
 def test_same_inputs_same_output_for_any_thread_count():
-    targets = [tower(h=18.0), moved(tower(), rotation(0.5, [0, 0, 1]), 1.2, [5, 5, 0])]
+    targets = [tower(h=18.0), moved(tower(), rotation([0, 0, 1], 0.5), 1.2, [5, 5, 0])]
     runs = [
         transfer([tower()], tower_windows(), targets, TransferOptions(threads=t, seed=3))
         for t in (1, 2, 1)

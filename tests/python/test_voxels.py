@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from light_transfer import voxels
 from light_transfer.meshes import read_mesh
+from shapes import surface_samples
 
 HALF_DIAGONAL = np.sqrt(3.0) / 2.0
 ROAD = "kenney_city_builder/obj/road-straight-lightposts.obj"
@@ -71,17 +72,6 @@ def surface_distance(V, F, P):
         )
         best = np.minimum(best, dist)
     return best
-
-
-def surface_samples(V, F, count, seed):
-    rng = np.random.default_rng(seed)
-    A, B, C = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    area = np.linalg.norm(np.cross(B - A, C - A), axis=1)
-    f = rng.choice(len(F), size=count, p=area / area.sum())
-    x, y = rng.random(count), rng.random(count)
-    flip = x + y > 1
-    x[flip], y[flip] = 1 - x[flip], 1 - y[flip]
-    return A[f] + x[:, None] * (B[f] - A[f]) + y[:, None] * (C[f] - A[f])
 
 
 def check_shell(V, F, h):
