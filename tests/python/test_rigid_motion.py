@@ -156,11 +156,10 @@ def measure(native, method, R, t, frame_source="surface"):
     return found_extra(refined["positions"], lights @ R.T + t, TOL * h)
 
 
-# Frames as the pipeline computes them (surface samples) for both methods; the MST transfer also
-# meets the thresholds with frames of the voxel centres (METHOD.md 4), which a rotation biases.
-@pytest.mark.parametrize(
-    "method,frame_source", [("mst", "surface"), ("synthesis", "surface"), ("mst", "voxels")]
-)
+# Frames as the pipeline computes them (surface samples) and frames of the voxel centres
+# (METHOD.md 4, which a rotation biases): both methods meet the thresholds with either.
+@pytest.mark.parametrize("method", ["mst", "synthesis"])
+@pytest.mark.parametrize("frame_source", ["surface", "voxels"])
 @pytest.mark.parametrize("name,R,t", motions(), ids=[m[0] for m in motions()])
 def test_rigid_motion_reproduces_lights(native, method, frame_source, name, R, t):
     found, extra = measure(native, method, R, t, frame_source)
