@@ -257,11 +257,5 @@ class LIGHTTRANSFER_OT_clear(bpy.types.Operator):
 classes = (LIGHTTRANSFER_OT_transfer, LIGHTTRANSFER_OT_clear)
 
 
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+# Registers in order and unregisters in reverse.
+register, unregister = bpy.utils.register_classes_factory(classes)
