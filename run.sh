@@ -10,6 +10,8 @@ cd "$root"
 cache="${LIGHT_TRANSFER_CACHE:-$HOME/.cache/light_transfer}"
 build="${LIGHT_TRANSFER_BUILD:-$root/build}"
 export LIGHT_TRANSFER_VENVS="$cache/venvs"
+# Worktrees and clones share ccache hits: paths are hashed relative to the checkout.
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$root}"
 BPY_VERSIONS=(4.5 5.0)
 
 APT_PACKAGES=(build-essential cmake ccache clang-format libcgal-dev libopenvdb-dev libeigen3-dev
