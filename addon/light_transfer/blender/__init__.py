@@ -1,16 +1,17 @@
 """The Blender layer of Light Transfer: the only subpackage that imports bpy.
 
-register() registers the property groups, the operators and (outside background mode) the
-sidebar panels, in that order; unregister() removes them in reverse and leaves nothing behind.
+register() registers the property groups, the operators, the preview's Apply operator and
+(outside background mode) the sidebar panels, in that order;
+unregister() removes them in reverse and leaves nothing behind.
 """
 
 import atexit
 
 import bpy
 
-from . import operators, panels, properties
+from . import operators, panels, preview, properties
 
-_modules = (properties, operators, panels)
+_modules = (properties, operators, preview, panels)
 _ui_modules = (panels,)  # UI only: skipped in background mode
 _registered = []
 

@@ -11,7 +11,7 @@ import bpy
 
 from .. import api
 from .._native_loader import native
-from . import properties, scene_io
+from . import presets, properties, scene_io
 
 # The last run's full report (the core's report plus the add-on's summary), for headless.py.
 LAST_REPORT: dict = {}
@@ -74,7 +74,22 @@ def _resolve(op, context):
     for name in properties.OPTION_NAMES:
         values[name] = properties.option_value(op if props.is_property_set(name) else settings,
                                                name)
+    _fill_properties(op, example, source, collection, values)
     return example, targets, values
+
+
+def _fill_properties(op, example, source, collection, values):
+    """Writes what this run uses into the operator's properties, so that Adjust Last Operation
+    shows it and a redo (which calls execute with every property set) re-runs exactly it."""
+    op.example = example.name if example is not None else ""
+    if source == "COLLECTION":
+        op.targets = collection.name if collection is not None else ""
+        op.use_selected = False
+    else:
+        op.targets = ""
+        op.use_selected = True
+    for name, value in values.items():
+        setattr(op, name, value)
 
 
 def _prepare(op, context):
@@ -144,19 +159,31 @@ def _finish(op, context, job: Job):
         "ok": True, "run": run_id, "lights_created": created, "lights_per_target": counts,
         "skipped": skipped, "seconds": job.seconds, "core": job.result.report,
     })
+    properties.record_run(context.scene, {
+        "run_id": run_id, "message": last.message, "lights_created": created,
+        "targets_lit": last.targets_lit, "targets": len(counts) + len(job.inputs.skipped),
+        "skipped": last.skipped, "seconds": job.seconds,
+        "method": job.options.method,
+        "preset": presets.PRESETS[presets.PRESET_IDS.index(
+            presets.matching_preset(job.options))][1]})
     op.report({"INFO"}, f"Light Transfer: {last.message}")
     return {"FINISHED"}
 
 
 def _operator_annotations():
+    # SKIP_SAVE: a click starts from the scene's settings, never from the previous run's values.
+    skip = {"SKIP_SAVE"}
     return {
         "example": bpy.props.StringProperty(
-            name="Example", description="Example collection name (default: the scene's setting)"),
+            name="Example", options=skip,
+            description="Example collection name (default: the scene's setting)"),
         "targets": bpy.props.StringProperty(
-            name="Targets", description="Target collection name (default: the scene's setting)"),
+            name="Targets", options=skip,
+            description="Target collection name (default: the scene's setting)"),
         "use_selected": bpy.props.BoolProperty(
-            name="Selected", description="Light the selected objects instead of a collection"),
-        **properties.option_annotations(),
+            name="Selected Objects", options=skip,
+            description="Light the selected objects instead of a collection"),
+        **properties.option_annotations(options=skip),
     }
 
 
@@ -175,6 +202,11 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         return context.scene is not None and not context.window_manager.light_transfer_last.running
+
+    def draw(self, context):
+        from . import panels  # noqa: PLC0415 - UI layout, also importable in background mode
+
+        panels.draw_operator(self.layout, self)
 
     def execute(self, context):
         try:
@@ -230,7 +262,9 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         last = wm.light_transfer_last
         last.progress, last.stage = job.fraction, job.stage
         wm.progress_update(int(100 * job.fraction))
-        state = "cancelling" if job.cancel else f"{job.stage} {100 * job.fraction:.0f}%"
+        names = [o.name for o in job.inputs.target_objects]
+        state = "Cancelling" if job.cancel else \
+            f"{presets.stage_label(job.stage, names)} {100 * job.fraction:.0f}%"
         self._status(context, f"Light Transfer: {state} (Esc to cancel)")
         for area in context.screen.areas if context.screen else ():
             if area.type == "VIEW_3D":
@@ -242,16 +276,42 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
 
 
 class LIGHTTRANSFER_OT_clear(bpy.types.Operator):
-    """Remove every light, light datablock and collection that Light Transfer made"""
+    """Remove every light that Light Transfer made (and their light data and collections); your
+    own lights stay. Asks first"""
 
     bl_idname = "light_transfer.clear"
     bl_label = "Clear Transferred Lights"
     bl_options = {"REGISTER", "UNDO"}
 
+    count: bpy.props.IntProperty(options={"HIDDEN", "SKIP_SAVE"})  # shown in the dialog
+
+    def invoke(self, context, event):
+        """From the panel: a dialog naming how many lights go; OK runs execute()."""
+        self.count = len(scene_io.generated_lights())
+        if self.count == 0:
+            self.report({"INFO"}, "Light Transfer: no transferred lights to clear")
+            return {"CANCELLED"}
+        return confirm_dialog(context.window_manager, self)
+
+    def draw(self, context):
+        self.layout.label(text=f"Remove {presets.plural(self.count, 'transferred light')}?",
+                          icon="TRASH")
+        self.layout.label(text="Your own lights stay. Undo brings them back.")
+
     def execute(self, context):
         count = scene_io.clear_all()
-        self.report({"INFO"}, f"Light Transfer: removed {count} lights")
+        self.report({"INFO"}, f"Light Transfer: removed {presets.plural(count, 'light')}")
         return {"FINISHED"}
+
+
+def confirm_dialog(wm, op):
+    """A confirmation dialog drawn by op.draw(), with an OK button labelled Remove where the
+    Blender version allows (4.1+ take confirm_text)."""
+    try:
+        return wm.invoke_props_dialog(op, width=320, title="Clear Transferred Lights",
+                                      confirm_text="Remove")
+    except TypeError:  # Blender 3.4 to 4.0
+        return wm.invoke_props_dialog(op, width=320)
 
 
 classes = (LIGHTTRANSFER_OT_transfer, LIGHTTRANSFER_OT_clear)

@@ -1,87 +1,123 @@
-"""Blender properties: the scene's settings (one field per TransferOptions field, same names),
-the per-object method override and the window manager's summary of the last run."""
+"""Blender properties: the scene's settings (one field per TransferOptions field, same names, a
+preset read from and written to them, the last successful run's summary), the per-object method
+override and the window manager's progress, last attempt and preview switch."""
 
 import bpy
 import numpy as np
 
 from ..api import METHODS, TransferOptions
+from . import presets
 
 _DEFAULTS = TransferOptions()
 
 METHOD_ITEMS = (
-    ("auto", "Auto", "Choose MST or synthesis per example part from its lights' layout"),
-    ("mst", "MST", "Light strings and outlines: re-measure the example's minimum spanning tree"),
-    ("synthesis", "Synthesis", "Repeated 2-D patterns such as lit windows: image quilting"),
+    ("auto", "Auto", "Choose per example part from how its lights are laid out: chains become "
+     "light strings, grids become patterns"),
+    ("mst", "Light Strings", "Follow chains of lights (cables, outlines, railings): the spacing "
+     "along each chain is kept and stretched to the target (MST method)"),
+    ("synthesis", "Patterns", "Copy a repeated 2-D pattern (lit windows, panels) over the "
+     "target's surface (texture synthesis)"),
 )
 assert tuple(item[0] for item in METHOD_ITEMS) == METHODS
 
-OVERRIDE_ITEMS = (("default", "Default", "Use the run's method"),) + METHOD_ITEMS
+OVERRIDE_ITEMS = (("default", "Default", "Use the method chosen in the panel"),) + METHOD_ITEMS
 
 # (TransferOptions field, label, tooltip, extra keyword arguments for the bpy property).
-# Hard limits are wide (the core rejects absurd values with a clear error); soft limits
-# bound the sliders.
+# Labels fit the default sidebar width (about 20 characters beside a value); tooltips say what
+# the value means, its unit and what raising or lowering it does.  Hard limits are wide (the
+# core rejects absurd values with a clear error); soft limits bound the sliders.
 OPTION_SPECS = (
-    ("method", "Method", "Layout method for every example part without an override", {}),
-    ("segment_example", "Segment Example",
-     "Split each example object into parts by SDF segmentation (else each object is one part)", {}),
-    ("segment_targets", "Segment Targets",
-     "Split each target into parts by SDF segmentation so that only matching parts get lights",
-     {}),
-    ("clusters", "Clusters", "SDF segmentation: number of soft clusters k",
+    ("method", "Method", "How lights are laid out on the targets, for every example part "
+     "without its own method (Example Parts)", {}),
+    ("segment_example", "Split Example",
+     "Split each example object into parts by shape, so that each part brings only its own "
+     "lights. Off: each example object is one part", {}),
+    ("segment_targets", "Split Targets",
+     "Split each target into parts by shape, so that only the parts like a lit example part "
+     "get lights (e.g. only lamp heads). Off: each target is lit as a whole", {}),
+    ("clusters", "Part Kinds",
+     "How many kinds of thickness the splitting tells apart. Raise for more, smaller parts; "
+     "lower for fewer, larger ones",
      {"min": 1, "max": 64, "soft_min": 2, "soft_max": 12}),
-    ("smoothing", "Smoothing", "SDF segmentation: graph-cut smoothing lambda",
+    ("smoothing", "Smoothness",
+     "How strongly the part borders are smoothed. Raise for fewer, cleaner parts; lower to "
+     "follow small details",
      {"min": 0.0, "max": 10.0, "soft_max": 1.0}),
-    ("min_part_area", "Min Part Area",
-     "Parts smaller than this share of the mesh area merge into a neighbour",
-     {"min": 0.0, "max": 1.0, "soft_max": 0.2}),
+    ("min_part_area", "Smallest Part",
+     "Parts smaller than this share of the object's surface (0.005 = 0.5 %) join their "
+     "neighbour. Raise to get rid of slivers; lower to keep small parts such as lamp heads",
+     {"min": 0.0, "max": 1.0, "soft_max": 0.2, "subtype": "FACTOR"}),
     ("resolution", "Resolution",
-     "Voxels along the longest side of the larger part of each example/target pair",
+     "Detail of the surface grid the lights are laid out on: cells along the longest side of "
+     "each example/target pair. Raise for thin parts and dense lights (slower, more memory); "
+     "lower for speed",
      {"min": 1, "max": 1_000_000, "soft_min": 8, "soft_max": 256}),
-    ("insertion_factor", "Insertion Factor",
-     "MST: light segments per example spacing along re-measured edges (alpha)",
+    ("insertion_factor", "Density",
+     "Light strings: how many lights per example spacing when a target's chain is longer. "
+     "1 keeps the example's spacing; 2 puts a light halfway between; lower spreads them out",
      {"min": 0.0, "max": 100.0, "soft_min": 0.1, "soft_max": 4.0}),
-    ("merge_ratio", "Merge Ratio",
-     "MST: target edges shorter than this share of the example edge collapse into one light",
-     {"min": 0.0, "max": 10.0, "soft_max": 1.0}),
-    ("max_match_distance", "Max Match Distance",
-     "Target parts farther than this descriptor distance from every example part stay unlit",
+    ("merge_ratio", "Merge Short",
+     "Light strings: a target's chain shorter than this share of the example's (0.5 = half) "
+     "gets one light instead of two. Raise to thin out lights on short pieces",
+     {"min": 0.0, "max": 10.0, "soft_max": 1.0, "subtype": "FACTOR"}),
+    ("max_match_distance", "Match Limit",
+     "How different a target part may be from every example part and still get lights (shape "
+     "difference: exact copies are below 0.02, parts stretched 2x mostly below 1.2). Raise to "
+     "light less similar parts; lower to light only close copies",
      {"min": 0.0, "max": 1000.0, "soft_max": 4.0}),
     ("block_size", "Block Size",
-     "Synthesis: quilting block side in texels (0 = derived from the light spacing)",
+     "Patterns: side of the copied pieces of the pattern, in grid cells. 0 = four light "
+     "spacings (recommended). Raise to keep larger pieces of the example's pattern intact",
      {"min": 0, "max": 100_000, "soft_max": 64}),
-    ("overlap", "Overlap", "Synthesis: block overlap as a share of the block side",
-     {"min": 0.0, "max": 1.0, "soft_max": 0.5}),
-    ("tolerance", "Tolerance",
-     "Synthesis: blocks within (1 + tolerance) x the best overlap error are candidates",
+    ("overlap", "Overlap",
+     "Patterns: how much neighbouring pieces overlap, as a share of a piece (0.17 = a sixth). "
+     "Raise for smoother joins between pieces (slower)",
+     {"min": 0.0, "max": 1.0, "soft_max": 0.5, "subtype": "FACTOR"}),
+    ("tolerance", "Variety",
+     "Patterns: pieces whose fit is within this share of the best one may be chosen (0.1 = "
+     "10 % worse). Raise for more variety; 0 always takes the best fit",
      {"min": 0.0, "max": 100.0, "soft_max": 1.0}),
-    ("threshold", "Threshold", "Synthesis: light-texture threshold that becomes a light",
-     {"min": 0.0, "max": 1.0}),
-    ("voxel_budget", "Voxel Budget",
-     "Most shell voxels per part; a larger run stops with a clear error instead of filling memory",
+    ("threshold", "Threshold",
+     "Patterns: how bright a spot of the copied pattern must be to become a light (0-1). Raise "
+     "for fewer lights; lower for more",
+     {"min": 0.0, "max": 1.0, "subtype": "FACTOR"}),
+    ("voxel_budget", "Memory Limit",
+     "Most grid cells per part. A run that needs more stops with a "
+     "message instead of filling the memory; lower the Resolution or raise this",
      {"min": 1, "max": 2**31 - 1, "soft_min": 10_000}),
-    ("seed", "Seed", "Seed of every random choice (same inputs and seed give the same lights)",
+    ("seed", "Seed", "Changes the random choices (which pattern pieces are copied). The same "
+     "scene and seed always give the same lights",
      {"min": 0, "max": 2**31 - 1}),
-    ("threads", "Threads", "Worker threads of the core (0 = all cores)",
+    ("threads", "Threads", "Processor cores to use; 0 = all. The lights do not depend on it",
      {"min": 0, "max": 1024, "soft_max": 64}),
 )
 OPTION_NAMES = tuple(spec[0] for spec in OPTION_SPECS)
 
 
-def option_annotations():
-    """bpy property definitions for every option, for the settings group and the operator."""
+def option_annotations(update=None, options=None):
+    """bpy property definitions for every option, for the settings group (with an update
+    callback) and the operator (options={"SKIP_SAVE"}: a run's values are never remembered for
+    the next click, which starts from the scene's settings)."""
     annotations = {}
+    common = {}
+    if update is not None:
+        common["update"] = update
+    if options is not None:
+        common["options"] = set(options)
     for name, label, tooltip, extra in OPTION_SPECS:
         default = getattr(_DEFAULTS, name)
         if name == "method":
             prop = bpy.props.EnumProperty(name=label, description=tooltip, items=METHOD_ITEMS,
-                                          default=default)
+                                          default=default, **common)
         elif isinstance(default, bool):
-            prop = bpy.props.BoolProperty(name=label, description=tooltip, default=default)
+            prop = bpy.props.BoolProperty(name=label, description=tooltip, default=default,
+                                          **common)
         elif isinstance(default, int):
-            prop = bpy.props.IntProperty(name=label, description=tooltip, default=default, **extra)
+            prop = bpy.props.IntProperty(name=label, description=tooltip, default=default,
+                                         **extra, **common)
         else:
             prop = bpy.props.FloatProperty(name=label, description=tooltip, default=default,
-                                           precision=3, **extra)
+                                           precision=3, **extra, **common)
         annotations[name] = prop
     return annotations
 
@@ -110,6 +146,50 @@ TARGET_SOURCE_ITEMS = (
     ("COLLECTION", "Collection", "Every mesh object of a collection (and its children)"),
 )
 
+PRESET_ITEMS = tuple((ident, name, desc, number)
+                     for number, (ident, name, desc, _values) in enumerate(presets.PRESETS))
+
+
+def _on_option_changed(settings, context):
+    """Any option edited in the panel: the preview (if shown) is recomputed after a pause."""
+    from . import preview  # noqa: PLC0415 - preview imports this module
+
+    preview.mark_dirty()
+
+
+def _on_preview_toggled(last, context):
+    from . import preview  # noqa: PLC0415
+
+    preview.set_enabled(last.preview)
+
+
+def _get_preset(settings):
+    return presets.PRESET_IDS.index(presets.matching_preset(settings))
+
+
+def _set_preset(settings, number):
+    identifier = presets.PRESET_IDS[number]
+    if identifier == "CUSTOM":
+        settings.show_advanced = True
+    else:
+        presets.apply_preset(settings, identifier)
+
+
+class LIGHTTRANSFER_PG_run(bpy.types.PropertyGroup):
+    """Summary of the last successful run, kept on the scene so that undo restores the one that
+    matches the lights in the scene."""
+
+    valid: bpy.props.BoolProperty(default=False)
+    run_id: bpy.props.StringProperty()
+    message: bpy.props.StringProperty()
+    lights_created: bpy.props.IntProperty()
+    targets_lit: bpy.props.IntProperty()
+    targets: bpy.props.IntProperty(description="Targets the run was given")
+    skipped: bpy.props.StringProperty(description="One 'name: reason' per line")
+    seconds: bpy.props.FloatProperty()
+    method: bpy.props.StringProperty()
+    preset: bpy.props.StringProperty()
+
 
 # No poll= on the collection pointers: a PointerProperty with a poll function makes the PyPI
 # bpy module (4.5) hang at interpreter exit while the add-on is registered.
@@ -120,27 +200,32 @@ LIGHTTRANSFER_PG_settings = type(
         "__doc__": "Light Transfer settings of a scene",
         "__annotations__": {
             "example": bpy.props.PointerProperty(
-                name="Example", type=bpy.types.Collection,
+                name="Example", type=bpy.types.Collection, update=_on_option_changed,
                 description="Collection holding the lit example: its mesh objects are the example "
-                "parts, its point lights the example lights"),
+                "parts, its point lights the lights to copy"),
             "target_source": bpy.props.EnumProperty(
                 name="Targets", items=TARGET_SOURCE_ITEMS, default="SELECTED",
-                description="Which objects receive lights"),
+                update=_on_option_changed, description="Which objects receive lights"),
             "target_collection": bpy.props.PointerProperty(
-                name="Target Collection", type=bpy.types.Collection,
+                name="Collection", type=bpy.types.Collection, update=_on_option_changed,
                 description="Collection whose mesh objects receive lights"),
+            "preset": bpy.props.EnumProperty(
+                name="Preset", items=PRESET_ITEMS, get=_get_preset, set=_set_preset,
+                description="What you are lighting: sets the method and its values"),
             "run_count": bpy.props.IntProperty(
                 name="Runs", default=0, min=0, description="Transfers run in this scene"),
             "show_advanced": bpy.props.BoolProperty(name="Advanced", default=False),
-            **option_annotations(),
+            "last_run": bpy.props.PointerProperty(type=LIGHTTRANSFER_PG_run),
+            **option_annotations(update=_on_option_changed),
         },
     },
 )
 
 
 class LIGHTTRANSFER_PG_last_run(bpy.types.PropertyGroup):
-    """Summary of the last run, shown in the panel (kept on the window manager, not the scene,
-    so that a failed run leaves the scene untouched)."""
+    """The last attempt and the progress of a running one (on the window manager, not the scene,
+    so that a failed run leaves the scene untouched; a successful run's summary is also kept on
+    the scene, see LIGHTTRANSFER_PG_run)."""
 
     valid: bpy.props.BoolProperty(default=False)
     ok: bpy.props.BoolProperty(default=False)
@@ -152,9 +237,22 @@ class LIGHTTRANSFER_PG_last_run(bpy.types.PropertyGroup):
     progress: bpy.props.FloatProperty(min=0.0, max=1.0)
     stage: bpy.props.StringProperty()
     running: bpy.props.BoolProperty(default=False)
+    preview: bpy.props.BoolProperty(
+        name="Preview", default=False,
+        update=lambda self, context: _on_preview_toggled(self, context),
+        description="Show where the lights would go (dots in the viewport) without making any "
+        "object; updated when a setting changes. Apply makes the lights")
 
 
-classes = (LIGHTTRANSFER_PG_settings, LIGHTTRANSFER_PG_last_run)
+def record_run(scene, summary: dict) -> None:
+    """Writes a successful run's summary on the scene (undo restores it with the lights)."""
+    run = scene.light_transfer.last_run
+    run.valid = True
+    for key, value in summary.items():
+        setattr(run, key, value)
+
+
+classes = (LIGHTTRANSFER_PG_run, LIGHTTRANSFER_PG_settings, LIGHTTRANSFER_PG_last_run)
 
 
 def register():
@@ -164,8 +262,8 @@ def register():
     bpy.types.WindowManager.light_transfer_last = bpy.props.PointerProperty(
         type=LIGHTTRANSFER_PG_last_run)
     bpy.types.Object.light_transfer_method = bpy.props.EnumProperty(
-        name="Method Override", items=OVERRIDE_ITEMS, default="default",
-        description="Light Transfer: layout method for this example part")
+        name="Method", items=OVERRIDE_ITEMS, default="default", update=_on_option_changed,
+        description="Light Transfer: how lights are laid out for this example part")
 
 
 def unregister():
