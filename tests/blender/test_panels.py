@@ -1,43 +1,174 @@
-"""The sidebar panels draw every property they name (panels are not registered in background
-mode, so their draw functions run here on a recording layout)."""
+"""The sidebar panels and the Adjust Last Operation layout: every option is reachable, only the
+fields of the methods in use are shown, splitting fields are greyed while splitting is off, the
+texts fit the sidebar (panels are not registered in background mode, so their draw functions run
+here on a recording layout; tests/gui checks them in a real window)."""
 
 import types
 
 import bpy
 import pytest
+from helpers import generated_lights
 from light_transfer.blender import panels, properties
+
+# Characters that fit at Blender's default sidebar width (tests/gui shows the real thing): a
+# label beside a value gets 40 % of the ~250 px panel, a full-width label ~230 px.
+SPLIT_LABEL_CHARS = 13
+SLIDER_LABEL_CHARS = 20
+LINE_CHARS = 36
 
 
 class RecordingLayout:
-    def __init__(self):
-        self.props, self.operators, self.labels = [], [], []
+    """Records prop(), operator() and label() calls with the active/enabled state of the
+    sub-layout they were drawn in."""
 
-    def prop(self, data, name, **_kw):
+    def __init__(self, record=None, active=True, split=False):
+        self.record = record if record is not None else {"props": [], "operators": [],
+                                                         "labels": []}
+        self.active = active
+        self.enabled = True
+        self.use_property_split = split
+        self.use_property_decorate = True
+        self.scale_y = 1.0
+
+    @property
+    def props(self):
+        return self.record["props"]
+
+    @property
+    def operators(self):
+        return self.record["operators"]
+
+    @property
+    def labels(self):
+        return self.record["labels"]
+
+    def _state(self):
+        return self.active and self.enabled
+
+    def prop(self, data, name, text=None, **_kw):
         assert name in data.bl_rna.properties, f"{type(data).__name__} has no property {name}"
-        self.props.append(name)
+        label = data.bl_rna.properties[name].name if text is None else text
+        self.props.append((name, self._state(), label, self.use_property_split))
 
-    def operator(self, idname, **_kw):
+    def operator(self, idname, text=None, **_kw):
         module, name = idname.split(".")
-        assert getattr(getattr(bpy.ops, module), name).poll() in (True, False)
-        self.operators.append(idname)
+        op = getattr(getattr(bpy.ops, module), name)
+        self.operators.append((idname, self._state(), text, op.poll()))
+        return types.SimpleNamespace()
 
     def label(self, text="", **_kw):
-        self.labels.append(text)
+        self.labels.append((text, self._state()))
+
+    def progress(self, text="", **_kw):
+        self.labels.append((text, self._state()))
+
+    def separator(self, **_kw):
+        pass
+
+    def _child(self):
+        return RecordingLayout(self.record, self._state(), self.use_property_split)
 
     def row(self, **_kw):
-        return self
+        return self._child()
 
     def column(self, **_kw):
-        return self
+        return self._child()
 
 
-@pytest.mark.parametrize("sample", ["lampposts"])
-def test_panels_draw_every_option_and_both_buttons(open_sample, sample):
-    scene = open_sample(sample)
+def draw_all(scene):
     layout = RecordingLayout()
     context = types.SimpleNamespace(scene=scene, window_manager=bpy.context.window_manager)
     for cls in panels.classes:
-        cls.draw(types.SimpleNamespace(layout=layout, fields=getattr(cls, "fields", ())), context)
-    assert {"light_transfer.transfer", "light_transfer.clear"} <= set(layout.operators)
-    assert set(properties.OPTION_NAMES) <= set(layout.props)
-    assert layout.props.count("light_transfer_method") == 2  # one per example part
+        if hasattr(cls, "poll") and not cls.poll(context):
+            continue
+        cls.draw(types.SimpleNamespace(layout=layout), context)
+    return layout
+
+
+def shown(layout):
+    return {name: active for name, active, _label, _split in layout.props}
+
+
+def test_panels_reach_every_option_and_both_buttons(open_sample):
+    scene = open_sample("lampposts")  # Auto: both methods' fields shown
+    scene.light_transfer.segment_example = True  # splitting fields active
+    layout = draw_all(scene)
+    ops = {idname: (active, poll) for idname, active, _text, poll in layout.operators}
+    assert ops["light_transfer.transfer"] == (True, True)
+    # Nothing made yet: Clear is drawn disabled, though its poll allows it.
+    assert ops["light_transfer.clear"] == (False, True)
+    assert set(properties.OPTION_NAMES) <= set(shown(layout))
+    assert all(shown(layout)[name] for name in properties.OPTION_NAMES)
+    assert [p[0] for p in layout.props].count("light_transfer_method") == 2  # one per part
+    assert ("2 parts, 6 lights", True) in layout.labels
+
+
+@pytest.mark.parametrize("method, hidden, label", [
+    ("mst", panels.SYNTHESIS_FIELDS + panels.ADVANCED_SYNTHESIS, "Patterns: not in use"),
+    ("synthesis", panels.MST_FIELDS + panels.ADVANCED_MST, "Light Strings: not in use"),
+])
+def test_only_the_fields_of_the_method_in_use_are_shown(open_sample, method, hidden, label):
+    scene = open_sample("bridge")
+    scene.light_transfer.method = method
+    layout = draw_all(scene)
+    names = shown(layout)
+    assert not set(hidden) & set(names), f"{method}: {set(hidden) & set(names)} shown"
+    assert {"resolution", "max_match_distance", "seed", "threads"} <= set(names)
+    assert (label, False) in layout.labels  # greyed line saying why
+    # A per-part override to the other method brings its fields back.
+    other = "synthesis" if method == "mst" else "mst"
+    for obj in scene.light_transfer.example.all_objects:
+        if obj.type == "MESH":
+            obj.light_transfer_method = other
+    assert set(hidden) <= set(shown(draw_all(scene)))
+
+
+def test_splitting_fields_are_greyed_while_splitting_is_off(open_sample):
+    scene = open_sample("street")  # segment_targets off, segment_example off
+    names = shown(draw_all(scene))
+    assert names["segment_targets"] and names["segment_example"]
+    assert not any(names[n] for n in panels.PARTS_FIELDS)
+    scene.light_transfer.segment_targets = True
+    names = shown(draw_all(scene))
+    assert all(names[n] for n in panels.PARTS_FIELDS)
+
+
+def test_texts_fit_the_default_sidebar_width(open_sample):
+    scene = open_sample("street")
+    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    scene.light_transfer.target_source = "COLLECTION"
+    layout = draw_all(scene)
+    for name, _active, label, split in layout.props:
+        limit = SPLIT_LABEL_CHARS if split else SLIDER_LABEL_CHARS
+        assert len(label) <= limit, (name, label)
+    for text, _active in layout.labels:
+        assert len(text) <= LINE_CHARS, text
+    for idname, _active, text, _poll in layout.operators:
+        assert text is None or len(text) <= LINE_CHARS, (idname, text)
+
+
+def test_clear_button_names_the_count_and_last_run_reads_the_scene(open_sample):
+    scene = open_sample("lampposts")
+    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    count = len(generated_lights())
+    layout = draw_all(scene)
+    clear = [o for o in layout.operators if o[0] == "light_transfer.clear"]
+    assert clear == [("light_transfer.clear", True, f"Clear {count} Lights", True)]
+    run = scene.light_transfer.last_run
+    assert run.valid and run.lights_created == count
+    assert (f"{count} lights on 4 targets", True) in layout.labels
+    assert (f"{count} lights created", True) in layout.labels
+
+
+def test_redo_layout_draws_what_the_operator_holds(open_sample):
+    scene = open_sample("bridge")
+    op = types.SimpleNamespace(bl_rna=bpy.ops.light_transfer.transfer.get_rna_type(),
+                               example="Example", targets="Targets", use_selected=False,
+                               **{n: getattr(scene.light_transfer, n)
+                                  for n in properties.OPTION_NAMES})
+    layout = RecordingLayout()
+    panels.draw_operator(layout, op)
+    names = shown(layout)
+    assert {"example", "targets", "method"} <= set(names)
+    assert set(panels.MST_FIELDS + panels.ADVANCED_MST) <= set(names)  # the bridge is MST
+    assert not set(panels.SYNTHESIS_FIELDS) & set(names)
