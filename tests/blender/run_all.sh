@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Runs the Blender tests in Debian Blender (blender -b) and in the PyPI bpy 4.5 and 5.0 venvs.
+# Runs the Blender tests in Debian Blender (blender -b) and in the PyPI bpy 4.5 and 5.0 venvs,
+# then the GUI smoke test in a real window (tests/gui/run_gui.sh).
 # Exits non-zero when any run fails or an environment is missing (nothing skips).
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -30,5 +31,7 @@ for v in 4.5 5.0; do
     summary+=("FAIL bpy $v: no venv at $venvs/bpy-$v (run ./run.sh setup)"); status=1
   fi
 done
+# The add-on in a real window: Debian Blender under Xvfb (tests/gui).
+run "GUI smoke test (Xvfb, Debian Blender)" tests/gui/run_gui.sh
 printf '%s\n' "${summary[@]}" >&2
 exit $status
