@@ -10,13 +10,17 @@ from light_transfer.blender import preview
 
 
 @pytest.fixture
-def previewing():
-    """The preview switched on as the panel's toggle does, and off again afterwards."""
-    wm = bpy.context.window_manager
-    wm.light_transfer_last.preview = True
-    assert preview.STATE.enabled and preview.STATE.handle is None  # no handler in background
-    yield preview.STATE
-    wm.light_transfer_last.preview = False
+def previewing(open_sample):
+    """Opens a sample and switches the preview on as the panel's toggle does (off afterwards)."""
+
+    def _start(sample):
+        scene = open_sample(sample)  # opening a file may replace the window manager
+        bpy.context.window_manager.light_transfer_last.preview = True
+        assert preview.STATE.enabled and preview.STATE.handle is None  # none in background
+        return scene, preview.STATE
+
+    yield _start
+    bpy.context.window_manager.light_transfer_last.preview = False
     assert not preview.STATE.enabled and preview.STATE.preview is None
 
 
@@ -39,9 +43,8 @@ def test_preview_is_where_the_lights_go_and_changes_nothing(open_sample, sample)
     assert sorted(o.parent.name for o in made) == sorted(shown.targets)
 
 
-def test_settings_change_recomputes_after_the_debounce(open_sample, previewing):
-    scene = open_sample("lampposts")
-    state = previewing
+def test_settings_change_recomputes_after_the_debounce(previewing):
+    scene, state = previewing("lampposts")
     t = 1000.0
     preview.mark_dirty(now=t)
     runs = state.runs
@@ -60,18 +63,17 @@ def test_settings_change_recomputes_after_the_debounce(open_sample, previewing):
     assert not generated_lights()
 
 
-def test_preview_error_is_shown_not_raised(open_sample, previewing):
-    scene = open_sample("lampposts")
+def test_preview_error_is_shown_not_raised(previewing):
+    scene, state = previewing("lampposts")
     scene.light_transfer.example = None
-    state = previewing
     assert preview.tick(bpy.context, now=state.dirty_at + preview.DEBOUNCE, wait=True)
     assert state.preview is None and "no example" in state.error
 
 
-def test_apply_makes_the_previewed_lights_and_ends_the_preview(open_sample, previewing):
-    open_sample("bridge")
-    preview.tick(bpy.context, now=previewing.dirty_at + preview.DEBOUNCE, wait=True)
-    shown = previewing.preview.positions
+def test_apply_makes_the_previewed_lights_and_ends_the_preview(previewing):
+    _scene, state = previewing("bridge")
+    preview.tick(bpy.context, now=state.dirty_at + preview.DEBOUNCE, wait=True)
+    shown = state.preview.positions
     assert bpy.ops.light_transfer.apply_preview() == {"FINISHED"}
     assert not bpy.context.window_manager.light_transfer_last.preview
     made = [tuple(o.matrix_world.translation) for o in generated_lights()]

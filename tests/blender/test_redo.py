@@ -10,6 +10,12 @@ from helpers import generated_lights
 from light_transfer.blender import operators, properties
 
 
+def transfer(**values):
+    """Transfer Lights as the interface calls it (undo=True: Blender registers the operator in
+    window_manager.operators, which Adjust Last Operation reads; from scripts it does not)."""
+    return bpy.ops.light_transfer.transfer("EXEC_DEFAULT", True, **values)
+
+
 def positions():
     return sorted((o.parent.name, tuple(round(x, 4) for x in o.matrix_world.translation))
                   for o in generated_lights())
@@ -33,7 +39,7 @@ def op_values(op):
 @pytest.mark.parametrize("sample", ["street", "bridge"])
 def test_operator_properties_are_the_settings_it_ran_with(open_sample, sample):
     settings = open_sample(sample).light_transfer
-    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    assert transfer() == {"FINISHED"}
     op = last_operator()
     assert op_values(op) == scene_values(settings)
     assert op.example == settings.example.name
@@ -43,18 +49,18 @@ def test_operator_properties_are_the_settings_it_ran_with(open_sample, sample):
 def test_redo_reruns_exactly_that_run_whatever_the_scene_now_says(open_sample):
     scene = open_sample("bridge")
     settings = scene.light_transfer
-    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    assert transfer() == {"FINISHED"}
     first = positions()
     values = {n: getattr(last_operator(), n) for n in ("example", "targets", "use_selected",
                                                        *properties.OPTION_NAMES)}
     # The scene's settings change afterwards; the redo (every property set, as Blender's redo
     # panel calls execute) still makes the first run's lights.
     settings.resolution, settings.insertion_factor, settings.method = 24, 2.5, "synthesis"
-    assert bpy.ops.light_transfer.transfer(**values) == {"FINISHED"}
+    assert transfer(**values) == {"FINISHED"}
     assert positions() == first
     # And one value changed in the redo panel changes only that.
     values["insertion_factor"] = 2.0
-    assert bpy.ops.light_transfer.transfer(**values) == {"FINISHED"}
+    assert transfer(**values) == {"FINISHED"}
     assert len(positions()) > len(first)
     assert last_operator().insertion_factor == pytest.approx(2.0)
     assert last_operator().resolution == 64  # the bridge's, not the scene's 24
@@ -62,9 +68,9 @@ def test_redo_reruns_exactly_that_run_whatever_the_scene_now_says(open_sample):
 
 def test_a_click_starts_from_the_scene_not_from_the_previous_run(open_sample):
     settings = open_sample("lampposts").light_transfer
-    assert bpy.ops.light_transfer.transfer(resolution=32, threshold=0.7) == {"FINISHED"}
+    assert transfer(resolution=32, threshold=0.7) == {"FINISHED"}
     assert last_operator().resolution == 32
-    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    assert transfer() == {"FINISHED"}
     assert op_values(last_operator()) == scene_values(settings)
     assert settings.resolution == 48
 
@@ -75,33 +81,31 @@ def test_selected_targets_are_recorded_as_such(open_sample):
     for obj in bpy.context.view_layer.objects:
         obj.select_set(obj == one)
     scene.light_transfer.target_source = "SELECTED"
-    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    assert transfer() == {"FINISHED"}
     op = last_operator()
     assert op.use_selected and op.targets == ""
     assert {o.parent.name for o in generated_lights()} == {"Building 2"}
 
 
-def test_last_run_is_on_the_scene_and_follows_undo(open_sample):
-    scene = open_sample("lampposts")
-    bpy.ops.ed.undo_push(message="opened")
+def test_last_run_is_stored_with_the_scene_data_undo_restores(open_sample, tmp_path):
+    """Undo restores the scene's data as a saved file holds it (memfile undo; there is no undo
+    stack in background mode, tests/gui undoes in a real window): Last Run is part of it."""
+    scene = open_sample("bridge")
     assert not scene.light_transfer.last_run.valid
-    assert bpy.ops.light_transfer.transfer(resolution=32) == {"FINISHED"}
-    bpy.ops.ed.undo_push(message="run 1")
+    assert transfer(insertion_factor=0.5) == {"FINISHED"}
     first = len(generated_lights())
-    assert bpy.context.scene.light_transfer.last_run.lights_created == first
-    assert bpy.ops.light_transfer.transfer(resolution=64) == {"FINISHED"}
-    bpy.ops.ed.undo_push(message="run 2")
+    saved = tmp_path / "after_run_1.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(saved), copy=True)
+    assert transfer() == {"FINISHED"}
     second = len(generated_lights())
     assert second != first
     run = bpy.context.scene.light_transfer.last_run
-    assert (run.lights_created, run.run_id) == (second, "run-2")
-    bpy.ops.ed.undo()
-    run = bpy.context.scene.light_transfer.last_run  # undo replaces the scene's data
+    assert (run.valid, run.lights_created, run.run_id) == (True, second, "run-2")
+    bpy.ops.wm.open_mainfile(filepath=str(saved))
+    run = bpy.context.scene.light_transfer.last_run
     assert len(generated_lights()) == first
-    assert (run.valid, run.lights_created, run.run_id) == (True, first, "run-1")
-    bpy.ops.ed.undo()
-    assert not generated_lights()
-    assert not bpy.context.scene.light_transfer.last_run.valid
+    assert (run.valid, run.lights_created, run.run_id, run.targets) == (True, first, "run-1", 3)
+    assert run.preset == "Custom"  # density 0.5 is no preset's
 
 
 class FakeWindowManager:
@@ -122,16 +126,18 @@ class RecordingLayout:
 
 
 def test_clear_asks_first_and_names_the_count(open_sample):
+    """invoke (the panel's button; in background Blender calls execute, tests/gui presses the
+    real dialog) opens a dialog naming the count and removes nothing; OK runs execute."""
     open_sample("lampposts")
-    assert bpy.ops.light_transfer.clear("INVOKE_DEFAULT") == {"CANCELLED"}  # nothing to clear
-    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
-    count = len(generated_lights())
-    # invoke opens a dialog and removes nothing; its text names the count.
     wm = FakeWindowManager()
     op = types.SimpleNamespace(count=0, report=lambda *a: None, layout=RecordingLayout())
-    result = operators.LIGHTTRANSFER_OT_clear.invoke(
-        op, types.SimpleNamespace(window_manager=wm), None)
-    assert result == {"RUNNING_MODAL"} and wm.calls and wm.calls[0][0] is op
+    context = types.SimpleNamespace(window_manager=wm)
+    assert operators.LIGHTTRANSFER_OT_clear.invoke(op, context, None) == {"CANCELLED"}
+    assert not wm.calls, "a dialog for nothing to clear"
+    assert transfer() == {"FINISHED"}
+    count = len(generated_lights())
+    result = operators.LIGHTTRANSFER_OT_clear.invoke(op, context, None)
+    assert result == {"RUNNING_MODAL"} and len(wm.calls) == 1 and wm.calls[0][0] is op
     assert len(generated_lights()) == count
     operators.LIGHTTRANSFER_OT_clear.draw(op, None)
     assert op.layout.labels[0] == f"Remove {count} transferred lights?"

@@ -104,9 +104,13 @@ def steps():
     scene = bpy.context.scene
     settings = scene.light_transfer
     wm = bpy.context.window_manager
-    # 1. Sidebar on the Light Transfer tab at its default width.
+    # 1. Sidebar on the Light Transfer tab at its default width; every target in view.
     window, area, regions = window_area()
     area.spaces.active.show_region_ui = True
+    for obj in bpy.context.view_layer.objects:
+        obj.select_set(obj.name in settings.target_collection.all_objects)
+    with override():
+        bpy.ops.view3d.view_selected()
     yield 0.5
     window, area, regions = window_area()
     ui = regions["UI"]
@@ -210,7 +214,7 @@ def steps():
     yield 0.8
     check("nothing is removed before the confirmation", len(generated()) == len(first))
     screenshot("clear_dialog.png")
-    xdotool("key", "--window", wid, "Return")
+    xdotool("key", "Return")  # XTEST to the window under the pointer (no window manager)
     yield from wait_for(lambda: not generated(), 20, "Return confirms Clear")
     check("Clear removed every transferred light", not generated())
     RESULT["lights"] = len(first)

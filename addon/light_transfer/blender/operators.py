@@ -281,7 +281,7 @@ class LIGHTTRANSFER_OT_clear(bpy.types.Operator):
 
     bl_idname = "light_transfer.clear"
     bl_label = "Clear Transferred Lights"
-    bl_options = {"REGISTER", "UNDO"}
+    bl_options = {"UNDO"}  # no Adjust Last Operation panel: there is nothing to adjust
 
     count: bpy.props.IntProperty(options={"HIDDEN", "SKIP_SAVE"})  # shown in the dialog
 

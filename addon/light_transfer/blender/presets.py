@@ -54,8 +54,8 @@ PRESETS = (
      "(targets split into parts, method chosen per part, 48 voxels)",
      {"method": "auto", "segment_targets": True, "resolution": 48}),
     ("CUSTOM", "Custom",
-     "Your own values: shown as soon as a field differs from every preset (choosing it opens "
-     "the Advanced panel and changes nothing)",
+     "Your own values: shown as soon as a field differs from every preset (choosing it "
+     "changes nothing)",
      None),
 )
 PRESET_IDS = tuple(p[0] for p in PRESETS)

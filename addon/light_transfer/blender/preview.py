@@ -191,11 +191,16 @@ def _on_depsgraph(scene, depsgraph):
 
 
 def _on_load(*_args):
-    """A file was opened: the preview's objects belong to the old file."""
-    if STATE.enabled:
+    """A file was opened: the preview's objects belong to the old file; the preview goes on as
+    the (possibly new) window manager's switch says."""
+    wm = getattr(bpy.context, "window_manager", None)
+    wanted = bool(wm is not None and wm.light_transfer_last.preview)
+    if STATE.enabled and wanted:
         _cancel_job()
         STATE.preview, STATE.batch = None, None
         mark_dirty(now=-DEBOUNCE)
+    else:
+        set_enabled(wanted)
 
 
 _on_depsgraph = persistent(_on_depsgraph)

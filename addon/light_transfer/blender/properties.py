@@ -168,11 +168,7 @@ def _get_preset(settings):
 
 
 def _set_preset(settings, number):
-    identifier = presets.PRESET_IDS[number]
-    if identifier == "CUSTOM":
-        settings.show_advanced = True
-    else:
-        presets.apply_preset(settings, identifier)
+    presets.apply_preset(settings, presets.PRESET_IDS[number])  # Custom sets nothing
 
 
 class LIGHTTRANSFER_PG_run(bpy.types.PropertyGroup):
