@@ -100,6 +100,10 @@ def wait_for(condition, timeout, what):
         yield 0.2
 
 
+# Operators are called with undo=True, as a click calls them: Blender then pushes their undo
+# steps and registers them for Adjust Last Operation (from a script it does neither).
+
+
 def steps():
     scene = bpy.context.scene
     settings = scene.light_transfer
@@ -115,13 +119,20 @@ def steps():
     window, area, regions = window_area()
     ui = regions["UI"]
     wid = x_window()
-    x, y = to_screen(window, ui.x + ui.width / 2, ui.y + ui.height / 2)
-    for _ in range(8):
+    # The category tabs run down the sidebar's right edge: click down the strip until the
+    # Light Transfer panel has been drawn (tabs before it switch to other categories).
+    tab_x = ui.x + ui.width - 12 * bpy.context.preferences.system.ui_scale
+    top = ui.y + ui.height
+    for step in range(40):
         if DRAWS["main"]:
             break
+        x, y = to_screen(window, tab_x, top - 15 - 12 * step)
         xdotool("mousemove", "--window", wid, x, y)
-        xdotool("keydown", "ctrl", "click", "5", "keyup", "ctrl")
-        yield 0.6
+        xdotool("click", "1")
+        yield 0.4
+    if not DRAWS["main"]:
+        with override():
+            bpy.ops.screen.screenshot(filepath=str(OUT / "no_panel.png"))
     check("the Light Transfer panel is drawn in the sidebar", DRAWS["main"] > 0, DRAWS)
     check("sidebar at the default width", ui.width <= 300 * bpy.context.preferences.system
           .ui_scale + 30, ui.width)
@@ -130,7 +141,7 @@ def steps():
 
     # 2. Transfer Lights through its invoke path (modal, worker thread).
     with override():
-        result = bpy.ops.light_transfer.transfer("INVOKE_DEFAULT")
+        result = bpy.ops.light_transfer.transfer("INVOKE_DEFAULT", True)
     check("invoke starts the modal run", result == {"RUNNING_MODAL"}, result)
     yield from wait_for(lambda: not wm.light_transfer_last.running, 300, "the run finishes")
     yield 0.5
@@ -157,13 +168,13 @@ def steps():
     # 3. The scene's settings change; Repeat Last re-runs the recorded run.
     settings.resolution, settings.method = 24, "mst"
     with override():
-        bpy.ops.screen.repeat_last()
+        bpy.ops.screen.repeat_last("EXEC_DEFAULT", True)
     yield 0.5
     check("repeat re-runs exactly the recorded run", positions() == first,
           (len(positions()), len(first)))
-    settings.resolution, settings.method = ran["resolution"], ran["method"]
 
     # 4. Undo and redo carry Last Run with the lights.
+    wm.print_undo_steps()
     with override():
         bpy.ops.ed.undo()  # the repeat
         bpy.ops.ed.undo()  # the settings edits are not undo steps; this is the run
@@ -180,7 +191,7 @@ def steps():
 
     # 5. Preview.
     with override():
-        bpy.ops.light_transfer.clear()  # EXEC: no dialog
+        bpy.ops.light_transfer.clear("EXEC_DEFAULT", True)  # no dialog
     wm.light_transfer_last.preview = True
     check("the preview registers a draw handler", preview.STATE.handle is not None)
     yield from wait_for(lambda: preview.STATE.preview is not None or preview.STATE.error, 300,
@@ -197,7 +208,7 @@ def steps():
           len(preview.STATE.preview.positions) == len(first), len(preview.STATE.preview.positions))
     screenshot("preview.png")
     with override():
-        bpy.ops.light_transfer.apply_preview()
+        bpy.ops.light_transfer.apply_preview("EXEC_DEFAULT", True)
     yield from wait_for(lambda: not wm.light_transfer_last.running and generated(), 300,
                         "Apply makes the lights")
     yield 0.5
@@ -209,7 +220,7 @@ def steps():
     x, y = to_screen(window, area.x + area.width / 2, area.y + area.height / 2)
     xdotool("mousemove", "--window", wid, x, y)
     with override():
-        result = bpy.ops.light_transfer.clear("INVOKE_DEFAULT")
+        result = bpy.ops.light_transfer.clear("INVOKE_DEFAULT", True)
     check("Clear opens a dialog", result == {"RUNNING_MODAL"}, result)
     yield 0.8
     check("nothing is removed before the confirmation", len(generated()) == len(first))
