@@ -34,7 +34,7 @@ import light_transfer  # noqa: E402
 from light_transfer.blender import panels, preview  # noqa: E402
 
 RESULT = {"ok": False, "checks": [], "blender": bpy.app.version_string}
-DRAWS = {"main": 0, "preview": 0}
+DRAWS = {"main": 0, "preview": 0, "redo": 0}
 
 
 def check(name, condition, detail=""):
@@ -164,6 +164,18 @@ def steps():
           (settings.example.name, settings.target_collection.name), (op.example, op.targets))
     first = positions()
     screenshot("after_run.png")
+    # Adjust Last Operation: open the HUD panel by clicking its header; it draws the run's values.
+    window, area, regions = window_area()
+    hud = regions.get("HUD")
+    check("the redo panel is offered", hud is not None and hud.height > 1,
+          hud and (hud.width, hud.height))
+    x, y = to_screen(window, hud.x + 40, hud.y + hud.height - 10)
+    xdotool("mousemove", "--window", wid, x, y)
+    xdotool("click", "1")
+    yield from wait_for(lambda: DRAWS["redo"] > 0, 10, "the redo panel draws")
+    yield 0.5
+    screenshot("redo_panel.png")
+    xdotool("mousemove", "--window", wid, *to_screen(window, area.x + 300, area.y + 300))
 
     # 3. The scene's settings change; Repeat Last re-runs the recorded run.
     settings.resolution, settings.method = 24, "mst"
@@ -245,7 +257,14 @@ def main():
             DRAWS["preview"] += 1
         return original_draw()
 
+    original_redo = panels.draw_operator
+
+    def counted_redo(layout, op):
+        DRAWS["redo"] += 1
+        return original_redo(layout, op)
+
     panels.LIGHTTRANSFER_PT_main.draw = counted_main
+    panels.draw_operator = counted_redo
     preview._draw = counted_draw  # the handler is added after this, with the counting function
     runner = steps()
 

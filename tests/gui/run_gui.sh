@@ -27,8 +27,8 @@ python3 - "$out" <<'PY' || exit 1
 import json, pathlib, sys
 out = pathlib.Path(sys.argv[1])
 result = json.loads((out / "result.json").read_text())
-missing = [n for n in ("panel.png", "after_run.png", "preview.png", "clear_dialog.png")
-           if not (out / n).is_file()]
+missing = [n for n in ("panel.png", "after_run.png", "redo_panel.png", "preview.png",
+                       "clear_dialog.png") if not (out / n).is_file()]
 if not result.get("ok") or missing:
     sys.exit(f"run_gui.sh: failed ({result.get('error')}; missing screenshots: {missing})")
 print(f"run_gui.sh: {len(result['checks'])} checks passed in {result['blender']}, "

@@ -127,7 +127,7 @@ def _summary(layout, context):
                      f"{presets.plural(run.targets_lit, 'target')}", icon="CHECKMARK")
 
 
-def _wrapped(layout, text, width=34):
+def _wrapped(layout, text, width=30):
     """Long messages on several lines rather than cut off."""
     line = ""
     for word in str(text).split():
