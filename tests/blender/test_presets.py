@@ -29,7 +29,8 @@ def test_choosing_a_preset_sets_its_values_and_leaves_seed_and_threads(empty_sce
     settings.preset = preset
     assert settings.preset == preset
     for name, value in presets.preset_values(preset).items():
-        assert getattr(settings, name) == pytest.approx(value, rel=1e-6), name
+        expected = pytest.approx(value, rel=1e-6) if isinstance(value, float) else value
+        assert getattr(settings, name) == expected, name
     assert (settings.seed, settings.threads, settings.voxel_budget) == (7, 1, 123_456)
     # Editing a field the preset sets turns it into Custom; putting it back restores the name.
     settings.resolution += 1

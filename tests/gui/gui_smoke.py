@@ -245,6 +245,9 @@ def steps():
 
 def main():
     OUT.mkdir(parents=True, exist_ok=True)
+    # Every sub-panel open, so that the screenshots show every label at the default width.
+    for cls in panels.classes:
+        cls.bl_options = set(getattr(cls, "bl_options", set())) - {"DEFAULT_CLOSED"}
     light_transfer.register()
     original_main, original_draw = panels.LIGHTTRANSFER_PT_main.draw, preview._draw
 
