@@ -7,9 +7,10 @@ Blender tests light and check (every target lit, near its surface, only lamp hea
 * *Lit windows* is the street: synthesis (windows are a 2-D lattice); targets are not split,
   because the SDF splits a box building into arbitrary slabs while the whole facade is the
   pattern's support; 48 voxels along the tallest building resolve a 2.5 m window spacing on a
-  30 m facade (a light every ~4 voxels, the quilting block is 4 spacings); match limit 2.0,
-  because buildings of other proportions than the example (7 x 9 m beside 14 x 12 m) lie
-  between 1.2 and 2.0 from it and must still be lit.
+  30 m facade (a light every ~4 voxels, the quilting block is 4 spacings); match limit 2.0:
+  the street's buildings (7 to 14 m wide, 9 to 30 m tall beside the 10 x 15 m example) lie
+  0.29 to 1.0 from it, close to the core's 1.2, and facades of other proportions should still
+  be lit in a lit-windows scene (nothing but buildings is lit there).
 * *Light strings and outlines* is the bridge: the MST method follows chains of lights;
   targets are not split (cables, deck and towers are one outline); 64 voxels keep the 0.12 m
   cables in the shell (coarser grids merge the two cables of a deck); the core's match limit.
