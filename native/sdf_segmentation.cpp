@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "detail/cgal_surface_mesh.h"
+#include "detail/sdf_rays.h"
 #include "detail/segmentation_parts.h"
 
 namespace light_transfer {
@@ -52,15 +53,38 @@ struct SdfField {
   bool constant = false;
 };
 
+/// The surface mesh's points and its faces' corners in CGAL's order (target of halfedge(f),
+/// next, prev), as SDF_calculation reads them.
+void cgal_corners(const CgalSurfaceMesh& mesh, MatrixX3d& V, MatrixX3i& F) {
+  V.resize(static_cast<Eigen::Index>(mesh.number_of_vertices()), 3);
+  for (auto v : mesh.vertices()) {
+    const auto& p = mesh.point(v);
+    V.row(static_cast<Eigen::Index>(v.idx())) << p.x(), p.y(), p.z();
+  }
+  F.resize(static_cast<Eigen::Index>(mesh.number_of_faces()), 3);
+  for (Face f : mesh.faces()) {
+    const auto h = mesh.halfedge(f);
+    F.row(static_cast<Eigen::Index>(f.idx())) << static_cast<int>(mesh.target(h).idx()),
+        static_cast<int>(mesh.target(mesh.next(h)).idx()),
+        static_cast<int>(mesh.target(mesh.prev(h)).idx());
+  }
+}
+
+VectorXd raw_sdf(const CgalSurfaceMesh& mesh, double cone_angle, int rays,
+                 const ProgressCallback& progress, double from, double to) {
+  MatrixX3d V;
+  MatrixX3i F;
+  cgal_corners(mesh, V, F);
+  return detail::sdf_ray_values(V, F, cone_angle, rays, progress, from, to, kStage);
+}
+
 SdfField compute_sdf(CgalSurfaceMesh& mesh, const SegmentationParameters& params,
                      const ProgressCallback& progress) {
   const std::size_t m = mesh.number_of_faces();
   auto face_map = mesh.add_property_map<Face, double>("f:light_transfer_sdf", 0.0).first;
-  report_progress(progress, 0.0, kStage);
-  CGAL::sdf_values(mesh, face_map, params.cone_angle, static_cast<std::size_t>(params.rays), false);
-  report_progress(progress, 0.6, kStage);
-  std::vector<double> values(m);
-  for (Face f : mesh.faces()) values[f.idx()] = face_map[f];
+  const VectorXd raw = raw_sdf(mesh, params.cone_angle, params.rays, progress, 0.0, 0.6);
+  std::vector<double> values(raw.data(), raw.data() + raw.size());
+  for (Face f : mesh.faces()) face_map[f] = values[f.idx()];
 
   SdfField field;
   field.world = VectorXd::Zero(static_cast<Eigen::Index>(m));
@@ -144,6 +168,13 @@ Segmentation segment_sdf(const TriangleMesh& mesh, const SegmentationParameters&
   SdfField field = compute_sdf(surface, params, progress);
   return segment_normalized(mesh, surface, std::move(field.normalized), field.constant,
                             std::move(field.world), params, progress);
+}
+
+VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angle, int rays,
+                        const ProgressCallback& progress) {
+  validate_sdf_parameters(cone_angle, rays);
+  CgalSurfaceMesh surface = detail::to_surface_mesh(V, F, kStage);
+  return raw_sdf(surface, cone_angle, rays, progress, 0.0, 1.0);
 }
 
 VectorXd cgal_sdf_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angle, int rays) {

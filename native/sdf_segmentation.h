@@ -29,8 +29,9 @@ struct Segmentation {
   int part_count = 0;
 };
 
-/// Post-processed SDF per face (CGAL sdf_values with params.cone_angle and params.rays, then
-/// sdf_values_postprocessing), in world units.  Faces where no ray hit anything get their
+/// Post-processed SDF per face, in world units: the raw values of sdf_ray_values (CGAL's
+/// sdf_values definition, cast in parallel with Embree) with params.cone_angle and params.rays,
+/// then CGAL's sdf_values_postprocessing.  Faces where no ray hit anything get their
 /// neighbours' average; if no face has a value at all (e.g. a lone open triangle) every value is 0.
 /// @param[in] mesh  a mesh from intake_mesh (manifold, triangles); may be open.
 /// @throws std::invalid_argument for parameters out of range or an empty mesh;
@@ -54,6 +55,21 @@ Segmentation segment_from_sdf(const TriangleMesh& mesh, const VectorXd& sdf,
 /// @throws std::invalid_argument for parameters out of range; Cancelled when progress says stop.
 Segmentation segment_sdf(const TriangleMesh& mesh, const SegmentationParameters& params = {},
                          const ProgressCallback& progress = {});
+
+/// Raw SDF values per face as CGAL::sdf_values defines them (no post-processing), the rays cast
+/// in parallel with Embree (see detail/sdf_rays.h): the same cone, ray distribution, segment
+/// length, acute-exit test, outlier rejection and averaging as CGAL, single-precision traversal
+/// with the hit distance recomputed in double.  Values agree with cgal_sdf_values up to ties
+/// between nearly equidistant hits; they do not depend on the thread count.
+/// @param[in] V, F  a manifold triangle mesh (as from intake_mesh), world units.
+/// @param[in] progress  called between chunks of faces (at most about 0.1 s apart).
+/// @return #F raw SDF values in world units, -1 where no ray counted.
+/// @throws std::invalid_argument as cgal_sdf_values; std::runtime_error if CGAL refuses a face
+///         or Embree cannot start; Cancelled when progress says stop.
+VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F,
+                        double cone_angle = SegmentationParameters{}.cone_angle,
+                        int rays = SegmentationParameters{}.rays,
+                        const ProgressCallback& progress = {});
 
 /// A plain call of CGAL::sdf_values (no post-processing) on the mesh built from V, F by
 /// CGAL polygon_soup_to_polygon_mesh: the baseline of the benchmark.

@@ -18,6 +18,7 @@ void bind_voxels(pybind11::module_& m);        // voxel shell, PCA frame, geodes
 void bind_transfer(pybind11::module_& m);      // part matching, auto method, the one-call pipeline
 void bind_mst(pybind11::module_& m);           // MST transfer and refinement
 void bind_synthesis(pybind11::module_& m);     // patch-synthesis transfer
+void bind_congruent(pybind11::module_& m);     // congruent-mesh detection
 
 /// Wraps an optional Python callable progress(fraction, stage) -> bool|None so that the native
 /// code may call it with the GIL released; a None return means "go on".

@@ -74,7 +74,8 @@ void bind_segmentation(py::module_& m) {
       },
       py::arg("V"), py::arg("F"), py::arg("cone_angle") = defaults.cone_angle,
       py::arg("rays") = defaults.rays, py::arg("progress") = py::none(),
-      "Post-processed SDF per face in world units (CGAL sdf_values + sdf_values_postprocessing).");
+      "Post-processed SDF per face in world units (sdf_ray_values + CGAL "
+      "sdf_values_postprocessing).");
 
   m.def(
       "segment_from_sdf",
@@ -99,6 +100,25 @@ void bind_segmentation(py::module_& m) {
       py::arg("progress") = py::none(),
       "Segmentation from given per-face SDF values (e.g. from shape_diameter, to try several\n"
       "clusters/smoothing without recomputing SDF).  Returns (labels, sdf, part_count).");
+
+  m.def(
+      "sdf_ray_values",
+      [](const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const MatrixX3i>& F,
+         double cone_angle, int rays, const py::object& progress) {
+        const MatrixX3d vertices = V;
+        const MatrixX3i faces = F;
+        const ProgressCallback callback = wrap_progress(progress);
+        VectorXd sdf;
+        {
+          py::gil_scoped_release release;
+          sdf = sdf_ray_values(vertices, faces, cone_angle, rays, callback);
+        }
+        return sdf;
+      },
+      py::arg("V"), py::arg("F"), py::arg("cone_angle") = defaults.cone_angle,
+      py::arg("rays") = defaults.rays, py::arg("progress") = py::none(),
+      "Raw SDF values (no post-processing; -1 = no value) with CGAL's definition, the rays cast\n"
+      "in parallel with Embree: the fast equivalent of cgal_sdf_values.");
 
   m.def(
       "cgal_sdf_values",
