@@ -4,14 +4,19 @@
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/mesh_segmentation.h>
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 #include <map>
 #include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "detail/cgal_surface_mesh.h"
+#include "detail/segmentation_parts.h"
 #include "mesh_intake.h"
 #include "mesh_io.h"
 #include "sdf_segmentation.h"
@@ -63,6 +68,47 @@ Direct direct_cgal(const std::string& relative, const lt::SegmentationParameters
     direct.sdf.push_back(lo + sdf[f] * (hi - lo));
   }
   return direct;
+}
+
+/// CGAL's own pipeline on the intake mesh from CGAL's raw values (cgal_sdf_values):
+/// sdf_values_postprocessing, segmentation_from_sdf_values; returns the segment id per face.
+std::vector<int> cgal_segments(const lt::TriangleMesh& m, const lt::VectorXd& raw,
+                               const lt::SegmentationParameters& p) {
+  auto mesh = lt::detail::to_surface_mesh(m.V, m.F, "test");
+  using F = lt::detail::CgalSurfaceMesh::Face_index;
+  auto sdf = mesh.add_property_map<F, double>("f:sdf", 0.0).first;
+  for (F f : mesh.faces()) sdf[f] = raw(static_cast<Eigen::Index>(f.idx()));
+  CGAL::sdf_values_postprocessing(mesh, sdf);
+  auto segment = mesh.add_property_map<F, std::size_t>("f:segment", 0).first;
+  CGAL::segmentation_from_sdf_values(mesh, sdf, segment, static_cast<std::size_t>(p.clusters),
+                                     p.smoothing);
+  std::vector<int> out(mesh.number_of_faces());
+  for (F f : mesh.faces()) out[f.idx()] = static_cast<int>(segment[f]);
+  return out;
+}
+
+/// Rand Index of two labelings of the same faces: the share of face pairs on which they agree
+/// (both together or both apart).
+double rand_index(const std::vector<int>& a, const std::vector<int>& b) {
+  std::map<int, double> na, nb;
+  std::map<std::pair<int, int>, double> nab;
+  for (std::size_t f = 0; f < a.size(); ++f) {
+    na[a[f]] += 1;
+    nb[b[f]] += 1;
+    nab[{a[f], b[f]}] += 1;
+  }
+  auto pairs = [](double k) { return 0.5 * k * (k - 1); };
+  double sa = 0, sb = 0, sab = 0;
+  for (const auto& [k, v] : na) sa += pairs(v);
+  for (const auto& [k, v] : nb) sb += pairs(v);
+  for (const auto& [k, v] : nab) sab += pairs(v);
+  const double all = pairs(static_cast<double>(a.size()));
+  return 1.0 - (sa + sb - 2.0 * sab) / all;
+}
+
+double correlation(const lt::VectorXd& a, const lt::VectorXd& b) {
+  const Eigen::ArrayXd x = a.array() - a.mean(), y = b.array() - b.mean();
+  return (x * y).sum() / std::sqrt((x * x).sum() * (y * y).sum());
 }
 
 /// True when the two labelings define the same partition (a bijection between labels).
@@ -217,4 +263,66 @@ TEST(SdfSegmentation, PlainCgalSdfMatchesOurRawStage) {
   std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
   std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
   EXPECT_NEAR(s[s.size() / 2], r[r.size() / 2], 0.2 * r[r.size() / 2]);
+}
+
+TEST(SdfSegmentation, RaysAgreeWithCgalOnRealMeshes) {
+  // Our Embree rays against CGAL's own pipeline on the same intake mesh: raw values, then the
+  // segments (before connected parts and merging) at the stage's default parameters.
+  for (const char* name : {"cgal/man.off", "cgal/hand.off", "princeton_segbench/off/1.off",
+                           "princeton_segbench/off/101.off", "princeton_segbench/off/200.off"}) {
+    const lt::TriangleMesh mesh = load(name);
+    const lt::VectorXd ours = lt::sdf_ray_values(mesh.V, mesh.F);
+    const lt::VectorXd cgal = lt::cgal_sdf_values(mesh.V, mesh.F);
+    ASSERT_EQ(ours.size(), cgal.size());
+    int none_differs = 0;
+    for (Eigen::Index f = 0; f < ours.size(); ++f) none_differs += (ours(f) < 0) != (cgal(f) < 0);
+    EXPECT_LE(none_differs, ours.size() / 1000) << name;
+    EXPECT_GT(correlation(ours, cgal), 0.999) << name;
+
+    lt::SegmentationParameters params;
+    params.min_part_area = 0.0;
+    const lt::Segmentation segmentation = lt::segment_sdf(mesh, params);
+    // Parts are connected components of CGAL's segments: compare with CGAL's components too.
+    const std::vector<int> cgal_ids = cgal_segments(mesh, cgal, params);
+    int parts = 0;
+    const lt::VectorXi cgal_parts = lt::detail::connected_parts(mesh.F, cgal_ids, parts);
+    const std::vector<int> a(segmentation.labels.data(),
+                             segmentation.labels.data() + segmentation.labels.size());
+    const std::vector<int> b(cgal_parts.data(), cgal_parts.data() + cgal_parts.size());
+    EXPECT_GE(rand_index(a, b), 0.95) << name;
+    EXPECT_GT(correlation(segmentation.sdf, lt::shape_diameter(mesh)), 0.9999) << name;
+  }
+}
+
+TEST(SdfSegmentation, RaysDoNotDependOnTheThreadCount) {
+  const lt::TriangleMesh mesh = load("cgal/hand.off");
+  const lt::VectorXd many = lt::sdf_ray_values(mesh.V, mesh.F);
+  lt::VectorXd one;
+  {
+    tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+    one = lt::sdf_ray_values(mesh.V, mesh.F);
+  }
+  EXPECT_EQ(one, many);
+}
+
+TEST(SdfSegmentation, RaysReportProgressBetweenChunks) {
+  const lt::TriangleMesh mesh = load("cgal/man.off");  // 35k faces: five chunks of 8k
+  std::vector<double> fractions;
+  const lt::ProgressCallback record = [&fractions](double f, const std::string& stage) {
+    EXPECT_EQ(stage, "segmentation");
+    fractions.push_back(f);
+    return true;
+  };
+  lt::sdf_ray_values(mesh.V, mesh.F, lt::SegmentationParameters{}.cone_angle,
+                     lt::SegmentationParameters{}.rays, record);
+  ASSERT_GE(fractions.size(), 5u);
+  EXPECT_TRUE(std::is_sorted(fractions.begin(), fractions.end()));
+  EXPECT_EQ(fractions.back(), 1.0);
+  // Cancelling in the middle stops the cast.
+  int calls = 0;
+  const lt::ProgressCallback stop = [&calls](double, const std::string&) { return ++calls < 3; };
+  EXPECT_THROW(lt::sdf_ray_values(mesh.V, mesh.F, lt::SegmentationParameters{}.cone_angle,
+                                  lt::SegmentationParameters{}.rays, stop),
+               lt::Cancelled);
+  EXPECT_EQ(calls, 3);
 }
