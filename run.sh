@@ -16,7 +16,7 @@ BPY_VERSIONS=(4.5 5.0)
 
 APT_PACKAGES=(build-essential cmake ccache clang-format libcgal-dev libopenvdb-dev libeigen3-dev
   libtbb-dev libboost-iostreams-dev libboost-graph-dev libgmp-dev libmpfr-dev libgtest-dev
-  blender python3-pytest python3-numpy libembree-dev)
+  blender python3-pytest python3-numpy libembree-dev libnanoflann-dev)
 
 log() { printf '\033[1m[run.sh]\033[0m %s\n' "$*" >&2; }
 

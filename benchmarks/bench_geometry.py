@@ -155,10 +155,43 @@ def bench(name, V, F, resolution, repeat, paper_voxelization=None):
     return shell
 
 
+def bench_alignment(repeat):
+    """align_frame and align_frames on two Kenney square towers (the example's two horizontal
+    variances tie, so align_frames turns it): wall and thread (process CPU) seconds."""
+    kit = DATA / "kenney_castle_kit" / "obj"
+    shells = []
+    for name in ("towerSquare.obj", "towerSquareArch.obj"):
+        V, F, _ = meshes.read_mesh(kit / name)
+        mesh = meshes.intake(V, F)
+        shells.append(voxels.voxelize_shell(mesh.V, mesh.F, voxels.voxel_size_for(mesh.V, 64)))
+    e, t = shells[0].centers, shells[1].centers
+    fe, ft = voxels.pca_frame(e), voxels.pca_frame(t)
+    print(f"\nalignment, Kenney towerSquare -> towerSquareArch ({len(e)} / {len(t)} voxels)")
+    for label, fn in (
+        ("align_frame", lambda: voxels.align_frame(fe, e, ft, t)),
+        ("align_frames", lambda: native().align_frames(fe, e, ft, t)),
+    ):
+        wall, cpu = [], []
+        for _ in range(repeat):
+            w, c = time.perf_counter(), time.process_time()
+            out = fn()
+            wall.append(time.perf_counter() - w)
+            cpu.append(time.process_time() - c)
+        axes = out.axes if hasattr(out, "axes") else out[1].axes
+        print(
+            f"  {label:<14} {statistics.median(wall):7.3f} s wall, "
+            f"{statistics.median(cpu):7.3f} thread-s, target axes {np.round(axes, 3).tolist()}"
+        )
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--only-alignment", action="store_true")
     args = parser.parse_args()
+    bench_alignment(args.repeat)
+    if args.only_alignment:
+        return
     V, F = lamp_post()
     bench("paper's case (generated lamp post)", V, F, 32, args.repeat, PAPER_VOXELIZATION_SECONDS)
     V, F, _ = meshes.read_mesh(DATA / "cgal" / "man.off")

@@ -230,12 +230,23 @@ struct ExampleSide {
         tree(std::make_unique<detail::NearestNeighbours>(unit)) {}
 };
 
-/// Chamfer distance in the unit cube between the example side and the target seen in `frame`.
+/// Chamfer distance in the unit cube between the example side and the target seen in `frame`,
+/// or +infinity once its partial sums show it cannot beat `bound` (the early exit: the two
+/// directed means only grow as queries are added; a relative margin of 1e-9 keeps rounding from
+/// letting a cut-off candidate through, so callers keeping the smallest value choose as without
+/// the bound).
 double unit_chamfer(const ExampleSide& example, const PartFrame& frame,
-                    const MatrixX3d& target_sample) {
+                    const MatrixX3d& target_sample,
+                    double bound = std::numeric_limits<double>::infinity()) {
+  constexpr double kInfinity = std::numeric_limits<double>::infinity();
   const MatrixX3d target_unit = to_unit_cube(frame, target_sample);
+  const double stop = 2.0 * bound * (1.0 + 1e-9);
+  const double a = example.tree->mean_distance(target_unit, stop);
+  if (a >= stop) return kInfinity;
   const detail::NearestNeighbours target_tree(target_unit);
-  return 0.5 * (example.tree->mean_distance(target_unit) + target_tree.mean_distance(example.unit));
+  const double b = target_tree.mean_distance(example.unit, stop - a);
+  if (b >= stop - a) return kInfinity;
+  return 0.5 * (a + b);
 }
 
 struct Oriented {
@@ -244,8 +255,11 @@ struct Oriented {
 };
 
 /// The best allowed signed permutation of the target frame against the example side.
+/// Candidates that cannot beat `bound` are cut off early; if none does, the result has distance
+/// +infinity.
 Oriented best_orientation(const ExampleSide& example, const PartFrame& target,
-                          const MatrixX3d& target_points, const MatrixX3d& target_sample) {
+                          const MatrixX3d& target_points, const MatrixX3d& target_sample,
+                          double bound = std::numeric_limits<double>::infinity()) {
   // Allowed: new axis c takes old axis p(c) only where c and p(c) are in one tie group of either
   // frame, and a flipped sign only on an axis ambiguous in either frame; det = +1.
   const auto te = ties(example.frame.variances), tt = ties(target.variances);
@@ -281,7 +295,8 @@ Oriented best_orientation(const ExampleSide& example, const PartFrame& target,
         candidate.ambiguous[c] = target.ambiguous[perm[static_cast<std::size_t>(c)]];
       }
       fit_bounds(candidate, target_points);
-      const double d = unit_chamfer(example, candidate, target_sample);
+      const double d =
+          unit_chamfer(example, candidate, target_sample, std::min(bound, best.distance));
       if (d < best.distance) best = {candidate, d};
     }
   } while (std::next_permutation(perm.begin(), perm.end()));
@@ -299,24 +314,26 @@ PartFrame turned(const PartFrame& f, int i, int j, double theta, const MatrixX3d
 }
 
 /// Golden-section search of a unimodal cost over [a, b]: (argmin, min) after `steps` steps.
+/// cost(x, bound) may return +infinity for a value it shows to be >= bound (the point it is
+/// compared with): such a point loses its comparison as its exact value would.
 template <class Cost>
 std::pair<double, double> golden_section(const Cost& cost, double a, double b, int steps) {
   constexpr double kGolden = 0.6180339887498949;
   double x1 = b - kGolden * (b - a), x2 = a + kGolden * (b - a);
-  double f1 = cost(x1), f2 = cost(x2);
+  double f1 = cost(x1, std::numeric_limits<double>::infinity()), f2 = cost(x2, f1);
   for (int it = 0; it < steps; ++it) {
     if (f1 < f2) {
       b = x2;
       x2 = x1;
       f2 = f1;
       x1 = b - kGolden * (b - a);
-      f1 = cost(x1);
+      f1 = cost(x1, f2);
     } else {
       a = x1;
       x1 = x2;
       f1 = f2;
       x2 = a + kGolden * (b - a);
-      f2 = cost(x2);
+      f2 = cost(x2, f1);
     }
   }
   return f1 < f2 ? std::make_pair(x1, f1) : std::make_pair(x2, f2);
@@ -358,7 +375,8 @@ std::pair<PartFrame, PartFrame> align_frames(const PartFrame& example,
     for (int k = 0; k < kTurnSteps; ++k) {
       const double theta = k * kTurnStep;
       const ExampleSide side(turned(tied_example, i, j, theta, example_points), example_sample);
-      Oriented o = best_orientation(side, target, target_points, target_sample);
+      Oriented o =
+          best_orientation(side, target, target_points, target_sample, plane_best.distance);
       if (o.distance < plane_best.distance) {
         plane_best = std::move(o);
         best_theta = theta;
@@ -372,9 +390,19 @@ std::pair<PartFrame, PartFrame> align_frames(const PartFrame& example,
     PartFrame current = turned(tied_example, i, j, best_theta, example_points);
     double current_distance = plane_best.distance;
     const auto refine = [&](int p, int q, double half_width) {
-      const auto cost = [&](double theta) {
-        const ExampleSide side(turned(current, p, q, theta, example_points), example_sample);
-        return 0.5 * (side.tree->mean_distance(target_unit) + target_tree.mean_distance(side.unit));
+      // The target's tree is fixed: its direction first, then the turned example's tree is
+      // built only for a turn that may still win (see unit_chamfer for the bound).
+      const auto cost = [&](double theta, double bound) {
+        constexpr double kInfinity = std::numeric_limits<double>::infinity();
+        const PartFrame frame = turned(current, p, q, theta, example_points);
+        const MatrixX3d unit = to_unit_cube(frame, example_sample);
+        const double stop = 2.0 * bound * (1.0 + 1e-9);
+        const double b = target_tree.mean_distance(unit, stop);
+        if (b >= stop) return kInfinity;
+        const detail::NearestNeighbours example_tree(unit);
+        const double a = example_tree.mean_distance(target_unit, stop - b);
+        if (a >= stop - b) return kInfinity;
+        return 0.5 * (a + b);
       };
       const auto [theta, d] = golden_section(cost, -half_width, half_width, kTurnRefinements);
       if (d < current_distance) {

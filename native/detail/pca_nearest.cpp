@@ -1,53 +1,82 @@
-// CGAL Kd-tree nearest-neighbour queries, parallel over the queries with TBB.
+// nanoflann Kd-tree nearest-neighbour queries, parallel over the queries with TBB.
 #include "detail/pca_nearest.h"
 
-#include <CGAL/Orthogonal_k_neighbor_search.h>
-#include <CGAL/Search_traits_3.h>
-#include <CGAL/Simple_cartesian.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <nanoflann.hpp>
 #include <vector>
 
 namespace light_transfer::detail {
 namespace {
-using Kernel = CGAL::Simple_cartesian<double>;
-using Point = Kernel::Point_3;
-using Traits = CGAL::Search_traits_3<Kernel>;
-using Search = CGAL::Orthogonal_k_neighbor_search<Traits>;
-using Tree = Search::Tree;
+
+/// nanoflann's dataset interface over a row-major #N x 3 matrix.
+struct Cloud {
+  MatrixX3d points;
+  std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(points.rows()); }
+  double kdtree_get_pt(std::size_t i, std::size_t d) const {
+    return points(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(d));
+  }
+  template <class Box>
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
+};
+
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud,
+                                                 3, std::uint32_t>;
+/// Queries per chunk between early-exit checks.
+constexpr Eigen::Index kChunk = 2048;
+
 }  // namespace
 
 struct NearestNeighbours::Impl {
+  Cloud cloud;
   Tree tree;
+  explicit Impl(const MatrixX3d& points)
+      : cloud{points}, tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {}
 };
 
-NearestNeighbours::NearestNeighbours(const MatrixX3d& points) : impl_(std::make_unique<Impl>()) {
-  std::vector<Point> p;
-  p.reserve(static_cast<std::size_t>(points.rows()));
-  for (Eigen::Index i = 0; i < points.rows(); ++i)
-    p.emplace_back(points(i, 0), points(i, 1), points(i, 2));
-  impl_->tree.insert(p.begin(), p.end());
-  impl_->tree.build();
-}
+NearestNeighbours::NearestNeighbours(const MatrixX3d& points)
+    : impl_(std::make_unique<Impl>(points)) {}
 
 NearestNeighbours::~NearestNeighbours() = default;
 
-double NearestNeighbours::mean_distance(const MatrixX3d& queries) const {
+double NearestNeighbours::mean_distance(const MatrixX3d& queries, double stop_at) const {
   const Eigen::Index n = queries.rows();
   if (n == 0) return 0.0;
+  // Chunks interleave the queries (chunk c holds c, c + C, c + 2C, ...), so that each chunk
+  // samples the whole set and a partial sum soon shows a hopeless comparison.  The result is the
+  // sum in query order, as without the early exit.
+  const Eigen::Index chunks = (n + kChunk - 1) / kChunk;
   std::vector<double> d(static_cast<std::size_t>(n));
-  tbb::parallel_for(
-      tbb::blocked_range<Eigen::Index>(0, n, 256), [&](const tbb::blocked_range<Eigen::Index>& r) {
-        for (Eigen::Index i = r.begin(); i != r.end(); ++i) {
-          Search search(impl_->tree, Point(queries(i, 0), queries(i, 1), queries(i, 2)), 1);
-          d[static_cast<std::size_t>(i)] = std::sqrt(search.begin()->second);
-        }
-      });
+  const auto count = static_cast<double>(n);
+  const bool bounded = stop_at < std::numeric_limits<double>::infinity();
+  double partial = 0.0;
+  for (Eigen::Index c = 0; c < chunks; ++c) {
+    const Eigen::Index size = (n - c + chunks - 1) / chunks;
+    tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, size, 256),
+                      [&](const tbb::blocked_range<Eigen::Index>& r) {
+                        for (Eigen::Index k = r.begin(); k != r.end(); ++k) {
+                          const Eigen::Index i = c + k * chunks;
+                          const double q[3] = {queries(i, 0), queries(i, 1), queries(i, 2)};
+                          std::uint32_t index = 0;
+                          double squared = 0.0;
+                          impl_->tree.knnSearch(q, 1, &index, &squared);
+                          d[static_cast<std::size_t>(i)] = std::sqrt(squared);
+                        }
+                      });
+    if (!bounded || c + 1 == chunks) continue;
+    for (Eigen::Index k = 0; k < size; ++k) partial += d[static_cast<std::size_t>(c + k * chunks)];
+    if (partial / count >= stop_at) return partial / count;
+  }
   double sum = 0.0;
   for (double x : d) sum += x;
-  return sum / static_cast<double>(n);
+  return sum / count;
 }
 
 }  // namespace light_transfer::detail

@@ -226,6 +226,18 @@ void bind_voxels(py::module_& m) {
       "Re-orients the target frame to match the example: where a frame is ambiguous, tries the "
       "allowed proper signed axis permutations and keeps the smallest unit-cube Chamfer distance.");
   m.def(
+      "align_frames",
+      [](const PartFrame& example, const py::object& example_points, const PartFrame& target,
+         const py::object& target_points) {
+        const MatrixX3d e = points_from(example_points, "align frames", "example_points");
+        const MatrixX3d t = points_from(target_points, "align frames", "target_points");
+        py::gil_scoped_release release;
+        return align_frames(example, e, target, t);
+      },
+      py::arg("example"), py::arg("example_points"), py::arg("target"), py::arg("target_points"),
+      "align_frame for both frames: where the example's variances tie, the example frame is also "
+      "turned in the tied plane; returns (example frame, target frame).");
+  m.def(
       "chamfer_distance",
       [](const py::object& a, const py::object& b) {
         const MatrixX3d pa = points_from(a, "chamfer distance", "a");
