@@ -1,4 +1,4 @@
-// Small meshes shared by the C++ tests: boxes, joins, and the meshes of ../shared/data.
+// Small meshes shared by the C++ tests: boxes, joins, and the meshes of tests/data.
 #pragma once
 
 #include <string>
@@ -32,7 +32,8 @@ inline TriangleMesh join(const TriangleMesh& a, const TriangleMesh& b) {
   return m;
 }
 
-/// A mesh of ../shared/data (path relative to it), triangulated by the project's reader.
+/// A mesh of tests/data (CC0 copies of ../shared/data, same relative paths), triangulated by
+/// the project's reader.
 inline TriangleMesh shared_mesh(const std::string& relative) {
   return read_mesh_file(std::string(LIGHT_TRANSFER_SHARED_DATA) + "/" + relative).mesh;
 }

@@ -57,8 +57,8 @@ def _princeton_case(off, seg_dir):
     return off.stem, ours, one, rand, result.part_count
 
 
-def test_princeton_rand_index(shared_data, capsys, record_property):
-    root = shared_data / "princeton_segbench"
+def test_princeton_rand_index(princeton_data, capsys, record_property):
+    root = princeton_data
     offs = sorted((root / "off").glob("*.off"), key=lambda p: int(p.stem))
     assert len(offs) == 53
     threads = max(2, os.cpu_count() or 1)  # the native calls release the GIL
@@ -139,7 +139,7 @@ def _cli(*args):
 
 def test_cli_writes_one_label_per_file_face(shared_data, tmp_path):
     out = tmp_path / "labels.seg"
-    off = shared_data / "princeton_segbench" / "off" / "200.off"
+    off = shared_data / "cgal" / "hand.off"
     done = _cli(off, "--out", out, "--clusters", 5, "--smoothing", 0.1)
     assert done.returncode == 0, done.stderr
     labels = np.loadtxt(out, dtype=int)
