@@ -1,11 +1,13 @@
-"""Writes the sample scenes street.blend, bridge.blend and lampposts.blend from generated
-geometry (no third-party assets).
+"""Writes the sample scenes: street.blend, bridge.blend and lampposts.blend from generated
+geometry, and night_town.blend from the Kenney CC0 kits in assets/ (see assets/SOURCES.md).
 
     blender -b --factory-startup --python-exit-code 1 --python blend_samples/make_samples.py
 
 Run it with the oldest supported Blender (3.4) so that the files open in 3.4 to 5.0.  Each scene
 has an "Example" collection (lit example parts), a "Targets" collection, a ground, a camera and
-the Light Transfer settings preset, so that one click on Transfer Lights lights it.
+the Light Transfer settings preset, so that one click on Transfer Lights lights it; night_town has
+four such pairs (buildings, lamp posts, fences, castle towers), the preset set to the buildings.
+Every 3D view of a sample opens looking through its camera.
 """
 
 import math
@@ -14,9 +16,11 @@ import sys
 
 import bmesh
 import bpy
-from mathutils import Vector
+from mathutils import Matrix, Vector
+from mathutils.bvhtree import BVHTree
 
 HERE = pathlib.Path(__file__).resolve().parent
+ASSETS = HERE / "assets"
 sys.path.insert(0, str(HERE.parent / "addon"))
 
 import light_transfer  # noqa: E402
@@ -161,7 +165,20 @@ def preset(scene, example, targets, **options):
         setattr(settings, name, value)
 
 
+def look_through_camera():
+    """Every 3D view of the file shows the scene's camera, so that opening it shows the subject."""
+    for screen in bpy.data.screens:
+        for area in screen.areas:
+            if area.type != "VIEW_3D":
+                continue
+            for space in area.spaces:
+                if space.type == "VIEW_3D" and space.region_3d is not None:
+                    space.region_3d.view_perspective = "CAMERA"
+                    space.shading.type = "SOLID"
+
+
 def save(name):
+    look_through_camera()
     path = HERE / name
     bpy.ops.wm.save_as_mainfile(filepath=str(path), compress=True)
     print(f"make_samples: wrote {path} ({path.stat().st_size // 1024} KB)")
@@ -289,6 +306,173 @@ def make_lampposts():
     save("lampposts.blend")
 
 
+# ---------------------------------------------------------------------------------------------
+# night_town.blend: the Kenney CC0 kits (assets/), one example of each kind lit by hand here.
+
+KIT_COLORS = {"wall": (0.42, 0.4, 0.37), "wallDark": (0.26, 0.25, 0.24), "roof": (0.3, 0.1, 0.07),
+              "wood": (0.25, 0.15, 0.08), "metal": (0.05, 0.05, 0.055), "stone": (0.35, 0.34, 0.32),
+              "light": (0.9, 0.85, 0.7)}
+WARM, AMBER = (1.0, 0.72, 0.42), (1.0, 0.6, 0.25)
+
+
+def kit_object(name, file, coll, scale, location, turn=0.0, color=None):
+    """Imports an OBJ of assets/ (Y up) as a Z-up object standing on z = 0 around its x/y centre,
+    scaled by `scale`, turned `turn` degrees about z, at `location`; materials by name."""
+    bpy.ops.object.select_all(action="DESELECT")
+    bpy.ops.wm.obj_import(filepath=str(ASSETS / file))
+    obj = bpy.context.selected_objects[0]
+    obj.data.transform(obj.matrix_world)
+    obj.matrix_world = Matrix.Identity(4)
+    xs, ys, zs = zip(*(v.co for v in obj.data.vertices), strict=True)
+    centre = Vector(((min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2, min(zs)))
+    obj.data.transform(Matrix.Translation(-centre))
+    obj.data.transform(Matrix.Rotation(math.radians(turn), 4, "Z") @ Matrix.Scale(scale, 4))
+    obj.name = obj.data.name = name
+    for c in list(obj.users_collection):
+        c.objects.unlink(obj)
+    coll.objects.link(obj)
+    obj.location = location
+    for slot in obj.material_slots:
+        kit = slot.material.name.split(".")[0] if slot.material else "wall"
+        rgb = color if color is not None and kit in ("colormap", "wall") else KIT_COLORS.get(
+            kit, (0.5, 0.5, 0.5))
+        slot.material = material(f"Kenney {kit} {rgb[0]:.2f} {rgb[1]:.2f} {rgb[2]:.2f}", rgb)
+    return obj
+
+
+def world_tree(obj):
+    mesh = obj.data
+    verts = [obj.matrix_world @ v.co for v in mesh.vertices]
+    return BVHTree.FromPolygons(verts, [tuple(p.vertices) for p in mesh.polygons])
+
+
+def facade_lights(obj, coll, name, spacing, floor_height, first_floor, offset, color, energy):
+    """Window lights by hand: a lattice on each side wall, cast onto the wall and set off it."""
+    tree = world_tree(obj)
+    lo = Vector([min((obj.matrix_world @ v.co)[i] for v in obj.data.vertices) for i in range(3)])
+    hi = Vector([max((obj.matrix_world @ v.co)[i] for v in obj.data.vertices) for i in range(3)])
+    data, made = None, 0
+    for axis, side in ((0, -1), (0, 1), (1, -1), (1, 1)):
+        other = 1 - axis
+        extent = hi[other] - lo[other]
+        columns = max(1, int(extent // spacing))
+        for floor in range(int((hi.z - first_floor) // floor_height)):
+            z = first_floor + floor * floor_height
+            for c in range(columns):
+                start = Vector((0, 0, z))
+                start[other] = (lo[other] + hi[other]) / 2 + (c - (columns - 1) / 2) * spacing
+                start[axis] = (hi if side > 0 else lo)[axis] + side * 5.0
+                direction = Vector((0, 0, 0))
+                direction[axis] = -side
+                hit, normal, _, _ = tree.ray_cast(start, direction)
+                if hit is None or abs(normal.z) > 0.3 or normal.dot(direction) > 0:
+                    continue
+                _, data = point_light(coll, f"{name} {made}", hit + offset * normal, color,
+                                      energy, 0.2, data)
+                made += 1
+    return made
+
+
+def outline_lights(obj, coll, name, height, step, offset, color, energy):
+    """A light string by hand around an object at one height, cast inwards from all around."""
+    tree = world_tree(obj)
+    centre = sum((obj.matrix_world @ v.co for v in obj.data.vertices), Vector()) / len(
+        obj.data.vertices)
+    radius = max((obj.matrix_world @ v.co - centre).length for v in obj.data.vertices)
+    hits = []
+    for k in range(720):
+        t = 2 * math.pi * k / 720
+        start = Vector((centre.x + 2 * radius * math.cos(t), centre.y + 2 * radius * math.sin(t),
+                        height))
+        hit, normal, _, _ = tree.ray_cast(start, Vector((centre.x, centre.y, height)) - start)
+        if hit is not None:
+            hits.append(hit + offset * normal)
+    data, kept = None, []
+    for p in hits:
+        if all((p - q).length >= step for q in kept):
+            kept.append(p)
+    for i, p in enumerate(kept):
+        _, data = point_light(coll, f"{name} {i}", p, color, energy, 0.06, data)
+    return len(kept)
+
+
+def top_lights(obj, coll, name, step, offset, color, energy):
+    """A light string by hand along the top of a fence: cast down every `step` along its length."""
+    tree = world_tree(obj)
+    world = [obj.matrix_world @ v.co for v in obj.data.vertices]
+    lo = Vector([min(v[i] for v in world) for i in range(3)])
+    hi = Vector([max(v[i] for v in world) for i in range(3)])
+    along = 0 if hi.x - lo.x >= hi.y - lo.y else 1
+    data, made = None, 0
+    for k in range(int((hi[along] - lo[along]) // step) + 1):
+        start = (lo + hi) / 2
+        start[along] = lo[along] + step * (k + 0.5)
+        start.z = hi.z + 1
+        hit, _, _, _ = tree.ray_cast(start, Vector((0, 0, -1)), 2.0)
+        if hit is None or hit.z < hi.z - 0.4:
+            continue
+        _, data = point_light(coll, f"{name} {made}", hit + Vector((0, 0, offset)), color,
+                              energy, 0.05, data)
+        made += 1
+    return made
+
+
+def lantern_light(obj, coll, name, color, energy):
+    """One light in the middle of each lantern's glass (faces of the material "light")."""
+    glass = [p for p in obj.data.polygons
+             if obj.material_slots[p.material_index].material.name.startswith("Kenney light")]
+    centre = sum((obj.matrix_world @ p.center for p in glass), Vector()) / len(glass)
+    point_light(coll, name, centre, color, energy, 0.08)
+    return 1
+
+
+def make_night_town():
+    """A night street from the Kenney kits, one example of each kind lit here by hand: houses
+    (lit windows; MST, as synthesis places almost none on these houses), lamp posts (only the lantern lit), iron fences (a light string
+    along the top: MST) and castle towers (a string round the battlements: MST)."""
+    scene = fresh_scene()
+    groups = {}
+    for kind in ("Buildings", "Lamp Posts", "Fences", "Towers"):
+        groups[kind] = (collection(scene, f"Example {kind}"), collection(scene, kind))
+    street = collection(scene, "Street")
+    for i in range(9):
+        kit_object(f"Road {i + 1}", "road-straight.obj", street, 8.0, (0, -16 + 8 * i, 0), 0,
+                   (0.1, 0.1, 0.11))
+    ex, tg = groups["Buildings"]
+    houses = (("building-small-a.obj", (0.55, 0.36, 0.28)), ("building-small-b.obj", (0.5, 0.47, 0.4)),
+              ("building-small-c.obj", (0.42, 0.34, 0.3)), ("building-small-d.obj", (0.46, 0.42, 0.36)),
+              ("building-small-b.obj", (0.38, 0.32, 0.28)))
+    example = kit_object("Example House", houses[0][0], ex, 7.5, (-10, -8, 0), 90, houses[0][1])
+    facade_lights(example, ex, "Window", 1.8, 2.2, 1.4, 0.12, WARM, 12.0)
+    for i, (file, rgb) in enumerate(houses[1:]):
+        kit_object(f"House {i + 1}", file, tg, 7.5, (-10, 2 + 10 * i, 0), 90, rgb)
+    ex, tg = groups["Lamp Posts"]
+    post = kit_object("Example Lamp Post", "lanternSingle.obj", ex, 0.32, (-4.6, -10, 0), -90)
+    lantern_light(post, ex, "Lantern", AMBER, 40.0)
+    for i in range(4):
+        file = "lanternDouble.obj" if i % 2 else "lanternSingle.obj"
+        kit_object(f"Lamp Post {i + 1}", file, tg, 0.32, (-4.6, 0 + 10 * i, 0), -90)
+    ex, tg = groups["Fences"]
+    fence = kit_object("Example Fence", "fenceIron.obj", ex, 0.35, (5.2, -12.25, 0), 90)
+    top_lights(fence, ex, "Fence Light", 0.7, 0.12, WARM, 3.0)
+    for i, file in enumerate(("fenceIron.obj", "fenceIronGate.obj", "fenceIron.obj",
+                              "fenceIronBorder.obj", "fenceIron.obj", "fenceIron.obj")):
+        kit_object(f"Fence {i + 1}", file, tg, 0.35, (5.2, -8.75 + 3.5 * i, 0), 90)
+    ex, tg = groups["Towers"]
+    tower = kit_object("Example Tower", "towerSquare.obj", ex, 0.8, (-6, 46, 0))
+    outline_lights(tower, ex, "Battlement", 9.6, 0.9, 0.2, AMBER, 10.0)
+    for i, (file, scale) in enumerate((("towerBase.obj", 0.8), ("towerSquareRoof.obj", 0.8),
+                                       ("towerSquare.obj", 1.0), ("towerBalcony.obj", 0.8))):
+        kit_object(f"Tower {i + 1}", file, tg, scale, ((5, 15, 25, 11)[i], (49, 46, 49, 62)[i], 0))
+    ground_and_camera(scene, 140, (3.5, -28, 4.5), (-3, 14, 5), lens=26)
+    bpy.data.lights["Moon"].energy = 0.01  # a dark night: the lights carry the picture
+    scene.world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.2
+    preset(scene, groups["Buildings"][0], groups["Buildings"][1], method="mst",
+           segment_targets=False, resolution=48, max_match_distance=2.0)
+    save("night_town.blend")
+
+
 make_street()
 make_bridge()
 make_lampposts()
+make_night_town()
