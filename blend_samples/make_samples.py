@@ -178,6 +178,7 @@ def look_through_camera():
 
 
 def save(name):
+    bpy.context.view_layer.update()  # the file stores up-to-date world matrices
     look_through_camera()
     path = HERE / name
     bpy.ops.wm.save_as_mainfile(filepath=str(path), compress=True)
@@ -332,6 +333,7 @@ def kit_object(name, file, coll, scale, location, turn=0.0, color=None):
         c.objects.unlink(obj)
     coll.objects.link(obj)
     obj.location = location
+    bpy.context.view_layer.update()  # matrix_world now holds the location (the lights use it)
     for slot in obj.material_slots:
         kit = slot.material.name.split(".")[0] if slot.material else "wall"
         rgb = color if color is not None and kit in ("colormap", "wall") else KIT_COLORS.get(
@@ -368,7 +370,7 @@ def facade_lights(obj, coll, name, spacing, floor_height, first_floor, offset, c
                 if hit is None or abs(normal.z) > 0.3 or normal.dot(direction) > 0:
                     continue
                 _, data = point_light(coll, f"{name} {made}", hit + offset * normal, color,
-                                      energy, 0.2, data)
+                                      energy, 0.1, data)
                 made += 1
     return made
 
@@ -428,7 +430,7 @@ def lantern_light(obj, coll, name, color, energy):
 
 def make_night_town():
     """A night street from the Kenney kits, one example of each kind lit here by hand: houses
-    (lit windows; MST, as synthesis places almost none on these houses), lamp posts (only the lantern lit), iron fences (a light string
+    (lit windows: synthesis), lamp posts (only the lantern lit), iron fences (a light string
     along the top: MST) and castle towers (a string round the battlements: MST)."""
     scene = fresh_scene()
     groups = {}
@@ -467,7 +469,7 @@ def make_night_town():
     ground_and_camera(scene, 140, (3.5, -28, 4.5), (-3, 14, 5), lens=26)
     bpy.data.lights["Moon"].energy = 0.01  # a dark night: the lights carry the picture
     scene.world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.2
-    preset(scene, groups["Buildings"][0], groups["Buildings"][1], method="mst",
+    preset(scene, groups["Buildings"][0], groups["Buildings"][1], method="synthesis",
            segment_targets=False, resolution=48, max_match_distance=2.0)
     save("night_town.blend")
 

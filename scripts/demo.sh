@@ -30,8 +30,7 @@ light() {  # example collection, target collection, options...
   scene=out/demo.blend
 }
 start=$SECONDS
-# Windows by MST: synthesis places 0-4 lights per Kenney house (see the README's known limits).
-light "Example Buildings" Buildings --method mst --no-segment-targets --resolution 48 \
+light "Example Buildings" Buildings --method synthesis --no-segment-targets --resolution 48 \
   --max-match-distance 2.0
 light "Example Lamp Posts" "Lamp Posts" --method auto --no-segment-targets
 light "Example Fences" Fences --method mst --no-segment-targets --max-match-distance 2.0

@@ -5,6 +5,8 @@
 
 Options: --samples 16 --width 800 --height 450; --before hides the lights that Light Transfer
 made (objects tagged `light_transfer_run`), so the same file gives the before/after pair.
+Point lights are made visible to the camera (small glowing spheres of their radius), so the
+picture shows where each light is, not only what it lights.
 The PyPI `bpy` builds carry OpenImageDenoise; Debian's Blender has none: there the script stops
 with the reason unless --no-denoise accepts a noisy render.
 """
@@ -67,6 +69,8 @@ def main(argv):
     configure_cycles(scene, args.samples, args.denoise)
     hidden = 0
     for obj in scene.objects:
+        if obj.type == "LIGHT" and obj.data.type == "POINT":
+            obj.visible_camera = True  # the bulbs show where the lights are
         if obj.type == "LIGHT" and RUN_KEY in obj.keys():
             obj.hide_render = args.before
             hidden += args.before

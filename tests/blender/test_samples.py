@@ -11,8 +11,8 @@ from mathutils import Vector
 
 ALL_SAMPLES = (*SAMPLE_NAMES, "night_town")
 NIGHT_TOWN = {  # target collection: (example collection, operator options as in scripts/demo.sh)
-    "Buildings": ("Example Buildings", dict(method="mst", segment_targets=False, resolution=48,
-                                            max_match_distance=2.0)),
+    "Buildings": ("Example Buildings", dict(method="synthesis", segment_targets=False,
+                                            resolution=48, max_match_distance=2.0)),
     "Lamp Posts": ("Example Lamp Posts", dict(method="auto", segment_targets=False)),
     "Fences": ("Example Fences", dict(method="mst", segment_targets=False,
                                       max_match_distance=2.0)),
@@ -70,6 +70,7 @@ def test_night_town_lights_every_target_by_transfer(open_sample, targets):
     assert example_lights, "the sample's example is lit by hand"
     result = bpy.ops.light_transfer.transfer(example=example, targets=targets, **options)
     assert result == {"FINISHED"}
+    bpy.context.view_layer.update()  # world matrices as a saved and reopened file has them
     made = generated_lights()
     target_objects = [o for o in bpy.data.collections[targets].objects if o.type == "MESH"]
     per_target = {o.name: [m for m in made if m.parent is o] for o in target_objects}
@@ -77,9 +78,10 @@ def test_night_town_lights_every_target_by_transfer(open_sample, targets):
     # Every light sits at the example's distance from its target's surface, give or take.
     ex_meshes = [o for o in bpy.data.collections[example].objects if o.type == "MESH"]
     ex_off = surface_distance(ex_meshes, [o.matrix_world.translation for o in example_lights])
+    assert ex_off.max() < 0.5, "the example's lights sit on the example"
     for obj, lights in per_target.items():
         off = surface_distance([bpy.data.objects[obj]], [m.matrix_world.translation
                                                          for m in lights])
-        assert np.all(off <= ex_off.max() + 0.3), (obj, off.max(), ex_off.max())
+        assert np.all(off <= ex_off.max() + 0.2), (obj, off.max(), ex_off.max())
     assert len(made) < 4 * len(example_lights) * len(target_objects)
     assert scene.camera is not None
