@@ -441,8 +441,10 @@ def make_night_town():
         kit_object(f"Road {i + 1}", "road-straight.obj", street, 8.0, (0, -16 + 8 * i, 0), 0,
                    (0.1, 0.1, 0.11))
     ex, tg = groups["Buildings"]
-    houses = (("building-small-a.obj", (0.55, 0.36, 0.28)), ("building-small-b.obj", (0.5, 0.47, 0.4)),
-              ("building-small-c.obj", (0.42, 0.34, 0.3)), ("building-small-d.obj", (0.46, 0.42, 0.36)),
+    houses = (("building-small-a.obj", (0.55, 0.36, 0.28)),
+              ("building-small-b.obj", (0.5, 0.47, 0.4)),
+              ("building-small-c.obj", (0.42, 0.34, 0.3)),
+              ("building-small-d.obj", (0.46, 0.42, 0.36)),
               ("building-small-b.obj", (0.38, 0.32, 0.28)))
     example = kit_object("Example House", houses[0][0], ex, 7.5, (-10, -8, 0), 90, houses[0][1])
     facade_lights(example, ex, "Window", 1.8, 2.2, 1.4, 0.12, WARM, 12.0)
