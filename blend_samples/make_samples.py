@@ -339,6 +339,11 @@ def kit_object(name, file, coll, scale, location, turn=0.0, color=None):
         rgb = color if color is not None and kit in ("colormap", "wall") else KIT_COLORS.get(
             kit, (0.5, 0.5, 0.5))
         slot.material = material(f"Kenney {kit} {rgb[0]:.2f} {rgb[1]:.2f} {rgb[2]:.2f}", rgb)
+        if kit == "light":  # lantern glass lets its light out
+            bsdf = slot.material.node_tree.nodes.get("Principled BSDF")
+            if bsdf is not None and "Transmission" in bsdf.inputs:
+                bsdf.inputs["Transmission"].default_value = 1.0
+                bsdf.inputs["Roughness"].default_value = 0.3
     return obj
 
 
