@@ -1,6 +1,8 @@
 // Small meshes shared by the C++ tests: boxes, joins, and the meshes of tests/data.
 #pragma once
 
+#include <cstdlib>
+#include <filesystem>
 #include <string>
 
 #include "mesh_io.h"
@@ -36,6 +38,15 @@ inline TriangleMesh join(const TriangleMesh& a, const TriangleMesh& b) {
 /// the project's reader.
 inline TriangleMesh shared_mesh(const std::string& relative) {
   return read_mesh_file(std::string(LIGHT_TRANSFER_SHARED_DATA) + "/" + relative).mesh;
+}
+
+/// The research-only data folder (the Princeton benchmark is never copied into the project):
+/// $LIGHT_TRANSFER_DATA, else ../shared/data beside the clone, else "" (the test is left out).
+/// A set LIGHT_TRANSFER_DATA is returned even when it is wrong, so that CI fails loudly.
+inline std::string research_data_dir() {
+  if (const char* env = std::getenv("LIGHT_TRANSFER_DATA"); env && *env) return env;
+  const std::filesystem::path beside(LIGHT_TRANSFER_RESEARCH_DATA_BESIDE);
+  return std::filesystem::is_directory(beside / "princeton_segbench") ? beside.string() : "";
 }
 
 }  // namespace light_transfer::test

@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <map>
 #include <set>
 #include <stdexcept>
@@ -20,6 +21,7 @@
 #include "mesh_intake.h"
 #include "mesh_io.h"
 #include "sdf_segmentation.h"
+#include "test_meshes.h"
 
 namespace lt = light_transfer;
 
@@ -32,11 +34,13 @@ namespace PMP = CGAL::Polygon_mesh_processing;
 
 const std::string kData = LIGHT_TRANSFER_SHARED_DATA;
 
-lt::TriangleMesh load(const std::string& relative) {
-  const lt::MeshFile file = lt::read_mesh_file(kData + "/" + relative);
+lt::TriangleMesh load_path(const std::string& path) {
+  const lt::MeshFile file = lt::read_mesh_file(path);
   const lt::IntakeResult intake = lt::intake_mesh(file.mesh.V, file.mesh.F);
   return intake.mesh;
 }
+
+lt::TriangleMesh load(const std::string& relative) { return load_path(kData + "/" + relative); }
 
 struct Direct {
   std::vector<int> parts;   // connected components of one CGAL segment id, per face
@@ -268,9 +272,16 @@ TEST(SdfSegmentation, PlainCgalSdfMatchesOurRawStage) {
 TEST(SdfSegmentation, RaysAgreeWithCgalOnRealMeshes) {
   // Our Embree rays against CGAL's own pipeline on the same intake mesh: raw values, then the
   // segments (before connected parts and merging) at the stage's default parameters.
-  for (const char* name : {"cgal/man.off", "cgal/hand.off", "princeton_segbench/off/1.off",
-                           "princeton_segbench/off/101.off", "princeton_segbench/off/200.off"}) {
-    const lt::TriangleMesh mesh = load(name);
+  const std::string research = lt::test::research_data_dir();
+  std::vector<std::string> names = {kData + "/cgal/man.off", kData + "/cgal/hand.off"};
+  if (research.empty())
+    std::cout << "LEFT OUT: Princeton meshes 1, 101, 200 (set LIGHT_TRANSFER_DATA to the data "
+                 "folder that holds princeton_segbench)\n";
+  else
+    for (const char* id : {"1", "101", "200"})
+      names.push_back(research + "/princeton_segbench/off/" + id + ".off");
+  for (const std::string& name : names) {
+    const lt::TriangleMesh mesh = load_path(name);
     const lt::VectorXd ours = lt::sdf_ray_values(mesh.V, mesh.F);
     const lt::VectorXd cgal = lt::cgal_sdf_values(mesh.V, mesh.F);
     ASSERT_EQ(ours.size(), cgal.size());
