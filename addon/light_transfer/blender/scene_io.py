@@ -8,6 +8,7 @@ happens only after the core has returned, and either completes or leaves the sce
 from __future__ import annotations
 
 import dataclasses
+import time
 
 import bpy
 import numpy as np
@@ -173,49 +174,79 @@ def _root_collection(scene, create):
     return coll, True
 
 
-def _target_collection(root, target, created):
-    for coll in root.children:
-        if coll.get(ROLE_KEY) == "target" and coll.get(TARGET_KEY) == target:
-            return coll
-    coll = bpy.data.collections.new(f"Lights: {target.name}")
-    coll[ROLE_KEY] = "target"
-    coll[TARGET_KEY] = target
-    root.children.link(coll)
-    created.append(coll)
-    return coll
-
-
 def generated_lights(targets=None):
     """Light objects the add-on made; with targets, only those made for these objects."""
     names = None if targets is None else {t.name for t in targets}
     result = []
     for obj in bpy.data.objects:
-        if obj.type != "LIGHT" or not is_generated(obj):
+        if obj.type != "LIGHT" or RUN_KEY not in obj:
             continue
-        parent = obj.parent.name if obj.parent else None
-        if names is None or obj.get(TARGET_KEY) in names or parent in names:
+        if names is None:
+            result.append(obj)
+            continue
+        parent = obj.parent
+        if obj.get(TARGET_KEY) in names or (parent is not None and parent.name in names):
             result.append(obj)
     return result
 
 
-def _remove_orphans():
-    """Removes light datablocks and target collections the add-on made that nothing uses."""
-    for light in list(bpy.data.lights):
-        if RUN_KEY in light.keys() and light.users == 0:
-            bpy.data.lights.remove(light)
-    for coll in list(bpy.data.collections):
-        if coll.get(ROLE_KEY) == "target" and not coll.all_objects:
-            bpy.data.collections.remove(coll)
-    for coll in list(bpy.data.collections):
-        if coll.get(ROLE_KEY) == "root" and not coll.children and not coll.objects:
-            bpy.data.collections.remove(coll)
+def remove_ids(ids, chunk_seconds=None):
+    """Removes datablocks with ``bpy.data.batch_remove`` (one pass over the file's data;
+    removing one at a time rescans it for every datablock, which is quadratic).
+
+    With chunk_seconds this returns a generator that removes in chunks sized to take about that
+    long and yields the count removed so far after each (for a modal loop); otherwise it removes
+    everything at once and returns the count."""
+    ids = [i for i in ids if i is not None]
+    if chunk_seconds is None:
+        _batch_remove(ids)
+        return len(ids)
+    return _remove_in_chunks(ids, chunk_seconds)
+
+
+_COLLECTION_OF = {"Object": "objects", "PointLight": "lights", "Collection": "collections"}
+
+
+def _batch_remove(ids):
+    if not ids:
+        return
+    if hasattr(bpy.data, "batch_remove"):  # feature, not version: every release we test has it
+        bpy.data.batch_remove(ids)
+        return
+    for datablock in ids:
+        getattr(bpy.data, _COLLECTION_OF[type(datablock).__name__]).remove(datablock)
+
+
+def _remove_in_chunks(ids, chunk_seconds):
+    done, size = 0, 256
+    while done < len(ids):
+        chunk = ids[done:done + size]
+        start = time.perf_counter()
+        _batch_remove(chunk)
+        elapsed = time.perf_counter() - start
+        done += len(chunk)
+        # The next chunk grows or shrinks towards chunk_seconds (at most 4x per step).
+        scale = chunk_seconds / elapsed if elapsed > 0 else 4.0
+        size = max(64, int(size * min(4.0, max(0.25, scale))))
+        yield done
+
+
+def _orphans():
+    """Light datablocks and collections the add-on made that nothing uses any more."""
+    result = [d for d in bpy.data.lights if RUN_KEY in d and d.users == 0]
+    colls = [c for c in bpy.data.collections if c.get(ROLE_KEY) == "target" and not c.all_objects]
+    gone = set(colls)
+    for coll in bpy.data.collections:
+        if coll.get(ROLE_KEY) == "root" and not coll.objects and all(
+                child in gone for child in coll.children):
+            colls.append(coll)
+    return result + colls
 
 
 def remove_lights(objects):
     """Removes the given generated light objects and then what they leave unused."""
-    for obj in objects:
-        bpy.data.objects.remove(obj, do_unlink=True)
-    _remove_orphans()
+    remove_ids(objects)
+    remove_ids(_orphans())
 
 
 def _part_names(inputs, report):
@@ -232,71 +263,194 @@ def _part_names(inputs, report):
     return result
 
 
-def write_lights(scene, inputs: Inputs, result: api.TransferResult, run_id: str):
-    """Replaces the lights made earlier for these targets by the result's lights.
+_KEYS = (RUN_KEY, TARGET_KEY, PART_KEY, METHOD_KEY)
 
-    Returns {target name: lights created}.  On any error nothing is left half-made: the new
-    objects, datablocks and collections are removed and the old lights stay."""
-    created_objects, created_data, created_colls = [], [], []
-    targets = []
-    for obj in inputs.target_objects:
-        try:
-            obj.name  # noqa: B018 - raises ReferenceError when the object was deleted meanwhile
-        except ReferenceError:
-            obj = None
-        targets.append(obj)
-    counts = {t.name: 0 for t in targets if t is not None}
-    old = generated_lights([t for t in targets if t is not None])
-    root_created = False
-    try:
-        root, root_created = _root_collection(scene, create=True)
-        datablocks = {}
-        lights = result.lights
-        part_names = _part_names(inputs, result.report)
-        target_colls = {}
-        for k in range(len(lights)):
-            target = targets[int(result.target[k])]
+
+def _light_key(color, energy, radius):
+    return (tuple(round(float(c), 5) for c in color), round(float(energy), 5),
+            round(float(radius), 5))
+
+
+class LightWriter:
+    """Replaces the lights made earlier for a run's targets by the result's lights, in steps
+    that the modal operator spreads over timer events.
+
+    A target's lights are named "TARGET light N".  An earlier light of the same name is reused
+    in place, so a re-run keeps every name (no ".001") and removes nothing when the count is
+    unchanged; missing lights are created in name order (Blender keeps datablocks sorted by
+    name, so this appends instead of searching), and earlier lights left over are removed by
+    commit() in one batch.  Light datablocks are shared per colour/power/radius and reused
+    across runs.  Until commit(), rollback() puts the scene back exactly as it was."""
+
+    CHECK_EVERY = 256  # lights between two looks at the clock in step()
+
+    def __init__(self, scene, inputs: Inputs, result: api.TransferResult, run_id: str):
+        self.scene, self.result, self.run_id = scene, result, run_id
+        targets = []
+        for obj in inputs.target_objects:
+            try:
+                obj.name  # noqa: B018 - raises ReferenceError when the object was deleted
+            except ReferenceError:
+                obj = None
+            targets.append(obj)
+        self.targets = targets
+        self.counts = {t.name: 0 for t in targets if t is not None}
+        self.part_names = _part_names(inputs, result.report)
+        self._old = {o.name: o for o in generated_lights([t for t in targets if t is not None])}
+        self._datablocks = {}
+        for data in bpy.data.lights:
+            if RUN_KEY in data and data.type == "POINT":
+                self._datablocks.setdefault(
+                    _light_key(data.color, data.energy, light_radius(data)), data)
+        self._light_names = {d.name for d in bpy.data.lights}
+        self._reused, self._created, self._created_data, self._created_colls = [], [], [], []
+        self._root, self._root_created = None, False
+        self._target_colls = {}
+        self.total = len(result.lights)
+        self.done = 0
+        self._work = self._placements()
+
+    def _placements(self):
+        """(light index, target, number) for every light, grouped by target and in name order."""
+        by_target = {}
+        for k, t in enumerate(np.asarray(self.result.target, dtype=np.int64)):
+            by_target.setdefault(int(t), []).append(k)
+        order = sorted(by_target, key=lambda t: self.targets[t].name if self.targets[t] else "")
+        for t in order:
+            target = self.targets[t]
+            ks = by_target[t]
             if target is None:
+                self.done += len(ks)
                 continue
-            color = tuple(round(float(c), 5) for c in lights.colors[k])
-            key = (color, round(float(lights.energies[k]), 5), round(float(lights.radii[k]), 5))
-            data = datablocks.get(key)
-            if data is None:
-                data = bpy.data.lights.new(f"Transferred {len(datablocks) + 1}", type="POINT")
-                created_data.append(data)
-                data.color = key[0]
-                data.energy = key[1]
-                _set_radius(data, key[2])
-                data[RUN_KEY] = run_id
-                datablocks[key] = data
-            coll = target_colls.get(target.name)
-            if coll is None:
-                coll = _target_collection(root, target, created_colls)
-                target_colls[target.name] = coll
-            obj = bpy.data.objects.new(f"{target.name} light {counts[target.name] + 1}", data)
-            created_objects.append(obj)
+            numbers = sorted(range(1, len(ks) + 1), key=str)
+            for number in numbers:
+                yield ks[number - 1], target, number
+
+    def step(self, seconds=None) -> bool:
+        """Places lights for about `seconds` (all of them with None); True when all are placed."""
+        start = time.perf_counter()
+        lights = self.result.lights
+        for n, (k, target, number) in enumerate(self._work, 1):
+            self._place(lights, k, target, number)
+            self.done += 1
+            if (seconds is not None and n % self.CHECK_EVERY == 0
+                    and time.perf_counter() - start >= seconds):
+                return False
+        self.done = self.total
+        return True
+
+    @property
+    def fraction(self):
+        return self.done / self.total if self.total else 1.0
+
+    def _datablock(self, lights, k):
+        key = _light_key(lights.colors[k], lights.energies[k], lights.radii[k])
+        data = self._datablocks.get(key)
+        if data is None:
+            index = len(self._datablocks) + 1
+            while f"Transferred {index}" in self._light_names:
+                index += 1
+            data = bpy.data.lights.new(f"Transferred {index}", type="POINT")
+            self._light_names.add(data.name)
+            self._created_data.append(data)
+            data.color = key[0]
+            data.energy = key[1]
+            _set_radius(data, key[2])
+            data[RUN_KEY] = self.run_id
+            self._datablocks[key] = data
+        return data
+
+    def _collection(self, target):
+        entry = self._target_colls.get(target.name)
+        if entry is None:
+            if self._root is None:
+                self._root = _root_collection(self.scene, create=False)[0]
+                if self._root is None:
+                    self._root = bpy.data.collections.new(ROOT_NAME)
+                    self._root[ROLE_KEY] = "root"
+                    self._root_created = True
+            coll = None
+            for child in self._root.children:
+                if child.get(ROLE_KEY) == "target" and child.get(TARGET_KEY) == target:
+                    coll = child
+            if coll is None:  # linked under the root by commit(), so nothing shows before
+                coll = bpy.data.collections.new(f"Lights: {target.name}")
+                coll[ROLE_KEY] = "target"
+                coll[TARGET_KEY] = target
+                self._created_colls.append(coll)
+            entry = (coll, target.matrix_world.inverted())
+            self._target_colls[target.name] = entry
+        return entry
+
+    def _place(self, lights, k, target, number):
+        data = self._datablock(lights, k)
+        coll, inverse = self._collection(target)
+        name = f"{target.name} light {number}"
+        obj = self._old.pop(name, None)
+        if obj is not None:
+            keys = {key: obj[key] for key in _KEYS if key in obj}
+            self._reused.append((obj, obj.data, obj.parent, obj.matrix_parent_inverse.copy(),
+                                 obj.location.copy(), keys))
+            if obj.data != data:
+                obj.data = data
+        else:
+            obj = bpy.data.objects.new(name, data)
+            self._created.append(obj)
             coll.objects.link(obj)
+        if obj.parent != target:
             obj.parent = target
-            obj.matrix_parent_inverse = target.matrix_world.inverted()
-            obj.location = tuple(float(x) for x in lights.positions[k])
-            part = int(result.example_part[k])
-            obj[RUN_KEY] = run_id
-            obj[TARGET_KEY] = target.name
-            obj[PART_KEY] = part_names[part] if 0 <= part < len(part_names) else str(part)
-            obj[METHOD_KEY] = str(result.method[k])
-            counts[target.name] += 1
+        obj.matrix_parent_inverse = inverse
+        obj.location = lights.positions[k]
+        part = int(self.result.example_part[k])
+        names = self.part_names
+        obj[RUN_KEY] = self.run_id
+        obj[TARGET_KEY] = target.name
+        obj[PART_KEY] = names[part] if 0 <= part < len(names) else str(part)
+        obj[METHOD_KEY] = str(self.result.method[k])
+        self.counts[target.name] += 1
+
+    def commit(self):
+        """Links the new collections, removes the earlier lights not reused and what they leave
+        unused; returns {target name: lights}."""
+        if self._root_created:
+            self.scene.collection.children.link(self._root)
+        for coll in self._created_colls:
+            self._root.children.link(coll)
+        remove_ids(list(self._old.values()))
+        remove_ids(_orphans())
+        self._old, self._reused = {}, []
+        return self.counts
+
+    def rollback(self):
+        """Puts back every reused light and removes everything made; the scene is as before."""
+        for obj, data, parent, inverse, location, keys in reversed(self._reused):
+            obj.data = data
+            obj.parent = parent
+            obj.matrix_parent_inverse = inverse
+            obj.location = location
+            for key in _KEYS:
+                if key in keys:
+                    obj[key] = keys[key]
+                elif key in obj:
+                    del obj[key]
+        self._reused = []
+        remove_ids(self._created)
+        remove_ids(self._created_data)
+        remove_ids(self._created_colls + ([self._root] if self._root_created else []))
+        self._created, self._created_data, self._created_colls = [], [], []
+
+
+def write_lights(scene, inputs: Inputs, result: api.TransferResult, run_id: str):
+    """Replaces the lights made earlier for these targets by the result's lights (LightWriter in
+    one step).  Returns {target name: lights created}.  On any error the scene is left as it
+    was and the error is raised again."""
+    writer = LightWriter(scene, inputs, result, run_id)
+    try:
+        writer.step()
+        return writer.commit()
     except BaseException:
-        for obj in created_objects:
-            bpy.data.objects.remove(obj, do_unlink=True)
-        for data in created_data:
-            bpy.data.lights.remove(data)
-        for coll in created_colls:
-            bpy.data.collections.remove(coll)
-        if root_created:
-            bpy.data.collections.remove(root)
+        writer.rollback()
         raise
-    remove_lights(old)
-    return counts
 
 
 def clear_all():
@@ -305,7 +459,6 @@ def clear_all():
     objects = generated_lights()
     count = len(objects)
     remove_lights(objects)
-    for coll in list(bpy.data.collections):
-        if coll.get(ROLE_KEY) in ("root", "target") and not coll.all_objects:
-            bpy.data.collections.remove(coll)
+    remove_ids([c for c in bpy.data.collections
+                if c.get(ROLE_KEY) in ("root", "target") and not c.all_objects])
     return count
