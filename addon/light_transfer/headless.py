@@ -13,6 +13,7 @@ import argparse
 import json
 import os
 import sys
+import time
 
 
 def _import_package():
@@ -23,6 +24,25 @@ def _import_package():
     import light_transfer
 
     return light_transfer
+
+
+class ProgressPrinter:
+    """Prints "light_transfer: <seconds> s <stage> <percent>%" lines: on a new stage (at most
+    twice a second) and every `every` seconds within a stage."""
+
+    def __init__(self, every=2.0, stream=None):
+        self.every, self.stream = every, stream
+        self.start = time.perf_counter()
+        self.stage, self.printed = None, -1e9
+
+    def __call__(self, fraction, stage):
+        now = time.perf_counter()
+        new_stage = stage != self.stage
+        if (new_stage and now - self.printed >= 0.5) or now - self.printed >= self.every:
+            print(f"light_transfer: {now - self.start:7.1f} s  {stage} {100 * fraction:3.0f}%",
+                  file=self.stream or sys.stdout, flush=True)
+            self.printed = now
+        self.stage = stage
 
 
 def build_parser(properties):
@@ -46,6 +66,7 @@ def build_parser(properties):
             parser.add_argument(flag, dest=name, type=type(default), help=tooltip)
     parser.add_argument("--save", metavar="OUT.blend", help="write the lit scene here")
     parser.add_argument("--report", metavar="REPORT.json", help="write the run's report here")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
     return parser
 
 
@@ -68,9 +89,14 @@ def main(argv=None):
         kwargs["targets"] = args.targets
     if args.selected:
         kwargs["use_selected"] = True
+    printer = None if args.quiet else ProgressPrinter()
+    if printer is not None:
+        operators.PROGRESS_LISTENERS.append(printer)
     try:
         bpy.ops.light_transfer.transfer(**kwargs)
     finally:
+        if printer is not None:
+            operators.PROGRESS_LISTENERS.remove(printer)
         if args.report:
             with open(args.report, "w") as f:
                 json.dump(operators.LAST_REPORT, f, indent=1, sort_keys=True, default=str)

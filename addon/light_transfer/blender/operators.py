@@ -16,6 +16,17 @@ from . import properties, scene_io
 # The last run's full report (the core's report plus the add-on's summary), for headless.py.
 LAST_REPORT: dict = {}
 
+# Callables (fraction, stage) told of every stage of a run: reading the scene, the core's
+# stages (from the worker thread in the modal path) and writing the lights.  headless.py prints.
+PROGRESS_LISTENERS: list = []
+
+WRITE_STEP_SECONDS = 0.2  # the modal loop writes lights for this long per timer event
+
+
+def _notify(fraction, stage):
+    for listener in PROGRESS_LISTENERS:
+        listener(float(fraction), str(stage))
+
 
 class Job:
     """One run of the core on inputs read from the scene; run() may be called from a thread."""
@@ -33,6 +44,7 @@ class Job:
     def _progress(self, fraction, stage):
         self.fraction = float(fraction)
         self.stage = str(stage)
+        _notify(fraction, stage)
         return not self.cancel
 
     def run(self):
@@ -69,6 +81,7 @@ def _resolve(op, context):
         collection, source = None, "SELECTED"
     else:
         collection, source = settings.target_collection, settings.target_source
+    _notify(0.0, "reading the scene")
     targets = scene_io.target_candidates(context, source, collection, example)
     values = {}
     for name in properties.OPTION_NAMES:
@@ -114,18 +127,33 @@ def _fail(op, context, message, cancelled=False, seconds=0.0):
     return {"CANCELLED"}
 
 
-def _finish(op, context, job: Job):
-    """Main thread: writes the lights or reports why not; returns the operator's result."""
+def _writer(context, job: Job):
+    """The LightWriter of a finished job (main thread)."""
+    run_id = f"run-{_settings(context).run_count + 1}"
+    return scene_io.LightWriter(context.scene, job.inputs, job.result, run_id)
+
+
+def _finish(op, context, job: Job, writer=None):
+    """Main thread: writes the lights (or commits what writer has placed) or reports why not;
+    returns the operator's result."""
     if job.error is not None:
         cancelled = isinstance(job.error, native().Cancelled)
         message = "cancelled; the scene is unchanged" if cancelled else f"{job.error}"
         return _fail(op, context, message, cancelled, job.seconds)
     settings = _settings(context)
-    run_id = f"run-{settings.run_count + 1}"
     try:
-        counts = scene_io.write_lights(context.scene, job.inputs, job.result, run_id)
-    except Exception as error:  # write_lights removed what it had made
+        if writer is None:
+            writer = _writer(context, job)
+            _notify(0.0, "writing lights")
+            while not writer.step(1.0):
+                _notify(writer.fraction, "writing lights")
+        counts = writer.commit()
+        _notify(1.0, "writing lights")
+    except Exception as error:
+        if writer is not None:
+            writer.rollback()
         return _fail(op, context, f"writing the lights failed: {error}", False, job.seconds)
+    run_id = writer.run_id
     last = context.window_manager.light_transfer_last
     last.running, last.valid, last.seconds = False, True, job.seconds
     settings.run_count += 1
@@ -171,6 +199,7 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
     _job = None
     _thread = None
     _timer = None
+    _writing = None  # the LightWriter once the core has finished (modal path)
 
     @classmethod
     def poll(cls, context):
@@ -211,6 +240,8 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         except Exception as error:  # never leave the panel locked in "running"
             self._job.cancel = True
             self._thread.join()
+            if self._writing is not None:
+                self._writing.rollback()
             self._end(context)
             return _fail(self, context, f"internal error: {error}")
 
@@ -226,19 +257,37 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
             job.cancel = True
         if event.type != "TIMER":
             return {"RUNNING_MODAL"} if event.type == "ESC" else {"PASS_THROUGH"}
+        writing = self._writing
+        if writing is not None:  # the lights are written in steps of WRITE_STEP_SECONDS
+            if job.cancel:
+                writing.rollback()
+                self._end(context)
+                return _fail(self, context, "cancelled; the scene is unchanged", True,
+                             job.seconds)
+            if writing.step(WRITE_STEP_SECONDS):
+                self._end(context)
+                return _finish(self, context, job, writing)
+            self._show(context, writing.fraction, "writing lights", False)
+            return {"RUNNING_MODAL"}
+        self._show(context, job.fraction, job.stage, job.cancel)
+        if self._thread.is_alive():
+            return {"RUNNING_MODAL"}
+        if job.error is not None:
+            self._end(context)
+            return _finish(self, context, job)
+        self._writing = _writer(context, job)
+        return {"RUNNING_MODAL"}
+
+    def _show(self, context, fraction, stage, cancelling):
         wm = context.window_manager
         last = wm.light_transfer_last
-        last.progress, last.stage = job.fraction, job.stage
-        wm.progress_update(int(100 * job.fraction))
-        state = "cancelling" if job.cancel else f"{job.stage} {100 * job.fraction:.0f}%"
+        last.progress, last.stage = fraction, stage
+        wm.progress_update(int(100 * fraction))
+        state = "cancelling" if cancelling else f"{stage} {100 * fraction:.0f}%"
         self._status(context, f"Light Transfer: {state} (Esc to cancel)")
         for area in context.screen.areas if context.screen else ():
             if area.type == "VIEW_3D":
                 area.tag_redraw()
-        if self._thread.is_alive():
-            return {"RUNNING_MODAL"}
-        self._end(context)
-        return _finish(self, context, job)
 
 
 class LIGHTTRANSFER_OT_clear(bpy.types.Operator):

@@ -44,24 +44,49 @@ def is_generated(obj) -> bool:
     return RUN_KEY in obj.keys()
 
 
-def world_mesh(obj, depsgraph) -> api.Mesh:
-    """The evaluated mesh of obj in world space: vertices (n, 3) float64, faces (m, 3) int32."""
+def _shareable(obj) -> bool:
+    """True when obj's evaluated mesh is its mesh datablock as stored (no modifiers, no shape
+    keys), so that every object sharing that datablock (linked duplicates) has the same one."""
+    data = obj.data
+    return (obj.type == "MESH" and not obj.modifiers and data is not None
+            and getattr(data, "shape_keys", None) is None)
+
+
+def _local_mesh(obj, depsgraph):
+    """(vertices (n, 3) float64 in object space, faces (m, 3) int32, world matrix (4, 4))."""
     evaluated = obj.evaluated_get(depsgraph) if hasattr(obj, "evaluated_get") else obj
+    matrix = np.array(evaluated.matrix_world, dtype=np.float64)
     mesh = evaluated.to_mesh()
     try:
         if mesh is None:
-            return api.Mesh(np.zeros((0, 3)), np.zeros((0, 3), np.int32), obj.name)
+            return np.zeros((0, 3)), np.zeros((0, 3), np.int32), matrix
         if hasattr(mesh, "calc_loop_triangles"):
             mesh.calc_loop_triangles()
         co = np.empty(len(mesh.vertices) * 3, dtype=np.float64)
         mesh.vertices.foreach_get("co", co)
         faces = np.empty(len(mesh.loop_triangles) * 3, dtype=np.int32)
         mesh.loop_triangles.foreach_get("vertices", faces)
-        matrix = np.array(evaluated.matrix_world, dtype=np.float64)
     finally:
         evaluated.to_mesh_clear()
-    vertices = co.reshape(-1, 3) @ matrix[:3, :3].T + matrix[:3, 3]
-    return api.Mesh(vertices, faces.reshape(-1, 3), obj.name)
+    return co.reshape(-1, 3), faces.reshape(-1, 3), matrix
+
+
+def world_mesh(obj, depsgraph, cache=None) -> api.Mesh:
+    """The evaluated mesh of obj in world space: vertices (n, 3) float64, faces (m, 3) int32.
+
+    With a cache dict, objects sharing an unmodified mesh datablock (linked duplicates) read
+    it once; each is then moved to world space in numpy."""
+    key = obj.data.name_full if cache is not None and _shareable(obj) else None
+    if key is not None and key in cache:
+        co, faces = cache[key]
+        evaluated = obj.evaluated_get(depsgraph) if hasattr(obj, "evaluated_get") else obj
+        matrix = np.array(evaluated.matrix_world, dtype=np.float64)
+    else:
+        co, faces, matrix = _local_mesh(obj, depsgraph)
+        if key is not None:
+            cache[key] = (co, faces)
+    vertices = co @ matrix[:3, :3].T + matrix[:3, 3]
+    return api.Mesh(vertices, faces, obj.name)
 
 
 def light_radius(light) -> float:
@@ -117,9 +142,10 @@ def read_inputs(context, example, target_objects) -> Inputs:
     part_objects, light_objects = example_objects(example)
     if not light_objects:
         raise ValueError(f"the example collection '{example.name}' has no point lights")
+    cache = {}  # mesh datablock -> local arrays, for linked duplicates
     parts, kept_parts = [], []
     for obj in part_objects:
-        mesh = world_mesh(obj, depsgraph)
+        mesh = world_mesh(obj, depsgraph, cache)
         if len(mesh.faces):
             parts.append(mesh)
             kept_parts.append(obj)
@@ -145,7 +171,7 @@ def read_inputs(context, example, target_objects) -> Inputs:
         if abs(obj.matrix_world.determinant()) < 1e-12:
             skipped[obj.name] = "its transform is singular (zero scale)"
             continue
-        mesh = world_mesh(obj, depsgraph)
+        mesh = world_mesh(obj, depsgraph, cache)
         if not len(mesh.faces):
             skipped[obj.name] = "its evaluated mesh has no faces"
             continue
