@@ -1,0 +1,163 @@
+"""Writing and removing lights in Blender, each beside its baseline in the same run.
+
+    blender -b --factory-startup --python benchmarks/bench_blender.py -- [--lights 100000]
+    ~/.cache/light_transfer/venvs/bpy-5.0/bin/python benchmarks/bench_blender.py [--lights N]
+
+Cases (seconds of process CPU time, so that other load on the machine counts less):
+- 1k lights: the add-on's LightWriter vs bpy.ops.object.light_add (the operator an artist's
+  script would call) and vs the previous writer (objects.new + link into a collection already in
+  the scene + parent, per light);
+- N lights on N/100 targets: first write and re-run (same names, objects reused), each with
+  the view-layer update that follows; removal by clear_all (batch_remove) of --removal-lights
+  (all N with --remove-all: slow, see the README);
+- removal baseline: bpy.data.objects.remove per object on a smaller count (it is quadratic).
+Prints one line per case and the ratios.
+"""
+
+import argparse
+import pathlib
+import sys
+import time
+
+import bpy
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "addon"))
+
+from light_transfer import api  # noqa: E402
+from light_transfer.blender import scene_io  # noqa: E402
+
+
+def clock():
+    return time.process_time()
+
+
+def fresh_scene(targets):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    objects = []
+    for t in range(targets):
+        mesh = bpy.data.meshes.new(f"Tower {t:04d}")
+        mesh.from_pydata([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [], [(0, 1, 2)])
+        obj = bpy.data.objects.new(f"Tower {t:04d}", mesh)
+        obj.location = (3.0 * (t % 40), 3.0 * (t // 40), 0.0)
+        scene.collection.objects.link(obj)
+        objects.append(obj)
+    bpy.context.view_layer.update()
+    return scene, objects
+
+
+def synthetic(objects, count, seed=0):
+    rng = np.random.default_rng(seed)
+    target = np.sort(rng.integers(0, len(objects), count))
+    positions = np.array([objects[t].location[:] for t in target]) + rng.random((count, 3))
+    colors = np.tile([1.0, 0.8, 0.5], (count, 1))
+    colors[::3] = [0.5, 0.7, 1.0]
+    lights = api.Lights(positions, colors, np.full(count, 10.0), np.full(count, 0.05))
+    result = api.TransferResult(lights, target, np.zeros(count, np.int64), ["mst"] * count, {})
+    inputs = scene_io.Inputs([], [], lights, [], list(objects), {}, {}, ["Example"])
+    return inputs, result
+
+
+def ours(scene, inputs, result, run):
+    start = clock()
+    scene_io.write_lights(scene, inputs, result, run)
+    bpy.context.view_layer.update()
+    return clock() - start
+
+
+def previous_writer(scene, objects, result):
+    """The add-on's writer before this change: link into a scene collection, per light."""
+    start = clock()
+    coll = bpy.data.collections.new("Previous")
+    scene.collection.children.link(coll)
+    data = bpy.data.lights.new("Previous", "POINT")
+    for k in range(len(result.lights)):
+        target = objects[int(result.target[k])]
+        obj = bpy.data.objects.new(f"{target.name} light {k + 1}", data)
+        coll.objects.link(obj)
+        obj.parent = target
+        obj.matrix_parent_inverse = target.matrix_world.inverted()
+        obj.location = tuple(float(x) for x in result.lights.positions[k])
+        obj["light_transfer_run"] = "previous"
+    bpy.context.view_layer.update()
+    return clock() - start, coll
+
+
+def light_add(result):
+    start = clock()
+    for k in range(len(result.lights)):
+        bpy.ops.object.light_add(type="POINT", location=tuple(result.lights.positions[k]))
+    bpy.context.view_layer.update()
+    return clock() - start
+
+
+def line(label, seconds, baseline=None):
+    ratio = f"   ours / baseline = {seconds / baseline:.3f}" if baseline else ""
+    print(f"{label:58s} {seconds:8.2f} s{ratio}", flush=True)
+
+
+def main(argv):
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--lights", type=int, default=100_000)
+    parser.add_argument("--removal-lights", type=int, default=10_000,
+                        help="lights removed by clear_all (removal is superlinear in Blender)")
+    parser.add_argument("--remove-all", action="store_true", help="also remove all --lights")
+    parser.add_argument("--naive-removal", type=int, default=2000,
+                        help="lights for the per-object removal baseline")
+    args = parser.parse_args(argv)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    print(f"Blender {bpy.app.version_string}", flush=True)
+
+    scene, objects = fresh_scene(10)
+    inputs, result = synthetic(objects, 1000)
+    base = light_add(result)
+    line("1k lights: bpy.ops.object.light_add", base)
+    scene, objects = fresh_scene(10)
+    prev, _ = previous_writer(scene, objects, result)
+    line("1k lights: previous writer", prev)
+    scene, objects = fresh_scene(10)
+    inputs, result = synthetic(objects, 1000)
+    line("1k lights: LightWriter vs light_add", ours(scene, inputs, result, "run-1"), base)
+
+    n = args.lights
+    scene, objects = fresh_scene(max(1, n // 100))
+    inputs, result = synthetic(objects, n)
+    first = ours(scene, inputs, result, "run-1")
+    line(f"{n} lights on {len(objects)} targets: first write", first)
+    again = ours(scene, inputs, result, "run-2")
+    line(f"{n} lights: re-run vs first write", again, first)
+    names = sorted(o.name for o in scene_io.generated_lights())
+    assert not [x for x in names if "." in x], "re-run names must not get suffixes"
+    for r in sorted({min(n, args.removal_lights), n} if args.remove_all else
+                    {min(n, args.removal_lights)}):
+        scene, objects = fresh_scene(max(1, r // 100))
+        inputs, result = synthetic(objects, r)
+        ours(scene, inputs, result, "run-1")
+        start = clock()
+        removed = scene_io.clear_all()
+        bpy.context.view_layer.update()
+        assert removed == r
+        line(f"{r} lights: clear_all (batch_remove)", clock() - start)
+
+    m = args.naive_removal
+    scene, objects = fresh_scene(max(1, m // 100))
+    inputs, result = synthetic(objects, m)
+    ours(scene, inputs, result, "run-1")
+    lights = scene_io.generated_lights()
+    start = clock()
+    for obj in lights:
+        bpy.data.objects.remove(obj, do_unlink=True)
+    naive = clock() - start
+    line(f"{m} lights: objects.remove per light (baseline)", naive)
+    scene, objects = fresh_scene(max(1, m // 100))
+    inputs, result = synthetic(objects, m)
+    ours(scene, inputs, result, "run-1")
+    start = clock()
+    scene_io.clear_all()
+    line(f"{m} lights: clear_all vs objects.remove per light", clock() - start, naive)
+
+
+if __name__ == "__main__":
+    main(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:])
