@@ -115,7 +115,7 @@ def tick(context, now: float | None = None, wait: bool = False) -> bool:
                 STATE.preview, STATE.error = None, str(error)
             STATE.batch = None
             changed = True
-    if STATE.thread is None and STATE.dirty_at is not None and now - STATE.dirty_at >= DEBOUNCE:
+    if STATE.thread is None and STATE.dirty_at is not None and now >= STATE.dirty_at + DEBOUNCE:
         STATE.dirty_at = None
         try:
             STATE.job = _job(context)
