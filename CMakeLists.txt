@@ -10,11 +10,25 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(LIGHT_TRANSFER_BUILD_TESTS "Build the GoogleTest suite" ON)
+# The module is loaded into Blender's process, which has its own OpenVDB, TBB, Boost...: nothing
+# but its init function is exported (native/CMakeLists.txt also hides the static libraries').
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# CGAL's exact fallback of the filtered predicates (the only exact arithmetic the Epick kernel
+# needs) uses Boost.Multiprecision, header-only, instead of GMP/MPFR: the module then needs
+# neither shared library. Exact predicates answer the same with either number type.
+set(CGAL_DISABLE_GMP ON CACHE BOOL "CGAL without GMP/MPFR (Boost.Multiprecision instead)")
 find_package(CGAL REQUIRED)
 find_package(TBB REQUIRED)
-# Debian ships OpenVDB's find module, not a package config.
+# OpenVDB: the static, blosc-free core that scripts/build_openvdb.sh makes, when OpenVDB_ROOT
+# names it (./run.sh and the wheel build do); otherwise Debian's shared libopenvdb (which then
+# brings blosc, log4cplus, Imath, Boost.Iostreams... along). Both install a find module only.
+if(OpenVDB_ROOT)
+  list(PREPEND CMAKE_MODULE_PATH "${OpenVDB_ROOT}/lib/cmake/OpenVDB")
+  set(OPENVDB_USE_STATIC_LIBS ON)
+endif()
 list(APPEND CMAKE_MODULE_PATH "/usr/lib/x86_64-linux-gnu/cmake/OpenVDB" "/usr/lib/cmake/OpenVDB")
 find_package(OpenVDB REQUIRED)
 find_package(Boost REQUIRED)

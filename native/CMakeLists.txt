@@ -14,9 +14,22 @@ target_link_libraries(light_transfer_core PUBLIC Eigen3::Eigen CGAL::CGAL OpenVD
 file(GLOB LIGHT_TRANSFER_BIND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/*.cpp)
 pybind11_add_module(_native MODULE ${LIGHT_TRANSFER_BIND_SOURCES})
 target_link_libraries(_native PRIVATE light_transfer_core)
+# Symbols of the static libraries linked in (OpenVDB, the core) stay local: `nm -D` on the
+# module lists PyInit__native and undefined imports only (tests/install checks it).
+target_link_options(_native PRIVATE "LINKER:--exclude-libs,ALL")
 
-# The package must be complete in place: copy the module next to the Python sources.
-set(LIGHT_TRANSFER_PACKAGE_DIR ${PROJECT_SOURCE_DIR}/addon/light_transfer)
-add_custom_command(TARGET _native POST_BUILD
-  COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:_native> ${LIGHT_TRANSFER_PACKAGE_DIR}/
-  COMMENT "Copying _native into addon/light_transfer/")
+if(SKBUILD)
+  # The wheel (pyproject.toml, scikit-build-core): package light_transfer_native, a name that
+  # cannot collide with the add-on's; the add-on's _native_loader imports it first.
+  set(LIGHT_TRANSFER_WHEEL_INIT ${CMAKE_CURRENT_BINARY_DIR}/light_transfer_native/__init__.py)
+  file(WRITE ${LIGHT_TRANSFER_WHEEL_INIT}
+       "\"\"\"Light Transfer's compiled core; the add-on imports it through _native_loader.\"\"\"\n")
+  install(TARGETS _native LIBRARY DESTINATION light_transfer_native)
+  install(FILES ${LIGHT_TRANSFER_WHEEL_INIT} DESTINATION light_transfer_native)
+else()
+  # The package must be complete in place: copy the module next to the Python sources.
+  set(LIGHT_TRANSFER_PACKAGE_DIR ${PROJECT_SOURCE_DIR}/addon/light_transfer)
+  add_custom_command(TARGET _native POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:_native> ${LIGHT_TRANSFER_PACKAGE_DIR}/
+    COMMENT "Copying _native into addon/light_transfer/")
+endif()

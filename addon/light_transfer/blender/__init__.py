@@ -8,10 +8,17 @@ import atexit
 
 import bpy
 
-from . import operators, panels, properties
+from .._native_loader import load_error
 
-_modules = (properties, operators, panels)
-_ui_modules = (panels,)  # UI only: skipped in background mode
+if load_error() is None:
+    from . import operators, panels, properties
+
+    _modules = (properties, operators, panels)
+    _ui_modules = (panels,)  # UI only: skipped in background mode
+else:  # without the compiled core, one panel says why (registered in background mode too)
+    from . import unavailable
+
+    _modules, _ui_modules = (unavailable,), ()
 _registered = []
 
 
