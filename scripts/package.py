@@ -65,12 +65,27 @@ def build_wheel(python: str, openvdb_root: pathlib.Path, out: pathlib.Path) -> p
     out.mkdir(parents=True, exist_ok=True)
     for old in out.glob("*.whl"):
         old.unlink()
-    cmd = [python, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-w", out,
-           "-C", f"cmake.define.OpenVDB_ROOT={openvdb_root}"]
+    cmd = [
+        python,
+        "-m",
+        "pip",
+        "wheel",
+        "--no-deps",
+        "--no-build-isolation",
+        "-w",
+        out,
+        "-C",
+        f"cmake.define.OpenVDB_ROOT={openvdb_root}",
+    ]
     if shutil.which("ccache"):
         cmd += ["-C", "cmake.define.CMAKE_CXX_COMPILER_LAUNCHER=ccache"]
-    run(cmd + [ROOT], env={**os.environ, "CMAKE_BUILD_PARALLEL_LEVEL": os.environ.get(
-        "CMAKE_BUILD_PARALLEL_LEVEL", "2")})
+    run(
+        cmd + [ROOT],
+        env={
+            **os.environ,
+            "CMAKE_BUILD_PARALLEL_LEVEL": os.environ.get("CMAKE_BUILD_PARALLEL_LEVEL", "2"),
+        },
+    )
     (wheel,) = out.glob("*.whl")
     return wheel
 
@@ -96,7 +111,9 @@ def excluded(rel: pathlib.PurePosixPath, patterns) -> bool:
         directory = pattern.endswith("/")
         pattern = pattern.rstrip("/").lstrip("/")
         parts = rel.parts[:-1] if directory else rel.parts
-        if any(fnmatch.fnmatch(part, pattern) for part in parts) or fnmatch.fnmatch(str(rel), pattern):
+        if any(fnmatch.fnmatch(part, pattern) for part in parts) or fnmatch.fnmatch(
+            str(rel), pattern
+        ):
             return True
     return False
 
@@ -126,15 +143,28 @@ def write_manifest(dest: pathlib.Path, target: Target, wheel: pathlib.Path) -> N
 def blender_ext(bpy_python: str) -> list[str]:
     """Blender's extension CLI as shipped inside the bpy package of that interpreter."""
     out = subprocess.run(
-        [bpy_python, "-c", "import importlib.util as u; print(u.find_spec('bpy').submodule_search_locations[0])"],
-        check=True, capture_output=True, text=True).stdout.strip()
-    found = sorted(glob.glob(os.path.join(out, "*", "scripts", "addons_core", "bl_pkg", "cli", "blender_ext.py")))
+        [
+            bpy_python,
+            "-c",
+            "import importlib.util as u; print(u.find_spec('bpy').submodule_search_locations[0])",
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.strip()
+    found = sorted(
+        glob.glob(
+            os.path.join(out, "*", "scripts", "addons_core", "bl_pkg", "cli", "blender_ext.py")
+        )
+    )
     if not found:
         sys.exit(f"package: no blender_ext.py inside the bpy package at {out}")
     return [bpy_python, found[-1]]
 
 
-def build_extension(target: Target, wheel: pathlib.Path, cli: list[str], dist: pathlib.Path) -> pathlib.Path:
+def build_extension(
+    target: Target, wheel: pathlib.Path, cli: list[str], dist: pathlib.Path
+) -> pathlib.Path:
     stage = WORK / f"extension-{target.tag}"
     shutil.rmtree(stage, ignore_errors=True)
     copy_sources(stage)
@@ -166,7 +196,7 @@ def build_legacy(wheel: pathlib.Path, dist: pathlib.Path) -> pathlib.Path:
                 lib.parent.mkdir(exist_ok=True)
                 lib.write_bytes(zf.read(name))
                 libs.append(lib)
-    # auditwheel points the module at $ORIGIN/../light_transfer_native.libs; here they sit beside it.
+    # auditwheel points the module at $ORIGIN/../light_transfer_native.libs; here they sit beside.
     run(["patchelf", "--set-rpath", "$ORIGIN/light_transfer_native.libs", module])
     version = tomllib.loads((ADDON / "blender_manifest.toml").read_text())["version"]
     out = dist / f"light_transfer-{version}-{LEGACY_LABEL}-linux_x64.zip"
@@ -180,8 +210,13 @@ def build_legacy(wheel: pathlib.Path, dist: pathlib.Path) -> pathlib.Path:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--python", action="append", required=True, metavar="X.Y=EXE:BPY_EXE",
-                        help="an interpreter to build the wheel with, and a bpy venv's python")
+    parser.add_argument(
+        "--python",
+        action="append",
+        required=True,
+        metavar="X.Y=EXE:BPY_EXE",
+        help="an interpreter to build the wheel with, and a bpy venv's python",
+    )
     parser.add_argument("--openvdb-root", required=True, type=pathlib.Path)
     parser.add_argument("--dist", type=pathlib.Path, default=ROOT / "dist")
     args = parser.parse_args()
@@ -195,8 +230,10 @@ def main() -> None:
         target = TARGETS[version]
         raw = build_wheel(python, args.openvdb_root, WORK / f"wheel-{target.tag}")
         repaired = repair_wheel(raw, WORK / f"repaired-{target.tag}")
-        built[target.tag] = {"wheel": repaired.name,
-                             "zip": str(build_extension(target, repaired, blender_ext(bpy_python), args.dist))}
+        built[target.tag] = {
+            "wheel": repaired.name,
+            "zip": str(build_extension(target, repaired, blender_ext(bpy_python), args.dist)),
+        }
         if target.tag == "cp311":
             built["legacy"] = {"zip": str(build_legacy(repaired, args.dist))}
     (args.dist / "packages.json").write_text(json.dumps(built, indent=2) + "\n")

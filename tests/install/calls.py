@@ -28,18 +28,28 @@ def run(package, data):
     V, F = targets[0]
     seg = segmentation.segment(V, F)
     shell = voxels.voxelize(V, F, resolution=48)
-    lights = api.Lights(np.asarray(data["light_positions"], float),
-                        np.asarray(data["light_colors"], float),
-                        np.asarray(data["light_energies"], float),
-                        np.asarray(data["light_radii"], float))
-    result = api.transfer([api.Mesh(v, f) for v, f in examples], lights,
-                          [api.Mesh(v, f) for v, f in targets], api.TransferOptions(seed=0))
+    lights = api.Lights(
+        np.asarray(data["light_positions"], float),
+        np.asarray(data["light_colors"], float),
+        np.asarray(data["light_energies"], float),
+        np.asarray(data["light_radii"], float),
+    )
+    result = api.transfer(
+        [api.Mesh(v, f) for v, f in examples],
+        lights,
+        [api.Mesh(v, f) for v, f in targets],
+        api.TransferOptions(seed=0),
+    )
     assert len(result.lights) > 0, "the transfer placed no light"
     return {
-        "segment_labels": seg.labels, "segment_sdf": seg.sdf,
+        "segment_labels": seg.labels,
+        "segment_sdf": seg.sdf,
         "segment_parts": np.array(seg.part_count),
-        "shell_ijk": np.asarray(shell.ijk), "shell_closest_point": np.asarray(shell.closest_point),
+        "shell_ijk": np.asarray(shell.ijk),
+        "shell_closest_point": np.asarray(shell.closest_point),
         "shell_voxel_size": np.array(shell.voxel_size),
-        "transfer_positions": result.lights.positions, "transfer_energies": result.lights.energies,
-        "transfer_target": result.target, "transfer_example_part": result.example_part,
+        "transfer_positions": result.lights.positions,
+        "transfer_energies": result.lights.energies,
+        "transfer_target": result.target,
+        "transfer_example_part": result.example_part,
     }

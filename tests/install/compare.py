@@ -24,12 +24,16 @@ def main(paths):
         for key, value in mine.items():
             theirs = saved[f"result_{key}"]
             same = np.shape(theirs) == np.shape(value) and np.array_equal(
-                np.asarray(theirs), np.asarray(value), equal_nan=np.asarray(value).dtype.kind == "f")
+                np.asarray(theirs), np.asarray(value), equal_nan=np.asarray(value).dtype.kind == "f"
+            )
             if not same:
                 failures += 1
                 print(f"{path}: {key} differs from plain Python", file=sys.stderr)
-        print(f"{os.path.basename(path)}: {len(mine)} results "
-              f"{'identical' if not failures else 'DIFFER'} to plain Python", file=sys.stderr)
+        print(
+            f"{os.path.basename(path)}: {len(mine)} results "
+            f"{'identical' if not failures else 'DIFFER'} to plain Python",
+            file=sys.stderr,
+        )
     return 1 if failures else 0
 
 

@@ -25,7 +25,7 @@ import numpy as np
 
 
 def arguments():
-    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
+    argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else sys.argv[1:]
     parser = argparse.ArgumentParser()
     parser.add_argument("--zip", required=True)
     parser.add_argument("--kind", choices=("extension", "legacy"), required=True)
@@ -42,7 +42,8 @@ def install(args):
         assert folder and os.path.isdir(folder), f"{var} must name a fresh folder"
     if args.kind == "extension":
         result = bpy.ops.extensions.package_install_files(
-            filepath=args.zip, repo="user_default", enable_on_install=True)
+            filepath=args.zip, repo="user_default", enable_on_install=True
+        )
         name = "bl_ext.user_default.light_transfer"
     else:
         result = bpy.ops.preferences.addon_install(filepath=args.zip)
@@ -59,11 +60,15 @@ def install(args):
 
 def check_origins(package, forbid):
     """Every module of the add-on and its core lies in the fresh user folders."""
-    user = [os.path.realpath(os.environ[v]) for v in ("BLENDER_USER_SCRIPTS",
-                                                        "BLENDER_USER_EXTENSIONS")]
+    user = [
+        os.path.realpath(os.environ[v]) for v in ("BLENDER_USER_SCRIPTS", "BLENDER_USER_EXTENSIONS")
+    ]
     core = package._native_loader.native()
-    loaded = {n: m for n, m in sys.modules.items()
-              if n.startswith(package.__name__) or n.startswith("light_transfer")}
+    loaded = {
+        n: m
+        for n, m in sys.modules.items()
+        if n.startswith(package.__name__) or n.startswith("light_transfer")
+    }
     for name, module in list(loaded.items()) + [("core", core)]:
         path = getattr(module, "__file__", None)
         if path is None:
@@ -105,12 +110,18 @@ def main():
     run_operator(args.sample)
     settings = bpy.context.scene.light_transfer
     example = [o for o in settings.example.all_objects if o.type == "MESH"]
-    lights = [o for o in settings.example.all_objects
-              if o.type == "LIGHT" and o.data.type == "POINT"]
-    targets = sorted((o for o in settings.target_collection.all_objects if o.type == "MESH"),
-                     key=lambda o: o.name)
+    lights = [
+        o for o in settings.example.all_objects if o.type == "LIGHT" and o.data.type == "POINT"
+    ]
+    targets = sorted(
+        (o for o in settings.target_collection.all_objects if o.type == "MESH"),
+        key=lambda o: o.name,
+    )
     data = {}
-    for prefix, objects in (("example", sorted(example, key=lambda o: o.name)), ("target", targets)):
+    for prefix, objects in (
+        ("example", sorted(example, key=lambda o: o.name)),
+        ("target", targets),
+    ):
         for i, obj in enumerate(objects):
             data[f"{prefix}{i}_V"], data[f"{prefix}{i}_F"] = world_mesh(obj)
     data["light_positions"] = np.array([o.matrix_world.translation[:] for o in lights])
@@ -123,8 +134,9 @@ def main():
 
     results = calls.run(package, data)
     np.savez(args.out, **data, **{f"result_{k}": v for k, v in results.items()})
-    print(f"results: {', '.join(f'{k} {np.shape(v)}' for k, v in results.items())}",
-          file=sys.stderr)
+    print(
+        f"results: {', '.join(f'{k} {np.shape(v)}' for k, v in results.items())}", file=sys.stderr
+    )
 
 
 main()

@@ -70,10 +70,18 @@ def hidden_names(hosts):
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--host", action="append", default=[],
-                        help="an executable or library of the host whose needs stay visible")
-    parser.add_argument("--python", action="append", default=[],
-                        help="a host interpreter: it, its compiled modules and its bpy stay served")
+    parser.add_argument(
+        "--host",
+        action="append",
+        default=[],
+        help="an executable or library of the host whose needs stay visible",
+    )
+    parser.add_argument(
+        "--python",
+        action="append",
+        default=[],
+        help="a host interpreter: it, its compiled modules and its bpy stay served",
+    )
     parser.add_argument("command", nargs=argparse.REMAINDER)
     args = parser.parse_args()
     for python in args.python:
@@ -83,9 +91,12 @@ def main():
         parser.error("no command")
     hidden, kept = hidden_names(args.host)
     kept_names = sorted({n.split(".so")[0] for n in kept})
-    print(f"[sandbox] hiding {len(hidden)} files of {LIBDIR} "
-          f"({', '.join(sorted({n.split('.so')[0] for n in hidden}))}); "
-          f"kept for the host: {', '.join(kept_names) or 'none'}", file=sys.stderr)
+    print(
+        f"[sandbox] hiding {len(hidden)} files of {LIBDIR} "
+        f"({', '.join(sorted({n.split('.so')[0] for n in hidden}))}); "
+        f"kept for the host: {', '.join(kept_names) or 'none'}",
+        file=sys.stderr,
+    )
     with tempfile.TemporaryDirectory(prefix="lt-sandbox-") as tmp:
         upper, work = os.path.join(tmp, "upper"), os.path.join(tmp, "work")
         os.mkdir(upper)
@@ -96,10 +107,23 @@ def main():
         script = (
             'set -e; mount -t overlay lt-sandbox -o "lowerdir=$1,upperdir=$2,workdir=$3" "$1"; '
             'if [ -n "$4" ] && [ -e "$1/$4" ]; then echo "[sandbox] $4 still visible" >&2; '
-            "exit 97; fi; shift 4; exec \"$@\""
+            'exit 97; fi; shift 4; exec "$@"'
         )
-        cmd = ["unshare", "-m", "--propagation", "private", "sh", "-c", script, "sh",
-               LIBDIR, upper, work, probe, *command]
+        cmd = [
+            "unshare",
+            "-m",
+            "--propagation",
+            "private",
+            "sh",
+            "-c",
+            script,
+            "sh",
+            LIBDIR,
+            upper,
+            work,
+            probe,
+            *command,
+        ]
         if os.geteuid() != 0:
             cmd[1:1] = ["-r"]  # a user namespace lets an unprivileged user mount the overlay
         return subprocess.run(cmd).returncode
