@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # Light Transfer developer entry point.
-#   ./run.sh setup   install what is missing (Debian + PyPI packages, bpy venvs) and build
-#   ./run.sh demo    setup, then the demo
-#   ./run.sh test    setup, then every test (C++, Python, Blender 3.4 / bpy 4.5 / bpy 5.0, lint)
-#   ./run.sh build   rebuild only
+#   ./run.sh setup    install what is missing (Debian + PyPI packages, Python 3.13, static
+#                     OpenVDB, bpy venvs) and build
+#   ./run.sh demo     setup, then the demo
+#   ./run.sh test     setup, package, then every test (C++, Python, Blender 3.4 / bpy 4.5 / 5.0
+#                     / 5.3, install tests of the zips, lint)
+#   ./run.sh build    rebuild only
+#   ./run.sh package  setup, then the release zips in dist/ (one per Blender Python + legacy)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 cd "$root"
@@ -12,11 +15,16 @@ build="${LIGHT_TRANSFER_BUILD:-$root/build}"
 export LIGHT_TRANSFER_VENVS="$cache/venvs"
 # Worktrees and clones share ccache hits: paths are hashed relative to the checkout.
 export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$root}"
-BPY_VERSIONS=(4.5 5.0)
+BPY_VERSIONS=(4.5 5.0 5.3)
+# Blender 5.1+ embeds Python 3.13 (Debian 12 has none: scripts/build_python313.sh builds it).
+declare -A BPY_PYTHON=([4.5]=3.11 [5.0]=3.11 [5.3]=3.13)
 
 APT_PACKAGES=(build-essential cmake ccache clang-format libcgal-dev libopenvdb-dev libeigen3-dev
   libtbb-dev libboost-iostreams-dev libboost-graph-dev libgmp-dev libmpfr-dev libgtest-dev
-  blender python3-pytest python3-numpy)
+  blender python3-pytest python3-numpy
+  zlib1g-dev xz-utils binutils util-linux
+  libssl-dev libffi-dev libbz2-dev liblzma-dev libsqlite3-dev libreadline-dev libncurses-dev
+  uuid-dev libexpat1-dev)  # the last two lines: to build Python 3.13
 
 log() { printf '\033[1m[run.sh]\033[0m %s\n' "$*" >&2; }
 
@@ -33,17 +41,25 @@ install_debian_packages() {
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q "${missing[@]}"
 }
 
+# Cached, idempotent builds (minutes once, then instant): CPython 3.13 from Debian trixie's
+# source package, and a static OpenVDB core from bookworm's (no blosc, log4cplus, Imath).
+python313() { scripts/build_python313.sh; }
+openvdb_root() { scripts/build_openvdb.sh; }
+
 install_python_packages() {
-  if ! python3 -c "import numpy, pytest, pybind11, ruff" 2>/dev/null; then
+  if ! python3 -c "import numpy, pytest, pybind11, ruff, scikit_build_core, tomli_w, auditwheel" \
+    2>/dev/null || ! command -v patchelf >/dev/null; then
     log "installing PyPI packages for $(python3 --version)"
     python3 -m pip install -q -r requirements-dev.txt
   fi
   for v in "${BPY_VERSIONS[@]}"; do
-    local venv="$LIGHT_TRANSFER_VENVS/bpy-$v"
-    if ! "$venv/bin/python" -c "import bpy, pytest" 2>/dev/null; then
+    local venv="$LIGHT_TRANSFER_VENVS/bpy-$v" base=python3 numpy="numpy<2"
+    if [ "${BPY_PYTHON[$v]}" = 3.13 ]; then base="$(python313)/bin/python3.13"; numpy=numpy; fi
+    if ! "$venv/bin/python" -c "import bpy, pytest, scikit_build_core, pybind11" 2>/dev/null; then
       log "creating $venv with bpy $v (a few hundred MB)"
-      python3 -m venv "$venv"
-      "$venv/bin/pip" install -q "bpy==$v.*" "numpy<2" pytest
+      "$base" -m venv "$venv"
+      # scikit-build-core and pybind11: the wheel of the core is built with this interpreter.
+      "$venv/bin/pip" install -q "bpy==$v.*" "$numpy" pytest scikit-build-core "pybind11>=2.12"
     fi
   done
 }
@@ -51,7 +67,8 @@ install_python_packages() {
 build_native() {
   local launcher=()
   command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
-  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release \
+  # The same static OpenVDB and flags as the wheels, so that ccache shares their objects.
+  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DOpenVDB_ROOT="$(openvdb_root)" \
     -Dpybind11_DIR="$(python3 -m pybind11 --cmakedir)" -DPython_EXECUTABLE="$(command -v python3)" \
     "${launcher[@]}" >/dev/null
   cmake --build "$build" -j"$(nproc)"
@@ -63,6 +80,13 @@ setup() {
   build_native
 }
 
+package() {
+  log "release zips into dist/ (scripts/package.py)"
+  local cli="$LIGHT_TRANSFER_VENVS/bpy-5.3/bin/python"  # the newest Blender's extension CLI
+  python3 scripts/package.py --openvdb-root "$(openvdb_root)" \
+    --python "3.11=$(command -v python3):$cli" --python "3.13=$cli:$cli"
+}
+
 run_tests() {
   local status=0
   log "C++ tests (GoogleTest via CTest)"
@@ -71,8 +95,10 @@ run_tests() {
   PYTHONPATH="$root/addon" python3 -m pytest -q tests/python || status=1
   log "Blender tests"
   tests/blender/run_all.sh || status=1
+  log "install tests of the release zips (dist/)"
+  tests/install/run.sh || status=1
   log "lint (ruff, clang-format)"
-  python3 -m ruff check addon tests benchmarks blend_samples || status=1
+  python3 -m ruff check addon tests benchmarks blend_samples scripts || status=1
   clang-format --dry-run --Werror native/*.h native/*.cpp native/*/*.h native/*/*.cpp \
     tests/cpp/*.cpp 2>/dev/null || { log "clang-format: files need formatting"; status=1; }
   [ $status -eq 0 ] && log "all tests passed" || log "SOME TESTS FAILED"
@@ -82,7 +108,8 @@ run_tests() {
 case "${1:-}" in
   setup) setup ;;
   build) build_native ;;
-  test) setup; run_tests ;;
+  test) setup; package; run_tests ;;
+  package) setup; package ;;
   demo) setup; scripts/demo.sh ;;
   *) sed -n '2,7p' "$0"; exit 2 ;;
 esac

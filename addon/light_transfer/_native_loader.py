@@ -11,7 +11,6 @@ The core is looked for in two places, in this order:
 import functools
 import glob
 import importlib
-import importlib.machinery
 import importlib.util
 import os
 import platform
@@ -63,13 +62,12 @@ def _reason(errors):
             )
         if not isinstance(error, ModuleNotFoundError):
             return f"the compiled core ({module}) does not load: {text}"
-    suffixes = tuple(importlib.machinery.EXTENSION_SUFFIXES)
     built = sorted(
         {
             _python_of(path)
             for d in _candidate_dirs()
             for path in glob.glob(os.path.join(d, "_native*.so"))
-            if not path.endswith(suffixes) and _python_of(path)
+            if _python_of(path) not in (None, running)
         }
     )
     if built:

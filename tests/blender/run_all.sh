@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Runs the Blender tests in Debian Blender (blender -b) and in the PyPI bpy 4.5 and 5.0 venvs.
+# Runs the Blender tests in Debian Blender (blender -b) and in the PyPI bpy 4.5, 5.0 and 5.3 venvs.
+# bpy 5.3 embeds Python 3.13: it runs the add-on with the cp313 wheel of the core that
+# ./run.sh package built (build/package/repaired-cp313), the others with the developer build.
 # Exits non-zero when any run fails or an environment is missing (nothing skips).
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -22,10 +24,22 @@ if command -v blender >/dev/null; then
 else
   summary+=("FAIL Debian blender: not installed"); status=1
 fi
-for v in 4.5 5.0; do
+core_cp313="$(mktemp -d)"
+trap 'rm -rf "$core_cp313"' EXIT
+for v in 4.5 5.0 5.3; do
   py="$venvs/bpy-$v/bin/python"
+  extra=()
+  if [ "$v" = 5.3 ]; then
+    wheel="$(ls "$root"/build/package/repaired-cp313/light_transfer_native-*.whl 2>/dev/null | head -1)"
+    if [ -z "$wheel" ]; then
+      summary+=("FAIL bpy $v: no cp313 wheel of the core (run ./run.sh package)"); status=1
+      continue
+    fi
+    python3 -m zipfile -e "$wheel" "$core_cp313"
+    extra=(env PYTHONPATH="$core_cp313")
+  fi
   if [ -x "$py" ]; then
-    run "bpy $v venv" "$py" -m pytest -q -p no:cacheprovider tests/blender "$@"
+    run "bpy $v venv" "${extra[@]}" "$py" -m pytest -q -p no:cacheprovider tests/blender "$@"
   else
     summary+=("FAIL bpy $v: no venv at $venvs/bpy-$v (run ./run.sh setup)"); status=1
   fi

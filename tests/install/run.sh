@@ -34,6 +34,8 @@ fresh() {  # the user folders of one fresh Blender configuration
 
 zip_for() { ls "$dist"/light_transfer-*-"$1"-linux_x64.zip 2>/dev/null | head -1; }
 
+run "loader: one-sentence reasons (plain Python)" \
+  python3 -m pytest -q -p no:cacheprovider "$here/test_loader.py"
 run "zips: layout, manifests, nm -D, readelf" python3 "$here/check_zips.py" "$dist"
 
 declare -A zip_of=([4.5]=blender4.2-5.0 [5.0]=blender4.2-5.0 [5.3]=blender5.1-5.3)

@@ -20,7 +20,7 @@ class LIGHTTRANSFER_PT_unavailable(bpy.types.Panel):
         layout = self.layout
         layout.label(text="Light Transfer cannot run here:", icon="ERROR")
         col = layout.column(align=True)
-        for line in textwrap.wrap((load_error() or "") + ".", 40):
+        for line in textwrap.wrap(load_error() or "", 40):
             col.label(text=line)
 
 
