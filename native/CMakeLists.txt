@@ -10,13 +10,18 @@ target_compile_definitions(light_transfer_core PUBLIC
 )
 target_link_libraries(light_transfer_core PUBLIC Eigen3::Eigen CGAL::CGAL OpenVDB::openvdb TBB::tbb
                                                  Boost::boost)
+if(OpenVDB_ROOT)  # the static OpenVDB's own dependency, which its find module leaves out
+  target_link_libraries(light_transfer_core PUBLIC ZLIB::ZLIB)
+endif()
 
 file(GLOB LIGHT_TRANSFER_BIND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/*.cpp)
 pybind11_add_module(_native MODULE ${LIGHT_TRANSFER_BIND_SOURCES})
 target_link_libraries(_native PRIVATE light_transfer_core)
 # Symbols of the static libraries linked in (OpenVDB, the core) stay local: `nm -D` on the
 # module lists PyInit__native and undefined imports only (tests/install checks it).
-target_link_options(_native PRIVATE "LINKER:--exclude-libs,ALL")
+target_link_options(_native PRIVATE "LINKER:--exclude-libs,ALL"
+                    "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/python/exports.map")
+set_property(TARGET _native APPEND PROPERTY LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/exports.map)
 
 if(SKBUILD)
   # The wheel (pyproject.toml, scikit-build-core): package light_transfer_native, a name that

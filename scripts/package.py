@@ -79,13 +79,9 @@ def build_wheel(python: str, openvdb_root: pathlib.Path, out: pathlib.Path) -> p
     ]
     if shutil.which("ccache"):
         cmd += ["-C", "cmake.define.CMAKE_CXX_COMPILER_LAUNCHER=ccache"]
-    run(
-        cmd + [ROOT],
-        env={
-            **os.environ,
-            "CMAKE_BUILD_PARALLEL_LEVEL": os.environ.get("CMAKE_BUILD_PARALLEL_LEVEL", "2"),
-        },
-    )
+    # The generator and compiler name of ./run.sh build, so that ccache hits its objects.
+    env = {"CMAKE_BUILD_PARALLEL_LEVEL": "2", "CMAKE_GENERATOR": "Unix Makefiles", "CXX": "c++"}
+    run(cmd + [ROOT], env={**env, **os.environ})
     (wheel,) = out.glob("*.whl")
     return wheel
 
