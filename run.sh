@@ -53,13 +53,17 @@ install_python_packages() {
     python3 -m pip install -q -r requirements-dev.txt
   fi
   for v in "${BPY_VERSIONS[@]}"; do
-    local venv="$LIGHT_TRANSFER_VENVS/bpy-$v" base=python3 numpy="numpy<2"
-    if [ "${BPY_PYTHON[$v]}" = 3.13 ]; then base="$(python313)/bin/python3.13"; numpy=numpy; fi
-    if ! "$venv/bin/python" -c "import bpy, pytest, scikit_build_core, pybind11" 2>/dev/null; then
+    local venv="$LIGHT_TRANSFER_VENVS/bpy-$v" base=python3 extra=("numpy<2") check=""
+    if [ "${BPY_PYTHON[$v]}" = 3.13 ]; then
+      # The cp313 wheel of the core is built with this interpreter: it needs the build tools.
+      base="$(python313)/bin/python3.13"
+      extra=(numpy scikit-build-core "pybind11>=2.12")
+      check=", scikit_build_core, pybind11"
+    fi
+    if ! "$venv/bin/python" -c "import bpy, pytest$check" 2>/dev/null; then
       log "creating $venv with bpy $v (a few hundred MB)"
       "$base" -m venv "$venv"
-      # scikit-build-core and pybind11: the wheel of the core is built with this interpreter.
-      "$venv/bin/pip" install -q "bpy==$v.*" "$numpy" pytest scikit-build-core "pybind11>=2.12"
+      "$venv/bin/pip" install -q "bpy==$v.*" "${extra[@]}" pytest
     fi
   done
 }

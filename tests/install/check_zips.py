@@ -21,7 +21,7 @@ import tempfile
 import tomllib
 import zipfile
 
-# What auditwheel's manylinux policies allow a wheel to take from the system.
+# What auditwheel's manylinux policies allow a wheel to take from the system (libz included).
 MANYLINUX_BASE = {
     "libc.so.6",
     "libm.so.6",
@@ -96,7 +96,8 @@ def check_extension(zip_path, tmp):
     label = zip_path.name
     with zipfile.ZipFile(zip_path) as zf:
         names = zf.namelist()
-        bad = [n for n in names if FORBIDDEN.search(n) or os.path.basename(n).startswith("_native")]
+        module = re.compile(r"_native.*\.so")
+        bad = [n for n in names if FORBIDDEN.search(n) or module.fullmatch(os.path.basename(n))]
         if bad:
             failures += fail(f"{label}: carries {bad[:5]}")
         if "blender_manifest.toml" not in names or "__init__.py" not in names:
