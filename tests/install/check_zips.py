@@ -34,6 +34,7 @@ MANYLINUX_BASE = {
     "libutil.so.1",
     "libresolv.so.2",
     "libnsl.so.1",
+    "libz.so.1",
 }
 PYTHON_OF_RANGE = {("4.2.0", "5.1.0"): "cp311", ("5.1.0", "5.4.0"): "cp313"}
 FORBIDDEN = re.compile(r"(^|/)(__pycache__|tests?|build|CMakeFiles)(/|$)|\.pyc$|CMakeCache|\.o$")
