@@ -104,7 +104,8 @@ def test_operator_api_and_command_line_agree(open_sample, tmp_path):
              "--out", str(tmp_path / "out.json")]
     if not settings.segment_targets:
         argv.append("--no-segment-targets")
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "addon"))
+    path = [str(ROOT / "addon"), os.environ.get("PYTHONPATH", "")]  # bpy 5.3: the cp313 core
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(path))
     done = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     out = json.loads((tmp_path / "out.json").read_text())["lights"]
