@@ -9,10 +9,17 @@ import atexit
 
 import bpy
 
-from . import operators, panels, preview, properties
+from .._native_loader import load_error
 
-_modules = (properties, operators, preview, panels)
-_ui_modules = (panels,)  # UI only: skipped in background mode
+if load_error() is None:
+    from . import operators, panels, preview, properties
+
+    _modules = (properties, operators, preview, panels)
+    _ui_modules = (panels,)  # UI only: skipped in background mode
+else:  # without the compiled core, one panel says why (registered in background mode too)
+    from . import unavailable
+
+    _modules, _ui_modules = (unavailable,), ()
 _registered = []
 
 
