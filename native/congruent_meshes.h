@@ -1,0 +1,70 @@
+// Congruent-mesh detection: meshes equal up to a similarity (rotation or reflection, uniform
+// scale, translation), so that the pipeline solves one representative and transforms its lights.
+#pragma once
+
+#include <vector>
+
+#include "progress.h"
+#include "types.h"
+
+namespace light_transfer {
+
+struct CongruenceParameters {
+  /// Largest vertex deviation |s R rep_i + t - mesh_i| accepted, as a fraction of the mesh's
+  /// bounding-box diagonal (float32 world transforms are ~1e-7 exact). [0, 0.1]
+  double tolerance = 1e-4;
+  /// Accept mirrored copies (det R = -1, e.g. an object with a negative scale).  Point lights
+  /// map through a reflection as through a rotation; set false if a caller needs proper frames.
+  bool allow_reflection = true;
+};
+
+/// x -> scale * rotation * x + translation.
+struct SimilarityTransform {
+  Matrix3d rotation = Matrix3d::Identity();  ///< orthogonal; det -1 when mirrored
+  double scale = 1.0;                        ///< > 0
+  Vector3d translation = Vector3d::Zero();   ///< world units
+
+  Vector3d apply(const Vector3d& x) const { return scale * (rotation * x) + translation; }
+};
+
+struct Congruence {
+  /// Index of the representative mesh (the lowest index of its class; a representative is its
+  /// own representative, with the identity transform and error 0).
+  int representative = 0;
+  /// mesh ≈ transform(representative), vertex by vertex.
+  SimilarityTransform transform;
+  bool mirrored = false;  ///< det(transform.rotation) = -1
+  /// Largest vertex deviation of the fit, world units of this mesh.
+  double error = 0.0;
+};
+
+/// Groups meshes that are copies of each other up to a similarity.  Candidates share a content
+/// hash invariant to rigid motion and uniform scale (vertex and face counts, the faces as
+/// unordered vertex-index triples in face order, so a mirrored copy whose winding intake reversed
+/// still matches) and close scale-free shape invariants; each candidate is then verified by a
+/// least-squares similarity fit (Umeyama) over corresponding vertices, vertex i to vertex i, and
+/// accepted when every vertex lies within params.tolerance x its bounding-box diagonal.
+/// What is found: moved, rotated, uniformly scaled and (if allowed) mirrored copies with the same
+/// vertex and face order, which is what Blender linked duplicates, copied objects and array or
+/// instanced copies give after intake.  Not found (left as their own representatives): copies
+/// whose vertices or faces were reordered, non-uniformly scaled, or edited beyond the tolerance.
+/// Time O(total vertices + faces) plus one fit per candidate whose invariants agree.
+/// Deterministic; the result does not depend on the thread count.
+/// @param[in] meshes  meshes after intake_mesh (any mesh with finite V and valid F works).
+/// @return one Congruence per mesh, in input order.
+/// @throws std::invalid_argument "congruent meshes: ..." for a tolerance out of range, a mesh
+///         with no vertices or faces, non-finite coordinates or face indices out of range;
+///         Cancelled when progress says stop.
+std::vector<Congruence> find_congruent_meshes(const std::vector<TriangleMesh>& meshes,
+                                              const CongruenceParameters& params = {},
+                                              const ProgressCallback& progress = {});
+
+/// The same on meshes held elsewhere (no copies); every pointer must be non-null.
+std::vector<Congruence> find_congruent_meshes(const std::vector<const TriangleMesh*>& meshes,
+                                              const CongruenceParameters& params = {},
+                                              const ProgressCallback& progress = {});
+
+/// Number of distinct representatives in a find_congruent_meshes result.
+int count_representatives(const std::vector<Congruence>& congruences);
+
+}  // namespace light_transfer
