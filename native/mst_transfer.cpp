@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "detail/match_point_stats.h"
 #include "detail/mst_nearest.h"
 #include "shell_geodesics.h"
 
@@ -58,13 +59,15 @@ using LightGraph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undire
 
 Vector3d row(const MatrixX3d& m, Eigen::Index i) { return Vector3d(m(i, 0), m(i, 1), m(i, 2)); }
 
-void validate(const VoxelShell& example_shell, const MatrixX3d& example_lights,
-              const VoxelShell& target_shell, const MstParameters& params) {
+void validate_example(const VoxelShell& example_shell, const MatrixX3d& example_lights) {
   if (example_lights.rows() == 0) throw std::invalid_argument("mst transfer: no example lights");
   if (!example_lights.allFinite())
     throw std::invalid_argument("mst transfer: example light positions must be finite");
   if (example_shell.centers.rows() == 0)
     throw std::invalid_argument("mst transfer: the example shell has no voxels");
+}
+
+void validate_target(const VoxelShell& target_shell, const MstParameters& params) {
   if (target_shell.centers.rows() == 0)
     throw std::invalid_argument("mst transfer: the target shell has no voxels");
   if (!(params.insertion_factor > 0.0 && params.insertion_factor <= 10.0))
@@ -73,48 +76,115 @@ void validate(const VoxelShell& example_shell, const MatrixX3d& example_lights,
     throw std::invalid_argument("mst transfer: merge_ratio must be in [0, 1)");
 }
 
-/// The example tree: pairwise geodesics (one Dijkstra per light), then Kruskal.  Pairs on
-/// different shell components get a Euclidean weight above every geodesic, so Kruskal first spans
-/// each component geodesically and then joins the components by their shortest Euclidean edges.
+void validate(const VoxelShell& example_shell, const MatrixX3d& example_lights,
+              const VoxelShell& target_shell, const MstParameters& params) {
+  validate_example(example_shell, example_lights);
+  validate_target(target_shell, params);
+}
+
+/// Shell edges of the 26-neighbourhood counted once: the 13 offsets after (0, 0, 0) in
+/// lexicographic order.
+std::vector<Eigen::Vector3i> forward_offsets() {
+  std::vector<Eigen::Vector3i> out;
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz)
+        if (dx > 0 || (dx == 0 && (dy > 0 || (dy == 0 && dz > 0)))) out.emplace_back(dx, dy, dz);
+  return out;
+}
+
+/// Candidate pairs (source a < source b) -> shortest boundary-crossing length, from the
+/// multi-source distances and nearest sources.
+std::vector<std::pair<std::pair<int, int>, double>> voronoi_candidates(
+    const VoxelShell& shell, const VectorXd& dist, const std::vector<int>& nearest) {
+  const double h = shell.voxel_size;
+  const double lengths[4] = {0.0, h, h * std::sqrt(2.0), h * std::sqrt(3.0)};
+  const auto offsets = forward_offsets();
+  std::vector<std::pair<std::pair<int, int>, double>> out;
+  for (Eigen::Index v = 0; v < shell.ijk.rows(); ++v) {
+    const int sv = nearest[static_cast<std::size_t>(v)];
+    if (sv < 0) continue;
+    for (const auto& o : offsets) {
+      const int u = shell.find(shell.ijk(v, 0) + o.x(), shell.ijk(v, 1) + o.y(),
+                               shell.ijk(v, 2) + o.z());
+      if (u < 0) continue;
+      const int su = nearest[static_cast<std::size_t>(u)];
+      if (su < 0 || su == sv) continue;
+      const double w = dist[v] + lengths[o.cwiseAbs().sum()] + dist[u];
+      out.push_back({{std::min(su, sv), std::max(su, sv)}, w});
+    }
+  }
+  std::sort(out.begin(), out.end());
+  // Keep the shortest crossing per pair (the first after sorting).
+  out.erase(std::unique(out.begin(), out.end(),
+                        [](const auto& x, const auto& y) { return x.first == y.first; }),
+            out.end());
+  return out;
+}
+
+/// The example tree over the lights (see prepare_mst_example).  Lengths are the Voronoi
+/// crossing lengths (geodesic), the Euclidean distance (joins) or 0 (coincident).
 MstTree example_tree(const VoxelShell& shell, const ShellGraph& graph, const VectorXi& attach,
                      const ProgressCallback& progress) {
   const int k = static_cast<int>(attach.size());
-  Eigen::MatrixXd geo(k, k);
-  constexpr int kChunk = 16;
-  for (int begin = 0; begin < k; begin += kChunk) {
-    report_progress(progress, 0.05 + 0.6 * begin / k, kStage);
-    const int end = std::min(k, begin + kChunk);
-    tbb::parallel_for(begin, end, [&](int i) {
-      const VectorXd d = graph.distances(attach[i]);
-      for (int j = 0; j < k; ++j) geo(i, j) = d[attach[j]];
-    });
+  std::vector<int> sources(attach.data(), attach.data() + k);
+  std::sort(sources.begin(), sources.end());
+  sources.erase(std::unique(sources.begin(), sources.end()), sources.end());
+  const int ns = static_cast<int>(sources.size());
+  std::vector<int> first_light(static_cast<std::size_t>(ns), -1);  // lowest light per source
+  std::vector<int> source_of(static_cast<std::size_t>(k));
+  for (int i = 0; i < k; ++i) {
+    const int s = static_cast<int>(std::lower_bound(sources.begin(), sources.end(), attach[i]) -
+                                   sources.begin());
+    source_of[static_cast<std::size_t>(i)] = s;
+    if (first_light[static_cast<std::size_t>(s)] < 0) first_light[static_cast<std::size_t>(s)] = i;
   }
-  double max_geodesic = 0.0;
-  for (int i = 0; i < k; ++i)
-    for (int j = i + 1; j < k; ++j) {
-      geo(i, j) = std::min(geo(i, j), geo(j, i));
-      if (std::isfinite(geo(i, j))) max_geodesic = std::max(max_geodesic, geo(i, j));
-    }
-  const double join_offset = 2.0 * max_geodesic + 1.0;
+  report_progress(progress, 0.05, kStage);
+  std::vector<int> nearest;
+  const VectorXd dist = graph.distances(sources, &nearest);
+  report_progress(progress, 0.4, kStage);
+  const auto candidates = voronoi_candidates(shell, dist, nearest);
+  report_progress(progress, 0.5, kStage);
 
   LightGraph g(static_cast<std::size_t>(k));
-  for (int i = 0; i < k; ++i)
-    for (int j = i + 1; j < k; ++j) {
-      const double w =
-          std::isfinite(geo(i, j))
-              ? geo(i, j)
-              : join_offset +
-                    (row(shell.centers, attach[i]) - row(shell.centers, attach[j])).norm();
-      boost::add_edge(static_cast<std::size_t>(i), static_cast<std::size_t>(j), EdgeWeight{w}, g);
+  LowestRootSets components(ns);
+  double max_geodesic = 0.0;
+  for (const auto& [pair, w] : candidates) {
+    components.unite(pair.first, pair.second);
+    max_geodesic = std::max(max_geodesic, w);
+    boost::add_edge(static_cast<std::size_t>(first_light[static_cast<std::size_t>(pair.first)]),
+                    static_cast<std::size_t>(first_light[static_cast<std::size_t>(pair.second)]),
+                    EdgeWeight{w}, g);
+  }
+  for (int i = 0; i < k; ++i) {
+    const int f = first_light[static_cast<std::size_t>(source_of[static_cast<std::size_t>(i)])];
+    if (f != i)
+      boost::add_edge(static_cast<std::size_t>(f), static_cast<std::size_t>(i), EdgeWeight{0.0}, g);
+  }
+  // Joins between shell components: the Euclidean MST of the source voxels holds a shortest
+  // edge across every cut, so its crossing edges are enough candidates.
+  const double join_offset = 2.0 * max_geodesic + 1.0;
+  bool several = false;
+  for (int s = 1; s < ns && !several; ++s) several = components.find(s) != components.find(0);
+  if (several) {
+    MatrixX3d centers(ns, 3);
+    for (int s = 0; s < ns; ++s) centers.row(s) = shell.centers.row(sources[s]);
+    for (const auto& [a, b] : detail::euclidean_mst(centers)) {
+      if (components.find(a) == components.find(b)) continue;
+      const double w = join_offset + (centers.row(a) - centers.row(b)).norm();
+      boost::add_edge(static_cast<std::size_t>(first_light[static_cast<std::size_t>(a)]),
+                      static_cast<std::size_t>(first_light[static_cast<std::size_t>(b)]),
+                      EdgeWeight{w}, g);
     }
+  }
   std::vector<LightGraph::edge_descriptor> chosen;
   boost::kruskal_minimum_spanning_tree(g, std::back_inserter(chosen),
                                        boost::weight_map(boost::get(&EdgeWeight::weight, g)));
-  std::vector<std::pair<int, int>> pairs;
+  std::vector<std::pair<std::pair<int, int>, double>> pairs;
   for (const auto& e : chosen) {
-    int a = static_cast<int>(boost::source(e, g));
-    int b = static_cast<int>(boost::target(e, g));
-    pairs.emplace_back(std::min(a, b), std::max(a, b));
+    const int a = static_cast<int>(boost::source(e, g));
+    const int b = static_cast<int>(boost::target(e, g));
+    pairs.push_back({{std::min(a, b), std::max(a, b)}, g[e].weight});
   }
   std::sort(pairs.begin(), pairs.end());
 
@@ -126,15 +196,16 @@ MstTree example_tree(const VoxelShell& shell, const ShellGraph& graph, const Vec
   tree.kind.resize(n);
   tree.attach = attach;
   for (Eigen::Index e = 0; e < n; ++e) {
-    const auto [a, b] = pairs[static_cast<std::size_t>(e)];
+    const auto [ab, w] = pairs[static_cast<std::size_t>(e)];
+    const auto [a, b] = ab;
     tree.edges(e, 0) = a;
     tree.edges(e, 1) = b;
     if (attach[a] == attach[b]) {
       tree.kind[e] = static_cast<int>(MstEdgeKind::kCoincident);
       tree.example_length[e] = 0.0;
-    } else if (std::isfinite(geo(a, b))) {
+    } else if (w < join_offset) {
       tree.kind[e] = static_cast<int>(MstEdgeKind::kGeodesic);
-      tree.example_length[e] = geo(a, b);
+      tree.example_length[e] = w;
     } else {
       tree.kind[e] = static_cast<int>(MstEdgeKind::kJoin);
       tree.example_length[e] =
@@ -219,73 +290,12 @@ struct Placement {
   double blend;
 };
 
-}  // namespace
-
-Placements transfer_mst(const VoxelShell& example_shell, const PartFrame& example_frame,
-                        const MatrixX3d& example_lights, const VoxelShell& target_shell,
-                        const PartFrame& target_frame, const MstParameters& params,
-                        const ProgressCallback& progress, MstTree* tree_out) {
-  validate(example_shell, example_lights, target_shell, params);
-  report_progress(progress, 0.0, kStage);
-  const int k = static_cast<int>(example_lights.rows());
-
-  // Attach to the example shell, map the lights' feet into the target through the unit cubes.
-  const VectorXi attach = detail::NearestPointIndex(example_shell.centers).nearest(example_lights);
-  MatrixX3d example_feet(k, 3);
-  for (int i = 0; i < k; ++i)
-    example_feet.row(i) =
-        foot_on_shell(example_shell, attach[i], row(example_lights, i)).transpose();
-  const MatrixX3d unit = to_unit_cube(example_frame, example_feet);
-  // The nearest target voxel in world units: in the unit cube a part 10x longer than it is wide
-  // has its long axis compressed 10x, so "nearest" there jumps voxels along it (two lights 2.5
-  // voxels apart along a rotated bridge's deck mapped to one voxel).
-  const MatrixX3d mapped_points = from_unit_cube(target_frame, unit);
-  const VectorXi mapped = detail::NearestPointIndex(target_shell.centers).nearest(mapped_points);
-  MatrixX3d target_feet(k, 3);
-  for (int i = 0; i < k; ++i)
-    target_feet.row(i) = foot_on_shell(target_shell, mapped[i], row(mapped_points, i)).transpose();
-
-  const ShellGraph example_graph(example_shell);
-  MstTree tree = k > 1 ? example_tree(example_shell, example_graph, attach, progress) : MstTree{};
-  tree.attach = attach;
-  tree.mapped = mapped;
+/// Cuts the measured tree into chains and places the lights along them (see transfer_mst).
+Placements place_along_chains(const MstTree& tree, const VectorXi& mapped,
+                              const MatrixX3d& target_feet, const std::vector<EdgePath>& paths,
+                              const MstParameters& params) {
+  const int k = static_cast<int>(mapped.size());
   const auto n_edges = static_cast<int>(tree.edges.rows());
-  tree.target_length = VectorXd::Zero(n_edges);
-  tree.kind.conservativeResize(n_edges);
-  tree.example_length.conservativeResize(n_edges);
-
-  // Measure each geodesic edge on both shells along smoothed paths between the lights' feet.
-  std::vector<EdgePath> paths(static_cast<std::size_t>(n_edges));
-  if (n_edges > 0) {
-    const ShellGraph target_graph(target_shell);
-    constexpr int kChunk = 32;
-    const double coincident = 1e-6 * example_shell.voxel_size;
-    for (int begin = 0; begin < n_edges; begin += kChunk) {
-      report_progress(progress, 0.65 + 0.3 * begin / n_edges, kStage);
-      const int end = std::min(n_edges, begin + kChunk);
-      tbb::parallel_for(begin, end, [&](int e) {
-        const int a = tree.edges(e, 0);
-        const int b = tree.edges(e, 1);
-        if (tree.kind[e] == static_cast<int>(MstEdgeKind::kGeodesic)) {
-          tree.example_length[e] = shell_path(example_graph, example_shell, attach[a], attach[b],
-                                              row(example_feet, a), row(example_feet, b))
-                                       .length();
-          if (tree.example_length[e] <= coincident)
-            tree.kind[e] = static_cast<int>(MstEdgeKind::kCoincident);
-        }
-        if (tree.kind[e] == static_cast<int>(MstEdgeKind::kGeodesic)) {
-          auto& path = paths[static_cast<std::size_t>(e)];
-          path = shell_path(target_graph, target_shell, mapped[a], mapped[b], row(target_feet, a),
-                            row(target_feet, b));
-          tree.target_length[e] = path.length();
-        } else if (tree.kind[e] == static_cast<int>(MstEdgeKind::kJoin)) {
-          tree.example_length[e] = (row(example_feet, a) - row(example_feet, b)).norm();
-          tree.target_length[e] = (row(target_feet, a) - row(target_feet, b)).norm();
-        }
-      });
-    }
-  }
-
   // Cut the tree into chains: paths between nodes of degree != 2; non-geodesic edges alone.
   std::vector<std::vector<std::pair<int, int>>> adj(static_cast<std::size_t>(k));
   for (int e = 0; e < n_edges; ++e) {
@@ -425,9 +435,121 @@ Placements transfer_mst(const VoxelShell& example_shell, const PartFrame& exampl
     result.source_b[i] = p.b;
     result.blend[i] = p.blend;
   }
+  return result;
+}
+
+}  // namespace
+
+MstExample prepare_mst_example(const VoxelShell& example_shell, const MatrixX3d& example_lights,
+                               const ProgressCallback& progress) {
+  validate_example(example_shell, example_lights);
+  report_progress(progress, 0.0, kStage);
+  const int k = static_cast<int>(example_lights.rows());
+  MstExample ex;
+  ex.voxel_size = example_shell.voxel_size;
+  ex.light_count = k;
+  const VectorXi attach = detail::NearestPointIndex(example_shell.centers).nearest(example_lights);
+  ex.feet.resize(k, 3);
+  for (int i = 0; i < k; ++i)
+    ex.feet.row(i) = foot_on_shell(example_shell, attach[i], row(example_lights, i)).transpose();
+  const ShellGraph graph(example_shell);
+  ex.tree = k > 1 ? example_tree(example_shell, graph, attach, progress) : MstTree{};
+  ex.tree.attach = attach;
+  MstTree& tree = ex.tree;
+  const auto n_edges = static_cast<int>(tree.edges.rows());
+  tree.target_length = VectorXd::Zero(n_edges);
+  tree.kind.conservativeResize(n_edges);
+  tree.example_length.conservativeResize(n_edges);
+  // Example lengths along the smoothed paths between the feet (the target side measures alike).
+  const double coincident = 1e-6 * example_shell.voxel_size;
+  constexpr int kChunk = 64;
+  for (int begin = 0; begin < n_edges; begin += kChunk) {
+    report_progress(progress, 0.5 + 0.5 * begin / n_edges, kStage);
+    const int end = std::min(n_edges, begin + kChunk);
+    tbb::parallel_for(begin, end, [&](int e) {
+      const int a = tree.edges(e, 0);
+      const int b = tree.edges(e, 1);
+      if (tree.kind[e] == static_cast<int>(MstEdgeKind::kGeodesic)) {
+        tree.example_length[e] = shell_path(graph, example_shell, attach[a], attach[b],
+                                            row(ex.feet, a), row(ex.feet, b))
+                                     .length();
+        if (tree.example_length[e] <= coincident)
+          tree.kind[e] = static_cast<int>(MstEdgeKind::kCoincident);
+      } else if (tree.kind[e] == static_cast<int>(MstEdgeKind::kJoin)) {
+        tree.example_length[e] = (row(ex.feet, a) - row(ex.feet, b)).norm();
+      }
+    });
+  }
+  return ex;
+}
+
+Placements transfer_mst(const VoxelShell& example_shell, const PartFrame& example_frame,
+                        const MatrixX3d& example_lights, const VoxelShell& target_shell,
+                        const PartFrame& target_frame, const MstParameters& params,
+                        const ProgressCallback& progress, MstTree* tree_out) {
+  validate(example_shell, example_lights, target_shell, params);
+  const MstExample ex = prepare_mst_example(
+      example_shell, example_lights, [&](double f, const std::string& s) {
+        return !progress || progress(0.6 * f, s);
+      });
+  return transfer_mst(ex, example_frame, target_shell, target_frame, params,
+                      [&](double f, const std::string& s) {
+                        return !progress || progress(0.6 + 0.4 * f, s);
+                      },
+                      tree_out);
+}
+
+Placements transfer_mst(const MstExample& ex, const PartFrame& example_frame,
+                        const VoxelShell& target_shell, const PartFrame& target_frame,
+                        const MstParameters& params, const ProgressCallback& progress,
+                        MstTree* tree_out) {
+  validate_target(target_shell, params);
+  if (ex.light_count == 0) throw std::invalid_argument("mst transfer: no example lights");
+  report_progress(progress, 0.0, kStage);
+  const int k = ex.light_count;
+  // Map the lights' feet into the target through the unit cubes, to the nearest target voxel in
+  // world units: in the unit cube a part 10x longer than it is wide has its long axis compressed
+  // 10x, so "nearest" there jumps voxels along it (two lights 2.5 voxels apart along a rotated
+  // bridge's deck mapped to one voxel).
+  const MatrixX3d unit = to_unit_cube(example_frame, ex.feet);
+  const MatrixX3d mapped_points = from_unit_cube(target_frame, unit);
+  const VectorXi mapped = detail::NearestPointIndex(target_shell.centers).nearest(mapped_points);
+  MatrixX3d target_feet(k, 3);
+  for (int i = 0; i < k; ++i)
+    target_feet.row(i) = foot_on_shell(target_shell, mapped[i], row(mapped_points, i)).transpose();
+
+  MstTree tree = ex.tree;
+  tree.mapped = mapped;
+  const auto n_edges = static_cast<int>(tree.edges.rows());
+  tree.target_length = VectorXd::Zero(n_edges);
+
+  // Measure each geodesic edge on the target along a smoothed path between the lights' feet.
+  std::vector<EdgePath> paths(static_cast<std::size_t>(n_edges));
+  if (n_edges > 0) {
+    const ShellGraph target_graph(target_shell);
+    constexpr int kChunk = 32;
+    for (int begin = 0; begin < n_edges; begin += kChunk) {
+      report_progress(progress, 0.1 + 0.8 * begin / n_edges, kStage);
+      const int end = std::min(n_edges, begin + kChunk);
+      tbb::parallel_for(begin, end, [&](int e) {
+        const int a = tree.edges(e, 0);
+        const int b = tree.edges(e, 1);
+        if (tree.kind[e] == static_cast<int>(MstEdgeKind::kGeodesic)) {
+          auto& path = paths[static_cast<std::size_t>(e)];
+          path = shell_path(target_graph, target_shell, mapped[a], mapped[b], row(target_feet, a),
+                            row(target_feet, b));
+          tree.target_length[e] = path.length();
+        } else if (tree.kind[e] == static_cast<int>(MstEdgeKind::kJoin)) {
+          tree.target_length[e] = (row(target_feet, a) - row(target_feet, b)).norm();
+        }
+      });
+    }
+  }
+  Placements result = place_along_chains(tree, mapped, target_feet, paths, params);
   if (tree_out) *tree_out = std::move(tree);
   report_progress(progress, 1.0, kStage);
   return result;
 }
+
 
 }  // namespace light_transfer

@@ -1,6 +1,8 @@
 // Minimum-spanning-tree pattern transfer (METHOD.md 6a).
 #pragma once
 
+#include <memory>
+
 #include "lights.h"
 #include "pca_frame.h"
 #include "progress.h"
@@ -32,12 +34,45 @@ struct MstTree {
   VectorXi mapped;          ///< K target shell voxel each attach voxel maps to.
 };
 
+/// The example side of the MST transfer, computed once per (example part, voxel size) and shared
+/// by every target it is transferred to: attach voxels, feet and the measured example tree.
+struct MstExample {
+  double voxel_size = 0.0;  ///< h of the example shell, world units.
+  int light_count = 0;      ///< K.
+  MatrixX3d feet;           ///< K x 3 foot of each light on the example surface, world units.
+  /// The tree with attach and example_length (smoothed paths) filled; target_length and mapped
+  /// are filled per target by transfer_mst.
+  MstTree tree;
+};
+
+/// The example tree without the K x K matrix: one multi-source Dijkstra over the example shell
+/// (sources = the distinct attach voxels) gives the geodesic Voronoi regions of the lights; each
+/// shell edge between two regions proposes the pair (a, b) with length d(a, u) + |uv| + d(v, b)
+/// (the shortest over the boundary), and Kruskal (BGL) over these candidates gives a geodesic
+/// minimum spanning tree of the lights (Mehlhorn 1988: every MST of this Voronoi graph is an MST
+/// of the complete geodesic graph).  Lights on one voxel are joined by coincident edges; shell
+/// components are joined by the shortest Euclidean edges between them, taken from the lights'
+/// Euclidean MST (which holds a shortest edge across every cut).  Memory O(shell + K), time one
+/// Dijkstra plus O(E log E) for the candidates.
+/// @param[in] example_lights  K x 3 world positions (K >= 1, finite).
+/// @throws std::invalid_argument "mst transfer: ..." for an empty shell or no / non-finite
+///         lights; Cancelled on request.
+MstExample prepare_mst_example(const VoxelShell& example_shell, const MatrixX3d& example_lights,
+                               const ProgressCallback& progress = {});
+
+/// transfer_mst on a prepared example (the example shell is not needed any more).
+/// @param[in] example_frame  the example part's frame (the one the MstExample was built in).
+Placements transfer_mst(const MstExample& example, const PartFrame& example_frame,
+                        const VoxelShell& target_shell, const PartFrame& target_frame,
+                        const MstParameters& params = {}, const ProgressCallback& progress = {},
+                        MstTree* tree = nullptr);
+
 /// Transfers the example part's lights onto the target part by the geodesic MST pattern, carrying
 /// the fractional insertion remainder along each chain of the tree.
 ///
 /// Steps: each light attaches to its nearest example shell voxel (its foot: the light projected
-/// onto that voxel's tangent plane); the MST over the lights uses pairwise shell geodesics (one
-/// Dijkstra per light, BGL Kruskal).  Lights on disconnected shell
+/// onto that voxel's tangent plane); the MST over the lights uses shell geodesics (see
+/// prepare_mst_example: one multi-source Dijkstra, BGL Kruskal on the Voronoi candidates).  Lights on disconnected shell
 /// components are joined by the shortest Euclidean edges (kind kJoin), so one tree spans all
 /// lights.  Feet map through the aligned unit cubes into the target, to the nearest target shell
 /// voxel in world units (not in the unit cube, whose per-axis scaling distorts nearness).  Each

@@ -180,25 +180,23 @@ std::pair<Vector3d, Vector3d> chart_axes(const TexelGrid& g, const VoxelShell& s
 
 }  // namespace
 
-SynthesisReport transfer_synthesis_report(
-    const VoxelShell& example_shell, const PartFrame& example_frame,
-    const MatrixX3d& example_lights, const VoxelShell& target_shell, const PartFrame& target_frame,
-    const SynthesisParameters& params, const ProgressCallback& progress) {
+SynthesisExample prepare_synthesis_example(const VoxelShell& example_shell,
+                                           const PartFrame& example_frame,
+                                           const MatrixX3d& example_lights,
+                                           const SynthesisParameters& params,
+                                           const ProgressCallback& progress) {
   check_params(params);
   check_shell(example_shell, "example");
-  check_shell(target_shell, "target");
   if (example_lights.rows() == 0) throw std::invalid_argument("synthesis: no example lights");
   if (!example_lights.allFinite())
     throw std::invalid_argument("synthesis: example light positions must be finite");
   report_progress(progress, 0.0, "synthesis: parameterisation");
 
-  SynthesisReport rep;
-  const ParameterizationParameters pp =
-      choose_parameterization(example_shell, example_frame, example_lights);
-  rep.example_grid = parameterize_shell(example_shell, example_frame, pp);
-  rep.target_grid = parameterize_shell(target_shell, target_frame, pp);
-  const TexelGrid& eg = rep.example_grid;
-  const TexelGrid& tg = rep.target_grid;
+  SynthesisExample rep;
+  rep.parameterization = choose_parameterization(example_shell, example_frame, example_lights);
+  rep.grid = parameterize_shell(example_shell, example_frame, rep.parameterization);
+  rep.frame = example_frame;
+  const TexelGrid& eg = rep.grid;
   report_progress(progress, 0.1, "synthesis: light texture");
 
   // Texel position of each light: mean (u, v) of the usable voxels within 1.5 h whose normal is
@@ -209,8 +207,10 @@ SynthesisReport transfer_synthesis_report(
   const int k_lights = static_cast<int>(example_lights.rows());
   std::vector<Eigen::Vector2d> light_uv;
   std::vector<int> light_index;
-  std::vector<Vector3d> light_normal(k_lights, Vector3d::Zero());  // frame-local, per light
-  std::vector<double> light_depth(k_lights, 0.0);                  // below the facade, world units
+  std::vector<Vector3d>& light_normal = rep.light_normal;
+  std::vector<double>& light_depth = rep.light_depth;
+  light_normal.assign(k_lights, Vector3d::Zero());
+  light_depth.assign(k_lights, 0.0);
   std::vector<int> light_ref;  // per painted light, its nearest usable voxel
   for (int l = 0; l < k_lights; ++l) {
     const Vector3d p = example_lights.row(l).transpose();
@@ -304,18 +304,19 @@ SynthesisReport transfer_synthesis_report(
     if (std::isfinite(d)) finite_nn.push_back(d);
   std::sort(finite_nn.begin(), finite_nn.end());
   rep.median_spacing = finite_nn.empty() ? 0.0 : finite_nn[finite_nn.size() / 2];
-  const double q10 = finite_nn.empty() ? 0.0 : finite_nn[finite_nn.size() / 10];
+  rep.spacing_q10 = finite_nn.empty() ? 0.0 : finite_nn[finite_nn.size() / 10];
 
   // Paint the light texture: Gaussian footprints (max-combined) for the matching, and each
   // light's index at its own texel only (its "impulse"), carried by the label channel, so that a
   // quilted light is one labelled texel even where footprints of lights two texels apart merge.
-  MaskedImage& tex = rep.example_texture;
+  MaskedImage& tex = rep.texture;
   tex.value = ImageF::Zero(eg.rows, eg.cols);
   tex.label = LabelI::Constant(eg.rows, eg.cols, -1);
   tex.valid = surface_mask(eg);
   const double sigma = params.footprint_sigma;
   const int reach = static_cast<int>(std::ceil(3.0 * sigma));
-  std::vector<Eigen::Vector2d> fraction(k_lights, Eigen::Vector2d(0.5, 0.5));
+  std::vector<Eigen::Vector2d>& fraction = rep.fraction;
+  fraction.assign(k_lights, Eigen::Vector2d(0.5, 0.5));
   std::vector<double> impulse_d2(static_cast<std::size_t>(eg.rows) * eg.cols,
                                  std::numeric_limits<double>::infinity());
   for (std::size_t q = 0; q < light_uv.size(); ++q) {
@@ -341,6 +342,31 @@ SynthesisReport transfer_synthesis_report(
       fraction[light_index[q]] = Eigen::Vector2d(light_uv[q].x() - ic, light_uv[q].y() - ir);
     }
   }
+  if (params.align_weight > 0) rep.texel_normals = texel_normals(eg, example_shell, example_frame);
+  report_progress(progress, 1.0, "synthesis: light texture");
+  return rep;
+}
+
+SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
+                                          const VoxelShell& target_shell,
+                                          const PartFrame& target_frame,
+                                          const SynthesisParameters& params,
+                                          const ProgressCallback& progress) {
+  check_params(params);
+  check_shell(target_shell, "target");
+  report_progress(progress, 0.0, "synthesis: parameterisation");
+  SynthesisReport rep;
+  rep.target_grid = parameterize_shell(target_shell, target_frame, ex.parameterization);
+  rep.lights_painted = ex.lights_painted;
+  rep.median_spacing = ex.median_spacing;
+  const TexelGrid& eg = ex.grid;
+  const TexelGrid& tg = rep.target_grid;
+  const MaskedImage& tex = ex.texture;
+  const std::vector<Eigen::Vector2d>& fraction = ex.fraction;
+  const std::vector<Vector3d>& light_normal = ex.light_normal;
+  const std::vector<double>& light_depth = ex.light_depth;
+  const double q10 = ex.spacing_q10;
+  report_progress(progress, 0.1, "synthesis: quilting");
 
   // Quilt the target's texture.
   int block = params.block_size;
@@ -357,8 +383,7 @@ SynthesisReport transfer_synthesis_report(
   qp.align_weight = params.align_weight;
   if (params.align_weight > 0) {
     const Eigen::Vector2i offset =
-        register_grids(eg, texel_normals(eg, example_shell, example_frame), tg,
-                       texel_normals(tg, target_shell, target_frame));
+        register_grids(eg, ex.texel_normals, tg, texel_normals(tg, target_shell, target_frame));
     qp.align_row = offset.x();
     qp.align_col = offset.y();
     if (eg.kind == ParameterizationKind::Cylinder) qp.align_col_period = eg.cols;
@@ -479,6 +504,30 @@ SynthesisReport transfer_synthesis_report(
   }
   report_progress(progress, 1.0, "synthesis: peaks");
   return rep;
+}
+
+SynthesisReport transfer_synthesis_report(
+    const VoxelShell& example_shell, const PartFrame& example_frame,
+    const MatrixX3d& example_lights, const VoxelShell& target_shell, const PartFrame& target_frame,
+    const SynthesisParameters& params, const ProgressCallback& progress) {
+  check_params(params);
+  check_shell(target_shell, "target");
+  SynthesisExample ex = prepare_synthesis_example(
+      example_shell, example_frame, example_lights, params,
+      [&](double f, const std::string& s) { return !progress || progress(0.2 * f, s); });
+  SynthesisReport rep = transfer_synthesis_report(
+      ex, target_shell, target_frame, params,
+      [&](double f, const std::string& s) { return !progress || progress(0.2 + 0.8 * f, s); });
+  rep.example_grid = std::move(ex.grid);
+  rep.example_texture = std::move(ex.texture);
+  return rep;
+}
+
+Placements transfer_synthesis(const SynthesisExample& example, const VoxelShell& target_shell,
+                              const PartFrame& target_frame, const SynthesisParameters& params,
+                              const ProgressCallback& progress) {
+  return transfer_synthesis_report(example, target_shell, target_frame, params, progress)
+      .placements;
 }
 
 Placements transfer_synthesis(const VoxelShell& example_shell, const PartFrame& example_frame,

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include "image_quilting.h"
 #include "lights.h"
@@ -41,6 +42,43 @@ struct SynthesisReport {
   Eigen::Vector2i align_offset = Eigen::Vector2i::Zero();  ///< (rows, cols) target -> example.
   int lights_painted = 0;  ///< example lights represented in the texture (not on caps).
 };
+
+/// The example side of the synthesis, computed once per (example part, voxel size) and shared by
+/// every target: the parameterisation, the example's grid, its painted light texture and the
+/// per-light figures the peaks are matched with (see transfer_synthesis for what each is).
+struct SynthesisExample {
+  ParameterizationParameters parameterization;  ///< kind and axis (the target gets the same).
+  TexelGrid grid;                               ///< the example's grid.
+  PartFrame frame;                              ///< the example frame it was built in.
+  MaskedImage texture;                          ///< painted light texture; label = light index.
+  std::vector<Eigen::Vector3f> texel_normals;   ///< per texel, for registration (align_weight).
+  std::vector<Eigen::Vector2d> fraction;        ///< K sub-texel offset of each light's impulse.
+  std::vector<Vector3d> light_normal;           ///< K frame-local normal of each light's surface.
+  std::vector<double> light_depth;              ///< K depth below the facade, world units.
+  double median_spacing = 0.0;                  ///< median nearest-neighbour spacing, texels.
+  double spacing_q10 = 0.0;                     ///< its 10th percentile, texels.
+  int lights_painted = 0;                       ///< lights represented (not on caps).
+};
+
+/// The example half of transfer_synthesis (parameterisation, light texture).
+/// @throws std::invalid_argument "synthesis: ..." as transfer_synthesis; Cancelled on request.
+SynthesisExample prepare_synthesis_example(const VoxelShell& example_shell,
+                                           const PartFrame& example_frame,
+                                           const MatrixX3d& example_lights,
+                                           const SynthesisParameters& params = {},
+                                           const ProgressCallback& progress = {});
+
+/// The target half: quilting and peaks on a prepared example (report without example grids).
+SynthesisReport transfer_synthesis_report(const SynthesisExample& example,
+                                          const VoxelShell& target_shell,
+                                          const PartFrame& target_frame,
+                                          const SynthesisParameters& params = {},
+                                          const ProgressCallback& progress = {});
+
+/// transfer_synthesis on a prepared example.
+Placements transfer_synthesis(const SynthesisExample& example, const VoxelShell& target_shell,
+                              const PartFrame& target_frame, const SynthesisParameters& params = {},
+                              const ProgressCallback& progress = {});
 
 /// Synthesises the target part's light texture from the example part's by image quilting and
 /// turns it back into placements on target shell voxels.  Texels keep the voxels' world size, so

@@ -2,45 +2,18 @@
 // Shared by the command line, the Blender operator and headless scripts (via light_transfer.api).
 #pragma once
 
-#include <cstdint>
-#include <map>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "example_preparation.h"
 #include "lights.h"
-#include "part_descriptor.h"
 #include "progress.h"
-#include "sdf_segmentation.h"
+#include "transfer_parameters.h"
+#include "transfer_stages.h"
 #include "types.h"
-#include "voxel_shell.h"
 
 namespace light_transfer {
-
-/// Every parameter of a run, with the names of TransferOptions in addon/light_transfer/api.py.
-struct TransferParameters {
-  std::string method = "auto";  ///< "auto" | "mst" | "synthesis", for every example part.
-  /// Example part index (in TransferResult::example_parts order) -> "auto" | "mst" | "synthesis".
-  std::map<int, std::string> method_overrides;
-  bool segment_example = false;   ///< split each example mesh into parts by SDF segmentation.
-  bool segment_targets = true;    ///< split each target into parts (else each target is one part).
-  int clusters = 5;               ///< SDF soft clusters k. [1, 20]
-  double smoothing = 0.26;        ///< SDF graph-cut smoothing lambda. [0, 1]
-  double min_part_area = 0.005;   ///< parts below this share of the area merge. [0, 0.5)
-  int resolution = 64;            ///< voxels along the longest side of the larger part. [4, 1024]
-  double insertion_factor = 1.0;  ///< MST alpha. (0, 10]
-  double merge_ratio = 0.5;       ///< MST collapse ratio. [0, 1)
-  /// Target parts farther than this (descriptor_distance) from every example part get no
-  /// lights. [0, inf]; see kDefaultMaxMatchDistance for how the default was measured.
-  double max_match_distance = kDefaultMaxMatchDistance;
-  int block_size = 0;          ///< synthesis block B in texels; 0 = from the spacing. 0 or [4, 256]
-  double overlap = 1.0 / 6.0;  ///< synthesis overlap share of B. (0, 0.5]
-  double tolerance = 0.1;      ///< synthesis candidate tolerance. [0, 10]
-  double threshold = 0.5;      ///< synthesis light-texture threshold. (0, 1)
-  std::int64_t voxel_budget = kDefaultVoxelBudget;  ///< shell voxels per part. [1000, 2e9]
-  std::uint64_t seed = 0;                           ///< seeds every random choice.
-  int threads = 0;                                  ///< worker threads; 0 = all cores. [0, 1024]
-};
 
 /// Light count, area and spacing figures of one part (METHOD.md "What a run reports").
 struct PartFigures {
@@ -82,6 +55,9 @@ struct TargetPartReport {
   double mst_edge_ratio = 0.0;
   double nn_distance_ratio = 0.0;
   std::string skipped;  ///< why it got no lights ("" when it got some).
+  /// The target whose solution this one's lights are moved from (a copy of it up to a rigid
+  /// motion or reflection, found after intake), or -1 when it was solved itself.
+  int copy_of = -1;
 };
 
 /// The whole report of a run.
@@ -92,6 +68,9 @@ struct TransferReport {
   std::vector<std::pair<std::string, double>> timings;
   double seconds = 0.0;  ///< wall-clock time of the whole call.
   int threads = 0;       ///< worker threads used.
+  int solved_targets = 0;          ///< targets solved (the others are copies of these).
+  int preparations = 0;            ///< (example part, voxel size) preparations built.
+  std::int64_t peak_voxels = 0;    ///< most shell voxels held at once (VoxelBudget).
 };
 
 /// The lights of every target, in order of target, target part, then placement.
@@ -107,14 +86,44 @@ struct TransferResult {
   TransferReport report;
 };
 
-/// Checks every field of the parameters.
-/// @throws std::invalid_argument "transfer: <field> ..." naming the first bad field.
-void validate_transfer_parameters(const TransferParameters& params);
+/// What the stages before the pairs produce (METHOD.md 1, 2, 8), ready for execute_plan.
+struct TransferPlan {
+  std::vector<TransferPart> example_parts, target_parts;
+  ExampleLights example_lights;
+  PartMatches matches;
+  std::vector<ExampleMethod> methods;
+  /// Seconds of the stages run so far (intake, segmentation, light_assignment, descriptors...).
+  std::vector<std::pair<std::string, double>> timings;
+};
 
-/// Runs the whole method: intake every mesh; segment the example meshes (segment_example) and
+/// Checks the example's lights (sizes, finite, non-negative).
+/// @throws std::invalid_argument "transfer: ..." for no lights or bad arrays.
+void validate_transfer_lights(const Lights& lights);
+
+/// Stages 1-4 on meshes already through intake_for_transfer: parts (segmentation, meshes in
+/// parallel), example lights per part, descriptors and matches, layout methods.  Targets with
+/// solve[t] == 0 get no parts (their lights come from a copy); an empty solve means all.
+/// @throws std::invalid_argument as transfer_lights; Cancelled when progress says stop.
+TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, const Lights& lights,
+                           const std::vector<TriangleMesh>& target_meshes,
+                           const std::vector<char>& solve, const TransferParameters& params,
+                           const ProgressCallback& progress = {});
+
+/// Stages 5-7 on a plan: one preparation per (example part, voxel step) used by a matched target
+/// part (taken from `cache` when it holds one, and stored there), every pair placed in parallel
+/// within one voxel budget, cross-part merge, then the lights in target-part order.  The
+/// result's report lists the plan's target parts.  Deterministic whatever the thread count.
+/// @throws std::invalid_argument from the stages; Cancelled when progress says stop.
+TransferResult execute_plan(const TransferPlan& plan, const TransferParameters& params,
+                            const ProgressCallback& progress = {},
+                            PreparationCache* cache = nullptr);
+
+/// Runs the whole method: intake every mesh; targets that are copies of an earlier target up to
+/// a rigid motion or reflection (find_congruent_meshes, same scale) are not solved again: they get
+/// that target's lights moved by the similarity; segment the example meshes (segment_example) and
 /// targets (segment_targets) into parts; assign each example light to the nearest example part;
 /// describe and match parts; for each matched target part whose example part has lights:
-/// voxelize both at the pair's h, align their PCA frames, transfer by the part's layout method
+/// voxelize both at the pair's h (pair_voxel_size), align their PCA frames, transfer by the part's layout method
 /// and refine onto the target surface with the example offsets (merge distance a quarter of the
 /// example part's smallest light spacing).  Target parts are processed in parallel; the output
 /// does not depend on the thread count.
@@ -128,6 +137,7 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_parts,
                                const Lights& example_lights,
                                const std::vector<TriangleMesh>& targets,
                                const TransferParameters& params = {},
-                               const ProgressCallback& progress = {});
+                               const ProgressCallback& progress = {},
+                               PreparationCache* cache = nullptr);
 
 }  // namespace light_transfer

@@ -59,26 +59,28 @@ class Lights:
 @dataclasses.dataclass
 class TransferOptions:
     """Every parameter of a run; the same names appear in the C++ parameter structs and in the
-    Blender property group."""
+    Blender property group.  Every default is read from the native stage structs
+    (native/transfer_parameters.h), never repeated here."""
 
-    method: str = "auto"  # auto | mst | synthesis, for every example part
+    method: str = _NATIVE_DEFAULTS.method  # auto | mst | synthesis, for every example part
     method_overrides: dict[int, str] = dataclasses.field(default_factory=dict)  # part -> method
-    segment_example: bool = False  # split example meshes by SDF segmentation too
-    segment_targets: bool = True  # split targets into parts (else each target is one part)
+    segment_example: bool = _NATIVE_DEFAULTS.segment_example  # split example meshes by SDF segmentation too
+    segment_targets: bool = _NATIVE_DEFAULTS.segment_targets  # split targets into parts (else one part each)
     clusters: int = _NATIVE_DEFAULTS.clusters  # SDF soft clusters k
     smoothing: float = _NATIVE_DEFAULTS.smoothing  # SDF graph-cut smoothing lambda
     min_part_area: float = _NATIVE_DEFAULTS.min_part_area  # smaller area share: merged
-    resolution: int = 64  # voxels along the longest side of the larger part of a pair
-    insertion_factor: float = 1.0  # MST: segments per example spacing (alpha)
-    merge_ratio: float = 0.5  # MST: edges shorter than this share of the example's collapse
-    max_match_distance: float = DEFAULT_MAX_MATCH_DISTANCE  # farther from every example: unlit
-    block_size: int = 0  # synthesis: quilting block in texels (0 = from the light spacing)
-    overlap: float = 1.0 / 6.0  # synthesis: overlap as a share of the block
-    tolerance: float = 0.1  # synthesis: candidates within (1 + tolerance) x best error
-    threshold: float = 0.5  # synthesis: light-texture threshold
-    voxel_budget: int = 20_000_000  # most shell voxels per part before a clear error
-    seed: int = 0  # every random choice is seeded from this
-    threads: int = 0  # 0 = all cores
+    resolution: int = _NATIVE_DEFAULTS.resolution  # voxels along the longest side of the larger part
+    insertion_factor: float = _NATIVE_DEFAULTS.insertion_factor  # MST: segments per example spacing (alpha)
+    merge_ratio: float = _NATIVE_DEFAULTS.merge_ratio  # MST: edges shorter than this share collapse
+    max_match_distance: float = _NATIVE_DEFAULTS.max_match_distance  # farther from every example: unlit
+    block_size: int = _NATIVE_DEFAULTS.block_size  # synthesis: quilting block in texels (0 = from spacing)
+    overlap: float = _NATIVE_DEFAULTS.overlap  # synthesis: overlap as a share of the block
+    tolerance: float = _NATIVE_DEFAULTS.tolerance  # synthesis: candidates within (1 + tolerance) x best
+    threshold: float = _NATIVE_DEFAULTS.threshold  # synthesis: light-texture threshold
+    voxel_budget: int = _NATIVE_DEFAULTS.voxel_budget  # most shell voxels alive at once in the run
+    seed: int = _NATIVE_DEFAULTS.seed  # every random choice is seeded from this
+    threads: int = _NATIVE_DEFAULTS.threads  # 0 = all cores
+    reuse_copies: bool = _NATIVE_DEFAULTS.reuse_copies  # solve rigid copies of a target once
 
 
 @dataclasses.dataclass

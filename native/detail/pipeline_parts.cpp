@@ -1,5 +1,10 @@
 #include "detail/pipeline_parts.h"
 
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+
 #include "detail/match_point_stats.h"
 
 namespace light_transfer::detail {
@@ -51,6 +56,58 @@ PartFigures part_figures(const MatrixX3d& positions, double area) {
     out.median_nn_distance = median(std::vector<double>(nn.data(), nn.data() + nn.size()));
   }
   return out;
+}
+
+Lights select_lights(const Lights& all, const std::vector<int>& rows) {
+  Lights out;
+  const auto n = static_cast<Eigen::Index>(rows.size());
+  out.positions.resize(n, 3);
+  out.colors.resize(n, 3);
+  out.energies.resize(n);
+  out.radii.resize(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    out.positions.row(i) = all.positions.row(rows[i]);
+    out.colors.row(i) = all.colors.row(rows[i]);
+    out.energies[i] = all.energies[rows[i]];
+    out.radii[i] = all.radii[rows[i]];
+  }
+  return out;
+}
+
+void VoxelBudget::acquire(std::int64_t n) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  freed_.wait(lock, [&] { return held_ == 0 || held_ + n <= total_; });
+  held_ += n;
+  peak_ = std::max(peak_, held_);
+}
+
+void VoxelBudget::release(std::int64_t n) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    held_ -= n;
+  }
+  freed_.notify_all();
+}
+
+std::int64_t VoxelBudget::peak() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return peak_;
+}
+
+std::int64_t estimate_shell_voxels(double area, double h) {
+  if (!(h > 0.0) || !std::isfinite(area)) return 0;
+  return static_cast<std::int64_t>(std::ceil(1.3 * std::sqrt(3.0) * area / (h * h))) + 27;
+}
+
+double mesh_area(const TriangleMesh& mesh) {
+  double a = 0.0;
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    const Vector3d p = mesh.V.row(mesh.F(f, 0)).transpose();
+    const Vector3d q = mesh.V.row(mesh.F(f, 1)).transpose();
+    const Vector3d r = mesh.V.row(mesh.F(f, 2)).transpose();
+    a += 0.5 * (q - p).cross(r - p).norm();
+  }
+  return a;
 }
 
 }  // namespace light_transfer::detail

@@ -15,6 +15,15 @@ namespace py = pybind11;
 namespace light_transfer::python {
 namespace {
 
+/// A flat property `name` of TransferParameters for the field `field` of its member `stage`.
+template <class Stage, class T>
+void bind_member(py::class_<TransferParameters>& c, const char* name,
+                 Stage TransferParameters::*stage, T Stage::*field) {
+  c.def_property(
+      name, [stage, field](const TransferParameters& p) { return p.*stage.*field; },
+      [stage, field](TransferParameters& p, T v) { p.*stage.*field = v; });
+}
+
 std::vector<TriangleMesh> to_meshes(const py::sequence& meshes, const char* what) {
   std::vector<TriangleMesh> out;
   out.reserve(py::len(meshes));
@@ -76,6 +85,7 @@ py::dict report_dict(const TransferReport& r) {
     ratios["median_nn_distance"] = t.nn_distance_ratio;
     d["ratios"] = ratios;
     d["skipped"] = t.skipped.empty() ? py::object(py::none()) : py::object(py::str(t.skipped));
+    d["copy_of"] = t.copy_of < 0 ? py::object(py::none()) : py::object(py::int_(t.copy_of));
     targets.append(d);
   }
   py::dict timings;
@@ -86,6 +96,9 @@ py::dict report_dict(const TransferReport& r) {
   d["timings"] = timings;
   d["seconds"] = r.seconds;
   d["threads"] = r.threads;
+  d["solved_targets"] = r.solved_targets;
+  d["preparations"] = r.preparations;
+  d["peak_voxels"] = r.peak_voxels;
   return d;
 }
 
@@ -149,29 +162,62 @@ void bind_transfer(py::module_& m) {
       "Auto layout method of an example part's lights: dict with method ('mst' | 'synthesis') "
       "and the figures it was chosen from.");
 
-  py::class_<TransferParameters>(m, "TransferParameters",
-                                 "Every parameter of a run (see TransferOptions in api.py).")
-      .def(py::init<>())
+  // The flat names of TransferOptions over the composed stage structs (one source of truth).
+  py::class_<TransferParameters> tp(m, "TransferParameters",
+                                    "Every parameter of a run (see TransferOptions in api.py); "
+                                    "the flat names map onto the stage structs.");
+  tp.def(py::init<>())
       .def_readwrite("method", &TransferParameters::method)
       .def_readwrite("method_overrides", &TransferParameters::method_overrides)
       .def_readwrite("segment_example", &TransferParameters::segment_example)
       .def_readwrite("segment_targets", &TransferParameters::segment_targets)
-      .def_readwrite("clusters", &TransferParameters::clusters)
-      .def_readwrite("smoothing", &TransferParameters::smoothing)
-      .def_readwrite("min_part_area", &TransferParameters::min_part_area)
-      .def_readwrite("resolution", &TransferParameters::resolution)
-      .def_readwrite("insertion_factor", &TransferParameters::insertion_factor)
-      .def_readwrite("merge_ratio", &TransferParameters::merge_ratio)
+      .def_readwrite("reuse_copies", &TransferParameters::reuse_copies)
       .def_readwrite("max_match_distance", &TransferParameters::max_match_distance)
-      .def_readwrite("block_size", &TransferParameters::block_size)
-      .def_readwrite("overlap", &TransferParameters::overlap)
-      .def_readwrite("tolerance", &TransferParameters::tolerance)
-      .def_readwrite("threshold", &TransferParameters::threshold)
-      .def_readwrite("voxel_budget", &TransferParameters::voxel_budget)
       .def_readwrite("seed", &TransferParameters::seed)
       .def_readwrite("threads", &TransferParameters::threads)
       .def("validate", &validate_transfer_parameters,
            "Raises ValueError naming the first field out of range.");
+  bind_member(tp, "clusters", &TransferParameters::segmentation, &SegmentationParameters::clusters);
+  bind_member(tp, "smoothing", &TransferParameters::segmentation,
+              &SegmentationParameters::smoothing);
+  bind_member(tp, "min_part_area", &TransferParameters::segmentation,
+              &SegmentationParameters::min_part_area);
+  bind_member(tp, "resolution", &TransferParameters::voxelization,
+              &VoxelizationParameters::resolution);
+  bind_member(tp, "voxel_budget", &TransferParameters::voxelization,
+              &VoxelizationParameters::voxel_budget);
+  bind_member(tp, "insertion_factor", &TransferParameters::mst, &MstParameters::insertion_factor);
+  bind_member(tp, "merge_ratio", &TransferParameters::mst, &MstParameters::merge_ratio);
+  bind_member(tp, "block_size", &TransferParameters::synthesis, &SynthesisParameters::block_size);
+  bind_member(tp, "overlap", &TransferParameters::synthesis, &SynthesisParameters::overlap);
+  bind_member(tp, "tolerance", &TransferParameters::synthesis, &SynthesisParameters::tolerance);
+  bind_member(tp, "threshold", &TransferParameters::synthesis, &SynthesisParameters::threshold);
+
+  m.def(
+      "stage_defaults",
+      [] {
+        const SegmentationParameters seg;
+        const VoxelizationParameters vox;
+        const MstParameters mst;
+        const SynthesisParameters syn;
+        py::dict d;
+        d["clusters"] = seg.clusters;
+        d["smoothing"] = seg.smoothing;
+        d["min_part_area"] = seg.min_part_area;
+        d["resolution"] = vox.resolution;
+        d["voxel_budget"] = vox.voxel_budget;
+        d["insertion_factor"] = mst.insertion_factor;
+        d["merge_ratio"] = mst.merge_ratio;
+        d["block_size"] = syn.block_size;
+        d["overlap"] = syn.overlap;
+        d["tolerance"] = syn.tolerance;
+        d["threshold"] = syn.threshold;
+        d["max_match_distance"] = kDefaultMaxMatchDistance;
+        return d;
+      },
+      "The defaults of the stage structs themselves (SegmentationParameters, "
+      "VoxelizationParameters, MstParameters, SynthesisParameters), by flat option name: what "
+      "every front end must start from.");
 
   m.def(
       "transfer_lights",

@@ -12,6 +12,7 @@
 #include "mst_transfer.h"
 #include "pca_frame.h"
 #include "progress.h"
+#include "shell_geodesics.h"
 #include "test_meshes.h"
 #include "voxel_shell.h"
 
@@ -348,4 +349,56 @@ TEST(MstTransfer, DeterministicAndCancellable) {
 }
 
 }  // namespace
+/// The Voronoi candidate tree is a geodesic MST: its total weight equals that of Prim's tree on
+/// the dense pairwise geodesics (one Dijkstra per light), on a shape with two shell components.
+TEST(MstTransfer, VoronoiTreeWeighsAsTheDenseGeodesicTree) {
+  const double h = 0.25;
+  const TriangleMesh mesh = join(box({0, 0, 0}, {6, 2, 3}), box({9, 0, 0}, {11, 1, 1}));
+  const VoxelShell shell = voxelize_shell(mesh, h);
+  MatrixX3d lights(14, 3);
+  lights << 0.1, 0.3, 3.05, 1.0, 1.0, 3.05, 2.2, 0.4, 3.05, 3.1, 1.7, 3.05, 4.6, 1.0, 3.05, 5.9,
+      1.9, 3.05, 6.05, 1.0, 1.5, 3.0, -0.05, 1.2, 0.7, 2.05, 2.0, 1.0, 2.05, 0.5, 9.5, 0.5, 1.05,
+      10.5, 0.5, 1.05, 10.9, 1.05, 0.5, 10.9, 1.05, 0.6;  // the last two attach to one voxel
+  const MstExample ex = prepare_mst_example(shell, lights);
+  const ShellGraph graph(shell);
+  const auto k = static_cast<int>(lights.rows());
+  Eigen::MatrixXd geo(k, k);
+  for (int i = 0; i < k; ++i) {
+    const VectorXd d = graph.distances(ex.tree.attach[i]);
+    for (int j = 0; j < k; ++j) geo(i, j) = d[ex.tree.attach[j]];
+  }
+  // Prim on the dense geodesics within each component; components then count as joined.
+  double dense = 0.0;
+  int joins = 0;
+  std::vector<char> in(k, 0);
+  for (int start = 0; start < k; ++start) {
+    if (in[start]) continue;
+    if (start > 0) ++joins;
+    std::vector<double> best(k, std::numeric_limits<double>::infinity());
+    best[start] = 0.0;
+    while (true) {
+      int next = -1;
+      for (int j = 0; j < k; ++j)
+        if (!in[j] && std::isfinite(best[j]) && (next < 0 || best[j] < best[next])) next = j;
+      if (next < 0) break;
+      in[next] = 1;
+      dense += best[next];
+      for (int j = 0; j < k; ++j) best[j] = std::min(best[j], geo(next, j));
+    }
+  }
+  double voronoi = 0.0;
+  int voronoi_joins = 0;
+  ASSERT_EQ(ex.tree.edges.rows(), k - 1);
+  for (Eigen::Index e = 0; e < ex.tree.edges.rows(); ++e) {
+    const int a = ex.tree.edges(e, 0), b = ex.tree.edges(e, 1);
+    if (ex.tree.kind[e] == static_cast<int>(MstEdgeKind::kJoin))
+      ++voronoi_joins;
+    else
+      voronoi += geo(a, b);
+  }
+  EXPECT_EQ(voronoi_joins, 1);
+  EXPECT_EQ(joins, 1);
+  EXPECT_NEAR(voronoi, dense, 1e-9 * dense);
+}
+
 }  // namespace light_transfer

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <atomic>
+#include <cmath>
 
 #include "transfer_lights.h"
 
@@ -59,7 +61,7 @@ TEST(TransferLights, LitHeadUnlitPole) {
 
 TEST(TransferLights, ValidatesParametersByName) {
   TransferParameters p;
-  p.resolution = 2;
+  p.voxelization.resolution = 2;
   try {
     transfer_lights({kHead}, head_lights(), {kHead}, p);
     FAIL() << "no exception";
@@ -89,4 +91,79 @@ TEST(TransferLights, OutputDoesNotDependOnThreads) {
   EXPECT_EQ(a.lights.positions, b.lights.positions);
   EXPECT_EQ(a.target, b.target);
   EXPECT_EQ(a.method, b.method);
+}
+
+TEST(TransferLights, DefaultsAreTheStageDefaults) {
+  const TransferParameters p;
+  EXPECT_EQ(p.segmentation.smoothing, SegmentationParameters{}.smoothing);
+  EXPECT_EQ(p.segmentation.clusters, SegmentationParameters{}.clusters);
+  EXPECT_EQ(p.mst.insertion_factor, MstParameters{}.insertion_factor);
+  EXPECT_EQ(p.synthesis.threshold, SynthesisParameters{}.threshold);
+  // The tuned segmentation default (sdf_segmentation.h), not CGAL's 0.26.
+  EXPECT_LT(p.segmentation.smoothing, 0.2);
+}
+
+TEST(TransferLights, StageByStageEqualsOneCall) {
+  TransferParameters p;
+  p.segment_targets = false;
+  const std::vector<TriangleMesh> targets = {box({0, 0, 0}, {1.2, 0.9, 0.7}), kHead};
+  const TransferResult one = transfer_lights({kPole, kHead}, head_lights(), targets, p);
+  std::vector<TriangleMesh> examples = {intake_for_transfer(kPole, 0, "example mesh"),
+                                        intake_for_transfer(kHead, 1, "example mesh")};
+  std::vector<TriangleMesh> meshes;
+  for (int t = 0; t < 2; ++t) meshes.push_back(intake_for_transfer(targets[t], t, "target"));
+  const TransferPlan plan = plan_transfer(examples, head_lights(), meshes, {}, p);
+  ASSERT_EQ(plan.target_parts.size(), 2u);
+  PreparationCache cache;
+  const TransferResult staged = execute_plan(plan, p, {}, &cache);
+  EXPECT_EQ(staged.lights.positions, one.lights.positions);
+  EXPECT_EQ(staged.target, one.target);
+  // Both targets are smaller than the example head's pole-free part: one preparation each
+  // example part with lights at step 0, stored for the next call.
+  EXPECT_EQ(staged.report.preparations, 1);
+  EXPECT_EQ(cache.size(), 1u);
+  const TransferResult again = execute_plan(plan, p, {}, &cache);
+  EXPECT_EQ(again.report.preparations, 0);
+  EXPECT_EQ(again.lights.positions, one.lights.positions);
+}
+
+TEST(TransferLights, RigidCopiesAreSolvedOnceAndMoved) {
+  TransferParameters p;
+  p.segment_targets = false;
+  const TriangleMesh target = box({0, 0, 0}, {1.2, 0.9, 0.7});
+  TriangleMesh moved = target;
+  const Eigen::AngleAxisd turn(0.7, Vector3d(0.2, 0.3, 1.0).normalized());
+  for (Eigen::Index i = 0; i < moved.V.rows(); ++i)
+    moved.V.row(i) = (turn * moved.V.row(i).transpose() + Vector3d(10, -3, 2)).transpose();
+  const TransferResult r = transfer_lights({kPole, kHead}, head_lights(), {target, moved}, p);
+  EXPECT_EQ(r.report.solved_targets, 1);
+  ASSERT_EQ(r.report.target_parts.size(), 2u);
+  EXPECT_EQ(r.report.target_parts[1].copy_of, 0);
+  std::vector<Vector3d> a, b;
+  for (int i = 0; i < r.lights.size(); ++i)
+    (r.target[i] == 0 ? a : b).push_back(r.lights.positions.row(i).transpose());
+  ASSERT_FALSE(a.empty());
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i)
+    EXPECT_LT((turn * a[i] + Vector3d(10, -3, 2) - b[i]).norm(), 1e-9);
+  // Solving the copy on its own gives the same lights to within a small share of a voxel.
+  p.reuse_copies = false;
+  const TransferResult s = transfer_lights({kPole, kHead}, head_lights(), {target, moved}, p);
+  EXPECT_EQ(s.report.solved_targets, 2);
+  EXPECT_EQ(s.lights.size(), r.lights.size());
+}
+
+TEST(TransferLights, PairVoxelSizeLadder) {
+  // The example is the larger part: exactly the METHOD's h, step 0.
+  const PairVoxelSize same = pair_voxel_size(6.4, 3.0, 64);
+  EXPECT_EQ(same.step, 0);
+  EXPECT_DOUBLE_EQ(same.h, 0.1);
+  // A larger target: h at most 9 % coarser than target_side / resolution, never finer.
+  for (double side : {6.5, 7.0, 9.0, 12.8, 20.0, 100.0}) {
+    const PairVoxelSize v = pair_voxel_size(6.4, side, 64);
+    EXPECT_GE(v.h, side / 64 * (1 - 1e-12)) << side;
+    EXPECT_LE(v.h, side / 64 * std::exp2(1.0 / kVoxelStepsPerOctave) * (1 + 1e-12)) << side;
+  }
+  EXPECT_EQ(pair_voxel_size(6.4, 12.8, 64).step, kVoxelStepsPerOctave);
+  EXPECT_THROW(pair_voxel_size(0.0, 1.0, 64), std::invalid_argument);
 }

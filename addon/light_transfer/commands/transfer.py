@@ -3,6 +3,7 @@
     python3 -m light_transfer transfer --example PART.obj [--example PART2.obj ...]
         --lights LIGHTS.json --target TARGET.obj [--target T2.obj ...]
         [--method auto|mst|synthesis] [--segment-example] [--no-segment-targets]
+        [--no-reuse-copies]
         [--resolution 64] [--insertion-factor 1.0] [--seed 0]
         --out OUT.json [--report REPORT.json]
 
@@ -13,6 +14,7 @@ byte-identical OUT.json.
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import os
 import sys
@@ -77,14 +79,21 @@ def add_arguments(parser):
     )
     parser.add_argument(
         "--segment-example",
-        action="store_true",
-        help="split the example meshes into parts by SDF segmentation",
+        action=argparse.BooleanOptionalAction,
+        default=defaults.segment_example,
+        help="split the example meshes into parts by SDF segmentation (default: %(default)s)",
     )
     parser.add_argument(
-        "--no-segment-targets",
-        dest="segment_targets",
-        action="store_false",
-        help="use each target whole instead of splitting it into parts",
+        "--segment-targets",
+        action=argparse.BooleanOptionalAction,
+        default=defaults.segment_targets,
+        help="split each target into parts, else use it whole (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--reuse-copies",
+        action=argparse.BooleanOptionalAction,
+        default=defaults.reuse_copies,
+        help="solve targets that are rigid copies of another once (default: %(default)s)",
     )
     parser.add_argument("--quiet", action="store_true", help="print nothing on success")
     for field in dataclasses.fields(TransferOptions):

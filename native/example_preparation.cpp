@@ -1,0 +1,114 @@
+#include "example_preparation.h"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "detail/match_surface_sampling.h"
+#include "voxel_shell.h"
+
+namespace light_transfer {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+/// The frame's per-axis bounds from the mesh vertices (exact extremes of the surface).
+void fit_vertex_bounds(PartFrame& f, const MatrixX3d& V) {
+  const MatrixX3d local = (V.rowwise() - f.centroid.transpose()) * f.axes;
+  f.lo = local.colwise().minCoeff().transpose();
+  f.hi = local.colwise().maxCoeff().transpose();
+  for (int a = 0; a < 3; ++a)
+    if (!(f.hi[a] - f.lo[a] > 1e-12)) {
+      f.lo[a] -= 0.5e-6;
+      f.hi[a] += 0.5e-6;
+    }
+}
+
+}  // namespace
+
+SurfaceFrame surface_frame(const TriangleMesh& part, std::uint64_t seed) {
+  SurfaceFrame out;
+  out.samples = detail::sample_surface(part, kFrameSamples, seed);
+  out.frame = pca_frame(out.samples);
+  fit_vertex_bounds(out.frame, part.V);
+  return out;
+}
+
+PartFrame aligned_target_frame(const SurfaceFrame& example, const TriangleMesh& target,
+                               std::uint64_t seed) {
+  const SurfaceFrame t = surface_frame(target, seed);
+  PartFrame f = align_frame(example.frame, example.samples, t.frame, t.samples);
+  fit_vertex_bounds(f, target.V);
+  return f;
+}
+
+double longest_side(const MatrixX3d& V) {
+  if (V.rows() == 0) return 0.0;
+  return (V.colwise().maxCoeff() - V.colwise().minCoeff()).maxCoeff();
+}
+
+PairVoxelSize pair_voxel_size(double example_side, double target_side, int resolution) {
+  if (resolution < 1) throw std::invalid_argument("voxel size: resolution must be at least 1");
+  if (!(example_side > 0.0) || !std::isfinite(example_side) || !(target_side > 0.0) ||
+      !std::isfinite(target_side))
+    throw std::invalid_argument("voxel size: the bounding boxes must have a positive side");
+  PairVoxelSize out;
+  const double he = example_side / resolution;
+  if (target_side > example_side) {
+    // The smallest step whose h reaches the METHOD's (1e-12 keeps exact ratios on their step).
+    const double steps = kVoxelStepsPerOctave * std::log2(target_side / example_side);
+    out.step = static_cast<int>(std::ceil(steps - 1e-12));
+  }
+  out.h = he * std::exp2(static_cast<double>(out.step) / kVoxelStepsPerOctave);
+  return out;
+}
+
+ExamplePreparation prepare_example(int example_part, const TriangleMesh& part,
+                                   const SurfaceFrame& frame, const MatrixX3d& lights,
+                                   LayoutMethod method, const PairVoxelSize& voxel,
+                                   const TransferParameters& params, std::int64_t voxel_budget,
+                                   const ProgressCallback& progress) {
+  ExamplePreparation prep;
+  prep.example_part = example_part;
+  prep.voxel = voxel;
+  prep.method = method;
+  prep.frame = frame.frame;
+  auto t0 = Clock::now();
+  const VoxelShell shell = voxelize_shell(part, voxel.h, voxel_budget, progress);
+  prep.shell_voxels = shell.centers.rows();
+  prep.seconds_voxelize = seconds_since(t0);
+  t0 = Clock::now();
+  if (method == LayoutMethod::mst) {
+    prep.mst = prepare_mst_example(shell, lights, progress);
+  } else {
+    SynthesisParameters sp = params.synthesis;
+    sp.seed = params.seed;
+    prep.synthesis = prepare_synthesis_example(shell, frame.frame, lights, sp, progress);
+  }
+  prep.seconds_prepare = seconds_since(t0);
+  return prep;
+}
+
+std::shared_ptr<const ExamplePreparation> PreparationCache::find(const Key& key) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = items_.find(key);
+  return it == items_.end() ? nullptr : it->second;
+}
+
+void PreparationCache::store(std::shared_ptr<const ExamplePreparation> prep) {
+  if (!prep) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  items_[{prep->example_part, prep->voxel.step}] = std::move(prep);
+}
+
+std::size_t PreparationCache::size() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return items_.size();
+}
+
+}  // namespace light_transfer

@@ -1,0 +1,81 @@
+#include "pair_placement.h"
+
+#include <algorithm>
+#include <chrono>
+#include <stdexcept>
+
+#include "detail/match_point_stats.h"
+#include "refine_lights.h"
+#include "voxel_shell.h"
+
+namespace light_transfer {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+/// Refines the placements onto the target and maps their sources to the example's whole set.
+void refine_into(PairPlacement& out, const TriangleMesh& target, const Placements& placed,
+                 const Lights& example_lights, const VectorXd& example_offsets,
+                 const std::vector<int>& example_rows) {
+  RefineParameters rp;
+  if (example_lights.size() >= 2) {
+    const VectorXd nn = detail::nearest_neighbour_distances(example_lights.positions);
+    rp.merge_distance = 0.25 * nn.minCoeff();
+  }
+  out.merge_radius = std::max(rp.merge_distance, 0.5 * out.voxel_size);
+  if (placed.size() == 0) return;
+  VectorXi kept;
+  out.lights = refine_lights(target, placed, example_lights, example_offsets, rp, &kept);
+  const auto n = static_cast<Eigen::Index>(out.lights.size());
+  if (kept.size() != n) throw std::runtime_error("transfer: refinement lost track of its lights");
+  out.source_a.resize(n);
+  out.source_b.resize(n);
+  out.blend.resize(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const int q = kept[i];
+    out.source_a[i] = example_rows[placed.source_a[q]];
+    out.source_b[i] = example_rows[placed.source_b[q]];
+    out.blend[i] = placed.blend[q];
+  }
+}
+
+}  // namespace
+
+PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame& example_frame,
+                              const Lights& example_lights, const VectorXd& example_offsets,
+                              const std::vector<int>& example_rows, const TriangleMesh& target,
+                              const TransferParameters& params, std::int64_t voxel_budget,
+                              const ProgressCallback& progress) {
+  PairPlacement out;
+  out.voxel_size = prep.voxel.h;
+  auto s = Clock::now();
+  Placements placed;
+  {
+    const VoxelShell shell = voxelize_shell(target, prep.voxel.h, voxel_budget, progress);
+    out.shell_voxels = shell.centers.rows();
+    out.t_voxelize = seconds_since(s);
+    s = Clock::now();
+    const PartFrame frame = aligned_target_frame(example_frame, target, params.seed);
+    out.t_align = seconds_since(s);
+    s = Clock::now();
+    if (prep.method == LayoutMethod::mst) {
+      placed = transfer_mst(*prep.mst, prep.frame, shell, frame, params.mst, progress);
+      out.t_mst = seconds_since(s);
+    } else {
+      SynthesisParameters sp = params.synthesis;
+      sp.seed = params.seed;
+      placed = transfer_synthesis(*prep.synthesis, shell, frame, sp, progress);
+      out.t_synthesis = seconds_since(s);
+    }
+  }
+  s = Clock::now();
+  refine_into(out, target, placed, example_lights, example_offsets, example_rows);
+  out.t_refine = seconds_since(s);
+  return out;
+}
+
+}  // namespace light_transfer

@@ -1,0 +1,45 @@
+// The target side of a pair: place a prepared example's lights on one target part and refine
+// them onto its surface (METHOD.md 3-7).
+#pragma once
+
+#include <vector>
+
+#include "example_preparation.h"
+#include "lights.h"
+#include "progress.h"
+#include "transfer_parameters.h"
+#include "types.h"
+
+namespace light_transfer {
+
+/// The lights one target part received from its example part.
+struct PairPlacement {
+  Lights lights;
+  /// Per light, the example lights (rows of the example's whole light set) it inherits from,
+  /// blended by `blend` (0 = all a).
+  VectorXi source_a, source_b;
+  VectorXd blend;
+  double voxel_size = 0.0;    ///< h of the pair, world units.
+  double merge_radius = 0.0;  ///< lights of other parts of the target closer than this merge.
+  int merged_across_parts = 0;
+  std::int64_t shell_voxels = 0;  ///< voxels of the target shell.
+  double t_voxelize = 0.0, t_align = 0.0, t_mst = 0.0, t_synthesis = 0.0, t_refine = 0.0;
+};
+
+/// Voxelizes the target part at the preparation's h, aligns its frame to the example's, places
+/// the lights by the preparation's method and refines them onto the target surface with the
+/// example offsets (merge distance a quarter of the example part's smallest light spacing).
+/// @param[in] example_lights   the example part's lights (as ExampleLights::lights[e]).
+/// @param[in] example_offsets  their signed offsets to the example part.
+/// @param[in] example_rows     their rows in the example's whole light set.
+/// @param[in] example_frame    the example part's surface frame (prep.frame's samples).
+/// @param[in] voxel_budget     most voxels of the target shell.
+/// @throws std::invalid_argument from the stages; std::runtime_error when refinement loses
+///         lights; Cancelled when progress says stop.
+PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame& example_frame,
+                              const Lights& example_lights, const VectorXd& example_offsets,
+                              const std::vector<int>& example_rows, const TriangleMesh& target,
+                              const TransferParameters& params, std::int64_t voxel_budget,
+                              const ProgressCallback& progress = {});
+
+}  // namespace light_transfer

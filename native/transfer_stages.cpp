@@ -1,0 +1,140 @@
+#include "transfer_stages.h"
+
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "detail/pipeline_parts.h"
+#include "mesh_intake.h"
+#include "refine_lights.h"
+#include "sdf_segmentation.h"
+
+namespace light_transfer {
+
+TriangleMesh intake_for_transfer(const TriangleMesh& mesh, int index, const char* kind) {
+  try {
+    return intake_mesh(mesh.V, mesh.F).mesh;
+  } catch (const std::invalid_argument& e) {
+    std::ostringstream s;
+    s << "transfer: " << kind << " " << index << ": " << e.what();
+    throw std::invalid_argument(s.str());
+  }
+}
+
+bool matching_needs_sdf(std::size_t example_meshes, const TransferParameters& params) {
+  return params.segment_example || params.segment_targets || example_meshes > 1;
+}
+
+std::vector<TransferPart> split_into_parts(TriangleMesh mesh, int index, bool segment,
+                                           bool need_sdf, const SegmentationParameters& params,
+                                           const ProgressCallback& progress) {
+  std::vector<TransferPart> parts;
+  if (!segment && !need_sdf) {
+    parts.push_back({index, 0, std::move(mesh), VectorXd()});
+    return parts;
+  }
+  Segmentation seg;
+  if (segment) {
+    seg = segment_sdf(mesh, params, progress);
+  } else {
+    seg.sdf = shape_diameter(mesh, params, progress);
+    seg.part_count = 1;
+  }
+  if (!segment || seg.part_count <= 1) {
+    parts.push_back({index, 0, std::move(mesh), std::move(seg.sdf)});
+    return parts;
+  }
+  std::vector<std::vector<int>> faces;
+  std::vector<TriangleMesh> pieces = detail::split_parts(mesh, seg.labels, seg.part_count, &faces);
+  for (int l = 0; l < seg.part_count; ++l) {
+    if (faces[l].empty()) continue;
+    TransferPart p{index, l, std::move(pieces[l]), VectorXd()};
+    p.sdf.resize(static_cast<Eigen::Index>(faces[l].size()));
+    for (std::size_t i = 0; i < faces[l].size(); ++i)
+      p.sdf[static_cast<Eigen::Index>(i)] = seg.sdf[faces[l][i]];
+    parts.push_back(std::move(p));
+  }
+  return parts;
+}
+
+ExampleLights assign_example_lights(const std::vector<TransferPart>& parts, const Lights& lights) {
+  if (parts.empty()) throw std::invalid_argument("transfer: no example parts");
+  const int ne = static_cast<int>(parts.size());
+  const int k = lights.size();
+  std::vector<VectorXd> offsets(ne);
+  tbb::parallel_for(0, ne, [&](int e) {
+    offsets[e] = signed_surface_offsets(parts[e].geometry, lights.positions);
+  });
+  ExampleLights out;
+  out.rows.resize(ne);
+  for (int i = 0; i < k; ++i) {
+    int best = 0;
+    for (int e = 1; e < ne; ++e)
+      if (std::abs(offsets[e][i]) < std::abs(offsets[best][i])) best = e;
+    out.rows[best].push_back(i);
+  }
+  out.lights.resize(ne);
+  out.offsets.resize(ne);
+  for (int e = 0; e < ne; ++e) {
+    out.lights[e] = detail::select_lights(lights, out.rows[e]);
+    out.offsets[e].resize(static_cast<Eigen::Index>(out.rows[e].size()));
+    for (std::size_t j = 0; j < out.rows[e].size(); ++j)
+      out.offsets[e][static_cast<Eigen::Index>(j)] = offsets[e][out.rows[e][j]];
+  }
+  return out;
+}
+
+PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
+                               const std::vector<TransferPart>& target_parts, double max_distance,
+                               std::uint64_t seed) {
+  const int ne = static_cast<int>(example_parts.size());
+  const int nt = static_cast<int>(target_parts.size());
+  PartMatches out;
+  out.example.resize(ne);
+  out.target.resize(nt);
+  DescriptorParameters dp;
+  dp.seed = seed;
+  // The SDF term only where every part has one (else descriptor_distance would mix terms).
+  bool all_sdf = true;
+  for (const auto* set : {&example_parts, &target_parts})
+    for (const auto& p : *set) all_sdf = all_sdf && p.sdf.size() != 0;
+  const VectorXd none;
+  tbb::parallel_for(0, ne + nt, [&](int i) {
+    const TransferPart& p = i < ne ? example_parts[i] : target_parts[i - ne];
+    PartDescriptor d = describe_part(p.geometry, all_sdf ? p.sdf : none, dp);
+    (i < ne ? out.example[i] : out.target[i - ne]) = std::move(d);
+  });
+  out.match = match_parts(out.example, out.target, max_distance, &out.distance);
+  return out;
+}
+
+std::vector<ExampleMethod> choose_methods(const ExampleLights& lights,
+                                          const TransferParameters& params) {
+  const int ne = static_cast<int>(lights.lights.size());
+  for (const auto& [part, m] : params.method_overrides)
+    if (part >= ne) {
+      std::ostringstream s;
+      s << "transfer: method_overrides: example part " << part
+        << " does not exist (the example has " << ne << " parts)";
+      throw std::invalid_argument(s.str());
+    }
+  std::vector<ExampleMethod> out(ne);
+  for (int e = 0; e < ne; ++e) {
+    if (lights.lights[e].size() == 0) continue;
+    ExampleMethod& m = out[e];
+    m.classification = classify_layout(lights.lights[e].positions);
+    std::string chosen = params.method;
+    m.source = params.method == "auto" ? "auto" : "option";
+    const auto o = params.method_overrides.find(e);
+    if (o != params.method_overrides.end()) {
+      chosen = o->second;
+      m.source = "override";
+    }
+    m.method = chosen == "auto" ? m.classification.method : parse_layout_method(chosen);
+  }
+  return out;
+}
+
+}  // namespace light_transfer

@@ -1,0 +1,79 @@
+// The first stages of the pipeline over explicit intermediate results (METHOD.md 1, 2, 8):
+// meshes -> parts -> example lights per part -> matches -> layout method per example part.
+// transfer_lights chains them; a caller may run them one by one and hand on its own results.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "layout_classifier.h"
+#include "lights.h"
+#include "part_descriptor.h"
+#include "progress.h"
+#include "transfer_parameters.h"
+#include "types.h"
+
+namespace light_transfer {
+
+/// One part of an example or target mesh, ready for matching.
+struct TransferPart {
+  int mesh = 0;           ///< index of the mesh it comes from.
+  int label = 0;          ///< part label within that mesh (0 when not segmented).
+  TriangleMesh geometry;  ///< world units, after intake.
+  VectorXd sdf;           ///< #F SDF per face (world units), or empty when nothing needed it.
+};
+
+/// intake_mesh with the mesh named in the error ("transfer: target 3: ...").
+/// @throws std::invalid_argument for a mesh intake rejects.
+TriangleMesh intake_for_transfer(const TriangleMesh& mesh, int index, const char* kind);
+
+/// Whether the run needs the SDF of unsegmented meshes: the descriptors use it only to tell
+/// example parts apart, so with one unsegmented example mesh and no segmentation at all it is
+/// not computed (the SDF is the most expensive stage per mesh).
+bool matching_needs_sdf(std::size_t example_meshes, const TransferParameters& params);
+
+/// Splits one mesh (after intake) into parts: SDF segmentation when `segment`, else one part.
+/// The SDF is computed when segmenting or when `need_sdf`.
+/// @throws std::invalid_argument for bad parameters; Cancelled when progress says stop.
+std::vector<TransferPart> split_into_parts(TriangleMesh mesh, int index, bool segment,
+                                           bool need_sdf, const SegmentationParameters& params,
+                                           const ProgressCallback& progress = {});
+
+/// The example's lights, each given to the nearest example part (distance to its surface).
+struct ExampleLights {
+  std::vector<Lights> lights;          ///< per example part, its lights.
+  std::vector<VectorXd> offsets;       ///< per part, signed offset of each light to the part.
+  std::vector<std::vector<int>> rows;  ///< per part, the lights' rows in the example's lights.
+};
+
+/// Assigns every example light to its nearest example part (parts in parallel).
+/// @throws std::invalid_argument for no parts.
+ExampleLights assign_example_lights(const std::vector<TransferPart>& example_parts,
+                                    const Lights& lights);
+
+/// Descriptors of every part and the nearest example part of each target part.
+struct PartMatches {
+  std::vector<PartDescriptor> example, target;
+  VectorXi match;     ///< #target parts: example part, -1 past max_match_distance.
+  VectorXd distance;  ///< #target parts: descriptor distance to the nearest example part.
+};
+
+/// Describes every part (in parallel, seeded with `seed`) and matches the targets.
+/// @throws std::invalid_argument for no example parts or a bad max_distance.
+PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
+                               const std::vector<TransferPart>& target_parts, double max_distance,
+                               std::uint64_t seed);
+
+/// The layout method of each example part and how it was chosen.
+struct ExampleMethod {
+  LayoutMethod method = LayoutMethod::mst;
+  std::string source;  ///< "auto" | "option" | "override" ("" for a part without lights).
+  LayoutClassification classification;
+};
+
+/// The method of each example part: the option, or the part's override, or the classifier.
+/// @throws std::invalid_argument for an override naming a part that does not exist.
+std::vector<ExampleMethod> choose_methods(const ExampleLights& lights,
+                                          const TransferParameters& params);
+
+}  // namespace light_transfer
