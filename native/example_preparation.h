@@ -48,8 +48,8 @@ constexpr int kVoxelStepsPerOctave = 8;
 
 /// The voxel size of a pair and its step on the ladder (the cache key beside the example part).
 struct PairVoxelSize {
-  int step = 0;       ///< h = example_h * 2^(step / kVoxelStepsPerOctave), step >= 0.
-  double h = 0.0;     ///< world units.
+  int step = 0;    ///< h = example_h * 2^(step / kVoxelStepsPerOctave), step >= 0.
+  double h = 0.0;  ///< world units.
 };
 
 /// h of an (example part, target part) pair.  METHOD.md 3: h = longest bounding-box side of the
@@ -73,10 +73,10 @@ struct ExamplePreparation {
   int example_part = 0;
   PairVoxelSize voxel;
   LayoutMethod method = LayoutMethod::mst;
-  PartFrame frame;                          ///< the example's surface frame.
-  std::optional<MstExample> mst;            ///< set for method mst.
+  PartFrame frame;                            ///< the example's surface frame.
+  std::optional<MstExample> mst;              ///< set for method mst.
   std::optional<SynthesisExample> synthesis;  ///< set for method synthesis.
-  std::int64_t shell_voxels = 0;            ///< voxels of the example shell it was built from.
+  std::int64_t shell_voxels = 0;              ///< voxels of the example shell it was built from.
   double seconds_voxelize = 0.0, seconds_prepare = 0.0;
 };
 
@@ -86,8 +86,8 @@ struct ExamplePreparation {
 ExamplePreparation prepare_example(int example_part, const TriangleMesh& part,
                                    const SurfaceFrame& frame, const MatrixX3d& lights,
                                    LayoutMethod method, const PairVoxelSize& voxel,
-                                   const TransferParameters& params,
-                                   std::int64_t voxel_budget, const ProgressCallback& progress);
+                                   const TransferParameters& params, std::int64_t voxel_budget,
+                                   const ProgressCallback& progress);
 
 /// Preparations keyed by (example part, voxel step): a caller may keep one across runs of the
 /// same example part with the same parameters and targets of the same sizes.  Thread-safe.

@@ -105,8 +105,8 @@ std::vector<std::pair<std::pair<int, int>, double>> voronoi_candidates(
     const int sv = nearest[static_cast<std::size_t>(v)];
     if (sv < 0) continue;
     for (const auto& o : offsets) {
-      const int u = shell.find(shell.ijk(v, 0) + o.x(), shell.ijk(v, 1) + o.y(),
-                               shell.ijk(v, 2) + o.z());
+      const int u =
+          shell.find(shell.ijk(v, 0) + o.x(), shell.ijk(v, 1) + o.y(), shell.ijk(v, 2) + o.z());
       if (u < 0) continue;
       const int su = nearest[static_cast<std::size_t>(u)];
       if (su < 0 || su == sv) continue;
@@ -290,109 +290,75 @@ struct Placement {
   double blend;
 };
 
-/// Cuts the measured tree into chains and places the lights along them (see transfer_mst).
-Placements place_along_chains(const MstTree& tree, const VectorXi& mapped,
-                              const MatrixX3d& target_feet, const std::vector<EdgePath>& paths,
-                              const MstParameters& params) {
-  const int k = static_cast<int>(mapped.size());
-  const auto n_edges = static_cast<int>(tree.edges.rows());
-  // Cut the tree into chains: paths between nodes of degree != 2; non-geodesic edges alone.
-  std::vector<std::vector<std::pair<int, int>>> adj(static_cast<std::size_t>(k));
-  for (int e = 0; e < n_edges; ++e) {
-    adj[static_cast<std::size_t>(tree.edges(e, 0))].emplace_back(tree.edges(e, 1), e);
-    adj[static_cast<std::size_t>(tree.edges(e, 1))].emplace_back(tree.edges(e, 0), e);
-  }
-  std::vector<char> is_end(static_cast<std::size_t>(k), 0);
-  for (int v = 0; v < k; ++v) {
-    auto& nb = adj[static_cast<std::size_t>(v)];
-    std::sort(nb.begin(), nb.end());
-    bool end = nb.size() != 2;
-    for (const auto& [w, e] : nb)
-      end = end || tree.kind[e] != static_cast<int>(MstEdgeKind::kGeodesic);
-    is_end[static_cast<std::size_t>(v)] = end;
-  }
+/// The target-side context of the chain walk.
+struct ChainTarget {
+  const MstTree& tree;
+  const VectorXi& mapped;
+  const MatrixX3d& target_feet;
+  const std::vector<EdgePath>& paths;
+  const MstParameters& params;
+};
 
-  LowestRootSets sets(k);
-  std::vector<Placement> inserted;
-  std::vector<char> used(static_cast<std::size_t>(n_edges), 0);
-  const double alpha = params.insertion_factor;
-  for (int start = 0; start < k; ++start) {
-    if (!is_end[static_cast<std::size_t>(start)]) continue;
-    for (const auto& [first_nb, first_edge] : adj[static_cast<std::size_t>(start)]) {
-      if (used[static_cast<std::size_t>(first_edge)]) continue;
-      // Walk the chain.
-      std::vector<int> nodes{start};
-      std::vector<int> edges;
-      int cur = start;
-      int e = first_edge;
-      while (true) {
-        used[static_cast<std::size_t>(e)] = 1;
-        edges.push_back(e);
-        const int next = tree.edges(e, 0) == cur ? tree.edges(e, 1) : tree.edges(e, 0);
-        nodes.push_back(next);
-        if (is_end[static_cast<std::size_t>(next)]) break;
-        const auto& nb = adj[static_cast<std::size_t>(next)];
-        e = nb[0].second == e ? nb[1].second : nb[0].second;
-        cur = next;
-      }
-      const auto kind = static_cast<MstEdgeKind>(tree.kind[edges[0]]);
-      if (kind == MstEdgeKind::kCoincident) continue;  // both lights kept, nothing inserted
-      if (kind == MstEdgeKind::kJoin) {
-        if (tree.target_length[edges[0]] < params.merge_ratio * tree.example_length[edges[0]])
-          sets.unite(nodes[0], nodes[1]);
-        continue;
-      }
-      // Geodesic chain: spacings in example units, the remainder carried along the chain.
-      std::vector<double> cum{0.0};
-      for (int ce : edges)
-        cum.push_back(cum.back() + tree.target_length[ce] / tree.example_length[ce]);
-      const double spans = cum.back();
-      if (spans < params.merge_ratio) {
-        for (int v : nodes) sets.unite(nodes[0], v);
-        continue;
-      }
-      const double total = alpha * spans;
-      // The example's own count alpha * K (K = the chain's example segments) where the target
-      // measures within kKeepCount of it: path lengths of a rigid copy differ by a few per cent
-      // with the direction of the chain against the lattice, which would otherwise add or drop a
-      // light on a long chain and shift every light along it.
-      const double expected = alpha * static_cast<double>(edges.size());
-      const bool keep = std::abs(total - expected) <= kKeepCount * expected;
-      const long m = std::max(1L, std::lround(keep ? expected : total));
-      // With the example's own segments (alpha = 1, a rigid or near-rigid copy) each interior light
-      // is its example light, at the point the mapping puts it; otherwise equal steps.
-      const bool own_nodes = keep && m == static_cast<long>(edges.size());
-      std::size_t i = 1;
-      for (long j = 1; j < m; ++j) {
-        if (own_nodes) {
-          const int v = nodes[static_cast<std::size_t>(j)];
-          inserted.push_back({mapped[v], row(target_feet, v), v, v, 0.0});
-          continue;
-        }
-        const double u = spans * static_cast<double>(j) / static_cast<double>(m);
-        while (i + 1 < cum.size() && u >= cum[i]) ++i;
-        const double width = cum[i] - cum[i - 1];
-        double f = width > 0.0 ? (u - cum[i - 1]) / width : 0.0;
-        f = std::clamp(f, 0.0, 1.0);
-        const int ce = edges[i - 1];
-        int a = nodes[i - 1];
-        int b = nodes[i];
-        const bool forward = tree.edges(ce, 0) == a;
-        auto [pos, vox] = point_on_path(paths[static_cast<std::size_t>(ce)], forward ? f : 1.0 - f);
-        double blend = f;
-        if (f < kSnapFraction) {
-          b = a;
-          blend = 0.0;
-        } else if (f > 1.0 - kSnapFraction) {
-          a = b;
-          blend = 0.0;
-        }
-        inserted.push_back({vox, pos, a, b, blend});
-      }
+/// Places the lights of one geodesic chain (nodes[0] .. nodes.back() along `edges`), or unites its
+/// nodes into `sets` when it collapses.  The remainder of the example spacings is carried along
+/// the chain.
+void place_on_chain(const ChainTarget& c, const std::vector<int>& nodes,
+                    const std::vector<int>& edges, LowestRootSets& sets,
+                    std::vector<Placement>& inserted) {
+  const MstTree& tree = c.tree;
+  std::vector<double> cum{0.0};
+  for (int ce : edges) cum.push_back(cum.back() + tree.target_length[ce] / tree.example_length[ce]);
+  const double spans = cum.back();
+  if (spans < c.params.merge_ratio) {
+    for (int v : nodes) sets.unite(nodes[0], v);
+    return;
+  }
+  const double alpha = c.params.insertion_factor;
+  const double total = alpha * spans;
+  // The example's own count alpha * K (K = the chain's example segments) where the target
+  // measures within kKeepCount of it: path lengths of a rigid copy differ by a few per cent
+  // with the direction of the chain against the lattice, which would otherwise add or drop a
+  // light on a long chain and shift every light along it.
+  const double expected = alpha * static_cast<double>(edges.size());
+  const bool keep = std::abs(total - expected) <= kKeepCount * expected;
+  const long m = std::max(1L, std::lround(keep ? expected : total));
+  // With the example's own segments (alpha = 1, a rigid or near-rigid copy) each interior light
+  // is its example light, at the point the mapping puts it; otherwise equal steps.
+  const bool own_nodes = keep && m == static_cast<long>(edges.size());
+  std::size_t i = 1;
+  for (long j = 1; j < m; ++j) {
+    if (own_nodes) {
+      const int v = nodes[static_cast<std::size_t>(j)];
+      inserted.push_back({c.mapped[v], row(c.target_feet, v), v, v, 0.0});
+      continue;
     }
+    const double u = spans * static_cast<double>(j) / static_cast<double>(m);
+    while (i + 1 < cum.size() && u >= cum[i]) ++i;
+    const double width = cum[i] - cum[i - 1];
+    double f = width > 0.0 ? (u - cum[i - 1]) / width : 0.0;
+    f = std::clamp(f, 0.0, 1.0);
+    const int ce = edges[i - 1];
+    int a = nodes[i - 1];
+    int b = nodes[i];
+    const bool forward = tree.edges(ce, 0) == a;
+    auto [pos, vox] = point_on_path(c.paths[static_cast<std::size_t>(ce)], forward ? f : 1.0 - f);
+    double blend = f;
+    if (f < kSnapFraction) {
+      b = a;
+      blend = 0.0;
+    } else if (f > 1.0 - kSnapFraction) {
+      a = b;
+      blend = 0.0;
+    }
+    inserted.push_back({vox, pos, a, b, blend});
   }
+}
 
-  // End nodes (one light per collapsed set), then the inserted lights.
+/// One light per end node or collapsed set (the member whose mapped foot is nearest the set's
+/// centroid), in example order.
+std::vector<Placement> end_nodes(const ChainTarget& c, const std::vector<char>& is_end,
+                                 LowestRootSets& sets) {
+  const int k = static_cast<int>(c.mapped.size());
   std::vector<Placement> out;
   std::vector<std::vector<int>> members(static_cast<std::size_t>(k));
   for (int v = 0; v < k; ++v) members[static_cast<std::size_t>(sets.find(v))].push_back(v);
@@ -405,21 +371,23 @@ Placements place_along_chains(const MstTree& tree, const VectorXi& mapped,
     done[static_cast<std::size_t>(root)] = 1;
     const auto& set = members[static_cast<std::size_t>(root)];
     Vector3d centroid = Vector3d::Zero();
-    for (int w : set) centroid += row(target_feet, w);
+    for (int w : set) centroid += row(c.target_feet, w);
     centroid /= static_cast<double>(set.size());
     int best = set.front();
     double best_d = kInf;
     for (int w : set) {
-      const double d = (row(target_feet, w) - centroid).squaredNorm();
+      const double d = (row(c.target_feet, w) - centroid).squaredNorm();
       if (d < best_d) {
         best_d = d;
         best = w;
       }
     }
-    out.push_back({mapped[best], row(target_feet, best), best, best, 0.0});
+    out.push_back({c.mapped[best], row(c.target_feet, best), best, best, 0.0});
   }
-  out.insert(out.end(), inserted.begin(), inserted.end());
+  return out;
+}
 
+Placements to_placements(const std::vector<Placement>& out) {
   Placements result;
   const auto n = static_cast<Eigen::Index>(out.size());
   result.voxel.resize(n);
@@ -436,6 +404,63 @@ Placements place_along_chains(const MstTree& tree, const VectorXi& mapped,
     result.blend[i] = p.blend;
   }
   return result;
+}
+
+/// Cuts the measured tree into chains (paths between nodes of degree != 2; non-geodesic edges
+/// alone) and places the lights along them (see transfer_mst): end nodes first, then the
+/// inserted lights chain by chain.
+Placements place_along_chains(const ChainTarget& c) {
+  const MstTree& tree = c.tree;
+  const int k = static_cast<int>(c.mapped.size());
+  const auto n_edges = static_cast<int>(tree.edges.rows());
+  std::vector<std::vector<std::pair<int, int>>> adj(static_cast<std::size_t>(k));
+  for (int e = 0; e < n_edges; ++e) {
+    adj[static_cast<std::size_t>(tree.edges(e, 0))].emplace_back(tree.edges(e, 1), e);
+    adj[static_cast<std::size_t>(tree.edges(e, 1))].emplace_back(tree.edges(e, 0), e);
+  }
+  std::vector<char> is_end(static_cast<std::size_t>(k), 0);
+  for (int v = 0; v < k; ++v) {
+    auto& nb = adj[static_cast<std::size_t>(v)];
+    std::sort(nb.begin(), nb.end());
+    bool end = nb.size() != 2;
+    for (const auto& [w, e] : nb)
+      end = end || tree.kind[e] != static_cast<int>(MstEdgeKind::kGeodesic);
+    is_end[static_cast<std::size_t>(v)] = end;
+  }
+  LowestRootSets sets(k);
+  std::vector<Placement> inserted;
+  std::vector<char> used(static_cast<std::size_t>(n_edges), 0);
+  for (int start = 0; start < k; ++start) {
+    if (!is_end[static_cast<std::size_t>(start)]) continue;
+    for (const auto& [first_nb, first_edge] : adj[static_cast<std::size_t>(start)]) {
+      if (used[static_cast<std::size_t>(first_edge)]) continue;
+      std::vector<int> nodes{start};  // walk the chain
+      std::vector<int> edges;
+      int cur = start;
+      int e = first_edge;
+      while (true) {
+        used[static_cast<std::size_t>(e)] = 1;
+        edges.push_back(e);
+        const int next = tree.edges(e, 0) == cur ? tree.edges(e, 1) : tree.edges(e, 0);
+        nodes.push_back(next);
+        if (is_end[static_cast<std::size_t>(next)]) break;
+        const auto& nb = adj[static_cast<std::size_t>(next)];
+        e = nb[0].second == e ? nb[1].second : nb[0].second;
+        cur = next;
+      }
+      const auto kind = static_cast<MstEdgeKind>(tree.kind[edges[0]]);
+      if (kind == MstEdgeKind::kCoincident) continue;  // both lights kept, nothing inserted
+      if (kind == MstEdgeKind::kJoin) {
+        if (tree.target_length[edges[0]] < c.params.merge_ratio * tree.example_length[edges[0]])
+          sets.unite(nodes[0], nodes[1]);
+        continue;
+      }
+      place_on_chain(c, nodes, edges, sets, inserted);
+    }
+  }
+  std::vector<Placement> out = end_nodes(c, is_end, sets);
+  out.insert(out.end(), inserted.begin(), inserted.end());
+  return to_placements(out);
 }
 
 }  // namespace
@@ -470,9 +495,9 @@ MstExample prepare_mst_example(const VoxelShell& example_shell, const MatrixX3d&
       const int a = tree.edges(e, 0);
       const int b = tree.edges(e, 1);
       if (tree.kind[e] == static_cast<int>(MstEdgeKind::kGeodesic)) {
-        tree.example_length[e] = shell_path(graph, example_shell, attach[a], attach[b],
-                                            row(ex.feet, a), row(ex.feet, b))
-                                     .length();
+        tree.example_length[e] =
+            shell_path(graph, example_shell, attach[a], attach[b], row(ex.feet, a), row(ex.feet, b))
+                .length();
         if (tree.example_length[e] <= coincident)
           tree.kind[e] = static_cast<int>(MstEdgeKind::kCoincident);
       } else if (tree.kind[e] == static_cast<int>(MstEdgeKind::kJoin)) {
@@ -489,14 +514,12 @@ Placements transfer_mst(const VoxelShell& example_shell, const PartFrame& exampl
                         const ProgressCallback& progress, MstTree* tree_out) {
   validate(example_shell, example_lights, target_shell, params);
   const MstExample ex = prepare_mst_example(
-      example_shell, example_lights, [&](double f, const std::string& s) {
-        return !progress || progress(0.6 * f, s);
-      });
-  return transfer_mst(ex, example_frame, target_shell, target_frame, params,
-                      [&](double f, const std::string& s) {
-                        return !progress || progress(0.6 + 0.4 * f, s);
-                      },
-                      tree_out);
+      example_shell, example_lights,
+      [&](double f, const std::string& s) { return !progress || progress(0.6 * f, s); });
+  return transfer_mst(
+      ex, example_frame, target_shell, target_frame, params,
+      [&](double f, const std::string& s) { return !progress || progress(0.6 + 0.4 * f, s); },
+      tree_out);
 }
 
 Placements transfer_mst(const MstExample& ex, const PartFrame& example_frame,
@@ -545,11 +568,10 @@ Placements transfer_mst(const MstExample& ex, const PartFrame& example_frame,
       });
     }
   }
-  Placements result = place_along_chains(tree, mapped, target_feet, paths, params);
+  Placements result = place_along_chains({tree, mapped, target_feet, paths, params});
   if (tree_out) *tree_out = std::move(tree);
   report_progress(progress, 1.0, kStage);
   return result;
 }
-
 
 }  // namespace light_transfer

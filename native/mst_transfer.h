@@ -72,24 +72,25 @@ Placements transfer_mst(const MstExample& example, const PartFrame& example_fram
 ///
 /// Steps: each light attaches to its nearest example shell voxel (its foot: the light projected
 /// onto that voxel's tangent plane); the MST over the lights uses shell geodesics (see
-/// prepare_mst_example: one multi-source Dijkstra, BGL Kruskal on the Voronoi candidates).  Lights on disconnected shell
-/// components are joined by the shortest Euclidean edges (kind kJoin), so one tree spans all
-/// lights.  Feet map through the aligned unit cubes into the target, to the nearest target shell
-/// voxel in world units (not in the unit cube, whose per-axis scaling distorts nearness).  Each
-/// tree edge is then measured on both shells as the length of its voxel path from foot to foot
-/// after light smoothing (which removes the up-to-8 % direction bias of 26-neighbour paths, so a
-/// rotated target measures like its example). The tree is cut into chains (paths between nodes of
-/// degree != 2; join and coincident edges are chains of their own).  A chain of edges with example
-/// lengths g_s,i and target geodesic lengths g_t,i spans U = alpha * sum(g_t,i / g_s,i) example
-/// spacings; it gets M = max(1, round(U)) segments: its two end nodes stay where the mapping puts
-/// them and M - 1 lights are placed at equal steps of U / M along the chain's target path (the
-/// remainder is carried along the chain, so a chain 1.4x longer gets 1.4x the lights, and the
-/// example's local spacing is kept).  Where U is within 8 % of alpha * K (K = the chain's example
-/// segments; a rigid or near-rigid copy, whose lattice paths differ by a few per cent with their
-/// direction), M = max(1, round(alpha * K)) (the example's count); and when that is K, the interior
-/// lights are the chain's own example lights at their mapped points (source_a = source_b, blend 0).
-/// A chain with sum(g_t,i / g_s,i) < merge_ratio collapses: all its nodes become one light (the
-/// member whose mapped voxel is nearest their centroid).  For K = 1 the result is the mapped light.
+/// prepare_mst_example: one multi-source Dijkstra, BGL Kruskal on the Voronoi candidates).  Lights
+/// on disconnected shell components are joined by the shortest Euclidean edges (kind kJoin), so one
+/// tree spans all lights.  Feet map through the aligned unit cubes into the target, to the nearest
+/// target shell voxel in world units (not in the unit cube, whose per-axis scaling distorts
+/// nearness).  Each tree edge is then measured on both shells as the length of its voxel path from
+/// foot to foot after light smoothing (which removes the up-to-8 % direction bias of 26-neighbour
+/// paths, so a rotated target measures like its example). The tree is cut into chains (paths
+/// between nodes of degree != 2; join and coincident edges are chains of their own).  A chain of
+/// edges with example lengths g_s,i and target geodesic lengths g_t,i spans U = alpha * sum(g_t,i /
+/// g_s,i) example spacings; it gets M = max(1, round(U)) segments: its two end nodes stay where the
+/// mapping puts them and M - 1 lights are placed at equal steps of U / M along the chain's target
+/// path (the remainder is carried along the chain, so a chain 1.4x longer gets 1.4x the lights, and
+/// the example's local spacing is kept).  Where U is within 8 % of alpha * K (K = the chain's
+/// example segments; a rigid or near-rigid copy, whose lattice paths differ by a few per cent with
+/// their direction), M = max(1, round(alpha * K)) (the example's count); and when that is K, the
+/// interior lights are the chain's own example lights at their mapped points (source_a = source_b,
+/// blend 0). A chain with sum(g_t,i / g_s,i) < merge_ratio collapses: all its nodes become one
+/// light (the member whose mapped voxel is nearest their centroid).  For K = 1 the result is the
+/// mapped light.
 /// @param[in] example_lights  K x 3 world positions of the example part's lights (K >= 1).
 /// @param[in] example_frame, target_frame  frames already aligned by align_frame.
 /// @param[out] tree  if not null, the example tree and its target lengths.

@@ -254,8 +254,8 @@ std::vector<Job> plan_jobs(const TransferPlan& plan, const TransferParameters& p
     } else {
       const double es = longest_side(plan.example_parts[e].geometry.V);
       const double ts = longest_side(part.geometry.V);
-      jobs.push_back({static_cast<int>(t), e,
-                      pair_voxel_size(es, ts, params.voxelization.resolution)});
+      jobs.push_back(
+          {static_cast<int>(t), e, pair_voxel_size(es, ts, params.voxelization.resolution)});
     }
   }
   return jobs;
@@ -300,8 +300,8 @@ Prepared prepare_all(const TransferPlan& plan, const std::vector<Job>& jobs,
       return x.example_part == e && x.voxel.step == step;
     });
     const TriangleMesh& part = plan.example_parts[e].geometry;
-    detail::BudgetHold hold(&budget, detail::estimate_shell_voxels(plan.matches.example[e].area,
-                                                                   j.voxel.h));
+    detail::BudgetHold hold(&budget,
+                            detail::estimate_shell_voxels(plan.matches.example[e].area, j.voxel.h));
     built[i] = std::make_shared<const ExamplePreparation>(
         prepare_example(e, part, out.frames[e], plan.example_lights.lights[e].positions,
                         plan.methods[e].method, j.voxel, params, budget.total(), sub));
@@ -332,9 +332,8 @@ std::vector<PairPlacement> place_all(const TransferPlan& plan, const std::vector
     const int e = job.example_part;
     const TransferPart& target = plan.target_parts[job.target_part];
     const ExamplePreparation& prep = *prepared.preps.at({e, job.voxel.step});
-    detail::BudgetHold hold(
-        &budget, detail::estimate_shell_voxels(plan.matches.target[job.target_part].area,
-                                               job.voxel.h));
+    detail::BudgetHold hold(&budget, detail::estimate_shell_voxels(
+                                         plan.matches.target[job.target_part].area, job.voxel.h));
     done[j] = place_on_target(prep, prepared.frames[e], plan.example_lights.lights[e],
                               plan.example_lights.offsets[e], plan.example_lights.rows[e],
                               target.geometry, params, budget.total(), sub);
@@ -427,8 +426,8 @@ void resize_lights(TransferResult& r, int n) {
 }
 
 /// Writes a placement's lights into rows [row, row + n) of the result.
-void write_lights(TransferResult& r, int row, const PairPlacement& d, int target,
-                  int example_part, const char* method) {
+void write_lights(TransferResult& r, int row, const PairPlacement& d, int target, int example_part,
+                  const char* method) {
   const int n = d.lights.size();
   if (n == 0) return;
   r.lights.positions.middleRows(row, n) = d.lights.positions;
@@ -506,10 +505,14 @@ TransferResult execute_plan(const TransferPlan& plan, const TransferParameters& 
     t_syn += d.t_synthesis;
     t_ref += d.t_refine;
   }
-  for (const auto& [name, s] : std::vector<std::pair<std::string, double>>{
-           {"voxelization", t_vox}, {"alignment", t_align}, {"mst", t_mst},
-           {"synthesis", t_syn}, {"refinement", t_ref}, {"cross_part_merge", t_merge},
-           {"report", seconds_since(t0)}})
+  for (const auto& [name, s] :
+       std::vector<std::pair<std::string, double>>{{"voxelization", t_vox},
+                                                   {"alignment", t_align},
+                                                   {"mst", t_mst},
+                                                   {"synthesis", t_syn},
+                                                   {"refinement", t_ref},
+                                                   {"cross_part_merge", t_merge},
+                                                   {"report", seconds_since(t0)}})
     add_timing(rep.timings, name, s);
   rep.preparations = prepared.built;
   rep.peak_voxels = budget.peak();

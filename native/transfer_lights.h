@@ -66,11 +66,11 @@ struct TransferReport {
   std::vector<TargetPartReport> target_parts;
   /// Seconds per stage, in pipeline order (stages run per part are summed over parts).
   std::vector<std::pair<std::string, double>> timings;
-  double seconds = 0.0;  ///< wall-clock time of the whole call.
-  int threads = 0;       ///< worker threads used.
-  int solved_targets = 0;          ///< targets solved (the others are copies of these).
-  int preparations = 0;            ///< (example part, voxel size) preparations built.
-  std::int64_t peak_voxels = 0;    ///< most shell voxels held at once (VoxelBudget).
+  double seconds = 0.0;          ///< wall-clock time of the whole call.
+  int threads = 0;               ///< worker threads used.
+  int solved_targets = 0;        ///< targets solved (the others are copies of these).
+  int preparations = 0;          ///< (example part, voxel size) preparations built.
+  std::int64_t peak_voxels = 0;  ///< most shell voxels held at once (VoxelBudget).
 };
 
 /// The lights of every target, in order of target, target part, then placement.
@@ -123,10 +123,10 @@ TransferResult execute_plan(const TransferPlan& plan, const TransferParameters& 
 /// that target's lights moved by the similarity; segment the example meshes (segment_example) and
 /// targets (segment_targets) into parts; assign each example light to the nearest example part;
 /// describe and match parts; for each matched target part whose example part has lights:
-/// voxelize both at the pair's h (pair_voxel_size), align their PCA frames, transfer by the part's layout method
-/// and refine onto the target surface with the example offsets (merge distance a quarter of the
-/// example part's smallest light spacing).  Target parts are processed in parallel; the output
-/// does not depend on the thread count.
+/// voxelize both at the pair's h (pair_voxel_size), align their PCA frames, transfer by the part's
+/// layout method and refine onto the target surface with the example offsets (merge distance a
+/// quarter of the example part's smallest light spacing).  Target parts are processed in parallel;
+/// the output does not depend on the thread count.
 /// @param[in] example_parts  example meshes in world units (each one part unless segmented).
 /// @param[in] example_lights the example's lights, world units, K >= 1.
 /// @param[in] targets        target meshes in world units.

@@ -28,8 +28,9 @@ Cancelled = native().Cancelled
 #: native/part_descriptor.h): moved copies lie within 0.02, 2x-stretched copies within 1.3.
 DEFAULT_MAX_MATCH_DISTANCE = float(native().DEFAULT_MAX_MATCH_DISTANCE)
 
-# The native parameter defaults (measured ones among them) are the single source of truth.
-_NATIVE_DEFAULTS = native().TransferParameters()
+# The native parameter defaults (the stage structs, measured ones among them) are the single
+# source of truth.
+_D = native().TransferParameters()
 
 METHODS = ("auto", "mst", "synthesis")
 
@@ -62,25 +63,25 @@ class TransferOptions:
     Blender property group.  Every default is read from the native stage structs
     (native/transfer_parameters.h), never repeated here."""
 
-    method: str = _NATIVE_DEFAULTS.method  # auto | mst | synthesis, for every example part
+    method: str = _D.method  # auto | mst | synthesis, for every example part
     method_overrides: dict[int, str] = dataclasses.field(default_factory=dict)  # part -> method
-    segment_example: bool = _NATIVE_DEFAULTS.segment_example  # split example meshes by SDF segmentation too
-    segment_targets: bool = _NATIVE_DEFAULTS.segment_targets  # split targets into parts (else one part each)
-    clusters: int = _NATIVE_DEFAULTS.clusters  # SDF soft clusters k
-    smoothing: float = _NATIVE_DEFAULTS.smoothing  # SDF graph-cut smoothing lambda
-    min_part_area: float = _NATIVE_DEFAULTS.min_part_area  # smaller area share: merged
-    resolution: int = _NATIVE_DEFAULTS.resolution  # voxels along the longest side of the larger part
-    insertion_factor: float = _NATIVE_DEFAULTS.insertion_factor  # MST: segments per example spacing (alpha)
-    merge_ratio: float = _NATIVE_DEFAULTS.merge_ratio  # MST: edges shorter than this share collapse
-    max_match_distance: float = _NATIVE_DEFAULTS.max_match_distance  # farther from every example: unlit
-    block_size: int = _NATIVE_DEFAULTS.block_size  # synthesis: quilting block in texels (0 = from spacing)
-    overlap: float = _NATIVE_DEFAULTS.overlap  # synthesis: overlap as a share of the block
-    tolerance: float = _NATIVE_DEFAULTS.tolerance  # synthesis: candidates within (1 + tolerance) x best
-    threshold: float = _NATIVE_DEFAULTS.threshold  # synthesis: light-texture threshold
-    voxel_budget: int = _NATIVE_DEFAULTS.voxel_budget  # most shell voxels alive at once in the run
-    seed: int = _NATIVE_DEFAULTS.seed  # every random choice is seeded from this
-    threads: int = _NATIVE_DEFAULTS.threads  # 0 = all cores
-    reuse_copies: bool = _NATIVE_DEFAULTS.reuse_copies  # solve rigid copies of a target once
+    segment_example: bool = _D.segment_example  # split example meshes by SDF segmentation too
+    segment_targets: bool = _D.segment_targets  # split targets into parts (else one part each)
+    clusters: int = _D.clusters  # SDF soft clusters k
+    smoothing: float = _D.smoothing  # SDF graph-cut smoothing lambda
+    min_part_area: float = _D.min_part_area  # smaller area share: merged
+    resolution: int = _D.resolution  # voxels along the longest side of the larger part
+    insertion_factor: float = _D.insertion_factor  # MST: segments per example spacing (alpha)
+    merge_ratio: float = _D.merge_ratio  # MST: edges shorter than this share collapse
+    max_match_distance: float = _D.max_match_distance  # farther from every example: unlit
+    block_size: int = _D.block_size  # synthesis: quilting block in texels (0 = from spacing)
+    overlap: float = _D.overlap  # synthesis: overlap as a share of the block
+    tolerance: float = _D.tolerance  # synthesis: candidates within (1 + tolerance) x best
+    threshold: float = _D.threshold  # synthesis: light-texture threshold
+    voxel_budget: int = _D.voxel_budget  # most shell voxels alive at once in the run
+    seed: int = _D.seed  # every random choice is seeded from this
+    threads: int = _D.threads  # 0 = all cores
+    reuse_copies: bool = _D.reuse_copies  # solve rigid copies of a target once
 
 
 @dataclasses.dataclass

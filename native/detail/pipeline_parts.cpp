@@ -1,7 +1,6 @@
 #include "detail/pipeline_parts.h"
 
 #include <Eigen/Geometry>
-
 #include <algorithm>
 #include <cmath>
 

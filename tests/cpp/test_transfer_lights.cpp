@@ -118,10 +118,10 @@ TEST(TransferLights, StageByStageEqualsOneCall) {
   const TransferResult staged = execute_plan(plan, p, {}, &cache);
   EXPECT_EQ(staged.lights.positions, one.lights.positions);
   EXPECT_EQ(staged.target, one.target);
-  // Both targets are smaller than the example head's pole-free part: one preparation each
-  // example part with lights at step 0, stored for the next call.
-  EXPECT_EQ(staged.report.preparations, 1);
-  EXPECT_EQ(cache.size(), 1u);
+  // The head itself is at step 0 of the lit head part, the larger box on a step above it: two
+  // preparations, stored for the next call.
+  EXPECT_EQ(staged.report.preparations, 2);
+  EXPECT_EQ(cache.size(), 2u);
   const TransferResult again = execute_plan(plan, p, {}, &cache);
   EXPECT_EQ(again.report.preparations, 0);
   EXPECT_EQ(again.lights.positions, one.lights.positions);

@@ -99,7 +99,9 @@ def test_no_segment_targets_and_options_reach_the_run(tmp_path):
     assert len(report["target_parts"]) == 1
     part = report["target_parts"][0]
     assert part["method"] == "synthesis"
-    assert part["voxel_size"] == pytest.approx(16.0 / 48)
+    # The target is the larger part: h = its longest side / resolution (METHOD.md 3), rounded up
+    # to the next of 8 steps per octave above the example's h (native/example_preparation.h).
+    assert 16.0 / 48 * (1 - 1e-9) <= part["voxel_size"] <= 16.0 / 48 * 2 ** (1 / 8) * (1 + 1e-9)
 
 
 def _error_line(r):
