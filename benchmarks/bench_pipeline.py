@@ -145,10 +145,13 @@ def run_case(case):
     }))
 
 
-def measure(addon, case):
+def measure(addon, case, timeout):
     env = dict(os.environ, PYTHONPATH=addon)
-    done = subprocess.run([sys.executable, __file__, "--case", json.dumps(case)], env=env,
-                          capture_output=True, text=True)
+    try:
+        done = subprocess.run([sys.executable, __file__, "--case", json.dumps(case)], env=env,
+                              capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return {"error": f"longer than {timeout:.0f} s"}
     lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
     if done.returncode != 0 or not lines:
         tail = (done.stderr.strip().splitlines() or ["killed"])[-1]
@@ -162,23 +165,26 @@ def stage_line(timings):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--baseline", required=True, help="addon directory of the main build")
+    parser.add_argument("--baseline", help="addon directory of the main build (required)")
     parser.add_argument("--after", default=os.path.join(HERE, "..", "addon"))
     parser.add_argument("--sizes", type=int, nargs="*", default=[25, 50, 100])
     parser.add_argument("--mst", type=int, nargs="*", default=[2000, 10000])
     parser.add_argument("--threads", type=int, default=0)
     parser.add_argument("--memory-cap", type=float, default=5.0, help="GiB per MST run")
+    parser.add_argument("--timeout", type=float, default=600.0, help="seconds per measurement")
     parser.add_argument("--case", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.case:
         run_case(json.loads(args.case))
         return
+    if not args.baseline:
+        parser.error("--baseline is required")
     builds = {"before": os.path.abspath(args.baseline), "after": os.path.abspath(args.after)}
     rows = []
     for copies in (False, True):
         for n in args.sizes:
             case = {"kind": "city", "n": n, "copies": copies, "threads": args.threads}
-            r = {name: measure(addon, case) for name, addon in builds.items()}
+            r = {name: measure(addon, case, args.timeout) for name, addon in builds.items()}
             rows.append((("copies" if copies else "distinct"), n, r))
             b, a = r["before"], r["after"]
             ratio = (f"{b['seconds'] / a['seconds']:.2f}x" if "seconds" in a and "seconds" in b
@@ -194,7 +200,7 @@ def main():
                                                   else x.get("error", "")), flush=True)
     for k in args.mst:
         case = {"kind": "mst", "k": k, "threads": args.threads, "memory_cap": args.memory_cap}
-        r = {name: measure(addon, case) for name, addon in builds.items()}
+        r = {name: measure(addon, case, args.timeout) for name, addon in builds.items()}
         for name in ("before", "after"):
             x = r[name]
             if "seconds" in x:

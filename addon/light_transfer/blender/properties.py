@@ -63,6 +63,9 @@ OPTION_SPECS = (
      {"min": 0, "max": 2**31 - 1}),
     ("threads", "Threads", "Worker threads of the core (0 = all cores)",
      {"min": 0, "max": 1024, "soft_max": 64}),
+    ("reuse_copies", "Reuse Copies",
+     "Solve a target that is a rigid copy of another (linked duplicate, copied object) once and "
+     "move its lights", {}),
 )
 OPTION_NAMES = tuple(spec[0] for spec in OPTION_SPECS)
 
