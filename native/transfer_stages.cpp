@@ -24,7 +24,8 @@ TriangleMesh intake_for_transfer(const TriangleMesh& mesh, int index, const char
 }
 
 bool matching_needs_sdf(std::size_t example_meshes, const TransferParameters& params) {
-  return params.segment_example || params.segment_targets || example_meshes > 1;
+  return params.segment_example || params.segment_targets || example_meshes > 1 ||
+         std::isfinite(params.max_match_distance);
 }
 
 std::vector<TransferPart> split_into_parts(TriangleMesh mesh, int index, bool segment,

@@ -27,9 +27,13 @@ struct TransferPart {
 /// @throws std::invalid_argument for a mesh intake rejects.
 TriangleMesh intake_for_transfer(const TriangleMesh& mesh, int index, const char* kind);
 
-/// Whether the run needs the SDF of unsegmented meshes: the descriptors use it only to tell
-/// example parts apart, so with one unsegmented example mesh and no segmentation at all it is
-/// not computed (the SDF is the most expensive stage per mesh).
+/// Whether the run needs the SDF of unsegmented meshes: segmentation needs it, and matching does
+/// wherever it can tell parts apart (several example meshes) or reject a target
+/// (max_match_distance finite).  Measured on 24 Kenney castle / city parts (552 ordered pairs):
+/// without the SDF histogram every distance drops (the SDF term is 0.3 to 0.5 of it) and 23 % of
+/// the decisions at the default 1.2 flip, all towards accepting, so the SDF is skipped only with
+/// one unsegmented example mesh, no segmentation and no rejection (max_match_distance infinite),
+/// where no result reads it.
 bool matching_needs_sdf(std::size_t example_meshes, const TransferParameters& params);
 
 /// Splits one mesh (after intake) into parts: SDF segmentation when `segment`, else one part.

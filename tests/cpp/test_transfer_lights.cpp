@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <atomic>
 #include <cmath>
+#include <limits>
 
 #include "transfer_lights.h"
 
@@ -166,4 +167,18 @@ TEST(TransferLights, PairVoxelSizeLadder) {
   }
   EXPECT_EQ(pair_voxel_size(6.4, 12.8, 64).step, kVoxelStepsPerOctave);
   EXPECT_THROW(pair_voxel_size(0.0, 1.0, 64), std::invalid_argument);
+}
+
+TEST(TransferLights, SdfOnlyWhereSomethingReadsIt) {
+  TransferParameters p;
+  p.segment_targets = false;
+  EXPECT_TRUE(matching_needs_sdf(1, p));  // it may reject a target at max_match_distance
+  EXPECT_TRUE(matching_needs_sdf(2, p));  // it tells example parts apart
+  p.max_match_distance = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(matching_needs_sdf(1, p));
+  const std::vector<TransferPart> parts =
+      split_into_parts(kHead, 0, false, matching_needs_sdf(1, p), p.segmentation);
+  ASSERT_EQ(parts.size(), 1u);
+  EXPECT_EQ(parts[0].sdf.size(), 0);
+  EXPECT_EQ(split_into_parts(kHead, 0, false, true, p.segmentation)[0].sdf.size(), 12);
 }

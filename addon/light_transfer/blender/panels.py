@@ -68,7 +68,7 @@ class LIGHTTRANSFER_PT_layout(_Sidebar, bpy.types.Panel):
     bl_parent_id = "LIGHTTRANSFER_PT_main"
     bl_options = {"DEFAULT_CLOSED"}
     fields = ("resolution", "insertion_factor", "merge_ratio", "block_size", "overlap",
-              "tolerance", "threshold", "voxel_budget", "seed", "threads")
+              "tolerance", "threshold", "voxel_budget", "seed", "threads", "reuse_copies")
 
     def draw(self, context):
         _draw_fields(self.layout, context.scene.light_transfer, self.fields)
