@@ -11,7 +11,7 @@ checkout), in the same run, one subprocess per measurement.
   at --memory-cap GiB of address space and reported as failed past it.
 
     PYTHONPATH=addon python3 benchmarks/bench_pipeline.py --baseline /work/main/addon \
-        [--sizes 25 50 100] [--mst 2000 10000] [--threads 0]
+        [--sizes 25 50 100] [--mst 2000 10000] [--threads 0] [--smoothing 0.26]
 
 The example tower: 8 x 6 x 27 m, faces split into 10 x 8 x 27 quads (2,264 triangles), with
 window lights 5 cm off the four walls every 1.4 m on 9 floors (180 lights, synthesis).
@@ -120,6 +120,8 @@ def run_case(case):
         P = window_lights()
         targets = [Mesh(v, f, f"t{i}") for i, (v, f) in enumerate(city(case["n"], case["copies"]))]
         options = TransferOptions(threads=case["threads"])
+        if case.get("smoothing") is not None:  # compare both builds at one setting
+            options.smoothing = case["smoothing"]
     else:
         (V, F), P = plate_with_lights(case["k"])
         example = [Mesh(V, F, "plate")]
@@ -170,6 +172,8 @@ def main():
     parser.add_argument("--sizes", type=int, nargs="*", default=[25, 50, 100])
     parser.add_argument("--mst", type=int, nargs="*", default=[2000, 10000])
     parser.add_argument("--threads", type=int, default=0)
+    parser.add_argument("--smoothing", type=float,
+                        help="segmentation smoothing of both builds (default: each build's own)")
     parser.add_argument("--memory-cap", type=float, default=5.0, help="GiB per MST run")
     parser.add_argument("--timeout", type=float, default=600.0, help="seconds per measurement")
     parser.add_argument("--case", help=argparse.SUPPRESS)
@@ -183,7 +187,8 @@ def main():
     rows = []
     for copies in (False, True):
         for n in args.sizes:
-            case = {"kind": "city", "n": n, "copies": copies, "threads": args.threads}
+            case = {"kind": "city", "n": n, "copies": copies, "threads": args.threads,
+                    "smoothing": args.smoothing}
             r = {name: measure(addon, case, args.timeout) for name, addon in builds.items()}
             rows.append((("copies" if copies else "distinct"), n, r))
             b, a = r["before"], r["after"]
