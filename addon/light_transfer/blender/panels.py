@@ -18,7 +18,7 @@ PARTS_TOGGLES = ("segment_example", "segment_targets")
 PARTS_FIELDS = ("clusters", "smoothing", "min_part_area")
 ADVANCED_MST = ("merge_ratio",)
 ADVANCED_SYNTHESIS = ("block_size", "overlap", "tolerance")
-ADVANCED_FIELDS = ("voxel_budget", "seed", "threads")
+ADVANCED_FIELDS = ("voxel_budget", "reuse_copies", "seed", "threads")
 
 
 def methods_in_use(method, example=None):
