@@ -2,7 +2,9 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -109,6 +111,103 @@ PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
   });
   out.match = match_parts(out.example, out.target, max_distance, &out.distance);
   return out;
+}
+
+namespace {
+
+/// The parts of one target joined back into one mesh, with their SDF (empty if any lacks one).
+TransferPart join_parts(const std::vector<TransferPart>& parts, std::size_t begin,
+                        std::size_t end) {
+  Eigen::Index nv = 0, nf = 0;
+  bool sdf = true;
+  for (std::size_t i = begin; i < end; ++i) {
+    nv += parts[i].geometry.V.rows();
+    nf += parts[i].geometry.F.rows();
+    sdf = sdf && parts[i].sdf.size() == parts[i].geometry.F.rows();
+  }
+  TransferPart whole{parts[begin].mesh, 0, {}, VectorXd()};
+  whole.geometry.V.resize(nv, 3);
+  whole.geometry.F.resize(nf, 3);
+  if (sdf) whole.sdf.resize(nf);
+  Eigen::Index v = 0, f = 0;
+  for (std::size_t i = begin; i < end; ++i) {
+    const TriangleMesh& g = parts[i].geometry;
+    whole.geometry.V.middleRows(v, g.V.rows()) = g.V;
+    whole.geometry.F.middleRows(f, g.F.rows()) = g.F.array() + static_cast<int>(v);
+    if (sdf) whole.sdf.segment(f, g.F.rows()) = parts[i].sdf;
+    v += g.V.rows();
+    f += g.F.rows();
+  }
+  return whole;
+}
+
+}  // namespace
+
+int take_whole_matches(const std::vector<TransferPart>& example_parts,
+                       std::vector<TransferPart>& target_parts, PartMatches& matches,
+                       double max_distance, std::uint64_t seed) {
+  std::vector<std::pair<std::size_t, std::size_t>> groups;  // [begin, end) of each target
+  for (std::size_t i = 0; i < target_parts.size(); ++i)
+    if (groups.empty() || target_parts[i].mesh != target_parts[groups.back().first].mesh)
+      groups.push_back({i, i + 1});
+    else
+      groups.back().second = i + 1;
+  // The descriptors use the SDF histogram exactly where match_target_parts did.
+  const std::vector<TransferPart>& targets = target_parts;
+  bool all_sdf = true;
+  for (const auto* set : {&example_parts, &targets})
+    for (const auto& p : *set) all_sdf = all_sdf && p.sdf.size() != 0;
+  DescriptorParameters dp;
+  dp.seed = seed;
+  const int ng = static_cast<int>(groups.size());
+  std::vector<TransferPart> wholes(groups.size());
+  std::vector<PartDescriptor> described(groups.size());
+  std::vector<int> best(groups.size(), -1);
+  std::vector<double> best_distance(groups.size(), 0.0);
+  tbb::parallel_for(0, ng, [&](int g) {
+    const auto [begin, end] = groups[g];
+    if (end - begin < 2) return;
+    double parts_best = std::numeric_limits<double>::infinity();
+    for (std::size_t i = begin; i < end; ++i)
+      parts_best = std::min(parts_best, matches.distance[static_cast<Eigen::Index>(i)]);
+    wholes[g] = join_parts(target_parts, begin, end);
+    if (!all_sdf) wholes[g].sdf.resize(0);
+    described[g] = describe_part(wholes[g].geometry, wholes[g].sdf, dp);
+    double d = std::numeric_limits<double>::infinity();
+    int e_best = -1;
+    for (std::size_t e = 0; e < matches.example.size(); ++e) {
+      const double de = descriptor_distance(described[g], matches.example[e]);
+      if (de < d) d = de, e_best = static_cast<int>(e);
+    }
+    if (d <= max_distance && d < parts_best) best[g] = e_best, best_distance[g] = d;
+  });
+  int taken = 0;
+  std::vector<TransferPart> parts;
+  std::vector<PartDescriptor> descriptors;
+  std::vector<int> match;
+  std::vector<double> distance;
+  for (int g = 0; g < ng; ++g) {
+    if (best[g] >= 0) {
+      ++taken;
+      parts.push_back(std::move(wholes[g]));
+      descriptors.push_back(std::move(described[g]));
+      match.push_back(best[g]);
+      distance.push_back(best_distance[g]);
+      continue;
+    }
+    for (std::size_t i = groups[g].first; i < groups[g].second; ++i) {
+      parts.push_back(std::move(target_parts[i]));
+      descriptors.push_back(std::move(matches.target[i]));
+      match.push_back(matches.match[static_cast<Eigen::Index>(i)]);
+      distance.push_back(matches.distance[static_cast<Eigen::Index>(i)]);
+    }
+  }
+  target_parts = std::move(parts);
+  matches.target = std::move(descriptors);
+  matches.match = Eigen::Map<const VectorXi>(match.data(), static_cast<Eigen::Index>(match.size()));
+  matches.distance =
+      Eigen::Map<const VectorXd>(distance.data(), static_cast<Eigen::Index>(distance.size()));
+  return taken;
 }
 
 std::vector<ExampleMethod> choose_methods(const ExampleLights& lights,

@@ -68,6 +68,19 @@ PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
                                const std::vector<TransferPart>& target_parts, double max_distance,
                                std::uint64_t seed);
 
+/// METHOD 2, "a target that matches the example as a whole is lit as a whole": a segmented
+/// target whose whole mesh lies nearer (descriptor distance) to some example part than every one
+/// of its parts lies to theirs, and within max_distance, becomes one part (label 0) matched to
+/// that example part.  So a copy of an unsegmented example gets the example's lights once, not
+/// the whole pattern once per part, while a lamp post whose head resembles the example's lit head
+/// more than the whole post does keeps its parts.  Targets keep their order.
+/// @param[in,out] target_parts  parts of every target, grouped by mesh in mesh order.
+/// @param[in,out] matches       match_target_parts of those parts; updated to the new parts.
+/// @return the number of targets taken as a whole.
+int take_whole_matches(const std::vector<TransferPart>& example_parts,
+                       std::vector<TransferPart>& target_parts, PartMatches& matches,
+                       double max_distance, std::uint64_t seed);
+
 /// The layout method of each example part and how it was chosen.
 struct ExampleMethod {
   LayoutMethod method = LayoutMethod::mst;

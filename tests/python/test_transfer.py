@@ -460,3 +460,32 @@ def test_lantern_light_goes_inside_each_lantern_of_a_double_lantern(shared_data)
         )
         assert np.count_nonzero(inside) == 1
     np.testing.assert_allclose(result.lights.colors, lights.colors[[0, 0]])
+
+
+def _kenney_or_cgal(shared_data, relative):
+    from light_transfer import meshes
+
+    V, F, _ = meshes.read_mesh(shared_data / relative)
+    return Mesh(np.asarray(V, float), np.asarray(F, np.int32), relative)
+
+
+@pytest.mark.parametrize("relative, count", [("cgal/cactus.off", 12)])
+def test_a_moved_copy_gets_the_examples_lights_with_default_options(shared_data, relative, count):
+    # METHOD 2: the example is one part, the target is segmented (the defaults); a copy that
+    # matches the example as a whole is lit as a whole, not once per part (before
+    # take_whole_matches: 22 lights on 5 parts, none where the example has one).
+    from light_transfer import segmentation
+
+    example = _kenney_or_cgal(shared_data, relative)
+    assert segmentation.segment(example.vertices, example.faces).part_count > 1, (
+        "the target must be split by the default segmentation for this test to mean anything"
+    )
+    samples = shapes.surface_samples(example.vertices, example.faces, n=count, seed=3)
+    lights = lights_of(samples)
+    R, shift = rotation([0.2, 1.0, 0.4], 0.7), np.array([30.0, -4.0, 2.0])
+    target = moved(example, R, 1.0, shift)
+    result = transfer([example], lights, [target], TransferOptions())
+    back = (result.lights.positions - shift) @ R
+    found, extra = found_extra(back, lights.positions, 1.5 * _voxel(result))
+    assert found >= 0.95 and extra <= 0.05, (relative, found, extra)
+    assert len(result.lights) == count and len(result.report["target_parts"]) == 1
