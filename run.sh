@@ -72,7 +72,8 @@ build_native() {
   local launcher=()
   command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
   # The same static OpenVDB and flags as the wheels, so that ccache shares their objects.
-  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DOpenVDB_ROOT="$(openvdb_root)" \
+  # -U: a build folder configured before (e.g. with Debian's shared OpenVDB) finds the static one again.
+  cmake -S . -B "$build" -U "OpenVDB_*" -DCMAKE_BUILD_TYPE=Release -DOpenVDB_ROOT="$(openvdb_root)" \
     -Dpybind11_DIR="$(python3 -m pybind11 --cmakedir)" -DPython_EXECUTABLE="$(command -v python3)" \
     "${launcher[@]}" >/dev/null
   cmake --build "$build" -j"$(nproc)"

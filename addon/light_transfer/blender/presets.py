@@ -106,6 +106,7 @@ STAGE_LABELS = {
     "segmentation": "Finding the parts",
     "assigning example lights to parts": "Reading the example's lights",
     "describing parts": "Comparing shapes",
+    "preparing example parts": "Studying the example",
     "transferring lights": "Placing lights",
     "transferred target": "Placing lights",
     "voxelize": "Measuring the surfaces",
