@@ -64,6 +64,11 @@ def build_parser(properties):
                                 default=None, help=tooltip)
         else:
             parser.add_argument(flag, dest=name, type=type(default), help=tooltip)
+    parser.add_argument(
+        "--output", choices=[item[0].lower() for item in properties.output_modes.OUTPUT_ITEMS],
+        help="what to make: point_lights (one light object each), instanced (one shared light "
+        "per colour, instanced on points) or emissive (glowing points, for previews); default: "
+        "the scene's setting")
     parser.add_argument("--save", metavar="OUT.blend", help="write the lit scene here")
     parser.add_argument("--report", metavar="REPORT.json", help="write the run's report here")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -89,6 +94,8 @@ def main(argv=None):
         kwargs["targets"] = args.targets
     if args.selected:
         kwargs["use_selected"] = True
+    if args.output:
+        bpy.context.scene.light_transfer.output = args.output.upper()
     printer = None if args.quiet else ProgressPrinter()
     if printer is not None:
         operators.PROGRESS_LISTENERS.append(printer)

@@ -11,7 +11,7 @@ import bpy
 
 from .. import api
 from .._native_loader import native
-from . import presets, properties, scene_io
+from . import output_modes, presets, properties, scene_io
 
 # The last run's full report (the core's report plus the add-on's summary), for headless.py.
 LAST_REPORT: dict = {}
@@ -144,8 +144,10 @@ def _fail(op, context, message, cancelled=False, seconds=0.0):
 
 def _writer(context, job: Job):
     """The LightWriter of a finished job (main thread)."""
-    run_id = f"run-{_settings(context).run_count + 1}"
-    return scene_io.LightWriter(context.scene, job.inputs, job.result, run_id)
+    settings = _settings(context)
+    run_id = f"run-{settings.run_count + 1}"
+    return output_modes.make_writer(settings.output, context.scene, job.inputs, job.result,
+                                    run_id)
 
 
 def _finish(op, context, job: Job, writer=None):
@@ -336,7 +338,7 @@ class LIGHTTRANSFER_OT_clear(bpy.types.Operator):
 
     def invoke(self, context, event):
         """From the panel: a dialog naming how many lights go; OK runs execute()."""
-        self.count = len(scene_io.generated_lights())
+        self.count = scene_io.light_count(scene_io.generated_objects())
         if self.count == 0:
             self.report({"INFO"}, "Light Transfer: no transferred lights to clear")
             return {"CANCELLED"}

@@ -253,6 +253,7 @@ class LIGHTTRANSFER_PT_layout(_Sidebar, bpy.types.Panel):
         _fields(layout, settings, LAYOUT_FIELDS)
         _method_fields(layout, settings, methods_in_use(settings.method, settings.example),
                        MST_FIELDS, SYNTHESIS_FIELDS)
+        layout.prop(settings, "output")
 
 
 class LIGHTTRANSFER_PT_segmentation(_Sidebar, bpy.types.Panel):

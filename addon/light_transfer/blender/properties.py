@@ -6,7 +6,7 @@ import bpy
 import numpy as np
 
 from ..api import METHODS, TransferOptions
-from . import presets
+from . import output_modes, presets
 
 _DEFAULTS = TransferOptions()
 
@@ -211,6 +211,11 @@ LIGHTTRANSFER_PG_settings = type(
             "run_count": bpy.props.IntProperty(
                 name="Runs", default=0, min=0, description="Transfers run in this scene"),
             "show_advanced": bpy.props.BoolProperty(name="Advanced", default=False),
+            "output": bpy.props.EnumProperty(
+                name="Make", items=output_modes.OUTPUT_ITEMS, default="POINT_LIGHTS",
+                description="What a run puts in the scene. Point Lights: editable one by one, "
+                "slow and EEVEE-limited in big scenes. Instanced Lights: one shared light per "
+                "colour, light on memory. Glowing Points: fast previews, no real lights"),
             "last_run": bpy.props.PointerProperty(type=LIGHTTRANSFER_PG_run),
             **option_annotations(update=_on_option_changed),
         },

@@ -21,6 +21,8 @@ TARGET_KEY = "light_transfer_target"  # on light objects: target name; on collec
 PART_KEY = "light_transfer_example_part"  # on light objects: example part (object) name
 METHOD_KEY = "light_transfer_method"  # on light objects: layout method that placed it
 ROLE_KEY = "light_transfer_role"  # on collections: "root" or "target"
+OUTPUT_KEY = "light_transfer_output"  # on objects of the instanced/emissive output modes
+COUNT_KEY = "light_transfer_lights"  # on those objects: the lights each stands for
 ROOT_NAME = "Transferred Lights"
 MESH_LIKE = {"MESH", "CURVE", "SURFACE", "META", "FONT"}
 
@@ -216,6 +218,20 @@ def generated_lights(targets=None):
     return result
 
 
+def generated_objects(targets=None):
+    """Objects of any type the add-on made (lights, and the meshes of output_modes); with
+    targets, only those made for these objects."""
+    names = None if targets is None else {t.name for t in targets}
+    return [o for o in bpy.data.objects if RUN_KEY in o and (
+        names is None or o.get(TARGET_KEY) in names
+        or (o.parent is not None and o.parent.name in names))]
+
+
+def light_count(objects):
+    """Lights the given generated objects stand for (a point light object is one)."""
+    return sum(int(o.get(COUNT_KEY, 1)) for o in objects)
+
+
 def remove_ids(ids, chunk_seconds=None):
     """Removes datablocks with ``bpy.data.batch_remove`` (one pass over the file's data;
     removing one at a time rescans it for every datablock, which is quadratic).
@@ -230,7 +246,8 @@ def remove_ids(ids, chunk_seconds=None):
     return _remove_in_chunks(ids, chunk_seconds)
 
 
-_COLLECTION_OF = {"Object": "objects", "PointLight": "lights", "Collection": "collections"}
+_COLLECTION_OF = {"Object": "objects", "PointLight": "lights", "Collection": "collections",
+                  "Mesh": "meshes", "Material": "materials"}
 
 
 def _batch_remove(ids):
@@ -258,8 +275,11 @@ def _remove_in_chunks(ids, chunk_seconds):
 
 
 def _orphans():
-    """Light datablocks and collections the add-on made that nothing uses any more."""
+    """Light datablocks, meshes, materials and collections the add-on made that nothing uses
+    any more (a material used only by an unused mesh is one the next call finds)."""
     result = [d for d in bpy.data.lights if RUN_KEY in d and d.users == 0]
+    result += [d for d in (*bpy.data.meshes, *bpy.data.materials)
+               if RUN_KEY in d and d.users == 0]
     colls = [c for c in bpy.data.collections if c.get(ROLE_KEY) == "target" and not c.all_objects]
     gone = set(colls)
     for coll in bpy.data.collections:
@@ -269,10 +289,16 @@ def _orphans():
     return result + colls
 
 
+def remove_orphans():
+    """Removes what the add-on made that nothing uses (meshes first, then their materials)."""
+    for _ in range(2):
+        remove_ids(_orphans())
+
+
 def remove_lights(objects):
     """Removes the given generated light objects and then what they leave unused."""
     remove_ids(objects)
-    remove_ids(_orphans())
+    remove_orphans()
 
 
 def _part_names(inputs, report):
@@ -322,7 +348,10 @@ class LightWriter:
         self.targets = targets
         self.counts = {t.name: 0 for t in targets if t is not None}
         self.part_names = _part_names(inputs, result.report)
-        self._old = {o.name: o for o in generated_lights([t for t in targets if t is not None])}
+        made = generated_objects([t for t in targets if t is not None])
+        self._old = {o.name: o for o in made if o.type == "LIGHT" and OUTPUT_KEY not in o}
+        # Objects of the other output modes: removed by commit(), never reused.
+        self._others = [o for o in made if o.type != "LIGHT" or OUTPUT_KEY in o]
         self._datablocks = {}
         for data in bpy.data.lights:
             if RUN_KEY in data and data.type == "POINT":
@@ -442,9 +471,9 @@ class LightWriter:
             self.scene.collection.children.link(self._root)
         for coll in self._created_colls:
             self._root.children.link(coll)
-        remove_ids(list(self._old.values()))
-        remove_ids(_orphans())
-        self._old, self._reused = {}, []
+        remove_ids(list(self._old.values()) + self._others)
+        remove_orphans()
+        self._old, self._reused, self._others = {}, [], []
         return self.counts
 
     def rollback(self):
@@ -480,10 +509,10 @@ def write_lights(scene, inputs: Inputs, result: api.TransferResult, run_id: str)
 
 
 def clear_all():
-    """Removes every light, light datablock and collection the add-on made; returns the count of
-    light objects removed."""
-    objects = generated_lights()
-    count = len(objects)
+    """Removes every light, light datablock, mesh, material and collection the add-on made;
+    returns the count of lights removed (instanced and emissive objects count their lights)."""
+    objects = generated_objects()
+    count = light_count(objects)
     remove_lights(objects)
     remove_ids([c for c in bpy.data.collections
                 if c.get(ROLE_KEY) in ("root", "target") and not c.all_objects])
