@@ -169,7 +169,7 @@ class LIGHTTRANSFER_PT_main(_Sidebar, bpy.types.Panel):
         _summary(layout, context)
 
         layout.separator()
-        count = len(scene_io.generated_lights())
+        count = scene_io.light_count(scene_io.generated_objects())
         row = layout.row()
         row.enabled = count > 0 and not wm_last.running
         row.operator("light_transfer.clear", icon="TRASH",
