@@ -169,7 +169,7 @@ class LIGHTTRANSFER_PT_main(_Sidebar, bpy.types.Panel):
         _summary(layout, context)
 
         layout.separator()
-        count = len(scene_io.generated_lights())
+        count = scene_io.light_count(scene_io.generated_objects())
         row = layout.row()
         row.enabled = count > 0 and not wm_last.running
         row.operator("light_transfer.clear", icon="TRASH",
@@ -253,6 +253,7 @@ class LIGHTTRANSFER_PT_layout(_Sidebar, bpy.types.Panel):
         _fields(layout, settings, LAYOUT_FIELDS)
         _method_fields(layout, settings, methods_in_use(settings.method, settings.example),
                        MST_FIELDS, SYNTHESIS_FIELDS)
+        layout.prop(settings, "output")
 
 
 class LIGHTTRANSFER_PT_segmentation(_Sidebar, bpy.types.Panel):
