@@ -1,0 +1,152 @@
+"""The city benchmark (issue 8 item 6): generated night cities lit end to end through the
+headless script, each figure beside its baseline from the same run.
+
+    python3 benchmarks/bench_city.py [--buildings 250 500 1000] [--compare 250] [--quick]
+        [--blender /usr/bin/blender] [--work out/bench_city] [-- HEADLESS OPTIONS...]
+
+For every case benchmarks/make_city.py writes the city (not timed), then
+`blender -b CITY.blend --python addon/light_transfer/headless.py -- --example Example
+--targets Targets --save LIT.blend` runs as a subprocess: wall time (the whole Blender process:
+start, reading the file, the transfer, writing the lights, saving) and peak resident memory of
+that process (os.wait4's ru_maxrss), with the transfer's own seconds and light count from its
+report.  Cases:
+- scaling: half-linked cities (--linked-share 0.5, the rest distinct meshes) of each
+  --buildings count; time and memory against the smallest as a ratio, with the ideal linear ratio;
+- sharing at --compare buildings: all distinct meshes (the baseline), half linked duplicates,
+  all identical unlinked copies (each its own mesh datablock, congruent up to a rotation and a
+  uniform scale), each as a ratio against distinct;
+- re-run: the headless script again on the lit file of every case, against its first run.
+--quick: 20 buildings, for checking the script.  Options after "--" go to the headless script
+(e.g. `-- --method mst`).  Needs Blender (Debian's /usr/bin/blender: `blender -b` loads a file).
+"""
+
+import argparse
+import json
+import os
+import pathlib
+import subprocess
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+MAKE_CITY = ROOT / "benchmarks" / "make_city.py"
+HEADLESS = ROOT / "addon" / "light_transfer" / "headless.py"
+
+
+def run(command, log):
+    """Runs command with stdout+stderr to `log`; returns (wall seconds, peak RSS in MiB)."""
+    with open(log, "w") as out:
+        start = time.perf_counter()
+        proc = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - start
+        proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        tail = pathlib.Path(log).read_text(errors="replace").splitlines()[-15:]
+        raise RuntimeError(f"{command[0]} failed ({proc.returncode}), see {log}:\n" +
+                           "\n".join(tail))
+    return wall, usage.ru_maxrss / 1024.0
+
+
+def make_city(args, name, buildings, linked_share, copies):
+    out = args.work / f"{name}.blend"
+    run([args.blender, "-b", "--factory-startup", "--python-exit-code", "1", "--python",
+         str(MAKE_CITY), "--", "--buildings", str(buildings), "--linked-share", str(linked_share),
+         "--copies", copies, "--seed", str(args.seed), "--out", str(out)],
+        args.work / f"{name}.make.log")
+    return out, json.loads(out.with_suffix(".json").read_text())
+
+
+def light(args, scene, saved, tag):
+    report = saved.with_suffix(f".{tag}.json")
+    wall, rss = run([args.blender, "-b", str(scene), "--python-exit-code", "1", "--python",
+                     str(HEADLESS), "--", "--example", "Example", "--targets", "Targets",
+                     *args.headless, "--save", str(saved), "--report", str(report)],
+                    saved.with_suffix(f".{tag}.log"))
+    data = json.loads(report.read_text())
+    return {"wall": wall, "rss": rss, "transfer": data.get("seconds", 0.0),
+            "lights": data.get("lights_created", 0), "skipped": len(data.get("skipped") or {})}
+
+
+def case(args, name, buildings, linked_share, copies):
+    scene, summary = make_city(args, name, buildings, linked_share, copies)
+    lit = args.work / f"{name}_lit.blend"
+    first = light(args, scene, lit, "first")
+    rerun = light(args, lit, args.work / f"{name}_relit.blend", "rerun") if args.rerun else None
+    row = {"name": name, **summary, "first": first, "rerun": rerun}
+    print(f"bench_city: {json.dumps(row)}", flush=True)
+    return row
+
+
+def fmt(row, base=None, base_label=""):
+    f, r = row["first"], row["rerun"]
+    cells = [row["name"], f"{row['buildings']:,}", f"{row['triangles'] / 1e6:.2f} M",
+             f"{f['lights']:,}", f"{f['wall']:.1f} s", f"{f['transfer']:.1f} s",
+             f"{f['rss'] / 1024:.2f} GiB"]
+    cells.append(f"{f['wall'] / base['first']['wall']:.2f}x {base_label}" if base else "")
+    cells.append(f"{r['wall']:.1f} s ({r['wall'] / f['wall']:.2f}x)" if r else "-")
+    return "| " + " | ".join(cells) + " |"
+
+
+HEADER = ("| case | buildings | triangles | lights | wall (first) | transfer | peak RSS "
+          "| ratio | re-run (vs first) |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: | --- "
+          "| ---: |")
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    headless = argv[argv.index("--") + 1:] if "--" in argv else []
+    argv = argv[:argv.index("--")] if "--" in argv else argv
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--buildings", type=int, nargs="+", default=[250, 500, 1000],
+                        help="building counts of the scaling cases (half linked)")
+    parser.add_argument("--compare", type=int, default=None,
+                        help="building count of the sharing cases (default: the smallest)")
+    parser.add_argument("--no-scaling", dest="scaling", action="store_false",
+                        help="only the sharing cases")
+    parser.add_argument("--no-compare", dest="sharing", action="store_false",
+                        help="only the scaling cases")
+    parser.add_argument("--no-rerun", dest="rerun", action="store_false",
+                        help="skip the re-runs on the lit files")
+    parser.add_argument("--quick", action="store_true", help="20 buildings, to check the script")
+    parser.add_argument("--blender", default="/usr/bin/blender")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--work", type=pathlib.Path, default=ROOT / "out" / "bench_city",
+                        help="where the cities, lit files, logs and reports go")
+    args = parser.parse_args(argv)
+    args.headless = headless
+    if args.quick:
+        args.buildings, args.compare = [20], 20
+    counts = sorted(args.buildings)
+    if args.compare is None:
+        args.compare = counts[0]
+    args.work.mkdir(parents=True, exist_ok=True)
+    print(f"bench_city: load average {os.getloadavg()[0]:.1f} {os.getloadavg()[1]:.1f} "
+          f"{os.getloadavg()[2]:.1f} on {os.cpu_count()} cores; headless options {headless}",
+          flush=True)
+
+    rows = []
+    if args.sharing:
+        distinct = case(args, f"distinct_{args.compare}", args.compare, 0.0, "distinct")
+        half = case(args, f"half_linked_{args.compare}", args.compare, 0.5, "distinct")
+        identical = case(args, f"identical_{args.compare}", args.compare, 0.0, "identical")
+        rows += [fmt(distinct, distinct, "(distinct)"), fmt(half, distinct, "vs distinct"),
+                 fmt(identical, distinct, "vs distinct")]
+    if args.scaling:
+        scaled = []
+        for n in counts:
+            if args.sharing and n == args.compare:
+                scaled.append(half)
+            else:
+                scaled.append(case(args, f"half_linked_{n}", n, 0.5, "distinct"))
+        for row in scaled:
+            ideal = row["buildings"] / scaled[0]["buildings"]
+            rows.append(fmt(row, scaled[0], f"vs {scaled[0]['buildings']} (linear {ideal:.1f}x)"))
+    print(f"bench_city: load average at the end {os.getloadavg()[0]:.1f}")
+    print(HEADER)
+    for line in dict.fromkeys(rows):
+        print(line)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,274 @@
+"""Writes a night city .blend for benchmarks/bench_city.py: N towers of about 2,000 triangles
+with recessed windows, one example tower lit by hand (a light in every window).
+
+    blender -b --factory-startup --python-exit-code 1 --python benchmarks/make_city.py -- \
+        --buildings 1000 --linked-share 0.5 --copies distinct --out city.blend [--seed 0]
+
+The scene has an "Example" collection (the lit example tower and its lights), a "Targets"
+collection (the N buildings, on a street grid) and a "Set" collection (ground), and its Light
+Transfer settings preset to them (synthesis, targets unsegmented), so that the headless script
+runs with `--example Example --targets Targets` alone.
+
+How the targets' meshes relate (what the benchmark compares):
+- `--linked-share F`: that fraction of the targets are linked duplicates: objects sharing one of
+  `--linked-meshes` mesh datablocks, each placed with its own rotation and uniform scale;
+- the other targets follow `--copies`: `distinct` (each its own mesh, its proportions scaled by
+  0.8-1.25 per axis, so no two are congruent; the window grid, hence the triangle count, stays),
+  `identical` (each its own mesh datablock, all with the example's vertices, placed with their
+  own rotation and uniform scale: congruent unlinked copies) or `kenney` (the Kenney city
+  builder houses of tests/data/kenney_city_builder, CC0, subdivided to about 2,000 triangles and
+  scaled 0.8-1.25 per axis).
+Writes OUT.json beside OUT.blend: buildings, triangles, example lights, meshes by kind.
+Deterministic for a seed.
+"""
+
+import argparse
+import json
+import math
+import pathlib
+import sys
+
+import bpy
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+KENNEY = ROOT / "tests" / "data" / "kenney_city_builder" / "obj"
+KENNEY_FILES = ("building-small-a.obj", "building-small-b.obj", "building-small-c.obj",
+                "building-small-d.obj")
+sys.path.insert(0, str(ROOT / "addon"))
+
+CELL_W, FLOOR_H, COLUMNS, FLOORS = 3.0, 3.4, (5, 4), 6
+MARGIN_U, MARGIN_Z, RECESS = 0.55, 0.75, 0.35
+
+
+def tower_template(columns=COLUMNS, floors=FLOORS):
+    """A tower centred on x = y = 0 standing on z = 0, every facade cell a recessed window:
+    returns (vertices (V, 3) float, faces list of vertex-index tuples, window centres (W, 3) at the
+    window's back wall, their outward normals (W, 3)). 5 x 4 columns x 6 floors: 1,976 triangles."""
+    cx, cy = columns
+    width, depth = cx * CELL_W, cy * CELL_W
+    index, verts, faces, centres, normals = {}, [], [], [], []
+
+    def vertex(p):
+        key = tuple(round(c, 6) for c in p)
+        if key not in index:
+            index[key] = len(verts)
+            verts.append(key)
+        return index[key]
+
+    # Facades counter-clockwise seen from above: origin corner, along (u), outward normal.
+    sides = (((-width / 2, -depth / 2), (1, 0), (0, -1), cx),
+             ((width / 2, -depth / 2), (0, 1), (1, 0), cy),
+             ((width / 2, depth / 2), (-1, 0), (0, 1), cx),
+             ((-width / 2, depth / 2), (0, -1), (-1, 0), cy))
+    for (ox, oy), (ux, uy), (nx, ny), count in sides:
+        def at(u, z, n, ox=ox, oy=oy, ux=ux, uy=uy, nx=nx, ny=ny):
+            return (ox + u * ux + n * nx, oy + u * uy + n * ny, z)
+
+        for f in range(floors):
+            z0, z1 = f * FLOOR_H, (f + 1) * FLOOR_H
+            for c in range(count):
+                u0, u1 = c * CELL_W, (c + 1) * CELL_W
+                o = [vertex(at(u, z, 0)) for u, z in ((u0, z0), (u1, z0), (u1, z1), (u0, z1))]
+                iu0, iu1, iz0, iz1 = u0 + MARGIN_U, u1 - MARGIN_U, z0 + MARGIN_Z, z1 - MARGIN_Z
+                ring = ((iu0, iz0), (iu1, iz0), (iu1, iz1), (iu0, iz1))
+                i = [vertex(at(u, z, 0)) for u, z in ring]
+                r = [vertex(at(u, z, -RECESS)) for u, z in ring]
+                for k in range(4):
+                    faces.append((o[k], o[(k + 1) % 4], i[(k + 1) % 4], i[k]))
+                    faces.append((i[k], i[(k + 1) % 4], r[(k + 1) % 4], r[k]))
+                faces.append(tuple(r))
+                centres.append(at((u0 + u1) / 2, (z0 + z1) / 2, -RECESS))
+                normals.append((nx, ny, 0.0))
+    # Roof and floor: one n-gon each over the facade's top / bottom ring.
+    for z, flip in ((floors * FLOOR_H, False), (0.0, True)):
+        ring = []
+        for (ox, oy), (ux, uy), _n, count in sides:
+            for c in range(count):
+                ring.append(vertex((ox + c * CELL_W * ux, oy + c * CELL_W * uy, z)))
+        faces.append(tuple(reversed(ring)) if flip else tuple(ring))
+    return (np.array(verts, dtype=np.float64), faces, np.array(centres), np.array(normals))
+
+
+def triangles(faces):
+    return sum(len(f) - 2 for f in faces)
+
+
+def new_mesh(name, verts, faces):
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts.tolist(), [], faces)
+    mesh.update()
+    return mesh
+
+
+def reshaped(template, name, scale):
+    """A copy of `template` with its vertices scaled per axis (x, y, z)."""
+    mesh = template.copy()
+    mesh.name = name
+    co = np.empty(3 * len(mesh.vertices))
+    template.vertices.foreach_get("co", co)
+    mesh.vertices.foreach_set("co", (co.reshape(-1, 3) * scale).ravel())
+    mesh.update()
+    return mesh
+
+
+def kenney_templates():
+    """The Kenney houses as Z-up meshes standing on z = 0 about their x/y centre, about 11 m
+    wide, subdivided (simple) to about 2,000 triangles."""
+    import bmesh
+    from mathutils import Matrix
+
+    meshes = []
+    for file in KENNEY_FILES:
+        bpy.ops.object.select_all(action="DESELECT")
+        if hasattr(bpy.ops.wm, "obj_import"):
+            bpy.ops.wm.obj_import(filepath=str(KENNEY / file))
+        else:
+            bpy.ops.import_scene.obj(filepath=str(KENNEY / file))
+        obj = bpy.context.selected_objects[0]
+        mesh = obj.data
+        mesh.transform(obj.matrix_world)
+        bpy.data.objects.remove(obj)
+        bm = bmesh.new()
+        bm.from_mesh(mesh)
+        bmesh.ops.remove_doubles(bm, verts=bm.verts, dist=1e-5)
+        while sum(len(f.verts) - 2 for f in bm.faces) < 1500:
+            bmesh.ops.subdivide_edges(bm, edges=bm.edges, cuts=1, use_grid_fill=True)
+        bmesh.ops.triangulate(bm, faces=bm.faces)
+        bm.to_mesh(mesh)
+        bm.free()
+        co = np.array([v.co[:] for v in mesh.vertices])
+        lo, hi = co.min(axis=0), co.max(axis=0)
+        centre = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2]])
+        mesh.transform(Matrix.Translation(-centre))
+        mesh.transform(Matrix.Scale(11.0 / max(hi[0] - lo[0], hi[1] - lo[1]), 4))
+        mesh.name = f"Kenney {file}"
+        meshes.append(mesh)
+    return meshes
+
+
+def material(name, color):
+    mat = bpy.data.materials.new(name)
+    mat.diffuse_color = (*color, 1.0)
+    return mat
+
+
+def build(args):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    import light_transfer
+
+    if not hasattr(bpy.types.Scene, "light_transfer"):
+        light_transfer.register()
+    scene = bpy.context.scene
+    rng = np.random.default_rng(args.seed)
+    colls = {}
+    for name in ("Example", "Targets", "Set"):
+        colls[name] = bpy.data.collections.new(name)
+        scene.collection.children.link(colls[name])
+    concrete = material("Concrete", (0.45, 0.44, 0.42))
+
+    verts, faces, centres, normals = tower_template()
+    template = new_mesh("Tower", verts, faces)
+    template.materials.append(concrete)
+    tris = triangles(faces)
+
+    # The example tower, lit by hand: one warm (a few cool) light in every window's recess.
+    example = bpy.data.objects.new("Example Tower", template.copy())
+    example.data.name = "Example Tower"
+    example.location = (-40.0, -40.0, 0.0)
+    colls["Example"].objects.link(example)
+    warm, cool = bpy.data.lights.new("Window warm", "POINT"), bpy.data.lights.new("Window cool",
+                                                                                 "POINT")
+    for data, color in ((warm, (1.0, 0.72, 0.42)), (cool, (0.62, 0.75, 1.0))):
+        data.color, data.energy, data.shadow_soft_size = color, 25.0, 0.2
+    for k, (c, n) in enumerate(zip(centres, normals)):
+        light = bpy.data.objects.new(f"Window {k:03d}", cool if k % 7 == 3 else warm)
+        light.location = tuple(np.array(example.location) + c + 0.15 * n)
+        colls["Example"].objects.link(light)
+
+    n = args.buildings
+    linked = int(round(args.linked_share * n))
+    shared = [template.copy() for _ in range(max(1, args.linked_meshes))]
+    for m, mesh in enumerate(shared):
+        mesh.name = f"Shared Tower {m}"
+    kenney = kenney_templates() if args.copies == "kenney" else []
+    for mesh in kenney:
+        mesh.materials.append(concrete)
+    kinds = np.array(["linked"] * linked + [args.copies] * (n - linked))
+    rng.shuffle(kinds)
+    per_row = max(1, math.ceil(math.sqrt(n)))
+    spacing = 34.0  # a 22 x 18 m tower at scale 1.25 in a plot, a street between plots
+    total_tris = 0
+    for t, kind in enumerate(kinds):
+        name = f"Building {t:04d}"
+        turn, scale = math.radians(90 * int(rng.integers(4))), float(rng.uniform(0.8, 1.25))
+        proportions = rng.uniform(0.8, 1.25, 3)
+        if kind == "linked":
+            mesh = shared[t % len(shared)]
+        elif kind == "identical":
+            mesh = template.copy()
+            mesh.name = name
+        elif kind == "distinct":
+            mesh = reshaped(template, name, proportions)
+            turn, scale = 0.0, 1.0
+        else:
+            mesh = reshaped(kenney[t % len(kenney)], name, proportions)
+            turn, scale = 0.0, 1.0
+        obj = bpy.data.objects.new(name, mesh)
+        obj.location = (spacing * (t % per_row), spacing * (t // per_row), 0.0)
+        obj.rotation_euler = (0.0, 0.0, turn)
+        obj.scale = (scale, scale, scale)
+        colls["Targets"].objects.link(obj)
+        total_tris += sum(len(p.vertices) - 2 for p in mesh.polygons) if kind == "kenney" else tris
+
+    ground = new_mesh("Ground", np.array([(-60, -60, 0), (spacing * per_row, -60, 0),
+                                          (spacing * per_row, spacing * per_row, 0),
+                                          (-60, spacing * per_row, 0)], float), [(0, 1, 2, 3)])
+    ground.materials.append(material("Asphalt", (0.08, 0.08, 0.09)))
+    ground_obj = bpy.data.objects.new("Ground", ground)
+    ground_obj.location.z = -0.05
+    colls["Set"].objects.link(ground_obj)
+    scene.world = bpy.data.worlds.new("Night")
+    scene.world.color = (0.01, 0.012, 0.03)
+
+    settings = scene.light_transfer
+    settings.example = colls["Example"]
+    settings.target_source = "COLLECTION"
+    settings.target_collection = colls["Targets"]
+    settings.method = "synthesis"
+    settings.segment_targets = False
+    bpy.data.meshes.remove(template)
+    bpy.context.view_layer.update()
+    out = pathlib.Path(args.out).resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    bpy.ops.wm.save_as_mainfile(filepath=str(out))
+    summary = {"buildings": n, "triangles": total_tris, "example_triangles": tris,
+               "example_lights": len(centres), "linked": linked,
+               "linked_meshes": len(shared), "others": args.copies, "seed": args.seed}
+    out.with_suffix(".json").write_text(json.dumps(summary, indent=1))
+    print(f"make_city: wrote {out}: {json.dumps(summary)}", flush=True)
+
+
+def main():
+    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    parser = argparse.ArgumentParser(prog="blender -b --python make_city.py --",
+                                     description=__doc__.split("\n\n")[0])
+    parser.add_argument("--buildings", type=int, default=250, help="number of target buildings")
+    parser.add_argument("--linked-share", type=float, default=0.5,
+                        help="fraction of the targets that are linked duplicates (0-1)")
+    parser.add_argument("--linked-meshes", type=int, default=4,
+                        help="mesh datablocks the linked duplicates share")
+    parser.add_argument("--copies", choices=("distinct", "identical", "kenney"),
+                        default="distinct", help="the other targets' meshes")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default="out/city.blend", help="the .blend to write")
+    args = parser.parse_args(argv)
+    if not 0.0 <= args.linked_share <= 1.0:
+        parser.error("--linked-share must lie in [0, 1]")
+    if args.buildings < 1:
+        parser.error("--buildings must be at least 1")
+    build(args)
+
+
+if __name__ == "__main__":
+    main()
