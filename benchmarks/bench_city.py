@@ -33,11 +33,24 @@ MAKE_CITY = ROOT / "benchmarks" / "make_city.py"
 HEADLESS = ROOT / "addon" / "light_transfer" / "headless.py"
 
 
+def blender_env():
+    """The environment for Blender: without this interpreter's own bin directory on PATH (a
+    pyenv or venv Python there makes Debian's Blender take that Python's home, without the
+    system's numpy)."""
+    env = dict(os.environ)
+    own = {os.path.dirname(sys.executable), os.path.join(sys.base_prefix, "bin")}
+    if sys.base_prefix != "/usr":
+        env["PATH"] = os.pathsep.join(p for p in env.get("PATH", "").split(os.pathsep)
+                                      if p not in own)
+    return env
+
+
 def run(command, log):
     """Runs command with stdout+stderr to `log`; returns (wall seconds, peak RSS in MiB)."""
     with open(log, "w") as out:
         start = time.perf_counter()
-        proc = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT)
+        proc = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT,
+                                env=blender_env())
         _, status, usage = os.wait4(proc.pid, 0)
         wall = time.perf_counter() - start
         proc.returncode = os.waitstatus_to_exitcode(status)

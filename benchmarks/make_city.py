@@ -6,8 +6,8 @@ with recessed windows, one example tower lit by hand (a light in every window).
 
 The scene has an "Example" collection (the lit example tower and its lights), a "Targets"
 collection (the N buildings, on a street grid) and a "Set" collection (ground), and its Light
-Transfer settings preset to them (synthesis, targets unsegmented), so that the headless script
-runs with `--example Example --targets Targets` alone.
+Transfer settings preset to them (`--method`, default mst; targets unsegmented), so that the
+headless script runs with `--example Example --targets Targets` alone.
 
 How the targets' meshes relate (what the benchmark compares):
 - `--linked-share F`: that fraction of the targets are linked duplicates: objects sharing one of
@@ -181,7 +181,7 @@ def build(args):
                                                                                  "POINT")
     for data, color in ((warm, (1.0, 0.72, 0.42)), (cool, (0.62, 0.75, 1.0))):
         data.color, data.energy, data.shadow_soft_size = color, 25.0, 0.2
-    for k, (c, n) in enumerate(zip(centres, normals)):
+    for k, (c, n) in enumerate(zip(centres, normals, strict=True)):
         light = bpy.data.objects.new(f"Window {k:03d}", cool if k % 7 == 3 else warm)
         light.location = tuple(np.array(example.location) + c + 0.15 * n)
         colls["Example"].objects.link(light)
@@ -235,7 +235,7 @@ def build(args):
     settings.example = colls["Example"]
     settings.target_source = "COLLECTION"
     settings.target_collection = colls["Targets"]
-    settings.method = "synthesis"
+    settings.method = args.method
     settings.segment_targets = False
     bpy.data.meshes.remove(template)
     bpy.context.view_layer.update()
@@ -244,7 +244,8 @@ def build(args):
     bpy.ops.wm.save_as_mainfile(filepath=str(out))
     summary = {"buildings": n, "triangles": total_tris, "example_triangles": tris,
                "example_lights": len(centres), "linked": linked,
-               "linked_meshes": len(shared), "others": args.copies, "seed": args.seed}
+               "linked_meshes": len(shared), "others": args.copies, "method": args.method,
+               "seed": args.seed}
     out.with_suffix(".json").write_text(json.dumps(summary, indent=1))
     print(f"make_city: wrote {out}: {json.dumps(summary)}", flush=True)
 
@@ -260,6 +261,9 @@ def main():
                         help="mesh datablocks the linked duplicates share")
     parser.add_argument("--copies", choices=("distinct", "identical", "kenney"),
                         default="distinct", help="the other targets' meshes")
+    parser.add_argument("--method", choices=("mst", "synthesis", "auto"), default="mst",
+                        help="the scene's preset method (mst: one light per window, as lit; "
+                             "synthesis under-fills the reshaped towers, about 30-60 of 108)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="out/city.blend", help="the .blend to write")
     args = parser.parse_args(argv)
