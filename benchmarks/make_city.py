@@ -44,7 +44,7 @@ MARGIN_U, MARGIN_Z, RECESS = 0.55, 0.75, 0.35
 def tower_template(columns=COLUMNS, floors=FLOORS):
     """A tower centred on x = y = 0 standing on z = 0, every facade cell a recessed window:
     returns (vertices (V, 3) float, faces list of vertex-index tuples, window centres (W, 3) at the
-    window's back wall, their outward normals (W, 3)). 5 x 4 columns x 6 floors: 1,976 triangles."""
+    window's back wall, their outward normals (W, 3)). 5 x 4 columns x 6 floors: 2,084 triangles."""
     cx, cy = columns
     width, depth = cx * CELL_W, cy * CELL_W
     index, verts, faces, centres, normals = {}, [], [], [], []
@@ -80,13 +80,20 @@ def tower_template(columns=COLUMNS, floors=FLOORS):
                 faces.append(tuple(r))
                 centres.append(at((u0 + u1) / 2, (z0 + z1) / 2, -RECESS))
                 normals.append((nx, ny, 0.0))
-    # Roof and floor: one n-gon each over the facade's top / bottom ring.
-    for z, flip in ((floors * FLOOR_H, False), (0.0, True)):
-        ring = []
-        for (ox, oy), (ux, uy), _n, count in sides:
-            for c in range(count):
-                ring.append(vertex((ox + c * CELL_W * ux, oy + c * CELL_W * uy, z)))
-        faces.append(tuple(reversed(ring)) if flip else tuple(ring))
+    # A parapet (1 m high, 0.3 m thick) round a flat roof, and the floor: n-gons over the rings.
+    ring = [(ox + c * CELL_W * ux, oy + c * CELL_W * uy)
+            for (ox, oy), (ux, uy), _n, count in sides for c in range(count)]
+    inner = [(min(max(x, -width / 2 + 0.3), width / 2 - 0.3),
+              min(max(y, -depth / 2 + 0.3), depth / 2 - 0.3)) for x, y in ring]
+    top = floors * FLOOR_H
+    rings = [[vertex((x, y, z)) for x, y in pts]
+             for pts, z in ((ring, top), (ring, top + 1.0), (inner, top + 1.0), (inner, top))]
+    for a in range(len(ring)):
+        b = (a + 1) % len(ring)
+        for r0, r1 in zip(rings[:-1], rings[1:], strict=True):
+            faces.append((r0[a], r0[b], r1[b], r1[a]))
+    faces.append(tuple(rings[3]))
+    faces.append(tuple(reversed([vertex((x, y, 0.0)) for x, y in ring])))
     return (np.array(verts, dtype=np.float64), faces, np.array(centres), np.array(normals))
 
 
