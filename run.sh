@@ -47,7 +47,7 @@ python313() { scripts/build_python313.sh; }
 openvdb_root() { scripts/build_openvdb.sh; }
 
 install_python_packages() {
-  if ! python3 -c "import numpy, pytest, pybind11, ruff, scikit_build_core, tomli_w, auditwheel" \
+  if ! python3 -c "import numpy, pytest, pybind11, ruff, scikit_build_core, tomli_w, auditwheel, wheel" \
     2>/dev/null || ! command -v patchelf >/dev/null; then
     log "installing PyPI packages for $(python3 --version)"
     python3 -m pip install -q -r requirements-dev.txt

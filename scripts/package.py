@@ -27,6 +27,7 @@ import re
 import shutil
 import subprocess
 import sys
+import tempfile
 import tomllib
 import zipfile
 
@@ -93,7 +94,37 @@ def repair_wheel(wheel: pathlib.Path, out: pathlib.Path) -> pathlib.Path:
         old.unlink()
     run([sys.executable, "-m", "auditwheel", "repair", "-w", out, wheel])
     (repaired,) = out.glob("*.whl")
+    privatise_embree(repaired)
     return repaired
+
+
+# Embree's C API has the same unversioned names in Embree 3 (ours) and Embree 4 (official
+# Blender 4.2+ links libembree4 into its executable): the dynamic linker searches the global
+# scope first, so our module's rtc* calls would reach Blender's Embree 4 and return wrong SDF
+# values (measured: LD_PRELOAD of bpy's libembree4 gave errors up to 1.2 on the cactus). The
+# grafted copy's rtc* symbols, and the module's references to them, get a private prefix.
+EMBREE_PREFIX = "light_transfer_"
+
+
+def privatise_embree(wheel: pathlib.Path) -> None:
+    """Renames the rtc* dynamic symbols of the grafted Embree and of the module (patchelf
+    --rename-dynamic-symbols), then repacks the wheel with a fresh RECORD."""
+    with tempfile.TemporaryDirectory() as tmp:
+        run([sys.executable, "-m", "wheel", "unpack", "-d", tmp, wheel])
+        (root,) = pathlib.Path(tmp).iterdir()
+        embree = sorted(root.glob("light_transfer_native.libs/libembree3*.so*"))
+        if not embree:
+            return
+        text = subprocess.run(["nm", "-D", "--defined-only", embree[0]], check=True,
+                              capture_output=True, text=True).stdout
+        names = sorted({line.split()[-1] for line in text.splitlines()
+                        if line.split() and line.split()[-1].startswith("rtc")})
+        mapping = pathlib.Path(tmp) / "embree_symbols.map"
+        mapping.write_text("".join(f"{n} {EMBREE_PREFIX}{n}\n" for n in names))
+        for lib in embree + sorted(root.glob("light_transfer_native/_native*.so")):
+            run(["patchelf", "--rename-dynamic-symbols", mapping, lib])
+        wheel.unlink()
+        run([sys.executable, "-m", "wheel", "pack", "-d", wheel.parent, root])
 
 
 def exclude_patterns() -> list[str]:

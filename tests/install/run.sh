@@ -38,6 +38,17 @@ run "loader: one-sentence reasons (plain Python)" \
   python3 -m pytest -q -p no:cacheprovider "$here/test_loader.py"
 run "zips: layout, manifests, nm -D, readelf" python3 "$here/check_zips.py" "$dist"
 
+# An official Blender 4.2+ executable links libembree4 into the global scope: the module's
+# grafted Embree 3 must not bind to it (scripts/package.py renames its symbols).
+embree4="$(ls "$venvs"/bpy-5.0/lib/python3.11/site-packages/bpy/lib/libembree4.so.4 2>/dev/null | head -1)"
+if [ -n "$embree4" ] && [ -n "$(zip_for blender4.2-5.0)" ]; then
+  run "SDF rays right with Blender's Embree 4 loaded first (cp311 wheel)" \
+    env LD_PRELOAD="$embree4" python3 "$here/embree_clash.py" "$(zip_for blender4.2-5.0)" \
+    "$root/tests/data/cgal/cactus.off"
+else
+  summary+=("FAIL Embree clash check: no libembree4 in the bpy 5.0 venv or no cp311 zip"); status=1
+fi
+
 declare -A zip_of=([4.5]=blender4.2-5.0 [5.0]=blender4.2-5.0 [5.3]=blender5.1-5.3)
 for v in 4.5 5.0 5.3; do
   py="$venvs/bpy-$v/bin/python"
