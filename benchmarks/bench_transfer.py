@@ -20,6 +20,7 @@ import sys
 import time
 
 import numpy as np
+from bench_pipeline import tower as gridded_box  # one gridded box for both benchmarks
 from light_transfer.api import Lights, Mesh, TransferOptions, transfer
 
 PAPER_SECONDS = {"mst": 1.306, "synthesis": 3.752}
@@ -29,33 +30,8 @@ CELLS = (4, 3, 6)
 
 def tower(scale=(1.0, 1.0, 1.0)):
     """A closed box of SIZE * scale with each face split into a grid of CELLS quads."""
-    size = SIZE * np.asarray(scale, float)
-    vertices, faces, index = [], [], {}
-
-    def vertex(p):
-        key = tuple(np.round(p, 9))
-        if key not in index:
-            index[key] = len(vertices)
-            vertices.append(p)
-        return index[key]
-
-    for axis in range(3):
-        u, v = [a for a in range(3) if a != axis]
-        for side in (0.0, 1.0):
-            for i in range(CELLS[u]):
-                for j in range(CELLS[v]):
-                    corners = []
-                    for di, dj in ((0, 0), (1, 0), (1, 1), (0, 1)):
-                        p = np.zeros(3)
-                        p[axis] = side * size[axis]
-                        p[u] = (i + di) / CELLS[u] * size[u]
-                        p[v] = (j + dj) / CELLS[v] * size[v]
-                        corners.append(vertex(p))
-                    a, b, c, d = corners
-                    # Outward orientation: (u, v, axis) is right-handed for axis 0 and 2.
-                    flip = (side == 0.0) != (axis == 1)
-                    faces += [[a, c, b], [a, d, c]] if flip else [[a, b, c], [a, c, d]]
-    return Mesh(np.array(vertices), np.array(faces, dtype=np.int32), "tower")
+    V, F = gridded_box(SIZE * np.asarray(scale, float), CELLS)
+    return Mesh(V, F, "tower")
 
 
 def lights(positions):
