@@ -10,7 +10,9 @@ Cases (seconds of process CPU time, so that other load on the machine counts les
 - N lights on N/100 targets: first write and re-run (same names, objects reused), each with
   the view-layer update that follows; removal by clear_all (batch_remove) of --removal-lights
   (all N with --remove-all: slow, see the README);
-- removal baseline: bpy.data.objects.remove per object on a smaller count (it is quadratic).
+- removal baseline: bpy.data.objects.remove per object on a smaller count (it is quadratic);
+- with --output-modes N: N lights of two colours on one target written in each output mode
+  (point lights the baseline) with the view-layer update, then clear_all.
 Prints one line per case and the ratios.
 """
 
@@ -26,7 +28,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "addon"))
 
 from light_transfer import api  # noqa: E402
-from light_transfer.blender import scene_io  # noqa: E402
+from light_transfer.blender import output_modes, scene_io  # noqa: E402
 
 
 def clock():
@@ -93,6 +95,27 @@ def light_add(result):
     return clock() - start
 
 
+def output_mode_cases(n):
+    """Each output mode against point lights: writing N lights on one target, then Clear."""
+    base = {}
+    for mode in output_modes.OUTPUT_IDS:  # point lights first: the baseline
+        scene, objects = fresh_scene(1)
+        inputs, result = synthetic(objects, n)
+        start = clock()
+        writer = output_modes.make_writer(mode, scene, inputs, result, "run-1")
+        writer.step()
+        writer.commit()
+        bpy.context.view_layer.update()
+        write = clock() - start
+        start = clock()
+        scene_io.clear_all()
+        bpy.context.view_layer.update()
+        clear = clock() - start
+        base = base or {"write": write, "clear": clear}
+        line(f"{n} lights, output {mode}: write", write, base["write"])
+        line(f"{n} lights, output {mode}: clear_all", clear, base["clear"])
+
+
 def line(label, seconds, baseline=None):
     ratio = f"   ours / baseline = {seconds / baseline:.3f}" if baseline else ""
     print(f"{label:58s} {seconds:8.2f} s{ratio}", flush=True)
@@ -106,6 +129,8 @@ def main(argv):
     parser.add_argument("--remove-all", action="store_true", help="also remove all --lights")
     parser.add_argument("--naive-removal", type=int, default=2000,
                         help="lights for the per-object removal baseline")
+    parser.add_argument("--output-modes", type=int, default=0, metavar="N",
+                        help="also time every output mode on N lights (0: skip)")
     args = parser.parse_args(argv)
     bpy.ops.wm.read_factory_settings(use_empty=True)
     print(f"Blender {bpy.app.version_string}", flush=True)
@@ -157,6 +182,8 @@ def main(argv):
     start = clock()
     scene_io.clear_all()
     line(f"{m} lights: clear_all vs objects.remove per light", clock() - start, naive)
+    if args.output_modes:
+        output_mode_cases(args.output_modes)
 
 
 if __name__ == "__main__":

@@ -215,8 +215,7 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
   plan.matches = match_target_parts(plan.example_parts, plan.target_parts,
                                     params.max_match_distance, params.seed);
   if (params.segment_targets)
-    take_whole_matches(plan.example_parts, plan.target_parts, plan.matches,
-                       params.max_match_distance, params.seed);
+    take_whole_matches(plan.target_parts, plan.matches, params.max_match_distance, params.seed);
   plan.timings.emplace_back("descriptors", seconds_since(t0));
   t0 = Clock::now();
   plan.methods = choose_methods(plan.example_lights, params);

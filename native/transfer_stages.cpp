@@ -2,9 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
-#include <algorithm>
 #include <cmath>
-#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -99,14 +97,13 @@ PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
   out.target.resize(nt);
   DescriptorParameters dp;
   dp.seed = seed;
-  // The SDF term only where every part has one (else descriptor_distance would mix terms).
-  bool all_sdf = true;
+  out.sdf_term = true;
   for (const auto* set : {&example_parts, &target_parts})
-    for (const auto& p : *set) all_sdf = all_sdf && p.sdf.size() != 0;
+    for (const auto& p : *set) out.sdf_term = out.sdf_term && p.sdf.size() != 0;
   const VectorXd none;
   tbb::parallel_for(0, ne + nt, [&](int i) {
     const TransferPart& p = i < ne ? example_parts[i] : target_parts[i - ne];
-    PartDescriptor d = describe_part(p.geometry, all_sdf ? p.sdf : none, dp);
+    PartDescriptor d = describe_part(p.geometry, out.sdf_term ? p.sdf : none, dp);
     (i < ne ? out.example[i] : out.target[i - ne]) = std::move(d);
   });
   out.match = match_parts(out.example, out.target, max_distance, &out.distance);
@@ -143,8 +140,7 @@ TransferPart join_parts(const std::vector<TransferPart>& parts, std::size_t begi
 
 }  // namespace
 
-int take_whole_matches(const std::vector<TransferPart>& example_parts,
-                       std::vector<TransferPart>& target_parts, PartMatches& matches,
+int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& matches,
                        double max_distance, std::uint64_t seed) {
   std::vector<std::pair<std::size_t, std::size_t>> groups;  // [begin, end) of each target
   for (std::size_t i = 0; i < target_parts.size(); ++i)
@@ -152,47 +148,47 @@ int take_whole_matches(const std::vector<TransferPart>& example_parts,
       groups.push_back({i, i + 1});
     else
       groups.back().second = i + 1;
-  // The descriptors use the SDF histogram exactly where match_target_parts did.
-  const std::vector<TransferPart>& targets = target_parts;
-  bool all_sdf = true;
-  for (const auto* set : {&example_parts, &targets})
-    for (const auto& p : *set) all_sdf = all_sdf && p.sdf.size() != 0;
+  std::vector<std::size_t> split;  // the groups of several parts
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    if (groups[g].second - groups[g].first > 1) split.push_back(g);
+  if (split.empty()) return 0;
   DescriptorParameters dp;
   dp.seed = seed;
-  const int ng = static_cast<int>(groups.size());
-  std::vector<TransferPart> wholes(groups.size());
-  std::vector<PartDescriptor> described(groups.size());
-  std::vector<int> best(groups.size(), -1);
-  std::vector<double> best_distance(groups.size(), 0.0);
-  tbb::parallel_for(0, ng, [&](int g) {
-    const auto [begin, end] = groups[g];
-    if (end - begin < 2) return;
-    double parts_best = std::numeric_limits<double>::infinity();
-    for (std::size_t i = begin; i < end; ++i)
-      parts_best = std::min(parts_best, matches.distance[static_cast<Eigen::Index>(i)]);
-    wholes[g] = join_parts(target_parts, begin, end);
-    if (!all_sdf) wholes[g].sdf.resize(0);
-    described[g] = describe_part(wholes[g].geometry, wholes[g].sdf, dp);
-    double d = std::numeric_limits<double>::infinity();
-    int e_best = -1;
-    for (std::size_t e = 0; e < matches.example.size(); ++e) {
-      const double de = descriptor_distance(described[g], matches.example[e]);
-      if (de < d) d = de, e_best = static_cast<int>(e);
-    }
-    if (d <= max_distance && d < parts_best) best[g] = e_best, best_distance[g] = d;
+  std::vector<TransferPart> wholes(split.size());
+  std::vector<PartDescriptor> described(split.size());
+  tbb::parallel_for(std::size_t{0}, split.size(), [&](std::size_t k) {
+    wholes[k] = join_parts(target_parts, groups[split[k]].first, groups[split[k]].second);
+    if (!matches.sdf_term) wholes[k].sdf.resize(0);
+    described[k] = describe_part(wholes[k].geometry, wholes[k].sdf, dp);
   });
+  VectorXd whole_distance;
+  const VectorXi whole_match =
+      match_parts(matches.example, described, max_distance, &whole_distance);
+  std::vector<int> taken_as(groups.size(), -1);  // index into wholes, or -1: keep the parts
   int taken = 0;
+  for (std::size_t k = 0; k < split.size(); ++k) {
+    const auto [begin, end] = groups[split[k]];
+    const double parts_best =
+        matches.distance
+            .segment(static_cast<Eigen::Index>(begin), static_cast<Eigen::Index>(end - begin))
+            .minCoeff();
+    if (whole_match[static_cast<Eigen::Index>(k)] >= 0 &&
+        whole_distance[static_cast<Eigen::Index>(k)] < parts_best) {
+      taken_as[split[k]] = static_cast<int>(k);
+      ++taken;
+    }
+  }
+  if (taken == 0) return 0;
   std::vector<TransferPart> parts;
   std::vector<PartDescriptor> descriptors;
   std::vector<int> match;
   std::vector<double> distance;
-  for (int g = 0; g < ng; ++g) {
-    if (best[g] >= 0) {
-      ++taken;
-      parts.push_back(std::move(wholes[g]));
-      descriptors.push_back(std::move(described[g]));
-      match.push_back(best[g]);
-      distance.push_back(best_distance[g]);
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    if (const int k = taken_as[g]; k >= 0) {
+      parts.push_back(std::move(wholes[k]));
+      descriptors.push_back(std::move(described[k]));
+      match.push_back(whole_match[k]);
+      distance.push_back(whole_distance[k]);
       continue;
     }
     for (std::size_t i = groups[g].first; i < groups[g].second; ++i) {

@@ -60,6 +60,9 @@ struct PartMatches {
   std::vector<PartDescriptor> example, target;
   VectorXi match;     ///< #target parts: example part, -1 past max_match_distance.
   VectorXd distance;  ///< #target parts: descriptor distance to the nearest example part.
+  /// Whether the descriptors carry the SDF histogram (only where every part has an SDF, else
+  /// descriptor_distance would mix terms); a descriptor added later must follow it.
+  bool sdf_term = false;
 };
 
 /// Describes every part (in parallel, seeded with `seed`) and matches the targets.
@@ -77,8 +80,7 @@ PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
 /// @param[in,out] target_parts  parts of every target, grouped by mesh in mesh order.
 /// @param[in,out] matches       match_target_parts of those parts; updated to the new parts.
 /// @return the number of targets taken as a whole.
-int take_whole_matches(const std::vector<TransferPart>& example_parts,
-                       std::vector<TransferPart>& target_parts, PartMatches& matches,
+int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& matches,
                        double max_distance, std::uint64_t seed);
 
 /// The layout method of each example part and how it was chosen.

@@ -2,12 +2,15 @@
 # Build CPython 3.13 from Debian trixie's source package into the cache (idempotent).
 #   scripts/build_python313.sh        prints the prefix, e.g. ~/.cache/light_transfer/python3.13
 # Debian 12 has no Python 3.13; Blender 5.1-5.3 embed 3.13, so the cp313 wheel and the bpy 5.3
-# tests need one. Plain ./configure && make (no PGO): about the time the report says.
+# tests need one. Plain ./configure && make (no PGO): 25 min at load average 15 on 2 cores.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 cache="${LIGHT_TRANSFER_CACHE:-$HOME/.cache/light_transfer}"
 prefix="$cache/python3.13"
-if [ -x "$prefix/bin/python3.13" ] && "$prefix/bin/python3.13" -c "import ssl, ctypes, sqlite3, lzma, bz2, zlib, readline, venv" 2>/dev/null; then
+# The standard modules the venvs and the wheel build need (a build without their -dev headers
+# silently leaves them out).
+complete() { "$prefix/bin/python3.13" -c "import ssl, ctypes, sqlite3, lzma, bz2, zlib, readline, venv"; }
+if [ -x "$prefix/bin/python3.13" ] && complete 2>/dev/null; then
   echo "$prefix"; exit 0
 fi
 . "$here/apt_source.sh"
@@ -20,9 +23,9 @@ src="$(find . -maxdepth 1 -type d -name 'python3.13-*' | head -1)"
 cd "$src"
 start=$(date +%s)
 mkdir -p build && cd build
-../configure --prefix="$prefix" >configure.log 2>&1
-nice -n 10 make -j2 >make.log 2>&1
-make install >install.log 2>&1
+../configure --prefix="$prefix" >configure.log 2>&1 || { tail -30 configure.log >&2; exit 1; }
+nice -n 10 make -j2 >make.log 2>&1 || { tail -30 make.log >&2; exit 1; }
+make install >install.log 2>&1 || { tail -30 install.log >&2; exit 1; }
 echo "python3.13 built in $(( $(date +%s) - start )) s" >&2
-"$prefix/bin/python3.13" -c "import ssl, ctypes, sqlite3, lzma, bz2, zlib, readline, venv"
+complete
 echo "$prefix"
