@@ -1,0 +1,114 @@
+"""Segmentation quality: mean Rand Index error against the human segmentations of the Princeton
+segmentation benchmark subset, per category, for the default parameters and any others.
+
+Run from the project root after the build (the subset is research data, not in the project):
+
+    PYTHONPATH=addon python3 benchmarks/bench_segmentation.py \
+        [--data ../shared/data] [--setting k=3,smoothing=0.03] [--setting ...]
+
+The SDF of every mesh is computed once (shape_diameter) and every setting segments from it
+(segment_from_sdf), so settings differ only in clustering, graph cut and part merging.  The
+error of a mesh is the mean over its human segmentations of the share of face pairs on which
+ours and theirs disagree about "same part" (0 = the same partition); "one part" is the error of
+leaving the mesh whole, the trivial baseline.  Humans agree with each other at about 0.10.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import os
+import pathlib
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+from light_transfer import meshes, segmentation
+from light_transfer._native_loader import native
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def rand_index_error(a, b):
+    """Share of face pairs on which labelings a and b disagree (from the contingency table)."""
+    _, a = np.unique(np.asarray(a), return_inverse=True)
+    _, b = np.unique(np.asarray(b), return_inverse=True)
+    joint = np.bincount(a * (b.max() + 1) + b).astype(np.float64)
+
+    def pairs(counts):
+        return float((counts * (counts - 1) / 2).sum())
+
+    n = len(a)
+    same = pairs(np.bincount(a).astype(np.float64)) + pairs(np.bincount(b).astype(np.float64))
+    return (same - 2 * pairs(joint)) / (n * (n - 1) / 2)
+
+
+def parse_setting(text):
+    """"k=3,smoothing=0.03,min_part_area=0.01" -> segment_from_sdf keyword arguments."""
+    names = {"k": "clusters", "clusters": "clusters", "smoothing": "smoothing",
+             "lambda": "smoothing", "min_part_area": "min_part_area"}
+    setting = {}
+    for item in filter(None, text.split(",")):
+        key, _, value = item.partition("=")
+        if key not in names:
+            raise argparse.ArgumentTypeError(f"unknown setting {key!r} (use {sorted(names)})")
+        setting[names[key]] = int(value) if names[key] == "clusters" else float(value)
+    return setting
+
+
+def evaluate(off, seg_dir, settings):
+    V, F, _ = meshes.read_mesh(off)
+    mesh = meshes.intake(V, F)
+    sdf = native().shape_diameter(mesh.V, mesh.F)
+    humans = [np.loadtxt(p, dtype=np.int64) for p in sorted(seg_dir.glob("*.seg"))]
+    mapped = np.maximum(mesh.input_to_face, 0)
+    errors, parts = [], []
+    for setting in settings:
+        labels, _, count = native().segment_from_sdf(mesh.V, mesh.F, sdf, **setting)
+        ours = np.where(mesh.input_to_face >= 0, np.asarray(labels)[mapped], -1)
+        errors.append(float(np.mean([rand_index_error(ours, h) for h in humans])))
+        parts.append(int(count))
+    whole = float(np.mean([rand_index_error(np.zeros(len(F), int), h) for h in humans]))
+    return off.stem, errors, parts, whole
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    default_data = os.environ.get("LIGHT_TRANSFER_DATA", str(ROOT.parent / "shared" / "data"))
+    parser.add_argument("--data", type=pathlib.Path, default=pathlib.Path(default_data))
+    parser.add_argument("--setting", type=parse_setting, action="append", default=[],
+                        help="extra setting beside the defaults, e.g. k=3,smoothing=0.03")
+    parser.add_argument("--threads", type=int, default=os.cpu_count() or 1)
+    args = parser.parse_args()
+    root = args.data / "princeton_segbench"
+    offs = sorted((root / "off").glob("*.off"), key=lambda p: int(p.stem))
+    if not offs:
+        parser.error(f"no meshes in {root / 'off'} (point --data at the folder holding it)")
+    categories = dict(line.split("\t") for line in (root / "manifest.tsv").read_text().splitlines()
+                      if line.strip())
+    defaults = {k: segmentation.DEFAULTS[k] for k in ("clusters", "smoothing", "min_part_area")}
+    settings = [defaults, *args.setting]
+    with ThreadPoolExecutor(args.threads) as pool:  # the native calls release the GIL
+        rows = list(pool.map(lambda off: evaluate(off, root / "seg" / off.stem, settings), offs))
+
+    short = {"clusters": "k", "smoothing": "l", "min_part_area": "a"}
+    names = ["defaults"] + [" ".join(f"{short[k]}={v}" for k, v in s.items()) for s in args.setting]
+    by_category = collections.defaultdict(list)
+    for stem, errors, parts, whole in rows:
+        by_category[categories.get(stem, "?")].append((errors, parts, whole))
+    print(f"Princeton subset, {len(rows)} meshes; defaults: {defaults}; k = clusters, "
+          "l = smoothing, a = min_part_area; pt = median parts")
+    print(f"{'category':<10} {'n':>2} {'one part':>8} " + " ".join(f"{n[:22]:>22}" for n in names))
+    for category, items in sorted(by_category.items()):
+        cells = []
+        for i in range(len(settings)):
+            error = np.mean([e[i] for e, _, _ in items])
+            parts = np.median([p[i] for _, p, _ in items])
+            cells.append(f"{error:>14.3f} ({parts:>3.0f} pt)")
+        cells = " ".join(cells)
+        print(f"{category:<10} {len(items):>2} {np.mean([w for _, _, w in items]):>8.3f} {cells}")
+    cells = " ".join(f"{np.mean([r[1][i] for r in rows]):>22.4f}" for i in range(len(settings)))
+    print(f"{'mean':<10} {len(rows):>2} {np.mean([r[3] for r in rows]):>8.3f} {cells}")
+
+
+if __name__ == "__main__":
+    main()
