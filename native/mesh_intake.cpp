@@ -17,6 +17,8 @@
 #include <unordered_map>
 #include <vector>
 
+#include "parameter_ranges.h"
+
 namespace light_transfer {
 
 namespace {
@@ -31,9 +33,7 @@ using Polygon = std::array<std::size_t, 3>;
 }
 
 void validate(const MatrixX3d& V, const MatrixX3i& F, const IntakeParameters& params) {
-  if (!(params.weld_tolerance >= 0.0 && params.weld_tolerance <= 1e-3)) {
-    invalid("weld_tolerance must be in [0, 1e-3], got " + std::to_string(params.weld_tolerance));
-  }
+  check_parameter("mesh intake", "weld_tolerance", params.weld_tolerance);
   if (V.rows() == 0) invalid("the mesh has no vertices");
   if (F.rows() == 0) invalid("the mesh has no faces");
   for (Eigen::Index i = 0; i < V.rows(); ++i) {

@@ -8,7 +8,10 @@
 #include <fstream>
 #include <limits>
 #include <stdexcept>
+#include <string>
 #include <vector>
+
+#include "detail/ply_bounds.h"
 
 namespace light_transfer {
 
@@ -19,6 +22,59 @@ using Point = Kernel::Point_3;
 [[noreturn]] void fail(const std::string& path, const std::string& what) {
   throw std::invalid_argument("mesh file: " + what + ": '" + path + "'");
 }
+
+/// Thrown by BoundedVector when a count read from the file cannot fit in the file.
+struct CountPastFileSize : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// The file size behind the reading on this thread, in bytes (0 = no reading).
+thread_local std::uintmax_t reading_file_size = 0;
+
+/// A std::vector whose resize() and reserve() refuse more elements than the file being read has
+/// bytes over `kBytesPerElement`: CGAL's readers size their containers from counts in the file
+/// (OFF: the header's vertex and face counts and each face's vertex count; PLY and OBJ: each
+/// face's), which a broken or hostile file may set to 2^31 for a few bytes of text.
+template <class T, std::uintmax_t kBytesPerElement>
+class BoundedVector : public std::vector<T> {
+ public:
+  using std::vector<T>::vector;
+  void resize(std::size_t n) {
+    check(n);
+    std::vector<T>::resize(n);
+  }
+  void resize(std::size_t n, const T& value) {
+    check(n);
+    std::vector<T>::resize(n, value);
+  }
+  void reserve(std::size_t n) {
+    check(n);
+    std::vector<T>::reserve(n);
+  }
+
+ private:
+  static void check(std::size_t n) {
+    if (reading_file_size > 0 && n > reading_file_size / kBytesPerElement)
+      throw CountPastFileSize("the file declares " + std::to_string(n) +
+                              " elements, more than its " + std::to_string(reading_file_size) +
+                              " bytes can hold");
+  }
+};
+
+// The fewest bytes any format spends per element: a point (three 1-byte PLY coordinates), a
+// polygon (a 1-byte PLY count and 1-byte indices, over 2) and an index (a 1-byte PLY index).
+using FilePoints = BoundedVector<Point, 3>;
+using FilePolygon = BoundedVector<std::size_t, 1>;
+using FilePolygons = BoundedVector<FilePolygon, 2>;
+
+/// Sets reading_file_size for the lifetime of a reading.
+struct ReadingFileSize {
+  explicit ReadingFileSize(std::uintmax_t size) { reading_file_size = size; }
+  ~ReadingFileSize() { reading_file_size = 0; }
+  ReadingFileSize(const ReadingFileSize&) = delete;
+  ReadingFileSize& operator=(const ReadingFileSize&) = delete;
+};
+
 }  // namespace
 
 MeshFile read_mesh_file(const std::string& path) {
@@ -27,11 +83,23 @@ MeshFile read_mesh_file(const std::string& path) {
   if (!std::filesystem::is_regular_file(path, error)) fail(path, "not a regular file");
   if (!std::ifstream(path).good()) fail(path, "cannot open");
 
-  std::vector<Point> points;
-  std::vector<std::vector<std::size_t>> polygons;
+  const std::uintmax_t size = std::filesystem::file_size(path, error);
+  if (error) fail(path, "cannot open");
+  if (size == 0) fail(path, "the file is empty");
+  // CGAL's PLY reader sizes each list from the file before our containers see it.
+  if (const std::string problem = detail::ply_list_problem(path, size); !problem.empty())
+    fail(path, "cannot read (" + problem + ")");
+
+  FilePoints points;
+  FilePolygons polygons;
   bool ok = false;
   try {
+    const ReadingFileSize bound(size);
     ok = CGAL::IO::read_polygon_soup(path, points, polygons, CGAL::parameters::verbose(false));
+  } catch (const CountPastFileSize& e) {
+    fail(path, std::string("cannot read (") + e.what() + ")");
+  } catch (const std::bad_alloc&) {
+    fail(path, "cannot read (out of memory)");
   } catch (const std::exception& e) {
     fail(path, std::string("cannot read (") + e.what() + ")");
   }

@@ -11,6 +11,7 @@
 #include "detail/cgal_surface_mesh.h"
 #include "detail/sdf_rays.h"
 #include "detail/segmentation_parts.h"
+#include "parameter_ranges.h"
 
 namespace light_transfer {
 
@@ -34,15 +35,9 @@ void validate_sdf_parameters(double cone_angle, int rays) {
 
 void validate(const SegmentationParameters& params) {
   validate_sdf_parameters(params.cone_angle, params.rays);
-  if (params.clusters < 1 || params.clusters > 20) {
-    invalid("clusters must be in [1, 20], got " + std::to_string(params.clusters));
-  }
-  if (!(params.smoothing >= 0.0 && params.smoothing <= 1.0)) {
-    invalid("smoothing must be in [0, 1], got " + std::to_string(params.smoothing));
-  }
-  if (!(params.min_part_area >= 0.0 && params.min_part_area < 0.5)) {
-    invalid("min_part_area must be in [0, 0.5), got " + std::to_string(params.min_part_area));
-  }
+  check_parameter(kStage, "clusters", params.clusters);  // the table in parameter_ranges.h
+  check_parameter(kStage, "smoothing", params.smoothing);
+  check_parameter(kStage, "min_part_area", params.min_part_area);
 }
 
 /// CGAL SDF with post-processing.  Returns CGAL's normalised [0, 1] values and the world-unit

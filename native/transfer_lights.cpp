@@ -16,6 +16,7 @@
 #include "congruent_meshes.h"
 #include "detail/pipeline_parts.h"
 #include "pair_placement.h"
+#include "parameter_ranges.h"
 
 namespace light_transfer {
 namespace {
@@ -33,13 +34,6 @@ std::string str(T v) {
   std::ostringstream s;
   s << v;
   return s.str();
-}
-
-void check_range(const char* name, double v, double lo, double hi, bool lo_open, bool hi_open) {
-  const bool ok = !std::isnan(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
-  if (!ok)
-    bad(std::string(name) + " must be in " + (lo_open ? "(" : "[") + str(lo) + ", " + str(hi) +
-        (hi_open ? ")" : "]") + " (got " + str(v) + ")");
 }
 
 bool is_method(const std::string& m) { return m == "auto" || m == "mst" || m == "synthesis"; }
@@ -133,22 +127,22 @@ void validate_transfer_parameters(const TransferParameters& p) {
       bad("method_overrides[" + str(part) + "] must be 'auto', 'mst' or 'synthesis' (got '" + m +
           "')");
   }
-  check_range("clusters", p.segmentation.clusters, 1, 20, false, false);
-  check_range("smoothing", p.segmentation.smoothing, 0.0, 1.0, false, false);
-  check_range("min_part_area", p.segmentation.min_part_area, 0.0, 0.5, false, true);
-  check_range("resolution", p.voxelization.resolution, 4, 1024, false, false);
-  check_range("insertion_factor", p.mst.insertion_factor, 0.0, 10.0, true, false);
-  check_range("merge_ratio", p.mst.merge_ratio, 0.0, 1.0, false, true);
-  if (std::isnan(p.max_match_distance) || p.max_match_distance < 0.0)
-    bad("max_match_distance must be >= 0 (got " + str(p.max_match_distance) + ")");
-  if (p.synthesis.block_size != 0)
-    check_range("block_size", p.synthesis.block_size, 4, 256, false, false);
-  check_range("overlap", p.synthesis.overlap, 0.0, 0.5, true, false);
-  check_range("tolerance", p.synthesis.tolerance, 0.0, 10.0, false, false);
-  check_range("threshold", p.synthesis.threshold, 0.0, 1.0, true, true);
-  check_range("voxel_budget", static_cast<double>(p.voxelization.voxel_budget), 1000, 2e9, false,
-              false);
-  check_range("threads", p.threads, 0, 1024, false, false);
+  // Every numeric field against the one table of ranges (parameter_ranges.h).
+  const std::pair<const char*, double> fields[] = {
+      {"clusters", p.segmentation.clusters},
+      {"smoothing", p.segmentation.smoothing},
+      {"min_part_area", p.segmentation.min_part_area},
+      {"resolution", p.voxelization.resolution},
+      {"insertion_factor", p.mst.insertion_factor},
+      {"merge_ratio", p.mst.merge_ratio},
+      {"max_match_distance", p.max_match_distance},
+      {"block_size", p.synthesis.block_size},
+      {"overlap", p.synthesis.overlap},
+      {"tolerance", p.synthesis.tolerance},
+      {"threshold", p.synthesis.threshold},
+      {"voxel_budget", static_cast<double>(p.voxelization.voxel_budget)},
+      {"threads", p.threads}};
+  for (const auto& [name, value] : fields) check_parameter("transfer", name, value);
 }
 
 void validate_transfer_lights(const Lights& l) {

@@ -19,6 +19,8 @@ __all__ = [
     "METHODS",
     "Cancelled",
     "DEFAULT_MAX_MATCH_DISTANCE",
+    "PARAMETER_RANGES",
+    "check_option",
 ]
 
 #: Raised by transfer() when the progress callback returns False.
@@ -33,6 +35,38 @@ DEFAULT_MAX_MATCH_DISTANCE = float(native().DEFAULT_MAX_MATCH_DISTANCE)
 _D = native().TransferParameters()
 
 METHODS = ("auto", "mst", "synthesis")
+
+#: The range of every numeric option, from the core's table (native/parameter_ranges.h): name ->
+#: {"type": "int" | "float", "min", "max", "min_exclusive", "max_exclusive", "zero_allowed"
+#: (0 = automatic besides the range), "soft_min", "soft_max" (slider bounds), "text" ("[4, 1024]"),
+#: "why"}.  The core validates against the same table; the CLI, headless script and panel read it.
+PARAMETER_RANGES = native().PARAMETER_RANGES
+
+
+def check_option(name, value, stage="transfer"):
+    """Returns the option's value as the core takes it (int or float) when its type and range
+    are right; raises ValueError "<stage>: <name> must be ... (got <value>)" otherwise.  Booleans
+    are refused for numbers, floats for integers, integers too large for any range are refused
+    by range, not by type."""
+    spec = PARAMETER_RANGES[name]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+        raise ValueError(f"{stage}: {name} must be a number, got {value!r}")
+    if spec["type"] == "int":
+        if not isinstance(value, (int, np.integer)):
+            raise ValueError(f"{stage}: {name} must be an integer, got {value!r}")
+        value = int(value)
+        ok = spec["min"] <= value <= spec["max"] or (spec["zero_allowed"] and value == 0)
+    else:
+        try:
+            value = float(value)
+        except OverflowError:
+            value = float("inf") if value > 0 else float("-inf")
+        above = value > spec["min"] if spec["min_exclusive"] else value >= spec["min"]
+        below = value < spec["max"] if spec["max_exclusive"] else value <= spec["max"]
+        ok = (above and below) or (spec["zero_allowed"] and value == 0.0)
+    if not ok:
+        raise ValueError(f"{stage}: {name} must be in {spec['text']} (got {value!r})")
+    return value
 
 
 @dataclasses.dataclass
@@ -108,7 +142,8 @@ def transfer(
     """Transfers the example's lights onto every target.
 
     progress(fraction, stage) is called between chunks of work (from a worker thread when the
-    caller runs this off the main thread); returning False cancels with light_transfer.Cancelled.
+    caller runs this off the main thread); its return value is taken by its truth: None or a true
+    value goes on, False (or any false value: 0, "") cancels with light_transfer.Cancelled.
     Raises ValueError for bad input (empty or broken meshes, NaN, no lights, absurd parameters).
 
     Each example light belongs to the nearest example part.  Example parts are numbered in
@@ -157,12 +192,14 @@ def _parameters(options: TransferOptions):
                 raise ValueError(
                     "transfer: method_overrides must map example part numbers to methods"
                 ) from error
-        elif isinstance(value, bool) != (field.type == "bool"):
-            raise ValueError(f"transfer: {field.name} must be a {field.type}, got {value!r}")
-        elif field.type == "int" and not isinstance(value, (int, np.integer)):
-            raise ValueError(f"transfer: {field.name} must be an integer, got {value!r}")
-        if field.name == "seed" and not 0 <= int(value) < 2**64:
-            raise ValueError(f"transfer: seed must be in [0, 2**64), got {value!r}")
+        elif field.name in PARAMETER_RANGES:
+            value = check_option(field.name, value)
+        elif field.type == "bool" and not isinstance(value, (bool, np.bool_)):
+            raise ValueError(f"transfer: {field.name} must be a bool, got {value!r}")
+        elif field.type == "bool":
+            value = bool(value)
+        elif field.name == "method" and value not in METHODS:
+            raise ValueError(f"transfer: method must be one of {', '.join(METHODS)}, got {value!r}")
         try:
             setattr(params, field.name, value)
         except TypeError as error:

@@ -16,8 +16,40 @@ class UsageError(Exception):
     """A bad argument or unreadable input: one line on stderr and exit code 2."""
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line on stderr and exit code 2 (the usage
+    is in --help)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {' '.join(str(message).split())}\n")
+
+
+def ranged(name, stage=None):
+    """An argparse type for option `name` that parses a number and checks it against the core's
+    table of ranges (api.PARAMETER_RANGES): "--threads 100000" is refused, not clamped."""
+    from .api import PARAMETER_RANGES, check_option
+
+    spec = PARAMETER_RANGES[name]
+    kind = int if spec["type"] == "int" else float
+
+    def parse(text):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected {'an integer' if kind is int else 'a number'}, got {text!r}") from None
+        try:
+            return check_option(name, value, stage or name)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"must be in {spec['text']} (got {text})") from None
+
+    parse.__name__ = kind.__name__  # argparse names the type in its messages
+    return parse
+
+
 def build_parser():
-    parser = argparse.ArgumentParser(prog="python3 -m light_transfer", description=__doc__)
+    parser = OneLineParser(prog="python3 -m light_transfer", description=__doc__)
     parser.add_argument("--version", action="version", version=_version())
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, help_text in COMMANDS.items():

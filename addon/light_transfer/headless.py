@@ -5,8 +5,10 @@
         --save OUT.blend [--report REPORT.json]
 
 Options not given keep the scene's Light Transfer settings (which default to the core's
-defaults).  The package is imported from beside this script, so no install step is needed.
-Exits non-zero (with --python-exit-code 1) when the transfer fails.
+defaults).  Every number is checked against the core's table of ranges before anything runs
+(--seed takes [0, 2^64 - 1], beyond the panel's 2^31 - 1).  The package is imported from beside
+this script, so no install step is needed.  A refused option or a failed transfer is one line
+on stderr and exit code 2.
 """
 
 import argparse
@@ -46,7 +48,9 @@ class ProgressPrinter:
 
 
 def build_parser(properties):
-    parser = argparse.ArgumentParser(
+    from light_transfer.cli import OneLineParser, ranged
+
+    parser = OneLineParser(
         prog="blender -b SCENE.blend --python headless.py --",
         description="Transfer the example collection's lights onto the targets and save.")
     parser.add_argument("--example", help="example collection (default: the scene's setting)")
@@ -63,7 +67,9 @@ def build_parser(properties):
             parser.add_argument(flag, dest=name, action=argparse.BooleanOptionalAction,
                                 default=None, help=tooltip)
         else:
-            parser.add_argument(flag, dest=name, type=type(default), help=tooltip)
+            spec = properties.PARAMETER_RANGES[name]
+            parser.add_argument(flag, dest=name, type=ranged(name),
+                                help=f"{tooltip} {spec['text']}")
     parser.add_argument(
         "--output", choices=[item[0].lower() for item in properties.output_modes.OUTPUT_ITEMS],
         help="what to make: point_lights (one light object each), instanced (one shared light "
@@ -85,9 +91,18 @@ def main(argv=None):
 
     if argv is None:
         argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
-    args = build_parser(properties).parse_args(argv)
+    parser = build_parser(properties)
+    args = parser.parse_args(argv)
+    for flag, path in (("--save", args.save), ("--report", args.report)):
+        problem = _output_problem(path, ".blend" if flag == "--save" else None)
+        if problem:
+            parser.error(f"{flag} {path}: {problem}")
     kwargs = {name: getattr(args, name) for name in properties.OPTION_NAMES
               if getattr(args, name) is not None}
+    # Blender's IntProperty holds 32 bits: a larger seed reaches the run beside the operator.
+    seed = kwargs.get("seed")
+    if seed is not None and seed > properties.option_limits("seed")["max"]:
+        operators.OPTION_OVERRIDES["seed"] = kwargs.pop("seed")
     if args.example:
         kwargs["example"] = args.example
     if args.targets:
@@ -102,6 +117,7 @@ def main(argv=None):
     try:
         bpy.ops.light_transfer.transfer(**kwargs)
     finally:
+        operators.OPTION_OVERRIDES.clear()
         if printer is not None:
             operators.PROGRESS_LISTENERS.remove(printer)
         if args.report:
@@ -115,5 +131,29 @@ def main(argv=None):
     return 0
 
 
+def _output_problem(path, suffix):
+    """Why `path` cannot be written as an output file ("" when it can): never a folder (Blender
+    would move the folder aside and write a file in its place), its folder must exist."""
+    if path is None:
+        return ""
+    if path.endswith(("/", os.sep)) or os.path.isdir(path):
+        return "is a folder; give a file name"
+    if suffix and not path.lower().endswith(suffix):
+        return f"must end with {suffix}"
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        return f"no such folder {folder}"
+    return ""
+
+
+def run(argv=None):
+    """main() with a failure as one line on stderr and exit code 2 (what __main__ returns)."""
+    try:
+        return main(argv)
+    except (RuntimeError, ValueError, OSError) as error:
+        print(f"light_transfer: error: {' '.join(str(error).split())}", file=sys.stderr)
+        return 2
+
+
 if __name__ == "__main__":
-    main()
+    sys.exit(run())

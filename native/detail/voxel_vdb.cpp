@@ -91,7 +91,10 @@ VoxelCandidates vdb_shell_candidates(const MatrixX3d& V,
         Vec3I(static_cast<openvdb::Index32>(tris[t][0]), static_cast<openvdb::Index32>(tris[t][1]),
               static_cast<openvdb::Index32>(tris[t][2]));
   openvdb::tools::QuadAndTriangleDataAdapter<Vec3s, Vec3I> adapter(points, triangles);
-  const auto transform = openvdb::math::Transform::createLinearTransform(voxel_size);
+  // The points are already in index space and only distances depend on the transform: a unit
+  // transform keeps them in voxels, so that no voxel size is too small for OpenVDB (a scale
+  // below ~2e-3 is "Non-zero scale values required", a float voxel size near 0 an empty grid).
+  const auto transform = openvdb::math::Transform::createLinearTransform(1.0);
 
   openvdb::Int32Grid index_grid(static_cast<openvdb::Int32>(openvdb::util::INVALID_IDX));
   ProgressInterrupter interrupter(progress, fraction_lo, fraction_hi);
@@ -103,8 +106,8 @@ VoxelCandidates vdb_shell_candidates(const MatrixX3d& V,
   interrupter.rethrow();
   report_progress(progress, fraction_hi, "voxelize: distance field");
 
-  // Collect the voxels within max_distance_voxels, leaf by leaf.
-  const float max_world = static_cast<float>(max_distance_voxels * voxel_size);
+  // Collect the voxels within max_distance_voxels (the distances are in voxels), leaf by leaf.
+  const float max_voxels = static_cast<float>(max_distance_voxels);
   std::vector<const openvdb::FloatTree::LeafNodeType*> leaves;
   leaves.reserve(distance->tree().leafCount());
   distance->tree().getNodes(leaves);
@@ -113,7 +116,7 @@ VoxelCandidates vdb_shell_candidates(const MatrixX3d& V,
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       for (std::size_t l = r.begin(); l != r.end(); ++l) {
                         for (auto it = leaves[l]->cbeginValueOn(); it; ++it) {
-                          if (!(*it <= max_world)) continue;
+                          if (!(*it <= max_voxels)) continue;
                           const openvdb::Coord c = it.getCoord();
                           per_leaf[l].push_back({c.x(), c.y(), c.z()});
                         }

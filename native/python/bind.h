@@ -19,9 +19,12 @@ void bind_transfer(pybind11::module_& m);      // part matching, auto method, th
 void bind_mst(pybind11::module_& m);           // MST transfer and refinement
 void bind_synthesis(pybind11::module_& m);     // patch-synthesis transfer
 void bind_congruent(pybind11::module_& m);     // congruent-mesh detection
+void bind_ranges(pybind11::module_& m);        // the table of parameter ranges, as data
 
 /// Wraps an optional Python callable progress(fraction, stage) -> bool|None so that the native
-/// code may call it with the GIL released; a None return means "go on".
+/// code may call it with the GIL released.  The return value is taken by its truth, as Python's
+/// `if` would: None or any true value means "go on", False (0, empty...) cancels; an object
+/// whose truth cannot be taken raises its own error.
 inline ProgressCallback wrap_progress(const pybind11::object& callable) {
   if (callable.is_none()) return {};
   // The reference is dropped under the GIL whichever thread releases the last copy.
@@ -32,7 +35,10 @@ inline ProgressCallback wrap_progress(const pybind11::object& callable) {
   return [held](double fraction, const std::string& stage) {
     pybind11::gil_scoped_acquire gil;
     pybind11::object r = (*held)(fraction, stage);
-    return r.is_none() || r.cast<bool>();
+    if (r.is_none()) return true;
+    const int truth = PyObject_IsTrue(r.ptr());
+    if (truth < 0) throw pybind11::error_already_set();
+    return truth != 0;
   };
 }
 

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "bind.h"
+#include "convert.h"
 #include "congruent_meshes.h"
 
 namespace py = pybind11;
@@ -14,11 +15,13 @@ void bind_congruent(py::module_& m) {
   const CongruenceParameters defaults;
   m.def(
       "find_congruent_meshes",
-      [](const std::vector<std::pair<MatrixX3d, MatrixX3i>>& meshes, double tolerance,
+      [](const std::vector<std::pair<py::object, py::object>>& meshes, double tolerance,
          bool allow_reflection, const py::object& progress) {
         std::vector<TriangleMesh> input;
         input.reserve(meshes.size());
-        for (const auto& [V, F] : meshes) input.push_back({V, F});
+        for (const auto& [V, F] : meshes)
+          input.push_back(mesh_arg(V, F, "congruent meshes",
+                                   "meshes[" + std::to_string(input.size()) + "]"));
         CongruenceParameters params;
         params.tolerance = tolerance;
         params.allow_reflection = allow_reflection;

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "bind.h"
+#include "convert.h"
 #include "mesh_intake.h"
 #include "mesh_io.h"
 
@@ -30,10 +31,10 @@ void bind_mesh(py::module_& m) {
 
   m.def(
       "intake_mesh",
-      [](const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const MatrixX3i>& F,
-         double weld_tolerance) {
-        const MatrixX3d vertices = V;
-        const MatrixX3i faces = F;
+      [](const py::object& V, const py::object& F, double weld_tolerance) {
+        const TriangleMesh mesh = mesh_arg(V, F, "mesh intake");
+        const MatrixX3d& vertices = mesh.V;
+        const MatrixX3i& faces = mesh.F;
         IntakeParameters params;
         params.weld_tolerance = weld_tolerance;
         IntakeResult result;

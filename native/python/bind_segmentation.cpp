@@ -2,6 +2,7 @@
 #include <pybind11/stl.h>
 
 #include "bind.h"
+#include "convert.h"
 #include "sdf_segmentation.h"
 
 namespace py = pybind11;
@@ -34,10 +35,10 @@ void bind_segmentation(py::module_& m) {
 
   m.def(
       "segment_sdf",
-      [](const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const MatrixX3i>& F,
+      [](const py::object& V, const py::object& F,
          double cone_angle, int rays, int clusters, double smoothing, double min_part_area,
          const py::object& progress) {
-        const TriangleMesh mesh{V, F};
+        const TriangleMesh mesh = mesh_arg(V, F, "segmentation");
         const SegmentationParameters params =
             make_parameters(cone_angle, rays, clusters, smoothing, min_part_area);
         const ProgressCallback callback = wrap_progress(progress);
@@ -58,9 +59,9 @@ void bind_segmentation(py::module_& m) {
 
   m.def(
       "shape_diameter",
-      [](const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const MatrixX3i>& F,
+      [](const py::object& V, const py::object& F,
          double cone_angle, int rays, const py::object& progress) {
-        const TriangleMesh mesh{V, F};
+        const TriangleMesh mesh = mesh_arg(V, F, "shape diameter");
         SegmentationParameters params;
         params.cone_angle = cone_angle;
         params.rays = rays;
@@ -79,10 +80,10 @@ void bind_segmentation(py::module_& m) {
 
   m.def(
       "segment_from_sdf",
-      [](const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const MatrixX3i>& F,
+      [](const py::object& V, const py::object& F,
          const Eigen::Ref<const VectorXd>& sdf, int clusters, double smoothing,
          double min_part_area, const py::object& progress) {
-        const TriangleMesh mesh{V, F};
+        const TriangleMesh mesh = mesh_arg(V, F, "segmentation");
         const VectorXd values = sdf;
         const SegmentationParameters params =
             make_parameters(SegmentationParameters{}.cone_angle, SegmentationParameters{}.rays,
@@ -103,10 +104,11 @@ void bind_segmentation(py::module_& m) {
 
   m.def(
       "sdf_ray_values",
-      [](const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const MatrixX3i>& F,
+      [](const py::object& V, const py::object& F,
          double cone_angle, int rays, const py::object& progress) {
-        const MatrixX3d vertices = V;
-        const MatrixX3i faces = F;
+        const TriangleMesh mesh = mesh_arg(V, F, "sdf");
+        const MatrixX3d& vertices = mesh.V;
+        const MatrixX3i& faces = mesh.F;
         const ProgressCallback callback = wrap_progress(progress);
         VectorXd sdf;
         {
@@ -122,10 +124,11 @@ void bind_segmentation(py::module_& m) {
 
   m.def(
       "cgal_sdf_values",
-      [](const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const MatrixX3i>& F,
+      [](const py::object& V, const py::object& F,
          double cone_angle, int rays) {
-        const MatrixX3d vertices = V;
-        const MatrixX3i faces = F;
+        const TriangleMesh mesh = mesh_arg(V, F, "sdf");
+        const MatrixX3d& vertices = mesh.V;
+        const MatrixX3i& faces = mesh.F;
         VectorXd sdf;
         {
           py::gil_scoped_release release;

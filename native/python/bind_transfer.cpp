@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "bind.h"
+#include "convert.h"
 #include "layout_classifier.h"
 #include "part_descriptor.h"
 #include "transfer_lights.h"
@@ -32,10 +33,8 @@ std::vector<TriangleMesh> to_meshes(const py::sequence& meshes, const char* what
     if (pair.size() != 2)
       throw std::invalid_argument(std::string("transfer: each of ") + what +
                                   " must be a (vertices, faces) pair");
-    TriangleMesh m;
-    m.V = pair[0].cast<MatrixX3d>();
-    m.F = pair[1].cast<MatrixX3i>();
-    out.push_back(std::move(m));
+    out.push_back(mesh_arg(pair[0], pair[1], "transfer",
+                           std::string(what) + "[" + std::to_string(out.size()) + "]"));
   }
   return out;
 }
@@ -115,15 +114,18 @@ void bind_transfer(py::module_& m) {
 
   m.def(
       "describe_part",
-      [](const MatrixX3d& vertices, const MatrixX3i& faces, const VectorXd& sdf, int d2_samples,
+      [](const py::object& vertices, const py::object& faces, const VectorXd& sdf, int d2_samples,
          int d2_bins, int sdf_bins, std::uint64_t seed) {
+        TriangleMesh mesh;
+        mesh.V = points_arg(vertices, "part descriptor", "vertices");
+        mesh.F = faces_arg(faces, mesh.V.rows(), "part descriptor", "faces");
         DescriptorParameters p;
         p.d2_samples = d2_samples;
         p.d2_bins = d2_bins;
         p.sdf_bins = sdf_bins;
         p.seed = seed;
         py::gil_scoped_release release;
-        return describe_part(TriangleMesh{vertices, faces}, sdf, p);
+        return describe_part(mesh, sdf, p);
       },
       py::arg("vertices"), py::arg("faces"), py::arg("sdf") = VectorXd(),
       py::arg("d2_samples") = DescriptorParameters{}.d2_samples,

@@ -17,4 +17,5 @@ PYBIND11_MODULE(_native, m) {
   light_transfer::python::bind_mst(m);
   light_transfer::python::bind_synthesis(m);
   light_transfer::python::bind_congruent(m);
+  light_transfer::python::bind_ranges(m);
 }

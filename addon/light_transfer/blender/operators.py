@@ -20,6 +20,10 @@ LAST_REPORT: dict = {}
 # stages (from the worker thread in the modal path) and writing the lights.  headless.py prints.
 PROGRESS_LISTENERS: list = []
 
+# Option values that a property cannot hold (headless.py: a seed past 2^31 - 1), applied over
+# the run's options; the caller clears it.
+OPTION_OVERRIDES: dict = {}
+
 WRITE_STEP_SECONDS = 0.2  # the modal loop writes lights for this long per timer event
 
 
@@ -112,7 +116,7 @@ def _prepare(op, context):
     inputs = scene_io.read_inputs(context, example, targets)
     # Overrides are per example object; with segment_example the core numbers segments instead.
     overrides = {} if values["segment_example"] else inputs.method_overrides
-    options = api.TransferOptions(**values, method_overrides=overrides)
+    options = api.TransferOptions(**{**values, **OPTION_OVERRIDES}, method_overrides=overrides)
     return Job(inputs, options)
 
 

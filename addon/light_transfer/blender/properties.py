@@ -5,7 +5,7 @@ override and the window manager's progress, last attempt and preview switch."""
 import bpy
 import numpy as np
 
-from ..api import METHODS, TransferOptions
+from ..api import METHODS, PARAMETER_RANGES, TransferOptions
 from . import output_modes, presets
 
 _DEFAULTS = TransferOptions()
@@ -24,8 +24,8 @@ OVERRIDE_ITEMS = (("default", "Default", "Use the method chosen in the panel"),)
 
 # (TransferOptions field, label, tooltip, extra keyword arguments for the bpy property).
 # Labels fit the default sidebar width (about 20 characters beside a value); tooltips say what
-# the value means, its unit and what raising or lowering it does.  Hard limits are wide (the
-# core rejects absurd values with a clear error); soft limits bound the sliders.
+# the value means, its unit and what raising or lowering it does.  The limits (min, max,
+# soft_min, soft_max) are not here: they come from the core's table (option_limits).
 OPTION_SPECS = (
     ("method", "Method", "How lights are laid out on the targets, for every example part "
      "without its own method (Example Parts)", {}),
@@ -38,63 +38,86 @@ OPTION_SPECS = (
     ("clusters", "Part Kinds",
      "How many kinds of thickness the splitting tells apart. Raise for more, smaller parts; "
      "lower for fewer, larger ones",
-     {"min": 1, "max": 64, "soft_min": 2, "soft_max": 12}),
+     {}),
     ("smoothing", "Smoothness",
      "How strongly the part borders are smoothed. Raise for fewer, cleaner parts; lower to "
      "follow small details",
-     {"min": 0.0, "max": 10.0, "soft_max": 1.0}),
+     {}),
     ("min_part_area", "Smallest Part",
      "Parts smaller than this share of the object's surface (0.005 = 0.5 %) join their "
      "neighbour. Raise to get rid of slivers; lower to keep small parts such as lamp heads",
-     {"min": 0.0, "max": 1.0, "soft_max": 0.2, "subtype": "FACTOR"}),
+     {"subtype": "FACTOR"}),
     ("resolution", "Resolution",
      "Detail of the surface grid the lights are laid out on: cells along the longest side of "
      "each example/target pair. Raise for thin parts and dense lights (slower, more memory); "
      "lower for speed",
-     {"min": 1, "max": 1_000_000, "soft_min": 8, "soft_max": 256}),
+     {}),
     ("insertion_factor", "Density",
      "Light strings: how many lights per example spacing when a target's chain is longer. "
      "1 keeps the example's spacing; 2 puts a light halfway between; lower spreads them out",
-     {"min": 0.0, "max": 100.0, "soft_min": 0.1, "soft_max": 4.0}),
+     {}),
     ("merge_ratio", "Merge Short",
      "Light strings: a target's chain shorter than this share of the example's (0.5 = half) "
      "gets one light instead of two. Raise to thin out lights on short pieces",
-     {"min": 0.0, "max": 10.0, "soft_max": 1.0, "subtype": "FACTOR"}),
+     {"subtype": "FACTOR"}),
     ("max_match_distance", "Match Limit",
      "How different a target part may be from every example part and still get lights (shape "
      "difference: exact copies are below 0.02, parts stretched 2x mostly below 1.2). Raise to "
      "light less similar parts; lower to light only close copies",
-     {"min": 0.0, "max": 1000.0, "soft_max": 4.0}),
+     {}),
     ("block_size", "Block Size",
      "Patterns: side of the copied pieces of the pattern, in grid cells. 0 = four light "
      "spacings (recommended). Raise to keep larger pieces of the example's pattern intact",
-     {"min": 0, "max": 100_000, "soft_max": 64}),
+     {}),
     ("overlap", "Overlap",
      "Patterns: how much neighbouring pieces overlap, as a share of a piece (0.17 = a sixth). "
      "Raise for smoother joins between pieces (slower)",
-     {"min": 0.0, "max": 1.0, "soft_max": 0.5, "subtype": "FACTOR"}),
+     {"subtype": "FACTOR"}),
     ("tolerance", "Variety",
      "Patterns: pieces whose fit is within this share of the best one may be chosen (0.1 = "
      "10 % worse). Raise for more variety; 0 always takes the best fit",
-     {"min": 0.0, "max": 100.0, "soft_max": 1.0}),
+     {}),
     ("threshold", "Threshold",
      "Patterns: how bright a spot of the copied pattern must be to become a light (0-1). Raise "
      "for fewer lights; lower for more",
-     {"min": 0.0, "max": 1.0, "subtype": "FACTOR"}),
+     {"subtype": "FACTOR"}),
     ("voxel_budget", "Memory Limit",
      "Most grid cells per part. A run that needs more stops with a "
      "message instead of filling the memory; lower the Resolution or raise this",
-     {"min": 1, "max": 2**31 - 1, "soft_min": 10_000}),
+     {}),
     ("seed", "Seed", "Changes the random choices (which pattern pieces are copied). The same "
      "scene and seed always give the same lights",
-     {"min": 0, "max": 2**31 - 1}),
+     {}),
     ("threads", "Threads", "Processor cores to use; 0 = all. The lights do not depend on it",
-     {"min": 0, "max": 1024, "soft_max": 64}),
+     {}),
     ("reuse_copies", "Reuse Copies",
      "Solve a target that is a rigid copy of another (linked duplicate, copied object) once and "
      "move its lights", {}),
 )
 OPTION_NAMES = tuple(spec[0] for spec in OPTION_SPECS)
+
+_INT32_MAX = 2**31 - 1  # Blender's IntProperty holds a signed 32-bit integer
+_FLOAT32_MAX = float(np.finfo(np.float32).max)  # and its FloatProperty a float32
+
+
+def option_limits(name):
+    """min, max, soft_min, soft_max of an option's property, from the core's table of ranges
+    (api.PARAMETER_RANGES, native/parameter_ranges.h).  min and max are the table's, except
+    where Blender cannot hold them: the seed stops at 2^31 - 1 (the headless script takes the
+    table's whole [0, 2^64 - 1]) and an infinite max is float32's largest.  An excluded end
+    ("(0, 10]") and block_size's 1 to 3 (0 or [4, 256]) are refused at run time, with the core's
+    message."""
+    spec = PARAMETER_RANGES[name]
+    if spec["type"] == "int":
+        low = 0 if spec["zero_allowed"] else spec["min"]
+        limits = {"min": low, "max": min(spec["max"], _INT32_MAX)}
+        limits["soft_min"] = max(limits["min"], min(spec["soft_min"], limits["max"]))
+        limits["soft_max"] = max(limits["soft_min"], min(spec["soft_max"], limits["max"]))
+        return limits
+    limits = {"min": float(spec["min"]), "max": min(float(spec["max"]), _FLOAT32_MAX)}
+    limits["soft_min"] = float(spec["soft_min"])
+    limits["soft_max"] = min(float(spec["soft_max"]), _FLOAT32_MAX)
+    return limits
 
 
 def option_annotations(update=None, options=None):
@@ -117,10 +140,10 @@ def option_annotations(update=None, options=None):
                                           **common)
         elif isinstance(default, int):
             prop = bpy.props.IntProperty(name=label, description=tooltip, default=default,
-                                         **extra, **common)
+                                         **option_limits(name), **extra, **common)
         else:
             prop = bpy.props.FloatProperty(name=label, description=tooltip, default=default,
-                                           precision=3, **extra, **common)
+                                           precision=3, **option_limits(name), **extra, **common)
         annotations[name] = prop
     return annotations
 

@@ -128,9 +128,11 @@ def target_candidates(context, source, collection, example):
     excluded = set(example.all_objects) if example is not None else set()
     seen, result = set(), []
     for obj in sorted(objects, key=lambda o: o.name):
-        if obj in excluded or obj.name in seen or is_generated(obj) or obj.type == "LIGHT":
+        # name_full: a linked object named like a local one is kept, read_inputs says why it
+        # is skipped (lights are keyed by target name).
+        if obj in excluded or obj.name_full in seen or is_generated(obj) or obj.type == "LIGHT":
             continue
-        seen.add(obj.name)
+        seen.add(obj.name_full)
         result.append(obj)
     return result
 
@@ -165,8 +167,12 @@ def read_inputs(context, example, target_objects) -> Inputs:
         if value != "default":
             overrides[index] = value
 
-    targets, kept_targets, skipped = [], [], {}
+    targets, kept_targets, skipped, kept_names = [], [], {}, set()
     for obj in target_objects:
+        if obj.name in kept_names:  # a linked object named like a local one
+            skipped[obj.name_full] = ("another target has the same name (one is linked from "
+                                      "a library)")
+            continue
         if obj.type not in MESH_LIKE:
             skipped[obj.name] = f"not a mesh ({obj.type.lower()})"
             continue
@@ -179,6 +185,7 @@ def read_inputs(context, example, target_objects) -> Inputs:
             continue
         targets.append(mesh)
         kept_targets.append(obj)
+        kept_names.add(obj.name)
     if not targets:
         reasons = "; ".join(f"{k}: {v}" for k, v in skipped.items())
         raise ValueError("no target to light" + (f" ({reasons})" if reasons else ""))

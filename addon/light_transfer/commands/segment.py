@@ -2,7 +2,7 @@
 
 import pathlib
 
-from ..cli import UsageError
+from ..cli import UsageError, ranged
 
 
 def add_arguments(parser):
@@ -11,17 +11,18 @@ def add_arguments(parser):
     parser.add_argument("mesh", help="mesh file (OBJ, OFF, PLY, STL, ...)")
     parser.add_argument("--out", required=True, help="labels file to write (one int per face)")
     parser.add_argument(
-        "--clusters", type=int, default=DEFAULTS["clusters"], help="SDF soft clusters k [1, 20]"
+        "--clusters", type=ranged("clusters", "segmentation"), default=DEFAULTS["clusters"],
+        help="SDF soft clusters k [1, 20] (default %(default)s)"
     )
     parser.add_argument(
         "--smoothing",
-        type=float,
+        type=ranged("smoothing", "segmentation"),
         default=DEFAULTS["smoothing"],
         help="graph-cut smoothing lambda [0, 1] (default %(default)s)",
     )
     parser.add_argument(
         "--min-part-area",
-        type=float,
+        type=ranged("min_part_area", "segmentation"),
         default=DEFAULTS["min_part_area"],
         help="parts below this share of the area merge into a neighbour [0, 0.5)",
     )

@@ -21,20 +21,21 @@ import sys
 import time
 
 from .. import lights_json
-from ..api import METHODS, Mesh, TransferOptions, transfer
+from ..api import METHODS, PARAMETER_RANGES, Mesh, TransferOptions, transfer
+from ..cli import ranged
 
 _HELP = {
-    "clusters": "SDF soft clusters k [1, 20]",
-    "smoothing": "SDF graph-cut smoothing lambda [0, 1]",
-    "min_part_area": "parts below this share of the area merge into a neighbour [0, 0.5)",
-    "resolution": "voxels along the longest side of the larger part of a pair [4, 1024]",
-    "insertion_factor": "MST: segments per example spacing, alpha (0, 10]",
-    "merge_ratio": "MST: edges shorter than this share of the example's collapse [0, 1)",
+    "clusters": "SDF soft clusters k",
+    "smoothing": "SDF graph-cut smoothing lambda",
+    "min_part_area": "parts below this share of the area merge into a neighbour",
+    "resolution": "voxels along the longest side of the larger part of a pair",
+    "insertion_factor": "MST: segments per example spacing, alpha",
+    "merge_ratio": "MST: edges shorter than this share of the example's collapse",
     "max_match_distance": "target parts farther than this from every example part get no lights",
     "block_size": "synthesis: quilting block in texels, 0 = from the light spacing",
-    "overlap": "synthesis: overlap as a share of the block (0, 0.5]",
-    "tolerance": "synthesis: candidates within (1 + tolerance) x the best error [0, 10]",
-    "threshold": "synthesis: light-texture threshold (0, 1)",
+    "overlap": "synthesis: overlap as a share of the block",
+    "tolerance": "synthesis: candidates within (1 + tolerance) x the best error",
+    "threshold": "synthesis: light-texture threshold",
     "voxel_budget": "most shell voxels per part before a clear error",
     "seed": "seeds every random choice",
     "threads": "worker threads, 0 = all cores",
@@ -99,12 +100,12 @@ def add_arguments(parser):
     for field in dataclasses.fields(TransferOptions):
         if field.name not in _HELP:
             continue
-        kind = {"int": int, "float": float}[field.type]
         parser.add_argument(
             "--" + field.name.replace("_", "-"),
-            type=kind,
+            type=ranged(field.name),
             default=getattr(defaults, field.name),
-            help=_HELP[field.name] + " (default: %(default)s)",
+            help=f"{_HELP[field.name]} {PARAMETER_RANGES[field.name]['text']}"
+            " (default: %(default)s)",
         )
 
 
