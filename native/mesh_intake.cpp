@@ -53,13 +53,31 @@ void validate(const MatrixX3d& V, const MatrixX3i& F, const IntakeParameters& pa
   }
 }
 
-/// Maps every vertex to its representative: the first vertex (in index order) within tolerance.
+/// A hundredth of the median edge length of the faces: the weld tolerance never reaches it, so
+/// that one stray vertex far away (a diagonal of 1e12 for a part 1 across) does not weld every
+/// vertex of the part into one and leave "no non-degenerate triangle".
+double weld_cap(const MatrixX3d& V, const MatrixX3i& F) {
+  std::vector<double> lengths;
+  lengths.reserve(static_cast<std::size_t>(3 * F.rows()));
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const double l = (V.row(F(f, c)) - V.row(F(f, (c + 1) % 3))).norm();
+      if (l > 0.0) lengths.push_back(l);
+    }
+  if (lengths.empty()) return 0.0;
+  auto middle = lengths.begin() + static_cast<std::ptrdiff_t>(lengths.size() / 2);
+  std::nth_element(lengths.begin(), middle, lengths.end());
+  return 0.01 * *middle;
+}
+
+/// Maps every vertex to its representative: the first vertex (in index order) within tolerance
+/// (relative_tolerance x the bounding-box diagonal, at most max_tolerance).
 /// A hash grid of cell size = tolerance finds the candidates in the 27 neighbouring cells.
-std::vector<int> weld(const MatrixX3d& V, double relative_tolerance) {
+std::vector<int> weld(const MatrixX3d& V, double relative_tolerance, double max_tolerance) {
   const Eigen::RowVector3d lo = V.colwise().minCoeff();
   const Eigen::RowVector3d hi = V.colwise().maxCoeff();
   const double diagonal = (hi - lo).norm();
-  const double tolerance = relative_tolerance * diagonal;
+  const double tolerance = std::min(relative_tolerance * diagonal, max_tolerance);
   const auto n = static_cast<int>(V.rows());
   std::vector<int> representative(n);
 
@@ -168,7 +186,7 @@ IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F, const IntakePar
   validate(V, F, params);
   IntakeResult result;
 
-  const std::vector<int> representative = weld(V, params.weld_tolerance);
+  const std::vector<int> representative = weld(V, params.weld_tolerance, weld_cap(V, F));
   for (std::size_t i = 0; i < representative.size(); ++i) {
     if (representative[i] != static_cast<int>(i)) ++result.welded_vertices;
   }

@@ -30,8 +30,9 @@ struct IntakeResult {
 };
 
 /// Validates and repairs a triangle soup: validates the input, welds vertices within
-/// params.weld_tolerance x bounding-box diagonal of each other (the first vertex of a cluster in
-/// index order is kept), drops faces with repeated or collinear vertices, then runs CGAL's
+/// params.weld_tolerance x bounding-box diagonal of each other, but never more than a hundredth
+/// of the median edge length (a stray vertex far away must not weld a whole part into a point;
+/// the first vertex of a cluster in index order is kept), drops faces with repeated or collinear vertices, then runs CGAL's
 /// polygon-soup repair steps that keep every polygon (merge_duplicate_points_in_polygon_soup,
 /// remove_isolated_points_in_polygon_soup; not repair_polygon_soup as a whole, whose duplicate
 /// polygon removal would lose input faces such as two-sided glass) and orient_polygon_soup,

@@ -213,8 +213,15 @@ VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size, std::int6
   const Vector3d lo = mesh.V.colwise().minCoeff().transpose();
   const Vector3d hi = mesh.V.colwise().maxCoeff().transpose();
   const double extent = (hi - lo).norm();
-  if (lo.cwiseAbs().maxCoeff() / h > 1e9 || hi.cwiseAbs().maxCoeff() / h > 1e9)
-    throw std::invalid_argument("voxelize: the voxel size is too small for the coordinates");
+  // Voxel coordinates are 32-bit: a part more than 1e9 voxels from the origin is refused.
+  const double farthest = std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff());
+  if (farthest / h > 1e9) {
+    std::ostringstream msg;
+    msg << "voxelize: a coordinate of " << farthest << " is " << farthest / h
+        << " voxels of " << h << " from the origin, past the limit of 1e9; move the model nearer "
+        << "the origin or lower the resolution";
+    throw std::invalid_argument(msg.str());
+  }
   std::vector<std::array<int, 3>> tris;
   std::vector<int> tri_face;
   tris.reserve(static_cast<std::size_t>(mesh.F.rows()));

@@ -156,6 +156,8 @@ def transfer(
     options = TransferOptions() if options is None else options
     if not isinstance(options, TransferOptions):
         raise ValueError("transfer: options must be a TransferOptions")
+    if progress is not None and not callable(progress):
+        raise ValueError("transfer: progress must be a callable(fraction, stage) or None")
     params = _parameters(options)
     examples = [_mesh_arrays(m, f"example part {i}") for i, m in enumerate(example_parts)]
     target_arrays = [_mesh_arrays(m, f"target {i}") for i, m in enumerate(targets)]
@@ -192,6 +194,9 @@ def _parameters(options: TransferOptions):
                 raise ValueError(
                     "transfer: method_overrides must map example part numbers to methods"
                 ) from error
+            for part in value:
+                if not 0 <= part < 2**31:
+                    raise ValueError(f"transfer: method_overrides: no example part {part}")
         elif field.name in PARAMETER_RANGES:
             value = check_option(field.name, value)
         elif field.type == "bool" and not isinstance(value, (bool, np.bool_)):
@@ -210,17 +215,25 @@ def _parameters(options: TransferOptions):
     return params
 
 
+def _real_array(values, what):
+    """float64 C array of real numbers: no strings, complex numbers, objects or booleans."""
+    array = np.asarray(values)
+    if array.dtype.kind not in "fiu":
+        raise ValueError(f"{what} must hold real numbers (got dtype {array.dtype})")
+    return np.ascontiguousarray(array, dtype=np.float64)
+
+
 def _mesh_arrays(mesh, what):
     try:
-        vertices = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
+        vertices = _real_array(mesh.vertices, f"transfer: {what}: vertices")
         faces = np.asarray(mesh.faces)
-    except (AttributeError, TypeError, ValueError) as error:
+    except (AttributeError, TypeError) as error:
         raise ValueError(f"transfer: {what} is not a Mesh with vertices and faces") from error
     if vertices.ndim != 2 or vertices.shape[1] != 3:
         raise ValueError(f"transfer: {what}: vertices must have shape (n, 3), got {vertices.shape}")
     if faces.ndim != 2 or faces.shape[1] != 3:
         raise ValueError(f"transfer: {what}: faces must have shape (m, 3), got {faces.shape}")
-    if faces.size and not np.issubdtype(faces.dtype, np.integer):
+    if faces.size and (not np.issubdtype(faces.dtype, np.integer) or faces.dtype == bool):
         raise ValueError(f"transfer: {what}: face indices must be integers")
     if faces.size and (faces.min() < 0 or faces.max() >= len(vertices)):
         raise ValueError(f"transfer: {what}: a face index is out of range [0, {len(vertices)})")
@@ -229,11 +242,11 @@ def _mesh_arrays(mesh, what):
 
 def _light_arrays(lights: Lights):
     try:
-        positions = np.ascontiguousarray(lights.positions, dtype=np.float64)
-        colors = np.ascontiguousarray(lights.colors, dtype=np.float64)
-        energies = np.ascontiguousarray(lights.energies, dtype=np.float64).reshape(-1)
-        radii = np.ascontiguousarray(lights.radii, dtype=np.float64).reshape(-1)
-    except (AttributeError, TypeError, ValueError) as error:
+        positions = _real_array(lights.positions, "transfer: light positions")
+        colors = _real_array(lights.colors, "transfer: light colors")
+        energies = _real_array(lights.energies, "transfer: light energies").reshape(-1)
+        radii = _real_array(lights.radii, "transfer: light radii").reshape(-1)
+    except (AttributeError, TypeError) as error:
         raise ValueError("transfer: lights must be a Lights of numeric arrays") from error
     if positions.size == 0:
         raise ValueError("transfer: the example has no lights")

@@ -27,12 +27,16 @@ def read_lights(path) -> Lights:
     """Reads LIGHTS.json.  Raises OSError for a missing or unreadable file and ValueError (one
     line, naming the file and the light) for bad JSON or bad fields."""
     path = os.fspath(path)
-    with open(path, encoding="utf-8") as stream:
-        text = stream.read()
+    with open(path, "rb") as stream:
+        raw = stream.read()
     try:
-        data = json.loads(text)
+        data = json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not UTF-8 text (is it a LIGHTS.json?)") from None
     except json.JSONDecodeError as error:
         raise ValueError(f"{path}: not valid JSON ({error.msg} at line {error.lineno})") from None
+    except (ValueError, RecursionError) as error:  # e.g. an integer of 5000 digits, [[[[...]]]]
+        raise ValueError(f"{path}: not a usable JSON file ({error})") from None
     if not isinstance(data, dict) or not isinstance(data.get("lights"), list):
         raise ValueError(f'{path}: expected an object with a "lights" list')
     items = data["lights"]
@@ -118,21 +122,29 @@ def _plain(value):
     return value
 
 
+def _finite(x) -> bool:
+    """Whether a JSON number is a finite double (an integer past 1.8e308 is not)."""
+    try:
+        return math.isfinite(x)
+    except OverflowError:
+        return False
+
+
 def _number(value, where) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{where}: expected a number, got {json.dumps(value)}")
-    if not math.isfinite(value) or value < 0:
+        raise ValueError(f"{where}: expected a number, got {json.dumps(value)[:80]}")
+    if not _finite(value) or value < 0:
         raise ValueError(f"{where}: expected a finite number >= 0, got {value}")
     return float(value)
 
 
 def _vector(value, where, lo=None) -> list[float]:
     if not isinstance(value, list) or len(value) != 3:
-        raise ValueError(f"{where}: expected a list of 3 numbers, got {json.dumps(value)}")
+        raise ValueError(f"{where}: expected a list of 3 numbers, got {json.dumps(value)[:80]}")
     out = []
     for x in value:
-        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
-            raise ValueError(f"{where}: expected finite numbers, got {json.dumps(value)}")
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not _finite(x):
+            raise ValueError(f"{where}: expected finite numbers, got {json.dumps(value)[:80]}")
         if lo is not None and x < lo:
             raise ValueError(f"{where}: expected numbers >= {lo}, got {json.dumps(value)}")
         out.append(float(x))

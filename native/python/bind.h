@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 
 #include <memory>
+#include <stdexcept>
 
 #include "lights.h"
 #include "progress.h"
@@ -27,6 +28,8 @@ void bind_ranges(pybind11::module_& m);        // the table of parameter ranges,
 /// whose truth cannot be taken raises its own error.
 inline ProgressCallback wrap_progress(const pybind11::object& callable) {
   if (callable.is_none()) return {};
+  if (!PyCallable_Check(callable.ptr()))
+    throw std::invalid_argument("progress must be a callable(fraction, stage) or None");
   // The reference is dropped under the GIL whichever thread releases the last copy.
   std::shared_ptr<pybind11::object> held(new pybind11::object(callable), [](pybind11::object* o) {
     pybind11::gil_scoped_acquire gil;

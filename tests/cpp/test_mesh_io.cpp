@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -93,4 +94,53 @@ TEST(MeshIo, MissingOrBrokenFilesThrowWithThePath) {
       write_temp("bad_index.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n");
   EXPECT_THROW(lt::read_mesh_file(bad_index), std::invalid_argument);
   EXPECT_THROW(lt::read_mesh_file(write_temp("unknown.xyz123", "1 2 3\n")), std::invalid_argument);
+}
+
+namespace {
+
+/// Reads `path` expecting an invalid_argument within a second whose message holds `what`.
+void expect_fast_refusal(const std::string& path, const std::string& what) {
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    lt::read_mesh_file(path);
+    FAIL() << "no exception for " << path;
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 1.0);
+}
+
+}  // namespace
+
+TEST(MeshIo, OffCountsPastTheFileSizeAreRefusedBeforeAllocating) {
+  // One face declaring 2^31 vertices took ~50 s and ~17 GB before "cannot read".
+  expect_fast_refusal(write_temp("huge_face.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n"
+                                                  "2147483648 0 1 2\n"),
+                      "more than its");
+  expect_fast_refusal(write_temp("huge_header.off", "OFF\n1099511627776 1 0\n0 0 0\n"),
+                      "more than its");
+  expect_fast_refusal(write_temp("huge_faces.off", "OFF\n3 4000000000 0\n0 0 0\n"), "more than");
+}
+
+TEST(MeshIo, PlyListCountsPastTheFileSizeAreRefusedBeforeAllocating) {
+  const std::string header =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uint int vertex_indices\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n";
+  EXPECT_EQ(lt::read_mesh_file(write_temp("ok.ply", header + "3 0 1 2\n")).mesh.F.rows(), 1);
+  expect_fast_refusal(write_temp("huge_list.ply", header + "4000000000 0 1 2\n"),
+                      "list of 4000000000 entries");
+  std::string binary =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 1\n"
+      "property list int int vertex_indices\nend_header\n";
+  binary.append(36, '\0');                            // three vertices at the origin
+  binary.append("\x00\x00\x00\x80", 4);               // a list of 2^31 (int32 -2^31) entries
+  binary.append(12, '\0');
+  expect_fast_refusal(write_temp("huge_list_binary.ply", binary), "entries");
+  expect_fast_refusal(write_temp("huge_element.ply",
+                                 "ply\nformat ascii 1.0\nelement vertex 1000000000000\n"
+                                 "property float x\nend_header\n0\n"),
+                      "declares 1000000000000 items");
 }

@@ -169,6 +169,22 @@ TEST(VoxelShell, FarFromTheOriginMatchesBruteForce) {
   check_shell(m, h, 20000);
 }
 
+TEST(VoxelShell, TinyAndHugeCopiesHaveTheSameVoxels) {
+  // A model 1e-4 units across (h ~ 1e-6) raised OpenVDB's "Non-zero scale values required".
+  const TriangleMesh m = read_mesh("cgal/cactus.off");
+  const double h = voxel_size_for(m.V, 24);
+  const VoxelShell base = voxelize_shell(m, h);
+  for (const double scale : {1e-4 / (m.V.colwise().maxCoeff() - m.V.colwise().minCoeff()).maxCoeff(),
+                             1e4}) {
+    TriangleMesh scaled = m;
+    scaled.V *= scale;
+    check_shell(scaled, h * scale, 2000);
+    const VoxelShell s = voxelize_shell(scaled, h * scale);
+    ASSERT_EQ(s.ijk.rows(), base.ijk.rows()) << scale;
+    EXPECT_TRUE(s.ijk == base.ijk) << scale;
+  }
+}
+
 TEST(VoxelShell, OpenKenneyRoadMatchesBruteForce) {
   const TriangleMesh m = read_mesh("kenney_city_builder/obj/road-straight-lightposts.obj");
   check_shell(m, voxel_size_for(m.V, 40) * 1.0137, 20000);

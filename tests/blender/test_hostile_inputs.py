@@ -1,0 +1,94 @@
+"""Hostile inputs through the panel's properties and the headless script: the panel's limits
+are the core's table of ranges, the headless script refuses bad values with one line and exit
+code 2, and never writes over a folder."""
+
+import importlib.util
+import json
+import pathlib
+import subprocess
+import sys
+
+import bpy
+import pytest
+from conftest import ROOT
+from helpers import generated_lights
+from light_transfer.api import PARAMETER_RANGES
+from light_transfer.blender import properties
+
+
+def _headless():
+    spec = importlib.util.spec_from_file_location(
+        "light_transfer_headless", ROOT / "addon" / "light_transfer" / "headless.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_panel_limits_are_the_core_table():
+    rna = bpy.types.Scene.bl_rna.properties["light_transfer"].fixed_type.properties
+    for name in properties.OPTION_NAMES:
+        if name not in PARAMETER_RANGES:
+            continue
+        spec, prop = PARAMETER_RANGES[name], rna[name]
+        low = 0 if spec["zero_allowed"] else spec["min"]
+        assert prop.hard_min == pytest.approx(low), name
+        if name == "seed":  # Blender's int is 32 bits; headless takes the table's 2^64 - 1
+            assert prop.hard_max == 2**31 - 1
+        elif spec["max"] == float("inf"):
+            assert prop.hard_max >= 3.4e38, name
+        else:
+            assert prop.hard_max == pytest.approx(spec["max"], rel=1e-7), name
+        assert prop.hard_min <= prop.soft_min <= prop.soft_max <= prop.hard_max, name
+
+
+def test_headless_refuses_out_of_range_values_with_one_line(open_sample, capsys):
+    open_sample("bridge")
+    for args in (["--seed", "-1"], ["--threads", "100000"], ["--clusters", "0"],
+                 ["--resolution", "3"], ["--seed", str(2**64)]):
+        with pytest.raises(SystemExit) as exit_info:
+            _headless().main(args)
+        assert exit_info.value.code == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and args[0] in err, err
+    assert not generated_lights()
+
+
+def test_headless_never_saves_over_a_folder(open_sample, tmp_path, capsys):
+    open_sample("bridge")
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    (folder / "keep.txt").write_text("the user's file")
+    for target in (str(folder), str(folder) + "/", str(tmp_path / "missing" / "x.blend"),
+                   str(tmp_path / "out.txt")):
+        with pytest.raises(SystemExit) as exit_info:
+            _headless().main(["--example", "Example", "--targets", "Targets", "--save", target])
+        assert exit_info.value.code == 2
+        assert "--save" in capsys.readouterr().err
+    assert (folder / "keep.txt").read_text() == "the user's file"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"]
+    assert not generated_lights()
+
+
+def test_headless_takes_seeds_up_to_2_64(open_sample, tmp_path):
+    open_sample("bridge")
+    report = tmp_path / "report.json"
+    args = ["--example", "Example", "--targets", "Targets", "--method", "mst", "--resolution",
+            "32", "--report", str(report)]
+    assert _headless().main([*args, "--seed", str(2**64 - 1)]) == 0
+    data = json.loads(report.read_text())
+    assert data["ok"] and data["core"]["options"]["seed"] == 2**64 - 1
+
+
+def test_headless_script_exits_2_with_one_line():
+    script = str(ROOT / "addon" / "light_transfer" / "headless.py")
+    blender = bpy.app.binary_path
+    if blender and pathlib.Path(blender).name.lower().startswith("blender"):
+        command = [blender, "-b", "--factory-startup", "--python-exit-code", "1", "--python",
+                   script, "--"]
+    else:  # the bpy module: its Python imports bpy like Blender's
+        command = [sys.executable, script, "--"]
+    r = subprocess.run([*command, "--threads", "100000"], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 2, (r.returncode, r.stderr[-2000:])
+    lines = [line for line in r.stderr.splitlines() if "--threads" in line]
+    assert len(lines) == 1 and "must be in [0, 1024]" in lines[0], r.stderr[-2000:]

@@ -1,0 +1,343 @@
+"""Hostile and careless inputs through the Python API, the native bindings and the command line:
+each is a clear ValueError naming the stage and the parameter (one line and exit 2 on the CLI),
+or the right result.  The table of ranges (native/parameter_ranges.h) is checked against every
+front end that reads it."""
+
+import dataclasses
+import math
+import struct
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from light_transfer import api, cli
+from light_transfer._native_loader import native
+from light_transfer.api import PARAMETER_RANGES, Cancelled, TransferOptions, transfer
+from light_transfer.meshes import intake, read_mesh_file
+from test_transfer import HEAD, POLE, head_lights, lights_of
+
+NUMERIC = [f.name for f in dataclasses.fields(TransferOptions) if f.name in PARAMETER_RANGES]
+
+
+def _outside(spec):
+    """Values just outside the range (below and above, where there is an outside)."""
+    if spec["type"] == "int":
+        out = [spec["min"] - 1, spec["max"] + 1] + ([-1] if spec["zero_allowed"] else [])
+        return [v for v in out if not (spec["zero_allowed"] and v == 0)]
+    out = []
+    lo, hi = float(spec["min"]), float(spec["max"])
+    out.append(lo if spec["min_exclusive"] else np.nextafter(lo, -np.inf))
+    if math.isfinite(hi):
+        out.append(hi if spec["max_exclusive"] else np.nextafter(hi, np.inf))
+    out.append(float("nan"))
+    return out
+
+
+def _edges(spec):
+    """Values at the edges that the range includes."""
+    edges = []
+    if spec["type"] == "int":
+        return [spec["min"], spec["max"]] + ([0] if spec["zero_allowed"] else [])
+    if not spec["min_exclusive"]:
+        edges.append(float(spec["min"]))
+    if not spec["max_exclusive"]:
+        edges.append(float(spec["max"]))
+    return edges
+
+
+def test_every_option_has_a_range_and_the_names_match():
+    assert set(NUMERIC) == {f.name for f in dataclasses.fields(TransferOptions)} - {
+        "method", "method_overrides", "segment_example", "segment_targets", "reuse_copies"}
+    for name, spec in PARAMETER_RANGES.items():
+        default = getattr(TransferOptions(), name, None)
+        if default is not None:  # the defaults lie in the ranges
+            assert api.check_option(name, default) == default, name
+        assert spec["min"] <= spec["soft_min"] <= spec["soft_max"] <= spec["max"], name
+    assert PARAMETER_RANGES["seed"]["max"] == 2**64 - 1
+
+
+@pytest.mark.parametrize("name", NUMERIC)
+def test_api_and_core_refuse_just_outside_and_accept_the_edges(name):
+    spec = PARAMETER_RANGES[name]
+    for value in _outside(spec):
+        with pytest.raises(ValueError, match=f"transfer: {name} must be in"):
+            api._parameters(TransferOptions(**{name: value}))
+        params = native().TransferParameters()
+        if name == "seed":
+            continue  # the type holds exactly [0, 2^64): pybind11 refuses the rest
+        try:
+            setattr(params, name, value)
+        except TypeError:
+            continue  # does not fit the core's field type at all
+        with pytest.raises(ValueError, match=f"transfer: {name} must be in"):
+            params.validate()
+    for value in _edges(spec):
+        params = api._parameters(TransferOptions(**{name: value}))
+        assert getattr(params, name) == value
+
+
+def test_oversized_and_wrong_type_values_name_the_parameter():
+    for name, value, what in (("clusters", 2**70, "must be in"), ("seed", 2**64, "must be in"),
+                              ("seed", -1, "must be in"), ("voxel_budget", 10**30, "must be in"),
+                              ("smoothing", 10**400, "must be in"),
+                              ("resolution", 64.0, "must be an integer"),
+                              ("threads", True, "must be a number"),
+                              ("overlap", "0.2", "must be a number")):
+        with pytest.raises(ValueError, match=f"transfer: {name} {what}"):
+            api._parameters(TransferOptions(**{name: value}))
+    with pytest.raises(ValueError, match="transfer: segment_targets must be a bool"):
+        api._parameters(TransferOptions(segment_targets=1))
+    assert api._parameters(TransferOptions(seed=2**64 - 1)).seed == 2**64 - 1
+    assert api._parameters(TransferOptions(resolution=np.int64(32))).resolution == 32
+
+
+@pytest.mark.parametrize("name", NUMERIC)
+def test_cli_refuses_just_outside_and_accepts_the_edges(name, capsys):
+    spec = PARAMETER_RANGES[name]
+    parser = cli.build_parser()
+    base = ["transfer", "--example", "a.obj", "--lights", "l.json", "--target", "t.obj",
+            "--out", "o.json"]
+    flag = "--" + name.replace("_", "-")
+    for value in _outside(spec):
+        with pytest.raises(SystemExit) as exit_info:
+            parser.parse_args([*base, f"{flag}={value!r}" if spec["type"] == "float" else
+                               f"{flag}={value}"])
+        assert exit_info.value.code == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and flag in err and "must be in" in err, err
+    for value in _edges(spec):
+        args = parser.parse_args([*base, f"{flag}={value!r}"])
+        assert getattr(args, name) == value
+
+
+def test_cli_seed_edges_and_abuse_exit_2_with_one_line():
+    def run(*args):
+        return subprocess.run([sys.executable, "-m", "light_transfer", "transfer", "--example",
+                               "a.obj", "--lights", "l.json", "--target", "t.obj", "--out",
+                               "o.json", *args], capture_output=True, text=True)
+
+    for args in (["--seed", "-1"], ["--threads", "100000"], ["--clusters", "0"],
+                 ["--seed", str(2**64)], ["--resolution", "1e3"]):
+        r = run(*args)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1, (args, r.stderr)
+        assert args[0] in r.stderr
+    r = run("--seed", str(2**64 - 1))  # accepted; then the missing file is the error
+    assert r.returncode == 2 and "a.obj" in r.stderr and "seed" not in r.stderr
+
+
+# ---------------------------------------------------------------------------------------------
+# Mesh files: counts are bounded by the file size, errors come fast.
+
+
+def _timed_read(path):
+    start = time.perf_counter()
+    with pytest.raises(ValueError) as error:
+        read_mesh_file(path)
+    assert time.perf_counter() - start < 2.0
+    return str(error.value)
+
+
+def test_off_counts_past_the_file_size_are_refused_fast(tmp_path):
+    face = tmp_path / "face.off"
+    face.write_text("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2147483648 0 1 2\n")
+    assert "more than its" in _timed_read(face) and "face.off" in _timed_read(face)
+    header = tmp_path / "header.off"
+    header.write_text("OFF\n1099511627776 1 0\n0 0 0\n")
+    assert "more than its" in _timed_read(header)
+    faces = tmp_path / "faces.off"
+    faces.write_text("OFF\n3 4000000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
+    assert "more than its" in _timed_read(faces)
+
+
+def _ply(path, body, count_type="uint", fmt="ascii", faces=1):
+    header = (f"ply\nformat {fmt} 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+              f"property float z\nelement face {faces}\n"
+              f"property list {count_type} int vertex_indices\nend_header\n")
+    path.write_bytes(header.encode() + body)
+    return path
+
+
+def test_ply_counts_past_the_file_size_are_refused_fast(tmp_path):
+    ascii_ok = _ply(tmp_path / "ok.ply", b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
+    assert read_mesh_file(ascii_ok).F.tolist() == [[0, 1, 2]]
+    huge = _ply(tmp_path / "ascii.ply", b"0 0 0\n1 0 0\n0 1 0\n4000000000 0 1 2\n")
+    assert "list of 4000000000 entries" in _timed_read(huge)
+    negative = _ply(tmp_path / "neg.ply", b"0 0 0\n1 0 0\n0 1 0\n-1 0 1 2\n", count_type="int")
+    assert "entries" in _timed_read(negative)
+    verts = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
+    binary_ok = _ply(tmp_path / "bin_ok.ply", verts + struct.pack("<I3i", 3, 0, 1, 2),
+                     fmt="binary_little_endian")
+    assert read_mesh_file(binary_ok).F.tolist() == [[0, 1, 2]]
+    binary = _ply(tmp_path / "bin.ply", verts + struct.pack("<I3i", 2**31, 0, 1, 2),
+                  fmt="binary_little_endian")
+    assert "list of 2147483648 entries" in _timed_read(binary)
+    big_endian = _ply(tmp_path / "be.ply", struct.pack(">9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) +
+                      struct.pack(">I3i", 2**31, 0, 1, 2), fmt="binary_big_endian")
+    assert "entries" in _timed_read(big_endian)
+    elements = _ply(tmp_path / "many.ply", b"0 0 0\n", faces=10**15)
+    assert "declares" in _timed_read(elements)
+
+
+@pytest.mark.parametrize("content", [b"", b"\x00" * 100, b"solid x\nfacet normal 0 0 0\n",
+                                     b"OFF\n3 1\n", b"OFF\n-3 -1 0\n", b"ply\nformat ascii\n",
+                                     b"v 0 0 0\nv 1 0 0\nf 1 2 3\n", b"v nan 0 0\nf 1 1 1\n"])
+@pytest.mark.parametrize("suffix", [".obj", ".off", ".ply", ".stl"])
+def test_garbage_files_are_a_clear_error(tmp_path, content, suffix):
+    path = tmp_path / f"garbage{suffix}"
+    path.write_bytes(content)
+    try:
+        mesh = read_mesh_file(path)
+    except ValueError as error:
+        assert "mesh file:" in str(error)
+        return
+    with pytest.raises(ValueError, match="mesh intake"):  # read but unusable
+        intake(mesh.V, mesh.F)
+
+
+def test_a_binary_stl_declaring_4e9_triangles_is_refused_fast(tmp_path):
+    path = tmp_path / "short.stl"
+    path.write_bytes(b"\x00" * 80 + struct.pack("<I", 4_000_000_000) + b"\x00" * 50)
+    _timed_read(path)
+
+
+# ---------------------------------------------------------------------------------------------
+# Native bindings: indices are never wrapped or truncated.
+
+V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]], np.int32)
+
+
+@pytest.mark.parametrize("faces, match", [
+    (F.astype(np.int64) + 2**32, "has vertex index 4294967296"),
+    (F.astype(np.uint64) + np.uint64(2**63), "has vertex index 9223372036854775808"),
+    (F.astype(np.float64) + 0.5, "must hold integer vertex indices"),
+    (F.astype(np.float64), "must hold integer vertex indices"),
+    (F.astype(bool), "must hold integer vertex indices"),
+    (F[:, :2], "must have shape"),
+    (F - 1, "has vertex index -1"),
+])
+def test_bindings_refuse_indices_they_would_wrap(faces, match):
+    calls = [
+        lambda: native().intake_mesh(V, faces),
+        lambda: native().segment_sdf(V, faces),
+        lambda: native().shape_diameter(V, faces),
+        lambda: native().describe_part(V, faces),
+        lambda: native().find_congruent_meshes([(V, faces), (V, F)]),
+        lambda: native().transfer_lights([(V, faces)], V[:1], np.ones((1, 3)), np.ones(1),
+                                         np.ones(1), [(V, F)]),
+    ]
+    for call in calls:
+        with pytest.raises(ValueError, match=match):
+            call()
+
+
+def test_bindings_take_any_strides_and_integer_dtypes():
+    big = np.zeros((4, 6))
+    big[:, ::2] = V  # non-contiguous vertices
+    out = native().intake_mesh(big[:, ::2], F.astype(np.uint16)[:, [0, 1, 2]])
+    assert len(out["F"]) == 4
+    fortran = np.asfortranarray(F.astype(np.int64))
+    assert len(native().intake_mesh(V, fortran)["F"]) == 4
+    with pytest.raises(ValueError, match="V must hold real numbers"):
+        native().intake_mesh(V.astype(complex), F)
+
+
+# ---------------------------------------------------------------------------------------------
+# Scale is not an error; the progress callback's return value is taken by its truth.
+
+
+def _lamp_run(scale, **options):
+    def s(mesh):
+        return mesh.__class__(mesh.vertices * scale, mesh.faces, mesh.name)
+
+    lights = head_lights()
+    lights = lights_of(lights.positions * scale, lights.colors, lights.energies,
+                       lights.radii * scale)
+    target = HEAD.__class__(HEAD.vertices * [1.4, 1.4, 1.3] * scale, HEAD.faces)
+    return transfer([s(POLE), s(HEAD)], lights, [target], TransferOptions(seed=3, **options))
+
+
+@pytest.mark.parametrize("scale", [1e-4, 1e4])
+def test_a_model_1e4_times_smaller_or_larger_is_lit_like_its_copy(scale):
+    base = _lamp_run(1.0)
+    scaled = _lamp_run(scale)
+    assert len(base.lights) > 0
+    assert len(scaled.lights) == len(base.lights)
+    np.testing.assert_allclose(scaled.lights.positions / scale, base.lights.positions,
+                               atol=1e-6 * 5)
+    np.testing.assert_array_equal(scaled.lights.colors, base.lights.colors)
+
+
+def test_progress_return_value_is_taken_by_its_truth():
+    calls = []
+
+    def counting(value):
+        def progress(fraction, stage):
+            calls.append(stage)
+            return value
+        return progress
+
+    for value in (1, np.bool_(True), "yes", None):
+        calls.clear()
+        transfer_result = transfer([POLE, HEAD], head_lights(), [HEAD], progress=counting(value))
+        assert len(transfer_result.lights) > 0 and calls
+    for value in (0, np.bool_(False), "", False):
+        with pytest.raises(Cancelled):
+            transfer([POLE, HEAD], head_lights(), [HEAD], progress=counting(value))
+
+    class NoTruth:
+        def __bool__(self):
+            raise ZeroDivisionError("no truth here")
+
+    with pytest.raises(ZeroDivisionError, match="no truth here"):
+        transfer([POLE, HEAD], head_lights(), [HEAD], progress=counting(NoTruth()))
+
+
+def test_examples_without_lights_and_broken_lights_are_value_errors():
+    empty = lights_of(np.zeros((0, 3)))
+    with pytest.raises(ValueError, match="transfer: the example has no lights"):
+        transfer([HEAD], empty, [HEAD])
+    nan = head_lights()
+    nan.positions = nan.positions.copy()
+    nan.positions[0, 0] = np.nan
+    with pytest.raises(ValueError, match="transfer: non-finite light"):
+        transfer([HEAD], nan, [HEAD])
+    with pytest.raises(ValueError, match="transfer: light colors has 1 rows for 6 lights"):
+        transfer([HEAD], lights_of(head_lights().positions, colors=[[1, 1, 1]]), [HEAD])
+
+
+def test_the_readme_holds_the_ranges_table_of_the_core():
+    import importlib.util
+
+    from conftest import ROOT
+
+    spec = importlib.util.spec_from_file_location("ranges_table", ROOT / "scripts" /
+                                                  "ranges_table.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    readme = (ROOT / "README.md").read_text()
+    assert module.block() in readme, "README.md: run scripts/ranges_table.py --write"
+
+
+@pytest.mark.parametrize("content, match", [
+    (b'{"lights": [{"position": [1' + b"0" * 400 + b', 0, 0]}]}', "expected finite numbers"),
+    (b'{"lights": [{"position": [0, 0, 0], "energy": 1' + b"0" * 400 + b"}]}",
+     "expected a finite number"),
+    (b'{"lights": [{"position": [1' + b"0" * 5000 + b', 0, 0]}]}', "not a usable JSON file"),
+    (b"[" * 100000 + b"]" * 100000, "not a usable JSON file"),
+    (b"\xff\xfe\x00garbage", "not UTF-8 text"),
+    (b'{"lights": [{"position": [NaN, 0, 0]}]}', "expected finite numbers"),
+    (b'{"lights": [{"position": [0, 0, 0], "color": [-1, 0, 0]}]}', "expected numbers >= 0"),
+    (b'{"lights": []}', "the lights list is empty"),
+    (b'{"lights": {"position": [0, 0, 0]}}', 'expected an object with a "lights" list'),
+])
+def test_broken_lights_json_is_one_line_naming_the_file(tmp_path, content, match):
+    from light_transfer import lights_json
+
+    path = tmp_path / "lights.json"
+    path.write_bytes(content)
+    with pytest.raises(ValueError, match=match) as error:
+        lights_json.read_lights(path)
+    assert str(path) in str(error.value) and "\n" not in str(error.value)
