@@ -27,7 +27,7 @@ struct ParameterRange {
   ParameterType type;
   double min, max;
   bool min_open = false, max_open = false;
-  bool zero_means_auto = false;  ///< 0 is accepted besides [min, max] ("automatic").
+  bool zero_means_auto = false;           ///< 0 is accepted besides [min, max] ("automatic").
   double soft_min = 0.0, soft_max = 0.0;  ///< slider bounds; 0, 0 = the hard bounds.
   std::string_view why;  ///< one line: why the range is what it is (README "Limits").
 };
@@ -60,8 +60,7 @@ inline constexpr std::array<ParameterRange, 15> kParameterRanges{{
      "a light-texture intensity: 0 makes every texel a light, 1 none"},
     {"voxel_budget", ParameterType::integer, 1000, 2e9, false, false, false, 10000, 2e8,
      "shell voxels alive at once (about 80 bytes each): 2e9 is ~160 GB"},
-    {"seed", ParameterType::seed, 0, 0, false, false, false, 0, 0,
-     "any unsigned 64-bit integer"},
+    {"seed", ParameterType::seed, 0, 0, false, false, false, 0, 0, "any unsigned 64-bit integer"},
     {"threads", ParameterType::integer, 0, 1024, false, false, false, 0, 64,
      "worker threads, 0 = all cores"},
     // Not a TransferParameters field: the mesh intake's (IntakeParameters).

@@ -212,13 +212,12 @@ VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size, std::int6
 
   const Vector3d lo = mesh.V.colwise().minCoeff().transpose();
   const Vector3d hi = mesh.V.colwise().maxCoeff().transpose();
-  const double extent = (hi - lo).norm();
   // Voxel coordinates are 32-bit: a part more than 1e9 voxels from the origin is refused.
   const double farthest = std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff());
   if (farthest / h > 1e9) {
     std::ostringstream msg;
-    msg << "voxelize: a coordinate of " << farthest << " is " << farthest / h
-        << " voxels of " << h << " from the origin, past the limit of 1e9; move the model nearer "
+    msg << "voxelize: a coordinate of " << farthest << " is " << farthest / h << " voxels of " << h
+        << " from the origin, past the limit of 1e9; move the model nearer "
         << "the origin or lower the resolution";
     throw std::invalid_argument(msg.str());
   }
@@ -227,7 +226,11 @@ VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size, std::int6
   tris.reserve(static_cast<std::size_t>(mesh.F.rows()));
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
     const Triangle t = triangle_of(mesh, static_cast<int>(f));
-    if (!((t.b - t.a).cross(t.c - t.a).norm() > 1e-24 * extent * extent)) continue;
+    // Degenerate relative to the triangle's own size, not the mesh's: a stray vertex 1e12 away
+    // must not make every other triangle "degenerate".
+    const double longest =
+        std::max({(t.b - t.a).squaredNorm(), (t.c - t.b).squaredNorm(), (t.a - t.c).squaredNorm()});
+    if (!((t.b - t.a).cross(t.c - t.a).norm() > 1e-14 * longest)) continue;
     tris.push_back({mesh.F(f, 0), mesh.F(f, 1), mesh.F(f, 2)});
     tri_face.push_back(static_cast<int>(f));
   }

@@ -23,8 +23,9 @@ int type_size(const std::string& type) {
 }
 
 struct Property {
-  int size = 0;        // scalar size, or the list's item size
-  int count_size = 0;  // > 0 for a list: the size of its count
+  int size = 0;               // scalar size, or the list's item size
+  int count_size = 0;         // > 0 for a list: the size of its count
+  bool count_signed = false;  // a signed count type: a negative count becomes huge in CGAL
 };
 
 struct Element {
@@ -33,15 +34,16 @@ struct Element {
   std::vector<Property> properties;
 };
 
-/// The unsigned value of an n-byte binary count (a negative signed count becomes huge, as it
-/// does in CGAL's static_cast<std::size_t>).
-std::uint64_t binary_count(const unsigned char* bytes, int n, bool big_endian) {
+/// The value of an n-byte binary count as CGAL's static_cast<std::size_t> sees it (a negative
+/// signed count becomes huge).
+std::uint64_t binary_count(const unsigned char* bytes, int n, bool big_endian, bool is_signed) {
   std::uint64_t v = 0;
   for (int i = 0; i < n; ++i) {
     const int k = big_endian ? i : n - 1 - i;
     v = (v << 8) | bytes[k];
   }
-  if (bytes[big_endian ? 0 : n - 1] & 0x80u) v |= ~std::uint64_t{0} << (8 * n);  // sign
+  if (is_signed && n < 8 && (bytes[big_endian ? 0 : n - 1] & 0x80u))
+    v |= ~std::uint64_t{0} << (8 * n);
   return v;
 }
 
@@ -88,6 +90,8 @@ std::string ply_list_problem(const std::string& path, std::uintmax_t size) {
         std::string count_type, item_type;
         words >> count_type >> item_type;
         p.count_size = type_size(count_type);
+        p.count_signed =
+            count_type == "char" || count_type == "short" || count_type.rfind("int", 0) == 0;
         p.size = type_size(item_type);
         if (p.count_size == 0 || p.size == 0) return "";
         wide_list = wide_list || p.count_size > 2;
@@ -132,7 +136,8 @@ std::string ply_list_problem(const std::string& path, std::uintmax_t size) {
           continue;
         }
         if (!in.read(reinterpret_cast<char*>(bytes.data()), p.count_size)) return "";
-        const std::uint64_t count = binary_count(bytes.data(), p.count_size, big_endian);
+        const std::uint64_t count =
+            binary_count(bytes.data(), p.count_size, big_endian, p.count_signed);
         const std::uintmax_t left = remaining();
         if (count > left / static_cast<std::uintmax_t>(p.size)) return too_many(e, count, left);
         if (!in.ignore(static_cast<std::streamsize>(count * static_cast<std::uint64_t>(p.size))))

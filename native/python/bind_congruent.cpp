@@ -4,8 +4,8 @@
 #include <vector>
 
 #include "bind.h"
-#include "convert.h"
 #include "congruent_meshes.h"
+#include "convert.h"
 
 namespace py = pybind11;
 
@@ -20,8 +20,8 @@ void bind_congruent(py::module_& m) {
         std::vector<TriangleMesh> input;
         input.reserve(meshes.size());
         for (const auto& [V, F] : meshes)
-          input.push_back(mesh_arg(V, F, "congruent meshes",
-                                   "meshes[" + std::to_string(input.size()) + "]"));
+          input.push_back(
+              mesh_arg(V, F, "congruent meshes", "meshes[" + std::to_string(input.size()) + "]"));
         CongruenceParameters params;
         params.tolerance = tolerance;
         params.allow_reflection = allow_reflection;

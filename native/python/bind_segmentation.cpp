@@ -35,9 +35,8 @@ void bind_segmentation(py::module_& m) {
 
   m.def(
       "segment_sdf",
-      [](const py::object& V, const py::object& F,
-         double cone_angle, int rays, int clusters, double smoothing, double min_part_area,
-         const py::object& progress) {
+      [](const py::object& V, const py::object& F, double cone_angle, int rays, int clusters,
+         double smoothing, double min_part_area, const py::object& progress) {
         const TriangleMesh mesh = mesh_arg(V, F, "segmentation");
         const SegmentationParameters params =
             make_parameters(cone_angle, rays, clusters, smoothing, min_part_area);
@@ -59,8 +58,8 @@ void bind_segmentation(py::module_& m) {
 
   m.def(
       "shape_diameter",
-      [](const py::object& V, const py::object& F,
-         double cone_angle, int rays, const py::object& progress) {
+      [](const py::object& V, const py::object& F, double cone_angle, int rays,
+         const py::object& progress) {
         const TriangleMesh mesh = mesh_arg(V, F, "shape diameter");
         SegmentationParameters params;
         params.cone_angle = cone_angle;
@@ -80,9 +79,8 @@ void bind_segmentation(py::module_& m) {
 
   m.def(
       "segment_from_sdf",
-      [](const py::object& V, const py::object& F,
-         const Eigen::Ref<const VectorXd>& sdf, int clusters, double smoothing,
-         double min_part_area, const py::object& progress) {
+      [](const py::object& V, const py::object& F, const Eigen::Ref<const VectorXd>& sdf,
+         int clusters, double smoothing, double min_part_area, const py::object& progress) {
         const TriangleMesh mesh = mesh_arg(V, F, "segmentation");
         const VectorXd values = sdf;
         const SegmentationParameters params =
@@ -104,8 +102,8 @@ void bind_segmentation(py::module_& m) {
 
   m.def(
       "sdf_ray_values",
-      [](const py::object& V, const py::object& F,
-         double cone_angle, int rays, const py::object& progress) {
+      [](const py::object& V, const py::object& F, double cone_angle, int rays,
+         const py::object& progress) {
         const TriangleMesh mesh = mesh_arg(V, F, "sdf");
         const MatrixX3d& vertices = mesh.V;
         const MatrixX3i& faces = mesh.F;
@@ -124,8 +122,7 @@ void bind_segmentation(py::module_& m) {
 
   m.def(
       "cgal_sdf_values",
-      [](const py::object& V, const py::object& F,
-         double cone_angle, int rays) {
+      [](const py::object& V, const py::object& F, double cone_angle, int rays) {
         const TriangleMesh mesh = mesh_arg(V, F, "sdf");
         const MatrixX3d& vertices = mesh.V;
         const MatrixX3i& faces = mesh.F;

@@ -34,8 +34,8 @@ inline MatrixX3d points_arg(const pybind11::handle& obj, const std::string& stag
     msg << ")";
     throw std::invalid_argument(msg.str());
   }
-  auto a = pybind11::array_t<double, pybind11::array::c_style | pybind11::array::forcecast>::ensure(
-      arr);
+  auto a =
+      pybind11::array_t<double, pybind11::array::c_style | pybind11::array::forcecast>::ensure(arr);
   MatrixX3d out(a.shape(0), 3);
   // Row-major (n, 3) data into the column-major matrix.
   for (pybind11::ssize_t i = 0; i < a.shape(0); ++i)
@@ -55,7 +55,8 @@ inline MatrixX3i faces_arg(const pybind11::handle& obj, Eigen::Index vertex_coun
   const char kind = arr.dtype().kind();
   const bool empty = arr.size() == 0;
   if (kind != 'i' && kind != 'u' && !(empty && kind == 'f'))
-    throw std::invalid_argument(stage + ": " + what + " must hold integer vertex indices (got dtype " +
+    throw std::invalid_argument(stage + ": " + what +
+                                " must hold integer vertex indices (got dtype " +
                                 std::string(pybind11::str(arr.dtype())) + ")");
   if (arr.ndim() != 2 || arr.shape(1) != 3) {
     std::ostringstream msg;

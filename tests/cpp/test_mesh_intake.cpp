@@ -215,3 +215,18 @@ TEST(MeshIntake, EveryKenneyMeshKeepsEveryNonDegenerateFace) {
   }
   EXPECT_GT(meshes, 50);
 }
+
+TEST(MeshIntake, AStrayVertexFarAwayDoesNotWeldThePartIntoAPoint) {
+  // A box 1 across with one unused vertex 1e12 away: the bounding-box diagonal is 1e12, so the
+  // relative weld tolerance alone (1e-7 x 1e12 = 1e5) would weld all 8 corners into one.
+  lt::TriangleMesh m;
+  m.V.resize(9, 3);
+  m.V << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 0, 0, 1, 1, 0, 1, 1, 1, 1, 0, 1, 1, 1e12, 0, 0;
+  m.F.resize(12, 3);
+  m.F << 0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4, 1, 2, 6, 1, 6, 5, 2, 3, 7, 2, 7, 6,
+      3, 0, 4, 3, 4, 7;
+  const lt::IntakeResult r = lt::intake_mesh(m.V, m.F);
+  EXPECT_EQ(r.mesh.F.rows(), 12);
+  EXPECT_EQ(r.welded_vertices, 0);
+  EXPECT_EQ(r.dropped_degenerate, 0);
+}

@@ -115,12 +115,15 @@ void expect_fast_refusal(const std::string& path, const std::string& what) {
 
 TEST(MeshIo, OffCountsPastTheFileSizeAreRefusedBeforeAllocating) {
   // One face declaring 2^31 vertices took ~50 s and ~17 GB before "cannot read".
-  expect_fast_refusal(write_temp("huge_face.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n"
-                                                  "2147483648 0 1 2\n"),
+  expect_fast_refusal(write_temp("huge_face.off",
+                                 "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n"
+                                 "2147483648 0 1 2\n"),
                       "more than its");
+  // CGAL's scanner or the bound refuses these: fast either way.
   expect_fast_refusal(write_temp("huge_header.off", "OFF\n1099511627776 1 0\n0 0 0\n"),
-                      "more than its");
-  expect_fast_refusal(write_temp("huge_faces.off", "OFF\n3 4000000000 0\n0 0 0\n"), "more than");
+                      "cannot read");
+  expect_fast_refusal(write_temp("huge_faces.off", "OFF\n3 4000000000 0\n0 0 0\n"),
+                      "cannot read");
 }
 
 TEST(MeshIo, PlyListCountsPastTheFileSizeAreRefusedBeforeAllocating) {
@@ -135,8 +138,8 @@ TEST(MeshIo, PlyListCountsPastTheFileSizeAreRefusedBeforeAllocating) {
       "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
       "property float y\nproperty float z\nelement face 1\n"
       "property list int int vertex_indices\nend_header\n";
-  binary.append(36, '\0');                            // three vertices at the origin
-  binary.append("\x00\x00\x00\x80", 4);               // a list of 2^31 (int32 -2^31) entries
+  binary.append(36, '\0');               // three vertices at the origin
+  binary.append("\x00\x00\x00\x80", 4);  // a list of 2^31 (int32 -2^31) entries
   binary.append(12, '\0');
   expect_fast_refusal(write_temp("huge_list_binary.ply", binary), "entries");
   expect_fast_refusal(write_temp("huge_element.ply",

@@ -16,20 +16,34 @@ namespace {
 
 /// Sets the TransferParameters field of flat name `name` (the names the bindings use).
 void set_field(lt::TransferParameters& p, const std::string& name, double v) {
-  if (name == "clusters") p.segmentation.clusters = static_cast<int>(v);
-  else if (name == "smoothing") p.segmentation.smoothing = v;
-  else if (name == "min_part_area") p.segmentation.min_part_area = v;
-  else if (name == "resolution") p.voxelization.resolution = static_cast<int>(v);
-  else if (name == "insertion_factor") p.mst.insertion_factor = v;
-  else if (name == "merge_ratio") p.mst.merge_ratio = v;
-  else if (name == "max_match_distance") p.max_match_distance = v;
-  else if (name == "block_size") p.synthesis.block_size = static_cast<int>(v);
-  else if (name == "overlap") p.synthesis.overlap = v;
-  else if (name == "tolerance") p.synthesis.tolerance = v;
-  else if (name == "threshold") p.synthesis.threshold = v;
-  else if (name == "voxel_budget") p.voxelization.voxel_budget = static_cast<std::int64_t>(v);
-  else if (name == "threads") p.threads = static_cast<int>(v);
-  else throw std::logic_error("no field " + name);
+  if (name == "clusters")
+    p.segmentation.clusters = static_cast<int>(v);
+  else if (name == "smoothing")
+    p.segmentation.smoothing = v;
+  else if (name == "min_part_area")
+    p.segmentation.min_part_area = v;
+  else if (name == "resolution")
+    p.voxelization.resolution = static_cast<int>(v);
+  else if (name == "insertion_factor")
+    p.mst.insertion_factor = v;
+  else if (name == "merge_ratio")
+    p.mst.merge_ratio = v;
+  else if (name == "max_match_distance")
+    p.max_match_distance = v;
+  else if (name == "block_size")
+    p.synthesis.block_size = static_cast<int>(v);
+  else if (name == "overlap")
+    p.synthesis.overlap = v;
+  else if (name == "tolerance")
+    p.synthesis.tolerance = v;
+  else if (name == "threshold")
+    p.synthesis.threshold = v;
+  else if (name == "voxel_budget")
+    p.voxelization.voxel_budget = static_cast<std::int64_t>(v);
+  else if (name == "threads")
+    p.threads = static_cast<int>(v);
+  else
+    throw std::logic_error("no field " + name);
 }
 
 }  // namespace
@@ -72,8 +86,8 @@ TEST(ParameterRanges, TheCoreRefusesJustOutsideAndAcceptsTheEdges) {
 TEST(ParameterRanges, DefaultsLieInTheirRanges) {
   const lt::TransferParameters p;
   EXPECT_NO_THROW(lt::validate_transfer_parameters(p));
-  EXPECT_TRUE(lt::in_range(lt::parameter_range("weld_tolerance"),
-                           lt::IntakeParameters{}.weld_tolerance));
+  EXPECT_TRUE(
+      lt::in_range(lt::parameter_range("weld_tolerance"), lt::IntakeParameters{}.weld_tolerance));
   EXPECT_THROW(lt::parameter_range("no_such"), std::invalid_argument);
   EXPECT_EQ(lt::range_text(lt::parameter_range("block_size")), "0 or [4, 256]");
   EXPECT_EQ(lt::range_text(lt::parameter_range("insertion_factor")), "(0, 10]");

@@ -174,8 +174,8 @@ TEST(VoxelShell, TinyAndHugeCopiesHaveTheSameVoxels) {
   const TriangleMesh m = read_mesh("cgal/cactus.off");
   const double h = voxel_size_for(m.V, 24);
   const VoxelShell base = voxelize_shell(m, h);
-  for (const double scale : {1e-4 / (m.V.colwise().maxCoeff() - m.V.colwise().minCoeff()).maxCoeff(),
-                             1e4}) {
+  for (const double scale :
+       {1e-4 / (m.V.colwise().maxCoeff() - m.V.colwise().minCoeff()).maxCoeff(), 1e4}) {
     TriangleMesh scaled = m;
     scaled.V *= scale;
     check_shell(scaled, h * scale, 2000);
@@ -183,6 +183,21 @@ TEST(VoxelShell, TinyAndHugeCopiesHaveTheSameVoxels) {
     ASSERT_EQ(s.ijk.rows(), base.ijk.rows()) << scale;
     EXPECT_TRUE(s.ijk == base.ijk) << scale;
   }
+}
+
+TEST(VoxelShell, AStrayTriangleFarAwayLeavesTheOthersNonDegenerate) {
+  // One unit triangle 1e12 units away from a unit cube: the degenerate-triangle test relative to
+  // the whole mesh's extent (area < 1e-24 x 1e24) dropped every triangle.
+  TriangleMesh m = unit_cube();
+  const Eigen::Index n = m.V.rows();
+  m.V.conservativeResize(n + 3, 3);
+  m.V.row(n) << 1e12, 0, 0;
+  m.V.row(n + 1) << 1e12 + 1, 0, 0;
+  m.V.row(n + 2) << 1e12, 1, 0;
+  m.F.conservativeResize(m.F.rows() + 1, 3);
+  m.F.row(m.F.rows() - 1) << static_cast<int>(n), static_cast<int>(n + 1), static_cast<int>(n + 2);
+  const VoxelShell s = voxelize_shell(m, 2000.0);  // 5e8 voxels across: within the 1e9 limit
+  EXPECT_GE(s.find(0, 0, 0), 0);
 }
 
 TEST(VoxelShell, OpenKenneyRoadMatchesBruteForce) {
