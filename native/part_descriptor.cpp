@@ -45,8 +45,12 @@ PartDescriptor describe_part(const TriangleMesh& part, const VectorXd& sdf,
   double area = 0.0;
   Vector3d first = Vector3d::Zero();
   Matrix3d second = Matrix3d::Zero();
+  // Moments about the box centre: about the world origin, E[x x^T] - mean mean^T loses every
+  // digit for a part 1e9 units away (its PCA ratios became 0 and it matched nothing).
+  const Vector3d centre = 0.5 * (V.colwise().minCoeff() + V.colwise().maxCoeff()).transpose();
   for (Eigen::Index f = 0; f < nf; ++f) {
-    const Vector3d a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+    const Vector3d a = V.row(F(f, 0)).transpose() - centre, b = V.row(F(f, 1)).transpose() - centre,
+                   c = V.row(F(f, 2)).transpose() - centre;
     const double af = 0.5 * (b - a).cross(c - a).norm();
     area += af;
     cdf[f] = area;

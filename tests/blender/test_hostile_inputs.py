@@ -92,3 +92,56 @@ def test_headless_script_exits_2_with_one_line():
     assert r.returncode == 2, (r.returncode, r.stderr[-2000:])
     lines = [line for line in r.stderr.splitlines() if "--threads" in line]
     assert len(lines) == 1 and "must be in [0, 1024]" in lines[0], r.stderr[-2000:]
+
+
+def _cube_scene(target_scale=1.0):
+    """An example cube with one light beside it and a target cube in a Targets collection."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    example = bpy.data.collections.new("Example")
+    targets = bpy.data.collections.new("Targets")
+    scene.collection.children.link(example)
+    scene.collection.children.link(targets)
+    bpy.ops.mesh.primitive_cube_add()
+    cube = bpy.context.object
+    for coll in list(cube.users_collection):
+        coll.objects.unlink(cube)
+    example.objects.link(cube)
+    light = bpy.data.objects.new("Light", bpy.data.lights.new("Light", "POINT"))
+    light.location = (1.1, 0.3, 0.2)
+    example.objects.link(light)
+    target = bpy.data.objects.new("Target", cube.data)
+    target.location = (5 * target_scale, 0, 0)
+    target.scale = (target_scale,) * 3
+    targets.objects.link(target)
+    return target
+
+
+def test_an_object_scaled_by_1e_4_is_a_target_like_any_other():
+    # Its determinant (1e-12) made it "singular (zero scale)" and skipped.
+    counts = []
+    for scale in (1.0, 1e-4):
+        _cube_scene(scale)
+        assert bpy.ops.light_transfer.transfer(example="Example", targets="Targets",
+                                               segment_targets=False) == {"FINISHED"}
+        last = bpy.context.window_manager.light_transfer_last
+        assert last.ok and not last.skipped, last.skipped
+        counts.append(len(generated_lights()))
+    assert counts[0] == counts[1] > 0
+
+
+def test_a_linked_target_named_like_a_local_one_gets_a_skip_reason(tmp_path):
+    library = tmp_path / "library.blend"
+    _cube_scene()
+    bpy.ops.wm.save_as_mainfile(filepath=str(library))
+    _cube_scene()
+    with bpy.data.libraries.load(str(library), link=True) as (src, dst):
+        dst.objects = ["Target"]
+    linked = dst.objects[0]
+    assert linked.library is not None and linked.name == "Target"
+    bpy.data.collections["Targets"].objects.link(linked)
+    assert bpy.ops.light_transfer.transfer(example="Example", targets="Targets",
+                                           segment_targets=False) == {"FINISHED"}
+    skipped = bpy.context.window_manager.light_transfer_last.skipped
+    assert linked.name_full in skipped and "same name" in skipped, skipped
+    assert len(generated_lights()) > 0

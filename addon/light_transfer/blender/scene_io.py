@@ -117,6 +117,13 @@ def example_objects(collection):
     return parts, lights
 
 
+def _singular(matrix):
+    """A transform that flattens an axis: its smallest singular value is 0 or below 1e-12 of its
+    largest (relative: an object scaled by 1e-4, determinant 1e-12, is not singular)."""
+    values = np.linalg.svd(np.array(matrix.to_3x3(), dtype=float), compute_uv=False)
+    return not values[-1] > 1e-12 * values[0]
+
+
 def target_candidates(context, source, collection, example):
     """Target objects named by the settings: the selection or a collection, minus the example."""
     if source == "COLLECTION":
@@ -176,7 +183,7 @@ def read_inputs(context, example, target_objects) -> Inputs:
         if obj.type not in MESH_LIKE:
             skipped[obj.name] = f"not a mesh ({obj.type.lower()})"
             continue
-        if abs(obj.matrix_world.determinant()) < 1e-12:
+        if _singular(obj.matrix_world):
             skipped[obj.name] = "its transform is singular (zero scale)"
             continue
         mesh = world_mesh(obj, depsgraph, cache)
