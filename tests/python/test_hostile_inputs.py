@@ -360,3 +360,22 @@ def test_broken_lights_json_is_one_line_naming_the_file(tmp_path, content, match
     with pytest.raises(ValueError, match=match) as error:
         lights_json.read_lights(path)
     assert str(path) in str(error.value) and "\n" not in str(error.value)
+
+
+@pytest.mark.parametrize("offset", [1e6, 1e9, 1e12])
+def test_a_part_far_from_the_origin_has_the_descriptor_of_its_copy(offset):
+    # The PCA moments were taken about the world origin: at 1e9 the extent ratios became 0 and
+    # the part matched nothing ("no example part within max_match_distance").
+    V0 = HEAD.vertices - HEAD.vertices.mean(axis=0)
+    here = native().describe_part(V0, HEAD.faces)
+    far = native().describe_part(V0 + [offset, 0, 0], HEAD.faces)
+    assert native().descriptor_distance(here, far) < 0.01
+    np.testing.assert_allclose(far.pca, here.pca, atol=1e-6)
+
+
+def test_a_stray_vertex_far_away_does_not_weld_the_part_into_a_point():
+    V = np.vstack([HEAD.vertices, [[1e12, 0, 0]]])
+    out = intake(V, HEAD.faces)
+    assert len(out.F) == len(HEAD.faces) and out.dropped_degenerate == 0
+    result = transfer([POLE, HEAD], head_lights(), [api.Mesh(V, HEAD.faces)])
+    assert len(result.lights) > 0
