@@ -145,3 +145,23 @@ def test_a_linked_target_named_like_a_local_one_gets_a_skip_reason(tmp_path):
     skipped = bpy.context.window_manager.light_transfer_last.skipped
     assert linked.name_full in skipped and "same name" in skipped, skipped
     assert len(generated_lights()) > 0
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"resolution": 3}, "resolution must be in [4, 1024]"),
+    ({"resolution": 2000}, "resolution must be in [4, 1024]"),
+    ({"seed": -1}, "seed must be in [0, 2^64 - 1]"),
+    ({"threads": 100000}, "threads must be in [0, 1024]"),
+    ({"clusters": 0}, "clusters must be in [1, 20]"),
+    ({"insertion_factor": 0.0}, "insertion_factor must be in (0, 10]"),
+])
+def test_a_script_calling_the_operator_out_of_range_is_refused_not_clamped(options, message):
+    # The operator's properties have no hard limits (Blender would clamp a bpy.ops value
+    # silently): the core refuses, the scene is unchanged.
+    _cube_scene()
+    before = sorted(o.name for o in bpy.data.objects)
+    with pytest.raises(RuntimeError, match=message.replace("[", r"\[").replace("(", r"\(")
+                       .replace("^", r"\^")):
+        bpy.ops.light_transfer.transfer(example="Example", targets="Targets", **options)
+    assert sorted(o.name for o in bpy.data.objects) == before
+    assert message in bpy.context.window_manager.light_transfer_last.message

@@ -123,7 +123,9 @@ def option_limits(name):
 def option_annotations(update=None, options=None):
     """bpy property definitions for every option, for the settings group (with an update
     callback) and the operator (options={"SKIP_SAVE"}: a run's values are never remembered for
-    the next click, which starts from the scene's settings)."""
+    the next click, which starts from the scene's settings).  The settings (the panel) get the
+    table's min and max; the operator only its slider bounds, because Blender clamps a value
+    given to bpy.ops silently: resolution=3 from a script must reach the core and be refused."""
     annotations = {}
     common = {}
     if update is not None:
@@ -140,12 +142,21 @@ def option_annotations(update=None, options=None):
                                           **common)
         elif isinstance(default, int):
             prop = bpy.props.IntProperty(name=label, description=tooltip, default=default,
-                                         **option_limits(name), **extra, **common)
+                                         **_limits_for(name, options), **extra, **common)
         else:
             prop = bpy.props.FloatProperty(name=label, description=tooltip, default=default,
-                                           precision=3, **option_limits(name), **extra, **common)
+                                           precision=3, **_limits_for(name, options), **extra,
+                                           **common)
         annotations[name] = prop
     return annotations
+
+
+def _limits_for(name, options):
+    """The panel's limits (the table's); for the operator (options given) only the sliders'."""
+    limits = option_limits(name)
+    if options is None:
+        return limits
+    return {"soft_min": limits["min"], "soft_max": limits["max"]}
 
 
 def option_value(source, name):
