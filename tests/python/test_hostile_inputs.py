@@ -370,7 +370,8 @@ def test_a_part_far_from_the_origin_has_the_descriptor_of_its_copy(offset):
     here = native().describe_part(V0, HEAD.faces)
     far = native().describe_part(V0 + [offset, 0, 0], HEAD.faces)
     assert native().descriptor_distance(here, far) < 0.01
-    np.testing.assert_allclose(far.pca, here.pca, atol=1e-6)
+    # At 1e12 the coordinates themselves are rounded to 1.2e-4 (a double's step there).
+    np.testing.assert_allclose(far.pca, here.pca, atol=1e-3 if offset > 1e10 else 1e-6)
 
 
 def test_a_stray_vertex_far_away_does_not_weld_the_part_into_a_point():
