@@ -56,7 +56,10 @@ TEST(ParameterRanges, TheCoreRefusesJustOutsideAndAcceptsTheEdges) {
     if (r.type == lt::ParameterType::seed || name == "weld_tolerance") continue;
     const bool integer = r.type == lt::ParameterType::integer;
     const double below = r.min_open ? r.min : integer ? r.min - 1 : std::nextafter(r.min, -1e300);
-    const double above = r.max_open ? r.max : integer ? r.max + 1 : std::nextafter(r.max, 1e300);
+    const double above = std::isinf(r.max) ? r.max  // nothing is above an infinite max
+                         : r.max_open      ? r.max
+                         : integer         ? r.max + 1
+                                           : std::nextafter(r.max, 1e300);
     for (const double bad : {below, above, std::nan("")}) {
       if (std::isinf(bad) || (r.zero_means_auto && bad == 0.0)) continue;
       lt::TransferParameters p;
