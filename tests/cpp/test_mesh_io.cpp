@@ -122,8 +122,7 @@ TEST(MeshIo, OffCountsPastTheFileSizeAreRefusedBeforeAllocating) {
   // CGAL's scanner or the bound refuses these: fast either way.
   expect_fast_refusal(write_temp("huge_header.off", "OFF\n1099511627776 1 0\n0 0 0\n"),
                       "cannot read");
-  expect_fast_refusal(write_temp("huge_faces.off", "OFF\n3 4000000000 0\n0 0 0\n"),
-                      "cannot read");
+  expect_fast_refusal(write_temp("huge_faces.off", "OFF\n3 4000000000 0\n0 0 0\n"), "cannot read");
 }
 
 TEST(MeshIo, PlyListCountsPastTheFileSizeAreRefusedBeforeAllocating) {
