@@ -10,12 +10,25 @@
 #include <stdexcept>
 #include <string>
 
+#include "detail/cancel_flag.h"
+#include "run_budgets.h"
+
 namespace light_transfer {
 
 namespace {
 
+/// Refuses an image of more than kMaxQuiltTexels before anything of its size is allocated.
+void check_texels(const char* what, Eigen::Index rows, Eigen::Index cols) {
+  if (rows * cols > kMaxQuiltTexels)
+    throw std::invalid_argument(std::string("quilt: the ") + what + " has " + std::to_string(rows) +
+                                " x " + std::to_string(cols) +
+                                " texels; at most kMaxQuiltTexels = " +
+                                std::to_string(kMaxQuiltTexels) + " (run_budgets.h)");
+}
+
 void check_source(const MaskedImage& s) {
   if (s.rows() < 1 || s.cols() < 1) throw std::invalid_argument("quilt: the source is empty");
+  check_texels("source", s.rows(), s.cols());
   if (s.valid.rows() != s.rows() || s.valid.cols() != s.cols() || s.label.rows() != s.rows() ||
       s.label.cols() != s.cols())
     throw std::invalid_argument("quilt: source value, valid and label must have the same shape");
@@ -89,6 +102,8 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
   const int rows = static_cast<int>(canvas_valid.rows()),
             cols = static_cast<int>(canvas_valid.cols());
   if (rows < 1 || cols < 1) throw std::invalid_argument("quilt: the canvas is empty");
+  check_texels("canvas", rows, cols);
+  detail::CancelFlag cancel(progress, "synthesis: quilting");
 
   const int hs = source.rows(), ws = source.cols();
   const int bh = std::min(params.block_size, hs), bw = std::min(params.block_size, ws);
@@ -133,8 +148,9 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
   for (int r = 0; r + bh < rows; r += step_r) ++block_rows;
   int row_index = 0;
   for (int r = 0;; r += step_r, ++row_index) {
-    report_progress(progress, double(row_index) / block_rows, "synthesis: quilting");
+    cancel.check(double(row_index) / block_rows);
     for (int c = 0;; c += step_c) {
+      cancel.tick(double(row_index) / block_rows);
       const int ch = std::min(bh, rows - r), cw = std::min(bw, cols - c);
       // A block clipped by the canvas edge takes a source block of its clipped size, which may
       // then come from the source's own edge (where an aligned copy finds it).
@@ -160,7 +176,8 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
 
       tbb::parallel_for(tbb::blocked_range<int>(0, cand_rows),
                         [&](const tbb::blocked_range<int>& rr) {
-                          for (int sr = rr.begin(); sr != rr.end(); ++sr)
+                          for (int sr = rr.begin(); sr != rr.end(); ++sr) {
+                            if (!cancel.poll(double(row_index) / block_rows)) return;
                             for (int sc = 0; sc < cand_cols; ++sc) {
                               double ssd = 0.0;
                               for (const OverlapTexel& t : overlap) {
@@ -180,7 +197,9 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
                               if (align_c) e += params.align_weight * double(sc - ac) * (sc - ac);
                               errors[static_cast<std::size_t>(sr) * cand_cols + sc] = e;
                             }
+                          }
                         });
+      cancel.throw_if_cancelled();
 
       const double best = *std::min_element(errors.begin(), errors.end());
       const double limit = best * (1.0 + params.tolerance) + 1e-9 * (1.0 + best);
@@ -242,7 +261,7 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
         out.value(y, x) = 0.0f;
         out.label(y, x) = -1;
       }
-  report_progress(progress, 1.0, "synthesis: quilting");
+  cancel.check(1.0);
   return result;
 }
 

@@ -71,7 +71,10 @@ struct QuiltResult {
 /// in parallel (TBB) but the result depends only on the inputs and the seed.
 /// @param[in] source        source image; its label channel is carried into the result.
 /// @param[in] canvas_valid  rows x cols mask of the canvas (both >= 1).
-/// @throws std::invalid_argument "quilt: ..." for empty or mis-shaped images, non-finite values,
+/// @param[in] progress      called from any one thread at a time, at most every 50 ms, while the
+///                          candidates are scored: a cancel stops within about that.
+/// @throws std::invalid_argument "quilt: ..." for empty or mis-shaped images, a source or canvas
+///         of more than kMaxQuiltTexels (run_budgets.h, ~10 bytes per texel), non-finite values,
 ///         a source without valid texels, or parameters out of range; Cancelled on request.
 QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
                         const QuiltParameters& params = {}, const ProgressCallback& progress = {});

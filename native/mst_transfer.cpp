@@ -9,11 +9,14 @@
 #include <iterator>
 #include <limits>
 #include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
+#include "detail/cancel_flag.h"
 #include "detail/match_point_stats.h"
 #include "detail/mst_nearest.h"
+#include "run_budgets.h"
 #include "shell_geodesics.h"
 
 namespace light_transfer {
@@ -61,6 +64,10 @@ Vector3d row(const MatrixX3d& m, Eigen::Index i) { return Vector3d(m(i, 0), m(i,
 
 void validate_example(const VoxelShell& example_shell, const MatrixX3d& example_lights) {
   if (example_lights.rows() == 0) throw std::invalid_argument("mst transfer: no example lights");
+  if (example_lights.rows() > kMaxLightsPerPart)
+    throw std::invalid_argument("mst transfer: " + std::to_string(example_lights.rows()) +
+                                " example lights on one part; at most kMaxLightsPerPart = " +
+                                std::to_string(kMaxLightsPerPart) + " (run_budgets.h)");
   if (!example_lights.allFinite())
     throw std::invalid_argument("mst transfer: example light positions must be finite");
   if (example_shell.centers.rows() == 0)
@@ -96,12 +103,14 @@ std::vector<Eigen::Vector3i> forward_offsets() {
 /// Candidate pairs (source a < source b) -> shortest boundary-crossing length, from the
 /// multi-source distances and nearest sources.
 std::vector<std::pair<std::pair<int, int>, double>> voronoi_candidates(
-    const VoxelShell& shell, const VectorXd& dist, const std::vector<int>& nearest) {
+    const VoxelShell& shell, const VectorXd& dist, const std::vector<int>& nearest,
+    detail::CancelFlag& cancel) {
   const double h = shell.voxel_size;
   const double lengths[4] = {0.0, h, h * std::sqrt(2.0), h * std::sqrt(3.0)};
   const auto offsets = forward_offsets();
   std::vector<std::pair<std::pair<int, int>, double>> out;
   for (Eigen::Index v = 0; v < shell.ijk.rows(); ++v) {
+    if ((v & 1023) == 0) cancel.tick(0.4 + 0.1 * static_cast<double>(v) / shell.ijk.rows());
     const int sv = nearest[static_cast<std::size_t>(v)];
     if (sv < 0) continue;
     for (const auto& o : offsets) {
@@ -125,7 +134,7 @@ std::vector<std::pair<std::pair<int, int>, double>> voronoi_candidates(
 /// The example tree over the lights (see prepare_mst_example).  Lengths are the Voronoi
 /// crossing lengths (geodesic), the Euclidean distance (joins) or 0 (coincident).
 MstTree example_tree(const VoxelShell& shell, const ShellGraph& graph, const VectorXi& attach,
-                     const ProgressCallback& progress) {
+                     detail::CancelFlag& cancel) {
   const int k = static_cast<int>(attach.size());
   std::vector<int> sources(attach.data(), attach.data() + k);
   std::sort(sources.begin(), sources.end());
@@ -139,12 +148,12 @@ MstTree example_tree(const VoxelShell& shell, const ShellGraph& graph, const Vec
     source_of[static_cast<std::size_t>(i)] = s;
     if (first_light[static_cast<std::size_t>(s)] < 0) first_light[static_cast<std::size_t>(s)] = i;
   }
-  report_progress(progress, 0.05, kStage);
+  cancel.check(0.05);
   std::vector<int> nearest;
   const VectorXd dist = graph.distances(sources, &nearest);
-  report_progress(progress, 0.4, kStage);
-  const auto candidates = voronoi_candidates(shell, dist, nearest);
-  report_progress(progress, 0.5, kStage);
+  cancel.check(0.4);
+  const auto candidates = voronoi_candidates(shell, dist, nearest, cancel);
+  cancel.check(0.5);
 
   LightGraph g(static_cast<std::size_t>(k));
   LowestRootSets components(ns);
@@ -321,7 +330,14 @@ void place_on_chain(const ChainTarget& c, const std::vector<int>& nodes,
   // light on a long chain and shift every light along it.
   const double expected = alpha * static_cast<double>(edges.size());
   const bool keep = std::abs(total - expected) <= kKeepCount * expected;
-  const long m = std::max(1L, std::lround(keep ? expected : total));
+  const double wanted = keep ? expected : total;
+  if (!(wanted + static_cast<double>(inserted.size()) < static_cast<double>(kMaxPlacedPerPart)))
+    throw std::invalid_argument(
+        "mst transfer: the target part would get more than kMaxPlacedPerPart = " +
+        std::to_string(kMaxPlacedPerPart) +
+        " lights (run_budgets.h; its tree measures that many example spacings: lower "
+        "insertion_factor or the target's size)");
+  const long m = std::max(1L, std::lround(wanted));
   // With the example's own segments (alpha = 1, a rigid or near-rigid copy) each interior light
   // is its example light, at the point the mapping puts it; otherwise equal steps.
   const bool own_nodes = keep && m == static_cast<long>(edges.size());
@@ -468,7 +484,8 @@ Placements place_along_chains(const ChainTarget& c) {
 MstExample prepare_mst_example(const VoxelShell& example_shell, const MatrixX3d& example_lights,
                                const ProgressCallback& progress) {
   validate_example(example_shell, example_lights);
-  report_progress(progress, 0.0, kStage);
+  detail::CancelFlag cancel(progress, kStage);
+  cancel.check(0.0);
   const int k = static_cast<int>(example_lights.rows());
   MstExample ex;
   ex.voxel_size = example_shell.voxel_size;
@@ -478,7 +495,8 @@ MstExample prepare_mst_example(const VoxelShell& example_shell, const MatrixX3d&
   for (int i = 0; i < k; ++i)
     ex.feet.row(i) = foot_on_shell(example_shell, attach[i], row(example_lights, i)).transpose();
   const ShellGraph graph(example_shell);
-  ex.tree = k > 1 ? example_tree(example_shell, graph, attach, progress) : MstTree{};
+  cancel.check(0.02);
+  ex.tree = k > 1 ? example_tree(example_shell, graph, attach, cancel) : MstTree{};
   ex.tree.attach = attach;
   MstTree& tree = ex.tree;
   const auto n_edges = static_cast<int>(tree.edges.rows());
@@ -487,24 +505,21 @@ MstExample prepare_mst_example(const VoxelShell& example_shell, const MatrixX3d&
   tree.example_length.conservativeResize(n_edges);
   // Example lengths along the smoothed paths between the feet (the target side measures alike).
   const double coincident = 1e-6 * example_shell.voxel_size;
-  constexpr int kChunk = 64;
-  for (int begin = 0; begin < n_edges; begin += kChunk) {
-    report_progress(progress, 0.5 + 0.5 * begin / n_edges, kStage);
-    const int end = std::min(n_edges, begin + kChunk);
-    tbb::parallel_for(begin, end, [&](int e) {
-      const int a = tree.edges(e, 0);
-      const int b = tree.edges(e, 1);
-      if (tree.kind[e] == static_cast<int>(MstEdgeKind::kGeodesic)) {
-        tree.example_length[e] =
-            shell_path(graph, example_shell, attach[a], attach[b], row(ex.feet, a), row(ex.feet, b))
-                .length();
-        if (tree.example_length[e] <= coincident)
-          tree.kind[e] = static_cast<int>(MstEdgeKind::kCoincident);
-      } else if (tree.kind[e] == static_cast<int>(MstEdgeKind::kJoin)) {
-        tree.example_length[e] = (row(ex.feet, a) - row(ex.feet, b)).norm();
-      }
-    });
-  }
+  tbb::parallel_for(0, n_edges, [&](int e) {
+    if (!cancel.poll(0.5 + 0.5 * e / n_edges)) return;
+    const int a = tree.edges(e, 0);
+    const int b = tree.edges(e, 1);
+    if (tree.kind[e] == static_cast<int>(MstEdgeKind::kGeodesic)) {
+      tree.example_length[e] =
+          shell_path(graph, example_shell, attach[a], attach[b], row(ex.feet, a), row(ex.feet, b))
+              .length();
+      if (tree.example_length[e] <= coincident)
+        tree.kind[e] = static_cast<int>(MstEdgeKind::kCoincident);
+    } else if (tree.kind[e] == static_cast<int>(MstEdgeKind::kJoin)) {
+      tree.example_length[e] = (row(ex.feet, a) - row(ex.feet, b)).norm();
+    }
+  });
+  cancel.check(1.0);
   return ex;
 }
 
@@ -528,7 +543,8 @@ Placements transfer_mst(const MstExample& ex, const PartFrame& example_frame,
                         MstTree* tree_out) {
   validate_target(target_shell, params);
   if (ex.light_count == 0) throw std::invalid_argument("mst transfer: no example lights");
-  report_progress(progress, 0.0, kStage);
+  detail::CancelFlag cancel(progress, kStage);
+  cancel.check(0.0);
   const int k = ex.light_count;
   // Map the lights' feet into the target through the unit cubes, to the nearest target voxel in
   // world units: in the unit cube a part 10x longer than it is wide has its long axis compressed
@@ -550,27 +566,25 @@ Placements transfer_mst(const MstExample& ex, const PartFrame& example_frame,
   std::vector<EdgePath> paths(static_cast<std::size_t>(n_edges));
   if (n_edges > 0) {
     const ShellGraph target_graph(target_shell);
-    constexpr int kChunk = 32;
-    for (int begin = 0; begin < n_edges; begin += kChunk) {
-      report_progress(progress, 0.1 + 0.8 * begin / n_edges, kStage);
-      const int end = std::min(n_edges, begin + kChunk);
-      tbb::parallel_for(begin, end, [&](int e) {
-        const int a = tree.edges(e, 0);
-        const int b = tree.edges(e, 1);
-        if (tree.kind[e] == static_cast<int>(MstEdgeKind::kGeodesic)) {
-          auto& path = paths[static_cast<std::size_t>(e)];
-          path = shell_path(target_graph, target_shell, mapped[a], mapped[b], row(target_feet, a),
-                            row(target_feet, b));
-          tree.target_length[e] = path.length();
-        } else if (tree.kind[e] == static_cast<int>(MstEdgeKind::kJoin)) {
-          tree.target_length[e] = (row(target_feet, a) - row(target_feet, b)).norm();
-        }
-      });
-    }
+    cancel.check(0.1);
+    tbb::parallel_for(0, n_edges, [&](int e) {
+      if (!cancel.poll(0.1 + 0.8 * e / n_edges)) return;
+      const int a = tree.edges(e, 0);
+      const int b = tree.edges(e, 1);
+      if (tree.kind[e] == static_cast<int>(MstEdgeKind::kGeodesic)) {
+        auto& path = paths[static_cast<std::size_t>(e)];
+        path = shell_path(target_graph, target_shell, mapped[a], mapped[b], row(target_feet, a),
+                          row(target_feet, b));
+        tree.target_length[e] = path.length();
+      } else if (tree.kind[e] == static_cast<int>(MstEdgeKind::kJoin)) {
+        tree.target_length[e] = (row(target_feet, a) - row(target_feet, b)).norm();
+      }
+    });
+    cancel.check(0.9);
   }
   Placements result = place_along_chains({tree, mapped, target_feet, paths, params});
   if (tree_out) *tree_out = std::move(tree);
-  report_progress(progress, 1.0, kStage);
+  cancel.check(1.0);
   return result;
 }
 

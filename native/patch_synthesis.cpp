@@ -9,7 +9,9 @@
 #include <utility>
 #include <vector>
 
+#include "detail/cancel_flag.h"
 #include "detail/synth_voxel_lookup.h"
+#include "run_budgets.h"
 
 namespace light_transfer {
 
@@ -188,6 +190,10 @@ SynthesisExample prepare_synthesis_example(const VoxelShell& example_shell,
   check_params(params);
   check_shell(example_shell, "example");
   if (example_lights.rows() == 0) throw std::invalid_argument("synthesis: no example lights");
+  if (example_lights.rows() > kMaxLightsPerPart)
+    throw std::invalid_argument("synthesis: " + std::to_string(example_lights.rows()) +
+                                " example lights on one part; at most kMaxLightsPerPart = " +
+                                std::to_string(kMaxLightsPerPart) + " (run_budgets.h)");
   if (!example_lights.allFinite())
     throw std::invalid_argument("synthesis: example light positions must be finite");
   report_progress(progress, 0.0, "synthesis: parameterisation");
@@ -212,7 +218,9 @@ SynthesisExample prepare_synthesis_example(const VoxelShell& example_shell,
   light_normal.assign(k_lights, Vector3d::Zero());
   light_depth.assign(k_lights, 0.0);
   std::vector<int> light_ref;  // per painted light, its nearest usable voxel
+  detail::CancelFlag cancel(progress, "synthesis: light texture", 0.1, 1.0);
   for (int l = 0; l < k_lights; ++l) {
+    if ((l & 255) == 0) cancel.tick(0.5 * l / k_lights);
     const Vector3d p = example_lights.row(l).transpose();
     std::vector<int> near = example_lookup.within(p, 1.5 * he);
     int ref = -1;
@@ -430,8 +438,10 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
   std::vector<int> voxels, sources;
   std::vector<Vector3d> points;
   std::vector<char> used(target_shell.centers.rows(), 0);
+  detail::CancelFlag cancel(progress, "synthesis: peaks", 0.9, 1.0);
   for (int r = 0; r < tg.rows; ++r)
     for (int c = 0; c < tg.cols; ++c) {
+      if (c == 0) cancel.tick(static_cast<double>(r) / tg.rows);
       if (!candidate(r, c)) continue;
       const float v = out.value(r, c);
       const Eigen::Vector2d here = position(r, c);

@@ -213,9 +213,10 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
   t0 = Clock::now();
   progress.report(0.32, "describing parts");
   plan.matches = match_target_parts(plan.example_parts, plan.target_parts,
-                                    params.max_match_distance, params.seed);
+                                    params.max_match_distance, params.seed, progress.sub());
   if (params.segment_targets)
-    take_whole_matches(plan.target_parts, plan.matches, params.max_match_distance, params.seed);
+    take_whole_matches(plan.target_parts, plan.matches, params.max_match_distance, params.seed,
+                       progress.sub());
   plan.timings.emplace_back("descriptors", seconds_since(t0));
   t0 = Clock::now();
   plan.methods = choose_methods(plan.example_lights, params);

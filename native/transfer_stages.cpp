@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "detail/cancel_flag.h"
 #include "detail/pipeline_parts.h"
 #include "mesh_intake.h"
 #include "refine_lights.h"
@@ -89,7 +90,8 @@ ExampleLights assign_example_lights(const std::vector<TransferPart>& parts, cons
 
 PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
                                const std::vector<TransferPart>& target_parts, double max_distance,
-                               std::uint64_t seed) {
+                               std::uint64_t seed, const ProgressCallback& progress) {
+  detail::CancelFlag cancel(progress, "describing parts");
   const int ne = static_cast<int>(example_parts.size());
   const int nt = static_cast<int>(target_parts.size());
   PartMatches out;
@@ -102,10 +104,12 @@ PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
     for (const auto& p : *set) out.sdf_term = out.sdf_term && p.sdf.size() != 0;
   const VectorXd none;
   tbb::parallel_for(0, ne + nt, [&](int i) {
+    if (!cancel.poll(static_cast<double>(i) / (ne + nt))) return;
     const TransferPart& p = i < ne ? example_parts[i] : target_parts[i - ne];
     PartDescriptor d = describe_part(p.geometry, out.sdf_term ? p.sdf : none, dp);
     (i < ne ? out.example[i] : out.target[i - ne]) = std::move(d);
   });
+  cancel.check(1.0);
   out.match = match_parts(out.example, out.target, max_distance, &out.distance);
   return out;
 }
@@ -141,7 +145,9 @@ TransferPart join_parts(const std::vector<TransferPart>& parts, std::size_t begi
 }  // namespace
 
 int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& matches,
-                       double max_distance, std::uint64_t seed) {
+                       double max_distance, std::uint64_t seed,
+                       const ProgressCallback& progress) {
+  detail::CancelFlag cancel(progress, "describing parts");
   std::vector<std::pair<std::size_t, std::size_t>> groups;  // [begin, end) of each target
   for (std::size_t i = 0; i < target_parts.size(); ++i)
     if (groups.empty() || target_parts[i].mesh != target_parts[groups.back().first].mesh)
@@ -157,10 +163,12 @@ int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& mat
   std::vector<TransferPart> wholes(split.size());
   std::vector<PartDescriptor> described(split.size());
   tbb::parallel_for(std::size_t{0}, split.size(), [&](std::size_t k) {
+    if (!cancel.poll(static_cast<double>(k) / split.size())) return;
     wholes[k] = join_parts(target_parts, groups[split[k]].first, groups[split[k]].second);
     if (!matches.sdf_term) wholes[k].sdf.resize(0);
     described[k] = describe_part(wholes[k].geometry, wholes[k].sdf, dp);
   });
+  cancel.check(1.0);
   VectorXd whole_distance;
   const VectorXi whole_match =
       match_parts(matches.example, described, max_distance, &whole_distance);

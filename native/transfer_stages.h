@@ -66,10 +66,11 @@ struct PartMatches {
 };
 
 /// Describes every part (in parallel, seeded with `seed`) and matches the targets.
-/// @throws std::invalid_argument for no example parts or a bad max_distance.
+/// @param[in] progress  polled between parts from any one thread at a time.
+/// @throws std::invalid_argument for no example parts or a bad max_distance; Cancelled.
 PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
                                const std::vector<TransferPart>& target_parts, double max_distance,
-                               std::uint64_t seed);
+                               std::uint64_t seed, const ProgressCallback& progress = {});
 
 /// METHOD 2, "a target that matches the example as a whole is lit as a whole": a segmented
 /// target whose whole mesh lies nearer (descriptor distance) to some example part than every one
@@ -80,8 +81,10 @@ PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
 /// @param[in,out] target_parts  parts of every target, grouped by mesh in mesh order.
 /// @param[in,out] matches       match_target_parts of those parts; updated to the new parts.
 /// @return the number of targets taken as a whole.
+/// @throws Cancelled when `progress` (polled between targets) says stop.
 int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& matches,
-                       double max_distance, std::uint64_t seed);
+                       double max_distance, std::uint64_t seed,
+                       const ProgressCallback& progress = {});
 
 /// The layout method of each example part and how it was chosen.
 struct ExampleMethod {

@@ -15,6 +15,8 @@
 #include <utility>
 #include <vector>
 
+#include "detail/cancel_flag.h"
+
 namespace light_transfer::detail {
 
 namespace {
@@ -24,7 +26,8 @@ using Point = Kernel::Point_3;
 using Vector = Kernel::Vector_3;
 constexpr double kMadFactor = 1.5;  // CGAL_NUMBER_OF_MAD
 constexpr double kPi = 3.14159265358979323846;
-/// Faces per chunk between progress calls: 8k faces x 25 rays take well under 0.1 s.
+/// Faces per chunk between progress calls from the calling thread; inside a chunk every face
+/// polls the cancel flag (a face of a few hundred rays takes well under a millisecond).
 constexpr Eigen::Index kChunk = 8192;
 
 struct DeviceDeleter {
@@ -123,7 +126,8 @@ VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angl
       hi = hi.cwiseMax(V.row(F(f, c)).transpose());
     }
   }
-  report_progress(progress, from, stage);
+  CancelFlag cancel(progress, stage, from, to);
+  cancel.check(0.0);
   if (face_of_primitive.empty()) return values;
   const double max_diagonal = (hi - lo).norm();
   const Eigen::Vector3d centre = 0.5 * (lo + hi);  // float coordinates relative to the box centre
@@ -133,6 +137,11 @@ VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angl
   Scene scene(rtcNewScene(device.get()));
   rtcSetSceneFlags(scene.get(), RTC_SCENE_FLAG_ROBUST);
   rtcSetSceneBuildQuality(scene.get(), RTC_BUILD_QUALITY_HIGH);
+  // The BVH build of a large mesh takes seconds: Embree's build threads poll the flag, and a
+  // false return aborts the build.
+  rtcSetSceneProgressMonitorFunction(
+      scene.get(), [](void* flag, double) { return static_cast<CancelFlag*>(flag)->poll(0.0); },
+      &cancel);
   RTCGeometry geometry = rtcNewGeometry(device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
                                                                RTC_FORMAT_FLOAT3, 3 * sizeof(float),
@@ -156,6 +165,7 @@ VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angl
   rtcAttachGeometry(scene.get(), geometry);
   rtcReleaseGeometry(geometry);
   rtcCommitScene(scene.get());
+  cancel.throw_if_cancelled();
   if (rtcGetDeviceError(device.get()) != RTC_ERROR_NONE) {
     throw std::runtime_error(stage + ": Embree could not build the ray-casting scene");
   }
@@ -239,10 +249,11 @@ VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angl
                         distances.reserve(disk.size());
                         deviation.reserve(disk.size());
                         for (Eigen::Index f = range.begin(); f != range.end(); ++f) {
+                          if (!cancel.poll(static_cast<double>(begin) / m)) return;
                           values(f) = face_value(static_cast<unsigned>(f), distances, deviation);
                         }
                       });
-    report_progress(progress, from + (to - from) * static_cast<double>(end) / m, stage);
+    cancel.check(static_cast<double>(end) / m);
   }
   return values;
 }

@@ -20,8 +20,10 @@ namespace light_transfer::detail {
 /// faces in parallel (TBB); the result does not depend on the thread count.
 /// @param[in] V  #V x 3 positions, world units.
 /// @param[in] F  #F x 3 corners in CGAL's order (target of halfedge(f), next, prev).
-/// @param[in] progress  called from the calling thread between chunks of faces (at most about
-///            0.1 s apart) with fractions from..to.
+/// @param[in] progress  called with fractions from..to, from the calling thread between chunks
+///            of faces and from any one worker thread at a time while the BVH is built and the
+///            rays are cast (at most every detail::kPollInterval); a cancel stops the work
+///            within that interval plus one face.
 /// @return #F values in world units, -1 where no ray counted (as CGAL's -1).
 /// @throws std::runtime_error if Embree cannot start; Cancelled when progress says stop.
 VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angle, int rays,
