@@ -16,6 +16,7 @@
 #include "congruent_meshes.h"
 #include "detail/pipeline_parts.h"
 #include "pair_placement.h"
+#include "run_budgets.h"
 
 namespace light_transfer {
 namespace {
@@ -154,6 +155,9 @@ void validate_transfer_parameters(const TransferParameters& p) {
 void validate_transfer_lights(const Lights& l) {
   const int k = l.size();
   if (k == 0) bad("the example has no lights");
+  if (k > kMaxExampleLights)
+    bad(str(k) + " example lights; at most kMaxExampleLights = " + str(kMaxExampleLights) +
+        " (run_budgets.h)");
   if (l.colors.rows() != k || l.energies.size() != k || l.radii.size() != k)
     bad("light arrays differ in length (positions " + str(k) + ", colors " + str(l.colors.rows()) +
         ", energies " + str(l.energies.size()) + ", radii " + str(l.radii.size()) + ")");
@@ -450,7 +454,12 @@ void collect(const TransferPlan& plan, const std::vector<Job>& jobs,
              const std::vector<PairPlacement>& done, TransferResult& result) {
   TransferReport& rep = result.report;
   int total = 0;
-  for (const PairPlacement& d : done) total += d.lights.size();
+  std::int64_t placed = 0;
+  for (const PairPlacement& d : done) placed += d.lights.size();
+  if (placed > kMaxOutputLights)
+    bad("the run would return " + str(placed) +
+        " lights; at most kMaxOutputLights = " + str(kMaxOutputLights) + " (run_budgets.h)");
+  total = static_cast<int>(placed);
   resize_lights(result, total);
   int row = 0;
   for (std::size_t j = 0; j < jobs.size(); ++j) {
@@ -572,10 +581,13 @@ TransferResult expand_copies(const TransferResult& solved, const CopyPlan& copie
   for (int i = 0; i < solved.lights.size(); ++i) rows[solved.target[i]].push_back(i);
   for (std::size_t p = 0; p < solved.report.target_parts.size(); ++p)
     parts[solved.report.target_parts[p].target].push_back(static_cast<int>(p));
-  int total = 0;
+  std::int64_t placed = 0;
   for (std::size_t t = 0; t < n; ++t)
-    total += static_cast<int>(rows[copies.solve[t] ? t : copies.source[t]].size());
-  resize_lights(out, total);
+    placed += static_cast<std::int64_t>(rows[copies.solve[t] ? t : copies.source[t]].size());
+  if (placed > kMaxOutputLights)
+    bad("the run would return " + str(placed) + " lights (copies included); at most " +
+        "kMaxOutputLights = " + str(kMaxOutputLights) + " (run_budgets.h)");
+  resize_lights(out, static_cast<int>(placed));
   int row = 0;
   for (std::size_t t = 0; t < n; ++t) {
     const bool copy = !copies.solve[t];

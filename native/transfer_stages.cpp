@@ -145,8 +145,7 @@ TransferPart join_parts(const std::vector<TransferPart>& parts, std::size_t begi
 }  // namespace
 
 int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& matches,
-                       double max_distance, std::uint64_t seed,
-                       const ProgressCallback& progress) {
+                       double max_distance, std::uint64_t seed, const ProgressCallback& progress) {
   detail::CancelFlag cancel(progress, "describing parts");
   std::vector<std::pair<std::size_t, std::size_t>> groups;  // [begin, end) of each target
   for (std::size_t i = 0; i < target_parts.size(); ++i)

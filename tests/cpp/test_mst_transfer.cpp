@@ -1,12 +1,15 @@
 // MST transfer (METHOD.md 6a) on generated shapes with known answers.
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "mst_transfer.h"
@@ -335,17 +338,49 @@ TEST(MstTransfer, RotatedLongBeamMapsEveryLightToItsMovedPlace) {
   for (int i = 0; i < out.size(); ++i) EXPECT_EQ(out.source_a[i], out.source_b[i]);
 }
 
-TEST(MstTransfer, DeterministicAndCancellable) {
+/// Determinism across thread counts: one worker and all workers schedule the parallel edge
+/// loops differently, yet the placements agree bit for bit.
+TEST(MstTransfer, SameResultOnOneAndManyThreads) {
   const MatrixX3d lights = bar_lights();
-  const Stretch a = stretch_bar(1.7, lights);
-  const Stretch b = stretch_bar(1.7, lights);
-  EXPECT_EQ(a.out.positions, b.out.positions);
-  EXPECT_EQ(a.out.source_a, b.out.source_a);
-  EXPECT_EQ(a.out.blend, b.out.blend);
-  const double h = 10.0 / 64.0;
-  const Part p = make_part(bar(10.0), h);
-  const ProgressCallback stop = [](double, const std::string&) { return false; };
-  EXPECT_THROW(transfer_mst(p.shell, p.frame, lights, p.shell, p.frame, {}, stop), Cancelled);
+  Stretch one, many;
+  tbb::task_arena(1).execute([&] { one = stretch_bar(1.7, lights); });
+  tbb::task_arena(4).execute([&] { many = stretch_bar(1.7, lights); });
+  ASSERT_GT(one.out.size(), lights.rows());  // 1.7x the bar: more lights than the example
+  EXPECT_EQ(one.out.positions, many.out.positions);
+  EXPECT_EQ(one.out.source_a, many.out.source_a);
+  EXPECT_EQ(one.out.source_b, many.out.source_b);
+  EXPECT_EQ(one.out.blend, many.out.blend);
+  EXPECT_EQ(one.tree.target_length, many.tree.target_length);
+}
+
+/// A cancel after real progress (the example tree is measured, the target half done) stops the
+/// run with Cancelled within a second, and the callback is not called again.
+TEST(MstTransfer, CancelsAfterRealProgress) {
+  const double h = 40.0 / 128.0;
+  const Part ex = make_part(bar(10.0), h);
+  const Part tg = make_part(bar(40.0), h);
+  const MatrixX3d lights = line_of_lights(0.5, 9.5, 0.05, 0.5, kBarTop + 0.25);  // 181 lights
+  double last = 0.0, at_cancel = -1.0;
+  int after = 0;
+  std::chrono::steady_clock::time_point t_cancel;
+  const ProgressCallback stop = [&](double f, const std::string&) {
+    if (at_cancel >= 0.0) {
+      ++after;
+      return false;
+    }
+    last = f;
+    if (f < 0.7) return true;  // prepare_mst_example is [0, 0.6]: the target side has begun
+    at_cancel = f;
+    t_cancel = std::chrono::steady_clock::now();
+    return false;
+  };
+  EXPECT_THROW(transfer_mst(ex.shell, ex.frame, lights, tg.shell, tg.frame, {}, stop), Cancelled);
+  const double latency =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_cancel).count();
+  EXPECT_GE(at_cancel, 0.7) << "never reached the target side; last fraction " << last;
+  EXPECT_LT(at_cancel, 1.0);
+  EXPECT_EQ(after, 0);
+  EXPECT_LT(latency, 1.0);
 }
 
 }  // namespace

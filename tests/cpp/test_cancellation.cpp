@@ -1,0 +1,239 @@
+// Cancellation latency of every native stage, measured by cancelling at random moments: a
+// progress callback that returns false once a random wall-time delay has passed.  The latency is
+// the time from that moment (not from the callback's next call) to the stage's return with
+// Cancelled: what a user who presses Esc waits.  Issue 9 asks for at most 1 s; the assertion
+// allows kLoadMargin more because CI and the development machine share 2 cores among many jobs.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "detail/cancel_flag.h"
+#include "image_quilting.h"
+#include "mst_transfer.h"
+#include "patch_synthesis.h"
+#include "progress.h"
+#include "sdf_segmentation.h"
+#include "synth_test_shapes.h"
+#include "test_meshes.h"
+#include "transfer_lights.h"
+#include "voxel_shell.h"
+
+namespace light_transfer {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr double kLatency = 1.0;     ///< issue 9: a cancel is obeyed within a second
+constexpr double kLoadMargin = 1.0;  ///< a loaded 2-core machine (load average ~15) may add this
+constexpr int kRuns = 4;             ///< random moments per stage
+
+double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+struct Outcome {
+  int cancelled = 0, completed = 0;
+  double max_latency = 0.0;
+  int calls_after_stop = 0;
+};
+
+/// Runs `work(progress)` kRuns times, each with a callback that says stop `delay` seconds after
+/// the start (delay uniform in [0, max_delay], seeded), and measures the latency.
+Outcome cancel_at_random_moments(const char* stage, double max_delay,
+                                 const std::function<void(const ProgressCallback&)>& work) {
+  Outcome o;
+  std::mt19937_64 rng(std::hash<std::string>{}(stage));
+  std::uniform_real_distribution<double> uniform(0.0, max_delay);
+  for (int run = 0; run < kRuns; ++run) {
+    const double delay = uniform(rng);
+    const Clock::time_point start = Clock::now();
+    const Clock::time_point deadline =
+        start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(delay));
+    std::atomic<bool> said_stop{false};
+    std::atomic<int> after{0};
+    const ProgressCallback progress = [&](double, const std::string&) {
+      if (said_stop.load()) {
+        ++after;
+        return false;
+      }
+      if (Clock::now() < deadline) return true;
+      said_stop = true;
+      return false;
+    };
+    bool cancelled = false;
+    try {
+      work(progress);
+    } catch (const Cancelled&) {
+      cancelled = true;
+    }
+    const Clock::time_point end = Clock::now();
+    if (!cancelled) {
+      ++o.completed;  // finished before the moment came: nothing to measure
+      EXPECT_LT(end, deadline + std::chrono::milliseconds(1500))
+          << stage << ": completed although the callback said stop";
+      continue;
+    }
+    EXPECT_TRUE(said_stop.load()) << stage << ": Cancelled without a stop";
+    ++o.cancelled;
+    o.calls_after_stop += after.load();
+    o.max_latency = std::max(o.max_latency, seconds(end - std::max(deadline, start)));
+  }
+  std::printf("[ cancel ] %-26s %d cancelled, %d completed, max latency %.3f s\n", stage,
+              o.cancelled, o.completed, o.max_latency);
+  EXPECT_GT(o.cancelled, 0) << stage << ": the work never outlasted the random moments";
+  EXPECT_LE(o.max_latency, kLatency + kLoadMargin) << stage;
+  return o;
+}
+
+/// A UV sphere of radius r with about 2 n^2 faces, outward.
+TriangleMesh uv_sphere(int n, double r) {
+  TriangleMesh m;
+  const int cols = 2 * n;
+  m.V.resize(2 + (n - 1) * cols, 3);
+  m.V.row(0) << 0, 0, r;
+  for (int i = 1; i < n; ++i)
+    for (int j = 0; j < cols; ++j) {
+      const double t = M_PI * i / n, p = 2 * M_PI * j / cols;
+      m.V.row(1 + (i - 1) * cols + j) << r * std::sin(t) * std::cos(p),
+          r * std::sin(t) * std::sin(p), r * std::cos(t);
+    }
+  const int south = static_cast<int>(m.V.rows()) - 1;
+  m.V.row(south) << 0, 0, -r;
+  std::vector<Eigen::Vector3i> f;
+  for (int j = 0; j < cols; ++j) f.emplace_back(0, 1 + j, 1 + (j + 1) % cols);
+  for (int i = 0; i + 2 < n; ++i)
+    for (int j = 0; j < cols; ++j) {
+      const int a = 1 + i * cols + j, b = 1 + i * cols + (j + 1) % cols;
+      f.emplace_back(a, a + cols, b);
+      f.emplace_back(b, a + cols, b + cols);
+    }
+  const int last = 1 + (n - 2) * cols;
+  for (int j = 0; j < cols; ++j) f.emplace_back(last + j, south, last + (j + 1) % cols);
+  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
+  for (std::size_t k = 0; k < f.size(); ++k) m.F.row(static_cast<Eigen::Index>(k)) = f[k];
+  return m;
+}
+
+/// Lights on the box's six faces, `offset` outside, on a grid of `per_side` x `per_side`.
+MatrixX3d lights_around_box(double side, int per_side, double offset) {
+  MatrixX3d p(6 * per_side * per_side, 3);
+  int k = 0;
+  for (int axis = 0; axis < 3; ++axis)
+    for (int s = 0; s < 2; ++s)
+      for (int i = 0; i < per_side; ++i)
+        for (int j = 0; j < per_side; ++j) {
+          Vector3d q;
+          q[axis] = s ? side + offset : -offset;
+          q[(axis + 1) % 3] = side * (i + 0.5) / per_side;
+          q[(axis + 2) % 3] = side * (j + 0.5) / per_side;
+          p.row(k++) = q.transpose();
+        }
+  return p;
+}
+
+Lights plain_lights(const MatrixX3d& positions) {
+  const auto k = positions.rows();
+  return {positions, MatrixX3d::Ones(k, 3), VectorXd::Constant(k, 10.0),
+          VectorXd::Constant(k, 0.1)};
+}
+
+TEST(Cancellation, FlagSerialisesAndThrottlesTheCallback) {
+  std::atomic<int> inside{0}, most{0}, calls{0};
+  const ProgressCallback cb = [&](double, const std::string&) {
+    most = std::max(most.load(), ++inside);
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    --inside;
+    return ++calls < 5;
+  };
+  detail::CancelFlag flag(cb, "test");
+  std::vector<std::thread> threads;
+  const Clock::time_point start = Clock::now();
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back([&] {
+      while (flag.poll(0.5) && Clock::now() < start + std::chrono::seconds(5)) {
+      }
+    });
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(most.load(), 1);   // never two threads inside the callback
+  EXPECT_EQ(calls.load(), 5);  // the fifth call said stop; nobody called again
+  EXPECT_TRUE(flag.cancelled());
+  // 4 calls went on at most every kPollInterval, so stopping took at least 4 intervals.
+  EXPECT_GE(seconds(Clock::now() - start), 4 * detail::kPollInterval);
+  EXPECT_THROW(flag.throw_if_cancelled(), Cancelled);
+  // An exception thrown by the callback reaches the calling thread, not a worker.
+  const ProgressCallback throws = [](double, const std::string&) -> bool {
+    throw std::runtime_error("callback failed");
+  };
+  detail::CancelFlag failing(throws, "test");
+  EXPECT_THROW(failing.check(0.0), std::runtime_error);
+}
+
+TEST(Cancellation, SdfOfALargeMesh) {
+  const TriangleMesh sphere = uv_sphere(160, 1.0);  // ~51k faces
+  SegmentationParameters params;
+  cancel_at_random_moments("sdf + segmentation", 3.0,
+                           [&](const ProgressCallback& p) { segment_sdf(sphere, params, p); });
+}
+
+TEST(Cancellation, MstWithThousandsOfLightsOnOnePart) {
+  const double side = 10.0, h = side / 96;
+  const VoxelShell ex = voxelize_shell(test::box({0, 0, 0}, {side, side, side}), h);
+  const VoxelShell tg = voxelize_shell(test::box({0, 0, 0}, {1.5 * side, side, side}), 1.5 * h);
+  const PartFrame fe = synth_test::frame_of(ex), ft = synth_test::frame_of(tg);
+  const MatrixX3d lights = lights_around_box(side, 22, 0.1);  // 2904 lights
+  cancel_at_random_moments("mst, 2904 lights", 3.0, [&](const ProgressCallback& p) {
+    transfer_mst(ex, fe, lights, tg, ft, {}, p);
+  });
+}
+
+TEST(Cancellation, QuiltingOfALargeCanvas) {
+  MaskedImage source;
+  source.value = ImageF::Random(160, 160).cwiseAbs();
+  source.valid = MaskU8::Ones(160, 160);
+  source.label = LabelI::Constant(160, 160, -1);
+  const MaskU8 canvas = MaskU8::Ones(2000, 2000);
+  cancel_at_random_moments("quilting 2000^2", 3.0,
+                           [&](const ProgressCallback& p) { quilt_image(source, canvas, {}, p); });
+}
+
+TEST(Cancellation, SynthesisOfATallBuilding) {
+  const double h = 0.25;
+  const VoxelShell ex = synth_test::box_shell({0, 0, 0}, {15, 9, 30}, h);
+  const VoxelShell tg = synth_test::box_shell({0, 0, 0}, {60, 9, 120}, h);
+  const MatrixX3d lights = synth_test::window_lights(15, 9, 30, 1.5);
+  cancel_at_random_moments("synthesis 60 x 120", 3.0, [&](const ProgressCallback& p) {
+    transfer_synthesis(ex, synth_test::frame_of(ex), lights, tg, synth_test::frame_of(tg), {}, p);
+  });
+}
+
+TEST(Cancellation, PipelineOnATargetOfManyPieces) {
+  TriangleMesh pieces = test::box({0, 0, 0}, {1, 1, 1});
+  for (int i = 0; i < 12; ++i)
+    for (int j = i == 0 ? 1 : 0; j < 12; ++j)
+      pieces = test::join(pieces, test::box({3.0 * i, 3.0 * j, 0}, {3.0 * i + 1, 3.0 * j + 1, 1}));
+  MatrixX3d light(1, 3);
+  light << 0.5, 0.5, 1.1;
+  const std::vector<TriangleMesh> examples{test::box({0, 0, 0}, {1, 1, 1})};
+  cancel_at_random_moments("pipeline, 144 pieces", 4.0, [&](const ProgressCallback& p) {
+    transfer_lights(examples, plain_lights(light), {pieces}, {}, p);
+  });
+}
+
+TEST(Cancellation, PipelineWithThousandsOfExampleLights) {
+  const MatrixX3d lights = lights_around_box(10.0, 16, 0.1);  // 1536 lights
+  const std::vector<TriangleMesh> examples{test::box({0, 0, 0}, {10, 10, 10})};
+  const std::vector<TriangleMesh> targets{test::box({0, 0, 0}, {15, 10, 10})};
+  TransferParameters params;
+  params.method = "mst";
+  cancel_at_random_moments("pipeline, 1536 lights", 4.0, [&](const ProgressCallback& p) {
+    transfer_lights(examples, plain_lights(lights), targets, params, p);
+  });
+}
+
+}  // namespace
+}  // namespace light_transfer
