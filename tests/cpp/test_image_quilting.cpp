@@ -4,9 +4,12 @@
 #include <cmath>
 #include <functional>
 #include <random>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "image_quilting.h"
+#include "run_budgets.h"
 
 namespace lt = light_transfer;
 
@@ -209,4 +212,27 @@ TEST(ImageQuilting, CancelStopsTheRun) {
   EXPECT_THROW(lt::quilt_image(src, lt::MaskU8::Ones(80, 80), {},
                                [](double f, const std::string&) { return f < 0.3; }),
                lt::Cancelled);
+}
+
+/// A canvas or source past kMaxQuiltTexels is refused before the run allocates its ~10 bytes per
+/// texel (a 20000^2 canvas took 4 GB), with the budget named; one just inside is accepted.
+TEST(ImageQuilting, CanvasAndSourceBeyondTheTexelBudgetAreRefused) {
+  const lt::MaskedImage src = lattice(30, 30, 5);
+  const lt::MaskU8 huge = lt::MaskU8::Zero(8193, 8192);  // 2^26 + 8192 texels
+  try {
+    lt::quilt_image(src, huge, {});
+    ADD_FAILURE() << "a canvas of 8193 x 8192 texels was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("quilt: the canvas has 8193 x 8192"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("kMaxQuiltTexels"), std::string::npos) << e.what();
+  }
+  lt::MaskedImage big;
+  big.value = lt::ImageF::Zero(1, lt::kMaxQuiltTexels + 1);
+  big.valid = lt::MaskU8::Ones(1, lt::kMaxQuiltTexels + 1);
+  big.label = lt::LabelI::Constant(1, lt::kMaxQuiltTexels + 1, -1);
+  EXPECT_THROW(lt::quilt_image(big, lt::MaskU8::Ones(4, 4), {}), std::invalid_argument);
+  // Inside the budget: a long thin canvas (all texels masked out) runs.
+  const lt::QuiltResult ok = lt::quilt_image(src, lt::MaskU8::Zero(8192, 64), {});
+  EXPECT_EQ(ok.image.rows(), 8192);
 }

@@ -15,6 +15,7 @@
 #include "mst_transfer.h"
 #include "pca_frame.h"
 #include "progress.h"
+#include "run_budgets.h"
 #include "shell_geodesics.h"
 #include "test_meshes.h"
 #include "voxel_shell.h"
@@ -298,6 +299,27 @@ TEST(MstTransfer, SingleLightAndBadInput) {
   bad.merge_ratio = 1.0;
   EXPECT_THROW(transfer_mst(b.shell, b.frame, one, b.shell, b.frame, bad), std::invalid_argument);
   EXPECT_THROW(transfer_mst(VoxelShell{}, b.frame, one, b.shell, b.frame), std::invalid_argument);
+}
+
+/// Lights per part: past kMaxLightsPerPart the MST refuses before any work, naming the budget;
+/// 10k lights on one part (which once took a 10k x 10k matrix) build a tree of K - 1 edges.
+TEST(MstTransfer, LightsPerPartBudget) {
+  const double h = 10.0 / 64.0;
+  const Part b = make_part(bar(10.0), h);
+  const MatrixX3d too_many = MatrixX3d::Constant(kMaxLightsPerPart + 1, 3, 0.5);
+  try {
+    prepare_mst_example(b.shell, too_many);
+    ADD_FAILURE() << "kMaxLightsPerPart + 1 lights were accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("mst transfer: 100001 example lights on one part"),
+              std::string::npos)
+        << e.what();
+  }
+  MatrixX3d many(10000, 3);
+  for (int i = 0; i < 10000; ++i) many.row(i) << 0.001 * i, 0.5, kBarTop + 0.25;
+  const MstExample ex = prepare_mst_example(b.shell, many);
+  EXPECT_EQ(ex.tree.edges.rows(), 9999);
+  EXPECT_EQ(ex.light_count, 10000);
 }
 
 /// A 40 m beam, 1 m square, turned 35 degrees about the vertical and shifted, with exact frames:
