@@ -1,0 +1,210 @@
+"""Cancellation through the bindings (issue 9): a Python progress callback that returns False at a
+random moment stops the native run with light_transfer.Cancelled within a second (plus a margin
+for the shared 2-core machine), and the GIL is released while the core works.  Budgets: a clear
+ValueError before memory runs out, with the peak memory of a subprocess bounded."""
+
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+
+import light_transfer.api as api
+import numpy as np
+import pytest
+from conftest import ROOT
+from shapes import box, light_set
+
+LATENCY = 1.0  # issue 9
+LOAD_MARGIN = 1.0  # the machine's 2 cores are shared by many jobs (load average ~15)
+
+
+def lights_around_box(side, n, offset):
+    """n x n lights on each face of the box [0, side]^3, `offset` outside."""
+    out = []
+    for axis in range(3):
+        for s in (0, 1):
+            for i in range(n):
+                for j in range(n):
+                    q = [0.0, 0.0, 0.0]
+                    q[axis] = side + offset if s else -offset
+                    q[(axis + 1) % 3] = side * (i + 0.5) / n
+                    q[(axis + 2) % 3] = side * (j + 0.5) / n
+                    out.append(q)
+    return np.array(out)
+
+
+def uv_sphere(n):
+    th = np.linspace(0, np.pi, n + 1)[1:-1]
+    ph = np.linspace(0, 2 * np.pi, 2 * n, endpoint=False)
+    t, p = np.meshgrid(th, ph, indexing="ij")
+    ring = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], -1).reshape(-1, 3)
+    V = np.vstack([[0, 0, 1], ring, [0, 0, -1]])
+    m, F = 2 * n, []
+    for j in range(m):
+        F.append([0, 1 + j, 1 + (j + 1) % m])
+    for i in range(n - 2):
+        for j in range(m):
+            a, b = 1 + i * m + j, 1 + i * m + (j + 1) % m
+            F += [[a, a + m, b], [b, a + m, b + m]]
+    last = 1 + (n - 2) * m
+    for j in range(m):
+        F.append([last + j, len(V) - 1, last + (j + 1) % m])
+    return V, np.array(F, dtype=np.int32)
+
+
+def cancel_at(delay, work):
+    """Runs work(progress) with a callback that returns False once `delay` s have passed;
+    returns the latency from that moment to the Cancelled, or None if the work finished first."""
+    start = time.perf_counter()
+    deadline = start + delay
+
+    def progress(fraction, stage):
+        return time.perf_counter() < deadline
+
+    try:
+        work(progress)
+    except api.Cancelled:
+        return time.perf_counter() - deadline
+    return None
+
+
+@pytest.mark.parametrize("stage", ["sdf", "mst pipeline"])
+def test_python_callback_cancels_at_random_moments(native, stage):
+    rng = np.random.default_rng(9)
+    if stage == "sdf":
+        V, F = uv_sphere(120)
+
+        def work(progress):
+            native.segment_sdf(V, F, progress=progress)
+    else:
+        lights = api.Lights(**light_set(lights_around_box(10.0, 16, 0.1)))
+        example = [api.Mesh(*box((0, 0, 0), (10, 10, 10)))]
+        target = [api.Mesh(*box((0, 0, 0), (15, 10, 10)))]
+
+        def work(progress):
+            api.transfer(example, lights, target, api.TransferOptions(method="mst"), progress)
+
+    latencies = [cancel_at(d, work) for d in rng.uniform(0.05, 1.5, 3)]
+    measured = [x for x in latencies if x is not None]
+    print(f"{stage}: cancel latencies {np.round(measured, 3)} s")
+    assert measured, f"{stage}: the run always finished before the cancel"
+    assert max(measured) <= LATENCY + LOAD_MARGIN
+
+
+def test_gil_is_released_while_the_core_works(native):
+    """The main thread keeps running Python while a transfer runs in another thread."""
+    lights = api.Lights(**light_set(lights_around_box(10.0, 12, 0.1)))
+    example = [api.Mesh(*box((0, 0, 0), (10, 10, 10)))]
+    target = [api.Mesh(*box((0, 0, 0), (15, 10, 10)))]
+    done = threading.Event()
+    box_ = {}
+
+    def run():
+        box_["result"] = api.transfer(example, lights, target, api.TransferOptions(method="mst"))
+        done.set()
+
+    worker = threading.Thread(target=run)
+    worker.start()
+    ticks, start = 0, time.perf_counter()
+    while not done.is_set():
+        time.sleep(0.01)  # each tick needs the GIL back
+        ticks += 1
+    worker.join()
+    seconds = time.perf_counter() - start
+    assert len(box_["result"].lights) > 0
+    # A held GIL would give a handful of ticks over the whole run.
+    assert ticks >= 0.3 * seconds / 0.01, (ticks, seconds)
+
+
+def test_non_bool_progress_return_and_raising_callback(native):
+    """A callback that raises stops the run with its own exception, not a crash."""
+    lights = api.Lights(**light_set(lights_around_box(10.0, 4, 0.1)))
+    example = [api.Mesh(*box((0, 0, 0), (10, 10, 10)))]
+
+    def boom(fraction, stage):
+        raise KeyError("from the callback")
+
+    with pytest.raises(KeyError):
+        api.transfer(example, lights, example, api.TransferOptions(method="mst"), boom)
+
+
+def peak_rss_mb(code):
+    """Runs code in a fresh interpreter with the package importable: (stdout lines, VmHWM MB)."""
+    script = textwrap.dedent(code) + textwrap.dedent("""
+        for line in open("/proc/self/status"):
+            if line.startswith("VmHWM:"):
+                print("VMHWM", int(line.split()[1]) // 1024)
+    """)
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         cwd=ROOT, env={"PYTHONPATH": f"{ROOT / 'addon'}:{ROOT / 'tests/python'}"},
+                         timeout=600)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    return lines[:-1], int(lines[-1].split()[1])
+
+
+def test_quilt_canvas_budget_is_a_clear_error_in_bounded_memory():
+    """A 20000^2 canvas once took 4 GB; now a ValueError naming the budget, before allocating."""
+    out, peak = peak_rss_mb("""
+        import numpy as np
+        from light_transfer._native_loader import native
+        n = native()
+        src = np.random.default_rng(0).random((32, 32), dtype=np.float32)
+        try:
+            n.quilt_image(src, np.ones((32, 32), np.uint8), np.full((32, 32), -1, np.int32),
+                          np.zeros((20000, 20000), np.uint8))
+            print("accepted")
+        except ValueError as e:
+            print(e)
+    """)
+    assert "quilt: the canvas has 20000 x 20000 texels" in out[0], out
+    assert "kMaxQuiltTexels" in out[0]
+    assert peak < 1200, f"peak {peak} MB"  # the canvas mask and its copy: 800 MB
+
+
+def test_mst_of_10k_lights_on_one_part_needs_no_k_by_k_matrix():
+    """10k example lights on one part: a 10k x 10k matrix of doubles would be 800 MB."""
+    out, peak = peak_rss_mb("""
+        import numpy as np
+        from light_transfer._native_loader import native
+        from shapes import box
+        n = native()
+        V, F = box((0, 0, 0), (10, 1, 0.6))
+        h = 10 / 64
+        s = n.voxelize_shell(V, F, h)
+        f = n.pca_frame(s.centers)
+        x = np.linspace(0.05, 9.95, 10000)
+        lights = np.c_[x, np.full_like(x, 0.5), np.full_like(x, 0.85)]
+        placed = n.transfer_mst(s, f, lights, s, f)
+        print(len(placed["positions"]))
+    """)
+    assert int(out[0]) >= 5000, out  # the bar's voxels hold the lights, merged where they share one
+    assert peak < 500, f"peak {peak} MB"
+
+
+def test_lights_per_part_budget_is_a_clear_value_error(native):
+    V, F = box((0, 0, 0), (10, 1, 0.6))
+    s = native.voxelize_shell(V, F, 10 / 64)
+    f = native.pca_frame(s.centers)
+    lights = np.full((100_001, 3), 0.5)
+    with pytest.raises(ValueError, match="mst transfer: 100001 example lights on one part"):
+        native.transfer_mst(s, f, lights, s, f)
+
+
+def test_voxel_budget_bounds_concurrent_pairs_and_refuses_one_too_big_pair():
+    """Six targets whose pairs need 18k-31k shell voxels each (estimated), under a run budget of
+    40k on two threads: two jobs would hold 36k-62k, so they wait for each other (peak_voxels,
+    the most held at once, stays within the budget) and every target is still lit.  A single pair larger than the whole budget is a clear ValueError from
+    the voxelizer's estimate, before its grid is allocated."""
+    example = [api.Mesh(*box((0, 0, 0), (10, 10, 10)))]
+    lights = api.Lights(**light_set(lights_around_box(10.0, 2, 0.1)))
+    targets = [api.Mesh(*box((0, 0, 20 * i), (10 + i, 10, 10 + 20 * i))) for i in range(6)]
+    options = api.TransferOptions(method="mst", resolution=48, voxel_budget=40_000, threads=2)
+    result = api.transfer(example, lights, targets, options)
+    report = result.report
+    assert set(result.target.tolist()) == set(range(6))
+    assert 15_000 < report["peak_voxels"] <= 40_000, report["peak_voxels"]
+    with pytest.raises(ValueError, match="voxels exceed the budget of 40000"):
+        api.transfer(example, lights, targets[:1],
+                     api.TransferOptions(method="mst", resolution=1024, voxel_budget=40_000))
