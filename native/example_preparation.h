@@ -40,8 +40,9 @@ SurfaceFrame surface_frame(const TriangleMesh& part, std::uint64_t seed);
 
 /// The target's surface frame re-oriented to the example's by align_frame (Chamfer distance of
 /// the surface samples where an axis sign or order is ambiguous).
+/// @param[in] progress  passed to align_frame (a cancel between candidate orientations).
 PartFrame aligned_target_frame(const SurfaceFrame& example, const TriangleMesh& target,
-                               std::uint64_t seed);
+                               std::uint64_t seed, const ProgressCallback& progress = {});
 
 /// Voxel sizes per octave of the pair voxel-size ladder (see pair_voxel_size).
 constexpr int kVoxelStepsPerOctave = 8;

@@ -59,7 +59,7 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
     out.shell_voxels = shell.centers.rows();
     out.t_voxelize = seconds_since(s);
     s = Clock::now();
-    const PartFrame frame = aligned_target_frame(example_frame, target, params.seed);
+    const PartFrame frame = aligned_target_frame(example_frame, target, params.seed, progress);
     out.t_align = seconds_since(s);
     s = Clock::now();
     if (prep.method == LayoutMethod::mst) {

@@ -259,7 +259,8 @@ struct Oriented {
 /// +infinity.
 Oriented best_orientation(const ExampleSide& example, const PartFrame& target,
                           const MatrixX3d& target_points, const MatrixX3d& target_sample,
-                          double bound = std::numeric_limits<double>::infinity()) {
+                          double bound = std::numeric_limits<double>::infinity(),
+                          const ProgressCallback& progress = {}) {
   // Allowed: new axis c takes old axis p(c) only where c and p(c) are in one tie group of either
   // frame, and a flipped sign only on an axis ambiguous in either frame; det = +1.
   const auto te = ties(example.frame.variances), tt = ties(target.variances);
@@ -288,6 +289,7 @@ Oriented best_orientation(const ExampleSide& example, const PartFrame& target,
         r(perm[static_cast<std::size_t>(c)], c) = flip ? -1.0 : 1.0;
       }
       if (!allowed || r.determinant() < 0.0) continue;
+      report_progress(progress, 0.0, "transferring lights: alignment");
       PartFrame candidate = target;
       candidate.axes = target.axes * r;
       for (int c = 0; c < 3; ++c) {
@@ -342,12 +344,14 @@ std::pair<double, double> golden_section(const Cost& cost, double a, double b, i
 }  // namespace
 
 PartFrame align_frame(const PartFrame& example, const MatrixX3d& example_points,
-                      const PartFrame& target, const MatrixX3d& target_points) {
+                      const PartFrame& target, const MatrixX3d& target_points,
+                      const ProgressCallback& progress) {
   check_points(example_points, "align frame");
   check_points(target_points, "align frame");
   if (example.ambiguous.isZero() && target.ambiguous.isZero()) return target;
   const ExampleSide side(example, subsample(example_points, kAlignSamples));
-  return best_orientation(side, target, target_points, subsample(target_points, kAlignSamples))
+  return best_orientation(side, target, target_points, subsample(target_points, kAlignSamples),
+                          std::numeric_limits<double>::infinity(), progress)
       .frame;
 }
 

@@ -3,6 +3,7 @@
 
 #include <utility>
 
+#include "progress.h"
 #include "types.h"
 
 namespace light_transfer {
@@ -51,8 +52,12 @@ MatrixX3d from_unit_cube(const PartFrame& frame, const MatrixX3d& unit);
 /// ties.  At most 8192 points per set (an even stride) are
 /// compared.  Deterministic.
 /// @throws std::invalid_argument for empty or non-finite point sets.
+/// @param[in] progress  called (stage "transferring lights: alignment", which the panel
+///                      labels as placing lights) before each candidate orientation; Cancelled
+///                      is thrown when it returns false.
 PartFrame align_frame(const PartFrame& example, const MatrixX3d& example_points,
-                      const PartFrame& target, const MatrixX3d& target_points);
+                      const PartFrame& target, const MatrixX3d& target_points,
+                      const ProgressCallback& progress = {});
 
 /// align_frame for both frames: where the example's variances tie (within 5 %), its principal
 /// axes in the tied plane are arbitrary (an L with equal arms has its diagonals as axes, and a
