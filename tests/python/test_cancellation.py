@@ -195,8 +195,9 @@ def test_lights_per_part_budget_is_a_clear_value_error(native):
 def test_voxel_budget_bounds_concurrent_pairs_and_refuses_one_too_big_pair():
     """Six targets whose pairs need 18k-31k shell voxels each (estimated), under a run budget of
     40k on two threads: two jobs would hold 36k-62k, so they wait for each other (peak_voxels,
-    the most held at once, stays within the budget) and every target is still lit.  A single pair larger than the whole budget is a clear ValueError from
-    the voxelizer's estimate, before its grid is allocated."""
+    the most held at once, stays within the budget) and every target is still lit.  A single
+    pair larger than the whole budget is a clear ValueError from the voxelizer's estimate,
+    before its grid is allocated."""
     example = [api.Mesh(*box((0, 0, 0), (10, 10, 10)))]
     lights = api.Lights(**light_set(lights_around_box(10.0, 2, 0.1)))
     targets = [api.Mesh(*box((0, 0, 20 * i), (10 + i, 10, 10 + 20 * i))) for i in range(6)]
