@@ -4,8 +4,10 @@ thread after it returns."""
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
+import traceback
 
 import bpy
 
@@ -130,6 +132,43 @@ def _skipped_by_core(report, inputs, counts):
     return reasons
 
 
+def error_message(error, stage="") -> str:
+    """One readable sentence for an error of a run: the core's ValueError as it words it (it
+    names the stage and the parameter), a cancel, or the stage that failed and why; never a
+    traceback.  Errors the add-on does not expect also go to the console with their traceback."""
+    if isinstance(error, native().Cancelled):
+        return "cancelled; the scene is unchanged"
+    text = " ".join(str(error).split())  # one line
+    if len(text) > 240:
+        text = text[:237] + "..."
+    if isinstance(error, ValueError) and text:
+        return text
+    label = presets.stage_label(stage) if stage else "The run"
+    if isinstance(error, MemoryError):
+        return f"{label}: not enough memory; the scene is unchanged"
+    print(f"Light Transfer: unexpected error ({label}):", file=sys.stderr)
+    traceback.print_exception(type(error), error, error.__traceback__, file=sys.stderr)
+    return f"{label} failed ({text or type(error).__name__}); the scene is unchanged"
+
+
+def _saved_run(settings):
+    """The scene's run count and Last Run, for _restore_run() when a run fails after setting
+    them."""
+    run = settings.last_run
+    return settings.run_count, {p.identifier: getattr(run, p.identifier)
+                                for p in run.bl_rna.properties if p.identifier != "rna_type"}
+
+
+def _restore_run(settings, saved):
+    count, values = saved
+    if settings.run_count != count:
+        settings.run_count = count
+    run = settings.last_run
+    for name, value in values.items():
+        if getattr(run, name) != value:
+            setattr(run, name, value)
+
+
 def _fail(op, context, message, cancelled=False, seconds=0.0):
     """Records and reports a run that changed nothing."""
     last = context.window_manager.light_transfer_last
@@ -155,47 +194,58 @@ def _finish(op, context, job: Job, writer=None):
     returns the operator's result."""
     if job.error is not None:
         cancelled = isinstance(job.error, native().Cancelled)
-        message = "cancelled; the scene is unchanged" if cancelled else f"{job.error}"
-        return _fail(op, context, message, cancelled, job.seconds)
+        return _fail(op, context, error_message(job.error, job.stage), cancelled, job.seconds)
     settings = _settings(context)
+    saved = _saved_run(settings)
     try:
         if writer is None:
             writer = _writer(context, job)
             _notify(0.0, "writing lights")
             while not writer.step(1.0):
                 _notify(writer.fraction, "writing lights")
-        counts = writer.commit()
-        _notify(1.0, "writing lights")
+        # Every scene change of the run is made before the commit, whose removal is the last
+        # step: an error anywhere before leaves the scene as it was.
+        counts = dict(writer.counts)
+        skipped = dict(job.inputs.skipped)
+        skipped.update(_skipped_by_core(job.result.report, job.inputs, counts))
+        created = sum(counts.values())
+        lit = sum(1 for n in counts.values() if n)
+        message = f"{created} lights on {lit} targets in {job.seconds:.1f} s"
+        skipped_text = "\n".join(f"{name}: {why}" for name, why in sorted(skipped.items()))
+        settings.run_count += 1
+        properties.record_run(context.scene, {
+            "run_id": writer.run_id, "message": message, "lights_created": created,
+            "targets_lit": lit, "targets": len(counts) + len(job.inputs.skipped),
+            "skipped": skipped_text, "seconds": job.seconds,
+            "method": job.options.method,
+            "preset": presets.PRESETS[presets.PRESET_IDS.index(
+                presets.matching_preset(job.options))][1]})
+        writer.commit()
     except Exception as error:
-        if writer is not None:
-            writer.rollback()
-        return _fail(op, context, f"writing the lights failed: {error}", False, job.seconds)
+        try:
+            if writer is not None:
+                writer.rollback()
+            _restore_run(settings, saved)
+        except Exception as second:  # noqa: BLE001 - reported with the first
+            return _fail(op, context, f"{error_message(error, 'writing lights')[:-26]}; "
+                         f"undoing it failed too ({second})", False, job.seconds)
+        return _fail(op, context, error_message(error, "writing lights"), False, job.seconds)
+    _notify(1.0, "writing lights")
     run_id = writer.run_id
     last = context.window_manager.light_transfer_last
     last.running, last.valid, last.seconds = False, True, job.seconds
-    settings.run_count += 1
     if context.view_layer is not None:
         context.view_layer.update()  # world matrices of the new lights, for scripts reading them
-    skipped = dict(job.inputs.skipped)
-    skipped.update(_skipped_by_core(job.result.report, job.inputs, counts))
-    created = sum(counts.values())
     last.ok = True
     last.lights_created = created
-    last.targets_lit = sum(1 for n in counts.values() if n)
-    last.skipped = "\n".join(f"{name}: {why}" for name, why in sorted(skipped.items()))
-    last.message = f"{created} lights on {last.targets_lit} targets in {job.seconds:.1f} s"
+    last.targets_lit = lit
+    last.skipped = skipped_text
+    last.message = message
     LAST_REPORT.clear()
     LAST_REPORT.update({
         "ok": True, "run": run_id, "lights_created": created, "lights_per_target": counts,
         "skipped": skipped, "seconds": job.seconds, "core": job.result.report,
     })
-    properties.record_run(context.scene, {
-        "run_id": run_id, "message": last.message, "lights_created": created,
-        "targets_lit": last.targets_lit, "targets": len(counts) + len(job.inputs.skipped),
-        "skipped": last.skipped, "seconds": job.seconds,
-        "method": job.options.method,
-        "preset": presets.PRESETS[presets.PRESET_IDS.index(
-            presets.matching_preset(job.options))][1]})
     op.report({"INFO"}, f"Light Transfer: {last.message}")
     return {"FINISHED"}
 
@@ -242,8 +292,8 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
     def execute(self, context):
         try:
             job = _prepare(self, context)
-        except ValueError as error:
-            return _fail(self, context, str(error))
+        except Exception as error:  # noqa: BLE001 - reported in one sentence, scene untouched
+            return _fail(self, context, error_message(error, "reading the scene"))
         job.run()
         return _finish(self, context, job)
 
@@ -252,8 +302,8 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
             return self.execute(context)
         try:
             self._job = _prepare(self, context)
-        except ValueError as error:
-            return _fail(self, context, str(error))
+        except Exception as error:  # noqa: BLE001 - reported in one sentence, scene untouched
+            return _fail(self, context, error_message(error, "reading the scene"))
         wm = context.window_manager
         last = wm.light_transfer_last
         last.running, last.progress, last.stage = True, 0.0, "starting"

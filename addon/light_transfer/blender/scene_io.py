@@ -289,6 +289,32 @@ def _orphans():
     return result + colls
 
 
+def left_unused(removed):
+    """What the add-on made that nothing but the `removed` datablocks (and each other) uses:
+    the light datablocks, meshes and materials they leave unused and the collections they
+    empty, plus what is unused already; so that one batch_remove removes all of it."""
+    gone = set(removed)
+    made = [d for d in (*bpy.data.lights, *bpy.data.meshes, *bpy.data.materials)
+            if RUN_KEY in d and not d.use_fake_user]
+    users = bpy.data.user_map(subset=made) if made else {}
+    result, changed = [], True
+    while changed:  # a material used only by a removed mesh goes in the next pass
+        changed = False
+        for data in made:
+            if data not in gone and users.get(data, set()) <= gone:
+                gone.add(data)
+                result.append(data)
+                changed = True
+    colls = [c for c in bpy.data.collections
+             if c.get(ROLE_KEY) == "target" and set(c.all_objects) <= gone]
+    gone.update(colls)
+    for coll in bpy.data.collections:
+        if coll.get(ROLE_KEY) == "root" and set(coll.objects) <= gone and all(
+                child in gone for child in coll.children):
+            colls.append(coll)
+    return result + colls
+
+
 def remove_orphans():
     """Removes what the add-on made that nothing uses (meshes first, then their materials)."""
     for _ in range(2):
@@ -471,8 +497,9 @@ class LightWriter:
             self.scene.collection.children.link(self._root)
         for coll in self._created_colls:
             self._root.children.link(coll)
-        remove_ids(list(self._old.values()) + self._others)
-        remove_orphans()
+        # One removal, the commit's last step: an error before it leaves rollback() exact.
+        removed = list(self._old.values()) + self._others
+        remove_ids(removed + left_unused(removed))
         self._old, self._reused, self._others = {}, [], []
         return self.counts
 
