@@ -102,6 +102,9 @@ def snapshot():
 _UI_DATA = {"window_managers", "screens", "workspaces", "libraries", "batch_remove"}
 
 
+_SEQUENCES = ("Vector", "Color", "Euler", "Quaternion", "bpy_prop_array")
+
+
 def _plain(value):
     """A custom property or RNA value as plain, comparable Python (floats to 6 decimals)."""
     if isinstance(value, bpy.types.ID):
@@ -112,8 +115,7 @@ def _plain(value):
         return tuple(_plain(v) for v in value.to_list())
     if isinstance(value, float):
         return round(value, 6)
-    if isinstance(value, (list, tuple)) or type(value).__name__ in ("Vector", "Color", "Euler",
-                                                                     "Quaternion", "bpy_prop_array"):
+    if isinstance(value, (list, tuple)) or type(value).__name__ in _SEQUENCES:
         return tuple(_plain(v) for v in value)
     if type(value).__name__ == "Matrix":
         return tuple(_plain(tuple(row)) for row in value)

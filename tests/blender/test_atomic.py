@@ -143,13 +143,13 @@ def test_failure_in_a_core_stage_changes_nothing(prepared, monkeypatch, sample, 
 def test_cancel_after_every_target_is_placed_changes_nothing(prepared, monkeypatch):
     """A cancel at the core's report that the last target is placed (one report per target
     and example part, so its count is fixed): all the work done, nothing written."""
+    prepared("bridge")
     calls = []
     monkeypatch.setattr(operators.Job, "_progress",
                         lambda self, f, s: calls.append(s) or True)
-    prepared("bridge")  # counts the placement reports of one full run
-    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}  # counts the placement reports
     placed = sum(1 for s in calls if s.startswith("transferred target"))
-    assert placed == 3, calls  # three bridges, one part each
+    assert placed == 3, calls  # three bridges of one part each
     prepared("bridge")
     before = scene_listing()
     counter = Counter(placed)
@@ -220,13 +220,14 @@ def write_cases():
 @pytest.mark.parametrize("mode, where", write_cases())
 def test_failure_writing_the_lights_changes_nothing(prepared, monkeypatch, mode, where):
     """The scene already holds a run in this mode (so the writer replaces, reuses and renames);
-    an exception at the first, a middle or the last write step, an exception in the commit (before its removals, or in them), in Last Run or in the run count
-    leaves the listing as it was."""
+    an exception at the first, a middle or the last write step, after the mesh modes moved the
+    earlier objects aside, in the commit (its removal, or its search for what the removal leaves
+    unused), in Last Run or after the run count was raised leaves the listing as it was."""
     cls, name = WRITE_STEP[mode]
     original = getattr(cls, name)
     calls = []
-    monkeypatch.setattr(cls, name, lambda self, *a: calls.append(1) or original(self, *a))
     prepared("bridge", mode)
+    monkeypatch.setattr(cls, name, lambda self, *a: calls.append(1) or original(self, *a))
     assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
     steps = len(calls)
     assert steps >= 3, (mode, steps)
@@ -268,7 +269,7 @@ def test_failure_writing_the_lights_changes_nothing(prepared, monkeypatch, mode,
             raise Injected("injected storing Last Run")
 
         monkeypatch.setattr(properties, "record_run", record)
-    elif where == "run_count":
+    elif where == "run_count":  # raised before the preset is named for Last Run
         from light_transfer.blender import presets
 
         def matching(*_args):
@@ -280,3 +281,189 @@ def test_failure_writing_the_lights_changes_nothing(prepared, monkeypatch, mode,
         assert counter.fired
     monkeypatch.undo()  # the listing reads the preset through presets.matching_preset
     assert_unchanged(before)
+
+
+# ---------------------------------------------------------------------------------------------
+# The modal path.  Background Blender has no event loop, so these drive the operator's own
+# modal(), cancel() and _end() by hand on an object holding what invoke() sets up (the job on
+# its worker thread, no timer); file loads and undos are real.
+
+T = operators.LIGHTTRANSFER_OT_transfer
+
+
+class Modal:
+    """The state invoke() leaves, with the operator's methods."""
+
+    modal, _modal, cancel, _end, _show, _status = (T.modal, T._modal, T.cancel, T._end, T._show,
+                                                   T._status)
+
+    class _Properties:
+        @staticmethod
+        def is_property_set(_name):
+            return False
+
+    properties = _Properties()
+    example = targets = ""
+    use_selected = False
+
+    def __init__(self, context):
+        self.reports = []
+        self._timer = None
+        self._writing = None
+        self._job = operators._prepare(self, context)
+        context.window_manager.light_transfer_last.running = True
+        self._job.start()
+        self._thread = self._job.thread
+
+    def report(self, kinds, message):
+        self.reports.append((set(kinds), message))
+
+    def tick(self, context, kind="TIMER"):
+        event = type("Event", (), {"type": kind, "value": "PRESS"})()
+        return self.modal(context, event)
+
+    def run_until(self, context, condition, limit=2000):
+        for _ in range(limit):
+            if condition():
+                return
+            result = self.tick(context)
+            assert result == {"RUNNING_MODAL"}, result
+            if self._writing is None:
+                self._thread.join(0.01)
+        raise AssertionError("the condition was never met")
+
+
+@pytest.fixture
+def slow_writing(monkeypatch):
+    """The writers take one light (point lights) or one target per step, so that a run is
+    caught halfway through writing."""
+    monkeypatch.setattr(operators, "WRITE_STEP_SECONDS", 0.0)
+    monkeypatch.setattr(scene_io.LightWriter, "CHECK_EVERY", 1)
+
+
+def finished_running():
+    assert operators.RUNNING == []
+    assert not bpy.context.window_manager.light_transfer_last.running
+
+
+@pytest.mark.parametrize("mode", output_modes.OUTPUT_IDS)
+@pytest.mark.parametrize("when", ["core", "writing"])
+def test_modal_cancel_changes_nothing(prepared, slow_writing, mode, when):
+    """Esc while the core runs (at its first stage past segmentation) or halfway through the
+    modal loop's writing: the listing is as before."""
+    prepared("bridge", mode)
+    before = scene_listing()
+    context = bpy.context
+    run = Modal(context)
+    if when == "core":
+        run.run_until(context, lambda: run._job.stage not in ("starting", "segmentation"))
+        assert run._writing is None
+    else:
+        run.run_until(context, lambda: run._writing is not None and run._writing.done > 0)
+        assert run._writing.done < run._writing.total
+    assert run.tick(context, "ESC") == {"RUNNING_MODAL"}
+    for _ in range(100):
+        result = run.tick(context)
+        if result != {"RUNNING_MODAL"}:
+            break
+        run._thread.join(0.05)
+    assert result == {"CANCELLED"}
+    assert run.reports and "cancelled" in run.reports[-1][1]
+    finished_running()
+    assert_unchanged(before)
+
+
+def test_modal_run_finishes_like_execute(prepared, slow_writing):
+    """The same path to the end: the lights of a script's run, in several write steps."""
+    prepared("bridge")
+    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    expected = scene_listing()["lights"], sorted(o.name for o in generated_lights())
+    prepared("bridge")
+    run = Modal(bpy.context)
+    steps = 0
+    while (result := run.tick(bpy.context)) == {"RUNNING_MODAL"}:
+        steps += run._writing is not None
+        run._thread.join(0.01)
+    assert result == {"FINISHED"} and steps > 3
+    assert (scene_listing()["lights"], sorted(o.name for o in generated_lights())) == expected
+    finished_running()
+
+
+@pytest.mark.parametrize("when", ["core", "writing"])
+def test_file_load_mid_run_stops_it_cleanly(prepared, slow_writing, capfd, when):
+    """Opening a file while a run goes on: the load_pre handler stops the worker and undoes the
+    writing, cancel() (which Blender calls as it removes the operator's handlers) and the next
+    timer event end it quietly; nothing keeps running, no error reaches the console."""
+    prepared("bridge")
+    context = bpy.context
+    run = Modal(context)
+    if when == "core":
+        run.run_until(context, lambda: run._job.stage != "starting")
+    else:
+        run.run_until(context, lambda: run._writing is not None and run._writing.done > 0)
+    thread = run._thread
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    assert not thread.is_alive()
+    finished_running()
+    assert run._job.aborted.startswith("cancelled: another file was opened")
+    run.cancel(bpy.context)  # what Blender does next in a window; a no-op after the handler
+    assert run.tick(bpy.context) == {"CANCELLED"}
+    assert not generated_lights()
+    assert "Traceback" not in capfd.readouterr().err
+
+
+def test_undo_mid_write_undoes_the_run_first(prepared, slow_writing):
+    """Undo while the lights are being written: the run is stopped and its writing undone
+    before the undo step is restored, which then gives the scene as it was before the run."""
+    prepared("bridge")
+    bpy.ops.ed.undo_push(message="before the run")
+    before = scene_listing()
+    context = bpy.context
+    run = Modal(context)
+    run.run_until(context, lambda: run._writing is not None and run._writing.done > 0)
+    bpy.ops.ed.undo_push(message="a user's edit during the run")
+    bpy.ops.ed.undo()
+    finished_running()
+    assert run.tick(bpy.context) == {"CANCELLED"}
+    assert "undo" in run.reports[-1][1]
+    assert_unchanged(before)
+
+
+# ---------------------------------------------------------------------------------------------
+# Undo after a run.
+
+
+def test_undo_after_a_run_restores_the_listing_and_last_run(prepared):
+    """Background Blender keeps an undo stack once a step is pushed (bpy.ops.ed.undo_push); the
+    operator, called as the interface calls it (undo=True), pushes its own."""
+    scene = prepared("bridge")
+    scene.light_transfer.insertion_factor = 2.0  # a run unlike the saved file's
+    bpy.ops.ed.undo_push(message="before")
+    before = scene_listing()
+    assert bpy.ops.light_transfer.transfer("EXEC_DEFAULT", True) == {"FINISHED"}
+    after = scene_listing()
+    run = bpy.context.scene.light_transfer.last_run
+    assert (run.run_id, run.lights_created) == ("run-2", len(generated_lights()))
+    assert after != before
+    bpy.ops.ed.undo()
+    assert_unchanged(before)
+    run = bpy.context.scene.light_transfer.last_run
+    assert (run.run_id, run.lights_created) == ("run-1", 139)
+    bpy.ops.ed.redo()
+    assert scene_listing() == after, listing_difference(after, scene_listing())
+
+
+def test_a_failed_attempt_is_not_shown_after_undo(prepared):
+    """The panel's line under the button shows the last attempt's failure until an undo (or a
+    file load) puts another scene state in place; then it shows that state's Last Run."""
+    prepared("bridge")
+    bpy.ops.ed.undo_push(message="before")
+    assert bpy.ops.light_transfer.transfer("EXEC_DEFAULT", True) == {"FINISHED"}
+    with pytest.raises(RuntimeError, match="Light Transfer"):
+        bpy.ops.light_transfer.transfer(example="no such collection")
+    last = bpy.context.window_manager.light_transfer_last
+    assert last.valid and not last.ok
+    bpy.ops.ed.undo()
+    assert not bpy.context.window_manager.light_transfer_last.valid
+    run = bpy.context.scene.light_transfer.last_run
+    assert run.valid and run.run_id == "run-1"

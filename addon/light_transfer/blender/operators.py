@@ -24,6 +24,10 @@ PROGRESS_LISTENERS: list = []
 
 WRITE_STEP_SECONDS = 0.2  # the modal loop writes lights for this long per timer event
 
+# Jobs of the modal operator still running (plain Python objects, so that a file load or an undo
+# can stop them and undo what they wrote even when Blender has already freed the operator).
+RUNNING: list = []
+
 
 def _notify(fraction, stage):
     for listener in PROGRESS_LISTENERS:
@@ -42,6 +46,27 @@ class Job:
         self.result = None
         self.error = None
         self.seconds = 0.0
+        self.thread = None
+        self.writer = None  # the modal loop's LightWriter while it writes
+        self.aborted = ""  # why abort() stopped the job (a file load, an undo), once it has
+
+    def start(self):
+        """Runs the job on a worker thread (the modal operator's path)."""
+        self.thread = threading.Thread(target=self.run, name="light_transfer", daemon=True)
+        RUNNING.append(self)
+        self.thread.start()
+
+    def abort(self, why):
+        """Stops the worker, waits for it and undoes what the writer placed, so that the scene
+        is as before the run; idempotent.  `why` is the message the operator then reports."""
+        self.cancel = True
+        if self.thread is not None:
+            self.thread.join()
+        if self.writer is not None:
+            self.writer.rollback()
+            self.writer = None
+        forget(self)
+        self.aborted = self.aborted or why
 
     def _progress(self, fraction, stage):
         self.fraction = float(fraction)
@@ -57,6 +82,50 @@ class Job:
         except BaseException as error:  # handed to the main thread, which reports it
             self.error = error
         self.seconds = time.perf_counter() - start
+
+
+def forget(job):
+    """The job is no longer running (finished, failed or aborted)."""
+    if job in RUNNING:
+        RUNNING.remove(job)
+
+
+def _abort_all(why):
+    for job in list(RUNNING):
+        job.abort(why)
+    if hasattr(bpy.types.WindowManager, "light_transfer_last"):
+        for wm in bpy.data.window_managers:
+            wm.light_transfer_last.running = False
+
+
+@bpy.app.handlers.persistent
+def _on_load_pre(*_args):
+    """Another file is opened while a run goes on: stop it (Blender then calls cancel())."""
+    _abort_all("cancelled: another file was opened; the scene is unchanged")
+
+
+@bpy.app.handlers.persistent
+def _on_undo_pre(*_args):
+    """Undo or redo while a run goes on: stop it first and put back what it wrote, so that the
+    undo step works on the scene the run started from."""
+    _abort_all("cancelled by undo; the scene is unchanged")
+
+
+@bpy.app.handlers.persistent
+def _on_scene_replaced(*_args):
+    """After an undo, a redo or a file load the scene's data is another's: the last attempt's
+    failure no longer describes it, so the panel shows the scene's own Last Run."""
+    if not hasattr(bpy.types.WindowManager, "light_transfer_last"):
+        return
+    for wm in bpy.data.window_managers:
+        last = wm.light_transfer_last
+        if not last.running:
+            last.valid = False
+
+
+_HANDLERS = (("load_pre", _on_load_pre), ("undo_pre", _on_undo_pre), ("redo_pre", _on_undo_pre),
+             ("load_post", _on_scene_replaced), ("undo_post", _on_scene_replaced),
+             ("redo_post", _on_scene_replaced))
 
 
 def _settings(context):
@@ -307,8 +376,8 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         wm = context.window_manager
         last = wm.light_transfer_last
         last.running, last.progress, last.stage = True, 0.0, "starting"
-        self._thread = threading.Thread(target=self._job.run, name="light_transfer", daemon=True)
-        self._thread.start()
+        self._job.start()
+        self._thread = self._job.thread
         self._timer = wm.event_timer_add(0.1, window=context.window)
         wm.modal_handler_add(self)
         wm.progress_begin(0, 100)
@@ -327,16 +396,33 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
             if self._writing is not None:
                 self._writing.rollback()
             self._end(context)
-            return _fail(self, context, f"internal error: {error}")
+            return _fail(self, context, error_message(error, self._job.stage))
+
+    def cancel(self, context):
+        """Blender ends the modal operator (a file is opened, the window closes): stop the run
+        and undo what it wrote; nothing is left running or half written."""
+        job = self._job
+        if job is None:
+            return
+        job.abort("cancelled: the run was interrupted; the scene is unchanged")
+        self._end(context)
+        _fail(self, context, job.aborted, True, job.seconds)
 
     def _end(self, context):
+        forget(self._job)
+        self._job.writer = None  # committed or rolled back: abort() must not touch it again
         wm = context.window_manager
-        wm.event_timer_remove(self._timer)
+        if self._timer is not None:
+            wm.event_timer_remove(self._timer)
+            self._timer = None
         wm.progress_end()
         self._status(context, None)
 
     def _modal(self, context, event):
         job = self._job
+        if job.aborted:  # a file load or an undo stopped the run and undid its writing
+            self._end(context)
+            return _fail(self, context, job.aborted, True, job.seconds)
         if event.type == "ESC" and event.value == "PRESS":
             job.cancel = True
         if event.type != "TIMER":
@@ -359,7 +445,7 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         if job.error is not None:
             self._end(context)
             return _finish(self, context, job)
-        self._writing = _writer(context, job)
+        self._writing = job.writer = _writer(context, job)
         return {"RUNNING_MODAL"}
 
     def _show(self, context, fraction, stage, cancelling):
@@ -418,5 +504,21 @@ def confirm_dialog(wm, op):
 classes = (LIGHTTRANSFER_OT_transfer, LIGHTTRANSFER_OT_clear)
 
 
-# Registers in order and unregisters in reverse.
-register, unregister = bpy.utils.register_classes_factory(classes)
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
+
+
+def register():
+    """Registers in order (the classes, then the file load and undo handlers)."""
+    _register_classes()
+    for name, handler in _HANDLERS:
+        getattr(bpy.app.handlers, name).append(handler)
+
+
+def unregister():
+    """Unregisters in reverse (a run still going is stopped first)."""
+    _abort_all("cancelled: the add-on was disabled; the scene is unchanged")
+    for name, handler in reversed(_HANDLERS):
+        handlers = getattr(bpy.app.handlers, name)
+        if handler in handlers:
+            handlers.remove(handler)
+    _unregister_classes()
