@@ -114,7 +114,7 @@ def _plain(value):
     if hasattr(value, "to_list"):  # IDPropertyArray
         return tuple(_plain(v) for v in value.to_list())
     if isinstance(value, float):
-        return round(value, 6)
+        return "nan" if value != value else round(value, 6)  # NaN equals itself here
     if isinstance(value, (list, tuple)) or type(value).__name__ in _SEQUENCES:
         return tuple(_plain(v) for v in value)
     if type(value).__name__ == "Matrix":
@@ -164,7 +164,8 @@ def _mesh(mesh):
     co = np.empty(len(mesh.vertices) * 3, np.float64)
     mesh.vertices.foreach_get("co", co)
     return (len(mesh.vertices), len(mesh.edges), len(mesh.polygons),
-            round(float(np.abs(co).sum()), 4), tuple(sorted(a.name for a in mesh.attributes)),
+            _plain(round(float(np.abs(co).sum()), 4)),
+            tuple(sorted(a.name for a in mesh.attributes)),
             tuple(m.name if m else "" for m in mesh.materials))
 
 
@@ -175,6 +176,8 @@ def scene_listing():
     collections, lights (type, colour, power, radius), meshes (counts, coordinate sum,
     attributes, materials), materials and node groups (nodes and links); the selection and the
     active object; the scene's Light Transfer settings including Last Run and the run count."""
+    view_layer = bpy.context.view_layer
+    view_layer.update()  # objects just linked get their view-layer bases (selection state)
     listing = {}
     for attr in dir(bpy.data):
         if attr.startswith("_") or attr in _UI_DATA:
@@ -187,7 +190,6 @@ def scene_listing():
             continue
         listing[f"ids.{attr}"] = sorted((b.name_full, b.users, b.use_fake_user, _custom(b))
                                         for b in items)
-    view_layer = bpy.context.view_layer
     listing["objects"] = sorted(
         (o.name, o.type, o.data.name if o.data else "", o.parent.name if o.parent else "",
          o.parent_type, _plain(o.matrix_parent_inverse), _plain(o.matrix_world),

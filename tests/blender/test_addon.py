@@ -10,7 +10,9 @@ from helpers import (
     example_lights,
     example_parts,
     generated_lights,
+    listing_difference,
     mesh_area,
+    scene_listing,
     snapshot,
     surface_distance,
 )
@@ -21,6 +23,15 @@ from light_transfer.blender import operators, properties
 def targets_of(scene):
     return sorted((o for o in scene.light_transfer.target_collection.all_objects
                    if o.type == "MESH"), key=lambda o: o.name)
+
+
+# Lights per target against the example's, from the method: pattern synthesis (street) and the
+# MST (bridge) keep the example's light spacing, so a target's count follows its surface area
+# (lights / (example lights x area ratio) measured 0.94-1.09 on both, the margin covers the
+# quilting's block rounding and the strings' ends); the lamp posts' lights sit on the heads only,
+# of nearly one size whatever the post, so their count is the example's (6-7 of 6 measured).
+DENSITY_RANGE = {"street": (0.85, 1.2), "bridge": (0.85, 1.2)}
+COUNT_SLACK = {"lampposts": 1}
 
 
 def by_target(lights):
@@ -69,10 +80,13 @@ def test_transfer_on_sample_lights_every_target_near_its_surface(open_sample, sa
     assert set(groups) == {t.name for t in targets}, "every target gets lights, nothing else"
     for target in targets:
         lights = groups[target.name]
-        ratio = mesh_area([target]) / ex_area
-        low = max(1, int(0.2 * len(ex_lights) * min(1.0, ratio)))
-        high = int(5 * len(ex_lights) * max(1.0, ratio)) + 2
-        assert low <= len(lights) <= high, (target.name, len(lights), low, high)
+        if sample in DENSITY_RANGE:
+            low, high = DENSITY_RANGE[sample]
+            density = len(lights) / (len(ex_lights) * mesh_area([target]) / ex_area)
+            assert low <= density <= high, (target.name, len(lights), density)
+        else:
+            slack = COUNT_SLACK[sample]
+            assert abs(len(lights) - len(ex_lights)) <= slack, (target.name, len(lights))
         voxel = bbox_longest_side(target) / settings.resolution
         positions = [tuple(o.matrix_world.translation) for o in lights]
         distance = surface_distance([target], positions)
@@ -180,7 +194,7 @@ def test_failure_leaves_the_scene_unchanged(open_sample, failure):
     unlit = bpy.data.collections.new("Unlit")  # an example without lights
     scene.collection.children.link(unlit)
     unlit.objects.link(bpy.data.objects["Example Head"])
-    before = snapshot()
+    before = scene_listing()
     if failure == "absurd_resolution":
         with pytest.raises(RuntimeError, match="Light Transfer"):
             bpy.ops.light_transfer.transfer(resolution=200_000, voxel_budget=1000)
@@ -200,7 +214,8 @@ def test_failure_leaves_the_scene_unchanged(open_sample, failure):
         assert isinstance(job.error, light_transfer_native().Cancelled)
         assert operators._finish(Reporter(), bpy.context, job) == {"CANCELLED"}
         assert Reporter.messages and "cancelled" in Reporter.messages[-1]
-    assert snapshot() == before
+    after = scene_listing()
+    assert after == before, listing_difference(before, after)
 
 
 class Reporter:
@@ -232,8 +247,9 @@ def test_unregister_leaves_nothing_behind(addon):
 
 
 def test_worker_thread_reports_progress_and_cancels_midway(open_sample):
-    """What invoke() does: the core on a worker thread while the main thread polls; cancelling
-    after the first progress report stops it with Cancelled and writes nothing."""
+    """What invoke() does: the core on a worker thread while the main thread polls; a cancel
+    once the first target has its lights (segmentation, shape descriptors, example preparation
+    and one placement done) stops it with Cancelled and writes nothing."""
     import threading
 
     from light_transfer.blender import scene_io
@@ -243,13 +259,14 @@ def test_worker_thread_reports_progress_and_cancels_midway(open_sample):
     targets = scene_io.target_candidates(bpy.context, "COLLECTION", settings.target_collection,
                                          settings.example)
     inputs = scene_io.read_inputs(bpy.context, settings.example, targets)
-    before = snapshot()
+    before = scene_listing()
     stages = []
 
     class CancellingJob(operators.Job):
         def _progress(self, fraction, stage):
             stages.append((threading.current_thread().name, stage))
-            self.cancel = True
+            if stage.startswith("transferred target"):
+                self.cancel = True
             return super()._progress(fraction, stage)
 
     job = CancellingJob(inputs, properties.options_from(settings))
@@ -259,8 +276,15 @@ def test_worker_thread_reports_progress_and_cancels_midway(open_sample):
     assert not worker.is_alive()
     assert isinstance(job.error, light_transfer_native().Cancelled)
     assert stages and all(name != "MainThread" for name, _ in stages)
+    seen = [stage for _, stage in stages]
+    for stage in ("segmentation", "describing parts", "preparing example parts",
+                  "transferring lights"):
+        assert stage in seen, seen  # the work before the first placement was done
+    placed = [s for s in seen if s.startswith("transferred target")]
+    assert len(placed) == 1 and seen[-1] == placed[0], seen  # and nothing after the cancel
     assert operators._finish(Reporter(), bpy.context, job) == {"CANCELLED"}
-    assert snapshot() == before
+    after = scene_listing()
+    assert after == before, listing_difference(before, after)
 
 
 def test_modifiers_are_applied_before_the_transfer(open_sample):
@@ -281,3 +305,57 @@ def test_modifiers_are_applied_before_the_transfer(open_sample):
     example_offset = 0.2  # make_samples puts the window lights 0.2 off the walls
     distance = surface_distance([building], [tuple(o.matrix_world.translation) for o in lights])
     assert distance.max() <= example_offset + 2.5 * voxel
+
+
+def _mesh_object(name, vertices, faces, collection):
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(vertices, [], faces)
+    obj = bpy.data.objects.new(name, mesh)
+    collection.objects.link(obj)
+    return obj
+
+
+NAN = float("nan")
+
+
+@pytest.mark.parametrize("case, expected", [
+    ("example without lights", "the example collection 'Unlit' has no point lights"),
+    ("NaN target", "target 'Bad': mesh intake: vertex 3 has a non-finite coordinate"),
+    ("NaN example part", "example part 'Bad': mesh intake: vertex 3 has a non-finite"),
+    ("zero-face target", "no target to light (Bad: its evaluated mesh has no faces)"),
+    ("degenerate target", "target 'Bad': mesh intake: no non-degenerate triangle"),
+])
+def test_bad_input_is_one_sentence_naming_the_object(open_sample, case, expected):
+    """Bad scenes fail with the reason in one line naming the object by its name (the core
+    numbers the meshes; the operator names them), in the report and in the panel's line; no
+    traceback, and the scene is unchanged."""
+    scene = open_sample("lampposts")
+    settings = scene.light_transfer
+    bad = bpy.data.collections.new("Unlit" if case == "example without lights" else "Bad Set")
+    scene.collection.children.link(bad)
+    kwargs = {}
+    if case == "example without lights":
+        bad.objects.link(bpy.data.objects["Example Head"])
+        kwargs["example"] = "Unlit"
+    elif case == "NaN example part":  # a non-manifold fan with a NaN vertex, in the example
+        _mesh_object("Bad", [(0, 0, 0), (1, 0, 0), (0, 1, 0), (NAN, 0, 0), (0, 0, 1)],
+                     [(0, 1, 2), (0, 1, 3), (0, 1, 4), (1, 2, 3)], settings.example)
+    else:
+        kwargs["targets"] = "Bad Set"
+        if case == "NaN target":
+            _mesh_object("Bad", [(0, 0, 0), (1, 0, 0), (0, 1, 0), (NAN, NAN, NAN), (0, 0, 1)],
+                         [(0, 1, 2), (0, 1, 3), (0, 1, 4), (1, 2, 3)], bad)
+        elif case == "zero-face target":
+            _mesh_object("Bad", [(0, 0, 0), (1, 0, 0)], [], bad)
+        else:
+            _mesh_object("Bad", [(0, 0, 0), (1, 0, 0), (2, 0, 0)], [(0, 1, 2)], bad)
+    before = scene_listing()
+    with pytest.raises(RuntimeError) as raised:
+        bpy.ops.light_transfer.transfer(**kwargs)
+    text = str(raised.value).strip()
+    assert text.startswith("Error: Light Transfer: ") and "\n" not in text, text
+    assert expected in text and "Traceback" not in text, text
+    message = bpy.context.window_manager.light_transfer_last.message
+    assert expected in message and "\n" not in message
+    after = scene_listing()
+    assert after == before, listing_difference(before, after)

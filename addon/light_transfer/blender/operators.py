@@ -4,6 +4,7 @@ thread after it returns."""
 
 from __future__ import annotations
 
+import re
 import sys
 import threading
 import time
@@ -22,6 +23,7 @@ LAST_REPORT: dict = {}
 # stages (from the worker thread in the modal path) and writing the lights.  headless.py prints.
 PROGRESS_LISTENERS: list = []
 
+UNCHANGED = "; the scene is unchanged"  # ends the message of a run that changed nothing
 WRITE_STEP_SECONDS = 0.2  # the modal loop writes lights for this long per timer event
 
 # Jobs of the modal operator still running (plain Python objects, so that a file load or an undo
@@ -101,14 +103,14 @@ def _abort_all(why):
 @bpy.app.handlers.persistent
 def _on_load_pre(*_args):
     """Another file is opened while a run goes on: stop it (Blender then calls cancel())."""
-    _abort_all("cancelled: another file was opened; the scene is unchanged")
+    _abort_all("cancelled: another file was opened" + UNCHANGED)
 
 
 @bpy.app.handlers.persistent
 def _on_undo_pre(*_args):
     """Undo or redo while a run goes on: stop it first and put back what it wrote, so that the
     undo step works on the scene the run started from."""
-    _abort_all("cancelled by undo; the scene is unchanged")
+    _abort_all("cancelled by undo" + UNCHANGED)
 
 
 @bpy.app.handlers.persistent
@@ -206,18 +208,32 @@ def error_message(error, stage="") -> str:
     names the stage and the parameter), a cancel, or the stage that failed and why; never a
     traceback.  Errors the add-on does not expect also go to the console with their traceback."""
     if isinstance(error, native().Cancelled):
-        return "cancelled; the scene is unchanged"
+        return "cancelled" + UNCHANGED
     text = " ".join(str(error).split())  # one line
     if len(text) > 240:
         text = text[:237] + "..."
     if isinstance(error, ValueError) and text:
         return text
     label = presets.stage_label(stage) if stage else "The run"
+    label = label[:1].lower() + label[1:]
     if isinstance(error, MemoryError):
-        return f"{label}: not enough memory; the scene is unchanged"
+        return f"{label} ran out of memory" + UNCHANGED
     print(f"Light Transfer: unexpected error ({label}):", file=sys.stderr)
     traceback.print_exception(type(error), error, error.__traceback__, file=sys.stderr)
-    return f"{label} failed ({text or type(error).__name__}); the scene is unchanged"
+    return f"{label} failed: {text or type(error).__name__}" + UNCHANGED
+
+
+def _with_names(message, inputs):
+    """The core numbers the meshes it was given ("target 2", "example mesh 0"); the artist knows
+    them by their object names."""
+    def name(match):
+        kind, index = match.group(1), int(match.group(2))
+        names = ([o.name for o in inputs.target_objects] if kind == "target"
+                 else inputs.part_names)
+        word = "target" if kind == "target" else "example part"
+        return f"{word} '{names[index]}'" if 0 <= index < len(names) else match.group(0)
+
+    return re.sub(r"\b(target|example mesh) (\d+)\b", name, message)
 
 
 def _saved_run(settings):
@@ -263,7 +279,8 @@ def _finish(op, context, job: Job, writer=None):
     returns the operator's result."""
     if job.error is not None:
         cancelled = isinstance(job.error, native().Cancelled)
-        return _fail(op, context, error_message(job.error, job.stage), cancelled, job.seconds)
+        message = _with_names(error_message(job.error, job.stage), job.inputs)
+        return _fail(op, context, message, cancelled, job.seconds)
     settings = _settings(context)
     saved = _saved_run(settings)
     try:
@@ -296,9 +313,10 @@ def _finish(op, context, job: Job, writer=None):
                 writer.rollback()
             _restore_run(settings, saved)
         except Exception as second:  # noqa: BLE001 - reported with the first
-            return _fail(op, context, f"{error_message(error, 'writing lights')[:-26]}; "
-                         f"undoing it failed too ({second})", False, job.seconds)
-        return _fail(op, context, error_message(error, "writing lights"), False, job.seconds)
+            first = error_message(error, "writing the lights").removesuffix(UNCHANGED)
+            return _fail(op, context, f"{first}; undoing it failed too: {second}", False,
+                         job.seconds)
+        return _fail(op, context, error_message(error, "writing the lights"), False, job.seconds)
     _notify(1.0, "writing lights")
     run_id = writer.run_id
     last = context.window_manager.light_transfer_last
@@ -404,7 +422,7 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         job = self._job
         if job is None:
             return
-        job.abort("cancelled: the run was interrupted; the scene is unchanged")
+        job.abort("cancelled: the run was interrupted" + UNCHANGED)
         self._end(context)
         _fail(self, context, job.aborted, True, job.seconds)
 
@@ -432,7 +450,7 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
             if job.cancel:
                 writing.rollback()
                 self._end(context)
-                return _fail(self, context, "cancelled; the scene is unchanged", True,
+                return _fail(self, context, "cancelled" + UNCHANGED, True,
                              job.seconds)
             if writing.step(WRITE_STEP_SECONDS):
                 self._end(context)
@@ -516,7 +534,7 @@ def register():
 
 def unregister():
     """Unregisters in reverse (a run still going is stopped first)."""
-    _abort_all("cancelled: the add-on was disabled; the scene is unchanged")
+    _abort_all("cancelled: the add-on was disabled" + UNCHANGED)
     for name, handler in reversed(_HANDLERS):
         handlers = getattr(bpy.app.handlers, name)
         if handler in handlers:
