@@ -172,3 +172,62 @@ def test_redo_layout_draws_what_the_operator_holds(open_sample):
     assert {"example", "targets", "method"} <= set(names)
     assert set(panels.MST_FIELDS + panels.ADVANCED_MST) <= set(names)  # the bridge is MST
     assert not set(panels.SYNTHESIS_FIELDS) & set(names)
+
+
+def _fake_context(scene, preview, running):
+    last = types.SimpleNamespace(preview=preview, running=running)
+    return types.SimpleNamespace(scene=scene, window_manager=types.SimpleNamespace(
+        light_transfer_last=last))
+
+
+def test_polls_follow_the_run_and_the_preview(open_sample):
+    """Real polls in real states: Transfer Lights is refused (and drawn greyed) while a run goes
+    on and allowed again after; Apply and the Preview panel need the preview on, Apply also no
+    run going on."""
+    from light_transfer.blender import operators, preview
+
+    scene = open_sample("lampposts")
+    last = bpy.context.window_manager.light_transfer_last
+    transfer, apply = bpy.ops.light_transfer.transfer, bpy.ops.light_transfer.apply_preview
+    assert transfer.poll() is True and apply.poll() is False
+    last.running = True  # what invoke() sets while the worker runs
+    try:
+        assert transfer.poll() is False and apply.poll() is False
+        with pytest.raises(RuntimeError, match="poll"):
+            bpy.ops.light_transfer.transfer()
+        layout = draw_all(scene)
+        ops = {idname: (active, poll) for idname, active, _text, poll in layout.operators}
+        assert ops["light_transfer.transfer"] == (False, False)
+        assert ("Esc cancels", False) in layout.labels
+    finally:
+        last.running = False
+    assert transfer.poll() is True
+    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    layout = draw_all(scene)
+    ops = {idname: (active, poll) for idname, active, _text, poll in layout.operators}
+    assert ops["light_transfer.clear"] == (True, True)  # now there is something to clear
+    # Turning the real preview on starts its computation, so the preview states are given to
+    # the poll functions as a context.
+    for on, running in [(False, False), (True, False), (True, True), (False, True)]:
+        context = _fake_context(scene, on, running)
+        assert panels.LIGHTTRANSFER_PT_preview.poll(context) is on
+        assert preview.LIGHTTRANSFER_OT_apply_preview.poll(context) is (on and not running)
+        assert operators.LIGHTTRANSFER_OT_transfer.poll(context) is (not running)
+    assert operators.LIGHTTRANSFER_OT_transfer.poll(types.SimpleNamespace(
+        scene=None, window_manager=bpy.context.window_manager)) is False
+
+
+def test_a_failed_run_is_shown_as_its_sentence(open_sample):
+    """The line under the button after a failure: the operator's one sentence, wrapped to the
+    sidebar, never a traceback."""
+    open_sample("lampposts")
+    with pytest.raises(RuntimeError, match="Light Transfer"):
+        bpy.ops.light_transfer.transfer(resolution=200_000)
+    message = bpy.context.window_manager.light_transfer_last.message
+    assert "resolution" in message and "\n" not in message
+    labels = [text for text, _active in draw_all(bpy.context.scene).labels]
+    start = labels.index("Last run failed:")
+    lines = labels[start + 1:start + 1 + len(labels)]
+    shown = " ".join(lines)
+    assert shown.startswith(message), (shown, message)
+    assert not any("Traceback" in text or "File \"" in text for text in labels)
