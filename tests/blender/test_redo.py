@@ -87,25 +87,30 @@ def test_selected_targets_are_recorded_as_such(open_sample):
     assert {o.parent.name for o in generated_lights()} == {"Building 2"}
 
 
-def test_last_run_is_stored_with_the_scene_data_undo_restores(open_sample, tmp_path):
-    """Undo restores the scene's data as a saved file holds it (memfile undo; there is no undo
-    stack in background mode, tests/gui undoes in a real window): Last Run is part of it."""
+def test_last_run_follows_undo_and_redo(open_sample):
+    """Last Run is stored on the scene, so undo (memfile undo: background Blender keeps an undo
+    stack once a step is pushed) restores the one that matches the lights, and redo the next."""
     scene = open_sample("bridge")
     assert not scene.light_transfer.last_run.valid
+    bpy.ops.ed.undo_push(message="opened")
     assert transfer(insertion_factor=0.5) == {"FINISHED"}
     first = len(generated_lights())
-    saved = tmp_path / "after_run_1.blend"
-    bpy.ops.wm.save_as_mainfile(filepath=str(saved), copy=True)
     assert transfer() == {"FINISHED"}
     second = len(generated_lights())
     assert second != first
     run = bpy.context.scene.light_transfer.last_run
     assert (run.valid, run.lights_created, run.run_id) == (True, second, "run-2")
-    bpy.ops.wm.open_mainfile(filepath=str(saved))
+    bpy.ops.ed.undo()
     run = bpy.context.scene.light_transfer.last_run
     assert len(generated_lights()) == first
     assert (run.valid, run.lights_created, run.run_id, run.targets) == (True, first, "run-1", 3)
     assert run.preset == "Custom"  # density 0.5 is no preset's
+    bpy.ops.ed.undo()
+    assert not bpy.context.scene.light_transfer.last_run.valid and not generated_lights()
+    bpy.ops.ed.redo()
+    bpy.ops.ed.redo()
+    run = bpy.context.scene.light_transfer.last_run
+    assert (run.run_id, run.lights_created, len(generated_lights())) == ("run-2", second, second)
 
 
 class FakeWindowManager:
