@@ -350,7 +350,8 @@ def finished_running():
 @pytest.mark.parametrize("when", ["core", "writing"])
 def test_modal_cancel_changes_nothing(prepared, slow_writing, mode, when):
     """Esc while the core runs (at its first stage past segmentation) or halfway through the
-    modal loop's writing: the listing is as before."""
+    modal loop's writing: the listing is as before.  Meanwhile other events go through to the
+    interface only while the core runs."""
     prepared("bridge", mode)
     before = scene_listing()
     context = bpy.context
@@ -361,6 +362,10 @@ def test_modal_cancel_changes_nothing(prepared, slow_writing, mode, when):
     else:
         run.run_until(context, lambda: run._writing is not None and run._writing.done > 0)
         assert run._writing.done < run._writing.total
+    # Other events (a key press: Ctrl+S, Ctrl+Z...) reach the interface while the core runs;
+    # while the scene is half written they are held back.
+    expected = {"PASS_THROUGH"} if when == "core" else {"RUNNING_MODAL"}
+    assert run.tick(context, "S") == expected
     assert run.tick(context, "ESC") == {"RUNNING_MODAL"}
     for _ in range(100):
         result = run.tick(context)

@@ -25,6 +25,7 @@ PROGRESS_LISTENERS: list = []
 
 UNCHANGED = "; the scene is unchanged"  # ends the message of a run that changed nothing
 WRITE_STEP_SECONDS = 0.2  # the modal loop writes lights for this long per timer event
+ABORT_WAIT_SECONDS = 10.0  # a file load or an undo waits this long at most for the worker
 
 # Jobs of the modal operator still running (plain Python objects, so that a file load or an undo
 # can stop them and undo what they wrote even when Blender has already freed the operator).
@@ -63,7 +64,9 @@ class Job:
         is as before the run; idempotent.  `why` is the message the operator then reports."""
         self.cancel = True
         if self.thread is not None:
-            self.thread.join()
+            # The core stops at its next progress check; past the timeout the thread, which
+            # holds no Blender data, ends on its own and its result is dropped.
+            self.thread.join(ABORT_WAIT_SECONDS)
         if self.writer is not None:
             self.writer.rollback()
             self.writer = None
@@ -444,7 +447,10 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         if event.type == "ESC" and event.value == "PRESS":
             job.cancel = True
         if event.type != "TIMER":
-            return {"RUNNING_MODAL"} if event.type == "ESC" else {"PASS_THROUGH"}
+            # While the lights are written the scene is half made: no other operator (save,
+            # undo, open, delete) may run in between; while the core runs, the UI is free.
+            blocked = event.type == "ESC" or self._writing is not None
+            return {"RUNNING_MODAL"} if blocked else {"PASS_THROUGH"}
         writing = self._writing
         if writing is not None:  # the lights are written in steps of WRITE_STEP_SECONDS
             if job.cancel:
