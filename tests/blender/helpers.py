@@ -169,6 +169,14 @@ def _mesh(mesh):
             tuple(m.name if m else "" for m in mesh.materials))
 
 
+def _method(obj):
+    """The per-part method of an example part (Object.light_transfer_method).  Not read on the
+    add-on's own objects: before Blender 5.0 registered properties share the custom property
+    storage, where those objects carry a string light_transfer_method tag that reading the enum
+    would drop (its value is listed with the custom properties)."""
+    return None if RUN_KEY in obj else getattr(obj, "light_transfer_method", None)
+
+
 def scene_listing():
     """Everything a run could change, as plain data: every datablock of every type (name, users,
     fake user, custom properties); objects (type, data, parent, parent inverse, transforms,
@@ -197,7 +205,7 @@ def scene_listing():
          tuple(sorted(c.name for c in o.users_collection)), o.hide_viewport, o.hide_render,
          o.instance_type, o.select_get(view_layer=view_layer)
          if o.name in view_layer.objects else None,
-         getattr(o, "light_transfer_method", None))
+         _method(o))
         for o in bpy.data.objects)
     listing["collections"] = sorted(
         (c.name, tuple(sorted(o.name for o in c.objects)),
