@@ -123,8 +123,12 @@ def _plain(value):
 
 
 def _custom(block):
-    """Custom properties of a datablock (name -> value)."""
-    return tuple(sorted((key, _plain(block[key])) for key in block.keys()))
+    """Custom properties of a datablock (name -> value).  Before Blender 5.0 the storage of a
+    registered property group (Scene.light_transfer) is listed here too, created empty when it
+    is first read; its values are listed by _rna(), so it is left out."""
+    props = block.bl_rna.properties
+    return tuple(sorted((key, _plain(block[key])) for key in block.keys()
+                        if not (key in props and props[key].type == "POINTER")))
 
 
 def _rna(struct, depth=0):
