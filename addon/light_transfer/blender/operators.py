@@ -4,8 +4,11 @@ thread after it returns."""
 
 from __future__ import annotations
 
+import re
+import sys
 import threading
 import time
+import traceback
 
 import bpy
 
@@ -23,8 +26,13 @@ PROGRESS_LISTENERS: list = []
 # Option values that a property cannot hold (headless.py: a seed past 2^31 - 1), applied over
 # the run's options; the caller clears it.
 OPTION_OVERRIDES: dict = {}
-
+UNCHANGED = "; the scene is unchanged"  # ends the message of a run that changed nothing
 WRITE_STEP_SECONDS = 0.2  # the modal loop writes lights for this long per timer event
+ABORT_WAIT_SECONDS = 10.0  # a file load or an undo waits this long at most for the worker
+
+# Jobs of the modal operator still running (plain Python objects, so that a file load or an undo
+# can stop them and undo what they wrote even when Blender has already freed the operator).
+RUNNING: list = []
 
 
 def _notify(fraction, stage):
@@ -44,6 +52,29 @@ class Job:
         self.result = None
         self.error = None
         self.seconds = 0.0
+        self.thread = None
+        self.writer = None  # the modal loop's LightWriter while it writes
+        self.aborted = ""  # why abort() stopped the job (a file load, an undo), once it has
+
+    def start(self):
+        """Runs the job on a worker thread (the modal operator's path)."""
+        self.thread = threading.Thread(target=self.run, name="light_transfer", daemon=True)
+        RUNNING.append(self)
+        self.thread.start()
+
+    def abort(self, why):
+        """Stops the worker, waits for it and undoes what the writer placed, so that the scene
+        is as before the run; idempotent.  `why` is the message the operator then reports."""
+        self.cancel = True
+        if self.thread is not None:
+            # The core stops at its next progress check; past the timeout the thread, which
+            # holds no Blender data, ends on its own and its result is dropped.
+            self.thread.join(ABORT_WAIT_SECONDS)
+        if self.writer is not None:
+            self.writer.rollback()
+            self.writer = None
+        forget(self)
+        self.aborted = self.aborted or why
 
     def _progress(self, fraction, stage):
         self.fraction = float(fraction)
@@ -59,6 +90,50 @@ class Job:
         except BaseException as error:  # handed to the main thread, which reports it
             self.error = error
         self.seconds = time.perf_counter() - start
+
+
+def forget(job):
+    """The job is no longer running (finished, failed or aborted)."""
+    if job in RUNNING:
+        RUNNING.remove(job)
+
+
+def _abort_all(why):
+    for job in list(RUNNING):
+        job.abort(why)
+    if hasattr(bpy.types.WindowManager, "light_transfer_last"):
+        for wm in bpy.data.window_managers:
+            wm.light_transfer_last.running = False
+
+
+@bpy.app.handlers.persistent
+def _on_load_pre(*_args):
+    """Another file is opened while a run goes on: stop it (Blender then calls cancel())."""
+    _abort_all("cancelled: another file was opened" + UNCHANGED)
+
+
+@bpy.app.handlers.persistent
+def _on_undo_pre(*_args):
+    """Undo or redo while a run goes on: stop it first and put back what it wrote, so that the
+    undo step works on the scene the run started from."""
+    _abort_all("cancelled by undo" + UNCHANGED)
+
+
+@bpy.app.handlers.persistent
+def _on_scene_replaced(*_args):
+    """After an undo, a redo or a file load the scene's data is another's: the last attempt's
+    failure no longer describes it, so the panel shows the scene's own Last Run."""
+    if not hasattr(bpy.types.WindowManager, "light_transfer_last"):
+        return
+    for wm in bpy.data.window_managers:
+        last = wm.light_transfer_last
+        if not last.running:
+            last.valid = False
+
+
+_HANDLERS = (("load_pre", _on_load_pre), ("undo_pre", _on_undo_pre), ("redo_pre", _on_undo_pre),
+             ("load_post", _on_scene_replaced), ("undo_post", _on_scene_replaced),
+             ("redo_post", _on_scene_replaced))
 
 
 def _settings(context):
@@ -134,6 +209,57 @@ def _skipped_by_core(report, inputs, counts):
     return reasons
 
 
+def error_message(error, stage="") -> str:
+    """One readable sentence for an error of a run: the core's ValueError as it words it (it
+    names the stage and the parameter), a cancel, or the stage that failed and why; never a
+    traceback.  Errors the add-on does not expect also go to the console with their traceback."""
+    if isinstance(error, native().Cancelled):
+        return "cancelled" + UNCHANGED
+    text = " ".join(str(error).split())  # one line
+    if len(text) > 240:
+        text = text[:237] + "..."
+    if isinstance(error, ValueError) and text:
+        return text
+    label = presets.stage_label(stage) if stage else "The run"
+    label = label[:1].lower() + label[1:]
+    if isinstance(error, MemoryError):
+        return f"{label} ran out of memory" + UNCHANGED
+    print(f"Light Transfer: unexpected error ({label}):", file=sys.stderr)
+    traceback.print_exception(type(error), error, error.__traceback__, file=sys.stderr)
+    return f"{label} failed: {text or type(error).__name__}" + UNCHANGED
+
+
+def _with_names(message, inputs):
+    """The core numbers the meshes it was given ("target 2", "example mesh 0"); the artist knows
+    them by their object names."""
+    def name(match):
+        kind, index = match.group(1), int(match.group(2))
+        names = ([o.name for o in inputs.target_objects] if kind == "target"
+                 else inputs.part_names)
+        word = "target" if kind == "target" else "example part"
+        return f"{word} '{names[index]}'" if 0 <= index < len(names) else match.group(0)
+
+    return re.sub(r"\b(target|example mesh) (\d+)\b", name, message)
+
+
+def _saved_run(settings):
+    """The scene's run count and Last Run, for _restore_run() when a run fails after setting
+    them."""
+    run = settings.last_run
+    return settings.run_count, {p.identifier: getattr(run, p.identifier)
+                                for p in run.bl_rna.properties if p.identifier != "rna_type"}
+
+
+def _restore_run(settings, saved):
+    count, values = saved
+    if settings.run_count != count:
+        settings.run_count = count
+    run = settings.last_run
+    for name, value in values.items():
+        if getattr(run, name) != value:
+            setattr(run, name, value)
+
+
 def _fail(op, context, message, cancelled=False, seconds=0.0):
     """Records and reports a run that changed nothing."""
     last = context.window_manager.light_transfer_last
@@ -159,47 +285,60 @@ def _finish(op, context, job: Job, writer=None):
     returns the operator's result."""
     if job.error is not None:
         cancelled = isinstance(job.error, native().Cancelled)
-        message = "cancelled; the scene is unchanged" if cancelled else f"{job.error}"
+        message = _with_names(error_message(job.error, job.stage), job.inputs)
         return _fail(op, context, message, cancelled, job.seconds)
     settings = _settings(context)
+    saved = _saved_run(settings)
     try:
         if writer is None:
             writer = _writer(context, job)
             _notify(0.0, "writing lights")
             while not writer.step(1.0):
                 _notify(writer.fraction, "writing lights")
-        counts = writer.commit()
-        _notify(1.0, "writing lights")
+        # Every scene change of the run is made before the commit, whose removal is the last
+        # step: an error anywhere before leaves the scene as it was.
+        counts = dict(writer.counts)
+        skipped = dict(job.inputs.skipped)
+        skipped.update(_skipped_by_core(job.result.report, job.inputs, counts))
+        created = sum(counts.values())
+        lit = sum(1 for n in counts.values() if n)
+        message = f"{created} lights on {lit} targets in {job.seconds:.1f} s"
+        skipped_text = "\n".join(f"{name}: {why}" for name, why in sorted(skipped.items()))
+        settings.run_count += 1
+        properties.record_run(context.scene, {
+            "run_id": writer.run_id, "message": message, "lights_created": created,
+            "targets_lit": lit, "targets": len(counts) + len(job.inputs.skipped),
+            "skipped": skipped_text, "seconds": job.seconds,
+            "method": job.options.method,
+            "preset": presets.PRESETS[presets.PRESET_IDS.index(
+                presets.matching_preset(job.options))][1]})
+        writer.commit()
     except Exception as error:
-        if writer is not None:
-            writer.rollback()
-        return _fail(op, context, f"writing the lights failed: {error}", False, job.seconds)
+        try:
+            if writer is not None:
+                writer.rollback()
+            _restore_run(settings, saved)
+        except Exception as second:  # noqa: BLE001 - reported with the first
+            first = error_message(error, "writing the lights").removesuffix(UNCHANGED)
+            return _fail(op, context, f"{first}; undoing it failed too: {second}", False,
+                         job.seconds)
+        return _fail(op, context, error_message(error, "writing the lights"), False, job.seconds)
+    _notify(1.0, "writing lights")
     run_id = writer.run_id
     last = context.window_manager.light_transfer_last
     last.running, last.valid, last.seconds = False, True, job.seconds
-    settings.run_count += 1
     if context.view_layer is not None:
         context.view_layer.update()  # world matrices of the new lights, for scripts reading them
-    skipped = dict(job.inputs.skipped)
-    skipped.update(_skipped_by_core(job.result.report, job.inputs, counts))
-    created = sum(counts.values())
     last.ok = True
     last.lights_created = created
-    last.targets_lit = sum(1 for n in counts.values() if n)
-    last.skipped = "\n".join(f"{name}: {why}" for name, why in sorted(skipped.items()))
-    last.message = f"{created} lights on {last.targets_lit} targets in {job.seconds:.1f} s"
+    last.targets_lit = lit
+    last.skipped = skipped_text
+    last.message = message
     LAST_REPORT.clear()
     LAST_REPORT.update({
         "ok": True, "run": run_id, "lights_created": created, "lights_per_target": counts,
         "skipped": skipped, "seconds": job.seconds, "core": job.result.report,
     })
-    properties.record_run(context.scene, {
-        "run_id": run_id, "message": last.message, "lights_created": created,
-        "targets_lit": last.targets_lit, "targets": len(counts) + len(job.inputs.skipped),
-        "skipped": last.skipped, "seconds": job.seconds,
-        "method": job.options.method,
-        "preset": presets.PRESETS[presets.PRESET_IDS.index(
-            presets.matching_preset(job.options))][1]})
     op.report({"INFO"}, f"Light Transfer: {last.message}")
     return {"FINISHED"}
 
@@ -246,8 +385,8 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
     def execute(self, context):
         try:
             job = _prepare(self, context)
-        except ValueError as error:
-            return _fail(self, context, str(error))
+        except Exception as error:  # noqa: BLE001 - reported in one sentence, scene untouched
+            return _fail(self, context, error_message(error, "reading the scene"))
         job.run()
         return _finish(self, context, job)
 
@@ -256,13 +395,13 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
             return self.execute(context)
         try:
             self._job = _prepare(self, context)
-        except ValueError as error:
-            return _fail(self, context, str(error))
+        except Exception as error:  # noqa: BLE001 - reported in one sentence, scene untouched
+            return _fail(self, context, error_message(error, "reading the scene"))
         wm = context.window_manager
         last = wm.light_transfer_last
         last.running, last.progress, last.stage = True, 0.0, "starting"
-        self._thread = threading.Thread(target=self._job.run, name="light_transfer", daemon=True)
-        self._thread.start()
+        self._job.start()
+        self._thread = self._job.thread
         self._timer = wm.event_timer_add(0.1, window=context.window)
         wm.modal_handler_add(self)
         wm.progress_begin(0, 100)
@@ -281,26 +420,46 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
             if self._writing is not None:
                 self._writing.rollback()
             self._end(context)
-            return _fail(self, context, f"internal error: {error}")
+            return _fail(self, context, error_message(error, self._job.stage))
+
+    def cancel(self, context):
+        """Blender ends the modal operator (a file is opened, the window closes): stop the run
+        and undo what it wrote; nothing is left running or half written."""
+        job = self._job
+        if job is None:
+            return
+        job.abort("cancelled: the run was interrupted" + UNCHANGED)
+        self._end(context)
+        _fail(self, context, job.aborted, True, job.seconds)
 
     def _end(self, context):
+        forget(self._job)
+        self._job.writer = None  # committed or rolled back: abort() must not touch it again
         wm = context.window_manager
-        wm.event_timer_remove(self._timer)
+        if self._timer is not None:
+            wm.event_timer_remove(self._timer)
+            self._timer = None
         wm.progress_end()
         self._status(context, None)
 
     def _modal(self, context, event):
         job = self._job
+        if job.aborted:  # a file load or an undo stopped the run and undid its writing
+            self._end(context)
+            return _fail(self, context, job.aborted, True, job.seconds)
         if event.type == "ESC" and event.value == "PRESS":
             job.cancel = True
         if event.type != "TIMER":
-            return {"RUNNING_MODAL"} if event.type == "ESC" else {"PASS_THROUGH"}
+            # While the lights are written the scene is half made: no other operator (save,
+            # undo, open, delete) may run in between; while the core runs, the UI is free.
+            blocked = event.type == "ESC" or self._writing is not None
+            return {"RUNNING_MODAL"} if blocked else {"PASS_THROUGH"}
         writing = self._writing
         if writing is not None:  # the lights are written in steps of WRITE_STEP_SECONDS
             if job.cancel:
                 writing.rollback()
                 self._end(context)
-                return _fail(self, context, "cancelled; the scene is unchanged", True,
+                return _fail(self, context, "cancelled" + UNCHANGED, True,
                              job.seconds)
             if writing.step(WRITE_STEP_SECONDS):
                 self._end(context)
@@ -313,7 +472,7 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         if job.error is not None:
             self._end(context)
             return _finish(self, context, job)
-        self._writing = _writer(context, job)
+        self._writing = job.writer = _writer(context, job)
         return {"RUNNING_MODAL"}
 
     def _show(self, context, fraction, stage, cancelling):
@@ -372,5 +531,21 @@ def confirm_dialog(wm, op):
 classes = (LIGHTTRANSFER_OT_transfer, LIGHTTRANSFER_OT_clear)
 
 
-# Registers in order and unregisters in reverse.
-register, unregister = bpy.utils.register_classes_factory(classes)
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
+
+
+def register():
+    """Registers in order (the classes, then the file load and undo handlers)."""
+    _register_classes()
+    for name, handler in _HANDLERS:
+        getattr(bpy.app.handlers, name).append(handler)
+
+
+def unregister():
+    """Unregisters in reverse (a run still going is stopped first)."""
+    _abort_all("cancelled: the add-on was disabled" + UNCHANGED)
+    for name, handler in reversed(_HANDLERS):
+        handlers = getattr(bpy.app.handlers, name)
+        if handler in handlers:
+            handlers.remove(handler)
+    _unregister_classes()
