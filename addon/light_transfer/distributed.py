@@ -28,7 +28,9 @@ Workers need this package and its compiled core importable (``pip install`` the 
 
 from __future__ import annotations
 
+import asyncio
 import dataclasses
+import socket
 import sys
 import threading
 import time
@@ -81,12 +83,41 @@ def connect(address: str, timeout: float = DEFAULT_CONNECT_TIMEOUT):
     naming the address when no scheduler answers within `timeout` seconds, before any work."""
     dd = _dask()
     try:
+        _probe(dd, address, timeout)
         return dd.Client(address, timeout=timeout, set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as error:
+    except Exception as error:  # refused, timed out, a bad address, not a Dask scheduler
         text = " ".join(str(error).split()) or type(error).__name__
         raise ConnectionError(
             f"dask scheduler {address}: not reachable within {timeout:g} s ({text})"
         ) from None
+
+
+def _probe(dd, address, timeout):
+    """Fails fast on a TCP address where nothing listens (a refused connection is immediate; a
+    Client would retry until its timeout) or where something that is not a Dask server does (a
+    Client would fail, then time out again in its destructor)."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    scheme, location = parse_address(str(address))
+    if scheme in ("tcp", "tls"):
+        host, port = parse_host_port(location)
+        socket.create_connection((host.strip("[]"), port), timeout=timeout).close()
+    try:
+        asyncio.get_running_loop()
+        return  # inside an event loop (a notebook): the Client's own checks only
+    except RuntimeError:
+        pass
+
+    async def handshake():  # something listens: is it a Dask server?
+        comm = await dd.comm.connect(address, timeout=timeout)
+        await comm.close()
+
+    try:
+        asyncio.run(handshake())
+    except OSError:
+        raise
+    except Exception as error:
+        raise OSError(f"it answered, but not as a Dask scheduler: {error}") from None
 
 
 def group_targets(targets: Sequence[Mesh], options: TransferOptions | None = None):
@@ -451,4 +482,7 @@ def client_from_args(args):
         raise ValueError(f"--dask-shards must be >= 1 (got {args.dask_shards})")
     if not args.dask_timeout > 0:
         raise ValueError(f"--dask-timeout must be > 0 (got {args.dask_timeout})")
-    return connect(args.dask_scheduler, timeout=args.dask_timeout)
+    try:
+        return connect(args.dask_scheduler, timeout=args.dask_timeout)
+    except ImportError as error:  # a front end's one-line error, not a traceback
+        raise OSError(f"--dask-scheduler: {error}") from None

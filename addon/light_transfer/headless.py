@@ -72,7 +72,32 @@ def build_parser(properties):
     parser.add_argument("--save", metavar="OUT.blend", help="write the lit scene here")
     parser.add_argument("--report", metavar="REPORT.json", help="write the run's report here")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    from light_transfer import distributed
+
+    distributed.add_arguments(parser)  # --dask-scheduler ADDRESS: the core runs on a cluster
     return parser
+
+
+def _dask_client(args):
+    """The Client of --dask-scheduler (None without it): the run's transfer goes to the cluster.
+    Exits with the reason before any work when the scheduler (or Dask itself) is missing."""
+    import functools
+
+    import bpy
+
+    from light_transfer import distributed
+    from light_transfer.blender import operators
+
+    try:
+        client = distributed.client_from_args(args)
+    except (OSError, ValueError) as error:
+        where = bpy.utils.user_resource("SCRIPTS", path=os.path.join("addons", "modules"))
+        raise SystemExit("light_transfer: error: " + str(error).replace(
+            "BLENDER_USER_SCRIPTS/addons/modules", where)) from None
+    if client is not None:
+        operators.TRANSFER = functools.partial(distributed.transfer, client=client,
+                                               shards=args.dask_shards)
+    return client
 
 
 def main(argv=None):
@@ -86,6 +111,7 @@ def main(argv=None):
     if argv is None:
         argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
     args = build_parser(properties).parse_args(argv)
+    client = _dask_client(args)
     kwargs = {name: getattr(args, name) for name in properties.OPTION_NAMES
               if getattr(args, name) is not None}
     if args.example:
@@ -104,6 +130,9 @@ def main(argv=None):
     finally:
         if printer is not None:
             operators.PROGRESS_LISTENERS.remove(printer)
+        if client is not None:
+            operators.TRANSFER = None
+            client.close()
         if args.report:
             with open(args.report, "w") as f:
                 json.dump(operators.LAST_REPORT, f, indent=1, sort_keys=True, default=str)

@@ -20,6 +20,10 @@ LAST_REPORT: dict = {}
 # stages (from the worker thread in the modal path) and writing the lights.  headless.py prints.
 PROGRESS_LISTENERS: list = []
 
+# What Job.run calls in place of api.transfer when set (same arguments and result), e.g.
+# light_transfer.distributed.transfer bound to a Dask client by headless.py --dask-scheduler.
+TRANSFER = None
+
 WRITE_STEP_SECONDS = 0.2  # the modal loop writes lights for this long per timer event
 
 
@@ -50,8 +54,9 @@ class Job:
     def run(self):
         start = time.perf_counter()
         try:
-            self.result = api.transfer(self.inputs.example_parts, self.inputs.lights,
-                                       self.inputs.targets, self.options, self._progress)
+            self.result = (TRANSFER or api.transfer)(
+                self.inputs.example_parts, self.inputs.lights, self.inputs.targets, self.options,
+                self._progress)
         except BaseException as error:  # handed to the main thread, which reports it
             self.error = error
         self.seconds = time.perf_counter() - start

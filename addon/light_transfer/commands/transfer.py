@@ -20,7 +20,7 @@ import os
 import sys
 import time
 
-from .. import lights_json
+from .. import distributed, lights_json
 from ..api import METHODS, Mesh, TransferOptions, transfer
 
 _HELP = {
@@ -96,6 +96,7 @@ def add_arguments(parser):
         help="solve targets that are rigid copies of another once (default: %(default)s)",
     )
     parser.add_argument("--quiet", action="store_true", help="print nothing on success")
+    distributed.add_arguments(parser)  # --dask-scheduler ADDRESS (issue 12)
     for field in dataclasses.fields(TransferOptions):
         if field.name not in _HELP:
             continue
@@ -110,6 +111,15 @@ def add_arguments(parser):
 
 def run(args) -> int:
     start = time.perf_counter()
+    client = distributed.client_from_args(args)  # an unreachable scheduler fails before any work
+    try:
+        return _run(args, start, client)
+    finally:
+        if client is not None:
+            client.close()
+
+
+def _run(args, start, client) -> int:
     overrides = {}
     for text in args.method_override:
         part, sep, method = text.partition("=")
@@ -130,7 +140,12 @@ def run(args) -> int:
     _must_exist(args.lights, "--lights")
     lights = lights_json.read_lights(args.lights)
     try:
-        result = transfer(examples, lights, targets, options)
+        if client is None:
+            result = transfer(examples, lights, targets, options)
+        else:
+            result = distributed.transfer(
+                examples, lights, targets, options, client=client, shards=args.dask_shards
+            )
     except ValueError as error:
         raise ValueError(" ".join(str(error).split())) from None
     lights_json.write_result(args.out, result)
