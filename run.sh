@@ -21,7 +21,7 @@ declare -A BPY_PYTHON=([4.5]=3.11 [5.0]=3.11 [5.3]=3.13)
 
 APT_PACKAGES=(build-essential cmake ccache clang-format libcgal-dev libopenvdb-dev libeigen3-dev
   libtbb-dev libboost-iostreams-dev libboost-graph-dev libgmp-dev libmpfr-dev libgtest-dev
-  blender python3-pytest python3-numpy xvfb xdotool libembree-dev libnanoflann-dev
+  blender python3-pytest python3-numpy python3-pip xvfb xdotool libembree-dev libnanoflann-dev
   zlib1g-dev xz-utils binutils util-linux
   libssl-dev libffi-dev libbz2-dev liblzma-dev libsqlite3-dev libreadline-dev libncurses-dev
   uuid-dev libexpat1-dev)  # the last two lines: to build Python 3.13
@@ -47,10 +47,22 @@ python313() { scripts/build_python313.sh; }
 openvdb_root() { scripts/build_openvdb.sh; }
 
 install_python_packages() {
+  # Dask's distributed at the pinned version (light_transfer.distributed, its tests), also in
+  # every Blender's Python for headless.py --dask-scheduler.
+  local dask_req dask_check
+  dask_req="$(grep -E '^distributed==' requirements-dev.txt)"
+  dask_check="import distributed, sys; sys.exit(distributed.__version__ != '${dask_req#*==}')"
   if ! python3 -c "import numpy, pytest, pybind11, ruff, scikit_build_core, tomli_w, auditwheel, wheel" \
-    2>/dev/null || ! command -v patchelf >/dev/null; then
+    2>/dev/null || ! python3 -c "$dask_check" 2>/dev/null || ! command -v patchelf >/dev/null; then
     log "installing PyPI packages for $(python3 --version)"
     python3 -m pip install -q -r requirements-dev.txt
+  fi
+  # Debian's Blender runs the system Python 3.11 (externally managed): a --target folder, which
+  # tests/blender/test_distributed_headless.py puts on sys.path (users: Blender's
+  # scripts/addons/modules, see the README).
+  if ! PYTHONPATH="$cache/blender-site-3.11" /usr/bin/python3 -c "$dask_check" 2>/dev/null; then
+    log "installing $dask_req for Debian Blender's Python into $cache/blender-site-3.11"
+    /usr/bin/python3 -m pip install -q --upgrade --target "$cache/blender-site-3.11" "$dask_req"
   fi
   for v in "${BPY_VERSIONS[@]}"; do
     local venv="$LIGHT_TRANSFER_VENVS/bpy-$v" base=python3 extra=("numpy<2") check=""
@@ -65,6 +77,7 @@ install_python_packages() {
       "$base" -m venv "$venv"
       "$venv/bin/pip" install -q "bpy==$v.*" "${extra[@]}" pytest
     fi
+    "$venv/bin/python" -c "$dask_check" 2>/dev/null || "$venv/bin/pip" install -q "$dask_req"
   done
 }
 

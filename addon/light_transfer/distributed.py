@@ -108,12 +108,15 @@ def _probe(dd, address, timeout):
     except RuntimeError:
         pass
 
-    async def handshake():  # something listens: is it a Dask server?
-        comm = await dd.comm.connect(address, timeout=timeout)
+    async def handshake():  # something listens: is it a Dask server?  (Dask's own connect
+        # waits for the server's half of the handshake without a timeout.)
+        comm = await asyncio.wait_for(dd.comm.connect(address, timeout=timeout), timeout)
         await comm.close()
 
     try:
         asyncio.run(handshake())
+    except TimeoutError:
+        raise OSError("it accepted the connection but did not answer as a Dask scheduler") from None
     except OSError:
         raise
     except Exception as error:
