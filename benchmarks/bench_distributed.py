@@ -1,0 +1,131 @@
+"""Distributed transfer (issue 12): one Dask worker against two on this machine, the per-task
+overhead, and the figures behind an estimate for a 100-worker farm.
+
+    PYTHONPATH=addon python3 benchmarks/bench_distributed.py [--buildings 16] [--threads 1]
+
+The city is bench_pipeline's: distinct towers of about 2,300 triangles (no two congruent, so
+every one is solved) lit from one example tower (180 window lights, synthesis).  Everything runs
+on loopback (LocalCluster, worker processes with one thread each, dashboard off); each worker's
+core gets --threads threads (1: one core per worker, so 1 against 2 workers is a scaling
+measurement).  Printed, each beside the load average (the machine is shared):
+
+- one machine: api.transfer in this process (the baseline, same --threads);
+- 1 and 2 workers: wall seconds of distributed.transfer (default shards: 2 per worker), the
+  ratio against the baseline, and that OUT.json is byte-identical;
+- worker progress (events through the scheduler) on and off: its cost;
+- per-task overhead: a no-op task's round trip (one at a time, and 200 at once);
+- per-shard fixed cost: what every shard repeats (the example's intake, SDF and preparations,
+  rebuilt per shard: there is no shared preparation yet) = T(1 target) - marginal per target;
+- client-side sharding (intake + congruence of every target) per target.
+"""
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+
+from bench_pipeline import city, tower, window_lights  # noqa: E402
+from light_transfer import api, lights_json  # noqa: E402
+from light_transfer import distributed as ltd  # noqa: E402
+
+
+def load():
+    one, five, fifteen = os.getloadavg()
+    return f"load {one:.1f} {five:.1f} {fifteen:.1f}"
+
+
+def scene(buildings):
+    V, F = tower()
+    P = window_lights()
+    k = len(P)
+    lights = api.Lights(P, np.tile([1.0, 0.85, 0.6], (k, 1)), np.full(k, 20.0), np.full(k, 0.05))
+    targets = [api.Mesh(v, f, f"tower {i}") for i, (v, f) in enumerate(city(buildings, False))]
+    return [api.Mesh(V, F, "example")], lights, targets
+
+
+def out_bytes(result):
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, "out.json")
+        lights_json.write_result(path, result)
+        with open(path, "rb") as f:
+            return f.read()
+
+
+def timed(fn):
+    t = time.perf_counter()
+    value = fn()
+    return time.perf_counter() - t, value
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--buildings", type=int, default=16)
+    parser.add_argument("--threads", type=int, default=1, help="core threads per worker")
+    parser.add_argument("--resolution", type=int, default=48)
+    args = parser.parse_args()
+    import distributed
+
+    example, lights, targets = scene(args.buildings)
+    options = api.TransferOptions(threads=args.threads, resolution=args.resolution)
+    triangles = sum(len(t.faces) for t in targets)
+    print(f"city: {len(targets)} distinct towers, {triangles} triangles, {len(lights)} example "
+          f"lights, resolution {args.resolution}, {args.threads} core thread(s) per worker; "
+          f"{os.cpu_count()} cores; {load()}")
+
+    t_one, one = timed(lambda: api.transfer(example, lights, targets, options))
+    expected = out_bytes(one)
+    print(f"one machine (api.transfer): {t_one:7.2f} s  {len(one.lights)} lights  [{load()}]")
+
+    t_group, _ = timed(lambda: ltd.group_targets(targets, options))
+    print(f"client-side sharding (intake + congruence): {t_group:.3f} s = "
+          f"{1e3 * t_group / len(targets):.2f} ms per target")
+
+    t1, _ = timed(lambda: api.transfer(example, lights, targets[:1], options))
+    t4, _ = timed(lambda: api.transfer(example, lights, targets[:4], options))
+    marginal = (t4 - t1) / 3
+    print(f"per-shard fixed cost: T(1 target) {t1:.2f} s, T(4) {t4:.2f} s -> marginal "
+          f"{marginal:.2f} s per target, fixed {t1 - marginal:.2f} s per shard  [{load()}]")
+
+    env_path = os.environ.get("PYTHONPATH", "")
+    addon = os.path.join(os.path.dirname(HERE), "addon")
+    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (addon, env_path) if p)
+    rows = {}
+    for workers in (1, 2):
+        with distributed.LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+            dashboard_address=None, silence_logs=40,
+        ) as cluster, distributed.Client(cluster, set_as_default=False) as client:
+            ltd.transfer(example, lights, targets[:1], options, client=client)  # warm the workers
+            for progress in (True, False):
+                t, result = timed(lambda client=client, progress=progress: ltd.transfer(
+                    example, lights, targets, options, client=client, worker_progress=progress))
+                same = out_bytes(result) == expected
+                rows[workers, progress] = t
+                d = result.report["distributed"]
+                print(f"{workers} worker(s), {d['shards']} shards, worker progress "
+                      f"{'on ' if progress else 'off'}: {t:7.2f} s  one machine / this = "
+                      f"{t_one / t:.2f}  identical OUT.json: {same}  [{load()}]")
+                assert same
+            if workers == 2:
+                serial = []
+                for i in range(20):
+                    s, _ = timed(lambda client=client, i=i: client.submit(
+                        ltd._noop, i, pure=False).result())
+                    serial.append(s)
+                s_many, _ = timed(lambda client=client: client.gather(
+                    [client.submit(ltd._noop, i, pure=False) for i in range(200)]))
+                print(f"no-op task: {1e3 * float(np.median(serial)):.1f} ms round trip one at a "
+                      f"time (median of 20), {1e3 * s_many / 200:.2f} ms each for 200 at once  "
+                      f"[{load()}]")
+    print(f"1 -> 2 workers: {rows[1, True] / rows[2, True]:.2f}x faster; worker progress costs "
+          f"{100 * (rows[2, True] / rows[2, False] - 1):+.1f}% (2 workers)")
+
+
+if __name__ == "__main__":
+    main()
