@@ -9,9 +9,13 @@ on loopback (LocalCluster, worker processes with one thread each, dashboard off)
 core gets --threads threads (1: one core per worker, so 1 against 2 workers is a scaling
 measurement).  Printed, each beside the load average (the machine is shared):
 
-- one machine: api.transfer in this process (the baseline, same --threads);
+- one machine: api.transfer in this process (the baseline, same --threads); every figure is
+  the median of --repeat runs;
 - 1 and 2 workers: wall seconds of distributed.transfer (default shards: 2 per worker), the
-  ratio against the baseline, and that OUT.json is byte-identical;
+  ratio against the baseline, the CPU seconds of each worker process (on a loaded machine the
+  wall clock mostly measures the other users; the busiest worker's CPU seconds against the
+  one-machine run's is the speed-up an idle machine would see) and that OUT.json is
+  byte-identical;
 - worker progress (events through the scheduler) on and off: its cost;
 - per-task overhead: a no-op task's round trip (one at a time, and 200 at once);
 - per-shard fixed cost: what every shard repeats (the example's intake, SDF and preparations,
@@ -57,10 +61,25 @@ def out_bytes(result):
             return f.read()
 
 
-def timed(fn):
-    t = time.perf_counter()
-    value = fn()
-    return time.perf_counter() - t, value
+def timed(fn, repeat=1):
+    """Median wall seconds of `repeat` calls, and the last value."""
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        value = fn()
+        times.append(time.perf_counter() - t)
+    return float(np.median(times)), value
+
+
+def worker_cpu(pids):
+    """CPU seconds (user + system) used so far by each worker process."""
+    import psutil
+
+    out = []
+    for pid in pids.values():
+        times = psutil.Process(pid).cpu_times()
+        out.append(times.user + times.system)
+    return out
 
 
 def main():
@@ -68,6 +87,7 @@ def main():
     parser.add_argument("--buildings", type=int, default=16)
     parser.add_argument("--threads", type=int, default=1, help="core threads per worker")
     parser.add_argument("--resolution", type=int, default=48)
+    parser.add_argument("--repeat", type=int, default=3, help="runs per figure (median)")
     args = parser.parse_args()
     import distributed
 
@@ -78,16 +98,19 @@ def main():
           f"lights, resolution {args.resolution}, {args.threads} core thread(s) per worker; "
           f"{os.cpu_count()} cores; {load()}")
 
-    t_one, one = timed(lambda: api.transfer(example, lights, targets, options))
+    cpu = time.process_time()
+    t_one, one = timed(lambda: api.transfer(example, lights, targets, options), args.repeat)
+    cpu_one = (time.process_time() - cpu) / args.repeat
     expected = out_bytes(one)
-    print(f"one machine (api.transfer): {t_one:7.2f} s  {len(one.lights)} lights  [{load()}]")
+    print(f"one machine (api.transfer): {t_one:7.2f} s  CPU {cpu_one:.2f} s  {len(one.lights)} "
+          f"lights  [{load()}]")
 
     t_group, _ = timed(lambda: ltd.group_targets(targets, options))
     print(f"client-side sharding (intake + congruence): {t_group:.3f} s = "
           f"{1e3 * t_group / len(targets):.2f} ms per target")
 
-    t1, _ = timed(lambda: api.transfer(example, lights, targets[:1], options))
-    t4, _ = timed(lambda: api.transfer(example, lights, targets[:4], options))
+    t1, _ = timed(lambda: api.transfer(example, lights, targets[:1], options), args.repeat)
+    t4, _ = timed(lambda: api.transfer(example, lights, targets[:4], options), args.repeat)
     marginal = (t4 - t1) / 3
     print(f"per-shard fixed cost: T(1 target) {t1:.2f} s, T(4) {t4:.2f} s -> marginal "
           f"{marginal:.2f} s per target, fixed {t1 - marginal:.2f} s per shard  [{load()}]")
@@ -102,15 +125,22 @@ def main():
             dashboard_address=None, silence_logs=40,
         ) as cluster, distributed.Client(cluster, set_as_default=False) as client:
             ltd.transfer(example, lights, targets[:1], options, client=client)  # warm the workers
+            pids = client.run(os.getpid)
             for progress in (True, False):
+                before = worker_cpu(pids)
                 t, result = timed(lambda client=client, progress=progress: ltd.transfer(
-                    example, lights, targets, options, client=client, worker_progress=progress))
+                    example, lights, targets, options, client=client, worker_progress=progress),
+                    args.repeat)
+                used = [(a - b) / args.repeat for a, b in zip(worker_cpu(pids), before,
+                                                               strict=True)]
                 same = out_bytes(result) == expected
                 rows[workers, progress] = t
                 d = result.report["distributed"]
                 print(f"{workers} worker(s), {d['shards']} shards, worker progress "
                       f"{'on ' if progress else 'off'}: {t:7.2f} s  one machine / this = "
-                      f"{t_one / t:.2f}  identical OUT.json: {same}  [{load()}]")
+                      f"{t_one / t:.2f}; worker CPU {' + '.join(f'{u:.2f}' for u in used)} s "
+                      f"(busiest / one machine's CPU = {max(used) / cpu_one:.2f})  identical "
+                      f"OUT.json: {same}  [{load()}]")
                 assert same
             if workers == 2:
                 serial = []
