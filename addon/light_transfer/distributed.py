@@ -30,12 +30,14 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import os
 import socket
 import sys
 import threading
 import time
 import uuid
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -133,13 +135,16 @@ def group_targets(targets: Sequence[Mesh], options: TransferOptions | None = Non
 
     options = TransferOptions() if options is None else options
     arrays = [api._mesh_arrays(m, f"target {i}") for i, m in enumerate(targets)]
-    meshes = []
-    for i, (V, F) in enumerate(arrays):
+
+    def intake(i):
         try:
-            out = native().intake_mesh(V, F)
+            out = native().intake_mesh(*arrays[i])  # releases the GIL: threads run in parallel
         except ValueError as error:
             raise ValueError(f"transfer: target {i}: {error}") from None
-        meshes.append((out["V"], out["F"]))
+        return out["V"], out["F"]
+
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        meshes = list(pool.map(intake, range(len(arrays))))  # the first failure in index order
     faces = [len(F) for _, F in meshes]
     if not options.reuse_copies or len(meshes) < 2:
         return [[i] for i in range(len(meshes))], [float(f) for f in faces]

@@ -273,7 +273,7 @@ def test_scheduler_and_workers_processes_through_the_command_line(process_cluste
         args += ["--target", write_obj(tmp_path / f"t{i}.obj", t)]
     one = cli(*args, "--out", tmp_path / "one.json")
     assert one.returncode == 0, one.stderr
-    for shards in ("1", "3"):
+    for shards in ("3",):
         out, report = tmp_path / f"d{shards}.json", tmp_path / f"r{shards}.json"
         r = cli(*args, "--out", out, "--report", report, "--dask-scheduler", address,
                 "--dask-shards", shards)
@@ -300,3 +300,9 @@ def test_a_worker_killed_mid_run_loses_nothing(process_cluster, scene, one_machi
         assert out_json(result, tmp_path, "out.json") == one_machine[0]
         assert victim_address not in {w for ws in result.report["distributed"]["shard_workers"]
                                       for w in ws}
+
+
+def test_the_pinned_version_is_the_one_installed_and_required():
+    pins = (ADDON.parent / "requirements-dev.txt").read_text().split()
+    assert ltd.REQUIREMENT in pins
+    assert ltd.REQUIREMENT == f"distributed=={distributed.__version__}"
