@@ -19,7 +19,8 @@ measurement).  Printed, each beside the load average (the machine is shared):
 - worker progress (events through the scheduler) on and off: its cost;
 - per-task overhead: a no-op task's round trip (one at a time, and 200 at once);
 - per-shard fixed cost: what every shard repeats (the example's intake, SDF and preparations,
-  rebuilt per shard: there is no shared preparation yet) = T(1 target) - marginal per target;
+  rebuilt per shard: there is no shared preparation yet) = T(1 target) - marginal per target,
+  in CPU seconds (the wall clock of a short run on a loaded machine is noise);
 - client-side sharding (intake + congruence of every target) per target.
 """
 
@@ -71,6 +72,16 @@ def timed(fn, repeat=1):
     return float(np.median(times)), value
 
 
+def cpu_seconds(fn, repeat):
+    """Median CPU seconds of this process (every thread) over `repeat` calls."""
+    times = []
+    for _ in range(repeat):
+        t = time.process_time()
+        fn()
+        times.append(time.process_time() - t)
+    return float(np.median(times))
+
+
 def worker_cpu(pids):
     """CPU seconds (user + system) used so far by each worker process."""
     import psutil
@@ -109,11 +120,13 @@ def main():
     print(f"client-side sharding (intake + congruence): {t_group:.3f} s = "
           f"{1e3 * t_group / len(targets):.2f} ms per target")
 
-    t1, _ = timed(lambda: api.transfer(example, lights, targets[:1], options), args.repeat)
-    t4, _ = timed(lambda: api.transfer(example, lights, targets[:4], options), args.repeat)
-    marginal = (t4 - t1) / 3
-    print(f"per-shard fixed cost: T(1 target) {t1:.2f} s, T(4) {t4:.2f} s -> marginal "
-          f"{marginal:.2f} s per target, fixed {t1 - marginal:.2f} s per shard  [{load()}]")
+    k = min(8, len(targets))
+    t1 = cpu_seconds(lambda: api.transfer(example, lights, targets[:1], options), args.repeat)
+    tk = cpu_seconds(lambda: api.transfer(example, lights, targets[:k], options), args.repeat)
+    marginal = (tk - t1) / (k - 1)
+    print(f"per-shard fixed cost (CPU seconds): T(1 target) {t1:.2f} s, T({k}) {tk:.2f} s -> "
+          f"marginal {marginal:.3f} s per target, fixed {t1 - marginal:.3f} s per shard  "
+          f"[{load()}]")
 
     env_path = os.environ.get("PYTHONPATH", "")
     addon = os.path.join(os.path.dirname(HERE), "addon")
