@@ -139,6 +139,11 @@ def main():
         ) as cluster, distributed.Client(cluster, set_as_default=False) as client:
             ltd.transfer(example, lights, targets[:1], options, client=client)  # warm the workers
             pids = client.run(os.getpid)
+            before = worker_cpu(pids)
+            time.sleep(5)
+            idle = [(a - b) / 5 for a, b in zip(worker_cpu(pids), before, strict=True)]
+            print(f"{workers} worker(s) idle: {' + '.join(f'{100 * i:.1f}' for i in idle)} % of a "
+                  f"core each (heartbeats, the statistical profiler)  [{load()}]")
             for progress in (True, False):
                 before = worker_cpu(pids)
                 t, result = timed(lambda client=client, progress=progress: ltd.transfer(
@@ -146,13 +151,15 @@ def main():
                     args.repeat)
                 used = [(a - b) / args.repeat for a, b in zip(worker_cpu(pids), before,
                                                                strict=True)]
+                work = [u - i * t for u, i in zip(used, idle, strict=True)]
                 same = out_bytes(result) == expected
                 rows[workers, progress] = t
                 d = result.report["distributed"]
                 print(f"{workers} worker(s), {d['shards']} shards, worker progress "
                       f"{'on ' if progress else 'off'}: {t:7.2f} s  one machine / this = "
-                      f"{t_one / t:.2f}; worker CPU {' + '.join(f'{u:.2f}' for u in used)} s "
-                      f"(busiest / one machine's CPU = {max(used) / cpu_one:.2f})  identical "
+                      f"{t_one / t:.2f}; worker CPU {' + '.join(f'{u:.2f}' for u in used)} s, less "
+                      f"idle: {' + '.join(f'{w:.2f}' for w in work)} s (one machine's CPU / "
+                      f"busiest = {cpu_one / max(work):.2f})  identical "
                       f"OUT.json: {same}  [{load()}]")
                 assert same
             if workers == 2:
