@@ -116,9 +116,10 @@ def main():
     print(f"one machine (api.transfer): {t_one:7.2f} s  CPU {cpu_one:.2f} s  {len(one.lights)} "
           f"lights  [{load()}]")
 
-    t_group, _ = timed(lambda: ltd.group_targets(targets, options))
-    print(f"client-side sharding (intake + congruence): {t_group:.3f} s = "
-          f"{1e3 * t_group / len(targets):.2f} ms per target")
+    c_group = cpu_seconds(lambda: ltd.group_targets(targets, options), args.repeat)
+    t_group, _ = timed(lambda: ltd.group_targets(targets, options), args.repeat)
+    print(f"client-side sharding (intake + congruence): {t_group:.3f} s wall, {c_group:.3f} CPU s "
+          f"= {1e3 * c_group / len(targets):.2f} CPU ms per target")
 
     k = min(8, len(targets))
     t1 = cpu_seconds(lambda: api.transfer(example, lights, targets[:1], options), args.repeat)
