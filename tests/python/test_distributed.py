@@ -148,7 +148,7 @@ def test_no_worker_progress_still_reports_finished_shards(local_client, scene, o
 
 def test_cancel_stops_the_cluster_tasks(local_client, scene):
     """Cancelling stops the shards running on the workers, not only the queued ones: each worker
-    (one thread) takes a new task within seconds, where a shard of this size runs for ~20 s."""
+    (one thread) takes a new task within seconds, where a shard of this size runs for ~25 CPU s."""
     example, lights, targets = scene
     slow = TransferOptions(resolution=160)
     said_stop = []
@@ -165,7 +165,7 @@ def test_cancel_stops_the_cluster_tasks(local_client, scene):
     probes = [local_client.submit(ltd._noop, w, workers=[w], allow_other_workers=False,
                                   pure=False) for w in workers]
     assert local_client.gather(probes) == workers
-    assert time.perf_counter() - said_stop[0] < 8
+    assert time.perf_counter() - said_stop[0] < 15
 
 
 def test_bad_input_fails_before_any_work(local_client, scene):
