@@ -148,9 +148,15 @@ def test_no_worker_progress_still_reports_finished_shards(local_client, scene, o
 
 def test_cancel_stops_the_cluster_tasks(local_client, scene):
     """Cancelling stops the shards running on the workers, not only the queued ones: each worker
-    (one thread) takes a new task within seconds, where a shard of this size runs for ~25 CPU s."""
-    example, lights, targets = scene
-    slow = TransferOptions(resolution=160)
+    (one thread) takes a new task long before its shard could have finished (timed against one
+    target of the same run, on this machine, now)."""
+    example, lights, _ = scene
+    slow = TransferOptions(resolution=128)
+    towers = [Mesh(*shapes.box((0, 0, 0), (6 + 0.3 * i, 4 + 0.1 * i, 12 + 0.5 * i)), f"t{i}")
+              for i in range(24)]  # no two congruent: each one is solved
+    start = time.perf_counter()
+    api.transfer(example, lights, towers[:1], slow)
+    per_target = time.perf_counter() - start
     said_stop = []
 
     def progress(fraction, stage):
@@ -159,13 +165,14 @@ def test_cancel_stops_the_cluster_tasks(local_client, scene):
         return not said_stop
 
     with pytest.raises(api.Cancelled):
-        ltd.transfer(example, lights, targets * 3, slow, progress, client=local_client,
-                     shards=2, progress_interval=0.1)
+        ltd.transfer(example, lights, towers, slow, progress, client=local_client, shards=2,
+                     progress_interval=0.1)
     workers = list(local_client.scheduler_info(n_workers=-1)["workers"])
     probes = [local_client.submit(ltd._noop, w, workers=[w], allow_other_workers=False,
                                   pure=False) for w in workers]
     assert local_client.gather(probes) == workers
-    assert time.perf_counter() - said_stop[0] < 15
+    freed = time.perf_counter() - said_stop[0]
+    assert freed < 12 * per_target / 3, (freed, per_target)  # a shard is 12 targets
 
 
 def test_bad_input_fails_before_any_work(local_client, scene):
