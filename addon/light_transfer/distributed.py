@@ -31,6 +31,7 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import os
+import re
 import socket
 import sys
 import threading
@@ -182,11 +183,18 @@ def _example_bundle(parts, lights):
     return parts, lights
 
 
-def _run_shard(example, targets, options, run_id, shard, interval):
+def _run_shard(example, targets, options, run_id, shard, interval, indices=None):
     """On a worker: one api.transfer on the shard's targets.  Reports (fraction, stage) to the
-    run's event topic at most every `interval` seconds (not at all for interval None) and stops
-    when the run's cancel Event is set.  Returns the TransferResult, or None when cancelled."""
+    run's event topic at most every `interval` seconds (not at all for interval None; "target k"
+    in a stage is renamed to the run's index, indices[k]) and stops when the run's cancel Event
+    is set.  Returns the TransferResult, or None when cancelled."""
     dd = _dask()
+
+    def rename(stage):
+        if indices is None:
+            return stage
+        return re.sub(r"\btarget (\d+)", lambda m: f"target {indices[int(m.group(1))]}", stage)
+
     parts, lights = example
     callback = None
     if interval is not None:
@@ -202,7 +210,7 @@ def _run_shard(example, targets, options, run_id, shard, interval):
             if cancel.is_set():
                 return False
             worker.log_event(run_id, {"shard": shard, "fraction": float(fraction),
-                                      "stage": str(stage)})
+                                      "stage": rename(str(stage))})
             return True
 
     try:
@@ -289,7 +297,7 @@ def transfer(
     futures = [
         client.submit(
             _run_shard, example_future, [targets[i] for i in shard], options, run_id, s,
-            interval, key=f"{run_id}-shard-{s}",
+            interval, shard, key=f"{run_id}-shard-{s}",
         )
         for s, shard in enumerate(plan)
     ]

@@ -6,6 +6,7 @@ killed mid-run loses nothing; a wrong address fails fast; cancelling stops the c
 import json
 import os
 import pathlib
+import re
 import signal
 import socket
 import subprocess
@@ -121,7 +122,8 @@ def test_local_cluster_is_byte_identical_for_any_sharding(
     for shards in (1, 2, 3, 100):  # 100: every congruence class alone (5 shards)
         seen = []
         result = ltd.transfer(*scene, OPTIONS, lambda f, s, seen=seen: seen.append((f, s)),
-                              client=local_client, shards=shards)
+                              client=local_client, shards=shards,
+                              progress_interval=0.0 if shards == 100 else 0.5)
         assert out_json(result, tmp_path, f"out{shards}.json") == expected, shards
         report = result.report
         assert report["distributed"]["shards"] == min(shards, 5)
@@ -135,6 +137,11 @@ def test_local_cluster_is_byte_identical_for_any_sharding(
         assert fractions == sorted(fractions) and fractions[-1] == 1.0
         assert any(s.startswith("shard ") and ":" in s for _, s in seen), seen  # from workers
         assert any(s.endswith("shards done") for _, s in seen)
+        if shards == 100:  # every event: the workers name targets by their index in the run
+            named = [tuple(map(int, m.groups())) for _, s in seen
+                     if (m := re.match(r"shard (\d+): transferred target (\d+)", s))]
+            assert named and all(t in report["distributed"]["shard_targets"][k]
+                                 for k, t in named)
 
 
 def test_no_worker_progress_still_reports_finished_shards(local_client, scene, one_machine,
