@@ -123,3 +123,50 @@ def test_unreachable_scheduler_exits_before_any_work(open_sample, tmp_path):
         _headless().main(["--example", "Example", "--targets", "Targets",
                           "--dask-scheduler", f"tcp://127.0.0.1:{port}", "--dask-timeout", "3"])
     assert len(bpy.context.scene.objects) == before and not generated_lights()
+
+
+def test_cancelling_the_operator_job_cancels_the_cluster(scheduler, open_sample):
+    """The operator's Job with operators.TRANSFER bound to a client (what headless.py sets, and
+    what the window's Esc cancels): stopping at the first progress from a worker raises
+    Cancelled, writes nothing, and leaves both workers free for new tasks."""
+    import functools
+    import threading
+
+    from light_transfer import api
+    from light_transfer import distributed as ltd
+    from light_transfer.blender import operators, properties, scene_io
+    from test_addon import Reporter, snapshot
+
+    scene = open_sample("street")
+    settings = scene.light_transfer
+    targets = scene_io.target_candidates(bpy.context, "COLLECTION", settings.target_collection,
+                                         settings.example)
+    inputs = scene_io.read_inputs(bpy.context, settings.example, targets)
+    before = snapshot()
+    stages = []
+
+    class CancellingJob(operators.Job):
+        def _progress(self, fraction, stage):
+            stages.append(stage)
+            self.cancel = self.cancel or stage.startswith("shard ")
+            return super()._progress(fraction, stage)
+
+    client = ltd.connect(scheduler)
+    operators.TRANSFER = functools.partial(ltd.transfer, client=client, progress_interval=0.0)
+    try:
+        job = CancellingJob(inputs, properties.options_from(settings))
+        worker = threading.Thread(target=job.run, name="light_transfer")
+        worker.start()
+        worker.join(timeout=120)
+        assert not worker.is_alive()
+        assert isinstance(job.error, api.Cancelled), job.error
+        assert any(s.startswith("shard ") for s in stages)
+        assert operators._finish(Reporter(), bpy.context, job) == {"CANCELLED"}
+        assert snapshot() == before
+        workers = list(client.scheduler_info(n_workers=-1)["workers"])
+        probes = [client.submit(ltd._noop, w, workers=[w], allow_other_workers=False, pure=False)
+                  for w in workers]
+        assert client.gather(probes) == workers
+    finally:
+        operators.TRANSFER = None
+        client.close()
