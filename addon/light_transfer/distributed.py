@@ -71,12 +71,15 @@ def _dask():
     try:
         import distributed
     except ImportError as error:
+        version = f"{sys.version_info[0]}.{sys.version_info[1]}"
+        if "bpy" in sys.modules:  # Blender's sys.executable may name another interpreter
+            how = (f"install it into Blender's Python {sys.version.split()[0]}: python{version} "
+                   f"-m pip install --target BLENDER_USER_SCRIPTS/addons/modules '{REQUIREMENT}'")
+        else:
+            how = f"{sys.executable} -m pip install '{REQUIREMENT}'"
         raise ImportError(
-            f"light_transfer.distributed needs Dask's distributed package in this Python "
-            f"({sys.executable}, {sys.version.split()[0]}): "
-            f"{sys.executable} -m pip install '{REQUIREMENT}' (in Blender: "
-            f"python{sys.version_info[0]}.{sys.version_info[1]} -m pip install --target "
-            f"BLENDER_USER_SCRIPTS/addons/modules '{REQUIREMENT}', see the README)"
+            f"light_transfer.distributed needs Dask's distributed package: {how} (see the "
+            f"README, Distributed (Dask))"
         ) from error
     return distributed
 

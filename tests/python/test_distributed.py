@@ -320,3 +320,18 @@ def test_the_pinned_version_is_the_one_installed_and_required():
     pins = (ADDON.parent / "requirements-dev.txt").read_text().split()
     assert ltd.REQUIREMENT in pins
     assert ltd.REQUIREMENT == f"distributed=={distributed.__version__}"
+
+
+def test_without_dask_the_error_says_how_to_install_it(monkeypatch, tmp_path, capsys):
+    from light_transfer import cli as light_transfer_cli
+
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if not installed
+    with pytest.raises(ImportError, match=f"pip install '{ltd.REQUIREMENT}'"):
+        ltd.connect("tcp://127.0.0.1:8786")
+    box = write_obj(tmp_path / "box.obj", Mesh(*shapes.box((0, 0, 0), (1, 1, 1))))
+    light = write_lights(tmp_path / "l.json", Lights(**shapes.light_set(np.ones((1, 3)) * 2)))
+    code = light_transfer_cli.main(["transfer", "--example", box, "--lights", light, "--target",
+                                    box, "--out", str(tmp_path / "o.json"),
+                                    "--dask-scheduler", "tcp://127.0.0.1:8786"])
+    assert code == 2 and "needs Dask's distributed package" in capsys.readouterr().err
+    assert not (tmp_path / "o.json").exists()
