@@ -303,10 +303,11 @@ def test_a_worker_killed_mid_run_loses_nothing(process_cluster, scene, one_machi
     with ltd.connect(address) as client:
 
         def progress(fraction, stage):
-            # Kill the worker once it is running a shard (SIGKILL: no goodbye to the scheduler).
-            if not killed and stage.startswith("shard ") and client.processing()[victim_address]:
+            # Kill the worker once the scheduler has given it a shard (SIGKILL: no goodbye).
+            held = client.processing().get(victim_address, ())
+            if not killed and any("-shard-" in str(key) for key in held):
                 victim.send_signal(signal.SIGKILL)
-                killed.append(stage)
+                killed.append((fraction, stage))
 
         result = ltd.transfer(*scene, OPTIONS, progress, client=client, shards=6,
                               progress_interval=0.05)
