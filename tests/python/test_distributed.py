@@ -122,8 +122,7 @@ def test_local_cluster_is_byte_identical_for_any_sharding(
     for shards in (1, 2, 3, 100):  # 100: every congruence class alone (5 shards)
         seen = []
         result = ltd.transfer(*scene, OPTIONS, lambda f, s, seen=seen: seen.append((f, s)),
-                              client=local_client, shards=shards,
-                              progress_interval=0.0 if shards == 100 else 0.5)
+                              client=local_client, shards=shards)
         assert out_json(result, tmp_path, f"out{shards}.json") == expected, shards
         report = result.report
         assert report["distributed"]["shards"] == min(shards, 5)
@@ -137,11 +136,29 @@ def test_local_cluster_is_byte_identical_for_any_sharding(
         assert fractions == sorted(fractions) and fractions[-1] == 1.0
         assert any(s.startswith("shard ") and ":" in s for _, s in seen), seen  # from workers
         assert any(s.endswith("shards done") for _, s in seen)
-        if shards == 100:  # every event: the workers name targets by their index in the run
-            named = [tuple(map(int, m.groups())) for _, s in seen
-                     if (m := re.match(r"shard (\d+): transferred target (\d+)", s))]
-            assert named and all(t in report["distributed"]["shard_targets"][k]
-                                 for k, t in named)
+
+
+def test_workers_report_progress_naming_targets_by_their_index_in_the_run(local_client, scene):
+    example, lights, targets = scene
+    events, indices = [], [3, 7, 8]
+    local_client.subscribe_topic("light-transfer-test", lambda event: events.append(event[1]))
+    try:
+        result = local_client.submit(
+            ltd._run_shard, (example, lights), [targets[i] for i in indices], OPTIONS,
+            "light-transfer-test", 5, 0.0, indices, pure=False).result()
+        deadline = time.monotonic() + 10
+        while not any("transferred target" in e["stage"] for e in events) and \
+                time.monotonic() < deadline:
+            time.sleep(0.05)
+    finally:
+        local_client.unsubscribe_topic("light-transfer-test")
+    assert sorted(set(result.target.tolist())) == [0, 1, 2]  # the shard's own numbering
+    named = [int(m.group(1)) for e in events
+             if (m := re.match(r"transferred target (\d+)", e["stage"]))]
+    assert named and set(named) <= set(indices), events
+    assert {e["shard"] for e in events} == {5}
+    fractions = [e["fraction"] for e in events]
+    assert fractions == sorted(fractions)
 
 
 def test_no_worker_progress_still_reports_finished_shards(local_client, scene, one_machine,
