@@ -27,6 +27,10 @@ PROGRESS_LISTENERS: list = []
 # the run's options; the caller clears it.
 OPTION_OVERRIDES: dict = {}
 UNCHANGED = "; the scene is unchanged"  # ends the message of a run that changed nothing
+# What Job.run calls in place of api.transfer when set (same arguments and result), e.g.
+# light_transfer.distributed.transfer bound to a Dask client by headless.py --dask-scheduler.
+TRANSFER = None
+
 WRITE_STEP_SECONDS = 0.2  # the modal loop writes lights for this long per timer event
 ABORT_WAIT_SECONDS = 10.0  # a file load or an undo waits this long at most for the worker
 
@@ -85,8 +89,9 @@ class Job:
     def run(self):
         start = time.perf_counter()
         try:
-            self.result = api.transfer(self.inputs.example_parts, self.inputs.lights,
-                                       self.inputs.targets, self.options, self._progress)
+            self.result = (TRANSFER or api.transfer)(
+                self.inputs.example_parts, self.inputs.lights, self.inputs.targets, self.options,
+                self._progress)
         except BaseException as error:  # handed to the main thread, which reports it
             self.error = error
         self.seconds = time.perf_counter() - start
