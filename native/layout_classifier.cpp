@@ -36,6 +36,12 @@ LayoutClassification classify_layout(const MatrixX3d& lights,
     fail("min_chain_share must be in [0, 1]");
   if (params.min_lattice_lights < 1 || params.min_lattice_lights > 100)
     fail("min_lattice_lights must be in [1, 100]");
+  if (!(params.min_planarity > 0.0 && params.min_planarity < 1.0))
+    fail("min_planarity must be in (0, 1)");
+  if (!(params.min_regularity > 0.0 && params.min_regularity <= 1.0))
+    fail("min_regularity must be in (0, 1]");
+  if (!(params.regular_tolerance > 0.0 && params.regular_tolerance < 1.0))
+    fail("regular_tolerance must be in (0, 1)");
   const int n = static_cast<int>(lights.rows());
   if (n == 0) fail("no lights");
   if (!lights.allFinite()) fail("non-finite light positions");
@@ -56,6 +62,12 @@ LayoutClassification classify_layout(const MatrixX3d& lights,
   // Local PCA of the neighbourhood of each light (radius in median spacings).
   const VectorXd nn = detail::nearest_neighbour_distances(lights);
   out.median_spacing = detail::median(std::vector<double>(nn.data(), nn.data() + n));
+  int regular = 0;
+  for (int i = 0; i < n; ++i)
+    regular += std::abs(nn[i] - out.median_spacing) <= params.regular_tolerance * out.median_spacing
+                   ? 1
+                   : 0;
+  out.regularity = static_cast<double>(regular) / n;
   const double r = params.neighbourhood * out.median_spacing;
   double lin_sum = 0.0, plan_sum = 0.0;
   int counted = 0;
@@ -86,8 +98,10 @@ LayoutClassification classify_layout(const MatrixX3d& lights,
   }
   const bool lines =
       out.linearity >= params.min_linearity && out.chain_share >= params.min_chain_share;
-  out.method =
-      (n < params.min_lattice_lights || lines) ? LayoutMethod::mst : LayoutMethod::synthesis;
+  const bool lattice =
+      out.planarity >= params.min_planarity && out.regularity >= params.min_regularity;
+  out.method = (n >= params.min_lattice_lights && !lines && lattice) ? LayoutMethod::synthesis
+                                                                     : LayoutMethod::mst;
   return out;
 }
 

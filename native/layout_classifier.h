@@ -29,6 +29,17 @@ struct LayoutClassifierParameters {
   double min_chain_share = 0.6;
   /// Fewer lights than this are always mst (a 2-D lattice needs at least 3 x 3). [1, 100]
   int min_lattice_lights = 9;
+  /// Mean local planarity at or above which the neighbourhoods count as 2-D patches of a surface.
+  /// A lattice on a wall gives 0.7 to 1 (0.7 for rows 2 spacings apart), a 3-D scatter (a
+  /// chandelier, fairy lights in a tree) 0.1 to 0.35. (0, 1)
+  double min_planarity = 0.45;
+  /// Share of lights whose nearest-neighbour distance lies within regular_tolerance of the
+  /// median at or above which the spacing counts as regular (a lattice).  Uniform random points
+  /// in a square give 0.30 on average (at most 0.48 over 50 sets of 40), a window grid with 10 %
+  /// jitter 0.9 or more. (0, 1]
+  double min_regularity = 0.6;
+  /// Relative band around the median spacing for min_regularity. (0, 1)
+  double regular_tolerance = 0.2;
 };
 
 /// The figures the choice was made from.
@@ -40,11 +51,23 @@ struct LayoutClassification {
   double linearity = 1.0;
   /// Mean of (sigma2 - sigma3) / sigma1: high where the neighbourhood is a 2-D patch.
   double planarity = 0.0;
+  /// Share of lights whose nearest-neighbour distance is within regular_tolerance of the median.
+  double regularity = 0.0;
   double median_spacing = 0.0;  ///< median nearest-neighbour distance, world units.
 };
 
-/// Classifies an example part's lights: mostly chains of the Euclidean MST with locally linear
-/// neighbourhoods -> mst; a 2-D lattice over a surface -> synthesis.
+/// Classifies an example part's lights (METHOD.md 8):
+/// - fewer than min_lattice_lights, or mostly chains of the Euclidean MST with locally linear
+///   neighbourhoods (strings, outlines, cables) -> mst;
+/// - a 2-D lattice over a surface: planar neighbourhoods (planarity >= min_planarity) and a
+///   regular spacing (regularity >= min_regularity) -> synthesis;
+/// - anything else -> mst: a 3-D scatter (a chandelier, fairy lights in a tree) or an irregular
+///   scatter on a surface has no lattice for the synthesis to repeat; the MST transfer keeps each
+///   light's geodesic spacing to its tree neighbours (chains carry their remainder, so the
+///   example's spacing is kept in world units on a larger target) and reproduces a copy's lights
+///   where they are.
+/// Rows of lights belong to one lattice when they are at most `neighbourhood` spacings apart
+/// (2.5 by default); farther apart each row is a string of its own (mst).
 /// @param[in] lights  K x 3 world positions, K >= 1, finite.
 /// @throws std::invalid_argument "layout classifier: ..." for no lights, non-finite positions or
 ///         parameters out of range.

@@ -179,6 +179,9 @@ IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F, const IntakePar
   std::vector<Polygon> polygons;
   std::vector<int> polygon_to_input;
   result.input_to_face = VectorXi::Constant(F.rows(), -1);
+  // Repeated faces (same welded vertices, same winding; rotated so the smallest index is first).
+  std::map<std::array<int, 3>, int> seen;
+  std::vector<std::pair<int, int>> repeats;  // (input face, polygon it repeats)
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
     std::array<int, 3> v{};
     std::array<Point, 3> p;
@@ -188,6 +191,14 @@ IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F, const IntakePar
     }
     if (v[0] == v[1] || v[1] == v[2] || v[0] == v[2] || CGAL::collinear(p[0], p[1], p[2])) {
       ++result.dropped_degenerate;
+      continue;
+    }
+    const int first = static_cast<int>(std::min_element(v.begin(), v.end()) - v.begin());
+    const std::array<int, 3> key{v[first], v[(first + 1) % 3], v[(first + 2) % 3]};
+    if (const auto [it, inserted] = seen.emplace(key, static_cast<int>(polygons.size()));
+        !inserted) {
+      repeats.emplace_back(static_cast<int>(f), it->second);
+      ++result.merged_duplicates;
       continue;
     }
     Polygon polygon;
@@ -243,6 +254,8 @@ IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F, const IntakePar
     result.face_to_input(f) = polygon_to_input[static_cast<std::size_t>(f)];
     result.input_to_face(result.face_to_input(f)) = static_cast<int>(f);
   }
+  for (const auto& [input, polygon] : repeats)  // polygons keep their order through the repair
+    result.input_to_face(input) = polygon;
   return result;
 }
 

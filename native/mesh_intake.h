@@ -12,12 +12,19 @@ struct IntakeParameters {
 
 struct IntakeResult {
   /// The repaired mesh: welded, degenerate faces dropped, consistently oriented where possible,
-  /// non-manifold vertices split.  Every non-degenerate input triangle appears exactly once.
+  /// non-manifold vertices split.  Every non-degenerate input triangle appears exactly once; a
+  /// repeat of an earlier triangle (the same welded vertices in the same winding, e.g. a mesh
+  /// with every face doubled) is the face it repeats.  Two-sided faces (the same vertices in the
+  /// opposite winding, such as glass) are kept.
   TriangleMesh mesh;
   /// #mesh.F: index of the input face each output face came from.
   VectorXi face_to_input;
-  /// #F input: index of the output face an input face became, or -1 for a dropped degenerate face.
+  /// #F input: index of the output face an input face became (for a repeat: the face it repeats),
+  /// or -1 for a dropped degenerate face.
   VectorXi input_to_face;
+  /// Number of input faces that repeat an earlier one (same vertices, same winding) and were
+  /// merged into it.
+  int merged_duplicates = 0;
   /// Number of input faces dropped because they had (near) zero area or repeated vertices.
   int dropped_degenerate = 0;
   /// Number of input vertices merged into another one by welding.

@@ -33,7 +33,7 @@ std::vector<TransferPart> split_into_parts(TriangleMesh mesh, int index, bool se
                                            const ProgressCallback& progress) {
   std::vector<TransferPart> parts;
   if (!segment && !need_sdf) {
-    parts.push_back({index, 0, std::move(mesh), VectorXd()});
+    parts.push_back({index, 0, std::move(mesh), VectorXd(), nullptr, VectorXi()});
     return parts;
   }
   Segmentation seg;
@@ -44,17 +44,22 @@ std::vector<TransferPart> split_into_parts(TriangleMesh mesh, int index, bool se
     seg.part_count = 1;
   }
   if (!segment || seg.part_count <= 1) {
-    parts.push_back({index, 0, std::move(mesh), std::move(seg.sdf)});
+    parts.push_back({index, 0, std::move(mesh), std::move(seg.sdf), nullptr, VectorXi()});
     return parts;
   }
   std::vector<std::vector<int>> faces;
   std::vector<TriangleMesh> pieces = detail::split_parts(mesh, seg.labels, seg.part_count, &faces);
+  const auto whole = std::make_shared<const TriangleMesh>(std::move(mesh));
   for (int l = 0; l < seg.part_count; ++l) {
     if (faces[l].empty()) continue;
-    TransferPart p{index, l, std::move(pieces[l]), VectorXd()};
-    p.sdf.resize(static_cast<Eigen::Index>(faces[l].size()));
-    for (std::size_t i = 0; i < faces[l].size(); ++i)
-      p.sdf[static_cast<Eigen::Index>(i)] = seg.sdf[faces[l][i]];
+    TransferPart p{index, l, std::move(pieces[l]), VectorXd(), whole, VectorXi()};
+    const auto n = static_cast<Eigen::Index>(faces[l].size());
+    p.sdf.resize(n);
+    p.faces.resize(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      p.faces[i] = faces[l][static_cast<std::size_t>(i)];
+      p.sdf[i] = seg.sdf[p.faces[i]];
+    }
     parts.push_back(std::move(p));
   }
   return parts;
@@ -68,12 +73,26 @@ ExampleLights assign_example_lights(const std::vector<TransferPart>& parts, cons
   tbb::parallel_for(0, ne, [&](int e) {
     offsets[e] = signed_surface_offsets(parts[e].geometry, lights.positions);
   });
+  std::vector<double> diagonal(ne);
+  for (int e = 0; e < ne; ++e) {
+    const MatrixX3d& V = parts[e].geometry.V;
+    diagonal[e] = (V.colwise().maxCoeff() - V.colwise().minCoeff()).norm();
+  }
   ExampleLights out;
   out.rows.resize(ne);
   for (int i = 0; i < k; ++i) {
     int best = 0;
     for (int e = 1; e < ne; ++e)
       if (std::abs(offsets[e][i]) < std::abs(offsets[best][i])) best = e;
+    const double limit = kMaxLightDistance * diagonal[best];
+    if (std::abs(offsets[best][i]) > limit) {
+      std::ostringstream s;
+      s << "transfer: light assignment: example light " << i << " at (" << lights.positions.row(i)
+        << ") is " << std::abs(offsets[best][i]) << " from the nearest example part (" << best
+        << "), farther than " << kMaxLightDistance << " x its bounding-box diagonal (" << limit
+        << "); move the light next to the part it lights or add that part to the example";
+      throw std::invalid_argument(s.str());
+    }
     out.rows[best].push_back(i);
   }
   out.lights.resize(ne);
@@ -112,9 +131,23 @@ PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
 
 namespace {
 
-/// The parts of one target joined back into one mesh, with their SDF (empty if any lacks one).
+/// The parts of one target joined back into one mesh, with their SDF (empty if any lacks one):
+/// the mesh they were split from when they carry it, else their faces glued together.
 TransferPart join_parts(const std::vector<TransferPart>& parts, std::size_t begin,
                         std::size_t end) {
+  if (const auto& source = parts[begin].whole) {
+    TransferPart whole{parts[begin].mesh, 0, *source, VectorXd(), nullptr, VectorXi()};
+    bool sdf = true;
+    for (std::size_t i = begin; i < end; ++i)
+      sdf = sdf && parts[i].whole == source && parts[i].sdf.size() == parts[i].faces.size();
+    if (sdf) {
+      whole.sdf = VectorXd::Zero(source->F.rows());
+      for (std::size_t i = begin; i < end; ++i)
+        for (Eigen::Index f = 0; f < parts[i].faces.size(); ++f)
+          whole.sdf[parts[i].faces[f]] = parts[i].sdf[f];
+    }
+    return whole;
+  }
   Eigen::Index nv = 0, nf = 0;
   bool sdf = true;
   for (std::size_t i = begin; i < end; ++i) {
@@ -122,7 +155,7 @@ TransferPart join_parts(const std::vector<TransferPart>& parts, std::size_t begi
     nf += parts[i].geometry.F.rows();
     sdf = sdf && parts[i].sdf.size() == parts[i].geometry.F.rows();
   }
-  TransferPart whole{parts[begin].mesh, 0, {}, VectorXd()};
+  TransferPart whole{parts[begin].mesh, 0, {}, VectorXd(), nullptr, VectorXi()};
   whole.geometry.V.resize(nv, 3);
   whole.geometry.F.resize(nf, 3);
   if (sdf) whole.sdf.resize(nf);

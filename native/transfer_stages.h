@@ -3,6 +3,7 @@
 // transfer_lights chains them; a caller may run them one by one and hand on its own results.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,12 @@ struct TransferPart {
   int label = 0;          ///< part label within that mesh (0 when not segmented).
   TriangleMesh geometry;  ///< world units, after intake.
   VectorXd sdf;           ///< #F SDF per face (world units), or empty when nothing needed it.
+  /// For a segmented part: the whole mesh it was split from (shared by the mesh's parts) and,
+  /// per face of `geometry`, its row in that mesh, so that take_whole_matches restores the
+  /// mesh exactly (same faces in the same order: the same surface samples and frame as an
+  /// unsegmented copy).  Null / empty for an unsplit part.
+  std::shared_ptr<const TriangleMesh> whole;
+  VectorXi faces;
 };
 
 /// intake_mesh with the mesh named in the error ("transfer: target 3: ...").
@@ -50,8 +57,16 @@ struct ExampleLights {
   std::vector<std::vector<int>> rows;  ///< per part, the lights' rows in the example's lights.
 };
 
+/// An example light farther from every example part's surface than this many bounding-box
+/// diagonals of the nearest part belongs to none of them (a stray light, or the mesh it lights
+/// was left out of the example): assign_example_lights refuses it rather than give it to a part
+/// it does not light.
+constexpr double kMaxLightDistance = 1.0;
+
 /// Assigns every example light to its nearest example part (parts in parallel).
-/// @throws std::invalid_argument for no parts.
+/// @throws std::invalid_argument for no parts, or "transfer: light assignment: example light i
+///         ..." naming the first light farther than kMaxLightDistance x the nearest part's
+///         bounding-box diagonal from it.
 ExampleLights assign_example_lights(const std::vector<TransferPart>& example_parts,
                                     const Lights& lights);
 
@@ -76,7 +91,9 @@ PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
 /// of its parts lies to theirs, and within max_distance, becomes one part (label 0) matched to
 /// that example part.  So a copy of an unsegmented example gets the example's lights once, not
 /// the whole pattern once per part, while a lamp post whose head resembles the example's lit head
-/// more than the whole post does keeps its parts.  Targets keep their order.
+/// more than the whole post does keeps its parts.  A target taken whole is its mesh as it was
+/// before splitting (TransferPart::whole: the faces in their order, so its frame is the frame of
+/// the unsegmented mesh), not the parts glued back.  Targets keep their order.
 /// @param[in,out] target_parts  parts of every target, grouped by mesh in mesh order.
 /// @param[in,out] matches       match_target_parts of those parts; updated to the new parts.
 /// @return the number of targets taken as a whole.

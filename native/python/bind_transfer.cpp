@@ -155,6 +155,7 @@ void bind_transfer(py::module_& m) {
         d["chain_share"] = c.chain_share;
         d["linearity"] = c.linearity;
         d["planarity"] = c.planarity;
+        d["regularity"] = c.regularity;
         d["median_spacing"] = c.median_spacing;
         return d;
       },
