@@ -1,5 +1,6 @@
 #include "example_preparation.h"
 
+#include <Eigen/Geometry>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -29,12 +30,38 @@ void fit_vertex_bounds(PartFrame& f, const MatrixX3d& V) {
     }
 }
 
+/// Nodes and weights (area / 6) of the 6-point degree-3 rule on every triangle.
+void surface_quadrature(const TriangleMesh& mesh, MatrixX3d* nodes, VectorXd* weights) {
+  constexpr double kA = 0.659027622374092, kB = 0.231933368553031, kC = 0.109039009072877;
+  constexpr double kBary[6][3] = {{kA, kB, kC}, {kA, kC, kB}, {kB, kA, kC},
+                                  {kB, kC, kA}, {kC, kA, kB}, {kC, kB, kA}};
+  const Eigen::Index m = mesh.F.rows();
+  nodes->resize(6 * m, 3);
+  weights->resize(6 * m);
+  for (Eigen::Index f = 0; f < m; ++f) {
+    const Vector3d a = mesh.V.row(mesh.F(f, 0)).transpose();
+    const Vector3d b = mesh.V.row(mesh.F(f, 1)).transpose();
+    const Vector3d c = mesh.V.row(mesh.F(f, 2)).transpose();
+    const double area = 0.5 * (b - a).cross(c - a).norm();
+    for (int q = 0; q < 6; ++q) {
+      nodes->row(6 * f + q) = (kBary[q][0] * a + kBary[q][1] * b + kBary[q][2] * c).transpose();
+      (*weights)[6 * f + q] = area / 6.0;
+    }
+  }
+}
+
 }  // namespace
 
 SurfaceFrame surface_frame(const TriangleMesh& part, std::uint64_t seed) {
   SurfaceFrame out;
   out.samples = detail::sample_surface(part, kFrameSamples, seed);
-  out.frame = pca_frame(out.samples);
+  // The moments come from Strang & Fix's 6-point rule, exact for cubics over each triangle: the
+  // covariance and skewness of the surface itself, so a re-triangulated copy (whose random
+  // samples differ) gets the same frame; a near tie of two variances no longer turns the axes.
+  MatrixX3d nodes;
+  VectorXd weights;
+  surface_quadrature(part, &nodes, &weights);
+  out.frame = weights.sum() > 0.0 ? pca_frame_weighted(nodes, weights) : pca_frame(out.samples);
   fit_vertex_bounds(out.frame, part.V);
   return out;
 }

@@ -42,6 +42,8 @@ LayoutClassification classify_layout(const MatrixX3d& lights,
     fail("min_regularity must be in (0, 1]");
   if (!(params.regular_tolerance > 0.0 && params.regular_tolerance < 1.0))
     fail("regular_tolerance must be in (0, 1)");
+  if (!(params.min_neighbours >= 1.0 && params.min_neighbours <= 50.0))
+    fail("min_neighbours must be in [1, 50]");
   const int n = static_cast<int>(lights.rows());
   if (n == 0) fail("no lights");
   if (!lights.allFinite()) fail("non-finite light positions");
@@ -71,11 +73,13 @@ LayoutClassification classify_layout(const MatrixX3d& lights,
   const double r = params.neighbourhood * out.median_spacing;
   double lin_sum = 0.0, plan_sum = 0.0;
   int counted = 0;
+  long neighbours = 0;
   for (int i = 0; i < n; ++i) {
     Vector3d mean = lights.row(i).transpose();
     std::vector<int> near{i};
     for (int j = 0; j < n; ++j)
       if (j != i && (lights.row(j) - lights.row(i)).norm() <= r) near.push_back(j);
+    neighbours += static_cast<long>(near.size()) - 1;
     if (near.size() < 3) continue;  // a lone light or a pair says nothing about the layout
     mean.setZero();
     for (int j : near) mean += lights.row(j).transpose();
@@ -98,8 +102,10 @@ LayoutClassification classify_layout(const MatrixX3d& lights,
   }
   const bool lines =
       out.linearity >= params.min_linearity && out.chain_share >= params.min_chain_share;
-  const bool lattice =
-      out.planarity >= params.min_planarity && out.regularity >= params.min_regularity;
+  out.mean_neighbours = static_cast<double>(neighbours) / n;
+  const bool lattice = out.planarity >= params.min_planarity &&
+                       out.regularity >= params.min_regularity &&
+                       out.mean_neighbours >= params.min_neighbours;
   out.method = (n >= params.min_lattice_lights && !lines && lattice) ? LayoutMethod::synthesis
                                                                      : LayoutMethod::mst;
   return out;

@@ -40,6 +40,11 @@ struct LayoutClassifierParameters {
   double min_regularity = 0.6;
   /// Relative band around the median spacing for min_regularity. (0, 1)
   double regular_tolerance = 0.2;
+  /// Mean count of other lights within the neighbourhood radius at or above which the lights
+  /// fill a 2-D lattice rather than lie along curves: a string or a planar outline gives about
+  /// 4, two rows 2.5 spacings apart 4.4 to 4.9, two rows 2 apart 6.2, a square lattice 15.
+  /// [1, 50]
+  double min_neighbours = 5.5;
 };
 
 /// The figures the choice was made from.
@@ -53,21 +58,26 @@ struct LayoutClassification {
   double planarity = 0.0;
   /// Share of lights whose nearest-neighbour distance is within regular_tolerance of the median.
   double regularity = 0.0;
+  /// Mean count of other lights within the neighbourhood radius of each light.
+  double mean_neighbours = 0.0;
   double median_spacing = 0.0;  ///< median nearest-neighbour distance, world units.
 };
 
 /// Classifies an example part's lights (METHOD.md 8):
 /// - fewer than min_lattice_lights, or mostly chains of the Euclidean MST with locally linear
 ///   neighbourhoods (strings, outlines, cables) -> mst;
-/// - a 2-D lattice over a surface: planar neighbourhoods (planarity >= min_planarity) and a
-///   regular spacing (regularity >= min_regularity) -> synthesis;
+/// - a 2-D lattice over a surface: planar neighbourhoods (planarity >= min_planarity), a regular
+///   spacing (regularity >= min_regularity) and neighbours in two directions (mean_neighbours >=
+///   min_neighbours, which a planar outline or a set of rows far apart does not reach)
+///   -> synthesis;
 /// - anything else -> mst: a 3-D scatter (a chandelier, fairy lights in a tree) or an irregular
 ///   scatter on a surface has no lattice for the synthesis to repeat; the MST transfer keeps each
 ///   light's geodesic spacing to its tree neighbours (chains carry their remainder, so the
 ///   example's spacing is kept in world units on a larger target) and reproduces a copy's lights
 ///   where they are.
-/// Rows of lights belong to one lattice when they are at most `neighbourhood` spacings apart
-/// (2.5 by default); farther apart each row is a string of its own (mst).
+/// Rows of lights belong to one lattice when they are about 2 spacings apart or closer (a 2 x N
+/// grid with rows 2 apart has 6.2 neighbours); from 2.5 spacings apart on, each row is a string
+/// of its own (mst), as parallel light strings are.
 /// @param[in] lights  K x 3 world positions, K >= 1, finite.
 /// @throws std::invalid_argument "layout classifier: ..." for no lights, non-finite positions or
 ///         parameters out of range.

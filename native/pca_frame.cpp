@@ -132,13 +132,25 @@ MatrixX3d subsample(const MatrixX3d& points, Eigen::Index count) {
 
 PartFrame pca_frame(const MatrixX3d& points, double skew_tolerance) {
   check_points(points, "pca frame");
+  return pca_frame_weighted(points, VectorXd::Constant(points.rows(), 1.0), skew_tolerance);
+}
+
+// pca_frame_weighted: the moments of pca_frame with weights (issue 10: the surface frame from an
+// exact quadrature of the triangles, so that a re-triangulated copy gets the same frame).
+PartFrame pca_frame_weighted(const MatrixX3d& points, const VectorXd& weights,
+                             double skew_tolerance) {
+  check_points(points, "pca frame");
   if (!std::isfinite(skew_tolerance) || skew_tolerance < 0.0)
     throw std::invalid_argument("pca frame: skew_tolerance must be finite and >= 0");
-  const auto n = static_cast<double>(points.rows());
+  if (weights.size() != points.rows() || !weights.allFinite() || (weights.array() < 0.0).any() ||
+      !(weights.sum() > 0.0))
+    throw std::invalid_argument(
+        "pca frame: weights must be one finite, non-negative value per point with a positive sum");
+  const VectorXd w = weights / weights.sum();
   PartFrame f;
-  f.centroid = (points.colwise().sum() / n).transpose();
+  f.centroid = (points.transpose() * w);
   const MatrixX3d centred = points.rowwise() - f.centroid.transpose();
-  const Matrix3d covariance = (centred.transpose() * centred) / n;
+  const Matrix3d covariance = centred.transpose() * w.asDiagonal() * centred;
   const Eigen::SelfAdjointEigenSolver<Matrix3d> eig(covariance);
   for (int a = 0; a < 3; ++a) {  // decreasing variance
     f.axes.col(a) = eig.eigenvectors().col(2 - a);
@@ -150,9 +162,9 @@ PartFrame pca_frame(const MatrixX3d& points, double skew_tolerance) {
   std::array<double, 3> skew{}, confidence{};
   for (int a = 0; a < 3; ++a) {
     const VectorXd x = centred * f.axes.col(a);
-    const double m2 = x.array().square().mean();
-    const double m3 = x.array().cube().mean();
-    const double abs_m3 = x.array().abs().cube().mean();
+    const double m2 = (x.array().square() * w.array()).sum();
+    const double m3 = (x.array().cube() * w.array()).sum();
+    const double abs_m3 = (x.array().abs().cube() * w.array()).sum();
     const double sigma = std::sqrt(m2);
     double tolerance = skew_tolerance;
     if (spacing > 0.0 && sigma > 0.0)

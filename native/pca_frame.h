@@ -35,6 +35,14 @@ struct PartFrame {
 ///         non-finite skew_tolerance.
 PartFrame pca_frame(const MatrixX3d& points, double skew_tolerance = 0.05);
 
+/// pca_frame of weighted points: weighted centroid, covariance and third moments (e.g. the nodes
+/// of an exact quadrature rule of a surface, weighted by area, whose moments do not depend on how
+/// the surface is triangulated).  pca_frame(points) is this with equal weights.
+/// @param[in] weights  #N, finite, >= 0, with a positive sum (normalised here).
+/// @throws std::invalid_argument as pca_frame, and for weights of the wrong length or values.
+PartFrame pca_frame_weighted(const MatrixX3d& points, const VectorXd& weights,
+                             double skew_tolerance = 0.05);
+
 /// Maps world points (#N x 3) into the frame's unit cube (per-axis normalisation, as the paper
 /// does): the frame's own points land in [0, 1]^3.
 MatrixX3d to_unit_cube(const PartFrame& frame, const MatrixX3d& world);

@@ -15,6 +15,7 @@
 
 #include "congruent_meshes.h"
 #include "detail/pipeline_parts.h"
+#include "orient_parts.h"
 #include "pair_placement.h"
 
 namespace light_transfer {
@@ -216,6 +217,7 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
                                     params.max_match_distance, params.seed);
   if (params.segment_targets)
     take_whole_matches(plan.target_parts, plan.matches, params.max_match_distance, params.seed);
+  orient_open_parts(plan.example_parts, plan.target_parts, plan.matches, params.seed);
   plan.timings.emplace_back("descriptors", seconds_since(t0));
   t0 = Clock::now();
   plan.methods = choose_methods(plan.example_lights, params);

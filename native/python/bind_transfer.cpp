@@ -156,6 +156,7 @@ void bind_transfer(py::module_& m) {
         d["linearity"] = c.linearity;
         d["planarity"] = c.planarity;
         d["regularity"] = c.regularity;
+        d["mean_neighbours"] = c.mean_neighbours;
         d["median_spacing"] = c.median_spacing;
         return d;
       },

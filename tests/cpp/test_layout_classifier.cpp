@@ -81,3 +81,67 @@ TEST(LayoutClassifier, FewLightsAreMstAndBadInputThrows) {
   EXPECT_EQ(parse_layout_method("synthesis"), LayoutMethod::synthesis);
   EXPECT_THROW(parse_layout_method("quilt"), std::invalid_argument);
 }
+
+namespace {
+
+/// n seeded points uniform in the box [lo, hi].
+MatrixX3d scatter(int n, const Vector3d& lo, const Vector3d& hi, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  MatrixX3d p(n, 3);
+  for (int i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) p(i, a) = lo[a] + (hi[a] - lo[a]) * u(rng);
+  return p;
+}
+
+}  // namespace
+
+TEST(LayoutClassifier, RowsTwoAndAHalfToThreeSpacingsApartAreStrings) {
+  // The documented boundary: rows 2 spacings apart still make a lattice, 2.5 and 3 do not.
+  for (double gap : {2.5, 2.75, 3.0}) {
+    for (int rows : {2, 4}) {
+      const auto c = classify_layout(window_grid(rows, 12, 1.0, gap, 0.0, 8));
+      EXPECT_EQ(c.method, LayoutMethod::mst) << gap << " " << rows << " " << c.mean_neighbours;
+      EXPECT_LT(c.mean_neighbours, 5.5);
+    }
+  }
+  EXPECT_EQ(classify_layout(window_grid(4, 12, 1.0, 2.0, 0.0, 9)).method, LayoutMethod::synthesis);
+}
+
+TEST(LayoutClassifier, TwoByNGridsAreLattices) {
+  for (double gap : {1.0, 1.5, 2.0}) {
+    const auto c = classify_layout(window_grid(2, 12, 1.0, gap, 0.03, 10));
+    EXPECT_EQ(c.method, LayoutMethod::synthesis) << gap << " " << c.mean_neighbours;
+  }
+}
+
+TEST(LayoutClassifier, ThreeDScattersAreMst) {
+  // Fairy lights through a tree's crown, and a chandelier: three tiers of 12 lights on arms
+  // 0.3, 0.6 and 0.9 long, 0.4 apart in height.
+  const auto tree = classify_layout(scatter(60, {0, 0, 2}, {4, 4, 6}, 11));
+  EXPECT_EQ(tree.method, LayoutMethod::mst);
+  EXPECT_LT(tree.planarity, 0.45);
+  MatrixX3d chandelier(36, 3);
+  for (int ring = 0; ring < 3; ++ring)
+    for (int i = 0; i < 12; ++i) {
+      const double t = 2 * 3.14159265358979 * (i + 0.5 * ring) / 12, r = 0.3 * (ring + 1);
+      chandelier.row(12 * ring + i) << r * std::cos(t), r * std::sin(t), 0.4 * ring;
+    }
+  EXPECT_EQ(classify_layout(chandelier).method, LayoutMethod::mst);
+  // An irregular scatter on a wall has no lattice either: regularity stays low.
+  const auto wall = classify_layout(scatter(60, {0, 0, 0}, {10, 0, 6}, 12));
+  EXPECT_EQ(wall.method, LayoutMethod::mst);
+  EXPECT_LT(wall.regularity, 0.6);
+  EXPECT_GT(wall.planarity, 0.45);
+}
+
+TEST(LayoutClassifier, APlanarRegularOutlineIsMst) {
+  // A circle of 40 lights: planar and regular, but every light has only its string neighbours.
+  MatrixX3d ring(40, 3);
+  for (int i = 0; i < 40; ++i)
+    ring.row(i) << 6 * std::cos(2 * 3.14159265358979 * i / 40),
+        6 * std::sin(2 * 3.14159265358979 * i / 40), 0;
+  const auto c = classify_layout(ring);
+  EXPECT_EQ(c.method, LayoutMethod::mst);
+  EXPECT_DOUBLE_EQ(c.regularity, 1.0);
+}

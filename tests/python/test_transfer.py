@@ -489,3 +489,61 @@ def test_a_moved_copy_gets_the_examples_lights_with_default_options(shared_data,
     found, extra = found_extra(back, lights.positions, 1.5 * _voxel(result))
     assert found >= 0.95 and extra <= 0.05, (relative, found, extra)
     assert len(result.lights) == count and len(result.report["target_parts"]) == 1
+
+
+# ---------------------------------------------------------------------------------------------
+# Issue 10: auto method on 3-D scatters, stray lights, open facades
+
+
+def test_a_3d_scatter_gets_mst_and_keeps_its_spacing():
+    # Fairy lights through a tree's crown: a 3-D scatter, no lattice; the MST keeps each light
+    # where a copy's light is and the spacing on a copy 1.5x as large.
+    crown = box([0, 0, 2], [4, 4, 6], "crown")
+    rng = np.random.default_rng(5)
+    lights = lights_of(rng.uniform([0.3, 0.3, 2.3], [3.7, 3.7, 5.7], size=(40, 3)))
+    result = transfer([crown], lights, [crown], TransferOptions(segment_targets=False))
+    assert result.report["example_parts"][0]["method"] == "mst"
+    found, extra = found_extra(result.lights.positions, lights.positions, 1.5 * _voxel(result))
+    assert found == 1.0 and extra == 0.0, (found, extra)
+    big = transfer([crown], lights, [moved(crown, scale=1.5)], TransferOptions())
+    nn = [np.median(np.sort(np.linalg.norm(p[:, None] - p[None], axis=2), axis=1)[:, 1])
+          for p in (lights.positions, big.lights.positions)]  # fmt: skip
+    assert 0.7 <= nn[1] / nn[0] <= 1.3, nn
+    assert len(big.lights) > len(lights)
+
+
+def test_a_stray_example_light_is_refused_naming_the_stage():
+    lights = lights_of([[0.0, 0.0, 4.4], [0.0, 0.0, 40.0]])  # the second is 35 m above the head
+    with pytest.raises(ValueError, match=r"light assignment: example light 1 .*diagonal"):
+        transfer([HEAD], lights, [HEAD])
+
+
+def open_facade(width=10.0, height=6.0, ledge=1.0, flip=False):
+    """A single-sided wall (y = 0, normals towards -y) with a ledge sticking out at its foot on
+    the lit side (so the two sides differ), open: no back, no ends."""
+    V = np.array([[0, 0, 0], [width, 0, 0], [width, 0, height], [0, 0, height],
+                  [0, -ledge, 0], [width, -ledge, 0]], float)  # fmt: skip
+    F = np.array([[0, 1, 2], [0, 2, 3], [4, 5, 1], [4, 1, 0]], np.int32)
+    if flip:
+        F = F[:, [0, 2, 1]]
+    return Mesh(V, F, "facade")
+
+
+def test_an_open_facade_is_lit_on_the_same_side_when_flipped_or_rotated():
+    # Lights 0.3 m in front of the wall (on the ledge's side, y < 0).
+    xs, zs = np.arange(1.0, 10.0, 2.0), np.arange(2.0, 6.0, 1.5)
+    pts = np.array([[x, -0.3, z] for z in zs for x in xs])
+    lights = lights_of(pts)
+    R = rotation([0, 0, 1], 2.2)
+    shift = np.array([5.0, 3.0, 0.0])
+    for target, back in [
+        (open_facade(flip=True), lambda p: p),
+        (moved(open_facade(), R, 1.0, shift), lambda p: (p - shift) @ R),
+        (moved(open_facade(flip=True), R, 1.0, shift), lambda p: (p - shift) @ R),
+    ]:
+        result = transfer([open_facade()], lights, [target], TransferOptions(segment_targets=False))
+        got = back(result.lights.positions)
+        assert len(got) == len(pts)
+        assert np.all(got[:, 1] < -0.2), got[:, 1]  # in front, where the example's are
+        found, extra = found_extra(got, pts, 0.25)
+        assert found == 1.0 and extra == 0.0, (found, extra)

@@ -1,0 +1,215 @@
+"""Transfer quality against the example (issue 10 item 6), with the default options and copies
+solved for real (reuse_copies off).  Per case: lights out / example lights, found (share of the
+expected lights with an output light within a quarter of the example's median spacing, one to
+one), extra (unmatched output lights / expected), density ratio (lights per m^2 of target over the
+example's) and spacing ratio (median nearest-neighbour distance over the example's).  Where the
+target is a copy (identity, rigid, re-meshed, mirrored) the expected lights are the example's
+moved with it; for the others (stretched, low-wide, L-shaped) only the ratios mean something
+(found / extra are left blank); the lamp-post case expects one light in each glass of the double
+lantern, the fence case the example string carried along a fence 1.5x as long.
+
+Run it against two builds of the module for a before / after table:
+
+    PYTHONPATH=addon python3 benchmarks/bench_quality.py --label after --json after.json
+    PYTHONPATH=/tmp/main/addon python3 benchmarks/bench_quality.py --label before --json before.json
+    python3 benchmarks/bench_quality.py --compare before.json after.json
+"""
+
+import argparse
+import json
+import pathlib
+import sys
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests" / "data"
+sys.path.insert(0, str(ROOT / "tests" / "python"))
+
+import shapes  # noqa: E402
+
+
+def api():
+    from light_transfer import api as a, meshes
+
+    return a, meshes
+
+
+def read(relative):
+    a, meshes = api()
+    V, F, _ = meshes.read_mesh(DATA / relative)
+    return a.Mesh(np.asarray(V, float), np.asarray(F, np.int32), relative)
+
+
+def lights_of(p):
+    a, _ = api()
+    p = np.asarray(p, float)
+    k = len(p)
+    return a.Lights(p, np.tile([1.0, 0.8, 0.5], (k, 1)), np.full(k, 20.0), np.full(k, 0.05))
+
+
+def area(mesh):
+    V, F = mesh.vertices, mesh.faces
+    return 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]),
+                                axis=1).sum()  # fmt: skip
+
+
+def nn_median(p):
+    if len(p) < 2:
+        return 0.0
+    d = np.linalg.norm(p[:, None] - p[None], axis=2)
+    np.fill_diagonal(d, np.inf)
+    return float(np.median(d.min(axis=1)))
+
+
+def box(lo, hi):
+    a, _ = api()
+    return a.Mesh(*shapes.box(lo, hi))
+
+
+def tower_windows(w, d, h, s=1.0, off=0.05):
+    pts = []
+    for f in range(int(h / s + 1e-9)):
+        z = (f + 0.5) * s
+        for c in range(int(w / s + 1e-9)):
+            x = (c + 0.5) * s
+            pts += [[x, -off, z], [w - x, d + off, z]]
+        for c in range(int(d / s + 1e-9)):
+            y = (c + 0.5) * s
+            pts += [[w + off, y, z], [-off, d - y, z]]
+    return np.array(pts)
+
+
+def l_shape():
+    a, _ = api()
+    return a.Mesh(*shapes.merge([shapes.box([0, 0, 0], [12, 4, 12]),
+                                 shapes.box([0, 4, 0], [4, 12, 12])]))  # fmt: skip
+
+
+def remeshed(mesh):
+    V, F = mesh.vertices, mesh.faces
+    c = V[F].mean(axis=1)
+    k = len(V) + np.arange(len(F))
+    faces = np.vstack([np.c_[F[:, 0], F[:, 1], k], np.c_[F[:, 1], F[:, 2], k],
+                       np.c_[F[:, 2], F[:, 0], k]])  # fmt: skip
+    a, _ = api()
+    return a.Mesh(np.vstack([V, c]), faces.astype(np.int32))
+
+
+R = shapes.rotation([0.2, 1.0, 0.4], 0.7)
+T = np.array([30.0, -4.0, 2.0])
+
+
+def cases():
+    """(name, example mesh, example light positions, target mesh, expected positions or None)."""
+    a, _ = api()
+    tower = box([0, 0, 0], [6, 4, 12])
+    windows = tower_windows(6, 4, 12)
+    cactus = read("cgal/cactus.off")
+    scatter = shapes.surface_samples(cactus.vertices, cactus.faces, n=20, seed=3)
+
+    def moved(m, M=R, t=T):
+        return a.Mesh(m.vertices @ M.T + t, m.faces.copy())
+
+    mirror = np.diag([-1.0, 1.0, 1.0])
+    out = [
+        ("identity cactus", cactus, scatter, cactus, scatter),
+        ("rigid cactus", cactus, scatter, moved(cactus), scatter @ R.T + T),
+        ("re-meshed cactus", cactus, scatter, moved(remeshed(cactus)), scatter @ R.T + T),
+        ("mirrored cactus", cactus, scatter, moved(cactus, mirror, 0 * T), scatter @ mirror),
+        ("identity tower", tower, windows, tower, windows),
+        ("rigid tower", tower, windows, moved(tower), windows @ R.T + T),
+        ("stretched tower 1.5x", tower, windows, box([0, 0, 0], [6, 4, 18]), None),
+        ("low-wide block", tower, windows, box([0, 0, 0], [24, 12, 4]), None),
+        ("L-shaped block", tower, windows, l_shape(), None),
+    ]
+    single, double = read_lantern("lanternSingle.obj"), read_lantern("lanternDouble.obj")
+    out.append(("lamp post: single -> double", single[0], single[1].mean(0, keepdims=True),
+                double[0], np.array([g.mean(0) for g in double[2]])))
+    fence = read("kenney_graveyard_kit/obj/fenceIron.obj")
+    V = fence.vertices
+    top = V[:, 1].max()
+    xs = np.linspace(V[:, 0].min(), V[:, 0].max(), 8)
+    string = np.array([[x, top + 0.05, np.median(V[:, 2])] for x in xs])
+    long = a.Mesh(V * [1.5, 1.0, 1.0], fence.faces.copy())
+    out.append(("fence 1.5x long", fence, string, long, None))
+    return out
+
+
+def read_lantern(name):
+    a, meshes = api()
+    path = DATA / "kenney_graveyard_kit" / "obj" / name
+    V, F, face_to_polygon = meshes.read_mesh(path)
+    material, glass = None, []
+    for line in path.read_text().splitlines():
+        if line.startswith("usemtl"):
+            material = line.split()[1]
+        elif line.startswith("f "):
+            glass.append(material == "light")
+    glass = np.array(glass)[face_to_polygon]
+    G = V[np.unique(F[glass])]
+    boxes = [G[G[:, 2] < 0], G[G[:, 2] > 0]] if name == "lanternDouble.obj" else [G]
+    return a.Mesh(V, F, name), G, boxes
+
+
+def measure():
+    a, _ = api()
+    options = a.TransferOptions()
+    if "reuse_copies" in {f.name for f in __import__("dataclasses").fields(a.TransferOptions)}:
+        options.reuse_copies = False
+    rows = []
+    for name, example, lights, target, expected in cases():
+        try:
+            r = a.transfer([example], lights_of(lights), [target], options)
+        except ValueError as error:
+            rows.append({"case": name, "error": str(error)[:80]})
+            continue
+        got = r.lights.positions
+        row = {"case": name, "lights": len(got), "example": len(lights)}
+        s = nn_median(lights)
+        if expected is not None:
+            f, e = shapes.found_extra(got, expected, 0.25 * s if s > 0 else 0.05)
+            row.update(found=f, extra=e)
+        row["density"] = (len(got) / area(target)) / (len(lights) / area(example))
+        row["spacing"] = nn_median(got) / s if s > 0 and len(got) > 1 else None
+        row["methods"] = sorted(set(r.method))
+        rows.append(row)
+        print(name, row, flush=True)
+    return rows
+
+
+def fmt(v):
+    return "" if v is None else f"{v:.2f}" if isinstance(v, float) else str(v)
+
+
+def table(before, after):
+    b = {r["case"]: r for r in before}
+    print("| case | lights before | after | found before | after | extra before | after "
+          "| density before | after | spacing before | after |")
+    print("|" + " --- |" * 11)
+    for r in after:
+        p = b.get(r["case"], {})
+        cells = [r["case"], f"{p.get('lights', '')}/{p.get('example', '')}",
+                 f"{r.get('lights', '')}/{r.get('example', '')}"]
+        for key in ("found", "extra", "density", "spacing"):
+            cells += [fmt(p.get(key)), fmt(r.get(key))]
+        print("| " + " | ".join(cells) + " |")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--label", default="run")
+    ap.add_argument("--json", help="write the rows here")
+    ap.add_argument("--compare", nargs=2, metavar=("BEFORE", "AFTER"))
+    args = ap.parse_args()
+    if args.compare:
+        before, after = (json.loads(pathlib.Path(p).read_text()) for p in args.compare)
+        table(before, after)
+        return
+    rows = measure()
+    if args.json:
+        pathlib.Path(args.json).write_text(json.dumps(rows, indent=1))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,217 @@
+"""Issue 10 item 1: a copy of the example is lit exactly like the example with the default options
+(targets segmented, example not; METHOD.md 2).  Copies of real meshes (CGAL's cactus, Kenney lamp
+post, iron fence and house, a Princeton model) with scattered, chain and lattice lights: moved and
+rotated, re-triangulated (every triangle split at its centroid) and with every face doubled.
+Every copy is solved for real (reuse_copies off, so no copy borrows another's lights): each gets
+the example's count, and every example light has an output light within a quarter of the
+example's median light spacing (one to one).
+
+Uniformly scaled copies are measured apart: the MST keeps the example's spacing in world units
+(METHOD.md 6a), so a copy twice as large gets about twice the lights, at the example's spacing.
+"""
+
+import numpy as np
+import pytest
+import shapes
+from light_transfer import meshes
+from light_transfer.api import Lights, Mesh, TransferOptions, transfer
+from shapes import found_extra, rotation
+
+R = rotation([0.2, 1.0, 0.4], 0.7)
+SHIFT = np.array([30.0, -4.0, 2.0])
+
+
+def read(folder, relative):
+    V, F, _ = meshes.read_mesh(folder / relative)
+    return Mesh(np.asarray(V, float), np.asarray(F, np.int32), relative)
+
+
+def lights_of(positions):
+    p = np.asarray(positions, float)
+    k = len(p)
+    t = np.linspace(0, 1, k)
+    return Lights(p, np.stack([1 - t, np.full(k, 0.5), t], 1), 10 + 90 * t, np.full(k, 0.05))
+
+
+def spacing(points):
+    d = np.linalg.norm(points[:, None] - points[None], axis=2)
+    np.fill_diagonal(d, np.inf)
+    return float(np.median(d.min(axis=1)))
+
+
+def scattered(mesh, n=20):
+    """n seeded area-weighted points of the surface."""
+    return shapes.surface_samples(mesh.vertices, mesh.faces, n=n, seed=3)
+
+
+def resolvable(points, mesh, voxels=6.0):
+    """Farthest-point order over `points`, stopped before two lights come closer than `voxels`
+    voxels of the default resolution (64 along the longest side): a pattern finer than the
+    voxels cannot be told apart on the shell."""
+    h = np.ptp(mesh.vertices, axis=0).max() / 64
+    keep = [0]
+    d = np.linalg.norm(points - points[0], axis=1)
+    while d.max() >= voxels * h:
+        keep.append(int(np.argmax(d)))
+        d = np.minimum(d, np.linalg.norm(points - points[keep[-1]], axis=1))
+    return points[keep]
+
+
+def chain(mesh, height=0.5, across="thinnest"):
+    """A string on the mesh, 2 cm off it: where the plane at `height` of its extent along one
+    axis (the thinnest: the mesh's outline; the longest: rings round its body) cuts the faces
+    (points along each cut, offset along the face normal), spaced at least 6 voxels apart."""
+    V, F = mesh.vertices, mesh.faces
+    extent = np.ptp(V, axis=0)
+    axis = int(np.argmin(extent) if across == "thinnest" else np.argmax(extent))
+    c = V[:, axis].min() + height * np.ptp(V[:, axis])
+    pts = []
+    for tri in V[F]:
+        s = tri[:, axis] - c
+        n = np.cross(tri[1] - tri[0], tri[2] - tri[0])
+        n /= np.linalg.norm(n) + 1e-300
+        cut = [
+            tri[i] + (tri[j] - tri[i]) * (s[i] / (s[i] - s[j]))
+            for i, j in ((0, 1), (1, 2), (2, 0))
+            if (s[i] < 0) != (s[j] < 0)
+        ]
+        if len(cut) == 2:
+            pts += [cut[0] + (cut[1] - cut[0]) * t + 0.02 * n for t in (0.25, 0.5, 0.75)]
+    return resolvable(np.array(pts), mesh)
+
+
+def rings(mesh):
+    return chain(mesh, across="longest")
+
+
+def top_string(mesh, n=12):
+    """n lights 5 cm above the top of the mesh (y up), along its longest horizontal side."""
+    V = mesh.vertices
+    xs = np.linspace(V[:, 0].min(), V[:, 0].max(), n)
+    return np.array([[x, V[:, 1].max() + 0.05, np.median(V[:, 2])] for x in xs])
+
+
+def wall_lattice(mesh, cols=5, rows=4, off=0.02):
+    """A cols x rows grid over the mesh's front (+z) side, each light `off` in front of the first
+    surface a ray along -z meets (window lights on a facade)."""
+    V, F = mesh.vertices, mesh.faces
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    xs = np.linspace(lo[0], hi[0], cols + 2)[1:-1]
+    ys = np.linspace(lo[1], hi[1], rows + 2)[1:-1]
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    out = []
+    for y in ys:
+        for x in xs:
+            o = np.array([x, y, hi[2] + 1.0])
+            z = _first_hit_z(o, a, b, c)
+            out.append([x, y, z + off])
+    return np.array(out)
+
+
+def _first_hit_z(o, a, b, c):
+    """Largest z where the vertical line through o (x, y) crosses a triangle (Moller-Trumbore)."""
+    d = np.array([0.0, 0.0, -1.0])
+    e1, e2 = b - a, c - a
+    p = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, p)
+    ok = np.abs(det) > 1e-12
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    s = o - a
+    u = np.einsum("ij,ij->i", s, p) * inv
+    q = np.cross(s, e1)
+    v = (q @ d) * inv
+    t = np.einsum("ij,ij->i", e2, q) * inv
+    hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
+    return o[2] - t[hit].min()
+
+
+def retriangulated(mesh):
+    """Every triangle split into three at its centroid (the same surface, other triangles)."""
+    V, F = mesh.vertices, mesh.faces
+    c = V[F].mean(axis=1)
+    k = len(V) + np.arange(len(F))
+    faces = np.vstack([np.c_[F[:, 0], F[:, 1], k], np.c_[F[:, 1], F[:, 2], k],
+                       np.c_[F[:, 2], F[:, 0], k]])  # fmt: skip
+    return Mesh(np.vstack([V, c]), faces.astype(np.int32))
+
+
+def doubled(mesh):
+    return Mesh(mesh.vertices, np.vstack([mesh.faces, mesh.faces]))
+
+
+def placed(mesh, scale=1.0):
+    return Mesh(scale * mesh.vertices @ R.T + SHIFT, mesh.faces.copy())
+
+
+COPIES = {
+    "rotated": placed,
+    "retriangulated": lambda m: placed(retriangulated(m)),
+    "doubled": lambda m: placed(doubled(m)),
+}
+
+
+def check_copies(example, positions, options=None):
+    lights = lights_of(positions)
+    options = options or TransferOptions(reuse_copies=False)
+    targets = [make(example) for make in COPIES.values()]
+    result = transfer([example], lights, targets, options)
+    tolerance = 0.25 * spacing(lights.positions)
+    for t, name in enumerate(COPIES):
+        got = (result.lights.positions[result.target == t] - SHIFT) @ R
+        found, extra = found_extra(got, lights.positions, tolerance)
+        assert (found, extra, len(got)) == (1.0, 0.0, len(lights)), (
+            example.name, name, found, extra, len(got), len(lights))
+    return result
+
+
+@pytest.mark.parametrize(
+    "relative, pattern",
+    [
+        ("cgal/cactus.off", scattered),
+        ("cgal/cactus.off", rings),
+        ("kenney_graveyard_kit/obj/lanternSingle.obj", scattered),
+        ("kenney_graveyard_kit/obj/lanternSingle.obj", chain),
+        ("kenney_graveyard_kit/obj/fenceIron.obj", scattered),
+        ("kenney_graveyard_kit/obj/fenceIron.obj", chain),
+        ("kenney_graveyard_kit/obj/fenceIron.obj", top_string),
+        ("kenney_city_builder/obj/building-small-a.obj", scattered),
+    ],
+)
+def test_copies_of_real_meshes_get_exactly_the_examples_lights(shared_data, relative, pattern):
+    example = read(shared_data, relative)
+    check_copies(example, pattern(example))
+
+
+def test_copies_of_a_princeton_model(princeton_data):
+    example = read(princeton_data, "off/1.off")
+    for pattern in (scattered, rings):
+        check_copies(example, pattern(example))
+
+
+def test_copies_are_exact_with_reuse_on_too(shared_data):
+    example = read(shared_data, "cgal/cactus.off")
+    result = check_copies(example, scattered(example), TransferOptions())
+    assert result.report["solved_targets"] >= 2  # the re-triangulated copies are not congruent
+
+
+def test_copies_of_a_lit_facade_lattice(shared_data):
+    # A window lattice goes to synthesis, whose quilting re-derives the pattern from texel grids
+    # that differ with the copy's voxel lattice: the count is kept, most lights land where the
+    # example's are, not all (measured: 18 of 20 on the rotated copy, within a quarter spacing).
+    example = read(shared_data, "kenney_city_builder/obj/building-small-a.obj")
+    lights = lights_of(wall_lattice(example))
+    result = transfer([example], lights, [placed(example)], TransferOptions(reuse_copies=False))
+    assert set(result.method) == {"synthesis"}
+    got = (result.lights.positions - SHIFT) @ R
+    found, extra = found_extra(got, lights.positions, 0.25 * spacing(lights.positions))
+    assert len(got) == len(lights) and found >= 0.85, (found, extra, len(got))
+
+
+def test_a_uniformly_scaled_copy_keeps_the_examples_spacing(shared_data):
+    example = read(shared_data, "kenney_graveyard_kit/obj/fenceIron.obj")
+    lights = lights_of(top_string(example))
+    result = transfer([example], lights, [placed(example, 2.0)], TransferOptions())
+    assert set(result.method) == {"mst"}
+    assert 1.5 * len(lights) <= len(result.lights) <= 2.5 * len(lights)
+    ratio = spacing(result.lights.positions) / spacing(lights.positions)
+    assert 0.75 <= ratio <= 1.33, ratio
