@@ -7,6 +7,7 @@
 #include <string>
 
 #include "detail/match_surface_sampling.h"
+#include "refine_lights.h"
 #include "voxel_shell.h"
 
 namespace light_transfer {
@@ -109,9 +110,14 @@ ExamplePreparation prepare_example(int example_part, const TriangleMesh& part,
   const VoxelShell shell = voxelize_shell(part, voxel.h, voxel_budget, progress);
   prep.shell_voxels = shell.centers.rows();
   prep.seconds_voxelize = seconds_since(t0);
+  // The MST is built on the lights' closest surface points (their feet), so that a copy's
+  // placements are those points carried over and refinement offsets each from there along its
+  // own direction: a light floating away from an edge or a spike comes back where it was.
+  MatrixX3d feet;
+  prep.light_directions = surface_offset_directions(part, lights, &feet);
   t0 = Clock::now();
   if (method == LayoutMethod::mst) {
-    prep.mst = prepare_mst_example(shell, lights, progress);
+    prep.mst = prepare_mst_example(shell, feet, progress);
   } else {
     SynthesisParameters sp = params.synthesis;
     sp.seed = params.seed;

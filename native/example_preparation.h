@@ -77,6 +77,9 @@ struct ExamplePreparation {
   std::optional<MstExample> mst;              ///< set for method mst.
   std::optional<SynthesisExample> synthesis;  ///< set for method synthesis.
   std::int64_t shell_voxels = 0;              ///< voxels of the example shell it was built from.
+  /// K x 3 unit direction from each light's closest point on the part to the light (zero on the
+  /// surface), for refine_lights_along.
+  MatrixX3d light_directions;
   double seconds_voxelize = 0.0, seconds_prepare = 0.0;
 };
 

@@ -20,7 +20,7 @@ double seconds_since(Clock::time_point t0) {
 /// Refines the placements onto the target and maps their sources to the example's whole set.
 void refine_into(PairPlacement& out, const TriangleMesh& target, const Placements& placed,
                  const Lights& example_lights, const VectorXd& example_offsets,
-                 const std::vector<int>& example_rows) {
+                 const std::vector<int>& example_rows, const OffsetDirections& directions) {
   RefineParameters rp;
   if (example_lights.size() >= 2) {
     const VectorXd nn = detail::nearest_neighbour_distances(example_lights.positions);
@@ -29,7 +29,8 @@ void refine_into(PairPlacement& out, const TriangleMesh& target, const Placement
   out.merge_radius = std::max(rp.merge_distance, 0.5 * out.voxel_size);
   if (placed.size() == 0) return;
   VectorXi kept;
-  out.lights = refine_lights(target, placed, example_lights, example_offsets, rp, &kept);
+  out.lights =
+      refine_lights_along(target, placed, example_lights, example_offsets, directions, rp, &kept);
   const auto n = static_cast<Eigen::Index>(out.lights.size());
   if (kept.size() != n) throw std::runtime_error("transfer: refinement lost track of its lights");
   out.source_a.resize(n);
@@ -54,12 +55,13 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
   out.voxel_size = prep.voxel.h;
   auto s = Clock::now();
   Placements placed;
+  PartFrame frame;
   {
     const VoxelShell shell = voxelize_shell(target, prep.voxel.h, voxel_budget, progress);
     out.shell_voxels = shell.centers.rows();
     out.t_voxelize = seconds_since(s);
     s = Clock::now();
-    const PartFrame frame = aligned_target_frame(example_frame, target, params.seed);
+    frame = aligned_target_frame(example_frame, target, params.seed);
     out.t_align = seconds_since(s);
     s = Clock::now();
     if (prep.method == LayoutMethod::mst) {
@@ -73,7 +75,14 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
     }
   }
   s = Clock::now();
-  refine_into(out, target, placed, example_lights, example_offsets, example_rows);
+  // Each light's own offset direction, carried from the example into the target like a normal:
+  // the inverse transpose of the frames' linear map example -> target.
+  OffsetDirections directions;
+  directions.example = prep.light_directions;
+  const Vector3d scale = (frame.hi - frame.lo).cwiseQuotient(prep.frame.hi - prep.frame.lo);
+  directions.to_target =
+      frame.axes * scale.cwiseInverse().asDiagonal() * prep.frame.axes.transpose();
+  refine_into(out, target, placed, example_lights, example_offsets, example_rows, directions);
   out.t_refine = seconds_since(s);
   return out;
 }

@@ -92,6 +92,10 @@ std::vector<int> merge_near(const MatrixX3d& p, double distance) {
 /// near concave edges (the bisector is only o / sqrt(2) from the walls) and, for lights inside a
 /// solid, near convex edges.  If a step lands on the wrong side of the surface (a thin wall), the
 /// last good point is kept; if the first one already does, the offset is halved until it does not.
+/// refine_lights_along keeps a light offset along its carried direction while the surface stays
+/// at least (1 - this) x the offset away from it (else another part of the surface is nearer).
+constexpr double kAlongSlack = 0.05;
+
 Vector3d offset_point(const detail::SurfaceQuery& query, const detail::SurfaceHit& hit,
                       double offset) {
   if (offset == 0.0) return hit.point;
@@ -137,7 +141,35 @@ VectorXd signed_surface_offsets(const TriangleMesh& mesh, const MatrixX3d& point
 Lights refine_lights(const TriangleMesh& target, const Placements& placements,
                      const Lights& example_lights, const VectorXd& example_offsets,
                      const RefineParameters& params, VectorXi* kept_out) {
+  return refine_lights_along(target, placements, example_lights, example_offsets,
+                             OffsetDirections{}, params, kept_out);
+}
+
+MatrixX3d surface_offset_directions(const TriangleMesh& mesh, const MatrixX3d& points,
+                                    MatrixX3d* closest) {
+  if (!points.allFinite()) throw std::invalid_argument("refine: points must be finite");
+  const detail::SurfaceQuery query(mesh);
+  MatrixX3d out = MatrixX3d::Zero(points.rows(), 3);
+  if (closest) closest->resize(points.rows(), 3);
+  tbb::parallel_for(Eigen::Index(0), points.rows(), [&](Eigen::Index i) {
+    const Vector3d p = points.row(i).transpose();
+    const Vector3d c = query.closest(p).point;
+    if (closest) closest->row(i) = c.transpose();
+    const Vector3d d = p - c;
+    if (d.norm() > 0.0) out.row(i) = d.normalized().transpose();
+  });
+  return out;
+}
+
+Lights refine_lights_along(const TriangleMesh& target, const Placements& placements,
+                           const Lights& example_lights, const VectorXd& example_offsets,
+                           const OffsetDirections& directions, const RefineParameters& params,
+                           VectorXi* kept_out) {
   validate(placements, example_lights, example_offsets, params);
+  const bool along = directions.example.rows() > 0;
+  if (along && (directions.example.rows() != example_lights.positions.rows() ||
+                !directions.example.allFinite() || !directions.to_target.allFinite()))
+    throw std::invalid_argument("refine: offset directions must be finite, one per example light");
   const detail::SurfaceQuery query(target);
   const auto n = placements.positions.rows();
   Lights all;
@@ -151,7 +183,20 @@ Lights refine_lights(const TriangleMesh& target, const Placements& placements,
     const double t = placements.blend[i];
     const double offset = (1.0 - t) * example_offsets[a] + t * example_offsets[b];
     const detail::SurfaceHit hit = query.closest(row(placements.positions, i));
-    all.positions.row(i) = offset_point(query, hit, offset).transpose();
+    bool placed = false;
+    if (along && offset != 0.0) {
+      const Vector3d d = directions.to_target * ((1.0 - t) * directions.example.row(a).transpose() +
+                                                 t * directions.example.row(b).transpose());
+      if (d.norm() > 0.0 && d.dot(hit.normal) * offset > 0.0) {
+        const Vector3d q = hit.point + std::abs(offset) * d.normalized();
+        const double s = query.closest(q).signed_distance;
+        if ((s > 0.0) == (offset > 0.0) && std::abs(s) >= (1.0 - kAlongSlack) * std::abs(offset)) {
+          all.positions.row(i) = q.transpose();
+          placed = true;
+        }
+      }
+    }
+    if (!placed) all.positions.row(i) = offset_point(query, hit, offset).transpose();
     all.colors.row(i) = (1.0 - t) * example_lights.colors.row(a) + t * example_lights.colors.row(b);
     all.energies[i] = (1.0 - t) * example_lights.energies[a] + t * example_lights.energies[b];
     all.radii[i] = (1.0 - t) * example_lights.radii[a] + t * example_lights.radii[b];

@@ -42,4 +42,29 @@ Lights refine_lights(const TriangleMesh& target, const Placements& placements,
                      const Lights& example_lights, const VectorXd& example_offsets,
                      const RefineParameters& params = {}, VectorXi* kept = nullptr);
 
+/// The directions from each example light's closest point on its part to the light (unit, world
+/// units of the example; zero for a light on the surface), with a map carrying them into the
+/// target (the frames' normal transform), for refine_lights_along.
+struct OffsetDirections {
+  MatrixX3d example;                          ///< K x 3, rows of unit length or zero.
+  Matrix3d to_target = Matrix3d::Identity();  ///< example direction -> target direction.
+};
+
+/// The unit directions from each point's closest point on `mesh` to the point (zero on it).
+/// @param[out] closest  if not null, #P x 3 closest points (world units).
+/// @throws std::invalid_argument as signed_surface_offsets.
+MatrixX3d surface_offset_directions(const TriangleMesh& mesh, const MatrixX3d& points,
+                                    MatrixX3d* closest = nullptr);
+
+/// refine_lights, but a light is offset from its closest target point along its example light's
+/// own direction carried over (where the closest point lies on an edge or a vertex, e.g. a light
+/// floating above a fence's spike, that direction is not the pseudo-normal, and the offset along
+/// the pseudo-normal would put a copy's light elsewhere).  Where the carried direction leaves the
+/// surface on the wrong side, or the point it gives lies nearer another part of the surface than
+/// the offset (a thin wall), the light is offset as refine_lights does.
+Lights refine_lights_along(const TriangleMesh& target, const Placements& placements,
+                           const Lights& example_lights, const VectorXd& example_offsets,
+                           const OffsetDirections& directions, const RefineParameters& params = {},
+                           VectorXi* kept = nullptr);
+
 }  // namespace light_transfer
