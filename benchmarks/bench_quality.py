@@ -30,7 +30,8 @@ import shapes  # noqa: E402
 
 
 def api():
-    from light_transfer import api as a, meshes
+    from light_transfer import api as a
+    from light_transfer import meshes
 
     return a, meshes
 
@@ -49,7 +50,9 @@ def lights_of(p):
 
 
 def area(mesh):
-    V, F = mesh.vertices, mesh.faces
+    """Surface area, each face counted once however often the mesh repeats it."""
+    V = mesh.vertices
+    F = mesh.faces[np.unique(np.sort(mesh.faces, axis=1), axis=0, return_index=True)[1]]
     return 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]),
                                 axis=1).sum()  # fmt: skip
 
@@ -123,6 +126,17 @@ def cases():
         ("low-wide block", tower, windows, box([0, 0, 0], [24, 12, 4]), None),
         ("L-shaped block", tower, windows, l_shape(), None),
     ]
+    house = read("kenney_city_builder/obj/building-small-a.obj")
+    lit = shapes.surface_samples(house.vertices, house.faces, n=20, seed=3)
+    lamp = read("kenney_graveyard_kit/obj/lanternSingle.obj")
+    lamp_lit = shapes.surface_samples(lamp.vertices, lamp.faces, n=20, seed=3)
+    doubled = a.Mesh(house.vertices, np.vstack([house.faces, house.faces]))
+    out += [
+        ("rigid house (scattered)", house, lit, moved(house), lit @ R.T + T),
+        ("re-meshed house", house, lit, moved(remeshed(house)), lit @ R.T + T),
+        ("doubled-faces house", house, lit, moved(doubled), lit @ R.T + T),
+        ("rigid lamp post (scattered)", lamp, lamp_lit, moved(lamp), lamp_lit @ R.T + T),
+    ]
     single, double = read_lantern("lanternSingle.obj"), read_lantern("lanternDouble.obj")
     out.append(("lamp post: single -> double", single[0], single[1].mean(0, keepdims=True),
                 double[0], np.array([g.mean(0) for g in double[2]])))
@@ -132,6 +146,8 @@ def cases():
     xs = np.linspace(V[:, 0].min(), V[:, 0].max(), 8)
     string = np.array([[x, top + 0.05, np.median(V[:, 2])] for x in xs])
     long = a.Mesh(V * [1.5, 1.0, 1.0], fence.faces.copy())
+    out.append(("rigid fence (string above the spikes)", fence, string, moved(fence),
+                string @ R.T + T))
     out.append(("fence 1.5x long", fence, string, long, None))
     return out
 

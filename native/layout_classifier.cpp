@@ -100,9 +100,10 @@ LayoutClassification classify_layout(const MatrixX3d& lights,
     out.linearity = lin_sum / counted;
     out.planarity = plan_sum / counted;
   }
-  const bool lines =
-      out.linearity >= params.min_linearity && out.chain_share >= params.min_chain_share;
   out.mean_neighbours = static_cast<double>(neighbours) / n;
+  const bool lines = out.linearity >= params.min_linearity &&
+                     out.chain_share >= params.min_chain_share &&
+                     out.mean_neighbours < params.min_neighbours;
   const bool lattice = out.planarity >= params.min_planarity &&
                        out.regularity >= params.min_regularity &&
                        out.mean_neighbours >= params.min_neighbours;

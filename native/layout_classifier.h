@@ -30,9 +30,9 @@ struct LayoutClassifierParameters {
   /// Fewer lights than this are always mst (a 2-D lattice needs at least 3 x 3). [1, 100]
   int min_lattice_lights = 9;
   /// Mean local planarity at or above which the neighbourhoods count as 2-D patches of a surface.
-  /// A lattice on a wall gives 0.7 to 1 (0.7 for rows 2 spacings apart), a 3-D scatter (a
-  /// chandelier, fairy lights in a tree) 0.1 to 0.35. (0, 1)
-  double min_planarity = 0.45;
+  /// Measured: a 2 x 12 grid with rows 1 spacing apart 0.42, rows 2 apart 0.77, a square lattice
+  /// about 1; uniform 3-D scatters 0.25 to 0.30 (5 sets of 60 lights). (0, 1)
+  double min_planarity = 0.4;
   /// Share of lights whose nearest-neighbour distance lies within regular_tolerance of the
   /// median at or above which the spacing counts as regular (a lattice).  Uniform random points
   /// in a square give 0.30 on average (at most 0.48 over 50 sets of 40), a window grid with 10 %
@@ -65,7 +65,8 @@ struct LayoutClassification {
 
 /// Classifies an example part's lights (METHOD.md 8):
 /// - fewer than min_lattice_lights, or mostly chains of the Euclidean MST with locally linear
-///   neighbourhoods (strings, outlines, cables) -> mst;
+///   neighbourhoods and neighbours along one direction only (mean_neighbours < min_neighbours:
+///   strings, outlines, cables; two rows one spacing apart are a ladder, not two strings) -> mst;
 /// - a 2-D lattice over a surface: planar neighbourhoods (planarity >= min_planarity), a regular
 ///   spacing (regularity >= min_regularity) and neighbours in two directions (mean_neighbours >=
 ///   min_neighbours, which a planar outline or a set of rows far apart does not reach)

@@ -120,7 +120,7 @@ TEST(LayoutClassifier, ThreeDScattersAreMst) {
   // 0.3, 0.6 and 0.9 long, 0.4 apart in height.
   const auto tree = classify_layout(scatter(60, {0, 0, 2}, {4, 4, 6}, 11));
   EXPECT_EQ(tree.method, LayoutMethod::mst);
-  EXPECT_LT(tree.planarity, 0.45);
+  EXPECT_LT(tree.planarity, 0.4);
   MatrixX3d chandelier(36, 3);
   for (int ring = 0; ring < 3; ++ring)
     for (int i = 0; i < 12; ++i) {
@@ -132,7 +132,7 @@ TEST(LayoutClassifier, ThreeDScattersAreMst) {
   const auto wall = classify_layout(scatter(60, {0, 0, 0}, {10, 0, 6}, 12));
   EXPECT_EQ(wall.method, LayoutMethod::mst);
   EXPECT_LT(wall.regularity, 0.6);
-  EXPECT_GT(wall.planarity, 0.45);
+  EXPECT_GT(wall.planarity, 0.4);
 }
 
 TEST(LayoutClassifier, APlanarRegularOutlineIsMst) {

@@ -49,9 +49,8 @@ TEST(TransferStages, ALightFartherThanItsPartsDiagonalIsRefused) {
 TEST(TransferStages, AWholeTargetIsItsUnsplitMesh) {
   // The cactus splits into several parts by default; a copy is taken whole, and the whole is
   // the mesh itself (faces in their order, SDF per face), not the parts glued back.
-  const TriangleMesh cactus = intake_mesh(shared_mesh("cgal/cactus.off").V,
-                                          shared_mesh("cgal/cactus.off").F)
-                                  .mesh;
+  const TriangleMesh cactus =
+      intake_mesh(shared_mesh("cgal/cactus.off").V, shared_mesh("cgal/cactus.off").F).mesh;
   TransferParameters p;
   std::vector<TransferPart> example = split_into_parts(cactus, 0, false, true, p.segmentation);
   std::vector<TransferPart> target = split_into_parts(cactus, 0, true, true, p.segmentation);
@@ -106,5 +105,5 @@ TEST(TransferStages, ChooseMethodsSendsA3DScatterToMst) {
   const std::vector<ExampleMethod> m = choose_methods(el, TransferParameters());
   EXPECT_EQ(m[0].method, LayoutMethod::mst);
   EXPECT_EQ(m[0].source, "auto");
-  EXPECT_LT(m[0].classification.planarity, 0.45);
+  EXPECT_LT(m[0].classification.planarity, 0.4);
 }
