@@ -1,11 +1,13 @@
 #include "example_preparation.h"
 
+#include <Eigen/Geometry>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
 #include "detail/match_surface_sampling.h"
+#include "refine_lights.h"
 #include "voxel_shell.h"
 
 namespace light_transfer {
@@ -29,12 +31,38 @@ void fit_vertex_bounds(PartFrame& f, const MatrixX3d& V) {
     }
 }
 
+/// Nodes and weights (area / 6) of the 6-point degree-3 rule on every triangle.
+void surface_quadrature(const TriangleMesh& mesh, MatrixX3d* nodes, VectorXd* weights) {
+  constexpr double kA = 0.659027622374092, kB = 0.231933368553031, kC = 0.109039009072877;
+  constexpr double kBary[6][3] = {{kA, kB, kC}, {kA, kC, kB}, {kB, kA, kC},
+                                  {kB, kC, kA}, {kC, kA, kB}, {kC, kB, kA}};
+  const Eigen::Index m = mesh.F.rows();
+  nodes->resize(6 * m, 3);
+  weights->resize(6 * m);
+  for (Eigen::Index f = 0; f < m; ++f) {
+    const Vector3d a = mesh.V.row(mesh.F(f, 0)).transpose();
+    const Vector3d b = mesh.V.row(mesh.F(f, 1)).transpose();
+    const Vector3d c = mesh.V.row(mesh.F(f, 2)).transpose();
+    const double area = 0.5 * (b - a).cross(c - a).norm();
+    for (int q = 0; q < 6; ++q) {
+      nodes->row(6 * f + q) = (kBary[q][0] * a + kBary[q][1] * b + kBary[q][2] * c).transpose();
+      (*weights)[6 * f + q] = area / 6.0;
+    }
+  }
+}
+
 }  // namespace
 
 SurfaceFrame surface_frame(const TriangleMesh& part, std::uint64_t seed) {
   SurfaceFrame out;
   out.samples = detail::sample_surface(part, kFrameSamples, seed);
-  out.frame = pca_frame(out.samples);
+  // The moments come from Strang & Fix's 6-point rule, exact for cubics over each triangle: the
+  // covariance and skewness of the surface itself, so a re-triangulated copy (whose random
+  // samples differ) gets the same frame; a near tie of two variances no longer turns the axes.
+  MatrixX3d nodes;
+  VectorXd weights;
+  surface_quadrature(part, &nodes, &weights);
+  out.frame = weights.sum() > 0.0 ? pca_frame_weighted(nodes, weights) : pca_frame(out.samples);
   fit_vertex_bounds(out.frame, part.V);
   return out;
 }
@@ -83,9 +111,14 @@ ExamplePreparation prepare_example(int example_part, const TriangleMesh& part,
   const VoxelShell shell = voxelize_shell(part, voxel.h, voxel_budget, progress);
   prep.shell_voxels = shell.centers.rows();
   prep.seconds_voxelize = seconds_since(t0);
+  // The MST is built on the lights' closest surface points (their feet), so that a copy's
+  // placements are those points carried over and refinement offsets each from there along its
+  // own direction: a light floating away from an edge or a spike comes back where it was.
+  MatrixX3d feet;
+  prep.light_directions = surface_offset_directions(part, lights, &feet);
   t0 = Clock::now();
   if (method == LayoutMethod::mst) {
-    prep.mst = prepare_mst_example(shell, lights, progress);
+    prep.mst = prepare_mst_example(shell, feet, progress);
   } else {
     SynthesisParameters sp = params.synthesis;
     sp.seed = params.seed;

@@ -157,6 +157,8 @@ void bind_transfer(py::module_& m) {
         d["chain_share"] = c.chain_share;
         d["linearity"] = c.linearity;
         d["planarity"] = c.planarity;
+        d["regularity"] = c.regularity;
+        d["mean_neighbours"] = c.mean_neighbours;
         d["median_spacing"] = c.median_spacing;
         return d;
       },
