@@ -59,17 +59,50 @@ class NearestSource : public boost::default_dijkstra_visitor {
   std::vector<int>* nearest_;
 };
 
-/// The A* counterpart of StopAtTarget.
+/// The A* counterpart of StopAtTarget; records every vertex it discovers (the only ones whose
+/// distance, cost and colour A* changes).
 class AstarStopAtTarget : public boost::default_astar_visitor {
  public:
-  explicit AstarStopAtTarget(Vertex target) : target_(target) {}
+  AstarStopAtTarget(Vertex target, std::vector<Vertex>* touched)
+      : target_(target), touched_(touched) {}
+  void discover_vertex(Vertex u, const Graph&) const { touched_->push_back(u); }
   void examine_vertex(Vertex u, const Graph&) const {
     if (u == target_) throw TargetReached{};
   }
 
  private:
   Vertex target_;
+  std::vector<Vertex>* touched_;
 };
+
+/// Per-thread A* state kept clean between calls (distances and costs infinite, colours white),
+/// so that a path costs O(voxels visited), not O(shell voxels) of fills and allocations.
+struct AstarScratch {
+  std::vector<double> dist, cost;
+  std::vector<Vertex> pred, touched;
+  std::vector<boost::default_color_type> color;
+
+  void fit(std::size_t n) {
+    if (dist.size() >= n) return;
+    dist.resize(n, kInfinity);
+    cost.resize(n, kInfinity);
+    pred.resize(n);
+    color.resize(n, boost::white_color);
+  }
+  void clean() {
+    for (Vertex v : touched) {
+      dist[v] = kInfinity;
+      cost[v] = kInfinity;
+      color[v] = boost::white_color;
+    }
+    touched.clear();
+  }
+};
+
+AstarScratch& astar_scratch() {
+  thread_local AstarScratch scratch;
+  return scratch;
+}
 
 /// Straight-line distance between voxel centres: a consistent A* heuristic, since every edge is
 /// exactly as long as the straight line between its voxel centres.
@@ -112,25 +145,42 @@ struct ShellGraph::Impl {
         [this](const Edge& e) { return length[graph[e].order]; });
   }
 
-  /// A* from a to b with the straight-line heuristic, stopping once b is settled.
-  void astar(int a, int b, std::vector<double>& dist, std::vector<Vertex>& pred) const {
-    const auto size = static_cast<std::size_t>(n);
-    dist.assign(size, kInfinity);
-    pred.resize(size);
-    std::vector<double> cost(size, kInfinity);
-    std::vector<boost::default_color_type> color(size);
+  /// A* from a to b with the straight-line heuristic, stopping once b is settled: the path's
+  /// voxels (a first; empty when unreachable) and its length (infinity when unreachable).
+  std::vector<int> astar(int a, int b, double* length) const {
+    AstarScratch& w = astar_scratch();
+    w.fit(static_cast<std::size_t>(n));
     auto index = boost::get(boost::vertex_index, graph);
+    const auto s = static_cast<Vertex>(a), t = static_cast<Vertex>(b);
+    const StraightLine heuristic(&ijk, t, h);
+    w.dist[s] = 0.0;
+    w.cost[s] = heuristic(s);
+    w.pred[s] = s;
+    w.touched.push_back(s);
     try {
-      boost::astar_search(graph, static_cast<Vertex>(a),
-                          StraightLine(&ijk, static_cast<Vertex>(b), h),
-                          AstarStopAtTarget(static_cast<Vertex>(b)),
-                          boost::make_iterator_property_map(pred.begin(), index),
-                          boost::make_iterator_property_map(cost.begin(), index),
-                          boost::make_iterator_property_map(dist.begin(), index), weights(), index,
-                          boost::make_iterator_property_map(color.begin(), index),
-                          std::less<double>(), std::plus<double>(), kInfinity, 0.0);
+      boost::astar_search_no_init(graph, s, heuristic, AstarStopAtTarget(t, &w.touched),
+                                  boost::make_iterator_property_map(w.pred.begin(), index),
+                                  boost::make_iterator_property_map(w.cost.begin(), index),
+                                  boost::make_iterator_property_map(w.dist.begin(), index),
+                                  weights(),
+                                  boost::make_iterator_property_map(w.color.begin(), index), index,
+                                  std::less<double>(), std::plus<double>(), kInfinity, 0.0);
     } catch (const TargetReached&) {
+    } catch (...) {
+      w.clean();
+      throw;
     }
+    const double d = w.dist[t];
+    if (length) *length = d;
+    std::vector<int> out;
+    if (std::isfinite(d))
+      for (Vertex v = t;; v = w.pred[v]) {
+        out.push_back(static_cast<int>(v));
+        if (v == s) break;
+      }
+    w.clean();
+    std::reverse(out.begin(), out.end());
+    return out;
   }
 
   /// Runs Dijkstra from the sources, filling dist and pred.  With a target, stops once it is
@@ -177,6 +227,98 @@ struct ShellGraph::Impl {
   }
 };
 
+namespace {
+
+using EdgeList = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
+
+/// Edges of one block of voxels, rows sorted by source voxel; blocks are joined in order, so the
+/// graph does not depend on the thread schedule.
+struct EdgeChunk {
+  EdgeList edges;
+  std::vector<Step> steps;
+  void emit(int v, int u, int order) {
+    edges.emplace_back(static_cast<std::uint32_t>(v), static_cast<std::uint32_t>(u));
+    steps.push_back(Step{static_cast<std::uint8_t>(order)});
+  }
+};
+
+/// The 26-neighbour edges of voxels sorted by (i, j, k): sorted voxels form columns of equal
+/// (i, j) with increasing k; the 9 neighbouring columns are looked up once per column (binary
+/// search), then each is swept with a pointer.
+std::vector<EdgeChunk> sorted_edges(const VoxelShell& shell, int n) {
+  std::vector<std::pair<int, int>> key;
+  std::vector<int> first;
+  for (int v = 0; v < n; ++v) {
+    const std::pair<int, int> ij{shell.ijk(v, 0), shell.ijk(v, 1)};
+    if (key.empty() || key.back() != ij) {
+      key.push_back(ij);
+      first.push_back(v);
+    }
+  }
+  first.push_back(n);
+  const int columns = static_cast<int>(key.size());
+  constexpr int kColumnsPerChunk = 1024;
+  std::vector<EdgeChunk> chunks(
+      static_cast<std::size_t>((columns + kColumnsPerChunk - 1) / kColumnsPerChunk));
+  tbb::parallel_for(0, static_cast<int>(chunks.size()), [&](int chunk) {
+    EdgeChunk& out = chunks[static_cast<std::size_t>(chunk)];
+    const int end = std::min(columns, (chunk + 1) * kColumnsPerChunk);
+    for (int c = chunk * kColumnsPerChunk; c < end; ++c) {
+      std::array<int, 9> ptr{}, stop{}, lateral{};
+      int count = 0;
+      for (int di = -1; di <= 1; ++di)
+        for (int dj = -1; dj <= 1; ++dj) {
+          const std::pair<int, int> want{key[static_cast<std::size_t>(c)].first + di,
+                                         key[static_cast<std::size_t>(c)].second + dj};
+          const auto it = std::lower_bound(key.begin(), key.end(), want);
+          if (it == key.end() || *it != want) continue;
+          const auto col = static_cast<std::size_t>(it - key.begin());
+          ptr[static_cast<std::size_t>(count)] = first[col];
+          stop[static_cast<std::size_t>(count)] = first[col + 1];
+          lateral[static_cast<std::size_t>(count)] = (di != 0) + (dj != 0);
+          ++count;
+        }
+      for (int v = first[static_cast<std::size_t>(c)]; v < first[static_cast<std::size_t>(c) + 1];
+           ++v) {
+        const int k = shell.ijk(v, 2);
+        for (std::size_t q = 0; q < static_cast<std::size_t>(count); ++q) {
+          while (ptr[q] < stop[q] && shell.ijk(ptr[q], 2) < k - 1) ++ptr[q];
+          for (int u = ptr[q]; u < stop[q] && shell.ijk(u, 2) <= k + 1; ++u)
+            if (u != v) out.emit(v, u, lateral[q] + (shell.ijk(u, 2) != k));
+        }
+      }
+    }
+  });
+  return chunks;
+}
+
+/// The 26-neighbour edges of an indexed shell in any order (26 lookups per voxel).
+std::vector<EdgeChunk> indexed_edges(const VoxelShell& shell, int n) {
+  constexpr int kChunk = 8192;
+  std::vector<EdgeChunk> chunks(static_cast<std::size_t>((n + kChunk - 1) / kChunk));
+  tbb::parallel_for(0, static_cast<int>(chunks.size()), [&](int chunk) {
+    EdgeChunk& out = chunks[static_cast<std::size_t>(chunk)];
+    const int end = std::min(n, (chunk + 1) * kChunk);
+    for (int v = chunk * kChunk; v < end; ++v) {
+      std::array<std::pair<int, int>, 26> row{};
+      std::size_t m = 0;
+      const int i = shell.ijk(v, 0), j = shell.ijk(v, 1), k = shell.ijk(v, 2);
+      for (int di = -1; di <= 1; ++di)
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int dk = -1; dk <= 1; ++dk) {
+            if (di == 0 && dj == 0 && dk == 0) continue;
+            const int u = shell.find(i + di, j + dj, k + dk);
+            if (u >= 0) row[m++] = {u, (di != 0) + (dj != 0) + (dk != 0)};
+          }
+      std::sort(row.begin(), row.begin() + static_cast<std::ptrdiff_t>(m));
+      for (std::size_t q = 0; q < m; ++q) out.emit(v, row[q].first, row[q].second);
+    }
+  });
+  return chunks;
+}
+
+}  // namespace
+
 ShellGraph::ShellGraph(const VoxelShell& shell) : impl_(std::make_unique<Impl>()) {
   const Eigen::Index rows = shell.ijk.rows();
   if (rows > std::numeric_limits<int>::max() / 2)
@@ -201,102 +343,17 @@ ShellGraph::ShellGraph(const VoxelShell& shell) : impl_(std::make_unique<Impl>()
     throw std::invalid_argument(
         "shell graph: the voxels are neither sorted by (i, j, k) nor indexed (call build_index)");
 
-  // Each worker fills the edges of a fixed block of voxels (rows sorted by target); blocks are
-  // joined in order, so the graph does not depend on the thread schedule.
-  using EdgeList = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
-  std::vector<EdgeList> chunk_edges;
-  std::vector<std::vector<Step>> chunk_steps;
-  const auto emit_to = [](EdgeList& e, std::vector<Step>& st, int v, int u, int order) {
-    e.emplace_back(static_cast<std::uint32_t>(v), static_cast<std::uint32_t>(u));
-    st.push_back(Step{static_cast<std::uint8_t>(order)});
-  };
-  if (sorted) {
-    // Sorted voxels form columns of equal (i, j) with increasing k: look up the 9 neighbouring
-    // columns once per column (binary search), then sweep each with a pointer.
-    std::vector<std::pair<int, int>> key;
-    std::vector<int> first;
-    for (int v = 0; v < n; ++v) {
-      const std::pair<int, int> ij{shell.ijk(v, 0), shell.ijk(v, 1)};
-      if (key.empty() || key.back() != ij) {
-        key.push_back(ij);
-        first.push_back(v);
-      }
-    }
-    first.push_back(n);
-    const int columns = static_cast<int>(key.size());
-    constexpr int kColumnsPerChunk = 1024;
-    const int chunks = (columns + kColumnsPerChunk - 1) / kColumnsPerChunk;
-    chunk_edges.resize(static_cast<std::size_t>(chunks));
-    chunk_steps.resize(static_cast<std::size_t>(chunks));
-    tbb::parallel_for(0, chunks, [&](int chunk) {
-      auto& e = chunk_edges[static_cast<std::size_t>(chunk)];
-      auto& st = chunk_steps[static_cast<std::size_t>(chunk)];
-      const int end = std::min(columns, (chunk + 1) * kColumnsPerChunk);
-      for (int c = chunk * kColumnsPerChunk; c < end; ++c) {
-        std::array<int, 9> ptr{}, stop{}, lateral{};
-        int count = 0;
-        for (int di = -1; di <= 1; ++di)
-          for (int dj = -1; dj <= 1; ++dj) {
-            const std::pair<int, int> want{key[static_cast<std::size_t>(c)].first + di,
-                                           key[static_cast<std::size_t>(c)].second + dj};
-            const auto it = std::lower_bound(key.begin(), key.end(), want);
-            if (it == key.end() || *it != want) continue;
-            const auto col = static_cast<std::size_t>(it - key.begin());
-            ptr[static_cast<std::size_t>(count)] = first[col];
-            stop[static_cast<std::size_t>(count)] = first[col + 1];
-            lateral[static_cast<std::size_t>(count)] = (di != 0) + (dj != 0);
-            ++count;
-          }
-        for (int v = first[static_cast<std::size_t>(c)]; v < first[static_cast<std::size_t>(c) + 1];
-             ++v) {
-          const int k = shell.ijk(v, 2);
-          for (std::size_t q = 0; q < static_cast<std::size_t>(count); ++q) {
-            while (ptr[q] < stop[q] && shell.ijk(ptr[q], 2) < k - 1) ++ptr[q];
-            for (int u = ptr[q]; u < stop[q] && shell.ijk(u, 2) <= k + 1; ++u)
-              if (u != v) emit_to(e, st, v, u, lateral[q] + (shell.ijk(u, 2) != k));
-          }
-        }
-      }
-    });
-  } else {
-    constexpr int kChunk = 8192;
-    const int chunks = (n + kChunk - 1) / kChunk;
-    chunk_edges.resize(static_cast<std::size_t>(chunks));
-    chunk_steps.resize(static_cast<std::size_t>(chunks));
-    tbb::parallel_for(0, chunks, [&](int chunk) {
-      auto& e = chunk_edges[static_cast<std::size_t>(chunk)];
-      auto& st = chunk_steps[static_cast<std::size_t>(chunk)];
-      const int end = std::min(n, (chunk + 1) * kChunk);
-      for (int v = chunk * kChunk; v < end; ++v) {
-        std::array<std::pair<int, int>, 26> row{};
-        std::size_t m = 0;
-        const int i = shell.ijk(v, 0), j = shell.ijk(v, 1), k = shell.ijk(v, 2);
-        for (int di = -1; di <= 1; ++di)
-          for (int dj = -1; dj <= 1; ++dj)
-            for (int dk = -1; dk <= 1; ++dk) {
-              if (di == 0 && dj == 0 && dk == 0) continue;
-              const int u = shell.find(i + di, j + dj, k + dk);
-              if (u >= 0) row[m++] = {u, (di != 0) + (dj != 0) + (dk != 0)};
-            }
-        std::sort(row.begin(), row.begin() + static_cast<std::ptrdiff_t>(m));
-        for (std::size_t q = 0; q < m; ++q) emit_to(e, st, v, row[q].first, row[q].second);
-      }
-    });
-  }
-  const int chunks = static_cast<int>(chunk_edges.size());
+  std::vector<EdgeChunk> chunks = sorted ? sorted_edges(shell, n) : indexed_edges(shell, n);
   std::size_t m = 0;
-  for (const auto& e : chunk_edges) m += e.size();
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+  for (const EdgeChunk& c : chunks) m += c.edges.size();
+  EdgeList edges;
   std::vector<Step> steps;
   edges.reserve(m);
   steps.reserve(m);
-  for (int c = 0; c < chunks; ++c) {
-    auto& e = chunk_edges[static_cast<std::size_t>(c)];
-    auto& st = chunk_steps[static_cast<std::size_t>(c)];
-    edges.insert(edges.end(), e.begin(), e.end());
-    steps.insert(steps.end(), st.begin(), st.end());
-    std::vector<std::pair<std::uint32_t, std::uint32_t>>().swap(e);
-    std::vector<Step>().swap(st);
+  for (EdgeChunk& c : chunks) {
+    edges.insert(edges.end(), c.edges.begin(), c.edges.end());
+    steps.insert(steps.end(), c.steps.begin(), c.steps.end());
+    c = EdgeChunk{};
   }
   impl_->graph = Graph(boost::edges_are_sorted, edges.begin(), edges.end(), steps.begin(),
                        static_cast<std::uint32_t>(n));
@@ -323,19 +380,7 @@ VectorXd ShellGraph::distances(const std::vector<int>& sources, std::vector<int>
 std::vector<int> ShellGraph::path(int a, int b, double* length) const {
   impl_->check(a, "path start");
   impl_->check(b, "path end");
-  std::vector<double> dist;
-  std::vector<Vertex> pred;
-  impl_->astar(a, b, dist, pred);
-  const double d = dist[static_cast<std::size_t>(b)];
-  if (length) *length = d;
-  std::vector<int> out;
-  if (!std::isfinite(d)) return out;
-  for (Vertex v = static_cast<Vertex>(b);; v = pred[v]) {
-    out.push_back(static_cast<int>(v));
-    if (v == static_cast<Vertex>(a)) break;
-  }
-  std::reverse(out.begin(), out.end());
-  return out;
+  return impl_->astar(a, b, length);
 }
 
 }  // namespace light_transfer

@@ -521,48 +521,45 @@ TransferResult execute_plan(const TransferPlan& plan, const TransferParameters& 
   return result;
 }
 
-namespace {
-
-/// Which targets to solve, and for each copy the solved target and the map of its lights.
-struct CopyPlan {
-  std::vector<char> solve;
-  std::vector<int> source;                ///< per target: the solved target it copies, or -1.
-  std::vector<SimilarityTransform> move;  ///< per target: solved target -> this one.
-};
-
-/// Copies of an earlier target at the same scale (a scaled copy gets the example's spacing in
-/// world units, so more or fewer lights: it is solved on its own).
-CopyPlan plan_copies(const std::vector<TriangleMesh>& targets, const TransferParameters& params) {
+TargetCopies find_target_copies(const std::vector<TriangleMesh>& targets,
+                                const TransferParameters& params) {
   const std::size_t n = targets.size();
-  CopyPlan out{std::vector<char>(n, 1), std::vector<int>(n, -1),
-               std::vector<SimilarityTransform>(n)};
+  TargetCopies out{std::vector<char>(n, 1), std::vector<int>(n, -1),
+                   std::vector<SimilarityTransform>(n)};
   if (!params.reuse_copies || n < 2) return out;
   const std::vector<Congruence> c = find_congruent_meshes(targets);
-  constexpr double kSameScale = 1e-6;
   for (std::size_t m = 0; m < n; ++m) {
     const int r = c[m].representative;
     if (r == static_cast<int>(m)) continue;
-    for (std::size_t s = static_cast<std::size_t>(r); s < m; ++s) {
-      if (c[s].representative != r || !out.solve[s]) continue;
-      if (std::abs(c[m].transform.scale / c[s].transform.scale - 1.0) > kSameScale) continue;
-      // m = T_m(rep), s = T_s(rep): m = T_m(T_s^-1(s)).
-      const SimilarityTransform& tm = c[m].transform;
-      const SimilarityTransform& ts = c[s].transform;
-      SimilarityTransform move;
-      move.rotation = tm.rotation * ts.rotation.transpose();
-      move.scale = tm.scale / ts.scale;
-      move.translation = tm.translation - move.scale * (move.rotation * ts.translation);
-      out.solve[m] = 0;
-      out.source[m] = static_cast<int>(s);
-      out.move[m] = move;
-      break;
-    }
+    out.solve[m] = 0;
+    out.source[m] = r;
+    out.move[m] = c[m].transform;  // m ≈ transform(r); r is its own representative.
   }
   return out;
 }
 
-/// The result for every target: solved targets as they are, copies moved from their source.
-TransferResult expand_copies(const TransferResult& solved, const CopyPlan& copies) {
+namespace {
+
+/// A source's report row for a copy scaled by s: lengths scale by s, areas by s^2.
+TargetPartReport scaled_row(TargetPartReport row, int target, int source, double s) {
+  row.target = target;
+  row.copy_of = source;
+  row.voxel_size *= s;
+  row.figures.area *= s * s;
+  row.figures.density /= s * s;
+  row.figures.median_mst_edge *= s;
+  row.figures.median_nn_distance *= s;
+  const auto ratio_of = [](double t, double e) { return (t > 0.0 && e > 0.0) ? t / e : 0.0; };
+  row.density_ratio = ratio_of(row.figures.density, row.example_figures.density);
+  row.mst_edge_ratio = ratio_of(row.figures.median_mst_edge, row.example_figures.median_mst_edge);
+  row.nn_distance_ratio =
+      ratio_of(row.figures.median_nn_distance, row.example_figures.median_nn_distance);
+  return row;
+}
+
+}  // namespace
+
+TransferResult expand_copies(const TransferResult& solved, const TargetCopies& copies) {
   TransferResult out;
   out.report = solved.report;
   out.report.target_parts.clear();
@@ -579,17 +576,20 @@ TransferResult expand_copies(const TransferResult& solved, const CopyPlan& copie
   for (std::size_t t = 0; t < n; ++t) {
     const bool copy = !copies.solve[t];
     const int from = copy ? copies.source[t] : static_cast<int>(t);
+    const double s = copy ? copies.move[t].scale : 1.0;
     for (int p : parts[from]) {
-      out.report.target_parts.push_back(solved.report.target_parts[p]);
-      out.report.target_parts.back().target = static_cast<int>(t);
-      out.report.target_parts.back().copy_of = copy ? from : -1;
+      if (copy)
+        out.report.target_parts.push_back(
+            scaled_row(solved.report.target_parts[p], static_cast<int>(t), from, s));
+      else
+        out.report.target_parts.push_back(solved.report.target_parts[p]);
     }
     for (int q : rows[from]) {
       const Vector3d p = solved.lights.positions.row(q).transpose();
       out.lights.positions.row(row) = (copy ? copies.move[t].apply(p) : p).transpose();
       out.lights.colors.row(row) = solved.lights.colors.row(q);
-      out.lights.energies[row] = solved.lights.energies[q];
-      out.lights.radii[row] = solved.lights.radii[q];
+      out.lights.energies[row] = s * s * solved.lights.energies[q];
+      out.lights.radii[row] = s * solved.lights.radii[q];
       out.target[row] = static_cast<int>(t);
       out.example_part[row] = solved.example_part[q];
       out.source_a[row] = solved.source_a[q];
@@ -602,7 +602,87 @@ TransferResult expand_copies(const TransferResult& solved, const CopyPlan& copie
   return out;
 }
 
-}  // namespace
+TransferPlan select_targets(const TransferPlan& plan, const std::vector<int>& targets) {
+  std::vector<char> keep;
+  for (int t : targets) {
+    if (t < 0) bad("select_targets: negative target " + str(t));
+    if (static_cast<std::size_t>(t) >= keep.size()) keep.resize(static_cast<std::size_t>(t) + 1);
+    keep[static_cast<std::size_t>(t)] = 1;
+  }
+  TransferPlan out;
+  out.example_parts = plan.example_parts;
+  out.example_lights = plan.example_lights;
+  out.methods = plan.methods;
+  out.timings = plan.timings;
+  out.matches.example = plan.matches.example;
+  out.matches.sdf_term = plan.matches.sdf_term;
+  std::vector<Eigen::Index> rows;
+  for (std::size_t p = 0; p < plan.target_parts.size(); ++p) {
+    const auto m = static_cast<std::size_t>(plan.target_parts[p].mesh);
+    if (m < keep.size() && keep[m]) rows.push_back(static_cast<Eigen::Index>(p));
+  }
+  out.matches.match.resize(static_cast<Eigen::Index>(rows.size()));
+  out.matches.distance.resize(static_cast<Eigen::Index>(rows.size()));
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto p = static_cast<std::size_t>(rows[i]);
+    out.target_parts.push_back(plan.target_parts[p]);
+    out.matches.target.push_back(plan.matches.target[p]);
+    out.matches.match[static_cast<Eigen::Index>(i)] = plan.matches.match[rows[i]];
+    out.matches.distance[static_cast<Eigen::Index>(i)] = plan.matches.distance[rows[i]];
+  }
+  return out;
+}
+
+TransferResult merge_results(const std::vector<TransferResult>& shards) {
+  TransferResult out;
+  if (shards.empty()) return out;
+  int total = 0;
+  for (const TransferResult& r : shards) total += r.lights.size();
+  resize_lights(out, total);
+  TransferReport& rep = out.report;
+  rep = shards.front().report;
+  rep.target_parts.clear();
+  rep.timings.clear();
+  rep.preparations = 0;
+  int row = 0;
+  for (const TransferResult& r : shards) {
+    const int n = r.lights.size();
+    out.lights.positions.middleRows(row, n) = r.lights.positions;
+    out.lights.colors.middleRows(row, n) = r.lights.colors;
+    out.lights.energies.segment(row, n) = r.lights.energies;
+    out.lights.radii.segment(row, n) = r.lights.radii;
+    out.target.segment(row, n) = r.target;
+    out.example_part.segment(row, n) = r.example_part;
+    out.source_a.segment(row, n) = r.source_a;
+    out.source_b.segment(row, n) = r.source_b;
+    out.blend.segment(row, n) = r.blend;
+    std::copy(r.method.begin(), r.method.end(), out.method.begin() + row);
+    row += n;
+    const TransferReport& s = r.report;
+    rep.target_parts.insert(rep.target_parts.end(), s.target_parts.begin(), s.target_parts.end());
+    for (const auto& [name, t] : s.timings) add_timing(rep.timings, name, t);
+    rep.preparations += s.preparations;
+    rep.peak_voxels = std::max(rep.peak_voxels, s.peak_voxels);
+    rep.seconds = std::max(rep.seconds, s.seconds);
+    rep.threads = std::max(rep.threads, s.threads);
+  }
+  return out;
+}
+
+void intake_all(const std::vector<TriangleMesh>& example_meshes,
+                const std::vector<TriangleMesh>& target_meshes, std::vector<TriangleMesh>* examples,
+                std::vector<TriangleMesh>* targets) {
+  examples->assign(example_meshes.size(), {});
+  targets->assign(target_meshes.size(), {});
+  const std::size_t ne = example_meshes.size();
+  parallel_in_order(ne + target_meshes.size(), [&](std::size_t m) {
+    if (m < ne)
+      (*examples)[m] = intake_for_transfer(example_meshes[m], static_cast<int>(m), "example mesh");
+    else
+      (*targets)[m - ne] =
+          intake_for_transfer(target_meshes[m - ne], static_cast<int>(m - ne), "target");
+  });
+}
 
 TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
                                const Lights& example_lights,
@@ -618,17 +698,11 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
   TransferResult result;
   arena.execute([&] {
     auto t0 = Clock::now();
-    std::vector<TriangleMesh> examples(example_meshes.size()), meshes(targets.size());
-    parallel_in_order(examples.size() + meshes.size(), [&](std::size_t m) {
-      if (m < examples.size())
-        examples[m] = intake_for_transfer(example_meshes[m], static_cast<int>(m), "example mesh");
-      else
-        meshes[m - examples.size()] = intake_for_transfer(
-            targets[m - examples.size()], static_cast<int>(m - examples.size()), "target");
-    });
+    std::vector<TriangleMesh> examples, meshes;
+    intake_all(example_meshes, targets, &examples, &meshes);
     const double t_intake = seconds_since(t0);
     t0 = Clock::now();
-    const CopyPlan copies = plan_copies(meshes, params);
+    const TargetCopies copies = find_target_copies(meshes, params);
     const double t_copies = seconds_since(t0);
     TransferPlan plan =
         plan_transfer(examples, example_lights, meshes, copies.solve, params, progress);

@@ -6,6 +6,7 @@
 #include <utility>
 #include <vector>
 
+#include "congruent_meshes.h"
 #include "example_preparation.h"
 #include "lights.h"
 #include "progress.h"
@@ -55,8 +56,8 @@ struct TargetPartReport {
   double mst_edge_ratio = 0.0;
   double nn_distance_ratio = 0.0;
   std::string skipped;  ///< why it got no lights ("" when it got some).
-  /// The target whose solution this one's lights are moved from (a copy of it up to a rigid
-  /// motion or reflection, found after intake), or -1 when it was solved itself.
+  /// The target whose solution this one's lights are moved from (a copy of it up to a similarity,
+  /// found after intake; figures scaled with it), or -1 when it was solved itself.
   int copy_of = -1;
 };
 
@@ -118,9 +119,55 @@ TransferResult execute_plan(const TransferPlan& plan, const TransferParameters& 
                             const ProgressCallback& progress = {},
                             PreparationCache* cache = nullptr);
 
+/// The plan restricted to the target parts of the given target meshes (a shard for execute_plan
+/// elsewhere: the example side is kept whole).  execute_plan of disjoint shards, merged by
+/// merge_results in target order, gives the lights of execute_plan on the whole plan.
+/// @throws std::invalid_argument for a negative target index.
+TransferPlan select_targets(const TransferPlan& plan, const std::vector<int>& targets);
+
+/// Results of execute_plan on shards of disjoint targets, concatenated in the order given:
+/// lights and report rows in order, timings summed by stage, preparations summed, peak voxels
+/// and seconds the largest, threads the most.  The example rows come from the first result.
+TransferResult merge_results(const std::vector<TransferResult>& shards);
+
+/// intake_for_transfer of every example mesh and target (meshes in parallel, in input order).
+/// @throws std::invalid_argument naming the first bad mesh in input order.
+void intake_all(const std::vector<TriangleMesh>& example_meshes,
+                const std::vector<TriangleMesh>& target_meshes, std::vector<TriangleMesh>* examples,
+                std::vector<TriangleMesh>* targets);
+
+/// Which targets a run solves, and how each other target's lights follow from a solved one.
+struct TargetCopies {
+  std::vector<char> solve;                ///< per target: 1 when it is solved.
+  std::vector<int> source;                ///< per target: the solved target it copies, or -1.
+  std::vector<SimilarityTransform> move;  ///< per target: source -> this target (else identity).
+};
+
+/// The copies among targets after intake (find_congruent_meshes; each copy's source is the
+/// representative of its class, the first of them).  Nothing is a copy when
+/// params.reuse_copies is false or there is one target.
+/// @throws std::invalid_argument from find_congruent_meshes.
+TargetCopies find_target_copies(const std::vector<TriangleMesh>& targets,
+                                const TransferParameters& params);
+
+/// The result for every target from the result of the solved ones (execute_plan of a plan made
+/// with copies.solve): solved targets as they are, each copy with its source's lights mapped by
+/// the similarity (positions s R x + t, radii x s, energies x s^2, see transfer_lights) and its
+/// source's report rows (copy_of set, areas x s^2, lengths x s).  Lights in target order.
+TransferResult expand_copies(const TransferResult& solved, const TargetCopies& copies);
+
 /// Runs the whole method: intake every mesh; targets that are copies of an earlier target up to
-/// a rigid motion or reflection (find_congruent_meshes, same scale) are not solved again: they get
-/// that target's lights moved by the similarity; segment the example meshes (segment_example) and
+/// a similarity (find_congruent_meshes: rigid motion, reflection and uniform scale s) are not
+/// solved again: they get the lights of the first target of their class (the representative)
+/// mapped by the similarity: positions by x -> s R x + t, radii times s and energies times s^2,
+/// so the copy is lit like the representative scaled with it (a point light's irradiance at
+/// distance d is E / (4 pi d^2): at s times the distance, s^2 the energy lights its walls as
+/// brightly; colours unchanged).  This is what solving the copy gives when the example is scaled
+/// by s alike (the pipeline is scale-covariant, tested), and it is deliberately not what METHOD
+/// 6a's world spacing gives for a scaled copy of an unscaled example (s times the lights along
+/// each chain): a scaled copy's windows and lamps scale with it, so its lights must too.  Set
+/// reuse_copies = false to solve every target on its own at the example's world spacing.
+/// Segment the example meshes (segment_example) and
 /// targets (segment_targets) into parts; assign each example light to the nearest example part;
 /// describe and match parts; for each matched target part whose example part has lights:
 /// voxelize both at the pair's h (pair_voxel_size), align their PCA frames, transfer by the part's

@@ -33,8 +33,8 @@ struct TransferParameters {
   std::map<int, std::string> method_overrides;
   bool segment_example = false;  ///< split each example mesh into parts by SDF segmentation.
   bool segment_targets = true;   ///< split each target into parts (else each target is one part).
-  /// Solve a target that is a copy of an earlier one (rigid motion or reflection, same scale)
-  /// once and move its lights (find_congruent_meshes after intake).
+  /// Solve a target that is a copy of an earlier one (rigid motion, reflection, uniform scale)
+  /// once and map its lights by the similarity (see transfer_lights; find_congruent_meshes).
   bool reuse_copies = true;
   SegmentationParameters segmentation;  ///< METHOD.md 1 (clusters, smoothing, min_part_area).
   /// Target parts farther than this (descriptor_distance) from every example part get no

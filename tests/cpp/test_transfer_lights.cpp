@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "test_meshes.h"
 #include "transfer_lights.h"
 
 using namespace light_transfer;
@@ -152,6 +153,90 @@ TEST(TransferLights, RigidCopiesAreSolvedOnceAndMoved) {
   const TransferResult s = transfer_lights({kPole, kHead}, head_lights(), {target, moved}, p);
   EXPECT_EQ(s.report.solved_targets, 2);
   EXPECT_EQ(s.lights.size(), r.lights.size());
+}
+
+namespace {
+
+/// Lights 0.05 off every 15th face of a mesh (at its centroid, along its normal).
+Lights surface_lights(const TriangleMesh& m) {
+  std::vector<Vector3d> p;
+  for (Eigen::Index f = 0; f < m.F.rows(); f += 15) {
+    const Vector3d a = m.V.row(m.F(f, 0)), b = m.V.row(m.F(f, 1)), c = m.V.row(m.F(f, 2));
+    const Vector3d n = (b - a).cross(c - a);
+    if (n.norm() < 1e-12) continue;
+    p.push_back((a + b + c) / 3.0 + 0.05 * n.normalized());
+  }
+  MatrixX3d out(static_cast<Eigen::Index>(p.size()), 3);
+  for (std::size_t i = 0; i < p.size(); ++i) out.row(static_cast<Eigen::Index>(i)) = p[i];
+  Lights l = lights_of(out);
+  for (Eigen::Index i = 0; i < out.rows(); ++i) l.energies[i] = 5.0 + static_cast<double>(i % 7);
+  return l;
+}
+
+TriangleMesh mapped(const TriangleMesh& m, double s, const Matrix3d& r, const Vector3d& t) {
+  TriangleMesh out = m;
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i)
+    out.V.row(i) = (s * (r * m.V.row(i).transpose()) + t).transpose();
+  return out;
+}
+
+}  // namespace
+
+// A copy scaled 2x is not solved again: it gets its representative's lights, positions and radii
+// scaled by 2, energies by 4; and that is what solving it gives with the example scaled alike (the
+// pipeline is scale-covariant), for both layout methods, on a Kenney building.  The copy is scaled
+// about the origin: voxel grids are anchored at the world origin, so a copy moved by a fraction of
+// a voxel is voxelized with another phase and solving it differs by up to about a voxel (for
+// rigid copies as well); reusing does not.
+TEST(TransferLights, ScaledCopyReuseEqualsSolvingIt) {
+  const TriangleMesh building = test::shared_mesh("kenney_city_builder/obj/building-small-a.obj");
+  const Lights lights = surface_lights(building);
+  ASSERT_GE(lights.size(), 8);
+  const Matrix3d turn = Eigen::AngleAxisd(0.6, Vector3d(0.1, 0.2, 1.0).normalized()).matrix();
+  const TriangleMesh first = mapped(building, 1.0, turn, Vector3d(7, -2, 0.5));
+  const TriangleMesh twice = mapped(first, 2.0, Matrix3d::Identity(), Vector3d::Zero());
+  for (const char* method : {"mst", "synthesis"}) {
+    TransferParameters p;
+    p.method = method;
+    const TransferResult reused = transfer_lights({building}, lights, {first, twice}, p);
+    EXPECT_EQ(reused.report.solved_targets, 1) << method;
+    ASSERT_FALSE(reused.report.target_parts.empty());
+    EXPECT_EQ(reused.report.target_parts.back().copy_of, 0) << method;
+    // The example scaled with the copy: positions and radii x2, energies x4.
+    const TriangleMesh example2 = mapped(building, 2.0, Matrix3d::Identity(), Vector3d::Zero());
+    Lights lights2 = lights;
+    lights2.positions = 2.0 * lights.positions;
+    lights2.radii *= 2.0;
+    lights2.energies *= 4.0;
+    const TransferResult turned2 = transfer_lights({example2}, lights2, {twice}, p);
+    std::vector<int> rows;
+    for (int i = 0; i < reused.lights.size(); ++i)
+      if (reused.target[i] == 1) rows.push_back(i);
+    ASSERT_GT(rows.size(), 4u) << method;
+    ASSERT_EQ(static_cast<int>(rows.size()), turned2.lights.size()) << method;
+    const double h = turned2.report.target_parts[0].voxel_size;
+    ASSERT_GT(h, 0.0);
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      const int i = rows[k], j = static_cast<int>(k);
+      EXPECT_LT((reused.lights.positions.row(i) - turned2.lights.positions.row(j)).norm(), 1e-6 * h)
+          << method << " light " << k;
+      EXPECT_NEAR(reused.lights.radii[i], turned2.lights.radii[j], 1e-9) << method;
+      EXPECT_NEAR(reused.lights.energies[i], turned2.lights.energies[j], 1e-9) << method;
+    }
+    // Against the representative: radii x2, energies x4 row by row.
+    std::vector<int> base;
+    for (int i = 0; i < reused.lights.size(); ++i)
+      if (reused.target[i] == 0) base.push_back(i);
+    ASSERT_EQ(base.size(), rows.size());
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      EXPECT_NEAR(reused.lights.radii[rows[k]], 2.0 * reused.lights.radii[base[k]], 1e-9);
+      EXPECT_NEAR(reused.lights.energies[rows[k]], 4.0 * reused.lights.energies[base[k]], 1e-9);
+    }
+    const TargetPartReport& a = reused.report.target_parts.front();
+    const TargetPartReport& b = reused.report.target_parts.back();
+    EXPECT_NEAR(b.figures.area, 4.0 * a.figures.area, 1e-9 * b.figures.area);
+    EXPECT_NEAR(b.voxel_size, 2.0 * a.voxel_size, 1e-12);
+  }
 }
 
 TEST(TransferLights, PairVoxelSizeLadder) {

@@ -1,0 +1,166 @@
+"""The paper's three timed cases (Hu & Wang 2018, Table 2) against the paper's seconds, per stage
+and for the whole process, as ratios (paper / ours: above 1 = faster than the paper).
+
+Run from the project root after the build:
+
+    PYTHONPATH=addon python3 benchmarks/bench_paper.py [--repeat 5] [--threads 1]
+
+The paper's table: voxelization of 216 triangles into 32^3 = 32,768 voxels 1.121 s; MST-based
+generation, 91 lights on 216 triangles, 1.306 s; texture-synthesis-based generation, 248 lights
+on 216 triangles, 3.752 s.  Its meshes are not published; the closest real ones in
+../shared/data (Kenney, CC0):
+- voxelization: graveyard gravestoneBevel (216 triangles), voxelize_shell at h = longest side / 32;
+- MST: gravestoneBevel with 91 lights (farthest-point sampling of its surface, 2 % of its size off
+  it) onto the same model stretched 1.5x along its longest axis (so lights are inserted), method
+  mst, resolution 32, through api.transfer (the whole pipeline: intake, parts, matching, the
+  example preparation, voxelization, alignment, MST, refinement);
+- synthesis: castle wall (the triangles of wall.obj) with 248 lights on a regular lattice over
+  its two broad faces, 5 cm off them, onto the wall stretched 1.5x along its length, method
+  synthesis, resolution 32, through api.transfer.
+Per stage: the report's seconds of that stage (voxelization: both shells of the pair; mst or
+synthesis: the example preparation and the target side), beside the paper's figure for the
+whole case (the paper times each case as one process, so the stage ratio is a lower bound).
+Whole: api.transfer's wall seconds against the paper's figure.  --threads 1 (default) measures
+one core, as a per-stage comparison should; every figure is the median of --repeat runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import statistics
+import time
+
+import numpy as np
+from light_transfer import api, meshes
+from light_transfer._native_loader import native
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "data"
+PAPER = {"voxelization": 1.121, "mst": 1.306, "synthesis": 3.752}  # seconds, Table 2
+GRAVESTONE = DATA / "kenney_graveyard_kit" / "obj" / "gravestoneBevel.obj"
+WALL = DATA / "kenney_castle_kit" / "obj" / "wall.obj"
+
+
+def surface_samples(V, F, n, seed=0):
+    """n area-weighted surface points and their face normals (a benchmark input, not a stage)."""
+    tri = V[F]
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    area = 0.5 * np.linalg.norm(cross, axis=1)
+    rng = np.random.default_rng(seed)
+    face = rng.choice(len(F), size=n, p=area / area.sum())
+    u, v = rng.random(n), rng.random(n)
+    flip = u + v > 1
+    u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
+    t = tri[face]
+    points = t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0])
+    normals = cross[face] / np.maximum(np.linalg.norm(cross[face], axis=1), 1e-30)[:, None]
+    return points, normals
+
+
+def farthest(points, count):
+    chosen = [0]
+    d = np.linalg.norm(points - points[0], axis=1)
+    for _ in range(count - 1):
+        i = int(np.argmax(d))
+        chosen.append(i)
+        d = np.minimum(d, np.linalg.norm(points - points[i], axis=1))
+    return np.array(chosen)
+
+
+def lights(positions):
+    k = len(positions)
+    return api.Lights(positions, np.ones((k, 3)), np.full(k, 10.0), np.full(k, 0.05))
+
+
+def stretched(V, factor=1.5):
+    axis = int(np.argmax(V.max(0) - V.min(0)))
+    W = V.copy()
+    W[:, axis] *= factor
+    return W
+
+
+def gravestone_case():
+    V, F, _ = meshes.read_mesh(GRAVESTONE)
+    points, normals = surface_samples(V, F, 20000)
+    size = float((V.max(0) - V.min(0)).max())
+    pick = farthest(points, 91)
+    return V, F, lights(points[pick] + 0.02 * size * normals[pick])
+
+
+def wall_case():
+    V, F, _ = meshes.read_mesh(WALL)
+    lo, hi = V.min(0), V.max(0)
+    thin = int(np.argmin(hi - lo))
+    a, b = [i for i in range(3) if i != thin]
+    grid = []
+    for side, offset in ((hi[thin], 0.05), (lo[thin], -0.05)):
+        for s in np.linspace(0.05, 0.95, 31):
+            for t in np.linspace(0.15, 0.85, 4):
+                p = np.zeros(3)
+                p[thin] = side + offset
+                p[a] = lo[a] + s * (hi[a] - lo[a])
+                p[b] = lo[b] + t * (hi[b] - lo[b])
+                grid.append(p)
+    return V, F, lights(np.array(grid))
+
+
+def median(fn, repeat):
+    times, out = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def transfer_case(V, F, example_lights, method, repeat, threads):
+    options = api.TransferOptions(method=method, resolution=32, segment_targets=False,
+                                  threads=threads, reuse_copies=False)
+    target = api.Mesh(stretched(V), F, "stretched")
+    runs = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        r = api.transfer([api.Mesh(V, F, "example")], example_lights, [target], options)
+        runs.append((time.perf_counter() - t0, r))
+    wall = statistics.median(w for w, _ in runs)
+    stages = {k: statistics.median(r.report["timings"].get(k, 0.0) for _, r in runs)
+              for k in runs[0][1].report["timings"]}
+    return wall, stages, len(runs[0][1].lights)
+
+
+def row(case, what, ours, paper):
+    return f"| {case} | {what} | {ours * 1000:.1f} ms | {paper:.3f} s | {paper / ours:,.0f}x |"
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--threads", type=int, default=1, help="worker threads (0 = all)")
+    args = parser.parse_args()
+    print(f"bench_paper: load average {os.getloadavg()[0]:.1f}, threads {args.threads}")
+    rows = ["| case | stage | ours | paper | paper / ours |", "| --- | --- | ---: | ---: | ---: |"]
+
+    V, F, grave_lights = gravestone_case()
+    h = float((V.max(0) - V.min(0)).max()) / 32
+    mesh = meshes.intake(V, F)
+    t, shell = median(lambda: native().voxelize_shell(mesh.V, mesh.F, h), args.repeat)
+    print(f"bench_paper: gravestoneBevel {len(F)} triangles, {len(shell.centers)} shell voxels "
+          f"at h = {h:.4f}")
+    rows.append(row("voxelization (216 tris, 32^3)", "voxelize_shell", t, PAPER["voxelization"]))
+
+    for case, (W, G, L), method in (("MST (91 lights)", (V, F, grave_lights), "mst"),
+                                    ("synthesis (248 lights)", wall_case(), "synthesis")):
+        wall, stages, got = transfer_case(W, G, L, method, args.repeat, args.threads)
+        print(f"bench_paper: {case}: {len(G)} triangles, {len(L)} example lights -> {got} lights; "
+              f"stages {', '.join(f'{k} {v * 1000:.1f} ms' for k, v in stages.items())}")
+        for stage in ("voxelization", "alignment", method, "refinement"):
+            rows.append(row(case, stage, stages.get(stage, 0.0), PAPER[method]))
+        rows.append(row(case, "whole (api.transfer)", wall, PAPER[method]))
+    print("\n".join(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
