@@ -527,13 +527,25 @@ TargetCopies find_target_copies(const std::vector<TriangleMesh>& targets,
   TargetCopies out{std::vector<char>(n, 1), std::vector<int>(n, -1),
                    std::vector<SimilarityTransform>(n)};
   if (!params.reuse_copies || n < 2) return out;
-  const std::vector<Congruence> c = find_congruent_meshes(targets);
+  // Meshes intake would reject stay out (solved, so that intake names them in its error).
+  std::vector<const TriangleMesh*> valid;
+  std::vector<int> index;
   for (std::size_t m = 0; m < n; ++m) {
-    const int r = c[m].representative;
-    if (r == static_cast<int>(m)) continue;
+    const TriangleMesh& t = targets[m];
+    if (t.V.rows() == 0 || t.F.rows() == 0 || !t.V.allFinite() || t.F.minCoeff() < 0 ||
+        t.F.maxCoeff() >= t.V.rows())
+      continue;
+    valid.push_back(&t);
+    index.push_back(static_cast<int>(m));
+  }
+  const std::vector<Congruence> c = find_congruent_meshes(valid);
+  for (std::size_t i = 0; i < valid.size(); ++i) {
+    const int r = c[i].representative;
+    if (r == static_cast<int>(i)) continue;
+    const auto m = static_cast<std::size_t>(index[i]);
     out.solve[m] = 0;
-    out.source[m] = r;
-    out.move[m] = c[m].transform;  // m ≈ transform(r); r is its own representative.
+    out.source[m] = index[static_cast<std::size_t>(r)];
+    out.move[m] = c[i].transform;  // m ≈ transform(r); r is its own representative.
   }
   return out;
 }
@@ -670,15 +682,18 @@ TransferResult merge_results(const std::vector<TransferResult>& shards) {
 }
 
 void intake_all(const std::vector<TriangleMesh>& example_meshes,
-                const std::vector<TriangleMesh>& target_meshes, std::vector<TriangleMesh>* examples,
-                std::vector<TriangleMesh>* targets) {
+                const std::vector<TriangleMesh>& target_meshes, const std::vector<char>& solve,
+                std::vector<TriangleMesh>* examples, std::vector<TriangleMesh>* targets) {
+  if (!solve.empty() && solve.size() != target_meshes.size())
+    bad("intake: solve has " + str(solve.size()) + " entries for " + str(target_meshes.size()) +
+        " targets");
   examples->assign(example_meshes.size(), {});
   targets->assign(target_meshes.size(), {});
   const std::size_t ne = example_meshes.size();
   parallel_in_order(ne + target_meshes.size(), [&](std::size_t m) {
     if (m < ne)
       (*examples)[m] = intake_for_transfer(example_meshes[m], static_cast<int>(m), "example mesh");
-    else
+    else if (solve.empty() || solve[m - ne])
       (*targets)[m - ne] =
           intake_for_transfer(target_meshes[m - ne], static_cast<int>(m - ne), "target");
   });
@@ -698,15 +713,15 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
   TransferResult result;
   arena.execute([&] {
     auto t0 = Clock::now();
-    std::vector<TriangleMesh> examples, meshes;
-    intake_all(example_meshes, targets, &examples, &meshes);
-    const double t_intake = seconds_since(t0);
-    t0 = Clock::now();
-    const TargetCopies copies = find_target_copies(meshes, params);
+    const TargetCopies copies = find_target_copies(targets, params);
     const double t_copies = seconds_since(t0);
+    t0 = Clock::now();
+    std::vector<TriangleMesh> examples, meshes;
+    intake_all(example_meshes, targets, copies.solve, &examples, &meshes);
+    const double t_intake = seconds_since(t0);
     TransferPlan plan =
         plan_transfer(examples, example_lights, meshes, copies.solve, params, progress);
-    plan.timings.insert(plan.timings.begin(), {{"intake", t_intake}, {"copies", t_copies}});
+    plan.timings.insert(plan.timings.begin(), {{"copies", t_copies}, {"intake", t_intake}});
     result = expand_copies(execute_plan(plan, params, progress, cache), copies);
     result.report.threads = arena.max_concurrency();
     result.report.solved_targets =

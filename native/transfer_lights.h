@@ -130,11 +130,13 @@ TransferPlan select_targets(const TransferPlan& plan, const std::vector<int>& ta
 /// and seconds the largest, threads the most.  The example rows come from the first result.
 TransferResult merge_results(const std::vector<TransferResult>& shards);
 
-/// intake_for_transfer of every example mesh and target (meshes in parallel, in input order).
-/// @throws std::invalid_argument naming the first bad mesh in input order.
+/// intake_for_transfer of every example mesh and of every target with solve[t] != 0 (all when
+/// solve is empty; the others are left empty), meshes in parallel, in input order.
+/// @throws std::invalid_argument naming the first bad mesh in input order, or for a solve of
+///         the wrong length.
 void intake_all(const std::vector<TriangleMesh>& example_meshes,
-                const std::vector<TriangleMesh>& target_meshes, std::vector<TriangleMesh>* examples,
-                std::vector<TriangleMesh>* targets);
+                const std::vector<TriangleMesh>& target_meshes, const std::vector<char>& solve,
+                std::vector<TriangleMesh>* examples, std::vector<TriangleMesh>* targets);
 
 /// Which targets a run solves, and how each other target's lights follow from a solved one.
 struct TargetCopies {
@@ -143,9 +145,13 @@ struct TargetCopies {
   std::vector<SimilarityTransform> move;  ///< per target: source -> this target (else identity).
 };
 
-/// The copies among targets after intake (find_congruent_meshes; each copy's source is the
-/// representative of its class, the first of them).  Nothing is a copy when
-/// params.reuse_copies is false or there is one target.
+/// The copies among the targets as given, before intake (find_congruent_meshes on the input
+/// arrays, vertex i to vertex i; each copy's source is the representative of its class, the
+/// first of them).  Before intake because intake's choices (degenerate faces dropped, welds)
+/// depend on float rounding that differs between a mesh and its moved and scaled copy: measured
+/// in bench_city, 14 of 125 linked duplicates lost their match after intake.  A copy is not
+/// taken through intake at all.  Nothing is a copy when params.reuse_copies is false or there is
+/// one target; a mesh intake would reject (empty, non-finite, indices out of range) is no copy.
 /// @throws std::invalid_argument from find_congruent_meshes.
 TargetCopies find_target_copies(const std::vector<TriangleMesh>& targets,
                                 const TransferParameters& params);
@@ -156,24 +162,23 @@ TargetCopies find_target_copies(const std::vector<TriangleMesh>& targets,
 /// source's report rows (copy_of set, areas x s^2, lengths x s).  Lights in target order.
 TransferResult expand_copies(const TransferResult& solved, const TargetCopies& copies);
 
-/// Runs the whole method: intake every mesh; targets that are copies of an earlier target up to
-/// a similarity (find_congruent_meshes: rigid motion, reflection and uniform scale s) are not
-/// solved again: they get the lights of the first target of their class (the representative)
-/// mapped by the similarity: positions by x -> s R x + t, radii times s and energies times s^2,
-/// so the copy is lit like the representative scaled with it (a point light's irradiance at
-/// distance d is E / (4 pi d^2): at s times the distance, s^2 the energy lights its walls as
-/// brightly; colours unchanged).  This is what solving the copy gives when the example is scaled
-/// by s alike (the pipeline is scale-covariant, tested), and it is deliberately not what METHOD
-/// 6a's world spacing gives for a scaled copy of an unscaled example (s times the lights along
-/// each chain): a scaled copy's windows and lamps scale with it, so its lights must too.  Set
-/// reuse_copies = false to solve every target on its own at the example's world spacing.
-/// Segment the example meshes (segment_example) and
-/// targets (segment_targets) into parts; assign each example light to the nearest example part;
-/// describe and match parts; for each matched target part whose example part has lights:
-/// voxelize both at the pair's h (pair_voxel_size), align their PCA frames, transfer by the part's
-/// layout method and refine onto the target surface with the example offsets (merge distance a
-/// quarter of the example part's smallest light spacing).  Target parts are processed in parallel;
-/// the output does not depend on the thread count.
+/// Runs the whole method: targets that are copies of an earlier target up to a similarity
+/// (find_target_copies: rigid motion, reflection and uniform scale s) are not solved again: they
+/// get the lights of the first target of their class (the representative) mapped by the similarity:
+/// positions by x -> s R x + t, radii times s and energies times s^2, so the copy is lit like the
+/// representative scaled with it (a point light's irradiance at distance d is E / (4 pi d^2): at s
+/// times the distance, s^2 the energy lights its walls as brightly; colours unchanged).  This is
+/// what solving the copy gives when the example is scaled by s alike (the pipeline is
+/// scale-covariant, tested), and it is deliberately not what METHOD 6a's world spacing gives for a
+/// scaled copy of an unscaled example (s times the lights along each chain): a scaled copy's
+/// windows and lamps scale with it, so its lights must too.  Set reuse_copies = false to solve
+/// every target on its own at the example's world spacing. Intake every other mesh; segment the
+/// example meshes (segment_example) and targets (segment_targets) into parts; assign each example
+/// light to the nearest example part; describe and match parts; for each matched target part whose
+/// example part has lights: voxelize both at the pair's h (pair_voxel_size), align their PCA
+/// frames, transfer by the part's layout method and refine onto the target surface with the example
+/// offsets (merge distance a quarter of the example part's smallest light spacing).  Target parts
+/// are processed in parallel; the output does not depend on the thread count.
 /// @param[in] example_parts  example meshes in world units (each one part unless segmented).
 /// @param[in] example_lights the example's lights, world units, K >= 1.
 /// @param[in] targets        target meshes in world units.

@@ -3,8 +3,8 @@ caller can keep, ship or replace what a stage produced.  Plain data only: every 
 the native core; this module passes arrays through.
 
     from light_transfer import api, stages
-    meshes = stages.intake(example_parts, targets)          # welded, triangulated copies
-    copies = stages.find_copies(meshes, options)            # similar targets: solved once
+    copies = stages.find_copies(targets, options)           # similar targets: solved once
+    meshes = stages.intake(example_parts, targets, copies)  # welded, repaired (copies skipped)
     plan = stages.plan(meshes, lights, copies, options)     # parts, matches, methods
     cache = stages.PreparationCache()                       # example work, kept across calls
     solved = stages.execute(plan, options, cache=cache)     # the solved targets' lights
@@ -60,18 +60,26 @@ def _options(options):
     return api._parameters(api.TransferOptions() if options is None else options)
 
 
-def intake(example_parts: Sequence[api.Mesh], targets: Sequence[api.Mesh]) -> Intake:
-    """Stage 0: every mesh welded and triangulated (ValueError naming a bad mesh)."""
+def find_copies(
+    targets: Sequence[api.Mesh], options: api.TransferOptions | None = None
+) -> TargetCopies:
+    """Which targets are copies of an earlier one up to a similarity, on the meshes as given
+    (solved once, lights mapped; none when options.reuse_copies is False)."""
+    arrays = [api._mesh_arrays(m, f"target {i}") for i, m in enumerate(targets)]
+    return native().find_target_copies(arrays, _options(options))
+
+
+def intake(
+    example_parts: Sequence[api.Mesh],
+    targets: Sequence[api.Mesh],
+    copies: TargetCopies | None = None,
+) -> Intake:
+    """Stage 0: every example mesh and every solved target welded and repaired (ValueError
+    naming a bad mesh); copies are left empty, nothing reads them."""
     examples = [api._mesh_arrays(m, f"example part {i}") for i, m in enumerate(example_parts)]
     arrays = [api._mesh_arrays(m, f"target {i}") for i, m in enumerate(targets)]
-    e, t = native().intake_transfer_meshes(examples, arrays)
+    e, t = native().intake_transfer_meshes(examples, arrays, copies)
     return Intake(list(e), list(t))
-
-
-def find_copies(meshes: Intake, options: api.TransferOptions | None = None) -> TargetCopies:
-    """Which targets are copies of an earlier one up to a similarity (solved once, lights mapped;
-    none when options.reuse_copies is False)."""
-    return native().find_target_copies(meshes.targets, _options(options))
 
 
 def plan(

@@ -529,20 +529,6 @@ void bind_stage_types(py::module_& m) {
 void bind_stages(py::module_& m) {
   bind_stage_types(m);
   m.def(
-      "intake_transfer_meshes",
-      [](const py::sequence& example_parts, const py::sequence& targets) {
-        const std::vector<TriangleMesh> e = to_meshes(example_parts, "example_parts");
-        const std::vector<TriangleMesh> t = to_meshes(targets, "targets");
-        std::vector<TriangleMesh> examples, meshes;
-        {
-          py::gil_scoped_release release;
-          intake_all(e, t, &examples, &meshes);
-        }
-        return py::make_tuple(mesh_list(examples), mesh_list(meshes));
-      },
-      py::arg("example_parts"), py::arg("targets"),
-      "Stage 0: intake of every mesh -> (examples, targets), lists of (V, F).");
-  m.def(
       "find_target_copies",
       [](const py::sequence& targets, const TransferParameters& params) {
         const std::vector<TriangleMesh> t = to_meshes(targets, "targets");
@@ -550,7 +536,24 @@ void bind_stages(py::module_& m) {
         return find_target_copies(t, params);
       },
       py::arg("targets"), py::arg("params"),
-      "Copies among targets after intake (similarities): a TargetCopies.");
+      "Copies among the targets as given (similarities, before intake): a TargetCopies.");
+  m.def(
+      "intake_transfer_meshes",
+      [](const py::sequence& example_parts, const py::sequence& targets, const py::object& copies) {
+        const std::vector<TriangleMesh> e = to_meshes(example_parts, "example_parts");
+        const std::vector<TriangleMesh> t = to_meshes(targets, "targets");
+        const std::vector<char> solve =
+            copies.is_none() ? std::vector<char>() : copies.cast<const TargetCopies&>().solve;
+        std::vector<TriangleMesh> examples, meshes;
+        {
+          py::gil_scoped_release release;
+          intake_all(e, t, solve, &examples, &meshes);
+        }
+        return py::make_tuple(mesh_list(examples), mesh_list(meshes));
+      },
+      py::arg("example_parts"), py::arg("targets"), py::arg("copies") = py::none(),
+      "Intake of every example mesh and every solved target -> (examples, targets), lists of "
+      "(V, F) (copies left empty).");
   m.def(
       "plan_transfer",
       [](const py::sequence& examples, const MatrixX3d& positions, const MatrixX3d& colors,

@@ -56,8 +56,9 @@ def test_stage_by_stage_equals_the_one_call(scene):
     examples, lights, targets = scene
     options = api.TransferOptions()
     one = api.transfer(examples, lights, targets, options)
-    meshes_in = stages.intake(examples, targets)
-    copies = stages.find_copies(meshes_in, options)
+    copies = stages.find_copies(targets, options)
+    meshes_in = stages.intake(examples, targets, copies)
+    assert len(meshes_in.targets[1][0]) == 0  # a copy is not taken through intake
     assert copies.solve == [True, False, True, False]
     assert copies.source == [-1, 0, -1, 2]
     assert copies.scale[1] == pytest.approx(1.5)
@@ -80,8 +81,8 @@ def test_stage_by_stage_equals_the_one_call(scene):
 def test_shards_merge_to_the_whole_and_everything_shipped_pickles(scene):
     examples, lights, targets = scene
     options = api.TransferOptions(method="mst")
-    meshes_in = pickle.loads(pickle.dumps(stages.intake(examples, targets)))
-    copies = pickle.loads(pickle.dumps(stages.find_copies(meshes_in, options)))
+    copies = pickle.loads(pickle.dumps(stages.find_copies(targets, options)))
+    meshes_in = pickle.loads(pickle.dumps(stages.intake(examples, targets, copies)))
     plan = stages.plan(meshes_in, lights, copies, options)
     whole = stages.execute(plan, options)
     shipped = pickle.loads(pickle.dumps(plan))
@@ -106,11 +107,13 @@ def test_shards_merge_to_the_whole_and_everything_shipped_pickles(scene):
 def test_bad_stage_input_is_a_value_error(scene):
     examples, lights, targets = scene
     meshes_in = stages.intake(examples, targets)
-    copies = stages.find_copies(stages.intake(examples, targets[:2]))
+    copies = stages.find_copies(targets[:2])
     with pytest.raises(ValueError, match="copies are for 2 targets"):
         stages.plan(meshes_in, lights, copies)
+    with pytest.raises(ValueError, match="solve has 2 entries for 4 targets"):
+        stages.intake(examples, targets, copies)
     with pytest.raises(ValueError, match="select_targets"):
-        stages.select(stages.plan(meshes_in, lights, stages.find_copies(meshes_in)), [-1])
+        stages.select(stages.plan(meshes_in, lights, stages.find_copies(targets)), [-1])
     with pytest.raises(ValueError, match="has no 'matches'"):
         stages.TransferPlan.from_state({"example_parts": [], "target_parts": [],
                                         "example_lights": {"lights": [], "offsets": [],
