@@ -13,8 +13,8 @@ report.  Cases:
 - scaling: half-linked cities (--linked-share 0.5, the rest distinct meshes) of each
   --buildings count; time and memory against the smallest as a ratio, with the ideal linear ratio;
 - sharing at --compare buildings: all distinct meshes (the baseline), half linked duplicates,
-  all identical unlinked copies (each its own mesh datablock, congruent up to a rotation and a
-  uniform scale), each as a ratio against distinct;
+  all linked duplicates, all identical unlinked copies (each its own mesh datablock, congruent
+  up to a rotation and a uniform scale), each as a ratio against distinct;
 - re-run: the headless script again on the lit file of every case, against its first run.
 --quick: 20 buildings, for checking the script.  Options after "--" go to the headless script
 (e.g. `-- --method mst`).  Needs Blender (Debian's /usr/bin/blender: `blender -b` loads a file).
@@ -142,9 +142,10 @@ def main(argv=None):
     if args.sharing:
         distinct = case(args, f"distinct_{args.compare}", args.compare, 0.0, "distinct")
         half = case(args, f"half_linked_{args.compare}", args.compare, 0.5, "distinct")
+        linked = case(args, f"linked_{args.compare}", args.compare, 1.0, "distinct")
         identical = case(args, f"identical_{args.compare}", args.compare, 0.0, "identical")
         rows += [fmt(distinct, distinct, "(distinct)"), fmt(half, distinct, "vs distinct"),
-                 fmt(identical, distinct, "vs distinct")]
+                 fmt(linked, distinct, "vs distinct"), fmt(identical, distinct, "vs distinct")]
     if args.scaling:
         scaled = []
         for n in counts:

@@ -190,6 +190,42 @@ void make_all_parts(TransferPlan& plan, const std::vector<TriangleMesh>& example
       (m < ne ? plan.example_parts : plan.target_parts).push_back(std::move(p));
 }
 
+/// Stage 3: match_target_parts over chunks of the target parts (at most 16, at least 64 parts
+/// each), with progress between chunks; equal to one call (every part is described with the one
+/// seed, matched on its own; the example is described once per chunk).
+PartMatches match_in_chunks(const TransferPlan& plan, const TransferParameters& params,
+                            RunProgress& progress) {
+  const std::size_t n = plan.target_parts.size();
+  const std::size_t chunk = std::max<std::size_t>(64, (n + 15) / 16);
+  PartMatches out;
+  std::vector<PartMatches> pieces;
+  for (std::size_t b = 0; b < n || b == 0; b += chunk) {
+    const std::size_t e = std::min(n, b + chunk);
+    const std::vector<TransferPart> some(
+        plan.target_parts.begin() + static_cast<std::ptrdiff_t>(b),
+        plan.target_parts.begin() + static_cast<std::ptrdiff_t>(e));
+    pieces.push_back(
+        match_target_parts(plan.example_parts, some, params.max_match_distance, params.seed));
+    progress.report(
+        0.32 + 0.02 * static_cast<double>(e) / static_cast<double>(std::max<std::size_t>(n, 1)),
+        "describing parts");
+    if (n == 0) break;
+  }
+  out.example = std::move(pieces.front().example);
+  out.sdf_term = pieces.front().sdf_term;
+  out.match.resize(static_cast<Eigen::Index>(n));
+  out.distance.resize(static_cast<Eigen::Index>(n));
+  Eigen::Index row = 0;
+  for (PartMatches& piece : pieces) {
+    const Eigen::Index k = piece.match.size();
+    out.match.segment(row, k) = piece.match;
+    out.distance.segment(row, k) = piece.distance;
+    for (PartDescriptor& d : piece.target) out.target.push_back(std::move(d));
+    row += k;
+  }
+  return out;
+}
+
 }  // namespace
 
 TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, const Lights& lights,
@@ -212,8 +248,7 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
   plan.timings.emplace_back("light_assignment", seconds_since(t0));
   t0 = Clock::now();
   progress.report(0.32, "describing parts");
-  plan.matches = match_target_parts(plan.example_parts, plan.target_parts,
-                                    params.max_match_distance, params.seed);
+  plan.matches = match_in_chunks(plan, params, progress);
   if (params.segment_targets)
     take_whole_matches(plan.target_parts, plan.matches, params.max_match_distance, params.seed);
   plan.timings.emplace_back("descriptors", seconds_since(t0));

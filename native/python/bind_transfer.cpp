@@ -526,8 +526,8 @@ void bind_stage_types(py::module_& m) {
       .def("__len__", &PreparationCache::size);
 }
 
-void bind_stages(py::module_& m) {
-  bind_stage_types(m);
+/// Stages 0-4: copies, intake, plan, shards.
+void bind_planning(py::module_& m) {
   m.def(
       "find_target_copies",
       [](const py::sequence& targets, const TransferParameters& params) {
@@ -576,6 +576,10 @@ void bind_stages(py::module_& m) {
       "Stages 1-4 on meshes after intake (copies.solve says which targets get parts).");
   m.def("select_targets", &select_targets, py::arg("plan"), py::arg("targets"),
         "The plan restricted to the target parts of the given target meshes (a shard).");
+}
+
+/// Stages 5-7 and after: execute, merge, expand.
+void bind_execution(py::module_& m) {
   m.def(
       "execute_plan",
       [](const TransferPlan& plan, const TransferParameters& params, PreparationCache* cache,
@@ -617,6 +621,12 @@ void bind_stages(py::module_& m) {
       },
       py::arg("solved"), py::arg("copies"),
       "Every target's lights from the solved ones' (copies mapped by their similarity).");
+}
+
+void bind_stages(py::module_& m) {
+  bind_stage_types(m);
+  bind_planning(m);
+  bind_execution(m);
 }
 
 }  // namespace
