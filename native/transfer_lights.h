@@ -148,8 +148,9 @@ struct TargetCopies {
 /// The copies among the targets as given, before intake (find_congruent_meshes on the input
 /// arrays, vertex i to vertex i; each copy's source is the representative of its class, the
 /// first of them).  Before intake because intake's choices (degenerate faces dropped, welds)
-/// depend on float rounding that differs between a mesh and its moved and scaled copy: measured
-/// in bench_city, 14 of 125 linked duplicates lost their match after intake.  A copy is not
+/// depend on float rounding that differs between a mesh and its moved and scaled copy: in
+/// bench_city's half-linked 250-building city, 18 of the 125 linked duplicates (4 datablocks of
+/// one mesh) were solved when copies were sought after intake, 1 when sought before.  A copy is not
 /// taken through intake at all.  Nothing is a copy when params.reuse_copies is false or there is
 /// one target; a mesh intake would reject (empty, non-finite, indices out of range) is no copy.
 /// @throws std::invalid_argument from find_congruent_meshes.
