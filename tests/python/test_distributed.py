@@ -316,18 +316,29 @@ def test_scheduler_and_workers_processes_through_the_command_line(process_cluste
 def test_a_worker_killed_mid_run_loses_nothing(process_cluster, scene, one_machine, tmp_path):
     address, workers = process_cluster
     victim_address, victim = next(iter(workers.items()))
-    killed = []
+    killed, done = [], threading.Event()
     with ltd.connect(address) as client:
 
-        def progress(fraction, stage):
-            # Kill the worker once the scheduler has given it a shard (SIGKILL: no goodbye).
-            held = client.processing().get(victim_address, ())
-            if not killed and any("-shard-" in str(key) for key in held):
-                victim.send_signal(signal.SIGKILL)
-                killed.append((fraction, stage))
+        def watch():
+            # Kill the worker as soon as the scheduler has given it a shard (SIGKILL: no
+            # goodbye).  A watcher thread, not the progress callback: shards can start and end
+            # between two progress calls.
+            with distributed.Client(address, timeout=10) as watcher:
+                while not done.is_set() and not killed:
+                    held = watcher.processing().get(victim_address, ())
+                    if any("-shard-" in str(key) for key in held):
+                        victim.send_signal(signal.SIGKILL)
+                        killed.append(time.monotonic())
+                    time.sleep(0.002)
 
-        result = ltd.transfer(*scene, OPTIONS, progress, client=client, shards=6,
-                              progress_interval=0.05)
+        thread = threading.Thread(target=watch)
+        thread.start()
+        try:
+            result = ltd.transfer(*scene, OPTIONS, client=client, shards=6,
+                                  progress_interval=0.05)
+        finally:
+            done.set()
+            thread.join()
         assert killed and victim.wait(timeout=10) == -signal.SIGKILL
         assert out_json(result, tmp_path, "out.json") == one_machine[0]
         assert victim_address not in {w for ws in result.report["distributed"]["shard_workers"]
