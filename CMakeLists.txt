@@ -10,6 +10,23 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(LIGHT_TRANSFER_BUILD_TESTS "Build the GoogleTest suite" ON)
+# Checking builds, each in a build folder of its own (./run.sh: build-asan, build-fuzz); the
+# normal build's flags (shared with the wheels through ccache) do not change.
+option(LIGHT_TRANSFER_SANITIZE "Build everything with AddressSanitizer + UBSan" OFF)
+option(LIGHT_TRANSFER_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang only)" OFF)
+if(LIGHT_TRANSFER_SANITIZE OR LIGHT_TRANSFER_FUZZ)
+  # Every UBSan report is an error; frame pointers give whole stacks in the reports.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(LIGHT_TRANSFER_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "LIGHT_TRANSFER_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Coverage counters in every project object; the harnesses link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 # The module is loaded into Blender's process, which has its own OpenVDB, TBB, Boost...: nothing
 # but its init function is exported (native/CMakeLists.txt also hides the static libraries').
 set(CMAKE_CXX_VISIBILITY_PRESET hidden)
@@ -41,4 +58,7 @@ add_subdirectory(native)
 if(LIGHT_TRANSFER_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests/cpp)
+endif()
+if(LIGHT_TRANSFER_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -35,7 +35,9 @@ if(SKBUILD)
   install(FILES ${LIGHT_TRANSFER_WHEEL_INIT} DESTINATION light_transfer_native)
 else()
   # The package must be complete in place: copy the module next to the Python sources.
-  set(LIGHT_TRANSFER_PACKAGE_DIR ${PROJECT_SOURCE_DIR}/addon/light_transfer)
+  # (A checking build, e.g. ./run.sh's build-asan, puts it elsewhere so as not to replace it.)
+  set(LIGHT_TRANSFER_PACKAGE_DIR ${PROJECT_SOURCE_DIR}/addon/light_transfer
+      CACHE PATH "Folder the _native module is copied into")
   add_custom_command(TARGET _native POST_BUILD
     COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:_native> ${LIGHT_TRANSFER_PACKAGE_DIR}/
     COMMENT "Copying _native into addon/light_transfer/")
