@@ -27,12 +27,20 @@ def read_lights(path) -> Lights:
     """Reads LIGHTS.json.  Raises OSError for a missing or unreadable file and ValueError (one
     line, naming the file and the light) for bad JSON or bad fields."""
     path = os.fspath(path)
-    with open(path, encoding="utf-8") as stream:
-        text = stream.read()
+    with open(path, "rb") as stream:
+        raw = stream.read()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ValueError(f"{path}: not UTF-8 text (byte {error.start})") from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as error:
         raise ValueError(f"{path}: not valid JSON ({error.msg} at line {error.lineno})") from None
+    except RecursionError:
+        raise ValueError(f"{path}: not valid JSON (nested too deeply)") from None
+    except ValueError:  # an integer of more digits than Python converts (4300)
+        raise ValueError(f"{path}: not valid JSON (a number with too many digits)") from None
     if not isinstance(data, dict) or not isinstance(data.get("lights"), list):
         raise ValueError(f'{path}: expected an object with a "lights" list')
     items = data["lights"]
@@ -120,20 +128,37 @@ def _plain(value):
 
 def _number(value, where) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{where}: expected a number, got {json.dumps(value)}")
-    if not math.isfinite(value) or value < 0:
-        raise ValueError(f"{where}: expected a finite number >= 0, got {value}")
+        raise ValueError(f"{where}: expected a number, got {_short(value)}")
+    if not _finite(value) or value < 0:
+        raise ValueError(f"{where}: expected a finite number >= 0, got {_short(value)}")
     return float(value)
+
+
+def _finite(x) -> bool:
+    """math.isfinite, False (not OverflowError) for an integer beyond the float range."""
+    try:
+        return math.isfinite(x)
+    except OverflowError:
+        return False
+
+
+def _short(value) -> str:
+    """The value as JSON, cut to 40 characters (a message stays one short line)."""
+    try:
+        text = json.dumps(value)
+    except (RecursionError, ValueError):
+        text = type(value).__name__
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def _vector(value, where, lo=None) -> list[float]:
     if not isinstance(value, list) or len(value) != 3:
-        raise ValueError(f"{where}: expected a list of 3 numbers, got {json.dumps(value)}")
+        raise ValueError(f"{where}: expected a list of 3 numbers, got {_short(value)}")
     out = []
     for x in value:
-        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
-            raise ValueError(f"{where}: expected finite numbers, got {json.dumps(value)}")
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not _finite(x):
+            raise ValueError(f"{where}: expected finite numbers, got {_short(value)}")
         if lo is not None and x < lo:
-            raise ValueError(f"{where}: expected numbers >= {lo}, got {json.dumps(value)}")
+            raise ValueError(f"{where}: expected numbers >= {lo}, got {_short(value)}")
         out.append(float(x))
     return out

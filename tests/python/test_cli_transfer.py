@@ -135,6 +135,33 @@ def test_errors_exit_2_with_one_line(lamp, tmp_path):
     assert r.returncode == 2
 
 
+# Found by tests/fuzz/fuzz_lights_json.py (corpus/lights_json/crash-*): each was a
+# UnicodeDecodeError without the path, a RecursionError or an OverflowError (a traceback on
+# the command line) before read_lights caught it.
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        (b'{"l\x97\xd8": []}', "not UTF-8 text"),
+        (b'{"lights": ' + b"[" * 20000 + b"]" * 20000 + b"}", "nested too deeply"),
+        (b'{"lights": [{"position": [0, 0, 0], "energy": ' + b"9" * 400 + b"}]}",
+         'light 0: "energy": expected a finite number'),
+        (b'{"lights": [{"position": [1, ' + b"9" * 400 + b", 0]}]}",
+         'light 0: "position": expected finite numbers'),
+        (b'{"lights": [{"position": [' + b"7" * 4400 + b", 0, 0]}]}", "too many digits"),
+    ],
+    ids=["not-utf8", "deep-nesting", "huge-int-energy", "huge-int-position", "int-digits"],
+)
+def test_lights_json_hostile_files_raise_one_line_value_errors(tmp_path, content, message):
+    path = tmp_path / "l.json"
+    path.write_bytes(content)
+    with pytest.raises(ValueError) as error:
+        lights_json.read_lights(path)
+    assert type(error.value) is ValueError
+    text = str(error.value)
+    assert text.startswith(f"{path}: ") and message in text and "\n" not in text
+    assert len(text) < 200
+
+
 def test_lights_json_defaults_and_round_trip(tmp_path):
     path = tmp_path / "l.json"
     path.write_text(json.dumps({"lights": [{"position": [1, 2, 3]}]}))
