@@ -17,7 +17,7 @@ option(LIGHT_TRANSFER_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang o
 if(LIGHT_TRANSFER_SANITIZE OR LIGHT_TRANSFER_FUZZ)
   # Every UBSan report is an error; frame pointers give whole stacks in the reports.
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
-                      -fno-omit-frame-pointer -g)
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(LIGHT_TRANSFER_FUZZ)

@@ -6,6 +6,7 @@
 #   ./run.sh test     setup, package, then every test (C++, Python, Blender 3.4 / bpy 4.5 / 5.0
 #                     / 5.3, install tests of the zips, lint)
 #   ./run.sh build    rebuild only
+#   ./run.sh check    only the ASan + UBSan tests and the fuzzers (build-asan, build-fuzz)
 #   ./run.sh package  setup, then the release zips in dist/ (one per Blender Python + legacy)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -24,7 +25,20 @@ APT_PACKAGES=(build-essential cmake ccache clang-format libcgal-dev libopenvdb-d
   blender python3-pytest python3-numpy xvfb xdotool libembree-dev libnanoflann-dev
   zlib1g-dev xz-utils binutils util-linux
   libssl-dev libffi-dev libbz2-dev liblzma-dev libsqlite3-dev libreadline-dev libncurses-dev
-  uuid-dev libexpat1-dev)  # the last two lines: to build Python 3.13
+  uuid-dev libexpat1-dev  # these two lines: to build Python 3.13
+  clang)  # libFuzzer (tests/fuzz)
+
+# The Python smoke run under ASan + UBSan (run_sanitized_tests): segmentation, voxelization,
+# intake and small transfers through the module.
+ASAN_PYTHON_TESTS=(tests/python/test_mesh_intake.py tests/python/test_voxels.py
+  tests/python/test_segmentation.py::test_labels_follow_input_faces
+  tests/python/test_segmentation.py::test_degenerate_faces_get_minus_one
+  tests/python/test_segmentation.py::test_bad_input_raises_value_error
+  tests/python/test_transfer.py::test_lit_parts_get_lights_and_unlit_parts_none
+  tests/python/test_transfer.py::test_segmented_example_lights_only_the_matching_target_part
+  tests/python/test_transfer.py::test_identity_and_rigid_motion
+  tests/python/test_transfer.py::test_bad_input_raises_value_error
+  tests/python/test_transfer.py::test_cancel_from_progress)
 
 log() { printf '\033[1m[run.sh]\033[0m %s\n' "$*" >&2; }
 
@@ -47,8 +61,8 @@ python313() { scripts/build_python313.sh; }
 openvdb_root() { scripts/build_openvdb.sh; }
 
 install_python_packages() {
-  if ! python3 -c "import numpy, pytest, pybind11, ruff, scikit_build_core, tomli_w, auditwheel, wheel" \
-    2>/dev/null || ! command -v patchelf >/dev/null; then
+  if ! python3 -c "import numpy, pytest, pybind11, ruff, scikit_build_core, tomli_w, auditwheel, \
+    wheel, atheris" 2>/dev/null || ! command -v patchelf >/dev/null; then
     log "installing PyPI packages for $(python3 --version)"
     python3 -m pip install -q -r requirements-dev.txt
   fi
@@ -79,6 +93,51 @@ build_native() {
   cmake --build "$build" -j"$(nproc)"
 }
 
+# Checking builds, each in a folder of its own with ccache (the normal build's flags, which the
+# wheels share, do not change): build-asan, everything with AddressSanitizer + UBSan (gcc), and
+# build-fuzz, the libFuzzer harnesses of tests/fuzz (clang, ASan + UBSan too).
+checking_build() {  # folder, then extra CMake arguments
+  local dir="$1" launcher=()
+  shift
+  command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+  # -O1 and line tables only: a third quicker to compile than -O2 -g, stacks still name lines.
+  cmake -S . -B "$dir" -U "OpenVDB_*" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+    -DOpenVDB_ROOT="$(openvdb_root)" -Dpybind11_DIR="$(python3 -m pybind11 --cmakedir)" \
+    -DPython_EXECUTABLE="$(command -v python3)" \
+    -DLIGHT_TRANSFER_PACKAGE_DIR="$dir/python/light_transfer_native" "${launcher[@]}" "$@" >/dev/null
+}
+
+build_checking() {
+  log "ASan + UBSan build (build-asan) and fuzz harnesses (build-fuzz)"
+  checking_build "$build-asan" -DLIGHT_TRANSFER_SANITIZE=ON
+  cmake --build "$build-asan" -j"$(nproc)"
+  # The sanitized module, importable as the wheel's package (the add-on's loader tries it first).
+  echo '"""The core built with ASan + UBSan (./run.sh test)."""' \
+    >"$build-asan/python/light_transfer_native/__init__.py"
+  checking_build "$build-fuzz" -DCMAKE_CXX_COMPILER=clang++ -DLIGHT_TRANSFER_FUZZ=ON \
+    -DLIGHT_TRANSFER_BUILD_TESTS=OFF
+  cmake --build "$build-fuzz" -j"$(nproc)" --target fuzzers
+}
+
+run_sanitized_tests() {
+  local status=0
+  log "C++ tests under ASan + UBSan (build-asan; leak detection on)"
+  ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    ctest --test-dir "$build-asan" --output-on-failure -j"$(nproc)" || status=1
+  log "Python smoke run under ASan + UBSan (the sanitized module; CPython's own leaks ignored)"
+  LD_PRELOAD="$(gcc -print-file-name=libasan.so)" ASAN_OPTIONS=detect_leaks=0 \
+    UBSAN_OPTIONS=print_stacktrace=1 PYTHONPATH="$build-asan/python:$root/addon" \
+    "$(python3 -c 'import sys; print(sys.executable)')" -m pytest -q -p no:cacheprovider \
+    "${ASAN_PYTHON_TESTS[@]}" || status=1
+  return $status
+}
+
+run_fuzzers() {
+  log "fuzzing, ${LIGHT_TRANSFER_FUZZ_SECONDS:-25} s per target (tests/fuzz/run.sh)"
+  LIGHT_TRANSFER_BUILD="$build" tests/fuzz/run.sh "${LIGHT_TRANSFER_FUZZ_SECONDS:-25}"
+}
+
 setup() {
   install_debian_packages
   install_python_packages
@@ -102,10 +161,13 @@ run_tests() {
   tests/blender/run_all.sh || status=1
   log "install tests of the release zips (dist/)"
   tests/install/run.sh || status=1
+  run_sanitized_tests || status=1
+  run_fuzzers || status=1
   log "lint (ruff, clang-format)"
   python3 -m ruff check addon tests benchmarks blend_samples scripts || status=1
   clang-format --dry-run --Werror native/*.h native/*.cpp native/*/*.h native/*/*.cpp \
-    tests/cpp/*.cpp 2>/dev/null || { log "clang-format: files need formatting"; status=1; }
+    tests/cpp/*.cpp tests/fuzz/*.cpp tests/fuzz/*.h 2>/dev/null ||
+    { log "clang-format: files need formatting"; status=1; }
   [ $status -eq 0 ] && log "all tests passed" || log "SOME TESTS FAILED"
   return $status
 }
@@ -113,8 +175,9 @@ run_tests() {
 case "${1:-}" in
   setup) setup ;;
   build) build_native ;;
-  test) setup; package; run_tests ;;
+  test) setup; package; build_checking; run_tests ;;
+  check) build_native; build_checking; s=0; run_sanitized_tests || s=1; run_fuzzers || s=1; exit $s ;;
   package) setup; package ;;
   demo) setup; scripts/demo.sh ;;
-  *) sed -n '2,7p' "$0"; exit 2 ;;
+  *) sed -n '2,8p' "$0"; exit 2 ;;
 esac

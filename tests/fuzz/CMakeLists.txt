@@ -15,3 +15,5 @@ light_transfer_fuzzer(fuzz_intake fuzz_intake.cpp)
 light_transfer_fuzzer(fuzz_segmentation fuzz_segmentation.cpp)
 light_transfer_fuzzer(fuzz_voxelize fuzz_voxelize.cpp)
 light_transfer_fuzzer(fuzz_transfer fuzz_transfer.cpp)
+add_custom_target(fuzzers DEPENDS fuzz_read_obj fuzz_read_off fuzz_read_ply fuzz_read_stl fuzz_intake
+                                  fuzz_segmentation fuzz_voxelize fuzz_transfer)

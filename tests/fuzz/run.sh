@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Runs the fuzz harnesses for a bounded time each (./run.sh test builds them in build-fuzz and
+# runs this); exits 1 when one finds a crash, a hang, a leak, a memory blow-up or a broken
+# invariant, and shows its report and the input (saved as build-fuzz/fuzz-out/<target>/crash-*).
+#   tests/fuzz/run.sh [SECONDS [TARGET...]]    default: 25 s each, every target
+# Targets: read_obj read_off read_ply read_stl intake segmentation voxelize transfer (libFuzzer,
+# C++) and lights_json (atheris, Python).  New inputs found go to build-fuzz/fuzz-out/<target>/
+# (not into the committed corpus); libFuzzer's own flags may follow in FUZZ_FLAGS.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+build="${LIGHT_TRANSFER_BUILD:-$root/build}-fuzz"
+seconds="${1:-25}"
+shift || true
+targets=("$@")
+[ ${#targets[@]} -gt 0 ] ||
+  targets=(read_obj read_off read_ply read_stl intake segmentation voxelize transfer lights_json)
+out="$build/fuzz-out"
+status=0
+for target in "${targets[@]}"; do
+  mkdir -p "$out/$target"
+  corpus="$root/tests/fuzz/corpus/$target"
+  # -timeout: one input running longer is a hang; -rss_limit_mb / -malloc_limit_mb: a blow-up.
+  flags=(-max_total_time="$seconds" -timeout=10 -rss_limit_mb=2560 -malloc_limit_mb=2048
+         -artifact_prefix="$out/$target/" -print_final_stats=1 ${FUZZ_FLAGS:-})
+  if [ "$target" = lights_json ]; then
+    cmd=(python3 "$root/tests/fuzz/fuzz_lights_json.py" -dict="$root/tests/fuzz/lights_json.dict")
+  else
+    cmd=("$build/tests/fuzz/fuzz_$target")
+    [ -x "${cmd[0]}" ] || { echo "fuzz: ${cmd[0]} is not built (./run.sh test builds it)" >&2; exit 1; }
+  fi
+  start=$(date +%s)
+  if "${cmd[@]}" "${flags[@]}" "$out/$target" "$corpus" >"$out/$target.log" 2>&1; then
+    runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$out/$target.log" | tail -1)
+    echo "fuzz: $target: ${runs:-?} inputs in $(( $(date +%s) - start )) s, nothing found" >&2
+  else
+    status=1
+    echo "fuzz: $target FOUND A PROBLEM (log: $out/$target.log):" >&2
+    grep -v '^INFO: Instrumenting' "$out/$target.log" | tail -60 >&2
+  fi
+done
+exit $status
