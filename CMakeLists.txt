@@ -10,10 +10,10 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(LIGHT_TRANSFER_BUILD_TESTS "Build the GoogleTest suite" ON)
-# Checking builds, each in a build folder of its own (./run.sh: build-asan, build-fuzz); the
-# normal build's flags (shared with the wheels through ccache) do not change.
+# The checking build, in a build folder of its own (./run.sh: build-asan); the normal build's
+# flags (shared with the wheels through ccache) do not change.
 option(LIGHT_TRANSFER_SANITIZE "Build everything with AddressSanitizer + UBSan" OFF)
-option(LIGHT_TRANSFER_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang only)" OFF)
+option(LIGHT_TRANSFER_FUZZ "Also build the libFuzzer harnesses of tests/fuzz (clang only)" OFF)
 if(LIGHT_TRANSFER_SANITIZE OR LIGHT_TRANSFER_FUZZ)
   # Every UBSan report is an error; frame pointers give whole stacks in the reports.
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined

@@ -6,7 +6,7 @@
 #   ./run.sh test     setup, package, then every test (C++, Python, Blender 3.4 / bpy 4.5 / 5.0
 #                     / 5.3, install tests of the zips, lint)
 #   ./run.sh build    rebuild only
-#   ./run.sh check    only the ASan + UBSan tests and the fuzzers (build-asan, build-fuzz)
+#   ./run.sh check    only the ASan + UBSan tests and the fuzzers (build-asan)
 #   ./run.sh package  setup, then the release zips in dist/ (one per Blender Python + legacy)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -93,31 +93,23 @@ build_native() {
   cmake --build "$build" -j"$(nproc)"
 }
 
-# Checking builds, each in a folder of its own with ccache (the normal build's flags, which the
-# wheels share, do not change): build-asan, everything with AddressSanitizer + UBSan (gcc), and
-# build-fuzz, the libFuzzer harnesses of tests/fuzz (clang, ASan + UBSan too).
-checking_build() {  # folder, then extra CMake arguments
-  local dir="$1" launcher=()
-  shift
-  command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
-  # -O1 and line tables only: a third quicker to compile than -O2 -g, stacks still name lines.
-  cmake -S . -B "$dir" -U "OpenVDB_*" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
-    -DOpenVDB_ROOT="$(openvdb_root)" -Dpybind11_DIR="$(python3 -m pybind11 --cmakedir)" \
-    -DPython_EXECUTABLE="$(command -v python3)" \
-    -DLIGHT_TRANSFER_PACKAGE_DIR="$dir/python/light_transfer_native" "${launcher[@]}" "$@" >/dev/null
-}
-
+# The checking build (build-asan): everything, with clang, AddressSanitizer + UBSan and
+# libFuzzer's coverage (the GoogleTest binary, the module, the tests/fuzz harnesses: one build of
+# the core for all three), with ccache; the normal build's flags, which the wheels share, stay.
 build_checking() {
-  log "ASan + UBSan build (build-asan) and fuzz harnesses (build-fuzz)"
-  checking_build "$build-asan" -DLIGHT_TRANSFER_SANITIZE=ON
+  local launcher=()
+  command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+  log "ASan + UBSan + fuzzer build (build-asan)"
+  # -O1 and line tables only: a third quicker to compile than -O2 -g, stacks still name lines.
+  cmake -S . -B "$build-asan" -U "OpenVDB_*" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_CXX_COMPILER=clang++ \
+    -DLIGHT_TRANSFER_SANITIZE=ON -DLIGHT_TRANSFER_FUZZ=ON -DOpenVDB_ROOT="$(openvdb_root)" \
+    -Dpybind11_DIR="$(python3 -m pybind11 --cmakedir)" -DPython_EXECUTABLE="$(command -v python3)" \
+    -DLIGHT_TRANSFER_PACKAGE_DIR="$build-asan/python/light_transfer_native" "${launcher[@]}" >/dev/null
   cmake --build "$build-asan" -j"$(nproc)"
   # The sanitized module, importable as the wheel's package (the add-on's loader tries it first).
   echo '"""The core built with ASan + UBSan (./run.sh test)."""' \
     >"$build-asan/python/light_transfer_native/__init__.py"
-  checking_build "$build-fuzz" -DCMAKE_CXX_COMPILER=clang++ -DLIGHT_TRANSFER_FUZZ=ON \
-    -DLIGHT_TRANSFER_BUILD_TESTS=OFF
-  cmake --build "$build-fuzz" -j"$(nproc)" --target fuzzers
 }
 
 run_sanitized_tests() {
@@ -126,7 +118,7 @@ run_sanitized_tests() {
   ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1 UBSAN_OPTIONS=print_stacktrace=1 \
     ctest --test-dir "$build-asan" --output-on-failure -j"$(nproc)" || status=1
   log "Python smoke run under ASan + UBSan (the sanitized module; CPython's own leaks ignored)"
-  LD_PRELOAD="$(gcc -print-file-name=libasan.so)" ASAN_OPTIONS=detect_leaks=0 \
+  LD_PRELOAD="$(clang++ -print-file-name=libclang_rt.asan-x86_64.so)" ASAN_OPTIONS=detect_leaks=0 \
     UBSAN_OPTIONS=print_stacktrace=1 PYTHONPATH="$build-asan/python:$root/addon" \
     "$(python3 -c 'import sys; print(sys.executable)')" -m pytest -q -p no:cacheprovider \
     "${ASAN_PYTHON_TESTS[@]}" || status=1

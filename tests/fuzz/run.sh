@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
-# Runs the fuzz harnesses for a bounded time each (./run.sh test builds them in build-fuzz and
+# Runs the fuzz harnesses for a bounded time each (./run.sh test builds them in build-asan and
 # runs this); exits 1 when one finds a crash, a hang, a leak, a memory blow-up or a broken
-# invariant, and shows its report and the input (saved as build-fuzz/fuzz-out/<target>/crash-*).
+# invariant, and shows its report and the input (saved as build-asan/fuzz-out/<target>/crash-*).
 #   tests/fuzz/run.sh [SECONDS [TARGET...]]    default: 25 s each, every target
 # Targets: read_obj read_off read_ply read_stl intake segmentation voxelize transfer (libFuzzer,
-# C++) and lights_json (atheris, Python).  New inputs found go to build-fuzz/fuzz-out/<target>/
+# C++) and lights_json (atheris, Python).  New inputs found go to build-asan/fuzz-out/<target>/
 # (not into the committed corpus); libFuzzer's own flags may follow in FUZZ_FLAGS.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-build="${LIGHT_TRANSFER_BUILD:-$root/build}-fuzz"
+build="${LIGHT_TRANSFER_BUILD:-$root/build}-asan"
 seconds="${1:-25}"
 shift || true
 targets=("$@")
