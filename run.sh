@@ -106,7 +106,8 @@ build_checking() {
     -DLIGHT_TRANSFER_SANITIZE=ON -DLIGHT_TRANSFER_FUZZ=ON -DOpenVDB_ROOT="$(openvdb_root)" \
     -Dpybind11_DIR="$(python3 -m pybind11 --cmakedir)" -DPython_EXECUTABLE="$(command -v python3)" \
     -DLIGHT_TRANSFER_PACKAGE_DIR="$build-asan/python/light_transfer_native" "${launcher[@]}" >/dev/null
-  cmake --build "$build-asan" -j"$(nproc)"
+  # Debug info names the build folder: without hashing it, clones and worktrees share hits.
+  CCACHE_NOHASHDIR=1 cmake --build "$build-asan" -j"$(nproc)"
   # The sanitized module, importable as the wheel's package (the add-on's loader tries it first).
   echo '"""The core built with ASan + UBSan (./run.sh test)."""' \
     >"$build-asan/python/light_transfer_native/__init__.py"
