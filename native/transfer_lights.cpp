@@ -296,7 +296,9 @@ Prepared prepare_all(const TransferPlan& plan, const std::vector<Job>& jobs,
   const ProgressCallback sub = progress.sub();
   progress.reset_count();
   parallel_in_order(keys.size(), [&](std::size_t i) {
-    const auto [e, step] = keys[i];
+    // Not a structured binding: clang before 16 (the fuzz build's) cannot capture one.
+    const auto e = keys[i].first;
+    const auto step = keys[i].second;
     if (cache && (built[i] = cache->find(keys[i]))) return;
     const Job& j = *std::find_if(jobs.begin(), jobs.end(), [&](const Job& x) {
       return x.example_part == e && x.voxel.step == step;
