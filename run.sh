@@ -96,7 +96,7 @@ build_native() {
 # The checking build (build-asan): everything, with clang, AddressSanitizer + UBSan and
 # libFuzzer's coverage (the GoogleTest binary, the module, the tests/fuzz harnesses: one build of
 # the core for all three), with ccache; the normal build's flags, which the wheels share, stay.
-build_checking() {
+build_checking() {  # CMake targets to build (default: all)
   local launcher=()
   command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
   log "ASan + UBSan + fuzzer build (build-asan)"
@@ -107,9 +107,10 @@ build_checking() {
     -Dpybind11_DIR="$(python3 -m pybind11 --cmakedir)" -DPython_EXECUTABLE="$(command -v python3)" \
     -DLIGHT_TRANSFER_PACKAGE_DIR="$build-asan/python/light_transfer_native" "${launcher[@]}" >/dev/null
   # Debug info names the build folder: without hashing it, clones and worktrees share hits.
-  CCACHE_NOHASHDIR=1 cmake --build "$build-asan" -j"$(nproc)"
+  CCACHE_NOHASHDIR=1 cmake --build "$build-asan" -j"$(nproc)" ${1:+--target "$@"}
   # The sanitized module, importable as the wheel's package (the add-on's loader tries it first).
-  echo '"""The core built with ASan + UBSan (./run.sh test)."""' \
+  mkdir -p "$build-asan/python/light_transfer_native"
+  echo '"""The core built with ASan + UBSan (./run.sh check)."""' \
     >"$build-asan/python/light_transfer_native/__init__.py"
 }
 
@@ -154,7 +155,6 @@ run_tests() {
   tests/blender/run_all.sh || status=1
   log "install tests of the release zips (dist/)"
   tests/install/run.sh || status=1
-  run_sanitized_tests || status=1
   run_fuzzers || status=1
   log "lint (ruff, clang-format)"
   python3 -m ruff check addon tests benchmarks blend_samples scripts || status=1
@@ -168,7 +168,7 @@ run_tests() {
 case "${1:-}" in
   setup) setup ;;
   build) build_native ;;
-  test) setup; package; build_checking; run_tests ;;
+  test) setup; package; build_checking fuzzers; run_tests ;;
   check) build_native; build_checking; s=0; run_sanitized_tests || s=1; run_fuzzers || s=1; exit $s ;;
   package) setup; package ;;
   demo) setup; scripts/demo.sh ;;

@@ -76,7 +76,9 @@ std::vector<int> weld(const MatrixX3d& V, double relative_tolerance) {
   using Cell = std::array<std::int64_t, 3>;
   struct CellHash {
     std::size_t operator()(const Cell& c) const {
-      return static_cast<std::size_t>(c[0] * 73856093LL ^ c[1] * 19349663LL ^ c[2] * 83492791LL);
+      // Unsigned: cells reach 1e15 (tolerance 1e-15 of the diagonal), the products overflow.
+      const auto u = [&c](int i) { return static_cast<std::uint64_t>(c[i]); };
+      return static_cast<std::size_t>(u(0) * 73856093ULL ^ u(1) * 19349663ULL ^ u(2) * 83492791ULL);
     }
   };
   std::unordered_map<Cell, std::vector<int>, CellHash> grid;

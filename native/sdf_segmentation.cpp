@@ -116,8 +116,14 @@ Segmentation segment_normalized(const TriangleMesh& mesh, CgalSurfaceMesh& surfa
     auto sdf_map = surface.add_property_map<Face, double>("f:light_transfer_sdf01", 0.0).first;
     auto id_map = surface.add_property_map<Face, std::size_t>("f:light_transfer_segment", 0).first;
     for (Face f : surface.faces()) sdf_map[f] = normalized[f.idx()];
-    // CGAL's soft clustering needs at least as many faces as clusters.
-    const auto clusters = std::min<std::size_t>(static_cast<std::size_t>(params.clusters), m);
+    // CGAL's soft clustering needs at least as many faces as clusters, and as many distinct
+    // values: its k-means++ seeding never returns once every value is a centre (boost's
+    // uniform_real(0, 0) loops), e.g. two SDF values and clusters = 5.
+    std::vector<double> distinct = normalized;
+    std::sort(distinct.begin(), distinct.end());
+    const auto values =
+        static_cast<std::size_t>(std::unique(distinct.begin(), distinct.end()) - distinct.begin());
+    const auto clusters = std::min({static_cast<std::size_t>(params.clusters), m, values});
     CGAL::segmentation_from_sdf_values(surface, sdf_map, id_map, clusters, params.smoothing, false);
     for (Face f : surface.faces()) segment[f.idx()] = static_cast<int>(id_map[f]);
   }

@@ -188,6 +188,23 @@ TEST(MeshIntake, TurnsAnInsideOutClosedMeshOutward) {
   EXPECT_NEAR(signed_volume(s.mesh), 1.0 / 6.0, 1e-12);
 }
 
+// Found by tests/fuzz/fuzz_intake (corpus/intake/crash-weld-hash-overflow): at a weld tolerance
+// of 1e-12 the grid cells reach 1e12 and the cell hash overflowed (signed, undefined behaviour).
+TEST(MeshIntake, TinyWeldToleranceWeldsLikeExactWelding) {
+  const std::string path =
+      std::string(LIGHT_TRANSFER_SHARED_DATA) + "/kenney_graveyard_kit/obj/lanternSingle.obj";
+  const lt::MeshFile file = lt::read_mesh_file(path);
+  lt::IntakeParameters tiny, exact;
+  tiny.weld_tolerance = 1e-12;
+  exact.weld_tolerance = 0.0;
+  const lt::IntakeResult a = lt::intake_mesh(file.mesh.V, file.mesh.F, tiny);
+  const lt::IntakeResult b = lt::intake_mesh(file.mesh.V, file.mesh.F, exact);
+  EXPECT_EQ(a.welded_vertices, b.welded_vertices);
+  EXPECT_GT(a.welded_vertices, 0);
+  EXPECT_EQ(a.mesh.F, b.mesh.F);
+  EXPECT_EQ(a.mesh.V, b.mesh.V);
+}
+
 TEST(MeshIntake, KenneyLanternKeepsEveryFace) {
   const std::string path =
       std::string(LIGHT_TRANSFER_SHARED_DATA) + "/kenney_graveyard_kit/obj/lanternSingle.obj";

@@ -212,6 +212,25 @@ TEST(SdfSegmentation, SmallPartsMergeIntoNeighbours) {
   }
 }
 
+// Found by tests/fuzz/fuzz_segmentation (corpus/segmentation/crash-few-distinct-sdf-values): with
+// fewer distinct SDF values than clusters CGAL's k-means++ seeding never returned.
+TEST(SdfSegmentation, FewerDistinctSdfValuesThanClustersDoesNotHang) {
+  const lt::TriangleMesh cube = lt::test::box({0, 0, 0}, {1, 1, 1});
+  lt::VectorXd sdf(12);
+  sdf << 1, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2, 2;  // two values: the bottom half and the top half
+  lt::SegmentationParameters params;
+  params.clusters = 5;
+  params.min_part_area = 0.0;
+  const lt::Segmentation s = lt::segment_from_sdf(cube, sdf, params);
+  expect_labels_well_formed(s, 12);
+  // Two clusters at most, each a set of faces with one SDF value.
+  std::map<int, double> value;
+  for (int f = 0; f < 12; ++f) {
+    const auto [it, inserted] = value.emplace(s.labels(f), sdf(f));
+    EXPECT_EQ(it->second, sdf(f)) << f;
+  }
+}
+
 TEST(SdfSegmentation, OpenMeshesAndDeterminism) {
   const lt::TriangleMesh mesh = load("kenney_graveyard_kit/obj/lanternSingle.obj");
   const lt::Segmentation a = lt::segment_sdf(mesh);
