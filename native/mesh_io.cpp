@@ -3,10 +3,12 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/IO/polygon_soup_io.h>
 
+#include <cctype>
 #include <cstddef>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 #include <vector>
 
@@ -19,6 +21,23 @@ using Point = Kernel::Point_3;
 [[noreturn]] void fail(const std::string& path, const std::string& what) {
   throw std::invalid_argument("mesh file: " + what + ": '" + path + "'");
 }
+
+/// Whether a PLY header has a "property" line before any "element" line, which CGAL 5.5's
+/// PLY_reader adds to m_elements.back() of an empty vector (a segmentation fault; found by
+/// tests/fuzz/fuzz_read_ply).  Lines are split as that reader splits them.
+bool ply_property_before_element(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line, keyword;
+  bool element = false;
+  while (std::getline(in, line)) {
+    std::istringstream words(line);
+    if (!(words >> keyword)) continue;
+    if (keyword == "end_header") break;
+    if (keyword == "element") element = true;
+    if (keyword == "property" && !element) return true;
+  }
+  return false;
+}
 }  // namespace
 
 MeshFile read_mesh_file(const std::string& path) {
@@ -26,6 +45,12 @@ MeshFile read_mesh_file(const std::string& path) {
   if (!std::filesystem::exists(path, error)) fail(path, "no such file");
   if (!std::filesystem::is_regular_file(path, error)) fail(path, "not a regular file");
   if (!std::ifstream(path).good()) fail(path, "cannot open");
+
+  std::string extension = std::filesystem::path(path).extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension == ".ply" && ply_property_before_element(path)) {
+    fail(path, "cannot read (a PLY property before any element)");
+  }
 
   std::vector<Point> points;
   std::vector<std::vector<std::size_t>> polygons;

@@ -94,3 +94,20 @@ TEST(MeshIo, MissingOrBrokenFilesThrowWithThePath) {
   EXPECT_THROW(lt::read_mesh_file(bad_index), std::invalid_argument);
   EXPECT_THROW(lt::read_mesh_file(write_temp("unknown.xyz123", "1 2 3\n")), std::invalid_argument);
 }
+
+// Found by tests/fuzz/fuzz_read_ply (corpus/read_ply/crash-property-before-element): CGAL's PLY
+// reader crashed (segmentation fault) on a header whose "property" comes before any "element".
+TEST(MeshIo, PlyPropertyBeforeAnyElementIsRefused) {
+  const std::string ply = write_temp(
+      "early_property.PLY",
+      "ply\nformat ascii 1.0\nproperty float x\nelement vertex 3\nproperty float y\nend_header\n"
+      "0 0\n1 0\n0 1\n");
+  try {
+    lt::read_mesh_file(ply);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("a PLY property before any element"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find(ply), std::string::npos) << e.what();
+  }
+}
