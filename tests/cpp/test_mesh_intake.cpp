@@ -191,16 +191,26 @@ TEST(MeshIntake, TurnsAnInsideOutClosedMeshOutward) {
 // Found by tests/fuzz/fuzz_intake (corpus/intake/crash-weld-hash-overflow): at a weld tolerance
 // of 1e-12 the grid cells reach 1e12 and the cell hash overflowed (signed, undefined behaviour).
 TEST(MeshIntake, TinyWeldToleranceWeldsLikeExactWelding) {
+  // The lantern as a soup: every face with its own three vertices.
   const std::string path =
       std::string(LIGHT_TRANSFER_SHARED_DATA) + "/kenney_graveyard_kit/obj/lanternSingle.obj";
   const lt::MeshFile file = lt::read_mesh_file(path);
+  const auto faces = file.mesh.F.rows();
+  lt::MatrixX3d V(3 * faces, 3);
+  lt::MatrixX3i F(faces, 3);
+  for (Eigen::Index f = 0; f < faces; ++f) {
+    for (int c = 0; c < 3; ++c) {
+      V.row(3 * f + c) = file.mesh.V.row(file.mesh.F(f, c));
+      F(f, c) = static_cast<int>(3 * f + c);
+    }
+  }
   lt::IntakeParameters tiny, exact;
   tiny.weld_tolerance = 1e-12;
   exact.weld_tolerance = 0.0;
-  const lt::IntakeResult a = lt::intake_mesh(file.mesh.V, file.mesh.F, tiny);
-  const lt::IntakeResult b = lt::intake_mesh(file.mesh.V, file.mesh.F, exact);
+  const lt::IntakeResult a = lt::intake_mesh(V, F, tiny);
+  const lt::IntakeResult b = lt::intake_mesh(V, F, exact);
   EXPECT_EQ(a.welded_vertices, b.welded_vertices);
-  EXPECT_GT(a.welded_vertices, 0);
+  EXPECT_GE(a.welded_vertices, 3 * faces - file.mesh.V.rows());
   EXPECT_EQ(a.mesh.F, b.mesh.F);
   EXPECT_EQ(a.mesh.V, b.mesh.V);
 }

@@ -220,10 +220,12 @@ TEST(SdfSegmentation, FewerDistinctSdfValuesThanClustersDoesNotHang) {
   sdf << 1, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2, 2;  // two values: the bottom half and the top half
   lt::SegmentationParameters params;
   params.clusters = 5;
+  params.smoothing = 0.0;  // the graph cut keeps the clusters as they are
   params.min_part_area = 0.0;
   const lt::Segmentation s = lt::segment_from_sdf(cube, sdf, params);
   expect_labels_well_formed(s, 12);
-  // Two clusters at most, each a set of faces with one SDF value.
+  EXPECT_GE(s.part_count, 2);
+  // Two clusters at most, each part a set of faces with one SDF value.
   std::map<int, double> value;
   for (int f = 0; f < 12; ++f) {
     const auto [it, inserted] = value.emplace(s.labels(f), sdf(f));
