@@ -114,11 +114,15 @@ build_checking() {  # CMake targets to build (default: all)
     >"$build-asan/python/light_transfer_native/__init__.py"
 }
 
-run_sanitized_tests() {
-  local status=0
+run_sanitized_cpp_tests() {
   log "C++ tests under ASan + UBSan (build-asan; leak detection on)"
   ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    ctest --test-dir "$build-asan" --output-on-failure -j"$(nproc)" || status=1
+    ctest --test-dir "$build-asan" --output-on-failure -j"$(nproc)"
+}
+
+run_sanitized_tests() {
+  local status=0
+  run_sanitized_cpp_tests || status=1
   log "Python smoke run under ASan + UBSan (the sanitized module; CPython's own leaks ignored)"
   LD_PRELOAD="$(clang++ -print-file-name=libclang_rt.asan-x86_64.so)" ASAN_OPTIONS=detect_leaks=0 \
     UBSAN_OPTIONS=print_stacktrace=1 PYTHONPATH="$build-asan/python:$root/addon" \
@@ -155,6 +159,7 @@ run_tests() {
   tests/blender/run_all.sh || status=1
   log "install tests of the release zips (dist/)"
   tests/install/run.sh || status=1
+  run_sanitized_cpp_tests || status=1
   run_fuzzers || status=1
   log "lint (ruff, clang-format)"
   python3 -m ruff check addon tests benchmarks blend_samples scripts || status=1
@@ -168,7 +173,7 @@ run_tests() {
 case "${1:-}" in
   setup) setup ;;
   build) build_native ;;
-  test) setup; package; build_checking fuzzers; run_tests ;;
+  test) setup; package; build_checking fuzzers light_transfer_tests; run_tests ;;
   check) build_native; build_checking; s=0; run_sanitized_tests || s=1; run_fuzzers || s=1; exit $s ;;
   package) setup; package ;;
   demo) setup; scripts/demo.sh ;;
