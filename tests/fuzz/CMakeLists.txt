@@ -1,5 +1,5 @@
-# libFuzzer harnesses (LIGHT_TRANSFER_FUZZ=ON, clang; see tests/fuzz/README.md): one executable
-# per target, linked with the same core library (and static OpenVDB) as the module.
+# libFuzzer harnesses (LIGHT_TRANSFER_FUZZ=ON, clang; README.md, "Tests and benchmarks"): one
+# executable per target, linked with the same core library (and static OpenVDB) as the module.
 function(light_transfer_fuzzer name source)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE light_transfer_core)

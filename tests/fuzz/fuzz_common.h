@@ -1,5 +1,5 @@
-// Shared by the libFuzzer harnesses (tests/fuzz/README.md): a reader that turns the fuzzer's
-// bytes into small meshes and parameters, and the checks every harness makes.
+// Shared by the libFuzzer harnesses (README.md, "Tests and benchmarks"): a reader that turns
+// the fuzzer's bytes into small meshes and parameters, and the checks every harness makes.
 #pragma once
 
 #include <cmath>
