@@ -119,12 +119,12 @@ build_checking() {  # CMake targets to build (default: all)
     -DLIGHT_TRANSFER_SANITIZE=ON -DLIGHT_TRANSFER_FUZZ=ON -DOpenVDB_ROOT="$(openvdb_root)" \
     -Dpybind11_DIR="$(python3 -m pybind11 --cmakedir)" -DPython_EXECUTABLE="$(command -v python3)" \
     -DLIGHT_TRANSFER_PACKAGE_DIR="$build-asan/python/light_transfer_native" "${launcher[@]}" >/dev/null
-  # Debug info names the build folder: without hashing it, clones and worktrees share hits.
-  CCACHE_NOHASHDIR=1 cmake --build "$build-asan" -j"$(nproc)" ${1:+--target "$@"}
   # The sanitized module, importable as the wheel's package (the add-on's loader tries it first).
   mkdir -p "$build-asan/python/light_transfer_native"
   echo '"""The core built with ASan + UBSan (./run.sh check)."""' \
     >"$build-asan/python/light_transfer_native/__init__.py"
+  # Debug info names the build folder: without hashing it, clones and worktrees share hits.
+  CCACHE_NOHASHDIR=1 cmake --build "$build-asan" -j"$(nproc)" ${1:+--target "$@"}
 }
 
 run_sanitized_cpp_tests() {

@@ -107,7 +107,12 @@ Segmentation segment_normalized(const TriangleMesh& mesh, CgalSurfaceMesh& surfa
                                 const ProgressCallback& progress) {
   const std::size_t m = surface.number_of_faces();
   std::vector<int> segment(m, 0);
-  if (!constant) {
+  // CGAL's graph cut takes &edge_weights[0] of an empty vector when no two faces share an edge
+  // (undefined behaviour, found by tests/fuzz/fuzz_segmentation): such a mesh has nothing to
+  // smooth, its connected parts are its faces.
+  const bool shared_edge = std::any_of(surface.edges().begin(), surface.edges().end(),
+                                       [&](auto e) { return !CGAL::is_border(e, surface); });
+  if (!constant && shared_edge) {
     auto sdf_map = surface.add_property_map<Face, double>("f:light_transfer_sdf01", 0.0).first;
     auto id_map = surface.add_property_map<Face, std::size_t>("f:light_transfer_segment", 0).first;
     for (Face f : surface.faces()) sdf_map[f] = normalized[f.idx()];

@@ -163,3 +163,40 @@ TEST(MeshIo, PlyPropertyBeforeAnyElementIsRefused) {
     EXPECT_NE(std::string(e.what()).find(ply), std::string::npos) << e.what();
   }
 }
+
+// Found by tests/fuzz/fuzz_read_off (corpus/read_off/crash-coff-short-vertex-line): CGAL's OFF
+// scanner read a vertex colour past the end of a COFF vertex line that has none.
+TEST(MeshIo, CoffVertexLineWithoutColourIsRefused) {
+  const std::string bad =
+      write_temp("short.off", "COFF\n3 1 0\n0 0 0\n1 0 0 1 0 0\n0 1 0 0 1 0\n3 0 1 2\n");
+  try {
+    lt::read_mesh_file(bad);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("vertex 0 of a COFF file"), std::string::npos) << e.what();
+  }
+  // The same file with a colour on every line (RGB, RGBA or a colour-map index) is read.
+  for (const char* colour : {" 1 0 0", " 1 0 0 1", " 7"}) {
+    const std::string c(colour);
+    const std::string ok = write_temp(
+        "ok.off", "COFF\n3 1 0\n0 0 0" + c + "\n1 0 0" + c + "\n0 1 0" + c + "\n3 0 1 2\n");
+    EXPECT_EQ(lt::read_mesh_file(ok).mesh.F.rows(), 1) << colour;
+  }
+}
+
+// Found by tests/fuzz/fuzz_read_ply (corpus/read_ply/crash-coordinate-of-another-type): CGAL's PLY
+// reader called through a failed cast when a coordinate is not float or double.
+TEST(MeshIo, PlyIntegerCoordinateIsRefused) {
+  const std::string ply = write_temp(
+      "uchar_z.ply",
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property uchar z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  try {
+    lt::read_mesh_file(ply);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("coordinate 'z' of type uchar"), std::string::npos)
+        << e.what();
+  }
+}

@@ -233,6 +233,25 @@ TEST(SdfSegmentation, FewerDistinctSdfValuesThanClustersDoesNotHang) {
   }
 }
 
+// Found by tests/fuzz/fuzz_segmentation (known/segmentation/graphcut-no-interior-edges): with no
+// two faces sharing an edge CGAL's graph cut bound a reference to edge_weights[0] of an empty
+// vector (UBSan stops the sanitized run).  Each face is then its own part.
+TEST(SdfSegmentation, FacesSharingNoEdgeAreEachAPart) {
+  lt::TriangleMesh soup;
+  soup.V.resize(6, 3);
+  soup.V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 3, 0, 0, 4, 0, 0, 3, 2, 0;
+  soup.F.resize(2, 3);
+  soup.F << 0, 1, 2, 3, 4, 5;
+  lt::VectorXd sdf(2);
+  sdf << 1.0, 2.0;
+  lt::SegmentationParameters params;
+  params.min_part_area = 0.0;
+  const lt::Segmentation s = lt::segment_from_sdf(soup, sdf, params);
+  expect_labels_well_formed(s, 2);
+  EXPECT_EQ(s.part_count, 2);
+  EXPECT_NE(s.labels(0), s.labels(1));
+}
+
 TEST(SdfSegmentation, OpenMeshesAndDeterminism) {
   const lt::TriangleMesh mesh = load("kenney_graveyard_kit/obj/lanternSingle.obj");
   const lt::Segmentation a = lt::segment_sdf(mesh);
