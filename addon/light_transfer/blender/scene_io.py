@@ -75,6 +75,8 @@ def _local_mesh(obj, depsgraph):
 
 def world_mesh(obj, depsgraph, cache=None) -> api.Mesh:
     """The evaluated mesh of obj in world space: vertices (n, 3) float64, faces (m, 3) int32.
+    The faces of a mirrored object (world matrix of negative determinant) are reversed, so that
+    their normals point outwards in world space.
 
     With a cache dict, objects sharing an unmodified mesh datablock (linked duplicates) read
     it once; each is then moved to world space in numpy."""
@@ -88,6 +90,10 @@ def world_mesh(obj, depsgraph, cache=None) -> api.Mesh:
         if key is not None:
             cache[key] = (co, faces)
     vertices = co @ matrix[:3, :3].T + matrix[:3, 3]
+    if np.linalg.det(matrix[:3, :3]) < 0.0:
+        # A mirrored object (negative determinant): the world mesh keeps its normals pointing
+        # outwards only with every triangle's winding reversed, as Blender itself shades it.
+        faces = faces[:, ::-1].copy()
     return api.Mesh(vertices, faces, obj.name)
 
 
