@@ -20,7 +20,6 @@ LAST_REPORT: dict = {}
 # stages (from the worker thread in the modal path) and writing the lights.  headless.py prints.
 PROGRESS_LISTENERS: list = []
 
-WRITE_STEP_SECONDS = 0.2  # the modal loop writes lights for this long per timer event
 
 
 def _notify(fraction, stage):
@@ -106,14 +105,123 @@ def _fill_properties(op, example, source, collection, values):
 
 
 def _prepare(op, context):
+    """(example, targets, values) of a run, checked: the cheap part before reading the scene."""
     example, targets, values = _resolve(op, context)
     if not targets:
         raise ValueError("no targets: select mesh objects or set a target collection")
-    inputs = scene_io.read_inputs(context, example, targets)
+    return example, targets, values
+
+
+def _job(inputs, values):
     # Overrides are per example object; with segment_example the core numbers segments instead.
     overrides = {} if values["segment_example"] else inputs.method_overrides
     options = api.TransferOptions(**values, method_overrides=overrides)
     return Job(inputs, options)
+
+
+def _read(context, example, targets, values):
+    """Reads the scene in one go (execute path), telling the listeners as it goes."""
+    inputs = scene_io.read_inputs(context, example, targets,
+                                  lambda f: _notify(f, "reading the scene"))
+    return _job(inputs, values)
+
+
+# Share of the progress bar per stage of a modal run: reading, the core, writing.
+STAGE_SHARES = {"reading": 0.1, "core": 0.8, "writing": 0.1}
+
+
+class ModalRun:
+    """The main-thread steps of a run from the interface: reading the scene (SceneReader), the
+    core on a worker thread (Job), writing (the output mode's writer).  step() does at most about
+    STEP_SECONDS of work, so the modal operator calls it on every timer event and Blender never
+    freezes for long; cancel() takes effect at the next step (reading and writing stop there;
+    the core at its next progress call) and leaves the scene as it was."""
+
+    STEP_SECONDS = 0.2
+
+    def __init__(self, context, example, targets, values):
+        self.values = values
+        self.reader = scene_io.SceneReader(context, example, targets)
+        self.target_names = [o.name for o in targets]
+        self.job = None
+        self.thread = None
+        self.writer = None
+        self.cancelled = False
+        self.error = None  # a ValueError or ReferenceError from reading
+
+    @property
+    def phase(self):
+        if self.reader is not None:
+            return "reading"
+        return "core" if self.writer is None else "writing"
+
+    @property
+    def stage(self):
+        if self.reader is not None:
+            return "reading the scene"
+        return self.job.stage if self.writer is None else "writing lights"
+
+    @property
+    def stage_fraction(self):
+        if self.reader is not None:
+            return self.reader.fraction
+        return self.job.fraction if self.writer is None else self.writer.fraction
+
+    @property
+    def fraction(self):
+        """The whole run's progress: the stages' shares of the bar."""
+        done = 0.0
+        for phase, share in STAGE_SHARES.items():
+            if phase == self.phase:
+                return done + share * min(max(self.stage_fraction, 0.0), 1.0)
+            done += share
+        return done
+
+    def cancel(self):
+        self.cancelled = True
+        if self.job is not None:
+            self.job.cancel = True
+
+    def step(self, context):
+        """One timer event's work.  Returns "running", "cancelled" (the scene is as it was),
+        "failed" (self.error, nothing written) or "finished" (self.job has its result or error;
+        self.writer, if any, has placed every light and waits for commit)."""
+        if self.reader is not None:
+            if self.cancelled:
+                return "cancelled"
+            try:
+                if not self.reader.step(self.STEP_SECONDS, context):
+                    return "running"
+            except (ValueError, ReferenceError) as error:
+                self.error = error
+                return "failed"
+            self.job = _job(self.reader.inputs, self.values)
+            self.reader = None
+            self.thread = threading.Thread(target=self.job.run, name="light_transfer",
+                                           daemon=True)
+            self.thread.start()
+            return "running"
+        if self.writer is None:
+            if self.thread.is_alive():
+                return "running"
+            if self.job.error is not None:
+                return "finished"
+            if self.cancelled:
+                return "cancelled"
+            self.writer = _writer(context, self.job)
+            return "running"
+        if self.cancelled:
+            self.writer.rollback()
+            return "cancelled"
+        return "finished" if self.writer.step(self.STEP_SECONDS) else "running"
+
+    def abort(self):
+        """Stops everything (an internal error): the thread joined, partial writes rolled back."""
+        self.cancel()
+        if self.thread is not None:
+            self.thread.join()
+        if self.writer is not None:
+            self.writer.rollback()
 
 
 def _skipped_by_core(report, inputs, counts):
@@ -225,10 +333,8 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
     __annotations__ = _operator_annotations()
 
-    _job = None
-    _thread = None
+    _run = None  # the ModalRun (modal path)
     _timer = None
-    _writing = None  # the LightWriter once the core has finished (modal path)
 
     @classmethod
     def poll(cls, context):
@@ -241,7 +347,7 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
 
     def execute(self, context):
         try:
-            job = _prepare(self, context)
+            job = _read(context, *_prepare(self, context))
         except ValueError as error:
             return _fail(self, context, str(error))
         job.run()
@@ -251,14 +357,12 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         if bpy.app.background or context.window is None:
             return self.execute(context)
         try:
-            self._job = _prepare(self, context)
+            self._run = ModalRun(context, *_prepare(self, context))
         except ValueError as error:
             return _fail(self, context, str(error))
         wm = context.window_manager
         last = wm.light_transfer_last
-        last.running, last.progress, last.stage = True, 0.0, "starting"
-        self._thread = threading.Thread(target=self._job.run, name="light_transfer", daemon=True)
-        self._thread.start()
+        last.running, last.progress, last.stage = True, 0.0, "reading the scene"
         self._timer = wm.event_timer_add(0.1, window=context.window)
         wm.modal_handler_add(self)
         wm.progress_begin(0, 100)
@@ -272,10 +376,7 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         try:
             return self._modal(context, event)
         except Exception as error:  # never leave the panel locked in "running"
-            self._job.cancel = True
-            self._thread.join()
-            if self._writing is not None:
-                self._writing.rollback()
+            self._run.abort()
             self._end(context)
             return _fail(self, context, f"internal error: {error}")
 
@@ -286,40 +387,33 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         self._status(context, None)
 
     def _modal(self, context, event):
-        job = self._job
+        run = self._run
         if event.type == "ESC" and event.value == "PRESS":
-            job.cancel = True
+            run.cancel()
         if event.type != "TIMER":
             return {"RUNNING_MODAL"} if event.type == "ESC" else {"PASS_THROUGH"}
-        writing = self._writing
-        if writing is not None:  # the lights are written in steps of WRITE_STEP_SECONDS
-            if job.cancel:
-                writing.rollback()
-                self._end(context)
-                return _fail(self, context, "cancelled; the scene is unchanged", True,
-                             job.seconds)
-            if writing.step(WRITE_STEP_SECONDS):
-                self._end(context)
-                return _finish(self, context, job, writing)
-            self._show(context, writing.fraction, "writing lights", False)
+        state = run.step(context)  # at most about ModalRun.STEP_SECONDS of work
+        if state == "running":
+            self._show(context, run)
             return {"RUNNING_MODAL"}
-        self._show(context, job.fraction, job.stage, job.cancel)
-        if self._thread.is_alive():
-            return {"RUNNING_MODAL"}
-        if job.error is not None:
-            self._end(context)
-            return _finish(self, context, job)
-        self._writing = _writer(context, job)
-        return {"RUNNING_MODAL"}
+        self._end(context)
+        if state == "cancelled":
+            return _fail(self, context, "cancelled; the scene is unchanged", True,
+                         run.job.seconds if run.job else 0.0)
+        if state == "failed":
+            message = str(run.error)
+            if isinstance(run.error, ReferenceError):
+                message = "an object was deleted while the scene was read; nothing changed"
+            return _fail(self, context, message)
+        return _finish(self, context, run.job, run.writer)
 
-    def _show(self, context, fraction, stage, cancelling):
+    def _show(self, context, run):
         wm = context.window_manager
         last = wm.light_transfer_last
-        last.progress, last.stage = fraction, stage
-        wm.progress_update(int(100 * fraction))
-        names = [o.name for o in self._job.inputs.target_objects]
-        state = "Cancelling" if cancelling else \
-            f"{presets.stage_label(stage, names)} {100 * fraction:.0f}%"
+        last.progress, last.stage = run.stage_fraction, run.stage
+        wm.progress_update(int(100 * run.fraction))
+        state = "Cancelling" if run.cancelled else \
+            f"{presets.stage_label(run.stage, run.target_names)} {100 * run.stage_fraction:.0f}%"
         self._status(context, f"Light Transfer: {state} (Esc to cancel)")
         for area in context.screen.areas if context.screen else ():
             if area.type == "VIEW_3D":

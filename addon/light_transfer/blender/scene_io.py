@@ -141,55 +141,109 @@ def target_candidates(context, source, collection, example):
     return result
 
 
-def read_inputs(context, example, target_objects) -> Inputs:
+def read_inputs(context, example, target_objects, progress=None) -> Inputs:
     """Reads the example collection and the targets; raises ValueError with the reason when the
-    example cannot be used.  Targets that cannot be used are listed in Inputs.skipped."""
-    if example is None:
-        raise ValueError("no example collection is set")
-    depsgraph = context.evaluated_depsgraph_get()
-    part_objects, light_objects = example_objects(example)
-    if not light_objects:
-        raise ValueError(f"the example collection '{example.name}' has no point lights")
-    cache = {}  # mesh datablock -> local arrays, for linked duplicates
-    parts, kept_parts = [], []
-    for obj in part_objects:
-        mesh = world_mesh(obj, depsgraph, cache)
-        if len(mesh.faces):
-            parts.append(mesh)
-            kept_parts.append(obj)
-    if not parts:
-        raise ValueError(f"the example collection '{example.name}' has no mesh with faces")
-    positions = np.array([o.matrix_world.translation[:] for o in light_objects], np.float64)
-    colors = np.array([o.data.color[:] for o in light_objects], np.float64)
-    energies = np.array([o.data.energy for o in light_objects], np.float64)
-    radii = np.array([light_radius(o.data) for o in light_objects], np.float64)
-    lights = api.Lights(positions, colors, energies, radii)
+    example cannot be used.  Targets that cannot be used are listed in Inputs.skipped.  With
+    progress, calls progress(fraction) after every object read."""
+    reader = SceneReader(context, example, target_objects)
+    while not reader.step(None if progress is None else 0.0):
+        progress(reader.fraction)
+    return reader.inputs
 
-    overrides = {}
-    for index, obj in enumerate(kept_parts):
-        value = getattr(obj, "light_transfer_method", "default")
-        if value != "default":
-            overrides[index] = value
 
-    targets, kept_targets, skipped = [], [], {}
-    for obj in target_objects:
-        if obj.type not in MESH_LIKE:
-            skipped[obj.name] = f"not a mesh ({obj.type.lower()})"
-            continue
-        if abs(obj.matrix_world.determinant()) < 1e-12:
-            skipped[obj.name] = "its transform is singular (zero scale)"
-            continue
-        mesh = world_mesh(obj, depsgraph, cache)
-        if not len(mesh.faces):
-            skipped[obj.name] = "its evaluated mesh has no faces"
-            continue
-        targets.append(mesh)
-        kept_targets.append(obj)
-    if not targets:
-        reasons = "; ".join(f"{k}: {v}" for k, v in skipped.items())
-        raise ValueError("no target to light" + (f" ({reasons})" if reasons else ""))
-    return Inputs(parts, kept_parts, lights, targets, kept_targets, skipped, overrides,
-                  [o.name for o in kept_parts])
+class SceneReader:
+    """Reads a run's inputs in steps that the modal operator spreads over timer events, so that
+    a scene of many or big objects never freezes the interface for long: step(seconds) reads
+    objects (evaluated meshes into world-space arrays) for about that long.  Reading changes
+    nothing in the scene, so stopping half-way (a cancel) needs no undoing.  Raises ValueError
+    (as read_inputs) when the example cannot be used or no target is left; ReferenceError when
+    an object was deleted between two steps."""
+
+    def __init__(self, context, example, target_objects):
+        if example is None:
+            raise ValueError("no example collection is set")
+        self.context = context
+        self.example = example
+        self.part_objects, self.light_objects = example_objects(example)
+        if not self.light_objects:
+            raise ValueError(f"the example collection '{example.name}' has no point lights")
+        self.target_objects = list(target_objects)
+        self.total = len(self.part_objects) + len(self.target_objects)
+        self.done = 0
+        self.inputs = None
+        self._work = self._read()
+
+    @property
+    def fraction(self):
+        return self.done / self.total if self.total else 1.0
+
+    def step(self, seconds=None, context=None) -> bool:
+        """Reads objects for about `seconds` (all with None; one object with 0); True when the
+        inputs are read (then in self.inputs).  A modal operator passes the context of each
+        event (a context is valid only during the call that received it)."""
+        if context is not None:
+            self.context = context
+        if self.inputs is not None:
+            return True
+        start = time.perf_counter()
+        for _ in self._work:
+            self.done += 1
+            if seconds is not None and time.perf_counter() - start >= seconds:
+                return False
+        return True
+
+    def _read(self):
+        """Yields after each object read; ends with self.inputs set."""
+        example, cache = self.example, {}  # mesh datablock -> local arrays (linked duplicates)
+        parts, kept_parts = [], []
+        for obj in self.part_objects:
+            mesh = world_mesh(obj, self.context.evaluated_depsgraph_get(), cache)
+            if len(mesh.faces):
+                parts.append(mesh)
+                kept_parts.append(obj)
+            yield
+        if not parts:
+            raise ValueError(f"the example collection '{example.name}' has no mesh with faces")
+        light_objects = self.light_objects
+        positions = np.array([o.matrix_world.translation[:] for o in light_objects], np.float64)
+        colors = np.array([o.data.color[:] for o in light_objects], np.float64)
+        energies = np.array([o.data.energy for o in light_objects], np.float64)
+        radii = np.array([light_radius(o.data) for o in light_objects], np.float64)
+        lights = api.Lights(positions, colors, energies, radii)
+
+        overrides = {}
+        for index, obj in enumerate(kept_parts):
+            value = getattr(obj, "light_transfer_method", "default")
+            if value != "default":
+                overrides[index] = value
+
+        targets, kept_targets, skipped = [], [], {}
+        for obj in self.target_objects:
+            reason = _unusable(obj)
+            if reason is None:
+                mesh = world_mesh(obj, self.context.evaluated_depsgraph_get(), cache)
+                if len(mesh.faces):
+                    targets.append(mesh)
+                    kept_targets.append(obj)
+                else:
+                    reason = "its evaluated mesh has no faces"
+            if reason is not None:
+                skipped[obj.name] = reason
+            yield
+        if not targets:
+            reasons = "; ".join(f"{k}: {v}" for k, v in skipped.items())
+            raise ValueError("no target to light" + (f" ({reasons})" if reasons else ""))
+        self.inputs = Inputs(parts, kept_parts, lights, targets, kept_targets, skipped, overrides,
+                             [o.name for o in kept_parts])
+
+
+def _unusable(obj):
+    """Why a target object cannot be lit, or None."""
+    if obj.type not in MESH_LIKE:
+        return f"not a mesh ({obj.type.lower()})"
+    if abs(obj.matrix_world.determinant()) < 1e-12:
+        return "its transform is singular (zero scale)"
+    return None
 
 
 # ---------------------------------------------------------------------------------------------
