@@ -8,8 +8,9 @@ Cases (seconds of process CPU time, so that other load on the machine counts les
   script would call) and vs the previous writer (objects.new + link into a collection already in
   the scene + parent, per light);
 - N lights on N/100 targets: first write and re-run (same names, objects reused), each with
-  the view-layer update that follows; removal by clear_all (batch_remove) of --removal-lights
-  (all N with --remove-all: slow, see the README);
+  the view-layer update that follows; removal of all N by clear_all (batch_remove) after saving
+  and reloading the file (as the next headless run or the interface removes them), and of
+  --removal-lights in the script that wrote them (all N with --remove-all: slow, see the README);
 - removal baseline: bpy.data.objects.remove per object on a smaller count (it is quadratic);
 - with --output-modes N: N lights of two colours on one target written in each output mode
   (point lights the baseline) with the view-layer update, then clear_all.
@@ -19,6 +20,7 @@ Prints one line per case and the ratios.
 import argparse
 import pathlib
 import sys
+import tempfile
 import time
 
 import bpy
@@ -125,7 +127,8 @@ def main(argv):
     parser = argparse.ArgumentParser()
     parser.add_argument("--lights", type=int, default=100_000)
     parser.add_argument("--removal-lights", type=int, default=10_000,
-                        help="lights removed by clear_all (removal is superlinear in Blender)")
+                        help="lights removed by clear_all in the script that wrote them "
+                        "(superlinear in Blender: its notifier queue)")
     parser.add_argument("--remove-all", action="store_true", help="also remove all --lights")
     parser.add_argument("--naive-removal", type=int, default=2000,
                         help="lights for the per-object removal baseline")
@@ -155,6 +158,19 @@ def main(argv):
     line(f"{n} lights: re-run vs first write", again, first)
     names = sorted(o.name for o in scene_io.generated_lights())
     assert not [x for x in names if "." in x], "re-run names must not get suffixes"
+    # Removal as it happens in use: after a file load (the next headless run, or the interface,
+    # where Blender empties its notifier queue between events).
+    with tempfile.TemporaryDirectory() as folder:
+        path = str(pathlib.Path(folder) / "lit.blend")
+        bpy.ops.wm.save_mainfile(filepath=path)
+        bpy.ops.wm.open_mainfile(filepath=path)
+        start = clock()
+        removed = scene_io.clear_all()
+        bpy.context.view_layer.update()
+        assert removed == n
+        line(f"{n} lights: clear_all after a file load", clock() - start)
+    # Removal in the same script that wrote the lights: Blender keeps a notifier per object a
+    # script changed until its event loop runs, and scans them for every datablock removed.
     for r in sorted({min(n, args.removal_lights), n} if args.remove_all else
                     {min(n, args.removal_lights)}):
         scene, objects = fresh_scene(max(1, r // 100))
@@ -164,7 +180,7 @@ def main(argv):
         removed = scene_io.clear_all()
         bpy.context.view_layer.update()
         assert removed == r
-        line(f"{r} lights: clear_all (batch_remove)", clock() - start)
+        line(f"{r} lights: clear_all in the script that wrote them", clock() - start)
 
     m = args.naive_removal
     scene, objects = fresh_scene(max(1, m // 100))

@@ -421,6 +421,7 @@ class LightWriter:
         self._reused, self._created, self._created_data, self._created_colls = [], [], [], []
         self._root, self._root_created = None, False
         self._target_colls = {}
+        self._pending = {}  # collection name -> (collection, [(object name, light, inverse)])
         self.total = len(result.lights)
         self.done = 0
         self._work = self._placements()
@@ -445,14 +446,44 @@ class LightWriter:
         """Places lights for about `seconds` (all of them with None); True when all are placed."""
         start = time.perf_counter()
         lights = self.result.lights
-        for n, (k, target, number) in enumerate(self._work, 1):
-            self._place(lights, k, target, number)
-            self.done += 1
-            if (seconds is not None and n % self.CHECK_EVERY == 0
-                    and time.perf_counter() - start >= seconds):
-                return False
+        try:
+            for n, (k, target, number) in enumerate(self._work, 1):
+                self._place(lights, k, target, number)
+                self.done += 1
+                if (seconds is not None and n % self.CHECK_EVERY == 0
+                        and time.perf_counter() - start >= seconds):
+                    return False
+        finally:
+            self._set_transforms()
         self.done = self.total
         return True
+
+    def _set_transforms(self):
+        """Sets location and parent inverse of the objects made since the last call, one
+        foreach_set per collection (raw values: no update call and no notifier per object; new
+        objects are evaluated in full when the depsgraph first meets them)."""
+        lights = self.result.lights
+        for coll, made in self._pending.values():
+            objects = coll.objects
+            index = {name: i for i, name in enumerate(objects.keys())}
+            count = len(index)
+            location = np.empty(3 * count, np.float32)
+            inverse = np.empty(16 * count, np.float32)
+            objects.foreach_get("location", location)
+            objects.foreach_get("matrix_parent_inverse", inverse)
+            location, inverse = location.reshape(-1, 3), inverse.reshape(-1, 16)
+            rows = np.array([index[name] for name, _, _ in made], np.int64)
+            location[rows] = np.asarray(lights.positions, np.float64)[[k for _, k, _ in made]]
+            # Flattened as foreach_get gives it (the matrix's columns one after another).
+            flat = {}
+            for row, (_, _, matrix) in zip(rows, made, strict=True):
+                key = id(matrix)
+                if key not in flat:
+                    flat[key] = np.array(matrix.transposed(), np.float32).ravel()
+                inverse[row] = flat[key]
+            objects.foreach_set("location", location.ravel())
+            objects.foreach_set("matrix_parent_inverse", inverse.ravel())
+        self._pending = {}
 
     @property
     def fraction(self):
@@ -508,14 +539,19 @@ class LightWriter:
                                  obj.location.copy(), keys))
             if obj.data != data:
                 obj.data = data
+            if obj.parent != target:
+                obj.parent = target
+            obj.matrix_parent_inverse = inverse
+            obj.location = lights.positions[k]
         else:
             obj = bpy.data.objects.new(name, data)
             self._created.append(obj)
             coll.objects.link(obj)
-        if obj.parent != target:
             obj.parent = target
-        obj.matrix_parent_inverse = inverse
-        obj.location = lights.positions[k]
+            # Its transform is set for the whole collection at the end of the step (see
+            # _set_transforms): setting it here would queue one more notifier per object, and
+            # Blender scans that queue for every datablock removed later in the same script.
+            self._pending.setdefault(coll.name, (coll, []))[1].append((name, k, inverse))
         part = int(self.result.example_part[k])
         names = self.part_names
         obj[RUN_KEY] = self.run_id
