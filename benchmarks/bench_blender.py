@@ -132,22 +132,25 @@ def main(argv):
     parser.add_argument("--remove-all", action="store_true", help="also remove all --lights")
     parser.add_argument("--naive-removal", type=int, default=2000,
                         help="lights for the per-object removal baseline")
+    parser.add_argument("--no-light-add", dest="light_add", action="store_false",
+                        help="skip the 1k-light baseline against bpy.ops.object.light_add")
     parser.add_argument("--output-modes", type=int, default=0, metavar="N",
                         help="also time every output mode on N lights (0: skip)")
     args = parser.parse_args(argv)
     bpy.ops.wm.read_factory_settings(use_empty=True)
     print(f"Blender {bpy.app.version_string}", flush=True)
 
-    scene, objects = fresh_scene(10)
-    inputs, result = synthetic(objects, 1000)
-    base = light_add(result)
-    line("1k lights: bpy.ops.object.light_add", base)
-    scene, objects = fresh_scene(10)
-    prev, _ = previous_writer(scene, objects, result)
-    line("1k lights: previous writer", prev)
-    scene, objects = fresh_scene(10)
-    inputs, result = synthetic(objects, 1000)
-    line("1k lights: LightWriter vs light_add", ours(scene, inputs, result, "run-1"), base)
+    if args.light_add:
+        scene, objects = fresh_scene(10)
+        inputs, result = synthetic(objects, 1000)
+        base = light_add(result)
+        line("1k lights: bpy.ops.object.light_add", base)
+        scene, objects = fresh_scene(10)
+        prev, _ = previous_writer(scene, objects, result)
+        line("1k lights: previous writer", prev)
+        scene, objects = fresh_scene(10)
+        inputs, result = synthetic(objects, 1000)
+        line("1k lights: LightWriter vs light_add", ours(scene, inputs, result, "run-1"), base)
 
     n = args.lights
     scene, objects = fresh_scene(max(1, n // 100))
@@ -183,6 +186,8 @@ def main(argv):
         line(f"{r} lights: clear_all in the script that wrote them", clock() - start)
 
     m = args.naive_removal
+    if not m:
+        return output_mode_cases(args.output_modes) if args.output_modes else None
     scene, objects = fresh_scene(max(1, m // 100))
     inputs, result = synthetic(objects, m)
     ours(scene, inputs, result, "run-1")
