@@ -309,11 +309,9 @@ class Modal:
     def __init__(self, context):
         self.reports = []
         self._timer = None
-        self._writing = None
-        self._job = operators._prepare(self, context)
+        self._run = operators.ModalRun(context, *operators._prepare(self, context))
         context.window_manager.light_transfer_last.running = True
-        self._job.start()
-        self._thread = self._job.thread
+        self._run.start()
 
     def report(self, kinds, message):
         self.reports.append((set(kinds), message))
@@ -328,16 +326,27 @@ class Modal:
                 return
             result = self.tick(context)
             assert result == {"RUNNING_MODAL"}, result
-            if self._writing is None:
-                self._thread.join(0.01)
+            self.wait(0.01)
         raise AssertionError("the condition was never met")
+
+    def wait(self, seconds):
+        """Gives the worker thread time while the core runs (between timer events)."""
+        if self._run.phase == "core" and self._run.thread is not None:
+            self._run.thread.join(seconds)
+
+    @property
+    def writer(self):
+        return self._run.writer
+
+    def core_stage(self):
+        return self._run.job.stage if self._run.job is not None else "starting"
 
 
 @pytest.fixture
 def slow_writing(monkeypatch):
     """The writers take one light (point lights) or one target per step, so that a run is
     caught halfway through writing."""
-    monkeypatch.setattr(operators, "WRITE_STEP_SECONDS", 0.0)
+    monkeypatch.setattr(operators.ModalRun, "STEP_SECONDS", 0.0)
     monkeypatch.setattr(scene_io.LightWriter, "CHECK_EVERY", 1)
 
 
@@ -347,31 +356,35 @@ def finished_running():
 
 
 @pytest.mark.parametrize("mode", output_modes.OUTPUT_IDS)
-@pytest.mark.parametrize("when", ["core", "writing"])
+@pytest.mark.parametrize("when", ["reading", "core", "writing"])
 def test_modal_cancel_changes_nothing(prepared, slow_writing, mode, when):
-    """Esc while the core runs (at its first stage past segmentation) or halfway through the
-    modal loop's writing: the listing is as before.  Meanwhile other events go through to the
-    interface only while the core runs."""
+    """Esc after the first object read, while the core runs (at its first stage past
+    segmentation) or halfway through the modal loop's writing: the listing is as before.
+    Meanwhile other events go through to the interface only while the scene is read and the core
+    runs."""
     prepared("bridge", mode)
     before = scene_listing()
     context = bpy.context
     run = Modal(context)
-    if when == "core":
-        run.run_until(context, lambda: run._job.stage not in ("starting", "segmentation"))
-        assert run._writing is None
+    if when == "reading":
+        run.run_until(context, lambda: run._run.reader.done > 0)
+        assert run._run.phase == "reading" and run._run.thread is None
+    elif when == "core":
+        run.run_until(context, lambda: run.core_stage() not in ("starting", "segmentation"))
+        assert run.writer is None
     else:
-        run.run_until(context, lambda: run._writing is not None and run._writing.done > 0)
-        assert run._writing.done < run._writing.total
-    # Other events (a key press: Ctrl+S, Ctrl+Z...) reach the interface while the core runs;
-    # while the scene is half written they are held back.
-    expected = {"PASS_THROUGH"} if when == "core" else {"RUNNING_MODAL"}
+        run.run_until(context, lambda: run.writer is not None and run.writer.done > 0)
+        assert run.writer.done < run.writer.total
+    # Other events (a key press: Ctrl+S, Ctrl+Z...) reach the interface while the scene is read
+    # and the core runs; while the scene is half written they are held back.
+    expected = {"RUNNING_MODAL"} if when == "writing" else {"PASS_THROUGH"}
     assert run.tick(context, "S") == expected
     assert run.tick(context, "ESC") == {"RUNNING_MODAL"}
     for _ in range(100):
         result = run.tick(context)
         if result != {"RUNNING_MODAL"}:
             break
-        run._thread.join(0.05)
+        run.wait(0.05)
     assert result == {"CANCELLED"}
     assert run.reports and "cancelled" in run.reports[-1][1]
     finished_running()
@@ -387,14 +400,14 @@ def test_modal_run_finishes_like_execute(prepared, slow_writing):
     run = Modal(bpy.context)
     steps = 0
     while (result := run.tick(bpy.context)) == {"RUNNING_MODAL"}:
-        steps += run._writing is not None
-        run._thread.join(0.01)
+        steps += run.writer is not None
+        run.wait(0.01)
     assert result == {"FINISHED"} and steps > 3
     assert (scene_listing()["lights"], sorted(o.name for o in generated_lights())) == expected
     finished_running()
 
 
-@pytest.mark.parametrize("when", ["core", "writing"])
+@pytest.mark.parametrize("when", ["reading", "core", "writing"])
 def test_file_load_mid_run_stops_it_cleanly(prepared, slow_writing, capfd, when):
     """Opening a file while a run goes on: the load_pre handler stops the worker and undoes the
     writing, cancel() (which Blender calls as it removes the operator's handlers) and the next
@@ -402,15 +415,19 @@ def test_file_load_mid_run_stops_it_cleanly(prepared, slow_writing, capfd, when)
     prepared("bridge")
     context = bpy.context
     run = Modal(context)
-    if when == "core":
-        run.run_until(context, lambda: run._job.stage != "starting")
+    if when == "reading":
+        run.run_until(context, lambda: run._run.reader.done > 0)
+        assert run._run.phase == "reading"
+    elif when == "core":
+        run.run_until(context, lambda: run.core_stage() != "starting")
     else:
-        run.run_until(context, lambda: run._writing is not None and run._writing.done > 0)
-    thread = run._thread
+        run.run_until(context, lambda: run.writer is not None and run.writer.done > 0)
+    thread = run._run.thread
+    assert (thread is None) == (when == "reading")
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    assert not thread.is_alive()
+    assert thread is None or not thread.is_alive()
     finished_running()
-    assert run._job.aborted.startswith("cancelled: another file was opened")
+    assert run._run.aborted.startswith("cancelled: another file was opened")
     run.cancel(bpy.context)  # what Blender does next in a window; a no-op after the handler
     assert run.tick(bpy.context) == {"CANCELLED"}
     assert not generated_lights()
@@ -425,7 +442,7 @@ def test_undo_mid_write_undoes_the_run_first(prepared, slow_writing):
     before = scene_listing()
     context = bpy.context
     run = Modal(context)
-    run.run_until(context, lambda: run._writing is not None and run._writing.done > 0)
+    run.run_until(context, lambda: run.writer is not None and run.writer.done > 0)
     bpy.ops.ed.undo_push(message="a user's edit during the run")
     bpy.ops.ed.undo()
     finished_running()

@@ -31,11 +31,11 @@ UNCHANGED = "; the scene is unchanged"  # ends the message of a run that changed
 # light_transfer.distributed.transfer bound to a Dask client by headless.py --dask-scheduler.
 TRANSFER = None
 
-WRITE_STEP_SECONDS = 0.2  # the modal loop writes lights for this long per timer event
 ABORT_WAIT_SECONDS = 10.0  # a file load or an undo waits this long at most for the worker
 
-# Jobs of the modal operator still running (plain Python objects, so that a file load or an undo
-# can stop them and undo what they wrote even when Blender has already freed the operator).
+# Runs of the modal operator still going (ModalRun: plain Python objects, so that a file load or
+# an undo can stop them and undo what they wrote even when Blender has already freed the
+# operator).
 RUNNING: list = []
 
 
@@ -56,29 +56,6 @@ class Job:
         self.result = None
         self.error = None
         self.seconds = 0.0
-        self.thread = None
-        self.writer = None  # the modal loop's LightWriter while it writes
-        self.aborted = ""  # why abort() stopped the job (a file load, an undo), once it has
-
-    def start(self):
-        """Runs the job on a worker thread (the modal operator's path)."""
-        self.thread = threading.Thread(target=self.run, name="light_transfer", daemon=True)
-        RUNNING.append(self)
-        self.thread.start()
-
-    def abort(self, why):
-        """Stops the worker, waits for it and undoes what the writer placed, so that the scene
-        is as before the run; idempotent.  `why` is the message the operator then reports."""
-        self.cancel = True
-        if self.thread is not None:
-            # The core stops at its next progress check; past the timeout the thread, which
-            # holds no Blender data, ends on its own and its result is dropped.
-            self.thread.join(ABORT_WAIT_SECONDS)
-        if self.writer is not None:
-            self.writer.rollback()
-            self.writer = None
-        forget(self)
-        self.aborted = self.aborted or why
 
     def _progress(self, fraction, stage):
         self.fraction = float(fraction)
@@ -97,15 +74,15 @@ class Job:
         self.seconds = time.perf_counter() - start
 
 
-def forget(job):
-    """The job is no longer running (finished, failed or aborted)."""
-    if job in RUNNING:
-        RUNNING.remove(job)
+def forget(run):
+    """The run is no longer going (finished, failed or aborted)."""
+    if run in RUNNING:
+        RUNNING.remove(run)
 
 
 def _abort_all(why):
-    for job in list(RUNNING):
-        job.abort(why)
+    for run in list(RUNNING):
+        run.abort(why)
     if hasattr(bpy.types.WindowManager, "light_transfer_last"):
         for wm in bpy.data.window_managers:
             wm.light_transfer_last.running = False
@@ -190,14 +167,140 @@ def _fill_properties(op, example, source, collection, values):
 
 
 def _prepare(op, context):
+    """(example, targets, values) of a run, checked: the cheap part before reading the scene."""
     example, targets, values = _resolve(op, context)
     if not targets:
         raise ValueError("no targets: select mesh objects or set a target collection")
-    inputs = scene_io.read_inputs(context, example, targets)
+    return example, targets, values
+
+
+def _job(inputs, values):
     # Overrides are per example object; with segment_example the core numbers segments instead.
     overrides = {} if values["segment_example"] else inputs.method_overrides
     options = api.TransferOptions(**{**values, **OPTION_OVERRIDES}, method_overrides=overrides)
     return Job(inputs, options)
+
+
+def _read(context, example, targets, values):
+    """Reads the scene in one go (execute path), telling the listeners as it goes."""
+    inputs = scene_io.read_inputs(context, example, targets,
+                                  lambda f: _notify(f, "reading the scene"))
+    return _job(inputs, values)
+
+
+# Share of the progress bar per stage of a modal run: reading, the core, writing.
+STAGE_SHARES = {"reading": 0.1, "core": 0.8, "writing": 0.1}
+
+
+class ModalRun:
+    """The main-thread steps of a run from the interface: reading the scene (SceneReader), the
+    core on a worker thread (Job), writing (the output mode's writer).  step() does at most about
+    STEP_SECONDS of work, so the modal operator calls it on every timer event and Blender never
+    freezes for long; cancel() takes effect at the next step (reading and writing stop there;
+    the core at its next progress call) and leaves the scene as it was.  abort() stops it at
+    once (a file load, an undo: the handlers call it on every run in RUNNING)."""
+
+    STEP_SECONDS = 0.2
+
+    def __init__(self, context, example, targets, values):
+        self.values = values
+        self.reader = scene_io.SceneReader(context, example, targets)
+        self.target_names = [o.name for o in targets]
+        self.job = None
+        self.thread = None
+        self.writer = None  # the output mode's writer while it writes (uncommitted)
+        self.cancelled = False
+        self.error = None  # what stopped the reading (or building the core's options)
+        self.aborted = ""  # why abort() stopped the run (a file load, an undo), once it has
+
+    @property
+    def phase(self):
+        if self.reader is not None:
+            return "reading"
+        return "core" if self.writer is None else "writing"
+
+    @property
+    def stage(self):
+        if self.reader is not None:
+            return "reading the scene"
+        return self.job.stage if self.writer is None else "writing lights"
+
+    @property
+    def stage_fraction(self):
+        if self.reader is not None:
+            return self.reader.fraction
+        return self.job.fraction if self.writer is None else self.writer.fraction
+
+    @property
+    def fraction(self):
+        """The whole run's progress: the stages' shares of the bar."""
+        done = 0.0
+        for phase, share in STAGE_SHARES.items():
+            if phase == self.phase:
+                return done + share * min(max(self.stage_fraction, 0.0), 1.0)
+            done += share
+        return done
+
+    @property
+    def seconds(self):
+        return self.job.seconds if self.job is not None else 0.0
+
+    def start(self):
+        """The run is under way: a file load or an undo stops it (RUNNING) until forget()."""
+        RUNNING.append(self)
+
+    def cancel(self):
+        self.cancelled = True
+        if self.job is not None:
+            self.job.cancel = True
+
+    def step(self, context):
+        """One timer event's work.  Returns "running", "cancelled" (the scene is as it was),
+        "failed" (self.error, nothing written) or "finished" (self.job has its result or error;
+        self.writer, if any, has placed every light and waits for commit)."""
+        if self.reader is not None:
+            if self.cancelled:
+                return "cancelled"
+            try:
+                if not self.reader.step(self.STEP_SECONDS, context):
+                    return "running"
+                job = _job(self.reader.inputs, self.values)
+            except Exception as error:  # noqa: BLE001 - reported in one sentence; nothing written
+                self.error = error
+                return "failed"
+            self.job, self.reader = job, None
+            self.thread = threading.Thread(target=job.run, name="light_transfer", daemon=True)
+            self.thread.start()
+            return "running"
+        if self.writer is None:
+            if self.thread.is_alive():
+                return "running"
+            if self.job.error is not None:
+                return "finished"
+            if self.cancelled:
+                return "cancelled"
+            self.writer = _writer(context, self.job)
+            return "running"
+        if self.cancelled:
+            self.writer.rollback()
+            self.writer = None
+            return "cancelled"
+        return "finished" if self.writer.step(self.STEP_SECONDS) else "running"
+
+    def abort(self, why=""):
+        """Stops the run, waits for the worker and undoes what the writer placed, so that the
+        scene is as before the run; idempotent.  `why` is the message the operator then reports
+        (a file load, an undo; empty for an internal error)."""
+        self.cancel()
+        if self.thread is not None:
+            # The core stops at its next progress check; past the timeout the thread, which
+            # holds no Blender data, ends on its own and its result is dropped.
+            self.thread.join(ABORT_WAIT_SECONDS)
+        if self.writer is not None:
+            self.writer.rollback()
+            self.writer = None
+        forget(self)
+        self.aborted = self.aborted or why
 
 
 def _skipped_by_core(report, inputs, counts):
@@ -373,10 +476,8 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
     __annotations__ = _operator_annotations()
 
-    _job = None
-    _thread = None
+    _run = None  # the ModalRun (modal path)
     _timer = None
-    _writing = None  # the LightWriter once the core has finished (modal path)
 
     @classmethod
     def poll(cls, context):
@@ -389,7 +490,7 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
 
     def execute(self, context):
         try:
-            job = _prepare(self, context)
+            job = _read(context, *_prepare(self, context))
         except Exception as error:  # noqa: BLE001 - reported in one sentence, scene untouched
             return _fail(self, context, error_message(error, "reading the scene"))
         job.run()
@@ -399,14 +500,13 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         if bpy.app.background or context.window is None:
             return self.execute(context)
         try:
-            self._job = _prepare(self, context)
+            self._run = ModalRun(context, *_prepare(self, context))
         except Exception as error:  # noqa: BLE001 - reported in one sentence, scene untouched
             return _fail(self, context, error_message(error, "reading the scene"))
         wm = context.window_manager
         last = wm.light_transfer_last
-        last.running, last.progress, last.stage = True, 0.0, "starting"
-        self._job.start()
-        self._thread = self._job.thread
+        last.running, last.progress, last.stage = True, 0.0, "reading the scene"
+        self._run.start()
         self._timer = wm.event_timer_add(0.1, window=context.window)
         wm.modal_handler_add(self)
         wm.progress_begin(0, 100)
@@ -420,26 +520,25 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         try:
             return self._modal(context, event)
         except Exception as error:  # never leave the panel locked in "running"
-            self._job.cancel = True
-            self._thread.join()
-            if self._writing is not None:
-                self._writing.rollback()
+            run = self._run
+            stage = run.stage
+            run.abort()
             self._end(context)
-            return _fail(self, context, error_message(error, self._job.stage))
+            return _fail(self, context, error_message(error, stage))
 
     def cancel(self, context):
         """Blender ends the modal operator (a file is opened, the window closes): stop the run
         and undo what it wrote; nothing is left running or half written."""
-        job = self._job
-        if job is None:
+        run = self._run
+        if run is None:
             return
-        job.abort("cancelled: the run was interrupted" + UNCHANGED)
+        run.abort("cancelled: the run was interrupted" + UNCHANGED)
         self._end(context)
-        _fail(self, context, job.aborted, True, job.seconds)
+        _fail(self, context, run.aborted, True, run.seconds)
 
     def _end(self, context):
-        forget(self._job)
-        self._job.writer = None  # committed or rolled back: abort() must not touch it again
+        forget(self._run)
+        self._run.writer = None  # committed or rolled back: abort() must not touch it again
         wm = context.window_manager
         if self._timer is not None:
             wm.event_timer_remove(self._timer)
@@ -448,46 +547,41 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         self._status(context, None)
 
     def _modal(self, context, event):
-        job = self._job
-        if job.aborted:  # a file load or an undo stopped the run and undid its writing
+        run = self._run
+        if run.aborted:  # a file load or an undo stopped the run and undid its writing
             self._end(context)
-            return _fail(self, context, job.aborted, True, job.seconds)
+            return _fail(self, context, run.aborted, True, run.seconds)
         if event.type == "ESC" and event.value == "PRESS":
-            job.cancel = True
+            run.cancel()
         if event.type != "TIMER":
             # While the lights are written the scene is half made: no other operator (save,
-            # undo, open, delete) may run in between; while the core runs, the UI is free.
-            blocked = event.type == "ESC" or self._writing is not None
+            # undo, open, delete) may run in between; while the scene is read and the core
+            # runs, the interface is free.
+            blocked = event.type == "ESC" or run.writer is not None
             return {"RUNNING_MODAL"} if blocked else {"PASS_THROUGH"}
-        writing = self._writing
-        if writing is not None:  # the lights are written in steps of WRITE_STEP_SECONDS
-            if job.cancel:
-                writing.rollback()
-                self._end(context)
-                return _fail(self, context, "cancelled" + UNCHANGED, True,
-                             job.seconds)
-            if writing.step(WRITE_STEP_SECONDS):
-                self._end(context)
-                return _finish(self, context, job, writing)
-            self._show(context, writing.fraction, "writing lights", False)
+        state = run.step(context)  # at most about ModalRun.STEP_SECONDS of work
+        if state == "running":
+            self._show(context, run)
             return {"RUNNING_MODAL"}
-        self._show(context, job.fraction, job.stage, job.cancel)
-        if self._thread.is_alive():
-            return {"RUNNING_MODAL"}
-        if job.error is not None:
-            self._end(context)
-            return _finish(self, context, job)
-        self._writing = job.writer = _writer(context, job)
-        return {"RUNNING_MODAL"}
+        writer = run.writer  # _end() forgets it; _finish() commits it
+        self._end(context)
+        if state == "cancelled":
+            return _fail(self, context, "cancelled" + UNCHANGED, True, run.seconds)
+        if state == "failed":
+            if isinstance(run.error, ReferenceError):
+                message = "an object was deleted while the scene was read" + UNCHANGED
+            else:
+                message = error_message(run.error, "reading the scene")
+            return _fail(self, context, message)
+        return _finish(self, context, run.job, writer)
 
-    def _show(self, context, fraction, stage, cancelling):
+    def _show(self, context, run):
         wm = context.window_manager
         last = wm.light_transfer_last
-        last.progress, last.stage = fraction, stage
-        wm.progress_update(int(100 * fraction))
-        names = [o.name for o in self._job.inputs.target_objects]
-        state = "Cancelling" if cancelling else \
-            f"{presets.stage_label(stage, names)} {100 * fraction:.0f}%"
+        last.progress, last.stage = run.stage_fraction, run.stage
+        wm.progress_update(int(100 * run.fraction))
+        state = "Cancelling" if run.cancelled else \
+            f"{presets.stage_label(run.stage, run.target_names)} {100 * run.stage_fraction:.0f}%"
         self._status(context, f"Light Transfer: {state} (Esc to cancel)")
         for area in context.screen.areas if context.screen else ():
             if area.type == "VIEW_3D":
