@@ -459,6 +459,8 @@ def test_undo_after_a_run_restores_the_listing_and_last_run(prepared):
     """Background Blender keeps an undo stack once a step is pushed (bpy.ops.ed.undo_push); the
     operator, called as the interface calls it (undo=True), pushes its own."""
     scene = prepared("bridge")
+    saved = len(generated_lights())  # the saved file's run
+    assert saved > 0 and scene.light_transfer.last_run.lights_created == saved
     scene.light_transfer.insertion_factor = 2.0  # a run unlike the saved file's
     bpy.ops.ed.undo_push(message="before")
     before = scene_listing()
@@ -470,7 +472,7 @@ def test_undo_after_a_run_restores_the_listing_and_last_run(prepared):
     bpy.ops.ed.undo()
     assert_unchanged(before)
     run = bpy.context.scene.light_transfer.last_run
-    assert (run.run_id, run.lights_created) == ("run-1", 139)
+    assert (run.run_id, run.lights_created) == ("run-1", saved)
     bpy.ops.ed.redo()
     assert scene_listing() == after, listing_difference(after, scene_listing())
 
