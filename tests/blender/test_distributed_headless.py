@@ -92,7 +92,18 @@ def _lights():
 def _run(open_sample, tmp_path, name, *extra):
     open_sample("bridge")
     out, report = tmp_path / f"{name}.blend", tmp_path / f"{name}.json"
-    assert _headless().main(["--example", "Example", "--targets", "Targets", "--method", "mst",
+    headless = _headless()
+
+    class EveryReport(headless.ProgressPrinter):
+        """Prints every report: the printer's 0.5 s between new stages is longer than the whole
+        cluster run of the bridge on a fast Blender (bpy 5.0: 0.4 s)."""
+
+        def __call__(self, fraction, stage):
+            self.printed = -1e9
+            super().__call__(fraction, stage)
+
+    headless.ProgressPrinter = EveryReport
+    assert headless.main(["--example", "Example", "--targets", "Targets", "--method", "mst",
                              "--resolution", "48", "--save", str(out), "--report", str(report),
                              *extra]) == 0
     bpy.ops.wm.open_mainfile(filepath=str(out))
