@@ -75,6 +75,8 @@ def _local_mesh(obj, depsgraph):
 
 def world_mesh(obj, depsgraph, cache=None) -> api.Mesh:
     """The evaluated mesh of obj in world space: vertices (n, 3) float64, faces (m, 3) int32.
+    The faces of a mirrored object (world matrix of negative determinant) are reversed, so that
+    their normals point outwards in world space.
 
     With a cache dict, objects sharing an unmodified mesh datablock (linked duplicates) read
     it once; each is then moved to world space in numpy."""
@@ -88,6 +90,10 @@ def world_mesh(obj, depsgraph, cache=None) -> api.Mesh:
         if key is not None:
             cache[key] = (co, faces)
     vertices = co @ matrix[:3, :3].T + matrix[:3, 3]
+    if np.linalg.det(matrix[:3, :3]) < 0.0:
+        # A mirrored object (negative determinant): the world mesh keeps its normals pointing
+        # outwards only with every triangle's winding reversed, as Blender itself shades it.
+        faces = faces[:, ::-1].copy()
     return api.Mesh(vertices, faces, obj.name)
 
 
@@ -144,60 +150,115 @@ def target_candidates(context, source, collection, example):
     return result
 
 
-def read_inputs(context, example, target_objects) -> Inputs:
+def read_inputs(context, example, target_objects, progress=None) -> Inputs:
     """Reads the example collection and the targets; raises ValueError with the reason when the
-    example cannot be used.  Targets that cannot be used are listed in Inputs.skipped."""
-    if example is None:
-        raise ValueError("no example collection is set")
-    depsgraph = context.evaluated_depsgraph_get()
-    part_objects, light_objects = example_objects(example)
-    if not light_objects:
-        raise ValueError(f"the example collection '{example.name}' has no point lights")
-    cache = {}  # mesh datablock -> local arrays, for linked duplicates
-    parts, kept_parts = [], []
-    for obj in part_objects:
-        mesh = world_mesh(obj, depsgraph, cache)
-        if len(mesh.faces):
-            parts.append(mesh)
-            kept_parts.append(obj)
-    if not parts:
-        raise ValueError(f"the example collection '{example.name}' has no mesh with faces")
-    positions = np.array([o.matrix_world.translation[:] for o in light_objects], np.float64)
-    colors = np.array([o.data.color[:] for o in light_objects], np.float64)
-    energies = np.array([o.data.energy for o in light_objects], np.float64)
-    radii = np.array([light_radius(o.data) for o in light_objects], np.float64)
-    lights = api.Lights(positions, colors, energies, radii)
+    example cannot be used.  Targets that cannot be used are listed in Inputs.skipped.  With
+    progress, calls progress(fraction) after every object read."""
+    reader = SceneReader(context, example, target_objects)
+    while not reader.step(None if progress is None else 0.0):
+        progress(reader.fraction)
+    return reader.inputs
 
-    overrides = {}
-    for index, obj in enumerate(kept_parts):
-        value = getattr(obj, "light_transfer_method", "default")
-        if value != "default":
-            overrides[index] = value
 
-    targets, kept_targets, skipped, kept_names = [], [], {}, set()
-    for obj in target_objects:
-        if obj.name in kept_names:  # a linked object named like a local one
-            skipped[obj.name_full] = ("another target has the same name (one is linked from "
-                                      "a library)")
-            continue
-        if obj.type not in MESH_LIKE:
-            skipped[obj.name] = f"not a mesh ({obj.type.lower()})"
-            continue
-        if _singular(obj.matrix_world):
-            skipped[obj.name] = "its transform is singular (zero scale)"
-            continue
-        mesh = world_mesh(obj, depsgraph, cache)
-        if not len(mesh.faces):
-            skipped[obj.name] = "its evaluated mesh has no faces"
-            continue
-        targets.append(mesh)
-        kept_targets.append(obj)
-        kept_names.add(obj.name)
-    if not targets:
-        reasons = "; ".join(f"{k}: {v}" for k, v in skipped.items())
-        raise ValueError("no target to light" + (f" ({reasons})" if reasons else ""))
-    return Inputs(parts, kept_parts, lights, targets, kept_targets, skipped, overrides,
-                  [o.name for o in kept_parts])
+class SceneReader:
+    """Reads a run's inputs in steps that the modal operator spreads over timer events, so that
+    a scene of many or big objects never freezes the interface for long: step(seconds) reads
+    objects (evaluated meshes into world-space arrays) for about that long.  Reading changes
+    nothing in the scene, so stopping half-way (a cancel) needs no undoing.  Raises ValueError
+    (as read_inputs) when the example cannot be used or no target is left; ReferenceError when
+    an object was deleted between two steps."""
+
+    def __init__(self, context, example, target_objects):
+        if example is None:
+            raise ValueError("no example collection is set")
+        self.context = context
+        self.example = example
+        self.part_objects, self.light_objects = example_objects(example)
+        if not self.light_objects:
+            raise ValueError(f"the example collection '{example.name}' has no point lights")
+        self.target_objects = list(target_objects)
+        self.total = len(self.part_objects) + len(self.target_objects)
+        self.done = 0
+        self.inputs = None
+        self._work = self._read()
+
+    @property
+    def fraction(self):
+        return self.done / self.total if self.total else 1.0
+
+    def step(self, seconds=None, context=None) -> bool:
+        """Reads objects for about `seconds` (all with None; one object with 0); True when the
+        inputs are read (then in self.inputs).  A modal operator passes the context of each
+        event (a context is valid only during the call that received it)."""
+        if context is not None:
+            self.context = context
+        if self.inputs is not None:
+            return True
+        start = time.perf_counter()
+        for _ in self._work:
+            self.done += 1
+            if seconds is not None and time.perf_counter() - start >= seconds:
+                return False
+        return True
+
+    def _read(self):
+        """Yields after each object read; ends with self.inputs set."""
+        example, cache = self.example, {}  # mesh datablock -> local arrays (linked duplicates)
+        parts, kept_parts = [], []
+        for obj in self.part_objects:
+            mesh = world_mesh(obj, self.context.evaluated_depsgraph_get(), cache)
+            if len(mesh.faces):
+                parts.append(mesh)
+                kept_parts.append(obj)
+            yield
+        if not parts:
+            raise ValueError(f"the example collection '{example.name}' has no mesh with faces")
+        light_objects = self.light_objects
+        positions = np.array([o.matrix_world.translation[:] for o in light_objects], np.float64)
+        colors = np.array([o.data.color[:] for o in light_objects], np.float64)
+        energies = np.array([o.data.energy for o in light_objects], np.float64)
+        radii = np.array([light_radius(o.data) for o in light_objects], np.float64)
+        lights = api.Lights(positions, colors, energies, radii)
+
+        overrides = {}
+        for index, obj in enumerate(kept_parts):
+            value = getattr(obj, "light_transfer_method", "default")
+            if value != "default":
+                overrides[index] = value
+
+        targets, kept_targets, skipped, kept_names = [], [], {}, set()
+        for obj in self.target_objects:
+            if obj.name in kept_names:  # a linked object named like a local one
+                skipped[obj.name_full] = ("another target has the same name (one is linked "
+                                          "from a library)")
+                yield
+                continue
+            reason = _unusable(obj)
+            if reason is None:
+                mesh = world_mesh(obj, self.context.evaluated_depsgraph_get(), cache)
+                if len(mesh.faces):
+                    targets.append(mesh)
+                    kept_targets.append(obj)
+                    kept_names.add(obj.name)
+                else:
+                    reason = "its evaluated mesh has no faces"
+            if reason is not None:
+                skipped[obj.name] = reason
+            yield
+        if not targets:
+            reasons = "; ".join(f"{k}: {v}" for k, v in skipped.items())
+            raise ValueError("no target to light" + (f" ({reasons})" if reasons else ""))
+        self.inputs = Inputs(parts, kept_parts, lights, targets, kept_targets, skipped, overrides,
+                             [o.name for o in kept_parts])
+
+
+def _unusable(obj):
+    """Why a target object cannot be lit, or None."""
+    if obj.type not in MESH_LIKE:
+        return f"not a mesh ({obj.type.lower()})"
+    if _singular(obj.matrix_world):
+        return "its transform is singular (zero scale)"
+    return None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -401,6 +462,7 @@ class LightWriter:
         self._reused, self._created, self._created_data, self._created_colls = [], [], [], []
         self._root, self._root_created = None, False
         self._target_colls = {}
+        self._pending = {}  # collection name -> (collection, [(object name, light, inverse)])
         self.total = len(result.lights)
         self.done = 0
         self._work = self._placements()
@@ -425,14 +487,44 @@ class LightWriter:
         """Places lights for about `seconds` (all of them with None); True when all are placed."""
         start = time.perf_counter()
         lights = self.result.lights
-        for n, (k, target, number) in enumerate(self._work, 1):
-            self._place(lights, k, target, number)
-            self.done += 1
-            if (seconds is not None and n % self.CHECK_EVERY == 0
-                    and time.perf_counter() - start >= seconds):
-                return False
+        try:
+            for n, (k, target, number) in enumerate(self._work, 1):
+                self._place(lights, k, target, number)
+                self.done += 1
+                if (seconds is not None and n % self.CHECK_EVERY == 0
+                        and time.perf_counter() - start >= seconds):
+                    return False
+        finally:
+            self._set_transforms()
         self.done = self.total
         return True
+
+    def _set_transforms(self):
+        """Sets location and parent inverse of the objects made since the last call, one
+        foreach_set per collection (raw values: no update call and no notifier per object; new
+        objects are evaluated in full when the depsgraph first meets them)."""
+        lights = self.result.lights
+        for coll, made in self._pending.values():
+            objects = coll.objects
+            index = {name: i for i, name in enumerate(objects.keys())}
+            count = len(index)
+            location = np.empty(3 * count, np.float32)
+            inverse = np.empty(16 * count, np.float32)
+            objects.foreach_get("location", location)
+            objects.foreach_get("matrix_parent_inverse", inverse)
+            location, inverse = location.reshape(-1, 3), inverse.reshape(-1, 16)
+            rows = np.array([index[name] for name, _, _ in made], np.int64)
+            location[rows] = np.asarray(lights.positions, np.float64)[[k for _, k, _ in made]]
+            # Flattened as foreach_get gives it (the matrix's columns one after another).
+            flat = {}
+            for row, (_, _, matrix) in zip(rows, made, strict=True):
+                key = id(matrix)
+                if key not in flat:
+                    flat[key] = np.array(matrix.transposed(), np.float32).ravel()
+                inverse[row] = flat[key]
+            objects.foreach_set("location", location.ravel())
+            objects.foreach_set("matrix_parent_inverse", inverse.ravel())
+        self._pending = {}
 
     @property
     def fraction(self):
@@ -488,14 +580,19 @@ class LightWriter:
                                  obj.location.copy(), keys))
             if obj.data != data:
                 obj.data = data
+            if obj.parent != target:
+                obj.parent = target
+            obj.matrix_parent_inverse = inverse
+            obj.location = lights.positions[k]
         else:
             obj = bpy.data.objects.new(name, data)
             self._created.append(obj)
             coll.objects.link(obj)
-        if obj.parent != target:
             obj.parent = target
-        obj.matrix_parent_inverse = inverse
-        obj.location = lights.positions[k]
+            # Its transform is set for the whole collection at the end of the step (see
+            # _set_transforms): setting it here would queue one more notifier per object, and
+            # Blender scans that queue for every datablock removed later in the same script.
+            self._pending.setdefault(coll.name, (coll, []))[1].append((name, k, inverse))
         part = int(self.result.example_part[k])
         names = self.part_names
         obj[RUN_KEY] = self.run_id
