@@ -145,8 +145,8 @@ run_sanitized_tests() {
 }
 
 run_fuzzers() {
-  log "fuzzing, ${LIGHT_TRANSFER_FUZZ_SECONDS:-25} s per target (tests/fuzz/run.sh)"
-  LIGHT_TRANSFER_BUILD="$build" tests/fuzz/run.sh "${LIGHT_TRANSFER_FUZZ_SECONDS:-25}"
+  log "fuzzing, ${LIGHT_TRANSFER_FUZZ_SECONDS:-15} s per target (tests/fuzz/run.sh)"
+  LIGHT_TRANSFER_BUILD="$build" tests/fuzz/run.sh "${LIGHT_TRANSFER_FUZZ_SECONDS:-15}"
 }
 
 setup() {
@@ -172,7 +172,7 @@ run_tests() {
   tests/blender/run_all.sh || status=1
   log "install tests of the release zips (dist/)"
   tests/install/run.sh || status=1
-  run_sanitized_cpp_tests || status=1
+  run_sanitized_tests || status=1
   run_fuzzers || status=1
   log "lint (ruff, clang-format)"
   python3 -m ruff check addon tests benchmarks blend_samples scripts || status=1
@@ -186,7 +186,7 @@ run_tests() {
 case "${1:-}" in
   setup) setup ;;
   build) build_native ;;
-  test) setup; package; build_checking fuzzers light_transfer_tests; run_tests ;;
+  test) setup; package; build_checking; run_tests ;;
   check) build_native; build_checking; s=0; run_sanitized_tests || s=1; run_fuzzers || s=1; exit $s ;;
   package) setup; package ;;
   demo) setup; scripts/demo.sh ;;

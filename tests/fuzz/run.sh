@@ -12,10 +12,8 @@ build="${LIGHT_TRANSFER_BUILD:-$root/build}-asan"
 seconds="${1:-25}"
 shift || true
 targets=("$@")
-# read_off, read_ply, segmentation and voxelize are left out of the default run until the
-# inputs in tests/fuzz/known/ (see its README; found within seconds) are fixed: run them by name.
 [ ${#targets[@]} -gt 0 ] ||
-  targets=(read_obj read_stl intake transfer lights_json)
+  targets=(read_obj read_off read_ply read_stl intake segmentation voxelize transfer lights_json)
 out="$build/fuzz-out"
 status=0
 for target in "${targets[@]}"; do
