@@ -135,9 +135,13 @@ std::string off_color_problem(const std::string& path) {
   if (!has("C") || has("n") || (words >> rest && rest == "BINARY")) return "";
   const int h = has("4") ? 1 : 0;  // homogeneous coordinates
   const int fixed = (3 + h) + (has("N") ? 3 + h : 0) + (has("ST") ? 2 + h : 0);
-  long long vertices = 0;
+  long long vertices = 0, faces = 0, edges = 0;
   words = std::istringstream(line.substr(line.find(keyword) + keyword.size()));
   if (!(words >> vertices) && (!next_line() || !(words >> vertices))) return "";
+  // The scanner takes what follows the counts on their line as the first vertex line.
+  std::string trailing;
+  if (!(words >> faces >> edges) || (words >> trailing))
+    return "the counts line of a COFF file is not three numbers";
   for (long long v = 0; v < vertices; ++v) {
     if (!next_line()) return "";
     int numbers = 0;

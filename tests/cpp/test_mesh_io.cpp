@@ -175,6 +175,11 @@ TEST(MeshIo, CoffVertexLineWithoutColourIsRefused) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("vertex 0 of a COFF file"), std::string::npos) << e.what();
   }
+  // The corpus input: junk after the counts, which the scanner reads as the first vertex line.
+  const std::string junk = write_temp("junk.off",
+                                      "COFF\n3 1 0\x06\x06\n0 0 0 1 0 0 1\n1 0 0 0 1 0 1\n"
+                                      "0 1 0 0 0 1 1\n3 0 1 2\n");
+  EXPECT_THROW(lt::read_mesh_file(junk), std::invalid_argument);
   // The same file with a colour on every line (RGB, RGBA or a colour-map index) is read.
   for (const char* colour : {" 1 0 0", " 1 0 0 1", " 7"}) {
     const std::string c(colour);
