@@ -130,7 +130,9 @@ build_checking() {  # CMake targets to build (default: all)
 run_sanitized_cpp_tests() {
   log "C++ tests under ASan + UBSan (build-asan; leak detection on)"
   ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    ctest --test-dir "$build-asan" --output-on-failure -j"$(nproc)"
+    ctest --test-dir "$build-asan" --output-on-failure -j"$(nproc)" -E '^Cancellation\.'
+  # Cancellation latency is a timing bound of the release build (the sanitized one runs ~3x
+  # slower, inside CGAL's uninterruptible steps too); it runs there, in run_tests.
 }
 
 run_sanitized_tests() {

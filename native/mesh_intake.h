@@ -39,13 +39,13 @@ struct IntakeResult {
 /// Validates and repairs a triangle soup: validates the input, welds vertices within
 /// params.weld_tolerance x bounding-box diagonal of each other, but never more than a hundredth
 /// of the median edge length (a stray vertex far away must not weld a whole part into a point;
-/// the first vertex of a cluster in index order is kept), drops faces with repeated or collinear vertices, then runs CGAL's
-/// polygon-soup repair steps that keep every polygon (merge_duplicate_points_in_polygon_soup,
-/// remove_isolated_points_in_polygon_soup; not repair_polygon_soup as a whole, whose duplicate
-/// polygon removal would lose input faces such as two-sided glass) and orient_polygon_soup,
-/// which duplicates the points of non-manifold edges and vertices; finally every closed
-/// component is turned to enclose positive volume (outward normals, as SDF needs).  The output
-/// is checked to convert to a CGAL Surface_mesh with every face kept.
+/// the first vertex of a cluster in index order is kept), drops faces with repeated or collinear
+/// vertices, then runs CGAL's polygon-soup repair steps that keep every polygon
+/// (merge_duplicate_points_in_polygon_soup, remove_isolated_points_in_polygon_soup; not
+/// repair_polygon_soup as a whole, whose duplicate polygon removal would lose input faces such as
+/// two-sided glass) and orient_polygon_soup, which duplicates the points of non-manifold edges and
+/// vertices; finally every closed component is turned to enclose positive volume (outward normals,
+/// as SDF needs).  The output is checked to convert to a CGAL Surface_mesh with every face kept.
 /// @param[in] V  #V x 3 vertex positions, world units; every coordinate must be finite.
 /// @param[in] F  #F x 3 vertex indices into V.
 /// @return the repaired mesh and the maps between its faces and the input faces.

@@ -186,7 +186,8 @@ TEST(Cancellation, MstWithThousandsOfLightsOnOnePart) {
   const VoxelShell tg = voxelize_shell(test::box({0, 0, 0}, {1.5 * side, side, side}), 1.5 * h);
   const PartFrame fe = synth_test::frame_of(ex), ft = synth_test::frame_of(tg);
   const MatrixX3d lights = lights_around_box(side, 22, 0.1);  // 2904 lights
-  cancel_at_random_moments("mst, 2904 lights", 3.0, [&](const ProgressCallback& p) {
+  // The whole MST takes 0.12-0.17 s on an idle machine: the moments must fall inside it.
+  cancel_at_random_moments("mst, 2904 lights", 0.1, [&](const ProgressCallback& p) {
     transfer_mst(ex, fe, lights, tg, ft, {}, p);
   });
 }
@@ -230,7 +231,8 @@ TEST(Cancellation, PipelineWithThousandsOfExampleLights) {
   const std::vector<TriangleMesh> targets{test::box({0, 0, 0}, {15, 10, 10})};
   TransferParameters params;
   params.method = "mst";
-  cancel_at_random_moments("pipeline, 1536 lights", 4.0, [&](const ProgressCallback& p) {
+  // The whole run takes 0.22-0.35 s on an idle machine.
+  cancel_at_random_moments("pipeline, 1536 lights", 0.2, [&](const ProgressCallback& p) {
     transfer_lights(examples, plain_lights(lights), targets, params, p);
   });
 }

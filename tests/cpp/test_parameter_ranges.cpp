@@ -14,16 +14,24 @@ namespace lt = light_transfer;
 
 namespace {
 
+/// v as an int field holds it; a value no int holds (NaN, beyond its range) as INT_MIN, which
+/// every range refuses (converting it would be undefined behaviour, which UBSan reports).
+int to_int(double v) {
+  const bool fits = std::isfinite(v) && v >= std::numeric_limits<int>::min() &&
+                    v <= std::numeric_limits<int>::max();
+  return fits ? static_cast<int>(v) : std::numeric_limits<int>::min();
+}
+
 /// Sets the TransferParameters field of flat name `name` (the names the bindings use).
 void set_field(lt::TransferParameters& p, const std::string& name, double v) {
   if (name == "clusters")
-    p.segmentation.clusters = static_cast<int>(v);
+    p.segmentation.clusters = to_int(v);
   else if (name == "smoothing")
     p.segmentation.smoothing = v;
   else if (name == "min_part_area")
     p.segmentation.min_part_area = v;
   else if (name == "resolution")
-    p.voxelization.resolution = static_cast<int>(v);
+    p.voxelization.resolution = to_int(v);
   else if (name == "insertion_factor")
     p.mst.insertion_factor = v;
   else if (name == "merge_ratio")
@@ -31,7 +39,7 @@ void set_field(lt::TransferParameters& p, const std::string& name, double v) {
   else if (name == "max_match_distance")
     p.max_match_distance = v;
   else if (name == "block_size")
-    p.synthesis.block_size = static_cast<int>(v);
+    p.synthesis.block_size = to_int(v);
   else if (name == "overlap")
     p.synthesis.overlap = v;
   else if (name == "tolerance")
@@ -39,9 +47,11 @@ void set_field(lt::TransferParameters& p, const std::string& name, double v) {
   else if (name == "threshold")
     p.synthesis.threshold = v;
   else if (name == "voxel_budget")
-    p.voxelization.voxel_budget = static_cast<std::int64_t>(v);
+    p.voxelization.voxel_budget = std::isfinite(v) && std::abs(v) < 9e18
+                                      ? static_cast<std::int64_t>(v)
+                                      : std::numeric_limits<std::int64_t>::min();
   else if (name == "threads")
-    p.threads = static_cast<int>(v);
+    p.threads = to_int(v);
   else
     throw std::logic_error("no field " + name);
 }

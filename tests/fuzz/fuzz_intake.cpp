@@ -23,15 +23,23 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fuzz::check(mesh.F.rows() > 0 && mesh.V.allFinite(), "empty or non-finite output");
   fuzz::check(result.face_to_input.size() == mesh.F.rows(), "face_to_input size");
   fuzz::check(result.input_to_face.size() == input.F.rows(), "input_to_face size");
-  int kept = 0;
+  // A repeated face is merged into the first (merged_duplicates): it maps to that face's output
+  // face, whose face_to_input is the first.  Every output face comes from exactly one input face.
+  int kept = 0, merged = 0;
   for (Eigen::Index f = 0; f < input.F.rows(); ++f) {
     const int out = result.input_to_face(f);
     if (out < 0) continue;
-    ++kept;
-    fuzz::check(out < mesh.F.rows() && result.face_to_input(out) == f, "maps disagree");
+    fuzz::check(out < mesh.F.rows(), "input_to_face out of range");
+    const int first = result.face_to_input(out);
+    fuzz::check(first >= 0 && first <= f && result.input_to_face(first) == out, "maps disagree");
+    if (first == f)
+      ++kept;
+    else
+      ++merged;
   }
   fuzz::check(kept == mesh.F.rows(), "an output face from no input face");
-  fuzz::check(kept + result.dropped_degenerate == input.F.rows(), "dropped count");
+  fuzz::check(merged == result.merged_duplicates, "merged count");
+  fuzz::check(kept + merged + result.dropped_degenerate == input.F.rows(), "dropped count");
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
     std::set<int> corners;
     for (int c = 0; c < 3; ++c) {

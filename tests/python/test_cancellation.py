@@ -85,7 +85,11 @@ def test_python_callback_cancels_at_random_moments(native, stage):
         def work(progress):
             api.transfer(example, lights, target, api.TransferOptions(method="mst"), progress)
 
-    latencies = [cancel_at(d, work) for d in rng.uniform(0.05, 1.5, 3)]
+    # The moments fall within the first 80 % of an uncancelled run, however fast this machine is.
+    start = time.perf_counter()
+    work(lambda fraction, stage: True)
+    duration = time.perf_counter() - start
+    latencies = [cancel_at(d, work) for d in rng.uniform(0.1, 0.8, 3) * duration]
     measured = [x for x in latencies if x is not None]
     print(f"{stage}: cancel latencies {np.round(measured, 3)} s")
     assert measured, f"{stage}: the run always finished before the cancel"
