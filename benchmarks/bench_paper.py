@@ -35,6 +35,7 @@ import statistics
 import time
 
 import numpy as np
+from bench_mst import farthest_points, median_seconds
 from light_transfer import api, meshes
 from light_transfer._native_loader import native
 
@@ -61,16 +62,6 @@ def surface_samples(V, F, n, seed=0):
     return points, normals
 
 
-def farthest(points, count):
-    chosen = [0]
-    d = np.linalg.norm(points - points[0], axis=1)
-    for _ in range(count - 1):
-        i = int(np.argmax(d))
-        chosen.append(i)
-        d = np.minimum(d, np.linalg.norm(points - points[i], axis=1))
-    return np.array(chosen)
-
-
 def lights(positions):
     k = len(positions)
     return api.Lights(positions, np.ones((k, 3)), np.full(k, 10.0), np.full(k, 0.05))
@@ -87,7 +78,7 @@ def gravestone_case():
     V, F, _ = meshes.read_mesh(GRAVESTONE)
     points, normals = surface_samples(V, F, 20000)
     size = float((V.max(0) - V.min(0)).max())
-    pick = farthest(points, 91)
+    pick = farthest_points(points, 91)
     return V, F, lights(points[pick] + 0.02 * size * normals[pick])
 
 
@@ -107,15 +98,6 @@ def wall_case():
                 p[b] = lo[b] + t * (hi[b] - lo[b])
                 grid.append(p)
     return V, F, lights(np.array(grid))
-
-
-def median(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
 
 
 def transfer_case(V, F, example_lights, method, repeat, threads):
@@ -148,7 +130,7 @@ def main() -> int:
     V, F, grave_lights = gravestone_case()
     h = float((V.max(0) - V.min(0)).max()) / 32
     mesh = meshes.intake(V, F)
-    t, shell = median(lambda: native().voxelize_shell(mesh.V, mesh.F, h), args.repeat)
+    t, shell = median_seconds(lambda: native().voxelize_shell(mesh.V, mesh.F, h), args.repeat)
     print(f"bench_paper: gravestoneBevel {len(F)} triangles, {len(shell.centers)} shell voxels "
           f"at h = {h:.4f}")
     rows.append(row("voxelization (216 tris, 32^3)", "voxelize_shell", t, PAPER["voxelization"]))

@@ -70,19 +70,6 @@ def box(lo, hi):
     return a.Mesh(*shapes.box(lo, hi))
 
 
-def tower_windows(w, d, h, s=1.0, off=0.05):
-    pts = []
-    for f in range(int(h / s + 1e-9)):
-        z = (f + 0.5) * s
-        for c in range(int(w / s + 1e-9)):
-            x = (c + 0.5) * s
-            pts += [[x, -off, z], [w - x, d + off, z]]
-        for c in range(int(d / s + 1e-9)):
-            y = (c + 0.5) * s
-            pts += [[w + off, y, z], [-off, d - y, z]]
-    return np.array(pts)
-
-
 def l_shape():
     a, _ = api()
     return a.Mesh(*shapes.merge([shapes.box([0, 0, 0], [12, 4, 12]),
@@ -106,8 +93,10 @@ T = np.array([30.0, -4.0, 2.0])
 def cases():
     """(name, example mesh, example light positions, target mesh, expected positions or None)."""
     a, _ = api()
+    from test_transfer import tower_windows  # the tests' window lattice (imports the module)
+
     tower = box([0, 0, 0], [6, 4, 12])
-    windows = tower_windows(6, 4, 12)
+    windows = tower_windows(6, 4, 12).positions
     cactus = read("cgal/cactus.off")
     scatter = shapes.surface_samples(cactus.vertices, cactus.faces, n=20, seed=3)
 

@@ -19,6 +19,7 @@ import argparse
 import collections
 import os
 import pathlib
+import sys
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -26,20 +27,9 @@ from light_transfer import meshes, segmentation
 from light_transfer._native_loader import native
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests" / "python"))
 
-
-def rand_index_error(a, b):
-    """Share of face pairs on which labelings a and b disagree (from the contingency table)."""
-    _, a = np.unique(np.asarray(a), return_inverse=True)
-    _, b = np.unique(np.asarray(b), return_inverse=True)
-    joint = np.bincount(a * (b.max() + 1) + b).astype(np.float64)
-
-    def pairs(counts):
-        return float((counts * (counts - 1) / 2).sum())
-
-    n = len(a)
-    same = pairs(np.bincount(a).astype(np.float64)) + pairs(np.bincount(b).astype(np.float64))
-    return (same - 2 * pairs(joint)) / (n * (n - 1) / 2)
+from test_segmentation import rand_index_error  # noqa: E402  (the tests' measure, one copy)
 
 
 def parse_setting(text):

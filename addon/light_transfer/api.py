@@ -115,7 +115,7 @@ class TransferOptions:
     voxel_budget: int = _D.voxel_budget  # most shell voxels alive at once in the run
     seed: int = _D.seed  # every random choice is seeded from this
     threads: int = _D.threads  # 0 = all cores
-    reuse_copies: bool = _D.reuse_copies  # solve rigid copies of a target once
+    reuse_copies: bool = _D.reuse_copies  # solve copies (rigid, mirrored, scaled) once
 
 
 @dataclasses.dataclass
@@ -165,6 +165,11 @@ def transfer(
     out = native().transfer_lights(
         examples, positions, colors, energies, radii, target_arrays, params, progress
     )
+    return _result(out, example_parts, targets, options)
+
+
+def _result(out: dict, example_parts, targets, options: TransferOptions) -> TransferResult:
+    """The native result dict as a TransferResult, the report naming the meshes and options."""
     report = out["report"]
     for part in report["example_parts"]:
         part["mesh_name"] = getattr(example_parts[part["mesh"]], "name", "")

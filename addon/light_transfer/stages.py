@@ -129,20 +129,6 @@ def finish(
 ) -> api.TransferResult:
     """Every target's lights (copies mapped from their source) as api.transfer returns them."""
     out = native().expand_copies(solved, copies)
-    report = out["report"]
-    report["solved_targets"] = sum(1 for s in copies.solve if s)
-    for part in report["example_parts"]:
-        part["mesh_name"] = getattr(example_parts[part["mesh"]], "name", "")
-    for part in report["target_parts"]:
-        part["target_name"] = getattr(targets[part["target"]], "name", "")
-    report["options"] = dataclasses.asdict(api.TransferOptions() if options is None else options)
-    return api.TransferResult(
-        lights=api.Lights(out["positions"], out["colors"], out["energies"], out["radii"]),
-        target=out["target"],
-        example_part=out["example_part"],
-        method=list(out["method"]),
-        report=report,
-        source_a=out["source_a"],
-        source_b=out["source_b"],
-        blend=out["blend"],
-    )
+    out["report"]["solved_targets"] = sum(1 for s in copies.solve if s)
+    return api._result(out, example_parts, targets,
+                       api.TransferOptions() if options is None else options)

@@ -136,12 +136,6 @@ MatrixX3d lights_around_box(double side, int per_side, double offset) {
   return p;
 }
 
-Lights plain_lights(const MatrixX3d& positions) {
-  const auto k = positions.rows();
-  return {positions, MatrixX3d::Ones(k, 3), VectorXd::Constant(k, 10.0),
-          VectorXd::Constant(k, 0.1)};
-}
-
 TEST(Cancellation, FlagSerialisesAndThrottlesTheCallback) {
   std::atomic<int> inside{0}, most{0}, calls{0};
   const ProgressCallback cb = [&](double, const std::string&) {
@@ -221,7 +215,7 @@ TEST(Cancellation, PipelineOnATargetOfManyPieces) {
   light << 0.5, 0.5, 1.1;
   const std::vector<TriangleMesh> examples{test::box({0, 0, 0}, {1, 1, 1})};
   cancel_at_random_moments("pipeline, 144 pieces", 4.0, [&](const ProgressCallback& p) {
-    transfer_lights(examples, plain_lights(light), {pieces}, {}, p);
+    transfer_lights(examples, test::white_lights(light), {pieces}, {}, p);
   });
 }
 
@@ -233,7 +227,7 @@ TEST(Cancellation, PipelineWithThousandsOfExampleLights) {
   params.method = "mst";
   // The whole run takes 0.22-0.35 s on an idle machine.
   cancel_at_random_moments("pipeline, 1536 lights", 0.2, [&](const ProgressCallback& p) {
-    transfer_lights(examples, plain_lights(lights), targets, params, p);
+    transfer_lights(examples, test::white_lights(lights), targets, params, p);
   });
 }
 

@@ -5,10 +5,17 @@
 #include <filesystem>
 #include <string>
 
+#include "lights.h"
 #include "mesh_io.h"
 #include "types.h"
 
 namespace light_transfer::test {
+
+/// Lights at `p`: white, 10 W, radius 0.1 (the tests that only need positions).
+inline Lights white_lights(const MatrixX3d& p) {
+  const auto k = p.rows();
+  return {p, MatrixX3d::Ones(k, 3), VectorXd::Constant(k, 10.0), VectorXd::Constant(k, 0.1)};
+}
 
 /// Closed box [lo, hi] with outward normals (12 triangles), or inward ones when `inward`.
 inline TriangleMesh box(const Vector3d& lo, const Vector3d& hi, bool inward = false) {

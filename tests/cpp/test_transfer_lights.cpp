@@ -23,14 +23,7 @@ TriangleMesh box(const Vector3d& lo, const Vector3d& hi) {
   return m;
 }
 
-Lights lights_of(const MatrixX3d& p) {
-  Lights l;
-  l.positions = p;
-  l.colors = MatrixX3d::Ones(p.rows(), 3);
-  l.energies = VectorXd::Constant(p.rows(), 10.0);
-  l.radii = VectorXd::Constant(p.rows(), 0.1);
-  return l;
-}
+Lights lights_of(const MatrixX3d& p) { return test::white_lights(p); }
 
 const TriangleMesh kPole = box({-0.1, -0.1, 0.0}, {0.1, 0.1, 4.0});
 const TriangleMesh kHead = box({-0.4, -0.4, 4.1}, {0.4, 0.4, 4.7});

@@ -14,14 +14,7 @@ using light_transfer::test::shared_mesh;
 
 namespace {
 
-Lights lights_of(const MatrixX3d& p) {
-  Lights l;
-  l.positions = p;
-  l.colors = MatrixX3d::Ones(p.rows(), 3);
-  l.energies = VectorXd::Constant(p.rows(), 10.0);
-  l.radii = VectorXd::Constant(p.rows(), 0.1);
-  return l;
-}
+Lights lights_of(const MatrixX3d& p) { return test::white_lights(p); }
 
 std::vector<TransferPart> one_part(const TriangleMesh& m) {
   return {TransferPart{0, 0, m, VectorXd(), nullptr, VectorXi()}};

@@ -91,8 +91,8 @@ OPTION_SPECS = (
     ("threads", "Threads", "Processor cores to use; 0 = all. The lights do not depend on it",
      {}),
     ("reuse_copies", "Reuse Copies",
-     "Solve a target that is a rigid copy of another (linked duplicate, copied object) once and "
-     "move its lights", {}),
+     "Solve a target that is a copy of another (linked duplicate, copied, mirrored or scaled "
+     "object) once and map its lights", {}),
 )
 OPTION_NAMES = tuple(spec[0] for spec in OPTION_SPECS)
 

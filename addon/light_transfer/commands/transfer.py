@@ -94,7 +94,8 @@ def add_arguments(parser):
         "--reuse-copies",
         action=argparse.BooleanOptionalAction,
         default=defaults.reuse_copies,
-        help="solve targets that are rigid copies of another once (default: %(default)s)",
+        help="solve targets that are moved, mirrored or uniformly scaled copies of another once "
+        "(default: %(default)s)",
     )
     parser.add_argument("--quiet", action="store_true", help="print nothing on success")
     distributed.add_arguments(parser)  # --dask-scheduler ADDRESS (issue 12)
