@@ -142,19 +142,11 @@ def cases():
 
 
 def read_lantern(name):
-    a, meshes = api()
-    path = DATA / "kenney_graveyard_kit" / "obj" / name
-    V, F, face_to_polygon = meshes.read_mesh(path)
-    material, glass = None, []
-    for line in path.read_text().splitlines():
-        if line.startswith("usemtl"):
-            material = line.split()[1]
-        elif line.startswith("f "):
-            glass.append(material == "light")
-    glass = np.array(glass)[face_to_polygon]
-    G = V[np.unique(F[glass])]
+    from test_transfer import _kenney_lantern  # the tests' reading of the glass faces
+
+    mesh, G = _kenney_lantern(DATA, name)
     boxes = [G[G[:, 2] < 0], G[G[:, 2] > 0]] if name == "lanternDouble.obj" else [G]
-    return a.Mesh(V, F, name), G, boxes
+    return mesh, G, boxes
 
 
 def measure():
