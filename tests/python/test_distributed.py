@@ -315,31 +315,41 @@ def test_scheduler_and_workers_processes_through_the_command_line(process_cluste
 
 def test_a_worker_killed_mid_run_loses_nothing(process_cluster, scene, one_machine, tmp_path):
     address, workers = process_cluster
-    victim_address, victim = next(iter(workers.items()))
-    killed, done = [], threading.Event()
+    marker = str(tmp_path / "killed")
+
+    def kill_the_first_worker_to_start_a_shard():
+        # A worker plugin, built here so that cloudpickle sends it by value.  The first worker
+        # that starts executing a shard (whichever the scheduler chose: shards follow the
+        # example's data, so it may be either) writes its address and kills itself (SIGKILL: no
+        # goodbye), so the kill falls inside the run however fast the shards are.
+        from distributed.diagnostics.plugin import WorkerPlugin
+
+        class KillOnShard(WorkerPlugin):
+            def setup(self, worker):
+                self.address = worker.address
+
+            def transition(self, key, start, finish, **kwargs):
+                if finish != "executing" or "-shard-" not in str(key):
+                    return
+                try:
+                    fd = os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+                except FileExistsError:
+                    return
+                os.write(fd, self.address.encode())
+                os.close(fd)
+                os.kill(os.getpid(), signal.SIGKILL)
+
+        return KillOnShard()
+
     with ltd.connect(address) as client:
-
-        def watch():
-            # Kill the worker as soon as the scheduler has given it a shard (SIGKILL: no
-            # goodbye).  A watcher thread, not the progress callback: shards can start and end
-            # between two progress calls.
-            with distributed.Client(address, timeout=10) as watcher:
-                while not done.is_set() and not killed:
-                    held = watcher.processing().get(victim_address, ())
-                    if any("-shard-" in str(key) for key in held):
-                        victim.send_signal(signal.SIGKILL)
-                        killed.append(time.monotonic())
-                    time.sleep(0.002)
-
-        thread = threading.Thread(target=watch)
-        thread.start()
+        client.register_plugin(kill_the_first_worker_to_start_a_shard(), name="kill-on-shard")
         try:
             result = ltd.transfer(*scene, OPTIONS, client=client, shards=6,
                                   progress_interval=0.05)
         finally:
-            done.set()
-            thread.join()
-        assert killed and victim.wait(timeout=10) == -signal.SIGKILL
+            client.unregister_worker_plugin("kill-on-shard")
+        victim_address = pathlib.Path(marker).read_text()
+        assert workers[victim_address].wait(timeout=10) == -signal.SIGKILL
         assert out_json(result, tmp_path, "out.json") == one_machine[0]
         assert victim_address not in {w for ws in result.report["distributed"]["shard_workers"]
                                       for w in ws}
