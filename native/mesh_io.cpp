@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "detail/off_bounds.h"
 #include "detail/ply_bounds.h"
 
 namespace light_transfer {
@@ -77,81 +78,13 @@ struct ReadingFileSize {
   ReadingFileSize& operator=(const ReadingFileSize&) = delete;
 };
 
-/// What in a PLY header CGAL 5.5's PLY_reader would crash on, or "": a "property" line before
-/// any "element" line (it adds to m_elements.back() of an empty vector), or a vertex coordinate
-/// x, y or z of an integer type (PLY_element::assign calls through a failed cast to a float
-/// property).  Both found by tests/fuzz/fuzz_read_ply.  Lines are split as that reader splits them.
-std::string ply_header_problem(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::string line, keyword, element;
-  bool any_element = false;
-  while (std::getline(in, line)) {
-    std::istringstream words(line);
-    if (!(words >> keyword)) continue;
-    if (keyword == "end_header") break;
-    if (keyword == "element") {
-      any_element = true;
-      words >> element;
-    } else if (keyword == "property") {
-      if (!any_element) return "a PLY property before any element";
-      std::string type, name;
-      words >> type >> name;
-      const bool coordinate = name == "x" || name == "y" || name == "z";
-      const bool floating =
-          type == "float" || type == "float32" || type == "double" || type == "float64";
-      if (element == "vertex" && coordinate && !floating)
-        return "a PLY vertex coordinate '" + name + "' of type " + type + " (float or double only)";
-    }
-  }
-  return "";
-}
-
-/// What in an ASCII OFF file with vertex colours (a header keyword [ST]C[N][4]OFF) CGAL 5.5's
-/// OFF scanner would read past the end of a vertex line on, or "": it reads a colour of 1, 3 or
-/// 4 numbers after the coordinates and normals of every vertex line, wherever the line ends
-/// (File_scanner_OFF::scan_color; found by tests/fuzz/fuzz_read_off).  Numbers are counted as
-/// that scanner counts them (up to the first entry that is not one); comments are skipped.
-std::string off_color_problem(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::string line;
-  std::istringstream words;
-  auto next_line = [&] {
-    while (std::getline(in, line)) {
-      const auto hash = line.find('#');
-      if (hash != std::string::npos) line.erase(hash);
-      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-      words = std::istringstream(line);
-      return true;
-    }
-    return false;
-  };
-  if (!next_line()) return "";
-  std::string keyword, rest;
-  words >> keyword;
-  const auto off = keyword.rfind("OFF");
-  if (off == std::string::npos || off + 3 != keyword.size()) return "";
-  const std::string prefix = keyword.substr(0, off);
-  auto has = [&](const char* flag) { return prefix.find(flag) != std::string::npos; };
-  if (!has("C") || has("n") || (words >> rest && rest == "BINARY")) return "";
-  const int h = has("4") ? 1 : 0;  // homogeneous coordinates
-  const int fixed = (3 + h) + (has("N") ? 3 + h : 0) + (has("ST") ? 2 + h : 0);
-  long long vertices = 0, faces = 0, edges = 0;
-  words = std::istringstream(line.substr(line.find(keyword) + keyword.size()));
-  if (!(words >> vertices) && (!next_line() || !(words >> vertices))) return "";
-  // The scanner takes what follows the counts on their line as the first vertex line.
-  std::string trailing;
-  if (!(words >> faces >> edges) || (words >> trailing))
-    return "the counts line of a COFF file is not three numbers";
-  for (long long v = 0; v < vertices; ++v) {
-    if (!next_line()) return "";
-    int numbers = 0;
-    for (double x; words >> x;) ++numbers;
-    const int color = numbers - fixed;
-    if (color != 1 && color != 3 && color != 4)
-      return "vertex " + std::to_string(v) + " of a COFF file has " + std::to_string(numbers) +
-             " numbers, not its coordinates and a colour of 1, 3 or 4";
-  }
-  return "";
+/// The extension CGAL::IO::read_polygon_soup chooses the reader by: what follows the last '.'
+/// of the whole path, lower-cased (CGAL's get_file_extension; "dir/.off" is OFF).
+std::string cgal_extension(const std::string& path) {
+  const auto dot = path.rfind('.');
+  std::string extension = dot == std::string::npos ? "" : path.substr(dot + 1);
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return extension;
 }
 
 }  // namespace
@@ -162,18 +95,16 @@ MeshFile read_mesh_file(const std::string& path) {
   if (!std::filesystem::is_regular_file(path, error)) fail(path, "not a regular file");
   if (!std::ifstream(path).good()) fail(path, "cannot open");
 
-  std::string extension = std::filesystem::path(path).extension().string();
-  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  const std::string header_problem = extension == ".ply"   ? ply_header_problem(path)
-                                     : extension == ".off" ? off_color_problem(path)
-                                                           : "";
-  if (!header_problem.empty()) fail(path, "cannot read (" + header_problem + ")");
   const std::uintmax_t size = std::filesystem::file_size(path, error);
   if (error) fail(path, "cannot open");
   if (size == 0) fail(path, "the file is empty");
-  // CGAL's PLY reader sizes each list from the file before our containers see it.
-  if (const std::string problem = detail::ply_list_problem(path, size); !problem.empty())
-    fail(path, "cannot read (" + problem + ")");
+  // CGAL 5.5's OFF and PLY readers crash, read out of bounds, convert with undefined behaviour
+  // or allocate from a count before reading on some broken files: refused first.
+  const std::string extension = cgal_extension(path);
+  const std::string problem = extension == "ply"   ? detail::ply_reader_problem(path, size)
+                              : extension == "off" ? detail::off_reader_problem(path, size)
+                                                   : "";
+  if (!problem.empty()) fail(path, "cannot read (" + problem + ")");
 
   FilePoints points;
   FilePolygons polygons;

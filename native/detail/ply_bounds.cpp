@@ -1,148 +1,206 @@
-// PLY header and list-count guard (see ply_bounds.h).
+// PLY guard (see ply_bounds.h).  Every rule names the CGAL 5.5 code it stands in for.
 #include "detail/ply_bounds.h"
 
-#include <algorithm>
-#include <array>
-#include <cstring>
+#include <CGAL/IO/PLY/PLY_reader.h>
+
+#include <cstddef>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
-#include <vector>
+#include <string>
+
+#include "detail/file_position.h"
 
 namespace light_transfer::detail {
 namespace {
 
-/// Bytes of a PLY scalar type, 0 for an unknown name.
-int type_size(const std::string& type) {
-  if (type == "char" || type == "uchar" || type == "int8" || type == "uint8") return 1;
-  if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") return 2;
-  if (type == "int" || type == "uint" || type == "int32" || type == "uint32" || type == "float" ||
-      type == "float32")
-    return 4;
-  if (type == "double" || type == "float64") return 8;
-  return 0;
-}
+namespace ply = CGAL::IO::internal;
 
-struct Property {
-  int size = 0;               // scalar size, or the list's item size
-  int count_size = 0;         // > 0 for a list: the size of its count
-  bool count_signed = false;  // a signed count type: a negative count becomes huge in CGAL
-};
-
-struct Element {
-  std::string name;
-  std::uintmax_t count = 0;
-  std::vector<Property> properties;
-};
-
-/// The value of an n-byte binary count as CGAL's static_cast<std::size_t> sees it (a negative
-/// signed count becomes huge).
-std::uint64_t binary_count(const unsigned char* bytes, int n, bool big_endian, bool is_signed) {
-  std::uint64_t v = 0;
-  for (int i = 0; i < n; ++i) {
-    const int k = big_endian ? i : n - 1 - i;
-    v = (v << 8) | bytes[k];
+/// A "property" line before any "element" line, split as PLY_reader::init splits lines (the
+/// signature on line 1, the format on line 2, then one keyword a line), or "".
+std::string property_before_element(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line, keyword;
+  for (std::size_t number = 1; std::getline(in, line); ++number) {
+    std::istringstream words(line);
+    if (number <= 2) continue;
+    if (!(words >> keyword)) return "";  // init stops here
+    if (keyword == "end_header") return "";
+    if (keyword == "element") return "";
+    if (keyword == "property")
+      return "header line " + std::to_string(number) + ": a PLY property before any element";
   }
-  if (is_signed && n < 8 && (bytes[big_endian ? 0 : n - 1] & 0x80u))
-    v |= ~std::uint64_t{0} << (8 * n);
-  return v;
+  return "";
 }
 
-std::string too_many(const Element& e, std::uint64_t count, std::uintmax_t bytes) {
-  std::ostringstream s;
-  s << "PLY element '" << e.name << "' has a list of " << count << " entries, more than the "
-    << bytes << " bytes left in the file can hold";
-  return s.str();
+template <class... T>
+struct Types {};
+// The count and item types PLY_reader::init makes lists of (TRY_TO_GENERATE_LIST_PROPERTY).
+using CountTypes =
+    Types<std::int8_t, std::uint8_t, std::int16_t, std::uint16_t, std::int32_t, std::uint32_t>;
+using ItemTypes = Types<std::int8_t, std::uint8_t, std::int16_t, std::uint16_t, std::int32_t,
+                        std::uint32_t, float, double>;
+
+template <class S, class I, class F>
+bool visit_as(ply::PLY_read_number* p, F& f) {
+  if (dynamic_cast<ply::PLY_read_typed_list_with_typed_size<S, I>*>(p) == nullptr) return false;
+  f(S{}, I{});
+  return true;
+}
+template <class S, class F, class... I>
+bool visit_items(ply::PLY_read_number* p, F& f, Types<I...>) {
+  return (visit_as<S, I>(p, f) || ...);
+}
+template <class F, class... S>
+bool visit_counts(ply::PLY_read_number* p, F& f, Types<S...>) {
+  return (visit_items<S>(p, f, ItemTypes{}) || ...);
+}
+/// Calls f(S{}, I{}) when `p` is a list with count type S and item type I; false for a scalar.
+template <class F>
+bool visit_list(ply::PLY_read_number* p, F&& f) {
+  return visit_counts(p, f, CountTypes{});
+}
+
+/// The first property named `name` (the one PLY_element::has_property and assign look at).
+ply::PLY_read_number* find(ply::PLY_element& e, const std::string& name) {
+  for (std::size_t k = 0; k < e.number_of_properties(); ++k)
+    if (e.property(k)->name() == name) return e.property(k);
+  return nullptr;
+}
+
+/// A property PLY_element::assign<T>(…, name) would call through a failed cast, or "".
+template <class T>
+std::string wrong_type(ply::PLY_element& e, const std::string& name, const char* wanted) {
+  ply::PLY_read_number* p = find(e, name);
+  if (p == nullptr || dynamic_cast<ply::PLY_read_typed_number<T>*>(p) != nullptr) return "";
+  return "PLY element '" + e.name() + "' has a property '" + name + "' that is not " + wanted;
+}
+
+/// What CGAL's read_PLY (PLY.h, read_PLY_faces) would assign through a failed cast, or "".
+std::string assign_problem(ply::PLY_element& e) {
+  const std::string& name = e.name();
+  std::string problem;
+  auto check = [&](const std::string& p) { return problem.empty() && !(problem = p).empty(); };
+  const bool vertex = name == "vertex" || name == "vertices";
+  const bool face = name == "face" || name == "faces";
+  if (vertex) {  // assign(double&, "x"): a double or a float property
+    for (const char* c : {"x", "y", "z"}) {
+      ply::PLY_read_number* p = find(e, c);
+      if (p != nullptr && dynamic_cast<ply::PLY_read_typed_number<double>*>(p) == nullptr &&
+          dynamic_cast<ply::PLY_read_typed_number<float>*>(p) == nullptr)
+        check("PLY element '" + name + "' has a coordinate '" + c +
+              "' that is not float or double");
+    }
+  }
+  if (vertex || face) {  // colours: has_colors picks red/green/blue or r/g/b, each read as uchar
+    auto has = [&](const char* tag) { return e.has_property<std::uint8_t>(tag); };
+    if ((has("red") || has("r")) && (has("green") || has("g")) && (has("blue") || has("b"))) {
+      static const char* const kLong[] = {"red", "green", "blue"};
+      static const char* const kShort[] = {"r", "g", "b"};
+      for (const char* c : has("red") ? kLong : kShort)
+        check(wrong_type<std::uint8_t>(e, c, "uchar, as its other colours are"));
+    }
+  }
+  if (name == "halfedge") {  // without u and v, source and target are still read as uint
+    const bool uv = e.has_property<unsigned int>("source") &&
+                    e.has_property<unsigned int>("target") && e.has_property<float>("u") &&
+                    e.has_property<float>("v");
+    if (!uv) {
+      check(wrong_type<unsigned int>(e, "source", "uint"));
+      check(wrong_type<unsigned int>(e, "target", "uint"));
+    }
+  }
+  if ((vertex || face) && e.number_of_items() > 0 && e.number_of_properties() == 0)
+    check("PLY element '" + name + "' has " + std::to_string(e.number_of_items()) +
+          " items and no property of a type CGAL reads");
+  return problem;
 }
 
 }  // namespace
 
-std::string ply_list_problem(const std::string& path, std::uintmax_t size) {
-  std::ifstream in(path, std::ios::binary);
-  std::string line;
-  if (!std::getline(in, line) || line.rfind("ply", 0) != 0) return "";
-  std::string format;
-  std::vector<Element> elements;
-  bool wide_list = false;
-  while (std::getline(in, line)) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    std::istringstream words(line);
-    std::string word;
-    words >> word;
-    if (word == "end_header") break;
-    if (word == "format") {
-      words >> format;
-    } else if (word == "element") {
-      Element e;
-      words >> e.name >> e.count;
-      if (!words) return "";  // CGAL reports a broken header
-      if (e.count > size) {
-        std::ostringstream s;
-        s << "PLY element '" << e.name << "' declares " << e.count << " items, more than the "
-          << size << " bytes of the file can hold";
-        return s.str();
-      }
-      elements.push_back(e);
-    } else if (word == "property" && !elements.empty()) {
-      std::string type;
-      words >> type;
-      Property p;
-      if (type == "list") {
-        std::string count_type, item_type;
-        words >> count_type >> item_type;
-        p.count_size = type_size(count_type);
-        p.count_signed =
-            count_type == "char" || count_type == "short" || count_type.rfind("int", 0) == 0;
-        p.size = type_size(item_type);
-        if (p.count_size == 0 || p.size == 0) return "";
-        wide_list = wide_list || p.count_size > 2;
-      } else {
-        p.size = type_size(type);
-        if (p.size == 0) return "";
-      }
-      elements.back().properties.push_back(p);
-    }
+std::string ply_reader_problem(const std::string& path, std::uintmax_t size) {
+  {
+    std::ifstream in(path, std::ios::binary);
+    std::string signature;
+    if (!(in >> signature) || signature != "ply") return "";
   }
+  if (std::string problem = property_before_element(path); !problem.empty()) return problem;
+
+  std::ifstream in(path, std::ios::binary);  // as CGAL::IO::read_PLY opens it
+  ply::PLY_reader reader(false);
+  if (!reader.init(in)) return "";  // CGAL refuses the header itself
+  std::string format;
+  {
+    std::ifstream header(path, std::ios::binary);
+    std::string line, tag;
+    std::getline(header, line);
+    std::getline(header, line);
+    std::istringstream(line) >> tag >> format;
+  }
+  const bool ascii = format == "ascii";
+
+  bool wide_list = false;
+  for (std::size_t i = 0; i < reader.number_of_elements(); ++i) {
+    ply::PLY_element& e = reader.element(i);
+    if (e.number_of_items() > size) {
+      std::ostringstream s;
+      s << "PLY element '" << e.name() << "' declares " << e.number_of_items()
+        << " items, more than the " << size << " bytes of the file can hold";
+      return s.str();
+    }
+    if (std::string problem = assign_problem(e); !problem.empty()) return problem;
+    for (std::size_t k = 0; k < e.number_of_properties(); ++k)
+      visit_list(e.property(k), [&](auto count, auto) { wide_list |= sizeof(count) > 2; });
+  }
+  // Lists with counts of 8 or 16 bits allocate at most 64k items, whatever the file says.
   if (!wide_list || !in) return "";
 
-  // Walk the data: only the list counts are decoded.
-  const auto remaining = [&]() -> std::uintmax_t {
-    const auto at = in.tellg();
-    return at < 0 ? 0 : size - std::min<std::uintmax_t>(size, static_cast<std::uintmax_t>(at));
+  // Walk the data as read_PLY does (every element's items, every property in order), with
+  // PLY_read_number's own readers; lists are counted before their items are read.
+  const auto where = [&](std::streamoff at) {
+    const auto offset = static_cast<std::uintmax_t>(at < 0 ? 0 : at);
+    return ascii ? "line " + std::to_string(line_at(path, offset))
+                 : "byte " + std::to_string(offset);
   };
-  if (format == "ascii") {
-    std::string token;
-    for (const Element& e : elements)
-      for (std::uintmax_t item = 0; item < e.count; ++item)
-        for (const Property& p : e.properties) {
-          if (!(in >> token)) return "";
-          if (p.count_size == 0) continue;
-          std::uint64_t count = 0;
-          if (token.empty() || token[0] == '-') return too_many(e, ~std::uint64_t{0}, remaining());
-          if (!(std::istringstream(token) >> count)) return "";
-          if (count > remaining() / 2) return too_many(e, count, remaining());
-          for (std::uint64_t k = 0; k < count; ++k)
-            if (!(in >> token)) return "";
-        }
-    return "";
-  }
-  const bool big_endian = format == "binary_big_endian";
-  if (!big_endian && format != "binary_little_endian") return "";
-  std::array<unsigned char, 8> bytes{};
-  for (const Element& e : elements)
-    for (std::uintmax_t item = 0; item < e.count; ++item)
-      for (const Property& p : e.properties) {
-        if (p.count_size == 0) {
-          if (!in.ignore(p.size)) return "";
-          continue;
-        }
-        if (!in.read(reinterpret_cast<char*>(bytes.data()), p.count_size)) return "";
-        const std::uint64_t count =
-            binary_count(bytes.data(), p.count_size, big_endian, p.count_signed);
-        const std::uintmax_t left = remaining();
-        if (count > left / static_cast<std::uintmax_t>(p.size)) return too_many(e, count, left);
-        if (!in.ignore(static_cast<std::streamsize>(count * static_cast<std::uint64_t>(p.size))))
-          return "";
+  for (std::size_t i = 0; i < reader.number_of_elements(); ++i) {
+    ply::PLY_element& e = reader.element(i);
+    for (std::size_t item = 0; item < e.number_of_items(); ++item)
+      for (std::size_t k = 0; k < e.number_of_properties(); ++k) {
+        ply::PLY_read_number* p = e.property(k);
+        std::string problem;
+        const bool list = visit_list(p, [&](auto count_type, auto item_type) {
+          using S = decltype(count_type);
+          using I = decltype(item_type);
+          if (ascii) in >> std::ws;  // as the number's own >> would: names its line
+          const std::streamoff at = in.tellg();
+          // PLY_read_typed_list_with_typed_size::get: resize(static_cast<std::size_t>(count)).
+          const auto count = static_cast<std::size_t>(p->template read<S>(in));
+          const std::streamoff after = in.tellg();
+          const std::uintmax_t left = in && after >= 0 && static_cast<std::uintmax_t>(after) <= size
+                                          ? size - static_cast<std::uintmax_t>(after)
+                                          : 0;
+          // The most items the bytes left can hold: of its size (binary), or a space and a
+          // digit each (ASCII).
+          const std::uintmax_t most = ascii ? (left + 1) / 2 : left / sizeof(I);
+          if (!in) {
+            problem = where(at) +
+                      ": the file ends or breaks at the count of a list of PLY "
+                      "element '" +
+                      e.name() + "'";
+          } else if (count > most) {
+            std::ostringstream s;
+            s << where(at) << ": PLY element '" << e.name() << "' has a list of " << count
+              << " entries, more than the " << left << " bytes left in the file can hold";
+            problem = s.str();
+          } else {
+            for (std::size_t n = 0; n < count && in; ++n) p->template read<I>(in);
+          }
+        });
+        if (!problem.empty()) return problem;
+        if (!list) p->get(in);
+        if (in.fail()) return "";  // read_PLY stops here and reports it
       }
+  }
   return "";
 }
 

@@ -1,4 +1,5 @@
-// A guard run before CGAL's PLY reader: counts in a PLY file that its size cannot hold.
+// A guard run before CGAL's PLY reader: what in a PLY file CGAL 5.5's reader would crash on or
+// allocate past the file's size for.
 #pragma once
 
 #include <cstdint>
@@ -6,14 +7,24 @@
 
 namespace light_transfer::detail {
 
-/// Checks a PLY file's element counts against its size, and, where a list property has a count
-/// type wider than 16 bits (CGAL's reader allocates each list from its count before reading it),
-/// every list count against the bytes left in the file.  This reads the header and, only in that
-/// case, walks the data without decoding values; it is not a reader.
-/// @param[in] path  any file: one that does not start with "ply" is not checked ("").
+/// Checks a PLY file before CGAL::IO::read_PLY reads it.  The header is parsed by CGAL's own
+/// PLY_reader::init (after the one header CGAL's init itself crashes on is refused), so the
+/// elements and properties are the ones CGAL will read.  It reports:
+///  - a "property" line before any "element" (PLY_reader::init adds to m_elements.back() of an
+///    empty vector);
+///  - a property CGAL's reader would call through a failed cast (PLY_element::assign): a vertex
+///    coordinate x, y or z that is not float or double; a colour red/green/blue (r/g/b) that is
+///    not uchar once the element has uchar colours; a halfedge source or target that is not uint;
+///  - an element declaring more items than the file has bytes, or a vertex or face element with
+///    items and no property CGAL reads;
+///  - where a list has a 32-bit count (CGAL allocates each list from its count before reading
+///    it), a list count past the bytes left in the file: this walks the data with CGAL's own
+///    number readers, without keeping anything.  It is not a reader.
+/// @param[in] path  any file: one CGAL does not take for PLY (first word not "ply") gives "".
 /// @param[in] size  the file's size in bytes.
-/// @return "" when nothing is wrong or the file is not PLY (CGAL reports other problems), else a
-///         sentence naming the element and the count.
-std::string ply_list_problem(const std::string& path, std::uintmax_t size);
+/// @return "" when nothing is wrong or CGAL refuses the file itself, else a sentence naming the
+///         element, the property or the count, and the header line or data line (ASCII) or byte
+///         (binary).
+std::string ply_reader_problem(const std::string& path, std::uintmax_t size);
 
 }  // namespace light_transfer::detail

@@ -173,7 +173,9 @@ TEST(MeshIo, CoffVertexLineWithoutColourIsRefused) {
     lt::read_mesh_file(bad);
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("vertex 0 of a COFF file"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("line 3: vertex 0 of a COFF file has no colour"),
+              std::string::npos)
+        << e.what();
   }
   // The corpus input: junk after the counts, which the scanner reads as the first vertex line.
   const std::string junk = write_temp("junk.off",
@@ -201,7 +203,145 @@ TEST(MeshIo, PlyIntegerCoordinateIsRefused) {
     lt::read_mesh_file(ply);
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("coordinate 'z' of type uchar"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("coordinate 'z' that is not float or double"),
+              std::string::npos)
         << e.what();
   }
+}
+
+namespace {
+
+/// Reads `path` expecting an invalid_argument whose message holds every one of `what`.
+void expect_refusal(const std::string& path, std::initializer_list<const char*> what) {
+  try {
+    lt::read_mesh_file(path);
+    ADD_FAILURE() << "no exception for " << path;
+  } catch (const std::invalid_argument& e) {
+    for (const char* w : what)
+      EXPECT_NE(std::string(e.what()).find(w), std::string::npos) << e.what();
+  }
+}
+
+constexpr const char* kTriangleOff = "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n";
+
+}  // namespace
+
+// Found by tests/fuzz/fuzz_read_off (corpus/read_off/crash-off-negative-index-cast): CGAL's OFF
+// scanner converted a negative (or past 2^64, or infinite) face index or vertex count, read as a
+// double, to std::size_t: undefined behaviour (UBSan); the release module then refused the
+// wrapped index.  Now refused before CGAL reads, naming the line.
+TEST(MeshIo, OffNegativeOrHugeFaceNumbersAreRefusedWithTheirLine) {
+  const std::string triangle = kTriangleOff;
+  expect_refusal(write_temp("negative_index.off", triangle + "3 0 -2 1\n"),
+                 {"line 6: face 0 refers to vertex -2; the file has 3"});
+  expect_refusal(write_temp("huge_index.off", triangle + "3 0 1e30 1\n"), {"line 6", "1e+30"});
+  expect_refusal(write_temp("infinite_index.off", triangle + "3 0 1 1e999\n"), {"inf"});
+  expect_refusal(write_temp("negative_count.off", triangle + "# a comment\n\n-3 0 1 2\n"),
+                 {"line 8: face 0 declares -3 vertices"});
+  expect_refusal(write_temp("short_face.off", triangle + "4 0 1 2\n"),
+                 {"line 6: face 0 declares 4 vertices and lists 3"});
+  expect_refusal(write_temp("no_faces.off", triangle), {"the file ends before face 0 of the 1"});
+  // The same file with its face right is read.
+  EXPECT_EQ(lt::read_mesh_file(write_temp("ok_index.off", triangle + "3 0 2 1\n")).mesh.F.rows(),
+            1);
+}
+
+// Found by this session's review of File_scanner_OFF (each crashed or read out of bounds under
+// ASan in fuzz_read_off): texture coordinates without colours are read from an index the
+// scanner never sets; a colour file ending before its vertices reads a colour from an empty line;
+// a face colour of 2 numbers is read one past the line; colours outside 0..255 and negative
+// colour-map indices are converted with undefined behaviour.
+TEST(MeshIo, OffColoursAndTexturesCgalCannotReadAreRefused) {
+  expect_refusal(write_temp("st.off", "STOFF\n3 1 0\n0 0 0 0 0\n1 0 0 0 0\n0 1 0 0 0\n3 0 1 2\n"),
+                 {"line 3", "texture coordinates without colours (STOFF)"});
+  expect_refusal(write_temp("truncated.off", "COFF\n3 1 0\n0 0 0 1\n"),
+                 {"line 3: the file ends before vertex 1 of the 3 its header declares"});
+  const std::string coloured = "COFF\n3 1 0\n0 0 0 1 0 0\n1 0 0 1 0 0\n0 1 0 1 0 0\n";
+  expect_refusal(write_temp("face_colour_2.off", coloured + "3 0 1 2 255 0\n"),
+                 {"line 6: face 0 of a COFF file has no colour"});
+  expect_refusal(write_temp("face_colour_300.off", coloured + "3 0 1 2 300 0 0\n"),
+                 {"line 6", "colour (300, 0, 0) outside 0..255"});
+  expect_refusal(write_temp("face_colour_index.off", coloured + "3 0 1 2 -5\n"),
+                 {"colour-map index -5"});
+  expect_refusal(write_temp("vertex_colour.off",
+                            "COFF\n3 1 0\n0 0 0 1.5 0 0\n1 0 0 1 0 0\n0 1 0 1 0 0\n3 0 1 2\n"),
+                 {"line 3: vertex 0 of a COFF file has a colour (1.5, 0, 0)"});
+  // Once a face has a colour, the scanner reads one for every later face.
+  expect_refusal(write_temp("face_colour_then_none.off",
+                            "COFF\n3 2 0\n0 0 0 1 0 0\n1 0 0 1 0 0\n0 1 0 1 0 0\n"
+                            "3 0 1 2 0 0 1\n3 0 2 1\n"),
+                 {"line 7: face 1 of a COFF file has no colour"});
+  // What CGAL reads well is still read: face colours on every face, on none, RGBA, a map index,
+  // fractional colours, texture coordinates with colours.
+  for (const char* faces : {"3 0 1 2\n3 0 2 1\n", "3 0 1 2 0 0 1\n3 0 2 1 0.5 0.5 0.5 1\n",
+                            "3 0 1 2 7\n3 0 2 1 148\n"}) {
+    const std::string file =
+        write_temp("ok_colours.off",
+                   "COFF\n3 2 0\n0 0 0 1 0 0\n1 0 0 1 0 0\n0 1 0 1 0 0\n" + std::string(faces));
+    EXPECT_EQ(lt::read_mesh_file(file).mesh.F.rows(), 2) << faces;
+  }
+  EXPECT_EQ(lt::read_mesh_file(write_temp("stc.off",
+                                          "STCOFF\n3 1 0\n0 0 0 1 0 0 0.5 0.5\n"
+                                          "1 0 0 1 0 0 1 0\n0 1 0 1 0 0 0 1\n3 0 1 2\n"))
+                .mesh.F.rows(),
+            1);
+}
+
+// Found by tests/fuzz/fuzz_read_ply (corpus/read_ply/crash-ply-3.5gb-allocation): a property of an
+// unknown type ("property \xff..."), which CGAL's header parser skips, stopped the list-count
+// guard, so a 32-bit list count behind it made CGAL ask for gigabytes before failing.
+TEST(MeshIo, PlyUnknownPropertyTypeDoesNotHideAHugeList) {
+  const std::string header =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty foo bar\n"
+      "property list int int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
+  expect_fast_refusal(write_temp("unknown_then_huge.ply", header + "2000000000 0 1 2\n"),
+                      "line 14: PLY element 'face' has a list of 2000000000 entries");
+  EXPECT_EQ(lt::read_mesh_file(write_temp("unknown_ok.ply", header + "3 0 1 2\n")).mesh.F.rows(),
+            1);
+}
+
+// Found by this session's review of CGAL's PLY reader (each a member call on a null pointer under
+// UBSan, a crash in the release module): PLY_element::assign casts the property it finds to the
+// type read_PLY asks for and calls it whether or not the cast failed.
+TEST(MeshIo, PlyPropertiesOfAnotherTypeThanCgalReadsAreRefused) {
+  const std::string xyz = "property float x\nproperty float y\n";
+  const std::string face = "element face 1\nproperty list uchar int vertex_indices\n";
+  const std::string data = "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  auto ply = [&](const std::string& name, const std::string& header) {
+    return write_temp(name, "ply\nformat ascii 1.0\n" + header + data);
+  };
+  expect_refusal(
+      ply("vertices_int_z.ply", "element vertices 3\n" + xyz + "property int z\n" + face),
+      {"element 'vertices' has a coordinate 'z' that is not float or double"});
+  expect_refusal(
+      ply("list_z.ply", "element vertex 3\n" + xyz + "property list uchar float z\n" + face),
+      {"coordinate 'z'"});
+  expect_refusal(ply("mixed_colour.ply", "element vertex 3\n" + xyz +
+                                             "property float z\nproperty uchar red\n"
+                                             "property float green\nproperty uchar g\n"
+                                             "property uchar blue\n" +
+                                             face),
+                 {"element 'vertex' has a property 'green' that is not uchar"});
+  expect_refusal(ply("halfedge.ply", "element vertex 3\n" + xyz + "property float z\n" + face +
+                                         "element halfedge 0\nproperty float source\n"),
+                 {"element 'halfedge' has a property 'source' that is not uint"});
+  expect_refusal(ply("no_properties.ply", "element vertex 3\n" + face),
+                 {"element 'vertex' has 3 items and no property"});
+  // Colours CGAL reads (uchar red, green, blue) are fine.
+  const std::string colours = write_temp(
+      "colours.ply", "ply\nformat ascii 1.0\nelement vertex 3\n" + xyz + "property float z\n" +
+                         face + "property uchar red\nproperty uchar green\nproperty uchar blue\n" +
+                         data.substr(0, data.size() - 1) + " 255 0 0\n");
+  EXPECT_EQ(lt::read_mesh_file(colours).mesh.F.rows(), 1);
+}
+
+// CGAL chooses the reader by what follows the last '.' of the whole path, so a file named ".off"
+// is read as OFF: the guards must see it too.
+TEST(MeshIo, GuardsFollowCgalsChoiceOfReader) {
+  const auto dir = std::filesystem::temp_directory_path() / "light_transfer_test_dotfile";
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / ".off").string();
+  std::ofstream(path) << kTriangleOff << "3 0 -2 1\n";
+  expect_refusal(path, {"face 0 refers to vertex -2"});
 }
