@@ -20,7 +20,8 @@ double seconds_since(Clock::time_point t0) {
 /// Refines the placements onto the target and maps their sources to the example's whole set.
 void refine_into(PairPlacement& out, const TriangleMesh& target, const Placements& placed,
                  const Lights& example_lights, const VectorXd& example_offsets,
-                 const std::vector<int>& example_rows, const OffsetDirections& directions) {
+                 const std::vector<int>& example_rows, const OffsetDirections& directions,
+                 const ProgressCallback& progress) {
   RefineParameters rp;
   if (example_lights.size() >= 2) {
     const VectorXd nn = detail::nearest_neighbour_distances(example_lights.positions);
@@ -29,8 +30,8 @@ void refine_into(PairPlacement& out, const TriangleMesh& target, const Placement
   out.merge_radius = std::max(rp.merge_distance, 0.5 * out.voxel_size);
   if (placed.size() == 0) return;
   VectorXi kept;
-  out.lights =
-      refine_lights_along(target, placed, example_lights, example_offsets, directions, rp, &kept);
+  out.lights = refine_lights_along(target, placed, example_lights, example_offsets, directions, rp,
+                                   &kept, progress);
   const auto n = static_cast<Eigen::Index>(out.lights.size());
   if (kept.size() != n) throw std::runtime_error("transfer: refinement lost track of its lights");
   out.source_a.resize(n);
@@ -82,7 +83,8 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
   const Vector3d scale = (frame.hi - frame.lo).cwiseQuotient(prep.frame.hi - prep.frame.lo);
   directions.to_target =
       frame.axes * scale.cwiseInverse().asDiagonal() * prep.frame.axes.transpose();
-  refine_into(out, target, placed, example_lights, example_offsets, example_rows, directions);
+  refine_into(out, target, placed, example_lights, example_offsets, example_rows, directions,
+              progress);
   out.t_refine = seconds_since(s);
   return out;
 }

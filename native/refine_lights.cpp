@@ -1,5 +1,6 @@
 #include "refine_lights.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <cmath>
@@ -8,6 +9,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "detail/cancel_flag.h"
 #include "detail/refine_surface_query.h"
 
 namespace light_transfer {
@@ -49,14 +51,18 @@ void validate(const Placements& pl, const Lights& ex, const VectorXd& offsets,
 
 /// Indices (ascending) of the lights kept when every light closer than `distance` to an earlier
 /// kept light is dropped: deterministic, keeps the lower index, averages nothing.
-std::vector<int> merge_near(const MatrixX3d& p, double distance) {
+/// Ticks `cancel` (fractions 0.9..1) every 4096 lights.
+std::vector<int> merge_near(const MatrixX3d& p, double distance, detail::CancelFlag& cancel) {
   std::vector<int> kept;
   if (!(distance > 0.0)) {
     for (Eigen::Index i = 0; i < p.rows(); ++i) kept.push_back(static_cast<int>(i));
     return kept;
   }
+  // Cells past +-2^30 (far lights, a tiny distance) are clamped: converting them to int would be
+  // undefined; lights in a clamped cell are still compared by their distance.
   auto cell = [&](const Vector3d& x) {
-    return Eigen::Vector3i((x / distance).array().floor().cast<int>());
+    return Eigen::Vector3i(
+        (x / distance).array().floor().max(-1073741824.0).min(1073741824.0).cast<int>());
   };
   auto key = [](const Eigen::Vector3i& c) {
     return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.x()) & 0x1fffff) << 42) |
@@ -65,6 +71,7 @@ std::vector<int> merge_near(const MatrixX3d& p, double distance) {
   };
   std::unordered_map<std::uint64_t, std::vector<int>> grid;
   for (Eigen::Index i = 0; i < p.rows(); ++i) {
+    if ((i & 4095) == 0) cancel.tick(0.9 + 0.1 * static_cast<double>(i) / p.rows());
     const Vector3d x = row(p, i);
     const Eigen::Vector3i c = cell(x);
     bool near = false;
@@ -140,9 +147,10 @@ VectorXd signed_surface_offsets(const TriangleMesh& mesh, const MatrixX3d& point
 
 Lights refine_lights(const TriangleMesh& target, const Placements& placements,
                      const Lights& example_lights, const VectorXd& example_offsets,
-                     const RefineParameters& params, VectorXi* kept_out) {
+                     const RefineParameters& params, VectorXi* kept_out,
+                     const ProgressCallback& progress) {
   return refine_lights_along(target, placements, example_lights, example_offsets,
-                             OffsetDirections{}, params, kept_out);
+                             OffsetDirections{}, params, kept_out, progress);
 }
 
 MatrixX3d surface_offset_directions(const TriangleMesh& mesh, const MatrixX3d& points,
@@ -164,45 +172,55 @@ MatrixX3d surface_offset_directions(const TriangleMesh& mesh, const MatrixX3d& p
 Lights refine_lights_along(const TriangleMesh& target, const Placements& placements,
                            const Lights& example_lights, const VectorXd& example_offsets,
                            const OffsetDirections& directions, const RefineParameters& params,
-                           VectorXi* kept_out) {
+                           VectorXi* kept_out, const ProgressCallback& progress) {
   validate(placements, example_lights, example_offsets, params);
+  detail::CancelFlag cancel(progress, "refine");
   const bool along = directions.example.rows() > 0;
   if (along && (directions.example.rows() != example_lights.positions.rows() ||
                 !directions.example.allFinite() || !directions.to_target.allFinite()))
     throw std::invalid_argument("refine: offset directions must be finite, one per example light");
-  const detail::SurfaceQuery query(target);
+  cancel.check(0.0);
+  const detail::SurfaceQuery query(target, &cancel);
+  cancel.check(0.1);
   const auto n = placements.positions.rows();
   Lights all;
   all.positions.resize(n, 3);
   all.colors.resize(n, 3);
   all.energies.resize(n);
   all.radii.resize(n);
-  tbb::parallel_for(Eigen::Index(0), n, [&](Eigen::Index i) {
-    const int a = placements.source_a[i];
-    const int b = placements.source_b[i];
-    const double t = placements.blend[i];
-    const double offset = (1.0 - t) * example_offsets[a] + t * example_offsets[b];
-    const detail::SurfaceHit hit = query.closest(row(placements.positions, i));
-    bool placed = false;
-    if (along && offset != 0.0) {
-      const Vector3d d = directions.to_target * ((1.0 - t) * directions.example.row(a).transpose() +
-                                                 t * directions.example.row(b).transpose());
-      if (d.norm() > 0.0 && d.dot(hit.normal) * offset > 0.0) {
-        const Vector3d q = hit.point + std::abs(offset) * d.normalized();
-        const double s = query.closest(q).signed_distance;
-        if ((s > 0.0) == (offset > 0.0) && std::abs(s) >= (1.0 - kAlongSlack) * std::abs(offset)) {
-          all.positions.row(i) = q.transpose();
-          placed = true;
+  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, n, 256), [&](const auto& range) {
+    for (Eigen::Index i = range.begin(); i < range.end(); ++i) {
+      if (!cancel.poll(0.1 + 0.8 * static_cast<double>(i) / n)) return;
+      const int a = placements.source_a[i];
+      const int b = placements.source_b[i];
+      const double t = placements.blend[i];
+      const double offset = (1.0 - t) * example_offsets[a] + t * example_offsets[b];
+      const detail::SurfaceHit hit = query.closest(row(placements.positions, i));
+      bool placed = false;
+      if (along && offset != 0.0) {
+        const Vector3d d =
+            directions.to_target * ((1.0 - t) * directions.example.row(a).transpose() +
+                                    t * directions.example.row(b).transpose());
+        if (d.norm() > 0.0 && d.dot(hit.normal) * offset > 0.0) {
+          const Vector3d q = hit.point + std::abs(offset) * d.normalized();
+          const double s = query.closest(q).signed_distance;
+          if ((s > 0.0) == (offset > 0.0) &&
+              std::abs(s) >= (1.0 - kAlongSlack) * std::abs(offset)) {
+            all.positions.row(i) = q.transpose();
+            placed = true;
+          }
         }
       }
+      if (!placed) all.positions.row(i) = offset_point(query, hit, offset).transpose();
+      all.colors.row(i) =
+          (1.0 - t) * example_lights.colors.row(a) + t * example_lights.colors.row(b);
+      all.energies[i] = (1.0 - t) * example_lights.energies[a] + t * example_lights.energies[b];
+      all.radii[i] = (1.0 - t) * example_lights.radii[a] + t * example_lights.radii[b];
     }
-    if (!placed) all.positions.row(i) = offset_point(query, hit, offset).transpose();
-    all.colors.row(i) = (1.0 - t) * example_lights.colors.row(a) + t * example_lights.colors.row(b);
-    all.energies[i] = (1.0 - t) * example_lights.energies[a] + t * example_lights.energies[b];
-    all.radii[i] = (1.0 - t) * example_lights.radii[a] + t * example_lights.radii[b];
   });
+  cancel.throw_if_cancelled();
 
-  const std::vector<int> kept = merge_near(all.positions, params.merge_distance);
+  const std::vector<int> kept = merge_near(all.positions, params.merge_distance, cancel);
   const auto m = static_cast<Eigen::Index>(kept.size());
   Lights out;
   out.positions.resize(m, 3);

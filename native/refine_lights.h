@@ -2,6 +2,7 @@
 #pragma once
 
 #include "lights.h"
+#include "progress.h"
 #include "types.h"
 
 namespace light_transfer {
@@ -36,11 +37,15 @@ struct RefineParameters {
 /// @param[in] example_lights   the example part's lights (attributes are read from here).
 /// @param[in] example_offsets  signed_surface_offsets of the example lights on their part.
 /// @param[out] kept  if not null, for each output light the placement index it came from.
+/// @param[in] progress  called as ("refine", 0..1) at least every 0.05 s of work (from the
+///            placement loop's threads, serialised); returning false stops within that time.
 /// @throws std::invalid_argument "refine: ..." for mismatched array lengths, sources out of range,
-///         blends outside [0, 1], non-finite values or a broken target mesh.
+///         blends outside [0, 1], non-finite values or a broken target mesh; Cancelled (or the
+///         callback's exception) when progress says stop.
 Lights refine_lights(const TriangleMesh& target, const Placements& placements,
                      const Lights& example_lights, const VectorXd& example_offsets,
-                     const RefineParameters& params = {}, VectorXi* kept = nullptr);
+                     const RefineParameters& params = {}, VectorXi* kept = nullptr,
+                     const ProgressCallback& progress = {});
 
 /// The directions from each example light's closest point on its part to the light (unit, world
 /// units of the example; zero for a light on the surface), with a map carrying them into the
@@ -61,10 +66,11 @@ MatrixX3d surface_offset_directions(const TriangleMesh& mesh, const MatrixX3d& p
 /// floating above a fence's spike, that direction is not the pseudo-normal, and the offset along
 /// the pseudo-normal would put a copy's light elsewhere).  Where the carried direction leaves the
 /// surface on the wrong side, or the point it gives lies nearer another part of the surface than
-/// the offset (a thin wall), the light is offset as refine_lights does.
+/// the offset (a thin wall), the light is offset as refine_lights does.  Cancelled as
+/// refine_lights.
 Lights refine_lights_along(const TriangleMesh& target, const Placements& placements,
                            const Lights& example_lights, const VectorXd& example_offsets,
                            const OffsetDirections& directions, const RefineParameters& params = {},
-                           VectorXi* kept = nullptr);
+                           VectorXi* kept = nullptr, const ProgressCallback& progress = {});
 
 }  // namespace light_transfer

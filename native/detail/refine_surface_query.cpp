@@ -41,7 +41,8 @@ struct SurfaceQuery::Impl {
   Tree tree;
 };
 
-SurfaceQuery::SurfaceQuery(const TriangleMesh& mesh) : impl_(std::make_unique<Impl>()) {
+SurfaceQuery::SurfaceQuery(const TriangleMesh& mesh, CancelFlag* cancel)
+    : impl_(std::make_unique<Impl>()) {
   const auto nv = mesh.V.rows();
   if (nv == 0 || mesh.F.rows() == 0)
     throw std::invalid_argument("refine: the target mesh is empty");
@@ -53,6 +54,7 @@ SurfaceQuery::SurfaceQuery(const TriangleMesh& mesh) : impl_(std::make_unique<Im
   m.tolerance = 1e-9 * std::max(diag, 1e-300);
   m.vertex_normal.assign(static_cast<std::size_t>(nv), Vector3d::Zero());
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    if (cancel && (f & 4095) == 0) cancel->tick(0.1 * static_cast<double>(f) / mesh.F.rows());
     const Eigen::Vector3i c = mesh.F.row(f).transpose();
     const Vector3d p[3] = {mesh.V.row(c[0]).transpose(), mesh.V.row(c[1]).transpose(),
                            mesh.V.row(c[2]).transpose()};

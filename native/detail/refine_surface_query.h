@@ -4,6 +4,7 @@
 
 #include <memory>
 
+#include "detail/cancel_flag.h"
 #include "types.h"
 
 namespace light_transfer::detail {
@@ -19,9 +20,11 @@ struct SurfaceHit {
 /// An AABB tree over a mesh's non-degenerate triangles; const queries are thread-safe.
 class SurfaceQuery {
  public:
+  /// @param[in] cancel  if not null, ticked (fractions 0..0.1) while the triangles are read; CGAL's
+  ///            tree build after that cannot be interrupted (about 1 s per million triangles).
   /// @throws std::invalid_argument "refine: ..." for an empty mesh, indices out of range,
-  ///         non-finite vertices or a mesh without a non-degenerate triangle.
-  explicit SurfaceQuery(const TriangleMesh& mesh);
+  ///         non-finite vertices or a mesh without a non-degenerate triangle; Cancelled.
+  explicit SurfaceQuery(const TriangleMesh& mesh, CancelFlag* cancel = nullptr);
   ~SurfaceQuery();
   SurfaceQuery(SurfaceQuery&&) noexcept;
   SurfaceQuery& operator=(SurfaceQuery&&) noexcept;

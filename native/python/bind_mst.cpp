@@ -151,9 +151,10 @@ void bind_mst(py::module_& m) {
   m.def(
       "refine_lights",
       [](const py::object& V, const py::object& F, const py::object& placements,
-         const py::object& example_lights, const py::object& example_offsets,
-         double merge_distance) {
+         const py::object& example_lights, const py::object& example_offsets, double merge_distance,
+         const py::object& progress) {
         const std::string stage = "refine";
+        ProgressCallback callback = wrap_progress(progress);
         const TriangleMesh target = mesh_from(V, F, stage);
         Placements pl;
         pl.positions = points_from(item(placements, "positions", stage, "placements"), stage,
@@ -180,7 +181,7 @@ void bind_mst(py::module_& m) {
         VectorXi kept;
         {
           py::gil_scoped_release release;
-          out = refine_lights(target, pl, ex, offsets, params, &kept);
+          out = refine_lights(target, pl, ex, offsets, params, &kept, callback);
         }
         py::dict d;
         d["positions"] = out.positions;
@@ -191,13 +192,14 @@ void bind_mst(py::module_& m) {
         return d;
       },
       py::arg("V"), py::arg("F"), py::arg("placements"), py::arg("example_lights"),
-      py::arg("example_offsets"), py::arg("merge_distance") = 0.0,
+      py::arg("example_offsets"), py::arg("merge_distance") = 0.0, py::arg("progress") = py::none(),
       "Refines placements (a mapping with positions, source_a, source_b, blend, e.g. the result "
       "of transfer_mst) onto the target triangles (V, F) (METHOD.md 7): snap to the closest "
       "surface point, offset along the normal by the blended example_offsets, merge lights closer "
       "than merge_distance (the lower index is kept), and inherit colours, energies and radii "
       "from example_lights (a mapping with positions, colors, energies, radii).  Returns a dict "
-      "with positions, colors, energies, radii and kept (placement index of each light).");
+      "with positions, colors, energies, radii and kept (placement index of each light).  Raises "
+      "ValueError for bad input, Cancelled when progress returns False.");
 }
 
 }  // namespace light_transfer::python

@@ -20,6 +20,7 @@
 #include "mst_transfer.h"
 #include "patch_synthesis.h"
 #include "progress.h"
+#include "refine_lights.h"
 #include "sdf_segmentation.h"
 #include "synth_test_shapes.h"
 #include "test_meshes.h"
@@ -228,6 +229,28 @@ TEST(Cancellation, PipelineWithThousandsOfExampleLights) {
   // The whole run takes 0.22-0.35 s on an idle machine.
   cancel_at_random_moments("pipeline, 1536 lights", 0.2, [&](const ProgressCallback& p) {
     transfer_lights(examples, test::white_lights(lights), targets, params, p);
+  });
+}
+
+TEST(Cancellation, RefineOfManyPlacements) {
+  // 300k placements on an 80k-face sphere, each snapped and offset by up to 8 closest-point
+  // queries, then merged: 1-3 s on an idle machine (the placed-per-part budget is 1M).
+  const TriangleMesh sphere = uv_sphere(200, 1.0);
+  const int n = 300000;
+  Placements placed;
+  placed.positions = MatrixX3d::Random(n, 3);
+  placed.positions.rowwise().normalize();
+  placed.positions *= 1.1;
+  placed.source_a = VectorXi::Zero(n);
+  placed.source_b = VectorXi::Ones(n);
+  placed.blend = VectorXd::Constant(n, 0.5);
+  MatrixX3d example(2, 3);
+  example << 0, 0, 1.1, 0, 0, -1.1;
+  const VectorXd offsets = VectorXd::Constant(2, 0.1);
+  RefineParameters params;
+  params.merge_distance = 0.01;
+  cancel_at_random_moments("refine, 300k placements", 1.0, [&](const ProgressCallback& p) {
+    refine_lights(sphere, placed, test::white_lights(example), offsets, params, nullptr, p);
   });
 }
 

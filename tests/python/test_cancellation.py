@@ -69,7 +69,7 @@ def cancel_at(delay, work):
     return None
 
 
-@pytest.mark.parametrize("stage", ["sdf", "mst pipeline"])
+@pytest.mark.parametrize("stage", ["sdf", "mst pipeline", "refine"])
 def test_python_callback_cancels_at_random_moments(native, stage):
     rng = np.random.default_rng(9)
     if stage == "sdf":
@@ -77,6 +77,19 @@ def test_python_callback_cancels_at_random_moments(native, stage):
 
         def work(progress):
             native.segment_sdf(V, F, progress=progress)
+    elif stage == "refine":
+        # 100k placements around a 45k-face sphere, snapped, offset and merged.
+        V, F = uv_sphere(150)
+        P = rng.normal(size=(100_000, 3))
+        P *= 1.1 / np.linalg.norm(P, axis=1)[:, None]
+        n = len(P)
+        placed = {"positions": P, "source_a": np.zeros(n, np.int32),
+                  "source_b": np.ones(n, np.int32), "blend": np.full(n, 0.5)}
+        example = light_set(np.array([[0, 0, 1.1], [0, 0, -1.1]]))
+
+        def work(progress):
+            native.refine_lights(V, F, placed, example, np.full(2, 0.1), merge_distance=0.01,
+                                 progress=progress)
     else:
         lights = api.Lights(**light_set(lights_around_box(10.0, 16, 0.1)))
         example = [api.Mesh(*box((0, 0, 0), (10, 10, 10)))]
