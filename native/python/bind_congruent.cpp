@@ -15,8 +15,13 @@ void bind_congruent(py::module_& m) {
   const CongruenceParameters defaults;
   m.def(
       "find_congruent_meshes",
-      [](const std::vector<std::pair<py::object, py::object>>& meshes, double tolerance,
-         bool allow_reflection, const py::object& progress) {
+      [](const std::vector<std::pair<py::object, py::object>>& meshes,
+         const py::object& tolerance_arg, const py::object& allow_reflection_arg,
+         const py::object& progress) {
+        const double tolerance =
+            scalar_arg<double>(tolerance_arg, "find_congruent_meshes", "tolerance");
+        const bool allow_reflection =
+            scalar_arg<bool>(allow_reflection_arg, "find_congruent_meshes", "allow_reflection");
         std::vector<TriangleMesh> input;
         input.reserve(meshes.size());
         for (const auto& [V, F] : meshes)

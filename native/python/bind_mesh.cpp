@@ -31,7 +31,9 @@ void bind_mesh(py::module_& m) {
 
   m.def(
       "intake_mesh",
-      [](const py::object& V, const py::object& F, double weld_tolerance) {
+      [](const py::object& V, const py::object& F, const py::object& weld_tolerance_arg) {
+        const double weld_tolerance =
+            scalar_arg<double>(weld_tolerance_arg, "intake_mesh", "weld_tolerance");
         const TriangleMesh mesh = mesh_arg(V, F, "mesh intake");
         const MatrixX3d& vertices = mesh.V;
         const MatrixX3i& faces = mesh.F;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "bind.h"
+#include "convert.h"
 #include "mst_transfer.h"
 #include "pca_frame.h"
 #include "refine_lights.h"
@@ -100,8 +101,12 @@ void bind_mst(py::module_& m) {
       "transfer_mst",
       [](const VoxelShell& example_shell, const PartFrame& example_frame,
          const py::object& example_lights, const VoxelShell& target_shell,
-         const PartFrame& target_frame, double insertion_factor, double merge_ratio,
-         const py::object& progress) {
+         const PartFrame& target_frame, const py::object& insertion_factor_arg,
+         const py::object& merge_ratio_arg, const py::object& progress) {
+        const double insertion_factor =
+            scalar_arg<double>(insertion_factor_arg, "transfer_mst", "insertion_factor");
+        const double merge_ratio =
+            scalar_arg<double>(merge_ratio_arg, "transfer_mst", "merge_ratio");
         const MatrixX3d lights = points_from(example_lights, "mst transfer", "example_lights");
         MstParameters params;
         params.insertion_factor = insertion_factor;
@@ -151,8 +156,10 @@ void bind_mst(py::module_& m) {
   m.def(
       "refine_lights",
       [](const py::object& V, const py::object& F, const py::object& placements,
-         const py::object& example_lights, const py::object& example_offsets, double merge_distance,
-         const py::object& progress) {
+         const py::object& example_lights, const py::object& example_offsets,
+         const py::object& merge_distance_arg, const py::object& progress) {
+        const double merge_distance =
+            scalar_arg<double>(merge_distance_arg, "refine_lights", "merge_distance");
         const std::string stage = "refine";
         ProgressCallback callback = wrap_progress(progress);
         const TriangleMesh target = mesh_from(V, F, stage);

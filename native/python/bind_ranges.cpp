@@ -7,6 +7,7 @@
 #include <string>
 
 #include "bind.h"
+#include "convert.h"
 #include "parameter_ranges.h"
 
 namespace py = pybind11;
@@ -43,7 +44,8 @@ void bind_ranges(py::module_& m) {
   m.attr("PARAMETER_RANGES") = table;
   m.def(
       "check_parameter",
-      [](const std::string& stage, const std::string& name, double value) {
+      [](const std::string& stage, const std::string& name, const py::object& value_arg) {
+        const double value = scalar_arg<double>(value_arg, "check_parameter", "value");
         check_parameter(stage, name, value);
       },
       py::arg("stage"), py::arg("name"), py::arg("value"),

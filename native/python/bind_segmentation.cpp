@@ -35,8 +35,16 @@ void bind_segmentation(py::module_& m) {
 
   m.def(
       "segment_sdf",
-      [](const py::object& V, const py::object& F, double cone_angle, int rays, int clusters,
-         double smoothing, double min_part_area, const py::object& progress) {
+      [](const py::object& V, const py::object& F, const py::object& cone_angle_arg,
+         const py::object& rays_arg, const py::object& clusters_arg,
+         const py::object& smoothing_arg, const py::object& min_part_area_arg,
+         const py::object& progress) {
+        const double cone_angle = scalar_arg<double>(cone_angle_arg, "segment_sdf", "cone_angle");
+        const int rays = scalar_arg<int>(rays_arg, "segment_sdf", "rays");
+        const int clusters = scalar_arg<int>(clusters_arg, "segment_sdf", "clusters");
+        const double smoothing = scalar_arg<double>(smoothing_arg, "segment_sdf", "smoothing");
+        const double min_part_area =
+            scalar_arg<double>(min_part_area_arg, "segment_sdf", "min_part_area");
         const TriangleMesh mesh = mesh_arg(V, F, "segmentation");
         const SegmentationParameters params =
             make_parameters(cone_angle, rays, clusters, smoothing, min_part_area);
@@ -58,8 +66,11 @@ void bind_segmentation(py::module_& m) {
 
   m.def(
       "shape_diameter",
-      [](const py::object& V, const py::object& F, double cone_angle, int rays,
-         const py::object& progress) {
+      [](const py::object& V, const py::object& F, const py::object& cone_angle_arg,
+         const py::object& rays_arg, const py::object& progress) {
+        const double cone_angle =
+            scalar_arg<double>(cone_angle_arg, "shape_diameter", "cone_angle");
+        const int rays = scalar_arg<int>(rays_arg, "shape_diameter", "rays");
         const TriangleMesh mesh = mesh_arg(V, F, "shape diameter");
         SegmentationParameters params;
         params.cone_angle = cone_angle;
@@ -80,7 +91,12 @@ void bind_segmentation(py::module_& m) {
   m.def(
       "segment_from_sdf",
       [](const py::object& V, const py::object& F, const Eigen::Ref<const VectorXd>& sdf,
-         int clusters, double smoothing, double min_part_area, const py::object& progress) {
+         const py::object& clusters_arg, const py::object& smoothing_arg,
+         const py::object& min_part_area_arg, const py::object& progress) {
+        const int clusters = scalar_arg<int>(clusters_arg, "segment_from_sdf", "clusters");
+        const double smoothing = scalar_arg<double>(smoothing_arg, "segment_from_sdf", "smoothing");
+        const double min_part_area =
+            scalar_arg<double>(min_part_area_arg, "segment_from_sdf", "min_part_area");
         const TriangleMesh mesh = mesh_arg(V, F, "segmentation");
         const VectorXd values = sdf;
         const SegmentationParameters params =
@@ -102,8 +118,11 @@ void bind_segmentation(py::module_& m) {
 
   m.def(
       "sdf_ray_values",
-      [](const py::object& V, const py::object& F, double cone_angle, int rays,
-         const py::object& progress) {
+      [](const py::object& V, const py::object& F, const py::object& cone_angle_arg,
+         const py::object& rays_arg, const py::object& progress) {
+        const double cone_angle =
+            scalar_arg<double>(cone_angle_arg, "sdf_ray_values", "cone_angle");
+        const int rays = scalar_arg<int>(rays_arg, "sdf_ray_values", "rays");
         const TriangleMesh mesh = mesh_arg(V, F, "sdf");
         const MatrixX3d& vertices = mesh.V;
         const MatrixX3i& faces = mesh.F;
@@ -122,7 +141,11 @@ void bind_segmentation(py::module_& m) {
 
   m.def(
       "cgal_sdf_values",
-      [](const py::object& V, const py::object& F, double cone_angle, int rays) {
+      [](const py::object& V, const py::object& F, const py::object& cone_angle_arg,
+         const py::object& rays_arg) {
+        const double cone_angle =
+            scalar_arg<double>(cone_angle_arg, "cgal_sdf_values", "cone_angle");
+        const int rays = scalar_arg<int>(rays_arg, "cgal_sdf_values", "rays");
         const TriangleMesh mesh = mesh_arg(V, F, "sdf");
         const MatrixX3d& vertices = mesh.V;
         const MatrixX3i& faces = mesh.F;

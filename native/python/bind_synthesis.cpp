@@ -8,6 +8,7 @@
 #include <string>
 
 #include "bind.h"
+#include "convert.h"
 #include "image_quilting.h"
 #include "patch_synthesis.h"
 #include "surface_parameterization.h"
@@ -45,8 +46,17 @@ void bind_synthesis(py::module_& m) {
       "transfer_synthesis",
       [](const VoxelShell& example_shell, const PartFrame& example_frame,
          const py::object& example_lights, const VoxelShell& target_shell,
-         const PartFrame& target_frame, int block_size, double overlap, double tolerance,
-         double threshold, std::uint64_t seed, const py::object& progress) {
+         const PartFrame& target_frame, const py::object& block_size_arg,
+         const py::object& overlap_arg, const py::object& tolerance_arg,
+         const py::object& threshold_arg, const py::object& seed_arg, const py::object& progress) {
+        const int block_size = scalar_arg<int>(block_size_arg, "transfer_synthesis", "block_size");
+        const double overlap = scalar_arg<double>(overlap_arg, "transfer_synthesis", "overlap");
+        const double tolerance =
+            scalar_arg<double>(tolerance_arg, "transfer_synthesis", "tolerance");
+        const double threshold =
+            scalar_arg<double>(threshold_arg, "transfer_synthesis", "threshold");
+        const std::uint64_t seed =
+            scalar_arg<std::uint64_t>(seed_arg, "transfer_synthesis", "seed");
         const MatrixX3d lights = points3(example_lights, "example_lights");
         const SynthesisParameters p =
             synthesis_params(block_size, overlap, tolerance, threshold, seed);
@@ -117,8 +127,15 @@ void bind_synthesis(py::module_& m) {
       "quilt_image",
       [](const Eigen::Ref<const ImageF>& value, const Eigen::Ref<const MaskU8>& valid,
          const Eigen::Ref<const LabelI>& label, const Eigen::Ref<const MaskU8>& canvas_valid,
-         int block_size, int overlap, double tolerance, std::uint64_t seed, double align_weight,
-         const py::object& progress) {
+         const py::object& block_size_arg, const py::object& overlap_arg,
+         const py::object& tolerance_arg, const py::object& seed_arg,
+         const py::object& align_weight_arg, const py::object& progress) {
+        const int block_size = scalar_arg<int>(block_size_arg, "quilt_image", "block_size");
+        const int overlap = scalar_arg<int>(overlap_arg, "quilt_image", "overlap");
+        const double tolerance = scalar_arg<double>(tolerance_arg, "quilt_image", "tolerance");
+        const std::uint64_t seed = scalar_arg<std::uint64_t>(seed_arg, "quilt_image", "seed");
+        const double align_weight =
+            scalar_arg<double>(align_weight_arg, "quilt_image", "align_weight");
         MaskedImage src;
         src.value = value;
         src.valid = valid;

@@ -22,7 +22,20 @@ void bind_member(py::class_<TransferParameters>& c, const char* name,
                  Stage TransferParameters::*stage, T Stage::*field) {
   c.def_property(
       name, [stage, field](const TransferParameters& p) { return p.*stage.*field; },
-      [stage, field](TransferParameters& p, T v) { p.*stage.*field = v; });
+      [stage, field, name](TransferParameters& p, const py::object& v) {
+        p.*stage.*field = scalar_arg<T>(v, "TransferParameters", name);
+      });
+}
+
+/// A scalar property `name` of TransferParameters: ValueError for a value of the wrong kind or
+/// past its type (the ranges are validate()'s).
+template <class T>
+void bind_field(py::class_<TransferParameters>& c, const char* name, T TransferParameters::*field) {
+  c.def_property(
+      name, [field](const TransferParameters& p) { return p.*field; },
+      [field, name](TransferParameters& p, const py::object& v) {
+        p.*field = scalar_arg<T>(v, "TransferParameters", name);
+      });
 }
 
 std::vector<TriangleMesh> to_meshes(const py::sequence& meshes, const char* what) {
@@ -132,8 +145,13 @@ void bind_transfer(py::module_& m) {
 
   m.def(
       "describe_part",
-      [](const py::object& vertices, const py::object& faces, const VectorXd& sdf, int d2_samples,
-         int d2_bins, int sdf_bins, std::uint64_t seed) {
+      [](const py::object& vertices, const py::object& faces, const VectorXd& sdf,
+         const py::object& d2_samples_arg, const py::object& d2_bins_arg,
+         const py::object& sdf_bins_arg, const py::object& seed_arg) {
+        const int d2_samples = scalar_arg<int>(d2_samples_arg, "describe_part", "d2_samples");
+        const int d2_bins = scalar_arg<int>(d2_bins_arg, "describe_part", "d2_bins");
+        const int sdf_bins = scalar_arg<int>(sdf_bins_arg, "describe_part", "sdf_bins");
+        const std::uint64_t seed = scalar_arg<std::uint64_t>(seed_arg, "describe_part", "seed");
         TriangleMesh mesh;
         mesh.V = points_arg(vertices, "part descriptor", "vertices");
         mesh.F = faces_arg(faces, mesh.V.rows(), "part descriptor", "faces");
@@ -157,7 +175,9 @@ void bind_transfer(py::module_& m) {
   m.def(
       "match_parts",
       [](const std::vector<PartDescriptor>& examples, const std::vector<PartDescriptor>& targets,
-         double max_distance) {
+         const py::object& max_distance_arg) {
+        const double max_distance =
+            scalar_arg<double>(max_distance_arg, "match_parts", "max_distance");
         VectorXd distances;
         VectorXi match = match_parts(examples, targets, max_distance, &distances);
         return py::make_tuple(match, distances);
@@ -191,14 +211,14 @@ void bind_transfer(py::module_& m) {
   tp.def(py::init<>())
       .def_readwrite("method", &TransferParameters::method)
       .def_readwrite("method_overrides", &TransferParameters::method_overrides)
-      .def_readwrite("segment_example", &TransferParameters::segment_example)
-      .def_readwrite("segment_targets", &TransferParameters::segment_targets)
-      .def_readwrite("reuse_copies", &TransferParameters::reuse_copies)
-      .def_readwrite("max_match_distance", &TransferParameters::max_match_distance)
-      .def_readwrite("seed", &TransferParameters::seed)
-      .def_readwrite("threads", &TransferParameters::threads)
       .def("validate", &validate_transfer_parameters,
            "Raises ValueError naming the first field out of range.");
+  bind_field(tp, "segment_example", &TransferParameters::segment_example);
+  bind_field(tp, "segment_targets", &TransferParameters::segment_targets);
+  bind_field(tp, "reuse_copies", &TransferParameters::reuse_copies);
+  bind_field(tp, "max_match_distance", &TransferParameters::max_match_distance);
+  bind_field(tp, "seed", &TransferParameters::seed);
+  bind_field(tp, "threads", &TransferParameters::threads);
   bind_member(tp, "clusters", &TransferParameters::segmentation, &SegmentationParameters::clusters);
   bind_member(tp, "smoothing", &TransferParameters::segmentation,
               &SegmentationParameters::smoothing);
@@ -578,8 +598,13 @@ void bind_planning(py::module_& m) {
       py::arg("radii"), py::arg("targets"), py::arg("copies"), py::arg("params"),
       py::arg("progress") = py::none(),
       "Stages 1-4 on meshes after intake (copies.solve says which targets get parts).");
-  m.def("select_targets", &select_targets, py::arg("plan"), py::arg("targets"),
-        "The plan restricted to the target parts of the given target meshes (a shard).");
+  m.def(
+      "select_targets",
+      [](const TransferPlan& plan, const py::object& targets) {
+        return select_targets(plan, int_list_arg(targets, "select_targets", "targets"));
+      },
+      py::arg("plan"), py::arg("targets"),
+      "The plan restricted to the target parts of the given target meshes (a shard).");
 }
 
 /// Stages 5-7 and after: execute, merge, expand.

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "bind.h"
+#include "convert.h"
 #include "pca_frame.h"
 #include "shell_geodesics.h"
 #include "voxel_shell.h"
@@ -79,8 +80,15 @@ void bind_voxels(py::module_& m) {
                     "(N, 3) closest surface point, world units")
       .def_readonly("normal", &VoxelShell::normal, "(N, 3) unit normal of the closest triangle")
       .def("__len__", [](const VoxelShell& s) { return s.ijk.rows(); })
-      .def("find", &VoxelShell::find, py::arg("i"), py::arg("j"), py::arg("k"),
-           "Index of voxel (i, j, k), or -1 when it is not a shell voxel.")
+      .def(
+          "find",
+          [](const VoxelShell& s, const py::object& i, const py::object& j, const py::object& k) {
+            return s.find(scalar_arg<int>(i, "VoxelShell.find", "i"),
+                          scalar_arg<int>(j, "VoxelShell.find", "j"),
+                          scalar_arg<int>(k, "VoxelShell.find", "k"));
+          },
+          py::arg("i"), py::arg("j"), py::arg("k"),
+          "Index of voxel (i, j, k), or -1 when it is not a shell voxel.")
       .def("__repr__", [](const VoxelShell& s) {
         std::ostringstream o;
         o << "<VoxelShell " << s.ijk.rows() << " voxels, voxel_size=" << s.voxel_size << ">";
@@ -89,8 +97,12 @@ void bind_voxels(py::module_& m) {
 
   m.def(
       "voxelize_shell",
-      [](const py::object& V, const py::object& F, double voxel_size, std::int64_t voxel_budget,
-         const py::object& progress) {
+      [](const py::object& V, const py::object& F, const py::object& voxel_size_arg,
+         const py::object& voxel_budget_arg, const py::object& progress) {
+        const double voxel_size =
+            scalar_arg<double>(voxel_size_arg, "voxelize_shell", "voxel_size");
+        const std::int64_t voxel_budget =
+            scalar_arg<std::int64_t>(voxel_budget_arg, "voxelize_shell", "voxel_budget");
         TriangleMesh mesh;
         mesh.V = points_from(V, "voxelize", "V");
         mesh.F = faces_from(F, mesh.V.rows(), "voxelize");
@@ -107,14 +119,16 @@ void bind_voxels(py::module_& m) {
 
   m.def(
       "voxel_size_for",
-      [](const py::object& V, int resolution) {
+      [](const py::object& V, const py::object& resolution_arg) {
+        const int resolution = scalar_arg<int>(resolution_arg, "voxel_size_for", "resolution");
         return voxel_size_for(points_from(V, "voxel size", "V"), resolution);
       },
       py::arg("V"), py::arg("resolution"),
       "Voxel size h = longest bounding-box side of the points V / resolution.");
   m.def(
       "voxel_size_for_pair",
-      [](const py::object& A, const py::object& B, int resolution) {
+      [](const py::object& A, const py::object& B, const py::object& resolution_arg) {
+        const int resolution = scalar_arg<int>(resolution_arg, "voxel_size_for_pair", "resolution");
         return voxel_size_for(points_from(A, "voxel size", "A"), points_from(B, "voxel size", "B"),
                               resolution);
       },
@@ -133,7 +147,8 @@ void bind_voxels(py::module_& m) {
       .def_property_readonly("voxel_count", &ShellGraph::voxel_count)
       .def(
           "distances",
-          [](const ShellGraph& g, int source) {
+          [](const ShellGraph& g, const py::object& source_arg) {
+            const int source = scalar_arg<int>(source_arg, "ShellGraph.distances", "source");
             py::gil_scoped_release release;
             return g.distances(source);
           },
@@ -141,7 +156,9 @@ void bind_voxels(py::module_& m) {
           "(N,) geodesic distances in world units from voxel `source` (inf where unreachable).")
       .def(
           "distances_multi",
-          [](const ShellGraph& g, const std::vector<int>& sources) {
+          [](const ShellGraph& g, const py::object& sources_arg) {
+            const std::vector<int> sources =
+                int_list_arg(sources_arg, "ShellGraph.distances_multi", "sources");
             std::vector<int> nearest;
             VectorXd d;
             {
@@ -157,7 +174,9 @@ void bind_voxels(py::module_& m) {
           "`sources` of that source (-1 where unreachable).")
       .def(
           "path",
-          [](const ShellGraph& g, int a, int b) {
+          [](const ShellGraph& g, const py::object& a_arg, const py::object& b_arg) {
+            const int a = scalar_arg<int>(a_arg, "ShellGraph.path", "a");
+            const int b = scalar_arg<int>(b_arg, "ShellGraph.path", "b");
             double length = 0.0;
             std::vector<int> p;
             {
@@ -193,7 +212,9 @@ void bind_voxels(py::module_& m) {
 
   m.def(
       "pca_frame",
-      [](const py::object& points, double skew_tolerance) {
+      [](const py::object& points, const py::object& skew_tolerance_arg) {
+        const double skew_tolerance =
+            scalar_arg<double>(skew_tolerance_arg, "pca_frame", "skew_tolerance");
         const MatrixX3d p = points_from(points, "pca frame", "points");
         py::gil_scoped_release release;
         return pca_frame(p, skew_tolerance);

@@ -11,7 +11,10 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
+#include <vector>
 
+#include "parameter_ranges.h"
 #include "types.h"
 
 namespace light_transfer::python {
@@ -101,6 +104,107 @@ inline TriangleMesh mesh_arg(const pybind11::handle& V, const pybind11::handle& 
   mesh.V = points_arg(V, stage, prefix + "V");
   mesh.F = faces_arg(F, mesh.V.rows(), stage, prefix + "F");
   return mesh;
+}
+
+/// The message for a scalar argument `name` of `stage` that is not a `kind` in `range` (the
+/// table's range where kParameterRanges has `name`, else `type_range`).
+inline std::invalid_argument scalar_error(const pybind11::handle& obj, const std::string& stage,
+                                          const std::string& name, const char* kind,
+                                          const std::string& type_range) {
+  std::string range = type_range;
+  for (const ParameterRange& r : kParameterRanges)
+    if (r.name == name) range = range_text(r);
+  std::string got = pybind11::repr(obj);
+  if (got.size() > 60) got = got.substr(0, 57) + "...";
+  return std::invalid_argument(stage + ": " + name + " must be " + kind + " in " + range +
+                               " (got " + got + ")");
+}
+
+/// A Python int, or any object with __index__ (numpy integers; not floats, NaN or bools), as the
+/// integer type T, so that a value past T's range is an error, never wrapped or a TypeError.
+/// @throws std::invalid_argument "<stage>: <name> must be an integer in <range> (got <repr>)";
+///         the range is kParameterRanges' where it has `name` (the core checks that range).
+template <class T>
+T int_arg(const pybind11::handle& obj, const std::string& stage, const std::string& name) {
+  static_assert(std::is_integral_v<T> && !std::is_same_v<T, bool>);
+  std::ostringstream type_range;
+  type_range << "[" << +std::numeric_limits<T>::min() << ", " << +std::numeric_limits<T>::max()
+             << "]";
+  const auto fail = [&] { return scalar_error(obj, stage, name, "an integer", type_range.str()); };
+  if (PyFloat_Check(obj.ptr()) || PyBool_Check(obj.ptr())) throw fail();
+  pybind11::object index = pybind11::reinterpret_steal<pybind11::object>(PyNumber_Index(obj.ptr()));
+  if (!index) {
+    PyErr_Clear();
+    throw fail();
+  }
+  if constexpr (std::is_signed_v<T>) {
+    int overflow = 0;
+    const long long v = PyLong_AsLongLongAndOverflow(index.ptr(), &overflow);
+    if (PyErr_Occurred()) PyErr_Clear();
+    if (overflow != 0 || v < std::numeric_limits<T>::min() || v > std::numeric_limits<T>::max())
+      throw fail();
+    return static_cast<T>(v);
+  } else {
+    const unsigned long long v = PyLong_AsUnsignedLongLong(index.ptr());
+    if (PyErr_Occurred()) {  // negative or past 2^64
+      PyErr_Clear();
+      throw fail();
+    }
+    if (v > std::numeric_limits<T>::max()) throw fail();
+    return static_cast<T>(v);
+  }
+}
+
+/// A Python real number (float, int, numpy scalars: anything with __float__) as a double; NaN
+/// and infinities pass (the core refuses them where they are wrong).
+/// @throws std::invalid_argument "<stage>: <name> must be a real number in <range> (got <repr>)"
+///         for strings, None, complex numbers and ints past the double range.
+inline double real_arg(const pybind11::handle& obj, const std::string& stage,
+                       const std::string& name) {
+  const double v = PyFloat_AsDouble(obj.ptr());
+  if (v == -1.0 && PyErr_Occurred()) {
+    PyErr_Clear();
+    throw scalar_error(obj, stage, name, "a real number", "[-inf, inf]");
+  }
+  return v;
+}
+
+/// True or False (Python or numpy booleans only: not 0, 1, None or "no").
+/// @throws std::invalid_argument "<stage>: <name> must be True or False (got <repr>)".
+inline bool bool_arg(const pybind11::handle& obj, const std::string& stage,
+                     const std::string& name) {
+  if (obj.ptr() == Py_True) return true;
+  if (obj.ptr() == Py_False) return false;
+  const std::string type = pybind11::str(pybind11::type::handle_of(obj).attr("__name__"));
+  if (type == "bool_" || type == "bool") return pybind11::cast<bool>(obj);
+  std::string got = pybind11::repr(obj);
+  if (got.size() > 60) got = got.substr(0, 57) + "...";
+  throw std::invalid_argument(stage + ": " + name + " must be True or False (got " + got + ")");
+}
+
+/// A sequence of Python integers (list, tuple, 1-D integer array) as int, each by int_arg.
+/// @throws std::invalid_argument "<stage>: <name> must be a sequence of integers" or int_arg's
+///         error for element i, named "<name>[i]".
+inline std::vector<int> int_list_arg(const pybind11::handle& obj, const std::string& stage,
+                                     const std::string& name) {
+  if (PyUnicode_Check(obj.ptr()) || PyBytes_Check(obj.ptr()) || !PySequence_Check(obj.ptr()))
+    throw std::invalid_argument(stage + ": " + name + " must be a sequence of integers");
+  std::vector<int> out;
+  const auto seq = pybind11::reinterpret_borrow<pybind11::sequence>(obj);
+  for (std::size_t i = 0; i < seq.size(); ++i)
+    out.push_back(int_arg<int>(seq[i], stage, name + "[" + std::to_string(i) + "]"));
+  return out;
+}
+
+/// int_arg, real_arg or bool_arg by T.
+template <class T>
+T scalar_arg(const pybind11::handle& obj, const std::string& stage, const std::string& name) {
+  if constexpr (std::is_same_v<T, bool>)
+    return bool_arg(obj, stage, name);
+  else if constexpr (std::is_integral_v<T>)
+    return int_arg<T>(obj, stage, name);
+  else
+    return real_arg(obj, stage, name);
 }
 
 }  // namespace light_transfer::python

@@ -16,6 +16,7 @@ from light_transfer import api, cli
 from light_transfer._native_loader import native
 from light_transfer.api import PARAMETER_RANGES, Cancelled, TransferOptions, transfer
 from light_transfer.meshes import intake, read_mesh_file
+from shapes import box
 from test_transfer import HEAD, POLE, head_lights, lights_of
 
 NUMERIC = [f.name for f in dataclasses.fields(TransferOptions) if f.name in PARAMETER_RANGES]
@@ -380,3 +381,134 @@ def test_a_stray_vertex_far_away_does_not_weld_the_part_into_a_point():
     assert len(out.F) == len(HEAD.faces) and out.dropped_degenerate == 0
     result = transfer([POLE, HEAD], head_lights(), [api.Mesh(V, HEAD.faces)])
     assert len(result.lights) > 0
+
+
+# --- Scalar arguments of every native function (issue 9): a value of the wrong kind or past its
+# C++ type is a ValueError naming the function, the parameter and its range, never pybind11's
+# TypeError "incompatible function arguments" and never a wrapped value.
+
+def _scalar_calls():
+    """Per native function (or Class.method): a call with every argument valid but one scalar
+    replaced, and the kind of each scalar parameter ('int', 'seed', 'real', 'bool')."""
+    n = native()
+    V, F = box((0, 0, 0), (1, 1, 1))
+    shell = n.voxelize_shell(V, F, 0.25)
+    frame = n.pca_frame(shell.centers)
+    graph = n.ShellGraph(shell)
+    lights = np.array([[0.5, 0.5, 1.1]])
+    img = np.zeros((8, 8), np.float32)
+    valid = np.ones((8, 8), np.uint8)
+    label = np.full((8, 8), -1, np.int32)
+    copies = n.find_target_copies([(V, F)], n.TransferParameters())
+    plan = n.plan_transfer([(V, F)], lights, np.ones((1, 3)), np.ones(1), np.full(1, 0.1),
+                           [(V, F)], copies, n.TransferParameters())
+    placed = {"positions": lights, "source_a": np.zeros(1, np.int32),
+              "source_b": np.zeros(1, np.int32), "blend": np.zeros(1)}
+    example = {"positions": lights, "colors": np.ones((1, 3)), "energies": np.ones(1),
+               "radii": np.full(1, 0.1)}
+    desc = n.describe_part(V, F)
+    p = n.TransferParameters()
+    return {
+        "segment_sdf": (lambda **k: n.segment_sdf(V, F, **k),
+                        {"cone_angle": "real", "rays": "int", "clusters": "int",
+                         "smoothing": "real", "min_part_area": "real"}),
+        "shape_diameter": (lambda **k: n.shape_diameter(V, F, **k),
+                           {"cone_angle": "real", "rays": "int"}),
+        "segment_from_sdf": (lambda **k: n.segment_from_sdf(V, F, np.ones(len(F)), **k),
+                             {"clusters": "int", "smoothing": "real", "min_part_area": "real"}),
+        "sdf_ray_values": (lambda **k: n.sdf_ray_values(V, F, **k),
+                           {"cone_angle": "real", "rays": "int"}),
+        "cgal_sdf_values": (lambda **k: n.cgal_sdf_values(V, F, **k),
+                            {"cone_angle": "real", "rays": "int"}),
+        "intake_mesh": (lambda **k: n.intake_mesh(V, F, **k), {"weld_tolerance": "real"}),
+        "find_congruent_meshes": (lambda **k: n.find_congruent_meshes([(V, F)], **k),
+                                  {"tolerance": "real", "allow_reflection": "bool"}),
+        "transfer_mst": (lambda **k: n.transfer_mst(shell, frame, lights, shell, frame, **k),
+                         {"insertion_factor": "real", "merge_ratio": "real"}),
+        "refine_lights": (lambda **k: n.refine_lights(V, F, placed, example, np.zeros(1), **k),
+                          {"merge_distance": "real"}),
+        "transfer_synthesis": (
+            lambda **k: n.transfer_synthesis(shell, frame, lights, shell, frame, **k),
+            {"block_size": "int", "overlap": "real", "tolerance": "real", "threshold": "real",
+             "seed": "seed"}),
+        "quilt_image": (lambda **k: n.quilt_image(img, valid, label, valid, **k),
+                        {"block_size": "int", "overlap": "int", "tolerance": "real",
+                         "seed": "seed", "align_weight": "real"}),
+        "describe_part": (lambda **k: n.describe_part(V, F, **k),
+                          {"d2_samples": "int", "d2_bins": "int", "sdf_bins": "int",
+                           "seed": "seed"}),
+        "match_parts": (lambda **k: n.match_parts([desc], [desc], **k), {"max_distance": "real"}),
+        "voxelize_shell": (lambda **k: n.voxelize_shell(V, F, **{"voxel_size": 0.25, **k}),
+                           {"voxel_size": "real", "voxel_budget": "int"}),
+        "voxel_size_for": (lambda **k: n.voxel_size_for(V, **{"resolution": 16, **k}),
+                           {"resolution": "int"}),
+        "voxel_size_for_pair": (lambda **k: n.voxel_size_for_pair(V, V, **{"resolution": 16, **k}),
+                                {"resolution": "int"}),
+        "pca_frame": (lambda **k: n.pca_frame(shell.centers, **k), {"skew_tolerance": "real"}),
+        "check_parameter": (lambda **k: n.check_parameter("s", "smoothing", **{"value": 0.1, **k}),
+                            {"value": "real"}),
+        "select_targets": (lambda **k: n.select_targets(plan, **{"targets": [0], **k}),
+                           {"targets": "int list"}),
+        "VoxelShell.find": (lambda **k: shell.find(**{"i": 0, "j": 0, "k": 0, **k}),
+                            {"i": "int", "j": "int", "k": "int"}),
+        "ShellGraph.distances": (lambda **k: graph.distances(**{"source": 0, **k}),
+                                 {"source": "int"}),
+        "ShellGraph.distances_multi": (lambda **k: graph.distances_multi(**{"sources": [0], **k}),
+                                       {"sources": "int list"}),
+        "ShellGraph.path": (lambda **k: graph.path(**{"a": 0, "b": 1, **k}),
+                            {"a": "int", "b": "int"}),
+        "TransferParameters": (lambda **k: [setattr(p, a, v) for a, v in k.items()],
+                               {**{name: ("seed" if name == "seed" else spec["type"].replace(
+                                   "float", "real")) for name, spec in PARAMETER_RANGES.items()
+                                   if name != "weld_tolerance"},
+                                "segment_example": "bool", "segment_targets": "bool",
+                                "reuse_copies": "bool"}),
+    }
+
+
+BAD_SCALARS = {
+    "int": [2**70, -2**70, float("nan"), 2.5, "3", None, True, 1j],
+    "seed": [-1, 2**64, float("nan"), "7", None],
+    "real": ["x", None, 1j, 2**2000, [1.0]],
+    "bool": [1, 0, None, "yes", 1.0],
+    "int list": [[2**70], [float("nan")], "12", 5, [None]],
+}
+
+# Native functions with no scalar parameter (their arrays, sequences and objects are checked by
+# the other tests of this file and of each stage).
+NO_SCALARS = {
+    "align_frame", "align_frames", "chamfer_distance", "classify_layout", "descriptor_distance",
+    "execute_plan", "expand_copies", "find_target_copies", "from_unit_cube",
+    "intake_transfer_meshes", "merge_results", "plan_transfer", "read_mesh_file",
+    "shell_texel_grid", "signed_surface_offsets", "stage_defaults", "to_unit_cube",
+    "transfer_lights",
+}
+
+
+def test_every_native_function_is_classified_for_scalar_arguments():
+    n = native()
+    functions = {k for k in dir(n) if not k.startswith("_") and callable(getattr(n, k))
+                 and not isinstance(getattr(n, k), type)}
+    assert functions == (set(_scalar_calls()) | NO_SCALARS) - {
+        k for k in _scalar_calls() if "." in k or k == "TransferParameters"}
+
+
+SCALAR_FUNCTIONS = sorted(_scalar_calls())
+
+
+@pytest.mark.parametrize("function", SCALAR_FUNCTIONS)
+def test_scalar_arguments_of_the_wrong_kind_or_size_are_value_errors(function):
+    call, params = _scalar_calls()[function]
+    stage = function
+    tried = 0
+    for name, kind in params.items():
+        for bad in BAD_SCALARS[kind]:
+            with pytest.raises(ValueError) as info:
+                call(**{name: bad})
+            message = str(info.value)
+            assert message.startswith(f"{stage}: {name}"), message
+            assert " must be " in message, message
+            tried += 1
+            if kind in ("int", "seed", "real") and name in PARAMETER_RANGES:
+                assert PARAMETER_RANGES[name]["text"] in message, message
+    assert tried >= len(params) * 4
