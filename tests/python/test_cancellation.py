@@ -226,3 +226,27 @@ def test_voxel_budget_bounds_concurrent_pairs_and_refuses_one_too_big_pair():
     with pytest.raises(ValueError, match="voxels exceed the budget of 40000"):
         api.transfer(example, lights, targets[:1],
                      api.TransferOptions(method="mst", resolution=1024, voxel_budget=40_000))
+
+
+def test_placed_per_part_budget_is_a_clear_value_error(native):
+    """kMaxPlacedPerPart (run_budgets.h): an example chain of 0.9 units mapped onto a target
+    10^5 times longer asks for insertion_factor x 10^5 lights on one part.  At 10^4 times
+    longer the same chain gets its 10^5 lights; at 10^5 it is a ValueError naming the budget,
+    at once and before any of the million placements is made."""
+    from shapes import box
+    Ve, Fe = box((0, 0, 0), (1, 0.004, 0.004))
+    example = native.voxelize_shell(Ve, Fe, 0.001)
+    frame = native.pca_frame(example.centers)
+    lights = np.array([[0.05, 0.002, 0.0045], [0.95, 0.002, 0.0045]])
+
+    def placed_on(length):
+        Vt, Ft = box((0, 0, 0), (length, 0.004 * length, 0.004 * length))
+        target = native.voxelize_shell(Vt, Ft, 0.001 * length)
+        return native.transfer_mst(example, frame, lights, target,
+                                   native.pca_frame(target.centers), insertion_factor=10.0)
+
+    assert len(placed_on(1e4)["positions"]) == 100_001
+    start = time.perf_counter()
+    with pytest.raises(ValueError, match="more than kMaxPlacedPerPart = 1000000 lights"):
+        placed_on(1e5)
+    assert time.perf_counter() - start < 5.0
