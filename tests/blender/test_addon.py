@@ -94,7 +94,7 @@ def test_transfer_on_sample_lights_every_target_near_its_surface(open_sample, sa
         for obj in lights:
             assert obj.parent == target
             assert obj.users_collection[0].get("light_transfer_role") == "target"
-            assert obj["light_transfer_method"] in api.METHODS[1:]
+            assert obj["light_transfer_layout"] in api.METHODS[1:]
             assert obj["light_transfer_example_part"] in {p.name for p in ex_parts}
         # Moving the target moves its lights (parented, world position kept at creation).
         before = np.array(positions)

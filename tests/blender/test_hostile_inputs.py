@@ -165,3 +165,48 @@ def test_a_script_calling_the_operator_out_of_range_is_refused_not_clamped(optio
         bpy.ops.light_transfer.transfer(example="Example", targets="Targets", **options)
     assert sorted(o.name for o in bpy.data.objects) == before
     assert message in bpy.context.window_manager.light_transfer_last.message
+
+
+def test_the_method_tag_survives_reading_the_method_enum(open_sample):
+    """A transferred light's layout tag (scene_io.METHOD_KEY) and the registered per-object enum
+    Object.light_transfer_method are separate: before Blender 5.0 the enum's storage is the
+    custom property of its own name, so a tag stored there (as earlier builds did) was dropped
+    by reading the enum."""
+    from light_transfer.blender import scene_io
+
+    open_sample("bridge")
+    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    lights = generated_lights()
+    assert lights
+    for obj in lights:
+        tag = obj[scene_io.METHOD_KEY]
+        assert tag in ("mst", "synthesis"), tag
+        assert obj.light_transfer_method == "default"  # the enum, read: the tag is untouched
+        assert obj[scene_io.METHOD_KEY] == tag
+        assert scene_io.transferred_method(obj) == tag
+        assert scene_io.OLD_METHOD_KEY not in obj.keys()
+
+
+def test_lights_tagged_by_earlier_builds_are_read_and_replaced(open_sample):
+    """Lights of an earlier build carry the old key: their tag is still read, a re-run reuses
+    and retags them (the old key gone), and Clear removes them."""
+    from light_transfer.blender import scene_io
+
+    open_sample("bridge")
+    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    names = sorted(o.name for o in generated_lights())
+    for obj in generated_lights():  # as an earlier build left them
+        obj[scene_io.OLD_METHOD_KEY] = obj[scene_io.METHOD_KEY]
+        del obj[scene_io.METHOD_KEY]
+    tags = {o.name: scene_io.transferred_method(o) for o in generated_lights()}
+    assert set(tags.values()) <= {"mst", "synthesis"} and None not in tags.values()
+    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    again = generated_lights()
+    assert sorted(o.name for o in again) == names  # recognised and reused in place
+    for obj in again:
+        assert obj[scene_io.METHOD_KEY] == tags[obj.name]
+        assert scene_io.OLD_METHOD_KEY not in obj.keys()
+    for obj in again:
+        obj[scene_io.OLD_METHOD_KEY] = obj.pop(scene_io.METHOD_KEY)
+    assert bpy.ops.light_transfer.clear() == {"FINISHED"}
+    assert not generated_lights()

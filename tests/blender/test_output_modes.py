@@ -87,7 +87,7 @@ def test_every_mode_stands_for_the_point_lights(open_sample, sample):
                            atol=2e-3, rtol=1e-3), mode
         for obj in objects:  # the same metadata as a point light
             for key in ("light_transfer_run", "light_transfer_target",
-                        "light_transfer_example_part", "light_transfer_method"):
+                        "light_transfer_example_part", "light_transfer_layout"):
                 assert obj.get(key), (obj.name, key)
             assert obj["light_transfer_run"] == f"run-{bpy.context.scene.light_transfer.run_count}"
 

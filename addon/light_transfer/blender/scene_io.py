@@ -19,7 +19,11 @@ from .. import api
 RUN_KEY = "light_transfer_run"  # on light objects and light datablocks: the run id
 TARGET_KEY = "light_transfer_target"  # on light objects: target name; on collections: the object
 PART_KEY = "light_transfer_example_part"  # on light objects: example part (object) name
-METHOD_KEY = "light_transfer_method"  # on light objects: layout method that placed it
+METHOD_KEY = "light_transfer_layout"  # on light objects: layout method that placed it
+# What earlier builds (0.1.0) wrote for METHOD_KEY.  It is also the name of the registered enum
+# Object.light_transfer_method, whose storage it shares before Blender 5.0, so reading the enum
+# dropped the tag: read on old lights (transferred_method), removed when a run rewrites them.
+OLD_METHOD_KEY = "light_transfer_method"
 ROLE_KEY = "light_transfer_role"  # on collections: "root" or "target"
 OUTPUT_KEY = "light_transfer_output"  # on objects of the instanced/emissive output modes
 COUNT_KEY = "light_transfer_lights"  # on those objects: the lights each stands for
@@ -416,7 +420,20 @@ def _part_names(inputs, report):
     return result
 
 
-_KEYS = (RUN_KEY, TARGET_KEY, PART_KEY, METHOD_KEY)
+_KEYS = (RUN_KEY, TARGET_KEY, PART_KEY, METHOD_KEY, OLD_METHOD_KEY)
+
+
+def transferred_method(obj):
+    """The layout method tag of a light the add-on made ('mst', 'synthesis', or several joined
+    by ', ' for the instanced and emissive modes), from this release's key or an older
+    release's; None on other objects."""
+    if RUN_KEY not in obj.keys():
+        return None
+    for key in (METHOD_KEY, OLD_METHOD_KEY):
+        value = obj.get(key)
+        if isinstance(value, str):
+            return value
+    return None
 
 
 def _light_key(color, energy, radius):
@@ -599,6 +616,8 @@ class LightWriter:
         obj[TARGET_KEY] = target.name
         obj[PART_KEY] = names[part] if 0 <= part < len(names) else str(part)
         obj[METHOD_KEY] = str(self.result.method[k])
+        if OLD_METHOD_KEY in obj.keys():  # an older release's light, reused (rollback restores it)
+            del obj[OLD_METHOD_KEY]
         self.counts[target.name] += 1
 
     def commit(self):
