@@ -116,8 +116,8 @@ std::string off_reader_problem(const std::string& path, std::uintmax_t size) {
                        "), which CGAL's OFF reader cannot read");
     // scan_vertex, scan_normal: fewer numbers than the coordinates (and normals) they take.
     if (n < coordinates + normals)
-      return at(l, vertex + " has " + std::to_string(n) + " numbers, fewer than the " +
-                       std::to_string(coordinates + normals) + " a " + format + " vertex needs");
+      return at(l, vertex + " has " + std::to_string(n) + " numbers, fewer than its " +
+                       std::to_string(coordinates + normals) + " (" + format + ")");
     if (colours) {
       // scan_vertex: color_entries = what is left after coordinates, normals and textures.
       if (n < coordinates + normals + textures)
@@ -140,7 +140,8 @@ std::string off_reader_problem(const std::string& path, std::uintmax_t size) {
     const std::size_t n = l.entries.size();
     if (n == 0) return at(l, face + " has no vertex count");
     // scan_facet: size = static_cast<std::size_t>(entries[0]).
-    if (!fits_size_t(l.entries[0]))
+    // A fractional count or index is not one (CGAL would truncate it silently).
+    if (!fits_size_t(l.entries[0]) || std::floor(l.entries[0]) != l.entries[0])
       return at(l, face + " declares " + number(l.entries[0]) + " vertices");
     const auto count = static_cast<std::size_t>(l.entries[0]);
     if (count > size) return "";  // the bound on CGAL's resize refuses it
@@ -150,7 +151,8 @@ std::string off_reader_problem(const std::string& path, std::uintmax_t size) {
         return at(l, face + " declares " + std::to_string(count) + " vertices and lists " +
                          std::to_string(n - 1));
       const double index = l.entries[j + 1];
-      if (!fits_size_t(index) || static_cast<std::size_t>(index) < scanner.index_offset() ||
+      if (!fits_size_t(index) || std::floor(index) != index ||
+          static_cast<std::size_t>(index) < scanner.index_offset() ||
           static_cast<std::size_t>(index) - scanner.index_offset() >= vertices)
         return at(l, face + " refers to vertex " + number(index) + "; the file has " +
                          std::to_string(vertices));

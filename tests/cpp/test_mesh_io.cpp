@@ -236,6 +236,11 @@ TEST(MeshIo, OffNegativeOrHugeFaceNumbersAreRefusedWithTheirLine) {
                  {"line 6: face 0 refers to vertex -2; the file has 3"});
   expect_refusal(write_temp("huge_index.off", triangle + "3 0 1e30 1\n"), {"line 6", "1e+30"});
   expect_refusal(write_temp("infinite_index.off", triangle + "3 0 1 1e999\n"), {"inf"});
+  // CGAL would truncate these silently: vertex 2.7 read as 2.
+  expect_refusal(write_temp("fractional_index.off", triangle + "3 0 1 2.7\n"),
+                 {"face 0 refers to vertex 2.7"});
+  expect_refusal(write_temp("fractional_count.off", triangle + "3.5 0 1 2\n"),
+                 {"face 0 declares 3.5 vertices"});
   expect_refusal(write_temp("negative_count.off", triangle + "# a comment\n\n-3 0 1 2\n"),
                  {"line 8: face 0 declares -3 vertices"});
   expect_refusal(write_temp("short_face.off", triangle + "4 0 1 2\n"),
