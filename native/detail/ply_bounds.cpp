@@ -61,6 +61,13 @@ bool visit_list(ply::PLY_read_number* p, F&& f) {
   return visit_counts(p, f, CountTypes{});
 }
 
+/// `name` for a message: bytes outside printable ASCII as '?', at most 40 characters.
+std::string shown(const std::string& name) {
+  std::string out;
+  for (char c : name.substr(0, 40)) out += (c >= 32 && c < 127) ? c : '?';
+  return name.size() > 40 ? out + "..." : out;
+}
+
 /// The first property named `name` (the one PLY_element::has_property and assign look at).
 ply::PLY_read_number* find(ply::PLY_element& e, const std::string& name) {
   for (std::size_t k = 0; k < e.number_of_properties(); ++k)
@@ -164,7 +171,9 @@ std::string ply_reader_problem(const std::string& path, std::uintmax_t size) {
   };
   for (std::size_t i = 0; i < reader.number_of_elements(); ++i) {
     ply::PLY_element& e = reader.element(i);
-    for (std::size_t item = 0; item < e.number_of_items(); ++item)
+    for (std::size_t item = 0; item < e.number_of_items(); ++item) {
+      if (ascii) in >> std::ws;
+      const std::streamoff item_start = in.tellg();
       for (std::size_t k = 0; k < e.number_of_properties(); ++k) {
         ply::PLY_read_number* p = e.property(k);
         std::string problem;
@@ -198,8 +207,23 @@ std::string ply_reader_problem(const std::string& path, std::uintmax_t size) {
         });
         if (!problem.empty()) return problem;
         if (!list) p->get(in);
-        if (in.fail()) return "";  // read_PLY stops here and reports it
+        if (!in.fail()) continue;
+        // read_PLY stops here, except in a face element (read_PLY_faces' failure is ignored): it
+        // goes on to the next elements with the broken stream, where a list count is read into
+        // an uninitialised value and allocated (found by fuzz_read_ply: 7.4 GB).
+        for (std::size_t later = i + 1; later < reader.number_of_elements(); ++later) {
+          ply::PLY_element& next = reader.element(later);
+          for (std::size_t q = 0; q < next.number_of_properties(); ++q)
+            if (next.number_of_items() > 0 && visit_list(next.property(q), [](auto, auto) {}))
+              return where(item_start) + ": the file breaks in item " + std::to_string(item) +
+                     " of PLY element '" + shown(e.name()) +
+                     "', and CGAL's reader would read the lists of "
+                     "element '" +
+                     shown(next.name()) + "' after it from the broken file";
+        }
+        return "";
       }
+    }
   }
   return "";
 }

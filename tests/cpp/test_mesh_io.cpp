@@ -350,3 +350,17 @@ TEST(MeshIo, GuardsFollowCgalsChoiceOfReader) {
   std::ofstream(path) << kTriangleOff << "3 0 -2 1\n";
   expect_refusal(path, {"face 0 refers to vertex -2"});
 }
+
+// Found by tests/fuzz/fuzz_read_ply (corpus/read_ply/crash-face-element-breaks-then-list): CGAL's
+// read_PLY ignores read_PLY_faces' failure and reads the next elements from the broken stream,
+// where a 32-bit list count is read into an uninitialised value and allocated (7.4 GB under ASan).
+TEST(MeshIo, PlyFaceElementThatBreaksBeforeAnotherListIsRefused) {
+  const std::string ply =
+      write_temp("broken_face.ply",
+                 "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                 "property float z\nelement face 2\nproperty list uchar int vertex_indices\n"
+                 "element other 1\nproperty list int int values\nend_header\n0 0 0\n1 0 0\n0 1 0\n"
+                 "3 0 1 2\n3 0 x 2\n5 1 2 3 4 5\n");
+  expect_refusal(
+      ply, {"line 8: the file breaks in item 1 of PLY element 'face'", "lists of element 'other'"});
+}
