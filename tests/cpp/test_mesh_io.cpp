@@ -361,6 +361,6 @@ TEST(MeshIo, PlyFaceElementThatBreaksBeforeAnotherListIsRefused) {
                  "property float z\nelement face 2\nproperty list uchar int vertex_indices\n"
                  "element other 1\nproperty list int int values\nend_header\n0 0 0\n1 0 0\n0 1 0\n"
                  "3 0 1 2\n3 0 x 2\n5 1 2 3 4 5\n");
-  expect_refusal(
-      ply, {"line 8: the file breaks in item 1 of PLY element 'face'", "lists of element 'other'"});
+  expect_refusal(ply, {"line 16: the file breaks in item 1 of PLY element 'face'",
+                       "lists of element 'other'"});
 }
