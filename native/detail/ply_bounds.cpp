@@ -145,6 +145,10 @@ std::string ply_reader_problem(const std::string& path, std::uintmax_t size) {
     std::istringstream(line) >> tag >> format;
   }
   const bool ascii = format == "ascii";
+  // init stops at the end of the file as at end_header and says yes: read_PLY then reads every
+  // element from the spent stream, list counts into uninitialised values (found by
+  // fuzz_read_ply: 5.2 GB).
+  if (!in) return "the PLY header has no end_header line";
 
   bool wide_list = false;
   for (std::size_t i = 0; i < reader.number_of_elements(); ++i) {
@@ -160,7 +164,7 @@ std::string ply_reader_problem(const std::string& path, std::uintmax_t size) {
       visit_list(e.property(k), [&](auto count, auto) { wide_list |= sizeof(count) > 2; });
   }
   // Lists with counts of 8 or 16 bits allocate at most 64k items, whatever the file says.
-  if (!wide_list || !in) return "";
+  if (!wide_list) return "";
 
   // Walk the data as read_PLY does (every element's items, every property in order), with
   // PLY_read_number's own readers; lists are counted before their items are read.

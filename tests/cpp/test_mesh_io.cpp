@@ -364,3 +364,13 @@ TEST(MeshIo, PlyFaceElementThatBreaksBeforeAnotherListIsRefused) {
   expect_refusal(ply, {"line 16: the file breaks in item 1 of PLY element 'face'",
                        "lists of element 'other'"});
 }
+
+// Found by tests/fuzz/fuzz_read_ply (corpus/read_ply/crash-header-without-end): CGAL's header
+// parser takes the end of the file for end_header, and read_PLY then reads list counts from the
+// spent stream into uninitialised values (5.2 GB under ASan).
+TEST(MeshIo, PlyHeaderWithoutEndHeaderIsRefused) {
+  expect_refusal(write_temp("no_end_header.ply",
+                            "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                            "element face 1\nproperty list int int vertex_indices\n"),
+                 {"the PLY header has no end_header line"});
+}
