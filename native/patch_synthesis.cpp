@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -182,11 +183,14 @@ std::pair<Vector3d, Vector3d> chart_axes(const TexelGrid& g, const VoxelShell& s
 
 }  // namespace
 
-SynthesisExample prepare_synthesis_example(const VoxelShell& example_shell,
-                                           const PartFrame& example_frame,
-                                           const MatrixX3d& example_lights,
-                                           const SynthesisParameters& params,
-                                           const ProgressCallback& progress) {
+namespace {
+
+/// The texture half of prepare_synthesis_example (parameterisation, painted light texture).
+SynthesisExample prepare_texture_example(const VoxelShell& example_shell,
+                                         const PartFrame& example_frame,
+                                         const MatrixX3d& example_lights,
+                                         const SynthesisParameters& params,
+                                         const ProgressCallback& progress) {
   check_params(params);
   check_shell(example_shell, "example");
   if (example_lights.rows() == 0) throw std::invalid_argument("synthesis: no example lights");
@@ -355,6 +359,71 @@ SynthesisExample prepare_synthesis_example(const VoxelShell& example_shell,
   return rep;
 }
 
+/// Rotation taking the target's world directions to the example's: the least rotation taking
+/// the target's up onto +Z.  The target's up is +Z unless the two frames correspond along up: up
+/// within 18 degrees of a principal axis of the example, the target's variance along that axis
+/// apart from its others' by over 10 % and the two boxes of like proportions (within 15 %), as a
+/// rotated copy of a building is; then it is that axis of the target, signed towards +Z.  (PCA
+/// frames of a tower and of a low wide block do not correspond: those stand the same way up.)
+/// Facings are compared by world azimuth once levelled.
+Matrix3d target_to_example(const PartFrame& ef, const PartFrame& tf) {
+  const Vector3d local = ef.axes.transpose() * kFacadeUp;
+  Eigen::Index a = 0;
+  if (local.cwiseAbs().maxCoeff(&a) < 0.95) return Matrix3d::Identity();
+  for (int b = 0; b < 3; ++b) {
+    if (b == a) continue;
+    const double va = tf.variances[a], vb = tf.variances[b];
+    if (std::abs(va - vb) <= 0.1 * std::max(va, vb)) return Matrix3d::Identity();
+  }
+  const Vector3d ee = (ef.hi - ef.lo).cwiseMax(1e-12), te = (tf.hi - tf.lo).cwiseMax(1e-12);
+  const Vector3d ratio = te.cwiseQuotient(ee);
+  if (ratio.maxCoeff() > 1.15 * ratio.minCoeff()) return Matrix3d::Identity();
+  Vector3d up = tf.axes.col(a);
+  if (up.dot(kFacadeUp) < 0) up = -up;
+  return Eigen::Quaterniond::FromTwoVectors(up, kFacadeUp).toRotationMatrix();
+}
+
+}  // namespace
+
+SynthesisExample prepare_synthesis_example(const VoxelShell& example_shell,
+                                           const PartFrame& example_frame,
+                                           const MatrixX3d& example_lights,
+                                           const SynthesisParameters& params,
+                                           const ProgressCallback& progress) {
+  check_params(params);
+  check_shell(example_shell, "example");
+  if (example_lights.rows() == 0) throw std::invalid_argument("synthesis: no example lights");
+  if (example_lights.rows() > kMaxLightsPerPart)
+    throw std::invalid_argument("synthesis: " + std::to_string(example_lights.rows()) +
+                                " example lights on one part; at most kMaxLightsPerPart = " +
+                                std::to_string(kMaxLightsPerPart) + " (run_budgets.h)");
+  if (!example_lights.allFinite())
+    throw std::invalid_argument("synthesis: example light positions must be finite");
+  std::optional<FacadeLightModel> facade;
+  {
+    const FacadeRegions regions = facade_regions(example_shell, kFacadeUp);
+    if (is_building(regions, static_cast<int>(example_shell.centers.rows()))) {
+      FacadeLightModel model =
+          learn_facade_lights(example_shell, regions, example_lights, kFacadeUp);
+      if (model.lattice_like && static_cast<double>(model.sources.size()) >=
+                                    0.8 * static_cast<double>(example_lights.rows()))
+        facade = std::move(model);
+    }
+  }
+  SynthesisExample rep;
+  try {
+    rep = prepare_texture_example(example_shell, example_frame, example_lights, params, progress);
+  } catch (const std::invalid_argument&) {
+    if (!facade) throw;
+    rep = SynthesisExample{};
+    rep.frame = example_frame;
+    rep.quilting = false;
+    rep.lights_painted = static_cast<int>(facade->sources.size());
+  }
+  rep.facade = std::move(facade);
+  return rep;
+}
+
 SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
                                           const VoxelShell& target_shell,
                                           const PartFrame& target_frame,
@@ -364,6 +433,18 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
   check_shell(target_shell, "target");
   report_progress(progress, 0.0, "synthesis: parameterisation");
   SynthesisReport rep;
+  if (ex.facade) {
+    const Matrix3d to_example = target_to_example(ex.frame, target_frame);
+    const FacadeRegions regions = facade_regions(target_shell, to_example.transpose() * kFacadeUp);
+    if (!ex.quilting || is_building(regions, static_cast<int>(target_shell.centers.rows()))) {
+      rep.facade = true;
+      rep.facade_regions = static_cast<int>(regions.major.size());
+      rep.lights_painted = ex.lights_painted;
+      rep.placements = lay_facade_lights(*ex.facade, target_shell, regions, to_example);
+      report_progress(progress, 1.0, "synthesis: facades");
+      return rep;
+    }
+  }
   rep.target_grid = parameterize_shell(target_shell, target_frame, ex.parameterization);
   rep.lights_painted = ex.lights_painted;
   rep.median_spacing = ex.median_spacing;

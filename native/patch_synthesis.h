@@ -2,8 +2,10 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
+#include "facade_lattice.h"
 #include "image_quilting.h"
 #include "lights.h"
 #include "pca_frame.h"
@@ -41,6 +43,10 @@ struct SynthesisReport {
   double median_spacing = 0.0;          ///< median nearest-neighbour light spacing, texels.
   Eigen::Vector2i align_offset = Eigen::Vector2i::Zero();  ///< (rows, cols) target -> example.
   int lights_painted = 0;  ///< example lights represented in the texture (not on caps).
+  /// True when the facade lattices placed the lights (see transfer_synthesis); the grids and
+  /// textures are then empty.
+  bool facade = false;
+  int facade_regions = 0;  ///< the target's major planar regions (facade path only).
 };
 
 /// The example side of the synthesis, computed once per (example part, voxel size) and shared by
@@ -58,7 +64,17 @@ struct SynthesisExample {
   double median_spacing = 0.0;                  ///< median nearest-neighbour spacing, texels.
   double spacing_q10 = 0.0;                     ///< its 10th percentile, texels.
   int lights_painted = 0;                       ///< lights represented (not on caps).
+  /// Set when the example is a building (is_building on facade_regions with up = +Z) whose lit
+  /// region kinds hold lattices (FacadeLightModel::lattice_like) carrying at least 80 % of its
+  /// lights: targets that are buildings too get the lattices region by region.
+  std::optional<FacadeLightModel> facade;
+  /// False when the texture side could not be built (every light on a tower unwrap's caps) but
+  /// the facade model holds: every target then takes the facade path.
+  bool quilting = true;
 };
+
+/// World up for the facade regions (Blender's +Z).
+inline const Vector3d kFacadeUp = Vector3d::UnitZ();
 
 /// The example half of transfer_synthesis (parameterisation, light texture).
 /// @throws std::invalid_argument "synthesis: ..." as transfer_synthesis; Cancelled on request.
@@ -80,10 +96,16 @@ Placements transfer_synthesis(const SynthesisExample& example, const VoxelShell&
                               const PartFrame& target_frame, const SynthesisParameters& params = {},
                               const ProgressCallback& progress = {});
 
-/// Synthesises the target part's light texture from the example part's by image quilting and
-/// turns it back into placements on target shell voxels.  Texels keep the voxels' world size, so
-/// the density in lights per square metre is kept.
+/// Synthesises the target part's lights from the example part's.  Texels and lattices keep world
+/// units, so the density in lights per square metre is kept.
 ///
+/// Buildings (facade path): when the example is a building (SynthesisExample::facade) and the
+/// target's facade_regions (up = +Z carried through the frames when both frames are unambiguous
+/// and up is within 18 degrees of an example principal axis, else +Z) make a building too
+/// (is_building), lay_facade_lights places the lights region by region: walls by facing, roofs and
+/// undersides each get their kind's lattice or none when the example leaves that kind unlit.
+///
+/// Otherwise (texture path), image quilting:
 /// Steps: choose_parameterization on the example shell and lights (the target gets the same kind
 /// and axis, the frames being aligned); parameterize_shell both; paint each example light as a
 /// Gaussian footprint (peak 1, max-combined) at its continuous texel position (the surface_uv of

@@ -9,6 +9,7 @@
 
 #include "lights.h"
 #include "pca_frame.h"
+#include "types.h"
 #include "voxel_shell.h"
 
 namespace light_transfer::synth_test {
@@ -170,6 +171,77 @@ inline int matched_within(const MatrixX3d& expected, const MatrixX3d& got, doubl
       ++n;
     }
   return n;
+}
+
+/// A closed, outward-wound triangle soup of stacked blocks: cell (i, j) of `floors` (outer index
+/// j along y, inner i along x) is a column [i cell, (i + 1) cell] x [j cell, (j + 1) cell] x
+/// [0, floors[j][i] floor_height]; only faces between a block and air are emitted, so an L, a U
+/// or a setback is one closed surface.
+inline TriangleMesh stepped_block(const std::vector<std::vector<int>>& floors, double cell,
+                                  double floor_height) {
+  const int ny = static_cast<int>(floors.size());
+  const int nx = ny ? static_cast<int>(floors[0].size()) : 0;
+  auto occupied = [&](int i, int j, int k) {
+    return i >= 0 && j >= 0 && k >= 0 && i < nx && j < ny && k < floors[j][i];
+  };
+  const Vector3d size(cell, cell, floor_height);
+  std::vector<Vector3d> v;
+  std::vector<Eigen::Vector3i> f;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i)
+      for (int k = 0; k < floors[j][i]; ++k)
+        for (int a = 0; a < 3; ++a)
+          for (int s = -1; s <= 1; s += 2) {
+            Eigen::Vector3i q(i, j, k);
+            q[a] += s;
+            if (occupied(q.x(), q.y(), q.z())) continue;
+            const int b = (a + 1) % 3, c = (a + 2) % 3;
+            Vector3d base(i, j, k);
+            if (s > 0) base[a] += 1;
+            const Vector3d eb = Vector3d::Unit(b), ec = Vector3d::Unit(c);
+            const int o = static_cast<int>(v.size());
+            for (const Vector3d& p :
+                 {base, Vector3d(base + eb), Vector3d(base + eb + ec), Vector3d(base + ec)})
+              v.push_back(p.cwiseProduct(size));
+            if (s > 0) {
+              f.emplace_back(o, o + 1, o + 2);
+              f.emplace_back(o, o + 2, o + 3);
+            } else {
+              f.emplace_back(o, o + 2, o + 1);
+              f.emplace_back(o, o + 3, o + 2);
+            }
+          }
+  TriangleMesh m;
+  m.V.resize(static_cast<Eigen::Index>(v.size()), 3);
+  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
+  for (std::size_t q = 0; q < v.size(); ++q) m.V.row(static_cast<Eigen::Index>(q)) = v[q];
+  for (std::size_t q = 0; q < f.size(); ++q) m.F.row(static_cast<Eigen::Index>(q)) = f[q];
+  return m;
+}
+
+/// A closed gable house: walls [0, w] x [0, d] x [0, eaves], a roof of two slopes meeting in a
+/// ridge along x at height `ridge` over y = d / 2 (gables on the x = 0 and x = w walls).
+inline TriangleMesh gable_house(double w, double d, double eaves, double ridge) {
+  TriangleMesh m;
+  m.V.resize(10, 3);
+  m.V << 0, 0, 0, w, 0, 0, w, d, 0, 0, d, 0,               // floor corners 0-3
+      0, 0, eaves, w, 0, eaves, w, d, eaves, 0, d, eaves,  // eaves corners 4-7
+      0, d / 2, ridge, w, d / 2, ridge;                    // ridge 8-9
+  const Vector3d centre(w / 2, d / 2, eaves / 2);
+  std::vector<std::vector<int>> polygons = {{0, 1, 2, 3},    {0, 1, 5, 4},    {3, 2, 6, 7},
+                                            {1, 2, 6, 9, 5}, {0, 3, 7, 8, 4}, {4, 5, 9, 8},
+                                            {7, 6, 9, 8}};
+  std::vector<Eigen::Vector3i> f;
+  for (const std::vector<int>& poly : polygons)
+    for (std::size_t q = 1; q + 1 < poly.size(); ++q) {
+      Eigen::Vector3i t(poly[0], poly[q], poly[q + 1]);
+      const Vector3d a = m.V.row(t[0]), b = m.V.row(t[1]), c = m.V.row(t[2]);
+      if ((b - a).cross(c - a).dot((a + b + c) / 3 - centre) < 0) std::swap(t[1], t[2]);
+      f.push_back(t);
+    }
+  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
+  for (std::size_t q = 0; q < f.size(); ++q) m.F.row(static_cast<Eigen::Index>(q)) = f[q];
+  return m;
 }
 
 }  // namespace light_transfer::synth_test

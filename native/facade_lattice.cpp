@@ -1,0 +1,333 @@
+#include "facade_lattice.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "detail/synth_voxel_lookup.h"
+
+namespace light_transfer {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kSameFacing = 0.9;  // cos 25 degrees
+
+/// A region's box in its (s, t) coordinates.
+struct RegionFrame {
+  Vector3d origin, s, t, n;
+  double s0 = 0, s1 = 0, t0 = 0, t1 = 0;
+};
+
+/// The s direction of the largest major wall (up x normal), the s of flat roofs.
+Vector3d reference_s(const FacadeRegions& regions, const Vector3d& up) {
+  std::size_t best = 0;
+  Vector3d s = up.unitOrthogonal();
+  for (int r : regions.major) {
+    const FacadeRegion& reg = regions.regions[static_cast<std::size_t>(r)];
+    if (reg.kind != FacadeKind::Wall || reg.voxels.size() <= best) continue;
+    const Vector3d c = up.cross(reg.normal);
+    if (c.norm() < 1e-6) continue;
+    best = reg.voxels.size();
+    s = c.normalized();
+  }
+  return s;
+}
+
+RegionFrame region_frame(const VoxelShell& shell, const FacadeRegion& reg, const Vector3d& up,
+                         const Vector3d& ref_s) {
+  RegionFrame f;
+  f.n = reg.normal;
+  f.origin = reg.centroid;
+  const Vector3d tu = up - up.dot(f.n) * f.n;
+  if (reg.kind == FacadeKind::Wall || tu.norm() > 0.1) {
+    f.t = tu.normalized();
+    f.s = f.t.cross(f.n).normalized();  // = up x n for a vertical wall
+  } else {
+    Vector3d s = ref_s - ref_s.dot(f.n) * f.n;
+    if (s.norm() < 1e-6) s = f.n.unitOrthogonal();
+    f.s = s.normalized();
+    f.t = f.n.cross(f.s).normalized();
+  }
+  f.s0 = f.t0 = std::numeric_limits<double>::infinity();
+  f.s1 = f.t1 = -std::numeric_limits<double>::infinity();
+  for (int v : reg.voxels) {
+    const Vector3d d = shell.closest_point.row(v).transpose() - f.origin;
+    f.s0 = std::min(f.s0, d.dot(f.s));
+    f.s1 = std::max(f.s1, d.dot(f.s));
+    f.t0 = std::min(f.t0, d.dot(f.t));
+    f.t1 = std::max(f.t1, d.dot(f.t));
+  }
+  return f;
+}
+
+int key_of(const FacadeRegion& reg, const Vector3d& normal, const FacadeLightModel& m) {
+  if (reg.kind == FacadeKind::Roof) return kRoofKey;
+  if (reg.kind == FacadeKind::Underside) return kUndersideKey;
+  const Vector3d y = m.up.cross(m.azimuth_x);
+  const double az = std::atan2(normal.dot(y), normal.dot(m.azimuth_x));
+  double rel = (az - m.sector_azimuth) / (0.5 * kPi);
+  int sector = static_cast<int>(std::lround(rel)) % 4;
+  if (sector < 0) sector += 4;
+  return kWallSector0 + sector;
+}
+
+/// Cluster centres of sorted values (a gap over `gap` starts a new cluster).
+std::vector<double> clusters(std::vector<double> x, double gap) {
+  std::sort(x.begin(), x.end());
+  std::vector<double> out;
+  double sum = 0;
+  int n = 0;
+  for (std::size_t q = 0; q < x.size(); ++q) {
+    if (n > 0 && x[q] - x[q - 1] > gap) {
+      out.push_back(sum / n);
+      sum = 0;
+      n = 0;
+    }
+    sum += x[q];
+    ++n;
+  }
+  if (n > 0) out.push_back(sum / n);
+  return out;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const std::size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+/// Median gap of cluster centres (0 for one) and whether the gaps are regular.
+double spacing_of(const std::vector<double>& c, bool& regular) {
+  if (c.size() < 2) return 0.0;
+  std::vector<double> gaps;
+  for (std::size_t q = 1; q < c.size(); ++q) gaps.push_back(c[q] - c[q - 1]);
+  const double m = median(gaps);
+  for (double g : gaps)
+    if (std::abs(g - m) > 0.35 * m) regular = false;
+  return m;
+}
+
+/// Positions of a lattice along one box side: n points `spacing` apart between the margins.
+std::vector<double> lattice_line(double lo, double hi, double spacing, double m0, double m1,
+                                 bool centre, double slack) {
+  const double room = (hi - lo) - m0 - m1;
+  std::vector<double> out;
+  if (room < -slack) return out;
+  if (spacing <= 0) {
+    out.push_back(lo + m0 + (centre ? 0.5 * std::max(room, 0.0) : 0.0));
+    return out;
+  }
+  const int n = static_cast<int>(std::floor(std::max(room, 0.0) / spacing + 1e-6)) + 1;
+  const double start = lo + m0 + (centre ? 0.5 * (std::max(room, 0.0) - (n - 1) * spacing) : 0.0);
+  for (int q = 0; q < n; ++q) out.push_back(start + q * spacing);
+  return out;
+}
+
+}  // namespace
+
+FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegions& regions,
+                                     const MatrixX3d& lights, const Vector3d& up_in) {
+  if (regions.voxel_region.size() != shell.centers.rows())
+    throw std::invalid_argument("facade lattice: the regions do not belong to this shell");
+  FacadeLightModel m;
+  m.up = up_in.normalized();
+  m.azimuth_x = m.up.unitOrthogonal();
+  const double h = shell.voxel_size;
+  // Sector 0: the largest major wall's facing.
+  {
+    std::size_t best = 0;
+    for (int r : regions.major) {
+      const FacadeRegion& reg = regions.regions[static_cast<std::size_t>(r)];
+      if (reg.kind != FacadeKind::Wall || reg.voxels.size() <= best) continue;
+      best = reg.voxels.size();
+      const Vector3d y = m.up.cross(m.azimuth_x);
+      m.sector_azimuth = std::atan2(reg.normal.dot(y), reg.normal.dot(m.azimuth_x));
+    }
+  }
+  const Vector3d ref_s = reference_s(regions, m.up);
+  std::vector<RegionFrame> frames(regions.regions.size());
+  std::vector<int> keys(regions.regions.size(), -1);
+  for (int r : regions.major) {
+    const FacadeRegion& reg = regions.regions[static_cast<std::size_t>(r)];
+    frames[static_cast<std::size_t>(r)] = region_frame(shell, reg, m.up, ref_s);
+    keys[static_cast<std::size_t>(r)] = key_of(reg, reg.normal, m);
+    FacadeLattice& L = m.lattice[static_cast<std::size_t>(keys[static_cast<std::size_t>(r)])];
+    L.present = true;
+    L.area += static_cast<double>(reg.voxels.size()) * h * h / 1.7;
+  }
+
+  // Lights to regions.
+  const detail::SynthVoxelLookup lookup(shell);
+  std::vector<std::vector<int>> on(regions.regions.size());
+  for (int l = 0; l < lights.rows(); ++l) {
+    const Vector3d p = lights.row(l).transpose();
+    const int v = lookup.nearest(p);
+    const Vector3d nv = shell.normal.row(v).transpose();
+    int pick = -1;
+    double pick_d = 3.0 * h;
+    for (int r : regions.major) {
+      const RegionFrame& f = frames[static_cast<std::size_t>(r)];
+      if (f.n.dot(nv) < kSameFacing) continue;
+      const Vector3d d = p - f.origin;
+      const double dist = std::abs(d.dot(f.n));
+      const double s = d.dot(f.s), t = d.dot(f.t);
+      if (s < f.s0 - h || s > f.s1 + h || t < f.t0 - h || t > f.t1 + h) continue;
+      if (dist < pick_d) {
+        pick_d = dist;
+        pick = r;
+      }
+    }
+    if (pick < 0) continue;
+    on[static_cast<std::size_t>(pick)].push_back(l);
+  }
+
+  // Lattices per region, then per kind.
+  struct PerKind {
+    std::vector<double> ss, st, s0, s1, t0, t1, fill;
+  };
+  std::array<PerKind, kFacadeKeys> per;
+  for (int r : regions.major) {
+    const auto ur = static_cast<std::size_t>(r);
+    if (on[ur].empty()) continue;
+    const RegionFrame& f = frames[ur];
+    const int key = keys[ur];
+    std::vector<double> s, t;
+    for (int l : on[ur]) {
+      const Vector3d d = lights.row(l).transpose() - f.origin;
+      s.push_back(d.dot(f.s));
+      t.push_back(d.dot(f.t));
+      FacadeLightModel::Source src;
+      src.light = l;
+      src.key = key;
+      src.rel = Eigen::Vector2d((s.back() - f.s0) / std::max(f.s1 - f.s0, h),
+                                (t.back() - f.t0) / std::max(f.t1 - f.t0, h));
+      src.normal = f.n;
+      m.sources.push_back(src);
+    }
+    const std::vector<double> cs = clusters(s, 0.75 * h), ct = clusters(t, 0.75 * h);
+    bool regular = true;
+    PerKind& k = per[static_cast<std::size_t>(key)];
+    const double sps = spacing_of(cs, regular), spt = spacing_of(ct, regular);
+    if (!regular) m.lattice_like = false;
+    if (sps > 0) k.ss.push_back(sps);
+    if (spt > 0) k.st.push_back(spt);
+    k.s0.push_back(cs.front() - f.s0);
+    k.s1.push_back(f.s1 - cs.back());
+    k.t0.push_back(ct.front() - f.t0);
+    k.t1.push_back(f.t1 - ct.back());
+    k.fill.push_back(static_cast<double>(on[ur].size()) /
+                     static_cast<double>(cs.size() * ct.size()));
+    m.lattice[static_cast<std::size_t>(key)].lights += static_cast<int>(on[ur].size());
+  }
+  for (int key = 0; key < kFacadeKeys; ++key) {
+    FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
+    const PerKind& k = per[static_cast<std::size_t>(key)];
+    L.lit = L.lights > 0;
+    if (!L.lit) continue;
+    L.spacing_s = median(k.ss);
+    L.spacing_t = median(k.st);
+    L.margin_s0 = median(k.s0);
+    L.margin_s1 = median(k.s1);
+    L.margin_t0 = median(k.t0);
+    L.margin_t1 = median(k.t1);
+    L.fill = median(k.fill);
+    if (L.fill < 0.6) m.lattice_like = false;
+  }
+  return m;
+}
+
+Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
+                             const FacadeRegions& regions, const Matrix3d& to_example) {
+  if (regions.voxel_region.size() != shell.centers.rows())
+    throw std::invalid_argument("facade lattice: the regions do not belong to this shell");
+  const double h = shell.voxel_size;
+  const Vector3d up = (to_example.transpose() * m.up).normalized();
+  const Vector3d ref_s = reference_s(regions, up);
+  // Pooled wall lattice, for sectors the example has no wall in.
+  int pooled = -1;
+  for (int key = kWallSector0; key < kWallSector0 + 4; ++key)
+    if (m.lattice[static_cast<std::size_t>(key)].lit &&
+        (pooled < 0 || m.lattice[static_cast<std::size_t>(key)].lights >
+                           m.lattice[static_cast<std::size_t>(pooled)].lights))
+      pooled = key;
+  const detail::SynthVoxelLookup lookup(shell);
+  std::vector<char> used(static_cast<std::size_t>(shell.centers.rows()), 0);
+  std::vector<int> voxels, sources;
+  std::vector<Vector3d> points;
+  for (int r : regions.major) {
+    const FacadeRegion& reg = regions.regions[static_cast<std::size_t>(r)];
+    const Vector3d n_ex = to_example * reg.normal;
+    int key = key_of(reg, n_ex, m);
+    if (key < kRoofKey && !m.lattice[static_cast<std::size_t>(key)].present) key = pooled;
+    if (key < 0) continue;
+    const FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
+    if (!L.lit) continue;
+    const RegionFrame f = region_frame(shell, reg, up, ref_s);
+    const bool wall = key < kRoofKey;
+    const std::vector<double> cols =
+        lattice_line(f.s0, f.s1, L.spacing_s, L.margin_s0, L.margin_s1, true, 0.5 * h);
+    const std::vector<double> rows =
+        lattice_line(f.t0, f.t1, L.spacing_t, L.margin_t0, L.margin_t1, !wall, 0.5 * h);
+    for (double t : rows)
+      for (double s : cols) {
+        const Vector3d p = f.origin + s * f.s + t * f.t;
+        int best = -1;
+        double best_cost = std::numeric_limits<double>::infinity();
+        Vector3d best_at = p;
+        for (int v : lookup.within(p, 2.0 * h)) {
+          const Vector3d nv = shell.normal.row(v).transpose();
+          if (nv.dot(f.n) < kSameFacing) continue;
+          const Vector3d d = p - shell.closest_point.row(v).transpose();
+          const Vector3d tangential = d - d.dot(nv) * nv;
+          if (tangential.norm() > h) continue;
+          const double cost = tangential.squaredNorm() / (h * h) +
+                              (regions.voxel_region[v] == r ? 0.0 : 0.5) +
+                              0.01 * std::pow(d.dot(nv) / h, 2);
+          if (cost < best_cost) {
+            best_cost = cost;
+            best = v;
+            best_at = shell.closest_point.row(v).transpose() + tangential;
+          }
+        }
+        if (best < 0 || used[static_cast<std::size_t>(best)]) continue;
+        used[static_cast<std::size_t>(best)] = 1;
+        // The example light of this kind nearest in relative box position.
+        const Eigen::Vector2d rel((s - f.s0) / std::max(f.s1 - f.s0, h),
+                                  (t - f.t0) / std::max(f.t1 - f.t0, h));
+        int source = -1;
+        double source_cost = std::numeric_limits<double>::infinity();
+        for (const FacadeLightModel::Source& src : m.sources) {
+          const bool same = src.key == key || (wall && src.key < kRoofKey);
+          if (!same) continue;
+          const double c = (src.rel - rel).squaredNorm() + 4.0 * (1.0 - src.normal.dot(n_ex)) +
+                           (src.key == key ? 0.0 : 10.0);
+          if (c < source_cost) {
+            source_cost = c;
+            source = src.light;
+          }
+        }
+        if (source < 0) continue;
+        voxels.push_back(best);
+        sources.push_back(source);
+        points.push_back(best_at);
+      }
+  }
+  Placements pl;
+  const int n = static_cast<int>(voxels.size());
+  pl.voxel.resize(n);
+  pl.positions.resize(n, 3);
+  pl.source_a.resize(n);
+  pl.source_b.resize(n);
+  pl.blend = VectorXd::Zero(n);
+  for (int q = 0; q < n; ++q) {
+    pl.voxel[q] = voxels[static_cast<std::size_t>(q)];
+    pl.positions.row(q) = points[static_cast<std::size_t>(q)].transpose();
+    pl.source_a[q] = pl.source_b[q] = sources[static_cast<std::size_t>(q)];
+  }
+  return pl;
+}
+
+}  // namespace light_transfer

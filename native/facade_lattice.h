@@ -1,0 +1,81 @@
+// Light lattices per facade region kind: learned on an example building, laid on a target's
+// regions (METHOD.md 6b, facade synthesis).
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "facade_regions.h"
+#include "lights.h"
+#include "types.h"
+#include "voxel_shell.h"
+
+namespace light_transfer {
+
+/// Region kinds the lattices are learned for: walls by facing (four sectors of 90 degrees around
+/// up, sector 0 centred on the normal of the example's largest wall, counted anticlockwise seen
+/// from above), roofs, undersides.
+enum FacadeKey { kWallSector0 = 0, kRoofKey = 4, kUndersideKey = 5, kFacadeKeys = 6 };
+
+/// The light lattice of one region kind, in region coordinates: s along the region (walls: the
+/// horizontal direction up x normal; roofs: the same on a pitched roof, else the largest wall's
+/// s), t across it (walls: up projected onto the wall; pitched roofs: upslope), both world units,
+/// measured from the lower edges of the region's box.
+struct FacadeLattice {
+  bool present = false;    ///< the example has a major region of this kind.
+  bool lit = false;        ///< ... with at least one light on it.
+  double spacing_s = 0.0;  ///< column spacing, world units; 0 = one column.
+  double spacing_t = 0.0;  ///< row spacing, world units; 0 = one row.
+  double margin_s0 = 0.0;  ///< first column's distance from the region's s edge.
+  double margin_s1 = 0.0;  ///< last column's distance from the far s edge.
+  double margin_t0 = 0.0;  ///< first row's distance from the region's bottom (t) edge.
+  double margin_t1 = 0.0;  ///< last row's distance from the top edge.
+  double fill = 1.0;       ///< lights / (rows x columns) on the example's regions (1 = full).
+  int lights = 0;          ///< example lights on regions of this kind.
+  double area = 0.0;       ///< example area of those regions, world units^2 (voxels x h^2 / 1.7).
+};
+
+/// What learn_facade_lights finds on the example.
+struct FacadeLightModel {
+  Vector3d up = Vector3d::UnitZ();         ///< the example's up (world).
+  double sector_azimuth = 0.0;             ///< radians: azimuth of sector 0's centre around up.
+  Vector3d azimuth_x = Vector3d::UnitX();  ///< azimuth 0 direction (perpendicular to up).
+  std::array<FacadeLattice, kFacadeKeys> lattice;
+  struct Source {
+    int light = -1;                                 ///< example light index.
+    int key = -1;                                   ///< its region's FacadeKey.
+    Eigen::Vector2d rel = Eigen::Vector2d::Zero();  ///< (s, t) in its region box, over its size.
+    Vector3d normal = Vector3d::UnitZ();            ///< its region's normal (world).
+  };
+  std::vector<Source> sources;  ///< the example lights on major regions.
+  /// False when a lit kind's lights do not form a lattice (fill < 0.6 or column / row gaps
+  /// varying by over 35 % from their median): the caller keeps the texture synthesis then.
+  bool lattice_like = true;
+};
+
+/// Learns which region kinds of an example building are lit and with which lattice.  Each light
+/// goes to the major planar region (FacadeRegions::major) facing like its nearest voxel (normals
+/// within 25 degrees) whose plane is nearest, within 3 h, with the light's projection inside its
+/// box (1 h slack); lights on no major region are left out.  Per region, the lights' s and t
+/// are clustered into columns and rows (gaps over 0.75 h split); per kind, spacing and margins
+/// are the medians over its lit regions.
+/// @param[in] shell    the example shell; regions = facade_regions(shell, up).
+/// @param[in] lights   K x 3 world positions.
+/// @throws std::invalid_argument "facade lattice: ..." when regions do not match the shell.
+FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegions& regions,
+                                     const MatrixX3d& lights, const Vector3d& up);
+
+/// Lays the learned lattices on a target building's major regions: a region of a lit kind gets
+/// the kind's lattice (columns centred in the box between the margins, rows from the bottom
+/// margin up), each lattice point snapped to the shell voxel facing like the region (normals
+/// within 25 degrees) nearest to it along the surface, within 1 h (a point off the region, e.g.
+/// past a gable's slope, is dropped), at most one light per voxel; regions of an unlit kind get
+/// none.  A wall sector absent from the example takes the walls' pooled lattice.  source_a =
+/// source_b = the example light of the same kind nearest in relative box position (normals
+/// compared through to_example), blend 0.
+/// @param[in] to_example  rotation taking target world directions to the example's (identity
+///                        for buildings standing the same way up).
+Placements lay_facade_lights(const FacadeLightModel& model, const VoxelShell& shell,
+                             const FacadeRegions& regions, const Matrix3d& to_example);
+
+}  // namespace light_transfer

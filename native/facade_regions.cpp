@@ -1,0 +1,117 @@
+#include "facade_regions.h"
+
+#include <boost/graph/adjacency_list.hpp>
+#include <boost/graph/connected_components.hpp>
+#include <cmath>
+#include <stdexcept>
+
+#include "detail/synth_voxel_lookup.h"
+
+namespace light_transfer {
+
+namespace {
+
+void check(const VoxelShell& s, const Vector3d& up, const FacadeRegionParameters& p) {
+  const auto n = s.centers.rows();
+  if (n == 0) throw std::invalid_argument("facade regions: the shell is empty");
+  if (s.normal.rows() != n || s.closest_point.rows() != n || s.ijk.rows() != n)
+    throw std::invalid_argument("facade regions: the shell's arrays must have one row per voxel");
+  if (!(s.voxel_size > 0.0) || !std::isfinite(s.voxel_size))
+    throw std::invalid_argument("facade regions: the shell's voxel size must be > 0");
+  if (!up.allFinite() || up.norm() == 0.0)
+    throw std::invalid_argument("facade regions: up must be a finite non-zero vector");
+  if (!(p.normal_angle_deg > 0.0 && p.normal_angle_deg <= 45.0))
+    throw std::invalid_argument("facade regions: normal_angle_deg must be in (0, 45]");
+  if (!(p.plane_distance > 0.0 && p.plane_distance <= 2.0))
+    throw std::invalid_argument("facade regions: plane_distance must be in (0, 2]");
+  if (!(p.roof_cosine > 0.0 && p.roof_cosine < 1.0))
+    throw std::invalid_argument("facade regions: roof_cosine must be in (0, 1)");
+  if (!(p.planar_tolerance > 0.0 && p.planar_tolerance <= 4.0))
+    throw std::invalid_argument("facade regions: planar_tolerance must be in (0, 4]");
+  if (!(p.min_share >= 0.0 && p.min_share <= 0.5))
+    throw std::invalid_argument("facade regions: min_share must be in [0, 0.5]");
+}
+
+}  // namespace
+
+FacadeRegions facade_regions(const VoxelShell& shell, const Vector3d& up_in,
+                             const FacadeRegionParameters& params) {
+  check(shell, up_in, params);
+  const Vector3d up = up_in.normalized();
+  const int n = static_cast<int>(shell.centers.rows());
+  const double h = shell.voxel_size;
+  constexpr double kPi = 3.14159265358979323846;
+  const double min_cos = std::cos(params.normal_angle_deg * kPi / 180.0);
+  const double plane = params.plane_distance * h;
+
+  using Graph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS>;
+  Graph g(static_cast<std::size_t>(n));
+  const detail::SynthVoxelLookup lookup(shell);
+  for (int a = 0; a < n; ++a) {
+    const Vector3d na = shell.normal.row(a).transpose();
+    const Vector3d pa = shell.closest_point.row(a).transpose();
+    for (int b : lookup.within(shell.centers.row(a).transpose(), 1.75 * h)) {
+      if (b <= a) continue;
+      const Vector3d nb = shell.normal.row(b).transpose();
+      if (na.dot(nb) < min_cos) continue;
+      const Vector3d d = shell.closest_point.row(b).transpose() - pa;
+      if (std::abs(na.dot(d)) > plane || std::abs(nb.dot(d)) > plane) continue;
+      boost::add_edge(static_cast<std::size_t>(a), static_cast<std::size_t>(b), g);
+    }
+  }
+  std::vector<int> component(static_cast<std::size_t>(n));
+  const int count = static_cast<int>(boost::connected_components(g, component.data()));
+
+  // Components in order of their smallest voxel (boost numbers them so already, but keep it
+  // explicit: the order must not depend on the graph library's traversal).
+  std::vector<int> order(static_cast<std::size_t>(count), -1);
+  FacadeRegions out;
+  out.voxel_region.resize(n);
+  for (int v = 0; v < n; ++v) {
+    int& r = order[static_cast<std::size_t>(component[static_cast<std::size_t>(v)])];
+    if (r < 0) {
+      r = static_cast<int>(out.regions.size());
+      out.regions.emplace_back();
+    }
+    out.voxel_region[v] = r;
+    out.regions[static_cast<std::size_t>(r)].voxels.push_back(v);
+  }
+  for (std::size_t r = 0; r < out.regions.size(); ++r) {
+    FacadeRegion& reg = out.regions[r];
+    Vector3d sum_n = Vector3d::Zero(), sum_p = Vector3d::Zero();
+    for (int v : reg.voxels) {
+      sum_n += shell.normal.row(v).transpose();
+      sum_p += shell.closest_point.row(v).transpose();
+    }
+    reg.normal = sum_n.norm() > 0 ? Vector3d(sum_n.normalized()) : Vector3d(up);
+    reg.centroid = sum_p / static_cast<double>(reg.voxels.size());
+    double worst = 0.0;
+    for (int v : reg.voxels)
+      worst = std::max(
+          worst, std::abs(reg.normal.dot(shell.closest_point.row(v).transpose() - reg.centroid)));
+    reg.planar = worst <= params.planar_tolerance * h;
+    const double c = reg.normal.dot(up);
+    reg.kind = c >= params.roof_cosine    ? FacadeKind::Roof
+               : c <= -params.roof_cosine ? FacadeKind::Underside
+                                          : FacadeKind::Wall;
+    if (reg.planar && static_cast<double>(reg.voxels.size()) >= params.min_share * n &&
+        reg.voxels.size() >= 4)
+      out.major.push_back(static_cast<int>(r));
+  }
+  return out;
+}
+
+bool is_building(const FacadeRegions& regions, int shell_voxels, int min_regions,
+                 double min_coverage) {
+  if (shell_voxels <= 0 || static_cast<int>(regions.major.size()) < min_regions) return false;
+  long covered = 0;
+  bool wall = false;
+  for (int r : regions.major) {
+    const FacadeRegion& reg = regions.regions[static_cast<std::size_t>(r)];
+    covered += static_cast<long>(reg.voxels.size());
+    wall = wall || reg.kind == FacadeKind::Wall;
+  }
+  return wall && static_cast<double>(covered) >= min_coverage * shell_voxels;
+}
+
+}  // namespace light_transfer

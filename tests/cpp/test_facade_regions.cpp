@@ -1,0 +1,255 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <string>
+
+#include "facade_lattice.h"
+#include "facade_regions.h"
+#include "patch_synthesis.h"
+#include "synth_test_shapes.h"
+#include "voxel_shell.h"
+
+namespace lt = light_transfer;
+namespace st = light_transfer::synth_test;
+
+namespace {
+
+const lt::Vector3d kUp = lt::Vector3d::UnitZ();
+
+struct Part {
+  lt::VoxelShell shell;
+  lt::PartFrame frame;
+};
+
+Part part(const lt::TriangleMesh& m, double h) {
+  Part p;
+  p.shell = lt::voxelize_shell(m, h);
+  p.frame = st::frame_of(p.shell);
+  return p;
+}
+
+std::map<lt::FacadeKind, int> major_kinds(const lt::FacadeRegions& r) {
+  std::map<lt::FacadeKind, int> out;
+  for (int q : r.major) ++out[r.regions[q].kind];
+  return out;
+}
+
+/// Box area of a region in its wall / roof coordinates (exact for rectangles).
+double region_area(const lt::VoxelShell& s, const lt::FacadeRegion& reg) {
+  lt::Vector3d t = kUp - kUp.dot(reg.normal) * reg.normal;
+  if (t.norm() < 0.1) t = reg.normal.unitOrthogonal();
+  t.normalize();
+  const lt::Vector3d u = t.cross(reg.normal).normalized();
+  double s0 = 1e300, s1 = -1e300, t0 = 1e300, t1 = -1e300;
+  for (int v : reg.voxels) {
+    const lt::Vector3d p = s.closest_point.row(v).transpose();
+    s0 = std::min(s0, p.dot(u));
+    s1 = std::max(s1, p.dot(u));
+    t0 = std::min(t0, p.dot(t));
+    t1 = std::max(t1, p.dot(t));
+  }
+  return (s1 - s0) * (t1 - t0);
+}
+
+struct KindFigures {
+  int lights = 0;
+  double area = 0;
+};
+
+/// Lights per major region kind of the target (by the region of each placement's voxel) and
+/// each major region's density; prints a line per case.
+struct Figures {
+  std::map<lt::FacadeKind, KindFigures> kinds;
+  double worst_wall_ratio = 1.0;  ///< the wall region density ratio farthest from 1.
+  int unassigned = 0;
+};
+
+Figures figures(const Part& t, const lt::Placements& p, double example_wall_density,
+                double min_side, const char* what) {
+  const lt::FacadeRegions r = lt::facade_regions(t.shell, kUp);
+  std::vector<int> count(r.regions.size(), 0);
+  Figures f;
+  for (int q = 0; q < p.size(); ++q) ++count[r.voxel_region[p.voxel[q]]];
+  std::vector<char> major(r.regions.size(), 0);
+  for (int q : r.major) major[q] = 1;
+  for (std::size_t q = 0; q < r.regions.size(); ++q)
+    if (!major[q]) f.unassigned += count[q];
+  double worst = 0;
+  for (int q : r.major) {
+    const lt::FacadeRegion& reg = r.regions[q];
+    const double area = region_area(t.shell, reg);
+    f.kinds[reg.kind].lights += count[q];
+    f.kinds[reg.kind].area += area;
+    if (reg.kind != lt::FacadeKind::Wall || area < min_side * min_side) continue;
+    const double ratio = count[q] / area / example_wall_density;
+    if (std::abs(ratio - 1) > std::abs(worst)) worst = ratio - 1;
+  }
+  f.worst_wall_ratio = 1 + worst;
+  const KindFigures& w = f.kinds[lt::FacadeKind::Wall];
+  std::printf(
+      "[ facades ] %s: %d lights; walls %d (density ratio %.3f, worst region %.3f), roofs %d, "
+      "undersides %d, off major regions %d\n",
+      what, p.size(), w.lights, w.lights / w.area / example_wall_density, f.worst_wall_ratio,
+      f.kinds[lt::FacadeKind::Roof].lights, f.kinds[lt::FacadeKind::Underside].lights,
+      f.unassigned);
+  return f;
+}
+
+/// The 6 x 4 x 12 tower with a window every metre on its four walls, half a metre from edges.
+struct Tower {
+  lt::TriangleMesh mesh = st::stepped_block({{1, 1, 1}, {1, 1, 1}}, 2.0, 12.0);
+  lt::MatrixX3d lights = st::window_lights(6, 4, 12, 1.0);
+  double wall_density = 72.0 * 2 / (2 * (6 + 4) * 12.0);
+};
+
+void expect_walls_only(const lt::TriangleMesh& target, const char* what, double tolerance) {
+  const Tower tower;
+  lt::MatrixX3d both(tower.mesh.V.rows() + target.V.rows(), 3);
+  both << tower.mesh.V, target.V;
+  const double h = lt::voxel_size_for(both, 64);
+  const Part e = part(tower.mesh, h), t = part(target, h);
+  const lt::SynthesisReport rep =
+      lt::transfer_synthesis_report(e.shell, e.frame, tower.lights, t.shell, t.frame);
+  EXPECT_TRUE(rep.facade) << what;
+  const double density = tower.lights.rows() / (2 * (6 + 4) * 12.0);
+  const Figures f = figures(t, rep.placements, density, 2.0, what);
+  EXPECT_EQ(f.kinds.at(lt::FacadeKind::Roof).lights, 0) << what;
+  EXPECT_EQ(f.kinds.at(lt::FacadeKind::Underside).lights, 0) << what;
+  const KindFigures& w = f.kinds.at(lt::FacadeKind::Wall);
+  EXPECT_NEAR(w.lights / w.area / density, 1.0, 0.15) << what;
+  EXPECT_NEAR(f.worst_wall_ratio, 1.0, tolerance) << what;
+}
+
+}  // namespace
+
+TEST(FacadeRegions, ABoxSplitsIntoFourWallsARoofAndAnUnderside) {
+  const lt::TriangleMesh box = st::stepped_block({{1, 1, 1}, {1, 1, 1}}, 2.0, 12.0);
+  const Part b = part(box, 12.0 / 64);
+  const lt::FacadeRegions r = lt::facade_regions(b.shell, kUp);
+  const auto kinds = major_kinds(r);
+  EXPECT_EQ(kinds.at(lt::FacadeKind::Wall), 4);
+  EXPECT_EQ(kinds.at(lt::FacadeKind::Roof), 1);
+  EXPECT_EQ(kinds.at(lt::FacadeKind::Underside), 1);
+  EXPECT_TRUE(lt::is_building(r, static_cast<int>(b.shell.centers.rows())));
+  // Every voxel has a region; the six major ones hold nearly all of them.
+  long covered = 0;
+  for (int q : r.major) covered += static_cast<long>(r.regions[q].voxels.size());
+  EXPECT_GE(covered, 0.95 * b.shell.centers.rows());
+  // Lying on its side, the same box has its long walls as roof and underside.
+  const lt::FacadeRegions side = lt::facade_regions(b.shell, lt::Vector3d::UnitX());
+  EXPECT_EQ(major_kinds(side).at(lt::FacadeKind::Roof), 1);
+}
+
+TEST(FacadeRegions, ShapesSplitAsDrawn) {
+  const double h = 12.0 / 64;
+  // L footprint (6 walls), U footprint (8 walls), setback (8 walls, 2 roofs), gable (2 slopes).
+  const Part l = part(st::stepped_block({{1, 1, 1}, {1, 0, 0}, {1, 0, 0}}, 4.0, 12.0), h);
+  const Part u = part(st::stepped_block({{1, 1, 1}, {1, 0, 1}}, 4.0, 8.0), h);
+  const Part setback = part(st::stepped_block({{1, 1, 1}, {1, 3, 1}, {1, 1, 1}}, 4.0, 4.0), h);
+  const Part gable = part(st::gable_house(10, 6, 4, 7), h);
+  EXPECT_EQ(major_kinds(lt::facade_regions(l.shell, kUp)).at(lt::FacadeKind::Wall), 6);
+  EXPECT_EQ(major_kinds(lt::facade_regions(u.shell, kUp)).at(lt::FacadeKind::Wall), 8);
+  const auto sk = major_kinds(lt::facade_regions(setback.shell, kUp));
+  EXPECT_EQ(sk.at(lt::FacadeKind::Wall), 8);
+  EXPECT_EQ(sk.at(lt::FacadeKind::Roof), 2);
+  const auto gk = major_kinds(lt::facade_regions(gable.shell, kUp));
+  EXPECT_EQ(gk.at(lt::FacadeKind::Wall), 4);
+  EXPECT_EQ(gk.at(lt::FacadeKind::Roof), 2);
+  // A round tube is no building: its walls are not planar.
+  const lt::VoxelShell tube = st::tube_shell(3.0, 12.0, h);
+  EXPECT_FALSE(
+      lt::is_building(lt::facade_regions(tube, kUp), static_cast<int>(tube.centers.rows())));
+}
+
+TEST(FacadeRegions, BadInput) {
+  lt::VoxelShell empty;
+  EXPECT_THROW(lt::facade_regions(empty, kUp), std::invalid_argument);
+  const lt::VoxelShell b = st::box_shell(lt::Vector3d(0, 0, 0), lt::Vector3d(2, 2, 2), 0.25);
+  EXPECT_THROW(lt::facade_regions(b, lt::Vector3d::Zero()), std::invalid_argument);
+  lt::FacadeRegionParameters p;
+  p.roof_cosine = 1.0;
+  EXPECT_THROW(lt::facade_regions(b, kUp, p), std::invalid_argument);
+}
+
+TEST(FacadeSynthesis, TowerOnItselfIsACopy) {
+  const Tower tower;
+  const double h = 12.0 / 64;
+  const Part e = part(tower.mesh, h);
+  const lt::SynthesisReport rep =
+      lt::transfer_synthesis_report(e.shell, e.frame, tower.lights, e.shell, e.frame);
+  EXPECT_TRUE(rep.facade);
+  EXPECT_EQ(rep.facade_regions, 6);
+  EXPECT_EQ(rep.placements.size(), tower.lights.rows());
+  EXPECT_EQ(st::matched_within(tower.lights, rep.placements.positions, 0.1 + 0.5 * h),
+            tower.lights.rows());
+  for (int q = 0; q < rep.placements.size(); ++q)
+    EXPECT_LE(
+        (tower.lights.row(rep.placements.source_a[q]) - rep.placements.positions.row(q)).norm(),
+        0.1 + 0.5 * h);
+}
+
+TEST(FacadeSynthesis, LowWideBlockGetsWallWindowsOnly) {
+  expect_walls_only(
+      st::stepped_block(std::vector<std::vector<int>>(6, std::vector<int>(12, 1)), 2.0, 4.0),
+      "low wide 24x12x4", 0.25);
+}
+
+TEST(FacadeSynthesis, LShapeGetsWallWindowsOnly) {
+  expect_walls_only(st::stepped_block({{1, 1, 1}, {1, 0, 0}, {1, 0, 0}}, 4.0, 12.0),
+                    "L 12x12x12, arms 4", 0.25);
+}
+
+TEST(FacadeSynthesis, UShapeGetsWallWindowsOnly) {
+  expect_walls_only(st::stepped_block({{1, 1, 1}, {1, 0, 1}}, 4.0, 8.0), "U 12x8x8", 0.25);
+}
+
+TEST(FacadeSynthesis, SetbackGetsWallWindowsOnly) {
+  expect_walls_only(st::stepped_block({{1, 1, 1}, {1, 3, 1}, {1, 1, 1}}, 4.0, 4.0),
+                    "setback 12x12x4 + 4x4x12", 0.25);
+}
+
+TEST(FacadeSynthesis, PitchedRoofLitOnlyWhereTheExampleIs) {
+  // Example: a gable house with windows below the eaves; then the same with roof lights too.
+  const lt::TriangleMesh ex = st::gable_house(8, 6, 4, 7);
+  const lt::TriangleMesh tg = st::gable_house(16, 8, 6, 10);
+  lt::MatrixX3d both(ex.V.rows() + tg.V.rows(), 3);
+  both << ex.V, tg.V;
+  const double h = lt::voxel_size_for(both, 64);
+  const Part e = part(ex, h), t = part(tg, h);
+  const lt::MatrixX3d windows = st::window_lights(8, 6, 4, 1.0);
+  const double density = windows.rows() / (2 * (8 + 6) * 4.0);
+  lt::SynthesisReport rep =
+      lt::transfer_synthesis_report(e.shell, e.frame, windows, t.shell, t.frame);
+  EXPECT_TRUE(rep.facade);
+  Figures f = figures(t, rep.placements, density, 2.0, "gable 16x8, walls lit");
+  EXPECT_EQ(f.kinds.at(lt::FacadeKind::Roof).lights, 0);
+  EXPECT_EQ(f.kinds.at(lt::FacadeKind::Underside).lights, 0);
+  EXPECT_GT(f.kinds.at(lt::FacadeKind::Wall).lights, 2 * windows.rows());
+
+  // Roof lights every metre along each slope (slope length 3.6: rows at 0.8 and 1.8 and 2.8 m
+  // up the slope), 1 m apart along the ridge.
+  std::vector<lt::Vector3d> roof;
+  const double slope = std::hypot(3.0, 3.0);
+  const lt::Vector3d up_slope0 = lt::Vector3d(0, 3, 3) / slope,
+                     up_slope1 = lt::Vector3d(0, -3, 3) / slope;
+  for (double a = 0.5; a < 8; a += 1.0)
+    for (double b = 0.8; b < slope; b += 1.0) {
+      roof.push_back(lt::Vector3d(a, 0, 4) + b * up_slope0);
+      roof.push_back(lt::Vector3d(a, 6, 4) + b * up_slope1);
+    }
+  lt::MatrixX3d lit(windows.rows() + static_cast<int>(roof.size()), 3);
+  lit.topRows(windows.rows()) = windows;
+  for (std::size_t q = 0; q < roof.size(); ++q)
+    lit.row(windows.rows() + static_cast<int>(q)) = roof[q].transpose();
+  rep = lt::transfer_synthesis_report(e.shell, e.frame, lit, t.shell, t.frame);
+  EXPECT_TRUE(rep.facade);
+  f = figures(t, rep.placements, density, 2.0, "gable 16x8, walls and roof lit");
+  const double roof_density = roof.size() / (2 * 8 * slope);
+  const KindFigures& r = f.kinds.at(lt::FacadeKind::Roof);
+  std::printf("[ facades ] roof density ratio %.3f (%d lights)\n", r.lights / r.area / roof_density,
+              r.lights);
+  EXPECT_NEAR(r.lights / r.area / roof_density, 1.0, 0.2);
+  EXPECT_EQ(f.kinds.at(lt::FacadeKind::Underside).lights, 0);
+}
