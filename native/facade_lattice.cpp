@@ -1,5 +1,6 @@
 #include "facade_lattice.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>

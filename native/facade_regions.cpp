@@ -1,5 +1,6 @@
 #include "facade_regions.h"
 
+#include <Eigen/Geometry>
 #include <boost/graph/adjacency_list.hpp>
 #include <boost/graph/connected_components.hpp>
 #include <cmath>

@@ -1,0 +1,156 @@
+"""Synthesis on buildings by facade regions (issue 10 item 2), through the whole API with the
+default options: a tower's windows onto other building shapes and Kenney city-builder houses (CC0,
+tests/data/kenney_city_builder): no light on a region kind the example leaves unlit, the wall
+density kept."""
+
+import pathlib
+
+import numpy as np
+import pytest
+from light_transfer import api
+from shapes import box
+
+DATA = pathlib.Path(__file__).resolve().parents[1] / "data" / "kenney_city_builder" / "obj"
+
+
+def kinds(native, V, F, points):
+    """Per point: 'roof', 'underside' or 'wall', by the normal of the nearest shell voxel."""
+    h = native.voxel_size_for(V, 96)
+    shell = native.voxelize_shell(V, F, h)
+    d = np.linalg.norm(points[:, None] - shell.closest_point[None], axis=2)
+    nz = shell.normal[np.argmin(d, axis=1), 2]
+    return np.where(nz >= 0.5, "roof", np.where(nz <= -0.5, "underside", "wall"))
+
+
+def transfer(example, lights, target):
+    """The default options (as a user runs it); positions of the target's lights."""
+    k = len(lights)
+    lit = api.Lights(lights, np.tile([1.0, 0.8, 0.5], (k, 1)), np.full(k, 20.0), np.full(k, 0.05))
+    out = api.transfer([api.Mesh(*example)], lit, [api.Mesh(*target)])
+    return out.lights.positions
+
+
+def stepped_block(floors, cell, floor_height):
+    """Closed outward soup of stacked blocks: floors[j][i] blocks of cell x cell x floor_height
+    at (i, j); only faces between a block and air (an L or a U is one closed surface)."""
+    floors = np.asarray(floors)
+    ny, nx = floors.shape
+
+    def occupied(i, j, k):
+        return 0 <= i < nx and 0 <= j < ny and 0 <= k < floors[j, i]
+
+    size = np.array([cell, cell, floor_height])
+    V, F = [], []
+    for j in range(ny):
+        for i in range(nx):
+            for k in range(floors[j, i]):
+                for a in range(3):
+                    for s in (-1, 1):
+                        q = [i, j, k]
+                        q[a] += s
+                        if occupied(*q):
+                            continue
+                        b, c = (a + 1) % 3, (a + 2) % 3
+                        base = np.array([i, j, k], float)
+                        base[a] += s > 0
+                        eb, ec = np.eye(3)[b], np.eye(3)[c]
+                        o = len(V)
+                        V += [base * size, (base + eb) * size, (base + eb + ec) * size,
+                              (base + ec) * size]  # fmt: skip
+                        F += [[o, o + 1, o + 2], [o, o + 2, o + 3]] if s > 0 else [
+                            [o, o + 2, o + 1], [o, o + 3, o + 2]]  # fmt: skip
+    return np.array(V), np.array(F, np.int32)
+
+
+def tower_windows(w, d, h, spacing=1.0, off=0.05):
+    pts = []
+    for f in range(int(h / spacing + 1e-9)):
+        z = (f + 0.5) * spacing
+        for c in range(int(w / spacing + 1e-9)):
+            a = (c + 0.5) * spacing
+            pts += [[a, -off, z], [w - a, d + off, z]]
+        for c in range(int(d / spacing + 1e-9)):
+            a = (c + 0.5) * spacing
+            pts += [[w + off, a, z], [-off, d - a, z]]
+    return np.array(pts)
+
+
+TOWER = box((0, 0, 0), (6, 4, 12))
+WINDOWS = tower_windows(6, 4, 12)
+DENSITY = len(WINDOWS) / (2 * (6 + 4) * 12)
+
+
+@pytest.mark.parametrize(
+    ("name", "target", "wall_area"),
+    [
+        ("low wide", box((0, 0, 0), (24, 12, 4)), 2 * (24 + 12) * 4),
+        ("L-shape", stepped_block([[1, 1, 1], [1, 0, 0], [1, 0, 0]], 4.0, 12.0), 48 * 12),
+        ("U-shape", stepped_block([[1, 1, 1], [1, 0, 1]], 4.0, 8.0), 48 * 8),
+    ],
+)
+def test_tower_windows_onto_other_buildings(native, name, target, wall_area):
+    got = transfer(TOWER, WINDOWS, target)
+    k = kinds(native, *target, got)
+    assert np.sum(k == "roof") == 0 and np.sum(k == "underside") == 0, name
+    density = np.sum(k == "wall") / wall_area
+    assert abs(density / DENSITY - 1) <= 0.15, (name, density / DENSITY)
+
+
+def kenney(name):
+    from light_transfer.meshes import read_mesh
+
+    V, F, _ = read_mesh(DATA / f"{name}.obj")
+    V = 10.0 * np.c_[V[:, 0], -V[:, 2], V[:, 1]]  # y-up metres/10 -> z-up metres, as Blender
+    return V, np.asarray(F, np.int32)
+
+
+def hand_windows(native, V, F, spacing):
+    """Windows lit by hand: on each of the four wall facings, a lattice `spacing` apart in
+    (along, height) on the outermost wall plane, kept where the nearest surface faces that way
+    and lies on that plane; 5 cm off the wall."""
+    h = native.voxel_size_for(V, 96)
+    shell = native.voxelize_shell(V, F, h)
+    pts = []
+    for n in ([1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]):
+        n = np.array(n, float)
+        on = shell.normal @ n > 0.95
+        plane = (shell.closest_point[on] @ n).max()
+        wall = on & (np.abs(shell.closest_point @ n - plane) < 0.5 * h)
+        if wall.sum() < 20:
+            continue
+        s_dir = np.cross([0, 0, 1.0], n)
+        s = shell.closest_point[wall] @ s_dir
+        z = shell.closest_point[wall, 2]
+        for a in np.arange(s.min() + 0.5 * spacing, s.max() - 0.25 * spacing, spacing):
+            for b in np.arange(z.min() + 0.5 * spacing, z.max() - 0.25 * spacing, spacing):
+                p = plane * n + a * s_dir + b * np.array([0, 0, 1.0])
+                d = np.linalg.norm(shell.closest_point[wall] - p, axis=1)
+                if d.min() < 0.5 * h:
+                    pts.append(p + 0.05 * n)
+    return np.array(pts)
+
+
+@pytest.mark.parametrize("target", ["building-small-b", "building-small-c", "building-small-d"])
+def test_kenney_houses_lit_from_a_hand_lit_one(native, target):
+    Ve, Fe = kenney("building-small-a")
+    lights = hand_windows(native, Ve, Fe, 1.5)
+    assert len(lights) >= 12
+    assert np.all(kinds(native, Ve, Fe, lights) == "wall")
+    Vt, Ft = kenney(target)
+    got = transfer((Ve, Fe), lights, (Vt, Ft))
+    k = kinds(native, Vt, Ft, got)
+    assert len(got) > 0
+    assert np.sum(k != "wall") == 0, (target, np.unique(k, return_counts=True))
+
+    # Density per wall area of the outer walls (within 35 %: Kenney walls carry doors, awnings
+    # and window frames that interrupt the lattice).
+    def wall_area(V, F):
+        e1, e2 = V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]
+        c = np.cross(e1, e2)
+        a = 0.5 * np.linalg.norm(c, axis=1)
+        nz = c[:, 2] / np.maximum(2 * a, 1e-12)
+        return a[np.abs(nz) < 0.1].sum()
+
+    ratio = (len(got) / wall_area(Vt, Ft)) / (len(lights) / wall_area(Ve, Fe))
+    print(f"[ facades ] {target}: {len(got)} lights, wall density ratio {ratio:.3f}")
+    assert 0.65 <= ratio <= 1.35, ratio
