@@ -3,6 +3,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 
@@ -100,14 +102,29 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
 
-/// Median gap of cluster centres (0 for one) and whether the gaps are regular.
-double spacing_of(const std::vector<double>& c, bool& regular) {
+/// The lattice spacing of cluster centres: the smallest gap's cluster (gaps within 35 % of it,
+/// averaged), 0 for one centre; `regular` is cleared when a gap is not within 35 % of the spacing
+/// of a whole multiple of it (a missing window, e.g. a door, leaves a double gap); `slots` is the
+/// number of lattice positions from the first centre to the last.
+double spacing_of(const std::vector<double>& c, bool& regular, int& slots) {
+  slots = static_cast<int>(c.size());
   if (c.size() < 2) return 0.0;
   std::vector<double> gaps;
   for (std::size_t q = 1; q < c.size(); ++q) gaps.push_back(c[q] - c[q - 1]);
-  const double m = median(gaps);
+  const double smallest = *std::min_element(gaps.begin(), gaps.end());
+  double sum = 0;
+  int n = 0;
   for (double g : gaps)
-    if (std::abs(g - m) > 0.35 * m) regular = false;
+    if (g <= 1.35 * smallest) {
+      sum += g;
+      ++n;
+    }
+  const double m = sum / n;
+  for (double g : gaps) {
+    const double k = std::max(1.0, std::round(g / m));
+    if (std::abs(g - k * m) > 0.35 * m) regular = false;
+  }
+  slots = static_cast<int>(std::lround((c.back() - c.front()) / m)) + 1;
   return m;
 }
 
@@ -190,6 +207,7 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     std::vector<double> ss, st, s0, s1, t0, t1, fill;
   };
   std::array<PerKind, kFacadeKeys> per;
+  std::array<int, kFacadeKeys> best_lights{};
   for (int r : regions.major) {
     const auto ur = static_cast<std::size_t>(r);
     if (on[ur].empty()) continue;
@@ -211,7 +229,8 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     const std::vector<double> cs = clusters(s, 0.75 * h), ct = clusters(t, 0.75 * h);
     bool regular = true;
     PerKind& k = per[static_cast<std::size_t>(key)];
-    const double sps = spacing_of(cs, regular), spt = spacing_of(ct, regular);
+    int slots_s = 1, slots_t = 1;
+    const double sps = spacing_of(cs, regular, slots_s), spt = spacing_of(ct, regular, slots_t);
     if (!regular) m.lattice_like = false;
     if (sps > 0) k.ss.push_back(sps);
     if (spt > 0) k.st.push_back(spt);
@@ -219,8 +238,28 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     k.s1.push_back(f.s1 - cs.back());
     k.t0.push_back(ct.front() - f.t0);
     k.t1.push_back(f.t1 - ct.back());
-    k.fill.push_back(static_cast<double>(on[ur].size()) /
-                     static_cast<double>(cs.size() * ct.size()));
+    k.fill.push_back(static_cast<double>(on[ur].size()) / static_cast<double>(slots_s * slots_t));
+    FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
+    const double box = std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h);
+    L.min_lit_area =
+        best_lights[static_cast<std::size_t>(key)] == 0 ? box : std::min(L.min_lit_area, box);
+    if (static_cast<int>(on[ur].size()) > best_lights[static_cast<std::size_t>(key)]) {
+      best_lights[static_cast<std::size_t>(key)] = static_cast<int>(on[ur].size());
+      L.slots_s = slots_s;
+      L.slots_t = slots_t;
+      L.mask.assign(static_cast<std::size_t>(slots_s * slots_t), 0);
+      for (std::size_t q = 0; q < s.size(); ++q) {
+        const int a = sps > 0 ? static_cast<int>(std::lround((s[q] - cs.front()) / sps)) : 0;
+        const int b = spt > 0 ? static_cast<int>(std::lround((t[q] - ct.front()) / spt)) : 0;
+        if (a >= 0 && a < slots_s && b >= 0 && b < slots_t)
+          L.mask[static_cast<std::size_t>(a + slots_s * b)] = 1;
+      }
+    }
+    if (std::getenv("LT_FACADE_DEBUG"))
+      std::fprintf(
+          stderr,
+          "region %d key %d lights %zu cols %zu rows %zu sp %.3f %.3f slots %d %d regular %d\n", r,
+          key, on[ur].size(), cs.size(), ct.size(), sps, spt, slots_s, slots_t, int(regular));
     m.lattice[static_cast<std::size_t>(key)].lights += static_cast<int>(on[ur].size());
   }
   for (int key = 0; key < kFacadeKeys; ++key) {
@@ -235,7 +274,7 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     L.margin_t0 = median(k.t0);
     L.margin_t1 = median(k.t1);
     L.fill = median(k.fill);
-    if (L.fill < 0.6) m.lattice_like = false;
+    if (L.fill < 0.3) m.lattice_like = false;
   }
   return m;
 }
@@ -267,13 +306,20 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     const FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
     if (!L.lit) continue;
     const RegionFrame f = region_frame(shell, reg, up, ref_s);
+    if (std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h) < 0.25 * L.min_lit_area) continue;
     const bool wall = key < kRoofKey;
     const std::vector<double> cols =
         lattice_line(f.s0, f.s1, L.spacing_s, L.margin_s0, L.margin_s1, true, 0.5 * h);
     const std::vector<double> rows =
         lattice_line(f.t0, f.t1, L.spacing_t, L.margin_t0, L.margin_t1, !wall, 0.5 * h);
-    for (double t : rows)
-      for (double s : cols) {
+    const int offset = (static_cast<int>(cols.size()) - L.slots_s) / 2;
+    for (std::size_t j = 0; j < rows.size(); ++j)
+      for (std::size_t i = 0; i < cols.size(); ++i) {
+        const int ie = ((static_cast<int>(i) - offset) % L.slots_s + L.slots_s) % L.slots_s;
+        const int jj = static_cast<int>(j);
+        const int je = jj < L.slots_t ? jj : (L.slots_t > 1 ? 1 + (jj - 1) % (L.slots_t - 1) : 0);
+        if (!L.mask[static_cast<std::size_t>(ie + L.slots_s * je)]) continue;
+        const double s = cols[i], t = rows[j];
         const Vector3d p = f.origin + s * f.s + t * f.t;
         int best = -1;
         double best_cost = std::numeric_limits<double>::infinity();

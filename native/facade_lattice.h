@@ -33,6 +33,14 @@ struct FacadeLattice {
   double fill = 1.0;       ///< lights / (rows x columns) on the example's regions (1 = full).
   int lights = 0;          ///< example lights on regions of this kind.
   double area = 0.0;       ///< example area of those regions, world units^2 (voxels x h^2 / 1.7).
+  /// The smallest box area (world units^2) of a lit example region of this kind: a target region
+  /// under a quarter of it (a cornice strip, a sill) gets no lights.
+  double min_lit_area = 0.0;
+  /// Which lattice slots are lit on the kind's region with the most lights: slots_s x slots_t,
+  /// column-major by s (mask[i + slots_s * j]), from its first column and row; a door or a shop
+  /// front leaves slots empty, and targets repeat the mask so that the density per region stays.
+  int slots_s = 1, slots_t = 1;
+  std::vector<char> mask = {1};
 };
 
 /// What learn_facade_lights finds on the example.
@@ -48,8 +56,8 @@ struct FacadeLightModel {
     Vector3d normal = Vector3d::UnitZ();            ///< its region's normal (world).
   };
   std::vector<Source> sources;  ///< the example lights on major regions.
-  /// False when a lit kind's lights do not form a lattice (fill < 0.6 or column / row gaps
-  /// varying by over 35 % from their median): the caller keeps the texture synthesis then.
+  /// False when a lit kind's lights do not form a lattice (fill < 0.3, or a column or row gap
+  /// not within 35 % of a whole multiple of the spacing): the caller keeps the texture synthesis then.
   bool lattice_like = true;
 };
 
@@ -65,9 +73,11 @@ struct FacadeLightModel {
 FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegions& regions,
                                      const MatrixX3d& lights, const Vector3d& up);
 
-/// Lays the learned lattices on a target building's major regions: a region of a lit kind gets
-/// the kind's lattice (columns centred in the box between the margins, rows from the bottom
-/// margin up), each lattice point snapped to the shell voxel facing like the region (normals
+/// Lays the learned lattices on a target building's major regions: a region of a lit kind (box
+/// area at least a quarter of min_lit_area) gets the kind's lattice (columns centred in the box
+/// between the margins, rows from the bottom margin up), thinned by the kind's mask (columns
+/// centred on it and repeated cyclically, rows from the bottom, rows past its top repeating all
+/// but its bottom row), each lattice point snapped to the shell voxel facing like the region (normals
 /// within 25 degrees) nearest to it along the surface, within 1 h (a point off the region, e.g.
 /// past a gable's slope, is dropped), at most one light per voxel; regions of an unlit kind get
 /// none.  A wall sector absent from the example takes the walls' pooled lattice.  source_a =

@@ -17,7 +17,7 @@ enum class FacadeKind {
 
 struct FacadeRegionParameters {
   /// Two 26-neighbour voxels join when their normals differ by less than this.  (0, 45] degrees.
-  double normal_angle_deg = 10.0;
+  double normal_angle_deg = 20.0;
   /// ... and each one's closest surface point lies within plane_distance x h of the other's
   /// tangent plane (a recess or step deeper than that starts another region).  (0, 2].
   double plane_distance = 0.5;

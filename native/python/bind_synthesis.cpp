@@ -64,7 +64,10 @@ void bind_synthesis(py::module_& m) {
         d["align_offset"] = std::make_pair(rep.align_offset.x(), rep.align_offset.y());
         d["median_spacing"] = rep.median_spacing;
         d["lights_painted"] = rep.lights_painted;
-        d["kind"] = rep.example_grid.kind == ParameterizationKind::Plane ? "plane" : "cylinder";
+        d["kind"] = rep.facade                                             ? "facade"
+                    : rep.example_grid.kind == ParameterizationKind::Plane ? "plane"
+                                                                           : "cylinder";
+        d["facade_regions"] = rep.facade_regions;
         d["example_grid"] = std::make_pair(rep.example_grid.rows, rep.example_grid.cols);
         d["target_grid"] = std::make_pair(rep.target_grid.rows, rep.target_grid.cols);
         return d;
@@ -79,7 +82,9 @@ void bind_synthesis(py::module_& m) {
       "[8, 64]; overlap share of the block; tolerance; seed) and turns peaks >= threshold into "
       "placements. Returns a dict of numpy arrays: voxel (M,), positions (M, 3) target voxel "
       "centres, source_a = source_b (M,) example light indices, blend (M,) zeros; and the figures "
-      "kind, example_grid and target_grid (rows, cols), block_size, overlap, align_offset, "
+      "kind ('facade' when the facade lattices placed them, else the texture's 'plane' or "
+      "'cylinder'), facade_regions (the target's major planar regions), example_grid and "
+      "target_grid (rows, cols), block_size, overlap, align_offset, "
       "median_spacing (texels), lights_painted. Frames must be aligned (align_frame). Raises "
       "ValueError for bad input, Cancelled on request.");
 

@@ -129,11 +129,28 @@ TEST(PatchSynthesis, DeterministicPerSeed) {
       lt::transfer_synthesis(ex.shell, ex.frame, ex.lights, tg.shell, tg.frame, sp);
   EXPECT_TRUE(a.voxel == b.voxel);
   EXPECT_TRUE(a.source_a == b.source_a);
-  sp.seed = 5;
+  // The seed drives the quilting's random candidate choice.  A box building takes the facade
+  // lattices, which have no random choice, so the seed's effect is checked on a round tower (no
+  // planar walls: the texture path), windows every 3 m and every 22.5 degrees.
+  const lt::VoxelShell tube_ex = st::tube_shell(5, 30, h), tube_tg = st::tube_shell(5, 60, h);
+  std::vector<lt::Vector3d> windows;
+  for (double z = 1.5; z < 30; z += 3)
+    for (int q = 0; q < 16; ++q) {
+      const double a = q * 3.14159265358979 / 8;
+      windows.emplace_back(5.1 * std::cos(a), 5.1 * std::sin(a), z);
+    }
+  lt::MatrixX3d tube_lights(static_cast<int>(windows.size()), 3);
+  for (std::size_t q = 0; q < windows.size(); ++q)
+    tube_lights.row(static_cast<int>(q)) = windows[q].transpose();
+  const lt::PartFrame fe = st::frame_of(tube_ex), ft = st::frame_of(tube_tg);
   sp.tolerance = 1.0;
-  const lt::Placements c =
-      lt::transfer_synthesis(ex.shell, ex.frame, ex.lights, tg.shell, tg.frame, sp);
-  EXPECT_FALSE(a.voxel.size() == c.voxel.size() && a.voxel == c.voxel && a.source_a == c.source_a);
+  const lt::SynthesisReport ta =
+      lt::transfer_synthesis_report(tube_ex, fe, tube_lights, tube_tg, ft, sp);
+  EXPECT_FALSE(ta.facade);
+  sp.seed = 5;
+  const lt::Placements c = lt::transfer_synthesis(tube_ex, fe, tube_lights, tube_tg, ft, sp);
+  const lt::Placements& d = ta.placements;
+  EXPECT_FALSE(d.voxel.size() == c.voxel.size() && d.voxel == c.voxel && d.source_a == c.source_a);
 }
 
 TEST(PatchSynthesis, BadInputThrows) {

@@ -106,7 +106,7 @@ def kenney(name):
 
 def hand_windows(native, V, F, spacing):
     """Windows lit by hand: on each of the four wall facings, a lattice `spacing` apart in
-    (along, height) on the outermost wall plane, kept where the nearest surface faces that way
+    (along, height) on the largest wall plane, kept where the nearest surface faces that way
     and lies on that plane; 5 cm off the wall."""
     h = native.voxel_size_for(V, 96)
     shell = native.voxelize_shell(V, F, h)
@@ -114,7 +114,8 @@ def hand_windows(native, V, F, spacing):
     for n in ([1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]):
         n = np.array(n, float)
         on = shell.normal @ n > 0.95
-        plane = (shell.closest_point[on] @ n).max()
+        values, counts = np.unique(np.round(shell.closest_point[on] @ n, 3), return_counts=True)
+        plane = values[np.argmax(counts)]  # the main wall (not the base slab or a cornice)
         wall = on & (np.abs(shell.closest_point @ n - plane) < 0.5 * h)
         if wall.sum() < 20:
             continue
