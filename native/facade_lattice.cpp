@@ -3,8 +3,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 
@@ -255,11 +253,6 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
           L.mask[static_cast<std::size_t>(a + slots_s * b)] = 1;
       }
     }
-    if (std::getenv("LT_FACADE_DEBUG"))
-      std::fprintf(
-          stderr,
-          "region %d key %d lights %zu cols %zu rows %zu sp %.3f %.3f slots %d %d regular %d\n", r,
-          key, on[ur].size(), cs.size(), ct.size(), sps, spt, slots_s, slots_t, int(regular));
     m.lattice[static_cast<std::size_t>(key)].lights += static_cast<int>(on[ur].size());
   }
   for (int key = 0; key < kFacadeKeys; ++key) {

@@ -57,7 +57,8 @@ struct FacadeLightModel {
   };
   std::vector<Source> sources;  ///< the example lights on major regions.
   /// False when a lit kind's lights do not form a lattice (fill < 0.3, or a column or row gap
-  /// not within 35 % of a whole multiple of the spacing): the caller keeps the texture synthesis then.
+  /// not within 35 % of a whole multiple of the spacing): the caller keeps the texture synthesis
+  /// then.
   bool lattice_like = true;
 };
 
@@ -77,10 +78,10 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
 /// area at least a quarter of min_lit_area) gets the kind's lattice (columns centred in the box
 /// between the margins, rows from the bottom margin up), thinned by the kind's mask (columns
 /// centred on it and repeated cyclically, rows from the bottom, rows past its top repeating all
-/// but its bottom row), each lattice point snapped to the shell voxel facing like the region (normals
-/// within 25 degrees) nearest to it along the surface, within 1 h (a point off the region, e.g.
-/// past a gable's slope, is dropped), at most one light per voxel; regions of an unlit kind get
-/// none.  A wall sector absent from the example takes the walls' pooled lattice.  source_a =
+/// but its bottom row), each lattice point snapped to the shell voxel facing like the region
+/// (normals within 25 degrees) nearest to it along the surface, within 1 h (a point off the region,
+/// e.g. past a gable's slope, is dropped), at most one light per voxel; regions of an unlit kind
+/// get none.  A wall sector absent from the example takes the walls' pooled lattice.  source_a =
 /// source_b = the example light of the same kind nearest in relative box position (normals
 /// compared through to_example), blend 0.
 /// @param[in] to_example  rotation taking target world directions to the example's (identity

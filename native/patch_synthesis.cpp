@@ -3,8 +3,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <optional>
 #include <stdexcept>
@@ -404,16 +402,9 @@ SynthesisExample prepare_synthesis_example(const VoxelShell& example_shell,
   std::optional<FacadeLightModel> facade;
   {
     const FacadeRegions regions = facade_regions(example_shell, kFacadeUp);
-    if (std::getenv("LT_FACADE_DEBUG")) {
-      long cov = 0;
-      for (int r : regions.major) cov += regions.regions[r].voxels.size();
-      std::fprintf(stderr, "example regions %zu major %zu coverage %.3f\n", regions.regions.size(), regions.major.size(), double(cov) / example_shell.centers.rows());
-    }
     if (is_building(regions, static_cast<int>(example_shell.centers.rows()))) {
       FacadeLightModel model =
           learn_facade_lights(example_shell, regions, example_lights, kFacadeUp);
-      if (std::getenv("LT_FACADE_DEBUG"))
-        std::fprintf(stderr, "lattice_like %d sources %zu of %ld\n", int(model.lattice_like), model.sources.size(), long(example_lights.rows()));
       if (model.lattice_like && static_cast<double>(model.sources.size()) >=
                                     0.8 * static_cast<double>(example_lights.rows()))
         facade = std::move(model);

@@ -100,10 +100,11 @@ Placements transfer_synthesis(const SynthesisExample& example, const VoxelShell&
 /// units, so the density in lights per square metre is kept.
 ///
 /// Buildings (facade path): when the example is a building (SynthesisExample::facade) and the
-/// target's facade_regions (up = +Z carried through the frames when both frames are unambiguous
-/// and up is within 18 degrees of an example principal axis, else +Z) make a building too
-/// (is_building), lay_facade_lights places the lights region by region: walls by facing, roofs and
-/// undersides each get their kind's lattice or none when the example leaves that kind unlit.
+/// target's facade_regions make a building too (is_building), lay_facade_lights places the lights
+/// region by region: walls by facing, roofs and undersides each get their kind's lattice, or none
+/// where the example leaves that kind unlit.  The target's up is +Z, or, when the two frames
+/// correspond along up (a rotated copy: see target_to_example in patch_synthesis.cpp), the
+/// target's matching frame axis signed towards +Z.  No random choice: the seed is not used.
 ///
 /// Otherwise (texture path), image quilting:
 /// Steps: choose_parameterization on the example shell and lights (the target gets the same kind

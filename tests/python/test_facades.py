@@ -14,12 +14,20 @@ DATA = pathlib.Path(__file__).resolve().parents[1] / "data" / "kenney_city_build
 
 
 def kinds(native, V, F, points):
-    """Per point: 'roof', 'underside' or 'wall', by the normal of the nearest shell voxel."""
+    """Per point: 'roof', 'underside' or 'wall', by the normal of the surface it stands off
+    from: among the shell voxels whose surface point lies within 1.5 x the nearest one's distance
+    (+ 2 cm), the one the point lies farthest in front of."""
     h = native.voxel_size_for(V, 96)
     shell = native.voxelize_shell(V, F, h)
-    d = np.linalg.norm(points[:, None] - shell.closest_point[None], axis=2)
-    nz = shell.normal[np.argmin(d, axis=1), 2]
-    return np.where(nz >= 0.5, "roof", np.where(nz <= -0.5, "underside", "wall"))
+    out = []
+    for p in points:
+        off = p - shell.closest_point
+        d = np.linalg.norm(off, axis=1)
+        near = np.flatnonzero(d <= 1.5 * d.min() + 0.02)
+        k = near[np.argmax(np.einsum("ij,ij->i", off[near], shell.normal[near]))]
+        nz = shell.normal[k, 2]
+        out.append("roof" if nz >= 0.5 else "underside" if nz <= -0.5 else "wall")
+    return np.array(out)
 
 
 def transfer(example, lights, target):
