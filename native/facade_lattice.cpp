@@ -36,8 +36,12 @@ Vector3d reference_s(const FacadeRegions& regions, const Vector3d& up) {
   return s;
 }
 
-RegionFrame region_frame(const VoxelShell& shell, const FacadeRegion& reg, const Vector3d& up,
-                         const Vector3d& ref_s) {
+/// The region's frame and box.  The box spans the closest points of the region's voxels and of
+/// their 26-neighbours whose closest points lie in the region's plane (within 1 % of h): a voxel
+/// by an edge may belong to the other face (ties go to the lower face index), but its closest
+/// point on the edge is in both planes, so the box reaches the edges wherever the voxels sit.
+RegionFrame region_frame(const VoxelShell& shell, const detail::SynthVoxelLookup& lookup,
+                         const FacadeRegion& reg, const Vector3d& up, const Vector3d& ref_s) {
   RegionFrame f;
   f.n = reg.normal;
   f.origin = reg.centroid;
@@ -53,12 +57,20 @@ RegionFrame region_frame(const VoxelShell& shell, const FacadeRegion& reg, const
   }
   f.s0 = f.t0 = std::numeric_limits<double>::infinity();
   f.s1 = f.t1 = -std::numeric_limits<double>::infinity();
-  for (int v : reg.voxels) {
+  const double h = shell.voxel_size;
+  auto extend = [&](int v) {
     const Vector3d d = shell.closest_point.row(v).transpose() - f.origin;
     f.s0 = std::min(f.s0, d.dot(f.s));
     f.s1 = std::max(f.s1, d.dot(f.s));
     f.t0 = std::min(f.t0, d.dot(f.t));
     f.t1 = std::max(f.t1, d.dot(f.t));
+  };
+  for (int v : reg.voxels) {
+    extend(v);
+    for (int w : lookup.within(shell.centers.row(v).transpose(), 1.75 * h)) {
+      const Vector3d d = shell.closest_point.row(w).transpose() - f.origin;
+      if (std::abs(d.dot(f.n)) <= 0.01 * h) extend(w);
+    }
   }
   return f;
 }
@@ -136,7 +148,7 @@ std::vector<double> lattice_line(double lo, double hi, double spacing, double m0
     out.push_back(lo + m0 + (centre ? 0.5 * std::max(room, 0.0) : 0.0));
     return out;
   }
-  const int n = static_cast<int>(std::floor(std::max(room, 0.0) / spacing + 1e-6)) + 1;
+  const int n = static_cast<int>(std::floor((std::max(room, 0.0) + slack) / spacing)) + 1;
   const double start = lo + m0 + (centre ? 0.5 * (std::max(room, 0.0) - (n - 1) * spacing) : 0.0);
   for (int q = 0; q < n; ++q) out.push_back(start + q * spacing);
   return out;
@@ -164,11 +176,12 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     }
   }
   const Vector3d ref_s = reference_s(regions, m.up);
+  const detail::SynthVoxelLookup lookup(shell);
   std::vector<RegionFrame> frames(regions.regions.size());
   std::vector<int> keys(regions.regions.size(), -1);
   for (int r : regions.major) {
     const FacadeRegion& reg = regions.regions[static_cast<std::size_t>(r)];
-    frames[static_cast<std::size_t>(r)] = region_frame(shell, reg, m.up, ref_s);
+    frames[static_cast<std::size_t>(r)] = region_frame(shell, lookup, reg, m.up, ref_s);
     keys[static_cast<std::size_t>(r)] = key_of(reg, reg.normal, m);
     FacadeLattice& L = m.lattice[static_cast<std::size_t>(keys[static_cast<std::size_t>(r)])];
     L.present = true;
@@ -176,7 +189,6 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
   }
 
   // Lights to regions.
-  const detail::SynthVoxelLookup lookup(shell);
   std::vector<std::vector<int>> on(regions.regions.size());
   for (int l = 0; l < lights.rows(); ++l) {
     const Vector3d p = lights.row(l).transpose();
@@ -298,13 +310,13 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     if (key < 0) continue;
     const FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
     if (!L.lit) continue;
-    const RegionFrame f = region_frame(shell, reg, up, ref_s);
+    const RegionFrame f = region_frame(shell, lookup, reg, up, ref_s);
     if (std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h) < 0.25 * L.min_lit_area) continue;
     const bool wall = key < kRoofKey;
     const std::vector<double> cols =
-        lattice_line(f.s0, f.s1, L.spacing_s, L.margin_s0, L.margin_s1, true, 0.5 * h);
+        lattice_line(f.s0, f.s1, L.spacing_s, L.margin_s0, L.margin_s1, true, 1.0 * h);
     const std::vector<double> rows =
-        lattice_line(f.t0, f.t1, L.spacing_t, L.margin_t0, L.margin_t1, !wall, 0.5 * h);
+        lattice_line(f.t0, f.t1, L.spacing_t, L.margin_t0, L.margin_t1, !wall, 1.0 * h);
     const int offset = (static_cast<int>(cols.size()) - L.slots_s) / 2;
     for (std::size_t j = 0; j < rows.size(); ++j)
       for (std::size_t i = 0; i < cols.size(); ++i) {
@@ -317,8 +329,12 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
         int best = -1;
         double best_cost = std::numeric_limits<double>::infinity();
         Vector3d best_at = p;
+        bool ledge = false;  // a wall point within h of a horizontal surface (under a ledge)
         for (int v : lookup.within(p, 2.0 * h)) {
           const Vector3d nv = shell.normal.row(v).transpose();
+          if (wall && std::abs(nv.dot(up)) >= 0.5 &&
+              (p - shell.closest_point.row(v).transpose()).norm() < h)
+            ledge = true;
           if (nv.dot(f.n) < kSameFacing) continue;
           const Vector3d d = p - shell.closest_point.row(v).transpose();
           const Vector3d tangential = d - d.dot(nv) * nv;
@@ -332,7 +348,7 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
             best_at = shell.closest_point.row(v).transpose() + tangential;
           }
         }
-        if (best < 0 || used[static_cast<std::size_t>(best)]) continue;
+        if (ledge || best < 0 || used[static_cast<std::size_t>(best)]) continue;
         used[static_cast<std::size_t>(best)] = 1;
         // The example light of this kind nearest in relative box position.
         const Eigen::Vector2d rel((s - f.s0) / std::max(f.s1 - f.s0, h),

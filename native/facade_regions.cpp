@@ -115,4 +115,18 @@ bool is_building(const FacadeRegions& regions, int shell_voxels, int min_regions
   return wall && static_cast<double>(covered) >= min_coverage * shell_voxels;
 }
 
+bool is_upright(const FacadeRegions& regions, const Vector3d& up_in) {
+  const Vector3d up = up_in.normalized();
+  constexpr double kSin10 = 0.17364817766693033;
+  long walls = 0, vertical = 0;
+  for (int r : regions.major) {
+    const FacadeRegion& reg = regions.regions[static_cast<std::size_t>(r)];
+    if (reg.kind != FacadeKind::Wall) continue;
+    const auto n = static_cast<long>(reg.voxels.size());
+    walls += n;
+    if (std::abs(reg.normal.dot(up)) <= kSin10) vertical += n;
+  }
+  return walls > 0 && vertical >= 0.8 * static_cast<double>(walls);
+}
+
 }  // namespace light_transfer

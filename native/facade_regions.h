@@ -59,8 +59,13 @@ FacadeRegions facade_regions(const VoxelShell& shell, const Vector3d& up,
                              const FacadeRegionParameters& params = {});
 
 /// True when a part reads as a building: at least `min_regions` major planar regions, among them
-/// a wall, covering at least `min_coverage` of the shell's voxels.
+/// a wall, covering at least `min_coverage` of the shell's voxels.  (A round tower's walls are
+/// not planar; a coarse polygonal one, facets over normal_angle_deg apart, is a building.)
 bool is_building(const FacadeRegions& regions, int shell_voxels, int min_regions = 4,
                  double min_coverage = 0.6);
+
+/// True when a building stands upright: at least 80 % of its major walls' voxels lie on walls
+/// within 10 degrees of vertical (a tilted copy's walls lean), `up` as given to facade_regions.
+bool is_upright(const FacadeRegions& regions, const Vector3d& up);
 
 }  // namespace light_transfer

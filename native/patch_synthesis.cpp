@@ -402,7 +402,8 @@ SynthesisExample prepare_synthesis_example(const VoxelShell& example_shell,
   std::optional<FacadeLightModel> facade;
   {
     const FacadeRegions regions = facade_regions(example_shell, kFacadeUp);
-    if (is_building(regions, static_cast<int>(example_shell.centers.rows()))) {
+    if (is_building(regions, static_cast<int>(example_shell.centers.rows())) &&
+        is_upright(regions, kFacadeUp)) {
       FacadeLightModel model =
           learn_facade_lights(example_shell, regions, example_lights, kFacadeUp);
       if (model.lattice_like && static_cast<double>(model.sources.size()) >=
@@ -435,8 +436,10 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
   SynthesisReport rep;
   if (ex.facade) {
     const Matrix3d to_example = target_to_example(ex.frame, target_frame);
-    const FacadeRegions regions = facade_regions(target_shell, to_example.transpose() * kFacadeUp);
-    if (!ex.quilting || is_building(regions, static_cast<int>(target_shell.centers.rows()))) {
+    const Vector3d up = to_example.transpose() * kFacadeUp;
+    const FacadeRegions regions = facade_regions(target_shell, up);
+    if (!ex.quilting || (is_building(regions, static_cast<int>(target_shell.centers.rows())) &&
+                         is_upright(regions, up))) {
       rep.facade = true;
       rep.facade_regions = static_cast<int>(regions.major.size());
       rep.lights_painted = ex.lights_painted;
