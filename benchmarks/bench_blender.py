@@ -1,23 +1,26 @@
 """Writing and removing lights in Blender, each beside its baseline in the same run.
 
-    blender -b --factory-startup --python benchmarks/bench_blender.py -- [--lights 100000]
-    ~/.cache/light_transfer/venvs/bpy-5.0/bin/python benchmarks/bench_blender.py [--lights N]
+    blender -b --factory-startup --python benchmarks/bench_blender.py -- [--counts 1000,10000]
+    ~/.cache/light_transfer/venvs/bpy-5.0/bin/python benchmarks/bench_blender.py [--counts N,...]
 
-Cases (seconds of process CPU time, so that other load on the machine counts less):
+Cases (seconds of process CPU time, so that other load on the machine counts less; the wall
+time and the load average are printed beside):
 - 1k lights: the add-on's LightWriter vs bpy.ops.object.light_add (the operator an artist's
   script would call) and vs the previous writer (objects.new + link into a collection already in
   the scene + parent, per light);
-- N lights on N/100 targets: first write and re-run (same names, objects reused), each with
-  the view-layer update that follows; removal of all N by clear_all (batch_remove) after saving
-  and reloading the file (as the next headless run or the interface removes them), and of
-  --removal-lights in the script that wrote them (all N with --remove-all: slow, see the README);
+- per count N (--counts), N lights on N/100 targets: first write and re-run (same names, objects
+  reused; the ratio re-run / first), each with the view-layer update that follows; removal of all
+  N by clear_all (one batch_remove) after saving and reloading the file (as the next headless run
+  or the interface removes them), with its view-layer update;
+- --removal-lights: clear_all in the script that wrote them (Blender's notifier queue);
 - removal baseline: bpy.data.objects.remove per object on a smaller count (it is quadratic);
 - with --output-modes N: N lights of two colours on one target written in each output mode
   (point lights the baseline) with the view-layer update, then clear_all.
-Prints one line per case and the ratios.
+Prints one line per case and the ratios; --markdown prints the README table row.
 """
 
 import argparse
+import os
 import pathlib
 import sys
 import tempfile
@@ -35,6 +38,10 @@ from light_transfer.blender import output_modes, scene_io  # noqa: E402
 
 def clock():
     return time.process_time()
+
+
+def load():
+    return os.getloadavg()[0]
 
 
 def fresh_scene(targets):
@@ -120,12 +127,15 @@ def output_mode_cases(n):
 
 def line(label, seconds, baseline=None):
     ratio = f"   ours / baseline = {seconds / baseline:.3f}" if baseline else ""
-    print(f"{label:58s} {seconds:8.2f} s{ratio}", flush=True)
+    print(f"{label:58s} {seconds:8.2f} s  (load {load():.1f}){ratio}", flush=True)
 
 
 def main(argv):
     parser = argparse.ArgumentParser()
-    parser.add_argument("--lights", type=int, default=100_000)
+    parser.add_argument("--counts", default="1000,10000,100000",
+                        type=lambda text: [int(x) for x in text.split(",")],
+                        help="light counts of the write / re-run / clear cases")
+    parser.add_argument("--markdown", action="store_true", help="print the README table row")
     parser.add_argument("--removal-lights", type=int, default=10_000,
                         help="lights removed by clear_all in the script that wrote them "
                         "(superlinear in Blender: its notifier queue)")
@@ -152,30 +162,38 @@ def main(argv):
         inputs, result = synthetic(objects, 1000)
         line("1k lights: LightWriter vs light_add", ours(scene, inputs, result, "run-1"), base)
 
-    n = args.lights
-    scene, objects = fresh_scene(max(1, n // 100))
-    inputs, result = synthetic(objects, n)
-    first = ours(scene, inputs, result, "run-1")
-    line(f"{n} lights on {len(objects)} targets: first write", first)
-    again = ours(scene, inputs, result, "run-2")
-    line(f"{n} lights: re-run vs first write", again, first)
-    names = sorted(o.name for o in scene_io.generated_lights())
-    assert not [x for x in names if "." in x], "re-run names must not get suffixes"
-    # Removal as it happens in use: after a file load (the next headless run, or the interface,
-    # where Blender empties its notifier queue between events).
-    with tempfile.TemporaryDirectory() as folder:
-        path = str(pathlib.Path(folder) / "lit.blend")
-        bpy.ops.wm.save_mainfile(filepath=path)
-        bpy.ops.wm.open_mainfile(filepath=path)
-        start = clock()
-        removed = scene_io.clear_all()
-        bpy.context.view_layer.update()
-        assert removed == n
-        line(f"{n} lights: clear_all after a file load", clock() - start)
+    rows = []
+    for n in args.counts:
+        scene, objects = fresh_scene(max(1, n // 100))
+        inputs, result = synthetic(objects, n)
+        first = ours(scene, inputs, result, "run-1")
+        line(f"{n} lights on {len(objects)} targets: first write", first)
+        again = ours(scene, inputs, result, "run-2")
+        line(f"{n} lights: re-run vs first write", again, first)
+        names = sorted(o.name for o in scene_io.generated_lights())
+        assert len(names) == n and not [x for x in names if "." in x], "re-run names kept"
+        # Removal as it happens in use: after a file load (the next headless run, or the
+        # interface, where Blender empties its notifier queue between events).
+        with tempfile.TemporaryDirectory() as folder:
+            path = str(pathlib.Path(folder) / "lit.blend")
+            bpy.ops.wm.save_mainfile(filepath=path)
+            bpy.ops.wm.open_mainfile(filepath=path)
+            start = clock()
+            removed = scene_io.clear_all()
+            bpy.context.view_layer.update()
+            clear = clock() - start
+            assert removed == n and not scene_io.generated_objects()
+            line(f"{n} lights: clear_all after a file load", clear)
+        rows.append((n, first, again, clear, load()))
+    if args.markdown:
+        print(f"| Blender {bpy.app.version_string} | " + " | ".join(
+            f"{n // 1000}k: {first:.2f} / {again / first:.2f}x / {clear:.2f}"
+            for n, first, again, clear, _ in rows) + f" | {rows[-1][4]:.1f} |", flush=True)
     # Removal in the same script that wrote the lights: Blender keeps a notifier per object a
     # script changed until its event loop runs, and scans them for every datablock removed.
+    n = max(args.counts)
     for r in sorted({min(n, args.removal_lights), n} if args.remove_all else
-                    {min(n, args.removal_lights)}):
+                    {min(n, args.removal_lights)} - {0}):
         scene, objects = fresh_scene(max(1, r // 100))
         inputs, result = synthetic(objects, r)
         ours(scene, inputs, result, "run-1")

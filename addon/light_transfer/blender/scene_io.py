@@ -424,6 +424,26 @@ def _light_key(color, energy, radius):
             round(float(radius), 5))
 
 
+def _key_groups(lights):
+    """(keys, key_of): the distinct datablock keys (_light_key) of the lights, and per light the
+    index of its key.  _light_key runs once per distinct colour/power/radius, not per light."""
+    count = len(lights.positions)
+    if count == 0:
+        return [], []
+    raw = np.column_stack([np.asarray(lights.colors, np.float64).reshape(count, 3),
+                           np.asarray(lights.energies, np.float64).reshape(count),
+                           np.asarray(lights.radii, np.float64).reshape(count)])
+    values, inverse = np.unique(raw, axis=0, return_inverse=True)
+    index, keys, of_value = {}, [], []
+    for row in values.tolist():  # distinct raw values that round alike share one key
+        key = _light_key(row[:3], row[3], row[4])
+        if key not in index:
+            index[key] = len(keys)
+            keys.append(key)
+        of_value.append(index[key])
+    return keys, np.asarray(of_value, np.int64)[inverse.reshape(-1)].tolist()
+
+
 class LightWriter:
     """Replaces the lights made earlier for a run's targets by the result's lights, in steps
     that the modal operator spreads over timer events.
@@ -458,6 +478,15 @@ class LightWriter:
             if RUN_KEY in data and data.type == "POINT":
                 self._datablocks.setdefault(
                     _light_key(data.color, data.energy, light_radius(data)), data)
+        # Per light: its datablock's key (computed once per distinct value, not per light), its
+        # example part's name and its method, so that placing a light is a few list lookups.
+        self._keys, self._key_of = _key_groups(result.lights)
+        self._group_data = [None] * len(self._keys)
+        names = self.part_names
+        self._part_of = [names[p] if 0 <= p < len(names) else str(p)
+                         for p in np.asarray(result.example_part, np.int64).tolist()]
+        self._method_of = [str(m) for m in result.method]
+        self._last = (None, None, None, None)  # target, its collection, parent inverse, name
         self._light_names = {d.name for d in bpy.data.lights}
         self._reused, self._created, self._created_data, self._created_colls = [], [], [], []
         self._root, self._root_created = None, False
@@ -531,7 +560,11 @@ class LightWriter:
         return self.done / self.total if self.total else 1.0
 
     def _datablock(self, lights, k):
-        key = _light_key(lights.colors[k], lights.energies[k], lights.radii[k])
+        group = self._key_of[k]
+        data = self._group_data[group]
+        if data is not None:
+            return data
+        key = self._keys[group]
         data = self._datablocks.get(key)
         if data is None:
             index = len(self._datablocks) + 1
@@ -545,6 +578,7 @@ class LightWriter:
             _set_radius(data, key[2])
             data[RUN_KEY] = self.run_id
             self._datablocks[key] = data
+        self._group_data[group] = data
         return data
 
     def _collection(self, target):
@@ -571,8 +605,12 @@ class LightWriter:
 
     def _place(self, lights, k, target, number):
         data = self._datablock(lights, k)
-        coll, inverse = self._collection(target)
-        name = f"{target.name} light {number}"
+        last_target, coll, inverse, target_name = self._last
+        if target is not last_target:  # lights come grouped by target
+            coll, inverse = self._collection(target)
+            target_name = target.name
+            self._last = (target, coll, inverse, target_name)
+        name = f"{target_name} light {number}"
         obj = self._old.pop(name, None)
         if obj is not None:
             keys = {key: obj[key] for key in _KEYS if key in obj}
@@ -593,13 +631,11 @@ class LightWriter:
             # _set_transforms): setting it here would queue one more notifier per object, and
             # Blender scans that queue for every datablock removed later in the same script.
             self._pending.setdefault(coll.name, (coll, []))[1].append((name, k, inverse))
-        part = int(self.result.example_part[k])
-        names = self.part_names
         obj[RUN_KEY] = self.run_id
-        obj[TARGET_KEY] = target.name
-        obj[PART_KEY] = names[part] if 0 <= part < len(names) else str(part)
-        obj[METHOD_KEY] = str(self.result.method[k])
-        self.counts[target.name] += 1
+        obj[TARGET_KEY] = target_name
+        obj[PART_KEY] = self._part_of[k]
+        obj[METHOD_KEY] = self._method_of[k]
+        self.counts[target_name] += 1
 
     def commit(self):
         """Links the new collections, removes the earlier lights not reused and what they leave
@@ -648,10 +684,11 @@ def write_lights(scene, inputs: Inputs, result: api.TransferResult, run_id: str)
 
 def clear_all():
     """Removes every light, light datablock, mesh, material and collection the add-on made;
-    returns the count of lights removed (instanced and emissive objects count their lights)."""
+    returns the count of lights removed (instanced and emissive objects count their lights).
+
+    One ``batch_remove`` of everything (objects, what they leave unused and the emptied
+    collections): Blender then remaps and frees in one pass instead of once per call."""
     objects = generated_objects()
     count = light_count(objects)
-    remove_lights(objects)
-    remove_ids([c for c in bpy.data.collections
-                if c.get(ROLE_KEY) in ("root", "target") and not c.all_objects])
+    remove_ids(objects + left_unused(objects))
     return count
