@@ -7,7 +7,9 @@ happens only after the core has returned, and either completes or leaves the sce
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import gc
 import time
 
 import bpy
@@ -39,6 +41,20 @@ class Inputs:
     skipped: dict[str, str]  # target name -> reason it was not passed to the core
     method_overrides: dict[int, str]
     part_names: list[str] = dataclasses.field(default_factory=list)  # read before the run
+
+
+@contextlib.contextmanager
+def gc_paused():
+    """Python's cyclic garbage collector off for a block that makes (or lists) many bpy
+    wrappers: otherwise it rescans every wrapper kept so far, again and again, while
+    100k lights are made or removed.  Nests; the previous state is restored."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 def is_generated(obj) -> bool:
@@ -516,15 +532,16 @@ class LightWriter:
         """Places lights for about `seconds` (all of them with None); True when all are placed."""
         start = time.perf_counter()
         lights = self.result.lights
-        try:
-            for n, (k, target, number) in enumerate(self._work, 1):
-                self._place(lights, k, target, number)
-                self.done += 1
-                if (seconds is not None and n % self.CHECK_EVERY == 0
-                        and time.perf_counter() - start >= seconds):
-                    return False
-        finally:
-            self._set_transforms()
+        with gc_paused():
+            try:
+                for n, (k, target, number) in enumerate(self._work, 1):
+                    self._place(lights, k, target, number)
+                    self.done += 1
+                    if (seconds is not None and n % self.CHECK_EVERY == 0
+                            and time.perf_counter() - start >= seconds):
+                        return False
+            finally:
+                self._set_transforms()
         self.done = self.total
         return True
 
@@ -688,7 +705,8 @@ def clear_all():
 
     One ``batch_remove`` of everything (objects, what they leave unused and the emptied
     collections): Blender then remaps and frees in one pass instead of once per call."""
-    objects = generated_objects()
-    count = light_count(objects)
-    remove_ids(objects + left_unused(objects))
+    with gc_paused():
+        objects = generated_objects()
+        count = light_count(objects)
+        remove_ids(objects + left_unused(objects))
     return count
