@@ -13,6 +13,8 @@
 #include <utility>
 #include <vector>
 
+#include "detail/refine_surface_query.h"
+
 namespace light_transfer {
 
 namespace {
@@ -20,6 +22,7 @@ namespace {
 constexpr const char* kStage = "congruent meshes";
 /// Scale-free invariants agree within this relative amount before a fit is tried.
 constexpr double kInvariantSlack = 1e-2;
+constexpr double kPi = 3.14159265358979323846;
 
 [[noreturn]] void invalid(const std::string& what) {
   throw std::invalid_argument(std::string(kStage) + ": " + what);
@@ -191,6 +194,197 @@ std::vector<Congruence> find_congruent_meshes(const std::vector<TriangleMesh>& m
   pointers.reserve(meshes.size());
   for (const TriangleMesh& mesh : meshes) pointers.push_back(&mesh);
   return find_congruent_meshes(pointers, params, progress);
+}
+
+namespace {
+
+/// Exact area, centroid and second central moments (per unit area) of a triangle surface.
+struct SurfaceMoments {
+  double area = 0.0;
+  Vector3d centroid = Vector3d::Zero();
+  Matrix3d covariance = Matrix3d::Zero();
+  Vector3d spectrum = Vector3d::Zero();  // eigenvalues / their sum, ascending
+  Matrix3d axes = Matrix3d::Identity();  // eigenvectors (columns), matching spectrum
+  double trace = 0.0;
+  double diagonal = 0.0;
+};
+
+SurfaceMoments surface_moments(const TriangleMesh& mesh) {
+  SurfaceMoments m;
+  Vector3d first = Vector3d::Zero();
+  Matrix3d second = Matrix3d::Zero();
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    const Vector3d a = mesh.V.row(mesh.F(f, 0)).transpose();
+    const Vector3d b = mesh.V.row(mesh.F(f, 1)).transpose();
+    const Vector3d c = mesh.V.row(mesh.F(f, 2)).transpose();
+    const double area = 0.5 * (b - a).cross(c - a).norm();
+    const Vector3d sum = a + b + c;
+    m.area += area;
+    first += area * sum / 3.0;
+    // ∫ x x^T dA over a triangle = A/12 (s s^T + a a^T + b b^T + c c^T), s = a + b + c.
+    second += area / 12.0 *
+              (sum * sum.transpose() + a * a.transpose() + b * b.transpose() + c * c.transpose());
+  }
+  if (!(m.area > 0.0)) invalid("a mesh has no area");
+  m.centroid = first / m.area;
+  m.covariance = second / m.area - m.centroid * m.centroid.transpose();
+  m.trace = m.covariance.trace();
+  if (m.trace > 0.0) {
+    Eigen::SelfAdjointEigenSolver<Matrix3d> eigen(m.covariance / m.trace);
+    m.spectrum = eigen.eigenvalues();
+    m.axes = eigen.eigenvectors();
+  }
+  m.diagonal = (mesh.V.colwise().maxCoeff() - mesh.V.colwise().minCoeff()).norm();
+  return m;
+}
+
+/// The vertices and face centroids of a mesh: the points each surface must bring onto the other.
+MatrixX3d check_points(const TriangleMesh& mesh) {
+  MatrixX3d p(mesh.V.rows() + mesh.F.rows(), 3);
+  p.topRows(mesh.V.rows()) = mesh.V;
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    p.row(mesh.V.rows() + f) =
+        (mesh.V.row(mesh.F(f, 0)) + mesh.V.row(mesh.F(f, 1)) + mesh.V.row(mesh.F(f, 2))) / 3.0;
+  return p;
+}
+
+/// At most n rows of p, at an even stride.
+MatrixX3d strided(const MatrixX3d& p, Eigen::Index n) {
+  if (p.rows() <= n) return p;
+  MatrixX3d out(n, 3);
+  for (Eigen::Index i = 0; i < n; ++i) out.row(i) = p.row(i * p.rows() / n);
+  return out;
+}
+
+/// Mean (or, with worst, largest) distance of the mapped points to the surface.
+double distance_to(const detail::SurfaceQuery& surface, const SimilarityTransform& t,
+                   const MatrixX3d& points, bool worst) {
+  double sum = 0.0, most = 0.0;
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    const Vector3d q = t.apply(points.row(i).transpose());
+    const double d = (surface.closest(q).point - q).norm();
+    sum += d;
+    most = std::max(most, d);
+  }
+  return worst ? most : sum / std::max<Eigen::Index>(1, points.rows());
+}
+
+SimilarityTransform inverse(const SimilarityTransform& t) {
+  SimilarityTransform out;
+  out.rotation = t.rotation.transpose();
+  out.scale = 1.0 / t.scale;
+  out.translation = -out.scale * (out.rotation * t.translation);
+  return out;
+}
+
+/// Closest-point Umeyama iterations (scale kept from the areas; the reflection kept as given).
+SimilarityTransform polish(SimilarityTransform t, const detail::SurfaceQuery& target,
+                           const MatrixX3d& points) {
+  const double det = t.rotation.determinant() < 0.0 ? -1.0 : 1.0;
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    const Eigen::Index n = points.rows();
+    MatrixX3d mapped(n, 3), hit(n, 3);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Vector3d q = t.apply(points.row(i).transpose());
+      mapped.row(i) = q.transpose();
+      hit.row(i) = target.closest(q).point.transpose();
+    }
+    const Vector3d xs = points.colwise().mean().transpose(), ys = hit.colwise().mean().transpose();
+    Matrix3d covariance = Matrix3d::Zero();
+    for (Eigen::Index i = 0; i < n; ++i)
+      covariance += (hit.row(i).transpose() - ys) * (points.row(i).transpose() - xs).transpose();
+    Eigen::JacobiSVD<Matrix3d> svd(covariance, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Vector3d d(1.0, 1.0, det * svd.matrixU().determinant() * svd.matrixV().determinant());
+    const Matrix3d rotation = svd.matrixU() * d.asDiagonal() * svd.matrixV().transpose();
+    const double change = (rotation - t.rotation).norm();
+    t.rotation = rotation;
+    t.translation = ys - t.scale * (t.rotation * xs);
+    if (change < 1e-12) break;
+  }
+  return t;
+}
+
+}  // namespace
+
+std::optional<Congruence> surface_congruence(const TriangleMesh& source, const TriangleMesh& target,
+                                             const SurfaceCongruenceParameters& params) {
+  if (!(params.tolerance > 0.0 && params.tolerance <= 0.1))
+    invalid("surface tolerance must be in (0, 0.1], got " + std::to_string(params.tolerance));
+  validate(source, 0);
+  validate(target, 1);
+  const SurfaceMoments a = surface_moments(source), b = surface_moments(target);
+  constexpr double kMomentSlack = 1e-3;
+  if (!(a.trace > 0.0) || !(b.trace > 0.0)) return std::nullopt;
+  const double scale = std::sqrt(b.area / a.area);
+  if (std::abs(std::sqrt(b.trace / a.trace) / scale - 1.0) > kMomentSlack) return std::nullopt;
+  if ((a.spectrum - b.spectrum).cwiseAbs().maxCoeff() > kMomentSlack) return std::nullopt;
+  const double gap01 = b.spectrum[1] - b.spectrum[0], gap12 = b.spectrum[2] - b.spectrum[1];
+  const bool tie01 = gap01 < kMomentSlack, tie12 = gap12 < kMomentSlack;
+  if (tie01 && tie12) return std::nullopt;
+
+  // Candidate maps of the source's principal frame onto the target's.
+  std::vector<Matrix3d> middles;  // M: target axes = M applied to source axes
+  if (!tie01 && !tie12) {
+    for (int signs = 0; signs < 8; ++signs)
+      middles.push_back(
+          Vector3d(signs & 1 ? -1 : 1, signs & 2 ? -1 : 1, signs & 4 ? -1 : 1).asDiagonal());
+  } else {
+    const int k = tie01 ? 2 : 0, i = tie01 ? 0 : 1, j = tie01 ? 1 : 2;  // k: the untied axis
+    constexpr int kTurns = 72;
+    for (int flip = 0; flip < 2; ++flip)
+      for (double axis_sign : {1.0, -1.0})
+        for (int turn = 0; turn < kTurns; ++turn) {
+          const double angle = 2.0 * kPi * turn / kTurns;
+          Matrix3d m = Matrix3d::Zero();
+          m(k, k) = axis_sign;
+          m(i, i) = std::cos(angle);
+          m(j, i) = std::sin(angle);
+          m(i, j) = (flip ? 1.0 : -1.0) * std::sin(angle);
+          m(j, j) = (flip ? -1.0 : 1.0) * std::cos(angle);
+          middles.push_back(m);
+        }
+  }
+  const detail::SurfaceQuery target_surface(target);
+  const MatrixX3d source_points = check_points(source);
+  const MatrixX3d coarse = strided(source_points, 256), fine = strided(source_points, 2000);
+  struct Scored {
+    double score;
+    int order;
+    SimilarityTransform transform;
+  };
+  std::vector<Scored> scored;
+  for (std::size_t c = 0; c < middles.size(); ++c) {
+    SimilarityTransform t;
+    t.rotation = b.axes * middles[c] * a.axes.transpose();
+    if (!params.allow_reflection && t.rotation.determinant() < 0.0) continue;
+    t.scale = scale;
+    t.translation = b.centroid - scale * (t.rotation * a.centroid);
+    scored.push_back({distance_to(target_surface, t, coarse, false), static_cast<int>(c), t});
+  }
+  std::sort(scored.begin(), scored.end(), [](const Scored& x, const Scored& y) {
+    return x.score != y.score ? x.score < y.score : x.order < y.order;
+  });
+  constexpr std::size_t kPolished = 4;
+  std::optional<Congruence> best;
+  std::optional<detail::SurfaceQuery> source_surface;
+  MatrixX3d target_points;
+  for (std::size_t c = 0; c < std::min(kPolished, scored.size()); ++c) {
+    const SimilarityTransform t = polish(scored[c].transform, target_surface, fine);
+    const double forward = distance_to(target_surface, t, source_points, true);
+    if (forward > params.tolerance * b.diagonal) continue;
+    if (!source_surface) {
+      source_surface.emplace(source);
+      target_points = check_points(target);
+    }
+    const double back = distance_to(*source_surface, inverse(t), target_points, true) * scale;
+    if (back > params.tolerance * b.diagonal) continue;
+    const double error = std::max(forward, back);
+    const bool mirrored = t.rotation.determinant() < 0.0;
+    if (!best || error < best->error - 1e-12 * b.diagonal ||
+        (std::abs(error - best->error) <= 1e-12 * b.diagonal && best->mirrored && !mirrored))
+      best = Congruence{0, t, mirrored, error};
+  }
+  return best;
 }
 
 int count_representatives(const std::vector<Congruence>& congruences) {

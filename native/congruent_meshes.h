@@ -2,6 +2,7 @@
 // scale, translation), so that the pipeline solves one representative and transforms its lights.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "progress.h"
@@ -63,6 +64,35 @@ std::vector<Congruence> find_congruent_meshes(const std::vector<TriangleMesh>& m
 std::vector<Congruence> find_congruent_meshes(const std::vector<const TriangleMesh*>& meshes,
                                               const CongruenceParameters& params = {},
                                               const ProgressCallback& progress = {});
+
+/// How close two surfaces must be for surface_congruence.
+struct SurfaceCongruenceParameters {
+  /// Largest distance accepted from a mapped point of one surface to the other surface, as a
+  /// fraction of that surface's bounding-box diagonal. (0, 0.1]
+  double tolerance = 1e-3;
+  bool allow_reflection = true;  ///< accept mirrored copies (det R = -1).
+};
+
+/// Whether `target` is `source` up to a similarity, as surfaces: the triangles may differ
+/// (re-triangulated, faces split, other vertex order) as long as the two surfaces coincide.
+/// Candidates come from the exact surface moments (area, centroid, second moments of the
+/// triangles; a re-triangulation does not change them): the scale from the areas, the
+/// translation from the centroids, the rotation from the principal axes with every sign (and,
+/// where two principal moments tie within 1e-3 of their sum, every turn about the third axis, 5
+/// degrees apart); the best few are polished by closest-point Umeyama iterations and verified:
+/// every vertex and face centroid of each surface, mapped onto the other, lies within tolerance x
+/// the other's bounding-box diagonal of it (CGAL AABB trees), and the areas agree within 1e-3.
+/// Where all three moments tie (sphere-like parts) no candidate is tried: nullopt.
+/// Of several verified transforms (a symmetric part) the one with the smallest error is kept,
+/// proper rotations first on ties.  Time O(F log F) when the moments agree, O(F) otherwise.
+/// Deterministic.
+/// @param[in] source, target  meshes after intake (finite V, valid F, positive area).
+/// @return target ≈ transform(source) with its largest deviation (`error`, world units of the
+///         target) and `representative` 0, or nullopt.
+/// @throws std::invalid_argument "congruent meshes: ..." for a tolerance out of range or a mesh
+///         without vertices, faces or area.
+std::optional<Congruence> surface_congruence(const TriangleMesh& source, const TriangleMesh& target,
+                                             const SurfaceCongruenceParameters& params = {});
 
 /// Number of distinct representatives in a find_congruent_meshes result.
 int count_representatives(const std::vector<Congruence>& congruences);

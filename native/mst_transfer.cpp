@@ -292,6 +292,14 @@ Vector3d foot_on_shell(const VoxelShell& shell, int v, const Vector3d& q) {
 /// stretched target).
 constexpr double kKeepCount = 0.08;
 
+/// A geodesic edge whose target / example length ratio strays from the ratio of its straight
+/// chords (the mapped feet against the example's) by more than this share took another route on
+/// one shell than on the other (thin bars or spikes voxelize differently when turned, a gap is
+/// bridged on one shell only): the chord ratio counts for it instead.  Twice the 8 % + 8 % that
+/// two lattice paths can differ by with their direction, well below the detours seen (a fence
+/// string between spike tips measured 1.4-2.6x on a rigid copy).
+constexpr double kDetour = 0.3;
+
 struct Placement {
   int voxel;
   Vector3d position;
@@ -302,6 +310,7 @@ struct Placement {
 /// The target-side context of the chain walk.
 struct ChainTarget {
   const MstTree& tree;
+  const VectorXd& ratio;  ///< per edge, the target / example length counted (see kDetour).
   const VectorXi& mapped;
   const MatrixX3d& target_feet;
   const std::vector<EdgePath>& paths;
@@ -316,7 +325,7 @@ void place_on_chain(const ChainTarget& c, const std::vector<int>& nodes,
                     std::vector<Placement>& inserted) {
   const MstTree& tree = c.tree;
   std::vector<double> cum{0.0};
-  for (int ce : edges) cum.push_back(cum.back() + tree.target_length[ce] / tree.example_length[ce]);
+  for (int ce : edges) cum.push_back(cum.back() + c.ratio[ce]);
   const double spans = cum.back();
   if (spans < c.params.merge_ratio) {
     for (int v : nodes) sets.unite(nodes[0], v);
@@ -582,7 +591,18 @@ Placements transfer_mst(const MstExample& ex, const PartFrame& example_frame,
     });
     cancel.check(0.9);
   }
-  Placements result = place_along_chains({tree, mapped, target_feet, paths, params});
+  // Per edge, the ratio counted: the geodesic one unless it strays from the chords' (kDetour).
+  VectorXd ratio = VectorXd::Zero(n_edges);
+  for (int e = 0; e < n_edges; ++e) {
+    const int a = tree.edges(e, 0), b = tree.edges(e, 1);
+    if (!(tree.example_length[e] > 0.0)) continue;
+    ratio[e] = tree.target_length[e] / tree.example_length[e];
+    const double chord_s = (row(ex.feet, a) - row(ex.feet, b)).norm();
+    if (tree.kind[e] != static_cast<int>(MstEdgeKind::kGeodesic) || !(chord_s > 0.0)) continue;
+    const double chord = (row(mapped_points, a) - row(mapped_points, b)).norm() / chord_s;
+    if (chord > 0.0 && std::abs(ratio[e] / chord - 1.0) > kDetour) ratio[e] = chord;
+  }
+  Placements result = place_along_chains({tree, ratio, mapped, target_feet, paths, params});
   if (tree_out) *tree_out = std::move(tree);
   cancel.check(1.0);
   return result;

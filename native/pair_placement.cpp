@@ -4,6 +4,7 @@
 #include <chrono>
 #include <stdexcept>
 
+#include "congruent_meshes.h"
 #include "detail/match_point_stats.h"
 #include "refine_lights.h"
 #include "voxel_shell.h"
@@ -44,16 +45,43 @@ void refine_into(PairPlacement& out, const TriangleMesh& target, const Placement
   }
 }
 
+/// The example part's lights carried onto a congruent target part by the similarity.
+void map_congruent(PairPlacement& out, const SimilarityTransform& t, const Lights& example_lights,
+                   const std::vector<int>& example_rows) {
+  const Eigen::Index n = example_lights.size();
+  out.congruent = true;
+  out.lights = example_lights;
+  for (Eigen::Index i = 0; i < n; ++i)
+    out.lights.positions.row(i) = t.apply(example_lights.positions.row(i).transpose()).transpose();
+  out.lights.radii *= t.scale;
+  out.lights.energies *= t.scale * t.scale;
+  out.source_a.resize(n);
+  for (Eigen::Index i = 0; i < n; ++i) out.source_a[i] = example_rows[static_cast<std::size_t>(i)];
+  out.source_b = out.source_a;
+  out.blend = VectorXd::Zero(n);
+  double merge = 0.0;
+  if (n >= 2) merge = 0.25 * detail::nearest_neighbour_distances(out.lights.positions).minCoeff();
+  out.merge_radius = std::max(merge, 0.5 * out.voxel_size);
+}
+
 }  // namespace
 
 PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame& example_frame,
-                              const Lights& example_lights, const VectorXd& example_offsets,
-                              const std::vector<int>& example_rows, const TriangleMesh& target,
-                              const TransferParameters& params, std::int64_t voxel_budget,
-                              const ProgressCallback& progress) {
+                              const TriangleMesh& example_part, const Lights& example_lights,
+                              const VectorXd& example_offsets, const std::vector<int>& example_rows,
+                              const TriangleMesh& target, const TransferParameters& params,
+                              std::int64_t voxel_budget, const ProgressCallback& progress) {
   PairPlacement out;
   out.voxel_size = prep.voxel.h;
   auto s = Clock::now();
+  if (const auto copy = surface_congruence(example_part, target)) {
+    out.voxel_size = prep.voxel.h * copy->transform.scale;
+    map_congruent(out, copy->transform, example_lights, example_rows);
+    out.t_align = seconds_since(s);
+    return out;
+  }
+  out.t_align = seconds_since(s);
+  s = Clock::now();
   Placements placed;
   PartFrame frame;
   {
@@ -62,7 +90,7 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
     out.t_voxelize = seconds_since(s);
     s = Clock::now();
     frame = aligned_target_frame(example_frame, target, params.seed, progress);
-    out.t_align = seconds_since(s);
+    out.t_align += seconds_since(s);
     s = Clock::now();
     if (prep.method == LayoutMethod::mst) {
       placed = transfer_mst(*prep.mst, prep.frame, shell, frame, params.mst, progress);

@@ -22,13 +22,19 @@ struct PairPlacement {
   double voxel_size = 0.0;    ///< h of the pair, world units.
   double merge_radius = 0.0;  ///< lights of other parts of the target closer than this merge.
   int merged_across_parts = 0;
+  bool congruent = false;         ///< the target part is a similarity copy of the example part.
   std::int64_t shell_voxels = 0;  ///< voxels of the target shell.
   double t_voxelize = 0.0, t_align = 0.0, t_mst = 0.0, t_synthesis = 0.0, t_refine = 0.0;
 };
 
-/// Voxelizes the target part at the preparation's h, aligns its frame to the example's, places
-/// the lights by the preparation's method and refines them onto the target surface with the
+/// A target part that is the example part up to a similarity (surface_congruence: moved,
+/// rotated, mirrored, uniformly scaled by s, re-triangulated) gets the example part's lights
+/// mapped by it: positions by the similarity, radii x s, energies x s^2, colours as they are
+/// (the lights a copy scaled with its example would have; PairPlacement::congruent says so).
+/// Any other target part: voxelizes it at the preparation's h, aligns its frame to the example's,
+/// places the lights by the preparation's method and refines them onto the target surface with the
 /// example offsets (merge distance a quarter of the example part's smallest light spacing).
+/// @param[in] example_part     the example part's geometry (after intake).
 /// @param[in] example_lights   the example part's lights (as ExampleLights::lights[e]).
 /// @param[in] example_offsets  their signed offsets to the example part.
 /// @param[in] example_rows     their rows in the example's whole light set.
@@ -37,9 +43,9 @@ struct PairPlacement {
 /// @throws std::invalid_argument from the stages; std::runtime_error when refinement loses
 ///         lights; Cancelled when progress says stop.
 PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame& example_frame,
-                              const Lights& example_lights, const VectorXd& example_offsets,
-                              const std::vector<int>& example_rows, const TriangleMesh& target,
-                              const TransferParameters& params, std::int64_t voxel_budget,
-                              const ProgressCallback& progress = {});
+                              const TriangleMesh& example_part, const Lights& example_lights,
+                              const VectorXd& example_offsets, const std::vector<int>& example_rows,
+                              const TriangleMesh& target, const TransferParameters& params,
+                              std::int64_t voxel_budget, const ProgressCallback& progress = {});
 
 }  // namespace light_transfer

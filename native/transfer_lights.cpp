@@ -15,6 +15,7 @@
 
 #include "congruent_meshes.h"
 #include "detail/pipeline_parts.h"
+#include "example_pieces.h"
 #include "orient_parts.h"
 #include "pair_placement.h"
 #include "parameter_ranges.h"
@@ -213,6 +214,8 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
   progress.report(0.32, "describing parts");
   plan.matches = match_target_parts(plan.example_parts, plan.target_parts,
                                     params.max_match_distance, params.seed, progress.sub());
+  add_example_pieces(plan.example_parts, plan.example_lights, lights, plan.target_parts,
+                     plan.matches, params, progress.sub());
   if (params.segment_targets)
     take_whole_matches(plan.target_parts, plan.matches, params.max_match_distance, params.seed,
                        progress.sub());
@@ -339,9 +342,10 @@ std::vector<PairPlacement> place_all(const TransferPlan& plan, const std::vector
     const ExamplePreparation& prep = *prepared.preps.at({e, job.voxel.step});
     detail::BudgetHold hold(&budget, detail::estimate_shell_voxels(
                                          plan.matches.target[job.target_part].area, job.voxel.h));
-    done[j] = place_on_target(prep, prepared.frames[e], plan.example_lights.lights[e],
-                              plan.example_lights.offsets[e], plan.example_lights.rows[e],
-                              target.geometry, params, budget.total(), sub);
+    done[j] =
+        place_on_target(prep, prepared.frames[e], plan.example_parts[e].geometry,
+                        plan.example_lights.lights[e], plan.example_lights.offsets[e],
+                        plan.example_lights.rows[e], target.geometry, params, budget.total(), sub);
     progress.step(0.45, 0.95, static_cast<int>(jobs.size()),
                   "transferred target " + str(target.mesh) + " part " + str(target.label));
   });

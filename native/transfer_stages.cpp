@@ -212,8 +212,9 @@ int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& mat
         matches.distance
             .segment(static_cast<Eigen::Index>(begin), static_cast<Eigen::Index>(end - begin))
             .minCoeff();
+    const double whole = whole_distance[static_cast<Eigen::Index>(k)];
     if (whole_match[static_cast<Eigen::Index>(k)] >= 0 &&
-        whole_distance[static_cast<Eigen::Index>(k)] < parts_best) {
+        (whole < parts_best || whole <= kCopyDistance)) {
       taken_as[split[k]] = static_cast<int>(k);
       ++taken;
     }

@@ -87,6 +87,10 @@ PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
                                const std::vector<TransferPart>& target_parts, double max_distance,
                                std::uint64_t seed, const ProgressCallback& progress = {});
 
+/// Descriptor distance within which moved, rotated, scaled and re-triangulated copies lie
+/// (part_descriptor.h, measured on 18 real parts).
+constexpr double kCopyDistance = 0.02;
+
 /// METHOD 2, "a target that matches the example as a whole is lit as a whole": a segmented
 /// target whose whole mesh lies nearer (descriptor distance) to some example part than every one
 /// of its parts lies to theirs, and within max_distance, becomes one part (label 0) matched to
@@ -95,6 +99,8 @@ PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
 /// more than the whole post does keeps its parts.  A target taken whole is its mesh as it was
 /// before splitting (TransferPart::whole: the faces in their order, so its frame is the frame of
 /// the unsegmented mesh), not the parts glued back.  Targets keep their order.
+/// A whole within kCopyDistance of an example part is a copy of it and taken whole even where a
+/// part ties it (the parts of a copy match the example's pieces as closely, add_example_pieces).
 /// @param[in,out] target_parts  parts of every target, grouped by mesh in mesh order.
 /// @param[in,out] matches       match_target_parts of those parts; updated to the new parts.
 /// @return the number of targets taken as a whole.

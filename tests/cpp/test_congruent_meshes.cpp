@@ -10,6 +10,7 @@
 #include "congruent_meshes.h"
 #include "mesh_intake.h"
 #include "mesh_io.h"
+#include "test_meshes.h"
 
 namespace lt = light_transfer;
 
@@ -154,4 +155,100 @@ TEST(CongruentMeshes, RejectsBadInputAndCancels) {
   EXPECT_TRUE(lt::find_congruent_meshes(std::vector<lt::TriangleMesh>{}).empty());
   const lt::ProgressCallback stop = [](double, const std::string&) { return false; };
   EXPECT_THROW(lt::find_congruent_meshes({a}, {}, stop), lt::Cancelled);
+}
+
+namespace {
+
+/// Every triangle split into three at its centroid, and the vertex order reversed.
+lt::TriangleMesh retriangulated(const lt::TriangleMesh& m) {
+  lt::TriangleMesh out;
+  const Eigen::Index nv = m.V.rows(), nf = m.F.rows();
+  out.V.resize(nv + nf, 3);
+  for (Eigen::Index v = 0; v < nv; ++v) out.V.row(nv - 1 - v) = m.V.row(v);
+  out.F.resize(3 * nf, 3);
+  for (Eigen::Index f = 0; f < nf; ++f) {
+    const int a = static_cast<int>(nv - 1 - m.F(f, 0)), b = static_cast<int>(nv - 1 - m.F(f, 1)),
+              c = static_cast<int>(nv - 1 - m.F(f, 2)), k = static_cast<int>(nv + f);
+    out.V.row(k) = (out.V.row(a) + out.V.row(b) + out.V.row(c)) / 3.0;
+    out.F.row(3 * f) << a, b, k;
+    out.F.row(3 * f + 1) << b, c, k;
+    out.F.row(3 * f + 2) << c, a, k;
+  }
+  return out;
+}
+
+/// Largest |t(p) - want(p)| over the vertices of m.
+double map_error(const lt::TriangleMesh& m, const lt::SimilarityTransform& t,
+                 const Eigen::Matrix3d& R, double s, const Eigen::Vector3d& shift) {
+  double worst = 0.0;
+  for (Eigen::Index v = 0; v < m.V.rows(); ++v) {
+    const Eigen::Vector3d p = m.V.row(v).transpose();
+    worst = std::max(worst, (t.apply(p) - (s * (R * p) + shift)).norm());
+  }
+  return worst;
+}
+
+}  // namespace
+
+TEST(SurfaceCongruence, FindsRetriangulatedScaledAndMirroredCopiesOfRealMeshes) {
+  for (const char* name : {"cgal/cactus.off", "kenney_graveyard_kit/obj/fenceIron.obj",
+                           "kenney_city_builder/obj/building-small-a.obj"}) {
+    const lt::TriangleMesh a = load(name);
+    const double size = (a.V.colwise().maxCoeff() - a.V.colwise().minCoeff()).norm();
+    const Eigen::Matrix3d mirror = Eigen::Vector3d(1, -1, 1).asDiagonal();
+    const Eigen::Vector3d shift(30, -4, 2);
+    struct Case {
+      Eigen::Matrix3d R;
+      double s;
+    };
+    for (const Case& c :
+         {Case{rotation(0.7, {0.2, 1, 0.4}), 1.0}, Case{rotation(2.5, {1, 0, 0}), 2.5},
+          Case{rotation(0.3, {0, 0, 1}) * mirror, 0.4}}) {
+      const lt::TriangleMesh b = moved(retriangulated(a), c.R, c.s, shift);
+      const auto found = lt::surface_congruence(a, b);
+      ASSERT_TRUE(found) << name << " scale " << c.s;
+      EXPECT_NEAR(found->transform.scale, c.s, 1e-9 * c.s) << name;
+      EXPECT_LT(found->error, 1e-6 * size * c.s) << name;
+      // The fence is symmetric (a mirror image of it is a turned copy): any similarity that
+      // brings it onto its copy is right.  The cactus and the house have only the one.
+      if (std::string(name).find("fence") != std::string::npos) continue;
+      EXPECT_EQ(found->mirrored, c.R.determinant() < 0) << name;
+      EXPECT_LT(map_error(a, found->transform, c.R, c.s, shift), 1e-6 * size * c.s) << name;
+    }
+  }
+}
+
+TEST(SurfaceCongruence, RejectsStretchedAndEditedSurfaces) {
+  const lt::TriangleMesh a = load("kenney_graveyard_kit/obj/fenceIron.obj");
+  lt::TriangleMesh stretched = a;
+  stretched.V.col(0) *= 1.02;
+  EXPECT_FALSE(lt::surface_congruence(a, stretched));
+  // One vertex pulled 1 % of the diagonal off the surface.
+  lt::TriangleMesh edited = a;
+  const double size = (a.V.colwise().maxCoeff() - a.V.colwise().minCoeff()).norm();
+  edited.V(0, 2) += 0.01 * size;
+  EXPECT_FALSE(lt::surface_congruence(a, edited));
+  // A different mesh of about the same proportions.
+  EXPECT_FALSE(lt::surface_congruence(a, load("kenney_graveyard_kit/obj/fenceIronGate.obj")));
+  lt::SurfaceCongruenceParameters p;
+  p.allow_reflection = false;
+  const lt::TriangleMesh cactus = load("cgal/cactus.off");
+  const Eigen::Matrix3d mirror = Eigen::Vector3d(-1, 1, 1).asDiagonal();
+  EXPECT_FALSE(lt::surface_congruence(cactus, moved(cactus, mirror, 1.0, {0, 0, 0}), p));
+  EXPECT_TRUE(lt::surface_congruence(cactus, moved(cactus, mirror, 1.0, {0, 0, 0})));
+  p.tolerance = 0.0;
+  EXPECT_THROW(lt::surface_congruence(a, a, p), std::invalid_argument);
+}
+
+TEST(SurfaceCongruence, TurnsATiedPlaneToTheRightAngle) {
+  // A square tower with a door on one side: two equal principal moments, so the turn about the
+  // vertical axis comes from the search, not from the axes.
+  lt::TriangleMesh tower = lt::test::box({0, 0, 0}, {4, 4, 12});
+  tower = lt::test::join(tower, lt::test::box({1.5, -0.3, 0}, {2.5, 0, 2}));
+  for (double angle : {0.4, 1.9, 3.0}) {
+    const Eigen::Matrix3d R = rotation(angle, {0, 0, 1}) * rotation(0.3, {1, 0, 0});
+    const auto found = lt::surface_congruence(tower, moved(tower, R, 1.3, {5, 6, 7}));
+    ASSERT_TRUE(found) << angle;
+    EXPECT_LT(map_error(tower, found->transform, R, 1.3, {5, 6, 7}), 1e-6) << angle;
+  }
 }

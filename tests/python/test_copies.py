@@ -1,13 +1,17 @@
 """Issue 10 item 1: a copy of the example is lit exactly like the example with the default options
 (targets segmented, example not; METHOD.md 2).  Copies of real meshes (CGAL's cactus, Kenney lamp
 post, iron fence and house, a Princeton model) with scattered, chain and lattice lights: moved and
-rotated, re-triangulated (every triangle split at its centroid) and with every face doubled.
-Every copy is solved for real (reuse_copies off, so no copy borrows another's lights): each gets
-the example's count, and every example light has an output light within a quarter of the
-example's median light spacing (one to one).
+rotated, re-triangulated (every triangle split at its centroid), with every face doubled,
+uniformly scaled, and mirrored (with the winding turned outward again, and with it inverted as a
+negative scale leaves it).  Copy reuse is off (reuse_copies), so no copy borrows another target's
+lights: each is recognised as the example part up to a similarity (surface_congruence) and gets
+the example's lights mapped by it, whichever layout method the example part has: the example's
+count, every example light with an output light within a quarter of the example's median light
+spacing (one to one), radii x s and energies x s^2 for a copy scaled by s (issue 10 item 1's
+decision: what reuse_copies gives a scaled copy of a target).
 
-Uniformly scaled copies are measured apart: the MST keeps the example's spacing in world units
-(METHOD.md 6a), so a copy twice as large gets about twice the lights, at the example's spacing.
+Near copies (stretched 4 % along one axis: no similarity) are solved by the layout methods; a
+sparse string along the fence keeps its 8 lights where the stretch puts them.
 """
 
 import numpy as np
@@ -139,28 +143,48 @@ def doubled(mesh):
     return Mesh(mesh.vertices, np.vstack([mesh.faces, mesh.faces]))
 
 
-def placed(mesh, scale=1.0):
-    return Mesh(scale * mesh.vertices @ R.T + SHIFT, mesh.faces.copy())
+MIRROR = np.diag([-1.0, 1.0, 1.0])
 
 
+def placed(mesh, scale=1.0, linear=np.eye(3), flip=False):
+    """The mesh under x -> scale R linear x + SHIFT (faces turned round when flip)."""
+    faces = mesh.faces[:, ::-1].copy() if flip else mesh.faces.copy()
+    return Mesh(scale * mesh.vertices @ (R @ linear).T + SHIFT, faces)
+
+
+def unplace(points, scale=1.0, linear=np.eye(3)):
+    return (points - SHIFT) @ np.linalg.inv(scale * R @ linear).T
+
+
+# name: (make the copy, its scale, its linear part before R)
 COPIES = {
-    "rotated": placed,
-    "retriangulated": lambda m: placed(retriangulated(m)),
-    "doubled": lambda m: placed(doubled(m)),
+    "rotated": (placed, 1.0, np.eye(3)),
+    "retriangulated": (lambda m: placed(retriangulated(m)), 1.0, np.eye(3)),
+    "doubled": (lambda m: placed(doubled(m)), 1.0, np.eye(3)),
+    "scaled": (lambda m: placed(m, 1.7), 1.7, np.eye(3)),
+    "mirrored, outward": (lambda m: placed(m, 0.6, MIRROR, flip=True), 0.6, MIRROR),
+    "mirrored, inverted": (lambda m: placed(m, 1.0, MIRROR), 1.0, MIRROR),
 }
 
 
-def check_copies(example, positions, options=None):
+def check_copies(example, positions, options=None, copies=COPIES):
     lights = lights_of(positions)
     options = options or TransferOptions(reuse_copies=False)
-    targets = [make(example) for make in COPIES.values()]
+    targets = [make(example) for make, _, _ in copies.values()]
     result = transfer([example], lights, targets, options)
     tolerance = 0.25 * spacing(lights.positions)
-    for t, name in enumerate(COPIES):
-        got = (result.lights.positions[result.target == t] - SHIFT) @ R
+    for t, (name, (_, scale, linear)) in enumerate(copies.items()):
+        mine = result.target == t
+        got = unplace(result.lights.positions[mine], scale, linear)
         found, extra = found_extra(got, lights.positions, tolerance)
         assert (found, extra, len(got)) == (1.0, 0.0, len(lights)), (
             example.name, name, found, extra, len(got), len(lights))
+        # Each light is its source's, scaled: radius x s, energy x s^2, the colour as it is.
+        src = result.source_a[mine]
+        np.testing.assert_allclose(result.lights.radii[mine], scale * lights.radii[src])
+        np.testing.assert_allclose(result.lights.energies[mine], scale**2 * lights.energies[src])
+        np.testing.assert_array_equal(result.lights.colors[mine], lights.colors[src])
+        np.testing.assert_allclose(got, lights.positions[src], atol=1e-3 * tolerance)
     return result
 
 
@@ -195,23 +219,53 @@ def test_copies_are_exact_with_reuse_on_too(shared_data):
 
 
 def test_copies_of_a_lit_facade_lattice(shared_data):
-    # A window lattice goes to synthesis, whose quilting re-derives the pattern from texel grids
-    # that differ with the copy's voxel lattice: the count is kept, most lights land where the
-    # example's are, not all (measured: 18 of 20 on the rotated copy, within a quarter spacing).
+    # A window lattice goes to synthesis; its copies are lit exactly too (before
+    # surface_congruence: 18 of 20 on the rotated copy, the quilting re-deriving the pattern from
+    # texel grids that differ with the copy's voxel lattice; 0.30 found on a mirrored cactus).
     example = read(shared_data, "kenney_city_builder/obj/building-small-a.obj")
-    lights = lights_of(wall_lattice(example))
-    result = transfer([example], lights, [placed(example)], TransferOptions(reuse_copies=False))
+    result = check_copies(example, wall_lattice(example))
     assert set(result.method) == {"synthesis"}
-    got = (result.lights.positions - SHIFT) @ R
-    found, extra = found_extra(got, lights.positions, 0.25 * spacing(lights.positions))
-    assert len(got) == len(lights) and found >= 0.85, (found, extra, len(got))
 
 
-def test_a_uniformly_scaled_copy_keeps_the_examples_spacing(shared_data):
+def test_a_scaled_copy_of_the_example_is_lit_like_a_scaled_copy_of_a_target(shared_data):
+    # Issue 10 item 1's decision: one rule for both (before: the example's copy 2x the size got
+    # about 2x the lights at the example's spacing, METHOD 6a, while a copy of a target reused
+    # its lights scaled).
     example = read(shared_data, "kenney_graveyard_kit/obj/fenceIron.obj")
     lights = lights_of(top_string(example))
-    result = transfer([example], lights, [placed(example, 2.0)], TransferOptions())
-    assert set(result.method) == {"mst"}
-    assert 1.5 * len(lights) <= len(result.lights) <= 2.5 * len(lights)
-    ratio = spacing(result.lights.positions) / spacing(lights.positions)
-    assert 0.75 <= ratio <= 1.33, ratio
+    first, second = placed(example, 2.0), placed(example, 2.0)
+    second = Mesh(second.vertices * 1.5 - 7.0, second.faces)  # a copy of the first, scaled 1.5
+    for reuse in (False, True):
+        result = transfer([example], lights, [first, second], TransferOptions(reuse_copies=reuse))
+        assert result.report["solved_targets"] == (1 if reuse else 2)
+        a, b = (result.lights.positions[result.target == t] for t in (0, 1))
+        assert len(a) == len(b) == len(lights)
+        np.testing.assert_allclose(unplace(a, 2.0), lights.positions, atol=1e-6)
+        np.testing.assert_allclose(b, 1.5 * a - 7.0, atol=1e-6)
+        np.testing.assert_allclose(result.lights.radii[result.target == 1], 3.0 * lights.radii)
+
+
+def stretched(mesh, factor=1.04):
+    """The mesh stretched along x then placed: no similarity maps the example onto it."""
+    return placed(Mesh(mesh.vertices * [factor, 1.0, 1.0], mesh.faces.copy()))
+
+
+@pytest.mark.parametrize(
+    "relative, pattern",
+    [
+        ("kenney_graveyard_kit/obj/fenceIron.obj", lambda m: top_string(m, n=8)),
+        ("cgal/cactus.off", scattered),
+    ],
+)
+def test_near_copies_solved_by_the_methods_keep_the_lights(shared_data, relative, pattern):
+    # A sparse string along the fence (8 lights, about 9 spike spacings apart) on a copy 4 %
+    # longer: before the chord check of the MST (kDetour) its geodesics between spike tips
+    # measured 1.4-2.6x the example's on the turned copy and it got 7 lights, 2 of 8 in place.
+    example = read(shared_data, relative)
+    lights = lights_of(pattern(example))
+    result = transfer([example], lights, [stretched(example)], TransferOptions(reuse_copies=False))
+    assert result.report["target_parts"][0]["method"] == "mst"
+    want = lights.positions * [1.04, 1.0, 1.0]
+    got = unplace(result.lights.positions)
+    found, extra = found_extra(got, want, 0.25 * spacing(lights.positions))
+    assert (found, extra, len(got)) == (1.0, 0.0, len(lights)), (found, extra, len(got))
