@@ -31,8 +31,9 @@ int add_example_pieces(std::vector<TransferPart>& example_parts, ExampleLights& 
     auto& split = pieces[static_cast<std::size_t>(e)];
     if (split.empty()) continue;
     // The whole part's lights, each to its nearest piece.
-    const Lights& own = example_lights.lights[static_cast<std::size_t>(e)];
-    const std::vector<int>& rows = example_lights.rows[static_cast<std::size_t>(e)];
+    const Lights own = example_lights.lights[static_cast<std::size_t>(e)];  // copies: the
+    // vectors grow below
+    const std::vector<int> rows = example_lights.rows[static_cast<std::size_t>(e)];
     std::vector<VectorXd> offsets(split.size());
     if (own.size() > 0)
       for (std::size_t p = 0; p < split.size(); ++p)

@@ -218,7 +218,7 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
                      plan.matches, params, progress.sub());
   if (params.segment_targets)
     take_whole_matches(plan.target_parts, plan.matches, params.max_match_distance, params.seed,
-                       progress.sub());
+                       progress.sub(), &plan.example_parts);
   orient_open_parts(plan.example_parts, plan.target_parts, plan.matches, params.seed);
   plan.timings.emplace_back("descriptors", seconds_since(t0));
   t0 = Clock::now();

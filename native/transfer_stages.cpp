@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "congruent_meshes.h"
 #include "detail/cancel_flag.h"
 #include "detail/pipeline_parts.h"
 #include "mesh_intake.h"
@@ -178,7 +179,8 @@ TransferPart join_parts(const std::vector<TransferPart>& parts, std::size_t begi
 }  // namespace
 
 int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& matches,
-                       double max_distance, std::uint64_t seed, const ProgressCallback& progress) {
+                       double max_distance, std::uint64_t seed, const ProgressCallback& progress,
+                       const std::vector<TransferPart>* example_parts) {
   detail::CancelFlag cancel(progress, "describing parts");
   std::vector<std::pair<std::size_t, std::size_t>> groups;  // [begin, end) of each target
   for (std::size_t i = 0; i < target_parts.size(); ++i)
@@ -202,8 +204,20 @@ int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& mat
   });
   cancel.check(1.0);
   VectorXd whole_distance;
-  const VectorXi whole_match =
-      match_parts(matches.example, described, max_distance, &whole_distance);
+  VectorXi whole_match = match_parts(matches.example, described, max_distance, &whole_distance);
+  // A whole that is an example part up to a similarity (a mirrored copy whose inverted winding
+  // turned its SDF inside out, say) is that part's copy whatever its descriptor says.
+  std::vector<char> congruent(split.size(), 0);
+  if (example_parts)
+    tbb::parallel_for(std::size_t{0}, split.size(), [&](std::size_t k) {
+      for (std::size_t e = 0; e < example_parts->size() && !congruent[k]; ++e)
+        if (surface_congruence((*example_parts)[e].geometry, wholes[k].geometry)) {
+          congruent[k] = 1;
+          whole_match[static_cast<Eigen::Index>(k)] = static_cast<int>(e);
+          whole_distance[static_cast<Eigen::Index>(k)] =
+              descriptor_distance(matches.example[e], described[k]);
+        }
+    });
   std::vector<int> taken_as(groups.size(), -1);  // index into wholes, or -1: keep the parts
   int taken = 0;
   for (std::size_t k = 0; k < split.size(); ++k) {
@@ -214,7 +228,7 @@ int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& mat
             .minCoeff();
     const double whole = whole_distance[static_cast<Eigen::Index>(k)];
     if (whole_match[static_cast<Eigen::Index>(k)] >= 0 &&
-        (whole < parts_best || whole <= kCopyDistance)) {
+        (whole < parts_best || whole <= kCopyDistance || congruent[k])) {
       taken_as[split[k]] = static_cast<int>(k);
       ++taken;
     }

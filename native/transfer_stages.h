@@ -100,14 +100,17 @@ constexpr double kCopyDistance = 0.02;
 /// before splitting (TransferPart::whole: the faces in their order, so its frame is the frame of
 /// the unsegmented mesh), not the parts glued back.  Targets keep their order.
 /// A whole within kCopyDistance of an example part is a copy of it and taken whole even where a
-/// part ties it (the parts of a copy match the example's pieces as closely, add_example_pieces).
+/// part ties it (the parts of a copy match the example's pieces as closely, add_example_pieces),
+/// and so is a whole that is one of `example_parts` (if given) up to a similarity
+/// (surface_congruence), matched to that part.
 /// @param[in,out] target_parts  parts of every target, grouped by mesh in mesh order.
 /// @param[in,out] matches       match_target_parts of those parts; updated to the new parts.
 /// @return the number of targets taken as a whole.
 /// @throws Cancelled when `progress` (polled between targets) says stop.
 int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& matches,
                        double max_distance, std::uint64_t seed,
-                       const ProgressCallback& progress = {});
+                       const ProgressCallback& progress = {},
+                       const std::vector<TransferPart>* example_parts = nullptr);
 
 /// The layout method of each example part and how it was chosen.
 struct ExampleMethod {

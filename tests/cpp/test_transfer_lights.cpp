@@ -260,3 +260,43 @@ TEST(TransferLights, SdfOnlyWhereSomethingReadsIt) {
   EXPECT_EQ(parts[0].sdf.size(), 0);
   EXPECT_EQ(split_into_parts(kHead, 0, false, true, p.segmentation)[0].sdf.size(), 12);
 }
+
+TEST(TransferLights, MirroredAndScaledCopiesOfTheExampleGetItsLights) {
+  // Issue 10 items 1 and 3: copies of the example (segmented targets, reuse_copies off), a
+  // mirrored one with each winding and one scaled by 1.5, get the example's lights mapped.
+  const TriangleMesh cactus = test::shared_mesh("cgal/cactus.off");
+  MatrixX3d p(4, 3);
+  const Vector3d lo = cactus.V.colwise().minCoeff(), hi = cactus.V.colwise().maxCoeff();
+  for (int i = 0; i < 4; ++i) p.row(i) = (lo + (hi - lo) * (0.2 + 0.2 * i)).transpose();
+  const Lights lights = lights_of(p);
+  const Matrix3d mirror = Vector3d(-1, 1, 1).asDiagonal();
+  const Matrix3d R = Eigen::AngleAxisd(0.7, Vector3d(0.2, 1, 0.4).normalized()).toRotationMatrix();
+  const Vector3d shift(30, -4, 2);
+  struct Copy {
+    Matrix3d linear;
+    double scale;
+    bool flip;
+  };
+  const std::vector<Copy> copies = {
+      {R, 1.0, false}, {R * mirror, 1.0, false}, {R * mirror, 1.0, true}, {R, 1.5, false}};
+  std::vector<TriangleMesh> targets;
+  for (const Copy& c : copies) {
+    TriangleMesh t = cactus;
+    for (Eigen::Index v = 0; v < t.V.rows(); ++v)
+      t.V.row(v) = (c.scale * (c.linear * cactus.V.row(v).transpose()) + shift).transpose();
+    if (c.flip) t.F.col(1).swap(t.F.col(2));
+    targets.push_back(t);
+  }
+  TransferParameters params;
+  params.reuse_copies = false;
+  const TransferResult r = transfer_lights({cactus}, lights, targets, params);
+  ASSERT_EQ(r.lights.size(), 4 * lights.size());
+  for (int i = 0; i < r.lights.size(); ++i) {
+    const Copy& c = copies[static_cast<std::size_t>(r.target[i])];
+    const Vector3d want =
+        c.scale * (c.linear * lights.positions.row(r.source_a[i]).transpose()) + shift;
+    EXPECT_LT((r.lights.positions.row(i).transpose() - want).norm(), 1e-6) << i;
+    EXPECT_NEAR(r.lights.radii[i], c.scale * lights.radii[r.source_a[i]], 1e-12);
+    EXPECT_NEAR(r.lights.energies[i], c.scale * c.scale * lights.energies[r.source_a[i]], 1e-9);
+  }
+}

@@ -167,24 +167,46 @@ COPIES = {
 }
 
 
+def similarity(x, y):
+    """Least-squares y ~ s Q x + t over corresponding rows (Umeyama; Q may be a reflection)."""
+    mx, my = x.mean(axis=0), y.mean(axis=0)
+    u, sigma, vt = np.linalg.svd((y - my).T @ (x - mx) / len(x))
+    q = u @ vt
+    s = sigma.sum() / ((x - mx) ** 2).sum(axis=1).mean()
+    return s, q, my - s * q @ mx
+
+
+def farthest_from(points, cloud):
+    """The largest distance of a point to its nearest point of the cloud."""
+    return max(np.linalg.norm(cloud - p, axis=1).min() for p in points)
+
+
 def check_copies(example, positions, options=None, copies=COPIES):
+    """Each copy gets every example light once, at T(light) for one similarity T that brings the
+    example's surface onto the copy (its vertices onto the copy's vertices: the copy's own map,
+    or that map after a symmetry of the example, which is as right: a mirror image of the
+    symmetric lantern is a turned copy of it), radius x s, energy x s^2, colour as it is."""
     lights = lights_of(positions)
     options = options or TransferOptions(reuse_copies=False)
     targets = [make(example) for make, _, _ in copies.values()]
     result = transfer([example], lights, targets, options)
-    tolerance = 0.25 * spacing(lights.positions)
+    size = np.linalg.norm(np.ptp(example.vertices, axis=0))
+    probe = example.vertices[:: max(1, len(example.vertices) // 500)]
     for t, (name, (_, scale, linear)) in enumerate(copies.items()):
         mine = result.target == t
-        got = unplace(result.lights.positions[mine], scale, linear)
-        found, extra = found_extra(got, lights.positions, tolerance)
-        assert (found, extra, len(got)) == (1.0, 0.0, len(lights)), (
-            example.name, name, found, extra, len(got), len(lights))
-        # Each light is its source's, scaled: radius x s, energy x s^2, the colour as it is.
         src = result.source_a[mine]
+        assert sorted(src) == list(range(len(lights))), (example.name, name, sorted(src))
+        got = result.lights.positions[mine]
+        want = placed(Mesh(lights.positions[src], np.zeros((0, 3), np.int32)), scale, linear)
+        if np.abs(got - want.vertices).max() > 1e-6 * size * scale:  # another symmetry?
+            s, q, shift = similarity(lights.positions[src], got)
+            residual = np.abs(got - (s * lights.positions[src] @ q.T + shift)).max()
+            assert residual < 1e-6 * size * scale and abs(s - scale) < 1e-6, (name, residual, s)
+            onto = farthest_from(s * probe @ q.T + shift, targets[t].vertices)
+            assert onto < 1e-6 * size * scale, (example.name, name, onto)
         np.testing.assert_allclose(result.lights.radii[mine], scale * lights.radii[src])
         np.testing.assert_allclose(result.lights.energies[mine], scale**2 * lights.energies[src])
         np.testing.assert_array_equal(result.lights.colors[mine], lights.colors[src])
-        np.testing.assert_allclose(got, lights.positions[src], atol=1e-3 * tolerance)
     return result
 
 
