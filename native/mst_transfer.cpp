@@ -311,8 +311,12 @@ struct Placement {
 struct ChainTarget {
   const MstTree& tree;
   const VectorXd& ratio;  ///< per edge, the target / example length counted (see kDetour).
+  const VectorXd& chord;  ///< per edge, the ratio of the straight chords (0 where unknown).
   const VectorXi& mapped;
   const MatrixX3d& target_feet;
+  /// K x 3 example feet carried through the frames (on a copy: exactly the copy's feet); the
+  /// example's own lights are placed here, refinement snaps them onto the surface.
+  const MatrixX3d& mapped_points;
   const std::vector<EdgePath>& paths;
   const MstParameters& params;
 };
@@ -338,7 +342,12 @@ void place_on_chain(const ChainTarget& c, const std::vector<int>& nodes,
   // with the direction of the chain against the lattice, which would otherwise add or drop a
   // light on a long chain and shift every light along it.
   const double expected = alpha * static_cast<double>(edges.size());
-  const bool keep = std::abs(total - expected) <= kKeepCount * expected;
+  // Either measure may say so: thin bars and spikes voxelize differently on a turned or slightly
+  // stretched copy, and their geodesics then differ by 10-15 % where the chords do not.
+  double chord_spans = 0.0;
+  for (int ce : edges) chord_spans += c.chord[ce] > 0.0 ? c.chord[ce] : c.ratio[ce];
+  const bool keep = std::abs(total - expected) <= kKeepCount * expected ||
+                    std::abs(alpha * chord_spans - expected) <= kKeepCount * expected;
   const double wanted = keep ? expected : total;
   if (!(wanted + static_cast<double>(inserted.size()) < static_cast<double>(kMaxPlacedPerPart)))
     throw std::invalid_argument(
@@ -354,7 +363,7 @@ void place_on_chain(const ChainTarget& c, const std::vector<int>& nodes,
   for (long j = 1; j < m; ++j) {
     if (own_nodes) {
       const int v = nodes[static_cast<std::size_t>(j)];
-      inserted.push_back({c.mapped[v], row(c.target_feet, v), v, v, 0.0});
+      inserted.push_back({c.mapped[v], row(c.mapped_points, v), v, v, 0.0});
       continue;
     }
     const double u = spans * static_cast<double>(j) / static_cast<double>(m);
@@ -407,7 +416,7 @@ std::vector<Placement> end_nodes(const ChainTarget& c, const std::vector<char>& 
         best = w;
       }
     }
-    out.push_back({c.mapped[best], row(c.target_feet, best), best, best, 0.0});
+    out.push_back({c.mapped[best], row(c.mapped_points, best), best, best, 0.0});
   }
   return out;
 }
@@ -592,7 +601,7 @@ Placements transfer_mst(const MstExample& ex, const PartFrame& example_frame,
     cancel.check(0.9);
   }
   // Per edge, the ratio counted: the geodesic one unless it strays from the chords' (kDetour).
-  VectorXd ratio = VectorXd::Zero(n_edges);
+  VectorXd ratio = VectorXd::Zero(n_edges), chords = VectorXd::Zero(n_edges);
   for (int e = 0; e < n_edges; ++e) {
     const int a = tree.edges(e, 0), b = tree.edges(e, 1);
     if (!(tree.example_length[e] > 0.0)) continue;
@@ -600,9 +609,11 @@ Placements transfer_mst(const MstExample& ex, const PartFrame& example_frame,
     const double chord_s = (row(ex.feet, a) - row(ex.feet, b)).norm();
     if (tree.kind[e] != static_cast<int>(MstEdgeKind::kGeodesic) || !(chord_s > 0.0)) continue;
     const double chord = (row(mapped_points, a) - row(mapped_points, b)).norm() / chord_s;
+    chords[e] = chord;
     if (chord > 0.0 && std::abs(ratio[e] / chord - 1.0) > kDetour) ratio[e] = chord;
   }
-  Placements result = place_along_chains({tree, ratio, mapped, target_feet, paths, params});
+  Placements result =
+      place_along_chains({tree, ratio, chords, mapped, target_feet, mapped_points, paths, params});
   if (tree_out) *tree_out = std::move(tree);
   cancel.check(1.0);
   return result;

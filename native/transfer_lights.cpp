@@ -15,7 +15,6 @@
 
 #include "congruent_meshes.h"
 #include "detail/pipeline_parts.h"
-#include "example_pieces.h"
 #include "orient_parts.h"
 #include "pair_placement.h"
 #include "parameter_ranges.h"
@@ -214,8 +213,6 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
   progress.report(0.32, "describing parts");
   plan.matches = match_target_parts(plan.example_parts, plan.target_parts,
                                     params.max_match_distance, params.seed, progress.sub());
-  add_example_pieces(plan.example_parts, plan.example_lights, lights, plan.target_parts,
-                     plan.matches, params, progress.sub());
   if (params.segment_targets)
     take_whole_matches(plan.target_parts, plan.matches, params.max_match_distance, params.seed,
                        progress.sub(), &plan.example_parts);

@@ -100,9 +100,10 @@ constexpr double kCopyDistance = 0.02;
 /// before splitting (TransferPart::whole: the faces in their order, so its frame is the frame of
 /// the unsegmented mesh), not the parts glued back.  Targets keep their order.
 /// A whole within kCopyDistance of an example part is a copy of it and taken whole even where a
-/// part ties it (the parts of a copy match the example's pieces as closely, add_example_pieces),
+/// part ties it (a part of the copy that is a copy of an example part matches it as closely),
 /// and so is a whole that is one of `example_parts` (if given) up to a similarity
-/// (surface_congruence), matched to that part.
+/// (surface_congruence, which a descriptor can miss: a mirrored copy whose inverted winding
+/// turned its SDF inside out), matched to that part.
 /// @param[in,out] target_parts  parts of every target, grouped by mesh in mesh order.
 /// @param[in,out] matches       match_target_parts of those parts; updated to the new parts.
 /// @return the number of targets taken as a whole.
