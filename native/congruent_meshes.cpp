@@ -269,6 +269,34 @@ double distance_to(const detail::SurfaceQuery& surface, const SimilarityTransfor
   return worst ? most : sum / std::max<Eigen::Index>(1, points.rows());
 }
 
+/// At most n faces of a mesh, at an even stride.
+std::vector<int> sampled_faces(const TriangleMesh& mesh, Eigen::Index n) {
+  std::vector<int> out;
+  const Eigen::Index m = mesh.F.rows();
+  for (Eigen::Index i = 0; i < std::min(n, m); ++i)
+    out.push_back(static_cast<int>(m <= n ? i : i * m / n));
+  return out;
+}
+
+/// Area-weighted mean of (rotation * source face normal) . (target pseudo-normal where the face
+/// centroid lands), in [-1, 1]: +1 when the map keeps the side each surface's normals face.
+double normal_agreement(const TriangleMesh& source, const std::vector<int>& faces,
+                        const SimilarityTransform& t, const detail::SurfaceQuery& target) {
+  double sum = 0.0, weight = 0.0;
+  for (int f : faces) {
+    const Vector3d a = source.V.row(source.F(f, 0)).transpose();
+    const Vector3d b = source.V.row(source.F(f, 1)).transpose();
+    const Vector3d c = source.V.row(source.F(f, 2)).transpose();
+    const Vector3d n = (b - a).cross(c - a);
+    const double area = n.norm();
+    if (!(area > 0.0)) continue;
+    const detail::SurfaceHit hit = target.closest(t.apply((a + b + c) / 3.0));
+    sum += (t.rotation * n).dot(hit.normal);
+    weight += area;
+  }
+  return weight > 0.0 ? sum / weight : 0.0;
+}
+
 SimilarityTransform inverse(const SimilarityTransform& t) {
   SimilarityTransform out;
   out.rotation = t.rotation.transpose();
@@ -364,12 +392,22 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
   std::sort(scored.begin(), scored.end(), [](const Scored& x, const Scored& y) {
     return x.score != y.score ? x.score < y.score : x.order < y.order;
   });
-  constexpr std::size_t kPolished = 4;
+  // The best few, and every other candidate that already fits exactly (a symmetry of the
+  // source: a box's turns, a pane's flip), at most kCandidates in all.
+  constexpr std::size_t kPolished = 4, kCandidates = 16;
+  const double exact = 1e-9 * b.diagonal;
   std::optional<Congruence> best;
+  double best_agreement = -2.0;
   std::optional<detail::SurfaceQuery> source_surface;
   MatrixX3d target_points;
-  for (std::size_t c = 0; c < std::min(kPolished, scored.size()); ++c) {
-    const SimilarityTransform t = polish(scored[c].transform, target_surface, fine);
+  const std::vector<int> faces = sampled_faces(source, 500);
+  std::size_t tried = 0;
+  for (std::size_t c = 0; c < scored.size() && tried < kCandidates; ++c) {
+    if (c >= kPolished && scored[c].score > exact) break;
+    ++tried;
+    const SimilarityTransform t = scored[c].score > exact
+                                      ? polish(scored[c].transform, target_surface, fine)
+                                      : scored[c].transform;
     const double forward = distance_to(target_surface, t, source_points, true);
     if (forward > params.tolerance * b.diagonal) continue;
     if (!source_surface) {
@@ -380,9 +418,18 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
     if (back > params.tolerance * b.diagonal) continue;
     const double error = std::max(forward, back);
     const bool mirrored = t.rotation.determinant() < 0.0;
-    if (!best || error < best->error - 1e-12 * b.diagonal ||
-        (std::abs(error - best->error) <= 1e-12 * b.diagonal && best->mirrored && !mirrored))
+    const double agreement = normal_agreement(source, faces, t, target_surface);
+    // Sides first: of two symmetries, the one that keeps the surfaces' normals on the same side
+    // (a light inside a lantern pane stays inside); then the smaller error, proper first.
+    const bool better =
+        !best || agreement > best_agreement + 0.5 ||
+        (agreement > best_agreement - 0.5 &&
+         (error < best->error - 1e-12 * b.diagonal ||
+          (std::abs(error - best->error) <= 1e-12 * b.diagonal && best->mirrored && !mirrored)));
+    if (better) {
       best = Congruence{0, t, mirrored, error};
+      best_agreement = agreement;
+    }
   }
   return best;
 }

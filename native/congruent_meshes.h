@@ -83,8 +83,10 @@ struct SurfaceCongruenceParameters {
 /// every vertex and face centroid of each surface, mapped onto the other, lies within tolerance x
 /// the other's bounding-box diagonal of it (CGAL AABB trees), and the areas agree within 1e-3.
 /// Where all three moments tie (sphere-like parts) no candidate is tried: nullopt.
-/// Of several verified transforms (a symmetric part) the one with the smallest error is kept,
-/// proper rotations first on ties.  Time O(F log F) when the moments agree, O(F) otherwise.
+/// Of several verified transforms (a symmetric part: the best four candidates and up to 16 that
+/// fit exactly are verified) the one that keeps the surfaces' normals facing alike is kept (a
+/// pane's flip would carry a light from inside a lantern to outside), then the one with the
+/// smallest error, proper rotations first on ties.  Time O(F log F) when the moments agree, O(F) otherwise.
 /// Deterministic.
 /// @param[in] source, target  meshes after intake (finite V, valid F, positive area).
 /// @return target ≈ transform(source) with its largest deviation (`error`, world units of the
