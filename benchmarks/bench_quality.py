@@ -6,7 +6,9 @@ example's) and spacing ratio (median nearest-neighbour distance over the example
 target is a copy (identity, rigid, re-meshed, mirrored) the expected lights are the example's
 moved with it; for the others (stretched, low-wide, L-shaped) only the ratios mean something
 (found / extra are left blank); the lamp-post case expects one light in each glass of the double
-lantern, the fence case the example string carried along a fence 1.5x as long.
+lantern, the fence case the example string carried along a fence 1.5x as long.  Scaled copies
+expect the example's lights scaled with them (issue 10 item 1's decision); the near copy, the
+string stretched with it.
 
 Run it against two builds of the module for a before / after table:
 
@@ -138,7 +140,30 @@ def cases():
     out.append(("rigid fence (string above the spikes)", fence, string, moved(fence),
                 string @ R.T + T))
     out.append(("fence 1.5x long", fence, string, long, None))
+    # Issue 10 session 4: copies lit through the synthesis, mirrored with either winding, scaled
+    # copies of the example, and a near copy (4 % longer: no similarity) of the sparse string.
+    flip = np.diag([-1.0, 1.0, 1.0])
+    windows = shapes_wall_lattice(house)
+    out += [
+        ("rigid house (lattice, synthesis)", house, windows, moved(house), windows @ R.T + T),
+        ("mirrored house (lattice), outward winding", house, windows,
+         a.Mesh(house.vertices @ (R @ flip).T + T, house.faces[:, ::-1].copy()),
+         windows @ (R @ flip).T + T),
+        ("mirrored cactus, outward winding", cactus, scatter,
+         a.Mesh(cactus.vertices @ flip.T, cactus.faces[:, ::-1].copy()), scatter @ flip),
+        ("scaled 1.7x cactus", cactus, scatter, moved(cactus, 1.7 * R), 1.7 * scatter @ R.T + T),
+        ("scaled 0.5x house (lattice)", house, windows, moved(house, 0.5 * R),
+         0.5 * windows @ R.T + T),
+        ("fence 4 % long (near copy)", fence, string,
+         a.Mesh(V * [1.04, 1.0, 1.0], fence.faces.copy()), string * [1.04, 1.0, 1.0]),
+    ]  # fmt: skip
     return out
+
+
+def shapes_wall_lattice(mesh):
+    from test_copies import wall_lattice  # the copy tests' window lattice on a facade
+
+    return wall_lattice(mesh)
 
 
 def read_lantern(name):

@@ -145,15 +145,16 @@ def doubled(mesh):
 
 
 MIRROR = np.diag([-1.0, 1.0, 1.0])
+IDENTITY = np.eye(3)
 
 
-def placed(mesh, scale=1.0, linear=np.eye(3), flip=False):
+def placed(mesh, scale=1.0, linear=IDENTITY, flip=False):
     """The mesh under x -> scale R linear x + SHIFT (faces turned round when flip)."""
     faces = mesh.faces[:, ::-1].copy() if flip else mesh.faces.copy()
     return Mesh(scale * mesh.vertices @ (R @ linear).T + SHIFT, faces)
 
 
-def unplace(points, scale=1.0, linear=np.eye(3)):
+def unplace(points, scale=1.0, linear=IDENTITY):
     return (points - SHIFT) @ np.linalg.inv(scale * R @ linear).T
 
 

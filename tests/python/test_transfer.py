@@ -547,3 +547,57 @@ def test_an_open_facade_is_lit_on_the_same_side_when_flipped_or_rotated():
         assert np.all(got[:, 1] < -0.2), got[:, 1]  # in front, where the example's are
         found, extra = found_extra(got, pts, 0.25)
         assert found == 1.0 and extra == 0.0, (found, extra)
+
+
+def _rows_on_facade(rows, gap, cols=12, step=0.6):
+    """rows x cols lights 5 cm in front of the facade, `step` apart along a row, the rows
+    gap x step apart."""
+    return np.array([[1.0 + c * step, -0.05, 1.0 + r * gap * step]
+                     for r in range(rows) for c in range(cols)])  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "rows, gap, method",
+    [(2, 2.5, "mst"), (4, 3.0, "mst"), (2, 1.0, "synthesis"), (2, 2.0, "synthesis")],
+    ids=["2-rows-2.5-apart", "4-rows-3-apart", "2xN-grid", "2xN-grid-2-apart"],
+)
+def test_auto_method_of_rows_and_2xn_grids_through_the_pipeline(rows, gap, method):
+    # Issue 10 item 4 end to end: rows 2.5-3 spacings apart are strings (mst), a 2 x N grid up to
+    # 2 spacings apart is a lattice (synthesis); the stretched target keeps the method.
+    lights = lights_of(_rows_on_facade(rows, gap))
+    target = box([0, 0, 0], [13.0, 0.5, 6.0], "wider facade")
+    result = transfer([facade()], lights, [target], TransferOptions(segment_targets=False))
+    assert result.report["example_parts"][0]["method"] == method
+    assert set(result.method) == {method}
+    assert len(result.lights) >= len(lights)
+
+
+def chandelier():
+    """A hub (a vertical rod) with three tiers of 12 arms (thin boxes, 0.3, 0.6 and 0.9 long,
+    0.4 apart in height), and a lamp 3 cm above the tip of every arm: a 3-D scatter."""
+    parts, lamps = [box([-0.05, -0.05, -0.2], [0.05, 0.05, 1.0])], []
+    for tier in range(3):
+        r, z = 0.3 * (tier + 1), 0.4 * tier
+        for i in range(12):
+            t = 2 * np.pi * (i + 0.5 * tier) / 12
+            d = np.array([np.cos(t), np.sin(t), 0.0])
+            arm = box([0.0, -0.015, z - 0.015], [r, 0.015, z + 0.015])
+            c, s = d[0], d[1]
+            Rz = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+            parts.append(moved(arm, Rz))
+            lamps.append(r * d + [0, 0, z + 0.045])
+    return combine(*parts), np.array(lamps)
+
+
+def test_a_chandelier_gets_mst_and_keeps_its_lamps_on_a_taller_copy():
+    # A 3-D scatter goes to mst, never to a lattice; a chandelier 1.3x taller (not a similarity)
+    # keeps one lamp per arm tip: the count and the spacing within 25 %.
+    mesh, lamps = chandelier()
+    lights = lights_of(lamps)
+    taller = Mesh(mesh.vertices * [1.0, 1.0, 1.3], mesh.faces.copy())
+    result = transfer([mesh], lights, [taller], TransferOptions(segment_targets=False))
+    assert result.report["example_parts"][0]["method"] == "mst"
+    assert len(result.lights) == len(lamps)
+    want = lamps * [1.0, 1.0, 1.3]
+    found, extra = found_extra(result.lights.positions, want, 0.1)
+    assert found >= 0.9, (found, extra)
