@@ -314,9 +314,6 @@ struct ChainTarget {
   const VectorXd& chord;  ///< per edge, the ratio of the straight chords (0 where unknown).
   const VectorXi& mapped;
   const MatrixX3d& target_feet;
-  /// K x 3 example feet carried through the frames (on a copy: exactly the copy's feet); the
-  /// example's own lights are placed here, refinement snaps them onto the surface.
-  const MatrixX3d& mapped_points;
   const std::vector<EdgePath>& paths;
   const MstParameters& params;
 };
@@ -363,7 +360,7 @@ void place_on_chain(const ChainTarget& c, const std::vector<int>& nodes,
   for (long j = 1; j < m; ++j) {
     if (own_nodes) {
       const int v = nodes[static_cast<std::size_t>(j)];
-      inserted.push_back({c.mapped[v], row(c.mapped_points, v), v, v, 0.0});
+      inserted.push_back({c.mapped[v], row(c.target_feet, v), v, v, 0.0});
       continue;
     }
     const double u = spans * static_cast<double>(j) / static_cast<double>(m);
@@ -416,7 +413,7 @@ std::vector<Placement> end_nodes(const ChainTarget& c, const std::vector<char>& 
         best = w;
       }
     }
-    out.push_back({c.mapped[best], row(c.mapped_points, best), best, best, 0.0});
+    out.push_back({c.mapped[best], row(c.target_feet, best), best, best, 0.0});
   }
   return out;
 }
@@ -612,8 +609,7 @@ Placements transfer_mst(const MstExample& ex, const PartFrame& example_frame,
     chords[e] = chord;
     if (chord > 0.0 && std::abs(ratio[e] / chord - 1.0) > kDetour) ratio[e] = chord;
   }
-  Placements result =
-      place_along_chains({tree, ratio, chords, mapped, target_feet, mapped_points, paths, params});
+  Placements result = place_along_chains({tree, ratio, chords, mapped, target_feet, paths, params});
   if (tree_out) *tree_out = std::move(tree);
   cancel.check(1.0);
   return result;

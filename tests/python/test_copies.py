@@ -285,7 +285,7 @@ def test_near_copies_solved_by_the_methods_keep_the_lights(shared_data, relative
     # A sparse string along the fence (8 lights, about 9 spike spacings apart) on a copy 4 %
     # longer: before the chord check of the MST (kDetour) its geodesics between spike tips
     # measured 0.88-0.9x the example's on the turned copy (the chords 1.04x) and it got 7 lights,
-    # 2 of 8 in place; now 8, one of them 0.44 (1.2 quarter spacings) off.
+    # 2 of 8 in place; now 8, one of them 0.44 (1.2 quarter spacings) off (unturned: 8 of 8).
     example = read(shared_data, relative)
     lights = lights_of(pattern(example))
     result = transfer([example], lights, [stretched(example)], TransferOptions(reuse_copies=False))
