@@ -397,10 +397,21 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
   constexpr std::size_t kPolished = 4, kCandidates = 16;
   const double exact = 1e-9 * b.diagonal;
   std::optional<Congruence> best;
-  double best_agreement = -2.0;
   std::optional<detail::SurfaceQuery> source_surface;
   MatrixX3d target_points;
   const std::vector<int> faces = sampled_faces(source, 500);
+  // Each candidate is checked on at most 2000 points each way; the preferred one that passes
+  // is then checked on every vertex and face centroid (the next one if it fails).
+  const MatrixX3d target_fine = strided(check_points(target), 2000);
+  struct Verified {
+    int side;  // 2: the map keeps the normals' side, 1: unsure, 0: it turns them over
+    double error;
+    bool mirrored;
+    std::size_t order;
+    SimilarityTransform transform;
+  };
+  std::vector<Verified> verified;
+  const double limit = params.tolerance * b.diagonal;
   std::size_t tried = 0;
   for (std::size_t c = 0; c < scored.size() && tried < kCandidates; ++c) {
     if (c >= kPolished && scored[c].score > exact) break;
@@ -408,28 +419,35 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
     const SimilarityTransform t = scored[c].score > exact
                                       ? polish(scored[c].transform, target_surface, fine)
                                       : scored[c].transform;
-    const double forward = distance_to(target_surface, t, source_points, true);
-    if (forward > params.tolerance * b.diagonal) continue;
-    if (!source_surface) {
-      source_surface.emplace(source);
-      target_points = check_points(target);
-    }
-    const double back = distance_to(*source_surface, inverse(t), target_points, true) * scale;
-    if (back > params.tolerance * b.diagonal) continue;
-    const double error = std::max(forward, back);
-    const bool mirrored = t.rotation.determinant() < 0.0;
+    const double forward = distance_to(target_surface, t, fine, true);
+    if (forward > limit) continue;
+    if (!source_surface) source_surface.emplace(source);
+    const double back = distance_to(*source_surface, inverse(t), target_fine, true) * scale;
+    if (back > limit) continue;
     const double agreement = normal_agreement(source, faces, t, target_surface);
-    // Sides first: of two symmetries, the one that keeps the surfaces' normals on the same side
-    // (a light inside a lantern pane stays inside); then the smaller error, proper first.
-    const bool better =
-        !best || agreement > best_agreement + 0.5 ||
-        (agreement > best_agreement - 0.5 &&
-         (error < best->error - 1e-12 * b.diagonal ||
-          (std::abs(error - best->error) <= 1e-12 * b.diagonal && best->mirrored && !mirrored)));
-    if (better) {
-      best = Congruence{0, t, mirrored, error};
-      best_agreement = agreement;
-    }
+    verified.push_back({agreement > 0.5    ? 2
+                        : agreement > -0.5 ? 1
+                                           : 0,
+                        std::max(forward, back), t.rotation.determinant() < 0.0, c, t});
+  }
+  // Sides first: of two symmetries, the one that keeps the surfaces' normals on the same side
+  // (a light inside a lantern pane stays inside); then the smaller error, proper first.
+  const double tie = 1e-12 * b.diagonal;
+  std::sort(verified.begin(), verified.end(), [&](const Verified& x, const Verified& y) {
+    if (x.side != y.side) return x.side > y.side;
+    if (std::abs(x.error - y.error) > tie) return x.error < y.error;
+    if (x.mirrored != y.mirrored) return !x.mirrored;
+    return x.order < y.order;
+  });
+  for (const Verified& v : verified) {
+    if (target_points.rows() == 0) target_points = check_points(target);
+    const double forward = distance_to(target_surface, v.transform, source_points, true);
+    if (forward > limit) continue;
+    const double back =
+        distance_to(*source_surface, inverse(v.transform), target_points, true) * scale;
+    if (back > limit) continue;
+    best = Congruence{0, v.transform, v.mirrored, std::max(forward, back)};
+    break;
   }
   return best;
 }
