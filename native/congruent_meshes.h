@@ -81,7 +81,9 @@ struct SurfaceCongruenceParameters {
 /// where two principal moments tie within 1e-3 of their sum, every turn about the third axis, 5
 /// degrees apart); the best few are polished by closest-point Umeyama iterations and verified:
 /// every vertex and face centroid of each surface, mapped onto the other, lies within tolerance x
-/// the other's bounding-box diagonal of it (CGAL AABB trees), and the areas agree within 1e-3.
+/// the other's bounding-box diagonal of it (CGAL AABB trees; each candidate first on 2000 points
+/// each way).  Before any of that, the scale from the areas and the one from the second moments,
+/// and the normalised principal moments, must agree within 1e-3.
 /// Where all three moments tie (sphere-like parts) no candidate is tried: nullopt.
 /// Of several verified transforms (a symmetric part: the best four candidates and up to 16 that
 /// fit exactly are verified) the one that keeps the surfaces' normals facing alike is kept (a
