@@ -88,8 +88,8 @@ struct SurfaceCongruenceParameters {
 /// Of several verified transforms (a symmetric part: the best four candidates and up to 16 that
 /// fit exactly are verified) the one that keeps the surfaces' normals facing alike is kept (a
 /// pane's flip would carry a light from inside a lantern to outside), then the one with the
-/// smallest error, proper rotations first on ties.  Time O(F log F) when the moments agree, O(F) otherwise.
-/// Deterministic.
+/// smallest error, proper rotations first on ties.  Time O(F log F) when the moments agree, O(F)
+/// otherwise. Deterministic.
 /// @param[in] source, target  meshes after intake (finite V, valid F, positive area).
 /// @return target ≈ transform(source) with its largest deviation (`error`, world units of the
 ///         target) and `representative` 0, or nullopt.
