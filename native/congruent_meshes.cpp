@@ -297,6 +297,21 @@ double normal_agreement(const TriangleMesh& source, const std::vector<int>& face
   return weight > 0.0 ? sum / weight : 0.0;
 }
 
+/// Mean |t(source vertex i) - target vertex i| over at most 1000 vertices when both meshes have
+/// the same vertex count (a copy that kept its vertex order), else 0.
+double vertex_order_error(const TriangleMesh& source, const TriangleMesh& target,
+                          const SimilarityTransform& t) {
+  const Eigen::Index n = source.V.rows();
+  if (n != target.V.rows() || n == 0) return 0.0;
+  const Eigen::Index m = std::min<Eigen::Index>(n, 1000);
+  double sum = 0.0;
+  for (Eigen::Index k = 0; k < m; ++k) {
+    const Eigen::Index i = k * n / m;
+    sum += (t.apply(source.V.row(i).transpose()) - target.V.row(i).transpose()).norm();
+  }
+  return sum / static_cast<double>(m);
+}
+
 SimilarityTransform inverse(const SimilarityTransform& t) {
   SimilarityTransform out;
   out.rotation = t.rotation.transpose();
@@ -404,7 +419,8 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
   // is then checked on every vertex and face centroid (the next one if it fails).
   const MatrixX3d target_fine = strided(check_points(target), 2000);
   struct Verified {
-    int side;  // 2: the map keeps the normals' side, 1: unsure, 0: it turns them over
+    int side;            // 2: the map keeps the normals' side, 1: unsure, 0: it turns them over
+    double order_error;  // mean |t(source vertex i) - target vertex i| where the counts agree
     double error;
     bool mirrored;
     std::size_t order;
@@ -425,16 +441,18 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
     const double back = distance_to(*source_surface, inverse(t), target_fine, true) * scale;
     if (back > limit) continue;
     const double agreement = normal_agreement(source, faces, t, target_surface);
-    verified.push_back({agreement > 0.5    ? 2
-                        : agreement > -0.5 ? 1
-                                           : 0,
-                        std::max(forward, back), t.rotation.determinant() < 0.0, c, t});
+    const int side = agreement > 0.5 ? 2 : (agreement > -0.5 ? 1 : 0);
+    verified.push_back({side, vertex_order_error(source, target, t), std::max(forward, back),
+                        t.rotation.determinant() < 0.0, c, t});
   }
   // Sides first: of two symmetries, the one that keeps the surfaces' normals on the same side
-  // (a light inside a lantern pane stays inside); then the smaller error, proper first.
+  // (a light inside a lantern pane stays inside); then, where the meshes have the same vertex
+  // count, the one that brings vertex i nearest vertex i (a mirrored copy of a symmetric arch is
+  // the mirror, not the turn that also fits it); then the smaller error, proper first.
   const double tie = 1e-12 * b.diagonal;
   std::sort(verified.begin(), verified.end(), [&](const Verified& x, const Verified& y) {
     if (x.side != y.side) return x.side > y.side;
+    if (std::abs(x.order_error - y.order_error) > limit) return x.order_error < y.order_error;
     if (std::abs(x.error - y.error) > tie) return x.error < y.error;
     if (x.mirrored != y.mirrored) return !x.mirrored;
     return x.order < y.order;

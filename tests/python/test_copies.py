@@ -185,9 +185,10 @@ def farthest_from(points, cloud):
 
 def check_copies(example, positions, options=None, copies=COPIES):
     """Each copy gets every example light once, at T(light) for one similarity T that brings the
-    example's surface onto the copy (its vertices onto the copy's vertices: the copy's own map,
-    or that map after a symmetry of the example, which is as right: a mirror image of the
-    symmetric lantern is a turned copy of it), radius x s, energy x s^2, colour as it is."""
+    example's surface onto the copy: the copy's own map (where the copy kept its vertex order,
+    which tells a mirror image of the symmetric lantern from a turn that fits it as well), or
+    that map after a symmetry of the example for the re-triangulated copy; radius x s, energy x
+    s^2, the colour as it is."""
     lights = lights_of(positions)
     options = options or TransferOptions(reuse_copies=False)
     targets = [make(example) for make, _, _ in copies.values()]
@@ -200,12 +201,17 @@ def check_copies(example, positions, options=None, copies=COPIES):
         assert sorted(src) == list(range(len(lights))), (example.name, name, sorted(src))
         got = result.lights.positions[mine]
         want = placed(Mesh(lights.positions[src], np.zeros((0, 3), np.int32)), scale, linear)
-        if np.abs(got - want.vertices).max() > 1e-6 * size * scale:  # another symmetry?
+        # Only where the vertex order is lost (the re-triangulated copy) may another symmetry
+        # stand in for the copy's own map: otherwise vertex i tells the mirror from a turn.
+        if name == "retriangulated" and np.abs(got - want.vertices).max() > 1e-6 * size * scale:
             s, q, shift = similarity(lights.positions[src], got)
             residual = np.abs(got - (s * lights.positions[src] @ q.T + shift)).max()
             assert residual < 1e-6 * size * scale and abs(s - scale) < 1e-6, (name, residual, s)
             onto = farthest_from(s * probe @ q.T + shift, targets[t].vertices)
             assert onto < 1e-6 * size * scale, (example.name, name, onto)
+        else:
+            np.testing.assert_allclose(got, want.vertices, atol=1e-6 * size * scale,
+                                       err_msg=f"{example.name} {name}")  # fmt: skip
         np.testing.assert_allclose(result.lights.radii[mine], scale * lights.radii[src])
         np.testing.assert_allclose(result.lights.energies[mine], scale**2 * lights.energies[src])
         np.testing.assert_array_equal(result.lights.colors[mine], lights.colors[src])
