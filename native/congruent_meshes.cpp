@@ -297,12 +297,13 @@ double normal_agreement(const TriangleMesh& source, const std::vector<int>& face
   return weight > 0.0 ? sum / weight : 0.0;
 }
 
-/// Mean |t(source vertex i) - target vertex i| over at most 1000 vertices when both meshes have
-/// the same vertex count (a copy that kept its vertex order), else 0.
+/// Mean |t(source vertex i) - target vertex i| over at most 1000 of the first vertices both
+/// meshes have (a copy that kept its vertex order, or that appended vertices to it as a split of
+/// its faces does; where the orders are unrelated every map scores about alike).
 double vertex_order_error(const TriangleMesh& source, const TriangleMesh& target,
                           const SimilarityTransform& t) {
-  const Eigen::Index n = source.V.rows();
-  if (n != target.V.rows() || n == 0) return 0.0;
+  const Eigen::Index n = std::min(source.V.rows(), target.V.rows());
+  if (n == 0) return 0.0;
   const Eigen::Index m = std::min<Eigen::Index>(n, 1000);
   double sum = 0.0;
   for (Eigen::Index k = 0; k < m; ++k) {

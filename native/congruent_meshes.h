@@ -87,9 +87,9 @@ struct SurfaceCongruenceParameters {
 /// Where all three moments tie (sphere-like parts) no candidate is tried: nullopt.
 /// Of several verified transforms (a symmetric part: the best four candidates and up to 16 that
 /// fit exactly are verified) the one that keeps the surfaces' normals facing alike is kept (a
-/// pane's flip would carry a light from inside a lantern to outside), then, for meshes with the
-/// same vertex count, the one that brings vertex i nearest vertex i (a mirrored copy of a
-/// symmetric part is the mirror), then the one with the smallest error, proper rotations first.
+/// pane's flip would carry a light from inside a lantern to outside), then the one that brings
+/// vertex i nearest vertex i (a mirrored copy of a symmetric part that kept its vertex order is
+/// the mirror), then the one with the smallest error, proper rotations first.
 /// Time O(F log F) when the moments agree, O(F) otherwise. Deterministic.
 /// @param[in] source, target  meshes after intake (finite V, valid F, positive area).
 /// @return target ≈ transform(source) with its largest deviation (`error`, world units of the
