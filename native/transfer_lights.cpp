@@ -215,7 +215,7 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
                                     params.max_match_distance, params.seed, progress.sub());
   if (params.segment_targets)
     take_whole_matches(plan.target_parts, plan.matches, params.max_match_distance, params.seed,
-                       progress.sub());
+                       progress.sub(), &plan.example_parts);
   orient_open_parts(plan.example_parts, plan.target_parts, plan.matches, params.seed);
   plan.timings.emplace_back("descriptors", seconds_since(t0));
   t0 = Clock::now();
@@ -339,9 +339,10 @@ std::vector<PairPlacement> place_all(const TransferPlan& plan, const std::vector
     const ExamplePreparation& prep = *prepared.preps.at({e, job.voxel.step});
     detail::BudgetHold hold(&budget, detail::estimate_shell_voxels(
                                          plan.matches.target[job.target_part].area, job.voxel.h));
-    done[j] = place_on_target(prep, prepared.frames[e], plan.example_lights.lights[e],
-                              plan.example_lights.offsets[e], plan.example_lights.rows[e],
-                              target.geometry, params, budget.total(), sub);
+    done[j] =
+        place_on_target(prep, prepared.frames[e], plan.example_parts[e].geometry,
+                        plan.example_lights.lights[e], plan.example_lights.offsets[e],
+                        plan.example_lights.rows[e], target.geometry, params, budget.total(), sub);
     progress.step(0.45, 0.95, static_cast<int>(jobs.size()),
                   "transferred target " + str(target.mesh) + " part " + str(target.label));
   });

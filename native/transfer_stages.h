@@ -87,6 +87,10 @@ PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
                                const std::vector<TransferPart>& target_parts, double max_distance,
                                std::uint64_t seed, const ProgressCallback& progress = {});
 
+/// Descriptor distance within which moved, rotated, scaled and re-triangulated copies lie
+/// (part_descriptor.h, measured on 18 real parts).
+constexpr double kCopyDistance = 0.02;
+
 /// METHOD 2, "a target that matches the example as a whole is lit as a whole": a segmented
 /// target whose whole mesh lies nearer (descriptor distance) to some example part than every one
 /// of its parts lies to theirs, and within max_distance, becomes one part (label 0) matched to
@@ -95,13 +99,19 @@ PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
 /// more than the whole post does keeps its parts.  A target taken whole is its mesh as it was
 /// before splitting (TransferPart::whole: the faces in their order, so its frame is the frame of
 /// the unsegmented mesh), not the parts glued back.  Targets keep their order.
+/// A whole within kCopyDistance of an example part is a copy of it and taken whole even where a
+/// part ties it (a part of the copy that is a copy of an example part matches it as closely),
+/// and so is a whole that is one of `example_parts` (if given) up to a similarity
+/// (surface_congruence, which a descriptor can miss: a mirrored copy whose inverted winding
+/// turned its SDF inside out), matched to that part.
 /// @param[in,out] target_parts  parts of every target, grouped by mesh in mesh order.
 /// @param[in,out] matches       match_target_parts of those parts; updated to the new parts.
 /// @return the number of targets taken as a whole.
 /// @throws Cancelled when `progress` (polled between targets) says stop.
 int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& matches,
                        double max_distance, std::uint64_t seed,
-                       const ProgressCallback& progress = {});
+                       const ProgressCallback& progress = {},
+                       const std::vector<TransferPart>* example_parts = nullptr);
 
 /// The layout method of each example part and how it was chosen.
 struct ExampleMethod {
