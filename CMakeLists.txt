@@ -64,6 +64,6 @@ if(LIGHT_TRANSFER_FUZZ)
 endif()
 if(LIGHT_TRANSFER_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   # The objects that include OpenVDB (and so TBB's concurrent_hash_map): see the list's comment.
-  set_source_files_properties(native/voxel_shell.cpp native/detail/voxel_vdb.cpp DIRECTORY native PROPERTIES
+  set_source_files_properties(native/voxel_shell.cpp native/detail/voxel_raster.cpp DIRECTORY native PROPERTIES
     COMPILE_OPTIONS "-fsanitize-ignorelist=${PROJECT_SOURCE_DIR}/tests/fuzz/ubsan_ignorelist.txt")
 endif()

@@ -1,4 +1,5 @@
-// Surface-shell voxelization: OpenVDB candidates, then exact closest points in double precision.
+// Surface-shell voxelization: exact lattice points within half a voxel diagonal, in double
+// precision.
 #include "voxel_shell.h"
 
 #include <openvdb/math/Proximity.h>
@@ -15,7 +16,7 @@
 #include <tuple>
 #include <vector>
 
-#include "detail/voxel_vdb.h"
+#include "detail/voxel_raster.h"
 
 namespace light_transfer {
 
@@ -246,56 +247,14 @@ VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size, std::int6
   const Eigen::Array3d shift_voxels = (lo.array() / h).floor();
   const Eigen::RowVector3d shift = (shift_voxels * h).matrix().transpose();
   const MatrixX3d local = mesh.V.rowwise() - shift;
-  // OpenVDB computes in float: allow for its rounding over the extent, in voxels.
-  const double margin = 0.02 + 1e-6 * side / h;
-  // OpenVDB: candidate voxels (within the half diagonal, with a margin for its float arithmetic)
-  // and, per voxel, the closest polygons of it and its neighbours.
-  const detail::VoxelCandidates cand =
-      detail::vdb_shell_candidates(local, tris, h, kHalfDiagonal + margin, progress, 0.0, 0.6);
-  const std::size_t n = cand.ijk.size();
-  if (static_cast<double>(n) > 1.5 * static_cast<double>(voxel_budget) + 1024.0)
-    throw_over_budget(static_cast<double>(n) / 1.5, voxel_budget, side / h, true);
-
-  // Exact closest point over the candidates, in chunks with progress in between.
-  std::vector<std::int32_t> best(n, -1);
-  std::vector<std::array<double, 3>> closest(n);
-  constexpr std::size_t kChunk = 1 << 16;
-  for (std::size_t begin = 0; begin < n; begin += kChunk) {
-    const std::size_t end = std::min(n, begin + kChunk);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 1024),
-                      [&](const tbb::blocked_range<std::size_t>& range) {
-                        for (std::size_t v = range.begin(); v != range.end(); ++v) {
-                          const auto& c = cand.ijk[v];
-                          const openvdb::math::Vec3d p(c[0] * h, c[1] * h, c[2] * h);
-                          double best_d2 = std::numeric_limits<double>::infinity();
-                          for (std::int64_t q = cand.offsets[v]; q < cand.offsets[v + 1]; ++q) {
-                            const int t = cand.triangles[static_cast<std::size_t>(q)];
-                            const auto& tri = tris[static_cast<std::size_t>(t)];
-                            const auto vec = [&](int i) {
-                              return openvdb::math::Vec3d(local(i, 0), local(i, 1), local(i, 2));
-                            };
-                            openvdb::math::Vec3d uvw;
-                            const openvdb::math::Vec3d x =
-                                openvdb::math::closestPointOnTriangleToPoint(
-                                    vec(tri[0]), vec(tri[1]), vec(tri[2]), p, uvw);
-                            const double d2 = (x - p).lengthSqr();
-                            if (d2 < best_d2) {  // candidates are sorted: ties keep the lowest id
-                              best_d2 = d2;
-                              best[v] = t;
-                              closest[v] = {x[0], x[1], x[2]};
-                            }
-                          }
-                          if (!(best_d2 <= r * r * (1.0 + kInclusiveTolerance))) best[v] = -1;
-                        }
-                      });
-    report_progress(progress, 0.6 + 0.4 * static_cast<double>(end) / static_cast<double>(n),
-                    "voxelize: closest points");
-  }
-
-  std::size_t count = 0;
-  for (std::size_t v = 0; v < n; ++v) count += best[v] >= 0;
+  // Every lattice point within r of a triangle, with its nearest triangle (exact, in double).
+  const std::vector<detail::ShellVoxel> voxels = detail::rasterize_shell(
+      local, tris, h, r * r * (1.0 + kInclusiveTolerance), progress, 0.0, 0.8);
+  const std::size_t count = voxels.size();
   if (static_cast<std::int64_t>(count) > voxel_budget)
     throw_over_budget(static_cast<double>(count), voxel_budget, side / h, false);
+  report_progress(progress, 0.8, "voxelize: closest points");
+
   const Eigen::Array3i ijk_shift = shift_voxels.cast<int>();
   VoxelShell shell;
   shell.voxel_size = h;
@@ -305,21 +264,28 @@ VoxelShell voxelize_shell(const TriangleMesh& mesh, double voxel_size, std::int6
   shell.closest_face.resize(rows);
   shell.closest_point.resize(rows, 3);
   shell.normal.resize(rows, 3);
-  Eigen::Index o = 0;
-  for (std::size_t v = 0; v < n; ++v) {
-    if (best[v] < 0) continue;
-    const auto& c = cand.ijk[v];
-    const int t = best[v];
-    const int f = tri_face[static_cast<std::size_t>(t)];
-    shell.ijk.row(o) << c[0] + ijk_shift[0], c[1] + ijk_shift[1], c[2] + ijk_shift[2];
-    shell.centers.row(o) = shell.ijk.row(o).cast<double>() * h;
-    shell.closest_face[o] = f;
-    shell.closest_point.row(o) << closest[v][0] + shift[0], closest[v][1] + shift[1],
-        closest[v][2] + shift[2];
-    const Triangle tri = triangle_of(mesh, f);
-    shell.normal.row(o) = (tri.b - tri.a).cross(tri.c - tri.a).normalized().transpose();
-    ++o;
-  }
+  tbb::parallel_for(
+      tbb::blocked_range<Eigen::Index>(0, rows, 4096),
+      [&](const tbb::blocked_range<Eigen::Index>& range) {
+        for (Eigen::Index o = range.begin(); o != range.end(); ++o) {
+          const detail::ShellVoxel& v = voxels[static_cast<std::size_t>(o)];
+          const auto& tri = tris[static_cast<std::size_t>(v.triangle)];
+          const auto vec = [&](int i) {
+            return openvdb::math::Vec3d(local(i, 0), local(i, 1), local(i, 2));
+          };
+          const openvdb::math::Vec3d p(v.i * h, v.j * h, v.k * h);
+          openvdb::math::Vec3d uvw;
+          const openvdb::math::Vec3d x = openvdb::math::closestPointOnTriangleToPoint(
+              vec(tri[0]), vec(tri[1]), vec(tri[2]), p, uvw);
+          const int f = tri_face[static_cast<std::size_t>(v.triangle)];
+          shell.ijk.row(o) << v.i + ijk_shift[0], v.j + ijk_shift[1], v.k + ijk_shift[2];
+          shell.centers.row(o) = shell.ijk.row(o).cast<double>() * h;
+          shell.closest_face[o] = f;
+          shell.closest_point.row(o) << x[0] + shift[0], x[1] + shift[1], x[2] + shift[2];
+          const Triangle t = triangle_of(mesh, f);
+          shell.normal.row(o) = (t.b - t.a).cross(t.c - t.a).normalized().transpose();
+        }
+      });
   shell.build_index();
   report_progress(progress, 1.0, "voxelize");
   return shell;

@@ -1,4 +1,4 @@
-// Surface-shell voxelization of a triangle mesh into an OpenVDB grid.
+// Surface-shell voxelization of a triangle mesh (exact, in double precision).
 #pragma once
 
 #include <cstdint>
@@ -33,12 +33,14 @@ struct VoxelShell {
   std::shared_ptr<const Index> index_;
 };
 
-/// Voxelizes the surface shell of a mesh: OpenVDB's unsigned-distance meshToVolume (with its
-/// closest-polygon index grid) finds the candidate voxels, then the distance from each candidate
-/// centre to its candidate triangles (its own and its 26 neighbours' closest polygons) is
-/// recomputed in double precision, so that "within h*sqrt(3)/2" holds exactly (up to 1e-9
-/// relative) and closest_face / closest_point are the true closest ones.  Deterministic (ties go
-/// to the lowest face index).  Degenerate (zero-area) triangles are skipped.
+/// Voxelizes the surface shell of a mesh exactly: every voxel centre within h*sqrt(3)/2 of a
+/// triangle (up to 1e-9 relative), found slab by slab from each triangle's box and plane
+/// (detail/voxel_raster.h), its distance to every triangle near it computed in double precision
+/// (OpenVDB's closestPointOnTriangleToPoint), so that closest_face / closest_point are the true
+/// closest ones.  Work is about the number of (voxel, triangle within h*sqrt(3)/2) pairs, memory
+/// the shell plus one slab of candidates per thread; no distance grid is built.  Deterministic
+/// for any thread count (ties go to the lowest face index).  Degenerate (zero-area) triangles
+/// are skipped.
 /// @param[in] mesh         triangles in world units: a mesh from intake_mesh or a raw soup (may be
 ///                         open); V finite, F indices in range, at least one non-degenerate face.
 /// @param[in] voxel_size   h > 0, world units.
