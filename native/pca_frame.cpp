@@ -242,21 +242,43 @@ struct ExampleSide {
         tree(std::make_unique<detail::NearestNeighbours>(unit)) {}
 };
 
-/// Chamfer distance in the unit cube between the example side and the target seen in `frame`,
-/// or +infinity once its partial sums show it cannot beat `bound` (the early exit: the two
-/// directed means only grow as queries are added; a relative margin of 1e-9 keeps rounding from
-/// letting a cut-off candidate through, so callers keeping the smallest value choose as without
-/// the bound).
-double unit_chamfer(const ExampleSide& example, const PartFrame& frame,
-                    const MatrixX3d& target_sample,
+/// The target's unit-cube sample in its own frame (the identity candidate) with a Kd-tree on it.
+/// Every candidate of best_orientation is a signed permutation of that frame, and its unit cube
+/// is the identity's mapped by an isometry M of the unit cube (axis c takes old axis perm[c],
+/// u -> 1 - u where flipped: the refitted bounds flip with the axis), so the distance from an
+/// example point e to the candidate's points is the distance from M^-1(e) to this one tree's:
+/// one tree per target instead of one per candidate.
+struct TargetSide {
+  MatrixX3d unit;
+  std::unique_ptr<detail::NearestNeighbours> tree;
+  TargetSide(const PartFrame& identity, const MatrixX3d& sample)
+      : unit(to_unit_cube(identity, sample)),
+        tree(std::make_unique<detail::NearestNeighbours>(unit)) {}
+};
+
+/// Chamfer distance in the unit cube between the example side and the target seen in
+/// `candidate` (axis c of which is the identity's axis perm[c], flipped where flip[c]), or
+/// +infinity once its partial sums show it cannot beat `bound` (the early exit: the two directed
+/// means only grow as queries are added; a relative margin of 1e-9 keeps rounding from letting a
+/// cut-off candidate through, so callers keeping the smallest value choose as without the bound).
+double unit_chamfer(const ExampleSide& example, const PartFrame& candidate,
+                    const MatrixX3d& target_sample, const TargetSide& target,
+                    const std::array<int, 3>& perm, const std::array<bool, 3>& flip,
                     double bound = std::numeric_limits<double>::infinity()) {
   constexpr double kInfinity = std::numeric_limits<double>::infinity();
-  const MatrixX3d target_unit = to_unit_cube(frame, target_sample);
+  const MatrixX3d target_unit = to_unit_cube(candidate, target_sample);
   const double stop = 2.0 * bound * (1.0 + 1e-9);
   const double a = example.tree->mean_distance(target_unit, stop);
   if (a >= stop) return kInfinity;
-  const detail::NearestNeighbours target_tree(target_unit);
-  const double b = target_tree.mean_distance(example.unit, stop - a);
+  MatrixX3d pulled(example.unit.rows(), 3);  // M^-1 of the example's unit points
+  for (int c = 0; c < 3; ++c) {
+    const auto i = static_cast<std::size_t>(c);
+    if (flip[i])
+      pulled.col(perm[i]) = (1.0 - example.unit.col(c).array()).matrix();
+    else
+      pulled.col(perm[i]) = example.unit.col(c);
+  }
+  const double b = target.tree->mean_distance(pulled, stop - a);
   if (b >= stop - a) return kInfinity;
   return 0.5 * (a + b);
 }
@@ -286,6 +308,9 @@ Oriented best_orientation(const ExampleSide& example, const PartFrame& target,
       (example.frame.ambiguous.array() + target.ambiguous.array() > 0).cast<int>();
 
   Oriented best{target, std::numeric_limits<double>::infinity()};
+  PartFrame identity = target;
+  fit_bounds(identity, target_points);
+  const TargetSide side(identity, target_sample);
   std::array<int, 3> perm{0, 1, 2};
   do {  // permutations in lexicographic order, identity first
     bool ok = true;
@@ -295,10 +320,11 @@ Oriented best_orientation(const ExampleSide& example, const PartFrame& target,
     for (int signs = 0; signs < 8; ++signs) {
       Matrix3d r = Matrix3d::Zero();
       bool allowed = true;
+      std::array<bool, 3> flip{};
       for (int c = 0; c < 3; ++c) {
-        const bool flip = (signs >> c) & 1;
-        if (flip && !sign_free[c]) allowed = false;
-        r(perm[static_cast<std::size_t>(c)], c) = flip ? -1.0 : 1.0;
+        flip[static_cast<std::size_t>(c)] = (signs >> c) & 1;
+        if (flip[static_cast<std::size_t>(c)] && !sign_free[c]) allowed = false;
+        r(perm[static_cast<std::size_t>(c)], c) = flip[static_cast<std::size_t>(c)] ? -1.0 : 1.0;
       }
       if (!allowed || r.determinant() < 0.0) continue;
       report_progress(progress, 0.0, "transferring lights: alignment");
@@ -309,8 +335,8 @@ Oriented best_orientation(const ExampleSide& example, const PartFrame& target,
         candidate.ambiguous[c] = target.ambiguous[perm[static_cast<std::size_t>(c)]];
       }
       fit_bounds(candidate, target_points);
-      const double d =
-          unit_chamfer(example, candidate, target_sample, std::min(bound, best.distance));
+      const double d = unit_chamfer(example, candidate, target_sample, side, perm, flip,
+                                    std::min(bound, best.distance));
       if (d < best.distance) best = {candidate, d};
     }
   } while (std::next_permutation(perm.begin(), perm.end()));
