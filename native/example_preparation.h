@@ -21,8 +21,9 @@
 
 namespace light_transfer {
 
-/// Surface samples per part for its frame: enough for the PCA to settle well below a voxel.
-constexpr int kFrameSamples = 20000;
+/// Surface samples per part for its alignment (align_frame compares an even-stride 2,048 of
+/// them; the frame's moments come from an exact quadrature, not from these).
+constexpr int kFrameSamples = 4096;
 
 /// A part's frame and the surface samples it was computed from (kFrameSamples area-weighted
 /// samples drawn per face in barycentric coordinates with one seed, so a rigidly moved part gets

@@ -23,7 +23,7 @@ constexpr double kTieTolerance = 0.05;
 /// Flat axes get at least this fraction of the largest span (so that hi > lo).
 constexpr double kMinSpanFraction = 1e-6;
 /// align_frame compares at most this many points per set (an even stride over the set).
-constexpr Eigen::Index kAlignSamples = 8192;
+constexpr Eigen::Index kAlignSamples = 2048;
 
 // Voxel quantisation of the skewness.  Shell voxel centres are not area-weighted samples of the
 // surface: a flat face gets one or two layers of centres depending on where it cuts the lattice

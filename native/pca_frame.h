@@ -57,7 +57,7 @@ MatrixX3d from_unit_cube(const PartFrame& frame, const MatrixX3d& unit);
 /// (within 5 %) in either frame, and change sign only where either frame flags it ambiguous
 /// (pca_frame flags a det-forced axis together with the axis it follows, so every proper
 /// rotation consistent with the unsure signs is tried); the identity is tried first and kept on
-/// ties.  At most 8192 points per set (an even stride) are
+/// ties.  At most 2048 points per set (an even stride) are
 /// compared.  Deterministic.
 /// @throws std::invalid_argument for empty or non-finite point sets.
 /// @param[in] progress  called (stage "transferring lights: alignment", which the panel

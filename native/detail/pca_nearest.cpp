@@ -30,7 +30,7 @@ struct Cloud {
 using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud,
                                                  3, std::uint32_t>;
 /// Queries per chunk between early-exit checks.
-constexpr Eigen::Index kChunk = 2048;
+constexpr Eigen::Index kChunk = 512;
 
 }  // namespace
 
