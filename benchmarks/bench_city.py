@@ -2,14 +2,18 @@
 headless script, each figure beside its baseline from the same run.
 
     python3 benchmarks/bench_city.py [--buildings 250 500 1000] [--compare 250] [--quick]
-        [--blender /usr/bin/blender] [--work out/bench_city] [-- HEADLESS OPTIONS...]
+        [--baseline /work/main] [--blender /usr/bin/blender] [--work out/bench_city]
+        [-- HEADLESS OPTIONS...]
 
 For every case benchmarks/make_city.py writes the city (not timed), then
 `blender -b CITY.blend --python addon/light_transfer/headless.py -- --example Example
 --targets Targets --save LIT.blend` runs as a subprocess: wall time (the whole Blender process:
 start, reading the file, the transfer, writing the lights, saving) and peak resident memory of
-that process (os.wait4's ru_maxrss), with the transfer's own seconds and light count from its
-report.  Cases:
+that process (os.wait4's ru_maxrss) and its CPU seconds (user + system: what the run costs
+whatever else loads the machine), with the transfer's own seconds, light count and seconds per
+stage (thread-seconds: stages run per part summed over parts) from its report.  With
+--baseline TREE, every city is also lit by TREE's headless script and module (another checkout,
+built), right before this checkout's, and each figure is given as a ratio against it.  Cases:
 - scaling: half-linked cities (--linked-share 0.5, the rest distinct meshes) of each
   --buildings count; time and memory against the smallest as a ratio, with the ideal linear ratio;
 - sharing at --compare buildings: all distinct meshes (the baseline), half linked duplicates,
@@ -46,7 +50,8 @@ def blender_env():
 
 
 def run(command, log):
-    """Runs command with stdout+stderr to `log`; returns (wall seconds, peak RSS in MiB)."""
+    """Runs command with stdout+stderr to `log`; returns (wall seconds, peak RSS in MiB, CPU
+    seconds)."""
     with open(log, "w") as out:
         start = time.perf_counter()
         proc = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT,
@@ -58,7 +63,7 @@ def run(command, log):
         tail = pathlib.Path(log).read_text(errors="replace").splitlines()[-15:]
         raise RuntimeError(f"{command[0]} failed ({proc.returncode}), see {log}:\n" +
                            "\n".join(tail))
-    return wall, usage.ru_maxrss / 1024.0
+    return wall, usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime
 
 
 def make_city(args, name, buildings, linked_share, copies):
@@ -70,40 +75,64 @@ def make_city(args, name, buildings, linked_share, copies):
     return out, json.loads(out.with_suffix(".json").read_text())
 
 
-def light(args, scene, saved, tag):
+def light(args, scene, saved, tag, tree=ROOT):
     report = saved.with_suffix(f".{tag}.json")
-    wall, rss = run([args.blender, "-b", str(scene), "--python-exit-code", "1", "--python",
-                     str(HEADLESS), "--", "--example", "Example", "--targets", "Targets",
-                     *args.headless, "--save", str(saved), "--report", str(report)],
-                    saved.with_suffix(f".{tag}.log"))
+    headless = tree / "addon" / "light_transfer" / "headless.py"
+    wall, rss, cpu = run([args.blender, "-b", str(scene), "--python-exit-code", "1", "--python",
+                          str(headless), "--", "--example", "Example", "--targets", "Targets",
+                          *args.headless, "--save", str(saved), "--report", str(report)],
+                         saved.with_suffix(f".{tag}.log"))
     data = json.loads(report.read_text())
-    return {"wall": wall, "rss": rss, "transfer": data.get("seconds", 0.0),
-            "lights": data.get("lights_created", 0), "skipped": len(data.get("skipped") or {})}
+    core = data.get("core") or {}
+    return {"wall": wall, "rss": rss, "cpu": cpu, "transfer": data.get("seconds", 0.0),
+            "lights": data.get("lights_created", 0), "skipped": len(data.get("skipped") or {}),
+            "solved": core.get("solved_targets"), "stages": core.get("timings") or {},
+            "load": os.getloadavg()[0]}
 
 
 def case(args, name, buildings, linked_share, copies):
     scene, summary = make_city(args, name, buildings, linked_share, copies)
+    baseline = None
+    if args.baseline:
+        baseline = light(args, scene, args.work / f"{name}_base_lit.blend", "base", args.baseline)
     lit = args.work / f"{name}_lit.blend"
     first = light(args, scene, lit, "first")
     rerun = light(args, lit, args.work / f"{name}_relit.blend", "rerun") if args.rerun else None
-    row = {"name": name, **summary, "first": first, "rerun": rerun}
+    row = {"name": name, **summary, "first": first, "rerun": rerun, "baseline": baseline}
     print(f"bench_city: {json.dumps(row)}", flush=True)
+    args.rows.append(row)
     return row
+
+
+BASELINE_HEADER = ("| case | lights (base / ours) | wall (base / ours) | CPU s (base / ours) "
+                   "| peak RSS (base / ours) | load | top stages, thread-s (base / ours) |\n"
+                   "| --- | ---: | ---: | ---: | ---: | ---: | --- |")
+
+
+def fmt_baseline(row):
+    """One row against the baseline run on the same city file just before."""
+    b, f = row["baseline"], row["first"]
+    top = sorted(b["stages"], key=lambda k: -b["stages"][k])[:5]
+    stages = ", ".join(f"{k} {b['stages'][k]:.1f} / {f['stages'].get(k, 0.0):.1f}" for k in top)
+    return (f"| {row['name']} | {b['lights']:,} / {f['lights']:,} | {b['wall']:.1f} / "
+            f"{f['wall']:.1f} s ({f['wall'] / b['wall']:.2f}x) | {b['cpu']:.1f} / {f['cpu']:.1f}"
+            f" ({f['cpu'] / b['cpu']:.2f}x) | {b['rss'] / 1024:.2f} / {f['rss'] / 1024:.2f} GiB"
+            f" | {b['load']:.0f} / {f['load']:.0f} | {stages} |")
 
 
 def fmt(row, base=None, base_label=""):
     f, r = row["first"], row["rerun"]
     cells = [row["name"], f"{row['buildings']:,}", f"{row['triangles'] / 1e6:.2f} M",
-             f"{f['lights']:,}", f"{f['wall']:.1f} s", f"{f['transfer']:.1f} s",
-             f"{f['rss'] / 1024:.2f} GiB"]
+             f"{f['lights']:,}", f"{f['wall']:.1f} s", f"{f['cpu']:.1f} s",
+             f"{f['transfer']:.1f} s", f"{f['rss'] / 1024:.2f} GiB"]
     cells.append(f"{f['wall'] / base['first']['wall']:.2f}x {base_label}" if base else "")
     cells.append(f"{r['wall']:.1f} s ({r['wall'] / f['wall']:.2f}x)" if r else "-")
     return "| " + " | ".join(cells) + " |"
 
 
-HEADER = ("| case | buildings | triangles | lights | wall (first) | transfer | peak RSS "
-          "| ratio | re-run (vs first) |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: | --- "
-          "| ---: |")
+HEADER = ("| case | buildings | triangles | lights | wall (first) | CPU | transfer | peak RSS "
+          "| ratio | re-run (vs first) |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
+          "| --- | ---: |")
 
 
 def main(argv=None):
@@ -122,12 +151,15 @@ def main(argv=None):
     parser.add_argument("--no-rerun", dest="rerun", action="store_false",
                         help="skip the re-runs on the lit files")
     parser.add_argument("--quick", action="store_true", help="20 buildings, to check the script")
+    parser.add_argument("--baseline", type=pathlib.Path, default=None,
+                        help="another built checkout: light every city with it too, as a baseline")
     parser.add_argument("--blender", default="/usr/bin/blender")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--work", type=pathlib.Path, default=ROOT / "out" / "bench_city",
                         help="where the cities, lit files, logs and reports go")
     args = parser.parse_args(argv)
     args.headless = headless
+    args.rows = []
     if args.quick:
         args.buildings, args.compare = [20], 20
     counts = sorted(args.buildings)
@@ -160,6 +192,11 @@ def main(argv=None):
     print(HEADER)
     for line in dict.fromkeys(rows):
         print(line)
+    if args.baseline:
+        print(f"\nAgainst the baseline {args.baseline} (same city file, run just before):")
+        print(BASELINE_HEADER)
+        for row in args.rows:
+            print(fmt_baseline(row))
 
 
 if __name__ == "__main__":
