@@ -205,6 +205,30 @@ TEST(VoxelShell, OpenKenneyRoadMatchesBruteForce) {
   check_shell(m, voxel_size_for(m.V, 40) * 1.0137, 20000);
 }
 
+/// A soup of triangles in every orientation: near-axis-aligned, steep, slivers and large ones
+/// crossing many slabs, so that every way the rasterizer bounds a triangle's columns (the plane's
+/// interval, the box where the plane is too flat along the column) is checked by brute force.
+TEST(VoxelShell, RandomSoupInEveryOrientationMatchesBruteForce) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  TriangleMesh m;
+  const int n = 60;
+  m.V.resize(3 * n, 3);
+  m.F.resize(n, 3);
+  for (int t = 0; t < n; ++t) {
+    const Vector3d a(u(rng), u(rng), u(rng));
+    Vector3d e1(u(rng), u(rng), u(rng)), e2(u(rng), u(rng), u(rng));
+    if (t % 4 == 1) e1[t % 3] *= 1e-3;       // nearly perpendicular to an axis
+    if (t % 4 == 2) e2 = e1 + 1e-3 * e2;     // a sliver
+    if (t % 4 == 3) e1 *= 0.02, e2 *= 0.02;  // smaller than a voxel
+    m.V.row(3 * t) = a.transpose();
+    m.V.row(3 * t + 1) = (a + e1).transpose();
+    m.V.row(3 * t + 2) = (a + e2).transpose();
+    m.F.row(t) << 3 * t, 3 * t + 1, 3 * t + 2;
+  }
+  check_shell(m, 0.093, 5000);
+}
+
 TEST(VoxelShell, Deterministic) {
   const TriangleMesh m = read_mesh("cgal/cactus.off");
   const double h = voxel_size_for(m.V, 48);
