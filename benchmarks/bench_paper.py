@@ -22,8 +22,11 @@ on 216 triangles, 3.752 s.  Its meshes are not published; the closest real ones 
 Per stage: the report's seconds of that stage (voxelization: both shells of the pair; mst or
 synthesis: the example preparation and the target side), beside the paper's figure for the
 whole case (the paper times each case as one process, so the stage ratio is a lower bound).
-Whole: api.transfer's wall seconds against the paper's figure.  --threads 1 (default) measures
-one core, as a per-stage comparison should; every figure is the median of --repeat runs.
+Whole: api.transfer's wall seconds against the paper's figure, and its CPU seconds (this
+process's time.process_time: what the case costs on a core whatever else loads the machine;
+with --threads 1 the stages' wall seconds exceed it by the load's waiting).  --threads 1
+(default) measures one core, as a per-stage comparison should; every figure is the median of
+--repeat runs.
 """
 
 from __future__ import annotations
@@ -104,15 +107,16 @@ def transfer_case(V, F, example_lights, method, repeat, threads):
     options = api.TransferOptions(method=method, resolution=32, segment_targets=False,
                                   threads=threads, reuse_copies=False)
     target = api.Mesh(stretched(V), F, "stretched")
-    runs = []
+    runs, cpu = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         r = api.transfer([api.Mesh(V, F, "example")], example_lights, [target], options)
         runs.append((time.perf_counter() - t0, r))
+        cpu.append(time.process_time() - c0)
     wall = statistics.median(w for w, _ in runs)
     stages = {k: statistics.median(r.report["timings"].get(k, 0.0) for _, r in runs)
               for k in runs[0][1].report["timings"]}
-    return wall, stages, len(runs[0][1].lights)
+    return wall, statistics.median(cpu), stages, len(runs[0][1].lights)
 
 
 def row(case, what, ours, paper):
@@ -130,19 +134,24 @@ def main() -> int:
     V, F, grave_lights = gravestone_case()
     h = float((V.max(0) - V.min(0)).max()) / 32
     mesh = meshes.intake(V, F)
+    c0 = time.process_time()
     t, shell = median_seconds(lambda: native().voxelize_shell(mesh.V, mesh.F, h), args.repeat)
+    cpu = (time.process_time() - c0) / args.repeat
     print(f"bench_paper: gravestoneBevel {len(F)} triangles, {len(shell.centers)} shell voxels "
           f"at h = {h:.4f}")
     rows.append(row("voxelization (216 tris, 32^3)", "voxelize_shell", t, PAPER["voxelization"]))
+    rows.append(row("voxelization (216 tris, 32^3)", "voxelize_shell, CPU (mean)", cpu,
+                    PAPER["voxelization"]))
 
     for case, (W, G, L), method in (("MST (91 lights)", (V, F, grave_lights), "mst"),
                                     ("synthesis (248 lights)", wall_case(), "synthesis")):
-        wall, stages, got = transfer_case(W, G, L, method, args.repeat, args.threads)
+        wall, cpu, stages, got = transfer_case(W, G, L, method, args.repeat, args.threads)
         print(f"bench_paper: {case}: {len(G)} triangles, {len(L)} example lights -> {got} lights; "
               f"stages {', '.join(f'{k} {v * 1000:.1f} ms' for k, v in stages.items())}")
         for stage in ("voxelization", "alignment", method, "refinement"):
             rows.append(row(case, stage, stages.get(stage, 0.0), PAPER[method]))
         rows.append(row(case, "whole (api.transfer)", wall, PAPER[method]))
+        rows.append(row(case, "whole, CPU seconds", cpu, PAPER[method]))
     print("\n".join(rows))
     return 0
 
