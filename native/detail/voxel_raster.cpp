@@ -150,7 +150,8 @@ std::vector<ShellVoxel> rasterize_shell(const MatrixX3d& V,
         out.push_back({i, cand[q].j, cand[q].k, cand[q].triangle});
   };
   // Chunks of slabs in parallel, progress (and a chance to cancel) between them.
-  const std::size_t chunk_pairs = std::max<std::size_t>(1 << 14, pairs.size() / 16);
+  // Small enough that a cancel is seen within a few milliseconds on a large shell.
+  const std::size_t chunk_pairs = std::max<std::size_t>(1 << 12, pairs.size() / 256);
   for (std::size_t s0 = 0; s0 < slabs;) {
     std::size_t s1 = s0 + 1;
     while (s1 < slabs && slab_begin[s1] - slab_begin[s0] < chunk_pairs) ++s1;
