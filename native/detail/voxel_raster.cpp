@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <tuple>
 
 namespace light_transfer::detail {
@@ -34,6 +35,9 @@ struct Candidate {
 /// Below this share of the unit normal on the column axis, columns take the box's whole range
 /// rather than the plane's interval (which would be longer).
 constexpr double kSteepEnough = 0.05;
+/// A slab whose (j, k) box has at most this many cells keeps its nearest triangles in a dense
+/// array (1.5 MB per thread); a larger one sorts its candidates.
+constexpr std::int64_t kDenseCells = std::int64_t{1} << 17;
 
 Triangle prepare(const MatrixX3d& V, const std::array<int, 3>& tri, double h) {
   Triangle t;
@@ -53,9 +57,10 @@ Triangle prepare(const MatrixX3d& V, const std::array<int, 3>& tri, double h) {
 }
 
 /// The candidates of slab i from triangle t: every lattice point of the slab within the radius
-/// (voxel units, padded) of t's plane and box, tested exactly.
-void slab_candidates(const Triangle& t, std::int32_t triangle, std::int32_t i, double h,
-                     double radius, double max_d2, std::vector<Candidate>& out) {
+/// (voxel units, padded) of t's plane and box, tested exactly; emit(j, k, d2) for each.
+template <class Emit>
+void slab_candidates(const Triangle& t, std::int32_t i, double h, double radius, double max_d2,
+                     const Emit& emit) {
   const int c = t.column, o = 3 - c;  // column axis and the other in-slab axis
   const auto first = [](double v) { return static_cast<std::int64_t>(std::ceil(v)); };
   const auto last = [](double v) { return static_cast<std::int64_t>(std::floor(v)); };
@@ -81,9 +86,8 @@ void slab_candidates(const Triangle& t, std::int32_t triangle, std::int32_t i, d
       const double d2 =
           (openvdb::math::closestPointOnTriangleToPoint(t.a, t.b, t.c, p, uvw) - p).lengthSqr();
       if (!(d2 <= max_d2)) continue;
-      const auto j = static_cast<std::int32_t>(o == 1 ? ov : cv);
-      const auto k = static_cast<std::int32_t>(o == 1 ? cv : ov);
-      out.push_back({j, k, triangle, d2});
+      emit(static_cast<std::int32_t>(o == 1 ? ov : cv), static_cast<std::int32_t>(o == 1 ? cv : ov),
+           d2);
     }
   }
 }
@@ -129,22 +133,66 @@ std::vector<ShellVoxel> rasterize_shell(const MatrixX3d& V,
   slab_begin.push_back(pairs.size());
 
   std::vector<std::vector<ShellVoxel>> found(slabs);
-  tbb::enumerable_thread_specific<std::vector<Candidate>> scratch;
+  struct Scratch {
+    std::vector<Candidate> candidates;  // sparse slabs
+    std::vector<double> d2;             // dense slabs: per (j, k) cell, the nearest so far
+    std::vector<std::int32_t> nearest;
+  };
+  tbb::enumerable_thread_specific<Scratch> scratch;
   const auto run_slab = [&](std::size_t s) {
-    std::vector<Candidate>& cand = scratch.local();
-    cand.clear();
+    Scratch& work = scratch.local();
     const auto i =
         static_cast<std::int32_t>(static_cast<std::int64_t>(pairs[slab_begin[s]] >> 32) - kOffset);
+    const auto triangle_at = [&](std::size_t p) {
+      return static_cast<std::int32_t>(pairs[p] & 0xffffffffu);
+    };
+    // The slab's (j, k) box: the union of its triangles' grown boxes.
+    std::int64_t j0 = std::numeric_limits<std::int64_t>::max(), k0 = j0, j1 = -j0, k1 = -j0;
     for (std::size_t p = slab_begin[s]; p < slab_begin[s + 1]; ++p) {
-      const auto t = static_cast<std::int32_t>(pairs[p] & 0xffffffffu);
-      slab_candidates(info[static_cast<std::size_t>(t)], t, i, h, radius, max_squared_distance,
-                      cand);
+      const Triangle& t = info[static_cast<std::size_t>(triangle_at(p))];
+      j0 = std::min(j0, static_cast<std::int64_t>(std::ceil(t.lo[1] - radius)));
+      k0 = std::min(k0, static_cast<std::int64_t>(std::ceil(t.lo[2] - radius)));
+      j1 = std::max(j1, static_cast<std::int64_t>(std::floor(t.hi[1] + radius)));
+      k1 = std::max(k1, static_cast<std::int64_t>(std::floor(t.hi[2] + radius)));
     }
-    // Nearest first, exact ties to the lowest triangle id; then one voxel per (j, k).
+    std::vector<ShellVoxel>& out = found[s];
+    const std::int64_t nj = j1 - j0 + 1, nk = k1 - k0 + 1;
+    if (nj > 0 && nk > 0 && nj * nk <= kDenseCells) {
+      // Dense: the nearest per cell, triangles in increasing id (a tie keeps the lower id).
+      const auto cells = static_cast<std::size_t>(nj * nk);
+      work.d2.assign(cells, std::numeric_limits<double>::infinity());
+      work.nearest.assign(cells, -1);
+      for (std::size_t p = slab_begin[s]; p < slab_begin[s + 1]; ++p) {
+        const std::int32_t t = triangle_at(p);
+        slab_candidates(info[static_cast<std::size_t>(t)], i, h, radius, max_squared_distance,
+                        [&](std::int32_t j, std::int32_t k, double d2) {
+                          const auto cell = static_cast<std::size_t>((j - j0) * nk + (k - k0));
+                          if (d2 < work.d2[cell]) {
+                            work.d2[cell] = d2;
+                            work.nearest[cell] = t;
+                          }
+                        });
+      }
+      for (std::size_t cell = 0; cell < cells; ++cell)
+        if (work.nearest[cell] >= 0)
+          out.push_back({i, static_cast<std::int32_t>(j0 + static_cast<std::int64_t>(cell) / nk),
+                         static_cast<std::int32_t>(k0 + static_cast<std::int64_t>(cell) % nk),
+                         work.nearest[cell]});
+      return;
+    }
+    // Sparse: every candidate, sorted; nearest first, exact ties to the lowest triangle id.
+    std::vector<Candidate>& cand = work.candidates;
+    cand.clear();
+    for (std::size_t p = slab_begin[s]; p < slab_begin[s + 1]; ++p) {
+      const std::int32_t t = triangle_at(p);
+      slab_candidates(info[static_cast<std::size_t>(t)], i, h, radius, max_squared_distance,
+                      [&](std::int32_t j, std::int32_t k, double d2) {
+                        cand.push_back({j, k, t, d2});
+                      });
+    }
     std::sort(cand.begin(), cand.end(), [](const Candidate& x, const Candidate& y) {
       return std::tie(x.j, x.k, x.d2, x.triangle) < std::tie(y.j, y.k, y.d2, y.triangle);
     });
-    std::vector<ShellVoxel>& out = found[s];
     for (std::size_t q = 0; q < cand.size(); ++q)
       if (q == 0 || cand[q].j != cand[q - 1].j || cand[q].k != cand[q - 1].k)
         out.push_back({i, cand[q].j, cand[q].k, cand[q].triangle});

@@ -22,10 +22,10 @@ struct ShellVoxel {
 /// the result is exact up to that rounding.  The lattice is cut into x-slabs (one i each); every
 /// triangle is taken to the slabs its box (grown by the radius) meets, and within a slab, to the
 /// columns along its steepest remaining axis, where the points within the radius of its plane form
-/// one interval; each slab's candidates are sorted and the nearest kept.  Work is about the
-/// number of (voxel, triangle within the radius) pairs; memory the voxels plus one slab of
-/// candidates per thread.  Output sorted lexicographically by (i, j, k); deterministic for any
-/// thread count.
+/// one interval; each slab keeps the nearest per (j, k) in a dense array over its box (at most
+/// 2^17 cells) or sorts its candidates.  Work is about the number of (voxel, triangle within the
+/// radius) pairs; memory the voxels plus one slab's array or candidates per thread.  Output sorted
+/// lexicographically by (i, j, k); deterministic for any thread count.
 /// @param[in] V        #V x 3 vertices, world units, near the origin (|coordinate| / h <= 2^30).
 /// @param[in] tris     triangles as rows of vertex indices into V, all non-degenerate.
 /// @param[in] h        lattice spacing, world units, > 0.
