@@ -3,6 +3,8 @@
 #include "voxel_shell.h"
 
 #include <openvdb/math/Proximity.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/tree/ValueAccessor.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -21,61 +23,42 @@
 namespace light_transfer {
 
 // ---------------------------------------------------------------------------------------------
-// Lookup: an open-addressing hash table of voxel indices keyed by their (i, j, k).
+// Lookup: the shell's voxel indices in a sparse OpenVDB grid (background -1), the structure
+// OpenVDB keeps for exactly this: a few cached tree levels per query instead of a hash per voxel.
 
 struct VoxelShell::Index {
-  std::vector<std::int32_t> slots;  // voxel index or -1; size a power of two >= 2 N.
-  std::uint64_t mask = 0;
+  openvdb::Int32Grid::Ptr grid;
 };
-
-namespace {
-
-std::uint64_t hash_ijk(std::int32_t i, std::int32_t j, std::int32_t k) {
-  // splitmix64 finaliser over the packed coordinates.
-  std::uint64_t x =
-      static_cast<std::uint64_t>(static_cast<std::uint32_t>(i)) * 0x9E3779B97F4A7C15ULL;
-  x ^= static_cast<std::uint64_t>(static_cast<std::uint32_t>(j)) * 0xC2B2AE3D27D4EB4FULL;
-  x ^= static_cast<std::uint64_t>(static_cast<std::uint32_t>(k)) * 0x165667B19E3779F9ULL;
-  x ^= x >> 30;
-  x *= 0xBF58476D1CE4E5B9ULL;
-  x ^= x >> 27;
-  x *= 0x94D049BB133111EBULL;
-  x ^= x >> 31;
-  return x;
-}
-
-}  // namespace
 
 void VoxelShell::build_index() {
   auto index = std::make_shared<Index>();
-  const std::size_t n = static_cast<std::size_t>(ijk.rows());
-  std::size_t size = 16;
-  while (size < 2 * n) size <<= 1;
-  index->slots.assign(size, -1);
-  index->mask = size - 1;
-  for (std::size_t v = 0; v < n; ++v) {
-    const auto r = static_cast<Eigen::Index>(v);
-    std::uint64_t s = hash_ijk(ijk(r, 0), ijk(r, 1), ijk(r, 2)) & index->mask;
-    while (index->slots[s] >= 0) {
-      const auto o = static_cast<Eigen::Index>(index->slots[s]);
-      if (ijk(o, 0) == ijk(r, 0) && ijk(o, 1) == ijk(r, 1) && ijk(o, 2) == ijk(r, 2))
-        throw std::invalid_argument("voxel shell: duplicate voxel coordinates");
-      s = (s + 1) & index->mask;
-    }
-    index->slots[s] = static_cast<std::int32_t>(v);
+  index->grid = openvdb::Int32Grid::create(-1);
+  auto& tree = index->grid->tree();
+  openvdb::tree::ValueAccessor<openvdb::Int32Tree, false> access(tree);
+  for (Eigen::Index v = 0; v < ijk.rows(); ++v) {
+    const openvdb::Coord c(ijk(v, 0), ijk(v, 1), ijk(v, 2));
+    if (access.isValueOn(c))
+      throw std::invalid_argument("voxel shell: duplicate voxel coordinates");
+    access.setValueOn(c, static_cast<std::int32_t>(v));
   }
   index_ = std::move(index);
 }
 
 int VoxelShell::find(int i, int j, int k) const {
   if (!index_) return -1;
-  std::uint64_t s = hash_ijk(i, j, k) & index_->mask;
-  for (;;) {
-    const std::int32_t v = index_->slots[s];
-    if (v < 0) return -1;
-    if (ijk(v, 0) == i && ijk(v, 1) == j && ijk(v, 2) == k) return v;
-    s = (s + 1) & index_->mask;
+  // A thread's last accessor is kept: neighbour queries hit its cached leaf, and an accessor
+  // that is not registered with the tree is safe because the grid is never changed after
+  // build_index.
+  using Accessor = openvdb::tree::ValueAccessor<const openvdb::Int32Tree, false>;
+  thread_local const Index* cached_index = nullptr;
+  thread_local std::shared_ptr<const Index> keep_alive;
+  thread_local std::unique_ptr<Accessor> access;
+  if (cached_index != index_.get()) {
+    keep_alive = index_;
+    cached_index = index_.get();
+    access = std::make_unique<Accessor>(index_->grid->constTree());
   }
+  return access->getValue(openvdb::Coord(i, j, k));
 }
 
 // ---------------------------------------------------------------------------------------------
