@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "detail/cgal_surface_mesh.h"
+#include "detail/sdf_graph_cut.h"
 #include "detail/sdf_rays.h"
 #include "detail/segmentation_parts.h"
 #include "parameter_ranges.h"
@@ -76,10 +77,8 @@ VectorXd raw_sdf(const CgalSurfaceMesh& mesh, double cone_angle, int rays,
 SdfField compute_sdf(CgalSurfaceMesh& mesh, const SegmentationParameters& params,
                      const ProgressCallback& progress) {
   const std::size_t m = mesh.number_of_faces();
-  auto face_map = mesh.add_property_map<Face, double>("f:light_transfer_sdf", 0.0).first;
   const VectorXd raw = raw_sdf(mesh, params.cone_angle, params.rays, progress, 0.0, 0.6);
   std::vector<double> values(raw.data(), raw.data() + raw.size());
-  for (Face f : mesh.faces()) face_map[f] = values[f.idx()];
 
   SdfField field;
   field.world = VectorXd::Zero(static_cast<Eigen::Index>(m));
@@ -89,8 +88,8 @@ SdfField compute_sdf(CgalSurfaceMesh& mesh, const SegmentationParameters& params
     field.constant = true;
     return field;
   }
-  const auto [lo, hi] = CGAL::sdf_values_postprocessing(mesh, face_map);
-  for (Face f : mesh.faces()) values[f.idx()] = face_map[f];
+  detail::CancelFlag cancel(progress, kStage, 0.6, 0.7);
+  const auto [lo, hi] = detail::postprocess_sdf(mesh, values, cancel);
   field.constant = !(hi > lo);
   for (std::size_t f = 0; f < m; ++f) {
     // CGAL leaves the values un-normalised when they are all equal.
@@ -113,9 +112,6 @@ Segmentation segment_normalized(const TriangleMesh& mesh, CgalSurfaceMesh& surfa
   const bool shared_edge = std::any_of(surface.edges().begin(), surface.edges().end(),
                                        [&](auto e) { return !CGAL::is_border(e, surface); });
   if (!constant && shared_edge) {
-    auto sdf_map = surface.add_property_map<Face, double>("f:light_transfer_sdf01", 0.0).first;
-    auto id_map = surface.add_property_map<Face, std::size_t>("f:light_transfer_segment", 0).first;
-    for (Face f : surface.faces()) sdf_map[f] = normalized[f.idx()];
     // CGAL's soft clustering needs at least as many faces as clusters, and as many distinct
     // values: its k-means++ seeding never returns once every value is a centre (boost's
     // uniform_real(0, 0) loops), e.g. two SDF values and clusters = 5.
@@ -124,8 +120,11 @@ Segmentation segment_normalized(const TriangleMesh& mesh, CgalSurfaceMesh& surfa
     const auto values =
         static_cast<std::size_t>(std::unique(distinct.begin(), distinct.end()) - distinct.begin());
     const auto clusters = std::min({static_cast<std::size_t>(params.clusters), m, values});
-    CGAL::segmentation_from_sdf_values(surface, sdf_map, id_map, clusters, params.smoothing, false);
-    for (Face f : surface.faces()) segment[f.idx()] = static_cast<int>(id_map[f]);
+    detail::CancelFlag cancel(progress, kStage, 0.7, 0.9);
+    const std::vector<std::size_t> ids =
+        detail::sdf_cluster_ids(surface, normalized, clusters, params.smoothing, cancel);
+    // Cluster ids, not CGAL's segment ids: their connected parts are the same.
+    for (std::size_t f = 0; f < m; ++f) segment[f] = static_cast<int>(ids[f]);
   }
   report_progress(progress, 0.9, kStage);
 

@@ -43,12 +43,13 @@ struct Outcome {
 };
 
 /// Runs `work(progress)` kRuns times, each with a callback that says stop `delay` seconds after
-/// the start (delay uniform in [0, max_delay], seeded), and measures the latency.
+/// the start (delay uniform in [min_delay, max_delay], seeded), and measures the latency.
 Outcome cancel_at_random_moments(const char* stage, double max_delay,
-                                 const std::function<void(const ProgressCallback&)>& work) {
+                                 const std::function<void(const ProgressCallback&)>& work,
+                                 double min_delay = 0.0) {
   Outcome o;
   std::mt19937_64 rng(std::hash<std::string>{}(stage));
-  std::uniform_real_distribution<double> uniform(0.0, max_delay);
+  std::uniform_real_distribution<double> uniform(min_delay, max_delay);
   for (int run = 0; run < kRuns; ++run) {
     const double delay = uniform(rng);
     const Clock::time_point start = Clock::now();
@@ -172,6 +173,26 @@ TEST(Cancellation, SdfOfALargeMesh) {
   SegmentationParameters params;
   cancel_at_random_moments("sdf + segmentation", 3.0,
                            [&](const ProgressCallback& p) { segment_sdf(sphere, params, p); });
+}
+
+TEST(Cancellation, SegmentationAfterTheRays) {
+  // SDF post-processing, soft clustering and graph cut (CGAL's steps, run in pieces): the
+  // moments are drawn between the end of the rays (progress 0.6) and the end of a first,
+  // uncancelled run of the same mesh.
+  const TriangleMesh sphere = uv_sphere(113, 1.0);  // ~51k faces
+  const SegmentationParameters params;
+  const Clock::time_point start = Clock::now();
+  double rays_done = 0.0;
+  segment_sdf(sphere, params, [&](double f, const std::string&) {
+    if (f >= 0.6 && rays_done == 0.0) rays_done = seconds(Clock::now() - start);
+    return true;
+  });
+  const double whole = seconds(Clock::now() - start);
+  ASSERT_GT(rays_done, 0.0);
+  std::printf("[ cancel ] segmentation run %.2f s, rays done at %.2f s\n", whole, rays_done);
+  cancel_at_random_moments(
+      "segmentation after rays", whole,
+      [&](const ProgressCallback& p) { segment_sdf(sphere, params, p); }, rays_done);
 }
 
 TEST(Cancellation, MstWithThousandsOfLightsOnOnePart) {

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "detail/cgal_surface_mesh.h"
+#include "detail/sdf_graph_cut.h"
 #include "detail/segmentation_parts.h"
 #include "mesh_intake.h"
 #include "mesh_io.h"
@@ -307,6 +308,60 @@ TEST(SdfSegmentation, PlainCgalSdfMatchesOurRawStage) {
   std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
   std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
   EXPECT_NEAR(s[s.size() / 2], r[r.size() / 2], 0.2 * r[r.size() / 2]);
+}
+
+TEST(SdfSegmentation, CancellablePiecesEqualCgalsPostprocessingAndGraphCut) {
+  // detail::postprocess_sdf and detail::sdf_cluster_ids run CGAL's sdf_values_postprocessing
+  // and segmentation_from_sdf_values in cancellable pieces: the same values and cluster ids,
+  // to the last bit, from the same raw values.
+  for (const char* name : {"cgal/man.off", "cgal/hand.off"}) {
+    const lt::TriangleMesh m = load(name);
+    const lt::VectorXd raw = lt::sdf_ray_values(m.V, m.F);
+    auto mesh = lt::detail::to_surface_mesh(m.V, m.F, "test");
+    using F = lt::detail::CgalSurfaceMesh::Face_index;
+    auto sdf = mesh.add_property_map<F, double>("f:sdf", 0.0).first;
+    for (F f : mesh.faces()) sdf[f] = raw(static_cast<Eigen::Index>(f.idx()));
+    const auto cgal_range = CGAL::sdf_values_postprocessing(mesh, sdf);
+    std::vector<double> ours(raw.data(), raw.data() + raw.size());
+    const lt::ProgressCallback go_on = [](double, const std::string&) { return true; };
+    lt::detail::CancelFlag cancel(go_on, "test");
+    const auto our_range = lt::detail::postprocess_sdf(mesh, ours, cancel);
+    EXPECT_EQ(our_range, cgal_range) << name;
+    int differ = 0;
+    for (F f : mesh.faces()) differ += ours[f.idx()] != sdf[f];
+    EXPECT_EQ(differ, 0) << name;
+    for (const auto& [k, lambda] : std::vector<std::pair<int, double>>{{5, 0.08}, {3, 0.26}}) {
+      auto ids = mesh.add_property_map<F, std::size_t>("f:ids", 0).first;
+      CGAL::segmentation_from_sdf_values(mesh, sdf, ids, static_cast<std::size_t>(k), lambda, true);
+      const std::vector<std::size_t> our_ids =
+          lt::detail::sdf_cluster_ids(mesh, ours, static_cast<std::size_t>(k), lambda, cancel);
+      differ = 0;
+      std::set<std::size_t> used;
+      for (F f : mesh.faces()) {
+        differ += our_ids[f.idx()] != ids[f];
+        used.insert(ids[f]);
+      }
+      EXPECT_EQ(differ, 0) << name << " k " << k;
+      if (lambda < 0.1) EXPECT_GE(used.size(), 2u) << name;  // a real cut, not one cluster
+      mesh.remove_property_map(ids);
+    }
+  }
+  // A stop during the graph cut is obeyed there: Cancelled before the function returns.
+  const lt::TriangleMesh m = load("cgal/hand.off");
+  auto mesh = lt::detail::to_surface_mesh(m.V, m.F, "test");
+  const lt::VectorXd world = lt::shape_diameter(m);
+  std::vector<double> normalized(static_cast<std::size_t>(world.size()));
+  for (Eigen::Index f = 0; f < world.size(); ++f)
+    normalized[f] = (world(f) - world.minCoeff()) / (world.maxCoeff() - world.minCoeff());
+  double last = 0.0;
+  const lt::ProgressCallback stop_in_cut = [&last](double f, const std::string&) {
+    last = f;
+    return f < 0.5;  // sdf_cluster_ids reports 0.3 once the edge costs are done
+  };
+  lt::detail::CancelFlag cut_cancel(stop_in_cut, "test");
+  EXPECT_THROW(lt::detail::sdf_cluster_ids(mesh, normalized, 5, 0.08, cut_cancel), lt::Cancelled);
+  EXPECT_GE(last, 0.5);
+  EXPECT_LT(last, 1.0);
 }
 
 TEST(SdfSegmentation, RaysAgreeWithCgalOnRealMeshes) {
