@@ -112,14 +112,8 @@ Segmentation segment_normalized(const TriangleMesh& mesh, CgalSurfaceMesh& surfa
   const bool shared_edge = std::any_of(surface.edges().begin(), surface.edges().end(),
                                        [&](auto e) { return !CGAL::is_border(e, surface); });
   if (!constant && shared_edge) {
-    // CGAL's soft clustering needs at least as many faces as clusters, and as many distinct
-    // values: its k-means++ seeding never returns once every value is a centre (boost's
-    // uniform_real(0, 0) loops), e.g. two SDF values and clusters = 5.
-    std::vector<double> distinct = normalized;
-    std::sort(distinct.begin(), distinct.end());
-    const auto values =
-        static_cast<std::size_t>(std::unique(distinct.begin(), distinct.end()) - distinct.begin());
-    const auto clusters = std::min({static_cast<std::size_t>(params.clusters), m, values});
+    // At most one cluster per face (sdf_cluster_ids also bounds them by the distinct values).
+    const auto clusters = std::min(static_cast<std::size_t>(params.clusters), m);
     detail::CancelFlag cancel(progress, kStage, 0.7, 0.9);
     const std::vector<std::size_t> ids =
         detail::sdf_cluster_ids(surface, normalized, clusters, params.smoothing, cancel);

@@ -108,6 +108,16 @@ std::vector<std::size_t> sdf_cluster_ids(const CgalSurfaceMesh& mesh,
   for (double v : normalized) {
     log_values.push_back(std::log(v * kNormalizationAlpha + 1) / std::log(kNormalizationAlpha + 1));
   }
+  // CGAL's k-means++ seeding loops for ever once every point is a centre (boost's
+  // uniform_real(0, 0)), which happens as soon as there are fewer values than centres whose
+  // squared distances are non-zero (e.g. values 1e-170 apart, or values that the log above
+  // maps to one double): use at most as many centres as there are groups of values separated
+  // by gaps over 1e-6 (then a group without a centre is at least that far from every centre).
+  std::vector<double> sorted = log_values;
+  std::sort(sorted.begin(), sorted.end());
+  std::size_t separated = sorted.empty() ? 0 : 1;
+  for (std::size_t i = 1; i < sorted.size(); ++i) separated += sorted[i] - sorted[i - 1] > 1e-6;
+  clusters = std::max<std::size_t>(1, std::min(clusters, separated));
   using EM = CGAL::internal::Expectation_maximization;
   EM fitter(clusters, log_values, EM::K_MEANS_INITIALIZATION, 1);
   std::vector<std::size_t> labels;
@@ -118,6 +128,16 @@ std::vector<std::size_t> sdf_cluster_ids(const CgalSurfaceMesh& mesh,
     for (double& p : row) {
       p = std::max(-std::log(std::max(p, 5e-6)), std::numeric_limits<double>::epsilon());
     }
+  }
+  // A face that no centre explains (every density underflowed to 0: CGAL gives it the id
+  // SIZE_MAX and NaN probabilities, and its max-flow never settles): label 0 and equal costs,
+  // so that only the smoothing decides.
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    bool finite = labels[i] < cost.size();
+    for (const auto& row : cost) finite = finite && std::isfinite(row[i]);
+    if (finite) continue;
+    labels[i] = 0;
+    for (auto& row : cost) row[i] = 1.0;
   }
   cancel.check(0.2);
 
@@ -170,7 +190,7 @@ std::vector<std::size_t> sdf_cluster_ids(const CgalSurfaceMesh& mesh,
       cancel.tick(at);
       const double flow = cut.max_flow();
       cancel.check(at);
-      if (min_cut - flow <= flow * kTolerance) continue;
+      if (!std::isfinite(flow) || min_cut - flow <= flow * kTolerance) continue;
       min_cut = flow;
       success = true;
       auto label_map = CGAL::make_property_map(labels);

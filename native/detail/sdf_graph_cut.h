@@ -31,8 +31,11 @@ std::pair<double, double> postprocess_sdf(CgalSurfaceMesh& mesh, std::vector<dou
 /// graph is built, so a cancel waits for at most one max-flow.
 /// @param[in] mesh  a triangle mesh with at least one edge shared by two faces.
 /// @param[in] normalized  #F values in [0, 1] (as from postprocess_sdf).
-/// @param[in] clusters  k >= 1, at most #F and at most the number of distinct values.
+/// @param[in] clusters  k >= 1; fewer are used when the log-normalised values fall into fewer
+///            groups separated by gaps over 1e-6 (CGAL's k-means++ would never return).
 /// @param[in] smoothing  CGAL's lambda, >= 0.
+/// A face whose probability under every centre underflows to 0 (CGAL: id SIZE_MAX, NaN
+/// costs) starts in cluster 0 with equal costs, and a cut whose flow is not finite is skipped.
 /// @return #F cluster ids in 0..clusters-1, centres in increasing SDF order.
 /// @throws Cancelled (or the callback's exception) when `cancel` says stop.
 std::vector<std::size_t> sdf_cluster_ids(const CgalSurfaceMesh& mesh,

@@ -237,6 +237,27 @@ TEST(SdfSegmentation, FewerDistinctSdfValuesThanClustersDoesNotHang) {
 // Found by tests/fuzz/fuzz_segmentation (known/segmentation/graphcut-no-interior-edges): with no
 // two faces sharing an edge CGAL's graph cut bound a reference to edge_weights[0] of an empty
 // vector (UBSan stops the sanitized run).  Each face is then its own part.
+TEST(SdfSegmentation, ValuesTheLogNormalisationJoinsDoNotHang) {
+  // tests/fuzz/corpus/segmentation/crash-log-joins-distinct-values (found by the fuzzer, over
+  // 10 s, in fact for ever): two SDF values one ulp apart are distinct, but after CGAL's
+  // normalisation and its log(5 v + 1) they are one double, so four distinct values gave four
+  // clusters for three points and CGAL's k-means++ never returned.
+  const lt::TriangleMesh cube = lt::test::box({0, 0, 0}, {1, 1, 1});
+  const double a = 1.1667602128659294e-17;
+  const double b = std::nextafter(a, 1.0);
+  lt::VectorXd sdf(12);
+  sdf << a, 0.0073492475451599013, b, a, 0.00063772602786919623, a, a, b, a, a, b, a;
+  lt::SegmentationParameters params;
+  params.clusters = 5;
+  params.smoothing = 0.0;  // the clusters as they are
+  params.min_part_area = 0.0;
+  const lt::Segmentation s = lt::segment_from_sdf(cube, sdf, params);
+  expect_labels_well_formed(s, 12);
+  // Three separable values: a and b together, the two thick faces apart from them.
+  EXPECT_EQ(s.labels(0), s.labels(2));
+  EXPECT_NE(s.labels(0), s.labels(1));
+}
+
 TEST(SdfSegmentation, FacesSharingNoEdgeAreEachAPart) {
   lt::TriangleMesh soup;
   soup.V.resize(6, 3);
