@@ -4,7 +4,7 @@ segmentation benchmark subset, per category, for the default parameters and any 
 Run from the project root after the build (the subset is research data, not in the project):
 
     PYTHONPATH=addon python3 benchmarks/bench_segmentation.py \
-        [--data ../shared/data] [--setting k=3,smoothing=0.03] [--setting ...]
+        [--data ../shared/data] [--setting k=3,smoothing=0.03] [--setting ...] [--no-before]
 
 The SDF of every mesh is computed once (shape_diameter) and every setting segments from it
 (segment_from_sdf), so settings differ only in clustering, graph cut and part merging.  The
@@ -31,11 +31,16 @@ sys.path.insert(0, str(ROOT / "tests" / "python"))
 
 from test_segmentation import rand_index_error  # noqa: E402  (the tests' measure, one copy)
 
+# The previous release's defaults (session 3): k = 5, lambda = 0.08, no merging of similar parts.
+BEFORE = "k=5,smoothing=0.08,min_part_area=0.005,merge_contrast=0"
+
 
 def parse_setting(text):
     """"k=3,smoothing=0.03,min_part_area=0.01" -> segment_from_sdf keyword arguments."""
     names = {"k": "clusters", "clusters": "clusters", "smoothing": "smoothing",
-             "lambda": "smoothing", "min_part_area": "min_part_area"}
+             "lambda": "smoothing", "min_part_area": "min_part_area",
+             "merge_contrast": "merge_contrast", "m": "merge_contrast",
+             "concavity_weight": "concavity_weight", "c": "concavity_weight"}
     setting = {}
     for item in filter(None, text.split(",")):
         key, _, value = item.partition("=")
@@ -67,6 +72,8 @@ def main():
     parser.add_argument("--data", type=pathlib.Path, default=pathlib.Path(default_data))
     parser.add_argument("--setting", type=parse_setting, action="append", default=[],
                         help="extra setting beside the defaults, e.g. k=3,smoothing=0.03")
+    parser.add_argument("--no-before", action="store_true",
+                        help=f"leave out the previous release's defaults ({BEFORE})")
     parser.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     args = parser.parse_args()
     root = args.data / "princeton_segbench"
@@ -76,17 +83,22 @@ def main():
     categories = dict(line.split("\t") for line in (root / "manifest.tsv").read_text().splitlines()
                       if line.strip())
     defaults = {k: segmentation.DEFAULTS[k] for k in ("clusters", "smoothing", "min_part_area")}
-    settings = [defaults, *args.setting]
+    extra = args.setting if args.no_before else [parse_setting(BEFORE), *args.setting]
+    settings = [defaults, *extra]
     with ThreadPoolExecutor(args.threads) as pool:  # the native calls release the GIL
         rows = list(pool.map(lambda off: evaluate(off, root / "seg" / off.stem, settings), offs))
 
-    short = {"clusters": "k", "smoothing": "l", "min_part_area": "a"}
-    names = ["defaults"] + [" ".join(f"{short[k]}={v}" for k, v in s.items()) for s in args.setting]
+    short = {"clusters": "k", "smoothing": "l", "min_part_area": "a", "merge_contrast": "m",
+             "concavity_weight": "c"}
+    names = ["defaults"] + [" ".join(f"{short[k]}={v}" for k, v in s.items()) for s in extra]
+    if not args.no_before:
+        names[1] = "before (session 3)"
     by_category = collections.defaultdict(list)
     for stem, errors, parts, whole in rows:
         by_category[categories.get(stem, "?")].append((errors, parts, whole))
     print(f"Princeton subset, {len(rows)} meshes; defaults: {defaults}; k = clusters, "
-          "l = smoothing, a = min_part_area; pt = median parts")
+          "l = smoothing, a = min_part_area, m = merge_contrast, c = concavity_weight; "
+          "pt = median parts")
     print(f"{'category':<10} {'n':>2} {'one part':>8} " + " ".join(f"{n[:22]:>22}" for n in names))
     for category, items in sorted(by_category.items()):
         cells = []

@@ -39,6 +39,12 @@ void validate(const SegmentationParameters& params) {
   check_parameter(kStage, "clusters", params.clusters);  // the table in parameter_ranges.h
   check_parameter(kStage, "smoothing", params.smoothing);
   check_parameter(kStage, "min_part_area", params.min_part_area);
+  if (!(params.merge_contrast >= 0.0 && params.merge_contrast <= 10.0)) {
+    invalid("merge_contrast must be in [0, 10], got " + std::to_string(params.merge_contrast));
+  }
+  if (!(params.concavity_weight >= 0.0 && params.concavity_weight <= 100.0)) {
+    invalid("concavity_weight must be in [0, 100], got " + std::to_string(params.concavity_weight));
+  }
 }
 
 /// CGAL SDF with post-processing.  Returns CGAL's normalised [0, 1] values and the world-unit
@@ -126,6 +132,10 @@ Segmentation segment_normalized(const TriangleMesh& mesh, CgalSurfaceMesh& surfa
   result.sdf = std::move(world);
   result.labels = detail::connected_parts(mesh.F, segment, result.part_count);
   detail::merge_small_parts(mesh.V, mesh.F, params.min_part_area, result.labels, result.part_count);
+  if (params.merge_contrast > 0.0) {
+    detail::merge_similar_parts(mesh.V, mesh.F, result.sdf, params.merge_contrast,
+                                params.concavity_weight, result.labels, result.part_count);
+  }
   report_progress(progress, 1.0, kStage);
   return result;
 }

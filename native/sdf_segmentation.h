@@ -6,17 +6,25 @@
 
 namespace light_transfer {
 
-/// Defaults: CGAL's SDF cone and ray count and k = 5 (METHOD.md stage 1); lambda = 0.08 chosen
-/// on the Princeton segmentation benchmark subset (53 meshes; mean Rand Index error against the
-/// human segmentations, k = 5: lambda 0 -> 0.261, 0.05 -> 0.257, 0.08 -> 0.252, 0.1 -> 0.269,
-/// 0.15 -> 0.333, 0.26 (CGAL's default) -> 0.360, which collapses thin-limbed shapes such as
-/// the hand into one part).  k = 4 measured the same within noise (0.251 at lambda 0.08).
+/// Defaults: CGAL's SDF cone and ray count and k = 5 (METHOD.md stage 1); lambda = 0.08 and the
+/// merging of similar adjacent parts chosen on the Princeton segmentation benchmark subset (53
+/// meshes; mean Rand Index error against the human segmentations, bench_segmentation.py):
+/// k = 5 and lambda 0 -> 0.261, 0.08 -> 0.2515, 0.26 (CGAL's default) -> 0.360, which
+/// collapses thin-limbed shapes such as the hand into one part; + merge_contrast 0.2 and
+/// concavity_weight 2 -> 0.215.  k = 3, lambda = 0.03 with the merging gives 0.1995 but splits
+/// the wall block of the Kenney city-builder buildings into 4-9 parts instead of 1-4, so it is
+/// not the default.
 struct SegmentationParameters {
   double cone_angle = 2.0 * 3.14159265358979323846 / 3.0;  ///< SDF cone aperture, radians. (0, pi)
   int rays = 25;                                           ///< rays per face for SDF. [1, 1000]
   int clusters = 5;                                        ///< soft clusters k. [1, 20]
   double smoothing = 0.08;                                 ///< graph-cut smoothing lambda. [0, 1]
   double min_part_area = 0.005;  ///< parts below this share of total area are merged. [0, 0.5)
+  /// Adjacent parts merge while |difference of their mean log SDF| + concavity_weight x their
+  /// boundary's mean concave dihedral angle (radians) is below this (detail/segmentation_parts.h
+  /// merge_similar_parts); 0 merges none.  [0, 10], not a run parameter.
+  double merge_contrast = 0.2;
+  double concavity_weight = 2.0;  ///< see merge_contrast.  [0, 100], not a run parameter.
 };
 
 struct Segmentation {
@@ -24,7 +32,8 @@ struct Segmentation {
   /// neighbours, bilateral smoothing) scaled back from [0, 1] with the min/max CGAL returns.
   VectorXd sdf;
   /// #F part label per face: connected components of one CGAL segment id, small parts merged
-  /// into their largest neighbour, labels 0..part_count-1 in order of first face.
+  /// into their largest neighbour, then similar adjacent parts merged (merge_contrast), labels
+  /// 0..part_count-1 in order of first face.
   VectorXi labels;
   int part_count = 0;
 };

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <numeric>
@@ -149,6 +150,89 @@ void merge_small_parts(const MatrixX3d& V, const MatrixX3i& F, double min_share,
     boundary[best].erase(p);
     boundary[p].clear();
     if (area[best] < threshold && !boundary[best].empty()) small.emplace(area[best], best);
+  }
+  for (Eigen::Index f = 0; f < labels.size(); ++f) {
+    int p = labels(f);
+    while (merged_into[p] != p) p = merged_into[p];
+    labels(f) = p;
+  }
+  part_count = renumber_by_first_face(labels);
+}
+
+void merge_similar_parts(const MatrixX3d& V, const MatrixX3i& F, const VectorXd& sdf,
+                         double max_cost, double concavity_weight, VectorXi& labels,
+                         int& part_count) {
+  if (part_count <= 1) return;
+  const auto parts = static_cast<std::size_t>(part_count);
+  std::vector<double> area(parts, 0.0), log_sdf(parts, 0.0);
+  MatrixX3d normal(F.rows(), 3), centroid(F.rows(), 3);
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const Vector3d a = V.row(F(f, 0)).transpose();
+    const Vector3d b = V.row(F(f, 1)).transpose();
+    const Vector3d c = V.row(F(f, 2)).transpose();
+    const Vector3d n = (b - a).cross(c - a);
+    const double face_area = 0.5 * n.norm();
+    normal.row(f) = (n.norm() > 0 ? Vector3d(n / n.norm()) : Vector3d::Zero()).transpose();
+    centroid.row(f) = ((a + b + c) / 3.0).transpose();
+    const auto p = static_cast<std::size_t>(labels(f));
+    area[p] += face_area;
+    log_sdf[p] += face_area * std::log(std::max(sdf(f), 1e-12));
+  }
+  // Boundary length and length x signed dihedral angle (concave > 0) between adjacent parts.
+  std::vector<std::map<int, std::pair<double, double>>> boundary(parts);
+  const EdgeFaces edges = edge_faces(F);
+  for (std::size_t e = 0; e < edges.faces.size(); ++e) {
+    const auto& faces = edges.faces[e];
+    if (faces.size() != 2) continue;
+    const int f = faces[0], g = faces[1];
+    const int p = labels(f), q = labels(g);
+    if (p == q) continue;
+    const double length = (V.row(edges.vertices[e].first) - V.row(edges.vertices[e].second)).norm();
+    const Vector3d nf = normal.row(f).transpose(), ng = normal.row(g).transpose();
+    const double angle = std::acos(std::clamp(nf.dot(ng), -1.0, 1.0));
+    const bool concave = nf.dot((centroid.row(g) - centroid.row(f)).transpose()) > 0;
+    for (const auto& [x, y] : {std::pair{p, q}, std::pair{q, p}}) {
+      auto& b = boundary[static_cast<std::size_t>(x)][y];
+      b.first += length;
+      b.second += length * (concave ? angle : -angle);
+    }
+  }
+  std::vector<int> merged_into(parts);
+  std::iota(merged_into.begin(), merged_into.end(), 0);
+  const auto cost = [&](int p, int q, const std::pair<double, double>& b) {
+    const double contrast = std::abs(log_sdf[p] / area[p] - log_sdf[q] / area[q]);
+    return contrast + concavity_weight * std::max(0.0, b.second / b.first);
+  };
+  for (;;) {
+    int best_p = -1, best_q = -1;
+    double best = max_cost;
+    for (int p = 0; p < part_count; ++p) {
+      if (merged_into[p] != p || !(area[p] > 0)) continue;
+      for (const auto& [q, b] : boundary[static_cast<std::size_t>(p)]) {
+        if (q <= p || !(area[q] > 0) || !(b.first > 0)) continue;
+        const double c = cost(p, q, b);
+        if (c < best) {
+          best = c;
+          best_p = p;
+          best_q = q;
+        }
+      }
+    }
+    if (best_p < 0) break;
+    // Merge best_q into best_p.
+    area[best_p] += area[best_q];
+    log_sdf[best_p] += log_sdf[best_q];
+    merged_into[best_q] = best_p;
+    for (const auto& [r, b] : boundary[best_q]) {
+      boundary[r].erase(best_q);
+      if (r == best_p) continue;
+      auto& into = boundary[best_p][r];
+      into.first += b.first;
+      into.second += b.second;
+      boundary[r][best_p] = into;
+    }
+    boundary[best_p].erase(best_q);
+    boundary[best_q].clear();
   }
   for (Eigen::Index f = 0; f < labels.size(); ++f) {
     int p = labels(f);

@@ -23,6 +23,20 @@ VectorXi connected_parts(const MatrixX3i& F, const std::vector<int>& segment, in
 void merge_small_parts(const MatrixX3d& V, const MatrixX3i& F, double min_share, VectorXi& labels,
                        int& part_count);
 
+/// Repeatedly merges the two edge-adjacent parts whose cost is least while it is below
+/// max_cost, where cost = |difference of the parts' area-weighted mean log SDF| +
+/// concavity_weight x max(0, the boundary's length-weighted mean dihedral angle in radians,
+/// concave edges positive and convex ones negative): parts of one thickness stay apart only
+/// along a concave crease, where people cut.  Labels are then renumbered 0..P-1 in first-face
+/// order.
+/// @param[in] V, F  the mesh (world units), outward oriented.
+/// @param[in] sdf  #F SDF values >= 0 (any unit: only ratios matter; 0 counts as 1e-12).
+/// @param[in,out] labels  #F part labels 0..part_count-1.
+/// @param[in,out] part_count  the number of parts.
+void merge_similar_parts(const MatrixX3d& V, const MatrixX3i& F, const VectorXd& sdf,
+                         double max_cost, double concavity_weight, VectorXi& labels,
+                         int& part_count);
+
 /// Renumbers labels 0..P-1 in order of first face; returns P.
 int renumber_by_first_face(VectorXi& labels);
 

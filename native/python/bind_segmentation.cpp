@@ -80,12 +80,15 @@ void bind_segmentation(py::module_& m) {
   m.def(
       "segment_from_sdf",
       [](const py::object& V, const py::object& F, const Eigen::Ref<const VectorXd>& sdf,
-         int clusters, double smoothing, double min_part_area, const py::object& progress) {
+         int clusters, double smoothing, double min_part_area, double merge_contrast,
+         double concavity_weight, const py::object& progress) {
         const TriangleMesh mesh = mesh_arg(V, F, "segmentation");
         const VectorXd values = sdf;
-        const SegmentationParameters params =
+        SegmentationParameters params =
             make_parameters(SegmentationParameters{}.cone_angle, SegmentationParameters{}.rays,
                             clusters, smoothing, min_part_area);
+        params.merge_contrast = merge_contrast;
+        params.concavity_weight = concavity_weight;
         const ProgressCallback callback = wrap_progress(progress);
         Segmentation result;
         {
@@ -96,7 +99,8 @@ void bind_segmentation(py::module_& m) {
       },
       py::arg("V"), py::arg("F"), py::arg("sdf"), py::arg("clusters") = defaults.clusters,
       py::arg("smoothing") = defaults.smoothing, py::arg("min_part_area") = defaults.min_part_area,
-      py::arg("progress") = py::none(),
+      py::arg("merge_contrast") = defaults.merge_contrast,
+      py::arg("concavity_weight") = defaults.concavity_weight, py::arg("progress") = py::none(),
       "Segmentation from given per-face SDF values (e.g. from shape_diameter, to try several\n"
       "clusters/smoothing without recomputing SDF).  Returns (labels, sdf, part_count).");
 

@@ -11,11 +11,12 @@ import pytest
 from light_transfer import meshes, segmentation
 
 # Bound on the mean Rand Index error over the 53 Princeton meshes with the default parameters
-# (k = 5, lambda = 0.08, min_part_area = 0.005).  Measured with CGAL 5.5.1: 0.2515 (see the
-# seg helper's report; lambda = 0.26 gave 0.360, lambda = 0.1 gave 0.269).  The margin covers
-# floating-point differences between machines in CGAL's ray casting and graph cut; the
+# (k = 5, lambda = 0.08, min_part_area = 0.005, merge_contrast = 0.2, concavity_weight = 2).
+# Measured with CGAL 5.5.1: 0.215 (benchmarks/bench_segmentation.py; session 3's defaults,
+# without the merging of similar parts, gave 0.2515, lambda = 0.26 gave 0.360).  The margin
+# covers floating-point differences between machines in the ray casting and graph cut; the
 # trivial baselines computed below are 0.639 (one segment) and 0.417 (random labels).
-PRINCETON_BOUND = 0.27
+PRINCETON_BOUND = 0.23
 
 
 def rand_index_error(a, b):
@@ -79,6 +80,65 @@ def test_princeton_rand_index(princeton_data, capsys, record_property):
     # The hand that lambda = 0.26 collapses into one part is split as people do.
     hand = dict((c[0], c[1]) for c in cases)["185"]
     assert hand < 0.3
+
+
+def _vertex_components(F, n):
+    """Connected components of the faces of F (n vertices) through shared vertices."""
+    parent = np.arange(n)
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for a, b, c in F:
+        for u, v in ((a, b), (b, c)):
+            ru, rv = find(u), find(v)
+            if ru != rv:
+                parent[max(ru, rv)] = min(ru, rv)
+    return np.array([find(a) for a, _, _ in F])
+
+
+@pytest.mark.parametrize("name", ["garage", "small-a", "small-b", "small-c", "small-d"])
+def test_buildings_do_not_shatter_into_wall_fragments(shared_data, name):
+    # The Kenney city-builder buildings are 9-11 separate pieces (walls block, roof, door,
+    # awnings...), and a piece cannot share a part with another.  The walls block, the piece
+    # with the largest area, stays in at most 4 parts (measured 1, 2, 2, 4, 2; k = 3 with
+    # lambda = 0.03, which scores better on Princeton, gives 1, 5, 7, 9, 4), and the whole
+    # building has at most 5 parts more than pieces (measured 3-4 more).
+    V, F, _ = meshes.read_mesh(shared_data / "kenney_city_builder" / "obj" / f"building-{name}.obj")
+    mesh = meshes.intake(V, F)
+    result = segmentation.segment(V, F)
+    labels = result.labels[mesh.face_to_input]
+    piece = _vertex_components(mesh.F, len(mesh.V))
+    a, b, c = (mesh.V[mesh.F[:, i]] for i in range(3))
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    pieces, piece = np.unique(piece, return_inverse=True)
+    walls = np.argmax(np.bincount(piece, area))
+    assert len(np.unique(labels[piece == walls])) <= 4
+    assert result.part_count <= len(pieces) + 5
+    # Parts never straddle two pieces.
+    assert all(len(np.unique(piece[labels == p])) == 1 for p in range(result.part_count))
+
+
+def test_merging_similar_parts_only_joins_neighbours(shared_data):
+    from light_transfer._native_loader import native
+
+    V, F, _ = meshes.read_mesh(shared_data / "cgal" / "hand.off")
+    mesh = meshes.intake(V, F)
+    sdf = native().shape_diameter(mesh.V, mesh.F)
+    plain, _, plain_count = native().segment_from_sdf(mesh.V, mesh.F, sdf, merge_contrast=0.0)
+    merged, _, merged_count = native().segment_from_sdf(mesh.V, mesh.F, sdf)
+    everything, _, one = native().segment_from_sdf(mesh.V, mesh.F, sdf, merge_contrast=10.0,
+                                                   concavity_weight=0.0)
+    assert one == 1
+    assert 2 <= merged_count < plain_count
+    # Merging coarsens: every part before lies inside one part after.
+    plain, merged = np.asarray(plain), np.asarray(merged)
+    assert all(len(np.unique(merged[plain == p])) == 1 for p in range(plain_count))
+    with pytest.raises(ValueError, match="merge_contrast"):
+        native().segment_from_sdf(mesh.V, mesh.F, sdf, merge_contrast=-1.0)
 
 
 def test_labels_follow_input_faces(shared_data):
