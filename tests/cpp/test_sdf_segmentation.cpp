@@ -149,6 +149,7 @@ TEST(SdfSegmentation, CactusEqualsADirectCgalCall) {
     lt::SegmentationParameters params;
     params.smoothing = smoothing;
     params.min_part_area = 0.0;
+    params.merge_contrast = 0.0;  // CGAL's segments as they are
     const lt::TriangleMesh mesh = load("cgal/cactus.off");
     const lt::Segmentation ours = lt::segment_sdf(mesh, params);
     const Direct direct = direct_cgal("cgal/cactus.off", params);
@@ -164,6 +165,7 @@ TEST(SdfSegmentation, CactusEqualsADirectCgalCall) {
   lt::SegmentationParameters cgal_defaults;
   cgal_defaults.smoothing = 0.26;
   cgal_defaults.min_part_area = 0.0;
+  cgal_defaults.merge_contrast = 0.0;  // CGAL's segments as they are
   EXPECT_EQ(lt::segment_sdf(load("cgal/cactus.off"), cgal_defaults).part_count, 3);
 }
 
@@ -189,6 +191,7 @@ TEST(SdfSegmentation, SmallPartsMergeIntoNeighbours) {
   lt::SegmentationParameters params;
   params.smoothing = 0.05;  // over-segments: many small parts
   params.min_part_area = 0.0;
+  params.merge_contrast = 0.0;  // CGAL's segments as they are
   const lt::Segmentation fine = lt::segment_sdf(mesh, params);
   params.min_part_area = 0.05;
   const lt::Segmentation merged = lt::segment_sdf(mesh, params);
@@ -223,6 +226,7 @@ TEST(SdfSegmentation, FewerDistinctSdfValuesThanClustersDoesNotHang) {
   params.clusters = 5;
   params.smoothing = 0.0;  // the graph cut keeps the clusters as they are
   params.min_part_area = 0.0;
+  params.merge_contrast = 0.0;  // CGAL's segments as they are
   const lt::Segmentation s = lt::segment_from_sdf(cube, sdf, params);
   expect_labels_well_formed(s, 12);
   EXPECT_GE(s.part_count, 2);
@@ -251,6 +255,7 @@ TEST(SdfSegmentation, ValuesTheLogNormalisationJoinsDoNotHang) {
   params.clusters = 5;
   params.smoothing = 0.0;  // the clusters as they are
   params.min_part_area = 0.0;
+  params.merge_contrast = 0.0;  // CGAL's segments as they are
   const lt::Segmentation s = lt::segment_from_sdf(cube, sdf, params);
   expect_labels_well_formed(s, 12);
   // Three separable values: a and b together, the two thick faces apart from them.
@@ -268,6 +273,7 @@ TEST(SdfSegmentation, FacesSharingNoEdgeAreEachAPart) {
   sdf << 1.0, 2.0;
   lt::SegmentationParameters params;
   params.min_part_area = 0.0;
+  params.merge_contrast = 0.0;  // CGAL's segments as they are
   const lt::Segmentation s = lt::segment_from_sdf(soup, sdf, params);
   expect_labels_well_formed(s, 2);
   EXPECT_EQ(s.part_count, 2);
@@ -408,6 +414,7 @@ TEST(SdfSegmentation, RaysAgreeWithCgalOnRealMeshes) {
 
     lt::SegmentationParameters params;
     params.min_part_area = 0.0;
+    params.merge_contrast = 0.0;  // CGAL's segments as they are
     const lt::Segmentation segmentation = lt::segment_sdf(mesh, params);
     // Parts are connected components of CGAL's segments: compare with CGAL's components too.
     const std::vector<int> cgal_ids = cgal_segments(mesh, cgal, params);
