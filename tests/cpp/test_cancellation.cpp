@@ -177,8 +177,8 @@ TEST(Cancellation, SdfOfALargeMesh) {
 
 TEST(Cancellation, SegmentationAfterTheRays) {
   // SDF post-processing, soft clustering and graph cut (CGAL's steps, run in pieces): the
-  // moments are drawn between the end of the rays (progress 0.6) and the end of a first,
-  // uncancelled run of the same mesh.
+  // moments are drawn between the end of the rays (progress 0.6) and 80 % of the way to the end
+  // of a first, uncancelled run of the same mesh (later runs may be quicker).
   const TriangleMesh sphere = uv_sphere(113, 1.0);  // ~51k faces
   const SegmentationParameters params;
   const Clock::time_point start = Clock::now();
@@ -191,7 +191,7 @@ TEST(Cancellation, SegmentationAfterTheRays) {
   ASSERT_GT(rays_done, 0.0);
   std::printf("[ cancel ] segmentation run %.2f s, rays done at %.2f s\n", whole, rays_done);
   cancel_at_random_moments(
-      "segmentation after rays", whole,
+      "segmentation after rays", rays_done + 0.8 * (whole - rays_done),
       [&](const ProgressCallback& p) { segment_sdf(sphere, params, p); }, rays_done);
 }
 
