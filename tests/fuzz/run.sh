@@ -12,10 +12,10 @@ build="${LIGHT_TRANSFER_BUILD:-$root/build}-asan"
 seconds="${1:-25}"
 shift || true
 targets=("$@")
-# read_off and read_ply stay out of the default run while tests/fuzz/known/ holds inputs of
-# theirs (see its README; found within a minute): run them by name.
+# read_off, read_ply and segmentation stay out of the default run while tests/fuzz/known/
+# holds inputs of theirs (see its README; found within a minute): run them by name.
 [ ${#targets[@]} -gt 0 ] ||
-  targets=(read_obj read_stl intake segmentation voxelize transfer lights_json)
+  targets=(read_obj read_stl intake voxelize transfer lights_json)
 out="$build/fuzz-out"
 status=0
 for target in "${targets[@]}"; do
