@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "detail/cgal_surface_mesh.h"
+#include "detail/sdf_graph_cut.h"
 #include "detail/sdf_rays.h"
 #include "detail/segmentation_parts.h"
 #include "parameter_ranges.h"
@@ -38,6 +39,12 @@ void validate(const SegmentationParameters& params) {
   check_parameter(kStage, "clusters", params.clusters);  // the table in parameter_ranges.h
   check_parameter(kStage, "smoothing", params.smoothing);
   check_parameter(kStage, "min_part_area", params.min_part_area);
+  if (!(params.merge_contrast >= 0.0 && params.merge_contrast <= 10.0)) {
+    invalid("merge_contrast must be in [0, 10], got " + std::to_string(params.merge_contrast));
+  }
+  if (!(params.concavity_weight >= 0.0 && params.concavity_weight <= 100.0)) {
+    invalid("concavity_weight must be in [0, 100], got " + std::to_string(params.concavity_weight));
+  }
 }
 
 /// CGAL SDF with post-processing.  Returns CGAL's normalised [0, 1] values and the world-unit
@@ -76,10 +83,8 @@ VectorXd raw_sdf(const CgalSurfaceMesh& mesh, double cone_angle, int rays,
 SdfField compute_sdf(CgalSurfaceMesh& mesh, const SegmentationParameters& params,
                      const ProgressCallback& progress) {
   const std::size_t m = mesh.number_of_faces();
-  auto face_map = mesh.add_property_map<Face, double>("f:light_transfer_sdf", 0.0).first;
   const VectorXd raw = raw_sdf(mesh, params.cone_angle, params.rays, progress, 0.0, 0.6);
   std::vector<double> values(raw.data(), raw.data() + raw.size());
-  for (Face f : mesh.faces()) face_map[f] = values[f.idx()];
 
   SdfField field;
   field.world = VectorXd::Zero(static_cast<Eigen::Index>(m));
@@ -89,8 +94,8 @@ SdfField compute_sdf(CgalSurfaceMesh& mesh, const SegmentationParameters& params
     field.constant = true;
     return field;
   }
-  const auto [lo, hi] = CGAL::sdf_values_postprocessing(mesh, face_map);
-  for (Face f : mesh.faces()) values[f.idx()] = face_map[f];
+  detail::CancelFlag cancel(progress, kStage, 0.6, 0.7);
+  const auto [lo, hi] = detail::postprocess_sdf(mesh, values, cancel);
   field.constant = !(hi > lo);
   for (std::size_t f = 0; f < m; ++f) {
     // CGAL leaves the values un-normalised when they are all equal.
@@ -113,19 +118,13 @@ Segmentation segment_normalized(const TriangleMesh& mesh, CgalSurfaceMesh& surfa
   const bool shared_edge = std::any_of(surface.edges().begin(), surface.edges().end(),
                                        [&](auto e) { return !CGAL::is_border(e, surface); });
   if (!constant && shared_edge) {
-    auto sdf_map = surface.add_property_map<Face, double>("f:light_transfer_sdf01", 0.0).first;
-    auto id_map = surface.add_property_map<Face, std::size_t>("f:light_transfer_segment", 0).first;
-    for (Face f : surface.faces()) sdf_map[f] = normalized[f.idx()];
-    // CGAL's soft clustering needs at least as many faces as clusters, and as many distinct
-    // values: its k-means++ seeding never returns once every value is a centre (boost's
-    // uniform_real(0, 0) loops), e.g. two SDF values and clusters = 5.
-    std::vector<double> distinct = normalized;
-    std::sort(distinct.begin(), distinct.end());
-    const auto values =
-        static_cast<std::size_t>(std::unique(distinct.begin(), distinct.end()) - distinct.begin());
-    const auto clusters = std::min({static_cast<std::size_t>(params.clusters), m, values});
-    CGAL::segmentation_from_sdf_values(surface, sdf_map, id_map, clusters, params.smoothing, false);
-    for (Face f : surface.faces()) segment[f.idx()] = static_cast<int>(id_map[f]);
+    // At most one cluster per face (sdf_cluster_ids also bounds them by the distinct values).
+    const auto clusters = std::min(static_cast<std::size_t>(params.clusters), m);
+    detail::CancelFlag cancel(progress, kStage, 0.7, 0.9);
+    const std::vector<std::size_t> ids =
+        detail::sdf_cluster_ids(surface, normalized, clusters, params.smoothing, cancel);
+    // Cluster ids, not CGAL's segment ids: their connected parts are the same.
+    for (std::size_t f = 0; f < m; ++f) segment[f] = static_cast<int>(ids[f]);
   }
   report_progress(progress, 0.9, kStage);
 
@@ -133,6 +132,10 @@ Segmentation segment_normalized(const TriangleMesh& mesh, CgalSurfaceMesh& surfa
   result.sdf = std::move(world);
   result.labels = detail::connected_parts(mesh.F, segment, result.part_count);
   detail::merge_small_parts(mesh.V, mesh.F, params.min_part_area, result.labels, result.part_count);
+  if (params.merge_contrast > 0.0) {
+    detail::merge_similar_parts(mesh.V, mesh.F, result.sdf, params.merge_contrast,
+                                params.concavity_weight, result.labels, result.part_count);
+  }
   report_progress(progress, 1.0, kStage);
   return result;
 }

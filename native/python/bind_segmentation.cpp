@@ -92,16 +92,23 @@ void bind_segmentation(py::module_& m) {
       "segment_from_sdf",
       [](const py::object& V, const py::object& F, const Eigen::Ref<const VectorXd>& sdf,
          const py::object& clusters_arg, const py::object& smoothing_arg,
-         const py::object& min_part_area_arg, const py::object& progress) {
+         const py::object& min_part_area_arg, const py::object& merge_contrast_arg,
+         const py::object& concavity_weight_arg, const py::object& progress) {
         const int clusters = scalar_arg<int>(clusters_arg, "segment_from_sdf", "clusters");
         const double smoothing = scalar_arg<double>(smoothing_arg, "segment_from_sdf", "smoothing");
         const double min_part_area =
             scalar_arg<double>(min_part_area_arg, "segment_from_sdf", "min_part_area");
+        const double merge_contrast =
+            scalar_arg<double>(merge_contrast_arg, "segment_from_sdf", "merge_contrast");
+        const double concavity_weight =
+            scalar_arg<double>(concavity_weight_arg, "segment_from_sdf", "concavity_weight");
         const TriangleMesh mesh = mesh_arg(V, F, "segmentation");
         const VectorXd values = sdf;
-        const SegmentationParameters params =
+        SegmentationParameters params =
             make_parameters(SegmentationParameters{}.cone_angle, SegmentationParameters{}.rays,
                             clusters, smoothing, min_part_area);
+        params.merge_contrast = merge_contrast;
+        params.concavity_weight = concavity_weight;
         const ProgressCallback callback = wrap_progress(progress);
         Segmentation result;
         {
@@ -112,7 +119,8 @@ void bind_segmentation(py::module_& m) {
       },
       py::arg("V"), py::arg("F"), py::arg("sdf"), py::arg("clusters") = defaults.clusters,
       py::arg("smoothing") = defaults.smoothing, py::arg("min_part_area") = defaults.min_part_area,
-      py::arg("progress") = py::none(),
+      py::arg("merge_contrast") = defaults.merge_contrast,
+      py::arg("concavity_weight") = defaults.concavity_weight, py::arg("progress") = py::none(),
       "Segmentation from given per-face SDF values (e.g. from shape_diameter, to try several\n"
       "clusters/smoothing without recomputing SDF).  Returns (labels, sdf, part_count).");
 

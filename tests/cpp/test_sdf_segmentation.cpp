@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "detail/cgal_surface_mesh.h"
+#include "detail/sdf_graph_cut.h"
 #include "detail/segmentation_parts.h"
 #include "mesh_intake.h"
 #include "mesh_io.h"
@@ -148,6 +149,7 @@ TEST(SdfSegmentation, CactusEqualsADirectCgalCall) {
     lt::SegmentationParameters params;
     params.smoothing = smoothing;
     params.min_part_area = 0.0;
+    params.merge_contrast = 0.0;  // CGAL's segments as they are
     const lt::TriangleMesh mesh = load("cgal/cactus.off");
     const lt::Segmentation ours = lt::segment_sdf(mesh, params);
     const Direct direct = direct_cgal("cgal/cactus.off", params);
@@ -163,6 +165,7 @@ TEST(SdfSegmentation, CactusEqualsADirectCgalCall) {
   lt::SegmentationParameters cgal_defaults;
   cgal_defaults.smoothing = 0.26;
   cgal_defaults.min_part_area = 0.0;
+  cgal_defaults.merge_contrast = 0.0;  // CGAL's segments as they are
   EXPECT_EQ(lt::segment_sdf(load("cgal/cactus.off"), cgal_defaults).part_count, 3);
 }
 
@@ -188,6 +191,7 @@ TEST(SdfSegmentation, SmallPartsMergeIntoNeighbours) {
   lt::SegmentationParameters params;
   params.smoothing = 0.05;  // over-segments: many small parts
   params.min_part_area = 0.0;
+  params.merge_contrast = 0.0;  // CGAL's segments as they are
   const lt::Segmentation fine = lt::segment_sdf(mesh, params);
   params.min_part_area = 0.05;
   const lt::Segmentation merged = lt::segment_sdf(mesh, params);
@@ -222,6 +226,7 @@ TEST(SdfSegmentation, FewerDistinctSdfValuesThanClustersDoesNotHang) {
   params.clusters = 5;
   params.smoothing = 0.0;  // the graph cut keeps the clusters as they are
   params.min_part_area = 0.0;
+  params.merge_contrast = 0.0;  // CGAL's segments as they are
   const lt::Segmentation s = lt::segment_from_sdf(cube, sdf, params);
   expect_labels_well_formed(s, 12);
   EXPECT_GE(s.part_count, 2);
@@ -236,6 +241,28 @@ TEST(SdfSegmentation, FewerDistinctSdfValuesThanClustersDoesNotHang) {
 // Found by tests/fuzz/fuzz_segmentation (known/segmentation/graphcut-no-interior-edges): with no
 // two faces sharing an edge CGAL's graph cut bound a reference to edge_weights[0] of an empty
 // vector (UBSan stops the sanitized run).  Each face is then its own part.
+TEST(SdfSegmentation, ValuesTheLogNormalisationJoinsDoNotHang) {
+  // tests/fuzz/corpus/segmentation/crash-log-joins-distinct-values (found by the fuzzer, over
+  // 10 s, in fact for ever): two SDF values one ulp apart are distinct, but after CGAL's
+  // normalisation and its log(5 v + 1) they are one double, so four distinct values gave four
+  // clusters for three points and CGAL's k-means++ never returned.
+  const lt::TriangleMesh cube = lt::test::box({0, 0, 0}, {1, 1, 1});
+  const double a = 1.1667602128659294e-17;
+  const double b = std::nextafter(a, 1.0);
+  lt::VectorXd sdf(12);
+  sdf << a, 0.0073492475451599013, b, a, 0.00063772602786919623, a, a, b, a, a, b, a;
+  lt::SegmentationParameters params;
+  params.clusters = 5;
+  params.smoothing = 0.0;  // the clusters as they are
+  params.min_part_area = 0.0;
+  params.merge_contrast = 0.0;  // CGAL's segments as they are
+  const lt::Segmentation s = lt::segment_from_sdf(cube, sdf, params);
+  expect_labels_well_formed(s, 12);
+  // Three separable values: a and b together, the two thick faces apart from them.
+  EXPECT_EQ(s.labels(0), s.labels(2));
+  EXPECT_NE(s.labels(0), s.labels(1));
+}
+
 TEST(SdfSegmentation, FacesSharingNoEdgeAreEachAPart) {
   lt::TriangleMesh soup;
   soup.V.resize(6, 3);
@@ -246,6 +273,7 @@ TEST(SdfSegmentation, FacesSharingNoEdgeAreEachAPart) {
   sdf << 1.0, 2.0;
   lt::SegmentationParameters params;
   params.min_part_area = 0.0;
+  params.merge_contrast = 0.0;  // CGAL's segments as they are
   const lt::Segmentation s = lt::segment_from_sdf(soup, sdf, params);
   expect_labels_well_formed(s, 2);
   EXPECT_EQ(s.part_count, 2);
@@ -309,6 +337,60 @@ TEST(SdfSegmentation, PlainCgalSdfMatchesOurRawStage) {
   EXPECT_NEAR(s[s.size() / 2], r[r.size() / 2], 0.2 * r[r.size() / 2]);
 }
 
+TEST(SdfSegmentation, CancellablePiecesEqualCgalsPostprocessingAndGraphCut) {
+  // detail::postprocess_sdf and detail::sdf_cluster_ids run CGAL's sdf_values_postprocessing
+  // and segmentation_from_sdf_values in cancellable pieces: the same values and cluster ids,
+  // to the last bit, from the same raw values.
+  for (const char* name : {"cgal/man.off", "cgal/hand.off"}) {
+    const lt::TriangleMesh m = load(name);
+    const lt::VectorXd raw = lt::sdf_ray_values(m.V, m.F);
+    auto mesh = lt::detail::to_surface_mesh(m.V, m.F, "test");
+    using F = lt::detail::CgalSurfaceMesh::Face_index;
+    auto sdf = mesh.add_property_map<F, double>("f:sdf", 0.0).first;
+    for (F f : mesh.faces()) sdf[f] = raw(static_cast<Eigen::Index>(f.idx()));
+    const auto cgal_range = CGAL::sdf_values_postprocessing(mesh, sdf);
+    std::vector<double> ours(raw.data(), raw.data() + raw.size());
+    const lt::ProgressCallback go_on = [](double, const std::string&) { return true; };
+    lt::detail::CancelFlag cancel(go_on, "test");
+    const auto our_range = lt::detail::postprocess_sdf(mesh, ours, cancel);
+    EXPECT_EQ(our_range, cgal_range) << name;
+    int differ = 0;
+    for (F f : mesh.faces()) differ += ours[f.idx()] != sdf[f];
+    EXPECT_EQ(differ, 0) << name;
+    for (const auto& [k, lambda] : std::vector<std::pair<int, double>>{{5, 0.08}, {3, 0.26}}) {
+      auto ids = mesh.add_property_map<F, std::size_t>("f:ids", 0).first;
+      CGAL::segmentation_from_sdf_values(mesh, sdf, ids, static_cast<std::size_t>(k), lambda, true);
+      const std::vector<std::size_t> our_ids =
+          lt::detail::sdf_cluster_ids(mesh, ours, static_cast<std::size_t>(k), lambda, cancel);
+      differ = 0;
+      std::set<std::size_t> used;
+      for (F f : mesh.faces()) {
+        differ += our_ids[f.idx()] != ids[f];
+        used.insert(ids[f]);
+      }
+      EXPECT_EQ(differ, 0) << name << " k " << k;
+      if (lambda < 0.1) EXPECT_GE(used.size(), 2u) << name;  // a real cut, not one cluster
+      mesh.remove_property_map(ids);
+    }
+  }
+  // A stop during the graph cut is obeyed there: Cancelled before the function returns.
+  const lt::TriangleMesh m = load("cgal/hand.off");
+  auto mesh = lt::detail::to_surface_mesh(m.V, m.F, "test");
+  const lt::VectorXd world = lt::shape_diameter(m);
+  std::vector<double> normalized(static_cast<std::size_t>(world.size()));
+  for (Eigen::Index f = 0; f < world.size(); ++f)
+    normalized[f] = (world(f) - world.minCoeff()) / (world.maxCoeff() - world.minCoeff());
+  double last = 0.0;
+  const lt::ProgressCallback stop_in_cut = [&last](double f, const std::string&) {
+    last = f;
+    return f < 0.5;  // sdf_cluster_ids reports 0.3 once the edge costs are done
+  };
+  lt::detail::CancelFlag cut_cancel(stop_in_cut, "test");
+  EXPECT_THROW(lt::detail::sdf_cluster_ids(mesh, normalized, 5, 0.08, cut_cancel), lt::Cancelled);
+  EXPECT_GE(last, 0.5);
+  EXPECT_LT(last, 1.0);
+}
+
 TEST(SdfSegmentation, RaysAgreeWithCgalOnRealMeshes) {
   // Our Embree rays against CGAL's own pipeline on the same intake mesh: raw values, then the
   // segments (before connected parts and merging) at the stage's default parameters.
@@ -332,6 +414,7 @@ TEST(SdfSegmentation, RaysAgreeWithCgalOnRealMeshes) {
 
     lt::SegmentationParameters params;
     params.min_part_area = 0.0;
+    params.merge_contrast = 0.0;  // CGAL's segments as they are
     const lt::Segmentation segmentation = lt::segment_sdf(mesh, params);
     // Parts are connected components of CGAL's segments: compare with CGAL's components too.
     const std::vector<int> cgal_ids = cgal_segments(mesh, cgal, params);
