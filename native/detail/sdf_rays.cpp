@@ -129,8 +129,19 @@ VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angl
   CancelFlag cancel(progress, stage, from, to);
   cancel.check(0.0);
   if (face_of_primitive.empty()) return values;
-  const double max_diagonal = (hi - lo).norm();
-  const Eigen::Vector3d centre = 0.5 * (lo + hi);  // float coordinates relative to the box centre
+  // Embree takes float coordinates relative to the box centre, and asserts (aborting the
+  // process) on ray origins beyond FLT_LARGE (1.8e18): a box far from unit size is handed to it
+  // scaled by a power of two, which is exact in floating point, so rays hit the same faces at
+  // every scale and a box of ordinary size is passed unchanged.
+  const Eigen::Vector3d half = 0.5 * hi - 0.5 * lo;  // no overflow for any finite V
+  const double half_extent = half.maxCoeff();
+  const int exponent = half_extent > 0x1p40 || half_extent < 0x1p-40 ? std::ilogb(half_extent) : 0;
+  const double to_scene = std::ldexp(1.0, -exponent);
+  const double from_scene = std::ldexp(1.0, exponent);
+  const double scene_diagonal = 2.0 * (half * to_scene).norm();
+  const double max_diagonal = scene_diagonal * from_scene;  // world units, may be +inf
+  Eigen::Vector3d centre = 0.5 * (lo + hi);
+  if (!centre.allFinite()) centre = 0.5 * lo + 0.5 * hi;
 
   Device device(rtcNewDevice("verbose=0"));
   if (!device) throw std::runtime_error(stage + ": Embree could not create a device");
@@ -154,7 +165,8 @@ VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angl
     throw std::runtime_error(stage + ": Embree could not allocate the mesh buffers");
   }
   for (Eigen::Index v = 0; v < V.rows(); ++v) {
-    for (int c = 0; c < 3; ++c) vertices[3 * v + c] = static_cast<float>(V(v, c) - centre(c));
+    for (int c = 0; c < 3; ++c)
+      vertices[3 * v + c] = static_cast<float>(V(v, c) * to_scene - centre(c) * to_scene);
   }
   for (std::size_t p = 0; p < face_of_primitive.size(); ++p) {
     for (int c = 0; c < 3; ++c)
@@ -204,14 +216,14 @@ VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angl
       const Eigen::Vector3d d =
           Eigen::Vector3d(direction.x(), direction.y(), direction.z()).normalized();
       RTCRayHit rh;
-      rh.ray.org_x = static_cast<float>(origin.x() - centre.x());
-      rh.ray.org_y = static_cast<float>(origin.y() - centre.y());
-      rh.ray.org_z = static_cast<float>(origin.z() - centre.z());
+      rh.ray.org_x = static_cast<float>(origin.x() * to_scene - centre.x() * to_scene);
+      rh.ray.org_y = static_cast<float>(origin.y() * to_scene - centre.y() * to_scene);
+      rh.ray.org_z = static_cast<float>(origin.z() * to_scene - centre.z() * to_scene);
       rh.ray.dir_x = static_cast<float>(d.x());
       rh.ray.dir_y = static_cast<float>(d.y());
       rh.ray.dir_z = static_cast<float>(d.z());
       rh.ray.tnear = 0.0f;
-      rh.ray.tfar = static_cast<float>(max_diagonal);
+      rh.ray.tfar = static_cast<float>(scene_diagonal);
       rh.ray.time = 0.0f;
       rh.ray.mask = 0xFFFFFFFFu;
       rh.ray.id = 0;
@@ -228,7 +240,7 @@ VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angl
       const Eigen::Vector3d n =
           (V.row(F(g, 1)).transpose() - a).cross(V.row(F(g, 2)).transpose() - a);
       const double facing = d.dot(n);
-      double t = static_cast<double>(rh.ray.tfar);
+      double t = static_cast<double>(rh.ray.tfar) * from_scene;
       if (facing != 0.0) {
         const double exact = (a - origin).dot(n) / facing;  // the hit on the face's plane
         if (std::isfinite(exact) && std::abs(exact - t) <= 1e-3 * max_diagonal) t = exact;

@@ -186,6 +186,23 @@ TEST(SdfSegmentation, SdfIsInWorldUnits) {
                              std::vector<int>(b.labels.data(), b.labels.data() + b.labels.size())));
 }
 
+TEST(SdfSegmentation, RaysAtAstronomicalAndTinyScalesScaleExactly) {
+  // Embree aborts the process on ray origins beyond 1.8e18 (a fuzz finding: the corpus file
+  // segmentation/crash-embree-ray-origin-beyond-flt-large); the scene is handed to it scaled by a
+  // power of two, so values at 2^70 and 2^-70 are the unit mesh's scaled exactly, and a scale
+  // that is no power of two (1e30) agrees to float precision.
+  const lt::TriangleMesh mesh = load("cgal/cactus.off");
+  const lt::VectorXd unit = lt::sdf_ray_values(mesh.V, mesh.F);
+  for (const int exponent : {70, -70}) {
+    const lt::MatrixX3d V = mesh.V * std::ldexp(1.0, exponent);
+    const lt::VectorXd scaled = lt::sdf_ray_values(V, mesh.F);
+    EXPECT_EQ(scaled, unit * std::ldexp(1.0, exponent)) << exponent;
+  }
+  const lt::VectorXd huge = lt::sdf_ray_values(mesh.V * 1e30, mesh.F);
+  ASSERT_TRUE(huge.allFinite());
+  EXPECT_LT((huge / 1e30 - unit).cwiseAbs().maxCoeff(), 1e-3 * unit.maxCoeff());
+}
+
 TEST(SdfSegmentation, SmallPartsMergeIntoNeighbours) {
   const lt::TriangleMesh mesh = load("cgal/cactus.off");
   lt::SegmentationParameters params;

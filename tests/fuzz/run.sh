@@ -12,10 +12,8 @@ build="${LIGHT_TRANSFER_BUILD:-$root/build}-asan"
 seconds="${1:-25}"
 shift || true
 targets=("$@")
-# segmentation stays out of the default run while tests/fuzz/known/ holds inputs of its own
-# (see its README): run it by name.
 [ ${#targets[@]} -gt 0 ] ||
-  targets=(read_obj read_off read_ply read_stl intake voxelize transfer lights_json)
+  targets=(read_obj read_off read_ply read_stl intake segmentation voxelize transfer lights_json)
 out="$build/fuzz-out"
 status=0
 for target in "${targets[@]}"; do
