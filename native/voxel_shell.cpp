@@ -11,8 +11,10 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <tuple>
@@ -28,11 +30,17 @@ namespace light_transfer {
 
 struct VoxelShell::Index {
   openvdb::Int32Grid::Ptr grid;
+  std::uint64_t id = 0;  // unique per index built: a thread's cached accessor is matched on it
 };
+
+namespace {
+std::atomic<std::uint64_t> next_index_id{1};
+}  // namespace
 
 void VoxelShell::build_index() {
   auto index = std::make_shared<Index>();
   index->grid = openvdb::Int32Grid::create(-1);
+  index->id = next_index_id.fetch_add(1, std::memory_order_relaxed);
   auto& tree = index->grid->tree();
   openvdb::tree::ValueAccessor<openvdb::Int32Tree, false> access(tree);
   for (Eigen::Index v = 0; v < ijk.rows(); ++v) {
@@ -46,17 +54,16 @@ void VoxelShell::build_index() {
 
 int VoxelShell::find(int i, int j, int k) const {
   if (!index_) return -1;
-  // A thread's last accessor is kept: neighbour queries hit its cached leaf, and an accessor
-  // that is not registered with the tree is safe because the grid is never changed after
-  // build_index.
+  // Each thread keeps an accessor to the last grid it read, so neighbour queries hit its cached
+  // nodes.  The accessor is not registered with the tree (safe: the grid never changes after
+  // build_index) and owns nothing, so a grid freed since is never touched: its id no longer
+  // matches, and destroying a stale accessor reads nothing.
   using Accessor = openvdb::tree::ValueAccessor<const openvdb::Int32Tree, false>;
-  thread_local const Index* cached_index = nullptr;
-  thread_local std::shared_ptr<const Index> keep_alive;
-  thread_local std::unique_ptr<Accessor> access;
-  if (cached_index != index_.get()) {
-    keep_alive = index_;
-    cached_index = index_.get();
-    access = std::make_unique<Accessor>(index_->grid->constTree());
+  thread_local std::uint64_t cached_id = 0;
+  thread_local std::optional<Accessor> access;
+  if (cached_id != index_->id) {
+    access.emplace(index_->grid->constTree());
+    cached_id = index_->id;
   }
   return access->getValue(openvdb::Coord(i, j, k));
 }

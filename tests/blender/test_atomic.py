@@ -9,14 +9,15 @@ import pytest
 from helpers import generated_lights, listing_difference, scene_listing
 from light_transfer.blender import operators, output_modes, properties, scene_io
 
-# Stages the core reports on the bridge (MST) and the street (pattern synthesis), by prefix.
+# Stages the core reports on the bridge (MST) and the street (pattern synthesis: its box
+# buildings take the facade lattice, not quilting), by prefix.
 CORE_STAGES = {
     "bridge": ("segmentation", "assigning example lights to parts", "describing parts",
                "preparing example parts", "voxelize", "voxelize: distance field",
                "voxelize: closest points", "mst transfer", "transferring lights",
                "transferred target", "done"),
     "street": ("synthesis: parameterisation", "synthesis: light texture",
-               "synthesis: quilting", "synthesis: peaks"),
+               "synthesis: facades"),
 }
 
 

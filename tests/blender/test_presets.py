@@ -86,7 +86,7 @@ def test_every_stage_the_core_reports_has_an_artists_name(open_sample):
         job = Recording(inputs, properties.options_from(settings))
         job.run()
         assert job.error is None, job.error
-    assert {"segmentation", "voxelize", "mst transfer", "synthesis: quilting"} <= stages
+    assert {"segmentation", "voxelize", "mst transfer", "synthesis: facades"} <= stages
     for stage in stages:
         label = presets.stage_label(stage, ["Building 1"])
         assert any(stage.startswith(key) for key in presets.STAGE_LABELS), stage

@@ -119,6 +119,7 @@ def test_local_cluster_is_byte_identical_for_any_sharding(
     local_client, scene, one_machine, tmp_path
 ):
     expected, reference = one_machine
+    events_before = 0
     for shards in (1, 2, 3, 100):  # 100: every congruence class alone (5 shards)
         seen = []
         result = ltd.transfer(*scene, OPTIONS, lambda f, s, seen=seen: seen.append((f, s)),
@@ -134,7 +135,12 @@ def test_local_cluster_is_byte_identical_for_any_sharding(
         np.testing.assert_array_equal(result.blend, reference.blend)
         fractions = [f for f, _ in seen]
         assert fractions == sorted(fractions) and fractions[-1] == 1.0
-        assert any(s.startswith("shard ") and ":" in s for _, s in seen), seen  # from workers
+        # Workers publish their progress as events (a shard of this scene can finish before
+        # its first event reaches the client's progress, so it is read on the scheduler).
+        worker_events = [m for events in local_client.get_events().values()
+                         for _, m in events if isinstance(m, dict) and "shard" in m]
+        assert len(worker_events) > events_before, seen
+        events_before = len(worker_events)
         assert any(s.endswith("shards done") for _, s in seen)
 
 

@@ -115,6 +115,7 @@ STAGE_LABELS = {
     "synthesis: light texture": "Reading the light pattern",
     "synthesis: quilting": "Repeating the pattern",
     "synthesis: peaks": "Picking the light spots",
+    "synthesis: facades": "Laying windows wall by wall",
     "refine": "Settling the lights on the surfaces",
     "done": "Finishing",
     "cancelling": "Cancelling",
