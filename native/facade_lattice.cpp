@@ -371,19 +371,7 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
         points.push_back(best_at);
       }
   }
-  Placements pl;
-  const int n = static_cast<int>(voxels.size());
-  pl.voxel.resize(n);
-  pl.positions.resize(n, 3);
-  pl.source_a.resize(n);
-  pl.source_b.resize(n);
-  pl.blend = VectorXd::Zero(n);
-  for (int q = 0; q < n; ++q) {
-    pl.voxel[q] = voxels[static_cast<std::size_t>(q)];
-    pl.positions.row(q) = points[static_cast<std::size_t>(q)].transpose();
-    pl.source_a[q] = pl.source_b[q] = sources[static_cast<std::size_t>(q)];
-  }
-  return pl;
+  return copied_placements(voxels, points, sources);
 }
 
 }  // namespace light_transfer

@@ -1,6 +1,9 @@
 // Point lights and the intermediate placements produced by the layout methods.
 #pragma once
 
+#include <cstddef>
+#include <vector>
+
 #include "types.h"
 
 namespace light_transfer {
@@ -27,5 +30,27 @@ struct Placements {
 
   int size() const { return static_cast<int>(positions.rows()); }
 };
+
+/// Placements that each copy one example light (source_a == source_b, blend 0): placement q is
+/// at points[q] on target voxel voxels[q], from example light sources[q].  The three vectors have
+/// one length.
+inline Placements copied_placements(const std::vector<int>& voxels,
+                                    const std::vector<Vector3d>& points,
+                                    const std::vector<int>& sources) {
+  Placements pl;
+  const auto n = static_cast<Eigen::Index>(voxels.size());
+  pl.voxel.resize(n);
+  pl.positions.resize(n, 3);
+  pl.source_a.resize(n);
+  pl.blend = VectorXd::Zero(n);
+  for (Eigen::Index q = 0; q < n; ++q) {
+    const auto i = static_cast<std::size_t>(q);
+    pl.voxel[q] = voxels[i];
+    pl.positions.row(q) = points[i].transpose();
+    pl.source_a[q] = sources[i];
+  }
+  pl.source_b = pl.source_a;
+  return pl;
+}
 
 }  // namespace light_transfer

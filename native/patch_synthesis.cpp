@@ -185,21 +185,13 @@ std::pair<Vector3d, Vector3d> chart_axes(const TexelGrid& g, const VoxelShell& s
 
 namespace {
 
-/// The texture half of prepare_synthesis_example (parameterisation, painted light texture).
+/// The texture half of prepare_synthesis_example (parameterisation, painted light texture);
+/// its caller has checked the parameters, the shell and the lights.
 SynthesisExample prepare_texture_example(const VoxelShell& example_shell,
                                          const PartFrame& example_frame,
                                          const MatrixX3d& example_lights,
                                          const SynthesisParameters& params,
                                          const ProgressCallback& progress) {
-  check_params(params);
-  check_shell(example_shell, "example");
-  if (example_lights.rows() == 0) throw std::invalid_argument("synthesis: no example lights");
-  if (example_lights.rows() > kMaxLightsPerPart)
-    throw std::invalid_argument("synthesis: " + std::to_string(example_lights.rows()) +
-                                " example lights on one part; at most kMaxLightsPerPart = " +
-                                std::to_string(kMaxLightsPerPart) + " (run_budgets.h)");
-  if (!example_lights.allFinite())
-    throw std::invalid_argument("synthesis: example light positions must be finite");
   report_progress(progress, 0.0, "synthesis: parameterisation");
 
   SynthesisExample rep;
@@ -584,18 +576,7 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
       points.push_back(at);
     }
 
-  Placements& pl = rep.placements;
-  const int m = static_cast<int>(voxels.size());
-  pl.voxel.resize(m);
-  pl.positions.resize(m, 3);
-  pl.source_a.resize(m);
-  pl.source_b.resize(m);
-  pl.blend = VectorXd::Zero(m);
-  for (int q = 0; q < m; ++q) {
-    pl.voxel[q] = voxels[q];
-    pl.positions.row(q) = points[q].transpose();
-    pl.source_a[q] = pl.source_b[q] = sources[q];
-  }
+  rep.placements = copied_placements(voxels, points, sources);
   report_progress(progress, 1.0, "synthesis: peaks");
   return rep;
 }

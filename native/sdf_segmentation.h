@@ -11,7 +11,8 @@ namespace light_transfer {
 /// meshes; mean Rand Index error against the human segmentations, bench_segmentation.py):
 /// k = 5 and lambda 0 -> 0.261, 0.08 -> 0.2515, 0.26 (CGAL's default) -> 0.360, which
 /// collapses thin-limbed shapes such as the hand into one part; + merge_contrast 0.2 and
-/// concavity_weight 2 -> 0.215.  k = 3, lambda = 0.03 with the merging gives 0.1995 but splits
+/// concavity_weight 2 -> 0.2144.  k = 3, lambda = 0.03 with the merging at concavity_weight 3
+/// gives 0.1993 but splits
 /// the wall block of the Kenney city-builder buildings into 4-9 parts instead of 1-4, so it is
 /// not the default.
 struct SegmentationParameters {

@@ -105,9 +105,10 @@ std::string off_reader_problem(const std::string& path, std::uintmax_t size) {
 
   for (std::size_t v = 0; v < vertices; ++v) {
     const ScannerLine l = next_line(in, size);
-    const std::string vertex = "vertex " + std::to_string(v);
+    // Named only when refused: the guard runs over every line of the file.
+    const auto vertex = [v] { return "vertex " + std::to_string(v); };
     if (l.at_end)
-      return at(l, "the file ends before " + vertex + " of the " + std::to_string(vertices) +
+      return at(l, "the file ends before " + vertex() + " of the " + std::to_string(vertices) +
                        " its header declares");
     const std::size_t n = l.entries.size();
     // scan_texture reads entries[first_color_index + color_entries], both set only for colours.
@@ -116,45 +117,45 @@ std::string off_reader_problem(const std::string& path, std::uintmax_t size) {
                        "), which CGAL's OFF reader cannot read");
     // scan_vertex, scan_normal: fewer numbers than the coordinates (and normals) they take.
     if (n < coordinates + normals)
-      return at(l, vertex + " has " + std::to_string(n) + " numbers, fewer than its " +
+      return at(l, vertex() + " has " + std::to_string(n) + " numbers, fewer than its " +
                        std::to_string(coordinates + normals) + " (" + format + ")");
     if (colours) {
       // scan_vertex: color_entries = what is left after coordinates, normals and textures.
       if (n < coordinates + normals + textures)
-        return at(l, vertex + " has " + std::to_string(n) + " numbers, fewer than its " + format +
+        return at(l, vertex() + " has " + std::to_string(n) + " numbers, fewer than its " + format +
                          " coordinates");
       const std::size_t colour = n - coordinates - normals - textures;
       if (const std::string problem = colour_problem(l.entries, coordinates + normals, colour);
           !problem.empty())
-        return at(l, vertex + " of a " + format + " file has " + problem);
+        return at(l, vertex() + " of a " + format + " file has " + problem);
     }
   }
 
   bool face_colours = false;  // the scanner's m_has_fcolors: once set, every face's colour is read
   for (std::size_t f = 0; f < faces; ++f) {
     const ScannerLine l = next_line(in, size);
-    const std::string face = "face " + std::to_string(f);
+    const auto face = [f] { return "face " + std::to_string(f); };
     if (l.at_end)
-      return at(l, "the file ends before " + face + " of the " + std::to_string(faces) +
+      return at(l, "the file ends before " + face() + " of the " + std::to_string(faces) +
                        " its header declares");
     const std::size_t n = l.entries.size();
-    if (n == 0) return at(l, face + " has no vertex count");
+    if (n == 0) return at(l, face() + " has no vertex count");
     // scan_facet: size = static_cast<std::size_t>(entries[0]).
     // A fractional count or index is not one (CGAL would truncate it silently).
     if (!fits_size_t(l.entries[0]) || std::floor(l.entries[0]) != l.entries[0])
-      return at(l, face + " declares " + number(l.entries[0]) + " vertices");
+      return at(l, face() + " declares " + number(l.entries[0]) + " vertices");
     const auto count = static_cast<std::size_t>(l.entries[0]);
     if (count > size) return "";  // the bound on CGAL's resize refuses it
     // scan_facet_vertex_index: index = static_cast<std::size_t>(entries[j + 1]).
     for (std::size_t j = 0; j < count; ++j) {
       if (j + 1 >= n)
-        return at(l, face + " declares " + std::to_string(count) + " vertices and lists " +
+        return at(l, face() + " declares " + std::to_string(count) + " vertices and lists " +
                          std::to_string(n - 1));
       const double index = l.entries[j + 1];
       if (!fits_size_t(index) || std::floor(index) != index ||
           static_cast<std::size_t>(index) < scanner.index_offset() ||
           static_cast<std::size_t>(index) - scanner.index_offset() >= vertices)
-        return at(l, face + " refers to vertex " + number(index) + "; the file has " +
+        return at(l, face() + " refers to vertex " + number(index) + "; the file has " +
                          std::to_string(vertices));
     }
     if (!colours) continue;
@@ -163,7 +164,7 @@ std::string off_reader_problem(const std::string& path, std::uintmax_t size) {
     face_colours = face_colours || colour > 0;
     if (!face_colours) continue;
     if (const std::string problem = colour_problem(l.entries, count + 1, colour); !problem.empty())
-      return at(l, face + " of a " + format + " file has " + problem);
+      return at(l, face() + " of a " + format + " file has " + problem);
   }
   return "";
 }

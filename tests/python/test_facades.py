@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from light_transfer import api
 from shapes import box
+from test_transfer import tower_windows
 
 DATA = pathlib.Path(__file__).resolve().parents[1] / "data" / "kenney_city_builder" / "obj"
 
@@ -70,21 +71,8 @@ def stepped_block(floors, cell, floor_height):
     return np.array(V), np.array(F, np.int32)
 
 
-def tower_windows(w, d, h, spacing=1.0, off=0.05):
-    pts = []
-    for f in range(int(h / spacing + 1e-9)):
-        z = (f + 0.5) * spacing
-        for c in range(int(w / spacing + 1e-9)):
-            a = (c + 0.5) * spacing
-            pts += [[a, -off, z], [w - a, d + off, z]]
-        for c in range(int(d / spacing + 1e-9)):
-            a = (c + 0.5) * spacing
-            pts += [[w + off, a, z], [-off, d - a, z]]
-    return np.array(pts)
-
-
 TOWER = box((0, 0, 0), (6, 4, 12))
-WINDOWS = tower_windows(6, 4, 12)
+WINDOWS = tower_windows(6, 4, 12).positions
 DENSITY = len(WINDOWS) / (2 * (6 + 4) * 12)
 
 
