@@ -10,11 +10,13 @@ namespace light_transfer {
 /// merging of similar adjacent parts chosen on the Princeton segmentation benchmark subset (53
 /// meshes; mean Rand Index error against the human segmentations, bench_segmentation.py):
 /// k = 5 and lambda 0 -> 0.261, 0.08 -> 0.2515, 0.26 (CGAL's default) -> 0.360, which
-/// collapses thin-limbed shapes such as the hand into one part; + merge_contrast 0.2 and
-/// concavity_weight 2 -> 0.2144.  k = 3, lambda = 0.03 with the merging at concavity_weight 3
-/// gives 0.1993 but splits
-/// the wall block of the Kenney city-builder buildings into 4-9 parts instead of 1-4, so it is
-/// not the default.
+/// collapses thin-limbed shapes such as the hand into one part; + merging with the boundary's
+/// mean signed dihedral angle (convex edges cancelling concave ones), merge_contrast 0.2,
+/// concavity_weight 2 -> 0.2144; with its mean concave angle (convex edges count 0),
+/// merge_contrast 0.5, concavity_weight 5 -> 0.1887 (held out: chosen on alternate meshes of
+/// each category 0.173 / 0.203 on the rest, leave-one-category-out 0.189).  Finer graph cuts
+/// (k = 3, lambda = 0.03) split the wall block of the Kenney city-builder buildings into 4-9
+/// parts (window recesses behind concave creases), so k and lambda stay.
 struct SegmentationParameters {
   double cone_angle = 2.0 * 3.14159265358979323846 / 3.0;  ///< SDF cone aperture, radians. (0, pi)
   int rays = 25;                                           ///< rays per face for SDF. [1, 1000]
@@ -22,10 +24,10 @@ struct SegmentationParameters {
   double smoothing = 0.08;                                 ///< graph-cut smoothing lambda. [0, 1]
   double min_part_area = 0.005;  ///< parts below this share of total area are merged. [0, 0.5)
   /// Adjacent parts merge while |difference of their mean log SDF| + concavity_weight x their
-  /// boundary's mean concave dihedral angle (radians) is below this (detail/segmentation_parts.h
+  /// boundary's mean concave dihedral angle (radians, convex edges 0) is below this (detail/segmentation_parts.h
   /// merge_similar_parts); 0 merges none.  [0, 10], not a run parameter.
-  double merge_contrast = 0.2;
-  double concavity_weight = 2.0;  ///< see merge_contrast.  [0, 100], not a run parameter.
+  double merge_contrast = 0.5;
+  double concavity_weight = 5.0;  ///< see merge_contrast.  [0, 100], not a run parameter.
 };
 
 struct Segmentation {

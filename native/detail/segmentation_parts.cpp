@@ -178,7 +178,8 @@ void merge_similar_parts(const MatrixX3d& V, const MatrixX3i& F, const VectorXd&
     area[p] += face_area;
     log_sdf[p] += face_area * std::log(std::max(sdf(f), 1e-12));
   }
-  // Boundary length and length x signed dihedral angle (concave > 0) between adjacent parts.
+  // Boundary length and length x concave dihedral angle (convex edges add 0) between adjacent
+  // parts: a crease is a cut wherever it is concave, whatever convex edges lie beside it.
   std::vector<std::map<int, std::pair<double, double>>> boundary(parts);
   const EdgeFaces edges = edge_faces(F);
   for (std::size_t e = 0; e < edges.faces.size(); ++e) {
@@ -194,14 +195,14 @@ void merge_similar_parts(const MatrixX3d& V, const MatrixX3i& F, const VectorXd&
     for (const auto& [x, y] : {std::pair{p, q}, std::pair{q, p}}) {
       auto& b = boundary[static_cast<std::size_t>(x)][y];
       b.first += length;
-      b.second += length * (concave ? angle : -angle);
+      if (concave) b.second += length * angle;
     }
   }
   std::vector<int> merged_into(parts);
   std::iota(merged_into.begin(), merged_into.end(), 0);
   const auto cost = [&](int p, int q, const std::pair<double, double>& b) {
     const double contrast = std::abs(log_sdf[p] / area[p] - log_sdf[q] / area[q]);
-    return contrast + concavity_weight * std::max(0.0, b.second / b.first);
+    return contrast + concavity_weight * b.second / b.first;
   };
   for (;;) {
     int best_p = -1, best_q = -1;

@@ -25,9 +25,11 @@ void merge_small_parts(const MatrixX3d& V, const MatrixX3i& F, double min_share,
 
 /// Repeatedly merges the two edge-adjacent parts whose cost is least while it is below
 /// max_cost, where cost = |difference of the parts' area-weighted mean log SDF| +
-/// concavity_weight x max(0, the boundary's length-weighted mean dihedral angle in radians,
-/// concave edges positive and convex ones negative): parts of one thickness stay apart only
-/// along a concave crease, where people cut.  Labels are then renumbered 0..P-1 in first-face
+/// concavity_weight x the boundary's length-weighted mean concave dihedral angle in radians
+/// (convex and flat edges count 0, so they neither part nor join): parts of one thickness stay
+/// apart only along a concave crease, where people cut (the minimum rule), and parts across a
+/// flat or convex boundary (a building's walls, a box's faces) merge unless their thickness
+/// differs by more than max_cost in log SDF.  Labels are then renumbered 0..P-1 in first-face
 /// order.
 /// @param[in] V, F  the mesh (world units), outward oriented.
 /// @param[in] sdf  #F SDF values >= 0 (any unit: only ratios matter; 0 counts as 1e-12).

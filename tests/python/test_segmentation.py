@@ -11,12 +11,13 @@ import pytest
 from light_transfer import meshes, segmentation
 
 # Bound on the mean Rand Index error over the 53 Princeton meshes with the default parameters
-# (k = 5, lambda = 0.08, min_part_area = 0.005, merge_contrast = 0.2, concavity_weight = 2).
-# Measured with CGAL 5.5.1: 0.215 (benchmarks/bench_segmentation.py; session 3's defaults,
-# without the merging of similar parts, gave 0.2515, lambda = 0.26 gave 0.360).  The margin
-# covers floating-point differences between machines in the ray casting and graph cut; the
-# trivial baselines computed below are 0.639 (one segment) and 0.417 (random labels).
-PRINCETON_BOUND = 0.23
+# (k = 5, lambda = 0.08, min_part_area = 0.005, merge_contrast = 0.5, concavity_weight = 5, the
+# concavity being the boundary's mean concave dihedral angle): issue 10's goal.  Measured with
+# CGAL 5.5.1: 0.1887 (benchmarks/bench_segmentation.py; session 4's merging, with convex edges
+# cancelling concave ones at 0.2 / 2, gave 0.2144; session 3's defaults, without merging,
+# 0.2515; lambda = 0.26 gave 0.360).  The trivial baselines computed below are 0.639 (one
+# segment) and 0.417 (random labels).
+PRINCETON_BOUND = 0.20
 
 
 def rand_index_error(a, b):
@@ -104,9 +105,9 @@ def _vertex_components(F, n):
 def test_buildings_do_not_shatter_into_wall_fragments(shared_data, name):
     # The Kenney city-builder buildings are 9-11 separate pieces (walls block, roof, door,
     # awnings...), and a piece cannot share a part with another.  The walls block, the piece
-    # with the largest area, stays in at most 4 parts (measured 1, 2, 2, 4, 2; k = 3 with
-    # lambda = 0.03, which scores better on Princeton, gives 1, 5, 7, 9, 4), and the whole
-    # building has at most 5 parts more than pieces (measured 3-4 more).
+    # with the largest area, stays in at most 4 parts (measured 1, 2, 2, 4, 2: the window
+    # recesses behind concave creases; k = 3 with lambda = 0.03 gives 1, 5, 7, 9, 4), and the
+    # whole building has at most 5 parts more than pieces (measured 2-5 more).
     V, F, _ = meshes.read_mesh(shared_data / "kenney_city_builder" / "obj" / f"building-{name}.obj")
     mesh = meshes.intake(V, F)
     result = segmentation.segment(V, F)
