@@ -24,8 +24,9 @@ struct SegmentationParameters {
   double smoothing = 0.08;                                 ///< graph-cut smoothing lambda. [0, 1]
   double min_part_area = 0.005;  ///< parts below this share of total area are merged. [0, 0.5)
   /// Adjacent parts merge while |difference of their mean log SDF| + concavity_weight x their
-  /// boundary's mean concave dihedral angle (radians, convex edges 0) is below this (detail/segmentation_parts.h
-  /// merge_similar_parts); 0 merges none.  [0, 10], not a run parameter.
+  /// boundary's mean concave dihedral angle (radians, convex edges 0) is below this
+  /// (detail/segmentation_parts.h merge_similar_parts); 0 merges none.  [0, 10], not a run
+  /// parameter.
   double merge_contrast = 0.5;
   double concavity_weight = 5.0;  ///< see merge_contrast.  [0, 100], not a run parameter.
 };

@@ -233,6 +233,79 @@ TEST(SdfSegmentation, SmallPartsMergeIntoNeighbours) {
   }
 }
 
+// A strip of four unit quads, extruded along y from the x-z profile (0,0) (1,0) (2,0) (3,1)
+// (4,0), normals up: quads 0-1 meet flat, 1-2 in a 45-degree valley (concave), 2-3 on a
+// 90-degree ridge (convex).  Each quad is given as its own part.
+namespace {
+
+struct Strip {
+  Eigen::MatrixX3d V;
+  Eigen::MatrixX3i F;
+};
+
+Strip folded_strip() {
+  const double profile[5][2] = {{0, 0}, {1, 0}, {2, 0}, {3, 1}, {4, 0}};
+  Strip strip;
+  strip.V.resize(10, 3);
+  for (int i = 0; i < 5; ++i) {
+    strip.V.row(2 * i) << profile[i][0], 0.0, profile[i][1];
+    strip.V.row(2 * i + 1) << profile[i][0], 1.0, profile[i][1];
+  }
+  strip.F.resize(8, 3);
+  for (int q = 0; q < 4; ++q) {
+    const int a = 2 * q, d = 2 * q + 1, b = 2 * q + 2, c = 2 * q + 3;
+    strip.F.row(2 * q) << a, b, c;
+    strip.F.row(2 * q + 1) << a, c, d;
+  }
+  return strip;
+}
+
+lt::VectorXi quad_labels(std::initializer_list<int> per_quad) {
+  lt::VectorXi labels(2 * static_cast<Eigen::Index>(per_quad.size()));
+  Eigen::Index f = 0;
+  for (int label : per_quad) {
+    labels(f) = label;
+    labels(f + 1) = label;
+    f += 2;
+  }
+  return labels;
+}
+
+}  // namespace
+
+TEST(SdfSegmentation, SimilarPartsMergeAcrossFlatAndConvexBoundariesNotConcaveOnes) {
+  const Strip strip = folded_strip();
+  const lt::SegmentationParameters defaults;
+  const Eigen::VectorXd one = Eigen::VectorXd::Ones(8);
+  lt::VectorXi labels = quad_labels({0, 1, 2, 3});
+  int parts = 4;
+  lt::detail::merge_similar_parts(strip.V, strip.F, one, defaults.merge_contrast,
+                                  defaults.concavity_weight, labels, parts);
+  // Flat 0-1 and convex 2-3 merge; the valley between 1 and 2 stays a cut.
+  EXPECT_EQ(parts, 2);
+  EXPECT_EQ(labels, quad_labels({0, 0, 1, 1}));
+
+  // A boundary with a concave and a convex edge: the convex edge does not cancel the crease.
+  labels = quad_labels({0, 0, 1, 0});
+  parts = 2;
+  lt::detail::merge_similar_parts(strip.V, strip.F, one, defaults.merge_contrast,
+                                  defaults.concavity_weight, labels, parts);
+  EXPECT_EQ(parts, 2);
+  // Without the concavity term the same two parts merge.
+  lt::detail::merge_similar_parts(strip.V, strip.F, one, defaults.merge_contrast, 0.0, labels,
+                                  parts);
+  EXPECT_EQ(parts, 1);
+
+  // Across a flat boundary, parts of different thickness stay apart: log(e^1 / 1) = 1 > 0.5.
+  Eigen::VectorXd thick = one;
+  thick.head(2).setConstant(std::exp(1.0));
+  labels = quad_labels({0, 1, 2, 3});
+  parts = 4;
+  lt::detail::merge_similar_parts(strip.V, strip.F, thick, defaults.merge_contrast,
+                                  defaults.concavity_weight, labels, parts);
+  EXPECT_EQ(labels, quad_labels({0, 1, 2, 2}));
+}
+
 // Found by tests/fuzz/fuzz_segmentation (corpus/segmentation/crash-few-distinct-sdf-values): with
 // fewer distinct SDF values than clusters CGAL's k-means++ seeding never returned.
 TEST(SdfSegmentation, FewerDistinctSdfValuesThanClustersDoesNotHang) {
