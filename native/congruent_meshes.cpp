@@ -408,10 +408,30 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
   std::sort(scored.begin(), scored.end(), [](const Scored& x, const Scored& y) {
     return x.score != y.score ? x.score < y.score : x.order < y.order;
   });
-  // The best few, and every other candidate that already fits exactly (a symmetry of the
-  // source: a box's turns, a pane's flip), at most kCandidates in all.
-  constexpr std::size_t kPolished = 4, kCandidates = 16;
+  // The best few, every other candidate that already fits exactly (a symmetry of the source: a
+  // box's turns, a pane's flip), and every candidate within kSpread x the best score that is not
+  // within kDistinct of one already taken (a 4-fold symmetric tower has four equally good turns,
+  // each with its 5-degree neighbours: refining only the best four could miss the right one),
+  // at most kCandidates in all.
+  constexpr std::size_t kPolished = 4, kCandidates = 32;
+  constexpr double kSpread = 3.0, kDistinct = 12.0 * kPi / 180.0;
   const double exact = 1e-9 * b.diagonal;
+  // A turn kTurnSlack radians off moves the surface by about that many RMS radii: candidates
+  // within it of the best are as good a start as the best (the turn grid may sit 2.5 degrees
+  // off one symmetric turn and on another).
+  constexpr double kTurnSlack = 0.05;
+  const double best_score = scored.empty() ? 0.0 : scored.front().score;
+  const double spread =
+      std::max(kSpread * best_score, best_score + kTurnSlack * std::sqrt(b.trace)) + exact;
+  std::vector<Matrix3d> taken;
+  const auto distinct = [&](const Matrix3d& r) {
+    for (const Matrix3d& q : taken) {
+      if ((q.determinant() < 0.0) != (r.determinant() < 0.0)) continue;
+      const double c = std::clamp(0.5 * ((q.transpose() * r).trace() - 1.0), -1.0, 1.0);
+      if (std::acos(c) < kDistinct) return false;
+    }
+    return true;
+  };
   std::optional<Congruence> best;
   std::optional<detail::SurfaceQuery> source_surface;
   MatrixX3d target_points;
@@ -431,7 +451,11 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
   const double limit = params.tolerance * b.diagonal;
   std::size_t tried = 0;
   for (std::size_t c = 0; c < scored.size() && tried < kCandidates; ++c) {
-    if (c >= kPolished && scored[c].score > exact) break;
+    if (scored[c].score > exact) {
+      if (c >= kPolished && scored[c].score > spread) break;
+      if (c >= kPolished && !distinct(scored[c].transform.rotation)) continue;
+    }
+    taken.push_back(scored[c].transform.rotation);
     ++tried;
     const SimilarityTransform t = scored[c].score > exact
                                       ? polish(scored[c].transform, target_surface, fine)

@@ -213,13 +213,24 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
   progress.report(0.32, "describing parts");
   plan.matches = match_target_parts(plan.example_parts, plan.target_parts,
                                     params.max_match_distance, params.seed, progress.sub());
-  if (params.segment_targets)
+  if (params.segment_targets) {
+    // The example cut by the targets' rules, for targets its parts explain better than its
+    // whole does (a double lantern lit from a single one, copies of the example in one mesh).
+    ExampleSegments segments;
+    if (!params.segment_example)
+      segments = segment_example_parts(plan.example_parts, params.segmentation,
+                                       plan.matches.sdf_term, params.seed, progress.sub());
     take_whole_matches(plan.target_parts, plan.matches, params.max_match_distance, params.seed,
-                       progress.sub(), &plan.example_parts);
+                       progress.sub(), &plan.example_parts, &segments);
+    append_example_segments(std::move(segments), plan.example_parts, plan.example_lights,
+                            plan.matches);
+  }
   orient_open_parts(plan.example_parts, plan.target_parts, plan.matches, params.seed);
   plan.timings.emplace_back("descriptors", seconds_since(t0));
   t0 = Clock::now();
-  plan.methods = choose_methods(plan.example_lights, params);
+  std::vector<int> parents;
+  for (const TransferPart& p : plan.example_parts) parents.push_back(p.parent);
+  plan.methods = choose_methods(plan.example_lights, params, parents);
   plan.timings.emplace_back("classification", seconds_since(t0));
   return plan;
 }

@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -134,6 +135,106 @@ PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
   return out;
 }
 
+ExampleSegments segment_example_parts(const std::vector<TransferPart>& example_parts,
+                                      const SegmentationParameters& params, bool sdf_term,
+                                      std::uint64_t seed, const ProgressCallback& progress) {
+  const int ne = static_cast<int>(example_parts.size());
+  std::vector<std::vector<TransferPart>> per_part(static_cast<std::size_t>(ne));
+  tbb::parallel_for(0, ne, [&](int e) {
+    const TransferPart& p = example_parts[static_cast<std::size_t>(e)];
+    if (p.whole || p.sdf.size() == 0 || p.sdf.size() != p.geometry.F.rows()) return;
+    const Segmentation seg = segment_from_sdf(p.geometry, p.sdf, params, progress);
+    if (seg.part_count <= 1) return;
+    std::vector<std::vector<int>> faces;
+    std::vector<TriangleMesh> pieces =
+        detail::split_parts(p.geometry, seg.labels, seg.part_count, &faces);
+    for (int l = 0; l < seg.part_count; ++l) {
+      if (faces[l].empty()) continue;
+      TransferPart s{p.mesh, l, std::move(pieces[l]), VectorXd(), nullptr, VectorXi()};
+      s.parent = e;
+      s.sdf.resize(static_cast<Eigen::Index>(faces[l].size()));
+      for (std::size_t i = 0; i < faces[l].size(); ++i)
+        s.sdf[static_cast<Eigen::Index>(i)] = p.sdf[faces[l][i]];
+      per_part[static_cast<std::size_t>(e)].push_back(std::move(s));
+    }
+  });
+  ExampleSegments out;
+  for (auto& v : per_part)
+    for (auto& s : v) out.parts.push_back(std::move(s));
+  out.descriptors.resize(out.parts.size());
+  out.used.assign(out.parts.size(), 0);
+  DescriptorParameters dp;
+  dp.seed = seed;
+  const VectorXd none;
+  tbb::parallel_for(std::size_t{0}, out.parts.size(), [&](std::size_t i) {
+    out.descriptors[i] =
+        describe_part(out.parts[i].geometry, sdf_term ? out.parts[i].sdf : none, dp);
+  });
+  return out;
+}
+
+int append_example_segments(ExampleSegments segments, std::vector<TransferPart>& example_parts,
+                            ExampleLights& lights, PartMatches& matches) {
+  const int ne = static_cast<int>(example_parts.size());
+  std::vector<int> index(segments.parts.size(), -1);  // segment -> its new example part
+  int added = 0;
+  for (std::size_t j = 0; j < segments.parts.size(); ++j)
+    if (segments.used[j]) index[j] = ne + added++;
+  if (added == 0) return 0;
+  // Every segment of a used parent comes along, so that each of the parent's lights has its
+  // nearest segment among them.
+  std::vector<char> parent_used(static_cast<std::size_t>(ne), 0);
+  for (std::size_t j = 0; j < segments.parts.size(); ++j)
+    if (segments.used[j]) parent_used[static_cast<std::size_t>(segments.parts[j].parent)] = 1;
+  added = 0;
+  for (std::size_t j = 0; j < segments.parts.size(); ++j)
+    index[j] = parent_used[static_cast<std::size_t>(segments.parts[j].parent)] ? ne + added++ : -1;
+  std::vector<std::size_t> kept;
+  for (std::size_t j = 0; j < segments.parts.size(); ++j)
+    if (index[j] >= 0) kept.push_back(j);
+  // Each light of a parent goes to its nearest segment (signed offsets to each segment).
+  std::vector<VectorXd> offsets(kept.size());
+  tbb::parallel_for(std::size_t{0}, kept.size(), [&](std::size_t k) {
+    const TransferPart& s = segments.parts[kept[k]];
+    offsets[k] = signed_surface_offsets(
+        s.geometry, lights.lights[static_cast<std::size_t>(s.parent)].positions);
+  });
+  lights.lights.resize(static_cast<std::size_t>(ne) + kept.size());
+  lights.offsets.resize(static_cast<std::size_t>(ne) + kept.size());
+  lights.rows.resize(static_cast<std::size_t>(ne) + kept.size());
+  std::vector<std::vector<int>> local(kept.size());  // rows within the parent's lights
+  for (int e = 0; e < ne; ++e) {
+    if (!parent_used[static_cast<std::size_t>(e)]) continue;
+    for (int i = 0; i < lights.lights[static_cast<std::size_t>(e)].size(); ++i) {
+      std::size_t best = kept.size();
+      for (std::size_t k = 0; k < kept.size(); ++k)
+        if (segments.parts[kept[k]].parent == e &&
+            (best == kept.size() || std::abs(offsets[k][i]) < std::abs(offsets[best][i])))
+          best = k;
+      if (best < kept.size()) local[best].push_back(i);
+    }
+  }
+  for (std::size_t k = 0; k < kept.size(); ++k) {
+    const TransferPart& s = segments.parts[kept[k]];
+    const auto e = static_cast<std::size_t>(s.parent);
+    const std::size_t at = static_cast<std::size_t>(ne) + k;
+    lights.lights[at] = detail::select_lights(lights.lights[e], local[k]);
+    lights.offsets[at].resize(static_cast<Eigen::Index>(local[k].size()));
+    for (std::size_t q = 0; q < local[k].size(); ++q) {
+      lights.offsets[at][static_cast<Eigen::Index>(q)] = offsets[k][local[k][q]];
+      lights.rows[at].push_back(lights.rows[e][static_cast<std::size_t>(local[k][q])]);
+    }
+  }
+  for (Eigen::Index t = 0; t < matches.match.size(); ++t)
+    if (matches.match[t] <= -2)
+      matches.match[t] = index[static_cast<std::size_t>(-2 - matches.match[t])];
+  for (std::size_t k = 0; k < kept.size(); ++k) {
+    example_parts.push_back(std::move(segments.parts[kept[k]]));
+    matches.example.push_back(std::move(segments.descriptors[kept[k]]));
+  }
+  return static_cast<int>(kept.size());
+}
+
 namespace {
 
 /// The parts of one target joined back into one mesh, with their SDF (empty if any lacks one):
@@ -180,7 +281,7 @@ TransferPart join_parts(const std::vector<TransferPart>& parts, std::size_t begi
 
 int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& matches,
                        double max_distance, std::uint64_t seed, const ProgressCallback& progress,
-                       const std::vector<TransferPart>* example_parts) {
+                       const std::vector<TransferPart>* example_parts, ExampleSegments* segments) {
   detail::CancelFlag cancel(progress, "describing parts");
   std::vector<std::pair<std::size_t, std::size_t>> groups;  // [begin, end) of each target
   for (std::size_t i = 0; i < target_parts.size(); ++i)
@@ -218,6 +319,21 @@ int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& mat
               descriptor_distance(matches.example[e], described[k]);
         }
     });
+  // Each part's nearest example segment (segments.parts[j] as -2 - j).
+  VectorXi segment_match;
+  VectorXd segment_distance;
+  if (segments && !segments->parts.empty())
+    segment_match = match_parts(segments->descriptors, matches.target,
+                                std::numeric_limits<double>::infinity(), &segment_distance);
+  const auto area_mean = [&](std::size_t begin, std::size_t end, const VectorXd& d) {
+    double sum = 0.0, weight = 0.0;
+    for (std::size_t i = begin; i < end; ++i) {
+      const double a = matches.target[i].area;
+      sum += a * d[static_cast<Eigen::Index>(i)];
+      weight += a;
+    }
+    return weight > 0.0 ? sum / weight : 0.0;
+  };
   std::vector<int> taken_as(groups.size(), -1);  // index into wholes, or -1: keep the parts
   int taken = 0;
   for (std::size_t k = 0; k < split.size(); ++k) {
@@ -227,8 +343,32 @@ int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& mat
             .segment(static_cast<Eigen::Index>(begin), static_cast<Eigen::Index>(end - begin))
             .minCoeff();
     const double whole = whole_distance[static_cast<Eigen::Index>(k)];
-    if (whole_match[static_cast<Eigen::Index>(k)] >= 0 &&
-        (whole < parts_best || whole <= kCopyDistance || congruent[k])) {
+    const bool copy =
+        whole_match[static_cast<Eigen::Index>(k)] >= 0 && (whole <= kCopyDistance || congruent[k]);
+    bool take = whole_match[static_cast<Eigen::Index>(k)] >= 0 && (whole < parts_best || copy);
+    if (segment_match.size() != 0 && !copy) {
+      // The parts against the example parts and segments together, beside the explanation
+      // chosen so far (the whole, or the parts against the example parts).
+      VectorXd nearest = matches.distance;
+      for (std::size_t i = begin; i < end; ++i)
+        nearest[static_cast<Eigen::Index>(i)] = std::min(
+            nearest[static_cast<Eigen::Index>(i)], segment_distance[static_cast<Eigen::Index>(i)]);
+      const double by_segments = area_mean(begin, end, nearest);
+      const double chosen = take ? whole : area_mean(begin, end, matches.distance);
+      if (chosen > kNearExplanation && by_segments <= kSegmentGain * chosen) {
+        take = false;
+        for (std::size_t i = begin; i < end; ++i) {
+          const auto r = static_cast<Eigen::Index>(i);
+          if (segment_distance[r] < matches.distance[r]) {
+            matches.distance[r] = segment_distance[r];
+            matches.match[r] = segment_distance[r] <= max_distance ? -2 - segment_match[r] : -1;
+            if (matches.match[r] <= -2)
+              segments->used[static_cast<std::size_t>(segment_match[r])] = 1;
+          }
+        }
+      }
+    }
+    if (take) {
       taken_as[split[k]] = static_cast<int>(k);
       ++taken;
     }
@@ -262,13 +402,16 @@ int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& mat
 }
 
 std::vector<ExampleMethod> choose_methods(const ExampleLights& lights,
-                                          const TransferParameters& params) {
+                                          const TransferParameters& params,
+                                          const std::vector<int>& parents) {
   const int ne = static_cast<int>(lights.lights.size());
+  int named = ne;  // parts an override may name: the segments appended after them may not
+  for (int p : parents) named -= p >= 0 ? 1 : 0;
   for (const auto& [part, m] : params.method_overrides)
-    if (part >= ne) {
+    if (part >= named) {
       std::ostringstream s;
       s << "transfer: method_overrides: example part " << part
-        << " does not exist (the example has " << ne << " parts)";
+        << " does not exist (the example has " << named << " parts)";
       throw std::invalid_argument(s.str());
     }
   std::vector<ExampleMethod> out(ne);
@@ -278,7 +421,11 @@ std::vector<ExampleMethod> choose_methods(const ExampleLights& lights,
     m.classification = classify_layout(lights.lights[e].positions);
     std::string chosen = params.method;
     m.source = params.method == "auto" ? "auto" : "option";
-    const auto o = params.method_overrides.find(e);
+    const int own =
+        static_cast<std::size_t>(e) < parents.size() && parents[static_cast<std::size_t>(e)] >= 0
+            ? parents[static_cast<std::size_t>(e)]
+            : e;
+    const auto o = params.method_overrides.find(own);
     if (o != params.method_overrides.end()) {
       chosen = o->second;
       m.source = "override";

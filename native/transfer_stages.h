@@ -28,6 +28,9 @@ struct TransferPart {
   /// unsegmented copy).  Null / empty for an unsplit part.
   std::shared_ptr<const TriangleMesh> whole;
   VectorXi faces;
+  /// For an example segment (ExampleSegments, appended by append_example_segments): the example
+  /// part it was cut from, whose method override it inherits; -1 for every other part.
+  int parent = -1;
 };
 
 /// intake_mesh with the mesh named in the error ("transfer: target 3: ...").
@@ -91,6 +94,41 @@ PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
 /// (part_descriptor.h, measured on 18 real parts).
 constexpr double kCopyDistance = 0.02;
 
+/// The segments of the unsegmented example parts, cut by the same rules as the targets (METHOD 2:
+/// "the example and the targets are decomposed by the same rules"), kept aside until a target
+/// needs them (take_whole_matches): a double lantern lit from a single one, or several copies of
+/// the example in one target mesh, is explained by its parts matching the example's segments far
+/// better than by its whole matching the whole example.
+struct ExampleSegments {
+  std::vector<TransferPart> parts;          ///< segments (label = segment, parent = example part).
+  std::vector<PartDescriptor> descriptors;  ///< describe_part of each, as match_target_parts.
+  std::vector<char> used;                   ///< set by take_whole_matches for segments matched.
+};
+
+/// Segments every unsplit example part that has an SDF (split_into_parts with need_sdf) with
+/// segment_from_sdf on that SDF; parts of one segment give none.  Parts in parallel.
+/// @param[in] sdf_term  whether the descriptors carry the SDF histogram (PartMatches::sdf_term).
+/// @throws std::invalid_argument for bad parameters; Cancelled when progress says stop.
+ExampleSegments segment_example_parts(const std::vector<TransferPart>& example_parts,
+                                      const SegmentationParameters& params, bool sdf_term,
+                                      std::uint64_t seed, const ProgressCallback& progress = {});
+
+/// Appends the used segments to the example parts (their `parent` set), gives each a share of its
+/// parent's lights (each light to the nearest segment of its part) and its descriptor, and
+/// renumbers the matches of target parts to them (take_whole_matches matched segment j as -2 - j).
+/// @return the number of segments appended (0 when no target used one: nothing changes).
+int append_example_segments(ExampleSegments segments, std::vector<TransferPart>& example_parts,
+                            ExampleLights& lights, PartMatches& matches);
+
+/// A target explained by its parts matching the example's segments is lit part by part only when
+/// that explanation (area-weighted mean distance of its parts to their nearest example part or
+/// segment) is at most kSegmentGain x the other one's, and the other one's is above
+/// kNearExplanation (a near copy whose whole lies that close to the example stays whole: the
+/// segments of a fence are alike, and a part matched to one of them gets its lights only).
+/// Measured: the Kenney double lantern lit from the single one, whole 0.45, segments 0.03.
+constexpr double kSegmentGain = 0.5;
+constexpr double kNearExplanation = 0.15;
+
 /// METHOD 2, "a target that matches the example as a whole is lit as a whole": a segmented
 /// target whose whole mesh lies nearer (descriptor distance) to some example part than every one
 /// of its parts lies to theirs, and within max_distance, becomes one part (label 0) matched to
@@ -104,6 +142,10 @@ constexpr double kCopyDistance = 0.02;
 /// and so is a whole that is one of `example_parts` (if given) up to a similarity
 /// (surface_congruence, which a descriptor can miss: a mirrored copy whose inverted winding
 /// turned its SDF inside out), matched to that part.
+/// With `segments` (segment_example_parts), a target that is not such a copy is lit part by part
+/// against the example parts and segments together when that explains it better (kSegmentGain):
+/// each part matched to its nearest example part or segment (segment j written as -2 - j, see
+/// append_example_segments; past max_distance -1).
 /// @param[in,out] target_parts  parts of every target, grouped by mesh in mesh order.
 /// @param[in,out] matches       match_target_parts of those parts; updated to the new parts.
 /// @return the number of targets taken as a whole.
@@ -111,7 +153,8 @@ constexpr double kCopyDistance = 0.02;
 int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& matches,
                        double max_distance, std::uint64_t seed,
                        const ProgressCallback& progress = {},
-                       const std::vector<TransferPart>* example_parts = nullptr);
+                       const std::vector<TransferPart>* example_parts = nullptr,
+                       ExampleSegments* segments = nullptr);
 
 /// The layout method of each example part and how it was chosen.
 struct ExampleMethod {
@@ -122,7 +165,10 @@ struct ExampleMethod {
 
 /// The method of each example part: the option, or the part's override, or the classifier.
 /// @throws std::invalid_argument for an override naming a part that does not exist.
+/// An example segment (parent >= 0 in `parents`, one per part, or empty) takes its parent's
+/// override.
 std::vector<ExampleMethod> choose_methods(const ExampleLights& lights,
-                                          const TransferParameters& params);
+                                          const TransferParameters& params,
+                                          const std::vector<int>& parents = {});
 
 }  // namespace light_transfer

@@ -177,6 +177,23 @@ lt::TriangleMesh retriangulated(const lt::TriangleMesh& m) {
   return out;
 }
 
+/// Every triangle split into three at its centroid, the centroids appended after the vertices.
+lt::TriangleMesh split_at_centroids(const lt::TriangleMesh& m) {
+  lt::TriangleMesh out;
+  const Eigen::Index nv = m.V.rows(), nf = m.F.rows();
+  out.V.resize(nv + nf, 3);
+  out.V.topRows(nv) = m.V;
+  out.F.resize(3 * nf, 3);
+  for (Eigen::Index f = 0; f < nf; ++f) {
+    const int a = m.F(f, 0), b = m.F(f, 1), c = m.F(f, 2), k = static_cast<int>(nv + f);
+    out.V.row(k) = (m.V.row(a) + m.V.row(b) + m.V.row(c)) / 3.0;
+    out.F.row(3 * f) << a, b, k;
+    out.F.row(3 * f + 1) << b, c, k;
+    out.F.row(3 * f + 2) << c, a, k;
+  }
+  return out;
+}
+
 /// Largest |t(p) - want(p)| over the vertices of m.
 double map_error(const lt::TriangleMesh& m, const lt::SimilarityTransform& t,
                  const Eigen::Matrix3d& R, double s, const Eigen::Vector3d& shift) {
@@ -250,5 +267,40 @@ TEST(SurfaceCongruence, TurnsATiedPlaneToTheRightAngle) {
     const auto found = lt::surface_congruence(tower, moved(tower, R, 1.3, {5, 6, 7}));
     ASSERT_TRUE(found) << angle;
     EXPECT_LT(map_error(tower, found->transform, R, 1.3, {5, 6, 7}), 1e-6) << angle;
+  }
+}
+
+TEST(SurfaceCongruence, FourFoldSymmetricCastleTowerCopiesMapTheRightFace) {
+  // The Kenney square castle tower is a symmetric square but for small details: a turned,
+  // mirrored or re-triangulated copy must be mapped by its own similarity (vertex order kept),
+  // not by one of the turns that fit its square as well (before: only the best 4 candidate
+  // turns were refined, and a copy turned 90 degrees and moved got the lights of another face).
+  // (Measured on towerSquare, -Mid, -Base and -Top: all right; two kept here for time.)
+  for (const char* name :
+       {"kenney_castle_kit/obj/towerSquare.obj", "kenney_castle_kit/obj/towerSquareMid.obj"}) {
+    const lt::TriangleMesh a = load(name);
+    const double size = (a.V.colwise().maxCoeff() - a.V.colwise().minCoeff()).norm();
+    const Eigen::Matrix3d mirror = Eigen::Vector3d(-1, 1, 1).asDiagonal();
+    const Eigen::Vector3d shift(5, 0, 2);
+    for (const Eigen::Matrix3d& R : {rotation(0.5 * M_PI, {0, 1, 0}), rotation(M_PI, {0, 1, 0}),
+                                     Eigen::Matrix3d(rotation(0.5 * M_PI, {0, 1, 0}) * mirror)}) {
+      for (int remesh : {0, 1, 2}) {
+        // 1: every face split at its centroid, the centroids appended (the vertex order kept, as
+        // a subdivision keeps it); 2: the same with the vertex order reversed, where nothing
+        // tells the tower's symmetric turns apart: any of them that fits is right.
+        const lt::TriangleMesh b =
+            moved(remesh == 0 ? a : (remesh == 1 ? split_at_centroids(a) : retriangulated(a)), R,
+                  1.0, shift);
+        const auto found = lt::surface_congruence(a, b);
+        ASSERT_TRUE(found) << name;
+        // The closest-point polish from a turn 2.5 degrees off stops about 1e-6 of the
+        // diagonal short (a light moves by that much: far under a quarter of any spacing).
+        EXPECT_LT(found->error, 1e-5 * size) << name;
+        if (remesh < 2)
+          EXPECT_LT(map_error(a, found->transform, R, 1.0, shift), 1e-5 * size)
+              << name << " remesh " << remesh << "\n"
+              << R;
+      }
+    }
   }
 }
