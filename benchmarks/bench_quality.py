@@ -157,7 +157,64 @@ def cases():
         ("fence 4 % long (near copy)", fence, string,
          a.Mesh(V * [1.04, 1.0, 1.0], fence.faces.copy()), string * [1.04, 1.0, 1.0]),
     ]  # fmt: skip
+    out += session5_cases()
     return out
+
+
+def joined(meshes):
+    a, _ = api()
+    V, F, n = [], [], 0
+    for m in meshes:
+        V.append(m.vertices)
+        F.append(m.faces + n)
+        n += len(m.vertices)
+    return a.Mesh(np.vstack(V), np.vstack(F).astype(np.int32))
+
+
+def session5_cases():
+    """Issue 10 session 5: a double lantern and several copies of the example in one target mesh
+    (the default options: the example unsegmented, the target segmented); the Kenney square
+    castle tower turned 90 / 180 degrees, mirrored and re-meshed (vertex order kept); a setback
+    tower lit from a plain one at the default max_match_distance."""
+    a, _ = api()
+    out = []
+    single, double = read_lantern("lanternSingle.obj"), read_lantern("lanternDouble.obj")
+    lamp = single[0]
+    centre = single[1].mean(0, keepdims=True)
+    out.append(("double lantern (defaults)", lamp, centre, double[0],
+                np.array([g.mean(0) for g in double[2]])))
+    lit = shapes.surface_samples(lamp.vertices, lamp.faces, n=8, seed=3)
+    w = np.ptp(lamp.vertices, axis=0)[0]
+    for count, scales in ((2, (1.0, 1.0)), (3, (1.0, 1.0, 1.0)), (2, (1.0, 1.5))):
+        offsets = [np.array([2.0 * i * w * max(scales), 0.0, 0.0]) for i in range(count)]
+        pairs = list(zip(scales, offsets, strict=True))
+        parts = [a.Mesh(lamp.vertices * s + o, lamp.faces.copy()) for s, o in pairs]
+        want = np.vstack([lit * s + o for s, o in pairs])
+        name = f"{count} lamp posts in one mesh" + (" (one 1.5x)" if len(set(scales)) > 1 else "")
+        out.append((name, lamp, lit, joined(parts), want))
+    tower = read("kenney_castle_kit/obj/towerSquare.obj")
+    lit = shapes.surface_samples(tower.vertices, tower.faces, n=20, seed=3)
+    shift = np.array([5.0, 0.0, 2.0])
+    for name, M, make in (
+        ("castle tower turned 90", _rot_y(90), lambda m: m),
+        ("castle tower turned 180", _rot_y(180), lambda m: m),
+        ("castle tower mirrored", np.diag([-1.0, 1.0, 1.0]), lambda m: m),
+        ("castle tower re-meshed, turned 90", _rot_y(90), remeshed),
+    ):
+        m = make(tower)
+        faces = m.faces[:, ::-1].copy() if np.linalg.det(M) < 0 else m.faces.copy()
+        out.append((name, tower, lit, a.Mesh(m.vertices @ M.T + shift, faces), lit @ M.T + shift))
+    from test_facades import TOWER, WINDOWS, stepped_block
+
+    setback = stepped_block([[1, 1, 1], [1, 3, 1], [1, 1, 1]], 4.0, 4.0)
+    out.append(("setback tower (tower example, defaults)", a.Mesh(*TOWER), WINDOWS,
+                a.Mesh(*setback), None))
+    return out
+
+
+def _rot_y(degrees):
+    c, s = np.cos(np.radians(degrees)), np.sin(np.radians(degrees))
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
 def shapes_wall_lattice(mesh):

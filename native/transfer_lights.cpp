@@ -225,6 +225,8 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
     append_example_segments(std::move(segments), plan.example_parts, plan.example_lights,
                             plan.matches);
   }
+  match_far_buildings(plan.example_parts, plan.target_parts, plan.matches,
+                      params.max_match_distance);
   orient_open_parts(plan.example_parts, plan.target_parts, plan.matches, params.seed);
   plan.timings.emplace_back("descriptors", seconds_since(t0));
   t0 = Clock::now();

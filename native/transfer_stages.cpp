@@ -10,9 +10,12 @@
 #include "congruent_meshes.h"
 #include "detail/cancel_flag.h"
 #include "detail/pipeline_parts.h"
+#include "facade_regions.h"
 #include "mesh_intake.h"
+#include "patch_synthesis.h"
 #include "refine_lights.h"
 #include "sdf_segmentation.h"
+#include "voxel_shell.h"
 
 namespace light_transfer {
 
@@ -133,6 +136,46 @@ PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
   cancel.check(1.0);
   out.match = match_parts(out.example, out.target, max_distance, &out.distance);
   return out;
+}
+
+bool reads_as_building(const TriangleMesh& mesh) {
+  const Vector3d extent = mesh.V.colwise().maxCoeff() - mesh.V.colwise().minCoeff();
+  const double h = extent.maxCoeff() / kBuildingResolution;
+  if (!(h > 0.0)) return false;
+  const VoxelShell shell = voxelize_shell(mesh, h);
+  if (shell.centers.rows() == 0) return false;
+  const FacadeRegions regions = facade_regions(shell, kFacadeUp);
+  return is_building(regions, static_cast<int>(shell.centers.rows())) &&
+         is_upright(regions, kFacadeUp);
+}
+
+int match_far_buildings(const std::vector<TransferPart>& example_parts,
+                        const std::vector<TransferPart>& target_parts, PartMatches& matches,
+                        double max_distance) {
+  std::vector<int> candidates;
+  for (std::size_t t = 0; t < target_parts.size(); ++t) {
+    const auto r = static_cast<Eigen::Index>(t);
+    if (matches.match[r] < 0 && !target_parts[t].whole &&
+        matches.distance[r] <= kBuildingReach * max_distance)
+      candidates.push_back(static_cast<int>(t));
+  }
+  if (candidates.empty()) return 0;
+  std::vector<PartDescriptor> described;
+  for (int t : candidates) described.push_back(matches.target[static_cast<std::size_t>(t)]);
+  const VectorXi nearest =
+      match_parts(matches.example, described, std::numeric_limits<double>::infinity());
+  std::vector<char> building(example_parts.size(), 2);  // 2: not yet known
+  int matched = 0;
+  for (std::size_t k = 0; k < candidates.size(); ++k) {
+    const auto e = static_cast<std::size_t>(nearest[static_cast<Eigen::Index>(k)]);
+    if (building[e] == 2) building[e] = reads_as_building(example_parts[e].geometry);
+    if (!building[e]) continue;
+    const auto t = static_cast<std::size_t>(candidates[k]);
+    if (!reads_as_building(target_parts[t].geometry)) continue;
+    matches.match[static_cast<Eigen::Index>(t)] = static_cast<int>(e);
+    ++matched;
+  }
+  return matched;
 }
 
 ExampleSegments segment_example_parts(const std::vector<TransferPart>& example_parts,
@@ -319,6 +362,23 @@ int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& mat
               descriptor_distance(matches.example[e], described[k]);
         }
     });
+  // A whole beyond max_distance but within kBuildingReach of it, where it and its nearest
+  // example part both read as buildings (a setback tower lit from a plain one).
+  std::vector<char> building(example_parts ? example_parts->size() : 0, 2);  // 2: not yet known
+  if (example_parts) {
+    VectorXd far_distance;
+    const VectorXi nearest = match_parts(matches.example, described,
+                                         std::numeric_limits<double>::infinity(), &far_distance);
+    for (std::size_t k = 0; k < split.size(); ++k) {
+      const auto r = static_cast<Eigen::Index>(k);
+      if (whole_match[r] >= 0 || congruent[k] ||
+          !(far_distance[r] <= kBuildingReach * max_distance))
+        continue;
+      const auto e = static_cast<std::size_t>(nearest[r]);
+      if (building[e] == 2) building[e] = reads_as_building((*example_parts)[e].geometry);
+      if (building[e] && reads_as_building(wholes[k].geometry)) whole_match[r] = nearest[r];
+    }
+  }
   // Each part's nearest example segment (segments.parts[j] as -2 - j).
   VectorXi segment_match;
   VectorXd segment_distance;

@@ -125,9 +125,35 @@ int append_example_segments(ExampleSegments segments, std::vector<TransferPart>&
 /// segment) is at most kSegmentGain x the other one's, and the other one's is above
 /// kNearExplanation (a near copy whose whole lies that close to the example stays whole: the
 /// segments of a fence are alike, and a part matched to one of them gets its lights only).
-/// Measured: the Kenney double lantern lit from the single one, whole 0.45, segments 0.03.
-constexpr double kSegmentGain = 0.5;
+/// Measured (explanation chosen before -> by segments): the Kenney double lantern lit from the
+/// single one 0.45 -> 0.031 (0.07 x); two, three and two (one 1.5x) single lamp posts joined in
+/// one mesh 1.00 -> 0.13 (0.13 x), 1.54 -> 0.043 (0.03 x), 0.46 -> 0.042 (0.09 x); but the Kenney
+/// city houses small-b and small-c lit from small-a 1.08 -> 0.27 (0.25 x) and 1.17 -> 0.27
+/// (0.23 x), where the facade lattice on the whole house is right and parts matched to the
+/// example's walls and roofs lose a third of the windows: the margin is thin (0.13 against 0.23).
+constexpr double kSegmentGain = 0.2;
 constexpr double kNearExplanation = 0.15;
+
+/// A building is matched farther than max_match_distance: a whole target (or unsplit part) whose
+/// nearest example part lies within kBuildingReach x max_match_distance is matched to it when
+/// both read as upright buildings (facade_regions on a shell of kBuildingResolution voxels along
+/// the longest side: four or more large planar regions with vertical walls, +Z up).  Measured: a
+/// setback tower (three stacked blocks) lies 1.48 from a plain 6 x 4 x 12 tower, past the
+/// default 1.2, and is lit region by region as the facade lattice lays it; a lamp post is no
+/// building, so it never matches a tower this way.
+constexpr double kBuildingReach = 2.0;
+constexpr double kBuildingResolution = 32.0;
+
+/// Whether a mesh reads as an upright building (see kBuildingReach).
+/// @throws std::invalid_argument from voxelize_shell for an empty mesh.
+bool reads_as_building(const TriangleMesh& mesh);
+
+/// kBuildingReach for the unsplit target parts (a target of one part, or taken whole) left
+/// without a match: each is matched to its nearest example part when both read as buildings.
+/// @return the number of parts matched this way.
+int match_far_buildings(const std::vector<TransferPart>& example_parts,
+                        const std::vector<TransferPart>& target_parts, PartMatches& matches,
+                        double max_distance);
 
 /// METHOD 2, "a target that matches the example as a whole is lit as a whole": a segmented
 /// target whose whole mesh lies nearer (descriptor distance) to some example part than every one

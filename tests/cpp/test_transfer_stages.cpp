@@ -100,3 +100,47 @@ TEST(TransferStages, ChooseMethodsSendsA3DScatterToMst) {
   EXPECT_EQ(m[0].source, "auto");
   EXPECT_LT(m[0].classification.planarity, 0.4);
 }
+
+TEST(TransferStages, ADoubleLanternIsExplainedByTheSingleLanternsSegments) {
+  // Default options: the single lantern is one example part, the double lantern is segmented.
+  // Its whole lies 0.45 from the single lantern; its parts lie far nearer the single lantern's
+  // own segments, so they are matched to those (appended as example parts with a parent), and
+  // each segment gets the lights of its parent nearest to it.
+  const auto load = [](const char* name) {
+    const TriangleMesh m = shared_mesh(std::string("kenney_graveyard_kit/obj/") + name);
+    return intake_mesh(m.V, m.F).mesh;
+  };
+  const TriangleMesh single = load("lanternSingle.obj"), twin = load("lanternDouble.obj");
+  TransferParameters p;
+  std::vector<TransferPart> example = split_into_parts(single, 0, false, true, p.segmentation);
+  std::vector<TransferPart> target = split_into_parts(twin, 0, true, true, p.segmentation);
+  MatrixX3d at(1, 3);
+  at << 0.0, 11.106, -2.3566;  // the middle of the glass
+  ExampleLights lights = assign_example_lights(example, lights_of(at));
+  PartMatches m = match_target_parts(example, target, p.max_match_distance, p.seed);
+  ExampleSegments segments = segment_example_parts(example, p.segmentation, m.sdf_term, p.seed);
+  ASSERT_GT(segments.parts.size(), 1u);
+  EXPECT_EQ(take_whole_matches(target, m, p.max_match_distance, p.seed, {}, &example, &segments),
+            0);
+  const int added = append_example_segments(std::move(segments), example, lights, m);
+  ASSERT_GT(added, 1);
+  ASSERT_EQ(example.size(), static_cast<std::size_t>(1 + added));
+  ASSERT_EQ(lights.lights.size(), example.size());
+  int lit = 0;
+  for (std::size_t e = 1; e < example.size(); ++e) {
+    EXPECT_EQ(example[e].parent, 0);
+    lit += lights.lights[e].size();
+  }
+  EXPECT_EQ(lit, 1);  // the one light, given to one segment
+  for (Eigen::Index t = 0; t < m.match.size(); ++t) EXPECT_GE(m.match[t], -1);
+  int on_segments = 0;
+  for (Eigen::Index t = 0; t < m.match.size(); ++t) on_segments += m.match[t] >= 1;
+  EXPECT_GT(on_segments, static_cast<int>(target.size()) / 2);
+  // The example's own copy is taken whole (congruent), whatever the segments say.
+  std::vector<TransferPart> copy = split_into_parts(single, 0, true, true, p.segmentation);
+  PartMatches mc = match_target_parts(example, copy, p.max_match_distance, p.seed);
+  std::vector<TransferPart> whole_example(example.begin(), example.begin() + 1);
+  ExampleSegments again = segment_example_parts(whole_example, p.segmentation, mc.sdf_term, p.seed);
+  EXPECT_EQ(take_whole_matches(copy, mc, p.max_match_distance, p.seed, {}, &whole_example, &again),
+            1);
+}

@@ -300,3 +300,32 @@ def test_near_copies_solved_by_the_methods_keep_the_lights(shared_data, relative
     got = unplace(result.lights.positions)
     found, extra = found_extra(got, want, 0.25 * spacing(lights.positions))
     assert len(got) == len(lights) and found >= 0.85, (found, extra, len(got))
+
+
+def joined(meshes):
+    V, F, n = [], [], 0
+    for m in meshes:
+        V.append(m.vertices)
+        F.append(m.faces + n)
+        n += len(m.vertices)
+    return Mesh(np.vstack(V), np.vstack(F).astype(np.int32))
+
+
+@pytest.mark.parametrize("scales", [(1.0, 1.0, 1.0), (1.0, 1.5)], ids=["three", "two, one 1.5x"])
+def test_several_copies_of_the_example_in_one_target_mesh_each_get_lights(shared_data, scales):
+    # Issue 10 item 1: lamp posts joined into one mesh (Ctrl+J), lit from one post with the
+    # defaults.  The whole target matches the one post poorly (1.54 three, 0.46 two), its parts
+    # match the post's segments closely (0.04), so it is lit part by part: every copy gets
+    # lights (before: three posts 21 lights, found 0.04).
+    example = read(shared_data, "kenney_graveyard_kit/obj/lanternSingle.obj")
+    lights = lights_of(scattered(example, n=8))
+    w = np.ptp(example.vertices, axis=0)[0]
+    offsets = [np.array([2.0 * i * w * max(scales), 0.0, 0.0]) for i in range(len(scales))]
+    pairs = list(zip(scales, offsets, strict=True))
+    target = joined([Mesh(example.vertices * s + o, example.faces.copy()) for s, o in pairs])
+    result = transfer([example], lights, [target], TransferOptions(reuse_copies=False))
+    got = result.lights.positions
+    for s, o in pairs:
+        lo, hi = example.vertices.min(axis=0) * s + o, example.vertices.max(axis=0) * s + o
+        inside = np.all((got >= lo - 0.1 * s) & (got <= hi + 0.1 * s), axis=1)
+        assert np.count_nonzero(inside) >= 4, (s, np.count_nonzero(inside))

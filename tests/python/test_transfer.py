@@ -601,3 +601,77 @@ def test_a_chandelier_gets_mst_and_keeps_its_lamps_on_a_taller_copy():
     want = lamps * [1.0, 1.0, 1.3]
     found, extra = found_extra(result.lights.positions, want, 0.1)
     assert found >= 0.9, (found, extra)
+
+
+# ---------------------------------------------------------------------------------------------
+# Issue 10 session 5: the example's segments, buildings past max_match_distance, near copies
+
+
+def test_a_double_lantern_gets_a_light_in_each_glass_with_the_default_options(shared_data):
+    # The example is one part, the target is segmented (the defaults): the whole double lantern
+    # lies 0.45 from the single one, its parts 0.03 (area-weighted) from the single lantern's
+    # segments cut by the same rules, so it is lit part by part (before: one light).
+    single, single_glass = _kenney_lantern(shared_data, "lanternSingle.obj")
+    double, double_glass = _kenney_lantern(shared_data, "lanternDouble.obj")
+    lights = lights_of([single_glass.mean(axis=0)])
+    result = transfer([single], lights, [double], TransferOptions())
+    boxes = [double_glass[double_glass[:, 2] < 0], double_glass[double_glass[:, 2] > 0]]
+    assert len(result.lights) == 2, result.lights.positions
+    for glass in boxes:
+        inside = np.all((result.lights.positions >= glass.min(axis=0))
+                        & (result.lights.positions <= glass.max(axis=0)), axis=1)  # fmt: skip
+        assert np.count_nonzero(inside) == 1
+    # The example's own copy is still lit whole, by its one light.
+    copy = transfer([single], lights, [moved(single, shift=(3.0, 0.0, 0.0))], TransferOptions())
+    np.testing.assert_allclose(copy.lights.positions, lights.positions + [3.0, 0.0, 0.0], atol=1e-9)
+
+
+def _stepped_setback():
+    from test_facades import stepped_block
+
+    return Mesh(*stepped_block([[1, 1, 1], [1, 3, 1], [1, 1, 1]], 4.0, 4.0), "setback")
+
+
+def test_a_setback_tower_is_lit_from_a_plain_tower_at_the_default_max_match_distance(shared_data):
+    # The setback (three stacked blocks) lies 1.48 from the 6 x 4 x 12 tower, past the default
+    # 1.2; both read as upright buildings, so it is matched (kBuildingReach) and the facade
+    # lattice lays its walls (before: no light).  A lamp post is no building: none of its parts
+    # past 1.2 is matched to the tower.
+    lights = tower_windows()
+    result = transfer([tower()], lights, [_stepped_setback()], TransferOptions())
+    rep = result.report["target_parts"]
+    assert len(rep) == 1 and rep[0]["example_part"] == 0 and rep[0]["match_distance"] > 1.2
+    assert len(result.lights) >= 250, len(result.lights)
+    lamp, _ = _kenney_lantern(shared_data, "lanternSingle.obj")
+    post = transfer([tower()], lights, [lamp], TransferOptions())
+    for part in post.report["target_parts"]:
+        assert part["match_distance"] <= 1.2 or part["example_part"] == -1, part
+
+
+def _stretched(mesh, factor=1.03):
+    return Mesh(mesh.vertices * [factor, 1.0, 1.0], mesh.faces.copy(), mesh.name)
+
+
+@pytest.mark.parametrize(
+    "example, lights, method, moved_target",
+    [
+        (winged_facade(), outline_lights(), "mst", False),
+        (winged_facade(), outline_lights(), "mst", True),
+        (tower(), tower_windows(), "synthesis", False),
+        (tower(), tower_windows(), "synthesis", True),
+    ],
+    ids=["mst-near", "mst-near-rigid", "synthesis-near", "synthesis-near-rigid"],
+)
+def test_near_copies_are_solved_by_the_layout_methods(example, lights, method, moved_target):
+    # Exact copies are lit by mapping the example's lights (surface_congruence), so these near
+    # copies (3 % longer: no similarity) are what runs the MST and the synthesis end to end.
+    R, shift = _ROTATE
+    target, back = _stretched(example), (lambda p: p)
+    if moved_target:
+        target, back = moved(_stretched(example), R, 1.0, shift), (lambda p: (p - shift) @ R)
+    result = transfer([example], lights, [target], TransferOptions(segment_targets=False))
+    assert set(result.method) == {method}
+    assert result.report["timings"]["refinement"] > 0.0  # placed by the method, then refined
+    want = lights.positions * [1.03, 1.0, 1.0]
+    found, extra = found_extra(back(result.lights.positions), want, 1.5 * _voxel(result))
+    assert found >= 0.95 and extra <= 0.05, (found, extra)
