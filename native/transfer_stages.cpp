@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
@@ -415,7 +416,21 @@ int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& mat
             nearest[static_cast<Eigen::Index>(i)], segment_distance[static_cast<Eigen::Index>(i)]);
       const double by_segments = area_mean(begin, end, nearest);
       const double chosen = take ? whole : area_mean(begin, end, matches.distance);
-      if (chosen > kNearExplanation && by_segments <= kSegmentGain * chosen) {
+      // ... and only where the target holds more pieces than the example part it is explained
+      // by (a double lantern, copies side by side): a stretched fence has its example's spikes,
+      // each nearer the example's spikes than the whole is to the whole, but no more of them.
+      std::map<int, int> parents;
+      for (std::size_t i = begin; i < end; ++i)
+        ++parents[segments
+                      ->parts[static_cast<std::size_t>(segment_match[static_cast<Eigen::Index>(i)])]
+                      .parent];
+      int parent = parents.begin()->first;
+      for (const auto& [e, n] : parents)
+        if (n > parents[parent]) parent = e;
+      std::size_t pieces = 0;
+      for (const TransferPart& s : segments->parts) pieces += s.parent == parent ? 1 : 0;
+      const bool more = static_cast<double>(end - begin) >= kMorePieces * pieces;
+      if (more && chosen > kNearExplanation && by_segments <= kSegmentGain * chosen) {
         take = false;
         for (std::size_t i = begin; i < end; ++i) {
           const auto r = static_cast<Eigen::Index>(i);

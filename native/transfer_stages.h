@@ -131,7 +131,12 @@ int append_example_segments(ExampleSegments segments, std::vector<TransferPart>&
 /// city houses small-b and small-c lit from small-a 1.08 -> 0.27 (0.25 x) and 1.17 -> 0.27
 /// (0.23 x), where the facade lattice on the whole house is right and parts matched to the
 /// example's walls and roofs lose a third of the windows: the margin is thin (0.13 against 0.23).
+/// And the target must have at least kMorePieces x as many parts as that example part has
+/// segments: the Kenney double lantern has 28 parts against the single one's 18 (1.56 x), two
+/// and three joined posts 2 x and 3 x, while a fence stretched 1.5 x (whole 0.40, segments 0.030,
+/// as alike as the lantern's) keeps its example's spike count and stays whole.
 constexpr double kSegmentGain = 0.2;
+constexpr double kMorePieces = 1.25;
 constexpr double kNearExplanation = 0.15;
 
 /// A building is matched farther than max_match_distance: a whole target (or unsplit part) whose
