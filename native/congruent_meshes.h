@@ -85,8 +85,11 @@ struct SurfaceCongruenceParameters {
 /// each way).  Before any of that, the scale from the areas and the one from the second moments,
 /// and the normalised principal moments, must agree within 1e-3.
 /// Where all three moments tie (sphere-like parts) no candidate is tried: nullopt.
-/// Of several verified transforms (a symmetric part: the best four candidates and up to 16 that
-/// fit exactly are verified) the one that keeps the surfaces' normals facing alike is kept (a
+/// Of several verified transforms (a symmetric part: the best four candidates, every one that
+/// fits exactly, and every candidate whose coarse score is within 3 x the best or 0.05 RMS radii
+/// of it and that lies at least 12 degrees from one already taken, at most 32 refined: a 4-fold
+/// symmetric castle tower has eight equally good turns and the grid of turns sits up to 2.5
+/// degrees off each) the one that keeps the surfaces' normals facing alike is kept (a
 /// pane's flip would carry a light from inside a lantern to outside), then the one that brings
 /// vertex i nearest vertex i (a mirrored copy of a symmetric part that kept its vertex order is
 /// the mirror), then the one with the smallest error, proper rotations first.
