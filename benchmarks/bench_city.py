@@ -49,13 +49,18 @@ def blender_env():
     return env
 
 
-def run(command, log):
+def run(command, log, lines=None):
     """Runs command with stdout+stderr to `log`; returns (wall seconds, peak RSS in MiB, CPU
-    seconds)."""
+    seconds).  With `lines` (a list), appends (seconds since the start, line) for every line of
+    output as it arrives, so the longest silence of a run can be measured."""
     with open(log, "w") as out:
         start = time.perf_counter()
-        proc = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT,
-                                env=blender_env())
+        proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                env=blender_env(), text=True, errors="replace", bufsize=1)
+        for line in proc.stdout:
+            out.write(line)
+            if lines is not None:
+                lines.append((time.perf_counter() - start, line.rstrip("\n")))
         _, status, usage = os.wait4(proc.pid, 0)
         wall = time.perf_counter() - start
         proc.returncode = os.waitstatus_to_exitcode(status)
@@ -66,7 +71,20 @@ def run(command, log):
     return wall, usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime
 
 
+def longest_silence(lines, wall):
+    """The longest gap between the headless script's first progress line and the end of the
+    process with no line printed (seconds), and the line that ended it (or "exit")."""
+    stamps = [(t, text) for t, text in lines if text.startswith("light_transfer:")]
+    if not stamps:
+        return wall, "exit"
+    gaps = [(b[0] - a[0], b[1]) for a, b in zip(stamps, stamps[1:], strict=False)]
+    gaps.append((wall - stamps[-1][0], "exit (saving the file)"))
+    gap, after = max(gaps)
+    return gap, after.replace("light_transfer:", "").strip()
+
+
 def make_city(args, name, buildings, linked_share, copies):
+    copies = args.copies if copies == "distinct" else copies
     out = args.work / f"{name}.blend"
     run([args.blender, "-b", "--factory-startup", "--python-exit-code", "1", "--python",
          str(MAKE_CITY), "--", "--buildings", str(buildings), "--linked-share", str(linked_share),
@@ -78,16 +96,20 @@ def make_city(args, name, buildings, linked_share, copies):
 def light(args, scene, saved, tag, tree=ROOT):
     report = saved.with_suffix(f".{tag}.json")
     headless = tree / "addon" / "light_transfer" / "headless.py"
+    lines = []
     wall, rss, cpu = run([args.blender, "-b", str(scene), "--python-exit-code", "1", "--python",
                           str(headless), "--", "--example", "Example", "--targets", "Targets",
                           *args.headless, "--save", str(saved), "--report", str(report)],
-                         saved.with_suffix(f".{tag}.log"))
+                         saved.with_suffix(f".{tag}.log"), lines)
+    first_line = next((t for t, text in lines if text.startswith("light_transfer:")), wall)
+    silence, before = longest_silence(lines, wall)
     data = json.loads(report.read_text())
     core = data.get("core") or {}
     return {"wall": wall, "rss": rss, "cpu": cpu, "transfer": data.get("seconds", 0.0),
             "lights": data.get("lights_created", 0), "skipped": len(data.get("skipped") or {}),
             "solved": core.get("solved_targets"), "stages": core.get("timings") or {},
-            "load": os.getloadavg()[0]}
+            "load": os.getloadavg()[0], "first_line": first_line, "silence": silence,
+            "silence_before": before}
 
 
 def case(args, name, buildings, linked_share, copies):
@@ -127,12 +149,14 @@ def fmt(row, base=None, base_label=""):
              f"{f['transfer']:.1f} s", f"{f['rss'] / 1024:.2f} GiB"]
     cells.append(f"{f['wall'] / base['first']['wall']:.2f}x {base_label}" if base else "")
     cells.append(f"{r['wall']:.1f} s ({r['wall'] / f['wall']:.2f}x)" if r else "-")
+    silence = max(f["silence"], r["silence"] if r else 0.0)
+    cells.append(f"{silence:.1f} s (first line at {f['first_line']:.1f} s)")
     return "| " + " | ".join(cells) + " |"
 
 
 HEADER = ("| case | buildings | triangles | lights | wall (first) | CPU | transfer | peak RSS "
-          "| ratio | re-run (vs first) |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
-          "| --- | ---: |")
+          "| ratio | re-run (vs first) | longest silence |\n"
+          "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: |")
 
 
 def main(argv=None):
@@ -153,6 +177,10 @@ def main(argv=None):
     parser.add_argument("--quick", action="store_true", help="20 buildings, to check the script")
     parser.add_argument("--baseline", type=pathlib.Path, default=None,
                         help="another built checkout: light every city with it too, as a baseline")
+    parser.add_argument("--copies", choices=("distinct", "mixed", "kenney"), default="distinct",
+                        help="the unlinked buildings of the scaling and distinct cases: "
+                             "make_city.py's --copies (mixed: towers of many sizes and Kenney "
+                             "houses)")
     parser.add_argument("--blender", default="/usr/bin/blender")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--work", type=pathlib.Path, default=ROOT / "out" / "bench_city",

@@ -17,7 +17,10 @@ How the targets' meshes relate (what the benchmark compares):
   `identical` (each its own mesh datablock, all with the example's vertices, placed with their
   own rotation and uniform scale: congruent unlinked copies) or `kenney` (the Kenney city
   builder houses of tests/data/kenney_city_builder, CC0, subdivided to about 2,000 triangles and
-  scaled 0.8-1.25 per axis).
+  scaled 0.8-1.25 per axis) or `mixed` (buildings of several styles and sizes: towers of 2-7 by
+  2-6 window columns and 2-12 floors, 600 to 6,000 triangles, each scaled 0.8-1.25 per axis,
+  and one in five a Kenney house; the linked duplicates then share `--linked-meshes` towers of
+  random sizes too, each placed with its own rotation and uniform scale).
 Writes OUT.json beside OUT.blend: buildings, triangles, example lights, meshes by kind.
 Deterministic for a seed.
 """
@@ -195,10 +198,25 @@ def build(args):
 
     n = args.buildings
     linked = int(round(args.linked_share * n))
-    shared = [template.copy() for _ in range(max(1, args.linked_meshes))]
+    towers = {}
+
+    def sized_tower(cx, cy, floors):
+        """The tower template of that many window columns and floors (made once)."""
+        if (cx, cy, floors) not in towers:
+            v, f, _c, _n = tower_template((cx, cy), floors)
+            towers[cx, cy, floors] = new_mesh(f"Tower {cx}x{cy}x{floors}", v, f)
+            towers[cx, cy, floors].materials.append(concrete)
+        return towers[cx, cy, floors]
+
+    def random_size():
+        return int(rng.integers(2, 8)), int(rng.integers(2, 7)), int(rng.integers(2, 13))
+
+    mixed = args.copies == "mixed"
+    shared = [(sized_tower(*random_size()) if mixed else template).copy()
+              for _ in range(max(1, args.linked_meshes))]
     for m, mesh in enumerate(shared):
         mesh.name = f"Shared Tower {m}"
-    kenney = kenney_templates() if args.copies == "kenney" else []
+    kenney = kenney_templates() if args.copies in ("kenney", "mixed") else []
     for mesh in kenney:
         mesh.materials.append(concrete)
     kinds = np.array(["linked"] * linked + [args.copies] * (n - linked))
@@ -218,6 +236,9 @@ def build(args):
         elif kind == "distinct":
             mesh = reshaped(template, name, proportions)
             turn, scale = 0.0, 1.0
+        elif kind == "mixed" and rng.uniform() >= 0.2:
+            mesh = reshaped(sized_tower(*random_size()), name, proportions)
+            turn, scale = 0.0, 1.0
         else:
             mesh = reshaped(kenney[t % len(kenney)], name, proportions)
             turn, scale = 0.0, 1.0
@@ -226,7 +247,7 @@ def build(args):
         obj.rotation_euler = (0.0, 0.0, turn)
         obj.scale = (scale, scale, scale)
         colls["Targets"].objects.link(obj)
-        total_tris += sum(len(p.vertices) - 2 for p in mesh.polygons) if kind == "kenney" else tris
+        total_tris += sum(len(p.vertices) - 2 for p in mesh.polygons)
 
     ground = new_mesh("Ground", np.array([(-60, -60, 0), (spacing * per_row, -60, 0),
                                           (spacing * per_row, spacing * per_row, 0),
@@ -245,6 +266,8 @@ def build(args):
     settings.method = args.method
     settings.segment_targets = False
     bpy.data.meshes.remove(template)
+    for mesh in towers.values():
+        bpy.data.meshes.remove(mesh)
     bpy.context.view_layer.update()
     out = pathlib.Path(args.out).resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -266,7 +289,7 @@ def main():
                         help="fraction of the targets that are linked duplicates (0-1)")
     parser.add_argument("--linked-meshes", type=int, default=4,
                         help="mesh datablocks the linked duplicates share")
-    parser.add_argument("--copies", choices=("distinct", "identical", "kenney"),
+    parser.add_argument("--copies", choices=("distinct", "identical", "kenney", "mixed"),
                         default="distinct", help="the other targets' meshes")
     parser.add_argument("--method", choices=("mst", "synthesis", "auto"), default="mst",
                         help="the scene's preset method (mst: one light per window, as lit; "

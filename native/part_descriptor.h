@@ -30,7 +30,7 @@ constexpr double kD2Range = 3.0;
 constexpr double kSdfRange = 1.0;
 
 struct DescriptorParameters {
-  int d2_samples = 65536;  ///< independent point pairs for D2. [64, 1e6]
+  int d2_samples = 16384;  ///< independent point pairs for D2. [64, 1e6]
   int d2_bins = 32;        ///< [4, 256]
   int sdf_bins = 16;       ///< [4, 256]
   std::uint64_t seed = 0;  ///< seeds the area-weighted surface sampling (mt19937_64).
