@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 #include <stdexcept>
+#include <vector>
 
 namespace light_transfer::detail {
 
@@ -22,12 +23,25 @@ MatrixX3d sample_surface(const TriangleMesh& mesh, int count, std::uint64_t seed
   }
   if (!(area > 0.0) || !std::isfinite(area))
     throw std::invalid_argument("surface sampling: the mesh has zero surface area");
+  // A guide table (Chen and Asau 1974): for each of nf equal slices of [0, area), the first face
+  // whose cumulative area exceeds the slice's start.  The walk from it ends on exactly the face
+  // std::upper_bound(cdf, u) finds, whatever the slices' rounding, so the draws are unchanged;
+  // it is under two steps on average where the binary search took log2(nf) unpredictable ones.
+  const double per_slice = static_cast<double>(nf) / area;
+  std::vector<Eigen::Index> guide(static_cast<std::size_t>(nf) + 1);
+  for (Eigen::Index s = 0, f = 0; s <= nf; ++s) {
+    while (f < nf && cdf[f] <= static_cast<double>(s) / per_slice) ++f;
+    guide[static_cast<std::size_t>(s)] = f;
+  }
   std::mt19937_64 rng(seed ^ 0x9e3779b97f4a7c15ULL);
   const auto uniform01 = [&rng] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
   MatrixX3d out(count, 3);
   for (int i = 0; i < count; ++i) {
     const double u = uniform01() * area;
-    Eigen::Index f = std::upper_bound(cdf.data(), cdf.data() + nf, u) - cdf.data();
+    const double slice = std::clamp(u * per_slice, 0.0, static_cast<double>(nf));
+    Eigen::Index f = guide[static_cast<std::size_t>(slice)];
+    while (f > 0 && cdf[f - 1] > u) --f;
+    while (f < nf && cdf[f] <= u) ++f;
     if (f >= nf) f = nf - 1;
     const double r1 = std::sqrt(uniform01()), r2 = uniform01();
     const Vector3d a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
