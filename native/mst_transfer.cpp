@@ -505,7 +505,7 @@ MstExample prepare_mst_example(const VoxelShell& example_shell, const MatrixX3d&
   MstExample ex;
   ex.voxel_size = example_shell.voxel_size;
   ex.light_count = k;
-  const VectorXi attach = detail::NearestPointIndex(example_shell.centers).nearest(example_lights);
+  const VectorXi attach = detail::nearest_shell_voxels(example_shell, example_lights);
   ex.feet.resize(k, 3);
   for (int i = 0; i < k; ++i)
     ex.feet.row(i) = foot_on_shell(example_shell, attach[i], row(example_lights, i)).transpose();
@@ -567,7 +567,7 @@ Placements transfer_mst(const MstExample& ex, const PartFrame& example_frame,
   // bridge's deck mapped to one voxel).
   const MatrixX3d unit = to_unit_cube(example_frame, ex.feet);
   const MatrixX3d mapped_points = from_unit_cube(target_frame, unit);
-  const VectorXi mapped = detail::NearestPointIndex(target_shell.centers).nearest(mapped_points);
+  const VectorXi mapped = detail::nearest_shell_voxels(target_shell, mapped_points);
   MatrixX3d target_feet(k, 3);
   for (int i = 0; i < k; ++i)
     target_feet.row(i) = foot_on_shell(target_shell, mapped[i], row(mapped_points, i)).transpose();

@@ -263,6 +263,13 @@ std::vector<EdgeChunk> sorted_edges(const VoxelShell& shell, int n) {
   tbb::parallel_for(0, static_cast<int>(chunks.size()), [&](int chunk) {
     EdgeChunk& out = chunks[static_cast<std::size_t>(chunk)];
     const int end = std::min(columns, (chunk + 1) * kColumnsPerChunk);
+    // A voxel of a surface shell has about 10-20 of its 26 neighbours: one reservation instead
+    // of a dozen doublings (and copies) of the chunk's lists.
+    const auto voxels =
+        static_cast<std::size_t>(first[static_cast<std::size_t>(end)] -
+                                 first[static_cast<std::size_t>(chunk) * kColumnsPerChunk]);
+    out.edges.reserve(18 * voxels);
+    out.steps.reserve(18 * voxels);
     for (int c = chunk * kColumnsPerChunk; c < end; ++c) {
       std::array<int, 9> ptr{}, stop{}, lateral{};
       int count = 0;

@@ -7,6 +7,7 @@
 #include <CGAL/property_map.h>
 #include <tbb/parallel_for.h>
 
+#include <cmath>
 #include <stdexcept>
 #include <tuple>
 #include <utility>
@@ -52,6 +53,37 @@ VectorXi NearestPointIndex::nearest(const MatrixX3d& queries) const {
   tbb::parallel_for(Eigen::Index(0), queries.rows(), [&](Eigen::Index i) {
     out[i] = nearest(Vector3d(queries(i, 0), queries(i, 1), queries(i, 2)));
   });
+  return out;
+}
+
+VectorXi nearest_shell_voxels(const VoxelShell& shell, const MatrixX3d& queries) {
+  if (shell.centers.rows() == 0) throw std::invalid_argument("nearest shell voxels: empty shell");
+  const double h = shell.voxel_size;
+  const double margin = 0.5 * h * (1.0 - 1e-9);
+  VectorXi out(queries.rows());
+  std::vector<Eigen::Index> rest;
+  for (Eigen::Index q = 0; q < queries.rows(); ++q) {
+    int v = -1;
+    const Vector3d p = queries.row(q).transpose();
+    if (p.allFinite() && h > 0.0) {
+      const Vector3d r = (p / h).array().round();
+      if ((r.array().abs() < 2e9).all())
+        v = shell.find(static_cast<int>(r.x()), static_cast<int>(r.y()), static_cast<int>(r.z()));
+      // The argument needs the centres on the lattice (i, j, k) * h, as voxelize_shell makes them.
+      if (v >= 0 && ((shell.centers.row(v).transpose() - r * h).cwiseAbs().maxCoeff() > 1e-9 * h ||
+                     (p - shell.centers.row(v).transpose()).cwiseAbs().maxCoeff() >= margin))
+        v = -1;
+    }
+    out[q] = v;
+    if (v < 0) rest.push_back(q);
+  }
+  if (!rest.empty()) {
+    const NearestPointIndex index(shell.centers);
+    tbb::parallel_for(std::size_t{0}, rest.size(), [&](std::size_t i) {
+      const Eigen::Index q = rest[i];
+      out[q] = index.nearest(Vector3d(queries(q, 0), queries(q, 1), queries(q, 2)));
+    });
+  }
   return out;
 }
 

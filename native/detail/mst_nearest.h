@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "types.h"
+#include "voxel_shell.h"
 
 namespace light_transfer::detail {
 
@@ -27,5 +28,15 @@ class NearestPointIndex {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// For each query row the shell voxel whose centre is nearest to it, as NearestPointIndex over
+/// shell.centers gives it: a query strictly inside the cube of half-side h/2 (up to 1e-9
+/// relative) round its rounded lattice voxel takes that voxel when it is a shell voxel (every
+/// other lattice centre is then strictly farther); the others (outside the shell, on a cell's
+/// boundary) go to a Kd-tree over the centres, built only when one does.
+/// @param[in] shell    an indexed shell (voxelize_shell's) of at least one voxel.
+/// @param[in] queries  #Q x 3 points, world units.
+/// @throws std::invalid_argument for an empty shell.
+VectorXi nearest_shell_voxels(const VoxelShell& shell, const MatrixX3d& queries);
 
 }  // namespace light_transfer::detail
