@@ -7,6 +7,7 @@
 #include <optional>
 #include <utility>
 
+#include "detail/cancel_flag.h"
 #include "detail/refine_surface_query.h"
 #include "example_preparation.h"
 
@@ -71,7 +72,8 @@ double normal_vote(const TriangleMesh& example, const detail::SurfaceQuery& exam
 
 int orient_open_parts(const std::vector<TransferPart>& example_parts,
                       std::vector<TransferPart>& target_parts, const PartMatches& matches,
-                      std::uint64_t seed, int max_faces) {
+                      std::uint64_t seed, int max_faces, const ProgressCallback& progress) {
+  detail::CancelFlag cancel(progress, "orienting open parts");
   const int nt = static_cast<int>(target_parts.size());
   std::vector<char> open(nt, 0), used(example_parts.size(), 0);
   tbb::parallel_for(0, nt, [&](int t) {
@@ -91,13 +93,14 @@ int orient_open_parts(const std::vector<TransferPart>& example_parts,
   });
   std::vector<char> flip(nt, 0);
   tbb::parallel_for(0, nt, [&](int t) {
-    if (!open[t]) return;
+    if (!open[t] || !cancel.poll(static_cast<double>(t) / nt)) return;
     const int e = matches.match[t];
     const TriangleMesh& target = target_parts[t].geometry;
     const PartFrame frame = aligned_target_frame(*frames[e], target, seed);
     flip[t] = normal_vote(example_parts[e].geometry, *queries[e], frames[e]->frame, target, frame,
                           max_faces) < 0.0;
   });
+  cancel.check(1.0);
   int flipped = 0;
   for (int t = 0; t < nt; ++t) {
     if (!flip[t]) continue;

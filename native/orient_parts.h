@@ -26,10 +26,13 @@ bool has_boundary(const TriangleMesh& mesh);
 /// @param[in]     example_parts  the example parts (split_into_parts).
 /// @param[in,out] target_parts   the target parts; open ones may have their faces reversed.
 /// @param[in]     matches        match_target_parts (after take_whole_matches).
+/// @param[in]     progress       told "orienting open parts" between parts (may be empty).
 /// @return the number of parts reversed.
-/// @throws std::invalid_argument from the frames for empty or zero-area parts.
+/// @throws std::invalid_argument from the frames for empty or zero-area parts; Cancelled when
+///         progress says stop.
 int orient_open_parts(const std::vector<TransferPart>& example_parts,
                       std::vector<TransferPart>& target_parts, const PartMatches& matches,
-                      std::uint64_t seed, int max_faces = 4096);
+                      std::uint64_t seed, int max_faces = 4096,
+                      const ProgressCallback& progress = {});
 
 }  // namespace light_transfer

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "congruent_meshes.h"
+#include "detail/cancel_flag.h"
 #include "detail/pipeline_parts.h"
 #include "orient_parts.h"
 #include "pair_placement.h"
@@ -216,7 +217,9 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
   if (params.segment_targets)
     take_whole_matches(plan.target_parts, plan.matches, params.max_match_distance, params.seed,
                        progress.sub(), &plan.example_parts);
-  orient_open_parts(plan.example_parts, plan.target_parts, plan.matches, params.seed);
+  progress.report(0.34, "orienting open parts");
+  orient_open_parts(plan.example_parts, plan.target_parts, plan.matches, params.seed, 4096,
+                    progress.sub());
   plan.timings.emplace_back("descriptors", seconds_since(t0));
   t0 = Clock::now();
   plan.methods = choose_methods(plan.example_lights, params);
@@ -695,7 +698,9 @@ TransferResult merge_results(const std::vector<TransferResult>& shards) {
 
 void intake_all(const std::vector<TriangleMesh>& example_meshes,
                 const std::vector<TriangleMesh>& target_meshes, const std::vector<char>& solve,
-                std::vector<TriangleMesh>* examples, std::vector<TriangleMesh>* targets) {
+                std::vector<TriangleMesh>* examples, std::vector<TriangleMesh>* targets,
+                const ProgressCallback& progress) {
+  detail::CancelFlag cancel(progress, "mesh intake", 0.0, 0.02);
   if (!solve.empty() && solve.size() != target_meshes.size())
     bad("intake: solve has " + str(solve.size()) + " entries for " + str(target_meshes.size()) +
         " targets");
@@ -703,12 +708,14 @@ void intake_all(const std::vector<TriangleMesh>& example_meshes,
   targets->assign(target_meshes.size(), {});
   const std::size_t ne = example_meshes.size();
   parallel_in_order(ne + target_meshes.size(), [&](std::size_t m) {
+    if (!cancel.poll(static_cast<double>(m) / (ne + target_meshes.size()))) return;
     if (m < ne)
       (*examples)[m] = intake_for_transfer(example_meshes[m], static_cast<int>(m), "example mesh");
     else if (solve.empty() || solve[m - ne])
       (*targets)[m - ne] =
           intake_for_transfer(target_meshes[m - ne], static_cast<int>(m - ne), "target");
   });
+  cancel.check(1.0);
 }
 
 TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
@@ -729,7 +736,7 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
     const double t_copies = seconds_since(t0);
     t0 = Clock::now();
     std::vector<TriangleMesh> examples, meshes;
-    intake_all(example_meshes, targets, copies.solve, &examples, &meshes);
+    intake_all(example_meshes, targets, copies.solve, &examples, &meshes, progress);
     const double t_intake = seconds_since(t0);
     TransferPlan plan =
         plan_transfer(examples, example_lights, meshes, copies.solve, params, progress);

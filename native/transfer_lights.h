@@ -132,11 +132,13 @@ TransferResult merge_results(const std::vector<TransferResult>& shards);
 
 /// intake_for_transfer of every example mesh and of every target with solve[t] != 0 (all when
 /// solve is empty; the others are left empty), meshes in parallel, in input order.
+/// `progress` (may be empty) is told "mesh intake" between meshes, over [0, 0.02] of the run.
 /// @throws std::invalid_argument naming the first bad mesh in input order, or for a solve of
-///         the wrong length.
+///         the wrong length; Cancelled when progress says stop.
 void intake_all(const std::vector<TriangleMesh>& example_meshes,
                 const std::vector<TriangleMesh>& target_meshes, const std::vector<char>& solve,
-                std::vector<TriangleMesh>* examples, std::vector<TriangleMesh>* targets);
+                std::vector<TriangleMesh>* examples, std::vector<TriangleMesh>* targets,
+                const ProgressCallback& progress = {});
 
 /// Which targets a run solves, and how each other target's lights follow from a solved one.
 struct TargetCopies {
