@@ -144,4 +144,10 @@ def test_headless_prints_stage_and_percent_lines(open_sample, tmp_path):
     lines = stream.getvalue().splitlines()
     assert lines[0].split()[-2:] == ["scene", "0%"]
     assert any("writing lights 100%" in line for line in lines)
+    # The stretches that used to print nothing (issue 8 item 5): intake, orienting, the commit
+    # and the view layer's update after the lights are written.
+    stages = " | ".join(lines)
+    for stage in ("mesh intake", "orienting open parts", "committing the lights",
+                  "updating the view layer"):
+        assert stage in stages, stage
     assert len(lines) >= 4 and all(line.startswith("light_transfer:") for line in lines)

@@ -420,6 +420,7 @@ def _finish(op, context, job: Job, writer=None):
             "method": job.options.method,
             "preset": presets.PRESETS[presets.PRESET_IDS.index(
                 presets.matching_preset(job.options))][1]})
+        _notify(1.0, "committing the lights")
         writer.commit()
     except Exception as error:
         try:
@@ -436,6 +437,7 @@ def _finish(op, context, job: Job, writer=None):
     last = context.window_manager.light_transfer_last
     last.running, last.valid, last.seconds = False, True, job.seconds
     if context.view_layer is not None:
+        _notify(1.0, "updating the view layer")
         context.view_layer.update()  # world matrices of the new lights, for scripts reading them
     last.ok = True
     last.lights_created = created
