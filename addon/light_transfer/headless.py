@@ -30,7 +30,12 @@ def _import_package():
 
 class ProgressPrinter:
     """Prints "light_transfer: <seconds> s <stage> <percent>%" lines: on a new stage (at most
-    twice a second) and every `every` seconds within a stage."""
+    twice a second, except the Blender-side stages in BLOCKING, always printed: each comes right
+    before one long Blender call that cannot report, so a line held back would leave the whole
+    call silent) and every `every` seconds within a stage."""
+
+    BLOCKING = frozenset({"reading the scene", "writing lights", "committing the lights",
+                          "updating the view layer"})
 
     def __init__(self, every=2.0, stream=None):
         self.every, self.stream = every, stream
@@ -40,7 +45,8 @@ class ProgressPrinter:
     def __call__(self, fraction, stage):
         now = time.perf_counter()
         new_stage = stage != self.stage
-        if (new_stage and now - self.printed >= 0.5) or now - self.printed >= self.every:
+        if ((new_stage and (now - self.printed >= 0.5 or stage in self.BLOCKING))
+                or now - self.printed >= self.every):
             print(f"light_transfer: {now - self.start:7.1f} s  {stage} {100 * fraction:3.0f}%",
                   file=self.stream or sys.stdout, flush=True)
             self.printed = now
