@@ -103,9 +103,11 @@ def matching_preset(source) -> str:
 
 STAGE_LABELS = {
     "starting": "Reading the scene",
+    "mesh intake": "Reading the meshes",
     "segmentation": "Finding the parts",
     "assigning example lights to parts": "Reading the example's lights",
     "describing parts": "Comparing shapes",
+    "orienting open parts": "Turning open surfaces to face the example",
     "preparing example parts": "Studying the example",
     "transferring lights": "Placing lights",
     "transferred target": "Placing lights",
