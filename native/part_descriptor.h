@@ -30,7 +30,9 @@ constexpr double kD2Range = 3.0;
 constexpr double kSdfRange = 1.0;
 
 struct DescriptorParameters {
-  int d2_samples = 16384;  ///< independent point pairs for D2. [64, 1e6]
+  /// Independent point pairs for D2. [64, 1e6]  16,384 (65,536 until session 5): a quarter of
+  /// the sampling, and bench_quality / bench_facades give the same lights to the bit.
+  int d2_samples = 16384;
   int d2_bins = 32;        ///< [4, 256]
   int sdf_bins = 16;       ///< [4, 256]
   std::uint64_t seed = 0;  ///< seeds the area-weighted surface sampling (mt19937_64).
@@ -65,7 +67,8 @@ double descriptor_distance(const PartDescriptor& a, const PartDescriptor& b,
 
 /// Default max_distance of match_parts, measured with the default weights on 18 real parts (CGAL
 /// sample meshes, Kenney castle / graveyard / city pieces) with the SDF the pipeline computes:
-/// rotated, scaled, translated, re-triangulated copies lie within 0.02 of their original
+/// rotated, scaled, translated, re-triangulated copies lie within 0.03 of their original (0.026;
+/// 0.019 with 65,536 D2 pairs)
 /// (tests/cpp/test_part_descriptor.cpp); copies stretched along one axis (targets of other
 /// heights and spans, which must still match) lie up to 1.30 away at 2x (90th percentile 0.99)
 /// and 1.68 at 3x (90th percentile 1.50); distinct parts lie 0.26 to over 2 apart (10th
