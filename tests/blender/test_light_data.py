@@ -126,3 +126,65 @@ def test_clear_all_removes_lights_data_and_collections_but_not_the_artists():
     assert not [c for c in bpy.data.collections if scene_io.ROLE_KEY in c]
     assert bpy.data.objects.get("My lamp") == own and own.data.name == "My lamp"
     assert {o.name for o in bpy.data.objects} == {"My lamp", *(o.name for o in objects)}
+
+
+def _listing(scene):
+    """What a scene holds, by name: objects with their collections, parents and data."""
+    return sorted((o.name, o.type, o.parent.name if o.parent else "",
+                   o.data.name if o.data else "", tuple(sorted(c.name for c in o.users_collection)))
+                  for o in scene.objects) + sorted(c.name for c in bpy.data.collections)
+
+
+def test_a_write_in_many_small_steps_equals_one_step():
+    """The modal operator writes in timed steps that end anywhere inside a target's lights;
+    every transform is still set, names are as from one step, and a re-run in steps keeps them."""
+    scene, objects = _scene()
+    inputs, result = _result(objects, 70)
+    for run in ("run-1", "run-2"):
+        writer = scene_io.LightWriter(scene, inputs, result, run)
+        writer.CHECK_EVERY = 3  # a step ends every 3 lights: 24 steps over 3 targets
+        steps = 1
+        while not writer.step(0.0):
+            steps += 1
+        assert steps > 10
+        writer.commit()
+        bpy.context.view_layer.update()
+        _check_values(result, objects)
+        assert all(o[scene_io.RUN_KEY] == run for o in generated_lights())
+        assert not [o.name for o in generated_lights() if "." in o.name]
+
+
+def test_a_first_write_removes_what_an_earlier_run_left_unused_and_nothing_else():
+    scene, objects = _scene()
+    stale = bpy.data.lights.new("Transferred 9", "POINT")  # unused, tagged by an earlier run
+    stale[scene_io.RUN_KEY] = "run-0"
+    kept = bpy.data.lights.new("Artist's spare", "POINT")  # unused, not ours: never touched
+    inputs, result = _result(objects, 30)
+    scene_io.write_lights(scene, inputs, result, "run-1")
+    bpy.context.view_layer.update()
+    names = {d.name for d in bpy.data.lights}
+    assert "Transferred 9" not in names and kept.name in names
+    _check_values(result, objects)
+
+
+def test_a_cancelled_write_in_steps_leaves_the_scene_listing_as_it_was():
+    scene, objects = _scene()
+    inputs, result = _result(objects, 40)
+    scene_io.write_lights(scene, inputs, result, "run-1")
+    bpy.context.view_layer.update()
+    before = _listing(scene)
+    inputs, result = _result(objects, 55, seed=3)  # more lights, other places
+    writer = scene_io.LightWriter(scene, inputs, result, "run-2")
+    writer.CHECK_EVERY = 4
+    while not writer.step(0.0) and writer.done < 50:
+        pass
+    writer.rollback()
+    bpy.context.view_layer.update()
+    assert _listing(scene) == before
+    assert scene_io.clear_all() == 40
+    assert _listing(scene) == _listing_of_targets(scene, objects)
+
+
+def _listing_of_targets(scene, objects):
+    names = {o.name for o in objects}
+    return [row for row in _listing(scene) if isinstance(row, str) or row[0] in names]

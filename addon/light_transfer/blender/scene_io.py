@@ -391,6 +391,10 @@ def left_unused(removed):
     gone = set(removed)
     made = [d for d in (*bpy.data.lights, *bpy.data.meshes, *bpy.data.materials)
             if RUN_KEY in d and not d.use_fake_user]
+    if not removed and all(d.users for d in made):
+        # Nothing removed and nothing unused: no user_map (a pass over the whole file, 100k
+        # objects after a first run) and only the empty collections.
+        made = []
     users = bpy.data.user_map(subset=made) if made else {}
     result, changed = [], True
     while changed:  # a material used only by a removed mesh goes in the next pass
@@ -400,11 +404,14 @@ def left_unused(removed):
                 gone.add(data)
                 result.append(data)
                 changed = True
+    def emptied(objects):  # every object in `gone` (len first: no set of 100k wrappers)
+        return not len(objects) or (bool(gone) and set(objects) <= gone)
+
     colls = [c for c in bpy.data.collections
-             if c.get(ROLE_KEY) == "target" and set(c.all_objects) <= gone]
+             if c.get(ROLE_KEY) == "target" and emptied(c.all_objects)]
     gone.update(colls)
     for coll in bpy.data.collections:
-        if coll.get(ROLE_KEY) == "root" and set(coll.objects) <= gone and all(
+        if coll.get(ROLE_KEY) == "root" and emptied(coll.objects) and all(
                 child in gone for child in coll.children):
             colls.append(coll)
     return result + colls
@@ -519,7 +526,7 @@ class LightWriter:
         self._part_of = [names[p] if 0 <= p < len(names) else str(p)
                          for p in np.asarray(result.example_part, np.int64).tolist()]
         self._method_of = [str(m) for m in result.method]
-        self._last = (None, None, None, None)  # target, its collection, parent inverse, name
+        self._last = (None,) * 6  # see _target_entry
         self._light_names = {d.name for d in bpy.data.lights}
         self._reused, self._created, self._created_data, self._created_colls = [], [], [], []
         self._root, self._root_created = None, False
@@ -588,6 +595,7 @@ class LightWriter:
             objects.foreach_set("location", location.ravel())
             objects.foreach_set("matrix_parent_inverse", inverse.ravel())
         self._pending = {}
+        self._last = (None,) * 6  # it holds a list of _pending
 
     @property
     def fraction(self):
@@ -637,16 +645,34 @@ class LightWriter:
             self._target_colls[target.name] = entry
         return entry
 
+    def _target_entry(self, target):
+        """(target, collection, parent inverse, target name, the collection's link method, the
+        pending transforms of that collection): looked up once per target, not per light."""
+        coll, inverse = self._collection(target)
+        pending = self._pending.setdefault(coll.name, (coll, []))[1]
+        self._last = (target, coll, inverse, target.name, coll.objects.link, pending)
+        return self._last
+
     def _place(self, lights, k, target, number):
-        data = self._datablock(lights, k)
-        last_target, coll, inverse, target_name = self._last
-        if target is not last_target:  # lights come grouped by target
-            coll, inverse = self._collection(target)
-            target_name = target.name
-            self._last = (target, coll, inverse, target_name)
+        last = self._last
+        if target is not last[0]:  # lights come grouped by target
+            last = self._target_entry(target)
+        _, coll, inverse, target_name, link, pending = last
+        data = self._group_data[self._key_of[k]]
+        if data is None:
+            data = self._datablock(lights, k)
         name = f"{target_name} light {number}"
-        obj = self._old.pop(name, None)
-        if obj is not None:
+        obj = self._old.pop(name, None) if self._old else None
+        if obj is None:  # the common case of a first run: a few calls per light
+            obj = bpy.data.objects.new(name, data)
+            self._created.append(obj)
+            link(obj)
+            obj.parent = target
+            # Its transform is set for the whole collection at the end of the step (see
+            # _set_transforms): setting it here would queue one more notifier per object, and
+            # Blender scans that queue for every datablock removed later in the same script.
+            pending.append((name, k, inverse))
+        else:
             keys = {key: obj[key] for key in _KEYS if key in obj}
             self._reused.append((obj, obj.data, obj.parent, obj.matrix_parent_inverse.copy(),
                                  obj.location.copy(), keys))
@@ -656,21 +682,12 @@ class LightWriter:
                 obj.parent = target
             obj.matrix_parent_inverse = inverse
             obj.location = lights.positions[k]
-        else:
-            obj = bpy.data.objects.new(name, data)
-            self._created.append(obj)
-            coll.objects.link(obj)
-            obj.parent = target
-            # Its transform is set for the whole collection at the end of the step (see
-            # _set_transforms): setting it here would queue one more notifier per object, and
-            # Blender scans that queue for every datablock removed later in the same script.
-            self._pending.setdefault(coll.name, (coll, []))[1].append((name, k, inverse))
+            if OLD_METHOD_KEY in keys:  # an older release's light (rollback restores the tag)
+                del obj[OLD_METHOD_KEY]
         obj[RUN_KEY] = self.run_id
         obj[TARGET_KEY] = target_name
         obj[PART_KEY] = self._part_of[k]
         obj[METHOD_KEY] = self._method_of[k]
-        if OLD_METHOD_KEY in obj.keys():  # an older release's light, reused (rollback restores it)
-            del obj[OLD_METHOD_KEY]
         self.counts[target_name] += 1
 
     def commit(self):
