@@ -3,6 +3,9 @@
     blender -b --factory-startup --python benchmarks/bench_blender.py -- [--counts 1000,10000]
     ~/.cache/light_transfer/venvs/bpy-5.0/bin/python benchmarks/bench_blender.py [--counts N,...]
 
+--addon PATH times another tree's add-on (e.g. /work/main/addon, the baseline of a change): run
+it and then this tree's one after the other in the same Blender, and compare the lines.
+
 Cases (seconds of process CPU time, so that other load on the machine counts less; the wall
 time and the load average are printed beside):
 - 1k lights: the add-on's LightWriter vs bpy.ops.object.light_add (the operator an artist's
@@ -30,7 +33,10 @@ import bpy
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "addon"))
+_ARGV = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
+ADDON = (pathlib.Path(_ARGV[_ARGV.index("--addon") + 1]) if "--addon" in _ARGV
+         else ROOT / "addon")
+sys.path.insert(0, str(ADDON))
 
 from light_transfer import api  # noqa: E402
 from light_transfer.blender import output_modes, scene_io  # noqa: E402
@@ -71,11 +77,26 @@ def synthetic(objects, count, seed=0):
     return inputs, result
 
 
-def ours(scene, inputs, result, run):
+PHASES = {}  # case -> (writing, commit, view-layer update) seconds of the last ours()
+
+
+def ours(scene, inputs, result, run, case=None):
     start = clock()
-    scene_io.write_lights(scene, inputs, result, run)
+    writer = scene_io.LightWriter(scene, inputs, result, run)
+    writer.step()
+    placed = clock()
+    writer.commit()
+    committed = clock()
     bpy.context.view_layer.update()
-    return clock() - start
+    end = clock()
+    if case is not None:
+        PHASES[case] = (placed - start, committed - placed, end - committed)
+    return end - start
+
+
+def phases(case):
+    write, commit, update = PHASES[case]
+    return f"      (writing {write:.2f} s, commit {commit:.2f} s, view-layer update {update:.2f} s)"
 
 
 def previous_writer(scene, objects, result):
@@ -136,6 +157,10 @@ def main(argv):
                         type=lambda text: [int(x) for x in text.split(",")],
                         help="light counts of the write / re-run / clear cases")
     parser.add_argument("--markdown", action="store_true", help="print the README table row")
+    parser.add_argument("--addon", type=pathlib.Path, default=ROOT / "addon",
+                        help="the add-on tree to time (read before the imports)")
+    parser.add_argument("--clear-up-to", type=int, default=None, metavar="N",
+                        help="time clear_all only for counts up to N (Blender 3.4's is quadratic)")
     parser.add_argument("--removal-lights", type=int, default=10_000,
                         help="lights removed by clear_all in the script that wrote them "
                         "(superlinear in Blender: its notifier queue)")
@@ -148,7 +173,7 @@ def main(argv):
                         help="also time every output mode on N lights (0: skip)")
     args = parser.parse_args(argv)
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    print(f"Blender {bpy.app.version_string}", flush=True)
+    print(f"Blender {bpy.app.version_string}, add-on {ADDON}", flush=True)
 
     if args.light_add:
         scene, objects = fresh_scene(10)
@@ -166,24 +191,32 @@ def main(argv):
     for n in args.counts:
         scene, objects = fresh_scene(max(1, n // 100))
         inputs, result = synthetic(objects, n)
-        first = ours(scene, inputs, result, "run-1")
+        first = ours(scene, inputs, result, "run-1", "first")
         line(f"{n} lights on {len(objects)} targets: first write", first)
-        again = ours(scene, inputs, result, "run-2")
+        print(phases("first"), flush=True)
+        again = ours(scene, inputs, result, "run-2", "again")
         line(f"{n} lights: re-run vs first write", again, first)
+        print(phases("again"), flush=True)
         names = sorted(o.name for o in scene_io.generated_lights())
         assert len(names) == n and not [x for x in names if "." in x], "re-run names kept"
         # Removal as it happens in use: after a file load (the next headless run, or the
         # interface, where Blender empties its notifier queue between events).
+        if args.clear_up_to is not None and n > args.clear_up_to:
+            rows.append((n, first, again, float("nan"), load()))
+            continue
         with tempfile.TemporaryDirectory() as folder:
             path = str(pathlib.Path(folder) / "lit.blend")
             bpy.ops.wm.save_mainfile(filepath=path)
             bpy.ops.wm.open_mainfile(filepath=path)
             start = clock()
             removed = scene_io.clear_all()
+            cleared = clock()
             bpy.context.view_layer.update()
             clear = clock() - start
             assert removed == n and not scene_io.generated_objects()
             line(f"{n} lights: clear_all after a file load", clear)
+            print(f"      (clear_all {cleared - start:.2f} s, view-layer update "
+                  f"{clear - (cleared - start):.2f} s)", flush=True)
         rows.append((n, first, again, clear, load()))
     if args.markdown:
         print(f"| Blender {bpy.app.version_string} | " + " | ".join(
@@ -226,4 +259,4 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    main(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:])
+    main(_ARGV)
