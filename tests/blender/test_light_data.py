@@ -188,3 +188,19 @@ def test_a_cancelled_write_in_steps_leaves_the_scene_listing_as_it_was():
 def _listing_of_targets(scene, objects):
     names = {o.name for o in objects}
     return [row for row in _listing(scene) if isinstance(row, str) or row[0] in names]
+
+
+def test_clear_all_keeps_a_shared_datablock_that_an_artists_light_also_uses():
+    """Clear removes a light datablock only when every user goes with it: an artist who gave
+    their own lamp one of the run's datablocks keeps lamp and datablock."""
+    scene, objects = _scene()
+    inputs, result = _result(objects, 40)
+    scene_io.write_lights(scene, inputs, result, "run-1")
+    shared = generated_lights()[0].data
+    lamp = bpy.data.objects.new("My lamp", shared)
+    scene.collection.objects.link(lamp)
+    others = {o.data.name for o in generated_lights()} - {shared.name}
+    assert scene_io.clear_all() == 40
+    assert bpy.data.objects.get("My lamp") == lamp and lamp.data == shared
+    assert bpy.data.lights.get(shared.name) == shared
+    assert not others & {d.name for d in bpy.data.lights}

@@ -391,12 +391,25 @@ def left_unused(removed):
     gone = set(removed)
     made = [d for d in (*bpy.data.lights, *bpy.data.meshes, *bpy.data.materials)
             if RUN_KEY in d and not d.use_fake_user]
+    result = []
     if not removed and all(d.users for d in made):
         # Nothing removed and nothing unused: no user_map (a pass over the whole file, 100k
         # objects after a first run) and only the empty collections.
         made = []
+    elif made:
+        # A light datablock whose every user is a removed object goes without user_map: its
+        # user count equals the removed objects that use it (no fake user: see `made`).
+        uses = {}
+        for obj in removed:
+            if obj.type == "LIGHT":
+                data = obj.data
+                uses[data] = uses.get(data, 0) + 1
+        sure = [d for d in made if isinstance(d, bpy.types.Light) and d.users == uses.get(d, 0)]
+        gone.update(sure)
+        result += sure
+        made = [d for d in made if d not in gone]
     users = bpy.data.user_map(subset=made) if made else {}
-    result, changed = [], True
+    changed = True
     while changed:  # a material used only by a removed mesh goes in the next pass
         changed = False
         for data in made:
