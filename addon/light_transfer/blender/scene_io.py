@@ -588,6 +588,8 @@ class LightWriter:
         objects are evaluated in full when the depsgraph first meets them)."""
         lights = self.result.lights
         for coll, made in self._pending.values():
+            if not made:  # only reused lights (set in place): nothing to read back
+                continue
             objects = coll.objects
             index = {name: i for i, name in enumerate(objects.keys())}
             count = len(index)
