@@ -19,12 +19,7 @@ namespace light_transfer::python {
 namespace {
 
 MatrixX3d points3(const py::object& obj, const char* what) {
-  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
-  if (!a || a.ndim() != 2 || a.shape(1) != 3)
-    throw std::invalid_argument(std::string("synthesis: ") + what + " must have shape (N, 3)");
-  MatrixX3d out(a.shape(0), 3);
-  if (a.shape(0) > 0) std::copy(a.data(), a.data() + a.size(), out.data());
-  return out;
+  return points_arg(obj, "synthesis", what);  // real numbers only: complex is not cast
 }
 
 /// overlap as a share of B in (0, 0.5], the binding's overlap=1/6.

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "argument_types.h"
 #include "bind.h"
 #include "convert.h"
 #include "layout_classifier.h"
@@ -42,7 +43,13 @@ std::vector<TriangleMesh> to_meshes(const py::sequence& meshes, const char* what
   std::vector<TriangleMesh> out;
   out.reserve(py::len(meshes));
   for (const py::handle& item : meshes) {
-    auto pair = item.cast<py::tuple>();
+    if (PyUnicode_Check(item.ptr()) || PyBytes_Check(item.ptr()) || !PySequence_Check(item.ptr()) ||
+        PySequence_Size(item.ptr()) != 2) {
+      PyErr_Clear();
+      throw std::invalid_argument(std::string("transfer: each of ") + what +
+                                  " must be a (vertices, faces) pair");
+    }
+    const auto pair = py::reinterpret_borrow<py::sequence>(item);
     if (pair.size() != 2)
       throw std::invalid_argument(std::string("transfer: each of ") + what +
                                   " must be a (vertices, faces) pair");
@@ -299,7 +306,13 @@ template <class T>
 T get(const py::dict& d, const char* key) {
   if (!d.contains(key))
     throw std::invalid_argument(std::string("stages: the state has no '") + key + "'");
-  return d[key].cast<T>();
+  try {
+    return d[key].cast<T>();
+  } catch (const py::cast_error&) {
+    throw std::invalid_argument(
+        std::string("stages: the state's '") + key + "' has the wrong type (" +
+        std::string(py::str(py::type::handle_of(d[key]).attr("__name__"))) + ")");
+  }
 }
 
 std::string none_or(const py::handle& v) { return v.is_none() ? "" : v.cast<std::string>(); }
@@ -370,7 +383,11 @@ py::list list_of(const std::vector<T>& items, F&& state) {
 template <class T, class F>
 std::vector<T> vector_of(const py::dict& d, const char* key, F&& from) {
   std::vector<T> out;
-  for (const py::handle& item : get<py::list>(d, key)) out.push_back(from(item.cast<py::dict>()));
+  for (const py::handle& item : get<py::list>(d, key)) {
+    if (!PyDict_Check(item.ptr()))
+      throw std::invalid_argument(std::string("stages: the state's '") + key + "' must hold dicts");
+    out.push_back(from(py::reinterpret_borrow<py::dict>(item)));
+  }
   return out;
 }
 
@@ -566,8 +583,13 @@ void bind_planning(py::module_& m) {
       [](const py::sequence& example_parts, const py::sequence& targets, const py::object& copies) {
         const std::vector<TriangleMesh> e = to_meshes(example_parts, "example_parts");
         const std::vector<TriangleMesh> t = to_meshes(targets, "targets");
-        const std::vector<char> solve =
-            copies.is_none() ? std::vector<char>() : copies.cast<const TargetCopies&>().solve;
+        const std::vector<char> solve = copies.is_none() ? std::vector<char>()
+                                        : py::isinstance<TargetCopies>(copies)
+                                            ? copies.cast<const TargetCopies&>().solve
+                                            : throw std::invalid_argument(
+                                                  "intake_transfer_meshes: copies must be a "
+                                                  "TargetCopies or None (got " +
+                                                  argument_types::got_text(copies) + ")");
         std::vector<TriangleMesh> examples, meshes;
         {
           py::gil_scoped_release release;
@@ -628,7 +650,12 @@ void bind_execution(py::module_& m) {
       "merge_results",
       [](const py::list& results) {
         std::vector<TransferResult> parts;
-        for (const py::handle& r : results) parts.push_back(result_from(r.cast<py::dict>()));
+        for (const py::handle& r : results) {
+          if (!PyDict_Check(r.ptr()))
+            throw std::invalid_argument("merge_results: results[" + std::to_string(parts.size()) +
+                                        "] must be a dict from execute_plan");
+          parts.push_back(result_from(py::reinterpret_borrow<py::dict>(r)));
+        }
         TransferResult merged;
         {
           py::gil_scoped_release release;

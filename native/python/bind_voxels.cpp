@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "argument_types.h"
 #include "bind.h"
 #include "convert.h"
 #include "pca_frame.h"
@@ -139,7 +140,11 @@ void bind_voxels(py::module_& m) {
   py::class_<ShellGraph>(m, "ShellGraph",
                          "26-neighbour graph of a voxel shell with edge lengths h, h*sqrt(2), "
                          "h*sqrt(3), for geodesic distances and paths (Dijkstra).")
-      .def(py::init([](const VoxelShell& shell) {
+      .def(py::init([](const py::object& shell_arg) {
+             if (!py::isinstance<VoxelShell>(shell_arg))
+               throw std::invalid_argument("ShellGraph: shell must be a VoxelShell (got " +
+                                           argument_types::got_text(shell_arg) + ")");
+             const VoxelShell& shell = shell_arg.cast<const VoxelShell&>();
              py::gil_scoped_release release;
              return std::make_unique<ShellGraph>(shell);
            }),

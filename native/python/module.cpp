@@ -1,6 +1,7 @@
 // The private compiled module light_transfer._native: one bind_<area> per area of the core.
 #include <pybind11/pybind11.h>
 
+#include "argument_types.h"
 #include "bind.h"
 #include "progress.h"
 
@@ -18,4 +19,5 @@ PYBIND11_MODULE(_native, m) {
   light_transfer::python::bind_synthesis(m);
   light_transfer::python::bind_congruent(m);
   light_transfer::python::bind_ranges(m);
+  light_transfer::python::check_argument_types(m);  // after every binding
 }

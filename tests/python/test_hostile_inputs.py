@@ -512,3 +512,154 @@ def test_scalar_arguments_of_the_wrong_kind_or_size_are_value_errors(function):
             if kind in ("int", "seed", "real") and name in PARAMETER_RANGES:
                 assert PARAMETER_RANGES[name]["text"] in message, message
     assert tried >= len(params) * 4
+
+
+# --- Array and object arguments of every native function (issue 9): a string, None, a dict, a
+# ragged list, a 1-D or 3-D array, a wrong column count, an object array, a number or bytes where
+# an array, a bound class or a sequence belongs is a ValueError naming the function (or the
+# binding's stage) and the parameter, never pybind11's TypeError or a cast RuntimeError.
+
+def _array_calls():
+    """Per native function: a call taking every array / object parameter as a keyword (all valid
+    by default), and those parameters' names."""
+    n = native()
+    V, F = box((0, 0, 0), (1, 1, 1))
+    shell = n.voxelize_shell(V, F, 0.25)
+    frame = n.pca_frame(shell.centers)
+    pts = shell.centers
+    lights = np.array([[0.5, 0.5, 1.1]])
+    img = np.zeros((8, 8), np.float32)
+    valid = np.ones((8, 8), np.uint8)
+    label = np.full((8, 8), -1, np.int32)
+    p = n.TransferParameters()
+    copies = n.find_target_copies([(V, F)], p)
+    ex = {"positions": lights, "colors": np.ones((1, 3)), "energies": np.ones(1),
+          "radii": np.full(1, 0.1)}
+    light_args = {"positions": lights, "colors": np.ones((1, 3)), "energies": np.ones(1),
+                  "radii": np.full(1, 0.1)}
+    plan = n.plan_transfer([(V, F)], *light_args.values(), [(V, F)], copies, p)
+    placed = {"positions": lights, "source_a": np.zeros(1, np.int32),
+              "source_b": np.zeros(1, np.int32), "blend": np.zeros(1)}
+    desc = n.describe_part(V, F)
+    solved = n.execute_plan(plan, p)
+    sdf = np.ones(len(F))
+
+    def call(f, **defaults):
+        return lambda **k: f(**{**defaults, **k}), list(defaults)
+
+    frames = {"example": frame, "example_points": pts, "target": frame, "target_points": pts}
+    pair = {"example_shell": shell, "example_frame": frame, "example_lights": lights,
+            "target_shell": shell, "target_frame": frame}
+    return {
+        "intake_mesh": call(n.intake_mesh, V=V, F=F),
+        "segment_sdf": call(n.segment_sdf, V=V, F=F),
+        "shape_diameter": call(n.shape_diameter, V=V, F=F),
+        "sdf_ray_values": call(n.sdf_ray_values, V=V, F=F),
+        "cgal_sdf_values": call(n.cgal_sdf_values, V=V, F=F),
+        "segment_from_sdf": call(n.segment_from_sdf, V=V, F=F, sdf=sdf),
+        "describe_part": call(n.describe_part, vertices=V, faces=F, sdf=sdf),
+        "classify_layout": call(n.classify_layout, lights=lights),
+        "chamfer_distance": call(n.chamfer_distance, a=lights, b=lights),
+        "signed_surface_offsets": call(n.signed_surface_offsets, V=V, F=F, points=lights),
+        "voxelize_shell": call(lambda **k: n.voxelize_shell(voxel_size=0.25, **k), V=V, F=F),
+        "voxel_size_for": call(lambda **k: n.voxel_size_for(resolution=16, **k), V=V),
+        "voxel_size_for_pair": call(lambda **k: n.voxel_size_for_pair(resolution=16, **k),
+                                    A=V, B=V),
+        "pca_frame": call(n.pca_frame, points=pts),
+        "to_unit_cube": call(n.to_unit_cube, frame=frame, world=lights),
+        "from_unit_cube": call(n.from_unit_cube, frame=frame, unit=lights),
+        "align_frame": call(n.align_frame, **frames),
+        "align_frames": call(n.align_frames, **frames),
+        "transfer_mst": call(n.transfer_mst, **pair),
+        "transfer_synthesis": call(n.transfer_synthesis, **pair),
+        "shell_texel_grid": call(n.shell_texel_grid, shell=shell, frame=frame, points=lights),
+        "refine_lights": call(n.refine_lights, V=V, F=F, placements=placed, example_lights=ex,
+                              example_offsets=np.zeros(1)),
+        "quilt_image": call(n.quilt_image, value=img, valid=valid, label=label,
+                            canvas_valid=valid),
+        "match_parts": call(n.match_parts, examples=[desc], targets=[desc]),
+        "descriptor_distance": call(n.descriptor_distance, a=desc, b=desc),
+        "find_congruent_meshes": call(n.find_congruent_meshes, meshes=[(V, F)]),
+        "find_target_copies": call(n.find_target_copies, targets=[(V, F)], params=p),
+        "intake_transfer_meshes": call(n.intake_transfer_meshes, example_parts=[(V, F)],
+                                       targets=[(V, F)], copies=copies),
+        "plan_transfer": call(n.plan_transfer, examples=[(V, F)], **light_args,
+                              targets=[(V, F)], copies=copies, params=p),
+        "transfer_lights": call(n.transfer_lights, example_parts=[(V, F)], **light_args,
+                                targets=[(V, F)], params=p),
+        "execute_plan": call(n.execute_plan, plan=plan, params=p),
+        "select_targets": call(lambda **k: n.select_targets(targets=[0], **k), plan=plan),
+        "expand_copies": call(n.expand_copies, solved=solved, copies=copies),
+        "merge_results": call(n.merge_results, results=[solved]),
+        "read_mesh_file": call(n.read_mesh_file, path=str(HEAD_OFF)),
+        "check_parameter": call(lambda **k: n.check_parameter(value=0.1, **k), stage="s",
+                                name="smoothing"),
+        "ShellGraph": call(n.ShellGraph, shell=shell),
+        "TransferPlan.from_state": call(n.TransferPlan.from_state, state=plan.state()),
+        "TargetCopies.from_state": call(n.TargetCopies.from_state, state=copies.state()),
+    }
+
+
+HEAD_OFF = __import__("pathlib").Path(__file__).parents[2] / "blend_samples/assets/fenceIron.obj"
+
+BAD_ARRAYS = {
+    "a string": "x", "None": None, "a dict": {"a": 1}, "a ragged list": [[1, 2], [3]],
+    "a 1-D array": np.zeros(3), "a 3-D array": np.zeros((2, 3, 3)),
+    "4 columns": np.zeros((2, 4)), "an object array": np.array([[1, "a", None]], dtype=object),
+    "an int": 5, "a list of strings": ["a", "b"], "bytes": b"xy",
+    "a complex array": np.zeros((2, 3), complex),
+}
+# What a parameter accepts that is on the list above (None for an optional argument, any
+# string as a stage name or a path that is then refused as a file).
+BAD_ACCEPTED = {("shell_texel_grid", "points", "None"),
+                ("intake_transfer_meshes", "copies", "None"),
+                ("check_parameter", "stage", "a string"), ("check_parameter", "stage", "bytes")}
+# The stage prefix of bindings that check their own array arguments (convert.h).
+BINDING_STAGES = {
+    "intake_mesh": "mesh intake", "segment_sdf": "segmentation", "segment_from_sdf": "segmentation",
+    "shape_diameter": "shape diameter", "sdf_ray_values": "sdf", "cgal_sdf_values": "sdf",
+    "describe_part": "part descriptor", "chamfer_distance": "chamfer distance",
+    "signed_surface_offsets": "refine", "voxelize_shell": "voxelize",
+    "voxel_size_for": "voxel size", "voxel_size_for_pair": "voxel size", "pca_frame": "pca frame",
+    "to_unit_cube": "unit cube", "from_unit_cube": "unit cube", "align_frame": "align frame",
+    "align_frames": "align frames", "transfer_mst": "mst transfer",
+    "transfer_synthesis": "synthesis", "shell_texel_grid": "synthesis", "refine_lights": "refine",
+    "quilt_image": "quilt", "find_congruent_meshes": "congruent meshes",
+    "find_target_copies": "transfer", "intake_transfer_meshes": "transfer",
+    "plan_transfer": "transfer", "transfer_lights": "transfer", "expand_copies": "stages",
+    "TransferPlan.from_state": "stages", "TargetCopies.from_state": "stages",
+    "read_mesh_file": "mesh file", "check_parameter": "parameter ranges",
+    "merge_results": "stages",
+}
+
+
+def test_every_native_function_is_listed_for_array_arguments():
+    n = native()
+    functions = {k for k in dir(n) if not k.startswith("_") and callable(getattr(n, k))
+                 and not isinstance(getattr(n, k), type)}
+    assert functions - set(_array_calls()) == {"stage_defaults"}  # it takes no argument
+
+
+@pytest.mark.parametrize("function", sorted(_array_calls()))
+def test_array_arguments_of_the_wrong_type_are_value_errors(function):
+    call, params = _array_calls()[function]
+    call()  # valid as given
+    prefixes = (f"{function}: ", f"{function.split('.')[0]}: ")
+    stage = BINDING_STAGES.get(function)
+    for name in params:
+        for what, bad in BAD_ARRAYS.items():
+            if (function, name, what) in BAD_ACCEPTED:
+                continue
+            try:
+                call(**{name: bad})
+            except ValueError as e:
+                message = str(e)
+            except Exception as e:  # noqa: BLE001 - the failure this test is about
+                pytest.fail(f"{function}({name}={what}): {type(e).__name__}: {e}")
+            else:
+                if function in ("read_mesh_file", "check_parameter"):
+                    continue
+                pytest.fail(f"{function}({name}={what}) was accepted")
+            assert "\n" not in message, message
+            assert message.startswith(prefixes) or (stage and message.startswith(stage + ":")), \
+                (function, name, what, message)
