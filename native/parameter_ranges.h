@@ -30,12 +30,15 @@ struct ParameterRange {
   bool zero_means_auto = false;           ///< 0 is accepted besides [min, max] ("automatic").
   double soft_min = 0.0, soft_max = 0.0;  ///< slider bounds; 0, 0 = the hard bounds.
   std::string_view why;  ///< one line: why the range is what it is (README "Limits").
+  /// Whose parameter it is: "transfer" (a TransferParameters field, a TransferOptions field, a
+  /// command-line flag and a panel property) or a stage's own (its native function's argument).
+  std::string_view stage = "transfer";
 };
 
 constexpr double kUnbounded = std::numeric_limits<double>::infinity();
 
 /// Every numeric parameter of TransferParameters, by its flat name.
-inline constexpr std::array<ParameterRange, 15> kParameterRanges{{
+inline constexpr std::array<ParameterRange, 19> kParameterRanges{{
     {"clusters", ParameterType::integer, 1, 20, false, false, false, 2, 12,
      "CGAL's SDF soft clustering: more than 20 kinds gives slivers, not parts"},
     {"smoothing", ParameterType::real, 0, 1, false, false, false, 0, 1,
@@ -65,7 +68,18 @@ inline constexpr std::array<ParameterRange, 15> kParameterRanges{{
      "worker threads, 0 = all cores"},
     // Not a TransferParameters field: the mesh intake's (IntakeParameters).
     {"weld_tolerance", ParameterType::real, 0, 1e-3, false, false, false, 0, 1e-4,
-     "a share of the bounding-box diagonal: above 0.1 % welding joins separate details"},
+     "a share of the bounding-box diagonal: above 0.1 % welding joins separate details",
+     "mesh intake"},
+    // Not TransferParameters fields: the segmentation's (SegmentationParameters, segment_sdf).
+    {"cone_angle", ParameterType::real, 0, 3.14159265358979323846, true, true, false, 0, 0,
+     "the SDF ray cone's opening, radians: a cone of pi or more is a half-space", "segmentation"},
+    {"rays", ParameterType::integer, 1, 1000, false, false, false, 0, 0,
+     "SDF rays per face: above 1000 the cost grows with no change in the values", "segmentation"},
+    {"merge_contrast", ParameterType::real, 0, 10, false, false, false, 0, 0,
+     "largest log-SDF difference (plus concavity) at which adjacent parts merge: 0 merges none",
+     "segmentation"},
+    {"concavity_weight", ParameterType::real, 0, 100, false, false, false, 0, 0,
+     "weight of a boundary's convexity in that merge cost: 0 ignores it", "segmentation"},
 }};
 
 /// The range of parameter `name`.

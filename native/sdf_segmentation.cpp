@@ -28,10 +28,8 @@ constexpr const char* kStage = "segmentation";
 }
 
 void validate_sdf_parameters(double cone_angle, int rays) {
-  if (!(cone_angle > 0.0 && cone_angle < kPi)) {
-    invalid("cone_angle must be in (0, pi) radians, got " + std::to_string(cone_angle));
-  }
-  if (rays < 1 || rays > 1000) invalid("rays must be in [1, 1000], got " + std::to_string(rays));
+  check_parameter(kStage, "cone_angle", cone_angle);  // the table in parameter_ranges.h
+  check_parameter(kStage, "rays", rays);
 }
 
 void validate(const SegmentationParameters& params) {
@@ -39,12 +37,8 @@ void validate(const SegmentationParameters& params) {
   check_parameter(kStage, "clusters", params.clusters);  // the table in parameter_ranges.h
   check_parameter(kStage, "smoothing", params.smoothing);
   check_parameter(kStage, "min_part_area", params.min_part_area);
-  if (!(params.merge_contrast >= 0.0 && params.merge_contrast <= 10.0)) {
-    invalid("merge_contrast must be in [0, 10], got " + std::to_string(params.merge_contrast));
-  }
-  if (!(params.concavity_weight >= 0.0 && params.concavity_weight <= 100.0)) {
-    invalid("concavity_weight must be in [0, 100], got " + std::to_string(params.concavity_weight));
-  }
+  check_parameter(kStage, "merge_contrast", params.merge_contrast);
+  check_parameter(kStage, "concavity_weight", params.concavity_weight);
 }
 
 /// CGAL SDF with post-processing.  Returns CGAL's normalised [0, 1] values and the world-unit

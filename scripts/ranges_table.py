@@ -19,9 +19,10 @@ README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
 def table():
     from light_transfer.api import PARAMETER_RANGES
 
-    rows = ["| parameter | accepted | type | why |", "| --- | --- | --- | --- |"]
+    rows = ["| parameter | of | accepted | type | why |", "| --- | --- | --- | --- | --- |"]
     for name, spec in PARAMETER_RANGES.items():
-        rows.append(f"| `{name}` | {spec['text']} | {spec['type']} | {spec['why']} |")
+        rows.append(f"| `{name}` | {spec['stage']} | {spec['text']} | {spec['type']} "
+                    f"| {spec['why']} |")
     return "\n".join(rows)
 
 

@@ -39,6 +39,7 @@ void bind_ranges(py::module_& m) {
     d["soft_max"] = soft ? bound(r, r.soft_max) : d["max"];
     d["text"] = range_text(r);
     d["why"] = std::string(r.why);
+    d["stage"] = std::string(r.stage);
     table[py::str(std::string(r.name))] = d;
   }
   m.attr("PARAMETER_RANGES") = table;

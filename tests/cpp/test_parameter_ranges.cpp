@@ -63,7 +63,7 @@ TEST(ParameterRanges, TheCoreRefusesJustOutsideAndAcceptsTheEdges) {
   for (const lt::ParameterRange& r : lt::kParameterRanges) {
     const std::string name(r.name);
     EXPECT_TRUE(seen.insert(name).second) << "twice: " << name;
-    if (r.type == lt::ParameterType::seed || name == "weld_tolerance") continue;
+    if (r.type == lt::ParameterType::seed || r.stage != "transfer") continue;
     const bool integer = r.type == lt::ParameterType::integer;
     const double below = r.min_open ? r.min : integer ? r.min - 1 : std::nextafter(r.min, -1e300);
     const double above = std::isinf(r.max) ? r.max  // nothing is above an infinite max

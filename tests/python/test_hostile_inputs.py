@@ -5,6 +5,7 @@ front end that reads it."""
 
 import dataclasses
 import math
+import re
 import struct
 import subprocess
 import sys
@@ -46,6 +47,26 @@ def _edges(spec):
     if not spec["max_exclusive"]:
         edges.append(float(spec["max"]))
     return edges
+
+
+@pytest.mark.parametrize("name", [k for k, v in PARAMETER_RANGES.items()
+                                  if v["stage"] == "segmentation"])
+def test_segmentation_refuses_just_outside_its_table_ranges_and_accepts_the_edges(name):
+    """The segmentation's own ranges (cone_angle, rays, merge_contrast, concavity_weight) are the
+    table's (native/parameter_ranges.h), not constants of sdf_segmentation.cpp."""
+    n = native()
+    V, F = box((0, 0, 0), (1, 1, 1))
+    spec = PARAMETER_RANGES[name]
+    run = (n.segment_sdf if name in ("cone_angle", "rays")
+           else lambda V, F, **k: n.segment_from_sdf(V, F, np.ones(len(F)), **k))
+    for bad in _outside(spec):
+        with pytest.raises(ValueError, match=f"segmentation: {name} must be in "
+                           + re.escape(spec["text"])):
+            run(V, F, **{name: bad})
+    inside = _edges(spec) or [0.5 * (spec["min"] + spec["max"])]
+    for edge in inside:
+        labels = run(V, F, **{name: edge})[0]
+        assert len(labels) == len(F)
 
 
 def test_every_option_has_a_range_and_the_names_match():
@@ -460,7 +481,7 @@ def _scalar_calls():
         "TransferParameters": (lambda **k: [setattr(p, a, v) for a, v in k.items()],
                                {**{name: ("seed" if name == "seed" else spec["type"].replace(
                                    "float", "real")) for name, spec in PARAMETER_RANGES.items()
-                                   if name != "weld_tolerance"},
+                                   if spec["stage"] == "transfer"},
                                 "segment_example": "bool", "segment_targets": "bool",
                                 "reuse_copies": "bool"}),
     }
