@@ -17,6 +17,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "detail/cancel_flag.h"
 #include "parameter_ranges.h"
 
 namespace light_transfer {
@@ -73,7 +74,8 @@ double weld_cap(const MatrixX3d& V, const MatrixX3i& F) {
 /// Maps every vertex to its representative: the first vertex (in index order) within tolerance
 /// (relative_tolerance x the bounding-box diagonal, at most max_tolerance).
 /// A hash grid of cell size = tolerance finds the candidates in the 27 neighbouring cells.
-std::vector<int> weld(const MatrixX3d& V, double relative_tolerance, double max_tolerance) {
+std::vector<int> weld(const MatrixX3d& V, double relative_tolerance, double max_tolerance,
+                      detail::CancelFlag& cancel) {
   const Eigen::RowVector3d lo = V.colwise().minCoeff();
   const Eigen::RowVector3d hi = V.colwise().maxCoeff();
   const double diagonal = (hi - lo).norm();
@@ -85,6 +87,7 @@ std::vector<int> weld(const MatrixX3d& V, double relative_tolerance, double max_
   if (!(tolerance > 0.0) || diagonal / tolerance > 1e15) {
     std::map<std::array<double, 3>, int> seen;
     for (int i = 0; i < n; ++i) {
+      if ((i & 4095) == 0) cancel.tick(0.2 * i / n);
       const auto [it, inserted] = seen.emplace(std::array<double, 3>{V(i, 0), V(i, 1), V(i, 2)}, i);
       representative[i] = it->second;
     }
@@ -103,6 +106,7 @@ std::vector<int> weld(const MatrixX3d& V, double relative_tolerance, double max_
   grid.reserve(static_cast<std::size_t>(n));
   const double squared = tolerance * tolerance;
   for (int i = 0; i < n; ++i) {
+    if ((i & 4095) == 0) cancel.tick(0.2 * i / n);
     Cell cell;
     for (int c = 0; c < 3; ++c) {
       cell[c] = static_cast<std::int64_t>(std::floor((V(i, c) - lo(c)) / tolerance));
@@ -134,7 +138,7 @@ std::vector<int> weld(const MatrixX3d& V, double relative_tolerance, double max_
 /// Reverses every closed connected component of the (manifold, oriented) soup that encloses a
 /// negative volume.  Returns the number of components reversed.
 int orient_closed_components_outward(const std::vector<Point>& points,
-                                     std::vector<Polygon>& polygons) {
+                                     std::vector<Polygon>& polygons, detail::CancelFlag& cancel) {
   const std::size_t m = polygons.size();
   std::vector<std::size_t> parent(m);
   std::iota(parent.begin(), parent.end(), std::size_t{0});
@@ -146,6 +150,7 @@ int orient_closed_components_outward(const std::vector<Point>& points,
   std::unordered_map<std::uint64_t, std::pair<std::size_t, int>> edges;
   edges.reserve(3 * m);
   for (std::size_t p = 0; p < m; ++p) {
+    if ((p & 4095) == 0) cancel.tick(0.8 + 0.15 * static_cast<double>(p) / static_cast<double>(m));
     for (int c = 0; c < 3; ++c) {
       std::uint64_t a = polygons[p][c], b = polygons[p][(c + 1) % 3];
       if (a > b) std::swap(a, b);
@@ -182,13 +187,168 @@ int orient_closed_components_outward(const std::vector<Point>& points,
   return flipped;
 }
 
+/// Connected components of the soup through shared points (CGAL's orientation and its splitting
+/// of non-manifold vertices never cross from one to another): a component id per polygon,
+/// numbered in order of first polygon; returns the number of components.
+int soup_components(std::size_t point_count, const std::vector<Polygon>& polygons,
+                    std::vector<int>& component) {
+  std::vector<std::size_t> parent(point_count);
+  std::iota(parent.begin(), parent.end(), std::size_t{0});
+  const auto find = [&parent](std::size_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (const Polygon& p : polygons) {
+    const std::size_t a = find(p[0]);
+    for (int c = 1; c < 3; ++c) {
+      const std::size_t b = find(p[c]);
+      if (a != b) parent[b] = a;
+    }
+  }
+  std::vector<int> id(point_count, -1);
+  component.resize(polygons.size());
+  int count = 0;
+  for (std::size_t f = 0; f < polygons.size(); ++f) {
+    int& slot = id[find(polygons[f][0])];
+    if (slot < 0) slot = count++;
+    component[f] = slot;
+  }
+  return count;
+}
+
+/// Marks the components in which some point is not manifold and consistently oriented, i.e.
+/// where CGAL's orient_polygon_soup could change anything: around every point, the polygons'
+/// outgoing edges (point -> next) are distinct, their incoming edges (prev -> point) are
+/// distinct (so every edge has at most two polygons, of opposite windings), and the polygons
+/// form one fan (each is followed by the one across its outgoing edge; at most one has no
+/// predecessor, and walking the fan from it, or from any one if it is closed, meets them all).
+/// A soup passing this is a polygon mesh as CGAL's is_polygon_soup_a_polygon_mesh defines it
+/// (triangles of three distinct points), at O(corners log degree) instead of its set of edges.
+std::vector<char> dirty_components(std::size_t point_count, const std::vector<Polygon>& polygons,
+                                   const std::vector<int>& component, int component_count,
+                                   detail::CancelFlag& cancel) {
+  // Corners by point (CSR): (next, prev, polygon) of every polygon at the point.
+  std::vector<std::size_t> start(point_count + 1, 0);
+  for (const Polygon& p : polygons)
+    for (int c = 0; c < 3; ++c) ++start[p[c] + 1];
+  for (std::size_t v = 0; v < point_count; ++v) start[v + 1] += start[v];
+  struct Corner {
+    std::size_t next, prev;
+    int polygon;
+  };
+  std::vector<Corner> corners(3 * polygons.size());
+  {
+    std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t f = 0; f < polygons.size(); ++f)
+      for (int c = 0; c < 3; ++c)
+        corners[fill[polygons[f][c]]++] = {polygons[f][(c + 1) % 3], polygons[f][(c + 2) % 3],
+                                           static_cast<int>(f)};
+  }
+  std::vector<char> dirty(static_cast<std::size_t>(component_count), 0);
+  std::vector<Corner> by_prev;
+  std::vector<char> seen;
+  for (std::size_t v = 0; v < point_count; ++v) {
+    if ((v & 4095) == 0) cancel.tick(0.4 + 0.1 * static_cast<double>(v) / point_count);
+    const auto first = corners.begin() + static_cast<std::ptrdiff_t>(start[v]);
+    const auto last = corners.begin() + static_cast<std::ptrdiff_t>(start[v + 1]);
+    const std::size_t k = start[v + 1] - start[v];
+    if (k == 0) continue;
+    if (dirty[static_cast<std::size_t>(component[static_cast<std::size_t>(first->polygon)])])
+      continue;
+    std::sort(first, last, [](const Corner& a, const Corner& b) { return a.next < b.next; });
+    by_prev.assign(first, last);
+    std::sort(by_prev.begin(), by_prev.end(),
+              [](const Corner& a, const Corner& b) { return a.prev < b.prev; });
+    bool ok = true;
+    for (std::size_t i = 1; i < k && ok; ++i)
+      ok = first[static_cast<std::ptrdiff_t>(i)].next !=
+               first[static_cast<std::ptrdiff_t>(i - 1)].next &&
+           by_prev[i].prev != by_prev[i - 1].prev;
+    // The fan: the corner after c is the one whose prev is c.next.
+    const auto after = [&](const Corner& c) -> const Corner* {
+      const auto it =
+          std::lower_bound(by_prev.begin(), by_prev.end(), c.next,
+                           [](const Corner& a, std::size_t value) { return a.prev < value; });
+      return it != by_prev.end() && it->prev == c.next ? &*it : nullptr;
+    };
+    const Corner* open_start = nullptr;
+    int starts = 0;
+    for (auto it = first; it != last && ok; ++it) {
+      // A corner with no predecessor: no corner's next is its prev.
+      const auto pred = std::lower_bound(
+          first, last, it->prev, [](const Corner& a, std::size_t value) { return a.next < value; });
+      if (pred == last || pred->next != it->prev) {
+        open_start = &*it;
+        ok = ++starts <= 1;
+      }
+    }
+    if (ok) {
+      std::size_t visited = 0;
+      const Corner* c = open_start ? open_start : &*first;
+      const int begin = c->polygon;  // (after() points into by_prev, not into corners)
+      do {
+        ++visited;
+        c = after(*c);
+      } while (c != nullptr && c->polygon != begin && visited <= k);
+      ok = visited == k;
+    }
+    if (!ok)
+      dirty[static_cast<std::size_t>(component[static_cast<std::size_t>(first->polygon)])] = 1;
+  }
+  return dirty;
+}
+
+/// CGAL's orient_polygon_soup on one component (its polygons `faces` of the whole soup), which
+/// duplicates the points of non-manifold edges and vertices (appended to `points`) and reverses
+/// polygons to agree; the component's polygons are written back in place, in order.
+/// @throws std::runtime_error if the result is still not a mesh CGAL's Surface_mesh accepts.
+void orient_component(std::vector<Point>& points, std::vector<Polygon>& polygons,
+                      const std::vector<std::size_t>& faces) {
+  std::unordered_map<std::size_t, std::size_t> local;
+  std::vector<std::size_t> global;
+  std::vector<Point> sub_points;
+  std::vector<Polygon> sub;
+  sub.reserve(faces.size());
+  for (std::size_t f : faces) {
+    Polygon q;
+    for (int c = 0; c < 3; ++c) {
+      const auto [it, inserted] = local.emplace(polygons[f][c], global.size());
+      if (inserted) {
+        global.push_back(polygons[f][c]);
+        sub_points.push_back(points[polygons[f][c]]);
+      }
+      q[c] = it->second;
+    }
+    sub.push_back(q);
+  }
+  PMP::orient_polygon_soup(sub_points, sub);
+  if (!PMP::is_polygon_soup_a_polygon_mesh(sub)) {
+    throw std::runtime_error("mesh intake: the repaired soup is still not a manifold mesh");
+  }
+  CGAL::Surface_mesh<Point> check;
+  PMP::polygon_soup_to_polygon_mesh(sub_points, sub, check);
+  if (check.number_of_faces() != sub.size()) {
+    throw std::runtime_error(
+        "mesh intake: " + std::to_string(sub.size() - check.number_of_faces()) +
+        " faces were refused by the surface mesh");
+  }
+  for (std::size_t i = global.size(); i < sub_points.size(); ++i) {  // split points
+    global.push_back(points.size());
+    points.push_back(sub_points[i]);
+  }
+  for (std::size_t i = 0; i < faces.size(); ++i)
+    for (int c = 0; c < 3; ++c) polygons[faces[i]][c] = global[sub[i][c]];
+}
+
 }  // namespace
 
-IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F, const IntakeParameters& params) {
+IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F, const IntakeParameters& params,
+                         const ProgressCallback& progress) {
   validate(V, F, params);
+  detail::CancelFlag cancel(progress, "mesh intake");
   IntakeResult result;
 
-  const std::vector<int> representative = weld(V, params.weld_tolerance, weld_cap(V, F));
+  const std::vector<int> representative = weld(V, params.weld_tolerance, weld_cap(V, F), cancel);
   for (std::size_t i = 0; i < representative.size(); ++i) {
     if (representative[i] != static_cast<int>(i)) ++result.welded_vertices;
   }
@@ -200,9 +360,22 @@ IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F, const IntakePar
   std::vector<int> polygon_to_input;
   result.input_to_face = VectorXi::Constant(F.rows(), -1);
   // Repeated faces (same welded vertices, same winding; rotated so the smallest index is first).
-  std::map<std::array<int, 3>, int> seen;
+  struct KeyHash {
+    std::size_t operator()(const std::array<int, 3>& k) const {
+      const auto u = [&k](int i) {
+        return static_cast<std::uint64_t>(static_cast<std::uint32_t>(k[i]));
+      };
+      return static_cast<std::size_t>((u(0) * 0x9E3779B97F4A7C15ULL) ^
+                                      (u(1) * 0xC2B2AE3D27D4EB4FULL) ^
+                                      (u(2) * 0x165667B19E3779F9ULL));
+    }
+  };
+  std::unordered_map<std::array<int, 3>, int, KeyHash> seen;
+  seen.reserve(static_cast<std::size_t>(F.rows()));
   std::vector<std::pair<int, int>> repeats;  // (input face, polygon it repeats)
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    if ((f & 4095) == 0)
+      cancel.tick(0.2 + 0.2 * static_cast<double>(f) / static_cast<double>(F.rows()));
     std::array<int, 3> v{};
     std::array<Point, 3> p;
     for (int c = 0; c < 3; ++c) {
@@ -237,27 +410,35 @@ IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F, const IntakePar
     invalid("no non-degenerate triangle among the " + std::to_string(F.rows()) + " faces");
   }
 
-  // CGAL's soup repair steps that keep every polygon (indices only change), then orientation,
-  // which splits non-manifold edges and vertices by duplicating points.
-  PMP::merge_duplicate_points_in_polygon_soup(points, polygons);
-  PMP::remove_isolated_points_in_polygon_soup(points, polygons);
+  // CGAL's merge_duplicate_points_in_polygon_soup and remove_isolated_points_in_polygon_soup
+  // would change nothing here (and cost more than the rest of intake): the weld maps equal
+  // coordinates to one representative, and only points of kept polygons were added.  CGAL's
+  // orient_polygon_soup, which splits non-manifold edges and vertices by duplicating points and
+  // makes windings agree, runs only on the connected components that are not already a
+  // consistently oriented manifold (a clean soup skips it, and its mesh checks), one component
+  // at a time between checks of the stop flag.
+  std::vector<int> component;
+  const int component_count = soup_components(points.size(), polygons, component);
+  cancel.tick(0.4);
+  const std::vector<char> dirty =
+      dirty_components(points.size(), polygons, component, component_count, cancel);
   const std::size_t points_before = points.size();
-  PMP::orient_polygon_soup(points, polygons);
-  result.split_vertices = static_cast<int>(points.size() - points_before);
-  result.flipped_components = orient_closed_components_outward(points, polygons);
-
-  if (!PMP::is_polygon_soup_a_polygon_mesh(polygons)) {
-    throw std::runtime_error("mesh intake: the repaired soup is still not a manifold mesh");
-  }
-  {
-    CGAL::Surface_mesh<Point> check;
-    PMP::polygon_soup_to_polygon_mesh(points, polygons, check);
-    if (check.number_of_faces() != polygons.size()) {
-      throw std::runtime_error(
-          "mesh intake: " + std::to_string(polygons.size() - check.number_of_faces()) +
-          " faces were refused by the surface mesh");
+  const auto dirty_count = std::count(dirty.begin(), dirty.end(), char{1});
+  if (dirty_count > 0) {
+    std::vector<std::vector<std::size_t>> faces(static_cast<std::size_t>(component_count));
+    for (std::size_t f = 0; f < polygons.size(); ++f)
+      if (dirty[static_cast<std::size_t>(component[f])])
+        faces[static_cast<std::size_t>(component[f])].push_back(f);
+    std::ptrdiff_t done = 0;
+    for (int c = 0; c < component_count; ++c) {
+      if (!dirty[static_cast<std::size_t>(c)]) continue;
+      cancel.tick(0.5 + 0.3 * static_cast<double>(done++) / static_cast<double>(dirty_count));
+      orient_component(points, polygons, faces[static_cast<std::size_t>(c)]);
     }
   }
+  result.split_vertices = static_cast<int>(points.size() - points_before);
+  result.flipped_components = orient_closed_components_outward(points, polygons, cancel);
+  cancel.tick(0.95);
 
   result.mesh.V.resize(static_cast<Eigen::Index>(points.size()), 3);
   for (std::size_t i = 0; i < points.size(); ++i) {

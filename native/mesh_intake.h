@@ -1,6 +1,7 @@
 // Mesh intake: validate, weld, repair and orient a polygon soup into a clean triangle mesh.
 #pragma once
 
+#include "progress.h"
 #include "types.h"
 
 namespace light_transfer {
@@ -40,20 +41,27 @@ struct IntakeResult {
 /// params.weld_tolerance x bounding-box diagonal of each other, but never more than a hundredth
 /// of the median edge length (a stray vertex far away must not weld a whole part into a point;
 /// the first vertex of a cluster in index order is kept), drops faces with repeated or collinear
-/// vertices, then runs CGAL's polygon-soup repair steps that keep every polygon
-/// (merge_duplicate_points_in_polygon_soup, remove_isolated_points_in_polygon_soup; not
-/// repair_polygon_soup as a whole, whose duplicate polygon removal would lose input faces such as
-/// two-sided glass) and orient_polygon_soup, which duplicates the points of non-manifold edges and
-/// vertices; finally every closed component is turned to enclose positive volume (outward normals,
-/// as SDF needs).  The output is checked to convert to a CGAL Surface_mesh with every face kept.
+/// vertices, then runs CGAL's orient_polygon_soup, which duplicates the points of non-manifold
+/// edges and vertices, on every connected component that is not already a consistently oriented
+/// manifold (not repair_polygon_soup, whose duplicate polygon removal would lose input faces such
+/// as two-sided glass; its point merging and isolated-point removal have nothing to do after the
+/// weld); finally every closed component is turned to enclose positive volume (outward normals,
+/// as SDF needs).  Every repaired component is checked to convert to a CGAL Surface_mesh with every
+/// face kept (a component found clean is one by construction).
 /// @param[in] V  #V x 3 vertex positions, world units; every coordinate must be finite.
 /// @param[in] F  #F x 3 vertex indices into V.
+/// @param[in] progress  called as progress(fraction, "mesh intake") at least every 0.05 s of
+///        work, except inside CGAL's orient_polygon_soup of one connected component that is not
+///        already a consistently oriented manifold (clean components skip it); returning false
+///        cancels.
+/// @throws Cancelled when progress returned false.
 /// @return the repaired mesh and the maps between its faces and the input faces.
 /// @throws std::invalid_argument "mesh intake: ..." for empty arrays, non-finite coordinates,
 ///         indices out of range, or a mesh without a single non-degenerate triangle, or a
 ///         weld_tolerance outside [0, 1e-3].
 /// @throws std::runtime_error "mesh intake: ..." if the repaired soup still is not a mesh.
 IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F,
-                         const IntakeParameters& params = {});
+                         const IntakeParameters& params = {},
+                         const ProgressCallback& progress = {});
 
 }  // namespace light_transfer

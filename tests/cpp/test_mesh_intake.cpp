@@ -1,4 +1,6 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
+#include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
 #include <CGAL/Surface_mesh.h>
 #include <gtest/gtest.h>
 
@@ -6,12 +8,14 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "mesh_intake.h"
 #include "mesh_io.h"
+#include "progress.h"
 
 namespace lt = light_transfer;
 
@@ -256,4 +260,134 @@ TEST(MeshIntake, AStrayVertexFarAwayDoesNotWeldThePartIntoAPoint) {
   EXPECT_EQ(r.mesh.F.rows(), 12);
   EXPECT_EQ(r.welded_vertices, 0);
   EXPECT_EQ(r.dropped_degenerate, 0);
+}
+
+namespace {
+
+/// A closed torus of k x k quads (2 k^2 triangles), offset by `at`, appended to V / F.
+void append_torus(std::vector<Eigen::RowVector3d>& V, std::vector<Eigen::RowVector3i>& F, int k,
+                  const Eigen::RowVector3d& at) {
+  const int base = static_cast<int>(V.size());
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; j < k; ++j) {
+      const double u = 2 * M_PI * i / k, v = 2 * M_PI * j / k;
+      V.push_back(at + Eigen::RowVector3d((2 + std::cos(v)) * std::cos(u),
+                                          (2 + std::cos(v)) * std::sin(u), std::sin(v)));
+    }
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; j < k; ++j) {
+      const int a = base + i * k + j, b = base + ((i + 1) % k) * k + j,
+                c = base + ((i + 1) % k) * k + (j + 1) % k, d = base + i * k + (j + 1) % k;
+      F.emplace_back(a, b, c);
+      F.emplace_back(a, c, d);
+    }
+}
+
+lt::TriangleMesh to_mesh(const std::vector<Eigen::RowVector3d>& V,
+                         const std::vector<Eigen::RowVector3i>& F) {
+  lt::TriangleMesh m;
+  m.V.resize(static_cast<Eigen::Index>(V.size()), 3);
+  m.F.resize(static_cast<Eigen::Index>(F.size()), 3);
+  for (std::size_t i = 0; i < V.size(); ++i) m.V.row(static_cast<Eigen::Index>(i)) = V[i];
+  for (std::size_t i = 0; i < F.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) = F[i];
+  return m;
+}
+
+/// Points CGAL's orient_polygon_soup adds to the whole soup (the repair intake did before it ran
+/// CGAL per unclean component only), and whether CGAL finds the result a polygon mesh.
+std::size_t cgal_whole_soup_split_points(const lt::TriangleMesh& m) {
+  std::vector<Point> points;
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i)
+    points.emplace_back(m.V(i, 0), m.V(i, 1), m.V(i, 2));
+  std::vector<std::array<std::size_t, 3>> polygons;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    polygons.push_back({static_cast<std::size_t>(m.F(f, 0)), static_cast<std::size_t>(m.F(f, 1)),
+                        static_cast<std::size_t>(m.F(f, 2))});
+  const std::size_t before = points.size();
+  CGAL::Polygon_mesh_processing::orient_polygon_soup(points, polygons);
+  return points.size() - before;
+}
+
+bool is_cgal_polygon_mesh(const lt::TriangleMesh& m) {
+  std::vector<std::array<std::size_t, 3>> polygons;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    polygons.push_back({static_cast<std::size_t>(m.F(f, 0)), static_cast<std::size_t>(m.F(f, 1)),
+                        static_cast<std::size_t>(m.F(f, 2))});
+  return CGAL::Polygon_mesh_processing::is_polygon_soup_a_polygon_mesh(polygons);
+}
+
+}  // namespace
+
+TEST(MeshIntake, CleanComponentsSkipCgalsRepairAndUncleanOnesGetIt) {
+  // Soups of several tori, each clean or spoiled (faces reversed, a fin of 5 faces on an edge,
+  // a bowtie vertex joining two tori, a face repeated reversed): intake runs CGAL's orientation
+  // only where a component is not a consistently oriented manifold.  The result must be what
+  // CGAL's repair of the whole soup gives: a polygon mesh by CGAL's own test, every face kept,
+  // and as many split points as CGAL adds to the whole soup; clean tori keep their faces as
+  // given (up to the outward turn of a closed component, which a torus here already has).
+  std::mt19937 rng(9);
+  for (int trial = 0; trial < 24; ++trial) {
+    std::vector<Eigen::RowVector3d> V;
+    std::vector<Eigen::RowVector3i> F;
+    std::vector<std::pair<int, int>> ranges;  // each torus's faces
+    const int tori = 1 + trial % 4;
+    for (int t = 0; t < tori; ++t) {
+      const int first = static_cast<int>(F.size());
+      append_torus(V, F, 6 + trial % 5, Eigen::RowVector3d(7.0 * t, 0, 0));
+      ranges.emplace_back(first, static_cast<int>(F.size()));
+    }
+    const int spoil = trial % 5;  // 0: clean
+    std::uniform_int_distribution<int> pick(0, ranges[0].second - 1);
+    if (spoil == 1)
+      for (int i = 0; i < 3; ++i) {
+        Eigen::RowVector3i& f = F[static_cast<std::size_t>(pick(rng))];
+        std::swap(f(1), f(2));
+      }
+    if (spoil == 2) {  // three more fins on one edge: 5 faces share it
+      const Eigen::RowVector3i e = F[static_cast<std::size_t>(pick(rng))];
+      for (int i = 0; i < 3; ++i) {
+        V.push_back(V[static_cast<std::size_t>(e(0))] + Eigen::RowVector3d(0, 0, 0.3 + 0.2 * i));
+        F.emplace_back(e(0), e(1), static_cast<int>(V.size()) - 1);
+      }
+    }
+    if (spoil == 3 && tori > 1) {  // the second torus's first vertex welded onto the first's
+      const int a = F[static_cast<std::size_t>(ranges[1].first)](0);
+      V[static_cast<std::size_t>(a)] = V[static_cast<std::size_t>(F[0](0))];
+    }
+    if (spoil == 4) {  // a two-sided face: a face repeated reversed
+      Eigen::RowVector3i f = F[static_cast<std::size_t>(pick(rng))];
+      std::swap(f(1), f(2));
+      F.push_back(f);
+    }
+    const lt::TriangleMesh soup = to_mesh(V, F);
+    const lt::IntakeResult r = lt::intake_mesh(soup.V, soup.F);
+    SCOPED_TRACE("trial " + std::to_string(trial) + " spoil " + std::to_string(spoil));
+    EXPECT_EQ(r.mesh.F.rows(), soup.F.rows());
+    EXPECT_TRUE(is_cgal_polygon_mesh(r.mesh));
+    if (spoil != 3) {  // (a welded vertex: the weld, not the soup, decides the points)
+      EXPECT_EQ(static_cast<std::size_t>(r.split_vertices), cgal_whole_soup_split_points(soup));
+    }
+    if (spoil == 0) {
+      EXPECT_EQ(r.split_vertices, 0);
+      for (Eigen::Index f = 0; f < soup.F.rows(); ++f)
+        for (int c = 0; c < 3; ++c)
+          EXPECT_EQ(r.mesh.V.row(r.mesh.F(f, c)), soup.V.row(soup.F(f, c)));
+    }
+  }
+}
+
+TEST(MeshIntake, IsCancelledWithinItsPieces) {
+  std::vector<Eigen::RowVector3d> V;
+  std::vector<Eigen::RowVector3i> F;
+  for (int t = 0; t < 40; ++t) append_torus(V, F, 40, Eigen::RowVector3d(7.0 * t, 0, 0));
+  std::swap(F[5](1), F[5](2));  // one unclean component
+  const lt::TriangleMesh soup = to_mesh(V, F);
+  int calls = 0;
+  EXPECT_THROW(lt::intake_mesh(soup.V, soup.F, {},
+                               [&](double, const std::string& stage) {
+                                 EXPECT_EQ(stage, "mesh intake");
+                                 return ++calls < 2;
+                               }),
+               lt::Cancelled);
+  EXPECT_EQ(calls, 2);
 }
