@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "congruent_meshes.h"
+#include "detail/cancel_flag.h"
 #include "detail/pipeline_parts.h"
 #include "orient_parts.h"
 #include "pair_placement.h"
@@ -695,20 +696,27 @@ TransferResult merge_results(const std::vector<TransferResult>& shards) {
 
 void intake_all(const std::vector<TriangleMesh>& example_meshes,
                 const std::vector<TriangleMesh>& target_meshes, const std::vector<char>& solve,
-                std::vector<TriangleMesh>* examples, std::vector<TriangleMesh>* targets) {
+                std::vector<TriangleMesh>* examples, std::vector<TriangleMesh>* targets,
+                const ProgressCallback& progress) {
   if (!solve.empty() && solve.size() != target_meshes.size())
     bad("intake: solve has " + str(solve.size()) + " entries for " + str(target_meshes.size()) +
         " targets");
   examples->assign(example_meshes.size(), {});
   targets->assign(target_meshes.size(), {});
   const std::size_t ne = example_meshes.size();
-  parallel_in_order(ne + target_meshes.size(), [&](std::size_t m) {
+  const std::size_t n = ne + target_meshes.size();
+  detail::CancelFlag cancel(progress, "mesh intake");  // one flag: a cancel stops every mesh
+  const ProgressCallback sub = cancel.sub();
+  parallel_in_order(n, [&](std::size_t m) {
+    if (!cancel.poll(static_cast<double>(m) / static_cast<double>(n))) return;
     if (m < ne)
-      (*examples)[m] = intake_for_transfer(example_meshes[m], static_cast<int>(m), "example mesh");
+      (*examples)[m] =
+          intake_for_transfer(example_meshes[m], static_cast<int>(m), "example mesh", sub);
     else if (solve.empty() || solve[m - ne])
       (*targets)[m - ne] =
-          intake_for_transfer(target_meshes[m - ne], static_cast<int>(m - ne), "target");
+          intake_for_transfer(target_meshes[m - ne], static_cast<int>(m - ne), "target", sub);
   });
+  cancel.throw_if_cancelled();
 }
 
 TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
@@ -729,7 +737,7 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
     const double t_copies = seconds_since(t0);
     t0 = Clock::now();
     std::vector<TriangleMesh> examples, meshes;
-    intake_all(example_meshes, targets, copies.solve, &examples, &meshes);
+    intake_all(example_meshes, targets, copies.solve, &examples, &meshes, progress);
     const double t_intake = seconds_since(t0);
     TransferPlan plan =
         plan_transfer(examples, example_lights, meshes, copies.solve, params, progress);

@@ -134,9 +134,12 @@ TransferResult merge_results(const std::vector<TransferResult>& shards);
 /// solve is empty; the others are left empty), meshes in parallel, in input order.
 /// @throws std::invalid_argument naming the first bad mesh in input order, or for a solve of
 ///         the wrong length.
+/// progress is called as progress(fraction, "mesh intake") and cancels (Cancelled) within the
+/// meshes' intake pieces (intake_mesh).
 void intake_all(const std::vector<TriangleMesh>& example_meshes,
                 const std::vector<TriangleMesh>& target_meshes, const std::vector<char>& solve,
-                std::vector<TriangleMesh>* examples, std::vector<TriangleMesh>* targets);
+                std::vector<TriangleMesh>* examples, std::vector<TriangleMesh>* targets,
+                const ProgressCallback& progress = {});
 
 /// Which targets a run solves, and how each other target's lights follow from a solved one.
 struct TargetCopies {

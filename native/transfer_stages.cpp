@@ -15,9 +15,10 @@
 
 namespace light_transfer {
 
-TriangleMesh intake_for_transfer(const TriangleMesh& mesh, int index, const char* kind) {
+TriangleMesh intake_for_transfer(const TriangleMesh& mesh, int index, const char* kind,
+                                 const ProgressCallback& progress) {
   try {
-    return intake_mesh(mesh.V, mesh.F).mesh;
+    return intake_mesh(mesh.V, mesh.F, {}, progress).mesh;
   } catch (const std::invalid_argument& e) {
     std::ostringstream s;
     s << "transfer: " << kind << " " << index << ": " << e.what();

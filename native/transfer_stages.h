@@ -32,7 +32,8 @@ struct TransferPart {
 
 /// intake_mesh with the mesh named in the error ("transfer: target 3: ...").
 /// @throws std::invalid_argument for a mesh intake rejects.
-TriangleMesh intake_for_transfer(const TriangleMesh& mesh, int index, const char* kind);
+TriangleMesh intake_for_transfer(const TriangleMesh& mesh, int index, const char* kind,
+                                 const ProgressCallback& progress = {});
 
 /// Whether the run needs the SDF of unsegmented meshes: segmentation needs it, and matching does
 /// wherever it can tell parts apart (several example meshes) or reject a target

@@ -73,12 +73,13 @@ def intake(
     example_parts: Sequence[api.Mesh],
     targets: Sequence[api.Mesh],
     copies: TargetCopies | None = None,
+    progress: Callable[[float, str], bool | None] | None = None,
 ) -> Intake:
     """Stage 0: every example mesh and every solved target welded and repaired (ValueError
-    naming a bad mesh); copies are left empty, nothing reads them."""
+    naming a bad mesh); copies are left empty, nothing reads them.  progress as in plan()."""
     examples = [api._mesh_arrays(m, f"example part {i}") for i, m in enumerate(example_parts)]
     arrays = [api._mesh_arrays(m, f"target {i}") for i, m in enumerate(targets)]
-    e, t = native().intake_transfer_meshes(examples, arrays, copies)
+    e, t = native().intake_transfer_meshes(examples, arrays, copies, progress)
     return Intake(list(e), list(t))
 
 

@@ -31,7 +31,8 @@ void bind_mesh(py::module_& m) {
 
   m.def(
       "intake_mesh",
-      [](const py::object& V, const py::object& F, const py::object& weld_tolerance_arg) {
+      [](const py::object& V, const py::object& F, const py::object& weld_tolerance_arg,
+         const py::object& progress) {
         const double weld_tolerance =
             scalar_arg<double>(weld_tolerance_arg, "intake_mesh", "weld_tolerance");
         const TriangleMesh mesh = mesh_arg(V, F, "mesh intake");
@@ -39,10 +40,11 @@ void bind_mesh(py::module_& m) {
         const MatrixX3i& faces = mesh.F;
         IntakeParameters params;
         params.weld_tolerance = weld_tolerance;
+        const ProgressCallback callback = wrap_progress(progress);
         IntakeResult result;
         {
           py::gil_scoped_release release;
-          result = intake_mesh(vertices, faces, params);
+          result = intake_mesh(vertices, faces, params, callback);
         }
         py::dict out;
         out["V"] = result.mesh.V;
@@ -56,6 +58,7 @@ void bind_mesh(py::module_& m) {
         return out;
       },
       py::arg("V"), py::arg("F"), py::arg("weld_tolerance") = IntakeParameters{}.weld_tolerance,
+      py::arg("progress") = py::none(),
       "Validates and repairs a triangle soup (weld, drop degenerate faces, CGAL soup repair and\n"
       "orientation, non-manifold vertices split).  Returns a dict with V (n, 3), F (m, 3),\n"
       "face_to_input (m,), input_to_face (#F,; -1 = dropped degenerate face) and counts\n"

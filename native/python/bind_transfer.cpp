@@ -580,7 +580,8 @@ void bind_planning(py::module_& m) {
       "Copies among the targets as given (similarities, before intake): a TargetCopies.");
   m.def(
       "intake_transfer_meshes",
-      [](const py::sequence& example_parts, const py::sequence& targets, const py::object& copies) {
+      [](const py::sequence& example_parts, const py::sequence& targets, const py::object& copies,
+         const py::object& progress) {
         const std::vector<TriangleMesh> e = to_meshes(example_parts, "example_parts");
         const std::vector<TriangleMesh> t = to_meshes(targets, "targets");
         const std::vector<char> solve = copies.is_none() ? std::vector<char>()
@@ -590,14 +591,16 @@ void bind_planning(py::module_& m) {
                                                   "intake_transfer_meshes: copies must be a "
                                                   "TargetCopies or None (got " +
                                                   argument_types::got_text(copies) + ")");
+        const ProgressCallback callback = wrap_progress(progress);
         std::vector<TriangleMesh> examples, meshes;
         {
           py::gil_scoped_release release;
-          intake_all(e, t, solve, &examples, &meshes);
+          intake_all(e, t, solve, &examples, &meshes, callback);
         }
         return py::make_tuple(mesh_list(examples), mesh_list(meshes));
       },
       py::arg("example_parts"), py::arg("targets"), py::arg("copies") = py::none(),
+      py::arg("progress") = py::none(),
       "Intake of every example mesh and every solved target -> (examples, targets), lists of "
       "(V, F) (copies left empty).");
   m.def(

@@ -69,10 +69,40 @@ def cancel_at(delay, work):
     return None
 
 
-@pytest.mark.parametrize("stage", ["sdf", "mst pipeline", "refine"])
+def tori(count, k, spoil_every=0):
+    """count tori of 2 k^2 faces side by side; every spoil_every-th has a face reversed."""
+    i, j = np.meshgrid(np.arange(k), np.arange(k), indexing="ij")
+    u, v = 2 * np.pi * i / k, 2 * np.pi * j / k
+    ring = np.stack([(2 + np.cos(v)) * np.cos(u), (2 + np.cos(v)) * np.sin(u), np.sin(v)], -1)
+    a, b = (i * k + j).ravel(), (((i + 1) % k) * k + j).ravel()
+    c, d = (((i + 1) % k) * k + (j + 1) % k).ravel(), (i * k + (j + 1) % k).ravel()
+    one = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    Vs, Fs = [], []
+    for t in range(count):
+        f = one.copy()
+        if spoil_every and t % spoil_every == 0:
+            f[0] = f[0, ::-1]
+        Vs.append(ring.reshape(-1, 3) + [7.0 * t, 0, 0])
+        Fs.append(f + t * k * k)
+    return np.concatenate(Vs), np.concatenate(Fs).astype(np.int32)
+
+
+@pytest.mark.parametrize("stage", ["sdf", "mst pipeline", "refine", "intake", "intake pipeline"])
 def test_python_callback_cancels_at_random_moments(native, stage):
     rng = np.random.default_rng(9)
-    if stage == "sdf":
+    if stage == "intake":
+        # 400k faces in 100 tori, every 4th not consistently oriented (CGAL's repair, per torus).
+        V, F = tori(100, 45, spoil_every=4)
+
+        def work(progress):
+            native.intake_mesh(V, F, progress=progress)
+    elif stage == "intake pipeline":
+        # The stage API's intake of three such targets (one flag for every mesh).
+        meshes = [tori(30, 45, spoil_every=3) for _ in range(3)]
+
+        def work(progress):
+            native.intake_transfer_meshes(meshes[:1], meshes, None, progress)
+    elif stage == "sdf":
         V, F = uv_sphere(120)
 
         def work(progress):

@@ -103,6 +103,7 @@ def matching_preset(source) -> str:
 
 STAGE_LABELS = {
     "starting": "Reading the scene",
+    "mesh intake": "Repairing the meshes",
     "segmentation": "Finding the parts",
     "assigning example lights to parts": "Reading the example's lights",
     "describing parts": "Comparing shapes",
