@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <map>
 #include <numeric>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <unordered_map>
@@ -29,6 +30,10 @@ using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Point = Kernel::Point_3;
 using Polygon = std::array<std::size_t, 3>;
 
+/// Coordinates beyond this are refused: volumes and normals (products of three and of two
+/// coordinates) must stay finite, and Embree aborts on rays from infinite or NaN normals.
+constexpr double kMaxCoordinate = 1e100;
+
 [[noreturn]] void invalid(const std::string& what) {
   throw std::invalid_argument("mesh intake: " + what);
 }
@@ -40,6 +45,12 @@ void validate(const MatrixX3d& V, const MatrixX3i& F, const IntakeParameters& pa
   for (Eigen::Index i = 0; i < V.rows(); ++i) {
     if (!V.row(i).allFinite()) {
       invalid("vertex " + std::to_string(i) + " has a non-finite coordinate (NaN or infinity)");
+    }
+    if (V.row(i).cwiseAbs().maxCoeff() > kMaxCoordinate) {
+      std::ostringstream s;
+      s << "vertex " << i << " has a coordinate beyond +-1e100 (" << V.row(i).cwiseAbs().maxCoeff()
+        << "): products of three coordinates would overflow a double";
+      invalid(s.str());
     }
   }
   const auto n = static_cast<int>(V.rows());

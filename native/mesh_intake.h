@@ -56,7 +56,8 @@ struct IntakeResult {
 ///        cancels.
 /// @throws Cancelled when progress returned false.
 /// @return the repaired mesh and the maps between its faces and the input faces.
-/// @throws std::invalid_argument "mesh intake: ..." for empty arrays, non-finite coordinates,
+/// @throws std::invalid_argument "mesh intake: ..." for empty arrays, non-finite coordinates or
+///         coordinates beyond +-1e100,
 ///         indices out of range, or a mesh without a single non-degenerate triangle, or a
 ///         weld_tolerance outside [0, 1e-3].
 /// @throws std::runtime_error "mesh intake: ..." if the repaired soup still is not a mesh.

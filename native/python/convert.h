@@ -102,6 +102,11 @@ inline TriangleMesh mesh_arg(const pybind11::handle& V, const pybind11::handle& 
   const std::string prefix = what.empty() ? "" : what + " ";
   TriangleMesh mesh;
   mesh.V = points_arg(V, stage, prefix + "V");
+  // As intake_mesh: beyond 1e100 normals and volumes overflow, and Embree aborts on such rays.
+  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i)
+    if (mesh.V.row(i).allFinite() && mesh.V.row(i).cwiseAbs().maxCoeff() > 1e100)
+      throw std::invalid_argument(stage + ": " + prefix + "V: vertex " + std::to_string(i) +
+                                  " has a coordinate beyond +-1e100");
   mesh.F = faces_arg(F, mesh.V.rows(), stage, prefix + "F");
   return mesh;
 }

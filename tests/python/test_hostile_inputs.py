@@ -684,3 +684,37 @@ def test_array_arguments_of_the_wrong_type_are_value_errors(function):
             assert "\n" not in message, message
             assert message.startswith(prefixes) or (stage and message.startswith(stage + ":")), \
                 (function, name, what, message)
+
+
+# --- The session-5 sweep's findings (issue 9).
+
+@pytest.mark.parametrize("coordinate", [1e101, 1e308, -1e200])
+def test_coordinates_past_1e100_are_refused_not_an_embree_abort(coordinate, tmp_path):
+    """A vertex at 1e308 made Embree abort the process (ray.valid(): the face normals overflow)
+    through segmentation, the API and the command line; now it is a ValueError everywhere."""
+    n = native()
+    V, F = box((0, 0, 0), (1, 1, 1))
+    V = np.vstack([V, [coordinate, coordinate, coordinate]])
+    F = np.vstack([F, [[0, 1, 8]]])
+    for call in (n.sdf_ray_values, n.segment_sdf, n.shape_diameter, n.intake_mesh):
+        with pytest.raises(ValueError, match="coordinate beyond"):
+            call(V, F)
+    with pytest.raises(ValueError, match="coordinate beyond"):
+        transfer([api.Mesh(*box((0, 0, 0), (1, 1, 1)))], head_lights(), [api.Mesh(V, F)])
+    obj = tmp_path / "huge.obj"
+    obj.write_text("".join(f"v {float(x)!r} {float(y)!r} {float(z)!r}\n" for x, y, z in V)
+                   + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in F))
+    cube = tmp_path / "cube.obj"
+    Vc, Fc = box((0, 0, 0), (1, 1, 1))
+    cube.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in Vc)
+                    + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in Fc))
+    lights = tmp_path / "l.json"
+    lights.write_text('{"lights": [{"position": [0.5, 0.5, 1.2], "color": [1, 1, 1], '
+                      '"energy": 10, "radius": 0.1}]}')
+    p = subprocess.run([sys.executable, "-m", "light_transfer", "transfer", "--example", str(cube),
+                        "--lights", str(lights), "--target", str(obj), "--out",
+                        str(tmp_path / "o.json")], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1, p.stderr
+    assert "coordinate beyond" in p.stderr
+    # 1e30 across is still a model, not an error (scale is not an error where geometry is fine).
+    assert len(n.intake_mesh(V[:8] * 1e30, F[:12])["F"]) == 12
