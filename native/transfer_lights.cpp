@@ -713,20 +713,24 @@ void intake_all(const std::vector<TriangleMesh>& example_meshes,
                 const std::vector<TriangleMesh>& target_meshes, const std::vector<char>& solve,
                 std::vector<TriangleMesh>* examples, std::vector<TriangleMesh>* targets,
                 const ProgressCallback& progress) {
-  detail::CancelFlag cancel(progress, "mesh intake", 0.0, 0.02);
   if (!solve.empty() && solve.size() != target_meshes.size())
     bad("intake: solve has " + str(solve.size()) + " entries for " + str(target_meshes.size()) +
         " targets");
   examples->assign(example_meshes.size(), {});
   targets->assign(target_meshes.size(), {});
   const std::size_t ne = example_meshes.size();
-  parallel_in_order(ne + target_meshes.size(), [&](std::size_t m) {
-    if (!cancel.poll(static_cast<double>(m) / (ne + target_meshes.size()))) return;
+  const std::size_t n = ne + target_meshes.size();
+  // One flag: a cancel stops every mesh.
+  detail::CancelFlag cancel(progress, "mesh intake", 0.0, 0.02);
+  const ProgressCallback sub = cancel.sub();
+  parallel_in_order(n, [&](std::size_t m) {
+    if (!cancel.poll(static_cast<double>(m) / static_cast<double>(n))) return;
     if (m < ne)
-      (*examples)[m] = intake_for_transfer(example_meshes[m], static_cast<int>(m), "example mesh");
+      (*examples)[m] =
+          intake_for_transfer(example_meshes[m], static_cast<int>(m), "example mesh", sub);
     else if (solve.empty() || solve[m - ne])
       (*targets)[m - ne] =
-          intake_for_transfer(target_meshes[m - ne], static_cast<int>(m - ne), "target");
+          intake_for_transfer(target_meshes[m - ne], static_cast<int>(m - ne), "target", sub);
   });
   cancel.check(1.0);
 }
