@@ -110,7 +110,7 @@ def main():
         case(name, ex, lights, t, preset)
 
     tower = box((0, 0, 0), (6, 4, 12))
-    windows = tower_windows(6, 4, 12)
+    windows = tower_windows(6, 4, 12).positions
     case("tower identity", tower, windows, tower, expected=windows)
     shapes = [
         ("tower -> low wide 24x12x4", box((0, 0, 0), (24, 12, 4))),

@@ -14,6 +14,9 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kSameFacing = 0.9;  // cos 25 degrees
+/// A region's columns may be spread or packed up to this factor of the learned spacing to keep
+/// the density (lattice_line).
+constexpr double kSpacingStretch = 1.2;
 
 /// A region's box in its (s, t) coordinates.
 struct RegionFrame {
@@ -138,9 +141,14 @@ double spacing_of(const std::vector<double>& c, bool& regular, int& slots) {
   return m;
 }
 
-/// Positions of a lattice along one box side: n points `spacing` apart between the margins.
+/// Positions of a lattice along one box side: points between the margins, `spacing` apart.
+/// Centred lines (columns) with an `ideal` count (> 0: the example's columns per length x the
+/// side) take n = the count that fits at the spacing (1 slack), or n + 1 packed evenly down to
+/// spacing / kSpacingStretch, whichever has the smaller |count / ideal - 1| + |spacing' /
+/// spacing - 1|; so a narrow wall does not lose a column's density to rounding down.  Rows
+/// (uncentred: floors) keep the spacing from the bottom margin up.
 std::vector<double> lattice_line(double lo, double hi, double spacing, double m0, double m1,
-                                 bool centre, double slack) {
+                                 bool centre, double slack, double ideal = 0.0) {
   const double room = (hi - lo) - m0 - m1;
   std::vector<double> out;
   if (room < -slack) return out;
@@ -148,9 +156,25 @@ std::vector<double> lattice_line(double lo, double hi, double spacing, double m0
     out.push_back(lo + m0 + (centre ? 0.5 * std::max(room, 0.0) : 0.0));
     return out;
   }
-  const int n = static_cast<int>(std::floor((std::max(room, 0.0) + slack) / spacing)) + 1;
-  const double start = lo + m0 + (centre ? 0.5 * (std::max(room, 0.0) - (n - 1) * spacing) : 0.0);
-  for (int q = 0; q < n; ++q) out.push_back(start + q * spacing);
+  const double fit = std::max(room, 0.0);
+  const int n = static_cast<int>(std::floor((fit + slack) / spacing)) + 1;
+  if (!centre) {
+    for (int q = 0; q < n; ++q) out.push_back(lo + m0 + q * spacing);
+    return out;
+  }
+  int count = n;
+  double step = spacing;
+  if (ideal > 0) {
+    const double packed = std::max(fit / n, spacing / kSpacingStretch);
+    const double keep = std::abs(n / ideal - 1.0);
+    const double more = std::abs((n + 1) / ideal - 1.0) + std::abs(packed / spacing - 1.0);
+    if (more < keep) {
+      count = n + 1;
+      step = packed;
+    }
+  }
+  const double start = lo + m0 + 0.5 * (fit - (count - 1) * step);
+  for (int q = 0; q < count; ++q) out.push_back(start + q * step);
   return out;
 }
 
@@ -214,7 +238,7 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
 
   // Lattices per region, then per kind.
   struct PerKind {
-    std::vector<double> ss, st, s0, s1, t0, t1, fill;
+    std::vector<double> ss, st, s0, s1, t0, t1, fill, per_length;
   };
   std::array<PerKind, kFacadeKeys> per;
   std::array<int, kFacadeKeys> best_lights{};
@@ -249,6 +273,7 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     k.t0.push_back(ct.front() - f.t0);
     k.t1.push_back(f.t1 - ct.back());
     k.fill.push_back(static_cast<double>(on[ur].size()) / static_cast<double>(slots_s * slots_t));
+    k.per_length.push_back(static_cast<double>(slots_s) / std::max(f.s1 - f.s0, h));
     FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
     const double box = std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h);
     L.min_lit_area =
@@ -279,6 +304,7 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     L.margin_t0 = median(k.t0);
     L.margin_t1 = median(k.t1);
     L.fill = median(k.fill);
+    L.per_length_s = median(k.per_length);
     if (L.fill < 0.3) m.lattice_like = false;
   }
   return m;
@@ -313,8 +339,8 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     const RegionFrame f = region_frame(shell, lookup, reg, up, ref_s);
     if (std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h) < 0.25 * L.min_lit_area) continue;
     const bool wall = key < kRoofKey;
-    const std::vector<double> cols =
-        lattice_line(f.s0, f.s1, L.spacing_s, L.margin_s0, L.margin_s1, true, 1.0 * h);
+    const std::vector<double> cols = lattice_line(f.s0, f.s1, L.spacing_s, L.margin_s0, L.margin_s1,
+                                                  true, 1.0 * h, L.per_length_s * (f.s1 - f.s0));
     const std::vector<double> rows =
         lattice_line(f.t0, f.t1, L.spacing_t, L.margin_t0, L.margin_t1, !wall, 1.0 * h);
     const int offset = (static_cast<int>(cols.size()) - L.slots_s) / 2;

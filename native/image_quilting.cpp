@@ -110,6 +110,10 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
   const int oh = std::min(params.overlap, std::max(bh - 1, 0));
   const int ow = std::min(params.overlap, std::max(bw - 1, 0));
   const int step_r = bh - oh, step_c = bw - ow;
+  const bool wrap = params.wrap_cols && cols >= bw + step_c;
+  const bool wrap_src = params.wrap_source_cols && ws > 1;
+  // Source column j of a candidate starting at sc (wrapped around a periodic source).
+  auto scol = [&](int sc, int j) { return wrap_src ? (sc + j) % ws : sc + j; };
 
   double coverage_weight = params.coverage_weight;
   if (coverage_weight < 0.0) {
@@ -130,9 +134,13 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
     for (int j = 0; j < ws; ++j)
       invalid_sum(i + 1, j + 1) = invalid_sum(i, j + 1) + invalid_sum(i + 1, j) -
                                   invalid_sum(i, j) + (source.valid(i, j) ? 0 : 1);
-  auto invalid_in = [&](int r0, int c0, int h, int w) {
+  auto invalid_box = [&](int r0, int c0, int h, int w) {
     return invalid_sum(r0 + h, c0 + w) - invalid_sum(r0, c0 + w) - invalid_sum(r0 + h, c0) +
            invalid_sum(r0, c0);
+  };
+  auto invalid_in = [&](int r0, int c0, int h, int w) {  // w <= ws; wraps past the last column
+    if (c0 + w <= ws) return invalid_box(r0, c0, h, w);
+    return invalid_box(r0, c0, h, ws - c0) + invalid_box(r0, 0, h, c0 + w - ws);
   };
 
   QuiltResult result;
@@ -151,18 +159,21 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
     cancel.check(double(row_index) / block_rows);
     for (int c = 0;; c += step_c) {
       cancel.tick(double(row_index) / block_rows);
-      const int ch = std::min(bh, rows - r), cw = std::min(bw, cols - c);
+      const int ch = std::min(bh, rows - r), cw = wrap ? bw : std::min(bw, cols - c);
+      // Canvas column of block column j (wrapped on a periodic canvas).
+      auto ccol = [&](int j) { return wrap ? (c + j) % cols : c + j; };
       // A block clipped by the canvas edge takes a source block of its clipped size, which may
       // then come from the source's own edge (where an aligned copy finds it).
-      const int cand_rows = hs - ch + 1, cand_cols = ws - cw + 1;
+      const int cand_rows = hs - ch + 1, cand_cols = wrap_src ? ws : ws - cw + 1;
       errors.assign(static_cast<std::size_t>(cand_rows) * cand_cols, 0.0);
       std::vector<OverlapTexel> overlap;
       std::vector<std::pair<int, int>> covered;
       for (int i = 0; i < ch; ++i)
         for (int j = 0; j < cw; ++j) {
-          if (!canvas_valid(r + i, c + j)) continue;
+          const int x = ccol(j);
+          if (!canvas_valid(r + i, x)) continue;
           covered.emplace_back(i, j);
-          if (filled(r + i, c + j)) overlap.push_back({i, j, out.value(r + i, c + j)});
+          if (filled(r + i, x)) overlap.push_back({i, j, out.value(r + i, x)});
         }
       const bool all_valid = static_cast<int>(covered.size()) == ch * cw;
       const int ar = r + params.align_row;
@@ -181,8 +192,9 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
                             for (int sc = 0; sc < cand_cols; ++sc) {
                               double ssd = 0.0;
                               for (const OverlapTexel& t : overlap) {
-                                if (!source.valid(sr + t.i, sc + t.j)) continue;
-                                const double d = double(source.value(sr + t.i, sc + t.j)) - t.value;
+                                const int x = scol(sc, t.j);
+                                if (!source.valid(sr + t.i, x)) continue;
+                                const double d = double(source.value(sr + t.i, x)) - t.value;
                                 ssd += d * d;
                               }
                               int holes = 0;
@@ -190,11 +202,18 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
                                 holes = invalid_in(sr, sc, ch, cw);
                               } else {
                                 for (const auto& [i, j] : covered)
-                                  holes += source.valid(sr + i, sc + j) ? 0 : 1;
+                                  holes += source.valid(sr + i, scol(sc, j)) ? 0 : 1;
                               }
                               double e = ssd + coverage_weight * holes;
                               if (align_r) e += params.align_weight * double(sr - ar) * (sr - ar);
-                              if (align_c) e += params.align_weight * double(sc - ac) * (sc - ac);
+                              if (align_c) {
+                                int d = sc - ac;
+                                if (wrap_src) {
+                                  d = ((d % ws) + ws) % ws;
+                                  if (2 * d > ws) d -= ws;
+                                }
+                                e += params.align_weight * double(d) * d;
+                              }
                               errors[static_cast<std::size_t>(sr) * cand_cols + sc] = e;
                             }
                           }
@@ -211,16 +230,19 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
       const int sr = pick / cand_cols, sc = pick % cand_cols;
       result.blocks.push_back({r, c, sr, sc, errors[pick]});
 
-      // Minimum-error boundary cuts through the left and top overlaps.
+      // Minimum-error boundary cuts through the left and top overlaps (and, for a block that
+      // wraps onto the row's first block, through the right one).
       auto seam_cost = [&](int i, int j) {
-        if (!filled(r + i, c + j) || !canvas_valid(r + i, c + j) || !source.valid(sr + i, sc + j))
-          return 0.0;
-        const double d = double(source.value(sr + i, sc + j)) - out.value(r + i, c + j);
+        const int x = ccol(j), sx = scol(sc, j);
+        if (!filled(r + i, x) || !canvas_valid(r + i, x) || !source.valid(sr + i, sx)) return 0.0;
+        const double d = double(source.value(sr + i, sx)) - out.value(r + i, x);
         return d * d;
       };
       const int owc = (c > 0) ? std::min(ow, cw) : 0;
       const int ohc = (r > 0) ? std::min(oh, ch) : 0;
-      std::vector<int> left(ch, 0), top(cw, 0);
+      // Wrapped columns j >= jr0 lie over the row's first block (filled before this one).
+      const int jr0 = wrap && c + cw > cols ? std::max(cols - c, owc) : cw;
+      std::vector<int> left(ch, 0), top(cw, 0), right(ch, cw - jr0);
       if (owc > 0) {
         Eigen::MatrixXd cost(ch, owc);
         for (int i = 0; i < ch; ++i)
@@ -233,25 +255,33 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
           for (int i = 0; i < ohc; ++i) cost(j, i) = seam_cost(i, j);
         top = min_error_boundary_cut(cost);
       }
+      if (jr0 < cw) {
+        Eigen::MatrixXd cost(ch, cw - jr0);
+        for (int i = 0; i < ch; ++i)
+          for (int j = jr0; j < cw; ++j) cost(i, j - jr0) = seam_cost(i, j);
+        right = min_error_boundary_cut(cost);
+      }
       for (int i = 0; i < ch; ++i)
         for (int j = 0; j < cw; ++j) {
-          const int y = r + i, x = c + j;
+          const int y = r + i, x = ccol(j);
           bool take = true;
           if (filled(y, x)) {
             if (owc > 0 && j < owc && j < left[i]) take = false;
             if (ohc > 0 && i < ohc && i < top[j]) take = false;
+            if (j >= jr0 && j - jr0 > right[i]) take = false;
           }
           filled(y, x) = 1;
           if (!take) continue;
-          if (source.valid(sr + i, sc + j)) {
-            out.value(y, x) = source.value(sr + i, sc + j);
-            out.label(y, x) = source.label(sr + i, sc + j);
+          const int sx = scol(sc, j);
+          if (source.valid(sr + i, sx)) {
+            out.value(y, x) = source.value(sr + i, sx);
+            out.label(y, x) = source.label(sr + i, sx);
           } else {
             out.value(y, x) = 0.0f;
             out.label(y, x) = -1;
           }
         }
-      if (c + bw >= cols) break;
+      if (wrap ? c + bw >= cols + ow : c + bw >= cols) break;
     }
     if (r + bh >= rows) break;
   }

@@ -46,11 +46,20 @@ struct QuiltParameters {
   /// Cost per canvas-valid texel of a block that a candidate would fill from an invalid source
   /// texel (a hole); < 0 = automatic (2 x the mean squared value of the valid source texels).
   double coverage_weight = -1.0;
+  /// The canvas is periodic in columns (a cylinder unwrap: column cols is column 0).  Each row's
+  /// blocks then go on past the last column until the last one overlaps the row's first block by
+  /// at least the overlap; its texels past the last column wrap to column 0 onwards, its error
+  /// counts the texels it overlaps there, and a third minimum-error cut joins it to the first
+  /// block.  Ignored when the canvas is narrower than two block steps.
+  bool wrap_cols = false;
+  /// The source is periodic in columns too: candidate blocks may cross its last column into its
+  /// first, and the alignment deviation in columns is measured around the period.
+  bool wrap_source_cols = false;
 };
 
 /// One placed block: canvas top-left corner, source top-left corner, and its error.
 struct QuiltBlock {
-  int row = 0, col = 0;                ///< canvas position (top-left texel).
+  int row = 0, col = 0;  ///< canvas position (top-left texel; col + B may pass cols if wrapped).
   int source_row = 0, source_col = 0;  ///< source position (top-left texel).
   double error = 0.0;                  ///< masked overlap SSD + coverage + alignment costs.
 };
@@ -68,7 +77,9 @@ struct QuiltResult {
 /// QuiltParameters; then joined along minimum-error boundary cuts (dynamic programming) through
 /// the left and top overlaps.  A block clipped by the canvas edge is matched against source blocks
 /// of its clipped size (so it may come from the source's edge).  The candidate errors are computed
-/// in parallel (TBB) but the result depends only on the inputs and the seed.
+/// in parallel (TBB) but the result depends only on the inputs and the seed.  With wrap_cols the
+/// canvas is a cylinder: no seam is left where its last column meets its first (see
+/// QuiltParameters::wrap_cols).
 /// @param[in] source        source image; its label channel is carried into the result.
 /// @param[in] canvas_valid  rows x cols mask of the canvas (both >= 1).
 /// @param[in] progress      called from any one thread at a time, at most every 50 ms, while the

@@ -58,9 +58,15 @@ MaskU8 surface_mask(const TexelGrid& g) {
     for (int c = 0; c < g.cols; ++c) m(r, c) = g.valid(r, c) ? 1 : 0;
   MaskU8 out = m;
   constexpr int kReach = 2;
+  // A cylinder's columns wrap: the seam column, which a row's perimeter covers only in part
+  // (the grid is ceil(perimeter) wide), is a hole between the row's last and first texels.
+  const bool wrap = g.kind == ParameterizationKind::Cylinder && g.cols > 2 * kReach;
   auto any = [&](int r, int c, int dr, int dc) {
-    for (int s = 1; s <= kReach; ++s)
-      if (g.valid(r + s * dr, c + s * dc)) return true;
+    for (int s = 1; s <= kReach; ++s) {
+      int x = c + s * dc;
+      if (wrap) x = (x % g.cols + g.cols) % g.cols;
+      if (g.valid(r + s * dr, x)) return true;
+    }
     return false;
   };
   for (int r = 0; r < g.rows; ++r)
@@ -319,6 +325,7 @@ SynthesisExample prepare_texture_example(const VoxelShell& example_shell,
   tex.valid = surface_mask(eg);
   const double sigma = params.footprint_sigma;
   const int reach = static_cast<int>(std::ceil(3.0 * sigma));
+  const bool cylinder = eg.kind == ParameterizationKind::Cylinder;
   std::vector<Eigen::Vector2d>& fraction = rep.fraction;
   fraction.assign(k_lights, Eigen::Vector2d(0.5, 0.5));
   std::vector<double> impulse_d2(static_cast<std::size_t>(eg.rows) * eg.cols,
@@ -328,10 +335,12 @@ SynthesisExample prepare_texture_example(const VoxelShell& example_shell,
     const int r0 = static_cast<int>(std::lround(cv)), c0 = static_cast<int>(std::lround(cu));
     for (int r = r0 - reach; r <= r0 + reach; ++r)
       for (int c = c0 - reach; c <= c0 + reach; ++c) {
-        if (r < 0 || r >= eg.rows || c < 0 || c >= eg.cols) continue;
+        // A cylinder's footprints wrap around the seam (its quilting is periodic in columns).
+        const int cc = cylinder ? ((c % eg.cols) + eg.cols) % eg.cols : c;
+        if (r < 0 || r >= eg.rows || cc < 0 || cc >= eg.cols) continue;
         const double d2 = (r - cv) * (r - cv) + (c - cu) * (c - cu);
         const float g = static_cast<float>(std::exp(-d2 / (2 * sigma * sigma)));
-        tex.value(r, c) = std::max(tex.value(r, c), g);
+        tex.value(r, cc) = std::max(tex.value(r, cc), g);
       }
     int ir = std::clamp(r0, 0, eg.rows - 1), ic = std::clamp(c0, 0, eg.cols - 1);
     if (!tex.valid(ir, ic)) {  // e.g. past the end of a short row: the nearest voxel's texel
@@ -473,6 +482,11 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
     if (eg.kind == ParameterizationKind::Cylinder) qp.align_col_period = eg.cols;
     rep.align_offset = offset;
   }
+  // A tower unwrap is periodic in u: blocks cross the seam, and the last block of a row is
+  // matched against (and cut into) the first, so lights neither bunch nor gap there.
+  const bool cylinder = eg.kind == ParameterizationKind::Cylinder;
+  qp.wrap_cols = cylinder && tg.kind == ParameterizationKind::Cylinder;
+  qp.wrap_source_cols = cylinder;
   rep.block_size = std::min({block, eg.rows, eg.cols});
   rep.overlap = qp.overlap;
   const MaskU8 canvas = surface_mask(tg);
@@ -524,9 +538,13 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
       bool peak = true;
       for (int y = std::max(0, r - reach_nms); y <= std::min(tg.rows - 1, r + reach_nms) && peak;
            ++y)
-        for (int x = std::max(0, c - reach_nms); x <= std::min(tg.cols - 1, c + reach_nms); ++x) {
+        for (int xx = c - reach_nms; xx <= c + reach_nms; ++xx) {
+          // Around a cylinder's seam the neighbours wrap (the quilt is periodic in u).
+          const int x = qp.wrap_cols ? ((xx % tg.cols) + tg.cols) % tg.cols : xx;
+          if (x < 0 || x >= tg.cols || (qp.wrap_cols && xx != c && x == c)) continue;
           if ((y == r && x == c) || !candidate(y, x)) continue;
-          if ((position(y, x) - here).norm() >= nms) continue;
+          const Eigen::Vector2d d = position(y, x) - here;
+          if (std::hypot(du_wrapped(tg, d.x(), r), d.y()) >= nms) continue;
           const float w = out.value(y, x);
           if (w > v || (w == v && (y < r || (y == r && x < c)))) {
             peak = false;
@@ -539,7 +557,9 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
       int best = -1;
       double best_cost = std::numeric_limits<double>::infinity();
       for (int y = std::max(0, r - 1); y <= std::min(tg.rows - 1, r + 1); ++y)
-        for (int x = std::max(0, c - 1); x <= std::min(tg.cols - 1, c + 1); ++x) {
+        for (int xx = c - 1; xx <= c + 1; ++xx) {
+          const int x = qp.wrap_cols ? ((xx % tg.cols) + tg.cols) % tg.cols : xx;
+          if (x < 0 || x >= tg.cols || (qp.wrap_cols && xx != c && x == c)) continue;
           const int t = y * tg.cols + x;
           for (int q = tg.texel_start[t]; q < tg.texel_start[t + 1]; ++q) {
             const int k = tg.texel_voxels[q];

@@ -236,3 +236,62 @@ TEST(ImageQuilting, CanvasAndSourceBeyondTheTexelBudgetAreRefused) {
   const lt::QuiltResult ok = lt::quilt_image(src, lt::MaskU8::Zero(8192, 64), {});
   EXPECT_EQ(ok.image.rows(), 8192);
 }
+
+/// A periodic canvas (wrap_cols, a tower's unwrap) has no seam where its last column meets its
+/// first: the last block of each row wraps onto the first, so the peaks either side of the seam
+/// lie one period apart, as they do elsewhere.  Without wrapping, the same run leaves a gap or a
+/// bunch there (the canvas width, 100, is no multiple of the period, 6).
+TEST(ImageQuilting, WrappedCanvasKeepsThePeriodAcrossItsSeam) {
+  const int period = 6;
+  const lt::MaskedImage src = lattice(48, 48, period);
+  for (const bool wrap : {false, true}) {
+    lt::QuiltParameters qp;
+    qp.block_size = 16;
+    qp.overlap = 3;
+    qp.seed = 5;
+    qp.wrap_cols = wrap;
+    qp.wrap_source_cols = false;
+    const int cols = 100;
+    const lt::QuiltResult out = lt::quilt_image(src, lt::MaskU8::Ones(60, cols), qp);
+    if (wrap) {
+      bool crossed = false;
+      for (const lt::QuiltBlock& b : out.blocks) crossed = crossed || b.col + qp.block_size > cols;
+      EXPECT_TRUE(crossed);
+    }
+    const std::vector<Peak> p = peaks(out.image);
+    // Per lattice row of peaks (rows 12..48, away from the top and bottom edges): the gap from
+    // the last peak around the seam to the first, in periods.
+    int rows_checked = 0, off = 0;
+    for (int r = 12; r < 48; ++r) {
+      std::vector<int> cs;
+      for (const Peak& q : p)
+        if (q.r == r) cs.push_back(q.c);
+      if (cs.size() < 4) continue;
+      std::sort(cs.begin(), cs.end());
+      const double seam_gap = double(cs.front() + cols - cs.back()) / period;
+      ++rows_checked;
+      if (seam_gap < 0.75 || seam_gap > 1.25) ++off;
+    }
+    ASSERT_GE(rows_checked, 4);
+    if (wrap)
+      EXPECT_EQ(off, 0) << off << " of " << rows_checked << " rows";
+    else
+      EXPECT_GT(off, 0) << "the plain quilt should show the seam";
+  }
+}
+
+/// A periodic source offers blocks across its last column, and the aligned copy of a source onto
+/// a canvas of its own size stays exact with both wraps on.
+TEST(ImageQuilting, WrappedAlignedCopyOfItselfIsExact) {
+  const lt::MaskedImage src = lattice(40, 42, 6);
+  lt::QuiltParameters qp;
+  qp.block_size = 12;
+  qp.overlap = 2;
+  qp.align_weight = 1e-3;
+  qp.align_col_period = 42;
+  qp.wrap_cols = true;
+  qp.wrap_source_cols = true;
+  const lt::QuiltResult out = lt::quilt_image(src, src.valid, qp);
+  EXPECT_EQ(out.image.value, src.value);
+  EXPECT_EQ(out.image.label, src.label);
+}

@@ -158,3 +158,60 @@ def test_real_tower_identity_and_stretch(native, shared_data, name):
     density = (len(out["voxel"]) / gt["valid_texels"]) / (len(lights) / ge["valid_texels"])
     assert 1 / 1.25 < density < 1.25
     assert 1.5 < len(out["voxel"]) / len(lights) < 2.5
+
+
+def cylinder(r, height, n=64):
+    """Closed outward round tower: n facets of radius r around +Z, from z = 0 to height."""
+    a = np.linspace(-np.pi, np.pi, n, endpoint=False) + np.pi / n
+    ring = np.c_[r * np.cos(a), r * np.sin(a)]
+    V = np.r_[np.c_[ring, np.zeros(n)], np.c_[ring, np.full(n, height)],
+              [[0, 0, 0], [0, 0, height]]]  # fmt: skip
+    F = []
+    for i in range(n):
+        j = (i + 1) % n
+        F += [[i, j, n + j], [i, n + j, n + i], [2 * n, j, i], [2 * n + 1, n + i, n + j]]
+    return V, np.array(F, np.int32)
+
+
+def test_round_tower_seam_is_periodic(native):
+    """A round tower's unwrap is quilted periodically in u (issue 10 item 2): blocks cross the
+    seam and the last block of a row is cut into the first, so across the seam (u = 0, angle -pi
+    about the frame's height axis from the next axis) the lights are as far apart as elsewhere.
+    Example: radius 5 m, a light every 1.5 m of arc, rows 3 m apart; targets of 9 radii from 4.2
+    to 8 m (perimeters that are no multiple of the spacing).  Measured: the gap across the seam
+    was off [0.6, 1.4] spacings in 83 % of the rows (mean 3.0 spacings: bunched or gapped), 25 %
+    now, where other gaps are off in 10 % (lights the quilting loses at its inner seams)."""
+    Ve, Fe = cylinder(5.0, 12.0)
+    n = int(round(2 * np.pi * 5.0 / 1.5))
+    a = 2 * np.pi * np.arange(n) / n
+    lights = np.array([[5.05 * np.cos(t), 5.05 * np.sin(t), z] for z in (1.5, 4.5, 7.5, 10.5)
+                       for t in a])  # fmt: skip
+    spacing = 2 * np.pi * 5.0 / n
+    seam_gaps, other_gaps = [], []
+    for rt in np.linspace(4.2, 8.0, 9):
+        Vt, Ft = cylinder(rt, 12.0)
+        h = native.voxel_size_for(np.vstack([Ve, Vt]), 64)
+        es, ef = part(native, Ve, Fe, h)
+        ts, tf = part(native, Vt, Ft, h)
+        tf = native.align_frame(ef, es.centers, tf, ts.centers)
+        out = native.transfer_synthesis(es, ef, lights, ts, tf)
+        assert out["kind"] == "cylinder"
+        P = out["positions"]
+        height = int(np.argmax(np.abs(tf.axes[2])))
+        seam = -tf.axes[:, (height + 1) % 3]
+        seam_angle = np.arctan2(seam[1], seam[0])
+        for z in (1.5, 4.5, 7.5, 10.5):
+            q = P[np.abs(P[:, 2] - z) < 0.75]
+            assert len(q) >= 3
+            ang = np.sort((np.arctan2(q[:, 1], q[:, 0]) - seam_angle) % (2 * np.pi))
+            gaps = np.diff(np.r_[ang, ang[0] + 2 * np.pi]) * rt / spacing
+            seam_gaps.append(gaps[-1])  # from the last light before the seam to the first after
+            other_gaps += list(gaps[:-1])
+    seam_gaps, other_gaps = np.array(seam_gaps), np.array(other_gaps)
+
+    def off(g):
+        return float(np.mean((g < 0.6) | (g > 1.4)))
+
+    print(f"[ synthesis ] seam off {off(seam_gaps):.2f}, elsewhere {off(other_gaps):.2f}")
+    assert off(seam_gaps) <= 0.35, (off(seam_gaps), off(other_gaps))
+    assert np.mean(seam_gaps) <= 1.5 * np.mean(other_gaps), seam_gaps
