@@ -17,6 +17,9 @@ constexpr double kSameFacing = 0.9;  // cos 25 degrees
 /// A region's columns may be spread or packed up to this factor of the learned spacing to keep
 /// the density (lattice_line).
 constexpr double kSpacingStretch = 1.2;
+/// A laid light needs its region's surface this many voxels around it in the region's plane
+/// (surrounded).
+constexpr double kEdgeReach = 1.0;
 
 /// A region's box in its (s, t) coordinates.
 struct RegionFrame {
@@ -176,6 +179,32 @@ std::vector<double> lattice_line(double lo, double hi, double spacing, double m0
   const double start = lo + m0 + 0.5 * (fit - (count - 1) * step);
   for (int q = 0; q < count; ++q) out.push_back(start + q * step);
   return out;
+}
+
+/// True when the region's surface goes on around p: `reach` (world units) from p in each of 8
+/// directions of the region's plane (+-s, +-t and the diagonals), some shell voxel facing like the
+/// region has its closest point within 0.8 h of that point of the region's plane.  A point in a
+/// hole of its part's wall (a window opening whose frame is another part, with a ledge on top) or
+/// past the wall's edge is not: a light there would stand off whatever fills the hole.
+bool surrounded(const VoxelShell& shell, const detail::SynthVoxelLookup& lookup,
+                const RegionFrame& f, const Vector3d& p, double reach) {
+  const double h = shell.voxel_size;
+  constexpr double kD = 0.70710678118654752;
+  constexpr double kDirs[8][2] = {{1, 0},   {-1, 0},   {0, 1},    {0, -1},
+                                  {kD, kD}, {kD, -kD}, {-kD, kD}, {-kD, -kD}};
+  for (const auto& d : kDirs) {
+    const Vector3d q = p + reach * (d[0] * f.s + d[1] * f.t);
+    bool found = false;
+    for (int v : lookup.within(q, 1.75 * h)) {
+      if (shell.normal.row(v).dot(f.n) < kSameFacing) continue;
+      if ((shell.closest_point.row(v).transpose() - q).norm() <= 0.8 * h) {
+        found = true;
+        break;
+      }
+    }
+    if (!found) return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -339,6 +368,10 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     const RegionFrame f = region_frame(shell, lookup, reg, up, ref_s);
     if (std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h) < 0.25 * L.min_lit_area) continue;
     const bool wall = key < kRoofKey;
+    // The surface a light needs around it: kEdgeReach x h, but no more than half the example's
+    // smallest margin (a coarse grid's corner windows lie about a voxel from the edges).
+    const double reach = std::clamp(
+        0.5 * std::min({L.margin_s0, L.margin_s1, L.margin_t0, L.margin_t1}), 0.0, kEdgeReach * h);
     const std::vector<double> cols = lattice_line(f.s0, f.s1, L.spacing_s, L.margin_s0, L.margin_s1,
                                                   true, 1.0 * h, L.per_length_s * (f.s1 - f.s0));
     const std::vector<double> rows =
@@ -375,6 +408,7 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
           }
         }
         if (ledge || best < 0 || used[static_cast<std::size_t>(best)]) continue;
+        if (!surrounded(shell, lookup, f, best_at, reach)) continue;
         used[static_cast<std::size_t>(best)] = 1;
         // The example light of this kind nearest in relative box position.
         const Eigen::Vector2d rel((s - f.s0) / std::max(f.s1 - f.s0, h),

@@ -85,10 +85,12 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
 /// centred on it and repeated cyclically, rows from the bottom, rows past its top repeating all
 /// but its bottom row), each lattice point snapped to the shell voxel facing like the region
 /// (normals within 25 degrees) nearest to it along the surface, within 1 h (a point off the region,
-/// e.g. past a gable's slope, is dropped), at most one light per voxel; regions of an unlit kind
-/// get none.  A wall sector absent from the example takes the walls' pooled lattice.  source_a =
-/// source_b = the example light of the same kind nearest in relative box position (normals
-/// compared through to_example), blend 0.
+/// e.g. past a gable's slope, is dropped, and so is one without its region's surface 1 h around it
+/// (at most half the smallest margin) in the region's plane: in a hole of its part, e.g. a window
+/// opening whose frame and ledge are another part), at most one light per voxel; regions of an
+/// unlit kind get none.  A wall sector absent from the example takes the walls' pooled lattice.
+/// source_a = source_b = the example light of the same kind nearest in relative box position
+/// (normals compared through to_example), blend 0.
 /// @param[in] to_example  rotation taking target world directions to the example's (identity
 ///                        for buildings standing the same way up).
 Placements lay_facade_lights(const FacadeLightModel& model, const VoxelShell& shell,

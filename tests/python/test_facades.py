@@ -137,9 +137,11 @@ def test_kenney_houses_lit_from_a_hand_lit_one(native, target):
     got = transfer((Ve, Fe), lights, (Vt, Ft))
     k = kinds(native, Vt, Ft, got)
     assert len(got) > 0
-    # Through the default pipeline the target is segmented and each part refined: 2 of 127
-    # lights on small-c end up standing off a ledge's top (measured); at most 2 % off walls.
-    assert np.sum(k != "wall") <= 0.02 * len(got), (target, np.unique(k, return_counts=True))
+    # Through the default pipeline the target is segmented: small-c's wall block is a part with
+    # holes where its window boxes (other parts, a ledge on top) sit.  A lattice point in such a
+    # hole stood off the ledge's top after refinement onto the whole mesh (2 of 127 lights on
+    # main); the lattice now needs its wall's surface around each light, so none is off a wall.
+    assert np.all(k == "wall"), (target, np.unique(k, return_counts=True))
     # The synthesis itself, on the whole buildings, puts none off the walls.
     h = native.voxel_size_for(np.vstack([Ve, Vt]), 64)
     es, ts = native.voxelize_shell(Ve, Fe, h), native.voxelize_shell(Vt, Ft, h)
