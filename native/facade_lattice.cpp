@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <unordered_set>
 
 #include "detail/synth_voxel_lookup.h"
 
@@ -17,6 +18,9 @@ constexpr double kSameFacing = 0.9;  // cos 25 degrees
 /// A region's columns may be spread or packed up to this factor of the learned spacing to keep
 /// the density (lattice_line).
 constexpr double kSpacingStretch = 1.2;
+/// ... when the real count passes the whole count that fits by this much (a half would make a
+/// count halfway between two a toss-up: it keeps the spacing).
+constexpr double kRoundUp = 0.55;
 /// A laid light needs its region's surface this many voxels around it in the region's plane
 /// (surrounded).
 constexpr double kEdgeReach = 1.0;
@@ -71,11 +75,26 @@ RegionFrame region_frame(const VoxelShell& shell, const detail::SynthVoxelLookup
     f.t0 = std::min(f.t0, d.dot(f.t));
     f.t1 = std::max(f.t1, d.dot(f.t));
   };
+  auto extend_projected = [&](const Vector3d& d) {
+    f.s0 = std::min(f.s0, d.dot(f.s));
+    f.s1 = std::max(f.s1, d.dot(f.s));
+    f.t0 = std::min(f.t0, d.dot(f.t));
+    f.t1 = std::max(f.t1, d.dot(f.t));
+  };
+  const std::unordered_set<int> reg_set(reg.voxels.begin(), reg.voxels.end());
   for (int v : reg.voxels) {
     extend(v);
     for (int w : lookup.within(shell.centers.row(v).transpose(), 1.75 * h)) {
       const Vector3d d = shell.closest_point.row(w).transpose() - f.origin;
-      if (std::abs(d.dot(f.n)) <= 0.01 * h) extend(w);
+      if (std::abs(d.dot(f.n)) <= 0.01 * h) {
+        extend(w);
+      } else if (std::abs(d.dot(f.n)) <= 0.5 * h && reg_set.count(w) == 0 &&
+                 shell.normal.row(w).dot(f.n) < kSameFacing) {
+        // A neighbour on the next face within h / 2 of the plane (its closest point by the
+        // edge): projected, it reaches the edge, which no voxel's closest point need touch (a
+        // box edge between voxel centres) -- so both sides of a box get the same box.
+        extend_projected(d - d.dot(f.n) * f.n);
+      }
     }
   }
   return f;
@@ -145,13 +164,13 @@ double spacing_of(const std::vector<double>& c, bool& regular, int& slots) {
 }
 
 /// Positions of a lattice along one box side: points between the margins, `spacing` apart.
-/// Centred lines (columns) with an `ideal` count (> 0: the example's columns per length x the
-/// side) take n = the count that fits at the spacing (1 slack), or n + 1 packed evenly down to
-/// spacing / kSpacingStretch, whichever has the smaller |count / ideal - 1| + |spacing' /
-/// spacing - 1|; so a narrow wall does not lose a column's density to rounding down.  Rows
+/// Centred lines (columns) take n = the count that fits at the spacing (1 slack), or n + 1 when
+/// the real count room / spacing + 1 passes n by kRoundUp or more, spread evenly over the room but
+/// packed no closer than spacing / kSpacingStretch (the margins give way); so a narrow wall does
+/// not lose a column's density to rounding down.  Rows
 /// (uncentred: floors) keep the spacing from the bottom margin up.
 std::vector<double> lattice_line(double lo, double hi, double spacing, double m0, double m1,
-                                 bool centre, double slack, double ideal = 0.0) {
+                                 bool centre, double slack) {
   const double room = (hi - lo) - m0 - m1;
   std::vector<double> out;
   if (room < -slack) return out;
@@ -167,14 +186,9 @@ std::vector<double> lattice_line(double lo, double hi, double spacing, double m0
   }
   int count = n;
   double step = spacing;
-  if (ideal > 0) {
-    const double packed = std::max(fit / n, spacing / kSpacingStretch);
-    const double keep = std::abs(n / ideal - 1.0);
-    const double more = std::abs((n + 1) / ideal - 1.0) + std::abs(packed / spacing - 1.0);
-    if (more < keep) {
-      count = n + 1;
-      step = packed;
-    }
+  if (fit / spacing + 1.0 - n >= kRoundUp) {
+    count = n + 1;
+    step = std::max(fit / n, spacing / kSpacingStretch);
   }
   const double start = lo + m0 + 0.5 * (fit - (count - 1) * step);
   for (int q = 0; q < count; ++q) out.push_back(start + q * step);
@@ -267,7 +281,7 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
 
   // Lattices per region, then per kind.
   struct PerKind {
-    std::vector<double> ss, st, s0, s1, t0, t1, fill, per_length;
+    std::vector<double> ss, st, s0, s1, t0, t1, fill;
   };
   std::array<PerKind, kFacadeKeys> per;
   std::array<int, kFacadeKeys> best_lights{};
@@ -302,7 +316,6 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     k.t0.push_back(ct.front() - f.t0);
     k.t1.push_back(f.t1 - ct.back());
     k.fill.push_back(static_cast<double>(on[ur].size()) / static_cast<double>(slots_s * slots_t));
-    k.per_length.push_back(static_cast<double>(slots_s) / std::max(f.s1 - f.s0, h));
     FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
     const double box = std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h);
     L.min_lit_area =
@@ -333,7 +346,6 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     L.margin_t0 = median(k.t0);
     L.margin_t1 = median(k.t1);
     L.fill = median(k.fill);
-    L.per_length_s = median(k.per_length);
     if (L.fill < 0.3) m.lattice_like = false;
   }
   return m;
@@ -372,8 +384,8 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     // smallest margin (a coarse grid's corner windows lie about a voxel from the edges).
     const double reach = std::clamp(
         0.5 * std::min({L.margin_s0, L.margin_s1, L.margin_t0, L.margin_t1}), 0.0, kEdgeReach * h);
-    const std::vector<double> cols = lattice_line(f.s0, f.s1, L.spacing_s, L.margin_s0, L.margin_s1,
-                                                  true, 1.0 * h, L.per_length_s * (f.s1 - f.s0));
+    const std::vector<double> cols =
+        lattice_line(f.s0, f.s1, L.spacing_s, L.margin_s0, L.margin_s1, true, 1.0 * h);
     const std::vector<double> rows =
         lattice_line(f.t0, f.t1, L.spacing_t, L.margin_t0, L.margin_t1, !wall, 1.0 * h);
     const int offset = (static_cast<int>(cols.size()) - L.slots_s) / 2;

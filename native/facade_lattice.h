@@ -31,11 +31,8 @@ struct FacadeLattice {
   double margin_t0 = 0.0;  ///< first row's distance from the region's bottom (t) edge.
   double margin_t1 = 0.0;  ///< last row's distance from the top edge.
   double fill = 1.0;       ///< lights / (rows x columns) on the example's regions (1 = full).
-  /// Columns per world unit of region width (median over the lit regions): a target region's
-  /// column count is chosen against per_length_s x its width (lay_facade_lights).
-  double per_length_s = 0.0;
-  int lights = 0;     ///< example lights on regions of this kind.
-  double area = 0.0;  ///< example area of those regions, world units^2 (voxels x h^2 / 1.7).
+  int lights = 0;          ///< example lights on regions of this kind.
+  double area = 0.0;       ///< example area of those regions, world units^2 (voxels x h^2 / 1.7).
   /// The smallest box area (world units^2) of a lit example region of this kind: a target region
   /// under a quarter of it (a cornice strip, a sill) gets no lights.
   double min_lit_area = 0.0;
@@ -79,18 +76,18 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
 
 /// Lays the learned lattices on a target building's major regions: a region of a lit kind (box
 /// area at least a quarter of min_lit_area) gets the kind's lattice (columns centred in the box
-/// between the margins; the count that fits at the learned spacing, or one more, packed evenly
-/// down to spacing / 1.2, when that is nearer per_length_s x width in density and spacing
-/// together; rows from the bottom margin up), thinned by the kind's mask (columns
-/// centred on it and repeated cyclically, rows from the bottom, rows past its top repeating all
-/// but its bottom row), each lattice point snapped to the shell voxel facing like the region
-/// (normals within 25 degrees) nearest to it along the surface, within 1 h (a point off the region,
-/// e.g. past a gable's slope, is dropped, and so is one without its region's surface 1 h around it
-/// (at most half the smallest margin) in the region's plane: in a hole of its part, e.g. a window
-/// opening whose frame and ledge are another part), at most one light per voxel; regions of an
-/// unlit kind get none.  A wall sector absent from the example takes the walls' pooled lattice.
-/// source_a = source_b = the example light of the same kind nearest in relative box position
-/// (normals compared through to_example), blend 0.
+/// between the margins; the count that fits at the learned spacing, or one more when the real
+/// count between the margins passes it by 0.55 or more, spread evenly, packed no closer than
+/// spacing / 1.2; rows from the bottom margin up), thinned by the kind's mask (columns centred on
+/// it and repeated cyclically, rows from the bottom, rows past its top repeating all but its bottom
+/// row), each lattice point snapped to the shell voxel facing like the region (normals within 25
+/// degrees) nearest to it along the surface, within 1 h (a point off the region, e.g. past a
+/// gable's slope, is dropped, and so is one without its region's surface 1 h around it (at most
+/// half the smallest margin) in the region's plane: in a hole of its part, e.g. a window opening
+/// whose frame and ledge are another part), at most one light per voxel; regions of an unlit kind
+/// get none.  A wall sector absent from the example takes the walls' pooled lattice. source_a =
+/// source_b = the example light of the same kind nearest in relative box position (normals compared
+/// through to_example), blend 0.
 /// @param[in] to_example  rotation taking target world directions to the example's (identity
 ///                        for buildings standing the same way up).
 Placements lay_facade_lights(const FacadeLightModel& model, const VoxelShell& shell,

@@ -82,6 +82,9 @@ DENSITY = len(WINDOWS) / (2 * (6 + 4) * 12)
         ("low wide", box((0, 0, 0), (24, 12, 4)), 2 * (24 + 12) * 4),
         ("L-shape", stepped_block([[1, 1, 1], [1, 0, 0], [1, 0, 0]], 4.0, 12.0), 48 * 12),
         ("U-shape", stepped_block([[1, 1, 1], [1, 0, 1]], 4.0, 8.0), 48 * 8),
+        # Narrow walls: 4.6 and 3.4 columns' worth (whole counts of 4 and 3 kept 0.875).
+        ("narrow", box((0, 0, 0), (4.6, 3.4, 12)), 2 * (4.6 + 3.4) * 12),
+        ("narrow, low", box((0, 0, 0), (3.6, 2.5, 9)), 2 * (3.6 + 2.5) * 9),
     ],
 )
 def test_tower_windows_onto_other_buildings(native, name, target, wall_area):
@@ -89,7 +92,12 @@ def test_tower_windows_onto_other_buildings(native, name, target, wall_area):
     k = kinds(native, *target, got)
     assert np.sum(k == "roof") == 0 and np.sum(k == "underside") == 0, name
     density = np.sum(k == "wall") / wall_area
-    assert abs(density / DENSITY - 1) <= 0.15, (name, density / DENSITY)
+    tolerance = 0.08 if name.startswith("narrow") else 0.15
+    assert abs(density / DENSITY - 1) <= tolerance, (name, density / DENSITY)
+    # Spacing kept within the packing limit (1.2): median nearest-neighbour distance / 1 m.
+    d = np.linalg.norm(got[:, None] - got[None], axis=2)
+    np.fill_diagonal(d, np.inf)
+    assert 1 / 1.2 - 0.02 <= np.median(d.min(axis=1)) <= 1.2, name
 
 
 def kenney(name):
