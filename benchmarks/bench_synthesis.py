@@ -10,6 +10,8 @@ of 248 window lights, transferred onto itself and onto a 2x taller copy.  Each f
 median of --repeat runs in this process.  Shown: voxelization + frame, the synthesis transfer
 alone, the paper's figure as a ratio (paper / ours: above 1 means faster than the paper), and the
 synthesis against the voxelization of the same mesh measured in the same run (the baseline).
+The box building goes the facade-lattice path; a round tower (radius 5 m -> 7.05 m, 64 facets,
+a light every 1.5 m of arc on 4 rows) times the texture path (periodic quilting of the unwrap).
 """
 
 from __future__ import annotations
@@ -116,7 +118,34 @@ def main() -> int:
         f"  synthesis         {t_tall:8.3f} s   paper / ours = "
         f"{PAPER_SYNTHESIS_SECONDS / t_tall:.1f}"
     )
+    V, F = cylinder(5.0, 12.0)
+    Vt, Ft = cylinder(7.05, 12.0)
+    n = int(round(2 * np.pi * 5.0 / 1.5))
+    a = 2 * np.pi * np.arange(n) / n
+    ring = np.array([[5.05 * np.cos(t), 5.05 * np.sin(t), z] for z in (1.5, 4.5, 7.5, 10.5)
+                     for t in a])  # fmt: skip
+    ht = m.voxel_size_for(np.vstack([V, Vt]), 64)
+    es, ef = prepare(V, F, ht)
+    ts, tf = prepare(Vt, Ft, ht)
+    tf = m.align_frame(ef, es.centers, tf, ts.centers)
+    t_round, out = median_seconds(lambda: m.transfer_synthesis(es, ef, ring, ts, tf), args.repeat)
+    ratio = (len(out["voxel"]) / 7.05) / (len(ring) / 5.0)
+    print(f"round tower r 5 -> 7.05, resolution 64 ({out['kind']}): {len(out['voxel'])} lights, "
+          f"density ratio {ratio:.3f}")
+    print(f"  synthesis         {t_round:8.3f} s")
     return 0
+
+
+def cylinder(r, height, n=64):
+    a = np.linspace(-np.pi, np.pi, n, endpoint=False) + np.pi / n
+    ring = np.c_[r * np.cos(a), r * np.sin(a)]
+    V = np.r_[np.c_[ring, np.zeros(n)], np.c_[ring, np.full(n, height)],
+              [[0, 0, 0], [0, 0, height]]]  # fmt: skip
+    F = []
+    for i in range(n):
+        j = (i + 1) % n
+        F += [[i, j, n + j], [i, n + j, n + i], [2 * n, j, i], [2 * n + 1, n + i, n + j]]
+    return np.array(V, float), np.array(F)
 
 
 if __name__ == "__main__":
