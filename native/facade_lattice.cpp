@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <unordered_set>
 
 #include "detail/synth_voxel_lookup.h"
 
@@ -14,6 +15,15 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kSameFacing = 0.9;  // cos 25 degrees
+/// A region's columns may be spread or packed up to this factor of the learned spacing to keep
+/// the density (lattice_line).
+constexpr double kSpacingStretch = 1.2;
+/// ... when the real count passes the whole count that fits by this much (a half would make a
+/// count halfway between two a toss-up: it keeps the spacing).
+constexpr double kRoundUp = 0.55;
+/// A laid light needs its region's surface this many voxels around it in the region's plane
+/// (surrounded).
+constexpr double kEdgeReach = 1.0;
 
 /// A region's box in its (s, t) coordinates.
 struct RegionFrame {
@@ -65,11 +75,26 @@ RegionFrame region_frame(const VoxelShell& shell, const detail::SynthVoxelLookup
     f.t0 = std::min(f.t0, d.dot(f.t));
     f.t1 = std::max(f.t1, d.dot(f.t));
   };
+  auto extend_projected = [&](const Vector3d& d) {
+    f.s0 = std::min(f.s0, d.dot(f.s));
+    f.s1 = std::max(f.s1, d.dot(f.s));
+    f.t0 = std::min(f.t0, d.dot(f.t));
+    f.t1 = std::max(f.t1, d.dot(f.t));
+  };
+  const std::unordered_set<int> reg_set(reg.voxels.begin(), reg.voxels.end());
   for (int v : reg.voxels) {
     extend(v);
     for (int w : lookup.within(shell.centers.row(v).transpose(), 1.75 * h)) {
       const Vector3d d = shell.closest_point.row(w).transpose() - f.origin;
-      if (std::abs(d.dot(f.n)) <= 0.01 * h) extend(w);
+      if (std::abs(d.dot(f.n)) <= 0.01 * h) {
+        extend(w);
+      } else if (std::abs(d.dot(f.n)) <= 0.5 * h && reg_set.count(w) == 0 &&
+                 shell.normal.row(w).dot(f.n) < kSameFacing) {
+        // A neighbour on the next face within h / 2 of the plane (its closest point by the
+        // edge): projected, it reaches the edge, which no voxel's closest point need touch (a
+        // box edge between voxel centres) -- so both sides of a box get the same box.
+        extend_projected(d - d.dot(f.n) * f.n);
+      }
     }
   }
   return f;
@@ -138,7 +163,12 @@ double spacing_of(const std::vector<double>& c, bool& regular, int& slots) {
   return m;
 }
 
-/// Positions of a lattice along one box side: n points `spacing` apart between the margins.
+/// Positions of a lattice along one box side: points between the margins, `spacing` apart.
+/// Centred lines (columns) take n = the count that fits at the spacing (1 slack), or n + 1 when
+/// the real count room / spacing + 1 passes n by kRoundUp or more, spread evenly over the room but
+/// packed no closer than spacing / kSpacingStretch (the margins give way); so a narrow wall does
+/// not lose a column's density to rounding down.  Rows
+/// (uncentred: floors) keep the spacing from the bottom margin up.
 std::vector<double> lattice_line(double lo, double hi, double spacing, double m0, double m1,
                                  bool centre, double slack) {
   const double room = (hi - lo) - m0 - m1;
@@ -148,10 +178,47 @@ std::vector<double> lattice_line(double lo, double hi, double spacing, double m0
     out.push_back(lo + m0 + (centre ? 0.5 * std::max(room, 0.0) : 0.0));
     return out;
   }
-  const int n = static_cast<int>(std::floor((std::max(room, 0.0) + slack) / spacing)) + 1;
-  const double start = lo + m0 + (centre ? 0.5 * (std::max(room, 0.0) - (n - 1) * spacing) : 0.0);
-  for (int q = 0; q < n; ++q) out.push_back(start + q * spacing);
+  const double fit = std::max(room, 0.0);
+  const int n = static_cast<int>(std::floor((fit + slack) / spacing)) + 1;
+  if (!centre) {
+    for (int q = 0; q < n; ++q) out.push_back(lo + m0 + q * spacing);
+    return out;
+  }
+  int count = n;
+  double step = spacing;
+  if (fit / spacing + 1.0 - n >= kRoundUp) {
+    count = n + 1;
+    step = std::max(fit / n, spacing / kSpacingStretch);
+  }
+  const double start = lo + m0 + 0.5 * (fit - (count - 1) * step);
+  for (int q = 0; q < count; ++q) out.push_back(start + q * step);
   return out;
+}
+
+/// True when the region's surface goes on around p: `reach` (world units) from p in each of 8
+/// directions of the region's plane (+-s, +-t and the diagonals), some shell voxel facing like the
+/// region has its closest point within 0.8 h of that point of the region's plane.  A point in a
+/// hole of its part's wall (a window opening whose frame is another part, with a ledge on top) or
+/// past the wall's edge is not: a light there would stand off whatever fills the hole.
+bool surrounded(const VoxelShell& shell, const detail::SynthVoxelLookup& lookup,
+                const RegionFrame& f, const Vector3d& p, double reach) {
+  const double h = shell.voxel_size;
+  constexpr double kD = 0.70710678118654752;
+  constexpr double kDirs[8][2] = {{1, 0},   {-1, 0},   {0, 1},    {0, -1},
+                                  {kD, kD}, {kD, -kD}, {-kD, kD}, {-kD, -kD}};
+  for (const auto& d : kDirs) {
+    const Vector3d q = p + reach * (d[0] * f.s + d[1] * f.t);
+    bool found = false;
+    for (int v : lookup.within(q, 1.75 * h)) {
+      if (shell.normal.row(v).dot(f.n) < kSameFacing) continue;
+      if ((shell.closest_point.row(v).transpose() - q).norm() <= 0.8 * h) {
+        found = true;
+        break;
+      }
+    }
+    if (!found) return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -313,6 +380,10 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     const RegionFrame f = region_frame(shell, lookup, reg, up, ref_s);
     if (std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h) < 0.25 * L.min_lit_area) continue;
     const bool wall = key < kRoofKey;
+    // The surface a light needs around it: kEdgeReach x h, but no more than half the example's
+    // smallest margin (a coarse grid's corner windows lie about a voxel from the edges).
+    const double reach = std::clamp(
+        0.5 * std::min({L.margin_s0, L.margin_s1, L.margin_t0, L.margin_t1}), 0.0, kEdgeReach * h);
     const std::vector<double> cols =
         lattice_line(f.s0, f.s1, L.spacing_s, L.margin_s0, L.margin_s1, true, 1.0 * h);
     const std::vector<double> rows =
@@ -349,6 +420,7 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
           }
         }
         if (ledge || best < 0 || used[static_cast<std::size_t>(best)]) continue;
+        if (!surrounded(shell, lookup, f, best_at, reach)) continue;
         used[static_cast<std::size_t>(best)] = 1;
         // The example light of this kind nearest in relative box position.
         const Eigen::Vector2d rel((s - f.s0) / std::max(f.s1 - f.s0, h),

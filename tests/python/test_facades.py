@@ -82,6 +82,9 @@ DENSITY = len(WINDOWS) / (2 * (6 + 4) * 12)
         ("low wide", box((0, 0, 0), (24, 12, 4)), 2 * (24 + 12) * 4),
         ("L-shape", stepped_block([[1, 1, 1], [1, 0, 0], [1, 0, 0]], 4.0, 12.0), 48 * 12),
         ("U-shape", stepped_block([[1, 1, 1], [1, 0, 1]], 4.0, 8.0), 48 * 8),
+        # Narrow walls: 4.6 and 3.4 columns' worth (whole counts of 4 and 3 kept 0.875).
+        ("narrow", box((0, 0, 0), (4.6, 3.4, 12)), 2 * (4.6 + 3.4) * 12),
+        ("narrow, low", box((0, 0, 0), (3.6, 2.5, 9)), 2 * (3.6 + 2.5) * 9),
     ],
 )
 def test_tower_windows_onto_other_buildings(native, name, target, wall_area):
@@ -89,7 +92,12 @@ def test_tower_windows_onto_other_buildings(native, name, target, wall_area):
     k = kinds(native, *target, got)
     assert np.sum(k == "roof") == 0 and np.sum(k == "underside") == 0, name
     density = np.sum(k == "wall") / wall_area
-    assert abs(density / DENSITY - 1) <= 0.15, (name, density / DENSITY)
+    tolerance = 0.08 if name.startswith("narrow") else 0.15
+    assert abs(density / DENSITY - 1) <= tolerance, (name, density / DENSITY)
+    # Spacing kept within the packing limit (1.2): median nearest-neighbour distance / 1 m.
+    d = np.linalg.norm(got[:, None] - got[None], axis=2)
+    np.fill_diagonal(d, np.inf)
+    assert 1 / 1.2 - 0.02 <= np.median(d.min(axis=1)) <= 1.2, name
 
 
 def kenney(name):
@@ -137,9 +145,11 @@ def test_kenney_houses_lit_from_a_hand_lit_one(native, target):
     got = transfer((Ve, Fe), lights, (Vt, Ft))
     k = kinds(native, Vt, Ft, got)
     assert len(got) > 0
-    # Through the default pipeline the target is segmented and each part refined: 2 of 127
-    # lights on small-c end up standing off a ledge's top (measured); at most 2 % off walls.
-    assert np.sum(k != "wall") <= 0.02 * len(got), (target, np.unique(k, return_counts=True))
+    # Through the default pipeline the target is segmented: small-c's wall block is a part with
+    # holes where its window boxes (other parts, a ledge on top) sit.  A lattice point in such a
+    # hole stood off the ledge's top after refinement onto the whole mesh (2 of 127 lights on
+    # main); the lattice now needs its wall's surface around each light, so none is off a wall.
+    assert np.all(k == "wall"), (target, np.unique(k, return_counts=True))
     # The synthesis itself, on the whole buildings, puts none off the walls.
     h = native.voxel_size_for(np.vstack([Ve, Vt]), 64)
     es, ts = native.voxelize_shell(Ve, Fe, h), native.voxelize_shell(Vt, Ft, h)
