@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -377,17 +378,30 @@ TEST(MeshIntake, CleanComponentsSkipCgalsRepairAndUncleanOnesGetIt) {
 }
 
 TEST(MeshIntake, IsCancelledWithinItsPieces) {
+  // 160 tori (512k faces) take a few hundred milliseconds, so the first progress call (after
+  // kPollInterval) comes mid-way through the pieces; cancelling there must stop the intake
+  // before its end, whatever the machine's speed.
   std::vector<Eigen::RowVector3d> V;
   std::vector<Eigen::RowVector3i> F;
-  for (int t = 0; t < 40; ++t) append_torus(V, F, 40, Eigen::RowVector3d(7.0 * t, 0, 0));
+  for (int t = 0; t < 160; ++t) append_torus(V, F, 40, Eigen::RowVector3d(7.0 * t, 0, 0));
   std::swap(F[5](1), F[5](2));  // one unclean component
   const lt::TriangleMesh soup = to_mesh(V, F);
   int calls = 0;
+  double cancelled_at = -1.0;
+  auto asked = std::chrono::steady_clock::now();
   EXPECT_THROW(lt::intake_mesh(soup.V, soup.F, {},
-                               [&](double, const std::string& stage) {
+                               [&](double fraction, const std::string& stage) {
                                  EXPECT_EQ(stage, "mesh intake");
-                                 return ++calls < 2;
+                                 ++calls;
+                                 cancelled_at = fraction;
+                                 asked = std::chrono::steady_clock::now();
+                                 return false;
                                }),
                lt::Cancelled);
-  EXPECT_EQ(calls, 2);
+  const double latency =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - asked).count();
+  EXPECT_EQ(calls, 1);
+  EXPECT_GT(cancelled_at, 0.0);
+  EXPECT_LT(cancelled_at, 0.95);  // mid-way, not at the end
+  EXPECT_LT(latency, 1.0);
 }
