@@ -79,7 +79,8 @@ inline constexpr std::array<ParameterRange, 19> kParameterRanges{{
      "largest log-SDF difference (plus concavity) at which adjacent parts merge: 0 merges none",
      "segmentation"},
     {"concavity_weight", ParameterType::real, 0, 100, false, false, false, 0, 0,
-     "weight of a boundary's convexity in that merge cost: 0 ignores it", "segmentation"},
+     "weight of a boundary's mean concave dihedral angle in that merge cost: 0 ignores it",
+     "segmentation"},
 }};
 
 /// The range of parameter `name`.

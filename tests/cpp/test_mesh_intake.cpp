@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "detail/cancel_flag.h"
 #include "mesh_intake.h"
 #include "mesh_io.h"
 #include "progress.h"
@@ -379,8 +380,8 @@ TEST(MeshIntake, CleanComponentsSkipCgalsRepairAndUncleanOnesGetIt) {
 
 TEST(MeshIntake, IsCancelledWithinItsPieces) {
   // 160 tori (512k faces) take a few hundred milliseconds, so the first progress call (after
-  // kPollInterval) comes mid-way through the pieces; cancelling there must stop the intake
-  // before its end, whatever the machine's speed.
+  // kPollInterval) comes mid-way through the pieces (at the weld's start under a sanitizer,
+  // whose set-up takes longer); cancelling there must stop the intake before its end.
   std::vector<Eigen::RowVector3d> V;
   std::vector<Eigen::RowVector3i> F;
   for (int t = 0; t < 160; ++t) append_torus(V, F, 40, Eigen::RowVector3d(7.0 * t, 0, 0));
@@ -388,7 +389,8 @@ TEST(MeshIntake, IsCancelledWithinItsPieces) {
   const lt::TriangleMesh soup = to_mesh(V, F);
   int calls = 0;
   double cancelled_at = -1.0;
-  auto asked = std::chrono::steady_clock::now();
+  const auto started = std::chrono::steady_clock::now();
+  auto asked = started;
   EXPECT_THROW(lt::intake_mesh(soup.V, soup.F, {},
                                [&](double fraction, const std::string& stage) {
                                  EXPECT_EQ(stage, "mesh intake");
@@ -401,7 +403,10 @@ TEST(MeshIntake, IsCancelledWithinItsPieces) {
   const double latency =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - asked).count();
   EXPECT_EQ(calls, 1);
-  EXPECT_GT(cancelled_at, 0.0);
-  EXPECT_LT(cancelled_at, 0.95);  // mid-way, not at the end
+  // After a poll interval of work (the flag calls no sooner), and before the end.
+  EXPECT_GE(std::chrono::duration<double>(asked - started).count(),
+            0.9 * lt::detail::kPollInterval);
+  EXPECT_GE(cancelled_at, 0.0);
+  EXPECT_LT(cancelled_at, 0.95);
   EXPECT_LT(latency, 1.0);
 }
