@@ -28,7 +28,7 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "python"))
 
-from shapes import box, found_extra  # noqa: E402
+from shapes import box, cylinder, found_extra  # noqa: E402
 from test_facades import hand_windows, kenney, kinds, stepped_block, tower_windows  # noqa: E402
 
 
@@ -93,18 +93,6 @@ def nn_spacing(points):
     d = np.linalg.norm(points[:, None] - points[None], axis=2)
     np.fill_diagonal(d, np.inf)
     return float(np.median(d.min(axis=1)))
-
-
-def cylinder(r, height, n=64):
-    a = np.linspace(-np.pi, np.pi, n, endpoint=False) + np.pi / n
-    ring = np.c_[r * np.cos(a), r * np.sin(a)]
-    V = np.r_[np.c_[ring, np.zeros(n)], np.c_[ring, np.full(n, height)],
-              [[0, 0, 0], [0, 0, height]]]  # fmt: skip
-    F = []
-    for i in range(n):
-        j = (i + 1) % n
-        F += [[i, j, n + j], [i, n + j, n + i], [2 * n, j, i], [2 * n + 1, n + i, n + j]]
-    return V, np.array(F, np.int32)
 
 
 def seam_gaps(native):

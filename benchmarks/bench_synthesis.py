@@ -17,11 +17,16 @@ a light every 1.5 m of arc on 4 rows) times the texture path (periodic quilting 
 from __future__ import annotations
 
 import argparse
+import pathlib
 import statistics
+import sys
 import time
 
 import numpy as np
 from light_transfer import native
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests" / "python"))
+from shapes import cylinder  # noqa: E402
 
 PAPER_SYNTHESIS_SECONDS = 3.752  # Hu & Wang 2018, 248 lights, 216 triangles
 
@@ -134,18 +139,6 @@ def main() -> int:
           f"density ratio {ratio:.3f}")
     print(f"  synthesis         {t_round:8.3f} s")
     return 0
-
-
-def cylinder(r, height, n=64):
-    a = np.linspace(-np.pi, np.pi, n, endpoint=False) + np.pi / n
-    ring = np.c_[r * np.cos(a), r * np.sin(a)]
-    V = np.r_[np.c_[ring, np.zeros(n)], np.c_[ring, np.full(n, height)],
-              [[0, 0, 0], [0, 0, height]]]  # fmt: skip
-    F = []
-    for i in range(n):
-        j = (i + 1) % n
-        F += [[i, j, n + j], [i, n + j, n + i], [2 * n, j, i], [2 * n + 1, n + i, n + j]]
-    return np.array(V, float), np.array(F)
 
 
 if __name__ == "__main__":

@@ -19,6 +19,19 @@ def box(lo, hi):
     return V, _BOX_FACES.copy()
 
 
+def cylinder(r, height, n=64):
+    """Closed outward round tower: n facets of radius r around +Z, from z = 0 to height."""
+    a = np.linspace(-np.pi, np.pi, n, endpoint=False) + np.pi / n
+    ring = np.c_[r * np.cos(a), r * np.sin(a)]
+    V = np.r_[np.c_[ring, np.zeros(n)], np.c_[ring, np.full(n, height)],
+              [[0, 0, 0], [0, 0, height]]]  # fmt: skip
+    F = []
+    for i in range(n):
+        j = (i + 1) % n
+        F += [[i, j, n + j], [i, n + j, n + i], [2 * n, j, i], [2 * n + 1, n + i, n + j]]
+    return V, np.array(F, np.int32)
+
+
 def merge(parts):
     """Several (V, F) meshes as one."""
     Vs, Fs, n = [], [], 0

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from shapes import box, found_extra, window_lights
+from shapes import box, cylinder, found_extra, window_lights
 
 SPACING = 3.0
 
@@ -158,19 +158,6 @@ def test_real_tower_identity_and_stretch(native, shared_data, name):
     density = (len(out["voxel"]) / gt["valid_texels"]) / (len(lights) / ge["valid_texels"])
     assert 1 / 1.25 < density < 1.25
     assert 1.5 < len(out["voxel"]) / len(lights) < 2.5
-
-
-def cylinder(r, height, n=64):
-    """Closed outward round tower: n facets of radius r around +Z, from z = 0 to height."""
-    a = np.linspace(-np.pi, np.pi, n, endpoint=False) + np.pi / n
-    ring = np.c_[r * np.cos(a), r * np.sin(a)]
-    V = np.r_[np.c_[ring, np.zeros(n)], np.c_[ring, np.full(n, height)],
-              [[0, 0, 0], [0, 0, height]]]  # fmt: skip
-    F = []
-    for i in range(n):
-        j = (i + 1) % n
-        F += [[i, j, n + j], [i, n + j, n + i], [2 * n, j, i], [2 * n + 1, n + i, n + j]]
-    return V, np.array(F, np.int32)
 
 
 def test_round_tower_seam_is_periodic(native):
