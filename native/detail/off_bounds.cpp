@@ -83,6 +83,15 @@ std::string colour_problem(const std::vector<double>& entries, std::size_t first
 }  // namespace
 
 std::string off_reader_problem(const std::string& path, std::uintmax_t size) {
+  {
+    // CGAL 5.5's header parser sizes a binary file's halfedges as int(2.1 * (V + F)), undefined
+    // behaviour for counts past 2^30 read from any four bytes, before anything can check them:
+    // a binary header (BINARY among its first words) is refused before that parser runs.
+    std::ifstream words(path);
+    std::string word;
+    for (int k = 0; k < 4 && (words >> CGAL::skip_comment_OFF) && (words >> word); ++k)
+      if (word == "BINARY") return "line 1: binary OFF files are not read";
+  }
   std::ifstream in(path);  // as CGAL::IO::read_OFF opens it
   const CGAL::File_scanner_OFF scanner(in, false);
   if (!in || scanner.binary()) return "";  // CGAL refuses it, or reads binary (no such casts)
