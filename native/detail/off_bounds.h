@@ -20,7 +20,9 @@ namespace light_transfer::detail {
 ///    never sets;
 ///  - a file that ends before its declared vertices or faces, or a vertex line with fewer
 ///    numbers than its coordinates (CGAL refuses these too; this names the line).
-/// @param[in] path  any file: a binary OFF file, or one CGAL does not take for OFF, gives "".
+/// A binary OFF file (BINARY among the header's first words) is refused before CGAL's header
+/// parser runs: it computes int(2.1 * (V + F)) from the file's counts (undefined behaviour).
+/// @param[in] path  any file: one CGAL does not take for OFF gives "".
 /// @param[in] size  the file's size in bytes: counts the size cannot hold are left to the
 ///            caller's allocation bound ("").
 /// @return "" when nothing is wrong, else "line N: ..." naming the vertex or face.
