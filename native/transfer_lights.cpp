@@ -722,9 +722,10 @@ void intake_all(const std::vector<TriangleMesh>& example_meshes,
   const std::size_t n = ne + target_meshes.size();
   // One flag: a cancel stops every mesh.
   detail::CancelFlag cancel(progress, "mesh intake", 0.0, 0.02);
-  const ProgressCallback sub = cancel.sub();
   parallel_in_order(n, [&](std::size_t m) {
-    if (!cancel.poll(static_cast<double>(m) / static_cast<double>(n))) return;
+    const double from = static_cast<double>(m) / static_cast<double>(n);
+    if (!cancel.poll(from)) return;
+    const ProgressCallback sub = cancel.sub(from, from + 1.0 / static_cast<double>(n));
     if (m < ne)
       (*examples)[m] =
           intake_for_transfer(example_meshes[m], static_cast<int>(m), "example mesh", sub);

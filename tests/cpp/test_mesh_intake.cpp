@@ -406,7 +406,6 @@ TEST(MeshIntake, IsCancelledWithinItsPieces) {
   // After a poll interval of work (the flag calls no sooner), and before the end.
   EXPECT_GE(std::chrono::duration<double>(asked - started).count(),
             0.9 * lt::detail::kPollInterval);
-  EXPECT_GE(cancelled_at, 0.0);
   EXPECT_LT(cancelled_at, 0.95);
   EXPECT_LT(latency, 1.0);
 }

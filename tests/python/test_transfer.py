@@ -259,16 +259,18 @@ def test_auto_method_classifies(mesh, lights, method):
 
 
 _ROTATE = (rotation([0.3, 1.0, 0.2], 0.9), np.array([20.0, -5.0, 3.0]))
+# One MST and one synthesis example, each on its own place and moved (rigid).
+_LAYOUT_CASES = [
+    (winged_facade(), outline_lights(), "mst", False),
+    (winged_facade(), outline_lights(), "mst", True),
+    (tower(), tower_windows(), "synthesis", False),
+    (tower(), tower_windows(), "synthesis", True),
+]
 
 
 @pytest.mark.parametrize(
     "example, lights, method, moved_target",
-    [
-        (winged_facade(), outline_lights(), "mst", False),
-        (winged_facade(), outline_lights(), "mst", True),
-        (tower(), tower_windows(), "synthesis", False),
-        (tower(), tower_windows(), "synthesis", True),
-    ],
+    _LAYOUT_CASES,
     ids=["mst-identity", "mst-rigid", "synthesis-identity", "synthesis-rigid"],
 )
 def test_identity_and_rigid_motion(example, lights, method, moved_target):
@@ -654,12 +656,7 @@ def _stretched(mesh, factor=1.03):
 
 @pytest.mark.parametrize(
     "example, lights, method, moved_target",
-    [
-        (winged_facade(), outline_lights(), "mst", False),
-        (winged_facade(), outline_lights(), "mst", True),
-        (tower(), tower_windows(), "synthesis", False),
-        (tower(), tower_windows(), "synthesis", True),
-    ],
+    _LAYOUT_CASES,
     ids=["mst-near", "mst-near-rigid", "synthesis-near", "synthesis-near-rigid"],
 )
 def test_near_copies_are_solved_by_the_layout_methods(example, lights, method, moved_target):
