@@ -216,8 +216,8 @@ def scene_listing():
          tuple(sorted(ch.name for ch in c.children)), c.hide_viewport, c.hide_render)
         for c in bpy.data.collections)
     listing["lights"] = sorted(
-        (d.name, d.type, _plain(d.color), round(d.energy, 6),
-         round(getattr(d, "shadow_soft_size", 0.0), 6)) for d in bpy.data.lights)
+        (d.name, d.type, _plain(d.color), _plain(d.energy),
+         _plain(getattr(d, "shadow_soft_size", 0.0))) for d in bpy.data.lights)
     listing["meshes"] = sorted((m.name, _mesh(m)) for m in bpy.data.meshes)
     listing["materials"] = sorted(
         (m.name, _nodes(m.node_tree), tuple(_plain(m.diffuse_color))) for m in bpy.data.materials)

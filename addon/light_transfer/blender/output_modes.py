@@ -83,7 +83,7 @@ class MeshOutputWriter(scene_io.LightWriter):
                 if block is not None and scene_io.RUN_KEY in block and not any(
                         block == b for b, _ in self._renamed):
                     self._renamed.append((block, block.name))
-                    block.name = f"{block.name} (replaced)"
+                    block.name = scene_io.fitted_name(block.name, " (replaced)")
 
     def _placements(self):
         """(target, light indices) per target, in target name order."""
@@ -159,13 +159,14 @@ class MeshOutputWriter(scene_io.LightWriter):
             # child of an instancer); the viewport also shows it at the instancer's origin, which
             # is the group's first light.
             origin = np.asarray(lights.positions[group[0]], np.float64)
-            obj, _, _ = self._mesh_object(f"{target.name} lights {number}", target,
-                                          lights.positions[group] - origin,
+            name_here = scene_io.fitted_name(target.name, f" lights {number}")
+            obj, _, _ = self._mesh_object(name_here, target, lights.positions[group] - origin,
                                           np.zeros((0, 3), np.int64), group)
             obj.location = origin
             obj.instance_type = "VERTS"
-            data = bpy.data.lights[name]
-            light = bpy.data.objects.new(f"{target.name} lights {number} ({name})", data)
+            data = self._datablock(lights, int(group[0]))  # not by name: a library's may match
+            light = bpy.data.objects.new(
+                scene_io.fitted_name(target.name, f" lights {number} ({name})"), data)
             self._created.append(light)
             self._collection(target)[0].objects.link(light)
             light.parent = obj  # at the instancer's origin: each copy sits on a vertex
@@ -204,7 +205,8 @@ class MeshOutputWriter(scene_io.LightWriter):
         centres = np.asarray(lights.positions, np.float64)[ks]
         vertices = (centres[:, None, :] + sizes[:, None, None] * _OCTA[None]).reshape(-1, 3)
         faces = (_OCTA_FACES[None] + 6 * np.arange(len(ks))[:, None, None]).reshape(-1, 3)
-        obj, mesh, per = self._mesh_object(f"{target.name} glow", target, vertices, faces, ks)
+        obj, mesh, per = self._mesh_object(scene_io.fitted_name(target.name, " glow"), target,
+                                           vertices, faces, ks)
         colors = np.ones((len(ks), 4), np.float32)
         colors[:, :3] = np.asarray(lights.colors, np.float64)[ks]
         # Radiant exitance that gives the light's power from the shape's surface (W / m^2).

@@ -10,6 +10,8 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import gc
+import hashlib
+import re
 import time
 
 import bpy
@@ -93,28 +95,31 @@ def _local_mesh(obj, depsgraph):
     return co.reshape(-1, 3), faces.reshape(-1, 3), matrix
 
 
-def world_mesh(obj, depsgraph, cache=None) -> api.Mesh:
+def world_mesh(obj, depsgraph, cache=None, matrix=None, name=None) -> api.Mesh:
     """The evaluated mesh of obj in world space: vertices (n, 3) float64, faces (m, 3) int32.
     The faces of a mirrored object (world matrix of negative determinant) are reversed, so that
-    their normals point outwards in world space.
+    their normals point outwards in world space.  With matrix (an instance's world matrix), the
+    mesh is placed there instead of at the object's own world matrix.
 
     With a cache dict, objects sharing an unmodified mesh datablock (linked duplicates) read
     it once; each is then moved to world space in numpy."""
     key = obj.data.name_full if cache is not None and _shareable(obj) else None
     if key is not None and key in cache:
         co, faces = cache[key]
-        evaluated = obj.evaluated_get(depsgraph) if hasattr(obj, "evaluated_get") else obj
-        matrix = np.array(evaluated.matrix_world, dtype=np.float64)
+        if matrix is None:
+            evaluated = obj.evaluated_get(depsgraph) if hasattr(obj, "evaluated_get") else obj
+            own = np.array(evaluated.matrix_world, dtype=np.float64)
     else:
-        co, faces, matrix = _local_mesh(obj, depsgraph)
+        co, faces, own = _local_mesh(obj, depsgraph)
         if key is not None:
             cache[key] = (co, faces)
+    matrix = own if matrix is None else np.array(matrix, dtype=np.float64)
     vertices = co @ matrix[:3, :3].T + matrix[:3, 3]
     if np.linalg.det(matrix[:3, :3]) < 0.0:
         # A mirrored object (negative determinant): the world mesh keeps its normals pointing
         # outwards only with every triangle's winding reversed, as Blender itself shades it.
         faces = faces[:, ::-1].copy()
-    return api.Mesh(vertices, faces, obj.name)
+    return api.Mesh(vertices, faces, obj.name if name is None else name)
 
 
 def light_radius(light) -> float:
@@ -150,6 +155,40 @@ def _singular(matrix):
     return not values[-1] > 1e-12 * values[0]
 
 
+def _finite(matrix) -> bool:
+    return bool(np.isfinite(np.array(matrix, dtype=np.float64)).all())
+
+
+def example_instancers(collection):
+    """Objects of a collection (and its children) that instance a collection, by name."""
+    return [o for o in sorted(collection.all_objects, key=lambda o: o.name)
+            if o.instance_type == "COLLECTION" and o.instance_collection is not None
+            and not is_generated(o)]
+
+
+def evaluated_objects(view_layer):
+    """Pointers of the objects Blender evaluates in this view layer (their modifiers, drivers,
+    constraints and world matrices are current): in a collection that is neither excluded nor
+    disabled in viewports (the monitor icon), and not disabled themselves.  Objects hidden with
+    the eye icon are evaluated."""
+    found = set()
+
+    def walk(layer):
+        if layer.exclude or layer.collection.hide_viewport:
+            return
+        found.update(o.as_pointer() for o in layer.collection.objects)
+        for child in layer.children:
+            walk(child)
+
+    walk(view_layer.layer_collection)
+    return found
+
+
+NOT_EVALUATED = ("Blender does not evaluate it: it is disabled in viewports (the monitor icon), "
+                 "or its collection is excluded or not in this view layer; hide it with the eye "
+                 "icon instead")
+
+
 def target_candidates(context, source, collection, example):
     """Target objects named by the settings: the selection or a collection, minus the example."""
     if source == "COLLECTION":
@@ -180,22 +219,84 @@ def read_inputs(context, example, target_objects, progress=None) -> Inputs:
     return reader.inputs
 
 
+class _Seen:
+    """An object of the example seen through a collection instance: the source object, its
+    world matrix in the instance and its name there ("INSTANCER/OBJECT")."""
+
+    def __init__(self, obj, matrix, name):
+        self.obj, self.matrix, self.name = obj, matrix, name
+
+
+def _instanced(depsgraph, instancers):
+    """(mesh-like, point lights) seen through the collection instances `instancers` (nested
+    instances included), as _Seen, in a stable order."""
+    wanted = {o.as_pointer(): o for o in instancers}
+    parts, lights = [], []
+    for instance in depsgraph.object_instances:
+        if not instance.is_instance or instance.parent is None:
+            continue
+        top = instance.parent.original
+        if top.as_pointer() not in wanted:
+            continue
+        source = instance.object.original
+        if is_generated(source):
+            continue
+        seen = _Seen(source, instance.matrix_world.copy(), f"{top.name}/{source.name}")
+        if source.type in MESH_LIKE:
+            parts.append(seen)
+        elif source.type == "LIGHT" and source.data.type == "POINT":
+            lights.append(seen)
+    key = lambda seen: (seen.name, tuple(seen.matrix.translation))  # noqa: E731
+    return sorted(parts, key=key), sorted(lights, key=key)
+
+
+def _light_problem(position, color, energy, radius):
+    """Why an example light cannot be transferred, or None."""
+    if not np.isfinite(position).all():
+        return "its position is not finite (NaN or infinity)"
+    if not (np.isfinite(color).all() and np.isfinite(energy) and np.isfinite(radius)):
+        return "its colour, power or radius is not finite (NaN or infinity)"
+    if energy < 0:
+        return f"its power is negative ({energy:g} W); only lights of power 0 or more are copied"
+    if (color < 0).any() or radius < 0:
+        return "its colour or radius is negative"
+    return None
+
+
 class SceneReader:
     """Reads a run's inputs in steps that the modal operator spreads over timer events, so that
     a scene of many or big objects never freezes the interface for long: step(seconds) reads
     objects (evaluated meshes into world-space arrays) for about that long.  Reading changes
     nothing in the scene, so stopping half-way (a cancel) needs no undoing.  Raises ValueError
     (as read_inputs) when the example cannot be used or no target is left; ReferenceError when
-    an object was deleted between two steps."""
+    an object was deleted between two steps.
+
+    Collection instances in the example are expanded (their objects, nested instances too, at
+    the instance's transform).  Example objects Blender does not evaluate (see
+    evaluated_objects) are refused; such targets are skipped with the reason."""
 
     def __init__(self, context, example, target_objects):
         if example is None:
             raise ValueError("no example collection is set")
         self.context = context
         self.example = example
-        self.part_objects, self.light_objects = example_objects(example)
+        parts, lights = example_objects(example)
+        instancers = example_instancers(example)
+        enabled = evaluated_objects(context.view_layer)
+        for obj in (*parts, *lights, *instancers):
+            if obj.hide_viewport or obj.as_pointer() not in enabled:
+                raise ValueError(f"example object '{obj.name}': {NOT_EVALUATED}")
+        self._enabled = enabled
+        if instancers:
+            seen_parts, seen_lights = _instanced(context.evaluated_depsgraph_get(), instancers)
+            parts, lights = parts + seen_parts, lights + seen_lights
+        self.part_objects, self.light_objects = parts, lights
         if not self.light_objects:
-            raise ValueError(f"the example collection '{example.name}' has no point lights")
+            others = sorted({o.data.type.lower() for o in example.all_objects
+                             if o.type == "LIGHT" and o.data.type != "POINT"})
+            why = (f" (its {', '.join(others)} lights are not transferred: only point lights "
+                   "are)" if others else "")
+            raise ValueError(f"the example collection '{example.name}' has no point lights{why}")
         self.target_objects = list(target_objects)
         self.total = len(self.part_objects) + len(self.target_objects)
         self.done = 0
@@ -221,24 +322,42 @@ class SceneReader:
                 return False
         return True
 
+    def _lights(self):
+        depsgraph = self.context.evaluated_depsgraph_get()
+        rows = []
+        for item in self.light_objects:
+            obj = item.obj if isinstance(item, _Seen) else item
+            matrix = item.matrix if isinstance(item, _Seen) else obj.matrix_world
+            data = obj.evaluated_get(depsgraph).data  # drivers and animation applied
+            row = (np.array(matrix.translation[:], np.float64), np.array(data.color[:], np.float64),
+                   float(data.energy), float(light_radius(data)))
+            problem = _light_problem(*row)
+            if problem is not None:
+                raise ValueError(f"example light '{item.name}': {problem}")
+            rows.append(row)
+        return api.Lights(np.array([r[0] for r in rows]), np.array([r[1] for r in rows]),
+                          np.array([r[2] for r in rows]), np.array([r[3] for r in rows]))
+
     def _read(self):
         """Yields after each object read; ends with self.inputs set."""
         example, cache = self.example, {}  # mesh datablock -> local arrays (linked duplicates)
-        parts, kept_parts = [], []
-        for obj in self.part_objects:
-            mesh = world_mesh(obj, self.context.evaluated_depsgraph_get(), cache)
+        parts, kept_parts, kept_names = [], [], []
+        for item in self.part_objects:
+            depsgraph = self.context.evaluated_depsgraph_get()
+            if isinstance(item, _Seen):
+                mesh = world_mesh(item.obj, depsgraph, cache, item.matrix, item.name)
+                obj = item.obj
+            else:
+                obj = item
+                mesh = world_mesh(obj, depsgraph, cache)
             if len(mesh.faces):
                 parts.append(mesh)
                 kept_parts.append(obj)
+                kept_names.append(item.name)
             yield
         if not parts:
             raise ValueError(f"the example collection '{example.name}' has no mesh with faces")
-        light_objects = self.light_objects
-        positions = np.array([o.matrix_world.translation[:] for o in light_objects], np.float64)
-        colors = np.array([o.data.color[:] for o in light_objects], np.float64)
-        energies = np.array([o.data.energy for o in light_objects], np.float64)
-        radii = np.array([light_radius(o.data) for o in light_objects], np.float64)
-        lights = api.Lights(positions, colors, energies, radii)
+        lights = self._lights()
 
         overrides = {}
         for index, obj in enumerate(kept_parts):
@@ -246,20 +365,20 @@ class SceneReader:
             if value != "default":
                 overrides[index] = value
 
-        targets, kept_targets, skipped, kept_names = [], [], {}, set()
+        targets, kept_targets, skipped, kept_names_t = [], [], {}, set()
         for obj in self.target_objects:
-            if obj.name in kept_names:  # a linked object named like a local one
+            if obj.name in kept_names_t:  # a linked object named like a local one
                 skipped[obj.name_full] = ("another target has the same name (one is linked "
                                           "from a library)")
                 yield
                 continue
-            reason = _unusable(obj)
+            reason = _unusable(obj, self._enabled)
             if reason is None:
                 mesh = world_mesh(obj, self.context.evaluated_depsgraph_get(), cache)
                 if len(mesh.faces):
                     targets.append(mesh)
                     kept_targets.append(obj)
-                    kept_names.add(obj.name)
+                    kept_names_t.add(obj.name)
                 else:
                     reason = "its evaluated mesh has no faces"
             if reason is not None:
@@ -269,13 +388,21 @@ class SceneReader:
             reasons = "; ".join(f"{k}: {v}" for k, v in skipped.items())
             raise ValueError("no target to light" + (f" ({reasons})" if reasons else ""))
         self.inputs = Inputs(parts, kept_parts, lights, targets, kept_targets, skipped, overrides,
-                             [o.name for o in kept_parts])
+                             kept_names)
 
 
-def _unusable(obj):
-    """Why a target object cannot be lit, or None."""
+def _unusable(obj, enabled=None):
+    """Why a target object cannot be lit, or None.  enabled: evaluated_objects() of the view
+    layer (None: not checked)."""
     if obj.type not in MESH_LIKE:
+        if obj.instance_type == "COLLECTION" and obj.instance_collection is not None:
+            return ("a collection instance (its objects cannot hold lights of their own; "
+                    "make it real with Object > Apply > Make Instances Real)")
         return f"not a mesh ({obj.type.lower()})"
+    if enabled is not None and (obj.hide_viewport or obj.as_pointer() not in enabled):
+        return NOT_EVALUATED
+    if not _finite(obj.matrix_world):
+        return "its transform is not finite (NaN or infinity)"
     if _singular(obj.matrix_world):
         return "its transform is singular (zero scale)"
     return None
@@ -283,6 +410,51 @@ def _unusable(obj):
 
 # ---------------------------------------------------------------------------------------------
 # Writing
+
+MAX_NAME_BYTES = 63  # Blender keeps at most 63 bytes of UTF-8 of an ID's name
+
+
+def fitted_name(base: str, suffix: str = "") -> str:
+    """base + suffix as a name Blender keeps whole (at most 63 bytes of UTF-8).  A base too long
+    for it is cut on a character boundary and followed by "~" and 6 hex digits of the whole
+    base, so that two long names sharing their first 50 bytes stay apart and a re-run makes
+    the same name again."""
+    name = base + suffix
+    if len(name.encode("utf-8")) <= MAX_NAME_BYTES:
+        return name
+    digest = "~" + hashlib.sha1(base.encode("utf-8")).hexdigest()[:6]
+    room = max(MAX_NAME_BYTES - len((digest + suffix).encode("utf-8")), 0)
+    return base.encode("utf-8")[:room].decode("utf-8", "ignore") + digest + suffix
+
+
+_NUMBER = re.compile(r" light (\d+)(?:\.\d+)?$")
+
+
+def _light_number(obj):
+    """(target name, number) of a point light the add-on made ("TARGET light N", maybe with a
+    ".001" Blender gave it because the name was taken), or None."""
+    match = _NUMBER.search(obj.name)
+    if match is None:
+        return None
+    target = obj.get(TARGET_KEY)
+    if not isinstance(target, str):
+        target = obj.parent.name if obj.parent is not None else None
+    return target, int(match.group(1))
+
+
+def _inverse(matrix):
+    """The inverse of a world matrix in float64 (mathutils inverts in float32, where a scale of
+    1e30 overflows the determinant and gives NaN)."""
+    from mathutils import Matrix  # noqa: PLC0415 - Blender's, beside bpy
+
+    values = np.array(matrix, dtype=np.float64)
+    try:
+        inverse = np.linalg.inv(values)
+    except np.linalg.LinAlgError:
+        return matrix.inverted_safe()
+    if not np.isfinite(inverse).all():
+        return matrix.inverted_safe()
+    return Matrix(inverse.tolist())
 
 
 def _root_collection(scene, create):
@@ -523,9 +695,16 @@ class LightWriter:
         self.counts = {t.name: 0 for t in targets if t is not None}
         self.part_names = _part_names(inputs, result.report)
         made = generated_objects([t for t in targets if t is not None])
-        self._old = {o.name: o for o in made if o.type == "LIGHT" and OUTPUT_KEY not in o}
-        # Objects of the other output modes: removed by commit(), never reused.
-        self._others = [o for o in made if o.type != "LIGHT" or OUTPUT_KEY in o]
+        # Earlier point lights by (target name, number), whatever suffix Blender gave their
+        # name; objects of the other output modes (and lights of no number) are removed by
+        # commit(), never reused.
+        self._old, self._others = {}, []
+        for obj in sorted(made, key=lambda o: o.name):
+            key = _light_number(obj) if obj.type == "LIGHT" and OUTPUT_KEY not in obj else None
+            if key is None or key in self._old:
+                self._others.append(obj)
+            else:
+                self._old[key] = obj
         self._datablocks = {}
         for data in bpy.data.lights:
             if RUN_KEY in data and data.type == "POINT":
@@ -652,11 +831,11 @@ class LightWriter:
                 if child.get(ROLE_KEY) == "target" and child.get(TARGET_KEY) == target:
                     coll = child
             if coll is None:  # linked under the root by commit(), so nothing shows before
-                coll = bpy.data.collections.new(f"Lights: {target.name}")
+                coll = bpy.data.collections.new(fitted_name(f"Lights: {target.name}"))
                 coll[ROLE_KEY] = "target"
                 coll[TARGET_KEY] = target
                 self._created_colls.append(coll)
-            entry = (coll, target.matrix_world.inverted())
+            entry = (coll, _inverse(target.matrix_world))
             self._target_colls[target.name] = entry
         return entry
 
@@ -676,17 +855,17 @@ class LightWriter:
         data = self._group_data[self._key_of[k]]
         if data is None:
             data = self._datablock(lights, k)
-        name = f"{target_name} light {number}"
-        obj = self._old.pop(name, None) if self._old else None
+        obj = self._old.pop((target_name, number), None) if self._old else None
         if obj is None:  # the common case of a first run: a few calls per light
-            obj = bpy.data.objects.new(name, data)
+            obj = bpy.data.objects.new(fitted_name(target_name, f" light {number}"), data)
             self._created.append(obj)
             link(obj)
             obj.parent = target
             # Its transform is set for the whole collection at the end of the step (see
             # _set_transforms): setting it here would queue one more notifier per object, and
             # Blender scans that queue for every datablock removed later in the same script.
-            pending.append((name, k, inverse))
+            # The name is Blender's (".001" when a user's object has it).
+            pending.append((obj.name, k, inverse))
         else:
             keys = {key: obj[key] for key in _KEYS if key in obj}
             self._reused.append((obj, obj.data, obj.parent, obj.matrix_parent_inverse.copy(),
