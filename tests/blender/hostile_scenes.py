@@ -58,9 +58,12 @@ class Base:
 
 
 def cube_mesh(name, size=1.0, offset=(0.0, 0.0, 0.0)):
+    """A cube of half-side `size` with one corner pulled out (a mesh of no symmetry)."""
     s = size
     verts = [(x * s + offset[0], y * s + offset[1], z * s + offset[2])
              for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]
+    # One corner pulled out: no symmetry, so a copy's light has one right place.
+    verts[7] = (1.5 * s + offset[0], 1.25 * s + offset[1], 1.1 * s + offset[2])
     faces = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
     mesh = bpy.data.meshes.new(name)
     mesh.from_pydata(verts, [], faces)

@@ -155,8 +155,11 @@ def _singular(matrix):
     return not values[-1] > 1e-12 * values[0]
 
 
+_FLOAT_MAX = float(np.finfo(np.float32).max)  # Blender stores an infinite location as this
+
+
 def _finite(matrix) -> bool:
-    return bool(np.isfinite(np.array(matrix, dtype=np.float64)).all())
+    return bool((np.abs(np.array(matrix, dtype=np.float64)) < _FLOAT_MAX).all())
 
 
 def example_instancers(collection):
