@@ -1,0 +1,142 @@
+"""Cancel latency of Blender reading and writing, through the modal operator (the operator's own
+modal() fed timer and Esc events, as in test_atomic.Modal): Esc at random moments while the
+scene is read (hundreds of objects, many steps) and while thousands of lights are written
+(chunked steps) stops the work at the next event: no object is read and no light is placed
+after the Esc; the run ends CANCELLED, the full listing of the scene is as before, and the
+event that carries out the cancel (rollback included) takes well under a second here.
+
+The core is replaced by a synthetic result (operators.TRANSFER), so that the written lights
+are many and known; the core's own cancel latency is tests/python/test_cancellation.py's."""
+
+import random
+import time
+
+import bpy
+import numpy as np
+import pytest
+from helpers import generated_lights, listing_difference, scene_listing
+from light_transfer import api
+from light_transfer.blender import operators, scene_io
+from test_atomic import Modal
+
+TARGETS = 24
+LIGHTS = 3000  # a rollback of them all takes ~0.1-0.4 s in Blender 3.4 (quadratic past ~8k)
+LATENCY_BOUND = 1.0  # seconds of the cancelling event (wall), measured at load 13 under 0.5
+
+
+def _scene():
+    """An example cube lit by one light and TARGETS distinct subdivided meshes to read."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    example = bpy.data.collections.new("Example")
+    targets = bpy.data.collections.new("Targets")
+    scene.collection.children.link(example)
+    scene.collection.children.link(targets)
+    bpy.ops.mesh.primitive_cube_add()
+    cube = bpy.context.object
+    for coll in list(cube.users_collection):
+        coll.objects.unlink(cube)
+    example.objects.link(cube)
+    lamp = bpy.data.objects.new("Lamp", bpy.data.lights.new("Lamp", "POINT"))
+    lamp.location = (1.1, 0.3, 0.2)
+    example.objects.link(lamp)
+    for t in range(TARGETS):
+        bpy.ops.mesh.primitive_uv_sphere_add(segments=48, ring_count=24,
+                                             location=(4.0 * t, 5.0, 0.0))
+        obj = bpy.context.object
+        obj.name = f"Ball {t:02d}"
+        for coll in list(obj.users_collection):
+            coll.objects.unlink(obj)
+        targets.objects.link(obj)
+        obj.modifiers.new("Subdivide", "SUBSURF").levels = 1  # evaluated on reading
+    settings = scene.light_transfer
+    settings.example, settings.target_collection = example, targets
+    settings.target_source = "COLLECTION"
+    bpy.context.view_layer.update()
+    return scene
+
+
+def _synthetic_transfer(parts, lights, targets, options, progress):
+    """What Job.run calls instead of the core: LIGHTS lights spread over the targets."""
+    rng = np.random.default_rng(3)
+    target = np.sort(rng.integers(0, len(targets), LIGHTS))
+    centres = np.array([np.asarray(targets[t].vertices).mean(axis=0) for t in range(len(targets))])
+    positions = centres[target] + rng.random((LIGHTS, 3))
+    colors = np.tile([1.0, 0.8, 0.5], (LIGHTS, 1))
+    progress(1.0, "done")
+    return api.TransferResult(api.Lights(positions, colors, np.full(LIGHTS, 10.0),
+                                         np.full(LIGHTS, 0.05)),
+                              target, np.zeros(LIGHTS, np.int64), ["mst"] * LIGHTS, {})
+
+
+@pytest.fixture
+def chunked(monkeypatch):
+    """Steps of a fixed size (reading: one object; writing: 64 lights), so that a run has many
+    steps to cancel in whatever the machine's speed; the synthetic core."""
+    monkeypatch.setattr(operators.ModalRun, "STEP_SECONDS", 0.0)
+    monkeypatch.setattr(scene_io.LightWriter, "CHECK_EVERY", 64)
+    monkeypatch.setattr(operators, "TRANSFER", _synthetic_transfer)
+
+
+def _until(run, phase, share):
+    """Ticks until `share` of the phase's work is done (objects read, lights placed)."""
+    context = bpy.context
+    while True:
+        kind, done = _work(run)
+        total = (run._run.reader.total if kind == "reading" and run._run.reader is not None
+                 else LIGHTS)
+        if kind == phase and run._run.phase == phase and done >= share * total and (
+                phase == "reading" or run._run.writer is not None):
+            return
+        assert run.tick(context) == {"RUNNING_MODAL"}, (phase, share, _work(run))
+        run.wait(0.01)
+
+
+def _work(run):
+    modal = run._run
+    if modal.reader is not None:
+        return ("reading", modal.reader.done)
+    return ("writing", modal.writer.done if modal.writer is not None else 0)
+
+
+def test_cancel_at_random_reading_and_writing_moments(chunked):
+    _scene()
+    # A whole run first: how many steps each phase takes (and that it writes every light).
+    run = Modal(bpy.context)
+    steps = {"reading": 0, "core": 0, "writing": 0}
+    while True:
+        phase = run._run.phase
+        result = run.tick(bpy.context)
+        steps[phase] += 1
+        if result != {"RUNNING_MODAL"}:
+            break
+        run.wait(0.01)
+    reading, writing = steps["reading"], steps["writing"]
+    assert result == {"FINISHED"} and len(generated_lights()) == LIGHTS
+    assert reading >= 5 and writing >= 5, (reading, writing)
+    rng = random.Random(11)
+    picks = [("reading", rng.uniform(0.0, 0.95)) for _ in range(4)]
+    picks += [("writing", rng.uniform(0.01, 0.9)) for _ in range(4)]
+    picks += [("writing", 0.95)]  # nearly every light placed, nothing committed
+    latencies = []
+    for phase, share in picks:
+        _scene()
+        before = scene_listing()
+        run = Modal(bpy.context)
+        _until(run, phase, share)
+        work = _work(run)
+        assert work[0] == phase and (phase == "reading" or work[1] > 0), work
+        assert run.tick(bpy.context, "ESC") == {"RUNNING_MODAL"}  # Esc: no work in this event
+        assert _work(run) == work
+        start = time.perf_counter()
+        result = run.tick(bpy.context)  # the next timer event carries the cancel out
+        latencies.append((phase, round(share, 2), work[1], time.perf_counter() - start))
+        assert result == {"CANCELLED"}, (phase, share, result)
+        assert "cancelled" in run.reports[-1][1]
+        assert operators.RUNNING == []
+        after = scene_listing()
+        assert after == before, f"{phase} at {share}: " + listing_difference(before, after)
+    print("\ncancel latency (phase, share done, objects read or lights placed, seconds):",
+          [(p, s, w, round(t, 3)) for p, s, w, t in latencies])
+    worst = max(latencies, key=lambda x: x[3])
+    assert worst[3] < LATENCY_BOUND, f"cancel took {worst[3]:.2f} s at {worst[:3]}"
