@@ -234,8 +234,13 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
   plan.timings.emplace_back("descriptors", seconds_since(t0));
   t0 = Clock::now();
   std::vector<int> parents;
-  for (const TransferPart& p : plan.example_parts) parents.push_back(p.parent);
-  plan.methods = choose_methods(plan.example_lights, params, parents);
+  // With segment_example the overrides name example meshes (segment numbers are not known
+  // before the run): every segment takes its mesh's.
+  for (const TransferPart& p : plan.example_parts)
+    parents.push_back(params.segment_example ? p.mesh : p.parent);
+  plan.methods =
+      choose_methods(plan.example_lights, params, parents,
+                     params.segment_example ? static_cast<int>(example_meshes.size()) : -1);
   plan.timings.emplace_back("classification", seconds_since(t0));
   return plan;
 }

@@ -29,7 +29,8 @@ struct VoxelizationParameters {
 /// synthesis.block_size, resolution -> voxelization.resolution, ...).
 struct TransferParameters {
   std::string method = "auto";  ///< "auto" | "mst" | "synthesis", for every example part.
-  /// Example part index (in TransferResult::example_parts order) -> "auto" | "mst" | "synthesis".
+  /// Example part index (in TransferResult::example_parts order) -> "auto" | "mst" | "synthesis";
+  /// with segment_example, example mesh index (each of its segments takes the method).
   std::map<int, std::string> method_overrides;
   bool segment_example = false;  ///< split each example mesh into parts by SDF segmentation.
   bool segment_targets = true;   ///< split each target into parts (else each target is one part).

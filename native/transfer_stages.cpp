@@ -479,15 +479,16 @@ int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& mat
 
 std::vector<ExampleMethod> choose_methods(const ExampleLights& lights,
                                           const TransferParameters& params,
-                                          const std::vector<int>& parents) {
+                                          const std::vector<int>& parents, int meshes) {
   const int ne = static_cast<int>(lights.lights.size());
   int named = ne;  // parts an override may name: the segments appended after them may not
   for (int p : parents) named -= p >= 0 ? 1 : 0;
+  if (meshes >= 0) named = meshes;
   for (const auto& [part, m] : params.method_overrides)
     if (part >= named) {
       std::ostringstream s;
-      s << "transfer: method_overrides: example part " << part
-        << " does not exist (the example has " << named << " parts)";
+      s << "transfer: method_overrides: example " << (meshes >= 0 ? "mesh " : "part ") << part
+        << " does not exist (the example has " << named << (meshes >= 0 ? " meshes)" : " parts)");
       throw std::invalid_argument(s.str());
     }
   std::vector<ExampleMethod> out(ne);

@@ -198,9 +198,10 @@ struct ExampleMethod {
 /// The method of each example part: the option, or the part's override, or the classifier.
 /// @throws std::invalid_argument for an override naming a part that does not exist.
 /// An example segment (parent >= 0 in `parents`, one per part, or empty) takes its parent's
-/// override.
+/// override.  With `meshes` >= 0 (segment_example: `parents` holds each part's mesh) override
+/// keys name the example's meshes, and every segment of a mesh takes its override.
 std::vector<ExampleMethod> choose_methods(const ExampleLights& lights,
                                           const TransferParameters& params,
-                                          const std::vector<int>& parents = {});
+                                          const std::vector<int>& parents = {}, int meshes = -1);
 
 }  // namespace light_transfer

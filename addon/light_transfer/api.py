@@ -148,7 +148,9 @@ def transfer(
 
     Each example light belongs to the nearest example part.  Example parts are numbered in
     order of example_parts (and, with segment_example, of their segments); that number is
-    TransferResult.example_part and the key of TransferOptions.method_overrides.  The result's
+    TransferResult.example_part and the key of TransferOptions.method_overrides (with
+    segment_example, whose segments are not known before the run, a key of method_overrides
+    is an index into example_parts, and every segment of that mesh takes the method).  The result's
     lights are ordered by target, target part, then placement; report holds the figures of
     METHOD.md "What a run reports" (report["example_parts"], report["target_parts"],
     report["timings"] in seconds per stage, report["seconds"] in total).

@@ -20,8 +20,8 @@ from light_transfer.blender import operators, scene_io
 from test_atomic import Modal
 
 TARGETS = 24
-LIGHTS = 3000  # a rollback of them all takes ~0.1-0.4 s in Blender 3.4 (quadratic past ~8k)
-LATENCY_BOUND = 1.0  # seconds of the cancelling event (wall), measured at load 13 under 0.5
+LIGHTS = 1500  # rolling back 2880 took 0.30 s in Blender 3.4, 0.84 s in bpy 4.5 (load 13)
+LATENCY_BOUND = 1.0  # seconds of the cancelling event (wall)
 
 
 def _scene():

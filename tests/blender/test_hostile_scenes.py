@@ -324,3 +324,33 @@ def test_hostile_scene_through_the_headless_script(addon, tmp_path, name):
         assert data["ok"] and set(data["lights_per_target"]) >= expected, data
         bpy.ops.wm.open_mainfile(filepath=str(out))
         assert {o.parent.name for o in generated_lights()} == expected
+
+
+def test_segment_example_keeps_the_per_object_methods(open_sample):
+    """With segment_example the example's objects are cut into segments the core numbers; each
+    object's method override now reaches every one of its segments (it was dropped)."""
+    from light_transfer.blender import operators, scene_io
+
+    scene = open_sample("bridge")
+    settings = scene.light_transfer
+    settings.segment_example = True
+    parts, _ = scene_io.example_objects(settings.example)
+    methods = {}
+    for index, obj in enumerate(parts):
+        obj.light_transfer_method = ("synthesis", "mst")[index % 2]
+        methods[obj.name] = obj.light_transfer_method
+    for flip in (False, True):
+        if flip:  # the other way round: the methods follow the objects, not an order
+            for obj in parts:
+                obj.light_transfer_method = "mst" if methods[obj.name] == "synthesis" else \
+                    "synthesis"
+                methods[obj.name] = obj.light_transfer_method
+        assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+        report = operators.LAST_REPORT["core"]
+        segments = [p for p in report["example_parts"] if p.get("method_source")]
+        assert len(segments) >= 1, report["example_parts"]
+        for part in segments:
+            assert part["method_source"] == "override", part
+            assert part["method"] == methods[part["mesh_name"]], part
+        used = {scene_io.transferred_method(o) for o in generated_lights()}
+        assert used and used <= set(methods.values())

@@ -175,9 +175,10 @@ def _prepare(op, context):
 
 
 def _job(inputs, values):
-    # Overrides are per example object; with segment_example the core numbers segments instead.
-    overrides = {} if values["segment_example"] else inputs.method_overrides
-    options = api.TransferOptions(**{**values, **OPTION_OVERRIDES}, method_overrides=overrides)
+    # Overrides are per example object (the core's example mesh; with segment_example each of
+    # its segments takes it).
+    options = api.TransferOptions(**{**values, **OPTION_OVERRIDES},
+                                  method_overrides=dict(inputs.method_overrides))
     return Job(inputs, options)
 
 
