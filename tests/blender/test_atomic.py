@@ -456,19 +456,22 @@ def test_undo_mid_write_undoes_the_run_first(prepared, slow_writing):
 # Undo after a run.
 
 
-def test_undo_after_a_run_restores_the_listing_and_last_run(prepared):
+@pytest.mark.parametrize("mode", output_modes.OUTPUT_IDS)
+def test_undo_after_a_run_restores_the_listing_and_last_run(prepared, mode):
     """Background Blender keeps an undo stack once a step is pushed (bpy.ops.ed.undo_push); the
-    operator, called as the interface calls it (undo=True), pushes its own."""
-    scene = prepared("bridge")
-    saved = len(generated_lights())  # the saved file's run
-    assert saved > 0 and scene.light_transfer.last_run.lights_created == saved
+    operator, called as the interface calls it (undo=True), pushes its own.  In every output
+    mode (the mesh modes replace objects and meshes instead of reusing lights)."""
+    scene = prepared("bridge", mode)
+    saved = scene.light_transfer.last_run.lights_created  # the saved file's run
+    assert saved > 0 and scene_io.light_count(scene_io.generated_objects()) == saved
     scene.light_transfer.insertion_factor = 2.0  # a run unlike the saved file's
     bpy.ops.ed.undo_push(message="before")
     before = scene_listing()
     assert bpy.ops.light_transfer.transfer("EXEC_DEFAULT", True) == {"FINISHED"}
     after = scene_listing()
     run = bpy.context.scene.light_transfer.last_run
-    assert (run.run_id, run.lights_created) == ("run-2", len(generated_lights()))
+    assert (run.run_id, run.lights_created) == (
+        "run-2", scene_io.light_count(scene_io.generated_objects()))
     assert after != before
     bpy.ops.ed.undo()
     assert_unchanged(before)
@@ -492,3 +495,55 @@ def test_a_failed_attempt_is_not_shown_after_undo(prepared):
     assert not bpy.context.window_manager.light_transfer_last.valid
     run = bpy.context.scene.light_transfer.last_run
     assert run.valid and run.run_id == "run-1"
+
+
+@pytest.mark.parametrize("when", ["reading", "core", "writing"])
+def test_modal_exception_changes_nothing(prepared, slow_writing, monkeypatch, capfd, when):
+    """An exception in the modal path (a mesh read in a timer step, the core on its worker
+    thread, a light written in a timer step) ends the run with one sentence, nothing left
+    running and the listing as before."""
+    prepared("bridge")
+    before = scene_listing()
+    counter = Counter(2)
+    if when == "reading":
+        original = scene_io.world_mesh
+
+        def mesh(*args, **kwargs):
+            if counter.hit():
+                raise Injected("injected reading a mesh")
+            return original(*args, **kwargs)
+
+        monkeypatch.setattr(scene_io, "world_mesh", mesh)
+    elif when == "core":
+        original = operators.Job._progress
+
+        def progress(self, fraction, stage):
+            if stage.startswith("mst transfer") and counter.hit():
+                raise Injected("injected in the core")
+            return original(self, fraction, stage)
+
+        monkeypatch.setattr(operators.Job, "_progress", progress)
+    else:
+        original = scene_io.LightWriter._place
+
+        def place(self, *args):
+            if counter.hit():
+                raise Injected("injected writing a light")
+            return original(self, *args)
+
+        monkeypatch.setattr(scene_io.LightWriter, "_place", place)
+    context = bpy.context
+    run = Modal(context)
+    for _ in range(2000):
+        result = run.tick(context)
+        if result != {"RUNNING_MODAL"}:
+            break
+        run.wait(0.01)
+    assert result == {"CANCELLED"} and counter.fired, (result, counter.calls)
+    kinds, message = run.reports[-1]
+    assert kinds == {"ERROR"} and "injected" in message, message
+    assert_one_sentence(message)
+    finished_running()
+    monkeypatch.undo()
+    assert_unchanged(before)
+    capfd.readouterr()  # the console has the traceback of the unexpected error, by design
