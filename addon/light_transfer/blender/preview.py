@@ -48,8 +48,8 @@ def _job(context):
     if not targets:
         raise ValueError("no targets: select mesh objects or set a target collection")
     inputs = scene_io.read_inputs(context, example, targets)
-    overrides = {} if settings.segment_example else inputs.method_overrides
-    return Job(inputs, properties.options_from(settings, overrides))
+    # The per-object methods, as Transfer Lights passes them (with Split Example too).
+    return Job(inputs, properties.options_from(settings, dict(inputs.method_overrides)))
 
 
 def _result(job) -> Preview:
