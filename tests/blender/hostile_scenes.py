@@ -5,6 +5,7 @@ name to it), so the sweep can be re-run on all of them, in the operator and the 
 script alike."""
 
 import math
+import tempfile
 
 import bpy
 
@@ -393,6 +394,46 @@ def user_objects_named_like_our_lights(b):
 
 def user_light_data_named_like_ours(b):
     bpy.data.lights.new("Transferred 1", "POINT")
+
+
+# --- Libraries --------------------------------------------------------------------------------
+
+
+def _library_with(b, objects=(), collections=()):
+    """Saves the scene as a library file and links the named objects and collections from it
+    (their local copies are removed first, so the names stay as they were)."""
+    path = tempfile.mkdtemp(prefix="light_transfer_lib_") + "/library.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=path, copy=True)
+    for name in objects:
+        bpy.data.objects.remove(bpy.data.objects[name])
+    for name in collections:
+        for obj in list(bpy.data.collections[name].objects):
+            bpy.data.objects.remove(obj)
+        bpy.data.collections.remove(bpy.data.collections[name])
+    with bpy.data.libraries.load(path, link=True) as (_src, dst):
+        dst.objects = list(objects)
+        dst.collections = list(collections)
+    return dst
+
+
+def target_linked_from_a_library(b):
+    b.add(b.targets, "Libbed", b.mesh.copy()).location = (0, 5, 0)
+    dst = _library_with(b, objects=["Libbed"])
+    b.targets.objects.link(dst.objects[0])
+
+
+def target_library_override(b):
+    b.add(b.targets, "Overridden", b.mesh.copy()).location = (0, 5, 0)
+    dst = _library_with(b, objects=["Overridden"])
+    override = dst.objects[0].override_create()
+    b.targets.objects.link(override)
+
+
+def example_linked_from_a_library(b):
+    dst = _library_with(b, collections=["Example"])
+    linked = dst.collections[0]
+    b.scene.collection.children.link(linked)
+    b.settings.example = linked
 
 
 SCENES = {name: value for name, value in dict(globals()).items()

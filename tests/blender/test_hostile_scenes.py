@@ -72,6 +72,9 @@ EXPECTED = {
     "target_named_non_ascii": ("lit", {hostile_scenes.LONG_UTF8}),
     "user_objects_named_like_our_lights": ("lit", {"Target"}),
     "user_light_data_named_like_ours": ("lit", {"Target"}),
+    "target_linked_from_a_library": ("lit", {"Target", "Libbed"}),
+    "target_library_override": ("lit", {"Target", "Overridden"}),
+    "example_linked_from_a_library": ("lit", {"Target"}),
 }
 
 
