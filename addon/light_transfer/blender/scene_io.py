@@ -11,7 +11,6 @@ import contextlib
 import dataclasses
 import gc
 import hashlib
-import re
 import time
 
 import bpy
@@ -430,19 +429,19 @@ def fitted_name(base: str, suffix: str = "") -> str:
     return base.encode("utf-8")[:room].decode("utf-8", "ignore") + digest + suffix
 
 
-_NUMBER = re.compile(r" light (\d+)(?:\.\d+)?$")
-
-
 def _light_number(obj):
     """(target name, number) of a point light the add-on made ("TARGET light N", maybe with a
     ".001" Blender gave it because the name was taken), or None."""
-    match = _NUMBER.search(obj.name)
-    if match is None:
+    head, found, number = obj.name.rpartition(" light ")
+    if not found:
+        return None
+    number = number.partition(".")[0]
+    if not number.isdigit() or not number.isascii():
         return None
     target = obj.get(TARGET_KEY)
     if not isinstance(target, str):
         target = obj.parent.name if obj.parent is not None else None
-    return target, int(match.group(1))
+    return target, int(number)
 
 
 def _inverse(matrix):
@@ -702,7 +701,7 @@ class LightWriter:
         # name; objects of the other output modes (and lights of no number) are removed by
         # commit(), never reused.
         self._old, self._others = {}, []
-        for obj in sorted(made, key=lambda o: o.name):
+        for obj in made:
             key = _light_number(obj) if obj.type == "LIGHT" and OUTPUT_KEY not in obj else None
             if key is None or key in self._old:
                 self._others.append(obj)
