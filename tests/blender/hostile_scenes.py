@@ -425,8 +425,12 @@ def target_linked_from_a_library(b):
 def target_library_override(b):
     b.add(b.targets, "Overridden", b.mesh.copy()).location = (0, 5, 0)
     dst = _library_with(b, objects=["Overridden"])
-    override = dst.objects[0].override_create()
-    b.targets.objects.link(override)
+    linked = dst.objects[0]
+    b.targets.objects.link(linked)  # used locally, then replaced there by its override
+    override = linked.override_create(remap_local_usages=True)
+    assert override is not None and override.override_library is not None
+    if override.name not in b.targets.objects:
+        b.targets.objects.link(override)
 
 
 def example_linked_from_a_library(b):
