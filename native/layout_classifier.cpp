@@ -2,10 +2,12 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 #include <vector>
 
 #include "detail/match_point_stats.h"
+#include "detail/point_neighbours.h"
 
 namespace light_transfer {
 namespace {
@@ -71,14 +73,24 @@ LayoutClassification classify_layout(const MatrixX3d& lights,
                    : 0;
   out.regularity = static_cast<double>(regular) / n;
   const double r = params.neighbourhood * out.median_spacing;
+  // Above kExactPairsLimit lights the neighbours come from a Kd-tree (200k lights: O(K^2) was
+  // minutes), at most kMaxNeighbours each (all lights at one point would be K^2 again).
+  constexpr int kMaxNeighbours = 256;
+  std::unique_ptr<detail::PointNeighbours> tree;
+  if (n > detail::kExactPairsLimit) tree = std::make_unique<detail::PointNeighbours>(lights);
   double lin_sum = 0.0, plan_sum = 0.0;
   int counted = 0;
   long neighbours = 0;
   for (int i = 0; i < n; ++i) {
     Vector3d mean = lights.row(i).transpose();
     std::vector<int> near{i};
-    for (int j = 0; j < n; ++j)
-      if (j != i && (lights.row(j) - lights.row(i)).norm() <= r) near.push_back(j);
+    if (tree) {  // the same neighbours, at most kMaxNeighbours of the nearest
+      const std::vector<int> within = tree->within(i, r, kMaxNeighbours);
+      near.insert(near.end(), within.begin(), within.end());
+    } else {
+      for (int j = 0; j < n; ++j)
+        if (j != i && (lights.row(j) - lights.row(i)).norm() <= r) near.push_back(j);
+    }
     neighbours += static_cast<long>(near.size()) - 1;
     if (near.size() < 3) continue;  // a lone light or a pair says nothing about the layout
     mean.setZero();

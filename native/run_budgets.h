@@ -28,4 +28,12 @@ constexpr std::int64_t kMaxOutputLights = 5'000'000;
 /// canvas (4 GB) is refused.
 constexpr std::int64_t kMaxQuiltTexels = std::int64_t{1} << 26;
 
+/// Most ray-triangle tests the SDF's rays may spend beyond an ordinary mesh's, summed over
+/// faces and rays (detail::ray_box_overlap * rays).  Long thin triangles that meet at one vertex
+/// or lie side by side cannot be told apart by Embree's boxes: n of them cost about n^2 tests a
+/// ray.  5e7 at the default 25 rays is a polygon of about 7,000 vertices fanned around one
+/// corner (about 4 s of rays); a 10^5-gon (about 2.5e11) is refused in milliseconds instead of
+/// taking about 15 minutes.
+constexpr double kMaxRayBoxTests = 1.25e9;
+
 }  // namespace light_transfer

@@ -13,7 +13,7 @@ using CgalPoint = CgalKernel::Point_3;
 using CgalSurfaceMesh = CGAL::Surface_mesh<CgalPoint>;
 
 /// Builds a Surface_mesh whose vertex i is V row i and whose face i is F row i (CGAL
-/// polygon_soup_to_polygon_mesh).
+/// polygon_soup_to_polygon_mesh, built in time linear in the faces).
 /// @throws std::invalid_argument "<stage>: ..." for empty arrays or indices out of range;
 ///         std::runtime_error "<stage>: ..." if the soup is not a manifold polygon mesh (faces
 ///         Surface_mesh would refuse; run intake_mesh first).

@@ -5,12 +5,15 @@
 #include <limits>
 #include <numeric>
 
+#include "detail/point_neighbours.h"
+
 namespace light_transfer::detail {
 
 std::vector<std::pair<int, int>> euclidean_mst(const MatrixX3d& points) {
   const int n = static_cast<int>(points.rows());
   std::vector<std::pair<int, int>> edges;
   if (n < 2) return edges;
+  if (n > kExactPairsLimit) return delaunay_mst(points);  // O(K^2) is minutes at 200k
   edges.reserve(n - 1);
   constexpr double inf = std::numeric_limits<double>::infinity();
   std::vector<double> best(n, inf);
@@ -43,6 +46,11 @@ std::vector<std::pair<int, int>> euclidean_mst(const MatrixX3d& points) {
 VectorXd nearest_neighbour_distances(const MatrixX3d& points) {
   const int n = static_cast<int>(points.rows());
   VectorXd out = VectorXd::Constant(n, std::numeric_limits<double>::infinity());
+  if (n > kExactPairsLimit) {  // the sweep is O(K^2) when the points share an x (a wall)
+    const PointNeighbours tree(points);
+    for (int i = 0; i < n; ++i) out[i] = tree.nearest_other(i);
+    return out;
+  }
   // Sweep along x: scan outward from each point until the x gap alone exceeds the best distance.
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);

@@ -11,11 +11,14 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
 #include "detail/cancel_flag.h"
+#include "run_budgets.h"
 
 namespace light_transfer::detail {
 
@@ -105,6 +108,60 @@ std::vector<DiskSample> vogel_disk(int count) {
 
 }  // namespace
 
+double ray_box_overlap(const MatrixX3d& V, const MatrixX3i& F, const std::vector<unsigned>& faces) {
+  // Faces around one vertex all have that vertex in their box: a vertex of d faces puts each of
+  // its d faces' ray origins inside about d boxes (d^2 tests; an ordinary vertex has d <= 8).
+  std::vector<std::int64_t> valence(static_cast<std::size_t>(V.rows()), 0);
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = -lo;
+  for (unsigned f : faces) {
+    for (int c = 0; c < 3; ++c) {
+      ++valence[static_cast<std::size_t>(F(f, c))];
+      lo = lo.cwiseMin(V.row(F(f, c)).transpose());
+      hi = hi.cwiseMax(V.row(F(f, c)).transpose());
+    }
+  }
+  double fan = 0.0;
+  for (std::int64_t d : valence) fan += static_cast<double>(std::max<std::int64_t>(0, d * d - 64));
+  // A ray crosses a box with odds about its surface area over the scene's: the faces' boxes'
+  // total area over the scene box's is the boxes a ray meets (about 4 on an ordinary mesh; a
+  // fan of n needle triangles across the scene, n / 8).  Sizes relative to the scene's largest
+  // side, so that no product overflows.
+  const Eigen::Vector3d scale = (0.5 * hi - 0.5 * lo);
+  const double unit = scale.maxCoeff();
+  if (!(unit > 0.0)) return fan;
+  auto area = [](const Eigen::Vector3d& e) {
+    return e.x() * e.y() + e.y() * e.z() + e.z() * e.x();
+  };
+  const double scene_area = area(scale / unit);
+  double boxes = 0.0;
+  for (unsigned f : faces) {
+    Eigen::Vector3d a = V.row(F(f, 0)).transpose() / unit, b = a;
+    for (int c = 1; c < 3; ++c) {
+      a = a.cwiseMin(V.row(F(f, c)).transpose() / unit);
+      b = b.cwiseMax(V.row(F(f, c)).transpose() / unit);
+    }
+    boxes += area(0.5 * (b - a));
+  }
+  const double met = scene_area > 0.0 ? boxes / scene_area : 0.0;
+  return fan + static_cast<double>(faces.size()) * std::max(0.0, met - 32.0);
+}
+
+void check_ray_overlap(const MatrixX3d& V, const MatrixX3i& F, const std::vector<unsigned>& faces,
+                       int rays, const std::string& stage) {
+  const double tests = ray_box_overlap(V, F, faces) * rays;
+  if (!(tests > static_cast<double>(kMaxRayBoxTests))) return;
+  std::ostringstream what;
+  what.precision(2);
+  what << stage << ": the mesh's triangles are too long and thin to cast rays through (about "
+       << std::scientific << tests << " ray-triangle tests beyond an ordinary mesh's for " << rays
+       << " rays a face; the limit is " << static_cast<double>(kMaxRayBoxTests)
+       << "): a polygon of thousands of vertices fanned into needle triangles, or a vertex "
+          "shared by thousands of faces; triangulate such polygons evenly (e.g. Blender's "
+          "Triangulate with Beauty) or lower rays";
+  throw std::invalid_argument(what.str());
+}
+
 VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angle, int rays,
                         const ProgressCallback& progress, double from, double to,
                         const std::string& stage) {
@@ -129,6 +186,7 @@ VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angl
   CancelFlag cancel(progress, stage, from, to);
   cancel.check(0.0);
   if (face_of_primitive.empty()) return values;
+  check_ray_overlap(V, F, face_of_primitive, rays, stage);
   // Embree takes float coordinates relative to the box centre, and asserts (aborting the
   // process) on ray origins beyond FLT_LARGE (1.8e18): a box far from unit size is handed to it
   // scaled by a power of two, which is exact in floating point, so rays hit the same faces at

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "progress.h"
 #include "types.h"
@@ -25,9 +26,27 @@ namespace light_transfer::detail {
 ///            rays are cast (at most every detail::kPollInterval); a cancel stops the work
 ///            within that interval plus one face.
 /// @return #F values in world units, -1 where no ray counted (as CGAL's -1).
-/// @throws std::runtime_error if Embree cannot start; Cancelled when progress says stop.
+/// @throws std::invalid_argument "<stage>: the mesh's triangles are too long and thin ..." when
+///         check_ray_overlap refuses the mesh (before the scene is built);
+///         std::runtime_error if Embree cannot start; Cancelled when progress says stop.
 VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angle, int rays,
                         const ProgressCallback& progress, double from, double to,
                         const std::string& stage);
+
+/// The ray-triangle tests per ray that the faces' bounding boxes cost beyond an ordinary mesh's,
+/// summed over the faces (an estimate, O(#faces)): for every vertex of d faces, d^2 - 64 where
+/// positive (its faces' ray origins lie in each other's boxes), plus #faces times the boxes a
+/// ray meets beyond 32 (the faces' total box surface over the scene box's, about 4 on an
+/// ordinary mesh).  0 for any mesh of well-shaped triangles; about n^2 for n needle triangles
+/// fanned around one vertex (one polygon of n + 2 vertices) or laid side by side across the
+/// scene.  @param faces  the rows of F that are cast against (non-degenerate).
+double ray_box_overlap(const MatrixX3d& V, const MatrixX3i& F, const std::vector<unsigned>& faces);
+
+/// @throws std::invalid_argument "<stage>: the mesh's triangles are too long and thin ..." when
+///         ray_box_overlap * rays exceeds kMaxRayBoxTests (run_budgets.h): Embree's boxes
+///         cannot separate such triangles, so each ray tests thousands of them (a 10^5-gon
+///         fanned into 99,998 needles would take about 15 minutes of rays).
+void check_ray_overlap(const MatrixX3d& V, const MatrixX3i& F, const std::vector<unsigned>& faces,
+                       int rays, const std::string& stage);
 
 }  // namespace light_transfer::detail
