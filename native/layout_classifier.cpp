@@ -1,5 +1,8 @@
 #include "layout_classifier.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <memory>
@@ -78,22 +81,26 @@ LayoutClassification classify_layout(const MatrixX3d& lights,
   constexpr int kMaxNeighbours = 256;
   std::unique_ptr<detail::PointNeighbours> tree;
   if (n > detail::kExactPairsLimit) tree = std::make_unique<detail::PointNeighbours>(lights);
-  double lin_sum = 0.0, plan_sum = 0.0;
-  int counted = 0;
-  long neighbours = 0;
-  for (int i = 0; i < n; ++i) {
-    Vector3d mean = lights.row(i).transpose();
+  // Per light: its neighbour count and, where it has 2 or more neighbours and spreads, its
+  // linearity and planarity; summed below in light order (the same sums with any thread count).
+  struct Local {
+    long neighbours = 0;
+    bool counted = false;
+    double linearity = 0.0, planarity = 0.0;
+  };
+  auto local = [&](int i) {
+    Local l;
     std::vector<int> near{i};
-    if (tree) {  // the same neighbours, at most kMaxNeighbours of the nearest
+    if (tree) {  // the same neighbours, at most kMaxNeighbours of them
       const std::vector<int> within = tree->within(i, r, kMaxNeighbours);
       near.insert(near.end(), within.begin(), within.end());
     } else {
       for (int j = 0; j < n; ++j)
         if (j != i && (lights.row(j) - lights.row(i)).norm() <= r) near.push_back(j);
     }
-    neighbours += static_cast<long>(near.size()) - 1;
-    if (near.size() < 3) continue;  // a lone light or a pair says nothing about the layout
-    mean.setZero();
+    l.neighbours = static_cast<long>(near.size()) - 1;
+    if (near.size() < 3) return l;  // a lone light or a pair says nothing about the layout
+    Vector3d mean = Vector3d::Zero();
     for (int j : near) mean += lights.row(j).transpose();
     mean /= static_cast<double>(near.size());
     Matrix3d cov = Matrix3d::Zero();
@@ -103,9 +110,28 @@ LayoutClassification classify_layout(const MatrixX3d& lights,
     }
     Eigen::SelfAdjointEigenSolver<Matrix3d> eig(cov);
     const Vector3d s = eig.eigenvalues().cwiseMax(0.0).cwiseSqrt();  // increasing
-    if (!(s[2] > 0.0)) continue;
-    lin_sum += (s[2] - s[1]) / s[2];
-    plan_sum += (s[1] - s[0]) / s[2];
+    if (!(s[2] > 0.0)) return l;
+    l.counted = true;
+    l.linearity = (s[2] - s[1]) / s[2];
+    l.planarity = (s[1] - s[0]) / s[2];
+    return l;
+  };
+  std::vector<Local> locals(static_cast<std::size_t>(n));
+  if (tree) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, n, 256), [&](const tbb::blocked_range<int>& b) {
+      for (int i = b.begin(); i != b.end(); ++i) locals[static_cast<std::size_t>(i)] = local(i);
+    });
+  } else {
+    for (int i = 0; i < n; ++i) locals[static_cast<std::size_t>(i)] = local(i);
+  }
+  double lin_sum = 0.0, plan_sum = 0.0;
+  int counted = 0;
+  long neighbours = 0;
+  for (const Local& l : locals) {
+    neighbours += l.neighbours;
+    if (!l.counted) continue;
+    lin_sum += l.linearity;
+    plan_sum += l.planarity;
     ++counted;
   }
   if (counted > 0) {

@@ -15,6 +15,7 @@
 #include "mesh_intake.h"
 #include "patch_synthesis.h"
 #include "refine_lights.h"
+#include "run_budgets.h"
 #include "sdf_segmentation.h"
 #include "voxel_shell.h"
 
@@ -494,7 +495,10 @@ std::vector<ExampleMethod> choose_methods(const ExampleLights& lights,
   for (int e = 0; e < ne; ++e) {
     if (lights.lights[e].size() == 0) continue;
     ExampleMethod& m = out[e];
-    m.classification = classify_layout(lights.lights[e].positions);
+    // Past kMaxLightsPerPart neither method runs (both refuse, naming the budget): no minutes
+    // of classifying first.
+    if (lights.lights[e].size() <= kMaxLightsPerPart)
+      m.classification = classify_layout(lights.lights[e].positions);
     std::string chosen = params.method;
     m.source = params.method == "auto" ? "auto" : "option";
     const int own =

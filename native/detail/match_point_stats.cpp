@@ -1,5 +1,8 @@
 #include "detail/match_point_stats.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -48,7 +51,9 @@ VectorXd nearest_neighbour_distances(const MatrixX3d& points) {
   VectorXd out = VectorXd::Constant(n, std::numeric_limits<double>::infinity());
   if (n > kExactPairsLimit) {  // the sweep is O(K^2) when the points share an x (a wall)
     const PointNeighbours tree(points);
-    for (int i = 0; i < n; ++i) out[i] = tree.nearest_other(i);
+    tbb::parallel_for(tbb::blocked_range<int>(0, n, 1024), [&](const tbb::blocked_range<int>& b) {
+      for (int i = b.begin(); i != b.end(); ++i) out[i] = tree.nearest_other(i);
+    });
     return out;
   }
   // Sweep along x: scan outward from each point until the x gap alone exceeds the best distance.
