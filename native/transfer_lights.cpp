@@ -547,7 +547,8 @@ TransferResult execute_plan(const TransferPlan& plan, const TransferParameters& 
 }
 
 TargetCopies find_target_copies(const std::vector<TriangleMesh>& targets,
-                                const TransferParameters& params) {
+                                const TransferParameters& params,
+                                const ProgressCallback& progress) {
   const std::size_t n = targets.size();
   TargetCopies out{std::vector<char>(n, 1), std::vector<int>(n, -1),
                    std::vector<SimilarityTransform>(n)};
@@ -563,7 +564,11 @@ TargetCopies find_target_copies(const std::vector<TriangleMesh>& targets,
     valid.push_back(&t);
     index.push_back(static_cast<int>(m));
   }
-  const std::vector<Congruence> c = find_congruent_meshes(valid);
+  // Before intake, at the run's fraction 0 (intake reports [0, 0.02] after it).
+  detail::CancelFlag cancel(progress, "finding copies", 0.0, 0.0);
+  cancel.check(0.0);
+  const std::vector<Congruence> c = find_congruent_meshes(valid, {}, cancel.sub());
+  cancel.throw_if_cancelled();
   for (std::size_t i = 0; i < valid.size(); ++i) {
     const int r = c[i].representative;
     if (r == static_cast<int>(i)) continue;
@@ -750,7 +755,7 @@ TransferResult transfer_lights(const std::vector<TriangleMesh>& example_meshes,
   TransferResult result;
   arena.execute([&] {
     auto t0 = Clock::now();
-    const TargetCopies copies = find_target_copies(targets, params);
+    const TargetCopies copies = find_target_copies(targets, params, progress);
     const double t_copies = seconds_since(t0);
     t0 = Clock::now();
     std::vector<TriangleMesh> examples, meshes;

@@ -156,9 +156,12 @@ struct TargetCopies {
 /// one mesh) were solved when copies were sought after intake, 1 when sought before.  A copy is not
 /// taken through intake at all.  Nothing is a copy when params.reuse_copies is false or there is
 /// one target; a mesh intake would reject (empty, non-finite, indices out of range) is no copy.
-/// @throws std::invalid_argument from find_congruent_meshes.
+/// @param progress  called with fraction 0 and stage "finding copies" at the start and after
+///        every 64 targets (find_congruent_meshes' interval); a false return cancels.
+/// @throws std::invalid_argument from find_congruent_meshes; Cancelled when progress says stop.
 TargetCopies find_target_copies(const std::vector<TriangleMesh>& targets,
-                                const TransferParameters& params);
+                                const TransferParameters& params,
+                                const ProgressCallback& progress = {});
 
 /// The result for every target from the result of the solved ones (execute_plan of a plan made
 /// with copies.solve): solved targets as they are, each copy with its source's lights mapped by

@@ -61,12 +61,13 @@ def _options(options):
 
 
 def find_copies(
-    targets: Sequence[api.Mesh], options: api.TransferOptions | None = None
+    targets: Sequence[api.Mesh], options: api.TransferOptions | None = None, progress=None
 ) -> TargetCopies:
     """Which targets are copies of an earlier one up to a similarity, on the meshes as given
-    (solved once, lights mapped; none when options.reuse_copies is False)."""
+    (solved once, lights mapped; none when options.reuse_copies is False).  progress(fraction,
+    stage) as in api.transfer (stage "finding copies"); False cancels with Cancelled."""
     arrays = [api._mesh_arrays(m, f"target {i}") for i, m in enumerate(targets)]
-    return native().find_target_copies(arrays, _options(options))
+    return native().find_target_copies(arrays, _options(options), progress)
 
 
 def intake(

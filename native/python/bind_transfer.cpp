@@ -571,12 +571,14 @@ void bind_stage_types(py::module_& m) {
 void bind_planning(py::module_& m) {
   m.def(
       "find_target_copies",
-      [](const py::sequence& targets, const TransferParameters& params) {
+      [](const py::sequence& targets, const TransferParameters& params,
+         const py::object& progress) {
         const std::vector<TriangleMesh> t = to_meshes(targets, "targets");
+        const ProgressCallback callback = wrap_progress(progress);
         py::gil_scoped_release release;
-        return find_target_copies(t, params);
+        return find_target_copies(t, params, callback);
       },
-      py::arg("targets"), py::arg("params"),
+      py::arg("targets"), py::arg("params"), py::arg("progress") = py::none(),
       "Copies among the targets as given (similarities, before intake): a TargetCopies.");
   m.def(
       "intake_transfer_meshes",

@@ -18,7 +18,7 @@ def _polygon_obj(path, n, wave=0.0):
     """One OBJ polygon of n corners on the unit circle (z alternating by +-wave)."""
     a = 2 * np.pi * np.arange(n) / n
     z = wave * np.where(np.arange(n) % 2, 1.0, -1.0)
-    lines = [f"v {math.cos(t)!r} {math.sin(t)!r} {float(h)!r}" for t, h in zip(a, z)]
+    lines = [f"v {math.cos(t)!r} {math.sin(t)!r} {float(h)!r}" for t, h in zip(a, z, strict=True)]
     lines.append("f " + " ".join(str(i + 1) for i in range(n)))
     path.write_text("\n".join(lines) + "\n")
 
