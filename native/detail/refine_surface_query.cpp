@@ -9,8 +9,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
+#include <memory>
+#include <numeric>
 #include <stdexcept>
+#include <type_traits>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace light_transfer::detail {
@@ -22,6 +27,11 @@ using Triangle = Kernel::Triangle_3;
 using TriangleIterator = std::vector<Triangle>::const_iterator;
 using Primitive = CGAL::AABB_triangle_primitive<Kernel, TriangleIterator>;
 using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
+
+/// Triangles per AABB tree: CGAL builds a tree in one call (about 1 s per million triangles
+/// idle, 4.6 s for 2M at load 13), so a larger mesh gets one tree per chunk of triangles along its
+/// longest side, and the cancel flag is checked between the builds.
+constexpr std::size_t kTreeChunk = std::size_t{1} << 18;
 
 std::uint64_t edge_key(int a, int b) {
   if (a > b) std::swap(a, b);
@@ -38,7 +48,7 @@ struct SurfaceQuery::Impl {
   std::vector<Vector3d> vertex_normal;                      // angle-weighted, per mesh vertex
   std::unordered_map<std::uint64_t, Vector3d> edge_normal;  // sum of incident face normals
   double tolerance = 0.0;                                   // feature classification, world units
-  Tree tree;
+  std::vector<std::unique_ptr<Tree>> trees;                 // one per kTreeChunk triangles
 };
 
 SurfaceQuery::SurfaceQuery(const TriangleMesh& mesh, CancelFlag* cancel)
@@ -79,10 +89,49 @@ SurfaceQuery::SurfaceQuery(const TriangleMesh& mesh, CancelFlag* cancel)
   }
   if (m.triangles.empty())
     throw std::invalid_argument("refine: the target mesh has no non-degenerate triangle");
-  m.tree.insert(m.triangles.cbegin(), m.triangles.cend());
-  m.tree.build();
-  m.tree.accelerate_distance_queries();
-  (void)m.tree.closest_point(m.triangles.front().vertex(0));  // builds the lazy search tree now
+  const std::size_t count = m.triangles.size();
+  if (count > kTreeChunk) {
+    // Chunks along the longest side of the box, so that a query's first tree bounds the others
+    // (a tree whose box is farther than the best point so far is left at its root).
+    Vector3d lo = Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+    std::vector<double> key(count);
+    for (std::size_t t = 0; t < count; ++t) {
+      const Vector3d c(CGAL::to_double(CGAL::centroid(m.triangles[t]).x()),
+                       CGAL::to_double(CGAL::centroid(m.triangles[t]).y()),
+                       CGAL::to_double(CGAL::centroid(m.triangles[t]).z()));
+      lo = lo.cwiseMin(c);
+      hi = hi.cwiseMax(c);
+    }
+    Eigen::Index axis = 0;
+    (hi - lo).maxCoeff(&axis);
+    for (std::size_t t = 0; t < count; ++t)
+      key[t] = CGAL::to_double(CGAL::centroid(m.triangles[t])[static_cast<int>(axis)]);
+    std::vector<std::size_t> order(count);
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(),
+                     [&key](std::size_t a, std::size_t b) { return key[a] < key[b]; });
+    auto permute = [&order](auto& v) {
+      std::remove_reference_t<decltype(v)> out;
+      out.reserve(v.size());
+      for (std::size_t t : order) out.push_back(v[t]);
+      v = std::move(out);
+    };
+    permute(m.triangles);
+    permute(m.face_of);
+    permute(m.corners);
+    permute(m.face_normal);
+  }
+  for (std::size_t begin = 0; begin < count; begin += kTreeChunk) {
+    const std::size_t end = std::min(count, begin + kTreeChunk);
+    auto tree = std::make_unique<Tree>();
+    tree->insert(m.triangles.cbegin() + static_cast<std::ptrdiff_t>(begin),
+                 m.triangles.cbegin() + static_cast<std::ptrdiff_t>(end));
+    tree->build();
+    tree->accelerate_distance_queries();
+    (void)tree->closest_point(m.triangles[begin].vertex(0));  // builds the lazy search tree now
+    m.trees.push_back(std::move(tree));
+    if (cancel && count > kTreeChunk) cancel->check(0.1);
+  }
 }
 
 SurfaceQuery::~SurfaceQuery() = default;
@@ -91,7 +140,14 @@ SurfaceQuery& SurfaceQuery::operator=(SurfaceQuery&&) noexcept = default;
 
 SurfaceHit SurfaceQuery::closest(const Vector3d& p) const {
   const auto& m = *impl_;
-  const auto [cp, primitive] = m.tree.closest_point_and_primitive(Point(p.x(), p.y(), p.z()));
+  const Point query(p.x(), p.y(), p.z());
+  auto best = m.trees.front()->closest_point_and_primitive(query);
+  for (std::size_t k = 1; k < m.trees.size(); ++k) {
+    const auto other = m.trees[k]->closest_point_and_primitive(query, best);
+    if (CGAL::squared_distance(query, other.first) < CGAL::squared_distance(query, best.first))
+      best = other;
+  }
+  const auto& [cp, primitive] = best;
   const auto t = static_cast<std::size_t>(primitive - m.triangles.cbegin());
   SurfaceHit hit;
   hit.point = Vector3d(cp.x(), cp.y(), cp.z());

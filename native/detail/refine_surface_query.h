@@ -20,8 +20,10 @@ struct SurfaceHit {
 /// An AABB tree over a mesh's non-degenerate triangles; const queries are thread-safe.
 class SurfaceQuery {
  public:
-  /// @param[in] cancel  if not null, ticked (fractions 0..0.1) while the triangles are read; CGAL's
-  ///            tree build after that cannot be interrupted (about 1 s per million triangles).
+  /// @param[in] cancel  if not null, ticked (fractions 0..0.1) while the triangles are read, and
+  ///            checked (fraction 0.1) after each tree of a mesh of more than 2^18 triangles: such
+  ///            a mesh gets one CGAL tree per 2^18 triangles along its longest side (one tree's
+  ///            build is about 0.25 s idle; one tree took 4.6 s for 2M triangles at load 13).
   /// @throws std::invalid_argument "refine: ..." for an empty mesh, indices out of range,
   ///         non-finite vertices or a mesh without a non-degenerate triangle; Cancelled.
   explicit SurfaceQuery(const TriangleMesh& mesh, CancelFlag* cancel = nullptr);

@@ -3,6 +3,7 @@
 // the time from that moment (not from the callback's next call) to the stage's return with
 // Cancelled: what a user who presses Esc waits.  Issue 9 asks for at most 1 s; the assertion
 // allows kLoadMargin more because CI and the development machine share 2 cores among many jobs.
+#include <CGAL/Simple_cartesian.h>
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -10,12 +11,14 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <random>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "detail/cancel_flag.h"
+#include "detail/refine_surface_query.h"
 #include "image_quilting.h"
 #include "mst_transfer.h"
 #include "patch_synthesis.h"
@@ -273,6 +276,46 @@ TEST(Cancellation, RefineOfManyPlacements) {
   cancel_at_random_moments("refine, 300k placements", 1.0, [&](const ProgressCallback& p) {
     refine_lights(sphere, placed, test::white_lights(example), offsets, params, nullptr, p);
   });
+}
+
+TEST(Cancellation, RefinementTreesOfALargeTargetAreBuiltInChunks) {
+  // CGAL built refinement's AABB tree in one call (4.6 s for 2M triangles at load 13): a mesh of
+  // more than 2^18 triangles now gets a tree per chunk, with the flag checked after each.  The
+  // callback says stop at its first call after the triangles were read (fraction 0.1): the old
+  // single build never called it there.  Counted, not timed.
+  const TriangleMesh sphere = uv_sphere(420, 1.0);  // ~353k triangles: two trees
+  ASSERT_GT(sphere.F.rows(), 1 << 18);
+  int after_reading = 0;
+  const ProgressCallback stop_after_reading = [&](double f, const std::string&) {
+    if (f < 0.1) return true;
+    ++after_reading;
+    return false;
+  };
+  detail::CancelFlag flag(stop_after_reading, "refine");
+  EXPECT_THROW(detail::SurfaceQuery(sphere, &flag), Cancelled);
+  EXPECT_EQ(after_reading, 1);
+  // The chunked trees answer like brute force.
+  const detail::SurfaceQuery query(sphere);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.5, 1.5);
+  using K = CGAL::Simple_cartesian<double>;
+  auto point = [&sphere](int v) {
+    return K::Point_3(sphere.V(v, 0), sphere.V(v, 1), sphere.V(v, 2));
+  };
+  for (int k = 0; k < 6; ++k) {
+    const Vector3d p(u(rng), u(rng), u(rng));
+    const K::Point_3 q(p.x(), p.y(), p.z());
+    double best = std::numeric_limits<double>::infinity();
+    for (Eigen::Index f = 0; f < sphere.F.rows(); ++f) {
+      const K::Triangle_3 t(point(sphere.F(f, 0)), point(sphere.F(f, 1)), point(sphere.F(f, 2)));
+      if (t.is_degenerate()) continue;
+      best = std::min(best, CGAL::squared_distance(q, t));
+    }
+    const detail::SurfaceHit hit = query.closest(p);
+    EXPECT_NEAR((hit.point - p).squaredNorm(), best, 1e-12 * (1.0 + best));
+    EXPECT_NEAR(std::abs(hit.signed_distance), (hit.point - p).norm(), 1e-12);
+    EXPECT_EQ(hit.signed_distance < 0, p.norm() < hit.point.norm());
+  }
 }
 
 }  // namespace

@@ -6,7 +6,8 @@
 Each case must end, within its time limit, either with exit 0 / a result, or with exit 2 and
 one line on stderr / a ValueError or Cancelled (never a traceback, a crash, a hang or another
 exception type).  It prints one line per case and the counts; the exit status is the number of
-failures.  ``--quick`` leaves out the cases that write files of hundreds of MB.
+failures.  ``--quick`` leaves out the cases that write files of hundreds of MB or take more
+than a few seconds.
 ``test_hostile_sweep.py`` runs the quick cases in CI."""
 
 from __future__ import annotations
@@ -97,9 +98,9 @@ def _(d):
 @case("binary ply header says 2^31 faces")
 def _(d):
     V, F = box((0, 0, 0), (1, 1, 1))
-    head = ("ply\nformat binary_little_endian 1.0\nelement vertex 8\nproperty float x\n"
-            "property float y\nproperty float z\nelement face 2147483647\n"
-            "property list uchar int vertex_indices\nend_header\n").encode()
+    head = (b"ply\nformat binary_little_endian 1.0\nelement vertex 8\nproperty float x\n"
+            b"property float y\nproperty float z\nelement face 2147483647\n"
+            b"property list uchar int vertex_indices\nend_header\n")
     body = b"".join(struct.pack("<3f", *v) for v in V)
     body += b"".join(struct.pack("<B3i", 3, *f) for f in F)
     (d / "t.ply").write_bytes(head + body)
@@ -247,7 +248,8 @@ def _(d):
 def _(d):
     n = 100_000
     t = np.linspace(0, 1, n + 1)
-    V = np.r_[np.c_[t, np.zeros(n + 1), np.zeros(n + 1)], np.c_[t + 1, np.ones(n + 1), np.zeros(n + 1)]]
+    zero = np.zeros(n + 1)
+    V = np.r_[np.c_[t, zero, zero], np.c_[t + 1, zero + 1, zero]]
     i = np.arange(n)
     F = np.r_[np.c_[i, i + 1, n + 1 + i], np.c_[i + 1, n + 2 + i, n + 1 + i]]
     (d / "t.obj").write_text(obj_text(V, F))
@@ -300,7 +302,7 @@ def _(d):
     return cli(d, lights=lights_file(d, [[0.5, 0.5, 1.2]] * 20000))
 
 
-@case("20000 lights on one wall (same x)")
+@case("20000 lights on one wall (same x)", slow=True)
 def _(d):
     y, z = np.meshgrid(np.linspace(0, 1, 200), np.linspace(0, 1, 100))
     P = np.c_[np.full(y.size, 1.0), y.ravel(), z.ravel()]
@@ -326,7 +328,7 @@ for _seed in ("0", str(2**64 - 1), str(2**64), "-1", "1e3", "0x10"):
     def _(d, seed=_seed):
         return cli(d, extra=("--seed", seed))
 
-for _flag, _vals in {"--resolution": ("4", "3", "1024", "1025"),
+for _flag, _vals in {"--resolution": ("4", "3", "1025"),
                      "--clusters": ("1", "20", "21"),
                      "--max-match-distance": ("0", "inf", "nan", "-0"),
                      "--threads": ("0", "1024", "1025"),
@@ -338,14 +340,19 @@ for _flag, _vals in {"--resolution": ("4", "3", "1024", "1025"),
             return cli(d, extra=(flag, v))
 
 
+@case("--resolution 1024", slow=True)
+def _(d):
+    return cli(d, extra=("--resolution", "1024"))
+
+
 # --- the Python API: progress callbacks --------------------------------------------------------
 
 def api_run(progress, n_lights=200):
     from light_transfer import api
     rng = np.random.default_rng(0)
     P = np.c_[rng.random(n_lights), rng.random(n_lights), np.full(n_lights, 1.05)]
-    lights = api.Lights(positions=P, colors=np.ones((n_lights, 3)), energies=np.full(n_lights, 10.0),
-                        radii=np.full(n_lights, 0.05))
+    lights = api.Lights(positions=P, colors=np.ones((n_lights, 3)),
+                        energies=np.full(n_lights, 10.0), radii=np.full(n_lights, 0.05))
     return api.transfer([api.Mesh(*box((0, 0, 0), (1, 1, 1)))], lights,
                         [api.Mesh(*box((0, 0, 0), (1.5, 1.2, 1)))], progress=progress)
 
@@ -397,7 +404,7 @@ def _(d):
                     "result")
 
 
-@case("progress that sleeps 50 ms a call")
+@case("progress that sleeps 50 ms a call", slow=True)
 def _(d):
     return api_case(lambda: api_run(lambda f, s: time.sleep(0.05) or True), "result")
 
