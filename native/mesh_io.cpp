@@ -87,6 +87,34 @@ std::string cgal_extension(const std::string& path) {
   return extension;
 }
 
+/// Why CGAL's OBJ reader refused a file, where a line says (read only after it refused): a 'v'
+/// line of fewer than three numbers, or no 'f' line at all; "" when neither.
+std::string obj_refusal(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  std::uintmax_t number = 0, vertices = 0, faces = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    std::size_t i = line.find_first_not_of(" \t");
+    if (i == std::string::npos || i + 1 >= line.size()) continue;
+    const char tag = line[i], next = line[i + 1];
+    if (next != ' ' && next != '\t') continue;
+    if (tag == 'f') ++faces;
+    if (tag != 'v') continue;
+    ++vertices;
+    std::istringstream fields(line.substr(i + 2));
+    double x = 0.0;
+    int count = 0;
+    while (count < 3 && fields >> x) ++count;
+    if (count < 3)
+      return "line " + std::to_string(number) + ": a 'v' line with " + std::to_string(count) +
+             " coordinates, 3 needed";
+  }
+  if (faces == 0)
+    return std::to_string(vertices) + " 'v' lines and no 'f' line: a point cloud, not a mesh";
+  return "";
+}
+
 }  // namespace
 
 MeshFile read_mesh_file(const std::string& path) {
@@ -118,6 +146,10 @@ MeshFile read_mesh_file(const std::string& path) {
     fail(path, "cannot read (out of memory)");
   } catch (const std::exception& e) {
     fail(path, std::string("cannot read (") + e.what() + ")");
+  }
+  if (!ok && extension == "obj") {
+    const std::string why = obj_refusal(path);
+    if (!why.empty()) fail(path, "cannot read (" + why + ")");
   }
   if (!ok) fail(path, "cannot read (unknown format or broken file)");
   if (points.empty() || polygons.empty()) fail(path, "no vertices or no faces");

@@ -374,3 +374,24 @@ TEST(MeshIo, PlyHeaderWithoutEndHeaderIsRefused) {
                             "element face 1\nproperty list int int vertex_indices\n"),
                  {"the PLY header has no end_header line"});
 }
+
+TEST(MeshIo, ObjRefusalsSayWhichLineOrThatThereIsNoFace) {
+  // Session 6's sweep: both were "unknown format or broken file".
+  const auto message = [](const std::string& name, const std::string& text) {
+    try {
+      lt::read_mesh_file(write_temp(name, text));
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("read");
+  };
+  EXPECT_NE(message("two.obj", "v 0 0 0\nv 1 0\nv 0 1 0\nf 1 2 3\n")
+                .find("line 2: a 'v' line with 2 coordinates, 3 needed"),
+            std::string::npos);
+  EXPECT_NE(message("cloud.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n")
+                .find("3 'v' lines and no 'f' line: a point cloud"),
+            std::string::npos);
+  // six numbers (vertex colours) are a mesh
+  EXPECT_EQ(message("colours.obj", "v 0 0 0 1 0 0\nv 1 0 0 1 0 0\nv 0 1 0 1 0 0\nf 1 2 3\n"),
+            "read");
+}
