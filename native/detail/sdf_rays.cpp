@@ -158,7 +158,7 @@ void check_ray_overlap(const MatrixX3d& V, const MatrixX3i& F, const std::vector
        << " rays a face; the limit is " << static_cast<double>(kMaxRayBoxTests)
        << "): a polygon of thousands of vertices fanned into needle triangles, or a vertex "
           "shared by thousands of faces; triangulate such polygons evenly (e.g. Blender's "
-         "Triangulate with Beauty)";
+          "Triangulate with Beauty)";
   throw std::invalid_argument(what.str());
 }
 
