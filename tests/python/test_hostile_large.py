@@ -144,3 +144,23 @@ def test_lights_past_the_exact_pairs_limit_are_classified_like_fewer():
     assert part["method"] == "synthesis", part
     assert part["figures"]["median_nn_distance"] == pytest.approx(0.05, rel=1e-9)
     assert part["figures"]["median_mst_edge"] == pytest.approx(0.05, rel=1e-9)
+
+
+def test_finding_copies_calls_progress_and_cancels():
+    """find_target_copies ran before intake with no callback: a cancel waited for it.  It now
+    reports "finding copies" at fraction 0, through the run and stages.find_copies."""
+    from light_transfer import stages
+    from light_transfer.api import Cancelled
+
+    targets = [api.Mesh(*box((0, 0, 0), (1, 1, 1))), api.Mesh(*box((2, 0, 0), (3, 1, 1)))]
+    seen = []
+    copies = stages.find_copies(targets, progress=lambda f, s: seen.append((f, s)) or True)
+    assert ("finding copies" in {s for _, s in seen}) and all(f == 0.0 for f, _ in seen)
+    assert list(copies.solve) == [1, 0]
+    with pytest.raises(Cancelled):
+        stages.find_copies(targets, progress=lambda f, s: False)
+    stages_seen = []
+    with pytest.raises(Cancelled):
+        api.transfer([api.Mesh(*box((0, 0, 0), (1, 1, 1)))], _lights([[0.5, 0.5, 1.2]]), targets,
+                     progress=lambda f, s: stages_seen.append(s) or s != "finding copies")
+    assert stages_seen == ["finding copies"]
