@@ -12,9 +12,11 @@ on stderr and exit code 2.
 """
 
 import argparse
+import contextlib
 import json
 import os
 import sys
+import threading
 import time
 
 
@@ -31,26 +33,62 @@ def _import_package():
 class ProgressPrinter:
     """Prints "light_transfer: <seconds> s <stage> <percent>%" lines: on a new stage (at most
     twice a second, except the Blender-side stages in BLOCKING, always printed: each comes right
-    before one long Blender call that cannot report, so a line held back would leave the whole
-    call silent) and every `every` seconds within a stage."""
+    before one long Blender call that cannot report) and every `every` seconds within a stage.
+
+    While `running()` is entered, a heartbeat thread also repeats the last stage's line whenever
+    `every` seconds passed without one, so that a long call that reports nothing (Blender's
+    view-layer update of 100k new lights, saving the file, a core stage between two progress
+    calls) still prints a line every `every` seconds.  The thread only runs while the main thread
+    has released the GIL, which Blender does inside its own long calls (the depsgraph update,
+    operators, saving: tested in Blender 3.4.1 and bpy 4.5-5.3, tests/blender/test_progress.py);
+    it never touches bpy."""
 
     BLOCKING = frozenset({"reading the scene", "writing lights", "committing the lights",
-                          "updating the view layer"})
+                          "updating the view layer", "saving the file"})
 
     def __init__(self, every=2.0, stream=None):
         self.every, self.stream = every, stream
         self.start = time.perf_counter()
-        self.stage, self.printed = None, -1e9
+        self.stage, self.fraction, self.printed = None, 0.0, -1e9
+        self.heartbeats = 0  # lines the heartbeat printed
+        self._lock = threading.Lock()
+        self._stop = None
+
+    def _print(self, now):
+        percent = 100 * self.fraction
+        print(f"light_transfer: {now - self.start:7.1f} s  {self.stage} {percent:3.0f}%",
+              file=self.stream or sys.stdout, flush=True)
+        self.printed = now
 
     def __call__(self, fraction, stage):
-        now = time.perf_counter()
-        new_stage = stage != self.stage
-        if ((new_stage and (now - self.printed >= 0.5 or stage in self.BLOCKING))
-                or now - self.printed >= self.every):
-            print(f"light_transfer: {now - self.start:7.1f} s  {stage} {100 * fraction:3.0f}%",
-                  file=self.stream or sys.stdout, flush=True)
-            self.printed = now
-        self.stage = stage
+        with self._lock:
+            now = time.perf_counter()
+            new_stage = stage != self.stage
+            self.stage, self.fraction = stage, fraction
+            if ((new_stage and (now - self.printed >= 0.5 or stage in self.BLOCKING))
+                    or now - self.printed >= self.every):
+                self._print(now)
+
+    def _beat(self, stop):
+        while not stop.wait(min(0.25, self.every / 4)):
+            with self._lock:
+                now = time.perf_counter()
+                if self.stage is not None and now - self.printed >= self.every:
+                    self._print(now)
+                    self.heartbeats += 1
+
+    @contextlib.contextmanager
+    def running(self):
+        """A heartbeat thread for the duration of the block (see the class)."""
+        stop = threading.Event()
+        thread = threading.Thread(target=self._beat, args=(stop,), daemon=True,
+                                  name="light_transfer progress")
+        thread.start()
+        try:
+            yield self
+        finally:
+            stop.set()
+            thread.join()
 
 
 def build_parser(properties):
@@ -146,6 +184,14 @@ def main(argv=None):
     printer = None if args.quiet else ProgressPrinter()
     if printer is not None:
         operators.PROGRESS_LISTENERS.append(printer)
+    with contextlib.ExitStack() as stack:
+        if printer is not None:
+            stack.enter_context(printer.running())
+        _transfer_and_save(bpy, operators, args, kwargs, printer, client)
+    return 0
+
+
+def _transfer_and_save(bpy, operators, args, kwargs, printer, client):
     try:
         bpy.ops.light_transfer.transfer(**kwargs)
     finally:
@@ -162,8 +208,11 @@ def main(argv=None):
     print(f"light_transfer: {report.get('lights_created', 0)} lights in "
           f"{report.get('seconds', 0.0):.2f} s; skipped {report.get('skipped') or 'none'}")
     if args.save:
+        if printer is not None:
+            printer(0.0, "saving the file")
         bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.save), copy=True)
-    return 0
+        if printer is not None:
+            printer(1.0, "saving the file")
 
 
 def _output_problem(path, suffix):

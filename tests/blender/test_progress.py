@@ -176,3 +176,40 @@ def test_cancel_at_random_reading_and_writing_steps_restores_the_scene(open_samp
         assert latency <= 1.0, f"cancel at {phase} step {index} took {latency:.2f} s"
         assert snapshot() == before, f"cancel at {phase} step {index} changed the scene"
         assert not [o for o in bpy.data.objects if o.name.endswith(".001")]
+
+
+def test_headless_heartbeat_prints_inside_blenders_own_long_calls(empty_scene, tmp_path):
+    # Issue 8 item 5: the view-layer update of many new lights and saving the file are single
+    # Blender calls that report nothing; Blender releases the GIL inside them, so the headless
+    # script's heartbeat thread still prints.  Counts lines printed during each call.
+    import importlib.util
+    import io
+
+    from conftest import ROOT
+
+    spec = importlib.util.spec_from_file_location(
+        "light_transfer_headless_beat", ROOT / "addon" / "light_transfer" / "headless.py")
+    headless = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(headless)
+    data = bpy.data.lights.new("Beat", "POINT")
+    for k in range(6000):
+        obj = bpy.data.objects.new(f"Beat {k:04d}", data)
+        obj.location = (k % 80, k // 80, 0.0)
+        empty_scene.collection.objects.link(obj)
+    stream = io.StringIO()
+    printer = headless.ProgressPrinter(every=0.002, stream=stream)
+    counts = {}
+    with printer.running():
+        for stage, call in (
+                ("updating the view layer", lambda: bpy.context.view_layer.update()),
+                ("saving the file", lambda: bpy.ops.wm.save_as_mainfile(
+                    filepath=str(tmp_path / "beat.blend"), copy=True))):
+            printer(0.0, stage)
+            before = printer.heartbeats
+            call()
+            counts[stage] = printer.heartbeats - before
+    print(f"\nheartbeats inside Blender's calls: {counts}")
+    # 6,000 new objects take well over 10 ms to update and to save, each a stretch of at least
+    # 5 heartbeat intervals even on an idle machine.
+    assert all(count >= 2 for count in counts.values()), counts
+    assert all(line.startswith("light_transfer:") for line in stream.getvalue().splitlines())
