@@ -83,6 +83,42 @@ def longest_silence(lines, wall):
     return gap, after.replace("light_transfer:", "").strip()
 
 
+def unlit_targets(report):
+    """({reason: [count, first few (target, match distance)]} of the targets left without a light,
+    {example part name: target parts lit from it}) from a headless report: the Blender side's
+    skipped objects, the core's skipped target parts (a target is unlit when none of its parts
+    got a light) and targets with no light for another reason."""
+    core = report.get("core") or {}
+    names = {p.get("index"): p.get("mesh_name", str(p.get("index")))
+             for p in core.get("example_parts") or []}
+    per_target = report.get("lights_per_target") or {}
+    reasons, used = {}, {}
+
+    def add(reason, target, distance):
+        entry = reasons.setdefault(reason, [0, []])
+        entry[0] += 1
+        if len(entry[1]) < 5:
+            entry[1].append((target, None if distance is None else round(distance, 3)))
+
+    for target, reason in (report.get("skipped") or {}).items():
+        add(f"not read: {reason}", target, None)
+    parts = {}
+    for part in core.get("target_parts") or []:
+        parts.setdefault(part.get("target_name"), []).append(part)
+        if not part.get("skipped"):
+            key = names.get(part.get("example_part"), str(part.get("example_part")))
+            used[key] = used.get(key, 0) + 1
+    for target, count in per_target.items():
+        if count:
+            continue
+        skipped = [p for p in parts.get(target, []) if p.get("skipped")]
+        reason = skipped[0]["skipped"] if skipped else "no light placed"
+        distance = min((p["match_distance"] for p in skipped
+                        if p.get("match_distance") is not None), default=None)
+        add(" ".join(str(reason).split()[:12]), target, distance)
+    return reasons, used
+
+
 def make_city(args, name, buildings, linked_share, copies):
     copies = args.copies if copies == "distinct" else copies
     out = args.work / f"{name}.blend"
@@ -105,7 +141,9 @@ def light(args, scene, saved, tag, tree=ROOT):
     silence, before = longest_silence(lines, wall)
     data = json.loads(report.read_text())
     core = data.get("core") or {}
-    return {"wall": wall, "rss": rss, "cpu": cpu, "transfer": data.get("seconds", 0.0),
+    unlit, examples = unlit_targets(data)
+    return {"unlit": unlit, "example_parts_used": examples,
+            "wall": wall, "rss": rss, "cpu": cpu, "transfer": data.get("seconds", 0.0),
             "lights": data.get("lights_created", 0), "skipped": len(data.get("skipped") or {}),
             "solved": core.get("solved_targets"), "stages": core.get("timings") or {},
             "load": os.getloadavg()[0], "first_line": first_line, "silence": silence,
@@ -177,10 +215,12 @@ def main(argv=None):
     parser.add_argument("--quick", action="store_true", help="20 buildings, to check the script")
     parser.add_argument("--baseline", type=pathlib.Path, default=None,
                         help="another built checkout: light every city with it too, as a baseline")
-    parser.add_argument("--copies", choices=("distinct", "mixed", "kenney"), default="distinct",
+    parser.add_argument("--copies", choices=("distinct", "mixed", "kenney", "varied"),
+                        default="distinct",
                         help="the unlinked buildings of the scaling and distinct cases: "
                              "make_city.py's --copies (mixed: towers of many sizes and Kenney "
-                             "houses)")
+                             "houses; varied: several examples, towers, houses and lamp posts "
+                             "turned, scaled and mirrored)")
     parser.add_argument("--blender", default="/usr/bin/blender")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--work", type=pathlib.Path, default=ROOT / "out" / "bench_city",

@@ -20,7 +20,19 @@ How the targets' meshes relate (what the benchmark compares):
   scaled 0.8-1.25 per axis) or `mixed` (buildings of several styles and sizes: towers of 2-7 by
   2-6 window columns and 2-12 floors, 600 to 6,000 triangles, each scaled 0.8-1.25 per axis,
   and one in five a Kenney house; the linked duplicates then share `--linked-meshes` towers of
-  random sizes too, each placed with its own rotation and uniform scale).
+  random sizes too, each placed with its own rotation and uniform scale) or `varied` (a city
+  unlike the others, see below).
+`--copies varied`: the Example collection holds three child collections of examples, each lit
+by hand: "Example Towers" (the 5 x 4 x 6 tower, a wide 7 x 6 x 3 slab and a thin 2 x 2 x 12
+needle, a light in every window), "Example Houses" (the Kenney small-a house, two wall lamps on
+each side, placed on its walls by ray casts) and "Example Props" (a generated lamp post, one
+light in its head).  The targets are towers of 2-7 by 2-6 window columns and 2-12 floors, the
+five Kenney city-builder buildings (houses a-d, the garage) and identical copies of the example
+towers, each reshaped 0.8-1.25 per axis (not the identical copies), turned about Z by any angle,
+uniformly scaled 0.8-1.25 and one in six mirrored (a negative X scale); the `--linked-share`
+are linked duplicates of `--linked-meshes` shared towers and houses, placed the same way; and
+`--props` lamp posts per building (half linked duplicates of one post, half their own mesh of
+another height), turned, scaled and some mirrored, in the Targets collection too.
 Writes OUT.json beside OUT.blend: buildings, triangles, example lights, meshes by kind.
 Deterministic for a seed.
 """
@@ -122,14 +134,14 @@ def reshaped(template, name, scale):
     return mesh
 
 
-def kenney_templates():
+def kenney_templates(files=KENNEY_FILES):
     """The Kenney houses as Z-up meshes standing on z = 0 about their x/y centre, about 11 m
     wide, subdivided (simple) to about 2,000 triangles."""
     import bmesh
     from mathutils import Matrix
 
     meshes = []
-    for file in KENNEY_FILES:
+    for file in files:
         bpy.ops.object.select_all(action="DESELECT")
         if hasattr(bpy.ops.wm, "obj_import"):
             bpy.ops.wm.obj_import(filepath=str(KENNEY / file))
@@ -157,10 +169,203 @@ def kenney_templates():
     return meshes
 
 
+def box(lo, hi, verts, faces):
+    """Appends an axis-aligned box (lo, hi corners) to verts / faces, outward quads."""
+    base = len(verts)
+    verts.extend((x, y, z) for z in (lo[2], hi[2]) for y in (lo[1], hi[1]) for x in (lo[0], hi[0]))
+    faces.extend(tuple(base + i for i in quad) for quad in (
+        (0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)))
+
+
+def lamp_post_template(height=5.0):
+    """A lamp post standing on z = 0: a base, a pole and a head box over it (three touching
+    boxes); returns (vertices, faces, light position under the head)."""
+    verts, faces = [], []
+    box((-0.25, -0.25, 0.0), (0.25, 0.25, 0.5), verts, faces)
+    box((-0.08, -0.08, 0.5), (0.08, 0.08, height), verts, faces)
+    box((-0.35, -0.35, height), (0.35, 0.35, height + 0.4), verts, faces)
+    return np.array(verts, dtype=np.float64), faces, np.array([0.0, 0.0, height - 0.15])
+
+
+def wall_lamps(mesh, per_side=2, height=0.45, offset=0.3):
+    """Positions (local, (k, 3)) of wall lamps on a building mesh standing on z = 0: on each of
+    its four sides, `per_side` rays cast inwards at `height` of its height find the wall; each
+    lamp sits `offset` out from the hit along the wall's normal."""
+    from mathutils import Vector
+    from mathutils.bvhtree import BVHTree
+
+    co = np.array([v.co[:] for v in mesh.vertices])
+    tree = BVHTree.FromPolygons([tuple(v) for v in co], [tuple(p.vertices) for p in mesh.polygons])
+    lo, hi = co.min(axis=0), co.max(axis=0)
+    z = lo[2] + height * (hi[2] - lo[2])
+    out = []
+    for axis, sign in ((0, -1), (0, 1), (1, -1), (1, 1)):
+        other = 1 - axis
+        for k in range(per_side):
+            t = (k + 0.5) / per_side
+            origin = np.zeros(3)
+            origin[axis] = (hi[axis] if sign > 0 else lo[axis]) + sign * 5.0
+            origin[other] = lo[other] + (0.2 + 0.6 * t) * (hi[other] - lo[other])
+            origin[2] = z
+            direction = np.zeros(3)
+            direction[axis] = -sign
+            hit, normal, _index, _dist = tree.ray_cast(Vector(origin), Vector(direction))
+            if hit is not None:
+                n = np.array(normal[:])
+                if n @ direction > 0:
+                    n = -n
+                out.append(np.array(hit[:]) + offset * n)
+    return np.array(out)
+
+
 def material(name, color):
     mat = bpy.data.materials.new(name)
     mat.diffuse_color = (*color, 1.0)
     return mat
+
+
+def place(obj, rng, turn=True, scale=True, mirror=True):
+    """Turns obj about Z by any angle, scales it uniformly 0.8-1.25 and mirrors one in six (a
+    negative X scale), each when asked; returns the kinds of placement applied."""
+    kinds = []
+    if turn:
+        obj.rotation_euler = (0.0, 0.0, float(rng.uniform(0.0, 2.0 * math.pi)))
+        kinds.append("turned")
+    s = float(rng.uniform(0.8, 1.25)) if scale else 1.0
+    flip = -1.0 if mirror and rng.uniform() < 1 / 6 else 1.0
+    obj.scale = (flip * s, s, s)
+    if scale:
+        kinds.append("scaled")
+    if flip < 0:
+        kinds.append("mirrored")
+    return kinds
+
+
+def lit_example(name, mesh, location, collection, lights, data):
+    """The example object `name` of `mesh` at `location` with a point light of `data` (a
+    function of the light's number) at each local position in `lights`."""
+    obj = bpy.data.objects.new(name, mesh)
+    obj.location = location
+    collection.objects.link(obj)
+    for k, position in enumerate(lights):
+        light = bpy.data.objects.new(f"{name} light {k:03d}", data(k))
+        light.location = tuple(np.array(location) + position)
+        collection.objects.link(light)
+    return obj
+
+
+def varied(args, colls, concrete, rng, spacing, window_data):
+    """--copies varied (see the module's text): adds the example collections beside the tower
+    example and the targets; returns the summary's extra fields."""
+    warm, cool = window_data
+
+    def window(k):
+        return cool if k % 7 == 3 else warm
+
+    lamp = bpy.data.lights.new("Lamp", "POINT")
+    lamp.color, lamp.energy, lamp.shadow_soft_size = (1.0, 0.85, 0.6), 60.0, 0.15
+    groups = {}
+    for group in ("Example Towers", "Example Houses", "Example Props"):
+        groups[group] = bpy.data.collections.new(group)
+        colls["Example"].children.link(groups[group])
+    examples = {"tower 5x4x6": 108}
+    sizes = {"slab 7x6x3": ((7, 6), 3), "needle 2x2x12": ((2, 2), 12)}
+    tower_meshes = {}
+    for x, (label, (columns, floors)) in enumerate(sizes.items()):
+        v, f, centres, normals = tower_template(columns, floors)
+        mesh = new_mesh(f"Example {label}", v, f)
+        mesh.materials.append(concrete)
+        tower_meshes[label] = mesh
+        lit_example(f"Example {label}", mesh, (-40.0 - 40.0 * (x + 1), -40.0, 0.0),
+                    groups["Example Towers"], centres + 0.15 * normals, window)
+        examples[label] = len(centres)
+    kenney = kenney_templates(KENNEY_FILES + ("building-garage.obj",))
+    for mesh in kenney:
+        mesh.materials.append(concrete)
+    house = kenney[0].copy()
+    house.name = "Example house"
+    lamps = wall_lamps(house)
+    lit_example("Example house", house, (-40.0, -90.0, 0.0), groups["Example Houses"], lamps,
+                lambda k: lamp)
+    examples["kenney small-a"] = len(lamps)
+    pv, pf, head = lamp_post_template()
+    post = new_mesh("Lamp post", pv, pf)
+    post.materials.append(concrete)
+    lit_example("Example lamp post", post.copy(), (-80.0, -90.0, 0.0), groups["Example Props"],
+                [head], lambda k: lamp)
+    examples["lamp post"] = 1
+    taller = new_mesh("Lamp post tall", *lamp_post_template(6.5)[:2])
+    taller.materials.append(concrete)
+
+    base = bpy.data.meshes["Tower"]
+    identical = [base, *tower_meshes.values()]
+    towers = {}
+
+    def sized_tower(cx, cy, floors):
+        if (cx, cy, floors) not in towers:
+            v, f, _c, _n = tower_template((cx, cy), floors)
+            towers[cx, cy, floors] = new_mesh(f"Tower {cx}x{cy}x{floors}", v, f)
+            towers[cx, cy, floors].materials.append(concrete)
+        return towers[cx, cy, floors]
+
+    def random_size():
+        return int(rng.integers(2, 8)), int(rng.integers(2, 7)), int(rng.integers(2, 13))
+
+    shared = []
+    for m in range(max(1, args.linked_meshes)):
+        source = kenney[m % len(kenney)] if m % 3 == 2 else sized_tower(*random_size())
+        mesh = source.copy()
+        mesh.name = f"Shared {m}"
+        shared.append(mesh)
+    n = args.buildings
+    linked = int(round(args.linked_share * n))
+    rest = n - linked
+    kinds = (["linked"] * linked + ["tower"] * int(round(0.65 * rest))
+             + ["kenney"] * int(round(0.2 * rest)))
+    kinds += ["identical"] * (n - len(kinds))
+    kinds = np.array(kinds)
+    rng.shuffle(kinds)
+    per_row = max(1, math.ceil(math.sqrt(n)))
+    counts, placements, total_tris = {}, {}, 0
+    for t, kind in enumerate(kinds):
+        name = f"Building {t:04d}"
+        proportions = rng.uniform(0.8, 1.25, 3)
+        if kind == "linked":
+            mesh = shared[t % len(shared)]
+        elif kind == "tower":
+            mesh = reshaped(sized_tower(*random_size()), name, proportions)
+        elif kind == "kenney":
+            mesh = reshaped(kenney[int(rng.integers(len(kenney)))], name, proportions)
+        else:
+            mesh = identical[int(rng.integers(len(identical)))].copy()
+            mesh.name = name
+        obj = bpy.data.objects.new(name, mesh)
+        obj.location = (spacing * (t % per_row), spacing * (t // per_row), 0.0)
+        how = place(obj, rng, turn=rng.uniform() < 0.5, scale=rng.uniform() < 0.5)
+        colls["Targets"].objects.link(obj)
+        counts[kind] = counts.get(kind, 0) + 1
+        for k in how:
+            placements[k] = placements.get(k, 0) + 1
+        total_tris += sum(len(p.vertices) - 2 for p in mesh.polygons)
+    props = int(round(args.props * n))
+    for k in range(props):
+        t = int(rng.integers(n))
+        mesh = post if k % 2 == 0 else reshaped(taller, f"Lamp post {k:04d}",
+                                               (1.0, 1.0, float(rng.uniform(0.8, 1.1))))
+        obj = bpy.data.objects.new(f"Lamp post {k:04d}", mesh)
+        corner = rng.uniform(-1.0, 1.0, 2)
+        obj.location = (spacing * (t % per_row) + 15.5 * np.sign(corner[0]),
+                        spacing * (t // per_row) + 15.5 * np.sign(corner[1]), 0.0)
+        place(obj, rng, scale=rng.uniform() < 0.5)
+        colls["Targets"].objects.link(obj)
+        total_tris += sum(len(p.vertices) - 2 for p in mesh.polygons)
+    for mesh in (*towers.values(), *kenney, taller):
+        if mesh.users == 0:
+            bpy.data.meshes.remove(mesh)
+    return {"per_row": per_row, "triangles": total_tris, "linked": linked, "props": props,
+            "linked_meshes": len(shared),
+            "kinds": counts, "placements": placements, "examples": examples,
+            "example_lights": sum(examples.values())}
 
 
 def build(args):
@@ -196,58 +401,64 @@ def build(args):
         light.location = tuple(np.array(example.location) + c + 0.15 * n)
         colls["Example"].objects.link(light)
 
-    n = args.buildings
-    linked = int(round(args.linked_share * n))
-    towers = {}
-
-    def sized_tower(cx, cy, floors):
-        """The tower template of that many window columns and floors (made once)."""
-        if (cx, cy, floors) not in towers:
-            v, f, _c, _n = tower_template((cx, cy), floors)
-            towers[cx, cy, floors] = new_mesh(f"Tower {cx}x{cy}x{floors}", v, f)
-            towers[cx, cy, floors].materials.append(concrete)
-        return towers[cx, cy, floors]
-
-    def random_size():
-        return int(rng.integers(2, 8)), int(rng.integers(2, 7)), int(rng.integers(2, 13))
-
-    mixed = args.copies == "mixed"
-    shared = [(sized_tower(*random_size()) if mixed else template).copy()
-              for _ in range(max(1, args.linked_meshes))]
-    for m, mesh in enumerate(shared):
-        mesh.name = f"Shared Tower {m}"
-    kenney = kenney_templates() if args.copies in ("kenney", "mixed") else []
-    for mesh in kenney:
-        mesh.materials.append(concrete)
-    kinds = np.array(["linked"] * linked + [args.copies] * (n - linked))
-    rng.shuffle(kinds)
-    per_row = max(1, math.ceil(math.sqrt(n)))
     spacing = 34.0  # a 22 x 18 m tower at scale 1.25 in a plot, a street between plots
-    total_tris = 0
-    for t, kind in enumerate(kinds):
-        name = f"Building {t:04d}"
-        turn, scale = math.radians(90 * int(rng.integers(4))), float(rng.uniform(0.8, 1.25))
-        proportions = rng.uniform(0.8, 1.25, 3)
-        if kind == "linked":
-            mesh = shared[t % len(shared)]
-        elif kind == "identical":
-            mesh = template.copy()
-            mesh.name = name
-        elif kind == "distinct":
-            mesh = reshaped(template, name, proportions)
-            turn, scale = 0.0, 1.0
-        elif kind == "mixed" and rng.uniform() >= 0.2:
-            mesh = reshaped(sized_tower(*random_size()), name, proportions)
-            turn, scale = 0.0, 1.0
-        else:
-            mesh = reshaped(kenney[t % len(kenney)], name, proportions)
-            turn, scale = 0.0, 1.0
-        obj = bpy.data.objects.new(name, mesh)
-        obj.location = (spacing * (t % per_row), spacing * (t // per_row), 0.0)
-        obj.rotation_euler = (0.0, 0.0, turn)
-        obj.scale = (scale, scale, scale)
-        colls["Targets"].objects.link(obj)
-        total_tris += sum(len(p.vertices) - 2 for p in mesh.polygons)
+    towers = {}
+    if args.copies == "varied":
+        summary = varied(args, colls, concrete, rng, spacing, (warm, cool))
+        per_row = summary.pop("per_row")
+        total_tris, linked, shared = summary["triangles"], summary["linked"], []
+    else:
+        summary = {}
+        n = args.buildings
+        linked = int(round(args.linked_share * n))
+
+        def sized_tower(cx, cy, floors):
+            """The tower template of that many window columns and floors (made once)."""
+            if (cx, cy, floors) not in towers:
+                v, f, _c, _n = tower_template((cx, cy), floors)
+                towers[cx, cy, floors] = new_mesh(f"Tower {cx}x{cy}x{floors}", v, f)
+                towers[cx, cy, floors].materials.append(concrete)
+            return towers[cx, cy, floors]
+
+        def random_size():
+            return int(rng.integers(2, 8)), int(rng.integers(2, 7)), int(rng.integers(2, 13))
+
+        mixed = args.copies == "mixed"
+        shared = [(sized_tower(*random_size()) if mixed else template).copy()
+                  for _ in range(max(1, args.linked_meshes))]
+        for m, mesh in enumerate(shared):
+            mesh.name = f"Shared Tower {m}"
+        kenney = kenney_templates() if args.copies in ("kenney", "mixed") else []
+        for mesh in kenney:
+            mesh.materials.append(concrete)
+        kinds = np.array(["linked"] * linked + [args.copies] * (n - linked))
+        rng.shuffle(kinds)
+        per_row = max(1, math.ceil(math.sqrt(n)))
+        total_tris = 0
+        for t, kind in enumerate(kinds):
+            name = f"Building {t:04d}"
+            turn, scale = math.radians(90 * int(rng.integers(4))), float(rng.uniform(0.8, 1.25))
+            proportions = rng.uniform(0.8, 1.25, 3)
+            if kind == "linked":
+                mesh = shared[t % len(shared)]
+            elif kind == "identical":
+                mesh = template.copy()
+                mesh.name = name
+            elif kind == "distinct":
+                mesh = reshaped(template, name, proportions)
+                turn, scale = 0.0, 1.0
+            elif kind == "mixed" and rng.uniform() >= 0.2:
+                mesh = reshaped(sized_tower(*random_size()), name, proportions)
+                turn, scale = 0.0, 1.0
+            else:
+                mesh = reshaped(kenney[t % len(kenney)], name, proportions)
+                turn, scale = 0.0, 1.0
+            obj = bpy.data.objects.new(name, mesh)
+            obj.location = (spacing * (t % per_row), spacing * (t // per_row), 0.0)
+            obj.rotation_euler = (0.0, 0.0, turn)
+            obj.scale = (scale, scale, scale)
+            colls["Targets"].objects.link(obj)
+            total_tris += sum(len(p.vertices) - 2 for p in mesh.polygons)
 
     ground = new_mesh("Ground", np.array([(-60, -60, 0), (spacing * per_row, -60, 0),
                                           (spacing * per_row, spacing * per_row, 0),
@@ -272,10 +483,10 @@ def build(args):
     out = pathlib.Path(args.out).resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
     bpy.ops.wm.save_as_mainfile(filepath=str(out))
-    summary = {"buildings": n, "triangles": total_tris, "example_triangles": tris,
+    summary = {"buildings": args.buildings, "triangles": total_tris, "example_triangles": tris,
                "example_lights": len(centres), "linked": linked,
                "linked_meshes": len(shared), "others": args.copies, "method": args.method,
-               "seed": args.seed}
+               "seed": args.seed, **summary}
     out.with_suffix(".json").write_text(json.dumps(summary, indent=1))
     print(f"make_city: wrote {out}: {json.dumps(summary)}", flush=True)
 
@@ -289,11 +500,13 @@ def main():
                         help="fraction of the targets that are linked duplicates (0-1)")
     parser.add_argument("--linked-meshes", type=int, default=4,
                         help="mesh datablocks the linked duplicates share")
-    parser.add_argument("--copies", choices=("distinct", "identical", "kenney", "mixed"),
+    parser.add_argument("--copies", choices=("distinct", "identical", "kenney", "mixed", "varied"),
                         default="distinct", help="the other targets' meshes")
     parser.add_argument("--method", choices=("mst", "synthesis", "auto"), default="mst",
                         help="the scene's preset method (mst: one light per window, as lit; "
                              "synthesis under-fills the reshaped towers, about 30-60 of 108)")
+    parser.add_argument("--props", type=float, default=0.5,
+                        help="--copies varied: lamp posts per building (0 for none)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="out/city.blend", help="the .blend to write")
     args = parser.parse_args(argv)
