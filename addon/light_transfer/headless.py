@@ -32,8 +32,9 @@ def _import_package():
 
 class ProgressPrinter:
     """Prints "light_transfer: <seconds> s <stage> <percent>%" lines: on a new stage (at most
-    twice a second, except the Blender-side stages in BLOCKING, always printed: each comes right
-    before one long Blender call that cannot report) and every `every` seconds within a stage.
+    twice a second, except the Blender-side stages in BLOCKING, always printed, as is their
+    reaching 100 %: each comes right before one long Blender call that cannot report) and every
+    `every` seconds within a stage.
 
     While `running()` is entered, a heartbeat thread also repeats the last stage's line whenever
     `every` seconds passed without one, so that a long call that reports nothing (Blender's
@@ -64,9 +65,11 @@ class ProgressPrinter:
         with self._lock:
             now = time.perf_counter()
             new_stage = stage != self.stage
+            # A Blender-side stage also prints its end (the line after a long save).
+            ended = stage in self.BLOCKING and fraction >= 1.0 > self.fraction
             self.stage, self.fraction = stage, fraction
             if ((new_stage and (now - self.printed >= 0.5 or stage in self.BLOCKING))
-                    or now - self.printed >= self.every):
+                    or (ended and not new_stage) or now - self.printed >= self.every):
                 self._print(now)
 
     def _beat(self, stop):

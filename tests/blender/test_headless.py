@@ -17,12 +17,17 @@ def _headless():
     return module
 
 
-def test_headless_saves_the_lit_scene_and_a_report(open_sample, tmp_path):
+def test_headless_saves_the_lit_scene_and_a_report(open_sample, tmp_path, capsys):
     open_sample("bridge")
     out, report = tmp_path / "out.blend", tmp_path / "report.json"
     assert _headless().main(["--example", "Example", "--targets", "Targets", "--method", "mst",
                              "--resolution", "48", "--save", str(out),
                              "--report", str(report)]) == 0
+    # Saving the file is a stage of its own (issue 8 item 5), printed before and after the save.
+    printed = [line for line in capsys.readouterr().out.splitlines()
+               if line.startswith("light_transfer:")]
+    assert [line.split()[-1] for line in printed if "saving the file" in line] == ["0%", "100%"]
+    assert printed[-1].endswith("saving the file 100%")
     data = json.loads(report.read_text())
     assert data["ok"] and data["lights_created"] == len(generated_lights()) > 0
     assert data["core"]["options"]["resolution"] == 48
