@@ -4,6 +4,8 @@
         --example COLLECTION --targets COLLECTION [--method mst] [--resolution 64] ... \
         --save OUT.blend [--report REPORT.json]
 
+(or `blender -b --python ... -- --open SCENE.blend ...`, so that loading prints progress too).
+
 Options not given keep the scene's Light Transfer settings (which default to the core's
 defaults).  Every number is checked against the core's table of ranges before anything runs
 (--seed takes [0, 2^64 - 1], beyond the panel's 2^31 - 1).  The package is imported from beside
@@ -45,7 +47,7 @@ class ProgressPrinter:
     it never touches bpy."""
 
     BLOCKING = frozenset({"reading the scene", "writing lights", "committing the lights",
-                          "updating the view layer", "saving the file"})
+                          "updating the view layer", "saving the file", "opening the file"})
 
     def __init__(self, every=2.0, stream=None):
         self.every, self.stream = every, stream
@@ -122,6 +124,9 @@ def build_parser(properties):
         help="what to make: point_lights (one light object each), instanced (one shared light "
         "per colour, instanced on points) or emissive (glowing points, for previews); default: "
         "the scene's setting")
+    parser.add_argument("--open", metavar="SCENE.blend",
+                        help="open this scene first (instead of `blender -b SCENE.blend`: the "
+                        "progress lines then cover loading a large file too)")
     parser.add_argument("--save", metavar="OUT.blend", help="write the lit scene here")
     parser.add_argument("--report", metavar="REPORT.json", help="write the run's report here")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -169,6 +174,28 @@ def main(argv=None):
         problem = _output_problem(path, ".blend" if flag == "--save" else None)
         if problem:
             parser.error(f"{flag} {path}: {problem}")
+    if args.open is not None and not os.path.isfile(args.open):
+        parser.error(f"--open {args.open}: no such file")
+    printer = None if args.quiet else ProgressPrinter()
+    with contextlib.ExitStack() as stack:
+        if printer is not None:
+            stack.enter_context(printer.running())
+        if args.open is not None:
+            _open(bpy, args.open, printer)
+        _run_on_scene(bpy, operators, properties, args, printer)
+    return 0
+
+
+def _open(bpy, path, printer):
+    """Opens the scene file (Blender's own long call, covered by the heartbeat)."""
+    if printer is not None:
+        printer(0.0, "opening the file")
+    bpy.ops.wm.open_mainfile(filepath=os.path.abspath(path), load_ui=False)
+    if printer is not None:
+        printer(1.0, "opening the file")
+
+
+def _run_on_scene(bpy, operators, properties, args, printer):
     client = _dask_client(args)
     kwargs = {name: getattr(args, name) for name in properties.OPTION_NAMES
               if getattr(args, name) is not None}
@@ -184,14 +211,9 @@ def main(argv=None):
         kwargs["use_selected"] = True
     if args.output:
         bpy.context.scene.light_transfer.output = args.output.upper()
-    printer = None if args.quiet else ProgressPrinter()
     if printer is not None:
         operators.PROGRESS_LISTENERS.append(printer)
-    with contextlib.ExitStack() as stack:
-        if printer is not None:
-            stack.enter_context(printer.running())
-        _transfer_and_save(bpy, operators, args, kwargs, printer, client)
-    return 0
+    _transfer_and_save(bpy, operators, args, kwargs, printer, client)
 
 
 def _transfer_and_save(bpy, operators, args, kwargs, printer, client):

@@ -43,3 +43,21 @@ def test_headless_fails_with_the_reason(open_sample, tmp_path):
         _headless().main(["--example", "Nope", "--report", str(tmp_path / "r.json")])
     with pytest.raises(SystemExit):
         _headless().main(["--resolution", "many"])
+
+
+def test_headless_opens_the_scene_itself_with_progress(empty_scene, tmp_path, capsys):
+    # --open: the script loads the file, so loading a large file is covered by progress lines.
+    out = tmp_path / "out.blend"
+    assert _headless().main(["--open", str(ROOT / "blend_samples" / "bridge.blend"),
+                             "--example", "Example", "--targets", "Targets", "--method", "mst",
+                             "--resolution", "48", "--save", str(out)]) == 0
+    printed = [line for line in capsys.readouterr().out.splitlines()
+               if line.startswith("light_transfer:")]
+    assert printed[0].endswith("opening the file   0%"), printed[:2]
+    assert printed[1].endswith("opening the file 100%"), printed[:2]
+    lit = len(generated_lights())
+    assert lit > 0
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    assert len(generated_lights()) == lit
+    with pytest.raises(SystemExit):
+        _headless().main(["--open", str(tmp_path / "missing.blend")])
