@@ -73,12 +73,13 @@ def run(command, log, lines=None):
 
 def longest_silence(lines, wall):
     """The longest gap between the headless script's first progress line and the end of the
-    process with no line printed (seconds), and the line that ended it (or "exit")."""
+    process with no line printed (seconds), and the line that ended it (or "exit": Blender
+    quitting after the script, which no line can cover)."""
     stamps = [(t, text) for t, text in lines if text.startswith("light_transfer:")]
     if not stamps:
         return wall, "exit"
     gaps = [(b[0] - a[0], b[1]) for a, b in zip(stamps, stamps[1:], strict=False)]
-    gaps.append((wall - stamps[-1][0], "exit (saving the file)"))
+    gaps.append((wall - stamps[-1][0], "exit (after the last line)"))
     gap, after = max(gaps)
     return gap, after.replace("light_transfer:", "").strip()
 
@@ -133,8 +134,13 @@ def light(args, scene, saved, tag, tree=ROOT):
     report = saved.with_suffix(f".{tag}.json")
     headless = tree / "addon" / "light_transfer" / "headless.py"
     lines = []
-    wall, rss, cpu = run([args.blender, "-b", str(scene), "--python-exit-code", "1", "--python",
-                          str(headless), "--", "--example", "Example", "--targets", "Targets",
+    # --open-in-script: this checkout's script opens the file itself (headless.py --open), so
+    # that the progress lines cover loading it; the baseline's is given the file as always.
+    opening = ([args.blender, "-b", "--factory-startup"], ["--open", str(scene)])
+    if not (args.open_in_script and tree == ROOT):
+        opening = ([args.blender, "-b", str(scene)], [])
+    wall, rss, cpu = run([*opening[0], "--python-exit-code", "1", "--python", str(headless),
+                          "--", *opening[1], "--example", "Example", "--targets", "Targets",
                           *args.headless, "--save", str(saved), "--report", str(report)],
                          saved.with_suffix(f".{tag}.log"), lines)
     first_line = next((t for t, text in lines if text.startswith("light_transfer:")), wall)
@@ -221,6 +227,9 @@ def main(argv=None):
                              "make_city.py's --copies (mixed: towers of many sizes and Kenney "
                              "houses; varied: several examples, towers, houses and lamp posts "
                              "turned, scaled and mirrored)")
+    parser.add_argument("--open-in-script", action="store_true",
+                        help="this checkout's headless script opens each file itself (--open), "
+                             "so that loading is covered by progress lines")
     parser.add_argument("--blender", default="/usr/bin/blender")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--work", type=pathlib.Path, default=ROOT / "out" / "bench_city",
