@@ -269,6 +269,13 @@ def main(argv=None):
     print(HEADER)
     for line in dict.fromkeys(rows):
         print(line)
+    print("\nUnlit targets (reason: count, first few with their match distance) and the target "
+          "parts lit from each example part:")
+    for row in args.rows:
+        f = row["first"]
+        unlit = "; ".join(f"{reason}: {count} {few}" for reason, (count, few)
+                          in f["unlit"].items()) or "none"
+        print(f"- {row['name']}: unlit {unlit}; examples used {f['example_parts_used']}")
     if args.baseline:
         print(f"\nAgainst the baseline {args.baseline} (same city file, run just before):")
         print(BASELINE_HEADER)
