@@ -17,12 +17,17 @@ def _headless():
     return module
 
 
-def test_headless_saves_the_lit_scene_and_a_report(open_sample, tmp_path):
+def test_headless_saves_the_lit_scene_and_a_report(open_sample, tmp_path, capsys):
     open_sample("bridge")
     out, report = tmp_path / "out.blend", tmp_path / "report.json"
     assert _headless().main(["--example", "Example", "--targets", "Targets", "--method", "mst",
                              "--resolution", "48", "--save", str(out),
                              "--report", str(report)]) == 0
+    # Saving the file is a stage of its own (issue 8 item 5), printed before and after the save.
+    printed = [line for line in capsys.readouterr().out.splitlines()
+               if line.startswith("light_transfer:")]
+    assert [line.split()[-1] for line in printed if "saving the file" in line] == ["0%", "100%"]
+    assert printed[-1].endswith("saving the file 100%")
     data = json.loads(report.read_text())
     assert data["ok"] and data["lights_created"] == len(generated_lights()) > 0
     assert data["core"]["options"]["resolution"] == 48
@@ -38,3 +43,21 @@ def test_headless_fails_with_the_reason(open_sample, tmp_path):
         _headless().main(["--example", "Nope", "--report", str(tmp_path / "r.json")])
     with pytest.raises(SystemExit):
         _headless().main(["--resolution", "many"])
+
+
+def test_headless_opens_the_scene_itself_with_progress(empty_scene, tmp_path, capsys):
+    # --open: the script loads the file, so loading a large file is covered by progress lines.
+    out = tmp_path / "out.blend"
+    assert _headless().main(["--open", str(ROOT / "blend_samples" / "bridge.blend"),
+                             "--example", "Example", "--targets", "Targets", "--method", "mst",
+                             "--resolution", "48", "--save", str(out)]) == 0
+    printed = [line for line in capsys.readouterr().out.splitlines()
+               if line.startswith("light_transfer:")]
+    assert printed[0].endswith("opening the file   0%"), printed[:2]
+    assert printed[1].endswith("opening the file 100%"), printed[:2]
+    lit = len(generated_lights())
+    assert lit > 0
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    assert len(generated_lights()) == lit
+    with pytest.raises(SystemExit):
+        _headless().main(["--open", str(tmp_path / "missing.blend")])
