@@ -4,10 +4,14 @@
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <sstream>
 #include <string>
+#include <vector>
 
+#include "detail/match_point_stats.h"
 #include "detail/match_surface_sampling.h"
 #include "refine_lights.h"
+#include "run_budgets.h"
 #include "voxel_shell.h"
 
 namespace light_transfer {
@@ -81,20 +85,83 @@ double longest_side(const MatrixX3d& V) {
   return (V.colwise().maxCoeff() - V.colwise().minCoeff()).maxCoeff();
 }
 
-PairVoxelSize pair_voxel_size(double example_side, double target_side, int resolution) {
+PairVoxelSize pair_voxel_size(double example_side, double target_side, int resolution,
+                              const VoxelLimits& limits) {
   if (resolution < 1) throw std::invalid_argument("voxel size: resolution must be at least 1");
   if (!(example_side > 0.0) || !std::isfinite(example_side) || !(target_side > 0.0) ||
       !std::isfinite(target_side))
     throw std::invalid_argument("voxel size: the bounding boxes must have a positive side");
+  if (!(limits.spacing >= 0.0) || !std::isfinite(limits.spacing) || !(limits.min_h >= 0.0) ||
+      !std::isfinite(limits.min_h))
+    throw std::invalid_argument("voxel size: the spacing and finest h must be >= 0 and finite");
   PairVoxelSize out;
   const double he = example_side / resolution;
+  // Steps of the ladder for a ratio of h to he (1e-12 keeps exact ratios on their step).
+  const auto steps = [](double ratio) { return kVoxelStepsPerOctave * std::log2(ratio); };
+  int method_step = 0;
   if (target_side > example_side) {
-    // The smallest step whose h reaches the METHOD's (1e-12 keeps exact ratios on their step).
-    const double steps = kVoxelStepsPerOctave * std::log2(target_side / example_side);
-    out.step = static_cast<int>(std::ceil(steps - 1e-12));
+    // The smallest step whose h reaches the METHOD's.
+    method_step = static_cast<int>(std::ceil(steps(target_side / example_side) - 1e-12));
   }
-  out.h = he * std::exp2(static_cast<double>(out.step) / kVoxelStepsPerOctave);
+  const auto h_of = [&](int step) {
+    return he * std::exp2(static_cast<double>(step) / kVoxelStepsPerOctave);
+  };
+  out.method_h = h_of(method_step);
+  out.step = method_step;
+  if (limits.spacing > 0.0) {
+    const double cap = limits.spacing / kSynthesisVoxelsPerSpacing;
+    if (out.method_h > cap) {
+      // The largest step whose h stays within the cap.
+      const int cap_step = static_cast<int>(std::floor(steps(cap / he) + 1e-12));
+      out.step = std::min(method_step, cap_step);
+      if (limits.min_h > 0.0) {
+        const int min_step = static_cast<int>(std::ceil(steps(limits.min_h / he) - 1e-12));
+        if (min_step > out.step) {
+          out.step = std::min(min_step, method_step);
+          out.budget_bound = true;
+        }
+      }
+    }
+  }
+  out.h = h_of(out.step);
+  if (limits.spacing > 0.0) out.spacing_voxels = limits.spacing / out.h;
   return out;
+}
+
+double finest_voxel_size(double area, std::int64_t voxel_budget) {
+  if (!(area > 0.0) || !std::isfinite(area)) return 0.0;
+  // estimate_shell_voxels: ceil(1.3 sqrt(3) A / h^2) + 27 (detail/pipeline_parts.h).
+  const double voxels = std::max(1.0, 0.5 * static_cast<double>(voxel_budget) - 28.0);
+  const double by_voxels = std::sqrt(1.3 * std::sqrt(3.0) * area / voxels);
+  const double by_texels = std::sqrt(4.0 * area / static_cast<double>(kMaxQuiltTexels));
+  return std::max(by_voxels, by_texels);
+}
+
+double light_spacing(const MatrixX3d& lights) {
+  if (lights.rows() < 2) return 0.0;
+  const VectorXd nn = detail::nearest_neighbour_distances(lights);
+  std::vector<double> finite;
+  for (Eigen::Index i = 0; i < nn.size(); ++i)
+    if (std::isfinite(nn[i])) finite.push_back(nn[i]);
+  return detail::median(std::move(finite));
+}
+
+std::string voxel_spacing_note(const PairVoxelSize& voxel, double spacing,
+                               std::int64_t voxel_budget, bool* skip) {
+  if (skip) *skip = false;
+  if (!(spacing > 0.0) || !voxel.budget_bound) return "";
+  std::ostringstream s;
+  s.precision(3);
+  const bool lost = voxel.spacing_voxels < kSynthesisMinVoxelsPerSpacing;
+  if (skip) *skip = lost;
+  s << "synthesis: the example part's lights lie " << spacing << " apart, "
+    << voxel.spacing_voxels << " voxels at the finest voxel size the budgets allow (h = "
+    << voxel.h << ", voxel_budget " << voxel_budget << "); the synthesis needs "
+    << kSynthesisVoxelsPerSpacing << " voxels per spacing and "
+    << (lost ? "loses most lights below " : "may lose lights below ")
+    << (lost ? kSynthesisMinVoxelsPerSpacing : kSynthesisVoxelsPerSpacing)
+    << ": raise voxel_budget";
+  return s.str();
 }
 
 ExamplePreparation prepare_example(int example_part, const TriangleMesh& part,

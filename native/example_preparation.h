@@ -8,6 +8,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <string>
 #include <utility>
 
 #include "layout_classifier.h"
@@ -48,10 +49,35 @@ PartFrame aligned_target_frame(const SurfaceFrame& example, const TriangleMesh& 
 /// Voxel sizes per octave of the pair voxel-size ladder (see pair_voxel_size).
 constexpr int kVoxelStepsPerOctave = 8;
 
+/// The synthesis resolves an example's light pattern when its lights lie at least this many
+/// voxels apart (median nearest-neighbour spacing / h).  Measured (bench_synthesis.py
+/// --spacing, lights on a lattice, target stretched 1.5x): below about 1.3 the quilted texture
+/// loses lights (castle wall at 0.62: 8 of 372 lights; a plate, a round tower and a box building
+/// at 0.86-0.93: 64-70 % of them), from 1.3 every shape keeps its count; 1.4 leaves a margin.
+constexpr double kSynthesisVoxelsPerSpacing = 1.4;
+
+/// Below this many voxels per spacing the synthesis loses most of the pattern (a third of the
+/// lights and more at 0.9 voxels): a pair the budgets cannot refine that far is skipped with a
+/// reason rather than lit with a pattern that is not the example's.
+constexpr double kSynthesisMinVoxelsPerSpacing = 1.0;
+
+/// What bounds a pair's voxel size besides METHOD.md's rule.
+struct VoxelLimits {
+  /// Light spacing the pair must resolve (world units): h <= spacing / kSynthesisVoxelsPerSpacing.
+  /// 0 = none (the MST, which measures geodesics between lights, keeps the METHOD's h).
+  double spacing = 0.0;
+  /// Finest h the run's budgets allow for the pair (finest_voxel_size); 0 = no bound.
+  double min_h = 0.0;
+};
+
 /// The voxel size of a pair and its step on the ladder (the cache key beside the example part).
 struct PairVoxelSize {
-  int step = 0;    ///< h = example_h * 2^(step / kVoxelStepsPerOctave), step >= 0.
+  int step = 0;    ///< h = example_h * 2^(step / kVoxelStepsPerOctave); < 0 when refined.
   double h = 0.0;  ///< world units.
+  double method_h = 0.0;        ///< METHOD.md's h on the ladder (step >= 0), world units.
+  double spacing_voxels = 0.0;  ///< limits.spacing / h (0 without a spacing).
+  /// The budgets kept h above spacing / kSynthesisVoxelsPerSpacing.
+  bool budget_bound = false;
 };
 
 /// h of an (example part, target part) pair.  METHOD.md 3: h = longest bounding-box side of the
@@ -63,9 +89,35 @@ struct PairVoxelSize {
 /// voxels), never finer (so the voxel count never exceeds the METHOD's), and targets of similar
 /// sizes share a preparation.  Both shells of the pair still use the one h, so the METHOD's
 /// invariant (both parts measured in the same units) holds.
+/// With limits.spacing: where that h is coarser than spacing / kSynthesisVoxelsPerSpacing, h is
+/// that bound rounded down onto the ladder (negative steps: between 1.4 and 1.53 voxels per
+/// spacing), so an example whose lights lie closer than the METHOD's voxels keeps its pattern;
+/// the bound depends on the example part only, so every target of it that needs refining shares
+/// one preparation.  h never goes below limits.min_h (rounded up onto the ladder; budget_bound
+/// says so), nor above the METHOD's h.
 /// @param[in] example_side, target_side  longest bounding-box sides, world units, > 0.
-/// @throws std::invalid_argument for resolution < 1 or sides that are not positive and finite.
-PairVoxelSize pair_voxel_size(double example_side, double target_side, int resolution);
+/// @throws std::invalid_argument for resolution < 1, sides that are not positive and finite, or
+///         limits that are negative or not finite.
+PairVoxelSize pair_voxel_size(double example_side, double target_side, int resolution,
+                              const VoxelLimits& limits = {});
+
+/// Finest h at which a shell of the given surface area stays well within the run's budgets:
+/// estimate_shell_voxels(area, h) at most half of voxel_budget (voxelize_shell's own estimate
+/// counts folds too, up to 1.7x the real count) and area / h^2 at most a quarter of
+/// kMaxQuiltTexels (a quilting canvas of that shell, run_budgets.h).
+/// @param[in] area  world units^2, >= 0 (0 gives 0: no bound).
+double finest_voxel_size(double area, std::int64_t voxel_budget);
+
+/// The median nearest-neighbour spacing of an example part's lights (world units; 0 for fewer
+/// than two lights): what VoxelLimits::spacing asks a synthesis pair to resolve.
+double light_spacing(const MatrixX3d& lights);
+
+/// What a target part's report says about its pair's voxels (empty when nothing): a warning
+/// when the budgets kept h above spacing / kSynthesisVoxelsPerSpacing but at or above
+/// kSynthesisMinVoxelsPerSpacing; `skip` is set when even that was out of reach.
+/// @param[in] voxel_budget  the run's, named in the text.
+std::string voxel_spacing_note(const PairVoxelSize& voxel, double spacing,
+                               std::int64_t voxel_budget, bool* skip);
 
 /// Longest bounding-box side of a mesh, world units (0 for no vertices).
 double longest_side(const MatrixX3d& V);

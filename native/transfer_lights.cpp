@@ -254,6 +254,7 @@ std::vector<Job> plan_jobs(const TransferPlan& plan, const TransferParameters& p
                            std::vector<TargetPartReport>* rows) {
   const PartMatches& mt = plan.matches;
   std::vector<Job> jobs;
+  std::vector<double> spacing(plan.example_parts.size(), -1.0);  // synthesis parts, on demand
   rows->resize(plan.target_parts.size());
   for (std::size_t t = 0; t < plan.target_parts.size(); ++t) {
     const TransferPart& part = plan.target_parts[t];
@@ -273,8 +274,24 @@ std::vector<Job> plan_jobs(const TransferPlan& plan, const TransferParameters& p
     } else {
       const double es = longest_side(plan.example_parts[e].geometry.V);
       const double ts = longest_side(part.geometry.V);
-      jobs.push_back(
-          {static_cast<int>(t), e, pair_voxel_size(es, ts, params.voxelization.resolution)});
+      // The synthesis resolves its example's light spacing (example_preparation.h).
+      VoxelLimits limits;
+      if (plan.methods[e].method == LayoutMethod::synthesis) {
+        if (spacing[e] < 0) spacing[e] = light_spacing(plan.example_lights.lights[e].positions);
+        limits.spacing = spacing[e];
+        limits.min_h = finest_voxel_size(std::max(mt.example[e].area, mt.target[t].area),
+                                         params.voxelization.voxel_budget);
+      }
+      const PairVoxelSize voxel =
+          pair_voxel_size(es, ts, params.voxelization.resolution, limits);
+      bool skip = false;
+      tr.warning =
+          voxel_spacing_note(voxel, limits.spacing, params.voxelization.voxel_budget, &skip);
+      if (skip) {
+        tr.skipped.swap(tr.warning);
+      } else {
+        jobs.push_back({static_cast<int>(t), e, voxel});
+      }
     }
   }
   return jobs;

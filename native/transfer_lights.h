@@ -56,6 +56,9 @@ struct TargetPartReport {
   double mst_edge_ratio = 0.0;
   double nn_distance_ratio = 0.0;
   std::string skipped;  ///< why it got no lights ("" when it got some).
+  /// What may be wrong with its lights ("" when nothing): e.g. the synthesis could not refine
+  /// its voxels to the example's light spacing within the budgets (voxel_spacing_note).
+  std::string warning;
   /// The target whose solution this one's lights are moved from (a copy of it up to a similarity,
   /// found after intake; figures scaled with it), or -1 when it was solved itself.
   int copy_of = -1;

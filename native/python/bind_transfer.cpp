@@ -104,6 +104,7 @@ py::dict report_dict(const TransferReport& r) {
     ratios["median_nn_distance"] = t.nn_distance_ratio;
     d["ratios"] = ratios;
     d["skipped"] = t.skipped.empty() ? py::object(py::none()) : py::object(py::str(t.skipped));
+    d["warning"] = t.warning.empty() ? py::object(py::none()) : py::object(py::str(t.warning));
     d["copy_of"] = t.copy_of < 0 ? py::object(py::none()) : py::object(py::int_(t.copy_of));
     targets.append(d);
   }
@@ -490,6 +491,7 @@ TargetPartReport target_row_from(const py::dict& d) {
   t.mst_edge_ratio = get<double>(ratios, "median_mst_edge");
   t.nn_distance_ratio = get<double>(ratios, "median_nn_distance");
   t.skipped = none_or(d["skipped"]);
+  if (d.contains("warning")) t.warning = none_or(d["warning"]);
   t.copy_of = d["copy_of"].is_none() ? -1 : d["copy_of"].cast<int>();
   return t;
 }
