@@ -1,9 +1,11 @@
 #include "image_quilting.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/combinable.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -50,6 +52,41 @@ void check_params(const QuiltParameters& p) {
   if (p.align_col_period < 0) throw std::invalid_argument("quilt: align_col_period must be >= 0");
   if (!std::isfinite(p.coverage_weight))
     throw std::invalid_argument("quilt: coverage_weight must be finite");
+}
+
+/// A scored candidate: its index (source row x candidate columns + source column), its error.
+struct Scored {
+  int index;
+  double error;
+};
+
+/// Indices [0, n) in order of growing distance from `at` (around a period of n when `wrap`),
+/// ties to the smaller index; [0, n) in order when `at` is outside it.
+void nearest_first(int n, int at, bool wrap, std::vector<int>* order) {
+  order->clear();
+  if (at < 0 || at >= n) {
+    for (int k = 0; k < n; ++k) order->push_back(k);
+    return;
+  }
+  order->push_back(at);
+  for (int d = 1; static_cast<int>(order->size()) < n; ++d) {
+    int a = at - d, b = at + d;
+    if (wrap) {
+      if (2 * d > n) break;
+      a = ((a % n) + n) % n;
+      b %= n;
+      if (a == b) {
+        order->push_back(a);
+        continue;
+      }
+      if (b < a) std::swap(a, b);
+      order->push_back(a);
+      order->push_back(b);
+    } else {
+      if (a >= 0) order->push_back(a);
+      if (b < n) order->push_back(b);
+    }
+  }
 }
 
 struct OverlapTexel {
@@ -113,7 +150,10 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
   const bool wrap = params.wrap_cols && cols >= bw + step_c;
   const bool wrap_src = params.wrap_source_cols && ws > 1;
   // Source column j of a candidate starting at sc (wrapped around a periodic source).
-  auto scol = [&](int sc, int j) { return wrap_src ? (sc + j) % ws : sc + j; };
+  auto scol = [&](int sc, int j) {
+    const int x = sc + j;  // sc < ws and j < ws
+    return wrap_src && x >= ws ? x - ws : x;
+  };
 
   double coverage_weight = params.coverage_weight;
   if (coverage_weight < 0.0) {
@@ -150,7 +190,9 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
   out.label = LabelI::Constant(rows, cols, -1);
   MaskU8 filled = MaskU8::Zero(rows, cols);
   std::mt19937_64 rng(params.seed);
-  std::vector<double> errors;
+  std::vector<Scored> errors;
+  std::vector<double> row_cost, col_cost;
+  std::vector<int> row_order, col_order;
 
   int block_rows = 1;
   for (int r = 0; r + bh < rows; r += step_r) ++block_rows;
@@ -165,7 +207,6 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
       // A block clipped by the canvas edge takes a source block of its clipped size, which may
       // then come from the source's own edge (where an aligned copy finds it).
       const int cand_rows = hs - ch + 1, cand_cols = wrap_src ? ws : ws - cw + 1;
-      errors.assign(static_cast<std::size_t>(cand_rows) * cand_cols, 0.0);
       std::vector<OverlapTexel> overlap;
       std::vector<std::pair<int, int>> covered;
       for (int i = 0; i < ch; ++i)
@@ -184,51 +225,117 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
       }
       const bool align_r = params.align_weight > 0 && ar >= 0 && ar < cand_rows;
       const bool align_c = params.align_weight > 0 && ac >= 0 && ac < cand_cols;
+      // Alignment costs per candidate row and column (the same expressions as the error's).
+      row_cost.assign(static_cast<std::size_t>(cand_rows), 0.0);
+      col_cost.assign(static_cast<std::size_t>(cand_cols), 0.0);
+      if (align_r)
+        for (int sr = 0; sr < cand_rows; ++sr)
+          row_cost[sr] = params.align_weight * double(sr - ar) * (sr - ar);
+      if (align_c)
+        for (int sc = 0; sc < cand_cols; ++sc) {
+          int d = sc - ac;
+          if (wrap_src) {
+            d = ((d % ws) + ws) % ws;
+            if (2 * d > ws) d -= ws;
+          }
+          col_cost[sc] = params.align_weight * double(d) * d;
+        }
+      // Candidates in order of growing alignment cost, so that the best error found so far
+      // soon bounds the rest.
+      nearest_first(cand_rows, align_r ? ar : -1, false, &row_order);
+      nearest_first(cand_cols, align_c ? ac : -1, wrap_src, &col_order);
+      // Canvas texels of the block that are not covered (outside the canvas mask): the holes of
+      // a candidate are those of its whole block less those under these, when they are fewer.
+      std::vector<std::pair<int, int>> uncovered;
+      const bool few_uncovered =
+          !all_valid && static_cast<int>(covered.size()) * 2 > ch * cw;
+      if (few_uncovered)
+        for (int i = 0; i < ch; ++i)
+          for (int j = 0; j < cw; ++j)
+            if (!canvas_valid(r + i, ccol(j))) uncovered.emplace_back(i, j);
+      // Every candidate's error is at least its hole and alignment costs (all terms >= 0, and
+      // the floating-point sums are monotone), and one above the bound of an error already
+      // found, e (1 + tolerance) + 1e-9 (1 + e), lies above the final limit: it is never chosen
+      // and need not be scored (QuiltParameters::prune).  The bound only falls, so the set of
+      // candidates within the limit, and the choice, do not depend on the order of scoring.
+      std::atomic<double> bound(std::numeric_limits<double>::infinity());
+      const auto lower_bound_on = [&](double e) {
+        double b = bound.load(std::memory_order_relaxed);
+        const double nb = e * (1.0 + params.tolerance) + 1e-9 * (1.0 + e);
+        while (nb < b && !bound.compare_exchange_weak(b, nb, std::memory_order_relaxed)) {
+        }
+      };
+      const bool prune = params.prune;
+      tbb::combinable<std::vector<Scored>> scored_by_thread;
 
-      tbb::parallel_for(tbb::blocked_range<int>(0, cand_rows),
-                        [&](const tbb::blocked_range<int>& rr) {
-                          for (int sr = rr.begin(); sr != rr.end(); ++sr) {
-                            if (!cancel.poll(double(row_index) / block_rows)) return;
-                            for (int sc = 0; sc < cand_cols; ++sc) {
-                              double ssd = 0.0;
-                              for (const OverlapTexel& t : overlap) {
-                                const int x = scol(sc, t.j);
-                                if (!source.valid(sr + t.i, x)) continue;
-                                const double d = double(source.value(sr + t.i, x)) - t.value;
-                                ssd += d * d;
-                              }
-                              int holes = 0;
-                              if (all_valid) {
-                                holes = invalid_in(sr, sc, ch, cw);
-                              } else {
-                                for (const auto& [i, j] : covered)
-                                  holes += source.valid(sr + i, scol(sc, j)) ? 0 : 1;
-                              }
-                              double e = ssd + coverage_weight * holes;
-                              if (align_r) e += params.align_weight * double(sr - ar) * (sr - ar);
-                              if (align_c) {
-                                int d = sc - ac;
-                                if (wrap_src) {
-                                  d = ((d % ws) + ws) % ws;
-                                  if (2 * d > ws) d -= ws;
-                                }
-                                e += params.align_weight * double(d) * d;
-                              }
-                              errors[static_cast<std::size_t>(sr) * cand_cols + sc] = e;
-                            }
-                          }
-                        });
+      tbb::parallel_for(
+          tbb::blocked_range<int>(0, cand_rows), [&](const tbb::blocked_range<int>& rr) {
+            std::vector<Scored>& scored = scored_by_thread.local();
+            for (int q = rr.begin(); q != rr.end(); ++q) {
+              if (!cancel.poll(double(row_index) / block_rows)) return;
+              const int sr = row_order[q];
+              const double rc = row_cost[sr];
+              if (prune && rc > bound.load(std::memory_order_relaxed)) break;  // rows sorted
+              for (int sc_index = 0; sc_index < cand_cols; ++sc_index) {
+                const int sc = col_order[sc_index];
+                if (prune && rc + col_cost[sc] > bound.load(std::memory_order_relaxed)) {
+                  if (align_c) break;  // columns sorted by their cost
+                  continue;
+                }
+                int holes = 0;
+                if (all_valid) {
+                  holes = invalid_in(sr, sc, ch, cw);
+                } else if (few_uncovered) {
+                  holes = invalid_in(sr, sc, ch, cw);
+                  for (const auto& [i, j] : uncovered)
+                    holes -= source.valid(sr + i, scol(sc, j)) ? 0 : 1;
+                } else {
+                  for (const auto& [i, j] : covered)
+                    holes += source.valid(sr + i, scol(sc, j)) ? 0 : 1;
+                }
+                const double cover = coverage_weight * holes;
+                if (prune) {
+                  double low = cover;
+                  if (align_r) low += rc;
+                  if (align_c) low += col_cost[sc];
+                  if (low > bound.load(std::memory_order_relaxed)) continue;
+                }
+                double ssd = 0.0;
+                for (const OverlapTexel& t : overlap) {
+                  const int x = scol(sc, t.j);
+                  if (!source.valid(sr + t.i, x)) continue;
+                  const double d = double(source.value(sr + t.i, x)) - t.value;
+                  ssd += d * d;
+                }
+                double e = ssd + cover;
+                if (align_r) e += rc;
+                if (align_c) e += col_cost[sc];
+                scored.push_back({sr * cand_cols + sc, e});
+                if (prune) lower_bound_on(e);
+              }
+            }
+          });
       cancel.throw_if_cancelled();
 
-      const double best = *std::min_element(errors.begin(), errors.end());
+      // The scored candidates in index order (the thread that scored each does not matter).
+      errors.clear();
+      scored_by_thread.combine_each([&](const std::vector<Scored>& v) {
+        errors.insert(errors.end(), v.begin(), v.end());
+      });
+      result.scored += static_cast<std::int64_t>(errors.size());
+      std::sort(errors.begin(), errors.end(),
+                [](const Scored& a, const Scored& b) { return a.index < b.index; });
+      double best = std::numeric_limits<double>::infinity();
+      for (const Scored& x : errors) best = std::min(best, x.error);
       const double limit = best * (1.0 + params.tolerance) + 1e-9 * (1.0 + best);
-      std::vector<int> candidates;
-      for (std::size_t k = 0; k < errors.size(); ++k)
-        if (errors[k] <= limit) candidates.push_back(static_cast<int>(k));
-      const int pick =
-          candidates[std::uniform_int_distribution<std::size_t>(0, candidates.size() - 1)(rng)];
+      std::vector<const Scored*> candidates;
+      for (const Scored& x : errors)
+        if (x.error <= limit) candidates.push_back(&x);
+      const Scored& chosen =
+          *candidates[std::uniform_int_distribution<std::size_t>(0, candidates.size() - 1)(rng)];
+      const int pick = chosen.index;
       const int sr = pick / cand_cols, sc = pick % cand_cols;
-      result.blocks.push_back({r, c, sr, sc, errors[pick]});
+      result.blocks.push_back({r, c, sr, sc, chosen.error});
 
       // Minimum-error boundary cuts through the left and top overlaps (and, for a block that
       // wraps onto the row's first block, through the right one).

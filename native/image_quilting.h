@@ -55,6 +55,12 @@ struct QuiltParameters {
   /// The source is periodic in columns too: candidate blocks may cross its last column into its
   /// first, and the alignment deviation in columns is measured around the period.
   bool wrap_source_cols = false;
+  /// Scores only the candidates that can be chosen: in order of growing alignment cost, a
+  /// candidate whose hole and alignment costs alone pass (1 + tolerance) x the best error found
+  /// so far (plus the limit's 1e-9 slack) is left out.  Exact: the blocks, the result and the
+  /// random draws are those of scoring every candidate (false, kept for tests and as the plain
+  /// definition).
+  bool prune = true;
 };
 
 /// One placed block: canvas top-left corner, source top-left corner, and its error.
@@ -67,6 +73,7 @@ struct QuiltBlock {
 struct QuiltResult {
   MaskedImage image;               ///< canvas-sized; value 0 and label -1 on invalid texels.
   std::vector<QuiltBlock> blocks;  ///< in placement (raster) order.
+  std::int64_t scored = 0;         ///< candidate errors computed over all blocks (see prune).
 };
 
 /// Synthesises a canvas of the size and validity mask `canvas_valid` from `source` by image

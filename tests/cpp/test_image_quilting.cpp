@@ -295,3 +295,53 @@ TEST(ImageQuilting, WrappedAlignedCopyOfItselfIsExact) {
   EXPECT_EQ(out.image.value, src.value);
   EXPECT_EQ(out.image.label, src.label);
 }
+
+/// Pruning leaves out only candidates that cannot be chosen: on random spot images with holes in
+/// the source and the canvas, with and without alignment costs and wraps, the pruned quilt places
+/// exactly the blocks (positions, sources, errors) of scoring every candidate.
+TEST(ImageQuilting, PruningChoosesWhatScoringEveryCandidateChooses) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int trials = 0, pruned = 0;
+  for (int trial = 0; trial < 24; ++trial) {
+    const int hs = 20 + trial % 5 * 6, ws = 24 + trial % 3 * 10;
+    lt::MaskedImage src = lattice(hs, ws, 4 + trial % 3, 1.0 + 0.5 * (trial % 4));
+    for (int y = 0; y < hs; ++y)
+      for (int x = 0; x < ws; ++x) {
+        if (u(rng) < 0.1) src.value(y, x) = float(u(rng));
+        if (trial % 2 && u(rng) < 0.08) src.valid(y, x) = 0;
+      }
+    lt::MaskU8 canvas = lt::MaskU8::Ones(hs + 13, ws + 21);
+    if (trial % 3 == 1) canvas.block(4, 5, 6, 9).setZero();
+    lt::QuiltParameters qp;
+    qp.block_size = 6 + trial % 4 * 2;
+    qp.overlap = std::max(1, qp.block_size / (3 + trial % 3));
+    qp.tolerance = trial % 4 == 0 ? 0.0 : 0.1 * (trial % 4);
+    qp.seed = static_cast<std::uint64_t>(trial);
+    qp.align_weight = trial % 4 == 3 ? 0.0 : 2e-3 * (1 + trial % 3);
+    qp.align_row = trial % 5 - 2;
+    qp.align_col = trial % 7 - 3;
+    qp.wrap_source_cols = trial % 6 >= 3;
+    qp.wrap_cols = trial % 4 >= 2;
+    if (qp.wrap_source_cols) qp.align_col_period = ws;
+    lt::QuiltParameters all = qp;
+    all.prune = false;
+    const lt::QuiltResult a = lt::quilt_image(src, canvas, qp);
+    const lt::QuiltResult b = lt::quilt_image(src, canvas, all);
+    ASSERT_EQ(a.blocks.size(), b.blocks.size()) << trial;
+    for (std::size_t k = 0; k < a.blocks.size(); ++k) {
+      ASSERT_EQ(a.blocks[k].row, b.blocks[k].row) << trial << " block " << k;
+      ASSERT_EQ(a.blocks[k].col, b.blocks[k].col) << trial << " block " << k;
+      ASSERT_EQ(a.blocks[k].source_row, b.blocks[k].source_row) << trial << " block " << k;
+      ASSERT_EQ(a.blocks[k].source_col, b.blocks[k].source_col) << trial << " block " << k;
+      ASSERT_EQ(a.blocks[k].error, b.blocks[k].error) << trial << " block " << k;
+    }
+    EXPECT_EQ(a.image.value, b.image.value) << trial;
+    EXPECT_EQ(a.image.label, b.image.label) << trial;
+    EXPECT_LE(a.scored, b.scored) << trial;
+    if (qp.align_weight > 0) pruned += a.scored < b.scored / 2 ? 1 : 0;
+    ++trials;
+  }
+  EXPECT_EQ(trials, 24);
+  EXPECT_GE(pruned, 9);  // half of the 18 quilts with alignment costs score under half of them
+}
