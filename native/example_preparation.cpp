@@ -3,8 +3,8 @@
 #include <Eigen/Geometry>
 #include <chrono>
 #include <cmath>
-#include <stdexcept>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -154,11 +154,10 @@ std::string voxel_spacing_note(const PairVoxelSize& voxel, double spacing,
   s.precision(3);
   const bool lost = voxel.spacing_voxels < kSynthesisMinVoxelsPerSpacing;
   if (skip) *skip = lost;
-  s << "synthesis: the example part's lights lie " << spacing << " apart, "
-    << voxel.spacing_voxels << " voxels at the finest voxel size the budgets allow (h = "
-    << voxel.h << ", voxel_budget " << voxel_budget << "); the synthesis needs "
-    << kSynthesisVoxelsPerSpacing << " voxels per spacing and "
-    << (lost ? "loses most lights below " : "may lose lights below ")
+  s << "synthesis: the example part's lights lie " << spacing << " apart, " << voxel.spacing_voxels
+    << " voxels at the finest voxel size the budgets allow (h = " << voxel.h << ", voxel_budget "
+    << voxel_budget << "); the synthesis needs " << kSynthesisVoxelsPerSpacing
+    << " voxels per spacing and " << (lost ? "loses most lights below " : "may lose lights below ")
     << (lost ? kSynthesisMinVoxelsPerSpacing : kSynthesisVoxelsPerSpacing)
     << ": raise voxel_budget";
   return s.str();

@@ -50,11 +50,12 @@ PartFrame aligned_target_frame(const SurfaceFrame& example, const TriangleMesh& 
 constexpr int kVoxelStepsPerOctave = 8;
 
 /// The synthesis resolves an example's light pattern when its lights lie at least this many
-/// voxels apart (median nearest-neighbour spacing / h).  Measured (bench_synthesis.py
-/// --spacing, lights on a lattice, target stretched 1.5x): below about 1.3 the quilted texture
-/// loses lights (castle wall at 0.62: 8 of 372 lights; a plate, a round tower and a box building
-/// at 0.86-0.93: 64-70 % of them), from 1.3 every shape keeps its count; 1.4 leaves a margin.
-constexpr double kSynthesisVoxelsPerSpacing = 1.4;
+/// voxels apart (median nearest-neighbour spacing / h).  Measured (lights on a lattice, target
+/// stretched 1.5x, resolution swept): below about 1.3 the quilted texture loses lights (the
+/// paper's castle wall at 0.62: 8 of about 372; a plate, a round tower and a box building at
+/// 0.86-0.93: 64-70 % of theirs; the tower and the building at 1.08: 96 % and 93 %); from 1.3
+/// on every one keeps its count.  Rounding down onto the ladder gives 1.3 to 1.42.
+constexpr double kSynthesisVoxelsPerSpacing = 1.3;
 
 /// Below this many voxels per spacing the synthesis loses most of the pattern (a third of the
 /// lights and more at 0.9 voxels): a pair the budgets cannot refine that far is skipped with a
@@ -72,9 +73,9 @@ struct VoxelLimits {
 
 /// The voxel size of a pair and its step on the ladder (the cache key beside the example part).
 struct PairVoxelSize {
-  int step = 0;    ///< h = example_h * 2^(step / kVoxelStepsPerOctave); < 0 when refined.
-  double h = 0.0;  ///< world units.
-  double method_h = 0.0;        ///< METHOD.md's h on the ladder (step >= 0), world units.
+  int step = 0;           ///< h = example_h * 2^(step / kVoxelStepsPerOctave); < 0 when refined.
+  double h = 0.0;         ///< world units.
+  double method_h = 0.0;  ///< METHOD.md's h on the ladder (step >= 0), world units.
   double spacing_voxels = 0.0;  ///< limits.spacing / h (0 without a spacing).
   /// The budgets kept h above spacing / kSynthesisVoxelsPerSpacing.
   bool budget_bound = false;
@@ -90,11 +91,11 @@ struct PairVoxelSize {
 /// sizes share a preparation.  Both shells of the pair still use the one h, so the METHOD's
 /// invariant (both parts measured in the same units) holds.
 /// With limits.spacing: where that h is coarser than spacing / kSynthesisVoxelsPerSpacing, h is
-/// that bound rounded down onto the ladder (negative steps: between 1.4 and 1.53 voxels per
-/// spacing), so an example whose lights lie closer than the METHOD's voxels keeps its pattern;
-/// the bound depends on the example part only, so every target of it that needs refining shares
-/// one preparation.  h never goes below limits.min_h (rounded up onto the ladder; budget_bound
-/// says so), nor above the METHOD's h.
+/// that bound rounded down onto the ladder (negative steps; 1.3 to 1.42 voxels per spacing), so
+/// an example whose lights lie closer than the METHOD's voxels keeps its pattern; the bound
+/// depends on the example part only, so every target of it that needs refining shares one
+/// preparation.  h never goes below limits.min_h (rounded up onto the ladder; budget_bound says
+/// so), nor above the METHOD's h.
 /// @param[in] example_side, target_side  longest bounding-box sides, world units, > 0.
 /// @throws std::invalid_argument for resolution < 1, sides that are not positive and finite, or
 ///         limits that are negative or not finite.

@@ -247,8 +247,7 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
       // Canvas texels of the block that are not covered (outside the canvas mask): the holes of
       // a candidate are those of its whole block less those under these, when they are fewer.
       std::vector<std::pair<int, int>> uncovered;
-      const bool few_uncovered =
-          !all_valid && static_cast<int>(covered.size()) * 2 > ch * cw;
+      const bool few_uncovered = !all_valid && static_cast<int>(covered.size()) * 2 > ch * cw;
       if (few_uncovered)
         for (int i = 0; i < ch; ++i)
           for (int j = 0; j < cw; ++j)
@@ -319,9 +318,8 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
 
       // The scored candidates in index order (the thread that scored each does not matter).
       errors.clear();
-      scored_by_thread.combine_each([&](const std::vector<Scored>& v) {
-        errors.insert(errors.end(), v.begin(), v.end());
-      });
+      scored_by_thread.combine_each(
+          [&](const std::vector<Scored>& v) { errors.insert(errors.end(), v.begin(), v.end()); });
       result.scored += static_cast<std::int64_t>(errors.size());
       std::sort(errors.begin(), errors.end(),
                 [](const Scored& a, const Scored& b) { return a.index < b.index; });

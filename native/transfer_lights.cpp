@@ -282,8 +282,7 @@ std::vector<Job> plan_jobs(const TransferPlan& plan, const TransferParameters& p
         limits.min_h = finest_voxel_size(std::max(mt.example[e].area, mt.target[t].area),
                                          params.voxelization.voxel_budget);
       }
-      const PairVoxelSize voxel =
-          pair_voxel_size(es, ts, params.voxelization.resolution, limits);
+      const PairVoxelSize voxel = pair_voxel_size(es, ts, params.voxelization.resolution, limits);
       bool skip = false;
       tr.warning =
           voxel_spacing_note(voxel, limits.spacing, params.voxelization.voxel_budget, &skip);

@@ -52,7 +52,8 @@ SynthVoxelLookup::SynthVoxelLookup(const VoxelShell& shell) : shell_(shell) {
 }
 
 const SynthVoxelLookup::Column* SynthVoxelLookup::column(std::int64_t i, std::int64_t j) const {
-  if (i < std::numeric_limits<std::int32_t>::min() || i > std::numeric_limits<std::int32_t>::max() ||
+  if (i < std::numeric_limits<std::int32_t>::min() ||
+      i > std::numeric_limits<std::int32_t>::max() ||
       j < std::numeric_limits<std::int32_t>::min() || j > std::numeric_limits<std::int32_t>::max())
     return nullptr;
   const std::size_t mask = slots_.size() - 1;

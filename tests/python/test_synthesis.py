@@ -202,3 +202,93 @@ def test_round_tower_seam_is_periodic(native):
     print(f"[ synthesis ] seam off {off(seam_gaps):.2f}, elsewhere {off(other_gaps):.2f}")
     assert off(seam_gaps) <= 0.35, (off(seam_gaps), off(other_gaps))
     assert np.mean(seam_gaps) <= 1.5 * np.mean(other_gaps), seam_gaps
+
+
+def _castle_wall_case(shared_data):
+    """The paper's synthesis case (benchmarks/bench_paper.py): Kenney's castle wall with 248
+    lights on a 31 x 4 lattice over each broad face (0.39 apart), onto the wall stretched 1.5x
+    along its length."""
+    from light_transfer import api, meshes
+
+    V, F, _ = meshes.read_mesh(shared_data / "kenney_castle_kit" / "obj" / "wall.obj")
+    lo, hi = V.min(0), V.max(0)
+    thin = int(np.argmin(hi - lo))
+    a, b = [i for i in range(3) if i != thin]
+    grid = []
+    gap = 0.05 * (hi[thin] - lo[thin])
+    for side, offset in ((hi[thin], gap), (lo[thin], -gap)):
+        for s in np.linspace(0.05, 0.95, 31):
+            for t in np.linspace(0.15, 0.85, 4):
+                p = np.zeros(3)
+                p[thin] = side + offset
+                p[a] = lo[a] + s * (hi[a] - lo[a])
+                p[b] = lo[b] + t * (hi[b] - lo[b])
+                grid.append(p)
+    P = np.array(grid)
+    k = len(P)
+    lights = api.Lights(P, np.ones((k, 3)), np.full(k, 10.0), np.full(k, 0.05))
+    W = V.copy()
+    long_axis = int(np.argmax(hi - lo))
+    W[:, long_axis] *= 1.5
+    return api.Mesh(V, F, "wall"), lights, api.Mesh(W, F, "stretched")
+
+
+@pytest.mark.parametrize("resolution", [32, 64])
+def test_castle_wall_keeps_its_sub_voxel_spacing(shared_data, resolution):
+    """Issue 10: the castle wall's lights lie 0.39 apart, 0.62 of the METHOD's voxel at resolution
+    32 (h 0.63): that run got 8 of about 372 lights (1.5 x 248) and nothing said why.  The
+    synthesis pair's voxel is now refined to the spacing (example_preparation.h): the count and
+    the spacing keep the example's at 32 as at 64."""
+    from light_transfer import api
+
+    example, lights, target = _castle_wall_case(shared_data)
+    options = api.TransferOptions(method="synthesis", resolution=resolution,
+                                  segment_targets=False, reuse_copies=False)
+    r = api.transfer([example], lights, [target], options)
+    row = r.report["target_parts"][0]
+    assert row["skipped"] is None and row["warning"] is None
+    assert row["voxel_size"] <= 0.393 / 1.3 * (1 + 1e-9)
+    assert 0.9 * 372 <= len(r.lights) <= 1.15 * 372, len(r.lights)
+    assert 0.9 <= row["ratios"]["median_nn_distance"] <= 1.1
+    # The MST at the same settings keeps the METHOD's voxel (longest side of the pair / 32).
+    mst = api.transfer([example], lights, [target], api.TransferOptions(
+        method="mst", resolution=resolution, segment_targets=False, reuse_copies=False))
+    side = float(np.ptp(target.vertices, axis=0).max())
+    assert side / resolution * (1 - 1e-9) <= mst.report["target_parts"][0]["voxel_size"]
+    assert mst.report["target_parts"][0]["voxel_size"] <= side / resolution * 2 ** (1 / 8) * 1.0001
+    assert len(mst.lights) > 0
+
+
+def test_castle_wall_budget_too_small_is_reported(shared_data):
+    """Where the voxel budget forbids the voxel the spacing needs, the report says so: a warning
+    when the finest voxel allowed still gives a voxel per spacing or more (lights kept, some may
+    be lost), a skip reason below that (no lights rather than a pattern that is not the
+    example's), both naming voxel_budget."""
+    from light_transfer import api
+
+    example, lights, target = _castle_wall_case(shared_data)
+    area = max(api_area(example), api_area(target))
+
+    def budget_for(h):  # the budget whose finest voxel (finest_voxel_size) is h
+        return int(2 * (1.3 * np.sqrt(3) * area / h**2 + 28))
+
+    def run(budget):
+        options = api.TransferOptions(method="synthesis", resolution=32, segment_targets=False,
+                                      reuse_copies=False, voxel_budget=budget)
+        return api.transfer([example], lights, [target], options)
+
+    warned = run(budget_for(0.393 / 1.15))  # 1.15 voxels per spacing at best
+    row = warned.report["target_parts"][0]
+    assert row["warning"] and "voxel_budget" in row["warning"], row
+    assert row["skipped"] is None and len(warned.lights) > 0
+    assert 0.393 / 1.3 < row["voxel_size"]
+    skipped = run(budget_for(0.393 / 0.8))  # under a voxel per spacing
+    row = skipped.report["target_parts"][0]
+    assert len(skipped.lights) == 0
+    assert row["skipped"] and "raise voxel_budget" in row["skipped"], row
+
+
+def api_area(mesh):
+    V, F = mesh.vertices, mesh.faces
+    return float(0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]),
+                                      axis=1).sum())
