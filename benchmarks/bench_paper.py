@@ -26,15 +26,20 @@ Whole: api.transfer's wall seconds against the paper's figure, and its CPU secon
 process's time.process_time: what the case costs on a core whatever else loads the machine;
 with --threads 1 the stages' wall seconds exceed it by the load's waiting).  --threads 1
 (default) measures one core, as a per-stage comparison should; every figure is the median of
---repeat runs.
+--repeat runs.  --baseline ADDON_DIR runs the same cases on another build first (main's module,
+in a subprocess) and prints both with their ratio, measured in one run.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import json
 import os
 import pathlib
 import statistics
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -119,39 +124,73 @@ def transfer_case(V, F, example_lights, method, repeat, threads):
     return wall, statistics.median(cpu), stages, len(runs[0][1].lights)
 
 
-def row(case, what, ours, paper):
-    return f"| {case} | {what} | {ours * 1000:.1f} ms | {paper:.3f} s | {paper / ours:,.0f}x |"
+def measure(repeat, threads):
+    """Every figure of the table: [(case, stage, seconds, paper seconds)] and the light counts."""
+    figures, counts = [], {}
+    V, F, grave_lights = gravestone_case()
+    h = float((V.max(0) - V.min(0)).max()) / 32
+    mesh = meshes.intake(V, F)
+    c0 = time.process_time()
+    t, shell = median_seconds(lambda: native().voxelize_shell(mesh.V, mesh.F, h), repeat)
+    cpu = (time.process_time() - c0) / repeat
+    print(f"bench_paper: gravestoneBevel {len(F)} triangles, {len(shell.centers)} shell voxels "
+          f"at h = {h:.4f}")
+    case = "voxelization (216 tris, 32^3)"
+    figures += [(case, "voxelize_shell", t, PAPER["voxelization"]),
+                (case, "voxelize_shell, CPU (mean)", cpu, PAPER["voxelization"])]
+    for case, (W, G, L), method in (("MST (91 lights)", (V, F, grave_lights), "mst"),
+                                    ("synthesis (248 lights)", wall_case(), "synthesis")):
+        wall, cpu, stages, got = transfer_case(W, G, L, method, repeat, threads)
+        counts[case] = got
+        print(f"bench_paper: {case}: {len(G)} triangles, {len(L)} example lights -> {got} lights; "
+              f"stages {', '.join(f'{k} {v * 1000:.1f} ms' for k, v in stages.items())}")
+        for stage in ("voxelization", "alignment", method, "refinement"):
+            figures.append((case, stage, stages.get(stage, 0.0), PAPER[method]))
+        figures += [(case, "whole (api.transfer)", wall, PAPER[method]),
+                    (case, "whole, CPU seconds", cpu, PAPER[method])]
+    return figures, counts
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--threads", type=int, default=1, help="worker threads (0 = all)")
+    parser.add_argument("--baseline", metavar="ADDON_DIR",
+                        help="also run this script on the light_transfer package in ADDON_DIR "
+                             "(e.g. main's /work/main/addon) in a subprocess first, and print "
+                             "both side by side")
+    parser.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    print(f"bench_paper: load average {os.getloadavg()[0]:.1f}, threads {args.threads}")
-    rows = ["| case | stage | ours | paper | paper / ours |", "| --- | --- | ---: | ---: | ---: |"]
-
-    V, F, grave_lights = gravestone_case()
-    h = float((V.max(0) - V.min(0)).max()) / 32
-    mesh = meshes.intake(V, F)
-    c0 = time.process_time()
-    t, shell = median_seconds(lambda: native().voxelize_shell(mesh.V, mesh.F, h), args.repeat)
-    cpu = (time.process_time() - c0) / args.repeat
-    print(f"bench_paper: gravestoneBevel {len(F)} triangles, {len(shell.centers)} shell voxels "
-          f"at h = {h:.4f}")
-    rows.append(row("voxelization (216 tris, 32^3)", "voxelize_shell", t, PAPER["voxelization"]))
-    rows.append(row("voxelization (216 tris, 32^3)", "voxelize_shell, CPU (mean)", cpu,
-                    PAPER["voxelization"]))
-
-    for case, (W, G, L), method in (("MST (91 lights)", (V, F, grave_lights), "mst"),
-                                    ("synthesis (248 lights)", wall_case(), "synthesis")):
-        wall, cpu, stages, got = transfer_case(W, G, L, method, args.repeat, args.threads)
-        print(f"bench_paper: {case}: {len(G)} triangles, {len(L)} example lights -> {got} lights; "
-              f"stages {', '.join(f'{k} {v * 1000:.1f} ms' for k, v in stages.items())}")
-        for stage in ("voxelization", "alignment", method, "refinement"):
-            rows.append(row(case, stage, stages.get(stage, 0.0), PAPER[method]))
-        rows.append(row(case, "whole (api.transfer)", wall, PAPER[method]))
-        rows.append(row(case, "whole, CPU seconds", cpu, PAPER[method]))
+    print(f"bench_paper: load average {os.getloadavg()[0]:.1f}, threads {args.threads}",
+          file=sys.stderr if args.json else sys.stdout)
+    base = None
+    if args.baseline:
+        env = dict(os.environ, PYTHONPATH=args.baseline)
+        out = subprocess.run([sys.executable, __file__, "--repeat", str(args.repeat), "--threads",
+                              str(args.threads), "--json"], env=env, check=True,
+                             capture_output=True, text=True).stdout
+        base = json.loads(out.strip().splitlines()[-1])
+    if args.json:
+        with contextlib.redirect_stdout(sys.stderr):
+            figures, counts = measure(args.repeat, args.threads)
+        print(json.dumps({"figures": figures, "counts": counts}))
+        return 0
+    figures, counts = measure(args.repeat, args.threads)
+    print(f"bench_paper: load average {os.getloadavg()[0]:.1f} after the runs")
+    if base is None:
+        rows = ["| case | stage | ours | paper | paper / ours |",
+                "| --- | --- | ---: | ---: | ---: |"]
+        for case, what, t, paper in figures:
+            rows.append(f"| {case} | {what} | {t * 1000:.1f} ms | {paper:.3f} s | "
+                        f"{paper / t:,.0f}x |")
+    else:
+        print("bench_paper: lights baseline / now: " + ", ".join(
+            f"{c} {base['counts'].get(c)} / {n}" for c, n in counts.items()))
+        rows = ["| case | stage | baseline | now | now / baseline | paper | paper / baseline | "
+                "paper / now |", "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+        for (case, what, t, paper), (_, _, b, _) in zip(figures, base["figures"], strict=True):
+            rows.append(f"| {case} | {what} | {b * 1000:.1f} ms | {t * 1000:.1f} ms | "
+                        f"{t / b:.2f} | {paper:.3f} s | {paper / b:,.0f}x | {paper / t:,.0f}x |")
     print("\n".join(rows))
     return 0
 
