@@ -53,9 +53,10 @@ constexpr int kVoxelStepsPerOctave = 8;
 /// voxels apart (median nearest-neighbour spacing / h).  Measured (lights on a lattice, target
 /// stretched 1.5x, resolution swept): below about 1.3 the quilted texture loses lights (the
 /// paper's castle wall at 0.62: 8 of about 372; a plate, a round tower and a box building at
-/// 0.86-0.93: 64-70 % of theirs; the tower and the building at 1.08: 96 % and 93 %); from 1.3
-/// on every one keeps its count.  Rounding down onto the ladder gives 1.3 to 1.42.
-constexpr double kSynthesisVoxelsPerSpacing = 1.3;
+/// 0.86-0.93: 64-70 % of theirs; the tower and the building at 1.08: 96 % and 93 %); at 1.31-1.36
+/// the castle wall gets 346-380 and the tower 96-100 %; at 1.4-1.53 every one keeps its count
+/// (castle wall 374, tower 99-100 %).  Rounding down onto the ladder gives 1.4 to 1.53.
+constexpr double kSynthesisVoxelsPerSpacing = 1.4;
 
 /// Below this many voxels per spacing the synthesis loses most of the pattern (a third of the
 /// lights and more at 0.9 voxels): a pair the budgets cannot refine that far is skipped with a
@@ -91,7 +92,7 @@ struct PairVoxelSize {
 /// sizes share a preparation.  Both shells of the pair still use the one h, so the METHOD's
 /// invariant (both parts measured in the same units) holds.
 /// With limits.spacing: where that h is coarser than spacing / kSynthesisVoxelsPerSpacing, h is
-/// that bound rounded down onto the ladder (negative steps; 1.3 to 1.42 voxels per spacing), so
+/// that bound rounded down onto the ladder (negative steps; 1.4 to 1.53 voxels per spacing), so
 /// an example whose lights lie closer than the METHOD's voxels keeps its pattern; the bound
 /// depends on the example part only, so every target of it that needs refining shares one
 /// preparation.  h never goes below limits.min_h (rounded up onto the ladder; budget_bound says

@@ -247,7 +247,7 @@ def test_castle_wall_keeps_its_sub_voxel_spacing(shared_data, resolution):
     r = api.transfer([example], lights, [target], options)
     row = r.report["target_parts"][0]
     assert row["skipped"] is None and row["warning"] is None
-    assert row["voxel_size"] <= 0.393 / 1.3 * (1 + 1e-9)
+    assert row["voxel_size"] <= 0.393 / 1.4 * (1 + 1e-9)
     assert 0.9 * 372 <= len(r.lights) <= 1.15 * 372, len(r.lights)
     assert 0.9 <= row["ratios"]["median_nn_distance"] <= 1.1
     # The MST at the same settings keeps the METHOD's voxel (longest side of the pair / 32).
@@ -281,7 +281,7 @@ def test_castle_wall_budget_too_small_is_reported(shared_data):
     row = warned.report["target_parts"][0]
     assert row["warning"] and "voxel_budget" in row["warning"], row
     assert row["skipped"] is None and len(warned.lights) > 0
-    assert 0.393 / 1.3 < row["voxel_size"]
+    assert 0.393 / 1.4 < row["voxel_size"]
     skipped = run(budget_for(0.393 / 0.8))  # under a voxel per spacing
     row = skipped.report["target_parts"][0]
     assert len(skipped.lights) == 0
