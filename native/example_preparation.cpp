@@ -114,8 +114,9 @@ PairVoxelSize pair_voxel_size(double example_side, double target_side, int resol
       // The largest step whose h stays within the cap.
       const int cap_step = static_cast<int>(std::floor(steps(cap / he) + 1e-12));
       out.step = std::min(method_step, cap_step);
-      if (limits.min_h > 0.0) {
-        const int min_step = static_cast<int>(std::ceil(steps(limits.min_h / he) - 1e-12));
+      const double min_h = std::max(limits.min_h, out.method_h / kMaxSpacingRefinement);
+      {
+        const int min_step = static_cast<int>(std::ceil(steps(min_h / he) - 1e-12));
         if (min_step > out.step) {
           out.step = std::min(min_step, method_step);
           out.budget_bound = true;
@@ -147,19 +148,17 @@ double light_spacing(const MatrixX3d& lights) {
 }
 
 std::string voxel_spacing_note(const PairVoxelSize& voxel, double spacing,
-                               std::int64_t voxel_budget, bool* skip) {
-  if (skip) *skip = false;
+                               std::int64_t voxel_budget) {
   if (!(spacing > 0.0) || !voxel.budget_bound) return "";
   std::ostringstream s;
   s.precision(3);
   const bool lost = voxel.spacing_voxels < kSynthesisMinVoxelsPerSpacing;
-  if (skip) *skip = lost;
-  s << "synthesis: the example part's lights lie " << spacing << " apart, " << voxel.spacing_voxels
-    << " voxels at the finest voxel size the budgets allow (h = " << voxel.h << ", voxel_budget "
-    << voxel_budget << "); the synthesis needs " << kSynthesisVoxelsPerSpacing
-    << " voxels per spacing and " << (lost ? "loses most lights below " : "may lose lights below ")
-    << (lost ? kSynthesisMinVoxelsPerSpacing : kSynthesisVoxelsPerSpacing)
-    << ": raise voxel_budget";
+  s << "synthesis: the example part's lights lie " << spacing << " apart, only "
+    << voxel.spacing_voxels << " voxels at the finest voxel the budgets allow (h = " << voxel.h
+    << "; voxel_budget " << voxel_budget << ", at most " << kMaxSpacingRefinement
+    << "x finer than resolution gives); it needs " << kSynthesisVoxelsPerSpacing
+    << (lost ? " and loses most lights below " : " and may lose lights below it, most below ")
+    << kSynthesisMinVoxelsPerSpacing << ": raise resolution or voxel_budget";
   return s.str();
 }
 

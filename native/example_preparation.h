@@ -59,9 +59,14 @@ constexpr int kVoxelStepsPerOctave = 8;
 constexpr double kSynthesisVoxelsPerSpacing = 1.4;
 
 /// Below this many voxels per spacing the synthesis loses most of the pattern (a third of the
-/// lights and more at 0.9 voxels): a pair the budgets cannot refine that far is skipped with a
-/// reason rather than lit with a pattern that is not the example's.
+/// lights and more at 0.9 voxels); voxel_spacing_note says so.
 constexpr double kSynthesisMinVoxelsPerSpacing = 1.0;
+
+/// A synthesis pair's voxel is refined at most this many times below the METHOD's h (16 x the
+/// shell voxels), whatever the budgets allow: an example whose lights come in tight clusters (two
+/// lights a few centimetres apart in each window) would otherwise ask for shells of millions of
+/// voxels and minutes of work.  The castle wall needs 2.4.
+constexpr double kMaxSpacingRefinement = 4.0;
 
 /// What bounds a pair's voxel size besides METHOD.md's rule.
 struct VoxelLimits {
@@ -78,7 +83,7 @@ struct PairVoxelSize {
   double h = 0.0;         ///< world units.
   double method_h = 0.0;  ///< METHOD.md's h on the ladder (step >= 0), world units.
   double spacing_voxels = 0.0;  ///< limits.spacing / h (0 without a spacing).
-  /// The budgets kept h above spacing / kSynthesisVoxelsPerSpacing.
+  /// The budgets (or kMaxSpacingRefinement) kept h above spacing / kSynthesisVoxelsPerSpacing.
   bool budget_bound = false;
 };
 
@@ -95,8 +100,8 @@ struct PairVoxelSize {
 /// that bound rounded down onto the ladder (negative steps; 1.4 to 1.53 voxels per spacing), so
 /// an example whose lights lie closer than the METHOD's voxels keeps its pattern; the bound
 /// depends on the example part only, so every target of it that needs refining shares one
-/// preparation.  h never goes below limits.min_h (rounded up onto the ladder; budget_bound says
-/// so), nor above the METHOD's h.
+/// preparation.  h never goes below limits.min_h nor below the METHOD's h / kMaxSpacingRefinement
+/// (rounded up onto the ladder; budget_bound says so), nor above the METHOD's h.
 /// @param[in] example_side, target_side  longest bounding-box sides, world units, > 0.
 /// @throws std::invalid_argument for resolution < 1, sides that are not positive and finite, or
 ///         limits that are negative or not finite.
@@ -114,12 +119,14 @@ double finest_voxel_size(double area, std::int64_t voxel_budget);
 /// than two lights): what VoxelLimits::spacing asks a synthesis pair to resolve.
 double light_spacing(const MatrixX3d& lights);
 
-/// What a target part's report says about its pair's voxels (empty when nothing): a warning
-/// when the budgets kept h above spacing / kSynthesisVoxelsPerSpacing but at or above
-/// kSynthesisMinVoxelsPerSpacing; `skip` is set when even that was out of reach.
+/// What a target part's report says about its pair's voxels: empty, or (when the budgets or
+/// kMaxSpacingRefinement kept h above spacing / kSynthesisVoxelsPerSpacing) a warning that lights
+/// may be lost, or most of them below kSynthesisMinVoxelsPerSpacing, naming what to raise.  The
+/// pair still runs at that h: part of a pattern (or a clustered pattern's one light per cluster)
+/// is more than none.
 /// @param[in] voxel_budget  the run's, named in the text.
 std::string voxel_spacing_note(const PairVoxelSize& voxel, double spacing,
-                               std::int64_t voxel_budget, bool* skip);
+                               std::int64_t voxel_budget);
 
 /// Longest bounding-box side of a mesh, world units (0 for no vertices).
 double longest_side(const MatrixX3d& V);

@@ -283,14 +283,8 @@ std::vector<Job> plan_jobs(const TransferPlan& plan, const TransferParameters& p
                                          params.voxelization.voxel_budget);
       }
       const PairVoxelSize voxel = pair_voxel_size(es, ts, params.voxelization.resolution, limits);
-      bool skip = false;
-      tr.warning =
-          voxel_spacing_note(voxel, limits.spacing, params.voxelization.voxel_budget, &skip);
-      if (skip) {
-        tr.skipped.swap(tr.warning);
-      } else {
-        jobs.push_back({static_cast<int>(t), e, voxel});
-      }
+      tr.warning = voxel_spacing_note(voxel, limits.spacing, params.voxelization.voxel_budget);
+      jobs.push_back({static_cast<int>(t), e, voxel});
     }
   }
   return jobs;

@@ -62,27 +62,33 @@ TEST(SpacingVoxels, FinestVoxelKeepsTheShellWithinTheBudgets) {
   EXPECT_EQ(finest_voxel_size(0.0, 1000), 0.0);
 }
 
-TEST(SpacingVoxels, NoteWarnsOrSkips) {
-  bool skip = true;
+TEST(SpacingVoxels, RefinementIsBoundedToAFactorOfTheMethodVoxel) {
+  // Lights 1 cm apart on a 13 m example: at most kMaxSpacingRefinement below the METHOD's h.
+  const PairVoxelSize v = pair_voxel_size(13.0, 20.0, 32, {0.01, 0.0});
+  EXPECT_TRUE(v.budget_bound);
+  EXPECT_GE(v.h, v.method_h / kMaxSpacingRefinement * (1 - 1e-12));
+  EXPECT_LT(v.h, v.method_h / kMaxSpacingRefinement * kStep);
+}
+
+TEST(SpacingVoxels, NoteWarns) {
   PairVoxelSize v;
   v.h = 0.3;
   v.spacing_voxels = 1.3;
-  EXPECT_EQ(voxel_spacing_note(v, 0.39, 1000, &skip), "");  // not bound by the budgets
-  EXPECT_FALSE(skip);
+  EXPECT_EQ(voxel_spacing_note(v, 0.39, 1000), "");  // not bound by the budgets
   v.budget_bound = true;
   v.spacing_voxels = 1.1;
-  const std::string warn = voxel_spacing_note(v, 0.39, 1000, &skip);
-  EXPECT_FALSE(skip);
-  EXPECT_NE(warn.find("voxel_budget"), std::string::npos) << warn;
+  const std::string warn = voxel_spacing_note(v, 0.39, 1000);
+  EXPECT_NE(warn.find("may lose lights"), std::string::npos) << warn;
+  EXPECT_NE(warn.find("voxel_budget 1000"), std::string::npos) << warn;
   v.spacing_voxels = 0.7;
-  const std::string lost = voxel_spacing_note(v, 0.39, 1000, &skip);
-  EXPECT_TRUE(skip);
+  const std::string lost = voxel_spacing_note(v, 0.39, 1000);
   EXPECT_NE(lost.find("loses most lights"), std::string::npos) << lost;
+  EXPECT_NE(lost.find("raise resolution or voxel_budget"), std::string::npos) << lost;
 }
 
 /// Through the pipeline: a plate whose lights lie 0.4 apart, at a resolution whose METHOD voxel
 /// (0.5) is coarser than that, gets its pattern at a refined voxel; the MST at the same settings
-/// keeps the METHOD's voxel; a budget too small to refine skips the pair with the reason.
+/// keeps the METHOD's voxel; a budget too small to refine says so in the report.
 TEST(SpacingVoxels, PipelineRefinesSynthesisAndReportsTheBudget) {
   const TriangleMesh plate = test::box(Vector3d(0, 0, 0), Vector3d(8, 5, 0.2));
   MatrixX3d p(0, 3);
@@ -118,9 +124,10 @@ TEST(SpacingVoxels, PipelineRefinesSynthesisAndReportsTheBudget) {
   EXPECT_GT(m.lights.size(), 0);
 
   TransferParameters small = params;
-  small.voxelization.voxel_budget = 1000;  // the finest h it allows is about 0.7
+  small.voxelization.voxel_budget = 1000;  // the finest h it allows is about 0.78
   const TransferResult s = transfer_lights({plate}, lights, {target}, small);
-  EXPECT_EQ(s.lights.size(), 0);
-  EXPECT_NE(s.report.target_parts[0].skipped.find("raise voxel_budget"), std::string::npos)
-      << s.report.target_parts[0].skipped;
+  const TargetPartReport& bound = s.report.target_parts[0];
+  EXPECT_GT(bound.voxel_size, 0.4);
+  EXPECT_NE(bound.warning.find("loses most lights"), std::string::npos) << bound.warning;
+  EXPECT_EQ(row.warning, "");
 }

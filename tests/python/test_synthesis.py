@@ -260,10 +260,9 @@ def test_castle_wall_keeps_its_sub_voxel_spacing(shared_data, resolution):
 
 
 def test_castle_wall_budget_too_small_is_reported(shared_data):
-    """Where the voxel budget forbids the voxel the spacing needs, the report says so: a warning
-    when the finest voxel allowed still gives a voxel per spacing or more (lights kept, some may
-    be lost), a skip reason below that (no lights rather than a pattern that is not the
-    example's), both naming voxel_budget."""
+    """Where the voxel budget forbids the voxel the spacing needs, the target part's report says
+    so (a warning naming voxel_budget; most lights lost below a voxel per spacing) and the pair
+    still runs at the finest voxel allowed."""
     from light_transfer import api
 
     example, lights, target = _castle_wall_case(shared_data)
@@ -279,13 +278,14 @@ def test_castle_wall_budget_too_small_is_reported(shared_data):
 
     warned = run(budget_for(0.393 / 1.15))  # 1.15 voxels per spacing at best
     row = warned.report["target_parts"][0]
-    assert row["warning"] and "voxel_budget" in row["warning"], row
+    assert row["warning"] and "may lose lights" in row["warning"], row
+    assert "voxel_budget" in row["warning"]
     assert row["skipped"] is None and len(warned.lights) > 0
-    assert 0.393 / 1.4 < row["voxel_size"]
-    skipped = run(budget_for(0.393 / 0.8))  # under a voxel per spacing
-    row = skipped.report["target_parts"][0]
-    assert len(skipped.lights) == 0
-    assert row["skipped"] and "raise voxel_budget" in row["skipped"], row
+    assert 0.393 / 1.4 < row["voxel_size"] < 0.393
+    lost = run(budget_for(0.393 / 0.8))  # under a voxel per spacing
+    row = lost.report["target_parts"][0]
+    assert row["warning"] and "loses most lights" in row["warning"], row
+    assert row["voxel_size"] > 0.393
 
 
 def api_area(mesh):
