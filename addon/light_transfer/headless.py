@@ -232,6 +232,8 @@ def _transfer_and_save(bpy, operators, args, kwargs, printer, client):
     report = operators.LAST_REPORT
     print(f"light_transfer: {report.get('lights_created', 0)} lights in "
           f"{report.get('seconds', 0.0):.2f} s; skipped {report.get('skipped') or 'none'}")
+    for name, why in sorted((report.get("warnings") or {}).items()):
+        print(f"light_transfer: warning: {name}: {why}")
     if args.save:
         if printer is not None:
             printer(0.0, "saving the file")

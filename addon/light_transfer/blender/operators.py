@@ -318,6 +318,20 @@ def _skipped_by_core(report, inputs, counts):
     return reasons
 
 
+def _warnings_by_core(report, inputs):
+    """The core's per-part warnings (report["target_parts"][i]["warning"], e.g. a voxel the run's
+    budget kept coarser than the example's light spacing needs) by target name: such a target
+    is lit, but perhaps with fewer lights than the example's density."""
+    parts = report.get("target_parts", []) if isinstance(report, dict) else []
+    warnings = {}
+    for index, obj in enumerate(inputs.target_objects):
+        why = sorted({str(p["warning"]) for p in parts
+                      if isinstance(p, dict) and p.get("target") == index and p.get("warning")})
+        if why:
+            warnings[obj.name] = "; ".join(why)
+    return warnings
+
+
 def error_message(error, stage="") -> str:
     """One readable sentence for an error of a run: the core's ValueError as it words it (it
     names the stage and the parameter), a cancel, or the stage that failed and why; never a
@@ -413,11 +427,13 @@ def _finish(op, context, job: Job, writer=None):
         lit = sum(1 for n in counts.values() if n)
         message = f"{created} lights on {lit} targets in {job.seconds:.1f} s"
         skipped_text = "\n".join(f"{name}: {why}" for name, why in sorted(skipped.items()))
+        warnings = _warnings_by_core(job.result.report, job.inputs)
+        warnings_text = "\n".join(f"{name}: {why}" for name, why in sorted(warnings.items()))
         settings.run_count += 1
         properties.record_run(context.scene, {
             "run_id": writer.run_id, "message": message, "lights_created": created,
             "targets_lit": lit, "targets": len(counts) + len(job.inputs.skipped),
-            "skipped": skipped_text, "seconds": job.seconds,
+            "skipped": skipped_text, "warnings": warnings_text, "seconds": job.seconds,
             "method": job.options.method,
             "preset": presets.PRESETS[presets.PRESET_IDS.index(
                 presets.matching_preset(job.options))][1]})
@@ -444,13 +460,17 @@ def _finish(op, context, job: Job, writer=None):
     last.lights_created = created
     last.targets_lit = lit
     last.skipped = skipped_text
+    last.warnings = warnings_text
     last.message = message
     LAST_REPORT.clear()
     LAST_REPORT.update({
         "ok": True, "run": run_id, "lights_created": created, "lights_per_target": counts,
-        "skipped": skipped, "seconds": job.seconds, "core": job.result.report,
+        "skipped": skipped, "warnings": warnings, "seconds": job.seconds,
+        "core": job.result.report,
     })
     op.report({"INFO"}, f"Light Transfer: {last.message}")
+    for name, why in sorted(warnings.items()):
+        op.report({"WARNING"}, f"Light Transfer: {name}: {why}")
     return {"FINISHED"}
 
 

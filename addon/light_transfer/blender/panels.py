@@ -221,6 +221,12 @@ class LIGHTTRANSFER_PT_last_run(_Sidebar, bpy.types.Panel):
             row = col.row()
             row.active = False
             _wrapped(row.column(align=True), why)
+        for line in filter(None, run.warnings.split("\n")):
+            name, _, why = line.partition(": ")
+            col.label(text=f"{name}: lit, with a warning", icon="ERROR")
+            row = col.row()
+            row.active = False
+            _wrapped(row.column(align=True), why)
 
 
 class LIGHTTRANSFER_PT_parts(_Sidebar, bpy.types.Panel):
