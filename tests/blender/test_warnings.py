@@ -33,7 +33,9 @@ def _plate_scene(voxel_budget):
             example.objects.link(light)
             y += 0.4
         x += 0.4
-    target = _box("Wide", (12, 5, 0.2), scene.collection)
+    targets = bpy.data.collections.new("Targets")
+    scene.collection.children.link(targets)
+    target = _box("Wide", (12, 5, 0.2), targets)
     target.location.x = 20
     settings = scene.light_transfer
     settings.example = example
@@ -42,14 +44,14 @@ def _plate_scene(voxel_budget):
     settings.segment_targets = False
     settings.reuse_copies = False
     settings.voxel_budget = voxel_budget
-    for obj in bpy.context.view_layer.objects:
-        obj.select_set(obj == target)
+    settings.target_collection = targets
+    settings.target_source = "COLLECTION"
     return scene
 
 
 def test_a_budget_too_small_for_the_spacing_warns_in_last_run():
     scene = _plate_scene(voxel_budget=1000)
-    assert bpy.ops.light_transfer.transfer(use_selected=True) == {"FINISHED"}
+    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
     run = scene.light_transfer.last_run
     assert run.lights_created > 0 and run.targets_lit == 1
     assert run.warnings.startswith("Wide: ") and "voxel_budget" in run.warnings, run.warnings
@@ -60,7 +62,7 @@ def test_a_budget_too_small_for_the_spacing_warns_in_last_run():
 
 def test_no_warning_where_the_budget_allows_the_spacing():
     scene = _plate_scene(voxel_budget=10_000_000)
-    assert bpy.ops.light_transfer.transfer(use_selected=True) == {"FINISHED"}
+    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
     run = scene.light_transfer.last_run
     assert run.lights_created > 0 and run.warnings == ""
     assert operators.LAST_REPORT["warnings"] == {}
