@@ -231,17 +231,22 @@ def read_lantern(name):
     return mesh, G, boxes
 
 
-def measure():
+def measure(case_list=None, json_path=None):
+    """One row per case; written to json_path after every case when given."""
+    import time
+
     a, _ = api()
     options = a.TransferOptions()
     if "reuse_copies" in {f.name for f in __import__("dataclasses").fields(a.TransferOptions)}:
         options.reuse_copies = False
     rows = []
-    for name, example, lights, target, expected in cases():
+    for name, example, lights, target, expected in case_list if case_list is not None else cases():
+        t0 = time.perf_counter()
         try:
             r = a.transfer([example], lights_of(lights), [target], options)
         except ValueError as error:
             rows.append({"case": name, "error": str(error)[:80]})
+            print(name, rows[-1], flush=True)
             continue
         got = r.lights.positions
         row = {"case": name, "lights": len(got), "example": len(lights)}
@@ -252,8 +257,11 @@ def measure():
         row["density"] = (len(got) / area(target)) / (len(lights) / area(example))
         row["spacing"] = nn_median(got) / s if s > 0 and len(got) > 1 else None
         row["methods"] = sorted(set(r.method))
+        row["seconds"] = time.perf_counter() - t0
         rows.append(row)
         print(name, row, flush=True)
+        if json_path:
+            pathlib.Path(json_path).write_text(json.dumps(rows, indent=1))
     return rows
 
 
@@ -268,11 +276,20 @@ def table(before, after):
     print("|" + " --- |" * 11)
     for r in after:
         p = b.get(r["case"], {})
-        cells = [r["case"], f"{p.get('lights', '')}/{p.get('example', '')}",
-                 f"{r.get('lights', '')}/{r.get('example', '')}"]
+        cells = [r["case"], p.get("error", f"{p.get('lights', '')}/{p.get('example', '')}"),
+                 r.get("error", f"{r.get('lights', '')}/{r.get('example', '')}")]
         for key in ("found", "extra", "density", "spacing"):
             cells += [fmt(p.get(key)), fmt(r.get(key))]
         print("| " + " | ".join(cells) + " |")
+    for label, rows in (("before", before), ("after", after)):
+        scored = [r for r in rows if r.get("found") is not None]
+        if not scored:
+            continue
+        exact = sum(r["found"] >= 0.999 and r["extra"] <= 0.001 for r in scored)
+        print(f"{label}: {len(scored)} cases scored, mean found "
+              f"{np.mean([r['found'] for r in scored]):.3f}, mean extra "
+              f"{np.mean([r['extra'] for r in scored]):.3f}, exact {exact}, errors "
+              f"{sum('error' in r for r in rows)}")
 
 
 def main():
@@ -280,14 +297,22 @@ def main():
     ap.add_argument("--label", default="run")
     ap.add_argument("--json", help="write the rows here")
     ap.add_argument("--compare", nargs=2, metavar=("BEFORE", "AFTER"))
+    ap.add_argument("--hidden", action="store_true",
+                    help="the pairs of hidden_pairs.py (research data) instead of the usual cases")
+    ap.add_argument("--only", nargs="*", help="cases whose name holds one of these")
     args = ap.parse_args()
     if args.compare:
         before, after = (json.loads(pathlib.Path(p).read_text()) for p in args.compare)
         table(before, after)
         return
-    rows = measure()
-    if args.json:
-        pathlib.Path(args.json).write_text(json.dumps(rows, indent=1))
+    if args.hidden:
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+        import hidden_pairs
+
+        rows = measure(hidden_pairs.cases(args.only), args.json)
+    else:
+        rows = measure([c for c in cases() if not args.only or any(o in c[0] for o in args.only)],
+                       args.json)
 
 
 if __name__ == "__main__":

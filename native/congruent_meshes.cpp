@@ -495,6 +495,272 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
   return best;
 }
 
+namespace {
+
+/// A triangle's shape: its edge lengths over the longest (edge k lies opposite vertex k).
+struct TriangleShape {
+  std::array<double, 3> edge{};
+  double ratio0 = 0.0, ratio1 = 0.0;  // shortest and middle edge over the longest
+  double perimeter = 0.0;
+  double area = 0.0;
+};
+
+TriangleShape triangle_shape(const TriangleMesh& m, Eigen::Index f) {
+  const Vector3d p0 = m.V.row(m.F(f, 0)).transpose(), p1 = m.V.row(m.F(f, 1)).transpose(),
+                 p2 = m.V.row(m.F(f, 2)).transpose();
+  TriangleShape s;
+  s.edge = {(p1 - p2).norm(), (p2 - p0).norm(), (p0 - p1).norm()};
+  std::array<double, 3> e = s.edge;
+  std::sort(e.begin(), e.end());
+  s.area = 0.5 * (p1 - p0).cross(p2 - p0).norm();
+  s.perimeter = e[0] + e[1] + e[2];
+  if (e[2] > 0.0) {
+    s.ratio0 = e[0] / e[2];
+    s.ratio1 = e[1] / e[2];
+  }
+  return s;
+}
+
+/// Shapes within this of each other (in edge ratios) may be the same triangle.
+constexpr double kShapeSlack = 2e-3;
+
+/// Triangles of a mesh bucketed by shape (ratio cells of kShapeSlack).
+class ShapeIndex {
+ public:
+  explicit ShapeIndex(const std::vector<TriangleShape>& shapes) : shapes_(shapes) {
+    for (std::size_t f = 0; f < shapes.size(); ++f)
+      if (shapes[f].area > 0.0) cells_[key(cell(shapes[f].ratio0), cell(shapes[f].ratio1))].push_back(static_cast<int>(f));
+  }
+  /// The triangles whose shape lies within kShapeSlack of s, ascending.
+  std::vector<int> alike(const TriangleShape& s) const {
+    std::vector<int> out;
+    const long a = cell(s.ratio0), b = cell(s.ratio1);
+    for (long i = a - 1; i <= a + 1; ++i)
+      for (long j = b - 1; j <= b + 1; ++j) {
+        const auto it = cells_.find(key(i, j));
+        if (it == cells_.end()) continue;
+        for (int f : it->second) {
+          const TriangleShape& t = shapes_[static_cast<std::size_t>(f)];
+          if (std::abs(t.ratio0 - s.ratio0) <= kShapeSlack &&
+              std::abs(t.ratio1 - s.ratio1) <= kShapeSlack)
+            out.push_back(f);
+        }
+      }
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+
+ private:
+  static long cell(double r) { return static_cast<long>(std::floor(r / kShapeSlack)); }
+  static std::uint64_t key(long a, long b) {
+    return (static_cast<std::uint64_t>(a) << 32) ^ static_cast<std::uint64_t>(b & 0xffffffffL);
+  }
+  const std::vector<TriangleShape>& shapes_;
+  std::unordered_map<std::uint64_t, std::vector<int>> cells_;
+};
+
+/// The similarities taking triangle f of `source` onto triangle g of `target` (every vertex
+/// correspondence whose edges agree, each proper and, when allowed, mirrored across the plane).
+std::vector<SimilarityTransform> triangle_maps(const TriangleMesh& source, Eigen::Index f,
+                                               const TriangleShape& fs, const TriangleMesh& target,
+                                               Eigen::Index g, const TriangleShape& gs,
+                                               bool allow_reflection) {
+  std::vector<SimilarityTransform> out;
+  const double scale = gs.perimeter / fs.perimeter;
+  const double longest = *std::max_element(fs.edge.begin(), fs.edge.end());
+  std::array<int, 3> p{0, 1, 2};
+  const auto frame = [](const Vector3d& a, const Vector3d& b, const Vector3d& c, double side) {
+    const Vector3d u = (b - a).normalized();
+    const Vector3d n = (b - a).cross(c - a).normalized();
+    Matrix3d m;
+    m.col(0) = u;
+    m.col(1) = n.cross(u);
+    m.col(2) = side * n;
+    return m;
+  };
+  const Vector3d a0 = source.V.row(source.F(f, 0)).transpose(),
+                 a1 = source.V.row(source.F(f, 1)).transpose(),
+                 a2 = source.V.row(source.F(f, 2)).transpose();
+  const Matrix3d from = frame(a0, a1, a2, 1.0);
+  const Vector3d ca = (a0 + a1 + a2) / 3.0;
+  do {
+    bool agree = true;
+    for (int k = 0; k < 3 && agree; ++k)
+      agree = std::abs(gs.edge[static_cast<std::size_t>(p[static_cast<std::size_t>(k)])] -
+                       scale * fs.edge[static_cast<std::size_t>(k)]) <=
+              10.0 * kShapeSlack * scale * longest;
+    if (!agree) continue;
+    const Vector3d b0 = target.V.row(target.F(g, p[0])).transpose(),
+                   b1 = target.V.row(target.F(g, p[1])).transpose(),
+                   b2 = target.V.row(target.F(g, p[2])).transpose();
+    const Vector3d cb = (b0 + b1 + b2) / 3.0;
+    for (double side : {1.0, -1.0}) {
+      if (side < 0.0 && !allow_reflection) break;
+      SimilarityTransform t;
+      t.rotation = frame(b0, b1, b2, side) * from.transpose();
+      t.scale = scale;
+      t.translation = cb - scale * (t.rotation * ca);
+      out.push_back(t);
+    }
+  } while (std::next_permutation(p.begin(), p.end()));
+  return out;
+}
+
+/// Whether every point, mapped by t, lies within limit of the surface (stops at the first that
+/// does not); the largest distance in *worst.
+bool all_within(const detail::SurfaceQuery& surface, const SimilarityTransform& t,
+                const MatrixX3d& points, double limit, double* worst) {
+  double most = 0.0;
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    const Vector3d q = t.apply(points.row(i).transpose());
+    const double d = (surface.closest(q).point - q).norm();
+    if (!(d <= limit)) return false;
+    most = std::max(most, d);
+  }
+  *worst = most;
+  return true;
+}
+
+/// The rows of p reordered so that spread-out points come first (a stride of 16, then the rest):
+/// a wrong map usually fails on one of the first few.
+MatrixX3d probe_order(const MatrixX3d& p) {
+  MatrixX3d out(p.rows(), 3);
+  Eigen::Index row = 0;
+  const Eigen::Index stride = std::max<Eigen::Index>(1, p.rows() / 16);
+  std::vector<char> used(static_cast<std::size_t>(p.rows()), 0);
+  for (Eigen::Index i = 0; i < p.rows(); i += stride) {
+    out.row(row++) = p.row(i);
+    used[static_cast<std::size_t>(i)] = 1;
+  }
+  for (Eigen::Index i = 0; i < p.rows(); ++i)
+    if (!used[static_cast<std::size_t>(i)]) out.row(row++) = p.row(i);
+  return out;
+}
+
+}  // namespace
+
+std::vector<ContainedCopy> find_contained_copies(const TriangleMesh& source,
+                                                 const TriangleMesh& target,
+                                                 const SurfaceCongruenceParameters& params) {
+  if (!(params.tolerance > 0.0 && params.tolerance <= 0.1))
+    invalid("surface tolerance must be in (0, 0.1], got " + std::to_string(params.tolerance));
+  validate(source, 0);
+  validate(target, 1);
+  std::vector<ContainedCopy> copies;
+  std::vector<TriangleShape> src_shapes(static_cast<std::size_t>(source.F.rows())),
+      dst_shapes(static_cast<std::size_t>(target.F.rows()));
+  double source_area = 0.0;
+  for (Eigen::Index f = 0; f < source.F.rows(); ++f) {
+    src_shapes[static_cast<std::size_t>(f)] = triangle_shape(source, f);
+    source_area += src_shapes[static_cast<std::size_t>(f)].area;
+  }
+  if (!(source_area > 0.0)) invalid("a mesh has no area");
+  for (Eigen::Index f = 0; f < target.F.rows(); ++f)
+    dst_shapes[static_cast<std::size_t>(f)] = triangle_shape(target, f);
+  // The anchor: the source triangle whose shape is rarest in the source, the largest of those.
+  const ShapeIndex src_index(src_shapes), dst_index(dst_shapes);
+  Eigen::Index anchor = -1;
+  std::size_t fewest = 0;
+  for (Eigen::Index f = 0; f < source.F.rows(); ++f) {
+    const TriangleShape& s = src_shapes[static_cast<std::size_t>(f)];
+    if (!(s.area > 1e-6 * source_area)) continue;
+    const std::size_t n = src_index.alike(s).size();
+    if (anchor < 0 || n < fewest ||
+        (n == fewest && s.area > src_shapes[static_cast<std::size_t>(anchor)].area)) {
+      anchor = f;
+      fewest = n;
+    }
+  }
+  if (anchor < 0) return copies;
+  const TriangleShape& as = src_shapes[static_cast<std::size_t>(anchor)];
+  const std::vector<int> starts = dst_index.alike(as);
+  if (starts.empty()) return copies;
+
+  const detail::SurfaceQuery target_surface(target);
+  const detail::SurfaceQuery source_surface(source);
+  const MatrixX3d points = probe_order(check_points(source));
+  const double source_diagonal =
+      (source.V.colwise().maxCoeff() - source.V.colwise().minCoeff()).norm();
+  std::vector<int> owner(static_cast<std::size_t>(target.F.rows()), -1);
+  for (int g : starts) {
+    if (owner[static_cast<std::size_t>(g)] >= 0) continue;
+    const TriangleShape& gs = dst_shapes[static_cast<std::size_t>(g)];
+    for (const SimilarityTransform& t : triangle_maps(source, anchor, as, target, g, gs,
+                                                      params.allow_reflection)) {
+      const double limit = params.tolerance * t.scale * source_diagonal;
+      double error = 0.0;
+      if (!all_within(target_surface, t, points, limit, &error)) continue;
+      // The target faces on the mapped source: all three vertices and the centroid within limit.
+      const SimilarityTransform back = inverse(t);
+      Vector3d lo = Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+      for (Eigen::Index v = 0; v < source.V.rows(); ++v) {
+        const Vector3d q = t.apply(source.V.row(v).transpose());
+        lo = lo.cwiseMin(q);
+        hi = hi.cwiseMax(q);
+      }
+      lo.array() -= limit;
+      hi.array() += limit;
+      const auto on_copy = [&](const Vector3d& q) {
+        if ((q.array() < lo.array()).any() || (q.array() > hi.array()).any()) return false;
+        const Vector3d r = back.apply(q);
+        return (source_surface.closest(r).point - r).norm() * t.scale <= limit;
+      };
+      std::vector<int> faces;
+      double covered = 0.0;
+      for (Eigen::Index f = 0; f < target.F.rows(); ++f) {
+        const Vector3d p0 = target.V.row(target.F(f, 0)).transpose(),
+                       p1 = target.V.row(target.F(f, 1)).transpose(),
+                       p2 = target.V.row(target.F(f, 2)).transpose();
+        if (on_copy(p0) && on_copy(p1) && on_copy(p2) && on_copy((p0 + p1 + p2) / 3.0)) {
+          faces.push_back(static_cast<int>(f));
+          covered += dst_shapes[static_cast<std::size_t>(f)].area;
+        }
+      }
+      if (covered < 0.99 * t.scale * t.scale * source_area) continue;
+      // The map surface_congruence prefers on the copy's own faces (vertex order kept).
+      ContainedCopy copy{t, t.rotation.determinant() < 0.0, error, {}};
+      {
+        std::vector<int> index(static_cast<std::size_t>(target.V.rows()), -1);
+        std::vector<int> kept;
+        for (int f : faces)
+          for (int k = 0; k < 3; ++k) index[static_cast<std::size_t>(target.F(f, k))] = 0;
+        TriangleMesh sub;
+        int n = 0;
+        for (std::size_t v = 0; v < index.size(); ++v)
+          if (index[v] == 0) {
+            index[v] = n++;
+            kept.push_back(static_cast<int>(v));
+          }
+        sub.V.resize(n, 3);
+        for (int v = 0; v < n; ++v) sub.V.row(v) = target.V.row(kept[static_cast<std::size_t>(v)]);
+        sub.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
+        for (std::size_t i = 0; i < faces.size(); ++i)
+          for (int k = 0; k < 3; ++k)
+            sub.F(static_cast<Eigen::Index>(i), k) =
+                index[static_cast<std::size_t>(target.F(faces[i], k))];
+        if (const auto better = surface_congruence(source, sub, params)) {
+          copy.transform = better->transform;
+          copy.mirrored = better->mirrored;
+          copy.error = better->error;
+        }
+      }
+      for (int f : faces)
+        if (owner[static_cast<std::size_t>(f)] < 0) {
+          owner[static_cast<std::size_t>(f)] = static_cast<int>(copies.size());
+          copy.faces.push_back(f);
+        }
+      copies.push_back(std::move(copy));
+      break;
+    }
+  }
+  std::sort(copies.begin(), copies.end(), [](const ContainedCopy& a, const ContainedCopy& b) {
+    return a.faces.empty() != b.faces.empty() ? !a.faces.empty()
+                                              : (!a.faces.empty() && a.faces.front() < b.faces.front());
+  });
+  while (!copies.empty() && copies.back().faces.empty()) copies.pop_back();
+  return copies;
+}
+
 int count_representatives(const std::vector<Congruence>& congruences) {
   int count = 0;
   for (std::size_t i = 0; i < congruences.size(); ++i) {

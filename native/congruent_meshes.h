@@ -102,6 +102,39 @@ struct SurfaceCongruenceParameters {
 std::optional<Congruence> surface_congruence(const TriangleMesh& source, const TriangleMesh& target,
                                              const SurfaceCongruenceParameters& params = {});
 
+/// One copy of a source surface found inside a target mesh.
+struct ContainedCopy {
+  SimilarityTransform transform;  ///< the copy ≈ transform(source)
+  bool mirrored = false;          ///< det(transform.rotation) = -1
+  double error = 0.0;             ///< largest distance of a mapped source point to the target
+  std::vector<int> faces;         ///< the target faces on the copy (ascending)
+};
+
+/// Every copy of `source` up to a similarity inside `target` (several copies of an example
+/// joined into one mesh, welded where they touch or not, of different sizes, or with other
+/// geometry attached: a base, a sign).  Candidates come from the triangles: the source triangle
+/// whose shape (edge length ratios) is rarest in the source, the largest of those, is put onto
+/// every target triangle of that shape (both ways round where the target mirrors it); and from
+/// connected components: the source's largest component onto every target component it is
+/// congruent to (surface_congruence), which finds re-triangulated copies that are components of
+/// their own.  A candidate is a copy when every vertex and face centroid of the source, mapped,
+/// lies within params.tolerance x the copy's bounding-box diagonal of the target surface and the
+/// target faces lying on the mapped source (every vertex and the centroid within that distance
+/// of it) have at least 0.99 x its area.  Each copy's map is then the one surface_congruence
+/// prefers on those faces (normals facing alike, vertex i nearest vertex i: a turned copy of a
+/// symmetric part that kept its vertex order gets its own turn).  Copies claim their faces in
+/// turn, so a face belongs to at most one copy.
+/// Time O(F log F) for the target's tree (built only when some triangle or component could
+/// start a copy) plus, per candidate, a check that usually stops at the first mapped point.
+/// Deterministic.
+/// @param[in] source, target  meshes after intake (finite V, valid F, positive area).
+/// @return the copies in the order their first face appears in the target.
+/// @throws std::invalid_argument "congruent meshes: ..." for a tolerance out of range or a mesh
+///         without vertices, faces or area.
+std::vector<ContainedCopy> find_contained_copies(const TriangleMesh& source,
+                                                 const TriangleMesh& target,
+                                                 const SurfaceCongruenceParameters& params = {});
+
 /// Number of distinct representatives in a find_congruent_meshes result.
 int count_representatives(const std::vector<Congruence>& congruences);
 

@@ -16,6 +16,7 @@
 #include "congruent_meshes.h"
 #include "detail/cancel_flag.h"
 #include "detail/pipeline_parts.h"
+#include "example_copies.h"
 #include "orient_parts.h"
 #include "pair_placement.h"
 #include "parameter_ranges.h"
@@ -228,6 +229,9 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
   }
   match_far_buildings(plan.example_parts, plan.target_parts, plan.matches,
                       params.max_match_distance);
+  // Copies of the example inside a target (joined copies, a copy on a base) are lit exactly.
+  split_out_example_copies(plan.example_parts, plan.example_lights, plan.target_parts,
+                           plan.matches, params.max_match_distance, params.seed, progress.sub());
   progress.report(0.34, "orienting open parts");
   orient_open_parts(plan.example_parts, plan.target_parts, plan.matches, params.seed, 4096,
                     progress.sub());
@@ -396,6 +400,7 @@ void merge_across_parts(const TransferPlan& plan, const std::vector<Job>& jobs,
       for (int i = 0; i < d.lights.size(); ++i) {
         bool duplicate = false;
         for (std::size_t a = j; a < b && !duplicate; ++a) {
+          if (d.congruent && done[a].congruent) continue;  // two exact copies keep every light
           const double r = std::max(d.merge_radius, done[a].merge_radius);
           const PairPlacement& o = done[a];
           for (int k = 0; k < o.lights.size() && !duplicate; ++k)

@@ -304,3 +304,68 @@ TEST(SurfaceCongruence, FourFoldSymmetricCastleTowerCopiesMapTheRightFace) {
     }
   }
 }
+
+namespace {
+
+/// Vertices at one position merged (the copies of a joined mesh welded where they touch).
+lt::TriangleMesh welded(const lt::TriangleMesh& m) {
+  return lt::intake_mesh(m.V, m.F).mesh;
+}
+
+}  // namespace
+
+TEST(ContainedCopies, FindsEachCopyOfTheExampleJoinedInOneMesh) {
+  // Two and three Kenney lamp posts in one mesh, apart and touching (welded), one 1.5x and
+  // turned, and a post with a slab attached under it: every copy is found with its own map.
+  const lt::TriangleMesh post = load("kenney_graveyard_kit/obj/lanternSingle.obj");
+  const double w = post.V.col(0).maxCoeff() - post.V.col(0).minCoeff();
+  const Eigen::Matrix3d turn = rotation(0.9, {0, 1, 0});
+  struct Case {
+    std::vector<std::pair<double, Eigen::Vector3d>> copies;  // (scale, shift)
+    bool weld;
+  };
+  const std::vector<Case> cases = {
+      {{{1.0, {0, 0, 0}}, {1.0, {2 * w, 0, 0}}}, false},
+      {{{1.0, {0, 0, 0}}, {1.0, {2 * w, 0, 0}}, {1.0, {4 * w, 0, 0}}}, false},
+      {{{1.0, {0, 0, 0}}, {1.0, {w, 0, 0}}}, true},
+      {{{1.0, {0, 0, 0}}, {1.5, {3 * w, 0, 0}}}, false},
+  };
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    lt::TriangleMesh joined;
+    std::vector<lt::SimilarityTransform> want;
+    for (const auto& [s, shift] : cases[c].copies) {
+      const Eigen::Matrix3d r = s == 1.0 ? Eigen::Matrix3d::Identity() : turn;
+      const lt::TriangleMesh copy = moved(post, r, s, shift);
+      joined = joined.V.rows() == 0 ? copy : lt::test::join(joined, copy);
+      lt::SimilarityTransform t;
+      t.rotation = r;
+      t.scale = s;
+      t.translation = shift;
+      want.push_back(t);
+    }
+    if (cases[c].weld) joined = welded(joined);
+    const std::vector<lt::ContainedCopy> found = lt::find_contained_copies(post, joined);
+    ASSERT_EQ(found.size(), want.size()) << "case " << c;
+    std::size_t faces = 0;
+    for (std::size_t k = 0; k < found.size(); ++k) {
+      faces += found[k].faces.size();
+      EXPECT_NEAR(found[k].transform.scale, want[k].scale, 1e-9) << c;
+      EXPECT_LT(deviation(post, moved(post, want[k].rotation, want[k].scale, want[k].translation),
+                          found[k].transform),
+                1e-6)
+          << "case " << c << " copy " << k;
+    }
+    EXPECT_EQ(faces, static_cast<std::size_t>(joined.F.rows())) << c;
+  }
+  // A slab under the post: the post is found, the slab's faces are on no copy.
+  const lt::TriangleMesh slab = lt::test::box({-1, -0.2, -1}, {1, post.V.col(1).minCoeff(), 1});
+  const lt::TriangleMesh based = lt::test::join(post, slab);
+  const std::vector<lt::ContainedCopy> one = lt::find_contained_copies(post, based);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one[0].faces.size(), static_cast<std::size_t>(post.F.rows()));
+  EXPECT_LT(deviation(post, post, one[0].transform), 1e-9);
+  // Not a copy: the post stretched by 3 % along x holds none.
+  lt::TriangleMesh stretched = post;
+  stretched.V.col(0) *= 1.03;
+  EXPECT_TRUE(lt::find_contained_copies(post, stretched).empty());
+}

@@ -1,0 +1,173 @@
+#include "example_copies.h"
+
+#include <tbb/parallel_for.h>
+
+#include <utility>
+
+#include "congruent_meshes.h"
+#include "detail/cancel_flag.h"
+#include "detail/pipeline_parts.h"
+
+namespace light_transfer {
+namespace {
+
+/// The faces of `mesh` listed in `faces` as a compact mesh (vertices in their order).
+TriangleMesh sub_mesh(const TriangleMesh& mesh, const std::vector<int>& faces) {
+  std::vector<int> index(static_cast<std::size_t>(mesh.V.rows()), -1);
+  for (int f : faces)
+    for (int k = 0; k < 3; ++k) index[static_cast<std::size_t>(mesh.F(f, k))] = 0;
+  TriangleMesh out;
+  int n = 0;
+  for (int& i : index)
+    if (i == 0) i = n++;
+  out.V.resize(n, 3);
+  for (std::size_t v = 0; v < index.size(); ++v)
+    if (index[v] >= 0) out.V.row(index[v]) = mesh.V.row(static_cast<Eigen::Index>(v));
+  out.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
+  for (std::size_t i = 0; i < faces.size(); ++i)
+    for (int k = 0; k < 3; ++k)
+      out.F(static_cast<Eigen::Index>(i), k) =
+          index[static_cast<std::size_t>(mesh.F(faces[i], k))];
+  return out;
+}
+
+/// The new parts of one target mesh, with their descriptors and matches (empty: keep its parts).
+struct Replacement {
+  std::vector<TransferPart> parts;
+  std::vector<PartDescriptor> descriptors;
+  std::vector<int> match;
+  std::vector<double> distance;
+  int copies = 0;  ///< the first `copies` parts are copies of example parts
+};
+
+Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
+                         const ExampleLights& lights, const std::vector<TransferPart>& target_parts,
+                         std::size_t begin, std::size_t end, const PartMatches& matches,
+                         double max_distance, std::uint64_t seed) {
+  Replacement out;
+  const TransferPart& first = target_parts[begin];
+  if (!first.whole && end - begin != 1) return out;
+  const TriangleMesh& whole = first.whole ? *first.whole : first.geometry;
+  std::vector<char> claimed(static_cast<std::size_t>(whole.F.rows()), 0);
+  for (std::size_t e = 0; e < example_parts.size(); ++e) {
+    const TransferPart& ex = example_parts[e];
+    if (ex.parent >= 0 || e >= lights.lights.size() || lights.lights[e].size() == 0) continue;
+    for (const ContainedCopy& c : find_contained_copies(ex.geometry, whole)) {
+      std::size_t taken = 0;
+      for (int f : c.faces) taken += claimed[static_cast<std::size_t>(f)] ? 1 : 0;
+      if (2 * taken > c.faces.size()) continue;  // mostly another example part's copy
+      for (int f : c.faces) claimed[static_cast<std::size_t>(f)] = 1;
+      TransferPart part{first.mesh, static_cast<int>(out.parts.size()), ex.geometry,
+                        VectorXd(), nullptr, VectorXi()};
+      for (Eigen::Index v = 0; v < part.geometry.V.rows(); ++v)
+        part.geometry.V.row(v) = c.transform.apply(ex.geometry.V.row(v).transpose()).transpose();
+      if (c.mirrored) part.geometry.F.col(0).swap(part.geometry.F.col(2));
+      if (ex.sdf.size() > 0) part.sdf = c.transform.scale * ex.sdf;
+      PartDescriptor d = matches.example[e];
+      d.area *= c.transform.scale * c.transform.scale;
+      d.mean_pair *= c.transform.scale;
+      out.parts.push_back(std::move(part));
+      out.descriptors.push_back(std::move(d));
+      out.match.push_back(static_cast<int>(e));
+      out.distance.push_back(0.0);
+    }
+  }
+  out.copies = static_cast<int>(out.parts.size());
+  if (out.parts.empty()) return out;
+  // What is left of the mesh, per part it belonged to.
+  double whole_area = 0.0, left_area = 0.0;
+  std::vector<std::pair<std::size_t, std::vector<int>>> left;  // (part, its faces left)
+  for (std::size_t i = begin; i < end; ++i) {
+    const TransferPart& p = target_parts[i];
+    std::vector<int> rows;
+    const Eigen::Index n = p.geometry.F.rows();
+    for (Eigen::Index f = 0; f < n; ++f) {
+      const int w = p.faces.size() == n ? p.faces[f] : static_cast<int>(f);
+      if (!claimed[static_cast<std::size_t>(w)]) rows.push_back(static_cast<int>(f));
+    }
+    if (!rows.empty()) left.emplace_back(i, std::move(rows));
+  }
+  whole_area = detail::mesh_area(whole);
+  for (const auto& [i, rows] : left)
+    left_area += detail::mesh_area(sub_mesh(target_parts[i].geometry, rows));
+  if (!(left_area > 1e-3 * whole_area)) return out;
+  DescriptorParameters dp;
+  dp.seed = seed;
+  std::vector<PartDescriptor> described;
+  for (const auto& [i, rows] : left) {
+    const TransferPart& p = target_parts[i];
+    TransferPart rest{p.mesh, p.label, sub_mesh(p.geometry, rows), VectorXd(), nullptr,
+                      VectorXi()};
+    if (p.sdf.size() == p.geometry.F.rows()) {
+      rest.sdf.resize(static_cast<Eigen::Index>(rows.size()));
+      for (std::size_t k = 0; k < rows.size(); ++k)
+        rest.sdf[static_cast<Eigen::Index>(k)] = p.sdf[rows[k]];
+    }
+    described.push_back(
+        describe_part(rest.geometry, matches.sdf_term ? rest.sdf : VectorXd(), dp));
+    out.parts.push_back(std::move(rest));
+  }
+  VectorXd distance;
+  const VectorXi match = match_parts(matches.example, described, max_distance, &distance);
+  for (std::size_t k = 0; k < described.size(); ++k) {
+    out.descriptors.push_back(std::move(described[k]));
+    out.match.push_back(match[static_cast<Eigen::Index>(k)]);
+    out.distance.push_back(distance[static_cast<Eigen::Index>(k)]);
+  }
+  return out;
+}
+
+}  // namespace
+
+int split_out_example_copies(const std::vector<TransferPart>& example_parts,
+                             const ExampleLights& lights, std::vector<TransferPart>& target_parts,
+                             PartMatches& matches, double max_distance, std::uint64_t seed,
+                             const ProgressCallback& progress) {
+  detail::CancelFlag cancel(progress, "finding copies of the example");
+  std::vector<std::pair<std::size_t, std::size_t>> groups;  // [begin, end) of each target
+  for (std::size_t i = 0; i < target_parts.size(); ++i)
+    if (groups.empty() || target_parts[i].mesh != target_parts[groups.back().first].mesh)
+      groups.push_back({i, i + 1});
+    else
+      groups.back().second = i + 1;
+  std::vector<Replacement> replaced(groups.size());
+  tbb::parallel_for(std::size_t{0}, groups.size(), [&](std::size_t g) {
+    if (!cancel.poll(static_cast<double>(g) / static_cast<double>(groups.size()))) return;
+    replaced[g] = replace_mesh(example_parts, lights, target_parts, groups[g].first,
+                               groups[g].second, matches, max_distance, seed);
+  });
+  cancel.check(1.0);
+  int found = 0;
+  for (const Replacement& r : replaced) found += r.copies;
+  if (found == 0) return 0;
+  std::vector<TransferPart> parts;
+  std::vector<PartDescriptor> descriptors;
+  std::vector<int> match;
+  std::vector<double> distance;
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    Replacement& r = replaced[g];
+    if (!r.parts.empty()) {
+      for (std::size_t k = 0; k < r.parts.size(); ++k) {
+        parts.push_back(std::move(r.parts[k]));
+        descriptors.push_back(std::move(r.descriptors[k]));
+        match.push_back(r.match[k]);
+        distance.push_back(r.distance[k]);
+      }
+      continue;
+    }
+    for (std::size_t i = groups[g].first; i < groups[g].second; ++i) {
+      parts.push_back(std::move(target_parts[i]));
+      descriptors.push_back(std::move(matches.target[i]));
+      match.push_back(matches.match[static_cast<Eigen::Index>(i)]);
+      distance.push_back(matches.distance[static_cast<Eigen::Index>(i)]);
+    }
+  }
+  target_parts = std::move(parts);
+  matches.target = std::move(descriptors);
+  matches.match = Eigen::Map<const VectorXi>(match.data(), static_cast<Eigen::Index>(match.size()));
+  matches.distance =
+      Eigen::Map<const VectorXd>(distance.data(), static_cast<Eigen::Index>(distance.size()));
+  return found;
+}
+
+}  // namespace light_transfer
