@@ -265,14 +265,20 @@ def with_base(m):
 
 
 def with_sign(m):
-    """A board beside the mesh on a short arm (a shop sign)."""
+    """A board beside the mesh on an arm from where the mesh is at 60 % of its height (y up),
+    reaching 20 % past its side (a shop sign)."""
     lo, hi = m.vertices.min(axis=0), m.vertices.max(axis=0)
     size = hi - lo
     y = lo[1] + 0.6 * size[1]
-    arm = _box([hi[0] - 0.05 * size[0], y, -0.02 * size[2] + 0.5 * (lo[2] + hi[2])],
-               [hi[0] + 0.2 * size[0], y + 0.03 * size[1], 0.02 * size[2] + 0.5 * (lo[2] + hi[2])])
-    board = _box([hi[0] + 0.1 * size[0], y - 0.15 * size[1], 0.5 * (lo[2] + hi[2]) - 0.01 * size[2]],
-                 [hi[0] + 0.3 * size[0], y, 0.5 * (lo[2] + hi[2]) + 0.01 * size[2]])
+    p, _ = _samples(m, 20000, 17)
+    band = p[np.abs(p[:, 1] - y) <= 0.03 * size[1]]
+    at = band[np.argmax(band[:, 0])] if len(band) else p[np.argmin(np.abs(p[:, 1] - y))]
+    y, z0 = at[1], at[2]
+    t = 0.02 * size.max()
+    x0 = at[0] - 2 * t  # the arm starts inside the mesh's side
+    arm = _box([x0, y, z0 - t], [hi[0] + 0.2 * size[0], y + t, z0 + t])
+    board = _box([hi[0] + 0.05 * size[0], y - 0.15 * size[1], z0 - 0.5 * t],
+                 [hi[0] + 0.25 * size[0], y, z0 + 0.5 * t])
     return join([m, arm, board])  # fmt: skip
 
 

@@ -682,12 +682,23 @@ std::vector<ContainedCopy> find_contained_copies(const TriangleMesh& source,
   const double source_diagonal =
       (source.V.colwise().maxCoeff() - source.V.colwise().minCoeff()).norm();
   std::vector<int> owner(static_cast<std::size_t>(target.F.rows()), -1);
+  // A start on a face of a copy already found is tried too (copies that touch share faces where
+  // they meet, and the anchor may be one of them), but a map that puts the source where a copy
+  // already is (the same copy again, or one of its symmetries) is not.
+  std::vector<Vector3d> found_at;
+  std::vector<double> found_scale;
+  const Vector3d source_centre = source.V.colwise().mean().transpose();
   for (int g : starts) {
-    if (owner[static_cast<std::size_t>(g)] >= 0) continue;
     const TriangleShape& gs = dst_shapes[static_cast<std::size_t>(g)];
     for (const SimilarityTransform& t : triangle_maps(source, anchor, as, target, g, gs,
                                                       params.allow_reflection)) {
       const double limit = params.tolerance * t.scale * source_diagonal;
+      const Vector3d centre = t.apply(source_centre);
+      bool again = false;
+      for (std::size_t k = 0; k < found_at.size() && !again; ++k)
+        again = (found_at[k] - centre).norm() <= limit &&
+                std::abs(found_scale[k] / t.scale - 1.0) <= params.tolerance;
+      if (again) continue;
       double error = 0.0;
       if (!all_within(target_surface, t, points, limit, &error)) continue;
       // The target faces on the mapped source: all three vertices and the centroid within limit.
@@ -749,6 +760,8 @@ std::vector<ContainedCopy> find_contained_copies(const TriangleMesh& source,
           owner[static_cast<std::size_t>(f)] = static_cast<int>(copies.size());
           copy.faces.push_back(f);
         }
+      found_at.push_back(centre);
+      found_scale.push_back(t.scale);
       copies.push_back(std::move(copy));
       break;
     }

@@ -7,9 +7,16 @@
 #include "congruent_meshes.h"
 #include "detail/cancel_flag.h"
 #include "detail/pipeline_parts.h"
+#include "detail/match_surface_sampling.h"
+#include "detail/refine_surface_query.h"
 
 namespace light_transfer {
 namespace {
+
+/// A rest of the mesh within this many of a copy's bounding-box diagonals of it is attached.
+constexpr double kAttachedGap = 0.02;
+/// Surface samples each way for that test.
+constexpr int kAttachedSamples = 2000;
 
 /// The faces of `mesh` listed in `faces` as a compact mesh (vertices in their order).
 TriangleMesh sub_mesh(const TriangleMesh& mesh, const std::vector<int>& faces) {
@@ -109,9 +116,43 @@ Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
   }
   VectorXd distance;
   const VectorXi match = match_parts(matches.example, described, max_distance, &distance);
+  // A rest that touches a copy (a base, a sign, a post's lamp bracket) is part of that object,
+  // which the example shows without it: it stays unlit.  A rest apart from every copy is another
+  // object in the mesh and is matched like any part.
+  std::vector<detail::SurfaceQuery> copy_surfaces;
+  std::vector<double> gaps;
+  for (int k = 0; k < out.copies; ++k) {
+    const TriangleMesh& g = out.parts[static_cast<std::size_t>(k)].geometry;
+    copy_surfaces.emplace_back(g);
+    gaps.push_back(kAttachedGap * (g.V.colwise().maxCoeff() - g.V.colwise().minCoeff()).norm());
+  }
   for (std::size_t k = 0; k < described.size(); ++k) {
+    TransferPart& rest = out.parts[static_cast<std::size_t>(out.copies) + k];
+    const detail::SurfaceQuery rest_surface(rest.geometry);
+    bool attached = false;
+    for (int c = 0; c < out.copies && !attached; ++c) {
+      const TriangleMesh& g = out.parts[static_cast<std::size_t>(c)].geometry;
+      const auto near = [&](const detail::SurfaceQuery& surface, const MatrixX3d& points) {
+        for (Eigen::Index v = 0; v < points.rows(); ++v) {
+          const Vector3d q = points.row(v).transpose();
+          if ((surface.closest(q).point - q).norm() <= gaps[static_cast<std::size_t>(c)])
+            return true;
+        }
+        return false;
+      };
+      // Vertices and surface samples each way: an arm through a post has no vertex near it.
+      attached = near(copy_surfaces[static_cast<std::size_t>(c)], rest.geometry.V) ||
+                 near(rest_surface, g.V) ||
+                 near(copy_surfaces[static_cast<std::size_t>(c)],
+                      detail::sample_surface(rest.geometry, kAttachedSamples, seed)) ||
+                 near(rest_surface, detail::sample_surface(g, kAttachedSamples, seed));
+    }
+    const bool lit = !attached && match[static_cast<Eigen::Index>(k)] >= 0;
+    if (attached)
+      rest.unlit_reason =
+          "attached to a copy of an example part in the same mesh (lit as that copy)";
     out.descriptors.push_back(std::move(described[k]));
-    out.match.push_back(match[static_cast<Eigen::Index>(k)]);
+    out.match.push_back(lit ? match[static_cast<Eigen::Index>(k)] : -1);
     out.distance.push_back(distance[static_cast<Eigen::Index>(k)]);
   }
   return out;

@@ -20,8 +20,10 @@ namespace light_transfer {
 /// order, so place_on_target recognises it and maps the lights exactly), matched to that example
 /// part at distance 0 and labelled by the copy's number; then the faces of the mesh on no copy,
 /// per part they belonged to (or as one part for an unsplit mesh), described and matched to the
-/// nearest example part within max_distance (a base or a sign attached to a copy), unless they
-/// hold less than 0.1 % of the mesh's area.  Meshes without a copy keep their parts.
+/// nearest example part within max_distance, unless they hold less than 0.1 % of the mesh's area
+/// or touch a copy (within 2 % of its bounding-box diagonal: a base, a sign, a bracket, which the
+/// example shows without them; such a part stays unlit, TransferPart::unlit_reason says why).
+/// Meshes without a copy keep their parts.
 /// A face lies on at most one copy; a copy of an earlier example part keeps its faces.
 /// @return the number of copies found.
 /// @throws Cancelled when `progress` (polled between meshes) says stop.

@@ -269,7 +269,9 @@ std::vector<Job> plan_jobs(const TransferPlan& plan, const TransferParameters& p
     tr.match_distance = mt.distance[t];
     tr.figures.area = mt.target[t].area;
     const int e = mt.match[t];
-    if (e < 0) {
+    if (e < 0 && !part.unlit_reason.empty()) {
+      tr.skipped = part.unlit_reason;
+    } else if (e < 0) {
       tr.skipped = "no example part within max_match_distance " + str(params.max_match_distance) +
                    " (nearest at " + str(mt.distance[t]) + ")";
     } else if (plan.example_lights.lights[e].size() == 0) {

@@ -31,6 +31,9 @@ struct TransferPart {
   /// For an example segment (ExampleSegments, appended by append_example_segments): the example
   /// part it was cut from, whose method override it inherits; -1 for every other part.
   int parent = -1;
+  /// Why a stage left this target part unlit on purpose (match -1), for the report; empty when
+  /// the matching decided (split_out_example_copies: geometry attached to a copy of the example).
+  std::string unlit_reason;
 };
 
 /// intake_mesh with the mesh named in the error ("transfer: target 3: ...").
