@@ -774,6 +774,203 @@ std::vector<ContainedCopy> find_contained_copies(const TriangleMesh& source,
   return copies;
 }
 
+namespace {
+
+/// Points of a surface with area weights: the face centroids (weight = area) and the vertices
+/// (weight = a third of the area of their faces), at most n of each at an even stride.
+struct WeightedPoints {
+  MatrixX3d p;
+  VectorXd w;
+};
+
+WeightedPoints weighted_points(const TriangleMesh& m, Eigen::Index n) {
+  VectorXd vertex_area = VectorXd::Zero(m.V.rows());
+  MatrixX3d centroids(m.F.rows(), 3);
+  VectorXd face_area(m.F.rows());
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    const Vector3d a = m.V.row(m.F(f, 0)).transpose(), b = m.V.row(m.F(f, 1)).transpose(),
+                   c = m.V.row(m.F(f, 2)).transpose();
+    face_area[f] = 0.5 * (b - a).cross(c - a).norm();
+    centroids.row(f) = ((a + b + c) / 3.0).transpose();
+    for (int k = 0; k < 3; ++k) vertex_area[m.F(f, k)] += face_area[f] / 3.0;
+  }
+  const Eigen::Index nv = std::min(n, m.V.rows()), nf = std::min(n, m.F.rows());
+  WeightedPoints out{MatrixX3d(nv + nf, 3), VectorXd(nv + nf)};
+  for (Eigen::Index i = 0; i < nv; ++i) {
+    const Eigen::Index v = i * m.V.rows() / nv;
+    out.p.row(i) = m.V.row(v);
+    out.w[i] = vertex_area[v];
+  }
+  for (Eigen::Index i = 0; i < nf; ++i) {
+    const Eigen::Index f = i * m.F.rows() / nf;
+    out.p.row(nv + i) = centroids.row(f);
+    out.w[nv + i] = face_area[f];
+  }
+  const double total = out.w.sum();
+  if (total > 0.0) out.w /= total;
+  return out;
+}
+
+/// Share of the weight of the points that, mapped by t, lie within limit of the surface, and the
+/// mean distance of those.
+std::pair<double, double> inliers(const detail::SurfaceQuery& surface, const SimilarityTransform& t,
+                                  const WeightedPoints& pts, double limit) {
+  double share = 0.0, sum = 0.0;
+  int n = 0;
+  for (Eigen::Index i = 0; i < pts.p.rows(); ++i) {
+    const Vector3d q = t.apply(pts.p.row(i).transpose());
+    const double d = (surface.closest(q).point - q).norm();
+    if (d <= limit) {
+      share += pts.w[i];
+      sum += d;
+      ++n;
+    }
+  }
+  return {share, n > 0 ? sum / n : 0.0};
+}
+
+/// Trimmed closest-point Umeyama iterations with the scale free (the reflection kept as given).
+SimilarityTransform polish_trimmed(SimilarityTransform t, const detail::SurfaceQuery& target,
+                                   const MatrixX3d& points) {
+  const double det = t.rotation.determinant() < 0.0 ? -1.0 : 1.0;
+  const Eigen::Index n = points.rows();
+  std::vector<std::pair<double, Eigen::Index>> order(static_cast<std::size_t>(n));
+  MatrixX3d hit(n, 3);
+  for (int iteration = 0; iteration < 40; ++iteration) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Vector3d q = t.apply(points.row(i).transpose());
+      hit.row(i) = target.closest(q).point.transpose();
+      order[static_cast<std::size_t>(i)] = {(hit.row(i).transpose() - q).squaredNorm(), i};
+    }
+    std::sort(order.begin(), order.end());
+    const std::size_t keep = std::max<std::size_t>(3, order.size() * 9 / 10);
+    Vector3d xs = Vector3d::Zero(), ys = Vector3d::Zero();
+    for (std::size_t k = 0; k < keep; ++k) {
+      xs += points.row(order[k].second).transpose();
+      ys += hit.row(order[k].second).transpose();
+    }
+    xs /= static_cast<double>(keep);
+    ys /= static_cast<double>(keep);
+    Matrix3d covariance = Matrix3d::Zero();
+    double variance = 0.0;
+    for (std::size_t k = 0; k < keep; ++k) {
+      const Vector3d x = points.row(order[k].second).transpose() - xs;
+      covariance += (hit.row(order[k].second).transpose() - ys) * x.transpose();
+      variance += x.squaredNorm();
+    }
+    Eigen::JacobiSVD<Matrix3d> svd(covariance, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Vector3d d(1.0, 1.0, det * svd.matrixU().determinant() * svd.matrixV().determinant());
+    const Matrix3d rotation = svd.matrixU() * d.asDiagonal() * svd.matrixV().transpose();
+    const double scale = variance > 0.0 ? svd.singularValues().dot(d) / variance : t.scale;
+    const double change = (rotation - t.rotation).norm() + std::abs(scale / t.scale - 1.0);
+    t.rotation = rotation;
+    if (scale > 0.0) t.scale = scale;
+    t.translation = ys - t.scale * (t.rotation * xs);
+    if (change < 1e-10) break;
+  }
+  return t;
+}
+
+}  // namespace
+
+std::optional<Congruence> near_congruence(const TriangleMesh& source, const TriangleMesh& target,
+                                          const NearCongruenceParameters& params) {
+  if (!(params.tolerance > 0.0 && params.tolerance <= 0.1))
+    invalid("near tolerance must be in (0, 0.1], got " + std::to_string(params.tolerance));
+  if (!(params.inlier_share > 0.5 && params.inlier_share <= 1.0))
+    invalid("inlier_share must be in (0.5, 1], got " + std::to_string(params.inlier_share));
+  if (!(params.overlap_share > 0.5 && params.overlap_share <= 1.0))
+    invalid("overlap_share must be in (0.5, 1], got " + std::to_string(params.overlap_share));
+  validate(source, 0);
+  validate(target, 1);
+  const SurfaceMoments a = surface_moments(source), b = surface_moments(target);
+  constexpr double kSpectrumSlack = 0.05, kTie = 0.02;
+  if (!(a.trace > 0.0) || !(b.trace > 0.0)) return std::nullopt;
+  if ((a.spectrum - b.spectrum).cwiseAbs().maxCoeff() > kSpectrumSlack) return std::nullopt;
+  const double scale = std::sqrt(b.trace / a.trace);
+  const bool tie01 = b.spectrum[1] - b.spectrum[0] < kTie, tie12 = b.spectrum[2] - b.spectrum[1] < kTie;
+  if (tie01 && tie12) return std::nullopt;
+  std::vector<Matrix3d> middles;
+  for (int signs = 0; signs < 8; ++signs)
+    middles.push_back(
+        Vector3d(signs & 1 ? -1 : 1, signs & 2 ? -1 : 1, signs & 4 ? -1 : 1).asDiagonal());
+  if (tie01 || tie12) {
+    const int k = tie01 ? 2 : 0, i = tie01 ? 0 : 1, j = tie01 ? 1 : 2;
+    constexpr int kTurns = 36;
+    middles.clear();
+    for (int flip = 0; flip < 2; ++flip)
+      for (double axis_sign : {1.0, -1.0})
+        for (int turn = 0; turn < kTurns; ++turn) {
+          const double angle = 2.0 * kPi * turn / kTurns;
+          Matrix3d m = Matrix3d::Zero();
+          m(k, k) = axis_sign;
+          m(i, i) = std::cos(angle);
+          m(j, i) = std::sin(angle);
+          m(i, j) = (flip ? 1.0 : -1.0) * std::sin(angle);
+          m(j, j) = (flip ? -1.0 : 1.0) * std::cos(angle);
+          middles.push_back(m);
+        }
+  }
+  const detail::SurfaceQuery target_surface(target);
+  const MatrixX3d source_points = check_points(source);
+  const MatrixX3d coarse = strided(source_points, 256), fine = strided(source_points, 2000);
+  const double limit = params.tolerance * b.diagonal;
+  // Coarse: the trimmed (closest 90 %) mean distance of 256 points.
+  std::vector<std::pair<double, SimilarityTransform>> scored;
+  for (const Matrix3d& m : middles) {
+    SimilarityTransform t;
+    t.rotation = b.axes * m * a.axes.transpose();
+    if (!params.allow_reflection && t.rotation.determinant() < 0.0) continue;
+    t.scale = scale;
+    t.translation = b.centroid - scale * (t.rotation * a.centroid);
+    std::vector<double> d;
+    for (Eigen::Index i = 0; i < coarse.rows(); ++i) {
+      const Vector3d q = t.apply(coarse.row(i).transpose());
+      d.push_back((target_surface.closest(q).point - q).norm());
+    }
+    std::sort(d.begin(), d.end());
+    double sum = 0.0;
+    const std::size_t keep = std::max<std::size_t>(1, d.size() * 9 / 10);
+    for (std::size_t k = 0; k < keep; ++k) sum += d[k];
+    const double score = sum / static_cast<double>(keep);
+    if (score <= 3.0 * limit) scored.emplace_back(score, t);
+  }
+  std::stable_sort(scored.begin(), scored.end(),
+                   [](const auto& x, const auto& y) { return x.first < y.first; });
+  if (scored.size() > 8) scored.resize(8);
+  if (scored.empty()) return std::nullopt;
+  const detail::SurfaceQuery source_surface(source);
+  const WeightedPoints src_pts = weighted_points(source, 2000), dst_pts = weighted_points(target, 2000);
+  struct Fit {
+    double order_error, share, error;
+    bool mirrored;
+    SimilarityTransform transform;
+  };
+  std::vector<Fit> fits;
+  for (const auto& [score, start] : scored) {
+    const SimilarityTransform t = polish_trimmed(start, target_surface, fine);
+    const auto [forward, fe] = inliers(target_surface, t, src_pts, limit);
+    if (forward < params.overlap_share) continue;
+    const auto [back, be] = inliers(source_surface, inverse(t), dst_pts, limit / t.scale);
+    if (std::min(forward, back) < params.overlap_share ||
+        std::max(forward, back) < params.inlier_share)
+      continue;
+    fits.push_back({vertex_order_error(source, target, t), std::min(forward, back),
+                    std::max(fe, be * t.scale), t.rotation.determinant() < 0.0, t});
+  }
+  if (fits.empty()) return std::nullopt;
+  // Vertex order only where the counts agree (a jittered copy); otherwise it is noise, and of two
+  // maps that fit alike (a mirror-symmetric animal) the proper one is kept.
+  const bool ordered = source.V.rows() == target.V.rows();
+  std::stable_sort(fits.begin(), fits.end(), [&](const Fit& x, const Fit& y) {
+    if (ordered && std::abs(x.order_error - y.order_error) > limit)
+      return x.order_error < y.order_error;
+    if (std::abs(x.share - y.share) > 0.01) return x.share > y.share;
+    return !x.mirrored && y.mirrored;
+  });
+  return Congruence{0, fits.front().transform, fits.front().mirrored, fits.front().error};
+}
+
 int count_representatives(const std::vector<Congruence>& congruences) {
   int count = 0;
   for (std::size_t i = 0; i < congruences.size(); ++i) {

@@ -102,6 +102,40 @@ struct SurfaceCongruenceParameters {
 std::optional<Congruence> surface_congruence(const TriangleMesh& source, const TriangleMesh& target,
                                              const SurfaceCongruenceParameters& params = {});
 
+/// How close two surfaces must be for near_congruence.
+struct NearCongruenceParameters {
+  /// Distance within which a mapped point counts as on the other surface, as a fraction of that
+  /// surface's bounding-box diagonal. (0, 0.1]
+  double tolerance = 0.005;
+  /// Share of the area of one of the two surfaces (vertices and face centroids, area-weighted)
+  /// that must lie on the other: one is (almost) contained in the other. (0.5, 1]
+  double inlier_share = 0.98;
+  /// Share of the area of the other surface that must lie on the first (faces missing, holes,
+  /// the underside left open, a base attached). (0.5, 1]
+  double overlap_share = 0.7;
+  bool allow_reflection = true;
+};
+
+/// Whether `target` is `source` up to a similarity and small differences: vertices jittered by
+/// up to about the tolerance, a few faces missing or holes (open underneath), a coarser or finer
+/// triangulation of nearly the same surface.  Candidates come from the surface moments (the
+/// scale from the second moments, every sign or turn of the principal axes; normalised moments
+/// within 0.05), a coarse trimmed score on 256 points keeps those within 3 x the tolerance, and
+/// each is polished by trimmed closest-point Umeyama iterations with the scale free (the closest
+/// 90 % of pairs); a map is accepted when inlier_share of the area of one surface and
+/// overlap_share of the other's, mapped, lie within tolerance of the other surface.  Of several
+/// (a symmetric part) the one bringing vertex i nearest vertex i where the vertex counts agree,
+/// then the one with clearly more inliers, then proper rotations first.  A stretch of 3 % along
+/// one axis fails it (a third of either surface lies off by more than the tolerance).
+/// Time O(F log F) when the moments agree, O(F) otherwise.  Deterministic.
+/// surface_congruence is the exact test; this one is for targets it rejects.
+/// @return target ≈ transform(source), `error` the mean inlier distance (world units of the
+///         target), or nullopt.
+/// @throws std::invalid_argument "congruent meshes: ..." for parameters out of range or a mesh
+///         without vertices, faces or area.
+std::optional<Congruence> near_congruence(const TriangleMesh& source, const TriangleMesh& target,
+                                          const NearCongruenceParameters& params = {});
+
 /// One copy of a source surface found inside a target mesh.
 struct ContainedCopy {
   SimilarityTransform transform;  ///< the copy ≈ transform(source)

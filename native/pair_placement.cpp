@@ -81,6 +81,14 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
     out.t_align = seconds_since(s);
     return out;
   }
+  // A near copy (jittered, a few faces missing, open underneath, re-meshed a little coarser):
+  // the example's lights mapped by the similarity that fits it.
+  if (const auto near = near_congruence(example_part, target)) {
+    out.voxel_size = prep.voxel.h * near->transform.scale;
+    map_congruent(out, near->transform, example_lights, example_rows);
+    out.t_align = seconds_since(s);
+    return out;
+  }
   out.t_align = seconds_since(s);
   s = Clock::now();
   Placements placed;
