@@ -58,7 +58,10 @@ Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
   std::vector<char> claimed(static_cast<std::size_t>(whole.F.rows()), 0);
   for (std::size_t e = 0; e < example_parts.size(); ++e) {
     const TransferPart& ex = example_parts[e];
-    if (ex.parent >= 0 || e >= lights.lights.size() || lights.lights[e].size() == 0) continue;
+    // Only whole example meshes: a segment of a segmented example (a lantern's pane, a box) has
+    // copies all over other meshes that are no copies of the example.
+    if (ex.parent >= 0 || ex.whole || e >= lights.lights.size() || lights.lights[e].size() == 0)
+      continue;
     for (const ContainedCopy& c : find_contained_copies(ex.geometry, whole)) {
       std::size_t taken = 0;
       for (int f : c.faces) taken += claimed[static_cast<std::size_t>(f)] ? 1 : 0;

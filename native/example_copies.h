@@ -14,7 +14,8 @@ namespace light_transfer {
 
 /// For every target mesh (its parts grouped by mesh in mesh order, as take_whole_matches leaves
 /// them), the copies of each example part with lights (find_contained_copies on the whole mesh,
-/// before segmentation; example segments, parent >= 0, are not looked for) replace its parts:
+/// before segmentation; only unsegmented example meshes are looked for, not the parts of a
+/// segmented example nor example segments, whose simple pieces recur everywhere) replace its parts:
 /// one part per copy, whose geometry is the example part mapped by the copy's similarity (the
 /// same surface as the copy's faces within the congruence tolerance, with the example's vertex
 /// order, so place_on_target recognises it and maps the lights exactly), matched to that example

@@ -402,7 +402,6 @@ void merge_across_parts(const TransferPlan& plan, const std::vector<Job>& jobs,
       for (int i = 0; i < d.lights.size(); ++i) {
         bool duplicate = false;
         for (std::size_t a = j; a < b && !duplicate; ++a) {
-          if (d.congruent && done[a].congruent) continue;  // two exact copies keep every light
           const double r = std::max(d.merge_radius, done[a].merge_radius);
           const PairPlacement& o = done[a];
           for (int k = 0; k < o.lights.size() && !duplicate; ++k)
