@@ -309,10 +309,10 @@ def main():
         sys.path.insert(0, str(ROOT / "benchmarks"))
         import hidden_pairs
 
-        rows = measure(hidden_pairs.cases(args.only), args.json)
+        measure(hidden_pairs.cases(args.only), args.json)
     else:
-        rows = measure([c for c in cases() if not args.only or any(o in c[0] for o in args.only)],
-                       args.json)
+        measure([c for c in cases() if not args.only or any(o in c[0] for o in args.only)],
+                args.json)
 
 
 if __name__ == "__main__":

@@ -260,7 +260,8 @@ def with_base(m):
     lo, hi = m.vertices.min(axis=0), m.vertices.max(axis=0)
     mid, half = 0.5 * (lo + hi), 0.8 * (hi - lo)
     t = 0.06 * (hi[1] - lo[1])
-    base = _box([mid[0] - half[0], lo[1] - t, mid[2] - half[2]], [mid[0] + half[0], lo[1], mid[2] + half[2]])
+    base = _box([mid[0] - half[0], lo[1] - t, mid[2] - half[2]],
+                [mid[0] + half[0], lo[1], mid[2] + half[2]])
     return join([m, base])
 
 
@@ -314,6 +315,7 @@ def copies_apart(m, p, count, scales=None, welded=False):
 # ---------------------------------------------------------------- the pairs
 
 STRETCH = np.diag([1.3, 1.0, 1.0])
+MIRROR = np.diag([-1.0, 1.0, 1.0])
 
 
 def variants(m, p, dense=False):
@@ -323,7 +325,7 @@ def variants(m, p, dense=False):
         ("scaled 0.6, turned", moved(m, 0.6 * R), 0.6 * p @ R.T + T),
         *([] if dense else [("subdivided", moved(subdivided(m)), p @ R.T + T)]),
         ("diagonals flipped", moved(flipped(m)), p @ R.T + T),
-        ("mirrored", moved(m, R @ np.diag([-1.0, 1.0, 1.0])), p @ (R @ np.diag([-1.0, 1, 1])).T + T),
+        ("mirrored", moved(m, R @ MIRROR), p @ (R @ MIRROR).T + T),
         ("stretched 1.3x", mesh(m.vertices @ STRETCH, m.faces), p @ STRETCH),
         ("jittered", jittered(m), p),
         ("with a base", with_base(m), p),
@@ -348,7 +350,8 @@ EXAMPLES = [
      ["fenceIronBorder.obj", "fenceIronBorderPillar.obj"]),
     ("kenney_graveyard_kit/obj/crypt.obj", lattice, False, []),
     ("kenney_graveyard_kit/obj/pillarObelisk.obj", scatter_3d, False, ["pillarSquare.obj"]),
-    ("kenney_graveyard_kit/obj/gravestoneCross.obj", scattered, False, ["gravestoneCrossLarge.obj"]),
+    ("kenney_graveyard_kit/obj/gravestoneCross.obj", scattered, False,
+     ["gravestoneCrossLarge.obj"]),
     ("kenney_castle_kit/obj/towerSquare.obj", scattered, False,
      ["towerSquareMid.obj", "towerSquareMidWindows.obj"]),
     ("kenney_castle_kit/obj/wall.obj", rows, False, ["wallHalf.obj", "wallNarrow.obj"]),

@@ -529,7 +529,8 @@ class ShapeIndex {
  public:
   explicit ShapeIndex(const std::vector<TriangleShape>& shapes) : shapes_(shapes) {
     for (std::size_t f = 0; f < shapes.size(); ++f)
-      if (shapes[f].area > 0.0) cells_[key(cell(shapes[f].ratio0), cell(shapes[f].ratio1))].push_back(static_cast<int>(f));
+      if (shapes[f].area > 0.0)
+        cells_[key(cell(shapes[f].ratio0), cell(shapes[f].ratio1))].push_back(static_cast<int>(f));
   }
   /// The triangles whose shape lies within kShapeSlack of s, ascending.
   std::vector<int> alike(const TriangleShape& s) const {
@@ -690,8 +691,8 @@ std::vector<ContainedCopy> find_contained_copies(const TriangleMesh& source,
   const Vector3d source_centre = source.V.colwise().mean().transpose();
   for (int g : starts) {
     const TriangleShape& gs = dst_shapes[static_cast<std::size_t>(g)];
-    for (const SimilarityTransform& t : triangle_maps(source, anchor, as, target, g, gs,
-                                                      params.allow_reflection)) {
+    for (const SimilarityTransform& t :
+         triangle_maps(source, anchor, as, target, g, gs, params.allow_reflection)) {
       const double limit = params.tolerance * t.scale * source_diagonal;
       const Vector3d centre = t.apply(source_centre);
       bool again = false;
@@ -767,8 +768,9 @@ std::vector<ContainedCopy> find_contained_copies(const TriangleMesh& source,
     }
   }
   std::sort(copies.begin(), copies.end(), [](const ContainedCopy& a, const ContainedCopy& b) {
-    return a.faces.empty() != b.faces.empty() ? !a.faces.empty()
-                                              : (!a.faces.empty() && a.faces.front() < b.faces.front());
+    return a.faces.empty() != b.faces.empty()
+               ? !a.faces.empty()
+               : (!a.faces.empty() && a.faces.front() < b.faces.front());
   });
   while (!copies.empty() && copies.back().faces.empty()) copies.pop_back();
   return copies;
@@ -888,7 +890,8 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
   if (!(a.trace > 0.0) || !(b.trace > 0.0)) return std::nullopt;
   if ((a.spectrum - b.spectrum).cwiseAbs().maxCoeff() > kSpectrumSlack) return std::nullopt;
   const double scale = std::sqrt(b.trace / a.trace);
-  const bool tie01 = b.spectrum[1] - b.spectrum[0] < kTie, tie12 = b.spectrum[2] - b.spectrum[1] < kTie;
+  const bool tie01 = b.spectrum[1] - b.spectrum[0] < kTie,
+             tie12 = b.spectrum[2] - b.spectrum[1] < kTie;
   if (tie01 && tie12) return std::nullopt;
   std::vector<Matrix3d> middles;
   for (int signs = 0; signs < 8; ++signs)
@@ -940,7 +943,8 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
   if (scored.size() > 8) scored.resize(8);
   if (scored.empty()) return std::nullopt;
   const detail::SurfaceQuery source_surface(source);
-  const WeightedPoints src_pts = weighted_points(source, 2000), dst_pts = weighted_points(target, 2000);
+  const WeightedPoints src_pts = weighted_points(source, 2000),
+                       dst_pts = weighted_points(target, 2000);
   struct Fit {
     double order_error, share, error;
     bool mirrored;
@@ -959,9 +963,13 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
                     std::max(fe, be * t.scale), t.rotation.determinant() < 0.0, t});
   }
   if (fits.empty()) return std::nullopt;
-  // Vertex order only where the counts agree (a jittered copy); otherwise it is noise, and of two
-  // maps that fit alike (a mirror-symmetric animal) the proper one is kept.
-  const bool ordered = source.V.rows() == target.V.rows();
+  // Otherwise, of two maps that fit alike (a mirror-symmetric animal) the proper one is kept.
+  // The vertex order tells maps apart only where it is kept (the right map then brings vertex i
+  // far nearer vertex i than any other does): the best order error under half the next best.
+  std::vector<double> orders;
+  for (const Fit& f : fits) orders.push_back(f.order_error);
+  std::sort(orders.begin(), orders.end());
+  const bool ordered = orders.size() > 1 && orders[0] < 0.5 * orders[1];
   std::stable_sort(fits.begin(), fits.end(), [&](const Fit& x, const Fit& y) {
     if (ordered && std::abs(x.order_error - y.order_error) > limit)
       return x.order_error < y.order_error;

@@ -124,7 +124,8 @@ struct NearCongruenceParameters {
 /// each is polished by trimmed closest-point Umeyama iterations with the scale free (the closest
 /// 90 % of pairs); a map is accepted when inlier_share of the area of one surface and
 /// overlap_share of the other's, mapped, lie within tolerance of the other surface.  Of several
-/// (a symmetric part) the one bringing vertex i nearest vertex i where the vertex counts agree,
+/// (a symmetric part) the one bringing vertex i nearest vertex i where that tells (the best under
+/// half the next),
 /// then the one with clearly more inliers, then proper rotations first.  A stretch of 3 % along
 /// one axis fails it (a third of either surface lies off by more than the tolerance).
 /// Time O(F log F) when the moments agree, O(F) otherwise.  Deterministic.

@@ -6,8 +6,8 @@
 
 #include "congruent_meshes.h"
 #include "detail/cancel_flag.h"
-#include "detail/pipeline_parts.h"
 #include "detail/match_surface_sampling.h"
+#include "detail/pipeline_parts.h"
 #include "detail/refine_surface_query.h"
 
 namespace light_transfer {
@@ -33,8 +33,7 @@ TriangleMesh sub_mesh(const TriangleMesh& mesh, const std::vector<int>& faces) {
   out.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
   for (std::size_t i = 0; i < faces.size(); ++i)
     for (int k = 0; k < 3; ++k)
-      out.F(static_cast<Eigen::Index>(i), k) =
-          index[static_cast<std::size_t>(mesh.F(faces[i], k))];
+      out.F(static_cast<Eigen::Index>(i), k) = index[static_cast<std::size_t>(mesh.F(faces[i], k))];
   return out;
 }
 
@@ -67,8 +66,9 @@ Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
       for (int f : c.faces) taken += claimed[static_cast<std::size_t>(f)] ? 1 : 0;
       if (2 * taken > c.faces.size()) continue;  // mostly another example part's copy
       for (int f : c.faces) claimed[static_cast<std::size_t>(f)] = 1;
-      TransferPart part{first.mesh, static_cast<int>(out.parts.size()), ex.geometry,
-                        VectorXd(), nullptr, VectorXi()};
+      TransferPart part{first.mesh,  static_cast<int>(out.parts.size()),
+                        ex.geometry, VectorXd(),
+                        nullptr,     VectorXi()};
       for (Eigen::Index v = 0; v < part.geometry.V.rows(); ++v)
         part.geometry.V.row(v) = c.transform.apply(ex.geometry.V.row(v).transpose()).transpose();
       if (c.mirrored) part.geometry.F.col(0).swap(part.geometry.F.col(2));
@@ -106,15 +106,13 @@ Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
   std::vector<PartDescriptor> described;
   for (const auto& [i, rows] : left) {
     const TransferPart& p = target_parts[i];
-    TransferPart rest{p.mesh, p.label, sub_mesh(p.geometry, rows), VectorXd(), nullptr,
-                      VectorXi()};
+    TransferPart rest{p.mesh, p.label, sub_mesh(p.geometry, rows), VectorXd(), nullptr, VectorXi()};
     if (p.sdf.size() == p.geometry.F.rows()) {
       rest.sdf.resize(static_cast<Eigen::Index>(rows.size()));
       for (std::size_t k = 0; k < rows.size(); ++k)
         rest.sdf[static_cast<Eigen::Index>(k)] = p.sdf[rows[k]];
     }
-    described.push_back(
-        describe_part(rest.geometry, matches.sdf_term ? rest.sdf : VectorXd(), dp));
+    described.push_back(describe_part(rest.geometry, matches.sdf_term ? rest.sdf : VectorXd(), dp));
     out.parts.push_back(std::move(rest));
   }
   VectorXd distance;

@@ -329,3 +329,97 @@ def test_several_copies_of_the_example_in_one_target_mesh_each_get_lights(shared
         lo, hi = example.vertices.min(axis=0) * s + o, example.vertices.max(axis=0) * s + o
         inside = np.all((got >= lo - 0.1 * s) & (got <= hi + 0.1 * s), axis=1)
         assert np.count_nonzero(inside) >= 4, (s, np.count_nonzero(inside))
+
+
+def _post_copies(example, scales, welded):
+    """Copies of the post side by side along x in one mesh, touching (welded by intake) or a
+    width apart, and each copy's map."""
+    w = np.ptp(example.vertices, axis=0)[0]
+    lo = example.vertices[:, 0].min()
+    parts, maps, x = [], [], 0.0
+    for s in scales:
+        shift = np.array([x - s * lo, 0.0, 0.0])
+        parts.append(Mesh(s * example.vertices + shift, example.faces.copy()))
+        maps.append((s, shift))
+        x += s * w * (1.0 if welded else 2.0)
+    return joined(parts), maps
+
+
+@pytest.mark.parametrize(
+    "scales, welded",
+    [((1.0, 1.0), False), ((1.0, 1.0, 1.0), False), ((1.0, 1.0), True), ((1.0, 1.5), False)],
+    ids=["two", "three", "two welded", "two, one 1.5x"],
+)
+def test_copies_joined_in_one_mesh_each_get_exactly_the_examples_lights(shared_data, scales,
+                                                                         welded):
+    # Issue 10 item 1: each copy of the example inside a target mesh is found
+    # (find_contained_copies) and lit as the example (before: two posts found 0.42 with extra 0.92, two welded 0.12,
+    # one 1.5x 0.58; three 0.67).
+    example = read(shared_data, "kenney_graveyard_kit/obj/lanternSingle.obj")
+    lights = lights_of(scattered(example, n=12))
+    target, maps = _post_copies(example, scales, welded)
+    result = transfer([example], lights, [target], TransferOptions(reuse_copies=False))
+    want = np.vstack([s * lights.positions + shift for s, shift in maps])
+    found, extra = found_extra(result.lights.positions, want, 1e-6)
+    assert found == 1.0 and extra == 0.0, (found, extra)
+    radii = np.concatenate([s * lights.radii for s, _ in maps])
+    np.testing.assert_allclose(np.sort(result.lights.radii), np.sort(radii))
+
+
+def test_a_copy_with_a_base_attached_is_lit_and_the_base_is_not(shared_data):
+    # The slab under the post touches the copy: it is part of that object, which the example
+    # shows without it (before: found 0.00, 16 lights, several on the slab).
+    example = read(shared_data, "kenney_graveyard_kit/obj/lanternSingle.obj")
+    lights = lights_of(scattered(example, n=12))
+    lo, hi = example.vertices.min(axis=0), example.vertices.max(axis=0)
+    mid, half = 0.5 * (lo + hi), 0.8 * (hi - lo)
+    slab = Mesh(*shapes.box([mid[0] - half[0], lo[1] - 0.5, mid[2] - half[2]],
+                            [mid[0] + half[0], lo[1], mid[2] + half[2]]))  # fmt: skip
+    result = transfer([example], lights, [joined([example, slab])],
+                      TransferOptions(reuse_copies=False))  # fmt: skip
+    found, extra = found_extra(result.lights.positions, lights.positions, 1e-6)
+    assert found == 1.0 and extra == 0.0, (found, extra)
+    rows = result.report["target_parts"]
+    assert any("attached to a copy" in (r["skipped"] or "") for r in rows), rows
+
+
+def _lattice_where_hit(mesh, cols=6, rows=4, off=0.02):
+    """wall_lattice's grid, keeping the rays that meet the mesh."""
+    V, F = mesh.vertices, mesh.faces
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    out = []
+    for y in np.linspace(lo[1], hi[1], rows + 2)[1:-1]:
+        for x in np.linspace(lo[0], hi[0], cols + 2)[1:-1]:
+            try:
+                out.append([x, y, _first_hit_z(np.array([x, y, hi[2] + 1.0]), a, b, c) + off])
+            except ValueError:  # the ray meets nothing
+                continue
+    return np.array(out)
+
+
+@pytest.mark.parametrize("damage", ["jittered", "faces missing"])
+def test_near_copies_jittered_or_with_faces_missing_get_the_examples_lights(shared_data, damage):
+    # near_congruence: a copy whose vertices moved by up to 0.2 % of its diagonal, or with 5 % of
+    # its faces gone, gets the example's lights mapped by the similarity that fits it (before:
+    # the Kenney crypt's window lattice found 0.06 jittered, 0.00 with faces missing).
+    example = read(shared_data, "kenney_graveyard_kit/obj/crypt.obj")
+    lights = lights_of(_lattice_where_hit(example))
+    rng = np.random.default_rng(11)
+    V, F = example.vertices, example.faces
+    if damage == "jittered":
+        key = np.round(V / np.linalg.norm(np.ptp(V, axis=0)), 6)
+        _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+        size = np.linalg.norm(np.ptp(V, axis=0))
+        V = V[first] + 0.002 * size * (2 * rng.random((len(first), 3)) - 1)
+        F = inverse.reshape(-1)[F]
+    else:
+        F = F[rng.random(len(F)) >= 0.05]
+    # Moved, not turned: a turned crypt with faces missing is not found yet (README, Known
+    # limits); the jittered one is turned too.
+    turned = damage == "jittered"
+    target = placed(Mesh(V, F.astype(np.int32))) if turned else Mesh(V + SHIFT, F.astype(np.int32))
+    result = transfer([example], lights, [target], TransferOptions(reuse_copies=False))
+    got = unplace(result.lights.positions) if turned else result.lights.positions - SHIFT
+    found, extra = found_extra(got, lights.positions, 0.25 * spacing(lights.positions))
+    assert found == 1.0 and extra == 0.0, (found, extra, len(got))
