@@ -353,8 +353,8 @@ def _post_copies(example, scales, welded):
 def test_copies_joined_in_one_mesh_each_get_exactly_the_examples_lights(shared_data, scales,
                                                                          welded):
     # Issue 10 item 1: each copy of the example inside a target mesh is found
-    # (find_contained_copies) and lit as the example (before: two posts found 0.42 with extra 0.92, two welded 0.12,
-    # one 1.5x 0.58; three 0.67).
+    # (find_contained_copies) and lit as the example (before: two posts found 0.42 with extra
+    # 0.92, two welded 0.12, one 1.5x 0.58; three 0.67).
     example = read(shared_data, "kenney_graveyard_kit/obj/lanternSingle.obj")
     lights = lights_of(scattered(example, n=12))
     target, maps = _post_copies(example, scales, welded)
