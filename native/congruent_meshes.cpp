@@ -495,6 +495,490 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
   return best;
 }
 
+namespace {
+
+/// A triangle's shape: its edge lengths over the longest (edge k lies opposite vertex k).
+struct TriangleShape {
+  std::array<double, 3> edge{};
+  double ratio0 = 0.0, ratio1 = 0.0;  // shortest and middle edge over the longest
+  double perimeter = 0.0;
+  double area = 0.0;
+};
+
+TriangleShape triangle_shape(const TriangleMesh& m, Eigen::Index f) {
+  const Vector3d p0 = m.V.row(m.F(f, 0)).transpose(), p1 = m.V.row(m.F(f, 1)).transpose(),
+                 p2 = m.V.row(m.F(f, 2)).transpose();
+  TriangleShape s;
+  s.edge = {(p1 - p2).norm(), (p2 - p0).norm(), (p0 - p1).norm()};
+  std::array<double, 3> e = s.edge;
+  std::sort(e.begin(), e.end());
+  s.area = 0.5 * (p1 - p0).cross(p2 - p0).norm();
+  s.perimeter = e[0] + e[1] + e[2];
+  if (e[2] > 0.0) {
+    s.ratio0 = e[0] / e[2];
+    s.ratio1 = e[1] / e[2];
+  }
+  return s;
+}
+
+/// Shapes within this of each other (in edge ratios) may be the same triangle.
+constexpr double kShapeSlack = 2e-3;
+
+/// Triangles of a mesh bucketed by shape (ratio cells of kShapeSlack).
+class ShapeIndex {
+ public:
+  explicit ShapeIndex(const std::vector<TriangleShape>& shapes) : shapes_(shapes) {
+    for (std::size_t f = 0; f < shapes.size(); ++f)
+      if (shapes[f].area > 0.0)
+        cells_[key(cell(shapes[f].ratio0), cell(shapes[f].ratio1))].push_back(static_cast<int>(f));
+  }
+  /// The triangles whose shape lies within kShapeSlack of s, ascending.
+  std::vector<int> alike(const TriangleShape& s) const {
+    std::vector<int> out;
+    const long a = cell(s.ratio0), b = cell(s.ratio1);
+    for (long i = a - 1; i <= a + 1; ++i)
+      for (long j = b - 1; j <= b + 1; ++j) {
+        const auto it = cells_.find(key(i, j));
+        if (it == cells_.end()) continue;
+        for (int f : it->second) {
+          const TriangleShape& t = shapes_[static_cast<std::size_t>(f)];
+          if (std::abs(t.ratio0 - s.ratio0) <= kShapeSlack &&
+              std::abs(t.ratio1 - s.ratio1) <= kShapeSlack)
+            out.push_back(f);
+        }
+      }
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+
+ private:
+  static long cell(double r) { return static_cast<long>(std::floor(r / kShapeSlack)); }
+  static std::uint64_t key(long a, long b) {
+    return (static_cast<std::uint64_t>(a) << 32) ^ static_cast<std::uint64_t>(b & 0xffffffffL);
+  }
+  const std::vector<TriangleShape>& shapes_;
+  std::unordered_map<std::uint64_t, std::vector<int>> cells_;
+};
+
+/// The similarities taking triangle f of `source` onto triangle g of `target` (every vertex
+/// correspondence whose edges agree, each proper and, when allowed, mirrored across the plane).
+std::vector<SimilarityTransform> triangle_maps(const TriangleMesh& source, Eigen::Index f,
+                                               const TriangleShape& fs, const TriangleMesh& target,
+                                               Eigen::Index g, const TriangleShape& gs,
+                                               bool allow_reflection) {
+  std::vector<SimilarityTransform> out;
+  const double scale = gs.perimeter / fs.perimeter;
+  const double longest = *std::max_element(fs.edge.begin(), fs.edge.end());
+  std::array<int, 3> p{0, 1, 2};
+  const auto frame = [](const Vector3d& a, const Vector3d& b, const Vector3d& c, double side) {
+    const Vector3d u = (b - a).normalized();
+    const Vector3d n = (b - a).cross(c - a).normalized();
+    Matrix3d m;
+    m.col(0) = u;
+    m.col(1) = n.cross(u);
+    m.col(2) = side * n;
+    return m;
+  };
+  const Vector3d a0 = source.V.row(source.F(f, 0)).transpose(),
+                 a1 = source.V.row(source.F(f, 1)).transpose(),
+                 a2 = source.V.row(source.F(f, 2)).transpose();
+  const Matrix3d from = frame(a0, a1, a2, 1.0);
+  const Vector3d ca = (a0 + a1 + a2) / 3.0;
+  do {
+    bool agree = true;
+    for (int k = 0; k < 3 && agree; ++k)
+      agree = std::abs(gs.edge[static_cast<std::size_t>(p[static_cast<std::size_t>(k)])] -
+                       scale * fs.edge[static_cast<std::size_t>(k)]) <=
+              10.0 * kShapeSlack * scale * longest;
+    if (!agree) continue;
+    const Vector3d b0 = target.V.row(target.F(g, p[0])).transpose(),
+                   b1 = target.V.row(target.F(g, p[1])).transpose(),
+                   b2 = target.V.row(target.F(g, p[2])).transpose();
+    const Vector3d cb = (b0 + b1 + b2) / 3.0;
+    for (double side : {1.0, -1.0}) {
+      if (side < 0.0 && !allow_reflection) break;
+      SimilarityTransform t;
+      t.rotation = frame(b0, b1, b2, side) * from.transpose();
+      t.scale = scale;
+      t.translation = cb - scale * (t.rotation * ca);
+      out.push_back(t);
+    }
+  } while (std::next_permutation(p.begin(), p.end()));
+  return out;
+}
+
+/// Whether every point, mapped by t, lies within limit of the surface (stops at the first that
+/// does not); the largest distance in *worst.
+bool all_within(const detail::SurfaceQuery& surface, const SimilarityTransform& t,
+                const MatrixX3d& points, double limit, double* worst) {
+  double most = 0.0;
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    const Vector3d q = t.apply(points.row(i).transpose());
+    const double d = (surface.closest(q).point - q).norm();
+    if (!(d <= limit)) return false;
+    most = std::max(most, d);
+  }
+  *worst = most;
+  return true;
+}
+
+/// The rows of p reordered so that spread-out points come first (a stride of 16, then the rest):
+/// a wrong map usually fails on one of the first few.
+MatrixX3d probe_order(const MatrixX3d& p) {
+  MatrixX3d out(p.rows(), 3);
+  Eigen::Index row = 0;
+  const Eigen::Index stride = std::max<Eigen::Index>(1, p.rows() / 16);
+  std::vector<char> used(static_cast<std::size_t>(p.rows()), 0);
+  for (Eigen::Index i = 0; i < p.rows(); i += stride) {
+    out.row(row++) = p.row(i);
+    used[static_cast<std::size_t>(i)] = 1;
+  }
+  for (Eigen::Index i = 0; i < p.rows(); ++i)
+    if (!used[static_cast<std::size_t>(i)]) out.row(row++) = p.row(i);
+  return out;
+}
+
+}  // namespace
+
+std::vector<ContainedCopy> find_contained_copies(const TriangleMesh& source,
+                                                 const TriangleMesh& target,
+                                                 const SurfaceCongruenceParameters& params) {
+  if (!(params.tolerance > 0.0 && params.tolerance <= 0.1))
+    invalid("surface tolerance must be in (0, 0.1], got " + std::to_string(params.tolerance));
+  validate(source, 0);
+  validate(target, 1);
+  std::vector<ContainedCopy> copies;
+  std::vector<TriangleShape> src_shapes(static_cast<std::size_t>(source.F.rows())),
+      dst_shapes(static_cast<std::size_t>(target.F.rows()));
+  double source_area = 0.0;
+  for (Eigen::Index f = 0; f < source.F.rows(); ++f) {
+    src_shapes[static_cast<std::size_t>(f)] = triangle_shape(source, f);
+    source_area += src_shapes[static_cast<std::size_t>(f)].area;
+  }
+  if (!(source_area > 0.0)) invalid("a mesh has no area");
+  for (Eigen::Index f = 0; f < target.F.rows(); ++f)
+    dst_shapes[static_cast<std::size_t>(f)] = triangle_shape(target, f);
+  // The anchor: the source triangle whose shape is rarest in the source, the largest of those.
+  const ShapeIndex src_index(src_shapes), dst_index(dst_shapes);
+  Eigen::Index anchor = -1;
+  std::size_t fewest = 0;
+  for (Eigen::Index f = 0; f < source.F.rows(); ++f) {
+    const TriangleShape& s = src_shapes[static_cast<std::size_t>(f)];
+    if (!(s.area > 1e-6 * source_area)) continue;
+    const std::size_t n = src_index.alike(s).size();
+    if (anchor < 0 || n < fewest ||
+        (n == fewest && s.area > src_shapes[static_cast<std::size_t>(anchor)].area)) {
+      anchor = f;
+      fewest = n;
+    }
+  }
+  if (anchor < 0) return copies;
+  const TriangleShape& as = src_shapes[static_cast<std::size_t>(anchor)];
+  const std::vector<int> starts = dst_index.alike(as);
+  if (starts.empty()) return copies;
+
+  const detail::SurfaceQuery target_surface(target);
+  const detail::SurfaceQuery source_surface(source);
+  const MatrixX3d points = probe_order(check_points(source));
+  const double source_diagonal =
+      (source.V.colwise().maxCoeff() - source.V.colwise().minCoeff()).norm();
+  std::vector<int> owner(static_cast<std::size_t>(target.F.rows()), -1);
+  // A start on a face of a copy already found is tried too (copies that touch share faces where
+  // they meet, and the anchor may be one of them), but a map that puts the source where a copy
+  // already is (the same copy again, or one of its symmetries) is not.
+  std::vector<Vector3d> found_at;
+  std::vector<double> found_scale;
+  const Vector3d source_centre = source.V.colwise().mean().transpose();
+  for (int g : starts) {
+    const TriangleShape& gs = dst_shapes[static_cast<std::size_t>(g)];
+    for (const SimilarityTransform& t :
+         triangle_maps(source, anchor, as, target, g, gs, params.allow_reflection)) {
+      const double limit = params.tolerance * t.scale * source_diagonal;
+      const Vector3d centre = t.apply(source_centre);
+      bool again = false;
+      for (std::size_t k = 0; k < found_at.size() && !again; ++k)
+        again = (found_at[k] - centre).norm() <= limit &&
+                std::abs(found_scale[k] / t.scale - 1.0) <= params.tolerance;
+      if (again) continue;
+      double error = 0.0;
+      if (!all_within(target_surface, t, points, limit, &error)) continue;
+      // The target faces on the mapped source: all three vertices and the centroid within limit.
+      const SimilarityTransform back = inverse(t);
+      Vector3d lo = Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+      for (Eigen::Index v = 0; v < source.V.rows(); ++v) {
+        const Vector3d q = t.apply(source.V.row(v).transpose());
+        lo = lo.cwiseMin(q);
+        hi = hi.cwiseMax(q);
+      }
+      lo.array() -= limit;
+      hi.array() += limit;
+      const auto on_copy = [&](const Vector3d& q) {
+        if ((q.array() < lo.array()).any() || (q.array() > hi.array()).any()) return false;
+        const Vector3d r = back.apply(q);
+        return (source_surface.closest(r).point - r).norm() * t.scale <= limit;
+      };
+      std::vector<int> faces;
+      double covered = 0.0;
+      for (Eigen::Index f = 0; f < target.F.rows(); ++f) {
+        const Vector3d p0 = target.V.row(target.F(f, 0)).transpose(),
+                       p1 = target.V.row(target.F(f, 1)).transpose(),
+                       p2 = target.V.row(target.F(f, 2)).transpose();
+        if (on_copy(p0) && on_copy(p1) && on_copy(p2) && on_copy((p0 + p1 + p2) / 3.0)) {
+          faces.push_back(static_cast<int>(f));
+          covered += dst_shapes[static_cast<std::size_t>(f)].area;
+        }
+      }
+      if (covered < 0.99 * t.scale * t.scale * source_area) continue;
+      // The map surface_congruence prefers on the copy's own faces (vertex order kept).
+      ContainedCopy copy{t, t.rotation.determinant() < 0.0, error, {}};
+      {
+        std::vector<int> index(static_cast<std::size_t>(target.V.rows()), -1);
+        std::vector<int> kept;
+        for (int f : faces)
+          for (int k = 0; k < 3; ++k) index[static_cast<std::size_t>(target.F(f, k))] = 0;
+        TriangleMesh sub;
+        int n = 0;
+        for (std::size_t v = 0; v < index.size(); ++v)
+          if (index[v] == 0) {
+            index[v] = n++;
+            kept.push_back(static_cast<int>(v));
+          }
+        sub.V.resize(n, 3);
+        for (int v = 0; v < n; ++v) sub.V.row(v) = target.V.row(kept[static_cast<std::size_t>(v)]);
+        sub.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
+        for (std::size_t i = 0; i < faces.size(); ++i)
+          for (int k = 0; k < 3; ++k)
+            sub.F(static_cast<Eigen::Index>(i), k) =
+                index[static_cast<std::size_t>(target.F(faces[i], k))];
+        if (const auto better = surface_congruence(source, sub, params)) {
+          copy.transform = better->transform;
+          copy.mirrored = better->mirrored;
+          copy.error = better->error;
+        }
+      }
+      for (int f : faces)
+        if (owner[static_cast<std::size_t>(f)] < 0) {
+          owner[static_cast<std::size_t>(f)] = static_cast<int>(copies.size());
+          copy.faces.push_back(f);
+        }
+      found_at.push_back(centre);
+      found_scale.push_back(t.scale);
+      copies.push_back(std::move(copy));
+      break;
+    }
+  }
+  std::sort(copies.begin(), copies.end(), [](const ContainedCopy& a, const ContainedCopy& b) {
+    return a.faces.empty() != b.faces.empty()
+               ? !a.faces.empty()
+               : (!a.faces.empty() && a.faces.front() < b.faces.front());
+  });
+  while (!copies.empty() && copies.back().faces.empty()) copies.pop_back();
+  return copies;
+}
+
+namespace {
+
+/// Points of a surface with area weights: the face centroids (weight = area) and the vertices
+/// (weight = a third of the area of their faces), at most n of each at an even stride.
+struct WeightedPoints {
+  MatrixX3d p;
+  VectorXd w;
+};
+
+WeightedPoints weighted_points(const TriangleMesh& m, Eigen::Index n) {
+  VectorXd vertex_area = VectorXd::Zero(m.V.rows());
+  MatrixX3d centroids(m.F.rows(), 3);
+  VectorXd face_area(m.F.rows());
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    const Vector3d a = m.V.row(m.F(f, 0)).transpose(), b = m.V.row(m.F(f, 1)).transpose(),
+                   c = m.V.row(m.F(f, 2)).transpose();
+    face_area[f] = 0.5 * (b - a).cross(c - a).norm();
+    centroids.row(f) = ((a + b + c) / 3.0).transpose();
+    for (int k = 0; k < 3; ++k) vertex_area[m.F(f, k)] += face_area[f] / 3.0;
+  }
+  const Eigen::Index nv = std::min(n, m.V.rows()), nf = std::min(n, m.F.rows());
+  WeightedPoints out{MatrixX3d(nv + nf, 3), VectorXd(nv + nf)};
+  for (Eigen::Index i = 0; i < nv; ++i) {
+    const Eigen::Index v = i * m.V.rows() / nv;
+    out.p.row(i) = m.V.row(v);
+    out.w[i] = vertex_area[v];
+  }
+  for (Eigen::Index i = 0; i < nf; ++i) {
+    const Eigen::Index f = i * m.F.rows() / nf;
+    out.p.row(nv + i) = centroids.row(f);
+    out.w[nv + i] = face_area[f];
+  }
+  const double total = out.w.sum();
+  if (total > 0.0) out.w /= total;
+  return out;
+}
+
+/// Share of the weight of the points that, mapped by t, lie within limit of the surface, and the
+/// mean distance of those.
+std::pair<double, double> inliers(const detail::SurfaceQuery& surface, const SimilarityTransform& t,
+                                  const WeightedPoints& pts, double limit) {
+  double share = 0.0, sum = 0.0;
+  int n = 0;
+  for (Eigen::Index i = 0; i < pts.p.rows(); ++i) {
+    const Vector3d q = t.apply(pts.p.row(i).transpose());
+    const double d = (surface.closest(q).point - q).norm();
+    if (d <= limit) {
+      share += pts.w[i];
+      sum += d;
+      ++n;
+    }
+  }
+  return {share, n > 0 ? sum / n : 0.0};
+}
+
+/// Trimmed closest-point Umeyama iterations with the scale free (the reflection kept as given).
+SimilarityTransform polish_trimmed(SimilarityTransform t, const detail::SurfaceQuery& target,
+                                   const MatrixX3d& points) {
+  const double det = t.rotation.determinant() < 0.0 ? -1.0 : 1.0;
+  const Eigen::Index n = points.rows();
+  std::vector<std::pair<double, Eigen::Index>> order(static_cast<std::size_t>(n));
+  MatrixX3d hit(n, 3);
+  for (int iteration = 0; iteration < 40; ++iteration) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Vector3d q = t.apply(points.row(i).transpose());
+      hit.row(i) = target.closest(q).point.transpose();
+      order[static_cast<std::size_t>(i)] = {(hit.row(i).transpose() - q).squaredNorm(), i};
+    }
+    std::sort(order.begin(), order.end());
+    const std::size_t keep = std::max<std::size_t>(3, order.size() * 9 / 10);
+    Vector3d xs = Vector3d::Zero(), ys = Vector3d::Zero();
+    for (std::size_t k = 0; k < keep; ++k) {
+      xs += points.row(order[k].second).transpose();
+      ys += hit.row(order[k].second).transpose();
+    }
+    xs /= static_cast<double>(keep);
+    ys /= static_cast<double>(keep);
+    Matrix3d covariance = Matrix3d::Zero();
+    double variance = 0.0;
+    for (std::size_t k = 0; k < keep; ++k) {
+      const Vector3d x = points.row(order[k].second).transpose() - xs;
+      covariance += (hit.row(order[k].second).transpose() - ys) * x.transpose();
+      variance += x.squaredNorm();
+    }
+    Eigen::JacobiSVD<Matrix3d> svd(covariance, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Vector3d d(1.0, 1.0, det * svd.matrixU().determinant() * svd.matrixV().determinant());
+    const Matrix3d rotation = svd.matrixU() * d.asDiagonal() * svd.matrixV().transpose();
+    const double scale = variance > 0.0 ? svd.singularValues().dot(d) / variance : t.scale;
+    const double change = (rotation - t.rotation).norm() + std::abs(scale / t.scale - 1.0);
+    t.rotation = rotation;
+    if (scale > 0.0) t.scale = scale;
+    t.translation = ys - t.scale * (t.rotation * xs);
+    if (change < 1e-10) break;
+  }
+  return t;
+}
+
+}  // namespace
+
+std::optional<Congruence> near_congruence(const TriangleMesh& source, const TriangleMesh& target,
+                                          const NearCongruenceParameters& params) {
+  if (!(params.tolerance > 0.0 && params.tolerance <= 0.1))
+    invalid("near tolerance must be in (0, 0.1], got " + std::to_string(params.tolerance));
+  if (!(params.inlier_share > 0.5 && params.inlier_share <= 1.0))
+    invalid("inlier_share must be in (0.5, 1], got " + std::to_string(params.inlier_share));
+  if (!(params.overlap_share > 0.5 && params.overlap_share <= 1.0))
+    invalid("overlap_share must be in (0.5, 1], got " + std::to_string(params.overlap_share));
+  validate(source, 0);
+  validate(target, 1);
+  const SurfaceMoments a = surface_moments(source), b = surface_moments(target);
+  constexpr double kSpectrumSlack = 0.05, kTie = 0.02;
+  if (!(a.trace > 0.0) || !(b.trace > 0.0)) return std::nullopt;
+  if ((a.spectrum - b.spectrum).cwiseAbs().maxCoeff() > kSpectrumSlack) return std::nullopt;
+  const double scale = std::sqrt(b.trace / a.trace);
+  const bool tie01 = b.spectrum[1] - b.spectrum[0] < kTie,
+             tie12 = b.spectrum[2] - b.spectrum[1] < kTie;
+  if (tie01 && tie12) return std::nullopt;
+  std::vector<Matrix3d> middles;
+  for (int signs = 0; signs < 8; ++signs)
+    middles.push_back(
+        Vector3d(signs & 1 ? -1 : 1, signs & 2 ? -1 : 1, signs & 4 ? -1 : 1).asDiagonal());
+  if (tie01 || tie12) {
+    const int k = tie01 ? 2 : 0, i = tie01 ? 0 : 1, j = tie01 ? 1 : 2;
+    constexpr int kTurns = 36;
+    middles.clear();
+    for (int flip = 0; flip < 2; ++flip)
+      for (double axis_sign : {1.0, -1.0})
+        for (int turn = 0; turn < kTurns; ++turn) {
+          const double angle = 2.0 * kPi * turn / kTurns;
+          Matrix3d m = Matrix3d::Zero();
+          m(k, k) = axis_sign;
+          m(i, i) = std::cos(angle);
+          m(j, i) = std::sin(angle);
+          m(i, j) = (flip ? 1.0 : -1.0) * std::sin(angle);
+          m(j, j) = (flip ? -1.0 : 1.0) * std::cos(angle);
+          middles.push_back(m);
+        }
+  }
+  const detail::SurfaceQuery target_surface(target);
+  const MatrixX3d source_points = check_points(source);
+  const MatrixX3d coarse = strided(source_points, 256), fine = strided(source_points, 2000);
+  const double limit = params.tolerance * b.diagonal;
+  // Coarse: the trimmed (closest 90 %) mean distance of 256 points.
+  std::vector<std::pair<double, SimilarityTransform>> scored;
+  for (const Matrix3d& m : middles) {
+    SimilarityTransform t;
+    t.rotation = b.axes * m * a.axes.transpose();
+    if (!params.allow_reflection && t.rotation.determinant() < 0.0) continue;
+    t.scale = scale;
+    t.translation = b.centroid - scale * (t.rotation * a.centroid);
+    std::vector<double> d;
+    for (Eigen::Index i = 0; i < coarse.rows(); ++i) {
+      const Vector3d q = t.apply(coarse.row(i).transpose());
+      d.push_back((target_surface.closest(q).point - q).norm());
+    }
+    std::sort(d.begin(), d.end());
+    double sum = 0.0;
+    const std::size_t keep = std::max<std::size_t>(1, d.size() * 9 / 10);
+    for (std::size_t k = 0; k < keep; ++k) sum += d[k];
+    const double score = sum / static_cast<double>(keep);
+    if (score <= 3.0 * limit) scored.emplace_back(score, t);
+  }
+  std::stable_sort(scored.begin(), scored.end(),
+                   [](const auto& x, const auto& y) { return x.first < y.first; });
+  if (scored.size() > 8) scored.resize(8);
+  if (scored.empty()) return std::nullopt;
+  const detail::SurfaceQuery source_surface(source);
+  const WeightedPoints src_pts = weighted_points(source, 2000),
+                       dst_pts = weighted_points(target, 2000);
+  struct Fit {
+    double order_error, share, error;
+    bool mirrored;
+    SimilarityTransform transform;
+  };
+  std::vector<Fit> fits;
+  for (const auto& [score, start] : scored) {
+    const SimilarityTransform t = polish_trimmed(start, target_surface, fine);
+    const auto [forward, fe] = inliers(target_surface, t, src_pts, limit);
+    if (forward < params.overlap_share) continue;
+    const auto [back, be] = inliers(source_surface, inverse(t), dst_pts, limit / t.scale);
+    if (std::min(forward, back) < params.overlap_share ||
+        std::max(forward, back) < params.inlier_share)
+      continue;
+    fits.push_back({vertex_order_error(source, target, t), std::min(forward, back),
+                    std::max(fe, be * t.scale), t.rotation.determinant() < 0.0, t});
+  }
+  if (fits.empty()) return std::nullopt;
+  // Otherwise, of two maps that fit alike (a mirror-symmetric animal) the proper one is kept.
+  // The vertex order tells maps apart only where it is kept (the right map then brings vertex i
+  // far nearer vertex i than any other does): the best order error under half the next best.
+  std::vector<double> orders;
+  for (const Fit& f : fits) orders.push_back(f.order_error);
+  std::sort(orders.begin(), orders.end());
+  const bool ordered = orders.size() > 1 && orders[0] < 0.5 * orders[1];
+  std::stable_sort(fits.begin(), fits.end(), [&](const Fit& x, const Fit& y) {
+    if (ordered && std::abs(x.order_error - y.order_error) > limit)
+      return x.order_error < y.order_error;
+    if (std::abs(x.share - y.share) > 0.01) return x.share > y.share;
+    return !x.mirrored && y.mirrored;
+  });
+  return Congruence{0, fits.front().transform, fits.front().mirrored, fits.front().error};
+}
+
 int count_representatives(const std::vector<Congruence>& congruences) {
   int count = 0;
   for (std::size_t i = 0; i < congruences.size(); ++i) {

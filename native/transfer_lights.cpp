@@ -16,6 +16,7 @@
 #include "congruent_meshes.h"
 #include "detail/cancel_flag.h"
 #include "detail/pipeline_parts.h"
+#include "example_copies.h"
 #include "orient_parts.h"
 #include "pair_placement.h"
 #include "parameter_ranges.h"
@@ -228,6 +229,9 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
   }
   match_far_buildings(plan.example_parts, plan.target_parts, plan.matches,
                       params.max_match_distance);
+  // Copies of the example inside a target (joined copies, a copy on a base) are lit exactly.
+  split_out_example_copies(plan.example_parts, plan.example_lights, plan.target_parts,
+                           plan.matches, params.max_match_distance, params.seed, progress.sub());
   progress.report(0.34, "orienting open parts");
   orient_open_parts(plan.example_parts, plan.target_parts, plan.matches, params.seed, 4096,
                     progress.sub());
@@ -271,7 +275,9 @@ std::vector<Job> plan_jobs(const TransferPlan& plan, const TransferParameters& p
     tr.match_distance = mt.distance[t];
     tr.figures.area = mt.target[t].area;
     const int e = mt.match[t];
-    if (e < 0) {
+    if (e < 0 && !part.unlit_reason.empty()) {
+      tr.skipped = part.unlit_reason;
+    } else if (e < 0) {
       tr.skipped = "no example part within max_match_distance " + str(params.max_match_distance) +
                    " (nearest at " + str(mt.distance[t]) + ")";
     } else if (plan.example_lights.lights[e].size() == 0) {
