@@ -8,6 +8,7 @@
 #include <unordered_set>
 
 #include "detail/synth_voxel_lookup.h"
+#include "voxel_shell.h"
 
 namespace light_transfer {
 
@@ -279,17 +280,32 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     on[static_cast<std::size_t>(pick)].push_back(l);
   }
 
-  // Lattices per region, then per kind.
+  // Lattices per region, then per kind.  A wall's rows are split into a ground row (on a region
+  // at the building's base, lit unlike the row above it or off the rows' regular gap), a top row
+  // (lit unlike the row below, off the regular gap, or hugging the top edge) and the regular rows
+  // between; each keeps its own column lattice.
+  double base = std::numeric_limits<double>::infinity();
+  for (int v = 0; v < shell.centers.rows(); ++v)
+    base = std::min(base, shell.closest_point.row(v).dot(m.up));
+  struct RowObs {
+    std::vector<double> offset, gap, ss, s0, s1;
+    int edge_votes = 0, votes = 0, best = 0;
+  };
   struct PerKind {
     std::vector<double> ss, st, s0, s1, t0, t1, fill;
+    int edge_votes = 0, votes = 0, main_regions = 0;
+    RowObs ground, top;
   };
   std::array<PerKind, kFacadeKeys> per;
   std::array<int, kFacadeKeys> best_lights{};
+  std::vector<double> wall_margins;  // every lit wall's first / last column margins (pooled)
+  std::vector<double> wall_spacings;
   for (int r : regions.major) {
     const auto ur = static_cast<std::size_t>(r);
     if (on[ur].empty()) continue;
     const RegionFrame& f = frames[ur];
     const int key = keys[ur];
+    const bool wall = key < kRoofKey;
     std::vector<double> s, t;
     for (int l : on[ur]) {
       const Vector3d d = lights.row(l).transpose() - f.origin;
@@ -303,52 +319,210 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
       src.normal = f.n;
       m.sources.push_back(src);
     }
-    const std::vector<double> cs = clusters(s, 0.75 * h), ct = clusters(t, 0.75 * h);
+    const std::vector<double> ct = clusters(t, 0.75 * h);
+    const int nrows = static_cast<int>(ct.size());
+    std::vector<int> row_of(s.size(), 0);
+    std::vector<std::vector<double>> row_s(ct.size());
+    for (std::size_t q = 0; q < t.size(); ++q) {
+      int j = 0;
+      for (int c = 1; c < nrows; ++c)
+        if (std::abs(t[q] - ct[static_cast<std::size_t>(c)]) <
+            std::abs(t[q] - ct[static_cast<std::size_t>(j)]))
+          j = c;
+      row_of[q] = j;
+      row_s[static_cast<std::size_t>(j)].push_back(s[q]);
+    }
+    const double k_up = std::max(f.t.dot(m.up), 1e-6);  // world height per unit of t
+    const double height0 = f.origin.dot(m.up);
+    int ground = -1, top = -1;
+    if (wall) {
+      auto signature = [&](int j) {
+        const std::vector<double> c = clusters(row_s[static_cast<std::size_t>(j)], 0.75 * h);
+        bool reg = true;
+        int slots = 1;
+        return std::make_pair(static_cast<int>(c.size()), spacing_of(c, reg, slots));
+      };
+      auto differs = [&](int a, int b) {
+        const auto [na, sa] = signature(a);
+        const auto [nb, sb] = signature(b);
+        if (std::abs(na - nb) >= 2 || ((sa > 0) != (sb > 0))) return true;
+        return sa > 0 && sb > 0 && std::abs(sa - sb) > 0.2 * std::max(sa, sb);
+      };
+      auto gap = [&](int j) {
+        return ct[static_cast<std::size_t>(j + 1)] - ct[static_cast<std::size_t>(j)];
+      };
+      const bool at_ground = height0 + f.t0 * k_up - base < 1.5 * h;
+      if (at_ground && nrows >= 2) {
+        std::vector<double> rest;
+        for (int j = 1; j + 1 < nrows; ++j) rest.push_back(gap(j));
+        const double ref = rest.empty() ? gap(0) : median(rest);
+        if (differs(0, 1) || std::abs(gap(0) - ref) > 0.25 * ref) ground = 0;
+      }
+      const int lo = ground + 1, remaining = nrows - lo;
+      if (remaining >= 2) {
+        const int last = nrows - 1;
+        std::vector<double> rest;
+        for (int j = lo; j + 1 < last; ++j) rest.push_back(gap(j));
+        const double ref = rest.empty() ? gap(last - 1) : median(rest);
+        if (differs(last, last - 1) || std::abs(gap(last - 1) - ref) > 0.25 * ref ||
+            f.t1 - ct[static_cast<std::size_t>(last)] < 0.2 * gap(last - 1))
+          top = last;
+      } else if (remaining == 1) {
+        const double mt = f.t1 - ct[static_cast<std::size_t>(lo)];
+        const double mb = ct[static_cast<std::size_t>(lo)] - f.t0;
+        if (mt < mb && mt < 0.35 * (f.t1 - f.t0)) top = lo;
+      }
+      // The ground and top rows' own lattices.
+      auto learn_row = [&](int j, RowObs& obs, bool is_top) {
+        const std::vector<double> c = clusters(row_s[static_cast<std::size_t>(j)], 0.75 * h);
+        bool reg = true;
+        int slots = 1;
+        const double sp = spacing_of(c, reg, slots);
+        if (!reg) m.lattice_like = false;
+        if (sp > 0) obs.ss.push_back(sp);
+        obs.s0.push_back(c.front() - f.s0);
+        obs.s1.push_back(f.s1 - c.back());
+        if (is_top) {
+          obs.offset.push_back(f.t1 - ct[static_cast<std::size_t>(j)]);
+          if (j > 0) obs.gap.push_back(gap(j - 1));
+        } else {
+          obs.offset.push_back(height0 + ct[static_cast<std::size_t>(j)] * k_up - base);
+        }
+        ++obs.votes;
+        if (c.size() == 2 && std::max(c.front() - f.s0, f.s1 - c.back()) < 0.2 * (c[1] - c[0]))
+          ++obs.edge_votes;
+        const int n = static_cast<int>(row_s[static_cast<std::size_t>(j)].size());
+        FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
+        FacadeRow& row = is_top ? L.top : L.ground;
+        if (n > obs.best) {
+          obs.best = n;
+          row.slots_s = slots;
+          row.mask.assign(static_cast<std::size_t>(slots), 0);
+          for (double x : row_s[static_cast<std::size_t>(j)]) {
+            const int a = sp > 0 ? static_cast<int>(std::lround((x - c.front()) / sp)) : 0;
+            if (a >= 0 && a < slots) row.mask[static_cast<std::size_t>(a)] = 1;
+          }
+        }
+      };
+      PerKind& k = per[static_cast<std::size_t>(key)];
+      if (ground >= 0) learn_row(ground, k.ground, false);
+      if (top >= 0) learn_row(top, k.top, true);
+    }
+    // The regular rows.
+    const int first = ground + 1, last = top >= 0 ? top - 1 : nrows - 1;
+    FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
+    m.lattice[static_cast<std::size_t>(key)].lights += static_cast<int>(on[ur].size());
+    if (first > last) continue;
+    std::vector<double> ms, mt;
+    for (std::size_t q = 0; q < s.size(); ++q)
+      if (row_of[q] >= first && row_of[q] <= last) {
+        ms.push_back(s[q]);
+        mt.push_back(t[q]);
+      }
+    const std::vector<double> cs = clusters(ms, 0.75 * h);
+    const std::vector<double> cmt(ct.begin() + first, ct.begin() + last + 1);
     bool regular = true;
     PerKind& k = per[static_cast<std::size_t>(key)];
+    ++k.main_regions;
     int slots_s = 1, slots_t = 1;
-    const double sps = spacing_of(cs, regular, slots_s), spt = spacing_of(ct, regular, slots_t);
+    const double sps = spacing_of(cs, regular, slots_s), spt = spacing_of(cmt, regular, slots_t);
     if (!regular) m.lattice_like = false;
     if (sps > 0) k.ss.push_back(sps);
     if (spt > 0) k.st.push_back(spt);
     k.s0.push_back(cs.front() - f.s0);
     k.s1.push_back(f.s1 - cs.back());
-    k.t0.push_back(ct.front() - f.t0);
-    k.t1.push_back(f.t1 - ct.back());
-    k.fill.push_back(static_cast<double>(on[ur].size()) / static_cast<double>(slots_s * slots_t));
-    FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
+    if (wall) {
+      wall_margins.push_back(cs.front() - f.s0);
+      wall_margins.push_back(f.s1 - cs.back());
+      if (sps > 0) wall_spacings.push_back(sps);
+    }
+    ++k.votes;
+    if (cs.size() == 2 && std::max(cs.front() - f.s0, f.s1 - cs.back()) < 0.2 * (cs[1] - cs[0]))
+      ++k.edge_votes;
+    // Walls: the first regular row's height above the building's base (floors go on across
+    // setbacks); roofs and undersides: its distance from the region's lower edge.
+    k.t0.push_back(wall ? height0 + cmt.front() * k_up - base : cmt.front() - f.t0);
+    k.t1.push_back(f.t1 - cmt.back());
+    k.fill.push_back(static_cast<double>(ms.size()) / static_cast<double>(slots_s * slots_t));
     const double box = std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h);
     L.min_lit_area =
         best_lights[static_cast<std::size_t>(key)] == 0 ? box : std::min(L.min_lit_area, box);
-    if (static_cast<int>(on[ur].size()) > best_lights[static_cast<std::size_t>(key)]) {
-      best_lights[static_cast<std::size_t>(key)] = static_cast<int>(on[ur].size());
+    if (static_cast<int>(ms.size()) > best_lights[static_cast<std::size_t>(key)]) {
+      best_lights[static_cast<std::size_t>(key)] = static_cast<int>(ms.size());
       L.slots_s = slots_s;
       L.slots_t = slots_t;
       L.mask.assign(static_cast<std::size_t>(slots_s * slots_t), 0);
-      for (std::size_t q = 0; q < s.size(); ++q) {
-        const int a = sps > 0 ? static_cast<int>(std::lround((s[q] - cs.front()) / sps)) : 0;
-        const int b = spt > 0 ? static_cast<int>(std::lround((t[q] - ct.front()) / spt)) : 0;
+      for (std::size_t q = 0; q < ms.size(); ++q) {
+        const int a = sps > 0 ? static_cast<int>(std::lround((ms[q] - cs.front()) / sps)) : 0;
+        const int b = spt > 0 ? static_cast<int>(std::lround((mt[q] - cmt.front()) / spt)) : 0;
         if (a >= 0 && a < slots_s && b >= 0 && b < slots_t)
           L.mask[static_cast<std::size_t>(a + slots_s * b)] = 1;
       }
     }
-    m.lattice[static_cast<std::size_t>(key)].lights += static_cast<int>(on[ur].size());
   }
+  // Margins that differ from wall to wall by more than a quarter of the spacing are a lower
+  // bound (as many columns as fit, centred), not a fixed inset: the smallest is kept.
+  const double wall_spacing = median(wall_spacings);
+  const bool margin_bound =
+      wall_margins.size() >= 2 && wall_spacing > 0 &&
+      *std::max_element(wall_margins.begin(), wall_margins.end()) -
+              *std::min_element(wall_margins.begin(), wall_margins.end()) >
+          std::max(0.1 * wall_spacing, 0.5 * h);
+  const double min_margin =
+      wall_margins.empty() ? 0.0 : *std::min_element(wall_margins.begin(), wall_margins.end());
   for (int key = 0; key < kFacadeKeys; ++key) {
     FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
     const PerKind& k = per[static_cast<std::size_t>(key)];
     L.lit = L.lights > 0;
     if (!L.lit) continue;
+    auto finish_row = [&](const RowObs& obs, FacadeRow& row) {
+      if (obs.votes == 0) return;
+      row.present = true;
+      row.offset = median(obs.offset);
+      row.gap = median(obs.gap);
+      row.spacing_s = median(obs.ss);
+      row.margin_s0 = median(obs.s0);
+      row.margin_s1 = median(obs.s1);
+      row.edge = 2 * obs.edge_votes > obs.votes;
+    };
+    finish_row(k.ground, L.ground);
+    finish_row(k.top, L.top);
+    L.rows = k.main_regions > 0;
+    if (!L.rows) continue;
     L.spacing_s = median(k.ss);
     L.spacing_t = median(k.st);
     L.margin_s0 = median(k.s0);
     L.margin_s1 = median(k.s1);
+    L.edge = 2 * k.edge_votes > k.votes;
+    if (key < kRoofKey && margin_bound && !L.edge) L.margin_s0 = L.margin_s1 = min_margin;
     L.margin_t0 = median(k.t0);
     L.margin_t1 = median(k.t1);
     L.fill = median(k.fill);
-    if (L.fill < 0.3) m.lattice_like = false;
+    if (L.fill < 0.3 && !L.edge) m.lattice_like = false;
   }
   return m;
+}
+
+std::optional<FacadeLightModel> facade_model(const VoxelShell& shell, const MatrixX3d& lights,
+                                             const Vector3d& up) {
+  const FacadeRegions regions = facade_regions(shell, up);
+  if (!is_building(regions, static_cast<int>(shell.centers.rows())) || !is_upright(regions, up))
+    return std::nullopt;
+  FacadeLightModel model = learn_facade_lights(shell, regions, lights, up);
+  if (!model.lattice_like ||
+      static_cast<double>(model.sources.size()) < 0.8 * static_cast<double>(lights.rows()))
+    return std::nullopt;
+  return model;
+}
+
+bool lays_as_facades(const TriangleMesh& mesh, const MatrixX3d& lights, double voxel_size,
+                     const Vector3d& up) {
+  if (!(voxel_size > 0.0) || !std::isfinite(voxel_size))
+    throw std::invalid_argument("facade lattice: the voxel size must be finite and > 0");
+  if (lights.rows() == 0 || mesh.F.rows() == 0) return false;
+  const VoxelShell shell = voxelize_shell(mesh, voxel_size);
+  if (shell.centers.rows() == 0) return false;
+  return facade_model(shell, lights, up).has_value();
 }
 
 Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
@@ -358,6 +532,9 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
   const double h = shell.voxel_size;
   const Vector3d up = (to_example.transpose() * m.up).normalized();
   const Vector3d ref_s = reference_s(regions, up);
+  double base = std::numeric_limits<double>::infinity();
+  for (int v = 0; v < shell.centers.rows(); ++v)
+    base = std::min(base, shell.closest_point.row(v).dot(up));
   // Pooled wall lattice, for sectors the example has no wall in.
   int pooled = -1;
   for (int key = kWallSector0; key < kWallSector0 + 4; ++key)
@@ -382,66 +559,121 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     const bool wall = key < kRoofKey;
     // The surface a light needs around it: kEdgeReach x h, but no more than half the example's
     // smallest margin (a coarse grid's corner windows lie about a voxel from the edges).
-    const double reach = std::clamp(
-        0.5 * std::min({L.margin_s0, L.margin_s1, L.margin_t0, L.margin_t1}), 0.0, kEdgeReach * h);
-    const std::vector<double> cols =
-        lattice_line(f.s0, f.s1, L.spacing_s, L.margin_s0, L.margin_s1, true, 1.0 * h);
-    const std::vector<double> rows =
-        lattice_line(f.t0, f.t1, L.spacing_t, L.margin_t0, L.margin_t1, !wall, 1.0 * h);
+    double smallest = L.rows ? std::min({L.margin_s0, L.margin_s1, L.margin_t0, L.margin_t1})
+                             : std::numeric_limits<double>::infinity();
+    for (const FacadeRow* row : {&L.ground, &L.top})
+      if (row->present) smallest = std::min({smallest, row->margin_s0, row->margin_s1});
+    if (L.top.present) smallest = std::min(smallest, L.top.offset);
+    const double reach = std::clamp(0.5 * smallest, 0.0, kEdgeReach * h);
+
+    // ledge_test: a lattice point within h of a horizontal surface is dropped (under a window
+    // box's ledge), except on a top row, which the example keeps that near its top edge.
+    auto place = [&](double s, double t, bool ledge_test = true) {
+      const Vector3d p = f.origin + s * f.s + t * f.t;
+      int best = -1;
+      double best_cost = std::numeric_limits<double>::infinity();
+      Vector3d best_at = p;
+      bool ledge = false;  // a wall point within h of a horizontal surface (under a ledge)
+      for (int v : lookup.within(p, 2.0 * h)) {
+        const Vector3d nv = shell.normal.row(v).transpose();
+        if (wall && ledge_test && std::abs(nv.dot(up)) >= 0.5 &&
+            (p - shell.closest_point.row(v).transpose()).norm() < h)
+          ledge = true;
+        if (nv.dot(f.n) < kSameFacing) continue;
+        const Vector3d d = p - shell.closest_point.row(v).transpose();
+        const Vector3d tangential = d - d.dot(nv) * nv;
+        if (tangential.norm() > h) continue;
+        const double cost = tangential.squaredNorm() / (h * h) +
+                            (regions.voxel_region[v] == r ? 0.0 : 0.5) +
+                            0.01 * std::pow(d.dot(nv) / h, 2);
+        if (cost < best_cost) {
+          best_cost = cost;
+          best = v;
+          best_at = shell.closest_point.row(v).transpose() + tangential;
+        }
+      }
+      if (ledge || best < 0 || used[static_cast<std::size_t>(best)]) return;
+      if (!surrounded(shell, lookup, f, best_at, reach)) return;
+      used[static_cast<std::size_t>(best)] = 1;
+      // The example light of this kind nearest in relative box position.
+      const Eigen::Vector2d rel((s - f.s0) / std::max(f.s1 - f.s0, h),
+                                (t - f.t0) / std::max(f.t1 - f.t0, h));
+      int source = -1;
+      double source_cost = std::numeric_limits<double>::infinity();
+      for (const FacadeLightModel::Source& src : m.sources) {
+        const bool same = src.key == key || (wall && src.key < kRoofKey);
+        if (!same) continue;
+        const double c = (src.rel - rel).squaredNorm() + 4.0 * (1.0 - src.normal.dot(n_ex)) +
+                         (src.key == key ? 0.0 : 10.0);
+        if (c < source_cost) {
+          source_cost = c;
+          source = src.light;
+        }
+      }
+      if (source < 0) return;
+      voxels.push_back(best);
+      sources.push_back(source);
+      points.push_back(best_at);
+    };
+    // Columns of one row: centred at the spacing, or one at each edge's margin.
+    auto columns = [&](double spacing, double m0, double m1, bool edge) {
+      if (!edge) return lattice_line(f.s0, f.s1, spacing, m0, m1, true, 1.0 * h);
+      std::vector<double> c;
+      if (f.s1 - f.s0 - m0 - m1 >= h) c = {f.s0 + m0, f.s1 - m1};
+      return c;
+    };
+    auto lay_row = [&](double t, const FacadeRow& row, bool ledge_test) {
+      const std::vector<double> cols = columns(row.spacing_s, row.margin_s0, row.margin_s1,
+                                               row.edge);
+      const int offset = (static_cast<int>(cols.size()) - row.slots_s) / 2;
+      for (std::size_t i = 0; i < cols.size(); ++i) {
+        const int ie = ((static_cast<int>(i) - offset) % row.slots_s + row.slots_s) % row.slots_s;
+        if (row.mask[static_cast<std::size_t>(ie)]) place(cols[i], t, ledge_test);
+      }
+    };
+    const double height0 = f.origin.dot(up);
+    const double k_up = std::max(f.t.dot(up), 1e-6);
+    const bool at_ground = height0 + f.t0 * k_up - base < 1.5 * h;
+    double t_top = std::numeric_limits<double>::infinity(), top_gap = 0.0;
+    if (wall && L.top.present) {
+      t_top = f.t1 - L.top.offset;
+      top_gap = L.top.gap;
+      if (t_top >= f.t0 - h) lay_row(t_top, L.top, false);
+    }
+    double t_ground = -std::numeric_limits<double>::infinity();
+    if (wall && L.ground.present && at_ground) {
+      t_ground = (base + L.ground.offset - height0) / k_up;
+      if (t_ground <= f.t1 + h && t_ground < t_top - 0.5 * top_gap) lay_row(t_ground, L.ground, true);
+    }
+    if (!L.rows) continue;
+    std::vector<double> rows;
+    if (wall) {
+      // Regular rows from the building's base, kept inside the region between its margins.
+      const double lo = (base + L.margin_t0 - height0) / k_up;
+      const double bottom = f.t0 + std::min(L.margin_t0, 0.5 * L.spacing_t) - 1.0 * h;
+      const double top = f.t1 - L.margin_t1 + 1.0 * h;
+      const double step = L.spacing_t > 0 ? L.spacing_t / k_up : 0.0;
+      for (int j = 0;; ++j) {
+        const double t = lo + j * step;
+        if (t > top || (step == 0 && j > 0)) break;
+        rows.push_back(t >= bottom && t < t_top - 0.5 * top_gap ? t : f.t0 - 1e9);
+        if (step == 0) break;
+      }
+    } else {
+      rows = lattice_line(f.t0, f.t1, L.spacing_t, L.margin_t0, L.margin_t1, true, 1.0 * h);
+    }
+    const std::vector<double> cols = columns(L.spacing_s, L.margin_s0, L.margin_s1, L.edge);
     const int offset = (static_cast<int>(cols.size()) - L.slots_s) / 2;
-    for (std::size_t j = 0; j < rows.size(); ++j)
+    for (std::size_t j = 0; j < rows.size(); ++j) {
+      if (rows[j] < f.t0 - 1e8) continue;  // a floor below this region (a setback's upper walls)
       for (std::size_t i = 0; i < cols.size(); ++i) {
         const int ie = ((static_cast<int>(i) - offset) % L.slots_s + L.slots_s) % L.slots_s;
         const int jj = static_cast<int>(j);
         const int je = jj < L.slots_t ? jj : (L.slots_t > 1 ? 1 + (jj - 1) % (L.slots_t - 1) : 0);
         if (!L.mask[static_cast<std::size_t>(ie + L.slots_s * je)]) continue;
-        const double s = cols[i], t = rows[j];
-        const Vector3d p = f.origin + s * f.s + t * f.t;
-        int best = -1;
-        double best_cost = std::numeric_limits<double>::infinity();
-        Vector3d best_at = p;
-        bool ledge = false;  // a wall point within h of a horizontal surface (under a ledge)
-        for (int v : lookup.within(p, 2.0 * h)) {
-          const Vector3d nv = shell.normal.row(v).transpose();
-          if (wall && std::abs(nv.dot(up)) >= 0.5 &&
-              (p - shell.closest_point.row(v).transpose()).norm() < h)
-            ledge = true;
-          if (nv.dot(f.n) < kSameFacing) continue;
-          const Vector3d d = p - shell.closest_point.row(v).transpose();
-          const Vector3d tangential = d - d.dot(nv) * nv;
-          if (tangential.norm() > h) continue;
-          const double cost = tangential.squaredNorm() / (h * h) +
-                              (regions.voxel_region[v] == r ? 0.0 : 0.5) +
-                              0.01 * std::pow(d.dot(nv) / h, 2);
-          if (cost < best_cost) {
-            best_cost = cost;
-            best = v;
-            best_at = shell.closest_point.row(v).transpose() + tangential;
-          }
-        }
-        if (ledge || best < 0 || used[static_cast<std::size_t>(best)]) continue;
-        if (!surrounded(shell, lookup, f, best_at, reach)) continue;
-        used[static_cast<std::size_t>(best)] = 1;
-        // The example light of this kind nearest in relative box position.
-        const Eigen::Vector2d rel((s - f.s0) / std::max(f.s1 - f.s0, h),
-                                  (t - f.t0) / std::max(f.t1 - f.t0, h));
-        int source = -1;
-        double source_cost = std::numeric_limits<double>::infinity();
-        for (const FacadeLightModel::Source& src : m.sources) {
-          const bool same = src.key == key || (wall && src.key < kRoofKey);
-          if (!same) continue;
-          const double c = (src.rel - rel).squaredNorm() + 4.0 * (1.0 - src.normal.dot(n_ex)) +
-                           (src.key == key ? 0.0 : 10.0);
-          if (c < source_cost) {
-            source_cost = c;
-            source = src.light;
-          }
-        }
-        if (source < 0) continue;
-        voxels.push_back(best);
-        sources.push_back(source);
-        points.push_back(best_at);
+        place(cols[i], rows[j]);
       }
+    }
   }
   return copied_placements(voxels, points, sources);
 }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <vector>
 
 #include "facade_regions.h"
@@ -17,10 +18,29 @@ namespace light_transfer {
 /// from above), roofs, undersides.
 enum FacadeKey { kWallSector0 = 0, kRoofKey = 4, kUndersideKey = 5, kFacadeKeys = 6 };
 
+/// One row of lights laid apart from a wall lattice's regular rows: a ground floor lit unlike the
+/// floors above it (doors, a shop front), or a row under the wall's top edge (roof-edge lights).
+struct FacadeRow {
+  bool present = false;
+  /// Ground row: its height above the building's base; top row: its depth below the region's top
+  /// edge (world units).
+  double offset = 0.0;
+  /// Top row: the example's gap down to the next row (regular rows nearer than half of it to
+  /// the top row give way); 0 when the top row is the only row.
+  double gap = 0.0;
+  double spacing_s = 0.0;                 ///< column spacing, world units; 0 = one column.
+  double margin_s0 = 0.0, margin_s1 = 0.0;  ///< first / last column's distance from the s edges.
+  bool edge = false;  ///< two columns, one at each edge's margin, whatever the width (corners).
+  int slots_s = 1;    ///< lattice slots along s on the example's row with the most lights ...
+  std::vector<char> mask = {1};  ///< ... and which are lit.
+};
+
 /// The light lattice of one region kind, in region coordinates: s along the region (walls: the
 /// horizontal direction up x normal; roofs: the same on a pitched roof, else the largest wall's
 /// s), t across it (walls: up projected onto the wall; pitched roofs: upslope), both world units,
-/// measured from the lower edges of the region's box.
+/// measured from the lower edges of the region's box; a wall's regular rows are measured from
+/// the building's base instead (floors continue across setbacks), and a ground row and a top row
+/// that differ from them (FacadeRow) are kept apart.
 struct FacadeLattice {
   bool present = false;    ///< the example has a major region of this kind.
   bool lit = false;        ///< ... with at least one light on it.
@@ -41,6 +61,10 @@ struct FacadeLattice {
   /// front leaves slots empty, and targets repeat the mask so that the density per region stays.
   int slots_s = 1, slots_t = 1;
   std::vector<char> mask = {1};
+  bool rows = true;   ///< the regular rows are lit (false: only the ground and / or top row).
+  bool edge = false;  ///< regular rows: two columns at the edges' margins (corner lights).
+  FacadeRow ground;   ///< walls: a ground floor lit unlike the regular rows.
+  FacadeRow top;      ///< walls: a row under the top edge unlike the regular rows.
 };
 
 /// What learn_facade_lights finds on the example.
@@ -73,6 +97,22 @@ struct FacadeLightModel {
 /// @throws std::invalid_argument "facade lattice: ..." when regions do not match the shell.
 FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegions& regions,
                                      const MatrixX3d& lights, const Vector3d& up);
+
+/// The facade model of an example part, when it has one: its shell reads as an upright building
+/// (is_building, is_upright on facade_regions(shell, up)), its lights form lattices per region
+/// kind (FacadeLightModel::lattice_like) and at least 80 % of them lie on its major regions;
+/// std::nullopt otherwise.
+/// @throws std::invalid_argument as facade_regions and learn_facade_lights do.
+std::optional<FacadeLightModel> facade_model(const VoxelShell& shell, const MatrixX3d& lights,
+                                             const Vector3d& up);
+
+/// True when an example part's lights are laid best region by region: facade_model on its shell
+/// at `voxel_size` (world units) has a model.  The auto method sends such a part to the
+/// synthesis even where the light layout alone reads as chains or a 3-D scatter (roof-edge
+/// strings, corner lights, a lit roof beside lit walls).
+/// @throws std::invalid_argument for a voxel size that is not finite and > 0.
+bool lays_as_facades(const TriangleMesh& mesh, const MatrixX3d& lights, double voxel_size,
+                     const Vector3d& up);
 
 /// Lays the learned lattices on a target building's major regions: a region of a lit kind (box
 /// area at least a quarter of min_lit_area) gets the kind's lattice (columns centred in the box

@@ -400,18 +400,8 @@ SynthesisExample prepare_synthesis_example(const VoxelShell& example_shell,
                                 std::to_string(kMaxLightsPerPart) + " (run_budgets.h)");
   if (!example_lights.allFinite())
     throw std::invalid_argument("synthesis: example light positions must be finite");
-  std::optional<FacadeLightModel> facade;
-  {
-    const FacadeRegions regions = facade_regions(example_shell, kFacadeUp);
-    if (is_building(regions, static_cast<int>(example_shell.centers.rows())) &&
-        is_upright(regions, kFacadeUp)) {
-      FacadeLightModel model =
-          learn_facade_lights(example_shell, regions, example_lights, kFacadeUp);
-      if (model.lattice_like && static_cast<double>(model.sources.size()) >=
-                                    0.8 * static_cast<double>(example_lights.rows()))
-        facade = std::move(model);
-    }
-  }
+  std::optional<FacadeLightModel> facade =
+      facade_model(example_shell, example_lights, kFacadeUp);
   SynthesisExample rep;
   try {
     rep = prepare_texture_example(example_shell, example_frame, example_lights, params, progress);

@@ -16,6 +16,8 @@
 #include "congruent_meshes.h"
 #include "detail/cancel_flag.h"
 #include "detail/pipeline_parts.h"
+#include "facade_lattice.h"
+#include "patch_synthesis.h"
 #include "orient_parts.h"
 #include "pair_placement.h"
 #include "parameter_ranges.h"
@@ -236,6 +238,17 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
   std::vector<int> parents;
   for (const TransferPart& p : plan.example_parts) parents.push_back(p.parent);
   plan.methods = choose_methods(plan.example_lights, params, parents);
+  // A building's lights laid as lattices per facade region go to the synthesis' facade path
+  // even where their layout alone reads as chains or a scatter (roof-edge strings, corners).
+  for (std::size_t e = 0; e < plan.methods.size(); ++e) {
+    ExampleMethod& m = plan.methods[e];
+    const TriangleMesh& g = plan.example_parts[e].geometry;
+    if (m.source != "auto" || m.method != LayoutMethod::mst || g.V.rows() == 0) continue;
+    const double extent = (g.V.colwise().maxCoeff() - g.V.colwise().minCoeff()).maxCoeff();
+    if (extent > 0 && lays_as_facades(g, plan.example_lights.lights[e].positions,
+                                      extent / params.voxelization.resolution, kFacadeUp))
+      m.method = LayoutMethod::synthesis;
+  }
   plan.timings.emplace_back("classification", seconds_since(t0));
   return plan;
 }
