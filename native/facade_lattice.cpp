@@ -266,9 +266,12 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     double pick_d = 3.0 * h;
     for (int r : regions.major) {
       const RegionFrame& f = frames[static_cast<std::size_t>(r)];
-      if (f.n.dot(nv) < kSameFacing) continue;
+      // In front of the region's plane, or facing like the nearest voxel and at most h / 2
+      // behind it (a corner light 0.2 m from the edge is behind the next wall's plane).
       const Vector3d d = p - f.origin;
-      const double dist = std::abs(d.dot(f.n));
+      const double signed_dist = d.dot(f.n);
+      if (signed_dist < 0.0 && (f.n.dot(nv) < kSameFacing || signed_dist < -0.5 * h)) continue;
+      const double dist = std::abs(signed_dist);
       const double s = d.dot(f.s), t = d.dot(f.t);
       if (s < f.s0 - h || s > f.s1 + h || t < f.t0 - h || t > f.t1 + h) continue;
       if (dist < pick_d) {

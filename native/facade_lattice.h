@@ -87,8 +87,9 @@ struct FacadeLightModel {
 };
 
 /// Learns which region kinds of an example building are lit and with which lattice.  Each light
-/// goes to the major planar region (FacadeRegions::major) facing like its nearest voxel (normals
-/// within 25 degrees) whose plane is nearest, within 3 h, with the light's projection inside its
+/// goes to the major planar region (FacadeRegions::major) whose plane is nearest, within 3 h,
+/// among those it stands in front of or, facing like its nearest voxel (normals within 25
+/// degrees), at most h / 2 behind, with the light's projection inside its
 /// box (1 h slack); lights on no major region are left out.  Per region, the lights' s and t
 /// are clustered into columns and rows (gaps over 0.75 h split); per kind, spacing and margins
 /// are the medians over its lit regions.
