@@ -3,7 +3,7 @@
 only, another lattice with a dark ground floor, a lit roof), transferred with the default options
 onto buildings unlike them (tower, low wide block, L, U, T, courtyard, setback on a plinth,
 gable, hipped and shed roofs, hexagon, octagon, chamfered corners, a box with a round tower,
-balconies, tilted towers); each target's expected lights are the same rule applied to it
+balconies, tilted buildings); each target's expected lights are the same rule applied to it
 (tests/python/buildings.py).  Per region (roof, underside, wall by world facing and floor band):
 found and extra against the expected lights (one-to-one within 0.3 x the rule's spacing),
 density (lights / expected) and spacing (median nearest-neighbour distance / expected's).
@@ -95,11 +95,16 @@ def measure(quick):
     for ename, emesh, rule in examples():
         elights = B.light_building(*emesh, rule)
         picks = ts if not quick else ts[:: 3]
-        if ename.startswith("windows 1.5"):
-            # Tilted copies (not clean rotated copies of the example: other proportions).
-            tower = box((0, 0, 0), (10, 8, 24))
-            for deg, axis in ((20, (1, 0, 0)), (90, (1, 0, 0)), (35, (1, 1, 0))):
-                picks = picks + [(f"tower 10x8x24 tilted {deg} deg", tower, axis, deg)]
+        if ename.startswith(("windows 1.5", "doors")):
+            # Tilted buildings of other proportions than the example's (not rotated copies).
+            block = box((0, 0, 0), (16, 8, 10))
+            L = dict(ts)["L 18x12x12"]
+            picks = picks + [
+                ("block 16x8x10 tilted 20 deg", block, (1, 0, 0), 20),
+                ("block 16x8x10 tilted 35 deg", block, (1, 1, 0), 35),
+                ("L 18x12x12 tilted 20 deg", L, (0, 1, 0), 20),
+                ("tower 10x10x30 lying (90 deg)", dict(ts)["tower 10x10x30"], (1, 0, 0), 90),
+            ]
         for item in picks:
             tname, tmesh = item[0], item[1]
             expected = B.light_building(*tmesh, rule)

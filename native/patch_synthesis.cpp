@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -367,6 +368,26 @@ SynthesisExample prepare_texture_example(const VoxelShell& example_shell,
 /// rotated copy of a building is; then it is that axis of the target, signed towards +Z.  (PCA
 /// frames of a tower and of a low wide block do not correspond: those stand the same way up.)
 /// Facings are compared by world azimuth once levelled.
+/// A tilted building's up: the principal axis of `frame` nearest +Z (signed towards it) along
+/// which `shell` reads as an upright building, tried in order of nearness to +Z; std::nullopt
+/// when none does.  (A building leaning by less than 45 degrees is found by its own walls, not
+/// by the alignment, whose axes need not correspond between a tower and a low wide block.)
+std::optional<Vector3d> tilted_up(const VoxelShell& shell, const PartFrame& frame) {
+  std::array<int, 3> order = {0, 1, 2};
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return std::abs(frame.axes.col(a).z()) > std::abs(frame.axes.col(b).z());
+  });
+  for (int a : order) {
+    Vector3d up = frame.axes.col(a);
+    if (up.z() < 0) up = -up;
+    if (up.z() > 0.999) continue;  // +Z itself was tried by the caller
+    const FacadeRegions regions = facade_regions(shell, up);
+    if (is_building(regions, static_cast<int>(shell.centers.rows())) && is_upright(regions, up))
+      return up;
+  }
+  return std::nullopt;
+}
+
 Matrix3d target_to_example(const PartFrame& ef, const PartFrame& tf) {
   const Vector3d local = ef.axes.transpose() * kFacadeUp;
   Eigen::Index a = 0;
@@ -402,6 +423,10 @@ SynthesisExample prepare_synthesis_example(const VoxelShell& example_shell,
     throw std::invalid_argument("synthesis: example light positions must be finite");
   std::optional<FacadeLightModel> facade =
       facade_model(example_shell, example_lights, kFacadeUp);
+  if (!facade) {  // a tilted example building: its own up
+    if (const std::optional<Vector3d> up = tilted_up(example_shell, example_frame))
+      facade = facade_model(example_shell, example_lights, *up);
+  }
   SynthesisExample rep;
   try {
     rep = prepare_texture_example(example_shell, example_frame, example_lights, params, progress);
@@ -426,11 +451,28 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
   report_progress(progress, 0.0, "synthesis: parameterisation");
   SynthesisReport rep;
   if (ex.facade) {
-    const Matrix3d to_example = target_to_example(ex.frame, target_frame);
-    const Vector3d up = to_example.transpose() * kFacadeUp;
-    const FacadeRegions regions = facade_regions(target_shell, up);
-    if (!ex.quilting || (is_building(regions, static_cast<int>(target_shell.centers.rows())) &&
-                         is_upright(regions, up))) {
+    // The target's up: the example's through a like-proportioned alignment, else world up,
+    // else (a tilted building) its principal axis nearest world up that it stands upright on.
+    const Vector3d ex_up = ex.facade->up;
+    Matrix3d to_example = target_to_example(ex.frame, target_frame);
+    if (ex_up.z() < 0.999) to_example = Matrix3d::Identity();  // a tilted example
+    Vector3d up = to_example.transpose() * kFacadeUp;
+    FacadeRegions regions = facade_regions(target_shell, up);
+    const int n = static_cast<int>(target_shell.centers.rows());
+    // A building joined to a round tower or other curved parts: its planar regions cover less.
+    auto building = [&](const FacadeRegions& r, const Vector3d& u) {
+      return is_building(r, n, 4, 0.4) && is_upright(r, u);
+    };
+    bool facade_path = building(regions, up);
+    if (!facade_path) {
+      if (const std::optional<Vector3d> tilted = tilted_up(target_shell, target_frame)) {
+        up = *tilted;
+        regions = facade_regions(target_shell, up);
+        facade_path = true;
+      }
+    }
+    to_example = Eigen::Quaterniond::FromTwoVectors(up, ex_up).toRotationMatrix();
+    if (!ex.quilting || facade_path) {
       rep.facade = true;
       rep.facade_regions = static_cast<int>(regions.major.size());
       rep.lights_painted = ex.lights_painted;
