@@ -478,7 +478,10 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     const PerKind& k = per[static_cast<std::size_t>(key)];
     L.lit = L.lights > 0;
     if (!L.lit) continue;
-    auto finish_row = [&](const RowObs& obs, FacadeRow& row) {
+    // Ground and top rows' margins: a lower bound too when they differ from wall to wall.
+    auto finish_row = [&](RowObs PerKind::*which, FacadeRow FacadeLattice::*row_of_lattice) {
+      const RowObs& obs = k.*which;
+      FacadeRow& row = L.*row_of_lattice;
       if (obs.votes == 0) return;
       row.present = true;
       row.offset = median(obs.offset);
@@ -487,9 +490,19 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
       row.margin_s0 = median(obs.s0);
       row.margin_s1 = median(obs.s1);
       row.edge = 2 * obs.edge_votes > obs.votes;
+      std::vector<double> pooled;
+      for (int w = kWallSector0; w < kWallSector0 + 4; ++w) {
+        const RowObs& o = per[static_cast<std::size_t>(w)].*which;
+        pooled.insert(pooled.end(), o.s0.begin(), o.s0.end());
+        pooled.insert(pooled.end(), o.s1.begin(), o.s1.end());
+      }
+      if (!row.edge && pooled.size() >= 2 && row.spacing_s > 0) {
+        const auto [lo, hi] = std::minmax_element(pooled.begin(), pooled.end());
+        if (*hi - *lo > std::max(0.1 * row.spacing_s, 0.5 * h)) row.margin_s0 = row.margin_s1 = *lo;
+      }
     };
-    finish_row(k.ground, L.ground);
-    finish_row(k.top, L.top);
+    finish_row(&PerKind::ground, &FacadeLattice::ground);
+    finish_row(&PerKind::top, &FacadeLattice::top);
     L.rows = k.main_regions > 0;
     if (!L.rows) continue;
     L.spacing_s = median(k.ss);

@@ -1,0 +1,99 @@
+"""Generated buildings lit by rules (tests/python/buildings.py), through the whole API with the
+default options, scored region by region (issue 10 item 2): a ground floor lit unlike the floors
+above, roof-edge lights, corner lights, a dark ground floor, a lit roof, tilted buildings.  The
+expected lights are the example's rule applied to the target."""
+
+import numpy as np
+import pytest
+from buildings import Rule, blocks, light_building, prism, polygon, roofed, score_regions
+from shapes import box, rotation
+from test_facades import transfer
+
+TOWER = box((0, 0, 0), (8, 6, 18))
+L_SHAPE = blocks([0, 6, 12, 18], [0, 6, 12], [[12, 12, 12], [12, 0, 0]])
+COURTYARD = blocks([0, 6, 12, 18], [0, 6, 12, 18], [[9, 9, 9], [9, 0, 9], [9, 9, 9]])
+LOW_WIDE = box((0, 0, 0), (30, 14, 6))
+GABLE = roofed(12, 8, 6, 10, "gable")
+
+DOORS = Rule(ground_mode="doors")
+ROOF_EDGE = Rule(upper=False, ground_mode="dark", roof_edge=1.5)
+DARK_GROUND = Rule(spacing=2.5, floor=4.0, ground=5.0, ground_mode="dark")
+LIT_ROOF = Rule(roof=2.0)
+
+CASES = [
+    # (name, example mesh, rule, target mesh, least found per region, most extra per region)
+    ("doors -> L", TOWER, DOORS, L_SHAPE, 0.9, 0.1),
+    ("doors -> courtyard", TOWER, DOORS, COURTYARD, 0.85, 0.15),
+    ("doors -> gable", TOWER, DOORS, GABLE, 0.95, 0.05),
+    ("doors -> hexagon", TOWER, DOORS, prism(polygon(6, 6), 0, 12), 0.85, 0.15),
+    ("roof edge -> low wide", box((0, 0, 0), (12, 8, 9)), ROOF_EDGE, LOW_WIDE, 0.95, 0.05),
+    ("roof edge -> L", box((0, 0, 0), (12, 8, 9)), ROOF_EDGE, L_SHAPE, 0.95, 0.05),
+    ("dark ground -> gable", box((0, 0, 0), (12, 10, 21)), DARK_GROUND, GABLE, 0.95, 0.05),
+    ("lit roof -> low wide", box((0, 0, 0), (16, 12, 6)), LIT_ROOF, LOW_WIDE, 0.9, 0.1),
+    ("corners -> L", TOWER, Rule(corners=True), L_SHAPE, 0.9, 0.05),
+]
+
+
+def check(name, mesh, got, expected, rule, least_found, most_extra):
+    """No light on a region the rule leaves dark; over the whole target, found >= least_found
+    and extra <= most_extra; per region of 6 or more expected lights, density within 25 %."""
+    regions = score_regions(*mesh, got, expected, rule.ground, 0.3 * rule.spacing)
+    found = extra = total = 0.0
+    for key, s in regions.items():
+        if s["expected"] == 0:
+            assert s["got"] == 0, (name, key, s)
+            continue
+        total += s["expected"]
+        found += s["found"] * s["expected"]
+        extra += s["extra"] * s["expected"]
+        if s["expected"] >= 6:
+            assert 0.75 <= s["density"] <= 1.25, (name, key, s)
+    assert found / total >= least_found, (name, found / total, regions)
+    assert extra / total <= most_extra, (name, extra / total, regions)
+    return regions
+
+
+@pytest.mark.parametrize(("name", "example", "rule", "target", "found", "extra"), CASES,
+                         ids=[c[0] for c in CASES])
+def test_generated_buildings_region_by_region(name, example, rule, target, found, extra):
+    lights = light_building(*example, rule)
+    expected = light_building(*target, rule)
+    got = transfer(example, lights, target)
+    check(name, target, got, expected, rule, found, extra)
+
+
+def test_a_dark_ground_floor_leaves_a_one_storey_block_dark():
+    """Ground floor 5 m high and dark, 4 m floors above: a 6 m block has no upper floor."""
+    example = box((0, 0, 0), (12, 10, 21))
+    got = transfer(example, light_building(*example, DARK_GROUND), LOW_WIDE)
+    assert len(light_building(*LOW_WIDE, DARK_GROUND)) == 0
+    assert len(got) == 0
+
+
+@pytest.mark.parametrize(("target", "axis", "degrees"),
+                         [(box((0, 0, 0), (16, 8, 10)), (1, 0, 0), 20),
+                          (box((0, 0, 0), (16, 8, 10)), (1, 1, 0), 35),
+                          (L_SHAPE, (0, 1, 0), 20)],
+                         ids=["block 20 deg", "block 35 deg", "L 20 deg"])  # fmt: skip
+@pytest.mark.parametrize("rule", [Rule(), DOORS], ids=["windows", "doors"])
+def test_tilted_buildings_are_laid_region_by_region(target, axis, degrees, rule):
+    """A building of other proportions than the example, tilted: laid about its own up (its
+    principal axis nearest world up), scored in its upright frame."""
+    lights = light_building(*TOWER, rule)
+    expected = light_building(*target, rule)
+    about = target[0].mean(axis=0)
+    R = rotation(axis, np.radians(degrees))
+    tilted = ((target[0] - about) @ R.T + about, target[1])
+    got = transfer(TOWER, lights, tilted)
+    upright = (got - about) @ R + about
+    check(f"tilted {degrees}", target, upright, expected, rule, 0.9, 0.1)
+
+
+def test_a_tilted_example_lights_upright_targets():
+    about = TOWER[0].mean(axis=0)
+    R = rotation((1, 0, 0), np.radians(20))
+    example = ((TOWER[0] - about) @ R.T + about, TOWER[1])
+    lights = (light_building(*TOWER, DOORS) - about) @ R.T + about
+    for target in (L_SHAPE, GABLE):
+        got = transfer(example, lights, target)
+        check("tilted example", target, got, light_building(*target, DOORS), DOORS, 0.85, 0.15)
