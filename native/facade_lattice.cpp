@@ -466,11 +466,10 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
   // Margins that differ from wall to wall by more than a quarter of the spacing are a lower
   // bound (as many columns as fit, centred), not a fixed inset: the smallest is kept.
   const double wall_spacing = median(wall_spacings);
-  const bool margin_bound =
-      wall_margins.size() >= 2 && wall_spacing > 0 &&
-      *std::max_element(wall_margins.begin(), wall_margins.end()) -
-              *std::min_element(wall_margins.begin(), wall_margins.end()) >
-          std::max(0.1 * wall_spacing, 0.5 * h);
+  const bool margin_bound = wall_margins.size() >= 2 && wall_spacing > 0 &&
+                            *std::max_element(wall_margins.begin(), wall_margins.end()) -
+                                    *std::min_element(wall_margins.begin(), wall_margins.end()) >
+                                std::max(0.1 * wall_spacing, 0.5 * h);
   const double min_margin =
       wall_margins.empty() ? 0.0 : *std::min_element(wall_margins.begin(), wall_margins.end());
   for (int key = 0; key < kFacadeKeys; ++key) {
@@ -538,7 +537,16 @@ bool lays_as_facades(const TriangleMesh& mesh, const MatrixX3d& lights, double v
   if (lights.rows() == 0 || mesh.F.rows() == 0) return false;
   const VoxelShell shell = voxelize_shell(mesh, voxel_size);
   if (shell.centers.rows() == 0) return false;
-  return facade_model(shell, lights, up).has_value();
+  const std::optional<FacadeLightModel> model = facade_model(shell, lights, up);
+  if (!model) return false;
+  // Lit wall facings, and a roof or underside lit as a 2-D lattice (a row of lights above a
+  // facade's top edge is not one).
+  int lit = 0;
+  for (int key = 0; key < kFacadeKeys; ++key) {
+    const FacadeLattice& L = model->lattice[static_cast<std::size_t>(key)];
+    if (L.lit && (key < kRoofKey || (L.spacing_s > 0 && L.spacing_t > 0))) ++lit;
+  }
+  return lit >= 2;
 }
 
 Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
@@ -583,7 +591,8 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     const double reach = std::clamp(0.5 * smallest, 0.0, kEdgeReach * h);
 
     // ledge_test: a lattice point within h of a horizontal surface is dropped (under a window
-    // box's ledge), except on a top row, which the example keeps that near its top edge.
+    // box's ledge); on a top row only within 2 h of an underside (an awning, an eave), since the
+    // example keeps its top row that near the roof edge.
     auto place = [&](double s, double t, bool ledge_test = true) {
       const Vector3d p = f.origin + s * f.s + t * f.t;
       int best = -1;
@@ -592,8 +601,9 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
       bool ledge = false;  // a wall point within h of a horizontal surface (under a ledge)
       for (int v : lookup.within(p, 2.0 * h)) {
         const Vector3d nv = shell.normal.row(v).transpose();
-        if (wall && ledge_test && std::abs(nv.dot(up)) >= 0.5 &&
-            (p - shell.closest_point.row(v).transpose()).norm() < h)
+        const double to_v = (p - shell.closest_point.row(v).transpose()).norm();
+        if (wall && (ledge_test ? std::abs(nv.dot(up)) >= 0.5 && to_v < h
+                                : nv.dot(up) <= -0.5 && to_v < 2.0 * h))
           ledge = true;
         if (nv.dot(f.n) < kSameFacing) continue;
         const Vector3d d = p - shell.closest_point.row(v).transpose();
@@ -639,8 +649,8 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
       return c;
     };
     auto lay_row = [&](double t, const FacadeRow& row, bool ledge_test) {
-      const std::vector<double> cols = columns(row.spacing_s, row.margin_s0, row.margin_s1,
-                                               row.edge);
+      const std::vector<double> cols =
+          columns(row.spacing_s, row.margin_s0, row.margin_s1, row.edge);
       const int offset = (static_cast<int>(cols.size()) - row.slots_s) / 2;
       for (std::size_t i = 0; i < cols.size(); ++i) {
         const int ie = ((static_cast<int>(i) - offset) % row.slots_s + row.slots_s) % row.slots_s;
@@ -659,7 +669,8 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     double t_ground = -std::numeric_limits<double>::infinity();
     if (wall && L.ground.present && at_ground) {
       t_ground = (base + L.ground.offset - height0) / k_up;
-      if (t_ground <= f.t1 + h && t_ground < t_top - 0.5 * top_gap) lay_row(t_ground, L.ground, true);
+      if (t_ground <= f.t1 + h && t_ground < t_top - 0.5 * top_gap)
+        lay_row(t_ground, L.ground, true);
     }
     if (!L.rows) continue;
     std::vector<double> rows;

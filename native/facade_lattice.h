@@ -28,7 +28,7 @@ struct FacadeRow {
   /// Top row: the example's gap down to the next row (regular rows nearer than half of it to
   /// the top row give way); 0 when the top row is the only row.
   double gap = 0.0;
-  double spacing_s = 0.0;                 ///< column spacing, world units; 0 = one column.
+  double spacing_s = 0.0;                   ///< column spacing, world units; 0 = one column.
   double margin_s0 = 0.0, margin_s1 = 0.0;  ///< first / last column's distance from the s edges.
   bool edge = false;  ///< two columns, one at each edge's margin, whatever the width (corners).
   int slots_s = 1;    ///< lattice slots along s on the example's row with the most lights ...
@@ -91,8 +91,15 @@ struct FacadeLightModel {
 /// among those it stands in front of or, facing like its nearest voxel (normals within 25
 /// degrees), at most h / 2 behind, with the light's projection inside its
 /// box (1 h slack); lights on no major region are left out.  Per region, the lights' s and t
-/// are clustered into columns and rows (gaps over 0.75 h split); per kind, spacing and margins
-/// are the medians over its lit regions.
+/// are clustered into columns and rows (gaps over 0.75 h split).  On a wall, the bottom row of a
+/// region at the building's base is a ground row (FacadeRow) when its columns differ from the
+/// row above (count by 2 or more, spacing by over 20 %) or its gap is off the other rows' by over
+/// 25 %; the top row is a top row when it differs so from the row below or lies within a fifth of
+/// its gap of the top edge (a single row: when nearer the top than the bottom, within 35 % of the
+/// height); each keeps its own columns.  Per kind, spacing and margins are the medians over its
+/// lit regions; where the walls' margins differ by more than a tenth of the spacing (or h / 2)
+/// the smallest is kept (as many columns as fit, centred).  Two columns within a fifth of their
+/// gap of both edges are edge columns (corner lights).
 /// @param[in] shell    the example shell; regions = facade_regions(shell, up).
 /// @param[in] lights   K x 3 world positions.
 /// @throws std::invalid_argument "facade lattice: ..." when regions do not match the shell.
@@ -108,7 +115,9 @@ std::optional<FacadeLightModel> facade_model(const VoxelShell& shell, const Matr
                                              const Vector3d& up);
 
 /// True when an example part's lights are laid best region by region: facade_model on its shell
-/// at `voxel_size` (world units) has a model.  The auto method sends such a part to the
+/// at `voxel_size` (world units) has a model with two or more lit wall facings or a lit wall
+/// facing and a roof or underside lit as a 2-D lattice (lights going round the building; rows on
+/// one facade stay the classifier's).  The auto method sends such a part to the
 /// synthesis even where the light layout alone reads as chains or a 3-D scatter (roof-edge
 /// strings, corner lights, a lit roof beside lit walls).
 /// @throws std::invalid_argument for a voxel size that is not finite and > 0.
@@ -126,9 +135,15 @@ bool lays_as_facades(const TriangleMesh& mesh, const MatrixX3d& lights, double v
 /// gable's slope, is dropped, and so is one without its region's surface 1 h around it (at most
 /// half the smallest margin) in the region's plane: in a hole of its part, e.g. a window opening
 /// whose frame and ledge are another part), at most one light per voxel; regions of an unlit kind
-/// get none.  A wall sector absent from the example takes the walls' pooled lattice. source_a =
-/// source_b = the example light of the same kind nearest in relative box position (normals compared
-/// through to_example), blend 0.
+/// get none.  A wall's regular rows are measured from the building's base (the lowest shell
+/// point along up: floors continue across setbacks) and kept between the region's bottom (plus
+/// the smaller of the first row's height and half the row spacing) and its top margin; the
+/// ground row goes only on regions standing on the base, the top row at its depth below each
+/// region's top edge (regular rows within half the example's gap below it give way; no ledge
+/// test there).  Edge columns go at the margins of both edges whatever the width.  A wall sector
+/// absent from the example takes the walls' pooled lattice.  source_a = source_b = the example
+/// light of the same kind nearest in relative box position (normals compared through to_example),
+/// blend 0.
 /// @param[in] to_example  rotation taking target world directions to the example's (identity
 ///                        for buildings standing the same way up).
 Placements lay_facade_lights(const FacadeLightModel& model, const VoxelShell& shell,

@@ -421,8 +421,7 @@ SynthesisExample prepare_synthesis_example(const VoxelShell& example_shell,
                                 std::to_string(kMaxLightsPerPart) + " (run_budgets.h)");
   if (!example_lights.allFinite())
     throw std::invalid_argument("synthesis: example light positions must be finite");
-  std::optional<FacadeLightModel> facade =
-      facade_model(example_shell, example_lights, kFacadeUp);
+  std::optional<FacadeLightModel> facade = facade_model(example_shell, example_lights, kFacadeUp);
   if (!facade) {  // a tilted example building: its own up
     if (const std::optional<Vector3d> up = tilted_up(example_shell, example_frame))
       facade = facade_model(example_shell, example_lights, *up);

@@ -17,10 +17,10 @@
 #include "detail/cancel_flag.h"
 #include "detail/pipeline_parts.h"
 #include "facade_lattice.h"
-#include "patch_synthesis.h"
 #include "orient_parts.h"
 #include "pair_placement.h"
 #include "parameter_ranges.h"
+#include "patch_synthesis.h"
 #include "run_budgets.h"
 
 namespace light_transfer {

@@ -146,11 +146,12 @@ class Rule:
     """How a building is lit.  Windows: per floor (floor height `floor`, the ground floor
     `ground` high), one row at `sill` above each floor line, columns `spacing` apart centred on
     each run of wall at that height (whole count that fits, none closer than `margin` to the
-    wall's edge), on every floor that fits under the building's top.  ground: 'windows' (as above), 'doors' (one row at door level, `door_spacing`
-    apart) or 'dark'.  upper: False leaves the floors above the ground floor dark.  roof_edge:
-    a row `roof_edge` apart 0.25 m below each wall's top.  corners: one light per floor 0.2 m in
-    from each end of each run of wall.  roof: a lattice `roof` apart on flat roofs.  facing: only
-    walls whose normal is within 25 degrees of this (x, y) direction."""
+    wall's edge), on every floor that fits under the building's top.  ground_mode: 'windows'
+    (as above), 'doors' (one row at door level, `door_spacing` apart) or 'dark'.  upper: False
+    leaves the floors above the ground floor dark.  roof_edge: a row `roof_edge` apart 0.25 m
+    below each wall's top.  corners: one light per floor 0.2 m in from each end of each run of
+    wall.  roof: a lattice `roof` apart on flat roofs.  facing: only walls whose normal is
+    within 25 degrees of this (x, y) direction."""
 
     spacing: float = 1.5
     floor: float = 3.0

@@ -5,7 +5,7 @@ expected lights are the example's rule applied to the target."""
 
 import numpy as np
 import pytest
-from buildings import Rule, blocks, light_building, prism, polygon, roofed, score_regions
+from buildings import Rule, blocks, light_building, polygon, prism, roofed, score_regions
 from shapes import box, rotation
 from test_facades import transfer
 
