@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -253,4 +254,59 @@ TEST(FacadeSynthesis, PitchedRoofLitOnlyWhereTheExampleIs) {
               r.lights);
   EXPECT_NEAR(r.lights / r.area / roof_density, 1.0, 0.2);
   EXPECT_EQ(f.kinds.at(lt::FacadeKind::Underside).lights, 0);
+}
+
+TEST(FacadeSynthesis, AGroundFloorLitUnlikeTheFloorsAboveKeepsItsOwnRow) {
+  // Windows every metre from 2.5 m up; on the ground floor doors at 1 m, 3 m apart on the long
+  // walls, one on the short walls.  A 12 m wide block gets doors 3 m apart and no window row
+  // at the ground.
+  const Tower tower;
+  std::vector<lt::Vector3d> pts;
+  for (int q = 0; q < tower.lights.rows(); ++q)
+    if (tower.lights(q, 2) > 2.0) pts.push_back(tower.lights.row(q).transpose());
+  for (double x : {1.5, 4.5}) {
+    pts.emplace_back(x, -0.05, 1.0);
+    pts.emplace_back(x, 4.05, 1.0);
+  }
+  pts.emplace_back(-0.05, 2.0, 1.0);
+  pts.emplace_back(6.05, 2.0, 1.0);
+  lt::MatrixX3d lights(static_cast<int>(pts.size()), 3);
+  for (std::size_t q = 0; q < pts.size(); ++q) lights.row(static_cast<int>(q)) = pts[q];
+  const lt::TriangleMesh wide =
+      st::stepped_block(std::vector<std::vector<int>>(2, std::vector<int>(6, 1)), 2.0, 12.0);
+  const double h = 12.0 / 64;
+  const Part e = part(tower.mesh, h), t = part(wide, h);
+  const lt::FacadeRegions er = lt::facade_regions(e.shell, kUp);
+  const lt::FacadeLightModel model = lt::learn_facade_lights(e.shell, er, lights, kUp);
+  EXPECT_TRUE(model.lattice_like);
+  int grounds = 0;
+  for (int key = lt::kWallSector0; key < lt::kWallSector0 + 4; ++key) {
+    const lt::FacadeLattice& L = model.lattice[key];
+    ASSERT_TRUE(L.lit) << key;
+    EXPECT_TRUE(L.ground.present) << key;
+    EXPECT_NEAR(L.ground.offset, 1.0, 0.1) << key;
+    EXPECT_NEAR(L.margin_t0, 2.5, 0.1) << key;  // the first window row, from the base
+    EXPECT_NEAR(L.spacing_t, 1.0, 0.05) << key;
+    if (L.ground.spacing_s > 0) {
+      EXPECT_NEAR(L.ground.spacing_s, 3.0, 0.1) << key;
+      ++grounds;
+    }
+  }
+  EXPECT_EQ(grounds, 2);  // the long walls' doors are 3 m apart, the short walls have one
+  const lt::FacadeRegions tr = lt::facade_regions(t.shell, kUp);
+  const lt::Placements p = lt::lay_facade_lights(model, t.shell, tr, lt::Matrix3d::Identity());
+  std::vector<double> front;  // the doors on the y = 0 wall
+  int low = 0;
+  for (int q = 0; q < p.size(); ++q) {
+    const lt::Vector3d x = p.positions.row(q).transpose();
+    if (x.z() > 2.0) continue;
+    ++low;
+    EXPECT_NEAR(x.z(), 1.0, 0.5 * h) << "a window row on the ground floor";
+    if (x.y() < 0.5) front.push_back(x.x());
+  }
+  // 12 m walls: doors at 1.5, 4.5, 7.5, 10.5; 4 m walls: one each.
+  EXPECT_EQ(low, 10);
+  ASSERT_EQ(front.size(), 4u);
+  std::sort(front.begin(), front.end());
+  for (std::size_t q = 1; q < front.size(); ++q) EXPECT_NEAR(front[q] - front[q - 1], 3.0, h);
 }
