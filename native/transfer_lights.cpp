@@ -17,9 +17,11 @@
 #include "detail/cancel_flag.h"
 #include "detail/pipeline_parts.h"
 #include "example_copies.h"
+#include "facade_lattice.h"
 #include "orient_parts.h"
 #include "pair_placement.h"
 #include "parameter_ranges.h"
+#include "patch_synthesis.h"
 #include "run_budgets.h"
 
 namespace light_transfer {
@@ -230,8 +232,8 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
   match_far_buildings(plan.example_parts, plan.target_parts, plan.matches,
                       params.max_match_distance);
   // Copies of the example inside a target (joined copies, a copy on a base) are lit exactly.
-  split_out_example_copies(plan.example_parts, plan.example_lights, plan.target_parts,
-                           plan.matches, params.max_match_distance, params.seed, progress.sub());
+  split_out_example_copies(plan.example_parts, plan.example_lights, plan.target_parts, plan.matches,
+                           params.max_match_distance, params.seed, progress.sub());
   progress.report(0.34, "orienting open parts");
   orient_open_parts(plan.example_parts, plan.target_parts, plan.matches, params.seed, 4096,
                     progress.sub());
@@ -245,6 +247,19 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
   plan.methods =
       choose_methods(plan.example_lights, params, parents,
                      params.segment_example ? static_cast<int>(example_meshes.size()) : -1);
+  // A building's lights laid as lattices per facade region go to the synthesis' facade path
+  // even where their layout alone reads as chains or a scatter (roof-edge strings, corners).
+  for (std::size_t e = 0; e < plan.methods.size(); ++e) {
+    ExampleMethod& m = plan.methods[e];
+    const TriangleMesh& g = plan.example_parts[e].geometry;
+    if (m.source != "auto" || m.method != LayoutMethod::mst || g.V.rows() == 0 ||
+        plan.example_lights.lights[e].size() > kMaxLightsPerPart)
+      continue;
+    const double extent = (g.V.colwise().maxCoeff() - g.V.colwise().minCoeff()).maxCoeff();
+    if (extent > 0 && lays_as_facades(g, plan.example_lights.lights[e].positions,
+                                      extent / params.voxelization.resolution, kFacadeUp))
+      m.method = LayoutMethod::synthesis;
+  }
   plan.timings.emplace_back("classification", seconds_since(t0));
   return plan;
 }
