@@ -308,9 +308,7 @@ TEST(SurfaceCongruence, FourFoldSymmetricCastleTowerCopiesMapTheRightFace) {
 namespace {
 
 /// Vertices at one position merged (the copies of a joined mesh welded where they touch).
-lt::TriangleMesh welded(const lt::TriangleMesh& m) {
-  return lt::intake_mesh(m.V, m.F).mesh;
-}
+lt::TriangleMesh welded(const lt::TriangleMesh& m) { return lt::intake_mesh(m.V, m.F).mesh; }
 
 }  // namespace
 
