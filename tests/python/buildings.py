@@ -294,10 +294,13 @@ def light_building(V, F, rule):
 
 
 def _inside_any(tris, p):
+    def cross(u, v):  # the z of the 2-D cross product (np.cross of 2-vectors is deprecated)
+        return u[0] * v[1] - u[1] * v[0]
+
     for a, b, c in tris:
-        d1 = np.cross(b - a, p - a)
-        d2 = np.cross(c - b, p - b)
-        d3 = np.cross(a - c, p - c)
+        d1 = cross(b - a, p - a)
+        d2 = cross(c - b, p - b)
+        d3 = cross(a - c, p - c)
         if (d1 >= -1e-9 and d2 >= -1e-9 and d3 >= -1e-9) or (
                 d1 <= 1e-9 and d2 <= 1e-9 and d3 <= 1e-9):
             return True

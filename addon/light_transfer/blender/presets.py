@@ -103,6 +103,8 @@ def matching_preset(source) -> str:
 
 STAGE_LABELS = {
     "starting": "Reading the scene",
+    "finding copies of the example": "Finding copies of the example",
+    "finding copies": "Finding repeated targets",
     "mesh intake": "Repairing the meshes",
     "segmentation": "Finding the parts",
     "assigning example lights to parts": "Reading the example's lights",
