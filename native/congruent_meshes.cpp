@@ -143,6 +143,34 @@ void validate(const TriangleMesh& mesh, std::size_t index) {
   }
 }
 
+/// Candidate maps M (target axes = M applied to source axes) between two principal frames: the
+/// 8 sign flips of the axes, or, where two of the target's principal variances tie (a surface
+/// of revolution, a square tower), `turns` turns about the untied axis in each handedness and
+/// direction of that axis.
+std::vector<Matrix3d> frame_candidates(bool tie01, bool tie12, int turns) {
+  std::vector<Matrix3d> middles;
+  if (!tie01 && !tie12) {
+    for (int signs = 0; signs < 8; ++signs)
+      middles.push_back(
+          Vector3d(signs & 1 ? -1 : 1, signs & 2 ? -1 : 1, signs & 4 ? -1 : 1).asDiagonal());
+    return middles;
+  }
+  const int k = tie01 ? 2 : 0, i = tie01 ? 0 : 1, j = tie01 ? 1 : 2;  // k: the untied axis
+  for (int flip = 0; flip < 2; ++flip)
+    for (double axis_sign : {1.0, -1.0})
+      for (int turn = 0; turn < turns; ++turn) {
+        const double angle = 2.0 * kPi * turn / turns;
+        Matrix3d m = Matrix3d::Zero();
+        m(k, k) = axis_sign;
+        m(i, i) = std::cos(angle);
+        m(j, i) = std::sin(angle);
+        m(i, j) = (flip ? 1.0 : -1.0) * std::sin(angle);
+        m(j, j) = (flip ? -1.0 : 1.0) * std::cos(angle);
+        middles.push_back(m);
+      }
+  return middles;
+}
+
 }  // namespace
 
 std::vector<Congruence> find_congruent_meshes(const std::vector<const TriangleMesh*>& meshes,
@@ -367,27 +395,8 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
   if (tie01 && tie12) return std::nullopt;
 
   // Candidate maps of the source's principal frame onto the target's.
-  std::vector<Matrix3d> middles;  // M: target axes = M applied to source axes
-  if (!tie01 && !tie12) {
-    for (int signs = 0; signs < 8; ++signs)
-      middles.push_back(
-          Vector3d(signs & 1 ? -1 : 1, signs & 2 ? -1 : 1, signs & 4 ? -1 : 1).asDiagonal());
-  } else {
-    const int k = tie01 ? 2 : 0, i = tie01 ? 0 : 1, j = tie01 ? 1 : 2;  // k: the untied axis
-    constexpr int kTurns = 72;
-    for (int flip = 0; flip < 2; ++flip)
-      for (double axis_sign : {1.0, -1.0})
-        for (int turn = 0; turn < kTurns; ++turn) {
-          const double angle = 2.0 * kPi * turn / kTurns;
-          Matrix3d m = Matrix3d::Zero();
-          m(k, k) = axis_sign;
-          m(i, i) = std::cos(angle);
-          m(j, i) = std::sin(angle);
-          m(i, j) = (flip ? 1.0 : -1.0) * std::sin(angle);
-          m(j, j) = (flip ? -1.0 : 1.0) * std::cos(angle);
-          middles.push_back(m);
-        }
-  }
+  // M: target axes = M applied to source axes.
+  const std::vector<Matrix3d> middles = frame_candidates(tie01, tie12, 72);
   const detail::SurfaceQuery target_surface(target);
   const MatrixX3d source_points = check_points(source);
   const MatrixX3d coarse = strided(source_points, 256), fine = strided(source_points, 2000);
@@ -893,27 +902,7 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
   const bool tie01 = b.spectrum[1] - b.spectrum[0] < kTie,
              tie12 = b.spectrum[2] - b.spectrum[1] < kTie;
   if (tie01 && tie12) return std::nullopt;
-  std::vector<Matrix3d> middles;
-  for (int signs = 0; signs < 8; ++signs)
-    middles.push_back(
-        Vector3d(signs & 1 ? -1 : 1, signs & 2 ? -1 : 1, signs & 4 ? -1 : 1).asDiagonal());
-  if (tie01 || tie12) {
-    const int k = tie01 ? 2 : 0, i = tie01 ? 0 : 1, j = tie01 ? 1 : 2;
-    constexpr int kTurns = 36;
-    middles.clear();
-    for (int flip = 0; flip < 2; ++flip)
-      for (double axis_sign : {1.0, -1.0})
-        for (int turn = 0; turn < kTurns; ++turn) {
-          const double angle = 2.0 * kPi * turn / kTurns;
-          Matrix3d m = Matrix3d::Zero();
-          m(k, k) = axis_sign;
-          m(i, i) = std::cos(angle);
-          m(j, i) = std::sin(angle);
-          m(i, j) = (flip ? 1.0 : -1.0) * std::sin(angle);
-          m(j, j) = (flip ? -1.0 : 1.0) * std::cos(angle);
-          middles.push_back(m);
-        }
-  }
+  const std::vector<Matrix3d> middles = frame_candidates(tie01, tie12, 36);
   const detail::SurfaceQuery target_surface(target);
   const MatrixX3d source_points = check_points(source);
   const MatrixX3d coarse = strided(source_points, 256), fine = strided(source_points, 2000);

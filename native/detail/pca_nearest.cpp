@@ -8,35 +8,21 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <nanoflann.hpp>
 #include <vector>
+
+#include "detail/point_cloud_tree.h"
 
 namespace light_transfer::detail {
 namespace {
 
-/// nanoflann's dataset interface over a row-major #N x 3 matrix.
-struct Cloud {
-  MatrixX3d points;
-  std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(points.rows()); }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const {
-    return points(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(d));
-  }
-  template <class Box>
-  bool kdtree_get_bbox(Box&) const {
-    return false;
-  }
-};
-
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud,
-                                                 3, std::uint32_t>;
 /// Queries per chunk between early-exit checks.
 constexpr Eigen::Index kChunk = 512;
 
 }  // namespace
 
 struct NearestNeighbours::Impl {
-  Cloud cloud;
-  Tree tree;
+  PointCloud cloud;
+  PointCloudTree tree;
   explicit Impl(const MatrixX3d& points)
       : cloud{points}, tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {}
 };

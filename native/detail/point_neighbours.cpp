@@ -8,9 +8,10 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <nanoflann.hpp>
 #include <numeric>
 #include <tuple>
+
+#include "detail/point_cloud_tree.h"
 
 namespace light_transfer::detail {
 
@@ -20,20 +21,6 @@ using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using VertexBase = CGAL::Triangulation_vertex_base_with_info_3<int, Kernel>;
 using DataStructure = CGAL::Triangulation_data_structure_3<VertexBase>;
 using Delaunay = CGAL::Delaunay_triangulation_3<Kernel, DataStructure>;
-
-struct Cloud {
-  MatrixX3d points;
-  std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(points.rows()); }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const {
-    return points(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(d));
-  }
-  template <class Box>
-  bool kdtree_get_bbox(Box&) const {
-    return false;
-  }
-};
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud,
-                                                 3, std::uint32_t>;
 
 int find(std::vector<int>& parent, int i) {
   while (parent[i] != i) i = parent[i] = parent[parent[i]];
@@ -93,8 +80,8 @@ struct PointNeighbours::Impl {
   MatrixX3d points;
   std::vector<int> position_of;           // point -> distinct position
   std::vector<std::vector<int>> members;  // distinct position -> its points, ascending
-  Cloud cloud;
-  std::unique_ptr<Tree> tree;
+  PointCloud cloud;
+  std::unique_ptr<PointCloudTree> tree;
   explicit Impl(const MatrixX3d& p) : points(p) {
     const int n = static_cast<int>(p.rows());
     std::vector<int> order(static_cast<std::size_t>(n));
@@ -111,7 +98,8 @@ struct PointNeighbours::Impl {
     cloud.points.resize(static_cast<Eigen::Index>(members.size()), 3);
     for (std::size_t u = 0; u < members.size(); ++u)
       cloud.points.row(static_cast<Eigen::Index>(u)) = p.row(members[u].front());
-    tree = std::make_unique<Tree>(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+    tree =
+        std::make_unique<PointCloudTree>(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
   }
 };
 
