@@ -540,11 +540,16 @@ bool lays_as_facades(const TriangleMesh& mesh, const MatrixX3d& lights, double v
   const std::optional<FacadeLightModel> model = facade_model(shell, lights, up);
   if (!model) return false;
   // Lit wall facings, and a roof or underside lit as a 2-D lattice (a row of lights above a
-  // facade's top edge is not one).
+  // facade's top edge is not one).  A region counts from kMinFacadeLights lights on: fewer,
+  // e.g. a dozen lights scattered at random over a box-like prop (a lantern, a gravestone),
+  // fit some lattice on every facing and are better kept in place by the MST.
+  constexpr int kMinFacadeLights = 4;
   int lit = 0;
   for (int key = 0; key < kFacadeKeys; ++key) {
     const FacadeLattice& L = model->lattice[static_cast<std::size_t>(key)];
-    if (L.lit && (key < kRoofKey || (L.spacing_s > 0 && L.spacing_t > 0))) ++lit;
+    if (L.lit && L.lights >= kMinFacadeLights &&
+        (key < kRoofKey || (L.spacing_s > 0 && L.spacing_t > 0)))
+      ++lit;
   }
   return lit >= 2;
 }

@@ -97,3 +97,36 @@ def test_a_tilted_example_lights_upright_targets():
     for target in (L_SHAPE, GABLE):
         got = transfer(example, lights, target)
         check("tilted example", target, got, light_building(*target, DOORS), DOORS, 0.85, 0.15)
+
+
+@pytest.mark.parametrize("model", ["lanternSingle", "gravestoneCross"])
+def test_a_dozen_lights_scattered_on_a_box_like_prop_stay_with_the_mst(model):
+    """A dozen hand-placed lamps spread over a box-like prop fit some lattice on every facing,
+    but they are no facade: auto keeps the MST (which keeps their places on a stretched copy)
+    rather than the facade path (found 0.00 and 0.25 on these two when it took them)."""
+    import pathlib
+    import sys
+
+    from light_transfer import api, meshes
+
+    root = pathlib.Path(__file__).resolve().parents[2]
+    sys.path.insert(0, str(root / "benchmarks"))
+    try:
+        import hidden_pairs
+    finally:
+        sys.path.remove(str(root / "benchmarks"))
+    V, F, _ = meshes.read_mesh(root / "tests/data/kenney_graveyard_kit/obj" / f"{model}.obj")
+    example = api.Mesh(np.asarray(V, float), np.asarray(F, np.int32), model)
+    lights = hidden_pairs.scattered(example)
+    stretch = np.diag([1.3, 1.0, 1.0])
+    target = api.Mesh(example.vertices @ stretch, example.faces, "stretched")
+    options = api.TransferOptions(reuse_copies=False)
+    from shapes import light_set
+
+    r = api.transfer([example], api.Lights(**light_set(lights)), [target], options)
+    assert set(r.method) == {"mst"}, set(r.method)
+    from shapes import found_extra
+
+    spacing = np.median(np.sort(np.linalg.norm(lights[:, None] - lights[None], axis=2), 1)[:, 1])
+    found, extra = found_extra(r.lights.positions, lights @ stretch, 0.25 * spacing)
+    assert found >= 0.9 and extra <= 0.1, (found, extra)
