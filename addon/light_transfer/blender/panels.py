@@ -215,18 +215,14 @@ class LIGHTTRANSFER_PT_last_run(_Sidebar, bpy.types.Panel):
         col.label(text=f"{presets.plural(run.lights_created, 'light')} created")
         col.label(text=f"{run.targets_lit} of {presets.plural(run.targets, 'target')} lit")
         col.label(text=f"{run.seconds:.1f} s, {run.preset}")
-        for line in filter(None, run.skipped.split("\n")):
-            name, _, why = line.partition(": ")
-            col.label(text=f"{name}: unlit", icon="INFO")
-            row = col.row()
-            row.active = False
-            _wrapped(row.column(align=True), why)
-        for line in filter(None, run.warnings.split("\n")):
-            name, _, why = line.partition(": ")
-            col.label(text=f"{name}: lit, with a warning", icon="ERROR")
-            row = col.row()
-            row.active = False
-            _wrapped(row.column(align=True), why)
+        for text, state, icon in ((run.skipped, "unlit", "INFO"),
+                                  (run.warnings, "lit, with a warning", "ERROR")):
+            for line in filter(None, text.split("\n")):  # one "name: why" per line
+                name, _, why = line.partition(": ")
+                col.label(text=f"{name}: {state}", icon=icon)
+                row = col.row()
+                row.active = False
+                _wrapped(row.column(align=True), why)
 
 
 class LIGHTTRANSFER_PT_parts(_Sidebar, bpy.types.Panel):
