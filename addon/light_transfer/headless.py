@@ -217,6 +217,8 @@ def _run_on_scene(bpy, operators, properties, args, printer):
 
 
 def _transfer_and_save(bpy, operators, args, kwargs, printer, client):
+    from light_transfer import run_summary
+
     try:
         bpy.ops.light_transfer.transfer(**kwargs)
     finally:
@@ -230,10 +232,14 @@ def _transfer_and_save(bpy, operators, args, kwargs, printer, client):
             with open(args.report, "w") as f:
                 json.dump(operators.LAST_REPORT, f, indent=1, sort_keys=True, default=str)
     report = operators.LAST_REPORT
+    skipped = report.get("skipped") or {}
     print(f"light_transfer: {report.get('lights_created', 0)} lights in "
-          f"{report.get('seconds', 0.0):.2f} s; skipped {report.get('skipped') or 'none'}")
-    for name, why in sorted((report.get("warnings") or {}).items()):
-        print(f"light_transfer: warning: {name}: {why}")
+          f"{report.get('seconds', 0.0):.2f} s; {len(skipped) or 'no'} objects unlit")
+    # One line per reason (a city's hundred empties are one line); --report lists every name.
+    for line in run_summary.summary_lines(skipped):
+        print(f"light_transfer: unlit: {line}")
+    for line in run_summary.summary_lines(report.get("warnings") or {}):
+        print(f"light_transfer: warning: {line}")
     if args.save:
         if printer is not None:
             printer(0.0, "saving the file")

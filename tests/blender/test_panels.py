@@ -231,3 +231,43 @@ def test_a_failed_run_is_shown_as_its_sentence(open_sample):
     shown = " ".join(lines)
     assert shown.startswith(message), (shown, message)
     assert not any("Traceback" in text or "File \"" in text for text in labels)
+
+
+def draw_last_run(scene):
+    layout = RecordingLayout()
+    context = types.SimpleNamespace(scene=scene, window_manager=bpy.context.window_manager)
+    panels.LIGHTTRANSFER_PT_last_run.draw(types.SimpleNamespace(layout=layout), context)
+    return [text for text, _active in layout.labels]
+
+
+def test_last_run_draws_a_city_of_empties_as_one_entry(open_sample):
+    scene = open_sample("lampposts")
+    street = bpy.data.collections.new("Street")
+    scene.collection.children.link(street)
+    example = set(scene.light_transfer.example.all_objects)
+    for obj in scene.objects:
+        if obj.type == "MESH" and obj not in example:
+            street.objects.link(obj)
+    for i in range(30):  # parents that organise a city's target collection
+        street.objects.link(bpy.data.objects.new(f"Parent {i:02d}", None))
+    scene.light_transfer.target_source = "COLLECTION"
+    scene.light_transfer.target_collection = street
+    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    run = scene.light_transfer.last_run
+    assert run.skipped.count("not a mesh (empty)") == 30
+    texts = draw_last_run(scene)
+    assert run.targets_lit == 4 and "30 targets unlit" in texts
+    assert "Parent 00, Parent 01, Parent 02 and 27 more" in " ".join(texts)
+    assert len(texts) <= 12, texts  # with the unlit Ground; one line per empty drew 66
+    assert all(len(text) <= LINE_CHARS for text in texts), texts
+
+
+def test_last_run_draws_eight_reasons_then_counts_the_rest(open_sample):
+    scene = open_sample("lampposts")
+    skipped = "\n".join(f"Target {i}: reason number {i}" for i in range(11))
+    properties.record_run(scene, {"lights_created": 0, "targets_lit": 0, "targets": 11,
+                                  "skipped": skipped, "warnings": "", "seconds": 1.0,
+                                  "preset": "Custom"})
+    texts = draw_last_run(scene)
+    assert [t for t in texts if t.endswith(": unlit")] == [f"Target {i}: unlit" for i in range(8)]
+    assert texts[-1] == "and 3 more unlit"

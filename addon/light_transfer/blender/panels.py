@@ -8,6 +8,7 @@ methods in use are shown; the splitting fields are greyed while splitting is off
 
 import bpy
 
+from .. import run_summary
 from . import presets, scene_io
 
 # Fields by sub-panel; the method-specific ones are drawn only when that method may run.
@@ -19,6 +20,9 @@ PARTS_FIELDS = ("clusters", "smoothing", "min_part_area")
 ADVANCED_MST = ("merge_ratio",)
 ADVANCED_SYNTHESIS = ("block_size", "overlap", "tolerance")
 ADVANCED_FIELDS = ("voxel_budget", "reuse_copies", "seed", "threads")
+# Last Run draws this many reasons per kind (unlit, warned), then a count of the rest: the
+# whole list is in LAST_REPORT and the headless --report.
+MAX_REASONS_DRAWN = 8
 
 
 def methods_in_use(method, example=None):
@@ -217,12 +221,23 @@ class LIGHTTRANSFER_PT_last_run(_Sidebar, bpy.types.Panel):
         col.label(text=f"{run.seconds:.1f} s, {run.preset}")
         for text, state, icon in ((run.skipped, "unlit", "INFO"),
                                   (run.warnings, "lit, with a warning", "ERROR")):
-            for line in filter(None, text.split("\n")):  # one "name: why" per line
-                name, _, why = line.partition(": ")
-                col.label(text=f"{name}: {state}", icon=icon)
+            # One "name: why" per line; objects sharing a reason (a city's empties) drawn as one.
+            reasons = dict(line.partition(": ")[::2] for line in filter(None, text.split("\n")))
+            groups = run_summary.by_reason(reasons)
+            for why, names in groups[:MAX_REASONS_DRAWN]:
+                if len(names) == 1:
+                    col.label(text=f"{names[0]}: {state}", icon=icon)
+                else:
+                    col.label(text=f"{len(names)} targets {state}", icon=icon)
                 row = col.row()
                 row.active = False
-                _wrapped(row.column(align=True), why)
+                sub = row.column(align=True)
+                if len(names) > 1:
+                    _wrapped(sub, run_summary.names_line(names))
+                _wrapped(sub, why)
+            if len(groups) > MAX_REASONS_DRAWN:
+                more = sum(len(names) for _why, names in groups[MAX_REASONS_DRAWN:])
+                col.label(text=f"and {more} more {state}", icon=icon)
 
 
 class LIGHTTRANSFER_PT_parts(_Sidebar, bpy.types.Panel):

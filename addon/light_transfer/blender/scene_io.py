@@ -16,7 +16,7 @@ import time
 import bpy
 import numpy as np
 
-from .. import api
+from .. import api, run_summary
 
 # Custom properties that mark what the add-on made (and nothing else is ever touched).
 RUN_KEY = "light_transfer_run"  # on light objects and light datablocks: the run id
@@ -387,7 +387,7 @@ class SceneReader:
                 skipped[obj.name] = reason
             yield
         if not targets:
-            reasons = "; ".join(f"{k}: {v}" for k, v in skipped.items())
+            reasons = "; ".join(run_summary.summary_lines(skipped))
             raise ValueError("no target to light" + (f" ({reasons})" if reasons else ""))
         self.inputs = Inputs(parts, kept_parts, lights, targets, kept_targets, skipped, overrides,
                              kept_names)
