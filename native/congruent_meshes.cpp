@@ -841,12 +841,17 @@ std::pair<double, double> inliers(const detail::SurfaceQuery& surface, const Sim
 }
 
 /// Trimmed closest-point Umeyama iterations with the scale free (the reflection kept as given).
-SimilarityTransform polish_trimmed(SimilarityTransform t, const detail::SurfaceQuery& target,
-                                   const MatrixX3d& points) {
+/// nullopt when the fit stalls off the surface: after 5 iterations the kept pairs' mean
+/// distance is still over `limit` and fell by under 2 % in the last one (a stretched copy
+/// settles there; near_congruence would refuse it after 40 iterations of 2,000 queries).
+std::optional<SimilarityTransform> polish_trimmed(SimilarityTransform t,
+                                                  const detail::SurfaceQuery& target,
+                                                  const MatrixX3d& points, double limit) {
   const double det = t.rotation.determinant() < 0.0 ? -1.0 : 1.0;
   const Eigen::Index n = points.rows();
   std::vector<std::pair<double, Eigen::Index>> order(static_cast<std::size_t>(n));
   MatrixX3d hit(n, 3);
+  double last_mean = std::numeric_limits<double>::infinity();
   for (int iteration = 0; iteration < 40; ++iteration) {
     for (Eigen::Index i = 0; i < n; ++i) {
       const Vector3d q = t.apply(points.row(i).transpose());
@@ -855,6 +860,11 @@ SimilarityTransform polish_trimmed(SimilarityTransform t, const detail::SurfaceQ
     }
     std::sort(order.begin(), order.end());
     const std::size_t keep = std::max<std::size_t>(3, order.size() * 9 / 10);
+    double mean = 0.0;
+    for (std::size_t k = 0; k < keep; ++k) mean += std::sqrt(order[k].first);
+    mean /= static_cast<double>(keep);
+    if (iteration >= 5 && mean > limit && mean > 0.98 * last_mean) return std::nullopt;
+    last_mean = mean;
     Vector3d xs = Vector3d::Zero(), ys = Vector3d::Zero();
     for (std::size_t k = 0; k < keep; ++k) {
       xs += points.row(order[k].second).transpose();
@@ -906,8 +916,24 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
   const detail::SurfaceQuery target_surface(target);
   const MatrixX3d source_points = check_points(source);
   const MatrixX3d coarse = strided(source_points, 256), fine = strided(source_points, 2000);
+  const MatrixX3d sketch = strided(coarse, 32);
   const double limit = params.tolerance * b.diagonal;
-  // Coarse: the trimmed (closest 90 %) mean distance of 256 points.
+  // The trimmed (closest 90 %) mean distance of the points mapped onto the target.
+  const auto trimmed_score = [&](const SimilarityTransform& t, const MatrixX3d& points) {
+    std::vector<double> d;
+    for (Eigen::Index i = 0; i < points.rows(); ++i) {
+      const Vector3d q = t.apply(points.row(i).transpose());
+      d.push_back((target_surface.closest(q).point - q).norm());
+    }
+    std::sort(d.begin(), d.end());
+    double sum = 0.0;
+    const std::size_t keep = std::max<std::size_t>(1, d.size() * 9 / 10);
+    for (std::size_t k = 0; k < keep; ++k) sum += d[k];
+    return sum / static_cast<double>(keep);
+  };
+  // Coarse: 256 points within 3 x the tolerance, after a sketch of 32 of them within twice that
+  // (a square tower has 144 candidate turns: most other shapes fail them all, and the sketch
+  // alone costs an eighth; a near copy's right turn scores near the tolerance on both).
   std::vector<std::pair<double, SimilarityTransform>> scored;
   for (const Matrix3d& m : middles) {
     SimilarityTransform t;
@@ -915,16 +941,8 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
     if (!params.allow_reflection && t.rotation.determinant() < 0.0) continue;
     t.scale = scale;
     t.translation = b.centroid - scale * (t.rotation * a.centroid);
-    std::vector<double> d;
-    for (Eigen::Index i = 0; i < coarse.rows(); ++i) {
-      const Vector3d q = t.apply(coarse.row(i).transpose());
-      d.push_back((target_surface.closest(q).point - q).norm());
-    }
-    std::sort(d.begin(), d.end());
-    double sum = 0.0;
-    const std::size_t keep = std::max<std::size_t>(1, d.size() * 9 / 10);
-    for (std::size_t k = 0; k < keep; ++k) sum += d[k];
-    const double score = sum / static_cast<double>(keep);
+    if (trimmed_score(t, sketch) > 6.0 * limit) continue;
+    const double score = trimmed_score(t, coarse);
     if (score <= 3.0 * limit) scored.emplace_back(score, t);
   }
   std::stable_sort(scored.begin(), scored.end(),
@@ -941,7 +959,9 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
   };
   std::vector<Fit> fits;
   for (const auto& [score, start] : scored) {
-    const SimilarityTransform t = polish_trimmed(start, target_surface, fine);
+    const auto polished = polish_trimmed(start, target_surface, fine, limit);
+    if (!polished) continue;
+    const SimilarityTransform& t = *polished;
     const auto [forward, fe] = inliers(target_surface, t, src_pts, limit);
     if (forward < params.overlap_share) continue;
     const auto [back, be] = inliers(source_surface, inverse(t), dst_pts, limit / t.scale);
