@@ -7,6 +7,7 @@
 #include "congruent_meshes.h"
 #include "detail/cancel_flag.h"
 #include "detail/match_surface_sampling.h"
+#include "detail/part_rows.h"
 #include "detail/pipeline_parts.h"
 #include "detail/refine_surface_query.h"
 
@@ -39,10 +40,7 @@ TriangleMesh sub_mesh(const TriangleMesh& mesh, const std::vector<int>& faces) {
 
 /// The new parts of one target mesh, with their descriptors and matches (empty: keep its parts).
 struct Replacement {
-  std::vector<TransferPart> parts;
-  std::vector<PartDescriptor> descriptors;
-  std::vector<int> match;
-  std::vector<double> distance;
+  detail::PartRows rows;
   int copies = 0;  ///< the first `copies` parts are copies of example parts
 };
 
@@ -66,7 +64,7 @@ Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
       for (int f : c.faces) taken += claimed[static_cast<std::size_t>(f)] ? 1 : 0;
       if (2 * taken > c.faces.size()) continue;  // mostly another example part's copy
       for (int f : c.faces) claimed[static_cast<std::size_t>(f)] = 1;
-      TransferPart part{first.mesh,  static_cast<int>(out.parts.size()),
+      TransferPart part{first.mesh,  static_cast<int>(out.rows.parts.size()),
                         ex.geometry, VectorXd(),
                         nullptr,     VectorXi()};
       for (Eigen::Index v = 0; v < part.geometry.V.rows(); ++v)
@@ -76,14 +74,14 @@ Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
       PartDescriptor d = matches.example[e];
       d.area *= c.transform.scale * c.transform.scale;
       d.mean_pair *= c.transform.scale;
-      out.parts.push_back(std::move(part));
-      out.descriptors.push_back(std::move(d));
-      out.match.push_back(static_cast<int>(e));
-      out.distance.push_back(0.0);
+      out.rows.parts.push_back(std::move(part));
+      out.rows.descriptors.push_back(std::move(d));
+      out.rows.match.push_back(static_cast<int>(e));
+      out.rows.distance.push_back(0.0);
     }
   }
-  out.copies = static_cast<int>(out.parts.size());
-  if (out.parts.empty()) return out;
+  out.copies = static_cast<int>(out.rows.parts.size());
+  if (out.rows.parts.empty()) return out;
   // What is left of the mesh, per part it belonged to.
   double whole_area = 0.0, left_area = 0.0;
   std::vector<std::pair<std::size_t, std::vector<int>>> left;  // (part, its faces left)
@@ -113,7 +111,7 @@ Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
         rest.sdf[static_cast<Eigen::Index>(k)] = p.sdf[rows[k]];
     }
     described.push_back(describe_part(rest.geometry, matches.sdf_term ? rest.sdf : VectorXd(), dp));
-    out.parts.push_back(std::move(rest));
+    out.rows.parts.push_back(std::move(rest));
   }
   VectorXd distance;
   const VectorXi match = match_parts(matches.example, described, max_distance, &distance);
@@ -123,16 +121,16 @@ Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
   std::vector<detail::SurfaceQuery> copy_surfaces;
   std::vector<double> gaps;
   for (int k = 0; k < out.copies; ++k) {
-    const TriangleMesh& g = out.parts[static_cast<std::size_t>(k)].geometry;
+    const TriangleMesh& g = out.rows.parts[static_cast<std::size_t>(k)].geometry;
     copy_surfaces.emplace_back(g);
     gaps.push_back(kAttachedGap * (g.V.colwise().maxCoeff() - g.V.colwise().minCoeff()).norm());
   }
   for (std::size_t k = 0; k < described.size(); ++k) {
-    TransferPart& rest = out.parts[static_cast<std::size_t>(out.copies) + k];
+    TransferPart& rest = out.rows.parts[static_cast<std::size_t>(out.copies) + k];
     const detail::SurfaceQuery rest_surface(rest.geometry);
     bool attached = false;
     for (int c = 0; c < out.copies && !attached; ++c) {
-      const TriangleMesh& g = out.parts[static_cast<std::size_t>(c)].geometry;
+      const TriangleMesh& g = out.rows.parts[static_cast<std::size_t>(c)].geometry;
       const auto near = [&](const detail::SurfaceQuery& surface, const MatrixX3d& points) {
         for (Eigen::Index v = 0; v < points.rows(); ++v) {
           const Vector3d q = points.row(v).transpose();
@@ -152,9 +150,9 @@ Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
     if (attached)
       rest.unlit_reason =
           "attached to a copy of an example part in the same mesh (lit as that copy)";
-    out.descriptors.push_back(std::move(described[k]));
-    out.match.push_back(lit ? match[static_cast<Eigen::Index>(k)] : -1);
-    out.distance.push_back(distance[static_cast<Eigen::Index>(k)]);
+    out.rows.descriptors.push_back(std::move(described[k]));
+    out.rows.match.push_back(lit ? match[static_cast<Eigen::Index>(k)] : -1);
+    out.rows.distance.push_back(distance[static_cast<Eigen::Index>(k)]);
   }
   return out;
 }
@@ -166,12 +164,7 @@ int split_out_example_copies(const std::vector<TransferPart>& example_parts,
                              PartMatches& matches, double max_distance, std::uint64_t seed,
                              const ProgressCallback& progress) {
   detail::CancelFlag cancel(progress, "finding copies of the example");
-  std::vector<std::pair<std::size_t, std::size_t>> groups;  // [begin, end) of each target
-  for (std::size_t i = 0; i < target_parts.size(); ++i)
-    if (groups.empty() || target_parts[i].mesh != target_parts[groups.back().first].mesh)
-      groups.push_back({i, i + 1});
-    else
-      groups.back().second = i + 1;
+  const auto groups = detail::parts_by_mesh(target_parts);
   std::vector<Replacement> replaced(groups.size());
   tbb::parallel_for(std::size_t{0}, groups.size(), [&](std::size_t g) {
     if (!cancel.poll(static_cast<double>(g) / static_cast<double>(groups.size()))) return;
@@ -182,33 +175,9 @@ int split_out_example_copies(const std::vector<TransferPart>& example_parts,
   int found = 0;
   for (const Replacement& r : replaced) found += r.copies;
   if (found == 0) return 0;
-  std::vector<TransferPart> parts;
-  std::vector<PartDescriptor> descriptors;
-  std::vector<int> match;
-  std::vector<double> distance;
-  for (std::size_t g = 0; g < groups.size(); ++g) {
-    Replacement& r = replaced[g];
-    if (!r.parts.empty()) {
-      for (std::size_t k = 0; k < r.parts.size(); ++k) {
-        parts.push_back(std::move(r.parts[k]));
-        descriptors.push_back(std::move(r.descriptors[k]));
-        match.push_back(r.match[k]);
-        distance.push_back(r.distance[k]);
-      }
-      continue;
-    }
-    for (std::size_t i = groups[g].first; i < groups[g].second; ++i) {
-      parts.push_back(std::move(target_parts[i]));
-      descriptors.push_back(std::move(matches.target[i]));
-      match.push_back(matches.match[static_cast<Eigen::Index>(i)]);
-      distance.push_back(matches.distance[static_cast<Eigen::Index>(i)]);
-    }
-  }
-  target_parts = std::move(parts);
-  matches.target = std::move(descriptors);
-  matches.match = Eigen::Map<const VectorXi>(match.data(), static_cast<Eigen::Index>(match.size()));
-  matches.distance =
-      Eigen::Map<const VectorXd>(distance.data(), static_cast<Eigen::Index>(distance.size()));
+  std::vector<detail::PartRows> rows(groups.size());
+  for (std::size_t g = 0; g < groups.size(); ++g) rows[g] = std::move(replaced[g].rows);
+  detail::replace_part_rows(target_parts, matches, groups, rows);
   return found;
 }
 

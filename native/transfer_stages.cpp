@@ -10,6 +10,7 @@
 
 #include "congruent_meshes.h"
 #include "detail/cancel_flag.h"
+#include "detail/part_rows.h"
 #include "detail/pipeline_parts.h"
 #include "facade_regions.h"
 #include "mesh_intake.h"
@@ -329,12 +330,7 @@ int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& mat
                        double max_distance, std::uint64_t seed, const ProgressCallback& progress,
                        const std::vector<TransferPart>* example_parts, ExampleSegments* segments) {
   detail::CancelFlag cancel(progress, "describing parts");
-  std::vector<std::pair<std::size_t, std::size_t>> groups;  // [begin, end) of each target
-  for (std::size_t i = 0; i < target_parts.size(); ++i)
-    if (groups.empty() || target_parts[i].mesh != target_parts[groups.back().first].mesh)
-      groups.push_back({i, i + 1});
-    else
-      groups.back().second = i + 1;
+  const auto groups = detail::parts_by_mesh(target_parts);
   std::vector<std::size_t> split;  // the groups of several parts
   for (std::size_t g = 0; g < groups.size(); ++g)
     if (groups[g].second - groups[g].first > 1) split.push_back(g);
@@ -451,30 +447,12 @@ int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& mat
     }
   }
   if (taken == 0) return 0;
-  std::vector<TransferPart> parts;
-  std::vector<PartDescriptor> descriptors;
-  std::vector<int> match;
-  std::vector<double> distance;
-  for (std::size_t g = 0; g < groups.size(); ++g) {
-    if (const int k = taken_as[g]; k >= 0) {
-      parts.push_back(std::move(wholes[k]));
-      descriptors.push_back(std::move(described[k]));
-      match.push_back(whole_match[k]);
-      distance.push_back(whole_distance[k]);
-      continue;
-    }
-    for (std::size_t i = groups[g].first; i < groups[g].second; ++i) {
-      parts.push_back(std::move(target_parts[i]));
-      descriptors.push_back(std::move(matches.target[i]));
-      match.push_back(matches.match[static_cast<Eigen::Index>(i)]);
-      distance.push_back(matches.distance[static_cast<Eigen::Index>(i)]);
-    }
-  }
-  target_parts = std::move(parts);
-  matches.target = std::move(descriptors);
-  matches.match = Eigen::Map<const VectorXi>(match.data(), static_cast<Eigen::Index>(match.size()));
-  matches.distance =
-      Eigen::Map<const VectorXd>(distance.data(), static_cast<Eigen::Index>(distance.size()));
+  std::vector<detail::PartRows> rows(groups.size());
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    if (const int k = taken_as[g]; k >= 0)
+      rows[g].push(std::move(wholes[k]), std::move(described[k]), whole_match[k],
+                   whole_distance[k]);
+  detail::replace_part_rows(target_parts, matches, groups, rows);
   return taken;
 }
 
