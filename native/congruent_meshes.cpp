@@ -959,7 +959,11 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
   };
   std::vector<Fit> fits;
   for (const auto& [score, start] : scored) {
-    const auto polished = polish_trimmed(start, target_surface, fine, limit);
+    // Polished on the 256 coarse points first: a map that stalls off the surface there is given
+    // up at an eighth of the cost, and the 2,000 points start from near their fixed point.
+    const auto rough = polish_trimmed(start, target_surface, coarse, limit);
+    if (!rough) continue;
+    const auto polished = polish_trimmed(*rough, target_surface, fine, limit);
     if (!polished) continue;
     const SimilarityTransform& t = *polished;
     const auto [forward, fe] = inliers(target_surface, t, src_pts, limit);
