@@ -5,9 +5,11 @@
 #include <CGAL/IO/io.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstddef>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -80,17 +82,111 @@ std::string colour_problem(const std::vector<double>& entries, std::size_t first
   return "";
 }
 
+/// The header as CGAL 5.5's operator>>(std::istream&, File_header_OFF&) reads it
+/// (File_header_OFF_impl.h, lines 239-396), step for step on the same kind of stream, up to the
+/// arithmetic it then does on the counts (lines 397-418).
+struct OffHeader {
+  bool binary = false;   // the second keyword is BINARY (line 332): counts from raw bytes follow
+  bool counted = false;  // every count was read and the stream is good: lines 402-418 run
+  bool off = true;       // OFF rather than SKEL: a third count (the halfedges' n_h) is read
+  long long vertices = 0, facets = 0, halfedges = 0;  // the ints read (facets >= 0)
+  std::streamoff offset = 0;                          // where the second keyword or counts begin
+};
+
+OffHeader scan_header(std::istream& in) {
+  OffHeader h;
+  char c = 0;
+  while ((in >> c) && c == '#') in >> CGAL::skip_until_EOL;
+  if (!in) return h;
+  // A keyword is its first character and the alphanumeric ones after it (std::isalnum, as
+  // CGAL calls it): "BINARY\x0e30" is BINARY.  Words are not split on whitespace.
+  constexpr std::size_t kMaxKeyword = 41;
+  const auto read_keyword = [&] {
+    std::string keyword(1, c);
+    while (keyword.size() < kMaxKeyword && in.get(c) && std::isalnum(c)) keyword += c;
+    return keyword;
+  };
+  const std::string keyword = read_keyword();
+  const auto digit = [](char k) { return k >= 0 && std::isdigit(k); };
+  if (keyword.size() < 2 || (digit(keyword[0]) && keyword[0] != '4') || digit(keyword[1]))
+    return h;  // "Missing header."
+  // Prefixes, each at most once and in this order: ST, C, N, 4, n (n: a dimension comes first).
+  std::size_t j = keyword.compare(0, 2, "ST") == 0 ? 2 : 0;
+  bool dimensional = false;
+  for (const char prefix : {'C', 'N', '4', 'n'}) {
+    if (j < keyword.size() && keyword[j] == prefix) {
+      ++j;
+      dimensional = prefix == 'n';
+    }
+  }
+  const std::string rest = keyword.substr(j);
+  if (rest != "OFF" && rest != "SKEL") return h;  // "neither OFF nor SKEL"
+  h.off = rest == "OFF";
+  in >> CGAL::skip_comment_OFF;
+  h.offset = in.tellg();
+  in >> c;
+  if (!digit(c)) {
+    h.binary = read_keyword() == "BINARY";
+    return h;  // binary, or "neither OFF nor SKEL"
+  }
+  in.putback(c);
+  int n = 0;
+  in >> n;
+  h.vertices = n;
+  if (dimensional) {  // the first count was the dimension
+    in >> n;
+    h.vertices = n;
+  }
+  in >> n;
+  if (n < 0) return h;  // "File contains < 0 facets."
+  h.facets = n;
+  if (h.off) {
+    in >> n;
+    h.halfedges = n;
+  }
+  h.counted = static_cast<bool>(in);
+  return h;
+}
+
+/// What CGAL's header parser would compute with undefined behaviour from h's counts, or "":
+/// set_halfedges(2 * n_h) in int (line 404), then, unless that count is plausible for V + F,
+/// int(double(V + F - 2 + 12) * 2.1) with V and F as std::size_t (line 415; V is negative in an
+/// nOFF file whose second count is).
+std::string count_problem(const OffHeader& h) {
+  constexpr long long kIntMax = std::numeric_limits<int>::max();
+  if (2 * h.halfedges > kIntMax || 2 * h.halfedges < -kIntMax - 1)
+    return "the header's third count " + std::to_string(h.halfedges) +
+           " is past what CGAL's OFF reader can double (2^30)";
+  const auto halfedges = static_cast<std::size_t>(static_cast<int>(2 * h.halfedges));
+  const auto vertices = static_cast<std::size_t>(h.vertices);
+  const auto faces = static_cast<std::size_t>(h.facets);
+  const double estimate = static_cast<double>(vertices + faces - 2 + 12) * 2.1;
+  const bool estimated = halfedges == 0 || static_cast<double>(halfedges) > estimate ||
+                         halfedges < (vertices + faces - 2) * 2;
+  if (estimated && !(estimate < kTwoTo31))
+    return "the header declares " + std::to_string(h.vertices) + " vertices and " +
+           std::to_string(h.facets) +
+           " faces, more than CGAL's OFF reader can count the halfedges of (2.1 (V + F + 10) < "
+           "2^31)";
+  return "";
+}
+
 }  // namespace
 
 std::string off_reader_problem(const std::string& path, std::uintmax_t size) {
   {
-    // CGAL 5.5's header parser sizes a binary file's halfedges as int(2.1 * (V + F)), undefined
-    // behaviour for counts past 2^30 read from any four bytes, before anything can check them:
-    // a binary header (BINARY among its first words) is refused before that parser runs.
-    std::ifstream words(path);
-    std::string word;
-    for (int k = 0; k < 4 && (words >> CGAL::skip_comment_OFF) && (words >> word); ++k)
-      if (word == "BINARY") return "line 1: binary OFF files are not read";
+    std::ifstream header_in(path);
+    const OffHeader header = scan_header(header_in);
+    const auto at = [&](std::streamoff offset, const std::string& what) {
+      return "line " + std::to_string(line_at(path, static_cast<std::uintmax_t>(offset))) + ": " +
+             what;
+    };
+    // A binary file's counts are any four bytes, and its vertices and faces are read unchecked.
+    if (header.binary) return at(header.offset, "binary OFF files are not read");
+    if (header.counted) {
+      if (const std::string problem = count_problem(header); !problem.empty())
+        return at(header.offset, problem);
+    }
   }
   std::ifstream in(path);  // as CGAL::IO::read_OFF opens it
   const CGAL::File_scanner_OFF scanner(in, false);

@@ -20,8 +20,11 @@ namespace light_transfer::detail {
 ///    never sets;
 ///  - a file that ends before its declared vertices or faces, or a vertex line with fewer
 ///    numbers than its coordinates (CGAL refuses these too; this names the line).
-/// A binary OFF file (BINARY among the header's first words) is refused before CGAL's header
-/// parser runs: it computes int(2.1 * (V + F)) from the file's counts (undefined behaviour).
+/// Before any of that, the header is read as CGAL's header parser reads it (keywords are runs of
+/// std::isalnum characters, so "OFF\nBINARY\x0e30" is binary) and refused where that parser
+/// would compute with undefined behaviour: a binary file (its counts are any four bytes), a third
+/// count past +-2^30 (doubled as an int), or counts for which int(2.1 * (V + F + 10)) overflows
+/// (V + F past about 1.02e9, or a negative vertex count in an nOFF file).
 /// @param[in] path  any file: one CGAL does not take for OFF gives "".
 /// @param[in] size  the file's size in bytes: counts the size cannot hold are left to the
 ///            caller's allocation bound ("").

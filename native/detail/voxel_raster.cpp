@@ -1,4 +1,5 @@
-// Exact shell rasterization: slabs of the lattice, columns along each triangle's steepest axis.
+// Exact shell rasterization: slabs of the lattice, columns along each triangle's steepest axis,
+// each triangle clipped to the reach of its slab and column.
 #include "detail/voxel_raster.h"
 
 #include <openvdb/math/Proximity.h>
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <limits>
 #include <tuple>
+#include <utility>
 
 namespace light_transfer::detail {
 namespace {
@@ -19,11 +21,11 @@ using openvdb::math::Vec3d;
 
 /// A triangle as the rasterizer needs it.
 struct Triangle {
-  Vec3d a, b, c;   ///< world units.
-  Vec3d lo, hi;    ///< bounding box, voxel units.
-  Vec3d anchor;    ///< a, voxel units.
-  Vec3d normal;    ///< unit normal.
-  int column = 2;  ///< axis (1 or 2) along which a slab's columns run.
+  Vec3d a, b, c;                 ///< world units.
+  Vec3d lo, hi;                  ///< bounding box, voxel units.
+  std::array<Vec3d, 3> corners;  ///< a, b, c in voxel units.
+  Vec3d normal;                  ///< unit normal.
+  int column = 2;                ///< axis (1 or 2) along which a slab's columns run.
 };
 
 /// A point of one slab within the radius of one triangle.
@@ -32,8 +34,14 @@ struct Candidate {
   double d2;
 };
 
-/// Below this share of the unit normal on the column axis, columns take the box's whole range
-/// rather than the plane's interval (which would be longer).
+/// A convex polygon, voxel units: a triangle cut by at most two slabs (two planes each).
+struct Polygon {
+  std::array<Vec3d, 8> corners;
+  int size = 0;
+};
+
+/// Below this share of the unit normal on the column axis, columns take the clipped polygon's
+/// whole range rather than the plane's interval (which would be longer).
 constexpr double kSteepEnough = 0.05;
 /// A slab whose (j, k) box has at most this many cells keeps its nearest triangles in a dense
 /// array (1.5 MB per thread); a larger one sorts its candidates.
@@ -45,44 +53,96 @@ Triangle prepare(const MatrixX3d& V, const std::array<int, 3>& tri, double h) {
   t.a = vec(tri[0]);
   t.b = vec(tri[1]);
   t.c = vec(tri[2]);
+  t.corners = {t.a / h, t.b / h, t.c / h};
   for (int d = 0; d < 3; ++d) {
     t.lo[d] = std::min({t.a[d], t.b[d], t.c[d]}) / h;
     t.hi[d] = std::max({t.a[d], t.b[d], t.c[d]}) / h;
   }
-  t.anchor = t.a / h;
   t.normal = (t.b - t.a).cross(t.c - t.a);
   t.normal.normalize();
   t.column = std::abs(t.normal[2]) >= std::abs(t.normal[1]) ? 2 : 1;
   return t;
 }
 
+/// The part of `in` on the side of the plane p[axis] = bound where sign * (p[axis] - bound) <= 0
+/// (Sutherland-Hodgman).  A cut corner lies on its edge, its other coordinates within the edge's
+/// range up to rounding, which the radius' padding covers.
+Polygon clip_side(const Polygon& in, int axis, double bound, double sign) {
+  Polygon out;
+  for (int q = 0; q < in.size; ++q) {
+    const Vec3d& p0 = in.corners[static_cast<std::size_t>(q)];
+    const Vec3d& p1 = in.corners[static_cast<std::size_t>((q + 1) % in.size)];
+    const bool in0 = sign * (p0[axis] - bound) <= 0.0, in1 = sign * (p1[axis] - bound) <= 0.0;
+    if (in0) out.corners[static_cast<std::size_t>(out.size++)] = p0;
+    if (in0 != in1) {
+      const double f = (bound - p0[axis]) / (p1[axis] - p0[axis]);  // in [0, 1]: opposite sides
+      Vec3d cut = p0 + (p1 - p0) * f;
+      cut[axis] = bound;
+      out.corners[static_cast<std::size_t>(out.size++)] = cut;
+    }
+  }
+  return out;
+}
+
+/// The part of `in` with lo <= p[axis] <= hi.
+Polygon clip(const Polygon& in, int axis, double lo, double hi) {
+  return clip_side(clip_side(in, axis, lo, -1.0), axis, hi, 1.0);
+}
+
+/// The part of t within `radius` of the plane x = i, the only part a point of slab i can be
+/// within the radius of.
+Polygon slab_polygon(const Triangle& t, double x, double radius) {
+  Polygon p;
+  p.size = 3;
+  std::copy(t.corners.begin(), t.corners.end(), p.corners.begin());
+  return clip(p, 0, x - radius, x + radius);
+}
+
+/// The lattice range [first, last] within `radius` of p's range on `axis` (empty: first > last).
+std::pair<std::int64_t, std::int64_t> grown_range(const Polygon& p, int axis, double radius) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (int q = 0; q < p.size; ++q) {
+    lo = std::min(lo, p.corners[static_cast<std::size_t>(q)][axis]);
+    hi = std::max(hi, p.corners[static_cast<std::size_t>(q)][axis]);
+  }
+  if (p.size == 0) return {1, 0};
+  return {static_cast<std::int64_t>(std::ceil(lo - radius)),
+          static_cast<std::int64_t>(std::floor(hi + radius))};
+}
+
 /// The candidates of slab i from triangle t: every lattice point of the slab within the radius
-/// (voxel units, padded) of t's plane and box, tested exactly; emit(j, k, d2) for each.
+/// (voxel units, padded) of t, tested exactly; emit(j, k, d2) for each; `tests` counts the tests.
+/// A point within the radius of t is within it of t's part in the slab's reach (slab_polygon),
+/// and of that part's piece within the radius of its o line: each o line takes that piece's c
+/// range grown by the radius, cut to the plane's interval where the plane is steep along c.  The
+/// work is then about the points within the radius of t, whatever t's shape (a needle along any
+/// direction walks a few points per voxel of its length).
 template <class Emit>
 void slab_candidates(const Triangle& t, std::int32_t i, double h, double radius, double max_d2,
-                     const Emit& emit) {
+                     std::uint64_t& tests, const Emit& emit) {
   const int c = t.column, o = 3 - c;  // column axis and the other in-slab axis
   const auto first = [](double v) { return static_cast<std::int64_t>(std::ceil(v)); };
   const auto last = [](double v) { return static_cast<std::int64_t>(std::floor(v)); };
-  const std::int64_t o0 = first(t.lo[o] - radius), o1 = last(t.hi[o] + radius);
-  const std::int64_t c0_box = first(t.lo[c] - radius), c1_box = last(t.hi[c] + radius);
+  const double x = static_cast<double>(i);
+  const Polygon in_slab = slab_polygon(t, x, radius);
+  const auto [o0, o1] = grown_range(in_slab, o, radius);
   const double nc = t.normal[c];
   const bool steep = std::abs(nc) >= kSteepEnough;
-  const double x = static_cast<double>(i);
-  const double along_x = t.normal[0] * (x - t.anchor[0]);
+  const double along_x = t.normal[0] * (x - t.corners[0][0]);
   Vec3d p(x * h, 0.0, 0.0), uvw;
   for (std::int64_t ov = o0; ov <= o1; ++ov) {
-    std::int64_t c0 = c0_box, c1 = c1_box;
+    const double at = static_cast<double>(ov);
+    auto [c0, c1] = grown_range(clip(in_slab, o, at - radius, at + radius), c, radius);
     if (steep) {  // |n . (P - A)| <= radius: an interval of the column
-      const double mid =
-          t.anchor[c] - (along_x + t.normal[o] * (static_cast<double>(ov) - t.anchor[o])) / nc;
+      const double mid = t.corners[0][c] - (along_x + t.normal[o] * (at - t.corners[0][o])) / nc;
       const double half = radius / std::abs(nc);
       c0 = std::max(c0, first(mid - half));
       c1 = std::min(c1, last(mid + half));
     }
-    p[o] = static_cast<double>(ov) * h;
+    p[o] = at * h;
     for (std::int64_t cv = c0; cv <= c1; ++cv) {
       p[c] = static_cast<double>(cv) * h;
+      ++tests;
       const double d2 =
           (openvdb::math::closestPointOnTriangleToPoint(t.a, t.b, t.c, p, uvw) - p).lengthSqr();
       if (!(d2 <= max_d2)) continue;
@@ -98,7 +158,7 @@ std::vector<ShellVoxel> rasterize_shell(const MatrixX3d& V,
                                         const std::vector<std::array<int, 3>>& tris, double h,
                                         double max_squared_distance,
                                         const ProgressCallback& progress, double fraction_lo,
-                                        double fraction_hi) {
+                                        double fraction_hi, std::uint64_t* point_tests) {
   const std::string stage = "voxelize: distance field";
   report_progress(progress, fraction_lo, stage);
   const std::size_t n = tris.size();
@@ -137,6 +197,7 @@ std::vector<ShellVoxel> rasterize_shell(const MatrixX3d& V,
     std::vector<Candidate> candidates;  // sparse slabs
     std::vector<double> d2;             // dense slabs: per (j, k) cell, the nearest so far
     std::vector<std::int32_t> nearest;
+    std::uint64_t tests = 0;  // closest-point tests made
   };
   tbb::enumerable_thread_specific<Scratch> scratch;
   const auto run_slab = [&](std::size_t s) {
@@ -146,14 +207,18 @@ std::vector<ShellVoxel> rasterize_shell(const MatrixX3d& V,
     const auto triangle_at = [&](std::size_t p) {
       return static_cast<std::int32_t>(pairs[p] & 0xffffffffu);
     };
-    // The slab's (j, k) box: the union of its triangles' grown boxes.
+    // The slab's (j, k) box: the union of its triangles' parts in its reach, grown.
     std::int64_t j0 = std::numeric_limits<std::int64_t>::max(), k0 = j0, j1 = -j0, k1 = -j0;
     for (std::size_t p = slab_begin[s]; p < slab_begin[s + 1]; ++p) {
-      const Triangle& t = info[static_cast<std::size_t>(triangle_at(p))];
-      j0 = std::min(j0, static_cast<std::int64_t>(std::ceil(t.lo[1] - radius)));
-      k0 = std::min(k0, static_cast<std::int64_t>(std::ceil(t.lo[2] - radius)));
-      j1 = std::max(j1, static_cast<std::int64_t>(std::floor(t.hi[1] + radius)));
-      k1 = std::max(k1, static_cast<std::int64_t>(std::floor(t.hi[2] + radius)));
+      const Polygon part = slab_polygon(info[static_cast<std::size_t>(triangle_at(p))],
+                                        static_cast<double>(i), radius);
+      if (part.size == 0) continue;
+      const auto [jp0, jp1] = grown_range(part, 1, radius);
+      const auto [kp0, kp1] = grown_range(part, 2, radius);
+      j0 = std::min(j0, jp0);
+      j1 = std::max(j1, jp1);
+      k0 = std::min(k0, kp0);
+      k1 = std::max(k1, kp1);
     }
     std::vector<ShellVoxel>& out = found[s];
     const std::int64_t nj = j1 - j0 + 1, nk = k1 - k0 + 1;
@@ -165,7 +230,7 @@ std::vector<ShellVoxel> rasterize_shell(const MatrixX3d& V,
       for (std::size_t p = slab_begin[s]; p < slab_begin[s + 1]; ++p) {
         const std::int32_t t = triangle_at(p);
         slab_candidates(info[static_cast<std::size_t>(t)], i, h, radius, max_squared_distance,
-                        [&](std::int32_t j, std::int32_t k, double d2) {
+                        work.tests, [&](std::int32_t j, std::int32_t k, double d2) {
                           const auto cell = static_cast<std::size_t>((j - j0) * nk + (k - k0));
                           if (d2 < work.d2[cell]) {
                             work.d2[cell] = d2;
@@ -186,7 +251,7 @@ std::vector<ShellVoxel> rasterize_shell(const MatrixX3d& V,
     for (std::size_t p = slab_begin[s]; p < slab_begin[s + 1]; ++p) {
       const std::int32_t t = triangle_at(p);
       slab_candidates(info[static_cast<std::size_t>(t)], i, h, radius, max_squared_distance,
-                      [&](std::int32_t j, std::int32_t k, double d2) {
+                      work.tests, [&](std::int32_t j, std::int32_t k, double d2) {
                         cand.push_back({j, k, t, d2});
                       });
     }
@@ -215,6 +280,10 @@ std::vector<ShellVoxel> rasterize_shell(const MatrixX3d& V,
     s0 = s1;
   }
   std::vector<std::uint64_t>().swap(pairs);
+  if (point_tests != nullptr) {
+    *point_tests = 0;
+    for (const Scratch& work : scratch) *point_tests += work.tests;
+  }
   std::size_t total = 0;
   for (const auto& f : found) total += f.size();
   std::vector<ShellVoxel> out;

@@ -292,6 +292,49 @@ TEST(MeshIo, OffColoursAndTexturesCgalCannotReadAreRefused) {
             1);
 }
 
+// Found by CI's tests/fuzz/fuzz_read_off (corpus/read_off/crash-binary-keyword-ends-at-a-control-
+// character): CGAL's OFF header parser reads a keyword as a run of alphanumeric characters, so
+// "BINARY\x0e30" is BINARY to it while the guard, splitting on whitespace, saw "BINARY\x0e30" and
+// let it through; CGAL then computed int(2.1 * (V + F + 10)) from four raw bytes (UBSan,
+// File_header_OFF_impl.h:415).  The same line is reached from ASCII counts (V + F past about
+// 1.02e9, a negative vertex count in nOFF), and line 404 doubles the third count as an int.
+TEST(MeshIo, OffHeadersCgalWouldCountWithUndefinedBehaviourAreRefused) {
+  const std::string found =
+      std::string("OFF\nBINARY\x0e") + "30 \n0  100\n0\n\xff\xff\xff\xff\xff\xff";
+  expect_refusal(write_temp("binary_control.off", found),
+                 {"line 2: binary OFF files are not read"});
+  std::string binary = "OFF BINARY\n";
+  binary.append("\x7f\xff\xff\xff\x00\x00\x00\x01\x00\x00\x00\x00", 12);
+  expect_refusal(write_temp("binary.off", binary), {"line 1: binary OFF files are not read"});
+  expect_refusal(write_temp("binary_comment.off", "# a comment\nCOFF\n\n  BINARY\n"),
+                 {"line 4: binary OFF files are not read"});
+  expect_refusal(write_temp("huge_counts.off", "OFF\n600000000 600000000 0\n0 0 0\n"),
+                 {"line 2: the header declares 600000000 vertices and 600000000 faces"});
+  expect_refusal(write_temp("huge_skel.off", "SKEL\n2000000000 5\n0 0 0\n"),
+                 {"line 2: the header declares 2000000000 vertices and 5 faces"});
+  expect_refusal(write_temp("negative_nd.off", "nOFF 3\n-1000 1 0\n0 0 0\n"),
+                 {"line 1: the header declares -1000 vertices and 1 faces"});
+  expect_refusal(write_temp("huge_third.off", "OFF\n3 1 1500000000\n0 0 0\n1 0 0\n0 1 0\n"),
+                 {"line 2: the header's third count 1500000000"});
+  expect_refusal(write_temp("negative_third.off", "OFF\n3 1 -1073741825\n0 0 0\n"),
+                 {"the header's third count -1073741825"});
+  // Just below the bound the header is CGAL's to count (and the file too short for its vertices);
+  // a plausible third count keeps CGAL from estimating at all.
+  for (const char* header : {"OFF\n1022611250 0 0\n0 0 0\n", "OFF\n1050000000 0 1060000000\n"}) {
+    try {
+      lt::read_mesh_file(write_temp("near_bound.off", header));
+      ADD_FAILURE() << header;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).find("header"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(lt::read_mesh_file(write_temp("third_count.off",
+                                          "OFF\n3 1 1073741823\n0 0 0\n1 0 0\n"
+                                          "0 1 0\n3 0 1 2\n"))
+                .mesh.F.rows(),
+            1);
+}
+
 // Found by tests/fuzz/fuzz_read_ply (corpus/read_ply/crash-ply-3.5gb-allocation): a property of an
 // unknown type ("property \xff..."), which CGAL's header parser skips, stopped the list-count
 // guard, so a 32-bit list count behind it made CGAL ask for gigabytes before failing.

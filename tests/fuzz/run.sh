@@ -4,8 +4,14 @@
 # invariant, and shows its report and the input (saved as build-asan/fuzz-out/<target>/crash-*).
 #   tests/fuzz/run.sh [SECONDS [TARGET...]]    default: 25 s each, every target
 # Targets: read_obj read_off read_ply read_stl intake segmentation voxelize transfer (libFuzzer,
-# C++) and lights_json (atheris, Python).  New inputs found go to build-asan/fuzz-out/<target>/
-# (not into the committed corpus); libFuzzer's own flags may follow in FUZZ_FLAGS.
+# C++) and lights_json (atheris, Python).  libFuzzer's own flags may follow in FUZZ_FLAGS.
+# FUZZ_SEED: the mutations' seed.  By default a fixed one (CI's): each target then starts from
+# the committed corpus alone and mutates in the same order on every run, so the verdict depends
+# on the code, not on chance (a faster machine only goes further along the same sequence).
+# FUZZ_SEED=random explores: a new seed each run (printed), and the inputs found by earlier
+# random runs are kept and fuzzed on from.  FUZZ_SEED=N runs seed N from the corpus alone.
+# New inputs go to build-asan/fuzz-out/<target>/new/ (not into the committed corpus), a failing
+# one to build-asan/fuzz-out/<target>/crash-* (or timeout-*, leak-*, oom-*).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 build="${LIGHT_TRANSFER_BUILD:-$root/build}-asan"
@@ -15,12 +21,19 @@ targets=("$@")
 [ ${#targets[@]} -gt 0 ] ||
   targets=(read_obj read_off read_ply read_stl intake segmentation voxelize transfer lights_json)
 out="$build/fuzz-out"
+seed="${FUZZ_SEED:-1}"
+[ "$seed" = random ] || [[ "$seed" =~ ^[0-9]+$ && "$seed" -gt 0 ]] ||
+  { echo "fuzz: FUZZ_SEED must be a positive integer or 'random' (got '$seed')" >&2; exit 2; }
 status=0
 for target in "${targets[@]}"; do
-  mkdir -p "$out/$target"
+  # A fixed seed fuzzes from the committed corpus only: the same run as CI's.
+  [ "$seed" = random ] || rm -rf "$out/$target/new"
+  mkdir -p "$out/$target/new"
   corpus="$root/tests/fuzz/corpus/$target"
   # -timeout: one input running longer is a hang; -rss_limit_mb / -malloc_limit_mb: a blow-up.
+  # -seed=0 is libFuzzer's random seed.
   flags=(-max_total_time="$seconds" -timeout=10 -rss_limit_mb=2560 -malloc_limit_mb=2048
+         -seed="$([ "$seed" = random ] && echo 0 || echo "$seed")"
          -artifact_prefix="$out/$target/" -print_final_stats=1 ${FUZZ_FLAGS:-})
   if [ "$target" = lights_json ]; then
     cmd=(python3 "$root/tests/fuzz/fuzz_lights_json.py" -dict="$root/tests/fuzz/lights_json.dict")
@@ -29,12 +42,20 @@ for target in "${targets[@]}"; do
     [ -x "${cmd[0]}" ] || { echo "fuzz: ${cmd[0]} is not built (./run.sh test builds it)" >&2; exit 1; }
   fi
   start=$(date +%s)
-  if "${cmd[@]}" "${flags[@]}" "$out/$target" "$corpus" >"$out/$target.log" 2>&1; then
+  if "${cmd[@]}" "${flags[@]}" "$out/$target/new" "$corpus" >"$out/$target.log" 2>&1; then
+    ok=1
+  else
+    ok=0
+  fi
+  used=$(sed -n 's/^INFO: Seed: *//p' "$out/$target.log" | head -1)
+  if [ $ok = 1 ]; then
     runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$out/$target.log" | tail -1)
-    echo "fuzz: $target: ${runs:-?} inputs in $(( $(date +%s) - start )) s, nothing found" >&2
+    echo "fuzz: $target: ${runs:-?} inputs in $(( $(date +%s) - start )) s (seed ${used:-?})," \
+      "nothing found" >&2
   else
     status=1
-    echo "fuzz: $target FOUND A PROBLEM (log: $out/$target.log):" >&2
+    echo "fuzz: $target FOUND A PROBLEM, seed ${used:-?} (log: $out/$target.log; run" \
+      "${cmd[*]} on the input file named below to replay it):" >&2
     grep -v '^INFO: Instrumenting' "$out/$target.log" | tail -60 >&2
   fi
 done
