@@ -26,6 +26,7 @@ struct Triangle {
   std::array<Vec3d, 3> corners;  ///< a, b, c in voxel units.
   Vec3d normal;                  ///< unit normal.
   int column = 2;                ///< axis (1 or 2) along which a slab's columns run.
+  bool clip = false;             ///< clipped to each slab (wider than kClipWiderThan).
 };
 
 /// A point of one slab within the radius of one triangle.
@@ -34,15 +35,23 @@ struct Candidate {
   double d2;
 };
 
-/// A convex polygon, voxel units: a triangle cut by at most two slabs (two planes each).
+/// A convex polygon, voxel units: a triangle cut by the two planes of a slab (at most 5 corners:
+/// each plane adds at most one, the cut corners lying exactly on it).
 struct Polygon {
-  std::array<Vec3d, 8> corners;
+  std::array<Vec3d, 5> corners;
   int size = 0;
 };
 
 /// Below this share of the unit normal on the column axis, columns take the clipped polygon's
 /// whole range rather than the plane's interval (which would be longer).
 constexpr double kSteepEnough = 0.05;
+/// A triangle at most this many voxels across on both in-slab axes takes its box's ranges in
+/// every slab (a constant work per slab: clipping would cost more than it saves); a wider one is
+/// clipped to each slab's reach, so that a long one's work grows with its length, not its square.
+constexpr double kClipWiderThan = 4.0;
+/// Where the plane's interval of a column is longer than this (voxels), a clipped triangle's
+/// columns also take the range of its part within the radius of their line.
+constexpr double kLongPlaneInterval = 4.0;
 /// A slab whose (j, k) box has at most this many cells keeps its nearest triangles in a dense
 /// array (1.5 MB per thread); a larger one sorts its candidates.
 constexpr std::int64_t kDenseCells = std::int64_t{1} << 17;
@@ -61,20 +70,24 @@ Triangle prepare(const MatrixX3d& V, const std::array<int, 3>& tri, double h) {
   t.normal = (t.b - t.a).cross(t.c - t.a);
   t.normal.normalize();
   t.column = std::abs(t.normal[2]) >= std::abs(t.normal[1]) ? 2 : 1;
+  t.clip = std::max(t.hi[1] - t.lo[1], t.hi[2] - t.lo[2]) > kClipWiderThan;
   return t;
 }
 
 /// The part of `in` on the side of the plane p[axis] = bound where sign * (p[axis] - bound) <= 0
-/// (Sutherland-Hodgman).  A cut corner lies on its edge, its other coordinates within the edge's
-/// range up to rounding, which the radius' padding covers.
+/// (Sutherland-Hodgman).  A cut corner lies on its edge, exactly on the plane, its other
+/// coordinates within the edge's range up to rounding, which the radius' padding covers.
 Polygon clip_side(const Polygon& in, int axis, double bound, double sign) {
   Polygon out;
   for (int q = 0; q < in.size; ++q) {
     const Vec3d& p0 = in.corners[static_cast<std::size_t>(q)];
     const Vec3d& p1 = in.corners[static_cast<std::size_t>((q + 1) % in.size)];
     const bool in0 = sign * (p0[axis] - bound) <= 0.0, in1 = sign * (p1[axis] - bound) <= 0.0;
+    // At most two sign changes around a triangle, and a cut corner is inside the second plane:
+    // never more corners than the array holds.
+    if (out.size == static_cast<int>(out.corners.size())) break;
     if (in0) out.corners[static_cast<std::size_t>(out.size++)] = p0;
-    if (in0 != in1) {
+    if (in0 != in1 && out.size < static_cast<int>(out.corners.size())) {
       const double f = (bound - p0[axis]) / (p1[axis] - p0[axis]);  // in [0, 1]: opposite sides
       Vec3d cut = p0 + (p1 - p0) * f;
       cut[axis] = bound;
@@ -84,39 +97,78 @@ Polygon clip_side(const Polygon& in, int axis, double bound, double sign) {
   return out;
 }
 
-/// The part of `in` with lo <= p[axis] <= hi.
-Polygon clip(const Polygon& in, int axis, double lo, double hi) {
-  return clip_side(clip_side(in, axis, lo, -1.0), axis, hi, 1.0);
-}
-
 /// The part of t within `radius` of the plane x = i, the only part a point of slab i can be
 /// within the radius of.
 Polygon slab_polygon(const Triangle& t, double x, double radius) {
   Polygon p;
   p.size = 3;
   std::copy(t.corners.begin(), t.corners.end(), p.corners.begin());
-  return clip(p, 0, x - radius, x + radius);
+  return clip_side(clip_side(p, 0, x - radius, -1.0), 0, x + radius, 1.0);
 }
 
-/// The lattice range [first, last] within `radius` of p's range on `axis` (empty: first > last).
-std::pair<std::int64_t, std::int64_t> grown_range(const Polygon& p, int axis, double radius) {
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+/// The lattice range [first, last] (empty: first > last) within `radius` of the part of p with
+/// lo <= q[cut] <= hi, on `axis`: the range of p's edges clipped to that band, whose ends are the
+/// band part's corners.
+std::pair<std::int64_t, std::int64_t> grown_range(
+    const Polygon& p, int axis, double radius, int cut = 0,
+    double lo = -std::numeric_limits<double>::infinity(),
+    double hi = std::numeric_limits<double>::infinity()) {
+  double least = std::numeric_limits<double>::infinity(), most = -least;
   for (int q = 0; q < p.size; ++q) {
-    lo = std::min(lo, p.corners[static_cast<std::size_t>(q)][axis]);
-    hi = std::max(hi, p.corners[static_cast<std::size_t>(q)][axis]);
+    const Vec3d& p0 = p.corners[static_cast<std::size_t>(q)];
+    const Vec3d& p1 = p.corners[static_cast<std::size_t>((q + 1) % p.size)];
+    double f0 = 0.0, f1 = 1.0;  // the edge's part within the band, as fractions of it
+    const double run = p1[cut] - p0[cut];
+    if (run == 0.0) {
+      if (!(p0[cut] >= lo && p0[cut] <= hi)) continue;
+    } else {
+      double fa = (lo - p0[cut]) / run, fb = (hi - p0[cut]) / run;
+      if (fa > fb) std::swap(fa, fb);
+      f0 = std::max(f0, fa);
+      f1 = std::min(f1, fb);
+      if (f0 > f1) continue;
+    }
+    for (const double f : {f0, f1}) {
+      const double v = f == 0.0   ? p0[axis]
+                       : f == 1.0 ? p1[axis]
+                                  : p0[axis] + (p1[axis] - p0[axis]) * f;
+      least = std::min(least, v);
+      most = std::max(most, v);
+    }
   }
-  if (p.size == 0) return {1, 0};
-  return {static_cast<std::int64_t>(std::ceil(lo - radius)),
-          static_cast<std::int64_t>(std::floor(hi + radius))};
+  if (!(least <= most)) return {1, 0};
+  return {static_cast<std::int64_t>(std::ceil(least - radius)),
+          static_cast<std::int64_t>(std::floor(most + radius))};
+}
+
+/// Triangle t's reach in slab x: its part there (clipped triangles only) and the lattice ranges
+/// on the two in-slab axes within the radius of that part (of t's box when not clipped).
+struct SlabReach {
+  Polygon part;
+  std::array<std::pair<std::int64_t, std::int64_t>, 3> range{};  // [1] and [2]
+};
+
+SlabReach slab_reach(const Triangle& t, double x, double radius) {
+  SlabReach r;
+  if (t.clip) r.part = slab_polygon(t, x, radius);
+  for (int d = 1; d < 3; ++d) {
+    r.range[static_cast<std::size_t>(d)] =
+        t.clip ? grown_range(r.part, d, radius)
+               : std::pair{static_cast<std::int64_t>(std::ceil(t.lo[d] - radius)),
+                           static_cast<std::int64_t>(std::floor(t.hi[d] + radius))};
+  }
+  return r;
 }
 
 /// The candidates of slab i from triangle t: every lattice point of the slab within the radius
 /// (voxel units, padded) of t, tested exactly; emit(j, k, d2) for each; `tests` counts the tests.
 /// A point within the radius of t is within it of t's part in the slab's reach (slab_polygon),
-/// and of that part's piece within the radius of its o line: each o line takes that piece's c
-/// range grown by the radius, cut to the plane's interval where the plane is steep along c.  The
-/// work is then about the points within the radius of t, whatever t's shape (a needle along any
-/// direction walks a few points per voxel of its length).
+/// and of that part's piece within the radius of its o line.  A clipped t's o range is its part's,
+/// grown by the radius, and each o line takes the c range of its piece where the plane's interval
+/// is long or missing (the plane nearly parallel to c); every line's range is cut to the plane's
+/// interval where the plane is steep along c.  The work is then about the points within the
+/// radius of t, whatever t's shape (a needle along any direction walks a few points per voxel of
+/// its length).
 template <class Emit>
 void slab_candidates(const Triangle& t, std::int32_t i, double h, double radius, double max_d2,
                      std::uint64_t& tests, const Emit& emit) {
@@ -124,18 +176,21 @@ void slab_candidates(const Triangle& t, std::int32_t i, double h, double radius,
   const auto first = [](double v) { return static_cast<std::int64_t>(std::ceil(v)); };
   const auto last = [](double v) { return static_cast<std::int64_t>(std::floor(v)); };
   const double x = static_cast<double>(i);
-  const Polygon in_slab = slab_polygon(t, x, radius);
-  const auto [o0, o1] = grown_range(in_slab, o, radius);
+  const SlabReach reach = slab_reach(t, x, radius);
+  const auto [o0, o1] = reach.range[static_cast<std::size_t>(o)];
+  const auto slab_c = reach.range[static_cast<std::size_t>(c)];
   const double nc = t.normal[c];
   const bool steep = std::abs(nc) >= kSteepEnough;
+  const double half = radius / std::abs(nc);
+  const bool per_line = t.clip && !(steep && 2.0 * half <= kLongPlaneInterval);
   const double along_x = t.normal[0] * (x - t.corners[0][0]);
   Vec3d p(x * h, 0.0, 0.0), uvw;
   for (std::int64_t ov = o0; ov <= o1; ++ov) {
     const double at = static_cast<double>(ov);
-    auto [c0, c1] = grown_range(clip(in_slab, o, at - radius, at + radius), c, radius);
+    auto [c0, c1] =
+        per_line ? grown_range(reach.part, c, radius, o, at - radius, at + radius) : slab_c;
     if (steep) {  // |n . (P - A)| <= radius: an interval of the column
       const double mid = t.corners[0][c] - (along_x + t.normal[o] * (at - t.corners[0][o])) / nc;
-      const double half = radius / std::abs(nc);
       c0 = std::max(c0, first(mid - half));
       c1 = std::min(c1, last(mid + half));
     }
@@ -210,11 +265,11 @@ std::vector<ShellVoxel> rasterize_shell(const MatrixX3d& V,
     // The slab's (j, k) box: the union of its triangles' parts in its reach, grown.
     std::int64_t j0 = std::numeric_limits<std::int64_t>::max(), k0 = j0, j1 = -j0, k1 = -j0;
     for (std::size_t p = slab_begin[s]; p < slab_begin[s + 1]; ++p) {
-      const Polygon part = slab_polygon(info[static_cast<std::size_t>(triangle_at(p))],
-                                        static_cast<double>(i), radius);
-      if (part.size == 0) continue;
-      const auto [jp0, jp1] = grown_range(part, 1, radius);
-      const auto [kp0, kp1] = grown_range(part, 2, radius);
+      const SlabReach reach = slab_reach(info[static_cast<std::size_t>(triangle_at(p))],
+                                         static_cast<double>(i), radius);
+      const auto [jp0, jp1] = reach.range[1];
+      const auto [kp0, kp1] = reach.range[2];
+      if (jp0 > jp1 || kp0 > kp1) continue;
       j0 = std::min(j0, jp0);
       j1 = std::max(j1, jp1);
       k0 = std::min(k0, kp0);

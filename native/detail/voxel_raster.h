@@ -21,9 +21,10 @@ struct ShellVoxel {
 /// same distance.  Distances are OpenVDB's closestPointOnTriangleToPoint in double precision, so
 /// the result is exact up to that rounding.  The lattice is cut into x-slabs (one i each); every
 /// triangle is taken to the slabs its box (grown by the radius) meets, clipped to the slab's reach
-/// (|x - i| <= radius), and within the slab to the columns along its steepest remaining axis: each
-/// column takes the range of the clipped part within the radius of its line, cut to the interval
-/// where the points are within the radius of the triangle's plane; each slab keeps the nearest per
+/// (|x - i| <= radius) when it is more than 4 voxels across in y or z, and within the slab to the
+/// columns along its steepest remaining axis: each column takes the range of the clipped part
+/// within the radius of its line (or the box's, for a small triangle), cut to the interval where
+/// the points are within the radius of the triangle's plane; each slab keeps the nearest per
 /// (j, k) in a dense array over its box (at most 2^17 cells) or sorts its candidates.  Work is
 /// about the number of (voxel, triangle within the radius) pairs, for any triangle shape (a
 /// needle too); memory the voxels plus one slab's array or candidates per thread.  Output sorted
