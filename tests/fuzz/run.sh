@@ -10,6 +10,7 @@
 # on the code, not on chance (a faster machine only goes further along the same sequence).
 # FUZZ_SEED=random explores: a new seed each run (printed), and the inputs found by earlier
 # random runs are kept and fuzzed on from.  FUZZ_SEED=N runs seed N from the corpus alone.
+# FUZZ_TIMEOUT: seconds of wall clock after which one input is a hang (default 10; transfer 3x).
 # New inputs go to build-asan/fuzz-out/<target>/new/ (not into the committed corpus), a failing
 # one to build-asan/fuzz-out/<target>/crash-* (or timeout-*, leak-*, oom-*).
 set -euo pipefail
@@ -24,15 +25,21 @@ out="$build/fuzz-out"
 seed="${FUZZ_SEED:-1}"
 [ "$seed" = random ] || [[ "$seed" =~ ^[0-9]+$ && "$seed" -gt 0 ]] ||
   { echo "fuzz: FUZZ_SEED must be a positive integer or 'random' (got '$seed')" >&2; exit 2; }
+[[ "${FUZZ_TIMEOUT:-10}" =~ ^[0-9]+$ && "${FUZZ_TIMEOUT:-10}" -gt 0 ]] ||
+  { echo "fuzz: FUZZ_TIMEOUT must be a positive number of seconds (got '$FUZZ_TIMEOUT')" >&2; exit 2; }
 status=0
 for target in "${targets[@]}"; do
   # A fixed seed fuzzes from the committed corpus only: the same run as CI's.
   [ "$seed" = random ] || rm -rf "$out/$target/new"
   mkdir -p "$out/$target/new"
   corpus="$root/tests/fuzz/corpus/$target"
-  # -timeout: one input running longer is a hang; -rss_limit_mb / -malloc_limit_mb: a blow-up.
-  # -seed=0 is libFuzzer's random seed.
-  flags=(-max_total_time="$seconds" -timeout=10 -rss_limit_mb=2560 -malloc_limit_mb=2048
+  # -timeout: one input running longer (wall clock) is a hang; -rss_limit_mb / -malloc_limit_mb:
+  # a blow-up.  -seed=0 is libFuzzer's random seed.  A whole transfer is the heaviest input (CI's
+  # idle run: its 12 seeds and 4 more in 17 s; here, at load 11 on the 2 cores and nice 15, one
+  # seed took 48 s): its bound is 3 x FUZZ_TIMEOUT (default 10 s; raise it on a loaded machine).
+  hang="${FUZZ_TIMEOUT:-10}"
+  [ "$target" != transfer ] || hang=$((3 * hang))
+  flags=(-max_total_time="$seconds" -timeout="$hang" -rss_limit_mb=2560 -malloc_limit_mb=2048
          -seed="$([ "$seed" = random ] && echo 0 || echo "$seed")"
          -artifact_prefix="$out/$target/" -print_final_stats=1 ${FUZZ_FLAGS:-})
   if [ "$target" = lights_json ]; then
