@@ -102,7 +102,8 @@ RegionFrame region_frame(const VoxelShell& shell, const detail::SynthVoxelLookup
 }
 
 int key_of(const FacadeRegion& reg, const Vector3d& normal, const FacadeLightModel& m) {
-  if (reg.kind == FacadeKind::Roof) return kRoofKey;
+  if (reg.kind == FacadeKind::Roof)
+    return normal.dot(m.up) >= kFlatRoofCosine ? kRoofKey : kPitchedRoofKey;
   if (reg.kind == FacadeKind::Underside) return kUndersideKey;
   const Vector3d y = m.up.cross(m.azimuth_x);
   const double az = std::atan2(normal.dot(y), normal.dot(m.azimuth_x));
@@ -171,7 +172,7 @@ double spacing_of(const std::vector<double>& c, bool& regular, int& slots) {
 /// not lose a column's density to rounding down.  Rows
 /// (uncentred: floors) keep the spacing from the bottom margin up.
 std::vector<double> lattice_line(double lo, double hi, double spacing, double m0, double m1,
-                                 bool centre, double slack) {
+                                 bool centre, double slack, bool round_up = true) {
   const double room = (hi - lo) - m0 - m1;
   std::vector<double> out;
   if (room < -slack) return out;
@@ -187,7 +188,7 @@ std::vector<double> lattice_line(double lo, double hi, double spacing, double m0
   }
   int count = n;
   double step = spacing;
-  if (fit / spacing + 1.0 - n >= kRoundUp) {
+  if (round_up && fit / spacing + 1.0 - n >= kRoundUp) {
     count = n + 1;
     step = std::max(fit / n, spacing / kSpacingStretch);
   }
@@ -220,6 +221,21 @@ bool surrounded(const VoxelShell& shell, const detail::SynthVoxelLookup& lookup,
     if (!found) return false;
   }
   return true;
+}
+
+/// The least margin of columns centred on walls at `spacing`, as many as fit: each wall's margin
+/// then lies between the least margin and it plus half a spacing, so the example's walls allow a
+/// least margin in (largest - s / 2, smallest]; a quarter spacing is taken within that (0.45 s
+/// below the largest at least).  std::nullopt where the margins are fixed insets instead: walls
+/// of different widths (by over h) whose margins agree within a tenth of the spacing (or h / 2).
+/// One width only (one lit facing, a square tower) is read as a least margin too.
+std::optional<double> least_margin(const std::vector<double>& margins,
+                                   const std::vector<double>& widths, double spacing, double h) {
+  if (margins.empty() || !(spacing > 0)) return std::nullopt;
+  const auto [lo, hi] = std::minmax_element(margins.begin(), margins.end());
+  const auto [wlo, whi] = std::minmax_element(widths.begin(), widths.end());
+  if (*whi - *wlo > h && *hi - *lo <= std::max(0.1 * spacing, 0.5 * h)) return std::nullopt;
+  return std::clamp(0.25 * spacing, std::min(*hi - 0.45 * spacing, *lo), *lo);
 }
 
 }  // namespace
@@ -291,7 +307,7 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
   for (int v = 0; v < shell.centers.rows(); ++v)
     base = std::min(base, shell.closest_point.row(v).dot(m.up));
   struct RowObs {
-    std::vector<double> offset, gap, ss, s0, s1;
+    std::vector<double> offset, gap, ss, s0, s1, width;
     int edge_votes = 0, votes = 0, best = 0;
   };
   struct PerKind {
@@ -302,7 +318,7 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
   std::array<PerKind, kFacadeKeys> per;
   std::array<int, kFacadeKeys> best_lights{};
   std::vector<double> wall_margins;  // every lit wall's first / last column margins (pooled)
-  std::vector<double> wall_spacings;
+  std::vector<double> wall_spacings, wall_widths;
   for (int r : regions.major) {
     const auto ur = static_cast<std::size_t>(r);
     if (on[ur].empty()) continue;
@@ -385,6 +401,7 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
         if (sp > 0) obs.ss.push_back(sp);
         obs.s0.push_back(c.front() - f.s0);
         obs.s1.push_back(f.s1 - c.back());
+        obs.width.push_back(f.s1 - f.s0);
         if (is_top) {
           obs.offset.push_back(f.t1 - ct[static_cast<std::size_t>(j)]);
           if (j > 0) obs.gap.push_back(gap(j - 1));
@@ -437,6 +454,7 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     if (wall) {
       wall_margins.push_back(cs.front() - f.s0);
       wall_margins.push_back(f.s1 - cs.back());
+      wall_widths.push_back(f.s1 - f.s0);
       if (sps > 0) wall_spacings.push_back(sps);
     }
     ++k.votes;
@@ -463,15 +481,10 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
       }
     }
   }
-  // Margins that differ from wall to wall by more than a quarter of the spacing are a lower
-  // bound (as many columns as fit, centred), not a fixed inset: the smallest is kept.
-  const double wall_spacing = median(wall_spacings);
-  const bool margin_bound = wall_margins.size() >= 2 && wall_spacing > 0 &&
-                            *std::max_element(wall_margins.begin(), wall_margins.end()) -
-                                    *std::min_element(wall_margins.begin(), wall_margins.end()) >
-                                std::max(0.1 * wall_spacing, 0.5 * h);
-  const double min_margin =
-      wall_margins.empty() ? 0.0 : *std::min_element(wall_margins.begin(), wall_margins.end());
+  // Margins are a lower bound (as many columns as fit, centred) unless walls of different widths
+  // show one fixed inset (least_margin).
+  const std::optional<double> wall_least =
+      least_margin(wall_margins, wall_widths, median(wall_spacings), h);
   for (int key = 0; key < kFacadeKeys; ++key) {
     FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
     const PerKind& k = per[static_cast<std::size_t>(key)];
@@ -489,15 +502,18 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
       row.margin_s0 = median(obs.s0);
       row.margin_s1 = median(obs.s1);
       row.edge = 2 * obs.edge_votes > obs.votes;
-      std::vector<double> pooled;
+      std::vector<double> pooled, widths;
       for (int w = kWallSector0; w < kWallSector0 + 4; ++w) {
         const RowObs& o = per[static_cast<std::size_t>(w)].*which;
         pooled.insert(pooled.end(), o.s0.begin(), o.s0.end());
         pooled.insert(pooled.end(), o.s1.begin(), o.s1.end());
+        widths.insert(widths.end(), o.width.begin(), o.width.end());
       }
-      if (!row.edge && pooled.size() >= 2 && row.spacing_s > 0) {
-        const auto [lo, hi] = std::minmax_element(pooled.begin(), pooled.end());
-        if (*hi - *lo > std::max(0.1 * row.spacing_s, 0.5 * h)) row.margin_s0 = row.margin_s1 = *lo;
+      if (!row.edge) {
+        if (const std::optional<double> least = least_margin(pooled, widths, row.spacing_s, h)) {
+          row.margin_s0 = row.margin_s1 = *least;
+          row.margin_bound = true;
+        }
       }
     };
     finish_row(&PerKind::ground, &FacadeLattice::ground);
@@ -509,7 +525,10 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     L.margin_s0 = median(k.s0);
     L.margin_s1 = median(k.s1);
     L.edge = 2 * k.edge_votes > k.votes;
-    if (key < kRoofKey && margin_bound && !L.edge) L.margin_s0 = L.margin_s1 = min_margin;
+    if (key < kRoofKey && wall_least && !L.edge) {
+      L.margin_s0 = L.margin_s1 = *wall_least;
+      L.margin_bound = true;
+    }
     L.margin_t0 = median(k.t0);
     L.margin_t1 = median(k.t1);
     L.fill = median(k.fill);
@@ -647,15 +666,15 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
       points.push_back(best_at);
     };
     // Columns of one row: centred at the spacing, or one at each edge's margin.
-    auto columns = [&](double spacing, double m0, double m1, bool edge) {
-      if (!edge) return lattice_line(f.s0, f.s1, spacing, m0, m1, true, 1.0 * h);
+    auto columns = [&](double spacing, double m0, double m1, bool edge, bool bound) {
+      if (!edge) return lattice_line(f.s0, f.s1, spacing, m0, m1, true, (bound ? 0.25 : 1.0) * h, !bound);
       std::vector<double> c;
       if (f.s1 - f.s0 - m0 - m1 >= h) c = {f.s0 + m0, f.s1 - m1};
       return c;
     };
     auto lay_row = [&](double t, const FacadeRow& row, bool ledge_test) {
       const std::vector<double> cols =
-          columns(row.spacing_s, row.margin_s0, row.margin_s1, row.edge);
+          columns(row.spacing_s, row.margin_s0, row.margin_s1, row.edge, row.margin_bound);
       const int offset = (static_cast<int>(cols.size()) - row.slots_s) / 2;
       for (std::size_t i = 0; i < cols.size(); ++i) {
         const int ie = ((static_cast<int>(i) - offset) % row.slots_s + row.slots_s) % row.slots_s;
@@ -694,7 +713,8 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     } else {
       rows = lattice_line(f.t0, f.t1, L.spacing_t, L.margin_t0, L.margin_t1, true, 1.0 * h);
     }
-    const std::vector<double> cols = columns(L.spacing_s, L.margin_s0, L.margin_s1, L.edge);
+    const std::vector<double> cols =
+        columns(L.spacing_s, L.margin_s0, L.margin_s1, L.edge, L.margin_bound);
     const int offset = (static_cast<int>(cols.size()) - L.slots_s) / 2;
     for (std::size_t j = 0; j < rows.size(); ++j) {
       if (rows[j] < f.t0 - 1e8) continue;  // a floor below this region (a setback's upper walls)

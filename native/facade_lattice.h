@@ -15,8 +15,19 @@ namespace light_transfer {
 
 /// Region kinds the lattices are learned for: walls by facing (four sectors of 90 degrees around
 /// up, sector 0 centred on the normal of the example's largest wall, counted anticlockwise seen
-/// from above), roofs, undersides.
-enum FacadeKey { kWallSector0 = 0, kRoofKey = 4, kUndersideKey = 5, kFacadeKeys = 6 };
+/// from above), flat roofs (normal within acos(kFlatRoofCosine) of up), pitched roofs (tilted
+/// more: gable, hipped, shed slopes), undersides.  Each kind is lit on a target only as the
+/// example lights that kind: an example whose only lit roof is flat (a roof terrace's lamps)
+/// leaves pitched roofs dark, and one with a lit pitched roof leaves flat roofs dark.
+enum FacadeKey {
+  kWallSector0 = 0,
+  kRoofKey = 4,
+  kUndersideKey = 5,
+  kPitchedRoofKey = 6,
+  kFacadeKeys = 7
+};
+/// A roof region is flat when its normal lies within 10 degrees of up.
+inline constexpr double kFlatRoofCosine = 0.98480775301220806;
 
 /// One row of lights laid apart from a wall lattice's regular rows: a ground floor lit unlike the
 /// floors above it (doors, a shop front), or a row under the wall's top edge (roof-edge lights).
@@ -31,6 +42,9 @@ struct FacadeRow {
   double spacing_s = 0.0;                   ///< column spacing, world units; 0 = one column.
   double margin_s0 = 0.0, margin_s1 = 0.0;  ///< first / last column's distance from the s edges.
   bool edge = false;  ///< two columns, one at each edge's margin, whatever the width (corners).
+  /// The margins differ from wall to wall in the example, so they are a lower bound: a region
+  /// takes as many columns as fit at the spacing, centred, never one more packed closer.
+  bool margin_bound = false;
   int slots_s = 1;    ///< lattice slots along s on the example's row with the most lights ...
   std::vector<char> mask = {1};  ///< ... and which are lit.
 };
@@ -63,6 +77,7 @@ struct FacadeLattice {
   std::vector<char> mask = {1};
   bool rows = true;   ///< the regular rows are lit (false: only the ground and / or top row).
   bool edge = false;  ///< regular rows: two columns at the edges' margins (corner lights).
+  bool margin_bound = false;  ///< regular rows: as FacadeRow::margin_bound.
   FacadeRow ground;   ///< walls: a ground floor lit unlike the regular rows.
   FacadeRow top;      ///< walls: a row under the top edge unlike the regular rows.
 };

@@ -129,4 +129,29 @@ bool is_upright(const FacadeRegions& regions, const Vector3d& up_in) {
   return walls > 0 && vertical >= 0.8 * static_cast<double>(walls);
 }
 
+bool like_proportioned(const Vector3d& example_extent, const Vector3d& target_extent,
+                       int up_axis) {
+  if (!(example_extent.allFinite() && target_extent.allFinite() &&
+        example_extent.minCoeff() > 0.0 && target_extent.minCoeff() > 0.0))
+    throw std::invalid_argument("facade regions: extents must be finite and > 0");
+  if (up_axis < 0 || up_axis > 2)
+    throw std::invalid_argument("facade regions: up_axis must be 0, 1 or 2");
+  const Vector3d ratio = target_extent.cwiseQuotient(example_extent);
+  const double spread = ratio.maxCoeff() / ratio.minCoeff();
+  if (spread <= 1.15) return true;
+  if (spread > kLikeProportions) return false;
+  // +1: clearly longer along up than along both others, -1: clearly shorter, 0: neither.
+  auto clear = [&](const Vector3d& e) {
+    bool longer = true, shorter = true;
+    for (int b = 0; b < 3; ++b) {
+      if (b == up_axis) continue;
+      longer = longer && e[up_axis] >= kClearAxis * e[b];
+      shorter = shorter && kClearAxis * e[up_axis] <= e[b];
+    }
+    return longer ? 1 : shorter ? -1 : 0;
+  };
+  const int c = clear(example_extent);
+  return c != 0 && c == clear(target_extent);
+}
+
 }  // namespace light_transfer

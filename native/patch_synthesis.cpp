@@ -365,7 +365,8 @@ SynthesisExample prepare_texture_example(const VoxelShell& example_shell,
 /// the target's up onto +Z.  The target's up is +Z unless the two frames correspond along up: up
 /// within 18 degrees of a principal axis of the example, the target's variance along that axis
 /// apart from its others' by over 10 % and the two boxes of like proportions (within 15 %), as a
-/// rotated copy of a building is; then it is that axis of the target, signed towards +Z.  (PCA
+/// rotated copy of a building is, or stretched within like_proportioned (a tower lying on its
+/// side); then it is that axis of the target, signed towards +Z.  (PCA
 /// frames of a tower and of a low wide block do not correspond: those stand the same way up.)
 /// Facings are compared by world azimuth once levelled.
 /// A tilted building's up: the principal axis of `frame` nearest +Z (signed towards it) along
@@ -398,8 +399,7 @@ Matrix3d target_to_example(const PartFrame& ef, const PartFrame& tf) {
     if (std::abs(va - vb) <= 0.1 * std::max(va, vb)) return Matrix3d::Identity();
   }
   const Vector3d ee = (ef.hi - ef.lo).cwiseMax(1e-12), te = (tf.hi - tf.lo).cwiseMax(1e-12);
-  const Vector3d ratio = te.cwiseQuotient(ee);
-  if (ratio.maxCoeff() > 1.15 * ratio.minCoeff()) return Matrix3d::Identity();
+  if (!like_proportioned(ee, te, static_cast<int>(a))) return Matrix3d::Identity();
   Vector3d up = tf.axes.col(a);
   if (up.dot(kFacadeUp) < 0) up = -up;
   return Eigen::Quaterniond::FromTwoVectors(up, kFacadeUp).toRotationMatrix();

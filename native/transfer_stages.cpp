@@ -158,10 +158,18 @@ int match_far_buildings(const std::vector<TransferPart>& example_parts,
   std::vector<int> candidates;
   for (std::size_t t = 0; t < target_parts.size(); ++t) {
     const auto r = static_cast<Eigen::Index>(t);
-    if (matches.match[r] < 0 && !target_parts[t].whole &&
-        matches.distance[r] <= kBuildingReach * max_distance)
+    if (matches.match[r] < 0 && matches.distance[r] <= kBuildingReach * max_distance)
       candidates.push_back(static_cast<int>(t));
   }
+  // A segmented part only where its whole target reads as a building too (a box joined to a
+  // round tower), not a box-like piece of a prop.
+  std::map<const TriangleMesh*, bool> whole_building;
+  auto in_building = [&](const TransferPart& p) {
+    if (!p.whole) return true;
+    const auto it = whole_building.find(p.whole.get());
+    if (it != whole_building.end()) return it->second;
+    return whole_building[p.whole.get()] = reads_as_building(*p.whole);
+  };
   if (candidates.empty()) return 0;
   std::vector<PartDescriptor> described;
   for (int t : candidates) described.push_back(matches.target[static_cast<std::size_t>(t)]);
@@ -174,7 +182,7 @@ int match_far_buildings(const std::vector<TransferPart>& example_parts,
     if (building[e] == 2) building[e] = reads_as_building(example_parts[e].geometry);
     if (!building[e]) continue;
     const auto t = static_cast<std::size_t>(candidates[k]);
-    if (!reads_as_building(target_parts[t].geometry)) continue;
+    if (!in_building(target_parts[t]) || !reads_as_building(target_parts[t].geometry)) continue;
     matches.match[static_cast<Eigen::Index>(t)] = static_cast<int>(e);
     ++matched;
   }
