@@ -225,8 +225,10 @@ bool surrounded(const VoxelShell& shell, const detail::SynthVoxelLookup& lookup,
 
 /// The least margin of columns centred on walls at `spacing`, as many as fit: each wall's margin
 /// then lies between the least margin and it plus half a spacing, so the example's walls allow a
-/// least margin in (largest - s / 2, smallest]; a quarter spacing is taken within that (0.45 s
-/// below the largest at least).  std::nullopt where the margins are fixed insets instead: walls
+/// least margin in (largest - s / 2, smallest]; 0.3 s is taken, clamped into that (0.45 s below
+/// the largest at least).  (A prior: the interval's midpoint lost the lit-roof example's gable
+/// ends, 79 against 83 cases good in bench_buildings.py; doors 4 m apart 0.4 m from the corners
+/// are lit one per octagon facet instead of two.)  std::nullopt where the margins are fixed insets instead: walls
 /// of different widths (by over h) whose margins agree within a tenth of the spacing (or h / 2).
 /// One width only (one lit facing, a square tower) is read as a least margin too.
 std::optional<double> least_margin(const std::vector<double>& margins,
@@ -235,7 +237,7 @@ std::optional<double> least_margin(const std::vector<double>& margins,
   const auto [lo, hi] = std::minmax_element(margins.begin(), margins.end());
   const auto [wlo, whi] = std::minmax_element(widths.begin(), widths.end());
   if (*whi - *wlo > h && *hi - *lo <= std::max(0.1 * spacing, 0.5 * h)) return std::nullopt;
-  return std::clamp(0.25 * spacing, std::min(*hi - 0.45 * spacing, *lo), *lo);
+  return std::clamp(0.3 * spacing, std::min(*hi - 0.45 * spacing, *lo), *lo);
 }
 
 }  // namespace
