@@ -228,9 +228,9 @@ bool surrounded(const VoxelShell& shell, const detail::SynthVoxelLookup& lookup,
 /// least margin in (largest - s / 2, smallest]; 0.3 s is taken, clamped into that (0.45 s below
 /// the largest at least).  (A prior: the interval's midpoint lost the lit-roof example's gable
 /// ends, 79 against 83 cases good in bench_buildings.py; doors 4 m apart 0.4 m from the corners
-/// are lit one per octagon facet instead of two.)  std::nullopt where the margins are fixed insets instead: walls
-/// of different widths (by over h) whose margins agree within a tenth of the spacing (or h / 2).
-/// One width only (one lit facing, a square tower) is read as a least margin too.
+/// are lit one per octagon facet instead of two.)  std::nullopt where the margins are fixed insets
+/// instead: walls of different widths (by over h) whose margins agree within a tenth of the spacing
+/// (or h / 2). One width only (one lit facing, a square tower) is read as a least margin too.
 std::optional<double> least_margin(const std::vector<double>& margins,
                                    const std::vector<double>& widths, double spacing, double h) {
   if (margins.empty() || !(spacing > 0)) return std::nullopt;
@@ -669,7 +669,8 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     };
     // Columns of one row: centred at the spacing, or one at each edge's margin.
     auto columns = [&](double spacing, double m0, double m1, bool edge, bool bound) {
-      if (!edge) return lattice_line(f.s0, f.s1, spacing, m0, m1, true, (bound ? 0.25 : 1.0) * h, !bound);
+      if (!edge)
+        return lattice_line(f.s0, f.s1, spacing, m0, m1, true, (bound ? 0.25 : 1.0) * h, !bound);
       std::vector<double> c;
       if (f.s1 - f.s0 - m0 - m1 >= h) c = {f.s0 + m0, f.s1 - m1};
       return c;

@@ -45,7 +45,7 @@ struct FacadeRow {
   /// The margins differ from wall to wall in the example, so they are a lower bound: a region
   /// takes as many columns as fit at the spacing, centred, never one more packed closer.
   bool margin_bound = false;
-  int slots_s = 1;    ///< lattice slots along s on the example's row with the most lights ...
+  int slots_s = 1;  ///< lattice slots along s on the example's row with the most lights ...
   std::vector<char> mask = {1};  ///< ... and which are lit.
 };
 
@@ -78,8 +78,8 @@ struct FacadeLattice {
   bool rows = true;   ///< the regular rows are lit (false: only the ground and / or top row).
   bool edge = false;  ///< regular rows: two columns at the edges' margins (corner lights).
   bool margin_bound = false;  ///< regular rows: as FacadeRow::margin_bound.
-  FacadeRow ground;   ///< walls: a ground floor lit unlike the regular rows.
-  FacadeRow top;      ///< walls: a row under the top edge unlike the regular rows.
+  FacadeRow ground;           ///< walls: a ground floor lit unlike the regular rows.
+  FacadeRow top;              ///< walls: a row under the top edge unlike the regular rows.
 };
 
 /// What learn_facade_lights finds on the example.

@@ -129,8 +129,7 @@ bool is_upright(const FacadeRegions& regions, const Vector3d& up_in) {
   return walls > 0 && vertical >= 0.8 * static_cast<double>(walls);
 }
 
-bool like_proportioned(const Vector3d& example_extent, const Vector3d& target_extent,
-                       int up_axis) {
+bool like_proportioned(const Vector3d& example_extent, const Vector3d& target_extent, int up_axis) {
   if (!(example_extent.allFinite() && target_extent.allFinite() &&
         example_extent.minCoeff() > 0.0 && target_extent.minCoeff() > 0.0))
     throw std::invalid_argument("facade regions: extents must be finite and > 0");

@@ -76,13 +76,14 @@ bool is_upright(const FacadeRegions& regions, const Vector3d& up);
 /// long or clearly flat along the up axis (its extent at least kClearAxis times each other one,
 /// or at most 1 / kClearAxis, the same way in both).  So a 10 x 10 x 30 tower lying on its side
 /// is lit as a tower lying down from an 8 x 6 x 18 tower (ratios 1.25-1.67), while a
-/// 30 x 14 x 6 block (1.00-1.75) and a 16 x 8 x 10 block (0.89-1.33) stand on world up.
+/// 30 x 14 x 6 block (1.00-1.75), a 16 x 8 x 10 block (0.89-1.33) and an 18 x 12 x 12 L from a
+/// 12 x 10 x 21 tower (0.86-1.20, but 21 / 12 < kClearAxis) stand on world up.  No geometry
+/// tells a plain box lying down from a long block standing: this is a reading of proportions.
 /// @param[in] example_extent  the example's principal extents (hi - lo of its PartFrame), > 0.
 /// @param[in] target_extent   the target's, in the same axis order.
 /// @param[in] up_axis         0, 1 or 2: the example's principal axis along world up.
 /// @throws std::invalid_argument for extents that are not finite and > 0 or an axis out of range.
-bool like_proportioned(const Vector3d& example_extent, const Vector3d& target_extent,
-                       int up_axis);
+bool like_proportioned(const Vector3d& example_extent, const Vector3d& target_extent, int up_axis);
 inline constexpr double kLikeProportions = 1.4;
 inline constexpr double kClearAxis = 2.0;
 

@@ -175,6 +175,19 @@ TEST(FacadeRegions, BadInput) {
   EXPECT_THROW(lt::facade_regions(b, kUp, p), std::invalid_argument);
 }
 
+TEST(FacadeRegions, LikeProportionedReadsALyingTowerInTheExamplesFrame) {
+  // Principal extents in decreasing order; the example tower 8 x 6 x 18 stands along axis 0.
+  const lt::Vector3d tower(18, 8, 6);
+  EXPECT_TRUE(lt::like_proportioned(tower, lt::Vector3d(30, 10, 10), 0));  // lying tower
+  EXPECT_TRUE(lt::like_proportioned(tower, lt::Vector3d(36, 16, 12), 0));  // a 2x copy
+  EXPECT_FALSE(lt::like_proportioned(tower, lt::Vector3d(30, 14, 6), 0));  // low wide block
+  EXPECT_FALSE(lt::like_proportioned(tower, lt::Vector3d(16, 10, 8), 0));  // 16 x 8 x 10 block
+  // An 18 x 12 x 12 L from a 12 x 10 x 21 tower: ratios within 1.4, but neither is clearly long.
+  EXPECT_FALSE(lt::like_proportioned(lt::Vector3d(21, 12, 10), lt::Vector3d(18, 12, 12), 0));
+  EXPECT_THROW(lt::like_proportioned(tower, lt::Vector3d(0, 1, 1), 0), std::invalid_argument);
+  EXPECT_THROW(lt::like_proportioned(tower, tower, 3), std::invalid_argument);
+}
+
 TEST(FacadeSynthesis, TowerOnItselfIsACopy) {
   const Tower tower;
   const double h = 12.0 / 64;

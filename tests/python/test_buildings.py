@@ -5,7 +5,8 @@ expected lights are the example's rule applied to the target."""
 
 import numpy as np
 import pytest
-from buildings import Rule, blocks, light_building, polygon, prism, roofed, score_regions
+from buildings import (Rule, blocks, box_and_round_tower, light_building, polygon, prism, roofed,
+                       score_regions)
 from shapes import box, rotation
 from test_facades import transfer
 
@@ -31,6 +32,15 @@ CASES = [
     ("dark ground -> gable", box((0, 0, 0), (12, 10, 21)), DARK_GROUND, GABLE, 0.95, 0.05),
     ("lit roof -> low wide", box((0, 0, 0), (16, 12, 6)), LIT_ROOF, LOW_WIDE, 0.9, 0.1),
     ("corners -> L", TOWER, Rule(corners=True), L_SHAPE, 0.9, 0.05),
+    # Pitched roofs are a region kind of their own: an example lighting only its flat roof
+    # leaves them dark (main: the flat roof's lattice on every slope, 36-40 lights).
+    ("lit flat roof -> gable", box((0, 0, 0), (16, 12, 6)), LIT_ROOF, GABLE, 0.95, 0.05),
+    ("lit flat roof -> hipped", box((0, 0, 0), (16, 12, 6)), LIT_ROOF,
+     roofed(14, 9, 9, 12, "hipped"), 0.95, 0.05),
+    # One lit facing shows one wall width: its margin is read as a least margin, so a wider wall
+    # gets as many columns as fit (main: the 8 m wall's 1 m margin kept, 6 of 7 columns, found 0).
+    ("one facing -> tower", TOWER, Rule(facing=(0, -1)), box((0, 0, 0), (10, 10, 30)), 0.95,
+     0.05),
 ]
 
 
@@ -73,12 +83,16 @@ def test_a_dark_ground_floor_leaves_a_one_storey_block_dark():
 @pytest.mark.parametrize(("target", "axis", "degrees"),
                          [(box((0, 0, 0), (16, 8, 10)), (1, 0, 0), 20),
                           (box((0, 0, 0), (16, 8, 10)), (1, 1, 0), 35),
-                          (L_SHAPE, (0, 1, 0), 20)],
-                         ids=["block 20 deg", "block 35 deg", "L 20 deg"])  # fmt: skip
+                          (L_SHAPE, (0, 1, 0), 20),
+                          (box((0, 0, 0), (10, 10, 30)), (1, 0, 0), 90)],
+                         ids=["block 20 deg", "block 35 deg", "L 20 deg", "tower lying"])  # fmt: skip
 @pytest.mark.parametrize("rule", [Rule(), DOORS], ids=["windows", "doors"])
 def test_tilted_buildings_are_laid_region_by_region(target, axis, degrees, rule):
     """A building of other proportions than the example, tilted: laid about its own up (its
-    principal axis nearest world up), scored in its upright frame."""
+    principal axis nearest world up), scored in its upright frame.  A 10 x 10 x 30 tower lying
+    on its side (90 degrees) stands upright on world up too, as a 10 m high block: it is lit as a
+    tower lying down, its windows turned with it, because its box is a stretched copy of the
+    example tower's (like_proportioned; main lit it as a low block, found 0.00)."""
     lights = light_building(*TOWER, rule)
     expected = light_building(*target, rule)
     about = target[0].mean(axis=0)
@@ -130,3 +144,16 @@ def test_a_dozen_lights_scattered_on_a_box_like_prop_stay_with_the_mst(model):
     spacing = np.median(np.sort(np.linalg.norm(lights[:, None] - lights[None], axis=2), 1)[:, 1])
     found, extra = found_extra(r.lights.positions, lights @ stretch, 0.25 * spacing)
     assert found >= 0.9 and extra <= 0.1, (found, extra)
+
+
+def test_a_box_joined_to_a_round_tower_gets_the_box_lattice():
+    """The round tower and the box are two parts of the segmented target; the box lies 1.30 from
+    the example tower, past the default 1.2, and both read as buildings (and so does the whole
+    target), so it is matched and laid region by region (main: the box unlit, found 0.00).  The
+    rule lights no window on the tower's 64 narrow facets; the tower, matched at 0.62, takes the
+    texture synthesis, which places no corner lights on it."""
+    target = box_and_round_tower(10, 8, 12, 3, 15)
+    rule = Rule(corners=True)
+    got = transfer(TOWER, light_building(*TOWER, rule), target)
+    check("box + round tower", target, got, light_building(*target, rule), rule, 0.95, 0.05)
+
