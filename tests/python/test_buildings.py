@@ -5,8 +5,16 @@ expected lights are the example's rule applied to the target."""
 
 import numpy as np
 import pytest
-from buildings import (Rule, blocks, box_and_round_tower, light_building, polygon, prism, roofed,
-                       score_regions)
+from buildings import (
+    Rule,
+    blocks,
+    box_and_round_tower,
+    light_building,
+    polygon,
+    prism,
+    roofed,
+    score_regions,
+)
 from shapes import box, rotation
 from test_facades import transfer
 
@@ -85,7 +93,8 @@ def test_a_dark_ground_floor_leaves_a_one_storey_block_dark():
                           (box((0, 0, 0), (16, 8, 10)), (1, 1, 0), 35),
                           (L_SHAPE, (0, 1, 0), 20),
                           (box((0, 0, 0), (10, 10, 30)), (1, 0, 0), 90)],
-                         ids=["block 20 deg", "block 35 deg", "L 20 deg", "tower lying"])  # fmt: skip
+                         ids=["block 20 deg", "block 35 deg", "L 20 deg",
+                              "tower lying"])  # fmt: skip
 @pytest.mark.parametrize("rule", [Rule(), DOORS], ids=["windows", "doors"])
 def test_tilted_buildings_are_laid_region_by_region(target, axis, degrees, rule):
     """A building of other proportions than the example, tilted: laid about its own up (its
