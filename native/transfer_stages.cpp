@@ -161,11 +161,13 @@ int match_far_buildings(const std::vector<TransferPart>& example_parts,
     if (matches.match[r] < 0 && matches.distance[r] <= kBuildingReach * max_distance)
       candidates.push_back(static_cast<int>(t));
   }
-  // A segmented part only where its whole target reads as a building too (a box joined to a
-  // round tower), not a box-like piece of a prop.
+  // A segmented part only where it holds half its whole target's area or more and the whole
+  // reads as a building too (a box joined to a round tower), not a box-like piece of a prop
+  // (the Kenney lantern's largest piece holds a quarter of it).
   std::map<const TriangleMesh*, bool> whole_building;
   auto in_building = [&](const TransferPart& p) {
     if (!p.whole) return true;
+    if (detail::mesh_area(p.geometry) < 0.5 * detail::mesh_area(*p.whole)) return false;
     const auto it = whole_building.find(p.whole.get());
     if (it != whole_building.end()) return it->second;
     return whole_building[p.whole.get()] = reads_as_building(*p.whole);
