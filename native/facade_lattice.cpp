@@ -101,13 +101,18 @@ RegionFrame region_frame(const VoxelShell& shell, const detail::SynthVoxelLookup
   return f;
 }
 
+/// A wall normal's azimuth from sector 0's centre, in quarter turns.
+double sector_position(const Vector3d& normal, const FacadeLightModel& m) {
+  const Vector3d y = m.up.cross(m.azimuth_x);
+  const double az = std::atan2(normal.dot(y), normal.dot(m.azimuth_x));
+  return (az - m.sector_azimuth) / (0.5 * kPi);
+}
+
 int key_of(const FacadeRegion& reg, const Vector3d& normal, const FacadeLightModel& m) {
   if (reg.kind == FacadeKind::Roof)
     return normal.dot(m.up) >= kFlatRoofCosine ? kRoofKey : kPitchedRoofKey;
   if (reg.kind == FacadeKind::Underside) return kUndersideKey;
-  const Vector3d y = m.up.cross(m.azimuth_x);
-  const double az = std::atan2(normal.dot(y), normal.dot(m.azimuth_x));
-  double rel = (az - m.sector_azimuth) / (0.5 * kPi);
+  const double rel = sector_position(normal, m);
   int sector = static_cast<int>(std::lround(rel)) % 4;
   if (sector < 0) sector += 4;
   return kWallSector0 + sector;
@@ -600,7 +605,20 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     const FacadeRegion& reg = regions.regions[static_cast<std::size_t>(r)];
     const Vector3d n_ex = to_example * reg.normal;
     int key = key_of(reg, n_ex, m);
-    if (key < kRoofKey && !m.lattice[static_cast<std::size_t>(key)].present) key = pooled;
+    if (key < kRoofKey) {
+      // A wall facing halfway between a lit and an unlit facing of the example (within 10
+      // degrees of their sectors' boundary) is left dark: the example does not say which it is
+      // (an octagon's 45-degree facets from one lit facing).
+      auto lit = [&](int sector) {
+        const FacadeLattice& S = m.lattice[static_cast<std::size_t>(kWallSector0 + sector)];
+        return S.present ? S.lit : pooled >= 0;
+      };
+      const double rel = sector_position(n_ex, m);
+      const double frac = rel - std::floor(rel);
+      const int below = ((static_cast<int>(std::floor(rel)) % 4) + 4) % 4;
+      if (std::abs(frac - 0.5) < 1.0 / 9.0 && lit(below) != lit((below + 1) % 4)) continue;
+      if (!m.lattice[static_cast<std::size_t>(key)].present) key = pooled;
+    }
     if (key < 0) continue;
     const FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
     if (!L.lit) continue;

@@ -49,6 +49,10 @@ CASES = [
     # gets as many columns as fit (main: the 8 m wall's 1 m margin kept, 6 of 7 columns, found 0).
     ("one facing -> tower", TOWER, Rule(facing=(0, -1)), box((0, 0, 0), (10, 10, 30)), 0.95,
      0.05),
+    # An octagon's 45-degree facets face halfway between the lit facing and an unlit one: dark
+    # (main: lit, 18 lights for 12, found 0).
+    ("one facing -> octagon", TOWER, Rule(facing=(0, -1)), prism(polygon(8, 7), 0, 9), 0.95,
+     0.05),
 ]
 
 
