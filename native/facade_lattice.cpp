@@ -688,7 +688,7 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     // Columns of one row: centred at the spacing, or one at each edge's margin.
     auto columns = [&](double spacing, double m0, double m1, bool edge, bool bound) {
       if (!edge)
-        return lattice_line(f.s0, f.s1, spacing, m0, m1, true, (bound ? 0.25 : 1.0) * h, !bound);
+        return lattice_line(f.s0, f.s1, spacing, m0, m1, true, (bound ? 0.5 : 1.0) * h, !bound);
       std::vector<double> c;
       if (f.s1 - f.s0 - m0 - m1 >= h) c = {f.s0 + m0, f.s1 - m1};
       return c;
