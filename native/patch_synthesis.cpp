@@ -366,8 +366,8 @@ SynthesisExample prepare_texture_example(const VoxelShell& example_shell,
 /// within 18 degrees of a principal axis of the example, the target's variance along that axis
 /// apart from its others' by over 10 % and the two boxes of like proportions (within 15 %), as a
 /// rotated copy of a building is, or stretched within like_proportioned (a tower lying on its
-/// side); then it is that axis of the target, signed towards +Z.  (PCA
-/// frames of a tower and of a low wide block do not correspond: those stand the same way up.)
+/// side); then it is that axis of the target, signed towards +Z.  (PCA frames of a tower and
+/// of a low wide block do not correspond: those stand the same way up.)
 /// Facings are compared by world azimuth once levelled.
 /// A tilted building's up: the principal axis of `frame` nearest +Z (signed towards it) along
 /// which `shell` reads as an upright building, tried in order of nearness to +Z; std::nullopt

@@ -158,7 +158,9 @@ constexpr double kBuildingResolution = 32.0;
 bool reads_as_building(const TriangleMesh& mesh);
 
 /// kBuildingReach for the unsplit target parts (a target of one part, or taken whole) left
-/// without a match: each is matched to its nearest example part when both read as buildings.
+/// without a match, and for segmented parts holding half their target's area or more whose whole
+/// target reads as a building too (a box joined to a round tower): each is matched to its
+/// nearest example part when both read as buildings.
 /// @return the number of parts matched this way.
 int match_far_buildings(const std::vector<TransferPart>& example_parts,
                         const std::vector<TransferPart>& target_parts, PartMatches& matches,
