@@ -7,8 +7,11 @@
 #include <cmath>
 #include <memory>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
+#include "detail/abandonable_call.h"
+#include "detail/cancel_flag.h"
 #include "detail/match_point_stats.h"
 #include "detail/point_neighbours.h"
 
@@ -32,7 +35,8 @@ LayoutMethod parse_layout_method(const std::string& text, const std::string& wha
 }
 
 LayoutClassification classify_layout(const MatrixX3d& lights,
-                                     const LayoutClassifierParameters& params) {
+                                     const LayoutClassifierParameters& params,
+                                     const ProgressCallback& progress) {
   if (!(params.neighbourhood >= 1.0 && params.neighbourhood <= 10.0))
     fail("neighbourhood must be in [1, 10]");
   if (!(params.min_linearity > 0.0 && params.min_linearity < 1.0))
@@ -56,9 +60,20 @@ LayoutClassification classify_layout(const MatrixX3d& lights,
   LayoutClassification out;
   if (n < 2) return out;
 
+  // Past kExactPairsLimit lights every step below is checked for a cancel: CGAL's Delaunay MST
+  // (one call, seconds at 100k lights on a loaded machine) runs as an abandonable call.
+  const bool large = n > detail::kExactPairsLimit;
+  const ProgressCallback none;
+  detail::CancelFlag cancel(large ? progress : none, "classifying light layouts");
+  cancel.check(0.0);
+
   // Chains of the Euclidean MST.
   std::vector<int> degree(n, 0);
-  for (const auto& [a, b] : detail::euclidean_mst(lights)) {
+  const std::vector<std::pair<int, int>> mst =
+      large ? detail::abandonable_call(cancel, 0.1,
+                                       [points = lights] { return detail::euclidean_mst(points); })
+            : detail::euclidean_mst(lights);
+  for (const auto& [a, b] : mst) {
     ++degree[a];
     ++degree[b];
   }
@@ -67,7 +82,9 @@ LayoutClassification classify_layout(const MatrixX3d& lights,
   out.chain_share = static_cast<double>(chain_nodes) / n;
 
   // Local PCA of the neighbourhood of each light (radius in median spacings).
+  cancel.check(0.5);
   const VectorXd nn = detail::nearest_neighbour_distances(lights);
+  cancel.check(0.6);
   out.median_spacing = detail::median(std::vector<double>(nn.data(), nn.data() + n));
   int regular = 0;
   for (int i = 0; i < n; ++i)
@@ -119,8 +136,10 @@ LayoutClassification classify_layout(const MatrixX3d& lights,
   std::vector<Local> locals(static_cast<std::size_t>(n));
   if (tree) {
     tbb::parallel_for(tbb::blocked_range<int>(0, n, 256), [&](const tbb::blocked_range<int>& b) {
+      if (!cancel.poll(0.6 + 0.4 * b.begin() / n)) return;
       for (int i = b.begin(); i != b.end(); ++i) locals[static_cast<std::size_t>(i)] = local(i);
     });
+    cancel.check(1.0);
   } else {
     for (int i = 0; i < n; ++i) locals[static_cast<std::size_t>(i)] = local(i);
   }

@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "progress.h"
 #include "types.h"
 
 namespace light_transfer {
@@ -80,9 +81,13 @@ struct LayoutClassification {
 /// grid with rows 2 apart has 6.2 neighbours); from 2.5 spacings apart on, each row is a string
 /// of its own (mst), as parallel light strings are.
 /// @param[in] lights  K x 3 world positions, K >= 1, finite.
+/// @param[in] progress  called as progress(fraction, "classifying light layouts") at least every
+///            0.05 s of work past kExactPairsLimit lights (100k lights: about 2 s at load 13),
+///            the Delaunay MST included (detail/abandonable_call.h); may be empty.
 /// @throws std::invalid_argument "layout classifier: ..." for no lights, non-finite positions or
-///         parameters out of range.
+///         parameters out of range; Cancelled when progress returns false.
 LayoutClassification classify_layout(const MatrixX3d& lights,
-                                     const LayoutClassifierParameters& params = {});
+                                     const LayoutClassifierParameters& params = {},
+                                     const ProgressCallback& progress = {});
 
 }  // namespace light_transfer

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -18,6 +19,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "detail/abandonable_call.h"
 #include "detail/cancel_flag.h"
 #include "parameter_ranges.h"
 
@@ -311,10 +313,13 @@ std::vector<char> dirty_components(std::size_t point_count, const std::vector<Po
 
 /// CGAL's orient_polygon_soup on one component (its polygons `faces` of the whole soup), which
 /// duplicates the points of non-manifold edges and vertices (appended to `points`) and reverses
-/// polygons to agree; the component's polygons are written back in place, in order.
+/// polygons to agree; the component's polygons are written back in place, in order.  CGAL's
+/// orientation and its mesh checks (about 12 CPU-s on a 2M-face component) run on copies as an
+/// abandonable call: a cancel returns within a poll of `cancel` at `fraction`.
 /// @throws std::runtime_error if the result is still not a mesh CGAL's Surface_mesh accepts.
 void orient_component(std::vector<Point>& points, std::vector<Polygon>& polygons,
-                      const std::vector<std::size_t>& faces) {
+                      const std::vector<std::size_t>& faces, detail::CancelFlag& cancel,
+                      double fraction) {
   std::unordered_map<std::size_t, std::size_t> local;
   std::vector<std::size_t> global;
   std::vector<Point> sub_points;
@@ -332,23 +337,30 @@ void orient_component(std::vector<Point>& points, std::vector<Polygon>& polygons
     }
     sub.push_back(q);
   }
-  PMP::orient_polygon_soup(sub_points, sub);
-  if (!PMP::is_polygon_soup_a_polygon_mesh(sub)) {
-    throw std::runtime_error("mesh intake: the repaired soup is still not a manifold mesh");
-  }
-  CGAL::Surface_mesh<Point> check;
-  PMP::polygon_soup_to_polygon_mesh(sub_points, sub, check);
-  if (check.number_of_faces() != sub.size()) {
-    throw std::runtime_error(
-        "mesh intake: " + std::to_string(sub.size() - check.number_of_faces()) +
-        " faces were refused by the surface mesh");
-  }
-  for (std::size_t i = global.size(); i < sub_points.size(); ++i) {  // split points
+  using Soup = std::pair<std::vector<Point>, std::vector<Polygon>>;
+  auto soup = std::make_shared<Soup>(std::move(sub_points), std::move(sub));
+  detail::abandonable_call(cancel, fraction, [soup] {
+    auto& [soup_points, soup_polygons] = *soup;
+    PMP::orient_polygon_soup(soup_points, soup_polygons);
+    if (!PMP::is_polygon_soup_a_polygon_mesh(soup_polygons)) {
+      throw std::runtime_error("mesh intake: the repaired soup is still not a manifold mesh");
+    }
+    CGAL::Surface_mesh<Point> check;
+    PMP::polygon_soup_to_polygon_mesh(soup_points, soup_polygons, check);
+    if (check.number_of_faces() != soup_polygons.size()) {
+      throw std::runtime_error(
+          "mesh intake: " + std::to_string(soup_polygons.size() - check.number_of_faces()) +
+          " faces were refused by the surface mesh");
+    }
+    return true;
+  });
+  const auto& [oriented_points, oriented] = *soup;
+  for (std::size_t i = global.size(); i < oriented_points.size(); ++i) {  // split points
     global.push_back(points.size());
-    points.push_back(sub_points[i]);
+    points.push_back(oriented_points[i]);
   }
   for (std::size_t i = 0; i < faces.size(); ++i)
-    for (int c = 0; c < 3; ++c) polygons[faces[i]][c] = global[sub[i][c]];
+    for (int c = 0; c < 3; ++c) polygons[faces[i]][c] = global[oriented[i][c]];
 }
 
 }  // namespace
@@ -443,8 +455,9 @@ IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F, const IntakePar
     std::ptrdiff_t done = 0;
     for (int c = 0; c < component_count; ++c) {
       if (!dirty[static_cast<std::size_t>(c)]) continue;
-      cancel.tick(0.5 + 0.3 * static_cast<double>(done++) / static_cast<double>(dirty_count));
-      orient_component(points, polygons, faces[static_cast<std::size_t>(c)]);
+      const double at = 0.5 + 0.3 * static_cast<double>(done++) / static_cast<double>(dirty_count);
+      cancel.tick(at);
+      orient_component(points, polygons, faces[static_cast<std::size_t>(c)], cancel, at);
     }
   }
   result.split_vertices = static_cast<int>(points.size() - points_before);

@@ -51,9 +51,10 @@ struct IntakeResult {
 /// @param[in] V  #V x 3 vertex positions, world units; every coordinate must be finite.
 /// @param[in] F  #F x 3 vertex indices into V.
 /// @param[in] progress  called as progress(fraction, "mesh intake") at least every 0.05 s of
-///        work, except inside CGAL's orient_polygon_soup of one connected component that is not
-///        already a consistently oriented manifold (clean components skip it); returning false
-///        cancels.
+///        work; CGAL's orient_polygon_soup of one connected component that is not already a
+///        consistently oriented manifold (clean components skip it) runs on a thread of its own
+///        (detail/abandonable_call.h), so that a cancel inside it returns within a poll too;
+///        returning false cancels.
 /// @throws Cancelled when progress returned false.
 /// @return the repaired mesh and the maps between its faces and the input faces.
 /// @throws std::invalid_argument "mesh intake: ..." for empty arrays, non-finite coordinates or

@@ -115,6 +115,35 @@ std::string obj_refusal(const std::string& path) {
   return "";
 }
 
+/// Why an OBJ file without a single face line ('f' then a space or a tab, after leading blanks)
+/// is no mesh, or "" when it has one: a quick byte scan that stops at the first face line, so
+/// that a point cloud (10^7 'v' lines and no face took 39 s of CGAL's reading before it refused)
+/// is refused at the speed of reading the file.
+std::string obj_without_faces(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<char> buffer(std::size_t{1} << 20);
+  enum { kLineStart, kAfterF, kAfterV, kInLine } state = kLineStart;
+  std::uintmax_t vertices = 0;
+  while (in) {
+    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+    const std::streamsize got = in.gcount();
+    for (std::streamsize i = 0; i < got; ++i) {
+      const char c = buffer[static_cast<std::size_t>(i)];
+      const bool blank = c == ' ' || c == '\t';
+      if (c == '\n' || c == '\r') {
+        state = kLineStart;
+      } else if (state == kAfterF || state == kAfterV) {
+        if (blank && state == kAfterF) return "";
+        vertices += blank ? 1 : 0;
+        state = kInLine;
+      } else if (state == kLineStart && !blank) {
+        state = c == 'f' ? kAfterF : c == 'v' ? kAfterV : kInLine;
+      }
+    }
+  }
+  return std::to_string(vertices) + " 'v' lines and no 'f' line: a point cloud, not a mesh";
+}
+
 }  // namespace
 
 MeshFile read_mesh_file(const std::string& path) {
@@ -133,6 +162,10 @@ MeshFile read_mesh_file(const std::string& path) {
                               : extension == "off" ? detail::off_reader_problem(path, size)
                                                    : "";
   if (!problem.empty()) fail(path, "cannot read (" + problem + ")");
+  if (extension == "obj") {
+    const std::string why = obj_without_faces(path);
+    if (!why.empty()) fail(path, "cannot read (" + why + ")");
+  }
 
   FilePoints points;
   FilePolygons polygons;

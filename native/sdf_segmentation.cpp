@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "detail/abandonable_call.h"
+#include "detail/cancel_flag.h"
 #include "detail/cgal_surface_mesh.h"
 #include "detail/sdf_graph_cut.h"
 #include "detail/sdf_rays.h"
@@ -122,14 +124,23 @@ Segmentation segment_normalized(const TriangleMesh& mesh, CgalSurfaceMesh& surfa
   }
   report_progress(progress, 0.9, kStage);
 
-  Segmentation result;
-  result.sdf = std::move(world);
-  result.labels = detail::connected_parts(mesh.F, segment, result.part_count);
-  detail::merge_small_parts(mesh.V, mesh.F, params.min_part_area, result.labels, result.part_count);
-  if (params.merge_contrast > 0.0) {
-    detail::merge_similar_parts(mesh.V, mesh.F, result.sdf, params.merge_contrast,
-                                params.concavity_weight, result.labels, result.part_count);
-  }
+  // Forming the parts (connected parts, then the merges: 0.6 s on 102k faces at load 14) has no
+  // natural pieces: an abandonable call on copies of the mesh, so that a cancel need not wait.
+  detail::CancelFlag cancel(progress, kStage, 0.9, 1.0);
+  Segmentation result = detail::abandonable_call(
+      cancel, 0.5,
+      [V = MatrixX3d(mesh.V), F = MatrixX3i(mesh.F), segment = std::move(segment),
+       sdf = std::move(world), params] {
+        Segmentation out;
+        out.sdf = sdf;
+        out.labels = detail::connected_parts(F, segment, out.part_count);
+        detail::merge_small_parts(V, F, params.min_part_area, out.labels, out.part_count);
+        if (params.merge_contrast > 0.0) {
+          detail::merge_similar_parts(V, F, out.sdf, params.merge_contrast,
+                                      params.concavity_weight, out.labels, out.part_count);
+        }
+        return out;
+      });
   report_progress(progress, 1.0, kStage);
   return result;
 }

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "congruent_meshes.h"
+#include "detail/abandonable_call.h"
 #include "detail/cancel_flag.h"
 #include "detail/pipeline_parts.h"
 #include "example_copies.h"
@@ -246,7 +247,8 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
     parents.push_back(params.segment_example ? p.mesh : p.parent);
   plan.methods =
       choose_methods(plan.example_lights, params, parents,
-                     params.segment_example ? static_cast<int>(example_meshes.size()) : -1);
+                     params.segment_example ? static_cast<int>(example_meshes.size()) : -1,
+                     progress.sub());
   // A building's lights laid as lattices per facade region go to the synthesis' facade path
   // even where their layout alone reads as chains or a scatter (roof-edge strings, corners).
   for (std::size_t e = 0; e < plan.methods.size(); ++e) {
@@ -447,17 +449,26 @@ void merge_across_parts(const TransferPlan& plan, const std::vector<Job>& jobs,
 
 void ratio(double t, double e, double* out) { *out = (t > 0.0 && e > 0.0) ? t / e : 0.0; }
 
-/// The report rows of the example parts.
-std::vector<ExamplePartReport> example_reports(const TransferPlan& plan) {
+/// The report rows of the example parts.  A part's figures (a Delaunay MST past 8,192 lights:
+/// seconds at 100k) are an abandonable call polled under "preparing example parts".
+std::vector<ExamplePartReport> example_reports(const TransferPlan& plan,
+                                               const ProgressCallback& progress) {
   std::vector<ExamplePartReport> out(plan.example_parts.size());
+  detail::CancelFlag cancel(progress, "preparing example parts");
   for (std::size_t e = 0; e < out.size(); ++e) {
     ExamplePartReport& er = out[e];
     const TransferPart& p = plan.example_parts[e];
     er.mesh = p.mesh;
     er.label = p.label;
     er.face_count = static_cast<int>(p.geometry.F.rows());
-    er.figures =
-        detail::part_figures(plan.example_lights.lights[e].positions, plan.matches.example[e].area);
+    const MatrixX3d& positions = plan.example_lights.lights[e].positions;
+    const double area = plan.matches.example[e].area;
+    er.figures = positions.rows() > 8192
+                     ? detail::abandonable_call(cancel, 0.0,
+                                                [positions, area] {
+                                                  return detail::part_figures(positions, area);
+                                                })
+                     : detail::part_figures(positions, area);
     if (plan.example_lights.lights[e].size() == 0) continue;
     const ExampleMethod& m = plan.methods[e];
     er.chain_share = m.classification.chain_share;
@@ -547,10 +558,18 @@ TransferResult execute_plan(const TransferPlan& plan, const TransferParameters& 
   TransferResult result;
   TransferReport& rep = result.report;
   rep.timings = plan.timings;
-  rep.example_parts = example_reports(plan);
+  // Neither layout method runs on a part past kMaxLightsPerPart (both refuse): refused before the
+  // report's figures of its lights (200k lights: 6.3 s of silence at load 13).
+  for (Eigen::Index t = 0; t < plan.matches.match.size(); ++t) {
+    const int e = plan.matches.match[t];
+    if (e >= 0 && plan.example_lights.lights[e].size() > kMaxLightsPerPart)
+      bad("example part " + str(e) + " has " + str(plan.example_lights.lights[e].size()) +
+          " lights; at most kMaxLightsPerPart = " + str(kMaxLightsPerPart) + " (run_budgets.h)");
+  }
+  progress.report(0.35, "preparing example parts");
+  rep.example_parts = example_reports(plan, progress.sub());
   const std::vector<Job> jobs = plan_jobs(plan, params, &rep.target_parts);
   detail::VoxelBudget budget(params.voxelization.voxel_budget);
-  progress.report(0.35, "preparing example parts");
   const Prepared prepared = prepare_all(plan, jobs, params, budget, cache, progress);
   progress.report(0.45, "transferring lights");
   std::vector<PairPlacement> done = place_all(plan, jobs, prepared, params, budget, progress);

@@ -480,7 +480,8 @@ int take_whole_matches(std::vector<TransferPart>& target_parts, PartMatches& mat
 
 std::vector<ExampleMethod> choose_methods(const ExampleLights& lights,
                                           const TransferParameters& params,
-                                          const std::vector<int>& parents, int meshes) {
+                                          const std::vector<int>& parents, int meshes,
+                                          const ProgressCallback& progress) {
   const int ne = static_cast<int>(lights.lights.size());
   int named = ne;  // parts an override may name: the segments appended after them may not
   for (int p : parents) named -= p >= 0 ? 1 : 0;
@@ -499,7 +500,7 @@ std::vector<ExampleMethod> choose_methods(const ExampleLights& lights,
     // Past kMaxLightsPerPart neither method runs (both refuse, naming the budget): no minutes
     // of classifying first.
     if (lights.lights[e].size() <= kMaxLightsPerPart)
-      m.classification = classify_layout(lights.lights[e].positions);
+      m.classification = classify_layout(lights.lights[e].positions, {}, progress);
     std::string chosen = params.method;
     m.source = params.method == "auto" ? "auto" : "option";
     const int own =

@@ -202,9 +202,11 @@ struct ExampleMethod {
 /// @throws std::invalid_argument for an override naming a part that does not exist.
 /// An example segment (parent >= 0 in `parents`, one per part, or empty) takes its parent's
 /// override.  With `meshes` >= 0 (segment_example: `parents` holds each part's mesh) override
-/// keys name the example's meshes, and every segment of a mesh takes its override.
+/// keys name the example's meshes, and every segment of a mesh takes its override.  `progress`
+/// goes to classify_layout (Cancelled when it says stop).
 std::vector<ExampleMethod> choose_methods(const ExampleLights& lights,
                                           const TransferParameters& params,
-                                          const std::vector<int>& parents = {}, int meshes = -1);
+                                          const std::vector<int>& parents = {}, int meshes = -1,
+                                          const ProgressCallback& progress = {});
 
 }  // namespace light_transfer

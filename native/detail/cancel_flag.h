@@ -41,6 +41,9 @@ class CancelFlag {
   CancelFlag(const CancelFlag&) = delete;
   CancelFlag& operator=(const CancelFlag&) = delete;
 
+  /// False for a flag made from an empty callback, which never cancels.
+  bool can_cancel() const noexcept { return static_cast<bool>(progress_); }
+
   /// True once the callback asked to stop or threw.  One relaxed atomic load.
   bool cancelled() const noexcept { return cancelled_.load(std::memory_order_relaxed); }
 

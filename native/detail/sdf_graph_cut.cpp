@@ -9,6 +9,9 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <memory>
+
+#include "detail/abandonable_call.h"
 
 namespace light_transfer::detail {
 
@@ -152,9 +155,12 @@ std::vector<std::size_t> sdf_cluster_ids(const CgalSurfaceMesh& mesh,
   cancel.check(0.3);
 
   // CGAL's alpha_expansion_graphcut (alpha_expansion_graphcut.h) with its MaxFlow
-  // implementation, the cancel checked around every cut.
+  // implementation, the cancel checked around every cut.  One max-flow has no hook (0.9 s on 102k
+  // faces at load 14, seconds on a million): it runs as an abandonable call, so that a cancel
+  // returns within a poll while the flow finishes on its own thread and frees its graph.
   using Cut = CGAL::Alpha_expansion_MaxFlow_impl;
-  Cut cut;
+  const auto shared_cut = std::make_shared<Cut>();
+  Cut& cut = *shared_cut;
   const std::size_t n = labels.size(), label_count = cost.size();
   std::vector<Cut::Vertex_descriptor> inserted(n);
   constexpr double kTolerance = 1e-10;
@@ -188,7 +194,8 @@ std::vector<std::size_t> sdf_cluster_ids(const CgalSurfaceMesh& mesh,
         }
       }
       cancel.tick(at);
-      const double flow = cut.max_flow();
+      const double flow =
+          abandonable_call(cancel, at, [shared_cut] { return shared_cut->max_flow(); });
       cancel.check(at);
       if (!std::isfinite(flow) || min_cut - flow <= flow * kTolerance) continue;
       min_cut = flow;

@@ -5,6 +5,8 @@
 
 #include <array>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <random>
 #include <set>
@@ -275,4 +277,42 @@ TEST(LargeInputs, TwoHundredThousandLightsAreClassifiedAndMeasured) {
       lt::classify_layout(lt::MatrixX3d::Constant(200000, 3, 1.0));
   EXPECT_EQ(point.method, lt::LayoutMethod::mst);
   EXPECT_EQ(lt::detail::euclidean_mst(lt::MatrixX3d::Constant(200000, 3, 1.0)).size(), 199999u);
+}
+
+namespace {
+
+std::string write_obj(const std::string& name, const std::string& text) {
+  const auto path = std::filesystem::temp_directory_path() / ("light_transfer_large_" + name);
+  std::ofstream(path, std::ios::binary) << text;
+  return path.string();
+}
+
+std::string read_error(const std::string& path) {
+  try {
+    lt::read_mesh_file(path);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "read";
+}
+
+}  // namespace
+
+TEST(LargeInputs, AnObjWithoutAFaceLineIsRefusedBeforeCgalReadsIt) {
+  // 10^7 'v' lines and no face took 39 s of CGAL's reading (load 13) before it was refused; a
+  // byte scan for a face line refuses it at the speed of reading the file.  Here 2 * 10^5 lines.
+  std::string cloud;
+  for (int i = 0; i < 200'000; ++i) cloud += "v 0.5 0.25 0.125\n";
+  cloud += "vn 0 0 1\nvt 0 1\n# f 1 2 3\nfo 1 2 3\n";
+  EXPECT_NE(read_error(write_obj("cloud.obj", cloud))
+                .find("cannot read (200000 'v' lines and no 'f' line: a point cloud, not a mesh)"),
+            std::string::npos);
+  // Face lines the scan must see: indented, tab-separated, after CR LF line ends, last line
+  // without a newline.
+  const std::string triangle = "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\n";
+  for (const std::string face : {"  f 1 2 3\n", "\tf\t1 2 3\n", "f 1 2 3"}) {
+    const std::string path = write_obj("face.obj", triangle + face);
+    EXPECT_EQ(read_error(path), "read") << face;
+    EXPECT_EQ(lt::read_mesh_file(path).mesh.F.rows(), 1) << face;
+  }
 }

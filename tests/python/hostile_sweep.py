@@ -435,6 +435,113 @@ def _(d):
     return api_case(lambda: api_run(42), ValueError)
 
 
+# --- session 7: cancels inside the steps that had no check, and inputs near the budgets --------
+
+def stop_at(stage, nth=1):
+    """A callback that says stop at its nth call of `stage` (a prefix) and records when it said
+    stop and how many calls came after; (callback, state)."""
+    state = {"seen": 0, "said": None, "after": 0, "stages": []}
+
+    def progress(f, s):
+        state["stages"].append(s)
+        if state["said"] is not None:
+            state["after"] += 1
+            return False
+        if s.startswith(stage):
+            state["seen"] += 1
+            if state["seen"] >= nth:
+                state["said"] = time.monotonic()
+                return False
+        return True
+    return progress, state
+
+
+def cancelled_case(run, stage, nth=1, latency=2.0):
+    """Runs run(progress) with a stop at the nth call of `stage`: it must raise Cancelled, with no
+    call after the stop and the return within `latency` s of it (1 s asked, plus a margin for a
+    machine at load 15; the figure is printed)."""
+    from light_transfer.api import Cancelled
+    progress, state = stop_at(stage, nth)
+    t0 = time.monotonic()
+    try:
+        run(progress)
+    except Cancelled:
+        end = time.monotonic()
+        took = end - state["said"]
+        ok = state["after"] == 0 and took <= latency
+        return ok, (f"Cancelled {took:.2f} s after the stop in {stage!r} "
+                    f"({end - t0:.1f} s in all, {state['after']} calls after)")
+    except Exception as error:  # noqa: BLE001
+        return False, f"{type(error).__name__}: {str(error)[:300]}"
+    if state["said"] is None:
+        return False, f"stage {stage!r} never reported (stages {sorted(set(state['stages']))})"
+    return False, "completed although the callback said stop"
+
+
+def _many_pieces(n, size=0.02):
+    """One mesh of n tiny disconnected boxes on a grid."""
+    side = int(math.ceil(math.sqrt(n)))
+    Vs, Fs = [], []
+    for k in range(n):
+        V, F = box((0, 0, 0), (size, size, size))
+        Vs.append(V + [3 * size * (k % side), 3 * size * (k // side), 0])
+        Fs.append(F + 8 * k)
+    return np.vstack(Vs), np.vstack(Fs)
+
+
+@case("cancel at the first call of every stage of a small run")
+def _(d):
+    from light_transfer.api import Cancelled
+    seen = []
+    api_run(lambda f, s: seen.append(s) or True)
+    stages = list(dict.fromkeys(seen))
+    bad = []
+    for stage in stages:
+        progress, state = stop_at(stage)
+        try:
+            api_run(progress)
+            bad.append(f"{stage}: completed")
+        except Cancelled:
+            if state["after"]:
+                bad.append(f"{stage}: {state['after']} calls after the stop")
+    return not bad, f"{len(stages)} stages cancelled" + (f"; {bad}" if bad else "")
+
+
+@case("cancel a target of 10k tiny disconnected pieces in segmentation and in describing parts")
+def _(d):
+    from light_transfer import api
+    V, F = _many_pieces(10_000)
+    lights = api.Lights(positions=np.array([[0.5, 0.5, 1.2]]), colors=np.ones((1, 3)),
+                        energies=np.full(1, 10.0), radii=np.full(1, 0.05))
+
+    def run(progress):
+        api.transfer([api.Mesh(*box((0, 0, 0), (1, 1, 1)))], lights, [api.Mesh(V, F)],
+                     progress=progress)
+    results = [cancelled_case(run, stage, nth) for stage, nth in
+               (("segmentation", 3), ("describing parts", 2))]
+    return all(ok for ok, _ in results), "; ".join(what for _, what in results)
+
+
+@case("100k lights on one part (just under kMaxLightsPerPart): cancel in the classifier "
+      "and in the report's figures")
+def _(d):
+    from light_transfer import api
+    rng = np.random.default_rng(5)
+    n = 99_999
+    P = rng.random((n, 3))
+    P[np.arange(n), rng.integers(0, 3, n)] = rng.integers(0, 2, n)
+    lights = api.Lights(positions=P, colors=np.ones((n, 3)), energies=np.full(n, 10.0),
+                        radii=np.full(n, 0.01))
+
+    def run(progress):
+        api.transfer([api.Mesh(*box((0, 0, 0), (1, 1, 1)))], lights,
+                     [api.Mesh(*box((0, 0, 0), (1.2, 1, 1)))], progress=progress)
+    results = [cancelled_case(run, stage, nth) for stage, nth in
+               (("classifying light layouts", 2), ("preparing example parts", 2))]
+    return all(ok for ok, _ in results), "; ".join(what for _, what in results)
+
+
+
 def main(argv):
     quick = "--quick" in argv
     names = [a for a in argv if not a.startswith("--")]

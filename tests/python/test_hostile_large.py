@@ -112,7 +112,8 @@ def _surface_points(n, rng):
 
 def test_200k_example_lights_are_refused_early_naming_the_budget(tmp_path):
     """200k lights on one part ran past 120 s (the classifier's and the report's O(K^2) loops);
-    now the MST's kMaxLightsPerPart refusal comes after few progress calls."""
+    session 6 refused it in the MST after 6.3 s of silence (the report's figures of the 200k
+    lights); now the refusal comes before "preparing example parts", the report's stage."""
     rng = np.random.default_rng(1)
     P = _surface_points(200_000, rng)
     calls = []
@@ -120,7 +121,7 @@ def test_200k_example_lights_are_refused_early_naming_the_budget(tmp_path):
         api.transfer([api.Mesh(*box((0, 0, 0), (1, 1, 1)))], _lights(P),
                      [api.Mesh(*box((0, 0, 0), (1.2, 1, 1)))],
                      progress=lambda f, s: calls.append(s) or True)
-    assert "preparing example parts" in calls
+    assert "orienting open parts" in calls and "preparing example parts" not in calls
     target = tmp_path / "t.obj"
     _cube_obj(target)
     text = json.dumps({"lights": [{"position": list(map(float, p))} for p in P]})

@@ -110,6 +110,7 @@ STAGE_LABELS = {
     "assigning example lights to parts": "Reading the example's lights",
     "describing parts": "Comparing shapes",
     "orienting open parts": "Turning open surfaces to face the example",
+    "classifying light layouts": "Reading the light layout",
     "preparing example parts": "Studying the example",
     "transferring lights": "Placing lights",
     "transferred target": "Placing lights",
