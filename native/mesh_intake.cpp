@@ -326,6 +326,7 @@ void orient_component(std::vector<Point>& points, std::vector<Polygon>& polygons
   std::vector<Polygon> sub;
   sub.reserve(faces.size());
   for (std::size_t f : faces) {
+    if ((sub.size() & 4095) == 0) cancel.tick(fraction);
     Polygon q;
     for (int c = 0; c < 3; ++c) {
       const auto [it, inserted] = local.emplace(polygons[f][c], global.size());

@@ -121,12 +121,20 @@ std::vector<std::size_t> sdf_cluster_ids(const CgalSurfaceMesh& mesh,
   std::size_t separated = sorted.empty() ? 0 : 1;
   for (std::size_t i = 1; i < sorted.size(); ++i) separated += sorted[i] - sorted[i - 1] > 1e-6;
   clusters = std::max<std::size_t>(1, std::min(clusters, separated));
-  using EM = CGAL::internal::Expectation_maximization;
-  EM fitter(clusters, log_values, EM::K_MEANS_INITIALIZATION, 1);
-  std::vector<std::size_t> labels;
-  fitter.fill_with_center_ids(labels);
-  std::vector<std::vector<double>> cost;  // [label][face]: -log probability
-  fitter.fill_with_probabilities(cost);
+  // CGAL's k-means and EM fit has no hook either (1.6 s on 359k faces at load 13): an abandonable
+  // call on a copy of the values.
+  using Fit = std::pair<std::vector<std::size_t>, std::vector<std::vector<double>>>;
+  cancel.check(0.05);
+  Fit fit = abandonable_call(cancel, 0.1, [clusters, log_values] {
+    using EM = CGAL::internal::Expectation_maximization;
+    EM fitter(clusters, log_values, EM::K_MEANS_INITIALIZATION, 1);
+    Fit out;
+    fitter.fill_with_center_ids(out.first);
+    fitter.fill_with_probabilities(out.second);
+    return out;
+  });
+  std::vector<std::size_t> labels = std::move(fit.first);
+  std::vector<std::vector<double>> cost = std::move(fit.second);  // [label][face]: -log probability
   for (auto& row : cost) {
     for (double& p : row) {
       p = std::max(-std::log(std::max(p, 5e-6)), std::numeric_limits<double>::epsilon());
