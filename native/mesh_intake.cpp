@@ -115,8 +115,11 @@ std::vector<int> weld(const MatrixX3d& V, double relative_tolerance, double max_
       return static_cast<std::size_t>(u(0) * 73856093ULL ^ u(1) * 19349663ULL ^ u(2) * 83492791ULL);
     }
   };
-  std::unordered_map<Cell, std::vector<int>, CellHash> grid;
+  // Each cell's vertices as a list through `next` (one vector per cell took 0.5 s to free for
+  // 500k vertices at load 13, with no progress call in between).
+  std::unordered_map<Cell, int, CellHash> grid;
   grid.reserve(static_cast<std::size_t>(n));
+  std::vector<int> next(static_cast<std::size_t>(n), -1);
   const double squared = tolerance * tolerance;
   for (int i = 0; i < n; ++i) {
     if ((i & 4095) == 0) cancel.tick(0.2 * i / n);
@@ -130,7 +133,7 @@ std::vector<int> weld(const MatrixX3d& V, double relative_tolerance, double max_
         for (std::int64_t dz = -1; dz <= 1; ++dz) {
           const auto it = grid.find({cell[0] + dx, cell[1] + dy, cell[2] + dz});
           if (it == grid.end()) continue;
-          for (int j : it->second) {
+          for (int j = it->second; j >= 0; j = next[static_cast<std::size_t>(j)]) {
             if ((V.row(i) - V.row(j)).squaredNorm() <= squared && (found < 0 || j < found)) {
               found = j;
             }
@@ -142,7 +145,11 @@ std::vector<int> weld(const MatrixX3d& V, double relative_tolerance, double max_
       representative[i] = found;
     } else {
       representative[i] = i;
-      grid[cell].push_back(i);
+      const auto [head, inserted] = grid.emplace(cell, i);
+      if (!inserted) {
+        next[static_cast<std::size_t>(i)] = head->second;
+        head->second = i;
+      }
     }
   }
   return representative;
@@ -430,6 +437,10 @@ IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F, const IntakePar
     polygons.push_back(polygon);
     polygon_to_input.push_back(static_cast<int>(f));
   }
+  // Freed now, between two checks: a million nodes take 0.3 s to free at load 12, which a cancel
+  // further on would otherwise wait for.
+  decltype(seen)().swap(seen);
+  cancel.tick(0.4);
   if (polygons.empty()) {
     invalid("no non-degenerate triangle among the " + std::to_string(F.rows()) + " faces");
   }
