@@ -136,8 +136,8 @@ Segmentation segment_normalized(const TriangleMesh& mesh, CgalSurfaceMesh& surfa
         out.labels = detail::connected_parts(F, segment, out.part_count);
         detail::merge_small_parts(V, F, params.min_part_area, out.labels, out.part_count);
         if (params.merge_contrast > 0.0) {
-          detail::merge_similar_parts(V, F, out.sdf, params.merge_contrast,
-                                      params.concavity_weight, out.labels, out.part_count);
+          detail::merge_similar_parts(V, F, out.sdf, params.merge_contrast, params.concavity_weight,
+                                      out.labels, out.part_count);
         }
         return out;
       });

@@ -17,6 +17,7 @@
 #include "detail/abandonable_call.h"
 #include "detail/cancel_flag.h"
 #include "detail/pipeline_parts.h"
+#include "detail/point_neighbours.h"
 #include "example_copies.h"
 #include "facade_lattice.h"
 #include "orient_parts.h"
@@ -245,10 +246,9 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
   // before the run): every segment takes its mesh's.
   for (const TransferPart& p : plan.example_parts)
     parents.push_back(params.segment_example ? p.mesh : p.parent);
-  plan.methods =
-      choose_methods(plan.example_lights, params, parents,
-                     params.segment_example ? static_cast<int>(example_meshes.size()) : -1,
-                     progress.sub());
+  plan.methods = choose_methods(
+      plan.example_lights, params, parents,
+      params.segment_example ? static_cast<int>(example_meshes.size()) : -1, progress.sub());
   // A building's lights laid as lattices per facade region go to the synthesis' facade path
   // even where their layout alone reads as chains or a scatter (roof-edge strings, corners).
   for (std::size_t e = 0; e < plan.methods.size(); ++e) {
@@ -463,12 +463,11 @@ std::vector<ExamplePartReport> example_reports(const TransferPlan& plan,
     er.face_count = static_cast<int>(p.geometry.F.rows());
     const MatrixX3d& positions = plan.example_lights.lights[e].positions;
     const double area = plan.matches.example[e].area;
-    er.figures = positions.rows() > 8192
-                     ? detail::abandonable_call(cancel, 0.0,
-                                                [positions, area] {
-                                                  return detail::part_figures(positions, area);
-                                                })
-                     : detail::part_figures(positions, area);
+    er.figures =
+        positions.rows() > detail::kExactPairsLimit
+            ? detail::abandonable_call(
+                  cancel, 0.0, [positions, area] { return detail::part_figures(positions, area); })
+            : detail::part_figures(positions, area);
     if (plan.example_lights.lights[e].size() == 0) continue;
     const ExampleMethod& m = plan.methods[e];
     er.chain_share = m.classification.chain_share;

@@ -59,11 +59,14 @@ TEST(AbandonableCall, ReturnsOnACancelWhileTheCallStillRuns) {
 TEST(AbandonableCall, ReturnsTheResultOrRethrowsAndRunsInlineWithoutACallback) {
   const ProgressCallback go = [](double, const std::string&) { return true; };
   detail::CancelFlag flag(go, "test");
-  EXPECT_EQ(detail::abandonable_call(flag, 0.0, [] { return std::vector<int>{1, 2, 3}; }),
+  EXPECT_EQ(detail::abandonable_call(flag, 0.0,
+                                     [] {
+                                       return std::vector<int>{1, 2, 3};
+                                     }),
             (std::vector<int>{1, 2, 3}));
-  EXPECT_THROW(detail::abandonable_call(flag, 0.0,
-                                        []() -> int { throw std::invalid_argument("x: bad"); }),
-               std::invalid_argument);
+  EXPECT_THROW(
+      detail::abandonable_call(flag, 0.0, []() -> int { throw std::invalid_argument("x: bad"); }),
+      std::invalid_argument);
   const ProgressCallback none;
   detail::CancelFlag inline_flag(none, "test");
   const auto caller = std::this_thread::get_id();
@@ -143,16 +146,16 @@ TEST(CancellationCalls, SegmentationStopsInsideTheGraphCutAndFormingTheParts) {
   }
   EXPECT_TRUE(wait_for_abandoned_calls());
   // Cancelled runs leave nothing behind: the same labels as before.
-  const Segmentation again = segment_sdf(mesh, params, [](double, const std::string&) {
-    return true;
-  });
+  const Segmentation again =
+      segment_sdf(mesh, params, [](double, const std::string&) { return true; });
   EXPECT_EQ(again.labels, whole.labels);
 }
 
 TEST(CancellationCalls, IntakeStopsInsideTheOrientationOfOneUncleanComponent) {
   TriangleMesh mesh = sphere(100);
   // Every 50th face reversed: one component that CGAL's orient_polygon_soup must fix.
-  for (Eigen::Index f = 0; f < mesh.F.rows(); f += 50) mesh.F.row(f) = mesh.F.row(f).reverse().eval();
+  for (Eigen::Index f = 0; f < mesh.F.rows(); f += 50)
+    mesh.F.row(f) = mesh.F.row(f).reverse().eval();
   const IntakeResult whole = intake_mesh(mesh.V, mesh.F);
   ASSERT_EQ(whole.mesh.F.rows(), mesh.F.rows());
   StopFrom stop{0.5};  // orientation of the unclean components spans [0.5, 0.8]
