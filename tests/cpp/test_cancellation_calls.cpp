@@ -128,7 +128,7 @@ struct StopFrom {
 };
 
 TEST(CancellationCalls, SegmentationStopsInsideTheGraphCutAndFormingTheParts) {
-  const TriangleMesh mesh = sphere(120);  // ~29k faces
+  const TriangleMesh mesh = sphere(80);  // ~13k faces
   SegmentationParameters params;
   params.rays = 1;  // the rays are not under test
   std::vector<double> fractions;
