@@ -9,6 +9,9 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <memory>
+
+#include "detail/abandonable_call.h"
 
 namespace light_transfer::detail {
 
@@ -118,12 +121,20 @@ std::vector<std::size_t> sdf_cluster_ids(const CgalSurfaceMesh& mesh,
   std::size_t separated = sorted.empty() ? 0 : 1;
   for (std::size_t i = 1; i < sorted.size(); ++i) separated += sorted[i] - sorted[i - 1] > 1e-6;
   clusters = std::max<std::size_t>(1, std::min(clusters, separated));
-  using EM = CGAL::internal::Expectation_maximization;
-  EM fitter(clusters, log_values, EM::K_MEANS_INITIALIZATION, 1);
-  std::vector<std::size_t> labels;
-  fitter.fill_with_center_ids(labels);
-  std::vector<std::vector<double>> cost;  // [label][face]: -log probability
-  fitter.fill_with_probabilities(cost);
+  // CGAL's k-means and EM fit has no hook either (1.6 s on 359k faces at load 13): an abandonable
+  // call on a copy of the values.
+  using Fit = std::pair<std::vector<std::size_t>, std::vector<std::vector<double>>>;
+  cancel.check(0.05);
+  Fit fit = abandonable_call(cancel, 0.1, [clusters, log_values] {
+    using EM = CGAL::internal::Expectation_maximization;
+    EM fitter(clusters, log_values, EM::K_MEANS_INITIALIZATION, 1);
+    Fit out;
+    fitter.fill_with_center_ids(out.first);
+    fitter.fill_with_probabilities(out.second);
+    return out;
+  });
+  std::vector<std::size_t> labels = std::move(fit.first);
+  std::vector<std::vector<double>> cost = std::move(fit.second);  // [label][face]: -log probability
   for (auto& row : cost) {
     for (double& p : row) {
       p = std::max(-std::log(std::max(p, 5e-6)), std::numeric_limits<double>::epsilon());
@@ -152,9 +163,12 @@ std::vector<std::size_t> sdf_cluster_ids(const CgalSurfaceMesh& mesh,
   cancel.check(0.3);
 
   // CGAL's alpha_expansion_graphcut (alpha_expansion_graphcut.h) with its MaxFlow
-  // implementation, the cancel checked around every cut.
+  // implementation, the cancel checked around every cut.  One max-flow has no hook (0.9 s on 102k
+  // faces at load 14, seconds on a million): it runs as an abandonable call, so that a cancel
+  // returns within a poll while the flow finishes on its own thread and frees its graph.
   using Cut = CGAL::Alpha_expansion_MaxFlow_impl;
-  Cut cut;
+  const auto shared_cut = std::make_shared<Cut>();
+  Cut& cut = *shared_cut;
   const std::size_t n = labels.size(), label_count = cost.size();
   std::vector<Cut::Vertex_descriptor> inserted(n);
   constexpr double kTolerance = 1e-10;
@@ -188,7 +202,8 @@ std::vector<std::size_t> sdf_cluster_ids(const CgalSurfaceMesh& mesh,
         }
       }
       cancel.tick(at);
-      const double flow = cut.max_flow();
+      const double flow =
+          abandonable_call(cancel, at, [shared_cut] { return shared_cut->max_flow(); });
       cancel.check(at);
       if (!std::isfinite(flow) || min_cut - flow <= flow * kTolerance) continue;
       min_cut = flow;
