@@ -1,6 +1,8 @@
 #include "congruent_meshes.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <array>
@@ -328,8 +330,8 @@ double normal_agreement(const TriangleMesh& source, const std::vector<int>& face
 /// Mean |t(source vertex i) - target vertex i| over at most 1000 of the first vertices both
 /// meshes have (a copy that kept its vertex order, or that appended vertices to it as a split of
 /// its faces does; where the orders are unrelated every map scores about alike).
-double vertex_order_error(const TriangleMesh& source, const TriangleMesh& target,
-                          const SimilarityTransform& t) {
+template <class Map>
+double vertex_order_error(const TriangleMesh& source, const TriangleMesh& target, const Map& t) {
   const Eigen::Index n = std::min(source.V.rows(), target.V.rows());
   if (n == 0) return 0.0;
   const Eigen::Index m = std::min<Eigen::Index>(n, 1000);
@@ -824,7 +826,8 @@ WeightedPoints weighted_points(const TriangleMesh& m, Eigen::Index n) {
 
 /// Share of the weight of the points that, mapped by t, lie within limit of the surface, and the
 /// mean distance of those.
-std::pair<double, double> inliers(const detail::SurfaceQuery& surface, const SimilarityTransform& t,
+template <class Map>
+std::pair<double, double> inliers(const detail::SurfaceQuery& surface, const Map& t,
                                   const WeightedPoints& pts, double limit) {
   double share = 0.0, sum = 0.0;
   int n = 0;
@@ -963,9 +966,346 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
     if (ordered && std::abs(x.order_error - y.order_error) > limit)
       return x.order_error < y.order_error;
     if (std::abs(x.share - y.share) > 0.01) return x.share > y.share;
-    return !x.mirrored && y.mirrored;
+    if (x.mirrored != y.mirrored) return !x.mirrored;
+    // Then the least turn: of a symmetric part's images, the one that is not turned (a copy
+    // damaged where it stands; a turned one that lost its vertex order has nothing to tell).
+    return (x.transform.rotation - Matrix3d::Identity()).norm() <
+           (y.transform.rotation - Matrix3d::Identity()).norm() - 1e-9;
   });
   return Congruence{0, fits.front().transform, fits.front().mirrored, fits.front().error};
+}
+
+double AffineTransform::mean_scale() const { return std::cbrt(std::abs(linear.determinant())); }
+
+AffineTransform AffineTransform::inverse() const {
+  AffineTransform out;
+  out.linear = linear.inverse();
+  out.translation = -(out.linear * translation);
+  return out;
+}
+
+namespace {
+
+/// Trimmed mean (closest 90 %) distance of the mapped points to the surface.
+double trimmed_distance(const detail::SurfaceQuery& surface, const AffineTransform& t,
+                        const MatrixX3d& points) {
+  std::vector<double> d;
+  d.reserve(static_cast<std::size_t>(points.rows()));
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    const Vector3d q = t.apply(points.row(i).transpose());
+    d.push_back((surface.closest(q).point - q).norm());
+  }
+  std::sort(d.begin(), d.end());
+  const std::size_t keep = std::max<std::size_t>(1, d.size() * 9 / 10);
+  double sum = 0.0;
+  for (std::size_t k = 0; k < keep; ++k) sum += d[k];
+  return sum / static_cast<double>(keep);
+}
+
+/// Largest over smallest singular value.
+double anisotropy(const Matrix3d& linear) {
+  const Vector3d sigma = Eigen::JacobiSVD<Matrix3d>(linear).singularValues();
+  return sigma[2] > 0.0 ? sigma[0] / sigma[2] : std::numeric_limits<double>::infinity();
+}
+
+/// Two-sided trimmed closest-point affine least squares: each source point x paired with the
+/// target's closest point y to t(x), each target point y with the source's closest point x to
+/// t^-1(y) (the second side keeps the map from shrinking onto part of the target); the closest
+/// 90 % of each side's pairs fit t by linear least squares on the point-to-plane residual
+/// n . (t(x) - y), n the target's normal at y, plus kPointWeight x the point-to-point one (which
+/// keeps flat regions from sliding).
+AffineTransform polish_affine(AffineTransform t, const detail::SurfaceQuery& source,
+                              const detail::SurfaceQuery& target, const MatrixX3d& xs,
+                              const MatrixX3d& ys, int iterations) {
+  constexpr double kPointWeight = 0.05;
+  struct Pair {
+    double d;
+    Vector3d x, y, n;
+  };
+  std::vector<Pair> forward, back, kept;
+  using Matrix12d = Eigen::Matrix<double, 12, 12>;
+  using Vector12d = Eigen::Matrix<double, 12, 1>;
+  for (int iteration = 0; iteration < iterations; ++iteration) {
+    const AffineTransform inv = t.inverse();
+    forward.clear();
+    back.clear();
+    for (Eigen::Index i = 0; i < xs.rows(); ++i) {
+      const Vector3d x = xs.row(i).transpose(), q = t.apply(x);
+      const detail::SurfaceHit hit = target.closest(q);
+      forward.push_back({(hit.point - q).norm(), x, hit.point, hit.normal});
+    }
+    for (Eigen::Index i = 0; i < ys.rows(); ++i) {
+      const Vector3d y = ys.row(i).transpose();
+      const Vector3d x = source.closest(inv.apply(y)).point;
+      back.push_back({(t.apply(x) - y).norm(), x, y, target.closest(y).normal});
+    }
+    kept.clear();
+    for (std::vector<Pair>* side : {&forward, &back}) {
+      std::sort(side->begin(), side->end(), [](const Pair& a, const Pair& b) { return a.d < b.d; });
+      const std::size_t keep = std::max<std::size_t>(4, side->size() * 9 / 10);
+      kept.insert(kept.end(), side->begin(),
+                  side->begin() + static_cast<std::ptrdiff_t>(std::min(keep, side->size())));
+    }
+    // Centred coordinates: r = L (x - mx) + u - (y - my), translation = my + u - L mx.
+    Vector3d mx = Vector3d::Zero(), my = Vector3d::Zero();
+    for (const Pair& p : kept) {
+      mx += p.x;
+      my += p.y;
+    }
+    mx /= static_cast<double>(kept.size());
+    my /= static_cast<double>(kept.size());
+    Matrix12d H = Matrix12d::Zero();
+    Vector12d g = Vector12d::Zero();
+    for (const Pair& p : kept) {
+      const Vector3d x = p.x - mx, y = p.y - my;
+      Eigen::Matrix<double, 3, 12> J = Eigen::Matrix<double, 3, 12>::Zero();
+      for (int r = 0; r < 3; ++r) {
+        J.block<1, 3>(r, 3 * r) = x.transpose();
+        J(r, 9 + r) = 1.0;
+      }
+      const Eigen::Matrix<double, 1, 12> nj = p.n.transpose() * J;
+      H += nj.transpose() * nj + kPointWeight * J.transpose() * J;
+      g += nj.transpose() * p.n.dot(y) + kPointWeight * J.transpose() * y;
+    }
+    const Eigen::LDLT<Matrix12d> ldlt(H);
+    if (ldlt.info() != Eigen::Success) break;
+    const Vector12d theta = ldlt.solve(g);
+    if (!theta.allFinite()) break;
+    Matrix3d linear;
+    for (int r = 0; r < 3; ++r) linear.row(r) = theta.segment<3>(3 * r).transpose();
+    if (!(std::abs(linear.determinant()) > 0.0)) break;
+    const Vector3d translation = my + theta.tail<3>() - linear * mx;
+    const double change = (linear - t.linear).norm() / t.linear.norm() +
+                          (translation - t.translation).norm() / (1.0 + my.norm());
+    t.linear = linear;
+    t.translation = translation;
+    if (change < 1e-12) break;
+  }
+  return t;
+}
+
+/// The source frames to try: the principal axes, or with two tied moments `turns` turns of the
+/// axes about the untied one.
+std::vector<Matrix3d> turned_frames(const Matrix3d& axes, bool tie01, bool tie12, int turns) {
+  if (!tie01 && !tie12) return {axes};
+  const int k = tie01 ? 2 : 0, i = tie01 ? 0 : 1, j = tie01 ? 1 : 2;
+  std::vector<Matrix3d> out;
+  for (int turn = 0; turn < turns; ++turn) {
+    const double angle = kPi * turn / turns;  // a half turn: the signs give the rest
+    Matrix3d m = axes;
+    m.col(i) = std::cos(angle) * axes.col(i) + std::sin(angle) * axes.col(j);
+    m.col(j) = -std::sin(angle) * axes.col(i) + std::cos(angle) * axes.col(j);
+    m.col(k) = axes.col(k);
+    out.push_back(m);
+  }
+  return out;
+}
+
+/// The face centroids' mean and covariance square root (equal weights: a face set mapped by an
+/// affine map has the mapped centroids, so these transform exactly with it), and the principal
+/// axes of the whitened centroids' fourth moments sum |w|^2 w w^T (which turn with the
+/// orthogonal part left once both sides are whitened).  ok false for a flat or degenerate set.
+struct Whitened {
+  bool ok = false;
+  Vector3d mean = Vector3d::Zero();
+  Matrix3d root = Matrix3d::Identity(), inverse_root = Matrix3d::Identity();
+  Matrix3d axes = Matrix3d::Identity();
+  Vector3d spectrum = Vector3d::Zero();  // ascending, sums to 1
+};
+
+Whitened whiten_centroids(const TriangleMesh& m) {
+  Whitened out;
+  const Eigen::Index n = m.F.rows();
+  MatrixX3d c(n, 3);
+  for (Eigen::Index f = 0; f < n; ++f)
+    c.row(f) = (m.V.row(m.F(f, 0)) + m.V.row(m.F(f, 1)) + m.V.row(m.F(f, 2))) / 3.0;
+  out.mean = c.colwise().mean().transpose();
+  Matrix3d cov = Matrix3d::Zero();
+  for (Eigen::Index f = 0; f < n; ++f) {
+    const Vector3d d = c.row(f).transpose() - out.mean;
+    cov += d * d.transpose();
+  }
+  cov /= static_cast<double>(n);
+  const Eigen::SelfAdjointEigenSolver<Matrix3d> eigen(cov);
+  const Vector3d l = eigen.eigenvalues();
+  if (!(l[0] > 1e-6 * l.sum())) return out;
+  const Matrix3d E = eigen.eigenvectors();
+  out.root = E * l.cwiseSqrt().asDiagonal() * E.transpose();
+  out.inverse_root = E * l.cwiseSqrt().cwiseInverse().asDiagonal() * E.transpose();
+  Matrix3d fourth = Matrix3d::Zero();
+  for (Eigen::Index f = 0; f < n; ++f) {
+    const Vector3d w = out.inverse_root * (c.row(f).transpose() - out.mean);
+    fourth += w.squaredNorm() * w * w.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Matrix3d> e4(fourth);
+  if (!(e4.eigenvalues().sum() > 0.0)) return out;
+  out.spectrum = e4.eigenvalues() / e4.eigenvalues().sum();
+  out.axes = e4.eigenvectors();
+  out.ok = true;
+  return out;
+}
+
+/// Whether r lies within `slack` (relative Frobenius distance) of one of the maps taken.
+bool near_one_of(const std::vector<Matrix3d>& taken, const Matrix3d& r, double slack) {
+  for (const Matrix3d& q : taken)
+    if ((q - r).norm() <= slack * q.norm()) return true;
+  return false;
+}
+
+}  // namespace
+
+std::optional<StretchedCongruence> stretched_congruence(
+    const TriangleMesh& source, const TriangleMesh& target,
+    const StretchedCongruenceParameters& params) {
+  if (!(params.tolerance > 0.0 && params.tolerance <= 0.1))
+    invalid("stretch tolerance must be in (0, 0.1], got " + std::to_string(params.tolerance));
+  if (!(params.inlier_share > 0.5 && params.inlier_share <= 1.0))
+    invalid("inlier_share must be in (0.5, 1], got " + std::to_string(params.inlier_share));
+  if (!(params.max_stretch >= 1.0 && params.max_stretch <= 4.0))
+    invalid("max_stretch must be in [1, 4], got " + std::to_string(params.max_stretch));
+  validate(source, 0);
+  validate(target, 1);
+  const SurfaceMoments a = surface_moments(source), b = surface_moments(target);
+  if (!(a.trace > 0.0) || !(b.trace > 0.0)) return std::nullopt;
+  constexpr double kFlat = 1e-6, kTie = 0.02;
+  if (a.spectrum[0] < kFlat || b.spectrum[0] < kFlat) return std::nullopt;
+  const bool a01 = a.spectrum[1] - a.spectrum[0] < kTie, a12 = a.spectrum[2] - a.spectrum[1] < kTie;
+  const bool b01 = b.spectrum[1] - b.spectrum[0] < kTie, b12 = b.spectrum[2] - b.spectrum[1] < kTie;
+  if ((a01 && a12) || (b01 && b12)) return std::nullopt;
+  constexpr int kTurns = 18;
+  // Turns on the source side where it ties, else on the target side (the relative turn is what
+  // counts where both tie).
+  const std::vector<Matrix3d> source_frames = turned_frames(a.axes, a01, a12, kTurns);
+  const std::vector<Matrix3d> target_frames = source_frames.size() > 1
+                                                  ? std::vector<Matrix3d>{b.axes}
+                                                  : turned_frames(b.axes, b01, b12, kTurns);
+  const Vector3d la = (a.spectrum * a.trace).cwiseSqrt(), lb = (b.spectrum * b.trace).cwiseSqrt();
+  const detail::SurfaceQuery target_surface(target);
+  const MatrixX3d source_points = check_points(source), target_points = check_points(target);
+  const MatrixX3d coarse = strided(source_points, 256);
+  std::array<int, 3> perm{0, 1, 2};
+  struct Start {
+    double score;
+    int order;
+    AffineTransform t;
+  };
+  std::vector<Start> starts;
+  int order = 0;
+  do {
+    Vector3d sigma;  // source axis i goes to target axis perm[i], scaled by sigma[i]
+    for (int i = 0; i < 3; ++i) sigma[i] = lb[perm[static_cast<std::size_t>(i)]] / la[i];
+    if (sigma.maxCoeff() > 1.25 * params.max_stretch * sigma.minCoeff()) continue;
+    for (int signs = 0; signs < 8; ++signs) {
+      Matrix3d middle = Matrix3d::Zero();
+      for (int i = 0; i < 3; ++i)
+        middle(perm[static_cast<std::size_t>(i)], i) = (signs >> i & 1 ? -1.0 : 1.0) * sigma[i];
+      for (const Matrix3d& sf : source_frames)
+        for (const Matrix3d& tf : target_frames) {
+          AffineTransform t;
+          t.linear = tf * middle * sf.transpose();
+          if (!params.allow_reflection && t.linear.determinant() < 0.0) continue;
+          t.translation = b.centroid - t.linear * a.centroid;
+          starts.push_back({trimmed_distance(target_surface, t, coarse), order++, t});
+        }
+    }
+  } while (std::next_permutation(perm.begin(), perm.end()));
+  // Any affine map, not only stretches along the principal axes: the two face-centroid sets
+  // whitened differ by an orthogonal map, read from their fourth moments' axes (every sign, or
+  // turns where two tie).
+  const Whitened wa = whiten_centroids(source), wb = whiten_centroids(target);
+  if (wa.ok && wb.ok) {
+    const bool w01 = wa.spectrum[1] - wa.spectrum[0] < kTie,
+               w12 = wa.spectrum[2] - wa.spectrum[1] < kTie;
+    const bool v01 = wb.spectrum[1] - wb.spectrum[0] < kTie,
+               v12 = wb.spectrum[2] - wb.spectrum[1] < kTie;
+    if (!(w01 && w12) && !(v01 && v12)) {
+      const std::vector<Matrix3d> from = turned_frames(wa.axes, w01, w12, kTurns);
+      const std::vector<Matrix3d> to = from.size() > 1 ? std::vector<Matrix3d>{wb.axes}
+                                                       : turned_frames(wb.axes, v01, v12, kTurns);
+      for (int signs = 0; signs < 8; ++signs) {
+        const Vector3d d(signs & 1 ? -1 : 1, signs & 2 ? -1 : 1, signs & 4 ? -1 : 1);
+        for (const Matrix3d& sf : from)
+          for (const Matrix3d& tf : to) {
+            AffineTransform t;
+            t.linear = wb.root * tf * d.asDiagonal() * sf.transpose() * wa.inverse_root;
+            if (!params.allow_reflection && t.linear.determinant() < 0.0) continue;
+            if (!(anisotropy(t.linear) <= 1.25 * params.max_stretch)) continue;
+            t.translation = wb.mean - t.linear * wa.mean;
+            starts.push_back({trimmed_distance(target_surface, t, coarse), order++, t});
+          }
+      }
+    }
+  }
+  if (starts.empty()) return std::nullopt;
+  std::sort(starts.begin(), starts.end(), [](const Start& x, const Start& y) {
+    return x.score != y.score ? x.score < y.score : x.order < y.order;
+  });
+  // The best 8 distinct starts (a symmetric part's images are all tried, so that the vertex
+  // order can choose among them).
+  {
+    std::vector<Start> kept;
+    std::vector<Matrix3d> taken;
+    for (const Start& s : starts) {
+      if (kept.size() >= 8) break;
+      if (near_one_of(taken, s.t.linear, 0.1)) continue;
+      taken.push_back(s.t.linear);
+      kept.push_back(s);
+    }
+    starts = std::move(kept);
+  }
+  const detail::SurfaceQuery source_surface(source);
+  const double limit = params.tolerance * b.diagonal, source_limit = params.tolerance * a.diagonal;
+  const MatrixX3d xs_coarse = coarse, ys_coarse = strided(target_points, 256);
+  const MatrixX3d xs_fine = strided(source_points, 1000), ys_fine = strided(target_points, 1000);
+  const WeightedPoints src_pts = weighted_points(source, 2000),
+                       dst_pts = weighted_points(target, 2000);
+  struct Fit {
+    double order_error, share, error;
+    bool mirrored;
+    AffineTransform transform;
+    double turn;  // |R - I| of the polar rotation R (linear = R S)
+  };
+  std::vector<Fit> fits;
+  std::vector<Matrix3d> polished;
+  for (const Start& s : starts) {
+    AffineTransform t =
+        polish_affine(s.t, source_surface, target_surface, xs_coarse, ys_coarse, 15);
+    if (!(trimmed_distance(target_surface, t, xs_coarse) <= 3.0 * limit)) continue;
+    if (near_one_of(polished, t.linear, 1e-3)) continue;  // the same map from another start
+    polished.push_back(t.linear);
+    t = polish_affine(t, source_surface, target_surface, xs_fine, ys_fine, 30);
+    if (!(anisotropy(t.linear) <= params.max_stretch)) continue;
+    const auto [forward, fe] = inliers(target_surface, t, src_pts, limit);
+    if (forward < params.inlier_share) continue;
+    const auto [back, be] = inliers(source_surface, t.inverse(), dst_pts, source_limit);
+    if (back < params.inlier_share) continue;
+    const Eigen::JacobiSVD<Matrix3d> svd(t.linear, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Matrix3d rotation = svd.matrixU() * svd.matrixV().transpose();
+    fits.push_back({vertex_order_error(source, target, t), std::min(forward, back),
+                    std::max(fe, be * t.mean_scale()), t.linear.determinant() < 0.0, t,
+                    (rotation - Matrix3d::Identity()).norm()});
+  }
+  if (fits.empty()) return std::nullopt;
+  std::vector<double> orders;
+  for (const Fit& f : fits) orders.push_back(f.order_error);
+  std::sort(orders.begin(), orders.end());
+  const bool ordered = orders.size() > 1 && orders[0] < 0.5 * orders[1];
+  std::stable_sort(fits.begin(), fits.end(), [&](const Fit& x, const Fit& y) {
+    if (ordered && std::abs(x.order_error - y.order_error) > limit)
+      return x.order_error < y.order_error;
+    if (std::abs(x.share - y.share) > 0.01) return x.share > y.share;
+    if (x.mirrored != y.mirrored) return !x.mirrored;
+    // Then the least turn (a symmetric prop stretched where it stands: of its images the one
+    // that is not turned).
+    return x.turn < y.turn;
+  });
+  const Fit& f = fits.front();
+  StretchedCongruence out;
+  out.transform = f.transform;
+  out.stretch = Eigen::JacobiSVD<Matrix3d>(f.transform.linear).singularValues();
+  out.mirrored = f.mirrored;
+  out.error = f.error;
+  return out;
 }
 
 int count_representatives(const std::vector<Congruence>& congruences) {

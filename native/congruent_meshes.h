@@ -126,7 +126,8 @@ struct NearCongruenceParameters {
 /// overlap_share of the other's, mapped, lie within tolerance of the other surface.  Of several
 /// (a symmetric part) the one bringing vertex i nearest vertex i where that tells (the best under
 /// half the next),
-/// then the one with clearly more inliers, then proper rotations first.  A stretch of 3 % along
+/// then the one with clearly more inliers, then proper rotations first, then the least turn
+/// (|R - I|: a symmetric part damaged where it stands keeps its lights' side).  A stretch of 3 % along
 /// one axis fails it (a third of either surface lies off by more than the tolerance).
 /// Time O(F log F) when the moments agree, O(F) otherwise.  Deterministic.
 /// surface_congruence is the exact test; this one is for targets it rejects.
@@ -169,6 +170,70 @@ struct ContainedCopy {
 std::vector<ContainedCopy> find_contained_copies(const TriangleMesh& source,
                                                  const TriangleMesh& target,
                                                  const SurfaceCongruenceParameters& params = {});
+
+/// x -> linear * x + translation: a similarity times a stretch (linear = R S with R orthogonal
+/// and S symmetric positive definite, the polar decomposition).
+struct AffineTransform {
+  Matrix3d linear = Matrix3d::Identity();
+  Vector3d translation = Vector3d::Zero();  ///< world units
+
+  Vector3d apply(const Vector3d& x) const { return linear * x + translation; }
+  /// The cube root of |det linear|: the uniform scale with the same volume change.
+  double mean_scale() const;
+  /// x -> linear^-1 (x - translation); linear must be invertible.
+  AffineTransform inverse() const;
+};
+
+/// How close two surfaces must be for stretched_congruence, and how much stretch is accepted.
+struct StretchedCongruenceParameters {
+  /// Distance within which a mapped point counts as on the other surface, as a fraction of that
+  /// surface's bounding-box diagonal (near_congruence's default). (0, 0.1]
+  double tolerance = 0.005;
+  /// Share of the area of each surface (vertices and face centroids, area-weighted) that must
+  /// lie on the other, both ways (a stretched copy is whole: both surfaces). (0.5, 1]
+  double inlier_share = 0.98;
+  /// Largest ratio of the map's largest to its smallest principal stretch (singular values of
+  /// `linear`): 2 takes a prop made up to twice as tall or wide, not a post made a plank. [1, 4]
+  double max_stretch = 2.0;
+  bool allow_reflection = true;
+};
+
+/// A target that is the source stretched: target ≈ transform(source) as surfaces.
+struct StretchedCongruence {
+  AffineTransform transform;
+  /// The principal stretches (singular values of transform.linear), descending, world units of
+  /// the target per unit of the source.
+  Vector3d stretch = Vector3d::Ones();
+  bool mirrored = false;  ///< det(transform.linear) < 0
+  double error = 0.0;     ///< mean inlier distance, world units of the target
+};
+
+/// Whether `target` is `source` under an affine map with a bounded stretch: target ≈ R S source
+/// + t with S symmetric positive (a prop made taller or wider, moved, turned, mirrored), the
+/// triangles free (re-triangulated, vertices in any order).  Starts: (a) the source's principal
+/// axes onto the target's in every order and sign (48 signed permutations; with two tied
+/// principal moments on one side, 18 turns of that side's tied plane as well), each axis scaled
+/// by the square root of the ratio of the two principal moments (a stretch along the part's
+/// axes); (b) both face-centroid sets whitened (mean and covariance, which an affine map carries
+/// exactly when it keeps the faces) and turned onto each other by the principal axes of their
+/// fourth moments, every sign (any stretch direction).  Starts stretched more than 1.25 x
+/// max_stretch are dropped; the 8 best distinct by a trimmed (closest 90 %) mean distance of 256
+/// points get 15 two-sided trimmed closest-point affine least-squares iterations on 256 points
+/// each way, those within 3 x the tolerance 30 more on 1000 each way.  A map is accepted when
+/// inlier_share of the area of each surface, mapped, lies within the tolerance of the other and
+/// its stretch is at most max_stretch.  Of several (a symmetric part): the one bringing vertex i
+/// nearest vertex i where that tells (under half the next), then the one with more inliers, then
+/// the proper one, then the one whose rotation (polar part R) turns least.  Planar and
+/// sphere-like parts (a principal moment under 1e-6 of the sum, or all three tied) give nullopt.
+/// A uniform scale is a stretch of 1: surface_congruence and near_congruence are the exact and
+/// near tests to try first.
+/// Time O(F log F) for the two trees, then about 1.5k starts x 256 plus 8 x 7.7k closest-point
+/// queries for a target that is no stretched copy.  Deterministic.
+/// @throws std::invalid_argument "congruent meshes: ..." for parameters out of range or a mesh
+///         without vertices, faces or area.
+std::optional<StretchedCongruence> stretched_congruence(
+    const TriangleMesh& source, const TriangleMesh& target,
+    const StretchedCongruenceParameters& params = {});
 
 /// Number of distinct representatives in a find_congruent_meshes result.
 int count_representatives(const std::vector<Congruence>& congruences);
