@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <limits>
 #include <stdexcept>
@@ -366,4 +367,76 @@ TEST(ContainedCopies, FindsEachCopyOfTheExampleJoinedInOneMesh) {
   lt::TriangleMesh stretched = post;
   stretched.V.col(0) *= 1.03;
   EXPECT_TRUE(lt::find_contained_copies(post, stretched).empty());
+}
+
+namespace {
+
+/// x -> L x + t applied to every vertex (faces turned round where det L < 0).
+lt::TriangleMesh mapped(const lt::TriangleMesh& m, const Eigen::Matrix3d& L,
+                        const Eigen::Vector3d& t) {
+  lt::TriangleMesh out = m;
+  for (Eigen::Index v = 0; v < m.V.rows(); ++v)
+    out.V.row(v) = (L * m.V.row(v).transpose() + t).transpose();
+  if (L.determinant() < 0) out.F.col(1).swap(out.F.col(2));
+  return out;
+}
+
+}  // namespace
+
+TEST(StretchedCongruence, FindsStretchedTurnedMirroredAndRetriangulatedCopiesOfRealMeshes) {
+  const Eigen::Vector3d shift(30, -4, 2);
+  // An oblique stretch (not along the part's principal axes) comes from the whitened starts.
+  const Eigen::Matrix3d oblique = rotation(0.6, {1, 1, 0});
+  struct Case {
+    const char* name;
+    Eigen::Matrix3d L;
+    bool remesh;
+  };
+  const Eigen::Matrix3d x13 = Eigen::Vector3d(1.3, 1, 1).asDiagonal();
+  const Eigen::Matrix3d y16 = Eigen::Vector3d(1, 1.6, 1).asDiagonal();
+  const Eigen::Matrix3d mirror = Eigen::Vector3d(-1, 1, 1).asDiagonal();
+  for (const Case& c : {
+           Case{"cgal/cactus.off",
+                oblique * Eigen::Vector3d(1.5, 1, 0.9).asDiagonal() * oblique.transpose(), false},
+           Case{"kenney_graveyard_kit/obj/lanternSingle.obj", rotation(2.0, {0, 1, 0}) * y16, true},
+           Case{"kenney_graveyard_kit/obj/fenceIron.obj", mirror * x13, false},
+       }) {
+    const lt::TriangleMesh a = load(c.name);
+    const double size = (a.V.colwise().maxCoeff() - a.V.colwise().minCoeff()).norm();
+    const lt::TriangleMesh b = mapped(c.remesh ? retriangulated(a) : a, c.L, shift);
+    ASSERT_FALSE(lt::surface_congruence(a, b)) << c.name;
+    const auto found = lt::stretched_congruence(a, b);
+    ASSERT_TRUE(found) << c.name;
+    const Eigen::Vector3d want = Eigen::JacobiSVD<Eigen::Matrix3d>(c.L).singularValues();
+    EXPECT_NEAR(found->stretch[0] / found->stretch[2], want[0] / want[2], 1e-3) << c.name;
+    EXPECT_EQ(found->mirrored, c.L.determinant() < 0) << c.name;
+    // Every vertex where the map puts it (the fence is mirror-symmetric: any map onto it will
+    // do, so its vertices are checked against the surface only, by the fit's own error).
+    EXPECT_LT(found->error, 1e-4 * size) << c.name;
+    if (std::string(c.name).find("fence") != std::string::npos) continue;
+    double worst = 0.0;
+    for (Eigen::Index v = 0; v < a.V.rows(); ++v) {
+      const Eigen::Vector3d p = a.V.row(v).transpose();
+      worst = std::max(worst, (found->transform.apply(p) - (c.L * p + shift)).norm());
+    }
+    EXPECT_LT(worst, 1e-4 * size) << c.name;
+  }
+}
+
+TEST(StretchedCongruence, RejectsOtherShapesAndStretchesBeyondTheLimit) {
+  const lt::TriangleMesh fence = load("kenney_graveyard_kit/obj/fenceIron.obj");
+  EXPECT_FALSE(lt::stretched_congruence(fence, load("kenney_graveyard_kit/obj/fenceIronGate.obj")));
+  const lt::TriangleMesh lantern = load("kenney_graveyard_kit/obj/lanternSingle.obj");
+  EXPECT_FALSE(
+      lt::stretched_congruence(lantern, load("kenney_graveyard_kit/obj/lanternDouble.obj")));
+  const Eigen::Matrix3d tall = Eigen::Vector3d(1, 2.6, 1).asDiagonal();
+  EXPECT_FALSE(lt::stretched_congruence(lantern, mapped(lantern, tall, {0, 0, 0})));
+  lt::StretchedCongruenceParameters p;
+  p.max_stretch = 3.0;
+  EXPECT_TRUE(lt::stretched_congruence(lantern, mapped(lantern, tall, {0, 0, 0}), p));
+  p.max_stretch = 0.5;
+  EXPECT_THROW(lt::stretched_congruence(lantern, lantern, p), std::invalid_argument);
+  p = {};
+  p.tolerance = 0.0;
+  EXPECT_THROW(lt::stretched_congruence(lantern, lantern, p), std::invalid_argument);
 }
