@@ -15,6 +15,9 @@ Run it against two builds of the module for a before / after table:
     PYTHONPATH=addon python3 benchmarks/bench_quality.py --label after --json after.json
     PYTHONPATH=/tmp/main/addon python3 benchmarks/bench_quality.py --label before --json before.json
     python3 benchmarks/bench_quality.py --compare before.json after.json
+
+With --hidden beside --compare, a per-target-kind table (README Measured) and every pair that got
+worse follow.
 """
 
 import argparse
@@ -292,6 +295,32 @@ def table(before, after):
               f"{sum('error' in r for r in rows)}")
 
 
+def kinds(before, after):
+    """Per target kind (the hidden pairs' names after ': ', family members together): pairs,
+    found and extra means before / after, and the kinds whose found fell or extra rose."""
+    def kind(name):
+        k = name.split(": ", 1)[-1]
+        return "family member" if k.startswith("family") else k
+
+    b = {r["case"]: r for r in before}
+    groups = {}
+    for r in after:
+        if r.get("found") is None or b.get(r["case"], {}).get("found") is None:
+            continue
+        groups.setdefault(kind(r["case"]), []).append((b[r["case"]], r))
+    print("| target kind | pairs | found before | found after | extra before | extra after |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: |")
+    rows = list(groups.items()) + [("**all**", [p for g in groups.values() for p in g])]
+    for name, pairs in rows:
+        m = [np.mean([p[i][key] for p in pairs]) for key in ("found", "extra") for i in (0, 1)]
+        print(f"| {name} | {len(pairs)} | {m[0]:.2f} | {m[1]:.2f} | {m[2]:.2f} | {m[3]:.2f} |")
+    worse = [(a["case"], a["found"], z["found"], a["extra"], z["extra"])
+             for pairs in groups.values() for a, z in pairs
+             if z["found"] < a["found"] - 1e-9 or z["extra"] > a["extra"] + 1e-9]  # fmt: skip
+    for case, f0, f1, e0, e1 in worse:
+        print(f"worse: {case} found {f0:.2f} -> {f1:.2f}, extra {e0:.2f} -> {e1:.2f}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--label", default="run")
@@ -304,6 +333,8 @@ def main():
     if args.compare:
         before, after = (json.loads(pathlib.Path(p).read_text()) for p in args.compare)
         table(before, after)
+        if args.hidden:
+            kinds(before, after)
         return
     if args.hidden:
         sys.path.insert(0, str(ROOT / "benchmarks"))

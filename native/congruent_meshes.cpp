@@ -8,6 +8,8 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -532,6 +534,10 @@ TriangleShape triangle_shape(const TriangleMesh& m, Eigen::Index f) {
   return s;
 }
 
+/// Of two maps a near or stretched copy accepts, the one with more inliers by more than this
+/// share of the area is taken before a proper one is preferred to a mirrored one.
+constexpr double kClearlyMore = 0.05;
+
 /// Shapes within this of each other (in edge ratios) may be the same triangle.
 constexpr double kShapeSlack = 2e-3;
 
@@ -965,10 +971,12 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
   std::stable_sort(fits.begin(), fits.end(), [&](const Fit& x, const Fit& y) {
     if (ordered && std::abs(x.order_error - y.order_error) > limit)
       return x.order_error < y.order_error;
-    if (std::abs(x.share - y.share) > 0.01) return x.share > y.share;
+    // A symmetric part's images fit a damaged copy alike but for the faces each finds missing
+    // (shares 0.02-0.03 apart on a Kenney lantern, gate and crypt with 5 % of the faces gone):
+    // clearly more inliers first, then proper maps, then the least turn (a copy damaged where
+    // it stands; a turned one that lost its vertex order has nothing to tell).
+    if (std::abs(x.share - y.share) > kClearlyMore) return x.share > y.share;
     if (x.mirrored != y.mirrored) return !x.mirrored;
-    // Then the least turn: of a symmetric part's images, the one that is not turned (a copy
-    // damaged where it stands; a turned one that lost its vertex order has nothing to tell).
     return (x.transform.rotation - Matrix3d::Identity()).norm() <
            (y.transform.rotation - Matrix3d::Identity()).norm() - 1e-9;
   });
@@ -1293,7 +1301,7 @@ std::optional<StretchedCongruence> stretched_congruence(
   std::stable_sort(fits.begin(), fits.end(), [&](const Fit& x, const Fit& y) {
     if (ordered && std::abs(x.order_error - y.order_error) > limit)
       return x.order_error < y.order_error;
-    if (std::abs(x.share - y.share) > 0.01) return x.share > y.share;
+    if (std::abs(x.share - y.share) > kClearlyMore) return x.share > y.share;
     if (x.mirrored != y.mirrored) return !x.mirrored;
     // Then the least turn (a symmetric prop stretched where it stands: of its images the one
     // that is not turned).

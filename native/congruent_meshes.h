@@ -126,8 +126,10 @@ struct NearCongruenceParameters {
 /// overlap_share of the other's, mapped, lie within tolerance of the other surface.  Of several
 /// (a symmetric part) the one bringing vertex i nearest vertex i where that tells (the best under
 /// half the next),
-/// then the one with clearly more inliers, then proper rotations first, then the least turn
-/// (|R - I|: a symmetric part damaged where it stands keeps its lights' side).  A stretch of 3 % along
+/// then the one with more inliers by over 5 % of the area, then proper rotations first, then
+/// the least turn (|R - I|: a symmetric part damaged where it stands keeps its lights' side;
+/// its images' shares differ by 1-3 % where 5 % of the faces are gone, so a share alone would
+/// choose among them by chance).  A stretch of 3 % along
 /// one axis fails it (a third of either surface lies off by more than the tolerance).
 /// Time O(F log F) when the moments agree, O(F) otherwise.  Deterministic.
 /// surface_congruence is the exact test; this one is for targets it rejects.
@@ -222,13 +224,12 @@ struct StretchedCongruence {
 /// each way, those within 3 x the tolerance 30 more on 1000 each way.  A map is accepted when
 /// inlier_share of the area of each surface, mapped, lies within the tolerance of the other and
 /// its stretch is at most max_stretch.  Of several (a symmetric part): the one bringing vertex i
-/// nearest vertex i where that tells (under half the next), then the one with more inliers, then
-/// the proper one, then the one whose rotation (polar part R) turns least.  Planar and
-/// sphere-like parts (a principal moment under 1e-6 of the sum, or all three tied) give nullopt.
-/// A uniform scale is a stretch of 1: surface_congruence and near_congruence are the exact and
-/// near tests to try first.
-/// Time O(F log F) for the two trees, then about 1.5k starts x 256 plus 8 x 7.7k closest-point
-/// queries for a target that is no stretched copy.  Deterministic.
+/// nearest vertex i where that tells (under half the next), then near_congruence's order (more
+/// inliers by over 5 %, then proper), then the one whose rotation (polar part R) turns least.
+/// Planar and sphere-like parts (a principal moment under 1e-6 of the sum, or all three tied) give
+/// nullopt. A uniform scale is a stretch of 1: surface_congruence and near_congruence are the exact
+/// and near tests to try first. Time O(F log F) for the two trees, then about 1.5k starts x 256
+/// plus 8 x 7.7k closest-point queries for a target that is no stretched copy.  Deterministic.
 /// @throws std::invalid_argument "congruent meshes: ..." for parameters out of range or a mesh
 ///         without vertices, faces or area.
 std::optional<StretchedCongruence> stretched_congruence(
