@@ -1044,8 +1044,10 @@ AffineTransform polish_affine(AffineTransform t, const detail::SurfaceQuery& sou
     }
     for (Eigen::Index i = 0; i < ys.rows(); ++i) {
       const Vector3d y = ys.row(i).transpose();
-      const Vector3d x = source.closest(inv.apply(y)).point;
-      back.push_back({(t.apply(x) - y).norm(), x, y, target.closest(y).normal});
+      // The target's normal there: the source's, carried by the inverse transpose.
+      const detail::SurfaceHit hit = source.closest(inv.apply(y));
+      const Vector3d n = (inv.linear.transpose() * hit.normal).normalized();
+      back.push_back({(t.apply(hit.point) - y).norm(), hit.point, y, n});
     }
     kept.clear();
     for (std::vector<Pair>* side : {&forward, &back}) {
@@ -1190,7 +1192,7 @@ std::optional<StretchedCongruence> stretched_congruence(
   const Vector3d la = (a.spectrum * a.trace).cwiseSqrt(), lb = (b.spectrum * b.trace).cwiseSqrt();
   const detail::SurfaceQuery target_surface(target);
   const MatrixX3d source_points = check_points(source), target_points = check_points(target);
-  const MatrixX3d coarse = strided(source_points, 256);
+  const MatrixX3d coarse = strided(source_points, 256), rough = strided(source_points, 96);
   std::array<int, 3> perm{0, 1, 2};
   struct Start {
     double score;
@@ -1213,7 +1215,7 @@ std::optional<StretchedCongruence> stretched_congruence(
           t.linear = tf * middle * sf.transpose();
           if (!params.allow_reflection && t.linear.determinant() < 0.0) continue;
           t.translation = b.centroid - t.linear * a.centroid;
-          starts.push_back({trimmed_distance(target_surface, t, coarse), order++, t});
+          starts.push_back({trimmed_distance(target_surface, t, rough), order++, t});
         }
     }
   } while (std::next_permutation(perm.begin(), perm.end()));
@@ -1239,7 +1241,7 @@ std::optional<StretchedCongruence> stretched_congruence(
             if (!params.allow_reflection && t.linear.determinant() < 0.0) continue;
             if (!(anisotropy(t.linear) <= 1.25 * params.max_stretch)) continue;
             t.translation = wb.mean - t.linear * wa.mean;
-            starts.push_back({trimmed_distance(target_surface, t, coarse), order++, t});
+            starts.push_back({trimmed_distance(target_surface, t, rough), order++, t});
           }
       }
     }
@@ -1278,7 +1280,7 @@ std::optional<StretchedCongruence> stretched_congruence(
   for (const Start& s : starts) {
     AffineTransform t =
         polish_affine(s.t, source_surface, target_surface, xs_coarse, ys_coarse, 15);
-    if (!(trimmed_distance(target_surface, t, xs_coarse) <= 3.0 * limit)) continue;
+    if (!(trimmed_distance(target_surface, t, xs_coarse) <= 1.5 * limit)) continue;
     if (near_one_of(polished, t.linear, 1e-3)) continue;  // the same map from another start
     polished.push_back(t.linear);
     t = polish_affine(t, source_surface, target_surface, xs_fine, ys_fine, 30);

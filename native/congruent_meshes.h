@@ -219,17 +219,18 @@ struct StretchedCongruence {
 /// axes); (b) both face-centroid sets whitened (mean and covariance, which an affine map carries
 /// exactly when it keeps the faces) and turned onto each other by the principal axes of their
 /// fourth moments, every sign (any stretch direction).  Starts stretched more than 1.25 x
-/// max_stretch are dropped; the 8 best distinct by a trimmed (closest 90 %) mean distance of 256
-/// points get 15 two-sided trimmed closest-point affine least-squares iterations on 256 points
-/// each way, those within 3 x the tolerance 30 more on 1000 each way.  A map is accepted when
-/// inlier_share of the area of each surface, mapped, lies within the tolerance of the other and
-/// its stretch is at most max_stretch.  Of several (a symmetric part): the one bringing vertex i
-/// nearest vertex i where that tells (under half the next), then near_congruence's order (more
-/// inliers by over 5 %, then proper), then the one whose rotation (polar part R) turns least.
-/// Planar and sphere-like parts (a principal moment under 1e-6 of the sum, or all three tied) give
-/// nullopt. A uniform scale is a stretch of 1: surface_congruence and near_congruence are the exact
-/// and near tests to try first. Time O(F log F) for the two trees, then about 1.5k starts x 256
-/// plus 8 x 7.7k closest-point queries for a target that is no stretched copy.  Deterministic.
+/// max_stretch are dropped; the 8 best distinct by a trimmed (closest 90 %) mean distance of 96
+/// points get 15 two-sided trimmed closest-point affine least-squares iterations (point to
+/// plane) on 256 points each way, those within 1.5 x the tolerance 30 more on 1000 each way.  A map
+/// is accepted when inlier_share of the area of each surface, mapped, lies within the tolerance of
+/// the other and its stretch is at most max_stretch.  Of several (a symmetric part): the one
+/// bringing vertex i nearest vertex i where that tells (under half the next), then
+/// near_congruence's order (more inliers by over 5 %, then proper), then the one whose rotation
+/// (polar part R) turns least. Planar and sphere-like parts (a principal moment under 1e-6 of the
+/// sum, or all three tied) give nullopt. A uniform scale is a stretch of 1: surface_congruence and
+/// near_congruence are the exact and near tests to try first. Time O(F log F) for the two trees,
+/// then up to about 1k starts x 96 plus 8 x 7.7k closest-point queries for a target that is no
+/// stretched copy.  Deterministic.
 /// @throws std::invalid_argument "congruent meshes: ..." for parameters out of range or a mesh
 ///         without vertices, faces or area.
 std::optional<StretchedCongruence> stretched_congruence(
