@@ -1113,7 +1113,9 @@ AffineTransform polish_affine(AffineTransform t, const detail::SurfaceQuery& sou
                           (translation - t.translation).norm() / (1.0 + my.norm());
     t.linear = linear;
     t.translation = translation;
-    if (change < 1e-12) break;
+    // 1e-9 of the map moves a point by a billionth of its distance: far under any tolerance, and
+    // point-to-plane steps reach it in a few iterations on a true copy (1e-12 ran all 30).
+    if (change < 1e-9) break;
   }
   return t;
 }
@@ -1188,6 +1190,57 @@ bool near_one_of(const std::vector<Matrix3d>& taken, const Matrix3d& r, double s
 
 }  // namespace
 
+namespace {
+
+double diagonal_of(const TriangleMesh& m) {
+  return (m.V.colwise().maxCoeff() - m.V.colwise().minCoeff()).norm();
+}
+
+/// The shortcut of stretched_congruence for a target with the source's own triangles (the same
+/// faces over as many vertices: a mesh stretched as it is, the usual way a prop is made taller):
+/// the affine map taking vertex i onto vertex i, by least squares, when it passes the full
+/// search's acceptance (both surfaces' inlier share) within the stretch allowed.  That is the map
+/// the full search prefers among a symmetric part's images (vertex i nearest vertex i), found in
+/// O(V) instead of about a second of closest-point queries per target (a city's stretched towers).
+std::optional<StretchedCongruence> stretched_with_vertex_order(
+    const TriangleMesh& source, const TriangleMesh& target,
+    const StretchedCongruenceParameters& params) {
+  if (source.V.rows() != target.V.rows() || source.V.rows() < 4 ||
+      source.F.rows() != target.F.rows() || source.F != target.F)
+    return std::nullopt;
+  const Eigen::RowVector3d ms = source.V.colwise().mean(), mt = target.V.colwise().mean();
+  const MatrixX3d X = source.V.rowwise() - ms, Y = target.V.rowwise() - mt;
+  const Matrix3d xx = X.transpose() * X;
+  const Eigen::LDLT<Matrix3d> ldlt(xx);
+  if (ldlt.info() != Eigen::Success || !(std::abs(xx.determinant()) > 0.0)) return std::nullopt;
+  AffineTransform t;
+  t.linear = ldlt.solve(X.transpose() * Y).transpose();
+  if (!t.linear.allFinite() || !(std::abs(t.linear.determinant()) > 0.0)) return std::nullopt;
+  if (!params.allow_reflection && t.linear.determinant() < 0.0) return std::nullopt;
+  if (!(anisotropy(t.linear) <= params.max_stretch)) return std::nullopt;
+  t.translation = mt.transpose() - t.linear * ms.transpose();
+  // Accepted as the full search accepts a map: inlier_share of each surface's area within the
+  // tolerance of the other (a stretched tower whose window recesses keep their depth is no
+  // exact affine image, but lies within it).
+  const detail::SurfaceQuery source_surface(source), target_surface(target);
+  const double limit = params.tolerance * diagonal_of(target),
+               source_limit = params.tolerance * diagonal_of(source);
+  const auto [forward, fe] = inliers(target_surface, t, weighted_points(source, 2000), limit);
+  if (forward < params.inlier_share) return std::nullopt;
+  const auto [back, be] =
+      inliers(source_surface, t.inverse(), weighted_points(target, 2000), source_limit);
+  if (back < params.inlier_share) return std::nullopt;
+  const double sum = std::max(fe, be * t.mean_scale()) * static_cast<double>(source.V.rows());
+  StretchedCongruence out;
+  out.transform = t;
+  out.stretch = Eigen::JacobiSVD<Matrix3d>(t.linear).singularValues();
+  out.mirrored = t.linear.determinant() < 0.0;
+  out.error = sum / static_cast<double>(source.V.rows());
+  return out;
+}
+
+}  // namespace
+
 std::optional<StretchedCongruence> stretched_congruence(
     const TriangleMesh& source, const TriangleMesh& target,
     const StretchedCongruenceParameters& params) {
@@ -1199,6 +1252,7 @@ std::optional<StretchedCongruence> stretched_congruence(
     invalid("max_stretch must be in [1, 4], got " + std::to_string(params.max_stretch));
   validate(source, 0);
   validate(target, 1);
+  if (auto same = stretched_with_vertex_order(source, target, params)) return same;
   const SurfaceMoments a = surface_moments(source), b = surface_moments(target);
   if (!(a.trace > 0.0) || !(b.trace > 0.0)) return std::nullopt;
   constexpr double kFlat = 1e-6, kTie = 0.02;
