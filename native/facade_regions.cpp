@@ -1,8 +1,7 @@
 #include "facade_regions.h"
 
 #include <Eigen/Geometry>
-#include <boost/graph/adjacency_list.hpp>
-#include <boost/graph/connected_components.hpp>
+#include <boost/pending/disjoint_sets.hpp>
 #include <cmath>
 #include <stdexcept>
 
@@ -45,23 +44,29 @@ FacadeRegions facade_regions(const VoxelShell& shell, const Vector3d& up_in,
   const double min_cos = std::cos(params.normal_angle_deg * kPi / 180.0);
   const double plane = params.plane_distance * h;
 
-  using Graph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS>;
-  Graph g(static_cast<std::size_t>(n));
+  // The components of the graph joining 26-neighbours (lattice columns walked pairwise) whose
+  // normals agree and whose closest points are coplanar, by union-find (boost::disjoint_sets).
+  std::vector<int> rank(static_cast<std::size_t>(n)), parent(static_cast<std::size_t>(n));
+  boost::disjoint_sets<int*, int*> sets(rank.data(), parent.data());
+  for (int v = 0; v < n; ++v) sets.make_set(v);
   const detail::SynthVoxelLookup lookup(shell);
-  for (int a = 0; a < n; ++a) {
+  lookup.for_each_neighbour_pair([&](int a, int b) {
     const Vector3d na = shell.normal.row(a).transpose();
-    const Vector3d pa = shell.closest_point.row(a).transpose();
-    for (int b : lookup.within(shell.centers.row(a).transpose(), 1.75 * h)) {
-      if (b <= a) continue;
-      const Vector3d nb = shell.normal.row(b).transpose();
-      if (na.dot(nb) < min_cos) continue;
-      const Vector3d d = shell.closest_point.row(b).transpose() - pa;
-      if (std::abs(na.dot(d)) > plane || std::abs(nb.dot(d)) > plane) continue;
-      boost::add_edge(static_cast<std::size_t>(a), static_cast<std::size_t>(b), g);
-    }
+    const Vector3d nb = shell.normal.row(b).transpose();
+    if (na.dot(nb) < min_cos) return;
+    const Vector3d d =
+        shell.closest_point.row(b).transpose() - shell.closest_point.row(a).transpose();
+    if (std::abs(na.dot(d)) > plane || std::abs(nb.dot(d)) > plane) return;
+    sets.union_set(a, b);
+  });
+  // Numbered in order of their smallest voxel, as boost::connected_components numbers them.
+  std::vector<int> component(static_cast<std::size_t>(n)), root_id(static_cast<std::size_t>(n), -1);
+  int count = 0;
+  for (int v = 0; v < n; ++v) {
+    int& id = root_id[static_cast<std::size_t>(sets.find_set(v))];
+    if (id < 0) id = count++;
+    component[static_cast<std::size_t>(v)] = id;
   }
-  std::vector<int> component(static_cast<std::size_t>(n));
-  const int count = static_cast<int>(boost::connected_components(g, component.data()));
 
   // Components in order of their smallest voxel (boost numbers them so already, but keep it
   // explicit: the order must not depend on the graph library's traversal).
