@@ -122,6 +122,28 @@ Eigen::Vector2i register_grids(const TexelGrid& eg, const std::vector<Eigen::Vec
   const int row_step = std::max(1, tg.rows / 64);
   long valid_target = 0;
   for (const Eigen::Vector3f& v : tn) valid_target += v.squaredNorm() > 0 ? 1 : 0;
+  // The sampled target rows' valid texels in raster order (each shift sums over them in that
+  // order), and which example texels are valid.
+  struct Texel {
+    int c;
+    Eigen::Vector3f a;
+  };
+  std::vector<Texel> texels;
+  std::vector<int> row_of, row_begin;  // per sampled row with texels: its row, its first texel
+  for (int r = 0; r < tg.rows; r += row_step) {
+    const std::size_t before = texels.size();
+    for (int c = 0; c < tg.cols; ++c) {
+      const Eigen::Vector3f& a = tn[static_cast<std::size_t>(r) * tg.cols + c];
+      if (a.squaredNorm() != 0) texels.push_back({c, a});
+    }
+    if (texels.size() > before) {
+      row_of.push_back(r);
+      row_begin.push_back(static_cast<int>(before));
+    }
+  }
+  row_begin.push_back(static_cast<int>(texels.size()));
+  std::vector<char> example_valid(en.size());
+  for (std::size_t t = 0; t < en.size(); ++t) example_valid[t] = en[t].squaredNorm() != 0;
   struct Trial {
     double cost;
     int shift, dr, dc;
@@ -131,18 +153,16 @@ Eigen::Vector2i register_grids(const TexelGrid& eg, const std::vector<Eigen::Vec
     for (int dc = base_c - kCols; dc <= base_c + kCols; ++dc) {
       double sum = 0;
       long n = 0;
-      for (int r = 0; r < tg.rows; r += row_step) {
-        const int er = r + dr;
+      for (std::size_t row = 0; row < row_of.size(); ++row) {
+        const int er = row_of[row] + dr;
         if (er < 0 || er >= eg.rows) continue;
-        for (int c = 0; c < tg.cols; ++c) {
-          const Eigen::Vector3f& a = tn[static_cast<std::size_t>(r) * tg.cols + c];
-          if (a.squaredNorm() == 0) continue;
-          int ec = c + dc;
-          if (cylinder) ec = ((ec % eg.cols) + eg.cols) % eg.cols;
+        const std::size_t example_row = static_cast<std::size_t>(er) * eg.cols;
+        for (int q = row_begin[row]; q < row_begin[row + 1]; ++q) {
+          int ec = texels[static_cast<std::size_t>(q)].c + dc;
+          if (cylinder && (ec < 0 || ec >= eg.cols)) ec = ((ec % eg.cols) + eg.cols) % eg.cols;
           if (ec < 0 || ec >= eg.cols) continue;
-          const Eigen::Vector3f& b = en[static_cast<std::size_t>(er) * eg.cols + ec];
-          if (b.squaredNorm() == 0) continue;
-          sum += (a - b).squaredNorm();
+          if (!example_valid[example_row + ec]) continue;
+          sum += (texels[static_cast<std::size_t>(q)].a - en[example_row + ec]).squaredNorm();
           ++n;
         }
       }

@@ -61,14 +61,19 @@ struct Unwrap {
   double closed = 0.0;    ///< voxel-weighted share of layers whose contour has no gap > 3 bins
 };
 
+/// `trial`: only what choose_parameterization tests (coverage, then closed when the coverage
+/// reaches trial_coverage; rows, u, depth and perimeters are left unset), with the same values as
+/// a full unwrap's.
 Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int a, double h,
-                       double bin_length) {
+                       double bin_length, bool trial = false, double trial_coverage = 0.0) {
   const int n = static_cast<int>(local.rows());
   const int b = (a + 1) % 3, c = (a + 2) % 3;
   Unwrap w;
   w.row = VectorXi::Constant(n, -1);
-  w.u = VectorXd::Zero(n);
-  w.depth = VectorXd::Zero(n);
+  if (!trial) {
+    w.u = VectorXd::Zero(n);
+    w.depth = VectorXd::Zero(n);
+  }
   // Rows span the whole surface, caps included: which voxels at a wall's edge count as cap is a
   // matter of the lattice, the surface's extent is not.
   double tmin = std::numeric_limits<double>::infinity(), tmax = -tmin;
@@ -82,72 +87,108 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
   if (!(tmax >= tmin)) return w;
   w.tmin = tmin;
   w.rows = static_cast<int>(std::floor((tmax - tmin) / h)) + 1;
-  std::vector<std::vector<int>> layers(w.rows);
+  // The layers' voxels as consecutive runs (counting sort by row; ascending within a row).
+  std::vector<int> layer_start(static_cast<std::size_t>(w.rows) + 1, 0);
   for (int k = 0; k < n; ++k)
     if (use[k]) {
       const int r = std::min(w.rows - 1, static_cast<int>(std::floor((local(k, a) - tmin) / h)));
       w.row[k] = r;
-      layers[r].push_back(k);
+      ++layer_start[static_cast<std::size_t>(r) + 1];
     }
-  w.perimeter = VectorXd::Zero(w.rows);
-  double coverage_sum = 0.0, closed_sum = 0.0;
-  long coverage_weight = 0;
-  for (int r = 0; r < w.rows; ++r) {
-    const std::vector<int>& layer = layers[r];
-    if (layer.empty()) continue;
-    std::vector<double> phi(layer.size()), rad(layer.size());
+  for (int r = 0; r < w.rows; ++r) layer_start[r + 1] += layer_start[r];
+  std::vector<int> voxels(static_cast<std::size_t>(layer_start.back()));
+  {
+    std::vector<int> fill(layer_start.begin(), layer_start.end() - 1);
+    for (int k = 0; k < n; ++k)
+      if (use[k]) voxels[static_cast<std::size_t>(fill[w.row[k]]++)] = k;
+  }
+  // Angle around the axis and distance from it of each layer voxel's surface point, in the
+  // order of `voxels`.
+  std::vector<double> phi_all(voxels.size()), rad_all(voxels.size());
+  for (std::size_t q = 0; q < voxels.size(); ++q) {
+    const int k = voxels[q];
+    phi_all[q] = std::atan2(local(k, c), local(k, b));
+    rad_all[q] = std::hypot(local(k, b), local(k, c));
+  }
+  // Angle bins at most one voxel long on the outermost surface, and per bin the layer point
+  // farthest from the axis.
+  std::vector<int> outer;
+  auto bin_of = [&](double p, int bins) {
+    return std::clamp(static_cast<int>((p + kPi) / (2 * kPi) * bins), 0, bins - 1);
+  };
+  auto outer_points = [&](int r) {
+    const int begin = layer_start[r], end = layer_start[r + 1];
     double r_max = 0.0;
-    for (std::size_t q = 0; q < layer.size(); ++q) {
-      const int k = layer[q];
-      phi[q] = std::atan2(local(k, c), local(k, b));
-      rad[q] = std::hypot(local(k, b), local(k, c));
-      r_max = std::max(r_max, rad[q]);
-    }
-    // Angle bins at most one voxel long on the outermost surface.
+    for (int q = begin; q < end; ++q) r_max = std::max(r_max, rad_all[q]);
     const int bins =
         std::clamp(static_cast<int>(std::ceil(2 * kPi * r_max / bin_length)), 8, 1 << 16);
-    std::vector<int> outer(bins, -1);  // per bin, the layer point farthest from the axis
-    for (std::size_t q = 0; q < layer.size(); ++q) {
-      const int bin = std::clamp(static_cast<int>((phi[q] + kPi) / (2 * kPi) * bins), 0, bins - 1);
+    outer.assign(static_cast<std::size_t>(bins), -1);
+    for (int q = begin; q < end; ++q) {
+      const int bin = bin_of(phi_all[q], bins);
       const int o = outer[bin];
-      if (o < 0 || rad[q] > rad[o] || (rad[q] == rad[o] && layer[q] < layer[o]))
-        outer[bin] = static_cast<int>(q);
+      if (o < 0 || rad_all[q] > rad_all[o] || (rad_all[q] == rad_all[o] && voxels[q] < voxels[o]))
+        outer[bin] = q;
     }
-    // Coverage on coarser bins (about two voxels long) so voxel discreteness leaves no gaps.
-    {
-      const int coarse = std::max(4, bins / 2);
-      std::vector<char> hit(coarse, 0);
-      for (int bin = 0; bin < bins; ++bin)
-        if (outer[bin] >= 0) hit[static_cast<long>(bin) * coarse / bins] = 1;
-      coverage_sum += double(std::count(hit.begin(), hit.end(), 1)) / coarse * layer.size();
-      coverage_weight += static_cast<long>(layer.size());
+    return bins;
+  };
+  // Coverage on coarser bins (about two voxels long) so voxel discreteness leaves no gaps.
+  auto layer_coverage = [&](int r, int bins) {
+    const int coarse = std::max(4, bins / 2);
+    std::vector<char> hit(coarse, 0);
+    for (int bin = 0; bin < bins; ++bin)
+      if (outer[bin] >= 0) hit[static_cast<long>(bin) * coarse / bins] = 1;
+    return double(std::count(hit.begin(), hit.end(), 1)) / coarse *
+           (layer_start[r + 1] - layer_start[r]);
+  };
+  double coverage_sum = 0.0, closed_sum = 0.0;
+  long coverage_weight = 0;
+  if (trial) {  // the coverage first: a trial that fails it needs no contour
+    for (int r = 0; r < w.rows; ++r) {
+      if (layer_start[r + 1] == layer_start[r]) continue;
+      coverage_sum += layer_coverage(r, outer_points(r));
+      coverage_weight += layer_start[r + 1] - layer_start[r];
+    }
+    w.coverage = coverage_weight ? coverage_sum / coverage_weight : 0.0;
+    if (w.coverage < trial_coverage) return w;
+  } else {
+    w.perimeter = VectorXd::Zero(w.rows);
+  }
+  std::vector<int> order;
+  std::vector<Eigen::Vector2d> pts;
+  std::vector<double> ang, s;
+  for (int r = 0; r < w.rows; ++r) {
+    const int begin = layer_start[r], end = layer_start[r + 1];
+    if (begin == end) continue;
+    const int bins = outer_points(r);
+    if (!trial) {
+      coverage_sum += layer_coverage(r, bins);
+      coverage_weight += end - begin;
     }
     // The contour: the layer's surface points ordered by angle (ties by voxel index), leaving
     // out those more than 1.5 h inside the outermost point of their angle bin.  Surface points
     // on a flat wall are collinear, so the arc length is the wall's length, corners included;
     // inner walls, parapets' backs and interiors (same angle, smaller radius) do not zig-zag it,
     // and take the u of the facade at their angle.
-    std::vector<int> order;
-    for (std::size_t q = 0; q < layer.size(); ++q) {
-      const int bin = std::clamp(static_cast<int>((phi[q] + kPi) / (2 * kPi) * bins), 0, bins - 1);
-      if (rad[q] >= rad[outer[bin]] - 1.5 * h) order.push_back(static_cast<int>(q));
-    }
+    order.clear();
+    for (int q = begin; q < end; ++q)
+      if (rad_all[q] >= rad_all[outer[bin_of(phi_all[q], bins)]] - 1.5 * h) order.push_back(q);
     std::sort(order.begin(), order.end(), [&](int x, int y) {
-      return phi[x] < phi[y] || (phi[x] == phi[y] && layer[x] < layer[y]);
+      return phi_all[x] < phi_all[y] || (phi_all[x] == phi_all[y] && voxels[x] < voxels[y]);
     });
-    std::vector<Eigen::Vector2d> pts;
-    std::vector<double> ang;
+    pts.clear();
+    ang.clear();
     for (int q : order) {
-      pts.emplace_back(local(layer[q], b), local(layer[q], c));
-      ang.push_back(phi[q]);
+      pts.emplace_back(local(voxels[q], b), local(voxels[q], c));
+      ang.push_back(phi_all[q]);
     }
-    std::vector<double> s(pts.size(), 0.0);
+    s.assign(pts.size(), 0.0);
     for (std::size_t q = 1; q < pts.size(); ++q) s[q] = s[q - 1] + (pts[q] - pts[q - 1]).norm();
     const double chord = (pts.front() - pts.back()).norm();
     double max_gap = chord;
     for (std::size_t q = 1; q < pts.size(); ++q)
       max_gap = std::max(max_gap, (pts[q] - pts[q - 1]).norm());
-    if (max_gap <= 3.0 * h) closed_sum += layer.size();
+    if (max_gap <= 3.0 * h) closed_sum += end - begin;
+    if (trial) continue;
     const double perimeter = std::max(s.back() + chord, h);
     const double gap = ang.front() + 2 * kPi - ang.back();  // angle spanned by the closing chord
     auto arc_at = [&](double p) {
@@ -161,17 +202,16 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
       return s[q - 1] + f * (s[q] - s[q - 1]);
     };
     const double anchor = arc_at(kPi);  // u = 0 at angle -pi (= pi)
-    for (std::size_t q = 0; q < layer.size(); ++q) {
-      double u = arc_at(phi[q]) - anchor;
+    for (int q = begin; q < end; ++q) {
+      double u = arc_at(phi_all[q]) - anchor;
       u = std::fmod(u, perimeter);
       if (u < 0) u += perimeter;
-      w.u[layer[q]] = u / h;
-      const int bin = std::clamp(static_cast<int>((phi[q] + kPi) / (2 * kPi) * bins), 0, bins - 1);
-      w.depth[layer[q]] = rad[outer[bin]] - rad[q];
+      w.u[voxels[q]] = u / h;
+      w.depth[voxels[q]] = rad_all[outer[bin_of(phi_all[q], bins)]] - rad_all[q];
     }
     w.perimeter[r] = perimeter / h;
   }
-  w.coverage = coverage_weight ? coverage_sum / coverage_weight : 0.0;
+  if (!trial) w.coverage = coverage_weight ? coverage_sum / coverage_weight : 0.0;
   w.closed = coverage_weight ? closed_sum / coverage_weight : 0.0;
   return w;
 }
@@ -291,7 +331,7 @@ ParameterizationParameters choose_parameterization(const VoxelShell& shell, cons
     for (int k = 0; k < n; ++k)
       use[k] = std::abs(shell.normal.row(k).dot(axis.transpose())) < p.cap_cosine;
     if (std::find(use.begin(), use.end(), 1) == use.end()) continue;
-    const Unwrap w = unwrap_cylinder(surface, use, a, h, kBinLength * h);
+    const Unwrap w = unwrap_cylinder(surface, use, a, h, kBinLength * h, true, 0.75);
     if (w.coverage < 0.75 || w.closed < 0.75) continue;
     long side = 0;
     for (int k : attach) side += use[k] ? 1 : 0;
