@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/combinable.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
@@ -88,6 +89,9 @@ void nearest_first(int n, int at, bool wrap, std::vector<int>* order) {
     }
   }
 }
+
+/// Below this many candidate-texel terms a block's candidates are scored on the calling thread.
+constexpr long kSerialScoring = 1L << 15;
 
 struct OverlapTexel {
   int i, j;     // offset inside the block
@@ -233,9 +237,9 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
           row_cost[sr] = params.align_weight * double(sr - ar) * (sr - ar);
       if (align_c)
         for (int sc = 0; sc < cand_cols; ++sc) {
-          int d = sc - ac;
+          int d = sc - ac;  // in (-ws, ws): sc and ac are in [0, ws)
           if (wrap_src) {
-            d = ((d % ws) + ws) % ws;
+            if (d < 0) d += ws;
             if (2 * d > ws) d -= ws;
           }
           col_cost[sc] = params.align_weight * double(d) * d;
@@ -267,70 +271,95 @@ QuiltResult quilt_image(const MaskedImage& source, const MaskU8& canvas_valid,
       const bool prune = params.prune;
       tbb::combinable<std::vector<Scored>> scored_by_thread;
 
-      tbb::parallel_for(
-          tbb::blocked_range<int>(0, cand_rows), [&](const tbb::blocked_range<int>& rr) {
-            std::vector<Scored>& scored = scored_by_thread.local();
-            for (int q = rr.begin(); q != rr.end(); ++q) {
-              if (!cancel.poll(double(row_index) / block_rows)) return;
-              const int sr = row_order[q];
-              const double rc = row_cost[sr];
-              if (prune && rc > bound.load(std::memory_order_relaxed)) break;  // rows sorted
-              for (int sc_index = 0; sc_index < cand_cols; ++sc_index) {
-                const int sc = col_order[sc_index];
-                if (prune && rc + col_cost[sc] > bound.load(std::memory_order_relaxed)) {
-                  if (align_c) break;  // columns sorted by their cost
-                  continue;
+      const auto score_rows = [&](const tbb::blocked_range<int>& rr, std::vector<Scored>& scored) {
+        for (int q = rr.begin(); q != rr.end(); ++q) {
+          if (!cancel.poll(double(row_index) / block_rows)) return;
+          const int sr = row_order[q];
+          const double rc = row_cost[sr];
+          if (prune && rc > bound.load(std::memory_order_relaxed)) break;  // rows sorted
+          for (int sc_index = 0; sc_index < cand_cols; ++sc_index) {
+            const int sc = col_order[sc_index];
+            if (prune && rc + col_cost[sc] > bound.load(std::memory_order_relaxed)) {
+              if (align_c) break;  // columns sorted by their cost
+              continue;
+            }
+            int holes = 0;
+            if (all_valid) {
+              holes = invalid_in(sr, sc, ch, cw);
+            } else if (few_uncovered) {
+              holes = invalid_in(sr, sc, ch, cw);
+              for (const auto& [i, j] : uncovered)
+                holes -= source.valid(sr + i, scol(sc, j)) ? 0 : 1;
+            } else {
+              for (const auto& [i, j] : covered) holes += source.valid(sr + i, scol(sc, j)) ? 0 : 1;
+            }
+            const double cover = coverage_weight * holes;
+            if (prune) {
+              double low = cover;
+              if (align_r) low += rc;
+              if (align_c) low += col_cost[sc];
+              if (low > bound.load(std::memory_order_relaxed)) continue;
+            }
+            // The error, with the same sums as below, of the overlap scored so far: it only
+            // grows (terms >= 0), so once it passes the bound the candidate is left out.
+            const auto error_of = [&](double ssd) {
+              double e = ssd + cover;
+              if (align_r) e += rc;
+              if (align_c) e += col_cost[sc];
+              return e;
+            };
+            double ssd = 0.0;
+            bool passed = false;
+            int since_check = 0;
+            for (const OverlapTexel& t : overlap) {
+              const int x = scol(sc, t.j);
+              if (!source.valid(sr + t.i, x)) continue;
+              const double d = double(source.value(sr + t.i, x)) - t.value;
+              ssd += d * d;
+              if (prune && ++since_check == 4) {
+                since_check = 0;
+                if (error_of(ssd) > bound.load(std::memory_order_relaxed)) {
+                  passed = true;
+                  break;
                 }
-                int holes = 0;
-                if (all_valid) {
-                  holes = invalid_in(sr, sc, ch, cw);
-                } else if (few_uncovered) {
-                  holes = invalid_in(sr, sc, ch, cw);
-                  for (const auto& [i, j] : uncovered)
-                    holes -= source.valid(sr + i, scol(sc, j)) ? 0 : 1;
-                } else {
-                  for (const auto& [i, j] : covered)
-                    holes += source.valid(sr + i, scol(sc, j)) ? 0 : 1;
-                }
-                const double cover = coverage_weight * holes;
-                if (prune) {
-                  double low = cover;
-                  if (align_r) low += rc;
-                  if (align_c) low += col_cost[sc];
-                  if (low > bound.load(std::memory_order_relaxed)) continue;
-                }
-                double ssd = 0.0;
-                for (const OverlapTexel& t : overlap) {
-                  const int x = scol(sc, t.j);
-                  if (!source.valid(sr + t.i, x)) continue;
-                  const double d = double(source.value(sr + t.i, x)) - t.value;
-                  ssd += d * d;
-                }
-                double e = ssd + cover;
-                if (align_r) e += rc;
-                if (align_c) e += col_cost[sc];
-                scored.push_back({sr * cand_cols + sc, e});
-                if (prune) lower_bound_on(e);
               }
             }
-          });
+            if (passed) continue;
+            const double e = error_of(ssd);
+            scored.push_back({sr * cand_cols + sc, e});
+            if (prune) lower_bound_on(e);
+          }
+        }
+      };
+      // One thread, or too little work to share: no tasks (the choice does not depend on
+      // which thread scored what).
+      if (tbb::this_task_arena::max_concurrency() == 1 ||
+          static_cast<long>(cand_rows) * cand_cols * static_cast<long>(overlap.size() + 1) <
+              kSerialScoring) {
+        score_rows(tbb::blocked_range<int>(0, cand_rows), scored_by_thread.local());
+      } else {
+        tbb::parallel_for(
+            tbb::blocked_range<int>(0, cand_rows),
+            [&](const tbb::blocked_range<int>& rr) { score_rows(rr, scored_by_thread.local()); });
+      }
       cancel.throw_if_cancelled();
 
-      // The scored candidates in index order (the thread that scored each does not matter).
+      // The scored candidates within the limit of the best, in index order (the thread that
+      // scored each does not matter).
       errors.clear();
       scored_by_thread.combine_each(
           [&](const std::vector<Scored>& v) { errors.insert(errors.end(), v.begin(), v.end()); });
       result.scored += static_cast<std::int64_t>(errors.size());
-      std::sort(errors.begin(), errors.end(),
-                [](const Scored& a, const Scored& b) { return a.index < b.index; });
       double best = std::numeric_limits<double>::infinity();
       for (const Scored& x : errors) best = std::min(best, x.error);
       const double limit = best * (1.0 + params.tolerance) + 1e-9 * (1.0 + best);
-      std::vector<const Scored*> candidates;
+      std::vector<Scored> candidates;
       for (const Scored& x : errors)
-        if (x.error <= limit) candidates.push_back(&x);
+        if (x.error <= limit) candidates.push_back(x);
+      std::sort(candidates.begin(), candidates.end(),
+                [](const Scored& a, const Scored& b) { return a.index < b.index; });
       const Scored& chosen =
-          *candidates[std::uniform_int_distribution<std::size_t>(0, candidates.size() - 1)(rng)];
+          candidates[std::uniform_int_distribution<std::size_t>(0, candidates.size() - 1)(rng)];
       const int pick = chosen.index;
       const int sr = pick / cand_cols, sc = pick % cand_cols;
       result.blocks.push_back({r, c, sr, sc, chosen.error});

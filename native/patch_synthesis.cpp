@@ -84,7 +84,7 @@ double du_wrapped(const TexelGrid& g, double du, int row) {
     return du;
   const double p = g.row_perimeter[row];
   if (p <= 0) return du;
-  du = std::fmod(du, p);
+  if (!(std::abs(du) < p)) du = std::fmod(du, p);  // fmod(du, p) = du exactly when |du| < p
   if (du > 0.5 * p) du -= p;
   if (du < -0.5 * p) du += p;
   return du;
@@ -222,8 +222,8 @@ SynthesisExample prepare_texture_example(const VoxelShell& example_shell,
   report_progress(progress, 0.0, "synthesis: parameterisation");
 
   SynthesisExample rep;
-  rep.parameterization = choose_parameterization(example_shell, example_frame, example_lights);
-  rep.grid = parameterize_shell(example_shell, example_frame, rep.parameterization);
+  rep.grid =
+      parameterize_chosen(example_shell, example_frame, example_lights, &rep.parameterization);
   rep.frame = example_frame;
   const TexelGrid& eg = rep.grid;
   report_progress(progress, 0.1, "synthesis: light texture");

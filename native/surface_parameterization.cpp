@@ -30,22 +30,20 @@ MatrixX3d local_coordinates(const MatrixX3d& world, const PartFrame& frame) {
   return local;
 }
 
-/// Local coordinates of the voxel centres and of their closest surface points, both relative to
-/// the middle of the closest surface points' box in the frame.  The surface points' extremes are
-/// where the surface is (a box's faces, continuous), so a rigidly moved copy gets the same
-/// centre; the centroid of the voxels (or of their surface points) is biased by the shell's
-/// thickness, 1 to 3 voxels depending on how each wall falls on the lattice, by up to a voxel per
-/// wall, and differently after a rigid motion, which shifted a rotated tower's rows by a voxel.
-void surface_local_coordinates(const VoxelShell& shell, const PartFrame& frame, MatrixX3d& local,
-                               MatrixX3d& surface) {
+/// Local coordinates of the voxels' closest surface points, relative to the middle of their box
+/// in the frame.  The surface points' extremes are where the surface is (a box's faces,
+/// continuous), so a rigidly moved copy gets the same centre; the centroid of the voxels (or of
+/// their surface points) is biased by the shell's thickness, 1 to 3 voxels depending on how each
+/// wall falls on the lattice, by up to a voxel per wall, and differently after a rigid motion,
+/// which shifted a rotated tower's rows by a voxel.
+MatrixX3d surface_local_coordinates(const VoxelShell& shell, const PartFrame& frame) {
   const MatrixX3d& points =
       shell.closest_point.rows() == shell.centers.rows() ? shell.closest_point : shell.centers;
-  local = local_coordinates(shell.centers, frame);
-  surface = local_coordinates(points, frame);
+  MatrixX3d surface = local_coordinates(points, frame);
   const Vector3d centre =
       0.5 * (surface.colwise().minCoeff() + surface.colwise().maxCoeff()).transpose();
-  local.rowwise() -= centre.transpose();
   surface.rowwise() -= centre.transpose();
+  return surface;
 }
 
 /// The cylinder unwrap of the voxels in `use` around local axis a: per voxel row and u (texels),
@@ -61,11 +59,22 @@ struct Unwrap {
   double closed = 0.0;    ///< voxel-weighted share of layers whose contour has no gap > 3 bins
 };
 
-/// `trial`: only what choose_parameterization tests (coverage, then closed when the coverage
-/// reaches trial_coverage; rows, u, depth and perimeters are left unset), with the same values as
-/// a full unwrap's.
+/// How much of an unwrap to compute (the figures computed are the same in every mode).
+enum class UnwrapMode {
+  Full,
+  /// What choose_parameterization tests: the coverage, then, when it reaches the minimum, the
+  /// closed share (u, depth and perimeters are left unset).
+  Trial,
+  /// The coverage first; a full unwrap when it reaches the minimum.
+  TrialThenFull,
+};
+
+/// `min_coverage`: below it a Trial or TrialThenFull unwrap stops after the coverage.
 Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int a, double h,
-                       double bin_length, bool trial = false, double trial_coverage = 0.0) {
+                       double bin_length, UnwrapMode mode = UnwrapMode::Full,
+                       double min_coverage = 0.0) {
+  const bool trial = mode == UnwrapMode::Trial;
+  const bool coverage_first = mode != UnwrapMode::Full;
   const int n = static_cast<int>(local.rows());
   const int b = (a + 1) % 3, c = (a + 2) % 3;
   Unwrap w;
@@ -142,17 +151,16 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
   };
   double coverage_sum = 0.0, closed_sum = 0.0;
   long coverage_weight = 0;
-  if (trial) {  // the coverage first: a trial that fails it needs no contour
+  if (coverage_first) {  // a trial that fails the coverage needs no contour
     for (int r = 0; r < w.rows; ++r) {
       if (layer_start[r + 1] == layer_start[r]) continue;
       coverage_sum += layer_coverage(r, outer_points(r));
       coverage_weight += layer_start[r + 1] - layer_start[r];
     }
     w.coverage = coverage_weight ? coverage_sum / coverage_weight : 0.0;
-    if (w.coverage < trial_coverage) return w;
-  } else {
-    w.perimeter = VectorXd::Zero(w.rows);
+    if (w.coverage < min_coverage) return w;
   }
+  if (!trial) w.perimeter = VectorXd::Zero(w.rows);
   std::vector<int> order;
   std::vector<Eigen::Vector2d> pts;
   std::vector<double> ang, s;
@@ -160,7 +168,7 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
     const int begin = layer_start[r], end = layer_start[r + 1];
     if (begin == end) continue;
     const int bins = outer_points(r);
-    if (!trial) {
+    if (!coverage_first) {
       coverage_sum += layer_coverage(r, bins);
       coverage_weight += end - begin;
     }
@@ -204,14 +212,14 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
     const double anchor = arc_at(kPi);  // u = 0 at angle -pi (= pi)
     for (int q = begin; q < end; ++q) {
       double u = arc_at(phi_all[q]) - anchor;
-      u = std::fmod(u, perimeter);
+      if (!(std::abs(u) < perimeter)) u = std::fmod(u, perimeter);  // = u when |u| < perimeter
       if (u < 0) u += perimeter;
       w.u[voxels[q]] = u / h;
       w.depth[voxels[q]] = rad_all[outer[bin_of(phi_all[q], bins)]] - rad_all[q];
     }
     w.perimeter[r] = perimeter / h;
   }
-  if (!trial) w.coverage = coverage_weight ? coverage_sum / coverage_weight : 0.0;
+  if (!coverage_first) w.coverage = coverage_weight ? coverage_sum / coverage_weight : 0.0;
   w.closed = coverage_weight ? closed_sum / coverage_weight : 0.0;
   return w;
 }
@@ -227,17 +235,15 @@ void check_shell(const VoxelShell& shell, const char* what) {
 
 }  // namespace
 
-TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
-                             const ParameterizationParameters& params) {
-  check_shell(shell, "parameterize");
-  if (params.axis < 0 || params.axis > 2)
-    throw std::invalid_argument("parameterize: axis must be 0, 1 or 2");
-  if (!(params.cap_cosine > 0.0 && params.cap_cosine <= 1.0))
-    throw std::invalid_argument("parameterize: cap_cosine must be in (0, 1]");
+namespace {
+
+/// parameterize_shell on the shell's surface_local_coordinates, its parameters checked; a
+/// Cylinder's unwrap is `unwrap` when given (unwrap_cylinder of the same voxels and axis).
+TexelGrid grid_of(const VoxelShell& shell, const PartFrame& frame,
+                  const ParameterizationParameters& params, const MatrixX3d& surface,
+                  const Unwrap* unwrap) {
   const double h = shell.voxel_size;
   const int n = static_cast<int>(shell.centers.rows());
-  MatrixX3d local, surface;
-  surface_local_coordinates(shell, frame, local, surface);
   TexelGrid g;
   g.kind = params.kind;
   g.axis = params.axis;
@@ -262,7 +268,9 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
       use[k] = std::abs(shell.normal.row(k).dot(axis.transpose())) < params.cap_cosine ||
                params.cap_cosine >= 1.0;
     if (std::find(use.begin(), use.end(), 1) == use.end()) std::fill(use.begin(), use.end(), 1);
-    const Unwrap w = unwrap_cylinder(surface, use, params.axis, h, kBinLength * h);
+    Unwrap own;
+    if (!unwrap) own = unwrap_cylinder(surface, use, params.axis, h, kBinLength * h);
+    const Unwrap& w = unwrap ? *unwrap : own;
     g.rows = w.rows;
     g.cols = std::max(1, static_cast<int>(std::ceil(w.perimeter.maxCoeff() - 1e-9)));
     g.row_perimeter = w.perimeter;
@@ -295,13 +303,13 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
   return g;
 }
 
-ParameterizationParameters choose_parameterization(const VoxelShell& shell, const PartFrame& frame,
-                                                   const MatrixX3d& points) {
-  check_shell(shell, "parameterize");
+/// choose_parameterization on the shell's surface_local_coordinates; when `chosen_unwrap` is
+/// given and a Cylinder is chosen, it receives that Cylinder's full unwrap.
+ParameterizationParameters choose_on(const VoxelShell& shell, const PartFrame& frame,
+                                     const MatrixX3d& points, const MatrixX3d& surface,
+                                     Unwrap* chosen_unwrap) {
   const double h = shell.voxel_size;
   const int n = static_cast<int>(shell.centers.rows());
-  MatrixX3d local, surface;
-  surface_local_coordinates(shell, frame, local, surface);
   ParameterizationParameters plane;
   plane.kind = ParameterizationKind::Plane;
   plane.axis = 2;
@@ -331,16 +339,51 @@ ParameterizationParameters choose_parameterization(const VoxelShell& shell, cons
     for (int k = 0; k < n; ++k)
       use[k] = std::abs(shell.normal.row(k).dot(axis.transpose())) < p.cap_cosine;
     if (std::find(use.begin(), use.end(), 1) == use.end()) continue;
-    const Unwrap w = unwrap_cylinder(surface, use, a, h, kBinLength * h, true, 0.75);
+    Unwrap w = unwrap_cylinder(surface, use, a, h, kBinLength * h,
+                               chosen_unwrap ? UnwrapMode::TrialThenFull : UnwrapMode::Trial, 0.75);
     if (w.coverage < 0.75 || w.closed < 0.75) continue;
     long side = 0;
     for (int k : attach) side += use[k] ? 1 : 0;
     if (side > best_side) {
       best_side = side;
       best = p;
+      if (chosen_unwrap) *chosen_unwrap = std::move(w);
     }
   }
   return best;
+}
+
+void check_params(const ParameterizationParameters& params) {
+  if (params.axis < 0 || params.axis > 2)
+    throw std::invalid_argument("parameterize: axis must be 0, 1 or 2");
+  if (!(params.cap_cosine > 0.0 && params.cap_cosine <= 1.0))
+    throw std::invalid_argument("parameterize: cap_cosine must be in (0, 1]");
+}
+
+}  // namespace
+
+TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
+                             const ParameterizationParameters& params) {
+  check_shell(shell, "parameterize");
+  check_params(params);
+  return grid_of(shell, frame, params, surface_local_coordinates(shell, frame), nullptr);
+}
+
+ParameterizationParameters choose_parameterization(const VoxelShell& shell, const PartFrame& frame,
+                                                   const MatrixX3d& points) {
+  check_shell(shell, "parameterize");
+  return choose_on(shell, frame, points, surface_local_coordinates(shell, frame), nullptr);
+}
+
+TexelGrid parameterize_chosen(const VoxelShell& shell, const PartFrame& frame,
+                              const MatrixX3d& points, ParameterizationParameters* chosen) {
+  check_shell(shell, "parameterize");
+  const MatrixX3d surface = surface_local_coordinates(shell, frame);
+  Unwrap unwrap;
+  const ParameterizationParameters params = choose_on(shell, frame, points, surface, &unwrap);
+  if (chosen) *chosen = params;
+  return grid_of(shell, frame, params, surface,
+                 params.kind == ParameterizationKind::Cylinder ? &unwrap : nullptr);
 }
 
 }  // namespace light_transfer

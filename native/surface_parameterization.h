@@ -94,4 +94,12 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
 ParameterizationParameters choose_parameterization(const VoxelShell& shell, const PartFrame& frame,
                                                    const MatrixX3d& points);
 
+/// parameterize_shell(shell, frame, choose_parameterization(shell, frame, points)), the same grid
+/// (a chosen Cylinder's unwrap is computed once, not again); the choice goes to `chosen` when
+/// given.
+/// @throws std::invalid_argument as those two.
+TexelGrid parameterize_chosen(const VoxelShell& shell, const PartFrame& frame,
+                              const MatrixX3d& points,
+                              ParameterizationParameters* chosen = nullptr);
+
 }  // namespace light_transfer
