@@ -65,14 +65,15 @@ enum class UnwrapMode {
   /// What choose_parameterization tests: the coverage, then, when it reaches the minimum, the
   /// closed share (u, depth and perimeters are left unset).
   Trial,
-  /// The coverage first; a full unwrap when it reaches the minimum.
+  /// The tests of a Trial; a full unwrap when both reach their minimum.
   TrialThenFull,
 };
 
-/// `min_coverage`: below it a Trial or TrialThenFull unwrap stops after the coverage.
+/// `min_share`: a Trial or TrialThenFull unwrap stops once its coverage, or its closed share,
+/// is known to be below it (the share is then left at an upper bound below min_share).
 Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int a, double h,
                        double bin_length, UnwrapMode mode = UnwrapMode::Full,
-                       double min_coverage = 0.0) {
+                       double min_share = 0.0) {
   const bool trial = mode == UnwrapMode::Trial;
   const bool coverage_first = mode != UnwrapMode::Full;
   const int n = static_cast<int>(local.rows());
@@ -158,45 +159,70 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
       coverage_weight += layer_start[r + 1] - layer_start[r];
     }
     w.coverage = coverage_weight ? coverage_sum / coverage_weight : 0.0;
-    if (w.coverage < min_coverage) return w;
+    if (w.coverage < min_share) return w;
   }
   if (!trial) w.perimeter = VectorXd::Zero(w.rows);
-  std::vector<int> order;
-  std::vector<Eigen::Vector2d> pts;
-  std::vector<double> ang, s;
+  // The contours: per layer, its surface points ordered by angle (ties by voxel index), leaving
+  // out those more than 1.5 h inside the outermost point of their angle bin.  Surface points on
+  // a flat wall are collinear, so the arc length is the wall's length, corners included; inner
+  // walls, parapets' backs and interiors (same angle, smaller radius) do not zig-zag it, and take
+  // the u of the facade at their angle.
+  std::vector<int> contour;  // layer after layer, rows of `voxels`
+  std::vector<int> contour_start(static_cast<std::size_t>(w.rows) + 1, 0);
+  long unseen = coverage_weight;  // voxels of the layers not yet tested for a closed contour
   for (int r = 0; r < w.rows; ++r) {
     const int begin = layer_start[r], end = layer_start[r + 1];
+    contour_start[r] = static_cast<int>(contour.size());
     if (begin == end) continue;
     const int bins = outer_points(r);
     if (!coverage_first) {
       coverage_sum += layer_coverage(r, bins);
       coverage_weight += end - begin;
     }
-    // The contour: the layer's surface points ordered by angle (ties by voxel index), leaving
-    // out those more than 1.5 h inside the outermost point of their angle bin.  Surface points
-    // on a flat wall are collinear, so the arc length is the wall's length, corners included;
-    // inner walls, parapets' backs and interiors (same angle, smaller radius) do not zig-zag it,
-    // and take the u of the facade at their angle.
-    order.clear();
+    const auto first = static_cast<std::ptrdiff_t>(contour.size());
     for (int q = begin; q < end; ++q)
-      if (rad_all[q] >= rad_all[outer[bin_of(phi_all[q], bins)]] - 1.5 * h) order.push_back(q);
-    std::sort(order.begin(), order.end(), [&](int x, int y) {
+      if (rad_all[q] >= rad_all[outer[bin_of(phi_all[q], bins)]] - 1.5 * h) contour.push_back(q);
+    std::sort(contour.begin() + first, contour.end(), [&](int x, int y) {
       return phi_all[x] < phi_all[y] || (phi_all[x] == phi_all[y] && voxels[x] < voxels[y]);
     });
+    auto at = [&](std::ptrdiff_t i) {
+      const int k = voxels[static_cast<std::size_t>(contour[static_cast<std::size_t>(i)])];
+      return Eigen::Vector2d(local(k, b), local(k, c));
+    };
+    const auto last = static_cast<std::ptrdiff_t>(contour.size()) - 1;
+    double max_gap = (at(first) - at(last)).norm();  // the closing chord
+    for (std::ptrdiff_t i = first + 1; i <= last; ++i)
+      max_gap = std::max(max_gap, (at(i) - at(i - 1)).norm());
+    if (max_gap <= 3.0 * h) closed_sum += end - begin;
+    // A trial stops once even closing every layer left would not reach min_share (the sums
+    // are whole numbers, exact in double).
+    unseen -= end - begin;
+    if (coverage_first &&
+        (closed_sum + static_cast<double>(unseen)) / coverage_weight < min_share) {
+      w.closed = (closed_sum + static_cast<double>(unseen)) / coverage_weight;
+      return w;
+    }
+  }
+  contour_start[static_cast<std::size_t>(w.rows)] = static_cast<int>(contour.size());
+  if (!coverage_first) w.coverage = coverage_weight ? coverage_sum / coverage_weight : 0.0;
+  w.closed = coverage_weight ? closed_sum / coverage_weight : 0.0;
+  if (trial || (coverage_first && w.closed < min_share)) return w;
+  std::vector<Eigen::Vector2d> pts;
+  std::vector<double> ang, s;
+  for (int r = 0; r < w.rows; ++r) {
+    const int begin = layer_start[r], end = layer_start[r + 1];
+    if (begin == end) continue;
+    const int bins = outer_points(r);
     pts.clear();
     ang.clear();
-    for (int q : order) {
+    for (int i = contour_start[r]; i < contour_start[r + 1]; ++i) {
+      const int q = contour[static_cast<std::size_t>(i)];
       pts.emplace_back(local(voxels[q], b), local(voxels[q], c));
       ang.push_back(phi_all[q]);
     }
     s.assign(pts.size(), 0.0);
     for (std::size_t q = 1; q < pts.size(); ++q) s[q] = s[q - 1] + (pts[q] - pts[q - 1]).norm();
     const double chord = (pts.front() - pts.back()).norm();
-    double max_gap = chord;
-    for (std::size_t q = 1; q < pts.size(); ++q)
-      max_gap = std::max(max_gap, (pts[q] - pts[q - 1]).norm());
-    if (max_gap <= 3.0 * h) closed_sum += end - begin;
-    if (trial) continue;
     const double perimeter = std::max(s.back() + chord, h);
     const double gap = ang.front() + 2 * kPi - ang.back();  // angle spanned by the closing chord
     auto arc_at = [&](double p) {
@@ -219,8 +245,6 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
     }
     w.perimeter[r] = perimeter / h;
   }
-  if (!coverage_first) w.coverage = coverage_weight ? coverage_sum / coverage_weight : 0.0;
-  w.closed = coverage_weight ? closed_sum / coverage_weight : 0.0;
   return w;
 }
 
