@@ -24,7 +24,10 @@ synthesis: the example preparation and the target side), beside the paper's figu
 whole case (the paper times each case as one process, so the stage ratio is a lower bound).
 Whole: api.transfer's wall seconds against the paper's figure, and its CPU seconds (this
 process's time.process_time: what the case costs on a core whatever else loads the machine;
-with --threads 1 the stages' wall seconds exceed it by the load's waiting).  --threads 1
+with --threads 1 the stages' wall seconds exceed it by the load's waiting).  The synthesis case
+adds the CPU seconds of its two costly stages alone, at the pair's voxel size (the report's
+voxel_size): voxelize_shell of both meshes, and transfer_synthesis on those shells (the example's
+preparation and the target side), each the mean of 3 x --repeat runs.  --threads 1
 (default) measures one core, as a per-stage comparison should; every figure is the median of
 --repeat runs.  --baseline ADDON_DIR runs the same cases on another build first (main's module,
 in a subprocess) and prints both with their ratio, measured in one run.
@@ -108,6 +111,29 @@ def wall_case():
     return V, F, lights(np.array(grid))
 
 
+def synthesis_cpu(V, F, example_lights, h, repeat):
+    """CPU seconds (mean of `repeat`) of the synthesis case's voxelization (both shells) and of
+    its synthesis (transfer_synthesis: the example's preparation and the target side) at the
+    pair's voxel size h, on shells of the same two meshes: what the two stages cost on a core
+    whatever else loads the machine (the report's stage seconds are wall seconds)."""
+    m = native()
+    W = stretched(V)
+
+    def shells():
+        return m.voxelize_shell(V, F, h), m.voxelize_shell(W, F, h)
+
+    c0 = time.process_time()
+    for _ in range(repeat):
+        es, ts = shells()
+    vox = (time.process_time() - c0) / repeat
+    ef = m.pca_frame(es.centers)
+    tf = m.align_frame(ef, es.centers, m.pca_frame(ts.centers), ts.centers)
+    c0 = time.process_time()
+    for _ in range(repeat):
+        m.transfer_synthesis(es, ef, example_lights.positions, ts, tf)
+    return vox, (time.process_time() - c0) / repeat
+
+
 def transfer_case(V, F, example_lights, method, repeat, threads):
     options = api.TransferOptions(method=method, resolution=32, segment_targets=False,
                                   threads=threads, reuse_copies=False)
@@ -121,7 +147,8 @@ def transfer_case(V, F, example_lights, method, repeat, threads):
     wall = statistics.median(w for w, _ in runs)
     stages = {k: statistics.median(r.report["timings"].get(k, 0.0) for _, r in runs)
               for k in runs[0][1].report["timings"]}
-    return wall, statistics.median(cpu), stages, len(runs[0][1].lights)
+    voxel = runs[0][1].report["target_parts"][0].get("voxel_size")
+    return wall, statistics.median(cpu), stages, len(runs[0][1].lights), voxel
 
 
 def measure(repeat, threads):
@@ -140,12 +167,16 @@ def measure(repeat, threads):
                 (case, "voxelize_shell, CPU (mean)", cpu, PAPER["voxelization"])]
     for case, (W, G, L), method in (("MST (91 lights)", (V, F, grave_lights), "mst"),
                                     ("synthesis (248 lights)", wall_case(), "synthesis")):
-        wall, cpu, stages, got = transfer_case(W, G, L, method, repeat, threads)
+        wall, cpu, stages, got, voxel = transfer_case(W, G, L, method, repeat, threads)
         counts[case] = got
         print(f"bench_paper: {case}: {len(G)} triangles, {len(L)} example lights -> {got} lights; "
               f"stages {', '.join(f'{k} {v * 1000:.1f} ms' for k, v in stages.items())}")
         for stage in ("voxelization", "alignment", method, "refinement"):
             figures.append((case, stage, stages.get(stage, 0.0), PAPER[method]))
+        if method == "synthesis" and voxel:
+            vox_cpu, syn_cpu = synthesis_cpu(W, G, L, voxel, 3 * repeat)
+            figures += [(case, "voxelization, CPU (both shells)", vox_cpu, PAPER[method]),
+                        (case, "synthesis, CPU (transfer_synthesis)", syn_cpu, PAPER[method])]
         figures += [(case, "whole (api.transfer)", wall, PAPER[method]),
                     (case, "whole, CPU seconds", cpu, PAPER[method])]
     return figures, counts

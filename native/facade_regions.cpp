@@ -51,6 +51,7 @@ FacadeRegions facade_regions(const VoxelShell& shell, const Vector3d& up_in,
   for (int v = 0; v < n; ++v) sets.make_set(v);
   const detail::SynthVoxelLookup lookup(shell);
   lookup.for_each_neighbour_pair([&](int a, int b) {
+    if (sets.find_set(a) == sets.find_set(b)) return;  // joined already: the edge adds nothing
     const Vector3d na = shell.normal.row(a).transpose();
     const Vector3d nb = shell.normal.row(b).transpose();
     if (na.dot(nb) < min_cos) return;

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -321,15 +322,30 @@ SynthesisExample prepare_texture_example(const VoxelShell& example_shell,
         "synthesis: no example light lies on the parameterised surface (all on caps)");
 
   // Nearest-neighbour spacing in texels.
+  // Each light's candidates in order of their v distance, up to the nearest found so far
+  // (hypot(du, dv) >= |dv|): the minimum of the distances to all the others.
   std::vector<double> nn(light_uv.size(), std::numeric_limits<double>::infinity());
-  for (std::size_t a = 0; a < light_uv.size(); ++a)
-    for (std::size_t b = 0; b < light_uv.size(); ++b) {
-      if (a == b) continue;
-      const double du = du_wrapped(eg, light_uv[b].x() - light_uv[a].x(),
-                                   static_cast<int>(std::floor(light_uv[a].y())));
-      const double d = std::hypot(du, light_uv[b].y() - light_uv[a].y());
-      nn[a] = std::min(nn[a], d);
+  std::vector<std::size_t> by_v(light_uv.size());
+  std::iota(by_v.begin(), by_v.end(), std::size_t{0});
+  std::sort(by_v.begin(), by_v.end(), [&](std::size_t x, std::size_t y) {
+    return light_uv[x].y() < light_uv[y].y() || (light_uv[x].y() == light_uv[y].y() && x < y);
+  });
+  for (std::size_t i = 0; i < by_v.size(); ++i) {
+    const std::size_t a = by_v[i];
+    const int row = static_cast<int>(std::floor(light_uv[a].y()));
+    auto visit = [&](std::size_t j) {
+      const std::size_t b = by_v[j];
+      const double dv = light_uv[b].y() - light_uv[a].y();
+      if (std::abs(dv) >= nn[a]) return false;
+      const double du = du_wrapped(eg, light_uv[b].x() - light_uv[a].x(), row);
+      nn[a] = std::min(nn[a], std::hypot(du, dv));
+      return true;
+    };
+    for (std::size_t j = i + 1; j < by_v.size() && visit(j); ++j) {
     }
+    for (std::size_t j = i; j-- > 0 && visit(j);) {
+    }
+  }
   std::vector<double> finite_nn;
   for (double d : nn)
     if (std::isfinite(d)) finite_nn.push_back(d);
@@ -402,8 +418,17 @@ std::optional<Vector3d> tilted_up(const VoxelShell& shell, const PartFrame& fram
     if (up.z() < 0) up = -up;
     if (up.z() > 0.999) continue;  // +Z itself was tried by the caller
     const FacadeRegions regions = facade_regions(shell, up);
-    if (is_building(regions, static_cast<int>(shell.centers.rows())) && is_upright(regions, up))
-      return up;
+    const int n = static_cast<int>(shell.centers.rows());
+    if (is_building(regions, n) && is_upright(regions, up)) return up;
+    // The regions, their planarity and so the major ones do not depend on up (a region's normal
+    // is its voxels' mean normal, unless that sums to zero and up stands in): when too few
+    // major regions, or too little of the shell in them, make a building, no other up does.
+    bool up_stands_in = false;
+    for (const FacadeRegion& r : regions.regions) up_stands_in |= r.normal == up.normalized();
+    if (up_stands_in) continue;
+    FacadeRegions walls = regions;  // the same major regions, every one taken for a wall
+    for (FacadeRegion& r : walls.regions) r.kind = FacadeKind::Wall;
+    if (!is_building(walls, n)) return std::nullopt;
   }
   return std::nullopt;
 }

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -139,4 +140,56 @@ TEST(SurfaceParameterization, BadInputThrows) {
   lt::ParameterizationParameters p;
   p.axis = 3;
   EXPECT_THROW(lt::parameterize_shell(s, st::frame_of(s), p), std::invalid_argument);
+}
+
+/// parameterize_chosen (one unwrap of the chosen axis, trial unwraps that stop early) gives the
+/// grid of choose_parameterization then parameterize_shell, to the bit, on a plate, a tower
+/// with its windows, a tube, a wide building and an open half pipe.
+TEST(SurfaceParameterization, ChosenGridIsTheGridOfTheChoice) {
+  const double h = 0.5;
+  const lt::VoxelShell half_pipe = st::shell_of(
+      [](const lt::Vector3d& p, lt::Vector3d& c, lt::Vector3d& n) {
+        double a = std::atan2(p.y(), p.x());
+        a = std::clamp(a, 0.0, M_PI);
+        c = lt::Vector3d(5 * std::cos(a), 5 * std::sin(a), std::clamp(p.z(), 0.0, 30.0));
+        n = lt::Vector3d(std::cos(a), std::sin(a), 0);
+      },
+      lt::Vector3d(-5, 0, 0), lt::Vector3d(5, 5, 30), 0.25);
+  const struct {
+    lt::VoxelShell shell;
+    lt::MatrixX3d points;
+  } cases[] = {
+      {st::plate_shell(20.0, 30.0, h), lt::MatrixX3d()},
+      {st::box_shell(lt::Vector3d(0, 0, 0), lt::Vector3d(15, 9, 30), h),
+       st::window_lights(15, 9, 30, 3.0)},
+      {st::tube_shell(5, 20, 0.25), lt::MatrixX3d()},
+      {st::box_shell(lt::Vector3d(0, 0, 0), lt::Vector3d(24, 20, 9), h),
+       st::window_lights(24, 20, 9, 3.0)},
+      {half_pipe, lt::MatrixX3d()},
+  };
+  int cylinders = 0;
+  for (const auto& c : cases) {
+    const lt::PartFrame f = st::frame_of(c.shell);
+    const lt::ParameterizationParameters p = lt::choose_parameterization(c.shell, f, c.points);
+    const lt::TexelGrid want = lt::parameterize_shell(c.shell, f, p);
+    lt::ParameterizationParameters chosen;
+    chosen.axis = -1;
+    const lt::TexelGrid got = lt::parameterize_chosen(c.shell, f, c.points, &chosen);
+    EXPECT_EQ(chosen.kind, p.kind);
+    EXPECT_EQ(chosen.axis, p.axis);
+    EXPECT_EQ(got.kind, want.kind);
+    EXPECT_EQ(got.rows, want.rows);
+    EXPECT_EQ(got.cols, want.cols);
+    EXPECT_EQ(got.uv, want.uv);
+    EXPECT_EQ(got.surface_uv, want.surface_uv);
+    EXPECT_EQ(got.depth, want.depth);
+    EXPECT_EQ(got.voxel_texel, want.voxel_texel);
+    EXPECT_EQ(got.texel_start, want.texel_start);
+    EXPECT_EQ(got.texel_voxels, want.texel_voxels);
+    EXPECT_EQ(got.row_perimeter, want.row_perimeter);
+    EXPECT_EQ(got.angular_coverage, want.angular_coverage);
+    EXPECT_EQ(got.origin, want.origin);
+    cylinders += p.kind == lt::ParameterizationKind::Cylinder ? 1 : 0;
+  }
+  EXPECT_EQ(cylinders, 3);  // the tower, the tube and the wide building
 }

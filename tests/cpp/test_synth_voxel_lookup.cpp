@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <limits>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "detail/synth_voxel_lookup.h"
@@ -102,4 +103,63 @@ TEST(SynthVoxelLookup, FarQueriesFallBackToTheWholeShell) {
   const lt::Vector3d far(40, -35, 12);  // past the ring search
   EXPECT_EQ(lookup.nearest(far), brute_nearest(s, far));
   EXPECT_TRUE(lookup.within(far, 1.0).empty());
+}
+
+namespace {
+
+/// The 26-neighbour pairs (a < b) of a shell as the facade regions asked for them before the
+/// lattice walk: within(centre of a, 1.75 h), b > a.
+std::vector<std::pair<int, int>> pairs_by_within(const lt::VoxelShell& s) {
+  const lt::detail::SynthVoxelLookup lookup(s);
+  std::vector<std::pair<int, int>> out;
+  for (int a = 0; a < s.centers.rows(); ++a)
+    for (int b : lookup.within(s.centers.row(a).transpose(), 1.75 * s.voxel_size))
+      if (b > a) out.emplace_back(a, b);
+  return out;
+}
+
+std::vector<std::pair<int, int>> pairs_by_walk(const lt::VoxelShell& s) {
+  const lt::detail::SynthVoxelLookup lookup(s);
+  std::vector<std::pair<int, int>> out;
+  lookup.for_each_neighbour_pair([&](int a, int b) {
+    EXPECT_LT(a, b);
+    out.emplace_back(a, b);
+  });
+  std::sort(out.begin(), out.end());
+  EXPECT_EQ(std::adjacent_find(out.begin(), out.end()), out.end()) << "a pair twice";
+  return out;
+}
+
+}  // namespace
+
+/// The lattice walk the facade regions join voxels by finds exactly the pairs of the hashed
+/// queries it replaced, on a turned box, its shuffled rows, and a shell of a few far voxels
+/// (columns with gaps, negative indices).
+TEST(SynthVoxelLookup, NeighbourPairsAreThoseWithinOneAndThreeQuarterVoxels) {
+  lt::TriangleMesh turned = lt::test::box(lt::Vector3d(-1, -2, 0), lt::Vector3d(3, 1, 5));
+  const lt::Matrix3d rot = (Eigen::AngleAxisd(0.4, lt::Vector3d::UnitZ()) *
+                            Eigen::AngleAxisd(0.7, lt::Vector3d(1, 1, 0).normalized()))
+                               .toRotationMatrix();
+  turned.V = turned.V * rot.transpose();
+  const lt::VoxelShell s = lt::voxelize_shell(turned, 0.23);
+  const auto want = pairs_by_within(s);
+  ASSERT_GT(want.size(), 5000u);
+  EXPECT_EQ(pairs_by_walk(s), want);
+  const lt::VoxelShell mixed = shuffled(s, 5);
+  EXPECT_EQ(pairs_by_walk(mixed), pairs_by_within(mixed));
+
+  lt::VoxelShell sparse;
+  sparse.voxel_size = 0.5;
+  const std::vector<Eigen::Vector3i> ijk = {{-3, -1, 2}, {-3, 0, 3}, {-2, -2, 2}, {-2, 0, 1},
+                                            {-2, 0, 4},  {-1, 1, 2}, {0, 0, 0},   {5, 5, 5}};
+  sparse.ijk.resize(static_cast<Eigen::Index>(ijk.size()), 3);
+  sparse.centers.resize(static_cast<Eigen::Index>(ijk.size()), 3);
+  for (std::size_t q = 0; q < ijk.size(); ++q) {
+    sparse.ijk.row(static_cast<Eigen::Index>(q)) = ijk[q].transpose();
+    sparse.centers.row(static_cast<Eigen::Index>(q)) =
+        (ijk[q].cast<double>() * sparse.voxel_size).transpose();
+  }
+  const std::vector<std::pair<int, int>> sparse_want = {{0, 1}, {0, 2}, {0, 3}, {1, 4}, {3, 5}};
+  EXPECT_EQ(pairs_by_within(sparse), sparse_want);
+  EXPECT_EQ(pairs_by_walk(sparse), sparse_want);
 }
