@@ -36,6 +36,18 @@ void expect_consistent(const lt::TexelGrid& g) {
   EXPECT_EQ(mapped, static_cast<int>(g.texel_voxels.size()));
 }
 
+/// An open half pipe of radius 5 and length 30 at h = 0.25 (no axis closes around it).
+lt::VoxelShell half_pipe_shell() {
+  return st::shell_of(
+      [](const lt::Vector3d& p, lt::Vector3d& c, lt::Vector3d& n) {
+        double a = std::atan2(p.y(), p.x());
+        a = std::clamp(a, 0.0, M_PI);
+        c = lt::Vector3d(5 * std::cos(a), 5 * std::sin(a), std::clamp(p.z(), 0.0, 30.0));
+        n = lt::Vector3d(std::cos(a), std::sin(a), 0);
+      },
+      lt::Vector3d(-5, 0, 0), lt::Vector3d(5, 5, 30), 0.25);
+}
+
 }  // namespace
 
 TEST(SurfaceParameterization, FlatPlateKeepsTexelArea) {
@@ -118,15 +130,7 @@ TEST(SurfaceParameterization, WideBuildingUnwrapsAroundItsHeight) {
 }
 
 TEST(SurfaceParameterization, OpenHalfPipeIsAPlane) {
-  const double h = 0.25;
-  const lt::VoxelShell s = st::shell_of(
-      [](const lt::Vector3d& p, lt::Vector3d& c, lt::Vector3d& n) {
-        double a = std::atan2(p.y(), p.x());
-        a = std::clamp(a, 0.0, M_PI);
-        c = lt::Vector3d(5 * std::cos(a), 5 * std::sin(a), std::clamp(p.z(), 0.0, 30.0));
-        n = lt::Vector3d(std::cos(a), std::sin(a), 0);
-      },
-      lt::Vector3d(-5, 0, 0), lt::Vector3d(5, 5, 30), h);
+  const lt::VoxelShell s = half_pipe_shell();
   const lt::PartFrame f = st::frame_of(s);
   EXPECT_EQ(lt::choose_parameterization(s, f, lt::MatrixX3d()).kind,
             lt::ParameterizationKind::Plane);
@@ -147,14 +151,7 @@ TEST(SurfaceParameterization, BadInputThrows) {
 /// with its windows, a tube, a wide building and an open half pipe.
 TEST(SurfaceParameterization, ChosenGridIsTheGridOfTheChoice) {
   const double h = 0.5;
-  const lt::VoxelShell half_pipe = st::shell_of(
-      [](const lt::Vector3d& p, lt::Vector3d& c, lt::Vector3d& n) {
-        double a = std::atan2(p.y(), p.x());
-        a = std::clamp(a, 0.0, M_PI);
-        c = lt::Vector3d(5 * std::cos(a), 5 * std::sin(a), std::clamp(p.z(), 0.0, 30.0));
-        n = lt::Vector3d(std::cos(a), std::sin(a), 0);
-      },
-      lt::Vector3d(-5, 0, 0), lt::Vector3d(5, 5, 30), 0.25);
+  const lt::VoxelShell half_pipe = half_pipe_shell();
   const struct {
     lt::VoxelShell shell;
     lt::MatrixX3d points;

@@ -81,16 +81,20 @@ void expect_like_brute_force(const lt::VoxelShell& s, const char* what) {
   EXPECT_EQ(lookup.within(c0, h), brute_within(s, c0, h)) << what;
 }
 
-}  // namespace
-
-TEST(SynthVoxelLookup, WithinAndNearestMatchBruteForce) {
-  // A box turned off the lattice axes, so that its columns are of every length.
+/// The shell of a box turned off the lattice axes, so that its columns are of every length.
+lt::VoxelShell turned_box_shell() {
   lt::TriangleMesh turned = lt::test::box(lt::Vector3d(-1, -2, 0), lt::Vector3d(3, 1, 5));
   const lt::Matrix3d rot = (Eigen::AngleAxisd(0.4, lt::Vector3d::UnitZ()) *
                             Eigen::AngleAxisd(0.7, lt::Vector3d(1, 1, 0).normalized()))
                                .toRotationMatrix();
   turned.V = turned.V * rot.transpose();
-  const lt::VoxelShell s = lt::voxelize_shell(turned, 0.23);
+  return lt::voxelize_shell(turned, 0.23);
+}
+
+}  // namespace
+
+TEST(SynthVoxelLookup, WithinAndNearestMatchBruteForce) {
+  const lt::VoxelShell s = turned_box_shell();
   ASSERT_GT(s.centers.rows(), 1000);
   expect_like_brute_force(s, "sorted box shell");
   expect_like_brute_force(shuffled(s, 3), "shuffled box shell");
@@ -136,12 +140,7 @@ std::vector<std::pair<int, int>> pairs_by_walk(const lt::VoxelShell& s) {
 /// queries it replaced, on a turned box, its shuffled rows, and a shell of a few far voxels
 /// (columns with gaps, negative indices).
 TEST(SynthVoxelLookup, NeighbourPairsAreThoseWithinOneAndThreeQuarterVoxels) {
-  lt::TriangleMesh turned = lt::test::box(lt::Vector3d(-1, -2, 0), lt::Vector3d(3, 1, 5));
-  const lt::Matrix3d rot = (Eigen::AngleAxisd(0.4, lt::Vector3d::UnitZ()) *
-                            Eigen::AngleAxisd(0.7, lt::Vector3d(1, 1, 0).normalized()))
-                               .toRotationMatrix();
-  turned.V = turned.V * rot.transpose();
-  const lt::VoxelShell s = lt::voxelize_shell(turned, 0.23);
+  const lt::VoxelShell s = turned_box_shell();
   const auto want = pairs_by_within(s);
   ASSERT_GT(want.size(), 5000u);
   EXPECT_EQ(pairs_by_walk(s), want);
