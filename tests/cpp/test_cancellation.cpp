@@ -226,7 +226,9 @@ TEST(Cancellation, SynthesisOfATallBuilding) {
   const VoxelShell ex = synth_test::box_shell({0, 0, 0}, {15, 9, 30}, h);
   const VoxelShell tg = synth_test::box_shell({0, 0, 0}, {60, 9, 120}, h);
   const MatrixX3d lights = synth_test::window_lights(15, 9, 30, 1.5);
-  cancel_at_random_moments("synthesis 60 x 120", 3.0, [&](const ProgressCallback& p) {
+  // The facade path's regions take a union-find over the lattice now: about 0.15 s on an idle
+  // machine (several seconds with the hashed neighbour graph), so the moments fall in 0.1 s.
+  cancel_at_random_moments("synthesis 60 x 120", 0.1, [&](const ProgressCallback& p) {
     transfer_synthesis(ex, synth_test::frame_of(ex), lights, tg, synth_test::frame_of(tg), {}, p);
   });
 }
