@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -84,7 +85,7 @@ double du_wrapped(const TexelGrid& g, double du, int row) {
     return du;
   const double p = g.row_perimeter[row];
   if (p <= 0) return du;
-  du = std::fmod(du, p);
+  if (!(std::abs(du) < p)) du = std::fmod(du, p);  // fmod(du, p) = du exactly when |du| < p
   if (du > 0.5 * p) du -= p;
   if (du < -0.5 * p) du += p;
   return du;
@@ -122,6 +123,28 @@ Eigen::Vector2i register_grids(const TexelGrid& eg, const std::vector<Eigen::Vec
   const int row_step = std::max(1, tg.rows / 64);
   long valid_target = 0;
   for (const Eigen::Vector3f& v : tn) valid_target += v.squaredNorm() > 0 ? 1 : 0;
+  // The sampled target rows' valid texels in raster order (each shift sums over them in that
+  // order), and which example texels are valid.
+  struct Texel {
+    int c;
+    Eigen::Vector3f a;
+  };
+  std::vector<Texel> texels;
+  std::vector<int> row_of, row_begin;  // per sampled row with texels: its row, its first texel
+  for (int r = 0; r < tg.rows; r += row_step) {
+    const std::size_t before = texels.size();
+    for (int c = 0; c < tg.cols; ++c) {
+      const Eigen::Vector3f& a = tn[static_cast<std::size_t>(r) * tg.cols + c];
+      if (a.squaredNorm() != 0) texels.push_back({c, a});
+    }
+    if (texels.size() > before) {
+      row_of.push_back(r);
+      row_begin.push_back(static_cast<int>(before));
+    }
+  }
+  row_begin.push_back(static_cast<int>(texels.size()));
+  std::vector<char> example_valid(en.size());
+  for (std::size_t t = 0; t < en.size(); ++t) example_valid[t] = en[t].squaredNorm() != 0;
   struct Trial {
     double cost;
     int shift, dr, dc;
@@ -131,18 +154,16 @@ Eigen::Vector2i register_grids(const TexelGrid& eg, const std::vector<Eigen::Vec
     for (int dc = base_c - kCols; dc <= base_c + kCols; ++dc) {
       double sum = 0;
       long n = 0;
-      for (int r = 0; r < tg.rows; r += row_step) {
-        const int er = r + dr;
+      for (std::size_t row = 0; row < row_of.size(); ++row) {
+        const int er = row_of[row] + dr;
         if (er < 0 || er >= eg.rows) continue;
-        for (int c = 0; c < tg.cols; ++c) {
-          const Eigen::Vector3f& a = tn[static_cast<std::size_t>(r) * tg.cols + c];
-          if (a.squaredNorm() == 0) continue;
-          int ec = c + dc;
-          if (cylinder) ec = ((ec % eg.cols) + eg.cols) % eg.cols;
+        const std::size_t example_row = static_cast<std::size_t>(er) * eg.cols;
+        for (int q = row_begin[row]; q < row_begin[row + 1]; ++q) {
+          int ec = texels[static_cast<std::size_t>(q)].c + dc;
+          if (cylinder && (ec < 0 || ec >= eg.cols)) ec = ((ec % eg.cols) + eg.cols) % eg.cols;
           if (ec < 0 || ec >= eg.cols) continue;
-          const Eigen::Vector3f& b = en[static_cast<std::size_t>(er) * eg.cols + ec];
-          if (b.squaredNorm() == 0) continue;
-          sum += (a - b).squaredNorm();
+          if (!example_valid[example_row + ec]) continue;
+          sum += (texels[static_cast<std::size_t>(q)].a - en[example_row + ec]).squaredNorm();
           ++n;
         }
       }
@@ -202,8 +223,8 @@ SynthesisExample prepare_texture_example(const VoxelShell& example_shell,
   report_progress(progress, 0.0, "synthesis: parameterisation");
 
   SynthesisExample rep;
-  rep.parameterization = choose_parameterization(example_shell, example_frame, example_lights);
-  rep.grid = parameterize_shell(example_shell, example_frame, rep.parameterization);
+  rep.grid =
+      parameterize_chosen(example_shell, example_frame, example_lights, &rep.parameterization);
   rep.frame = example_frame;
   const TexelGrid& eg = rep.grid;
   report_progress(progress, 0.1, "synthesis: light texture");
@@ -301,15 +322,30 @@ SynthesisExample prepare_texture_example(const VoxelShell& example_shell,
         "synthesis: no example light lies on the parameterised surface (all on caps)");
 
   // Nearest-neighbour spacing in texels.
+  // Each light's candidates in order of their v distance, up to the nearest found so far
+  // (hypot(du, dv) >= |dv|): the minimum of the distances to all the others.
   std::vector<double> nn(light_uv.size(), std::numeric_limits<double>::infinity());
-  for (std::size_t a = 0; a < light_uv.size(); ++a)
-    for (std::size_t b = 0; b < light_uv.size(); ++b) {
-      if (a == b) continue;
-      const double du = du_wrapped(eg, light_uv[b].x() - light_uv[a].x(),
-                                   static_cast<int>(std::floor(light_uv[a].y())));
-      const double d = std::hypot(du, light_uv[b].y() - light_uv[a].y());
-      nn[a] = std::min(nn[a], d);
+  std::vector<std::size_t> by_v(light_uv.size());
+  std::iota(by_v.begin(), by_v.end(), std::size_t{0});
+  std::sort(by_v.begin(), by_v.end(), [&](std::size_t x, std::size_t y) {
+    return light_uv[x].y() < light_uv[y].y() || (light_uv[x].y() == light_uv[y].y() && x < y);
+  });
+  for (std::size_t i = 0; i < by_v.size(); ++i) {
+    const std::size_t a = by_v[i];
+    const int row = static_cast<int>(std::floor(light_uv[a].y()));
+    auto visit = [&](std::size_t j) {
+      const std::size_t b = by_v[j];
+      const double dv = light_uv[b].y() - light_uv[a].y();
+      if (std::abs(dv) >= nn[a]) return false;
+      const double du = du_wrapped(eg, light_uv[b].x() - light_uv[a].x(), row);
+      nn[a] = std::min(nn[a], std::hypot(du, dv));
+      return true;
+    };
+    for (std::size_t j = i + 1; j < by_v.size() && visit(j); ++j) {
     }
+    for (std::size_t j = i; j-- > 0 && visit(j);) {
+    }
+  }
   std::vector<double> finite_nn;
   for (double d : nn)
     if (std::isfinite(d)) finite_nn.push_back(d);
@@ -383,8 +419,17 @@ std::optional<Vector3d> tilted_up(const VoxelShell& shell, const PartFrame& fram
     if (up.z() < 0) up = -up;
     if (up.z() > 0.999) continue;  // +Z itself was tried by the caller
     const FacadeRegions regions = facade_regions(shell, up);
-    if (is_building(regions, static_cast<int>(shell.centers.rows())) && is_upright(regions, up))
-      return up;
+    const int n = static_cast<int>(shell.centers.rows());
+    if (is_building(regions, n) && is_upright(regions, up)) return up;
+    // The regions, their planarity and so the major ones do not depend on up (a region's normal
+    // is its voxels' mean normal, unless that sums to zero and up stands in): when too few
+    // major regions, or too little of the shell in them, make a building, no other up does.
+    bool up_stands_in = false;
+    for (const FacadeRegion& r : regions.regions) up_stands_in |= r.normal == up.normalized();
+    if (up_stands_in) continue;
+    FacadeRegions walls = regions;  // the same major regions, every one taken for a wall
+    for (FacadeRegion& r : walls.regions) r.kind = FacadeKind::Wall;
+    if (!is_building(walls, n)) return std::nullopt;
   }
   return std::nullopt;
 }

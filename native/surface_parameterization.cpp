@@ -30,22 +30,20 @@ MatrixX3d local_coordinates(const MatrixX3d& world, const PartFrame& frame) {
   return local;
 }
 
-/// Local coordinates of the voxel centres and of their closest surface points, both relative to
-/// the middle of the closest surface points' box in the frame.  The surface points' extremes are
-/// where the surface is (a box's faces, continuous), so a rigidly moved copy gets the same
-/// centre; the centroid of the voxels (or of their surface points) is biased by the shell's
-/// thickness, 1 to 3 voxels depending on how each wall falls on the lattice, by up to a voxel per
-/// wall, and differently after a rigid motion, which shifted a rotated tower's rows by a voxel.
-void surface_local_coordinates(const VoxelShell& shell, const PartFrame& frame, MatrixX3d& local,
-                               MatrixX3d& surface) {
+/// Local coordinates of the voxels' closest surface points, relative to the middle of their box
+/// in the frame.  The surface points' extremes are where the surface is (a box's faces,
+/// continuous), so a rigidly moved copy gets the same centre; the centroid of the voxels (or of
+/// their surface points) is biased by the shell's thickness, 1 to 3 voxels depending on how each
+/// wall falls on the lattice, by up to a voxel per wall, and differently after a rigid motion,
+/// which shifted a rotated tower's rows by a voxel.
+MatrixX3d surface_local_coordinates(const VoxelShell& shell, const PartFrame& frame) {
   const MatrixX3d& points =
       shell.closest_point.rows() == shell.centers.rows() ? shell.closest_point : shell.centers;
-  local = local_coordinates(shell.centers, frame);
-  surface = local_coordinates(points, frame);
+  MatrixX3d surface = local_coordinates(points, frame);
   const Vector3d centre =
       0.5 * (surface.colwise().minCoeff() + surface.colwise().maxCoeff()).transpose();
-  local.rowwise() -= centre.transpose();
   surface.rowwise() -= centre.transpose();
+  return surface;
 }
 
 /// The cylinder unwrap of the voxels in `use` around local axis a: per voxel row and u (texels),
@@ -61,14 +59,31 @@ struct Unwrap {
   double closed = 0.0;    ///< voxel-weighted share of layers whose contour has no gap > 3 bins
 };
 
+/// How much of an unwrap to compute (the figures computed are the same in every mode).
+enum class UnwrapMode {
+  Full,
+  /// What choose_parameterization tests: the coverage, then, when it reaches the minimum, the
+  /// closed share (u, depth and perimeters are left unset).
+  Trial,
+  /// The tests of a Trial; a full unwrap when both reach their minimum.
+  TrialThenFull,
+};
+
+/// `min_share`: a Trial or TrialThenFull unwrap stops once its coverage, or its closed share,
+/// is known to be below it (the share is then left at an upper bound below min_share).
 Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int a, double h,
-                       double bin_length) {
+                       double bin_length, UnwrapMode mode = UnwrapMode::Full,
+                       double min_share = 0.0) {
+  const bool trial = mode == UnwrapMode::Trial;
+  const bool coverage_first = mode != UnwrapMode::Full;
   const int n = static_cast<int>(local.rows());
   const int b = (a + 1) % 3, c = (a + 2) % 3;
   Unwrap w;
   w.row = VectorXi::Constant(n, -1);
-  w.u = VectorXd::Zero(n);
-  w.depth = VectorXd::Zero(n);
+  if (!trial) {
+    w.u = VectorXd::Zero(n);
+    w.depth = VectorXd::Zero(n);
+  }
   // Rows span the whole surface, caps included: which voxels at a wall's edge count as cap is a
   // matter of the lattice, the surface's extent is not.
   double tmin = std::numeric_limits<double>::infinity(), tmax = -tmin;
@@ -82,72 +97,132 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
   if (!(tmax >= tmin)) return w;
   w.tmin = tmin;
   w.rows = static_cast<int>(std::floor((tmax - tmin) / h)) + 1;
-  std::vector<std::vector<int>> layers(w.rows);
+  // The layers' voxels as consecutive runs (counting sort by row; ascending within a row).
+  std::vector<int> layer_start(static_cast<std::size_t>(w.rows) + 1, 0);
   for (int k = 0; k < n; ++k)
     if (use[k]) {
       const int r = std::min(w.rows - 1, static_cast<int>(std::floor((local(k, a) - tmin) / h)));
       w.row[k] = r;
-      layers[r].push_back(k);
+      ++layer_start[static_cast<std::size_t>(r) + 1];
     }
-  w.perimeter = VectorXd::Zero(w.rows);
-  double coverage_sum = 0.0, closed_sum = 0.0;
-  long coverage_weight = 0;
-  for (int r = 0; r < w.rows; ++r) {
-    const std::vector<int>& layer = layers[r];
-    if (layer.empty()) continue;
-    std::vector<double> phi(layer.size()), rad(layer.size());
+  for (int r = 0; r < w.rows; ++r) layer_start[r + 1] += layer_start[r];
+  std::vector<int> voxels(static_cast<std::size_t>(layer_start.back()));
+  {
+    std::vector<int> fill(layer_start.begin(), layer_start.end() - 1);
+    for (int k = 0; k < n; ++k)
+      if (use[k]) voxels[static_cast<std::size_t>(fill[w.row[k]]++)] = k;
+  }
+  // Angle around the axis and distance from it of each layer voxel's surface point, in the
+  // order of `voxels`.
+  std::vector<double> phi_all(voxels.size()), rad_all(voxels.size());
+  for (std::size_t q = 0; q < voxels.size(); ++q) {
+    const int k = voxels[q];
+    phi_all[q] = std::atan2(local(k, c), local(k, b));
+    rad_all[q] = std::hypot(local(k, b), local(k, c));
+  }
+  // Angle bins at most one voxel long on the outermost surface, and per bin the layer point
+  // farthest from the axis.
+  std::vector<int> outer;
+  auto bin_of = [&](double p, int bins) {
+    return std::clamp(static_cast<int>((p + kPi) / (2 * kPi) * bins), 0, bins - 1);
+  };
+  auto outer_points = [&](int r) {
+    const int begin = layer_start[r], end = layer_start[r + 1];
     double r_max = 0.0;
-    for (std::size_t q = 0; q < layer.size(); ++q) {
-      const int k = layer[q];
-      phi[q] = std::atan2(local(k, c), local(k, b));
-      rad[q] = std::hypot(local(k, b), local(k, c));
-      r_max = std::max(r_max, rad[q]);
-    }
-    // Angle bins at most one voxel long on the outermost surface.
+    for (int q = begin; q < end; ++q) r_max = std::max(r_max, rad_all[q]);
     const int bins =
         std::clamp(static_cast<int>(std::ceil(2 * kPi * r_max / bin_length)), 8, 1 << 16);
-    std::vector<int> outer(bins, -1);  // per bin, the layer point farthest from the axis
-    for (std::size_t q = 0; q < layer.size(); ++q) {
-      const int bin = std::clamp(static_cast<int>((phi[q] + kPi) / (2 * kPi) * bins), 0, bins - 1);
+    outer.assign(static_cast<std::size_t>(bins), -1);
+    for (int q = begin; q < end; ++q) {
+      const int bin = bin_of(phi_all[q], bins);
       const int o = outer[bin];
-      if (o < 0 || rad[q] > rad[o] || (rad[q] == rad[o] && layer[q] < layer[o]))
-        outer[bin] = static_cast<int>(q);
+      if (o < 0 || rad_all[q] > rad_all[o] || (rad_all[q] == rad_all[o] && voxels[q] < voxels[o]))
+        outer[bin] = q;
     }
-    // Coverage on coarser bins (about two voxels long) so voxel discreteness leaves no gaps.
-    {
-      const int coarse = std::max(4, bins / 2);
-      std::vector<char> hit(coarse, 0);
-      for (int bin = 0; bin < bins; ++bin)
-        if (outer[bin] >= 0) hit[static_cast<long>(bin) * coarse / bins] = 1;
-      coverage_sum += double(std::count(hit.begin(), hit.end(), 1)) / coarse * layer.size();
-      coverage_weight += static_cast<long>(layer.size());
+    return bins;
+  };
+  // Coverage on coarser bins (about two voxels long) so voxel discreteness leaves no gaps.
+  auto layer_coverage = [&](int r, int bins) {
+    const int coarse = std::max(4, bins / 2);
+    std::vector<char> hit(coarse, 0);
+    for (int bin = 0; bin < bins; ++bin)
+      if (outer[bin] >= 0) hit[static_cast<long>(bin) * coarse / bins] = 1;
+    return double(std::count(hit.begin(), hit.end(), 1)) / coarse *
+           (layer_start[r + 1] - layer_start[r]);
+  };
+  double coverage_sum = 0.0, closed_sum = 0.0;
+  long coverage_weight = 0;
+  if (coverage_first) {  // a trial that fails the coverage needs no contour
+    for (int r = 0; r < w.rows; ++r) {
+      if (layer_start[r + 1] == layer_start[r]) continue;
+      coverage_sum += layer_coverage(r, outer_points(r));
+      coverage_weight += layer_start[r + 1] - layer_start[r];
     }
-    // The contour: the layer's surface points ordered by angle (ties by voxel index), leaving
-    // out those more than 1.5 h inside the outermost point of their angle bin.  Surface points
-    // on a flat wall are collinear, so the arc length is the wall's length, corners included;
-    // inner walls, parapets' backs and interiors (same angle, smaller radius) do not zig-zag it,
-    // and take the u of the facade at their angle.
-    std::vector<int> order;
-    for (std::size_t q = 0; q < layer.size(); ++q) {
-      const int bin = std::clamp(static_cast<int>((phi[q] + kPi) / (2 * kPi) * bins), 0, bins - 1);
-      if (rad[q] >= rad[outer[bin]] - 1.5 * h) order.push_back(static_cast<int>(q));
+    w.coverage = coverage_weight ? coverage_sum / coverage_weight : 0.0;
+    if (w.coverage < min_share) return w;
+  }
+  if (!trial) w.perimeter = VectorXd::Zero(w.rows);
+  // The contours: per layer, its surface points ordered by angle (ties by voxel index), leaving
+  // out those more than 1.5 h inside the outermost point of their angle bin.  Surface points on
+  // a flat wall are collinear, so the arc length is the wall's length, corners included; inner
+  // walls, parapets' backs and interiors (same angle, smaller radius) do not zig-zag it, and take
+  // the u of the facade at their angle.
+  std::vector<int> contour;  // layer after layer, rows of `voxels`
+  std::vector<int> contour_start(static_cast<std::size_t>(w.rows) + 1, 0);
+  long unseen = coverage_weight;  // voxels of the layers not yet tested for a closed contour
+  for (int r = 0; r < w.rows; ++r) {
+    const int begin = layer_start[r], end = layer_start[r + 1];
+    contour_start[r] = static_cast<int>(contour.size());
+    if (begin == end) continue;
+    const int bins = outer_points(r);
+    if (!coverage_first) {
+      coverage_sum += layer_coverage(r, bins);
+      coverage_weight += end - begin;
     }
-    std::sort(order.begin(), order.end(), [&](int x, int y) {
-      return phi[x] < phi[y] || (phi[x] == phi[y] && layer[x] < layer[y]);
+    const auto first = static_cast<std::ptrdiff_t>(contour.size());
+    for (int q = begin; q < end; ++q)
+      if (rad_all[q] >= rad_all[outer[bin_of(phi_all[q], bins)]] - 1.5 * h) contour.push_back(q);
+    std::sort(contour.begin() + first, contour.end(), [&](int x, int y) {
+      return phi_all[x] < phi_all[y] || (phi_all[x] == phi_all[y] && voxels[x] < voxels[y]);
     });
-    std::vector<Eigen::Vector2d> pts;
-    std::vector<double> ang;
-    for (int q : order) {
-      pts.emplace_back(local(layer[q], b), local(layer[q], c));
-      ang.push_back(phi[q]);
+    auto at = [&](std::ptrdiff_t i) {
+      const int k = voxels[static_cast<std::size_t>(contour[static_cast<std::size_t>(i)])];
+      return Eigen::Vector2d(local(k, b), local(k, c));
+    };
+    const auto last = static_cast<std::ptrdiff_t>(contour.size()) - 1;
+    double max_gap = (at(first) - at(last)).norm();  // the closing chord
+    for (std::ptrdiff_t i = first + 1; i <= last; ++i)
+      max_gap = std::max(max_gap, (at(i) - at(i - 1)).norm());
+    if (max_gap <= 3.0 * h) closed_sum += end - begin;
+    // A trial stops once even closing every layer left would not reach min_share (the sums
+    // are whole numbers, exact in double).
+    unseen -= end - begin;
+    if (coverage_first &&
+        (closed_sum + static_cast<double>(unseen)) / coverage_weight < min_share) {
+      w.closed = (closed_sum + static_cast<double>(unseen)) / coverage_weight;
+      return w;
     }
-    std::vector<double> s(pts.size(), 0.0);
+  }
+  contour_start[static_cast<std::size_t>(w.rows)] = static_cast<int>(contour.size());
+  if (!coverage_first) w.coverage = coverage_weight ? coverage_sum / coverage_weight : 0.0;
+  w.closed = coverage_weight ? closed_sum / coverage_weight : 0.0;
+  if (trial || (coverage_first && w.closed < min_share)) return w;
+  std::vector<Eigen::Vector2d> pts;
+  std::vector<double> ang, s;
+  for (int r = 0; r < w.rows; ++r) {
+    const int begin = layer_start[r], end = layer_start[r + 1];
+    if (begin == end) continue;
+    const int bins = outer_points(r);
+    pts.clear();
+    ang.clear();
+    for (int i = contour_start[r]; i < contour_start[r + 1]; ++i) {
+      const int q = contour[static_cast<std::size_t>(i)];
+      pts.emplace_back(local(voxels[q], b), local(voxels[q], c));
+      ang.push_back(phi_all[q]);
+    }
+    s.assign(pts.size(), 0.0);
     for (std::size_t q = 1; q < pts.size(); ++q) s[q] = s[q - 1] + (pts[q] - pts[q - 1]).norm();
     const double chord = (pts.front() - pts.back()).norm();
-    double max_gap = chord;
-    for (std::size_t q = 1; q < pts.size(); ++q)
-      max_gap = std::max(max_gap, (pts[q] - pts[q - 1]).norm());
-    if (max_gap <= 3.0 * h) closed_sum += layer.size();
     const double perimeter = std::max(s.back() + chord, h);
     const double gap = ang.front() + 2 * kPi - ang.back();  // angle spanned by the closing chord
     auto arc_at = [&](double p) {
@@ -161,18 +236,15 @@ Unwrap unwrap_cylinder(const MatrixX3d& local, const std::vector<char>& use, int
       return s[q - 1] + f * (s[q] - s[q - 1]);
     };
     const double anchor = arc_at(kPi);  // u = 0 at angle -pi (= pi)
-    for (std::size_t q = 0; q < layer.size(); ++q) {
-      double u = arc_at(phi[q]) - anchor;
-      u = std::fmod(u, perimeter);
+    for (int q = begin; q < end; ++q) {
+      double u = arc_at(phi_all[q]) - anchor;
+      if (!(std::abs(u) < perimeter)) u = std::fmod(u, perimeter);  // = u when |u| < perimeter
       if (u < 0) u += perimeter;
-      w.u[layer[q]] = u / h;
-      const int bin = std::clamp(static_cast<int>((phi[q] + kPi) / (2 * kPi) * bins), 0, bins - 1);
-      w.depth[layer[q]] = rad[outer[bin]] - rad[q];
+      w.u[voxels[q]] = u / h;
+      w.depth[voxels[q]] = rad_all[outer[bin_of(phi_all[q], bins)]] - rad_all[q];
     }
     w.perimeter[r] = perimeter / h;
   }
-  w.coverage = coverage_weight ? coverage_sum / coverage_weight : 0.0;
-  w.closed = coverage_weight ? closed_sum / coverage_weight : 0.0;
   return w;
 }
 
@@ -187,17 +259,15 @@ void check_shell(const VoxelShell& shell, const char* what) {
 
 }  // namespace
 
-TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
-                             const ParameterizationParameters& params) {
-  check_shell(shell, "parameterize");
-  if (params.axis < 0 || params.axis > 2)
-    throw std::invalid_argument("parameterize: axis must be 0, 1 or 2");
-  if (!(params.cap_cosine > 0.0 && params.cap_cosine <= 1.0))
-    throw std::invalid_argument("parameterize: cap_cosine must be in (0, 1]");
+namespace {
+
+/// parameterize_shell on the shell's surface_local_coordinates, its parameters checked; a
+/// Cylinder's unwrap is `unwrap` when given (unwrap_cylinder of the same voxels and axis).
+TexelGrid grid_of(const VoxelShell& shell, const PartFrame& frame,
+                  const ParameterizationParameters& params, const MatrixX3d& surface,
+                  const Unwrap* unwrap) {
   const double h = shell.voxel_size;
   const int n = static_cast<int>(shell.centers.rows());
-  MatrixX3d local, surface;
-  surface_local_coordinates(shell, frame, local, surface);
   TexelGrid g;
   g.kind = params.kind;
   g.axis = params.axis;
@@ -222,7 +292,9 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
       use[k] = std::abs(shell.normal.row(k).dot(axis.transpose())) < params.cap_cosine ||
                params.cap_cosine >= 1.0;
     if (std::find(use.begin(), use.end(), 1) == use.end()) std::fill(use.begin(), use.end(), 1);
-    const Unwrap w = unwrap_cylinder(surface, use, params.axis, h, kBinLength * h);
+    Unwrap own;
+    if (!unwrap) own = unwrap_cylinder(surface, use, params.axis, h, kBinLength * h);
+    const Unwrap& w = unwrap ? *unwrap : own;
     g.rows = w.rows;
     g.cols = std::max(1, static_cast<int>(std::ceil(w.perimeter.maxCoeff() - 1e-9)));
     g.row_perimeter = w.perimeter;
@@ -255,13 +327,13 @@ TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
   return g;
 }
 
-ParameterizationParameters choose_parameterization(const VoxelShell& shell, const PartFrame& frame,
-                                                   const MatrixX3d& points) {
-  check_shell(shell, "parameterize");
+/// choose_parameterization on the shell's surface_local_coordinates; when `chosen_unwrap` is
+/// given and a Cylinder is chosen, it receives that Cylinder's full unwrap.
+ParameterizationParameters choose_on(const VoxelShell& shell, const PartFrame& frame,
+                                     const MatrixX3d& points, const MatrixX3d& surface,
+                                     Unwrap* chosen_unwrap) {
   const double h = shell.voxel_size;
   const int n = static_cast<int>(shell.centers.rows());
-  MatrixX3d local, surface;
-  surface_local_coordinates(shell, frame, local, surface);
   ParameterizationParameters plane;
   plane.kind = ParameterizationKind::Plane;
   plane.axis = 2;
@@ -291,16 +363,51 @@ ParameterizationParameters choose_parameterization(const VoxelShell& shell, cons
     for (int k = 0; k < n; ++k)
       use[k] = std::abs(shell.normal.row(k).dot(axis.transpose())) < p.cap_cosine;
     if (std::find(use.begin(), use.end(), 1) == use.end()) continue;
-    const Unwrap w = unwrap_cylinder(surface, use, a, h, kBinLength * h);
+    Unwrap w = unwrap_cylinder(surface, use, a, h, kBinLength * h,
+                               chosen_unwrap ? UnwrapMode::TrialThenFull : UnwrapMode::Trial, 0.75);
     if (w.coverage < 0.75 || w.closed < 0.75) continue;
     long side = 0;
     for (int k : attach) side += use[k] ? 1 : 0;
     if (side > best_side) {
       best_side = side;
       best = p;
+      if (chosen_unwrap) *chosen_unwrap = std::move(w);
     }
   }
   return best;
+}
+
+void check_params(const ParameterizationParameters& params) {
+  if (params.axis < 0 || params.axis > 2)
+    throw std::invalid_argument("parameterize: axis must be 0, 1 or 2");
+  if (!(params.cap_cosine > 0.0 && params.cap_cosine <= 1.0))
+    throw std::invalid_argument("parameterize: cap_cosine must be in (0, 1]");
+}
+
+}  // namespace
+
+TexelGrid parameterize_shell(const VoxelShell& shell, const PartFrame& frame,
+                             const ParameterizationParameters& params) {
+  check_shell(shell, "parameterize");
+  check_params(params);
+  return grid_of(shell, frame, params, surface_local_coordinates(shell, frame), nullptr);
+}
+
+ParameterizationParameters choose_parameterization(const VoxelShell& shell, const PartFrame& frame,
+                                                   const MatrixX3d& points) {
+  check_shell(shell, "parameterize");
+  return choose_on(shell, frame, points, surface_local_coordinates(shell, frame), nullptr);
+}
+
+TexelGrid parameterize_chosen(const VoxelShell& shell, const PartFrame& frame,
+                              const MatrixX3d& points, ParameterizationParameters* chosen) {
+  check_shell(shell, "parameterize");
+  const MatrixX3d surface = surface_local_coordinates(shell, frame);
+  Unwrap unwrap;
+  const ParameterizationParameters params = choose_on(shell, frame, points, surface, &unwrap);
+  if (chosen) *chosen = params;
+  return grid_of(shell, frame, params, surface,
+                 params.kind == ParameterizationKind::Cylinder ? &unwrap : nullptr);
 }
 
 }  // namespace light_transfer
