@@ -47,9 +47,9 @@ struct FacadeRegions {
   std::vector<int> major;
 };
 
-/// Splits a shell into facade regions: the connected components (boost::connected_components) of
-/// the graph joining 26-neighbour voxels whose closest-face normals agree within
-/// normal_angle_deg and whose closest points are coplanar within plane_distance x h; each is
+/// Splits a shell into facade regions: the connected components (union-find over the lattice's
+/// 26-neighbour pairs) of the graph joining 26-neighbour voxels whose closest-face normals agree
+/// within normal_angle_deg and whose closest points are coplanar within plane_distance x h; each is
 /// classified by its mean normal against `up` and tested for planarity.
 /// @param[in] shell  a voxel shell (voxelize_shell); normals unit.
 /// @param[in] up     the up direction (world; normalised here), e.g. +Z in Blender.
