@@ -1048,7 +1048,9 @@ double anisotropy(const Matrix3d& linear) {
 /// keeps flat regions from sliding).
 AffineTransform polish_affine(AffineTransform t, const detail::SurfaceQuery& source,
                               const detail::SurfaceQuery& target, const MatrixX3d& xs,
-                              const MatrixX3d& ys, int iterations) {
+                              const MatrixX3d& ys, int iterations,
+                              double give_up = std::numeric_limits<double>::infinity()) {
+  double last_mean = std::numeric_limits<double>::infinity();
   constexpr double kPointWeight = 0.05;
   struct Pair {
     double d;
@@ -1080,6 +1082,13 @@ AffineTransform polish_affine(AffineTransform t, const detail::SurfaceQuery& sou
       kept.insert(kept.end(), side->begin(),
                   side->begin() + static_cast<std::ptrdiff_t>(std::min(keep, side->size())));
     }
+    // A fit that stalls off the surface (after 5 iterations still over give_up and under 2 %
+    // better) is left where it is: the caller refuses it (no stretched copy lies there).
+    double mean = 0.0;
+    for (const Pair& p : kept) mean += p.d;
+    mean /= static_cast<double>(std::max<std::size_t>(1, kept.size()));
+    if (iteration >= 5 && mean > give_up && mean > 0.98 * last_mean) break;
+    last_mean = mean;
     // Centred coordinates: r = L (x - mx) + u - (y - my), translation = my + u - L mx.
     Vector3d mx = Vector3d::Zero(), my = Vector3d::Zero();
     for (const Pair& p : kept) {
@@ -1357,7 +1366,7 @@ std::optional<StretchedCongruence> stretched_congruence(
   std::vector<Matrix3d> polished;
   for (const Start& s : starts) {
     AffineTransform t =
-        polish_affine(s.t, source_surface, target_surface, xs_coarse, ys_coarse, 15);
+        polish_affine(s.t, source_surface, target_surface, xs_coarse, ys_coarse, 15, limit);
     if (!(trimmed_distance(target_surface, t, xs_coarse) <= 1.5 * limit)) continue;
     if (near_one_of(polished, t.linear, 1e-3)) continue;  // the same map from another start
     polished.push_back(t.linear);

@@ -241,7 +241,8 @@ TEST(Cancellation, PipelineOnATargetOfManyPieces) {
   MatrixX3d light(1, 3);
   light << 0.5, 0.5, 1.1;
   const std::vector<TriangleMesh> examples{test::box({0, 0, 0}, {1, 1, 1})};
-  cancel_at_random_moments("pipeline, 144 pieces", 4.0, [&](const ProgressCallback& p) {
+  // Each piece is a copy of the example, found at once: the run takes about 0.2 s idle.
+  cancel_at_random_moments("pipeline, 144 pieces", 0.1, [&](const ProgressCallback& p) {
     transfer_lights(examples, test::white_lights(light), {pieces}, {}, p);
   });
 }

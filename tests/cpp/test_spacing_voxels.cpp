@@ -117,10 +117,13 @@ TEST(SpacingVoxels, PipelineRefinesSynthesisAndReportsTheBudget) {
 
   TransferParameters mst = params;
   mst.method = "mst";
-  const TransferResult m = transfer_lights({plate}, lights, {target}, mst);
+  // 2.5x wide: past the stretch a stretched copy may have (max_stretch 2), so the MST lays it.
+  TriangleMesh wide = plate;
+  wide.V.col(0) *= 2.5;
+  const TransferResult m = transfer_lights({plate}, lights, {wide}, mst);
   // The MST keeps the METHOD's h: the target's side / resolution, up to one rung coarser.
-  EXPECT_GE(m.report.target_parts[0].voxel_size, 12.0 / 16 * (1 - 1e-12));
-  EXPECT_LE(m.report.target_parts[0].voxel_size, 12.0 / 16 * kStep * (1 + 1e-12));
+  EXPECT_GE(m.report.target_parts[0].voxel_size, 20.0 / 16 * (1 - 1e-12));
+  EXPECT_LE(m.report.target_parts[0].voxel_size, 20.0 / 16 * kStep * (1 + 1e-12));
   EXPECT_GT(m.lights.size(), 0);
 
   TransferParameters small = params;
