@@ -1205,13 +1205,9 @@ double diagonal_of(const TriangleMesh& m) {
   return (m.V.colwise().maxCoeff() - m.V.colwise().minCoeff()).norm();
 }
 
-/// The shortcut of stretched_congruence for a target with the source's own triangles (the same
-/// faces over as many vertices: a mesh stretched as it is, the usual way a prop is made taller):
-/// the affine map taking vertex i onto vertex i, by least squares, when it passes the full
-/// search's acceptance (both surfaces' inlier share) within the stretch allowed.  That is the map
-/// the full search prefers among a symmetric part's images (vertex i nearest vertex i), found in
-/// O(V) instead of about a second of closest-point queries per target (a city's stretched towers).
-std::optional<StretchedCongruence> stretched_with_vertex_order(
+}  // namespace
+
+std::optional<StretchedCongruence> stretched_by_vertex_order(
     const TriangleMesh& source, const TriangleMesh& target,
     const StretchedCongruenceParameters& params) {
   if (source.V.rows() != target.V.rows() || source.V.rows() < 4 ||
@@ -1248,8 +1244,6 @@ std::optional<StretchedCongruence> stretched_with_vertex_order(
   return out;
 }
 
-}  // namespace
-
 std::optional<StretchedCongruence> stretched_congruence(
     const TriangleMesh& source, const TriangleMesh& target,
     const StretchedCongruenceParameters& params) {
@@ -1261,7 +1255,7 @@ std::optional<StretchedCongruence> stretched_congruence(
     invalid("max_stretch must be in [1, 4], got " + std::to_string(params.max_stretch));
   validate(source, 0);
   validate(target, 1);
-  if (auto same = stretched_with_vertex_order(source, target, params)) return same;
+  if (auto same = stretched_by_vertex_order(source, target, params)) return same;
   const SurfaceMoments a = surface_moments(source), b = surface_moments(target);
   if (!(a.trace > 0.0) || !(b.trace > 0.0)) return std::nullopt;
   constexpr double kFlat = 1e-6, kTie = 0.02;

@@ -237,6 +237,17 @@ std::optional<StretchedCongruence> stretched_congruence(
     const TriangleMesh& source, const TriangleMesh& target,
     const StretchedCongruenceParameters& params = {});
 
+/// The shortcut stretched_congruence takes first, for a target with the source's own triangles
+/// (the same faces over as many vertices: a prop stretched as it is, the usual way one is made
+/// taller): the affine map taking vertex i onto vertex i by least squares, accepted as the full
+/// search accepts a map (inlier_share of each surface within the tolerance, the stretch at most
+/// max_stretch).  Of a symmetric part's images it is the one the full search prefers (vertex i
+/// nearest vertex i).  Time O(F log F) for the trees plus 4,000 closest-point queries; nullopt at
+/// once for other triangles.
+std::optional<StretchedCongruence> stretched_by_vertex_order(
+    const TriangleMesh& source, const TriangleMesh& target,
+    const StretchedCongruenceParameters& params = {});
+
 /// Number of distinct representatives in a find_congruent_meshes result.
 int count_representatives(const std::vector<Congruence>& congruences);
 

@@ -91,19 +91,6 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
     out.t_align = seconds_since(s);
     return out;
   }
-  // A stretched copy (the part made taller or wider, up to twice, and moved): the MST keeps each
-  // light's place on the part, which is the stretch's image of it.  The synthesis repeats its
-  // lattice at the example's spacing instead (a taller tower gets more floors), so its parts
-  // are laid by it.
-  if (prep.method == LayoutMethod::mst)
-    if (const auto stretched = stretched_congruence(example_part, target)) {
-      const double scale = stretched->transform.mean_scale();
-      out.voxel_size = prep.voxel.h * scale;
-      map_congruent(out, stretched->transform, scale, example_lights, example_rows);
-      out.stretched = true;
-      out.t_align = seconds_since(s);
-      return out;
-    }
   out.t_align = seconds_since(s);
   s = Clock::now();
   Placements placed;
