@@ -538,6 +538,29 @@ TriangleShape triangle_shape(const TriangleMesh& m, Eigen::Index f) {
 /// share of the area is taken before a proper one is preferred to a mirrored one.
 constexpr double kClearlyMore = 0.05;
 
+/// Sorts the maps a near or stretched copy accepts, the preferred first.  The vertex order tells
+/// maps apart only where it is kept (the right map then brings vertex i far nearer vertex i than
+/// any other: the best order error under half the next); otherwise a symmetric part's images fit
+/// a damaged copy alike but for the faces each finds missing (shares 0.02-0.03 apart on a Kenney
+/// lantern, gate and crypt with 5 % of the faces gone), so clearly more inliers come first, then
+/// proper maps (of a mirror-symmetric animal's two fits), then the least turn (a copy damaged or
+/// stretched where it stands; a turned one that lost its vertex order has nothing to tell).
+/// Fit: order_error, share, mirrored and turn (|R - I| of its rotation), world units of `limit`.
+template <class Fit>
+void sort_preferred_first(std::vector<Fit>& fits, double limit) {
+  std::vector<double> orders;
+  for (const Fit& f : fits) orders.push_back(f.order_error);
+  std::sort(orders.begin(), orders.end());
+  const bool ordered = orders.size() > 1 && orders[0] < 0.5 * orders[1];
+  std::stable_sort(fits.begin(), fits.end(), [&](const Fit& x, const Fit& y) {
+    if (ordered && std::abs(x.order_error - y.order_error) > limit)
+      return x.order_error < y.order_error;
+    if (std::abs(x.share - y.share) > kClearlyMore) return x.share > y.share;
+    if (x.mirrored != y.mirrored) return !x.mirrored;
+    return x.turn < y.turn - 1e-9;
+  });
+}
+
 /// Shapes within this of each other (in edge ratios) may be the same triangle.
 constexpr double kShapeSlack = 2e-3;
 
@@ -965,6 +988,7 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
     double order_error, share, error;
     bool mirrored;
     SimilarityTransform transform;
+    double turn;  // |R - I|
   };
   std::vector<Fit> fits;
   for (const auto& [score, start] : scored) {
@@ -982,28 +1006,11 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
         std::max(forward, back) < params.inlier_share)
       continue;
     fits.push_back({vertex_order_error(source, target, t), std::min(forward, back),
-                    std::max(fe, be * t.scale), t.rotation.determinant() < 0.0, t});
+                    std::max(fe, be * t.scale), t.rotation.determinant() < 0.0, t,
+                    (t.rotation - Matrix3d::Identity()).norm()});
   }
   if (fits.empty()) return std::nullopt;
-  // Otherwise, of two maps that fit alike (a mirror-symmetric animal) the proper one is kept.
-  // The vertex order tells maps apart only where it is kept (the right map then brings vertex i
-  // far nearer vertex i than any other does): the best order error under half the next best.
-  std::vector<double> orders;
-  for (const Fit& f : fits) orders.push_back(f.order_error);
-  std::sort(orders.begin(), orders.end());
-  const bool ordered = orders.size() > 1 && orders[0] < 0.5 * orders[1];
-  std::stable_sort(fits.begin(), fits.end(), [&](const Fit& x, const Fit& y) {
-    if (ordered && std::abs(x.order_error - y.order_error) > limit)
-      return x.order_error < y.order_error;
-    // A symmetric part's images fit a damaged copy alike but for the faces each finds missing
-    // (shares 0.02-0.03 apart on a Kenney lantern, gate and crypt with 5 % of the faces gone):
-    // clearly more inliers first, then proper maps, then the least turn (a copy damaged where
-    // it stands; a turned one that lost its vertex order has nothing to tell).
-    if (std::abs(x.share - y.share) > kClearlyMore) return x.share > y.share;
-    if (x.mirrored != y.mirrored) return !x.mirrored;
-    return (x.transform.rotation - Matrix3d::Identity()).norm() <
-           (y.transform.rotation - Matrix3d::Identity()).norm() - 1e-9;
-  });
+  sort_preferred_first(fits, limit);
   return Congruence{0, fits.front().transform, fits.front().mirrored, fits.front().error};
 }
 
@@ -1377,19 +1384,7 @@ std::optional<StretchedCongruence> stretched_congruence(
                     (rotation - Matrix3d::Identity()).norm()});
   }
   if (fits.empty()) return std::nullopt;
-  std::vector<double> orders;
-  for (const Fit& f : fits) orders.push_back(f.order_error);
-  std::sort(orders.begin(), orders.end());
-  const bool ordered = orders.size() > 1 && orders[0] < 0.5 * orders[1];
-  std::stable_sort(fits.begin(), fits.end(), [&](const Fit& x, const Fit& y) {
-    if (ordered && std::abs(x.order_error - y.order_error) > limit)
-      return x.order_error < y.order_error;
-    if (std::abs(x.share - y.share) > kClearlyMore) return x.share > y.share;
-    if (x.mirrored != y.mirrored) return !x.mirrored;
-    // Then the least turn (a symmetric prop stretched where it stands: of its images the one
-    // that is not turned).
-    return x.turn < y.turn;
-  });
+  sort_preferred_first(fits, limit);
   const Fit& f = fits.front();
   StretchedCongruence out;
   out.transform = f.transform;

@@ -46,18 +46,16 @@ void refine_into(PairPlacement& out, const TriangleMesh& target, const Placement
   }
 }
 
-/// The example part's lights carried onto a congruent target part by the map (a similarity, or
-/// an affine stretch whose mean scale stands for the similarity's).
-template <class Map>
-void map_congruent(PairPlacement& out, const Map& t, double scale, const Lights& example_lights,
+/// The example part's lights carried onto a congruent target part by the similarity.
+void map_congruent(PairPlacement& out, const SimilarityTransform& t, const Lights& example_lights,
                    const std::vector<int>& example_rows) {
   const Eigen::Index n = example_lights.size();
   out.congruent = true;
   out.lights = example_lights;
   for (Eigen::Index i = 0; i < n; ++i)
     out.lights.positions.row(i) = t.apply(example_lights.positions.row(i).transpose()).transpose();
-  out.lights.radii *= scale;
-  out.lights.energies *= scale * scale;
+  out.lights.radii *= t.scale;
+  out.lights.energies *= t.scale * t.scale;
   out.source_a.resize(n);
   for (Eigen::Index i = 0; i < n; ++i) out.source_a[i] = example_rows[static_cast<std::size_t>(i)];
   out.source_b = out.source_a;
@@ -79,7 +77,7 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
   auto s = Clock::now();
   if (const auto copy = surface_congruence(example_part, target)) {
     out.voxel_size = prep.voxel.h * copy->transform.scale;
-    map_congruent(out, copy->transform, copy->transform.scale, example_lights, example_rows);
+    map_congruent(out, copy->transform, example_lights, example_rows);
     out.t_align = seconds_since(s);
     return out;
   }
@@ -87,7 +85,7 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
   // the example's lights mapped by the similarity that fits it.
   if (const auto near = near_congruence(example_part, target)) {
     out.voxel_size = prep.voxel.h * near->transform.scale;
-    map_congruent(out, near->transform, near->transform.scale, example_lights, example_rows);
+    map_congruent(out, near->transform, example_lights, example_rows);
     out.t_align = seconds_since(s);
     return out;
   }

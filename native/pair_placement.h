@@ -22,7 +22,7 @@ struct PairPlacement {
   double voxel_size = 0.0;    ///< h of the pair, world units.
   double merge_radius = 0.0;  ///< lights of other parts of the target closer than this merge.
   int merged_across_parts = 0;
-  bool congruent = false;  ///< the target part is a copy of the example part (lights mapped).
+  bool congruent = false;         ///< the target part is a similarity copy of the example part.
   std::int64_t shell_voxels = 0;  ///< voxels of the target shell.
   double t_voxelize = 0.0, t_align = 0.0, t_mst = 0.0, t_synthesis = 0.0, t_refine = 0.0;
 };
@@ -31,8 +31,6 @@ struct PairPlacement {
 /// rotated, mirrored, uniformly scaled by s, re-triangulated) gets the example part's lights
 /// mapped by it: positions by the similarity, radii x s, energies x s^2, colours as they are
 /// (the lights a copy scaled with its example would have; PairPlacement::congruent says so).
-/// (stretched_congruence, an affine fit, is in the core and tested but not used here yet: an
-/// affine map scales each light's offset from the surface, which the MST keeps in world units.)
 /// Any other target part: voxelizes it at the preparation's h, aligns its frame to the example's,
 /// places the lights by the preparation's method and refines them onto the target surface with the
 /// example offsets (merge distance a quarter of the example part's smallest light spacing).

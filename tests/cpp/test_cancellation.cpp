@@ -97,31 +97,7 @@ Outcome cancel_at_random_moments(const char* stage, double max_delay,
 
 /// A UV sphere of radius r with about 2 n^2 faces, outward.
 TriangleMesh uv_sphere(int n, double r) {
-  TriangleMesh m;
-  const int cols = 2 * n;
-  m.V.resize(2 + (n - 1) * cols, 3);
-  m.V.row(0) << 0, 0, r;
-  for (int i = 1; i < n; ++i)
-    for (int j = 0; j < cols; ++j) {
-      const double t = M_PI * i / n, p = 2 * M_PI * j / cols;
-      m.V.row(1 + (i - 1) * cols + j) << r * std::sin(t) * std::cos(p),
-          r * std::sin(t) * std::sin(p), r * std::cos(t);
-    }
-  const int south = static_cast<int>(m.V.rows()) - 1;
-  m.V.row(south) << 0, 0, -r;
-  std::vector<Eigen::Vector3i> f;
-  for (int j = 0; j < cols; ++j) f.emplace_back(0, 1 + j, 1 + (j + 1) % cols);
-  for (int i = 0; i + 2 < n; ++i)
-    for (int j = 0; j < cols; ++j) {
-      const int a = 1 + i * cols + j, b = 1 + i * cols + (j + 1) % cols;
-      f.emplace_back(a, a + cols, b);
-      f.emplace_back(b, a + cols, b + cols);
-    }
-  const int last = 1 + (n - 2) * cols;
-  for (int j = 0; j < cols; ++j) f.emplace_back(last + j, south, last + (j + 1) % cols);
-  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
-  for (std::size_t k = 0; k < f.size(); ++k) m.F.row(static_cast<Eigen::Index>(k)) = f[k];
-  return m;
+  return test::uv_sphere(n, [r](double, double) { return r; });
 }
 
 /// Lights on the box's six faces, `offset` outside, on a grid of `per_side` x `per_side`.

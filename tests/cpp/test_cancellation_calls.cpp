@@ -21,6 +21,7 @@
 #include "mesh_intake.h"
 #include "progress.h"
 #include "sdf_segmentation.h"
+#include "test_meshes.h"
 
 namespace light_transfer {
 namespace {
@@ -78,35 +79,11 @@ TEST(AbandonableCall, ReturnsTheResultOrRethrowsAndRunsInlineWithoutACallback) {
                                         [caller] { return std::this_thread::get_id() == caller; }));
 }
 
-/// A UV sphere of about 2 n^2 faces, outward.
+/// A bumpy UV sphere of about 2 n^2 faces, outward: the SDF has several clusters and the cut has
+/// work to do.
 TriangleMesh sphere(int n) {
-  TriangleMesh m;
-  const int cols = 2 * n;
-  m.V.resize(2 + (n - 1) * cols, 3);
-  m.V.row(0) << 0, 0, 1;
-  for (int i = 1; i < n; ++i)
-    for (int j = 0; j < cols; ++j) {
-      const double t = M_PI * i / n, p = 2 * M_PI * j / cols;
-      // A bumpy radius, so that the SDF has several clusters and the cut has work to do.
-      const double r = 1.0 + 0.3 * std::sin(5 * t) * std::cos(3 * p);
-      m.V.row(1 + (i - 1) * cols + j) << r * std::sin(t) * std::cos(p),
-          r * std::sin(t) * std::sin(p), r * std::cos(t);
-    }
-  const int south = static_cast<int>(m.V.rows()) - 1;
-  m.V.row(south) << 0, 0, -1;
-  std::vector<Eigen::Vector3i> f;
-  for (int j = 0; j < cols; ++j) f.emplace_back(0, 1 + j, 1 + (j + 1) % cols);
-  for (int i = 0; i + 2 < n; ++i)
-    for (int j = 0; j < cols; ++j) {
-      const int a = 1 + i * cols + j, b = 1 + i * cols + (j + 1) % cols;
-      f.emplace_back(a, a + cols, b);
-      f.emplace_back(b, a + cols, b + cols);
-    }
-  const int last = 1 + (n - 2) * cols;
-  for (int j = 0; j < cols; ++j) f.emplace_back(south, last + (j + 1) % cols, last + j);
-  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
-  for (std::size_t i = 0; i < f.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) = f[i];
-  return m;
+  return test::uv_sphere(
+      n, [](double t, double p) { return 1.0 + 0.3 * std::sin(5 * t) * std::cos(3 * p); });
 }
 
 /// A callback that says stop at its first call at or past `from`, and counts the calls after.

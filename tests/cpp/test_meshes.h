@@ -1,9 +1,11 @@
 // Small meshes shared by the C++ tests: boxes, joins, and the meshes of tests/data.
 #pragma once
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "lights.h"
 #include "mesh_io.h"
@@ -54,6 +56,37 @@ inline std::string research_data_dir() {
   if (const char* env = std::getenv("LIGHT_TRANSFER_DATA"); env && *env) return env;
   const std::filesystem::path beside(LIGHT_TRANSFER_RESEARCH_DATA_BESIDE);
   return std::filesystem::is_directory(beside / "princeton_segbench") ? beside.string() : "";
+}
+
+/// A UV sphere of about 2 n^2 faces, outward, its radius radius(polar angle, azimuth) (a
+/// bumpy one gives the SDF several clusters).
+template <class Radius>
+TriangleMesh uv_sphere(int n, Radius radius) {
+  TriangleMesh m;
+  const int cols = 2 * n;
+  m.V.resize(2 + (n - 1) * cols, 3);
+  m.V.row(0) << 0, 0, radius(0.0, 0.0);
+  for (int i = 1; i < n; ++i)
+    for (int j = 0; j < cols; ++j) {
+      const double t = M_PI * i / n, p = 2 * M_PI * j / cols, r = radius(t, p);
+      m.V.row(1 + (i - 1) * cols + j) << r * std::sin(t) * std::cos(p),
+          r * std::sin(t) * std::sin(p), r * std::cos(t);
+    }
+  const int south = static_cast<int>(m.V.rows()) - 1;
+  m.V.row(south) << 0, 0, -radius(M_PI, 0.0);
+  std::vector<Eigen::Vector3i> f;
+  for (int j = 0; j < cols; ++j) f.emplace_back(0, 1 + j, 1 + (j + 1) % cols);
+  for (int i = 0; i + 2 < n; ++i)
+    for (int j = 0; j < cols; ++j) {
+      const int a = 1 + i * cols + j, b = 1 + i * cols + (j + 1) % cols;
+      f.emplace_back(a, a + cols, b);
+      f.emplace_back(b, a + cols, b + cols);
+    }
+  const int last = 1 + (n - 2) * cols;
+  for (int j = 0; j < cols; ++j) f.emplace_back(last + j, south, last + (j + 1) % cols);
+  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
+  for (std::size_t i = 0; i < f.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) = f[i];
+  return m;
 }
 
 }  // namespace light_transfer::test
