@@ -11,6 +11,7 @@ are many and known; the core's own cancel latency is tests/python/test_cancellat
 import random
 import time
 
+import bmesh
 import bpy
 import numpy as np
 import pytest
@@ -24,31 +25,38 @@ LIGHTS = 1500  # rolling back 2880 took 0.30 s in Blender 3.4, 0.84 s in bpy 4.5
 LATENCY_BOUND = 1.0  # seconds of the cancelling event (wall)
 
 
+def _mesh(name, build):
+    """A mesh datablock made with bmesh: a bpy.ops primitive re-evaluates every target already
+    in the scene on each call (70 of this test's 72 s were that)."""
+    bm = bmesh.new()
+    build(bm)
+    mesh = bpy.data.meshes.new(name)
+    bm.to_mesh(mesh)
+    bm.free()
+    return mesh
+
+
 def _scene():
-    """An example cube lit by one light and TARGETS distinct subdivided meshes to read."""
+    """An example cube lit by one light and TARGETS distinct meshes with a modifier to read."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     example = bpy.data.collections.new("Example")
     targets = bpy.data.collections.new("Targets")
     scene.collection.children.link(example)
     scene.collection.children.link(targets)
-    bpy.ops.mesh.primitive_cube_add()
-    cube = bpy.context.object
-    for coll in list(cube.users_collection):
-        coll.objects.unlink(cube)
-    example.objects.link(cube)
+    example.objects.link(bpy.data.objects.new(
+        "Cube", _mesh("Cube", lambda bm: bmesh.ops.create_cube(bm, size=2.0))))
     lamp = bpy.data.objects.new("Lamp", bpy.data.lights.new("Lamp", "POINT"))
     lamp.location = (1.1, 0.3, 0.2)
     example.objects.link(lamp)
     for t in range(TARGETS):
-        bpy.ops.mesh.primitive_uv_sphere_add(segments=48, ring_count=24,
-                                             location=(4.0 * t, 5.0, 0.0))
-        obj = bpy.context.object
-        obj.name = f"Ball {t:02d}"
-        for coll in list(obj.users_collection):
-            coll.objects.unlink(obj)
+        name = f"Ball {t:02d}"
+        obj = bpy.data.objects.new(name, _mesh(name, lambda bm: bmesh.ops.create_uvsphere(
+            bm, u_segments=48, v_segments=24, radius=1.0)))
+        obj.location = (4.0 * t, 5.0, 0.0)
         targets.objects.link(obj)
-        obj.modifiers.new("Subdivide", "SUBSURF").levels = 1  # evaluated on reading
+        # Evaluated on reading; a subdivision surface would cost 0.15 s per target per scene.
+        obj.modifiers.new("Triangulate", "TRIANGULATE")
     settings = scene.light_transfer
     settings.example, settings.target_collection = example, targets
     settings.target_source = "COLLECTION"
