@@ -40,7 +40,8 @@ ASAN_PYTHON_TESTS=(tests/python/test_mesh_intake.py tests/python/test_voxels.py
   tests/python/test_transfer.py::test_bad_input_raises_value_error
   tests/python/test_transfer.py::test_cancel_from_progress)
 
-log() { printf '\033[1m[run.sh]\033[0m %s\n' "$*" >&2; }
+# Each line says how long the run has taken so far (CI time is budgeted: 30 minutes warm).
+log() { printf '\033[1m[run.sh %4d s]\033[0m %s\n' "$SECONDS" "$*" >&2; }
 
 install_debian_packages() {
   local missing=()
@@ -127,10 +128,22 @@ build_checking() {  # CMake targets to build (default: all)
   CCACHE_NOHASHDIR=1 cmake --build "$build-asan" -j"$(nproc)" ${1:+--target "$@"}
 }
 
+# Left out of the sanitized C++ run (they run in the release build, run_tests): the cancellation
+# latency bounds, and six tests that repeat on real meshes what smaller sanitized tests of the
+# same code already run (the congruence search, the SDF rays, the classifier's Delaunay tree, the
+# copies in the pipeline): 522 of the sanitized run's 720 thread-seconds (20-40x their release
+# time under ASan at -O1 with the fuzzer's coverage).
+ASAN_SKIPPED_TESTS='^Cancellation\.|^SurfaceCongruence\.FourFoldSymmetricCastleTowerCopiesMapTheRightFace$'
+ASAN_SKIPPED_TESTS+='|^SdfSegmentation\.RaysAgreeWithCgalOnRealMeshes$'
+ASAN_SKIPPED_TESTS+='|^LargeInputs\.TwoHundredThousandLightsAreClassifiedAndMeasured$'
+ASAN_SKIPPED_TESTS+='|^TransferLights\.MirroredAndScaledCopiesOfTheExampleGetItsLights$'
+ASAN_SKIPPED_TESTS+='|^SurfaceCongruence\.FindsRetriangulatedScaledAndMirroredCopiesOfRealMeshes$'
+ASAN_SKIPPED_TESTS+='|^TransferLights\.ScaledCopyReuseEqualsSolvingIt$'
+
 run_sanitized_cpp_tests() {
   log "C++ tests under ASan + UBSan (build-asan; leak detection on)"
   ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    ctest --test-dir "$build-asan" --output-on-failure -j"$(nproc)" -E '^Cancellation\.'
+    ctest --test-dir "$build-asan" --output-on-failure -j"$(nproc)" -E "$ASAN_SKIPPED_TESTS"
   # Cancellation latency is a timing bound of the release build (the sanitized one runs ~3x
   # slower, inside CGAL's uninterruptible steps too); it runs there, in run_tests.
 }
@@ -167,7 +180,10 @@ package() {
 run_tests() {
   local status=0
   log "C++ tests (GoogleTest via CTest)"
-  ctest --test-dir "$build" --output-on-failure || status=1
+  # Two at a time, but the cancellation latency bounds alone (they time one run on an otherwise
+  # quiet machine).
+  ctest --test-dir "$build" --output-on-failure -j"$(nproc)" -E '^Cancellation\.' || status=1
+  ctest --test-dir "$build" --output-on-failure -R '^Cancellation\.' || status=1
   log "Python tests (pytest)"
   PYTHONPATH="$root/addon" python3 -m pytest -q tests/python || status=1
   log "Blender tests"

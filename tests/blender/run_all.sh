@@ -10,12 +10,29 @@ cd "$root"
 venvs="${LIGHT_TRANSFER_VENVS:-$HOME/.cache/light_transfer/venvs}"
 status=0
 summary=()
+# The suites run side by side, at most $jobs at once (each is mostly one Python thread): their
+# output is kept in a log each and printed whole when the suite ends.
+jobs="${LIGHT_TRANSFER_BLENDER_JOBS:-$(nproc)}"
+logs="$(mktemp -d)"
+core_cp313="$(mktemp -d)"
+trap 'rm -rf "$core_cp313" "$logs"' EXIT
+running=()  # "pid name" of the suites still running
 
-run() {  # name, command...
+finish_one() {  # waits for the first suite of `running` to end and reports it
+  local pid="${running[0]%% *}" name="${running[0]#* }"
+  running=("${running[@]:1}")
+  printf '\033[1m[blender tests]\033[0m %s\n' "$name" >&2
+  if wait "$pid"; then summary+=("PASS $name"); else summary+=("FAIL $name"); status=1; fi
+  cat "$logs/$pid.log" >&2
+}
+
+run() {  # name, command...: starts the suite once fewer than $jobs run
   local name="$1"
   shift
-  printf '\033[1m[blender tests]\033[0m %s\n' "$name" >&2
-  if "$@"; then summary+=("PASS $name"); else summary+=("FAIL $name"); status=1; fi
+  [ ${#running[@]} -lt "$jobs" ] || finish_one
+  "$@" >"$logs/pending.log" 2>&1 &
+  mv "$logs/pending.log" "$logs/$!.log"
+  running+=("$! $name")
 }
 
 if command -v blender >/dev/null; then
@@ -25,8 +42,6 @@ if command -v blender >/dev/null; then
 else
   summary+=("FAIL Debian blender: not installed"); status=1
 fi
-core_cp313="$(mktemp -d)"
-trap 'rm -rf "$core_cp313"' EXIT
 for v in 4.5 5.0 5.3; do
   py="$venvs/bpy-$v/bin/python"
   extra=()
@@ -45,7 +60,9 @@ for v in 4.5 5.0 5.3; do
     summary+=("FAIL bpy $v: no venv at $venvs/bpy-$v (run ./run.sh setup)"); status=1
   fi
 done
-# The add-on in a real window: Debian Blender under Xvfb (tests/gui).
+while [ ${#running[@]} -gt 0 ]; do finish_one; done
+# The add-on in a real window: Debian Blender under Xvfb (tests/gui), alone.
 run "GUI smoke test (Xvfb, Debian Blender)" tests/gui/run_gui.sh
+finish_one
 printf '%s\n' "${summary[@]}" >&2
 exit $status
