@@ -67,7 +67,7 @@ install_python_packages() {
   local dask_req dask_check
   dask_req="$(grep -E '^distributed==' requirements-dev.txt)"
   dask_check="import distributed, sys; sys.exit(distributed.__version__ != '${dask_req#*==}')"
-  if ! python3 -c "import numpy, pytest, pybind11, ruff, scikit_build_core, tomli_w, auditwheel, wheel, atheris" \
+  if ! python3 -c "import numpy, pytest, xdist, pybind11, ruff, scikit_build_core, tomli_w, auditwheel, wheel, atheris" \
     2>/dev/null || ! python3 -c "$dask_check" 2>/dev/null || ! command -v patchelf >/dev/null; then
     log "installing PyPI packages for $(python3 --version)"
     python3 -m pip install -q -r requirements-dev.txt
@@ -185,7 +185,7 @@ run_tests() {
   ctest --test-dir "$build" --output-on-failure -j"$(nproc)" -E '^Cancellation\.' || status=1
   ctest --test-dir "$build" --output-on-failure -R '^Cancellation\.' || status=1
   log "Python tests (pytest)"
-  PYTHONPATH="$root/addon" python3 -m pytest -q tests/python || status=1
+  PYTHONPATH="$root/addon" python3 -m pytest -q -n "$(nproc)" tests/python || status=1
   log "Blender tests"
   tests/blender/run_all.sh || status=1
   log "install tests of the release zips (dist/)"
