@@ -5,6 +5,7 @@
 #   tests/fuzz/run.sh [SECONDS [TARGET...]]    default: 25 s each, every target
 # Targets: read_obj read_off read_ply read_stl intake segmentation voxelize transfer (libFuzzer,
 # C++) and lights_json (atheris, Python).  libFuzzer's own flags may follow in FUZZ_FLAGS.
+# FUZZ_JOBS: how many targets run at once (default the core count).
 # FUZZ_SEED: the mutations' seed.  By default a fixed one (CI's): each target then starts from
 # the committed corpus alone and mutates in the same order on every run, so the verdict depends
 # on the code, not on chance (a faster machine only goes further along the same sequence).
@@ -27,8 +28,9 @@ seed="${FUZZ_SEED:-1}"
   { echo "fuzz: FUZZ_SEED must be a positive integer or 'random' (got '$seed')" >&2; exit 2; }
 [[ "${FUZZ_TIMEOUT:-10}" =~ ^[0-9]+$ && "${FUZZ_TIMEOUT:-10}" -gt 0 ]] ||
   { echo "fuzz: FUZZ_TIMEOUT must be a positive number of seconds (got '$FUZZ_TIMEOUT')" >&2; exit 2; }
-status=0
-for target in "${targets[@]}"; do
+targets_done=()
+fuzz_target() {  # target: fuzzes it; its report goes to stderr; returns 1 on a finding
+  local target="$1" failed=0 corpus hang flags cmd start ok used runs
   # A fixed seed fuzzes from the committed corpus only: the same run as CI's.
   [ "$seed" = random ] || rm -rf "$out/$target/new"
   mkdir -p "$out/$target/new"
@@ -60,10 +62,33 @@ for target in "${targets[@]}"; do
     echo "fuzz: $target: ${runs:-?} inputs in $(( $(date +%s) - start )) s (seed ${used:-?})," \
       "nothing found" >&2
   else
-    status=1
+    failed=1
     echo "fuzz: $target FOUND A PROBLEM, seed ${used:-?} (log: $out/$target.log; run" \
       "${cmd[*]} on the input file named below to replay it):" >&2
     grep -v '^INFO: Instrumenting' "$out/$target.log" | tail -60 >&2
   fi
+  return $failed
+}
+
+# Two targets at a time (FUZZ_JOBS, default the core count; each libFuzzer run is one thread):
+# each one's lines are printed when it ends, in the targets' order.
+jobs="${FUZZ_JOBS:-$(nproc)}"
+status=0
+pids=()
+for target in "${targets[@]}"; do
+  if [ ${#pids[@]} -ge "$jobs" ]; then
+    wait "${pids[0]}" || status=1
+    cat "$out/${targets_done[0]}.report" >&2
+    pids=("${pids[@]:1}")
+    targets_done=("${targets_done[@]:1}")
+  fi
+  mkdir -p "$out"
+  fuzz_target "$target" 2>"$out/$target.report" &
+  pids+=($!)
+  targets_done+=("$target")
+done
+for i in "${!pids[@]}"; do
+  wait "${pids[$i]}" || status=1
+  cat "$out/${targets_done[$i]}.report" >&2
 done
 exit $status
