@@ -109,6 +109,7 @@ def build_parser(properties):
     for name, _label, tooltip, _extra in properties.OPTION_SPECS:
         default = getattr(properties._DEFAULTS, name)
         flag = "--" + name.replace("_", "-")
+        tooltip = tooltip.replace("%", "%%")  # argparse formats help texts with %
         if name == "method":
             parser.add_argument(flag, choices=[m[0] for m in properties.METHOD_ITEMS],
                                 help=tooltip)
@@ -118,7 +119,7 @@ def build_parser(properties):
         else:
             spec = properties.PARAMETER_RANGES[name]
             parser.add_argument(flag, dest=name, type=ranged(name),
-                                help=f"{tooltip} {spec['text']}")
+                                help=f"{tooltip} {spec['text'].replace('%', '%%')}")
     parser.add_argument(
         "--output", choices=[item[0].lower() for item in properties.output_modes.OUTPUT_ITEMS],
         help="what to make: point_lights (one light object each), instanced (one shared light "

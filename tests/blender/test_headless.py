@@ -45,6 +45,20 @@ def test_headless_fails_with_the_reason(open_sample, tmp_path):
         _headless().main(["--resolution", "many"])
 
 
+def test_help_lists_every_option(capsys):
+    # A tooltip with a per cent sign once made --help itself fail (argparse's % formatting).
+    from light_transfer.blender import properties
+
+    with pytest.raises(SystemExit) as exit_:
+        _headless().main(["--help"])
+    assert exit_.value.code == 0
+    text = capsys.readouterr().out
+    for name, *_ in properties.OPTION_SPECS:
+        flag = "--" + name.replace("_", "-")
+        assert flag in text, flag
+    assert "--save" in text and "--dask-scheduler" in text
+
+
 def test_headless_opens_the_scene_itself_with_progress(empty_scene, tmp_path, capsys):
     # --open: the script loads the file, so loading a large file is covered by progress lines.
     out = tmp_path / "out.blend"
