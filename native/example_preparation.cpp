@@ -10,6 +10,7 @@
 
 #include "detail/match_point_stats.h"
 #include "detail/match_surface_sampling.h"
+#include "facade_turn.h"
 #include "refine_lights.h"
 #include "run_budgets.h"
 #include "voxel_shell.h"
@@ -172,8 +173,14 @@ ExamplePreparation prepare_example(int example_part, const TriangleMesh& part,
   prep.voxel = voxel;
   prep.method = method;
   prep.frame = frame.frame;
+  // The synthesis reads facades on the voxel lattice: its example is voxelized with its walls
+  // square to the axes (the target likewise in place_on_target), the MST's geodesics need not.
+  if (method == LayoutMethod::synthesis) prep.turn = facade_turn(part);
+  const bool turn = !prep.turn.isIdentity();
+  if (turn) prep.frame = turned(frame.frame, prep.turn);
   auto t0 = Clock::now();
-  const VoxelShell shell = voxelize_shell(part, voxel.h, voxel_budget, progress);
+  const VoxelShell shell =
+      voxelize_shell(turn ? turned(part, prep.turn) : part, voxel.h, voxel_budget, progress);
   prep.shell_voxels = shell.centers.rows();
   prep.seconds_voxelize = seconds_since(t0);
   // The MST is built on the lights' closest surface points (their feet), so that a copy's
@@ -187,7 +194,8 @@ ExamplePreparation prepare_example(int example_part, const TriangleMesh& part,
   } else {
     SynthesisParameters sp = params.synthesis;
     sp.seed = params.seed;
-    prep.synthesis = prepare_synthesis_example(shell, frame.frame, lights, sp, progress);
+    prep.synthesis = prepare_synthesis_example(
+        shell, prep.frame, turn ? MatrixX3d(lights * prep.turn.transpose()) : lights, sp, progress);
   }
   prep.seconds_prepare = seconds_since(t0);
   return prep;

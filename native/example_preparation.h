@@ -136,7 +136,11 @@ struct ExamplePreparation {
   int example_part = 0;
   PairVoxelSize voxel;
   LayoutMethod method = LayoutMethod::mst;
-  PartFrame frame;                            ///< the example's surface frame.
+  /// The example's surface frame (for synthesis, in the turned coordinates below).
+  PartFrame frame;
+  /// For synthesis, the rotation the part, its lights and its frame were turned by before the
+  /// shell was voxelized (facade_turn: walls square to the voxel axes); identity for the MST.
+  Matrix3d turn = Matrix3d::Identity();
   std::optional<MstExample> mst;              ///< set for method mst.
   std::optional<SynthesisExample> synthesis;  ///< set for method synthesis.
   std::int64_t shell_voxels = 0;              ///< voxels of the example shell it was built from.

@@ -6,6 +6,7 @@
 
 #include "congruent_meshes.h"
 #include "detail/match_point_stats.h"
+#include "facade_turn.h"
 #include "refine_lights.h"
 #include "voxel_shell.h"
 
@@ -93,12 +94,25 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
   s = Clock::now();
   Placements placed;
   PartFrame frame;
+  // The synthesis runs with each side's walls square to the voxel axes (the example's turn was
+  // taken by prepare_example); its placements and the target frame are turned back to the world.
+  const Matrix3d turn =
+      prep.method == LayoutMethod::synthesis ? facade_turn(target) : Matrix3d::Identity();
+  const bool turning = !turn.isIdentity() || !prep.turn.isIdentity();
   {
-    const VoxelShell shell = voxelize_shell(target, prep.voxel.h, voxel_budget, progress);
+    const TriangleMesh turned_target = turning ? turned(target, turn) : TriangleMesh{};
+    const TriangleMesh& shell_mesh = turning ? turned_target : target;
+    const VoxelShell shell = voxelize_shell(shell_mesh, prep.voxel.h, voxel_budget, progress);
     out.shell_voxels = shell.centers.rows();
     out.t_voxelize = seconds_since(s);
     s = Clock::now();
-    frame = aligned_target_frame(example_frame, target, params.seed, progress);
+    if (turning) {
+      SurfaceFrame example_turned{turned(example_frame.frame, prep.turn),
+                                  example_frame.samples * prep.turn.transpose()};
+      frame = aligned_target_frame(example_turned, shell_mesh, params.seed, progress);
+    } else {
+      frame = aligned_target_frame(example_frame, target, params.seed, progress);
+    }
     out.t_align += seconds_since(s);
     s = Clock::now();
     if (prep.method == LayoutMethod::mst) {
@@ -110,6 +124,10 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
       placed = transfer_synthesis(*prep.synthesis, shell, frame, sp, progress);
       out.t_synthesis = seconds_since(s);
     }
+    if (turning) {
+      placed.positions = placed.positions * turn;  // rows: turn^T p
+      frame = turned(frame, turn.transpose());
+    }
   }
   s = Clock::now();
   // Each light's own offset direction, carried from the example into the target like a normal:
@@ -117,8 +135,8 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
   OffsetDirections directions;
   directions.example = prep.light_directions;
   const Vector3d scale = (frame.hi - frame.lo).cwiseQuotient(prep.frame.hi - prep.frame.lo);
-  directions.to_target =
-      frame.axes * scale.cwiseInverse().asDiagonal() * prep.frame.axes.transpose();
+  directions.to_target = frame.axes * scale.cwiseInverse().asDiagonal() *
+                         (prep.turn.transpose() * prep.frame.axes).transpose();
   refine_into(out, target, placed, example_lights, example_offsets, example_rows, directions,
               progress);
   out.t_refine = seconds_since(s);

@@ -20,6 +20,7 @@
 #include "detail/point_neighbours.h"
 #include "example_copies.h"
 #include "facade_lattice.h"
+#include "facade_turn.h"
 #include "orient_parts.h"
 #include "pair_placement.h"
 #include "parameter_ranges.h"
@@ -258,8 +259,10 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
         plan.example_lights.lights[e].size() > kMaxLightsPerPart)
       continue;
     const double extent = (g.V.colwise().maxCoeff() - g.V.colwise().minCoeff()).maxCoeff();
-    if (extent > 0 && lays_as_facades(g, plan.example_lights.lights[e].positions,
-                                      extent / params.voxelization.resolution, kFacadeUp))
+    const Matrix3d turn = facade_turn(g);  // read as the synthesis would lay it
+    if (extent > 0 &&
+        lays_as_facades(turned(g, turn), plan.example_lights.lights[e].positions * turn.transpose(),
+                        extent / params.voxelization.resolution, kFacadeUp))
       m.method = LayoutMethod::synthesis;
   }
   plan.timings.emplace_back("classification", seconds_since(t0));

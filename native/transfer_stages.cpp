@@ -13,6 +13,7 @@
 #include "detail/part_rows.h"
 #include "detail/pipeline_parts.h"
 #include "facade_regions.h"
+#include "facade_turn.h"
 #include "mesh_intake.h"
 #include "patch_synthesis.h"
 #include "refine_lights.h"
@@ -146,7 +147,8 @@ bool reads_as_building(const TriangleMesh& mesh) {
   const Vector3d extent = mesh.V.colwise().maxCoeff() - mesh.V.colwise().minCoeff();
   const double h = extent.maxCoeff() / kBuildingResolution;
   if (!(h > 0.0)) return false;
-  const VoxelShell shell = voxelize_shell(mesh, h);
+  // Read with its walls square to the voxel axes, as the synthesis will lay it (facade_turn.h).
+  const VoxelShell shell = voxelize_shell(turned(mesh, facade_turn(mesh)), h);
   if (shell.centers.rows() == 0) return false;
   const FacadeRegions regions = facade_regions(shell, kFacadeUp);
   return is_building(regions, static_cast<int>(shell.centers.rows())) &&

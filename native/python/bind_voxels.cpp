@@ -11,6 +11,7 @@
 #include "argument_types.h"
 #include "bind.h"
 #include "convert.h"
+#include "facade_turn.h"
 #include "pca_frame.h"
 #include "shell_geodesics.h"
 #include "voxel_shell.h"
@@ -117,6 +118,19 @@ void bind_voxels(py::module_& m) {
       "size h (world units): every voxel whose centre lies within h*sqrt(3)/2 of the surface. "
       "Raises ValueError for bad input or when about more than voxel_budget voxels would be made, "
       "Cancelled when progress(fraction, stage) returns False.");
+
+  m.def(
+      "facade_turn",
+      [](const py::object& V, const py::object& F) {
+        TriangleMesh mesh;
+        mesh.V = points_from(V, "facade turn", "V");
+        mesh.F = faces_from(F, mesh.V.rows(), "facade turn");
+        return facade_turn(mesh);
+      },
+      py::arg("V"), py::arg("F"),
+      "The 3 x 3 rotation about +Z that turns the mesh's walls square to the axes (the facing of "
+      "the most vertical-face area onto x and y); the identity where no facing holds 0.3 of that "
+      "area or the mesh stands square already (native/facade_turn.h).");
 
   m.def(
       "voxel_size_for",

@@ -499,7 +499,7 @@ BAD_SCALARS = {
 # the other tests of this file and of each stage).
 NO_SCALARS = {
     "align_frame", "align_frames", "chamfer_distance", "classify_layout", "descriptor_distance",
-    "execute_plan", "expand_copies", "find_target_copies", "from_unit_cube",
+    "execute_plan", "expand_copies", "facade_turn", "find_target_copies", "from_unit_cube",
     "intake_transfer_meshes", "merge_results", "plan_transfer", "read_mesh_file",
     "shell_texel_grid", "signed_surface_offsets", "stage_defaults", "to_unit_cube",
     "transfer_lights",
@@ -584,6 +584,7 @@ def _array_calls():
         "signed_surface_offsets": call(n.signed_surface_offsets, V=V, F=F, points=lights),
         "voxelize_shell": call(lambda **k: n.voxelize_shell(voxel_size=0.25, **k), V=V, F=F),
         "voxel_size_for": call(lambda **k: n.voxel_size_for(resolution=16, **k), V=V),
+        "facade_turn": call(n.facade_turn, V=V, F=F),
         "voxel_size_for_pair": call(lambda **k: n.voxel_size_for_pair(resolution=16, **k),
                                     A=V, B=V),
         "pca_frame": call(n.pca_frame, points=pts),
@@ -642,6 +643,7 @@ BINDING_STAGES = {
     "describe_part": "part descriptor", "chamfer_distance": "chamfer distance",
     "signed_surface_offsets": "refine", "voxelize_shell": "voxelize",
     "voxel_size_for": "voxel size", "voxel_size_for_pair": "voxel size", "pca_frame": "pca frame",
+    "facade_turn": "facade turn",
     "to_unit_cube": "unit cube", "from_unit_cube": "unit cube", "align_frame": "align frame",
     "align_frames": "align frames", "transfer_mst": "mst transfer",
     "transfer_synthesis": "synthesis", "shell_texel_grid": "synthesis", "refine_lights": "refine",
