@@ -56,6 +56,9 @@ LayoutClassification classify_layout(const MatrixX3d& lights,
   const int n = static_cast<int>(lights.rows());
   if (n == 0) fail("no lights");
   if (!lights.allFinite()) fail("non-finite light positions");
+  // Squared distances past 1e308 are infinite (the MST then had no nearest light): the bound of
+  // mesh coordinates (mesh_intake.h), far inside a double's range.
+  if (lights.cwiseAbs().maxCoeff() > 1e100) fail("light positions beyond +-1e100");
 
   LayoutClassification out;
   if (n < 2) return out;

@@ -80,12 +80,13 @@ struct LayoutClassification {
 /// Rows of lights belong to one lattice when they are about 2 spacings apart or closer (a 2 x N
 /// grid with rows 2 apart has 6.2 neighbours); from 2.5 spacings apart on, each row is a string
 /// of its own (mst), as parallel light strings are.
-/// @param[in] lights  K x 3 world positions, K >= 1, finite.
+/// @param[in] lights  K x 3 world positions, K >= 1, finite, within +-1e100.
 /// @param[in] progress  called as progress(fraction, "classifying light layouts") at least every
 ///            0.05 s of work past kExactPairsLimit lights (100k lights: about 2 s at load 13),
 ///            the Delaunay MST included (detail/abandonable_call.h); may be empty.
 /// @throws std::invalid_argument "layout classifier: ..." for no lights, non-finite positions or
-///         parameters out of range; Cancelled when progress returns false.
+///         positions beyond +-1e100 or parameters out of range; Cancelled when progress returns
+///         false.
 LayoutClassification classify_layout(const MatrixX3d& lights,
                                      const LayoutClassifierParameters& params = {},
                                      const ProgressCallback& progress = {});

@@ -77,8 +77,8 @@ Segmentation segment_sdf(const TriangleMesh& mesh, const SegmentationParameters&
 /// @param[in] V, F  a manifold triangle mesh (as from intake_mesh), world units.
 /// @param[in] progress  called between chunks of faces (at most about 0.1 s apart).
 /// @return #F raw SDF values in world units, -1 where no ray counted.
-/// @throws std::invalid_argument as cgal_sdf_values; std::runtime_error if CGAL refuses a face
-///         or Embree cannot start; Cancelled when progress says stop.
+/// @throws std::invalid_argument as cgal_sdf_values (a non-manifold face included);
+///         std::runtime_error if Embree cannot start; Cancelled when progress says stop.
 VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F,
                         double cone_angle = SegmentationParameters{}.cone_angle,
                         int rays = SegmentationParameters{}.rays,
@@ -87,8 +87,8 @@ VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F,
 /// A plain call of CGAL::sdf_values (no post-processing) on the mesh built from V, F by
 /// CGAL polygon_soup_to_polygon_mesh: the baseline of the benchmark.
 /// @return #F raw SDF values in world units, -1 where CGAL found none.
-/// @throws std::invalid_argument for empty input, bad indices or parameters out of range,
-///         std::runtime_error if CGAL refuses a face (non-manifold input: use intake_mesh first).
+/// @throws std::invalid_argument for empty input, bad indices, parameters out of range or a
+///         face CGAL would refuse (non-manifold input: use intake_mesh first).
 VectorXd cgal_sdf_values(const MatrixX3d& V, const MatrixX3i& F,
                          double cone_angle = SegmentationParameters{}.cone_angle,
                          int rays = SegmentationParameters{}.rays);

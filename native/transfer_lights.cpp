@@ -702,11 +702,14 @@ TransferResult expand_copies(const TransferResult& solved, const TargetCopies& c
 }
 
 TransferPlan select_targets(const TransferPlan& plan, const std::vector<int>& targets) {
-  std::vector<char> keep;
+  // Sized by the plan's targets, not by the indices asked for ([2^31 - 1] took 2 GB).
+  std::size_t meshes = 0;
+  for (const TransferPart& part : plan.target_parts)
+    meshes = std::max(meshes, static_cast<std::size_t>(part.mesh) + 1);
+  std::vector<char> keep(meshes, 0);
   for (int t : targets) {
     if (t < 0) bad("select_targets: negative target " + str(t));
-    if (static_cast<std::size_t>(t) >= keep.size()) keep.resize(static_cast<std::size_t>(t) + 1);
-    keep[static_cast<std::size_t>(t)] = 1;
+    if (static_cast<std::size_t>(t) < meshes) keep[static_cast<std::size_t>(t)] = 1;
   }
   TransferPlan out;
   out.example_parts = plan.example_parts;

@@ -4,7 +4,8 @@ operator and headless scripts.  Plain data in and out (numpy arrays, dataclasses
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Sequence
+import inspect
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 
@@ -158,9 +159,10 @@ def transfer(
     options = TransferOptions() if options is None else options
     if not isinstance(options, TransferOptions):
         raise ValueError("transfer: options must be a TransferOptions")
-    if progress is not None and not callable(progress):
-        raise ValueError("transfer: progress must be a callable(fraction, stage) or None")
+    _check_progress(progress)
     params = _parameters(options)
+    example_parts = _mesh_list(example_parts, "example_parts")
+    targets = _mesh_list(targets, "targets")
     examples = [_mesh_arrays(m, f"example part {i}") for i, m in enumerate(example_parts)]
     target_arrays = [_mesh_arrays(m, f"target {i}") for i, m in enumerate(targets)]
     positions, colors, energies, radii = _light_arrays(lights)
@@ -168,6 +170,34 @@ def transfer(
         examples, positions, colors, energies, radii, target_arrays, params, progress
     )
     return _result(out, example_parts, targets, options)
+
+
+def _check_progress(progress):
+    """progress must be None or callable with (fraction, stage): a lambda of no argument was a
+    TypeError from inside the run."""
+    if progress is None:
+        return
+    if not callable(progress):
+        raise ValueError("transfer: progress must be a callable(fraction, stage) or None")
+    try:
+        signature = inspect.signature(progress)
+    except (TypeError, ValueError):  # a builtin without a signature: called as it is
+        return
+    try:
+        signature.bind(0.0, "")
+    except TypeError:
+        raise ValueError(
+            f"transfer: progress must take two arguments (fraction, stage); {progress!r} takes "
+            f"{signature}") from None
+
+
+def _mesh_list(meshes, what):
+    """A list of the meshes: any iterable of them (a generator was consumed before the report
+    named them), never one Mesh, a string, a dict or None."""
+    if isinstance(meshes, (Mesh, str, bytes, dict)) or not isinstance(meshes, Iterable):
+        raise ValueError(
+            f"transfer: {what} must be a list of Mesh (got {type(meshes).__name__})")
+    return list(meshes)
 
 
 def _result(out: dict, example_parts, targets, options: TransferOptions) -> TransferResult:
@@ -196,10 +226,11 @@ def _parameters(options: TransferOptions):
         value = getattr(options, field.name)
         if field.name == "method_overrides":
             try:
-                value = {int(k): str(v) for k, v in dict(value).items()}
+                value = {_part_number(k): str(v) for k, v in dict(value).items()}
             except (TypeError, ValueError) as error:
+                why = f" ({error})" if str(error).startswith("key ") else ""
                 raise ValueError(
-                    "transfer: method_overrides must map example part numbers to methods"
+                    "transfer: method_overrides must map example part numbers to methods" + why
                 ) from error
             for part in value:
                 if not 0 <= part < 2**31:
@@ -220,6 +251,18 @@ def _parameters(options: TransferOptions):
             ) from error
     params.validate()
     return params
+
+
+def _part_number(key):
+    """A method_overrides key as an int: an integer or its decimal text, never a bool or a
+    fraction (0.5 was part 0, True part 1)."""
+    if isinstance(key, (bool, np.bool_)):
+        raise ValueError(f"key {key!r} is a bool, not a part number")
+    if isinstance(key, (int, np.integer)):
+        return int(key)
+    if isinstance(key, str) and key.strip().isdigit():
+        return int(key)
+    raise ValueError(f"key {key!r} is not an integer part number")
 
 
 def _real_array(values, what):

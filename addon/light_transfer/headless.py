@@ -170,6 +170,9 @@ def main(argv=None):
         argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
     parser = build_parser(properties)
     args = parser.parse_args(argv)
+    for flag, name in (("--example", args.example), ("--targets", args.targets)):
+        if name == "":  # "" fell back to the scene's setting
+            parser.error(f"{flag}: give a collection name (got {name!r})")
     for flag, path in (("--save", args.save), ("--report", args.report)):
         problem = _output_problem(path, ".blend" if flag == "--save" else None)
         if problem:

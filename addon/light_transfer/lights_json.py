@@ -29,14 +29,19 @@ def read_lights(path) -> Lights:
     path = os.fspath(path)
     with open(path, "rb") as stream:
         raw = stream.read()
+    for bom, name in _OTHER_BOMS:
+        if raw.startswith(bom):
+            raise ValueError(f"{path}: {name} text, not UTF-8; save the file as UTF-8")
     try:
-        text = raw.decode("utf-8")
+        text = raw.decode("utf-8-sig")  # a UTF-8 byte-order mark (Windows editors) is dropped
     except UnicodeDecodeError as error:
         raise ValueError(f"{path}: not UTF-8 text (byte {error.start})") from None
     try:
-        data = json.loads(text)
+        data = json.loads(text, object_pairs_hook=_no_duplicate_keys)
     except json.JSONDecodeError as error:
         raise ValueError(f"{path}: not valid JSON ({error.msg} at line {error.lineno})") from None
+    except _DuplicateKey as error:
+        raise ValueError(f"{path}: {error}") from None
     except RecursionError:
         raise ValueError(f"{path}: not a usable JSON file (nested too deeply)") from None
     except ValueError:  # an integer of more digits than Python converts (4300)
@@ -54,6 +59,10 @@ def read_lights(path) -> Lights:
             raise ValueError(f"{where}: expected an object")
         if "position" not in light:
             raise ValueError(f'{where}: "position" is missing')
+        unknown = sorted(set(light) - _LIGHT_KEYS)
+        if unknown:  # "colour" or "power" was a white 10 W light
+            raise ValueError(f"{where}: unknown field {_short(unknown[0])} (a light has "
+                             f"{', '.join(sorted(_LIGHT_KEYS))})")
         positions.append(_vector(light["position"], f'{where}: "position"'))
         colors.append(_vector(light.get("color", DEFAULTS["color"]), f'{where}: "color"', lo=0.0))
         energies.append(_number(light.get("energy", DEFAULTS["energy"]), f'{where}: "energy"'))
@@ -64,6 +73,29 @@ def read_lights(path) -> Lights:
         energies=np.array(energies, dtype=np.float64),
         radii=np.array(radii, dtype=np.float64),
     )
+
+
+#: The fields of a light: LIGHTS.json's and those OUT.json adds (so an OUT.json reads back).
+_LIGHT_KEYS = frozenset({"position", "color", "energy", "radius", "target", "example_part",
+                         "method"})
+#: Byte-order marks of the encodings that are not UTF-8 (UTF-32 first: its LE mark starts with
+#: UTF-16's).
+_OTHER_BOMS = ((b"\xff\xfe\x00\x00", "UTF-32"), (b"\x00\x00\xfe\xff", "UTF-32"),
+               (b"\xff\xfe", "UTF-16"), (b"\xfe\xff", "UTF-16"))
+
+
+class _DuplicateKey(ValueError):
+    pass
+
+
+def _no_duplicate_keys(pairs):
+    """A JSON object as a dict, refusing a key given twice (json keeps the last silently)."""
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateKey(f"the key {_short(key)} appears twice in one object")
+        out[key] = value
+    return out
 
 
 def write_lights(path, lights: Lights, extra: dict | None = None) -> None:

@@ -42,7 +42,18 @@ class Intake:
 def read_mesh_file(path) -> MeshFile:
     """Reads OBJ, OFF, PLY, STL (any format CGAL::IO::read_polygon_soup reads).
     Raises ValueError naming the path when the file is missing or unreadable."""
-    V, F, face_to_input, polygon_count = native().read_mesh_file(os.fspath(path))
+    try:
+        path = os.fspath(path)
+    except TypeError:
+        raise ValueError(f"mesh file: the path must be a str or a path, got {path!r}") from None
+    if isinstance(path, bytes):
+        path = os.fsdecode(path)
+    try:
+        path.encode("utf-8")
+    except UnicodeEncodeError:  # a file name of non-UTF-8 bytes (os.fsdecode's surrogates)
+        raise ValueError(f"mesh file: the file name is not UTF-8, which the reader needs; rename "
+                         f"the file: {path!r}") from None
+    V, F, face_to_input, polygon_count = native().read_mesh_file(path)
     return MeshFile(V, F, face_to_input, int(polygon_count))
 
 
@@ -58,6 +69,10 @@ def as_arrays(V, F):
     indices that do not fit (the native intake checks ranges and finiteness)."""
     V = np.asarray(V)
     F = np.asarray(F)
+    if V.dtype.kind not in "fiu":  # complex was cast to real, strings failed unnamed
+        raise ValueError(f"mesh intake: vertices must hold real numbers (got dtype {V.dtype})")
+    if F.dtype.kind not in "fiu":
+        raise ValueError(f"mesh intake: faces must hold integer indices (got dtype {F.dtype})")
     if V.ndim != 2 or V.shape[1] != 3:
         raise ValueError(f"mesh intake: vertices must have shape (n, 3), got {V.shape}")
     if F.ndim != 2 or F.shape[1] != 3:
@@ -79,5 +94,8 @@ def intake(V, F, weld_tolerance: float = 1e-7) -> Intake:
     Every non-degenerate input face appears exactly once in the result.  Raises ValueError for
     empty arrays, NaN or infinite coordinates, out-of-range indices, or no valid triangle."""
     V, F = as_arrays(V, F)
+    if isinstance(weld_tolerance, (bool, np.bool_)) or not isinstance(
+            weld_tolerance, (int, float, np.number)):
+        raise ValueError(f"mesh intake: weld_tolerance must be a number, got {weld_tolerance!r}")
     out = native().intake_mesh(V, F, weld_tolerance=float(weld_tolerance))
     return Intake(**out)

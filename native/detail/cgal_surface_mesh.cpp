@@ -14,7 +14,7 @@ using Halfedge = CgalSurfaceMesh::Halfedge_index;
 using Vertex = CgalSurfaceMesh::Vertex_index;
 
 [[noreturn]] void not_manifold(const std::string& prefix) {
-  throw std::runtime_error(prefix + "the faces do not form a manifold mesh (use mesh intake)");
+  throw std::invalid_argument(prefix + "the faces do not form a manifold mesh (use mesh intake)");
 }
 
 }  // namespace

@@ -30,11 +30,11 @@ std::vector<std::pair<int, int>> euclidean_mst(const MatrixX3d& points) {
     for (int j = 0; j < n; ++j) {
       if (in_tree[j]) continue;
       const double d = (points.row(j) - points.row(current)).squaredNorm();
-      if (d < best[j]) {
+      if (d < best[j] || from[j] < 0) {  // an infinite distance still joins the tree
         best[j] = d;
         from[j] = current;
       }
-      if (best[j] < next_d) {
+      if (next < 0 || best[j] < next_d) {
         next_d = best[j];
         next = j;
       }

@@ -208,6 +208,14 @@ def target_candidates(context, source, collection, example):
             continue
         seen.add(obj.name_full)
         result.append(obj)
+    if objects and not result:  # "select mesh objects or set a target collection" misled here
+        kinds = sorted({"the example's objects" if o in excluded else "lights made by a run"
+                        if is_generated(o) else "lights" for o in objects
+                        if o in excluded or is_generated(o) or o.type == "LIGHT"})
+        where = (f"the target collection '{collection.name}'" if source == "COLLECTION"
+                 else "the selection")
+        raise ValueError(f"no targets: {where} holds only {' and '.join(kinds)}"
+                         + (f" (the example is '{example.name}')" if example is not None else ""))
     return result
 
 

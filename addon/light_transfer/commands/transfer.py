@@ -22,7 +22,7 @@ import time
 
 from .. import distributed, lights_json
 from ..api import METHODS, PARAMETER_RANGES, Mesh, TransferOptions, transfer
-from ..cli import ranged
+from ..cli import UsageError, ranged
 
 _HELP = {
     "clusters": "SDF soft clusters k",
@@ -137,6 +137,7 @@ def _run(args, start, client) -> int:
         if hasattr(args, f.name)
     }
     options = TransferOptions(**{**fields, "method_overrides": overrides})
+    _check_outputs(args)
     examples = [_read_mesh(path, "--example") for path in args.example]
     targets = [_read_mesh(path, "--target") for path in args.target]
     _must_exist(args.lights, "--lights")
@@ -168,6 +169,33 @@ def _run(args, start, client) -> int:
             file=sys.stderr,
         )
     return 0
+
+
+def _check_outputs(args):
+    """--out and --report are checked before any work (an empty or folder --out failed after the
+    whole run): a file name in an existing folder, never one of the inputs (--out onto the
+    target wrote JSON over the user's mesh) nor each other."""
+    inputs = [("--example", p) for p in args.example] + [("--target", p) for p in args.target]
+    inputs.append(("--lights", args.lights))
+    outputs = [("--out", args.out)] + ([("--report", args.report)] if args.report else [])
+    for option, path in outputs:
+        if not path or path.endswith(("/", os.sep)) or os.path.isdir(path):
+            raise UsageError(f"{option} {path!r}: give a file name, not a folder")
+        folder = os.path.dirname(os.path.abspath(path))
+        if not os.path.isdir(folder):
+            raise UsageError(f"{option} {path}: no such folder {folder}")
+        for other, given in inputs + [o for o in outputs if o[0] != option]:
+            if _same_file(path, given):
+                raise UsageError(f"{option} {path} is also {other}: it would be overwritten")
+
+
+def _same_file(a, b):
+    if os.path.realpath(a) == os.path.realpath(b):
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # either is missing: not the same existing file
+        return False
 
 
 def _must_exist(path, option):
