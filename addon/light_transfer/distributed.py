@@ -495,12 +495,13 @@ def add_arguments(parser):
 def client_from_args(args):
     """The connected Client of --dask-scheduler, or None without it (ConnectionError when the
     scheduler does not answer; ValueError for a bad --dask-shards)."""
+    # Checked with or without a scheduler (--dask-shards 0 alone was silently ignored).
+    if getattr(args, "dask_shards", None) is not None and args.dask_shards < 1:
+        raise ValueError(f"--dask-shards must be >= 1 (got {args.dask_shards})")
+    if not getattr(args, "dask_timeout", 1.0) > 0:
+        raise ValueError(f"--dask-timeout must be > 0 (got {args.dask_timeout})")
     if not getattr(args, "dask_scheduler", None):
         return None
-    if args.dask_shards is not None and args.dask_shards < 1:
-        raise ValueError(f"--dask-shards must be >= 1 (got {args.dask_shards})")
-    if not args.dask_timeout > 0:
-        raise ValueError(f"--dask-timeout must be > 0 (got {args.dask_timeout})")
     try:
         return connect(args.dask_scheduler, timeout=args.dask_timeout)
     except ImportError as error:  # a front end's one-line error, not a traceback

@@ -150,8 +150,9 @@ def _dask_client(args):
         client = distributed.client_from_args(args)
     except (OSError, ValueError) as error:
         where = bpy.utils.user_resource("SCRIPTS", path=os.path.join("addons", "modules"))
-        raise SystemExit("light_transfer: error: " + str(error).replace(
-            "BLENDER_USER_SCRIPTS/addons/modules", where)) from None
+        print("light_transfer: error: " + " ".join(str(error).replace(
+            "BLENDER_USER_SCRIPTS/addons/modules", where).split()), file=sys.stderr)
+        raise SystemExit(2) from None  # a message to SystemExit was exit code 1
     if client is not None:
         operators.TRANSFER = functools.partial(distributed.transfer, client=client,
                                                shards=args.dask_shards)
@@ -179,6 +180,11 @@ def main(argv=None):
             parser.error(f"{flag} {path}: {problem}")
     if args.open is not None and not os.path.isfile(args.open):
         parser.error(f"--open {args.open}: no such file")
+    if args.report is not None:  # JSON written over the scene file, or the save over the report
+        for what, path in (("--save", args.save), ("--open", args.open),
+                           ("the open scene", bpy.data.filepath)):
+            if path and os.path.abspath(path) == os.path.abspath(args.report):
+                parser.error(f"--report {args.report} is also {what}: it would be overwritten")
     printer = None if args.quiet else ProgressPrinter()
     with contextlib.ExitStack() as stack:
         if printer is not None:

@@ -31,7 +31,8 @@ def read_lights(path) -> Lights:
         raw = stream.read()
     for bom, name in _OTHER_BOMS:
         if raw.startswith(bom):
-            raise ValueError(f"{path}: {name} text, not UTF-8; save the file as UTF-8")
+            raise ValueError(f"{path}: not UTF-8 text (it starts with a {name} byte-order mark); "
+                             "save the file as UTF-8")
     try:
         text = raw.decode("utf-8-sig")  # a UTF-8 byte-order mark (Windows editors) is dropped
     except UnicodeDecodeError as error:

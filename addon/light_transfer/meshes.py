@@ -54,6 +54,13 @@ def read_mesh_file(path) -> MeshFile:
         raise ValueError(f"mesh file: the file name is not UTF-8, which the reader needs; rename "
                          f"the file: {path!r}") from None
     V, F, face_to_input, polygon_count = native().read_mesh_file(path)
+    # CGAL's OBJ reader drops a face it cannot read ("f 1 2 2147483648", "f 1 2 x", "f 1 2"):
+    # a model with a hole, or "the mesh has no faces" for a file that has some.
+    read = len(np.unique(face_to_input)) if len(face_to_input) else 0
+    if read < int(polygon_count):
+        raise ValueError(f"mesh file: {int(polygon_count) - read} of its {int(polygon_count)} "
+                         "faces could not be read (a face needs 3 or more vertex indices, each a "
+                         f"whole number naming a vertex of the file): {path!r}")
     return MeshFile(V, F, face_to_input, int(polygon_count))
 
 

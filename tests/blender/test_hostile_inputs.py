@@ -210,3 +210,80 @@ def test_lights_tagged_by_earlier_builds_are_read_and_replaced(open_sample):
         obj[scene_io.OLD_METHOD_KEY] = obj.pop(scene_io.METHOD_KEY)
     assert bpy.ops.light_transfer.clear() == {"FINISHED"}
     assert not generated_lights()
+
+
+# --- Session 8's sweep (issue 9): careless inputs of kinds not in the earlier lists.
+
+def test_clear_and_a_second_run_wait_while_a_run_writes(addon, monkeypatch, capfd):
+    """Clear Transferred Lights had no poll: run by a script while a modal run wrote, it removed
+    the writer's objects, and the run's undo raised ReferenceError (a traceback, a half-written
+    scene).  Now it, like a second Transfer Lights, waits for the run."""
+    from hostile_scenes import Base
+    from light_transfer.blender import operators, scene_io
+    from test_atomic import Modal
+
+    monkeypatch.setattr(operators.ModalRun, "STEP_SECONDS", 0.0)
+    monkeypatch.setattr(scene_io.LightWriter, "CHECK_EVERY", 1)
+    base = Base()
+    for i in range(3):
+        lamp = base.add(base.example, f"Lamp {i}", base.lamp.data)
+        lamp.location = (1.1, -0.3 + 0.3 * i, -0.6)
+    context = bpy.context
+    run = Modal(context)
+    run.run_until(context, lambda: run.writer is not None and run.writer.done > 0)
+    for operator in (bpy.ops.light_transfer.clear, bpy.ops.light_transfer.transfer):
+        with pytest.raises(RuntimeError, match="poll"):
+            operator("EXEC_DEFAULT")
+    for _ in range(2000):
+        result = run.tick(context)
+        if result != {"RUNNING_MODAL"}:
+            break
+        run.wait(0.01)
+    assert result == {"FINISHED"}, run.reports[-1:]
+    assert len(generated_lights()) == 4
+    assert "Traceback" not in capfd.readouterr().err
+    assert bpy.ops.light_transfer.clear("EXEC_DEFAULT") == {"FINISHED"}  # after the run: free
+
+
+def test_targets_that_are_all_in_the_example_are_named_as_such(addon):
+    """"no targets: select mesh objects or set a target collection" was the message when the
+    target collection was set and held only the example's objects."""
+    from hostile_scenes import Base
+
+    for setup, words in (
+            (lambda b: setattr(b.settings, "target_collection", b.example),
+             "the target collection 'Example' holds only the example's objects"),
+            (lambda b: (b.scene.collection.children.unlink(b.targets),
+                        b.example.children.link(b.targets)),
+             "the target collection 'Targets' holds only the example's objects")):
+        base = Base()
+        setup(base)
+        with pytest.raises(RuntimeError, match=words):
+            bpy.ops.light_transfer.transfer()
+        assert not generated_lights()
+
+
+def test_headless_refuses_empty_names_outputs_over_inputs_and_dask_values(tmp_path, capsys):
+    """--example "" fell back to the scene's setting; --report onto --save or onto the opened
+    scene was overwritten by the .blend or wrote JSON over the user's scene; --dask-shards 0
+    without a scheduler was ignored; a missing Dask was exit code 1."""
+    from hostile_scenes import Base
+
+    Base()
+    scene = tmp_path / "scene.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(scene))
+    kept = scene.read_bytes()
+    for args, words in ((["--example", ""], "--example: give a collection name"),
+                        (["--targets", ""], "--targets: give a collection name"),
+                        (["--report", str(scene)], "is also the open scene"),
+                        (["--report", str(tmp_path / "o.blend"), "--save",
+                          str(tmp_path / "o.blend")], "is also --save"),
+                        (["--dask-shards", "0"], "--dask-shards must be >= 1"),
+                        (["--dask-timeout", "nan"], "--dask-timeout must be > 0")):
+        try:
+            code = _headless().run([*args, "--quiet"])
+        except SystemExit as exit_info:
+            code = exit_info.code
+        err = capsys.readouterr().err
+        assert code == 2 and err.count("\n") == 1 and words in err, (args, code, err)
+    assert scene.read_bytes() == kept and not generated_lights()

@@ -504,7 +504,10 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return context.scene is not None and not context.window_manager.light_transfer_last.running
+        running = context.window_manager.light_transfer_last.running
+        if running and hasattr(cls, "poll_message_set"):  # says why a second run cannot start
+            cls.poll_message_set("a Light Transfer run is going on; wait or press Esc")
+        return context.scene is not None and not running
 
     def draw(self, context):
         from . import panels  # noqa: PLC0415 - UI layout, also importable in background mode
@@ -620,6 +623,16 @@ class LIGHTTRANSFER_OT_clear(bpy.types.Operator):
     bl_options = {"UNDO"}  # no Adjust Last Operation panel: there is nothing to adjust
 
     count: bpy.props.IntProperty(options={"HIDDEN", "SKIP_SAVE"})  # shown in the dialog
+
+    @classmethod
+    def poll(cls, context):
+        # Clearing while a run writes removed the writer's objects: its undo then raised
+        # ReferenceError (a traceback and a half-written scene).
+        if context.window_manager.light_transfer_last.running:
+            if hasattr(cls, "poll_message_set"):  # Blender 3.0+
+                cls.poll_message_set("a Light Transfer run is going on; wait or press Esc")
+            return False
+        return True
 
     def invoke(self, context, event):
         """From the panel: a dialog naming how many lights go; OK runs execute()."""

@@ -199,8 +199,9 @@ def _same_file(a, b):
 
 
 def _must_exist(path, option):
-    if not os.path.isfile(path):
-        raise OSError(f"{option} {path}: no such file")
+    if not os.path.isfile(path):  # a folder or a FIFO said "no such file"
+        raise OSError(f"{option} {path}: "
+                      + ("not a regular file" if os.path.exists(path) else "no such file"))
 
 
 def _read_mesh(path, option):
