@@ -13,6 +13,7 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <iomanip>
 #include <limits>
 #include <optional>
 #include <sstream>
@@ -165,8 +166,12 @@ double estimate_shell_voxels(const TriangleMesh& mesh, const std::vector<std::ar
       std::max(1, static_cast<int>(std::floor(0.9 * resolution *
                                               std::sqrt(static_cast<double>(budget) / count))));
   std::ostringstream msg;
-  msg << "voxelize: " << (estimated ? "about " : "") << static_cast<std::int64_t>(count)
-      << " voxels exceed the budget of " << budget << "; lower the resolution to " << lower;
+  msg << "voxelize: " << (estimated ? "about " : "");
+  if (count < 9e18)
+    msg << static_cast<std::int64_t>(count);
+  else  // the cast was undefined there (resolution 1e9 printed -9223372036854775808)
+    msg << std::setprecision(3) << count;
+  msg << " voxels exceed the budget of " << budget << "; lower the resolution to " << lower;
   throw std::invalid_argument(msg.str());
 }
 }  // namespace

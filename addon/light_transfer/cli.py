@@ -2,6 +2,7 @@
 
 import argparse
 import importlib
+import os
 import sys
 
 # Each command module defines add_arguments(parser) and run(args) -> exit code.
@@ -46,6 +47,29 @@ def ranged(name, stage=None):
 
     parse.__name__ = kind.__name__  # argparse names the type in its messages
     return parse
+
+
+def check_output(option, path, inputs=()):
+    """Raises UsageError unless `path` can be written as the file of `option`, before any work:
+    a file name (not empty, not a folder) in an existing folder, and none of `inputs` ((option,
+    path) pairs; "--out" onto the target mesh wrote over the user's file)."""
+    if not path or path.endswith(("/", os.sep)) or os.path.isdir(path):
+        raise UsageError(f"{option} {path!r}: give a file name, not a folder")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise UsageError(f"{option} {path}: no such folder {folder}")
+    for other, given in inputs:
+        if given and _same_file(path, given):
+            raise UsageError(f"{option} {path} is also {other}: it would be overwritten")
+
+
+def _same_file(a, b):
+    if os.path.realpath(a) == os.path.realpath(b):
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # either is missing: not the same existing file
+        return False
 
 
 def build_parser():

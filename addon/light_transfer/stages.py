@@ -66,6 +66,7 @@ def find_copies(
     """Which targets are copies of an earlier one up to a similarity, on the meshes as given
     (solved once, lights mapped; none when options.reuse_copies is False).  progress(fraction,
     stage) as in api.transfer (stage "finding copies"); False cancels with Cancelled."""
+    targets = api._mesh_list(targets, "targets")
     arrays = [api._mesh_arrays(m, f"target {i}") for i, m in enumerate(targets)]
     return native().find_target_copies(arrays, _options(options), progress)
 
@@ -78,6 +79,8 @@ def intake(
 ) -> Intake:
     """Stage 0: every example mesh and every solved target welded and repaired (ValueError
     naming a bad mesh); copies are left empty, nothing reads them.  progress as in plan()."""
+    example_parts = api._mesh_list(example_parts, "example_parts")
+    targets = api._mesh_list(targets, "targets")
     examples = [api._mesh_arrays(m, f"example part {i}") for i, m in enumerate(example_parts)]
     arrays = [api._mesh_arrays(m, f"target {i}") for i, m in enumerate(targets)]
     e, t = native().intake_transfer_meshes(examples, arrays, copies, progress)

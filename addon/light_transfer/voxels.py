@@ -49,5 +49,6 @@ chamfer_distance = _native.chamfer_distance
 def voxelize(V, F, resolution: int = 64, voxel_budget: int = DEFAULT_VOXEL_BUDGET, progress=None):
     """Voxelizes the shell of (V, F) at h = longest bounding-box side / resolution (METHOD.md
     stage 3).  Raises ValueError for bad input or a resolution past the voxel budget."""
-    h = voxel_size_for(V, int(resolution))
-    return voxelize_shell(V, F, h, voxel_budget=int(voxel_budget), progress=progress)
+    # The native binding checks each argument's type; int() here took True as 1 and 32.5 as 32.
+    h = voxel_size_for(V, resolution)
+    return voxelize_shell(V, F, h, voxel_budget=voxel_budget, progress=progress)

@@ -124,7 +124,7 @@ TEST(LargeInputs, SurfaceMeshBuildEqualsCgalsOnClosedOpenAndFannedMeshes) {
   if (CGAL::Polygon_mesh_processing::is_polygon_soup_a_polygon_mesh(polygons)) {
     expect_same_mesh(cactus.V, open);
   } else {
-    EXPECT_THROW(lt::detail::to_surface_mesh(cactus.V, open, "test"), std::runtime_error);
+    EXPECT_THROW(lt::detail::to_surface_mesh(cactus.V, open, "test"), std::invalid_argument);
   }
   const lt::TriangleMesh fan = fanned_polygon(500);
   expect_same_mesh(fan.V, fan.F);
@@ -139,7 +139,7 @@ TEST(LargeInputs, SurfaceMeshBuildRefusesWhatCgalCallsNoMesh) {
     lt::MatrixX3i F(static_cast<Eigen::Index>(faces.size()), 3);
     for (std::size_t f = 0; f < faces.size(); ++f)
       F.row(static_cast<Eigen::Index>(f)) << faces[f][0], faces[f][1], faces[f][2];
-    EXPECT_THROW(lt::detail::to_surface_mesh(V, F, "test"), std::runtime_error);
+    EXPECT_THROW(lt::detail::to_surface_mesh(V, F, "test"), std::invalid_argument);
   };
   refuses({{0, 1, 2}, {0, 1, 3}});             // one directed edge twice
   refuses({{0, 1, 2}, {1, 0, 3}, {0, 1, 4}});  // three faces on one edge

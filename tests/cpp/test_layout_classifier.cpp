@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <random>
+#include <vector>
 
+#include "detail/match_point_stats.h"
 #include "layout_classifier.h"
 
 using namespace light_transfer;
@@ -80,6 +82,26 @@ TEST(LayoutClassifier, FewLightsAreMstAndBadInputThrows) {
   EXPECT_THROW(classify_layout(window_grid(3, 3, 1, 1, 0, 6), p), std::invalid_argument);
   EXPECT_EQ(parse_layout_method("synthesis"), LayoutMethod::synthesis);
   EXPECT_THROW(parse_layout_method("quilt"), std::invalid_argument);
+  // Squared distances past 1e308 are infinite: the MST wrote out of bounds (the process
+  // aborted with "double free or corruption"); positions are bounded as mesh coordinates.
+  MatrixX3d far = MatrixX3d::Zero(3, 3);
+  far(0, 0) = 1e160;
+  far(2, 1) = 1.0;
+  EXPECT_THROW(classify_layout(far), std::invalid_argument);
+}
+
+TEST(LayoutClassifier, TheMstJoinsPointsWhoseDistancesAreInfinite) {
+  MatrixX3d far(3, 3);
+  far << 1e200, 0, 0, -1e200, 0, 0, 0, 1e200, 0;
+  const auto edges = detail::euclidean_mst(far);
+  ASSERT_EQ(edges.size(), 2u);
+  std::vector<int> degree(3, 0);
+  for (const auto& [a, b] : edges) {
+    ASSERT_TRUE(a >= 0 && a < 3 && b >= 0 && b < 3 && a != b);
+    ++degree[a];
+    ++degree[b];
+  }
+  EXPECT_EQ(degree[0] + degree[1] + degree[2], 4);
 }
 
 namespace {

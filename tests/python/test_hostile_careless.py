@@ -167,9 +167,26 @@ def test_command_line_outputs_are_checked_before_any_work(tmp_path, capsys):
         code, err = run(*args, lights_path=lights_path)
         assert code == 2 and err.count("\n") == 1 and words in err, (args, err)
     assert target.read_bytes() == kept
+    code, err = _cli(capsys, "segment", str(target), "--out", str(target))  # labels over it
+    assert code == 2 and err.count("\n") == 1 and "is also the mesh" in err, err
+    assert target.read_bytes() == kept
     code, err = run(tmp_path / "o.json")
     assert code == 0 and not err
     assert len(json.loads((tmp_path / "o.json").read_text())["lights"]) == 1
+
+
+def test_the_stage_and_voxel_wrappers_check_their_arguments():
+    from light_transfer import stages, voxels
+
+    for call in (lambda: stages.find_copies(TARGET), lambda: stages.intake(EXAMPLE, [TARGET])):
+        with pytest.raises(ValueError, match="must be a list of Mesh"):
+            call()
+    for resolution in (True, 32.5):  # int() took them as 1 and 32
+        with pytest.raises(ValueError, match="resolution must be an integer"):
+            voxels.voxelize(V, F, resolution=resolution)
+    # The count of a resolution of 1e9 was cast past int64: "about -9223372036854775808 voxels".
+    with pytest.raises(ValueError, match=r"voxelize: about \d[\d.e+]* voxels exceed the budget"):
+        voxels.voxelize(V, F, resolution=10**9)
 
 
 def test_native_inputs_that_crashed_or_took_gigabytes():

@@ -2,7 +2,7 @@
 
 import pathlib
 
-from ..cli import UsageError, ranged
+from ..cli import UsageError, check_output, ranged
 
 
 def add_arguments(parser):
@@ -34,6 +34,7 @@ def run(args) -> int:
     path = pathlib.Path(args.mesh)
     if not path.is_file():
         raise UsageError(f"no such mesh file: '{path}'")
+    check_output("--out", args.out, [("the mesh", args.mesh)])  # labels over the mesh
     labels = segment_mesh_file(
         path,
         clusters=args.clusters,

@@ -22,7 +22,7 @@ import time
 
 from .. import distributed, lights_json
 from ..api import METHODS, PARAMETER_RANGES, Mesh, TransferOptions, transfer
-from ..cli import UsageError, ranged
+from ..cli import check_output, ranged
 
 _HELP = {
     "clusters": "SDF soft clusters k",
@@ -173,29 +173,13 @@ def _run(args, start, client) -> int:
 
 def _check_outputs(args):
     """--out and --report are checked before any work (an empty or folder --out failed after the
-    whole run): a file name in an existing folder, never one of the inputs (--out onto the
-    target wrote JSON over the user's mesh) nor each other."""
+    whole run; --out onto the target wrote JSON over the user's mesh): never an input nor each
+    other."""
     inputs = [("--example", p) for p in args.example] + [("--target", p) for p in args.target]
     inputs.append(("--lights", args.lights))
-    outputs = [("--out", args.out)] + ([("--report", args.report)] if args.report else [])
-    for option, path in outputs:
-        if not path or path.endswith(("/", os.sep)) or os.path.isdir(path):
-            raise UsageError(f"{option} {path!r}: give a file name, not a folder")
-        folder = os.path.dirname(os.path.abspath(path))
-        if not os.path.isdir(folder):
-            raise UsageError(f"{option} {path}: no such folder {folder}")
-        for other, given in inputs + [o for o in outputs if o[0] != option]:
-            if _same_file(path, given):
-                raise UsageError(f"{option} {path} is also {other}: it would be overwritten")
-
-
-def _same_file(a, b):
-    if os.path.realpath(a) == os.path.realpath(b):
-        return True
-    try:
-        return os.path.samefile(a, b)
-    except OSError:  # either is missing: not the same existing file
-        return False
+    check_output("--out", args.out, inputs + [("--report", args.report)])
+    if args.report:
+        check_output("--report", args.report, inputs)
 
 
 def _must_exist(path, option):
