@@ -58,6 +58,8 @@ def check_output(option, path, inputs=()):
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         raise UsageError(f"{option} {path}: no such folder {folder}")
+    if not os.access(path if os.path.exists(path) else folder, os.W_OK):  # failed after the run
+        raise UsageError(f"{option} {path}: permission denied")
     for other, given in inputs:
         if given and _same_file(path, given):
             raise UsageError(f"{option} {path} is also {other}: it would be overwritten")

@@ -269,6 +269,8 @@ def _output_problem(path, suffix):
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         return f"no such folder {folder}"
+    if not os.access(path if os.path.exists(path) else folder, os.W_OK):  # failed after the run
+        return "permission denied"
     return ""
 
 

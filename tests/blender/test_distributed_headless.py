@@ -123,16 +123,19 @@ def test_headless_on_a_cluster_lights_the_scene_as_one_machine(scheduler, open_s
     assert "shards done" in log or "shard " in log, log  # the cluster's progress, printed
 
 
-def test_unreachable_scheduler_exits_before_any_work(open_sample, tmp_path):
+def test_unreachable_scheduler_exits_before_any_work(open_sample, tmp_path, capsys):
     _distributed()
     scene = open_sample("bridge")
     before = len(scene.objects)
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]  # nothing listens once closed
-    with pytest.raises(SystemExit, match=f"127.0.0.1:{port}: not reachable"):
+    with pytest.raises(SystemExit) as exit_info:  # one line on stderr, exit code 2
         _headless().main(["--example", "Example", "--targets", "Targets",
                           "--dask-scheduler", f"tcp://127.0.0.1:{port}", "--dask-timeout", "3"])
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 2 and f"127.0.0.1:{port}: not reachable" in err, err
+    assert err.count("\n") == 1, err
     assert len(bpy.context.scene.objects) == before and not generated_lights()
 
 

@@ -170,6 +170,11 @@ def test_command_line_outputs_are_checked_before_any_work(tmp_path, capsys):
     code, err = _cli(capsys, "segment", str(target), "--out", str(target))  # labels over it
     assert code == 2 and err.count("\n") == 1 and "is also the mesh" in err, err
     assert target.read_bytes() == kept
+    real_access = os.access
+    with pytest.MonkeyPatch.context() as patch:  # a folder the user cannot write (CI is root)
+        patch.setattr(cli.os, "access", lambda p, mode: mode != os.W_OK and real_access(p, mode))
+        code, err = run(tmp_path / "o.json")
+    assert code == 2 and "--out" in err and "permission denied" in err, err
     code, err = run(tmp_path / "o.json")
     assert code == 0 and not err
     assert len(json.loads((tmp_path / "o.json").read_text())["lights"]) == 1
