@@ -287,3 +287,26 @@ def test_headless_refuses_empty_names_outputs_over_inputs_and_dask_values(tmp_pa
         err = capsys.readouterr().err
         assert code == 2 and err.count("\n") == 1 and words in err, (args, code, err)
     assert scene.read_bytes() == kept and not generated_lights()
+
+
+def test_a_target_deleted_while_the_core_runs_fails_the_run_in_one_sentence(addon, capfd):
+    """The interface is free while the core runs: deleting the target then made the writer fail
+    with "StructRNA of type Object has been removed" and a traceback on the console."""
+    from hostile_scenes import Base
+    from test_atomic import Modal
+
+    base = Base()
+    context = bpy.context
+    run = Modal(context)
+    run.run_until(context, lambda: run._run.phase == "core")
+    bpy.data.objects.remove(base.target)
+    for _ in range(2000):
+        result = run.tick(context)
+        if result != {"RUNNING_MODAL"}:
+            break
+        run.wait(0.01)
+    assert result == {"CANCELLED"}
+    message = run.reports[-1][1]
+    assert "a target was deleted while the lights were computed" in message, message
+    assert "Traceback" not in capfd.readouterr().err
+    assert not generated_lights() and not bpy.context.window_manager.light_transfer_last.running

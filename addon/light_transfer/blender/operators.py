@@ -280,6 +280,9 @@ class ModalRun:
                 return "finished"
             if self.cancelled:
                 return "cancelled"
+            if _any_removed(self.job.inputs.target_objects):  # deleted while the core ran
+                self.error = ReferenceError("a target was deleted while the lights were computed")
+                return "failed"
             self.writer = _writer(context, self.job)
             return "running"
         if self.cancelled:
@@ -302,6 +305,18 @@ class ModalRun:
             self.writer = None
         forget(self)
         self.aborted = self.aborted or why
+
+
+def _any_removed(objects):
+    """Whether any of the objects was deleted (the interface is free while the core runs: a
+    deleted target made the writer fail with "StructRNA of type Object has been removed" and a
+    traceback on the console)."""
+    for obj in objects:
+        try:
+            obj.name  # noqa: B018 - the access is the test
+        except ReferenceError:
+            return True
+    return False
 
 
 def _skipped_by_core(report, inputs, counts):
@@ -595,7 +610,8 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
             return _fail(self, context, "cancelled" + UNCHANGED, True, run.seconds)
         if state == "failed":
             if isinstance(run.error, ReferenceError):
-                message = "an object was deleted while the scene was read" + UNCHANGED
+                message = ("an object was deleted while the scene was read" if run.job is None
+                           else str(run.error)) + UNCHANGED
             else:
                 message = error_message(run.error, "reading the scene")
             return _fail(self, context, message)
