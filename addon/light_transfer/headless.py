@@ -151,8 +151,9 @@ def _dask_client(args):
         client = distributed.client_from_args(args)
     except (OSError, ValueError) as error:
         where = bpy.utils.user_resource("SCRIPTS", path=os.path.join("addons", "modules"))
-        raise SystemExit("light_transfer: error: " + str(error).replace(
-            "BLENDER_USER_SCRIPTS/addons/modules", where)) from None
+        print("light_transfer: error: " + " ".join(str(error).replace(
+            "BLENDER_USER_SCRIPTS/addons/modules", where).split()), file=sys.stderr)
+        raise SystemExit(2) from None  # a message to SystemExit was exit code 1
     if client is not None:
         operators.TRANSFER = functools.partial(distributed.transfer, client=client,
                                                shards=args.dask_shards)
@@ -171,12 +172,20 @@ def main(argv=None):
         argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
     parser = build_parser(properties)
     args = parser.parse_args(argv)
+    for flag, name in (("--example", args.example), ("--targets", args.targets)):
+        if name == "":  # "" fell back to the scene's setting
+            parser.error(f"{flag}: give a collection name (got {name!r})")
     for flag, path in (("--save", args.save), ("--report", args.report)):
         problem = _output_problem(path, ".blend" if flag == "--save" else None)
         if problem:
             parser.error(f"{flag} {path}: {problem}")
     if args.open is not None and not os.path.isfile(args.open):
         parser.error(f"--open {args.open}: no such file")
+    if args.report is not None:  # JSON written over the scene file, or the save over the report
+        for what, path in (("--save", args.save), ("--open", args.open),
+                           ("the open scene", bpy.data.filepath)):
+            if path and os.path.abspath(path) == os.path.abspath(args.report):
+                parser.error(f"--report {args.report} is also {what}: it would be overwritten")
     printer = None if args.quiet else ProgressPrinter()
     with contextlib.ExitStack() as stack:
         if printer is not None:
@@ -261,6 +270,8 @@ def _output_problem(path, suffix):
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         return f"no such folder {folder}"
+    if not os.access(path if os.path.exists(path) else folder, os.W_OK):  # failed after the run
+        return "permission denied"
     return ""
 
 

@@ -22,7 +22,7 @@ import time
 
 from .. import distributed, lights_json
 from ..api import METHODS, PARAMETER_RANGES, Mesh, TransferOptions, transfer
-from ..cli import ranged
+from ..cli import check_output, ranged
 
 _HELP = {
     "clusters": "SDF soft clusters k",
@@ -137,6 +137,7 @@ def _run(args, start, client) -> int:
         if hasattr(args, f.name)
     }
     options = TransferOptions(**{**fields, "method_overrides": overrides})
+    _check_outputs(args)
     examples = [_read_mesh(path, "--example") for path in args.example]
     targets = [_read_mesh(path, "--target") for path in args.target]
     _must_exist(args.lights, "--lights")
@@ -170,9 +171,21 @@ def _run(args, start, client) -> int:
     return 0
 
 
+def _check_outputs(args):
+    """--out and --report are checked before any work (an empty or folder --out failed after the
+    whole run; --out onto the target wrote JSON over the user's mesh): never an input nor each
+    other."""
+    inputs = [("--example", p) for p in args.example] + [("--target", p) for p in args.target]
+    inputs.append(("--lights", args.lights))
+    check_output("--out", args.out, inputs + [("--report", args.report)])
+    if args.report:
+        check_output("--report", args.report, inputs)
+
+
 def _must_exist(path, option):
-    if not os.path.isfile(path):
-        raise OSError(f"{option} {path}: no such file")
+    if not os.path.isfile(path):  # a folder or a FIFO said "no such file"
+        raise OSError(f"{option} {path}: "
+                      + ("not a regular file" if os.path.exists(path) else "no such file"))
 
 
 def _read_mesh(path, option):
