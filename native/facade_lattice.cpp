@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 #include <unordered_set>
@@ -228,21 +229,31 @@ bool surrounded(const VoxelShell& shell, const detail::SynthVoxelLookup& lookup,
   return true;
 }
 
-/// The least margin of columns centred on walls at `spacing`, as many as fit: each wall's margin
-/// then lies between the least margin and it plus half a spacing, so the example's walls allow a
-/// least margin in (largest - s / 2, smallest]; 0.3 s is taken, clamped into that (0.45 s below
-/// the largest at least).  (A prior: the interval's midpoint lost the lit-roof example's gable
-/// ends, 79 against 83 cases good in bench_buildings.py; doors 4 m apart 0.4 m from the corners
-/// are lit one per octagon facet instead of two.)  std::nullopt where the margins are fixed insets
-/// instead: walls of different widths (by over h) whose margins agree within a tenth of the spacing
-/// (or h / 2). One width only (one lit facing, a square tower) is read as a least margin too.
-std::optional<double> least_margin(const std::vector<double>& margins,
-                                   const std::vector<double>& widths, double spacing, double h) {
+/// The range a least margin of columns centred on walls at `spacing`, as many as fit, can take:
+/// each wall's margin then lies between the least margin and it plus half a spacing, so the
+/// example's walls allow a least margin in (largest - s / 2, smallest] (0.45 s below the largest
+/// at least).  std::nullopt where the margins are fixed insets instead: walls of different widths
+/// (by over h) whose margins agree within a tenth of the spacing (or h / 2).  One width only (one
+/// lit facing, a square tower) is read as a least margin too.
+struct MarginRange {
+  double lo = 0, hi = 0, spacing = 0;
+};
+std::optional<MarginRange> least_margin_range(const std::vector<double>& margins,
+                                              const std::vector<double>& widths, double spacing,
+                                              double h) {
   if (margins.empty() || !(spacing > 0)) return std::nullopt;
   const auto [lo, hi] = std::minmax_element(margins.begin(), margins.end());
   const auto [wlo, whi] = std::minmax_element(widths.begin(), widths.end());
   if (*whi - *wlo > h && *hi - *lo <= std::max(0.1 * spacing, 0.5 * h)) return std::nullopt;
-  return std::clamp(0.3 * spacing, std::min(*hi - 0.45 * spacing, *lo), *lo);
+  return MarginRange{std::min(*hi - 0.45 * spacing, *lo), *lo, spacing};
+}
+
+/// The least margin taken in a range: kLeastMarginPrior x the spacing, clamped into it.  (A
+/// prior: the interval's midpoint lost the lit-roof example's gable ends, 79 against 83 cases
+/// good in bench_buildings.py.)
+double least_margin_in(const MarginRange& r, double spacing) {
+  static const double prior = std::getenv("LT_PRIOR") ? std::atof(std::getenv("LT_PRIOR")) : 0.3;
+  return std::clamp(prior * spacing, r.lo, r.hi);
 }
 
 }  // namespace
@@ -473,8 +484,10 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     k.t1.push_back(f.t1 - cmt.back());
     k.fill.push_back(static_cast<double>(ms.size()) / static_cast<double>(slots_s * slots_t));
     const double box = std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h);
-    L.min_lit_area =
-        best_lights[static_cast<std::size_t>(key)] == 0 ? box : std::min(L.min_lit_area, box);
+    const bool first_lit = best_lights[static_cast<std::size_t>(key)] == 0;
+    L.min_lit_area = first_lit ? box : std::min(L.min_lit_area, box);
+    L.min_lit_s = first_lit ? f.s1 - f.s0 : std::min(L.min_lit_s, f.s1 - f.s0);
+    L.min_lit_t = first_lit ? f.t1 - f.t0 : std::min(L.min_lit_t, f.t1 - f.t0);
     if (static_cast<int>(ms.size()) > best_lights[static_cast<std::size_t>(key)]) {
       best_lights[static_cast<std::size_t>(key)] = static_cast<int>(ms.size());
       L.slots_s = slots_s;
@@ -489,9 +502,52 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     }
   }
   // Margins are a lower bound (as many columns as fit, centred) unless walls of different widths
-  // show one fixed inset (least_margin).
+  // show one fixed inset (least_margin_range).  The wall rows' kinds (regular, ground, top) pooled
+  // over the facings: where their ranges meet, one least margin serves them all (the edge
+  // clearance of the building's walls), taken at the smallest of their spacings, so a row of few
+  // lights on the walls (doors 4 m apart) is told its margin by the rows of many (windows).
+  enum { kRegularRows = 0, kGroundRows = 1, kTopRows = 2 };
+  std::array<std::optional<MarginRange>, 3> ranges;
+  ranges[kRegularRows] = least_margin_range(wall_margins, wall_widths, median(wall_spacings), h);
+  for (int which = kGroundRows; which <= kTopRows; ++which) {
+    std::vector<double> pooled, widths, spacings;
+    int edge_votes = 0, votes = 0;
+    for (int w = kWallSector0; w < kWallSector0 + 4; ++w) {
+      const PerKind& k = per[static_cast<std::size_t>(w)];
+      const RowObs& o = which == kGroundRows ? k.ground : k.top;
+      pooled.insert(pooled.end(), o.s0.begin(), o.s0.end());
+      pooled.insert(pooled.end(), o.s1.begin(), o.s1.end());
+      widths.insert(widths.end(), o.width.begin(), o.width.end());
+      spacings.insert(spacings.end(), o.ss.begin(), o.ss.end());
+      edge_votes += o.edge_votes;
+      votes += o.votes;
+    }
+    if (2 * edge_votes <= votes)
+      ranges[static_cast<std::size_t>(which)] =
+          least_margin_range(pooled, widths, median(spacings), h);
+  }
+  std::optional<double> shared;
+  {
+    double lo = -std::numeric_limits<double>::infinity();
+    double hi = std::numeric_limits<double>::infinity(), spacing = hi;
+    int n = 0;
+    for (const std::optional<MarginRange>& r : ranges)
+      if (r) {
+        lo = std::max(lo, r->lo);
+        hi = std::min(hi, r->hi);
+        spacing = std::min(spacing, r->spacing);
+        ++n;
+      }
+    if (n > 1 && lo <= hi) shared = least_margin_in(MarginRange{lo, hi, spacing}, spacing);
+  }
+  auto wall_least_of = [&](int which, double spacing) -> std::optional<double> {
+    const std::optional<MarginRange>& r = ranges[static_cast<std::size_t>(which)];
+    if (!r) return std::nullopt;
+    return shared ? *shared : least_margin_in(*r, spacing);
+  };
   const std::optional<double> wall_least =
-      least_margin(wall_margins, wall_widths, median(wall_spacings), h);
+      ranges[kRegularRows] ? wall_least_of(kRegularRows, ranges[kRegularRows]->spacing)
+                           : std::nullopt;
   for (int key = 0; key < kFacadeKeys; ++key) {
     FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
     const PerKind& k = per[static_cast<std::size_t>(key)];
@@ -509,15 +565,9 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
       row.margin_s0 = median(obs.s0);
       row.margin_s1 = median(obs.s1);
       row.edge = 2 * obs.edge_votes > obs.votes;
-      std::vector<double> pooled, widths;
-      for (int w = kWallSector0; w < kWallSector0 + 4; ++w) {
-        const RowObs& o = per[static_cast<std::size_t>(w)].*which;
-        pooled.insert(pooled.end(), o.s0.begin(), o.s0.end());
-        pooled.insert(pooled.end(), o.s1.begin(), o.s1.end());
-        widths.insert(widths.end(), o.width.begin(), o.width.end());
-      }
       if (!row.edge) {
-        if (const std::optional<double> least = least_margin(pooled, widths, row.spacing_s, h)) {
+        const int kind = which == &PerKind::ground ? kGroundRows : kTopRows;
+        if (const std::optional<double> least = wall_least_of(kind, row.spacing_s)) {
           row.margin_s0 = row.margin_s1 = *least;
           row.margin_bound = true;
         }
@@ -623,7 +673,9 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     const FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
     if (!L.lit) continue;
     const RegionFrame f = region_frame(shell, lookup, reg, up, ref_s);
-    if (std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h) < 0.25 * L.min_lit_area) continue;
+    if (std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h) < 0.25 * L.min_lit_area &&
+        (f.s1 - f.s0 < 0.25 * L.min_lit_s || f.t1 - f.t0 < 0.25 * L.min_lit_t))
+      continue;
     const bool wall = key < kRoofKey;
     // The surface a light needs around it: kEdgeReach x h, but no more than half the example's
     // smallest margin (a coarse grid's corner windows lie about a voxel from the edges).

@@ -67,9 +67,12 @@ struct FacadeLattice {
   double fill = 1.0;       ///< lights / (rows x columns) on the example's regions (1 = full).
   int lights = 0;          ///< example lights on regions of this kind.
   double area = 0.0;       ///< example area of those regions, world units^2 (voxels x h^2 / 1.7).
-  /// The smallest box area (world units^2) of a lit example region of this kind: a target region
-  /// under a quarter of it (a cornice strip, a sill) gets no lights.
+  /// The smallest box area (world units^2) of a lit example region of this kind, and the
+  /// smallest box width (s) and height (t) of one: a target region under a quarter of that area
+  /// and under a quarter of that width or height (a cornice strip, a sill) gets no lights, while
+  /// a narrow facet as tall as the lit walls (an octagon's, a chamfered corner's) does.
   double min_lit_area = 0.0;
+  double min_lit_s = 0.0, min_lit_t = 0.0;
   /// Which lattice slots are lit on the kind's region with the most lights: slots_s x slots_t,
   /// column-major by s (mask[i + slots_s * j]), from its first column and row; a door or a shop
   /// front leaves slots empty, and targets repeat the mask so that the density per region stays.
@@ -140,7 +143,8 @@ bool lays_as_facades(const TriangleMesh& mesh, const MatrixX3d& lights, double v
                      const Vector3d& up);
 
 /// Lays the learned lattices on a target building's major regions: a region of a lit kind (box
-/// area at least a quarter of min_lit_area) gets the kind's lattice (columns centred in the box
+/// area at least a quarter of min_lit_area, or width and height each at least a quarter of
+/// min_lit_s and min_lit_t) gets the kind's lattice (columns centred in the box
 /// between the margins; the count that fits at the learned spacing, or one more when the real
 /// count between the margins passes it by 0.55 or more, spread evenly, packed no closer than
 /// spacing / 1.2; rows from the bottom margin up), thinned by the kind's mask (columns centred on
