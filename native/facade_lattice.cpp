@@ -3,7 +3,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 #include <unordered_set>
@@ -86,17 +85,29 @@ RegionFrame region_frame(const VoxelShell& shell, const detail::SynthVoxelLookup
   const std::unordered_set<int> reg_set(reg.voxels.begin(), reg.voxels.end());
   for (int v : reg.voxels) {
     extend(v);
+    const Vector3d dv = shell.closest_point.row(v).transpose() - f.origin;
+    const Vector3d dv_in = dv - dv.dot(f.n) * f.n;
     for (int w : lookup.within(shell.centers.row(v).transpose(), 1.75 * h)) {
       const Vector3d d = shell.closest_point.row(w).transpose() - f.origin;
-      if (std::abs(d.dot(f.n)) <= 0.01 * h) {
-        extend(w);
-      } else if (std::abs(d.dot(f.n)) <= 0.5 * h && reg_set.count(w) == 0 &&
-                 shell.normal.row(w).dot(f.n) < kSameFacing) {
-        // A neighbour on the next face within h / 2 of the plane (its closest point by the
-        // edge): projected, it reaches the edge, which no voxel's closest point need touch (a
-        // box edge between voxel centres) -- so both sides of a box get the same box.
-        extend_projected(d - d.dot(f.n) * f.n);
+      const Vector3d nw = shell.normal.row(w).transpose();
+      if (std::abs(d.dot(f.n)) > 0.5 * h) continue;
+      if (std::abs(d.dot(f.n)) <= 0.01 * h && nw.dot(f.n) >= kSameFacing) {
+        extend(w);  // the region's own plane (a piece of it across a T-junction)
+        continue;
       }
+      if (reg_set.count(w) != 0 || nw.dot(f.n) >= kSameFacing) continue;
+      // A neighbour on the next face with its closest point by the edge (within h / 2 of the
+      // plane): it reaches the edge, which no voxel's closest point need touch (a box edge
+      // between voxel centres), so both sides of a box get the same box.  It extends the box
+      // only across that edge, towards the next face's normal in the plane, from the region
+      // voxel's own closest point: a next face that runs on past the region's ends (the plinth's
+      // roof below a setback's wall, a U's floor behind its inner wall) does not stretch the
+      // box along the edge past the region's concave corners.
+      Vector3d u = nw - nw.dot(f.n) * f.n;
+      if (u.norm() < 1e-6) continue;
+      u.normalize();
+      const Vector3d d_in = d - d.dot(f.n) * f.n;
+      extend_projected(dv_in + std::max(0.0, (d_in - dv_in).dot(u)) * u);
     }
   }
   return f;
@@ -249,11 +260,13 @@ std::optional<MarginRange> least_margin_range(const std::vector<double>& margins
 }
 
 /// The least margin taken in a range: kLeastMarginPrior x the spacing, clamped into it.  (A
-/// prior: the interval's midpoint lost the lit-roof example's gable ends, 79 against 83 cases
-/// good in bench_buildings.py.)
+/// prior, and no prior relative to the spacing or to the range serves every example: in
+/// bench_buildings.py, whose rule insets windows 0.4 m, the 1.5 m windows need 0.22-0.33 x the
+/// spacing and the 2.5 m ones 0.10-0.17; the range's midpoint lost the lit-roof example's gable
+/// ends, 0.2 and 0.25 lost 11-22 cases.)
+constexpr double kLeastMarginPrior = 0.3;
 double least_margin_in(const MarginRange& r, double spacing) {
-  static const double prior = std::getenv("LT_PRIOR") ? std::atof(std::getenv("LT_PRIOR")) : 0.3;
-  return std::clamp(prior * spacing, r.lo, r.hi);
+  return std::clamp(kLeastMarginPrior * spacing, r.lo, r.hi);
 }
 
 }  // namespace
