@@ -135,6 +135,18 @@ bool is_upright(const FacadeRegions& regions, const Vector3d& up_in) {
   return walls > 0 && vertical >= 0.8 * static_cast<double>(walls);
 }
 
+bool axes_on_regions(const FacadeRegions& regions, const Matrix3d& axes) {
+  constexpr double kCos10 = 0.98480775301220806;
+  for (int a = 0; a < 3; ++a) {
+    const Vector3d axis = axes.col(a).normalized();
+    bool on = false;
+    for (int r : regions.major)
+      on |= std::abs(regions.regions[static_cast<std::size_t>(r)].normal.dot(axis)) >= kCos10;
+    if (!on) return false;
+  }
+  return true;
+}
+
 bool like_proportioned(const Vector3d& example_extent, const Vector3d& target_extent, int up_axis) {
   if (!(example_extent.allFinite() && target_extent.allFinite() &&
         example_extent.minCoeff() > 0.0 && target_extent.minCoeff() > 0.0))

@@ -68,6 +68,12 @@ bool is_building(const FacadeRegions& regions, int shell_voxels, int min_regions
 /// within 10 degrees of vertical (a tilted copy's walls lean), `up` as given to facade_regions.
 bool is_upright(const FacadeRegions& regions, const Vector3d& up);
 
+/// True when each principal axis (the columns of `axes`, unit) lies within 10 degrees of the
+/// normal of a major planar region (either sign): a plain box's principal axes are its faces'
+/// normals, while a box joined to a round tower has axes turned off its walls (27 degrees for a
+/// 10 x 8 x 12 box beside a 3 m tower), so its principal frame says nothing of which way is up.
+bool axes_on_regions(const FacadeRegions& regions, const Matrix3d& axes);
+
 /// True when a target building's box is a stretched copy of an example building's, so that the
 /// target is read in the example's frame (its up the principal axis the example's up lies along)
 /// rather than standing on world up: the per-axis ratios target / example of the principal

@@ -481,6 +481,9 @@ SynthesisExample prepare_synthesis_example(const VoxelShell& example_shell,
     rep.quilting = false;
     rep.lights_painted = static_cast<int>(facade->sources.size());
   }
+  if (facade)
+    rep.facade_axes_on_regions =
+        axes_on_regions(facade_regions(example_shell, facade->up), example_frame.axes);
   rep.facade = std::move(facade);
   return rep;
 }
@@ -500,6 +503,11 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
     const Vector3d ex_up = ex.facade->up;
     Matrix3d to_example = target_to_example(ex.frame, target_frame);
     if (ex_up.z() < 0.999) to_example = Matrix3d::Identity();  // a tilted example
+    // The frames correspond only where the target's axes lie on its planar regions as the
+    // example's do (a box joined to a round tower has its principal frame turned off its walls).
+    if (!to_example.isIdentity() && ex.facade_axes_on_regions &&
+        !axes_on_regions(facade_regions(target_shell, kFacadeUp), target_frame.axes))
+      to_example = Matrix3d::Identity();
     Vector3d up = to_example.transpose() * kFacadeUp;
     FacadeRegions regions = facade_regions(target_shell, up);
     const int n = static_cast<int>(target_shell.centers.rows());

@@ -68,6 +68,10 @@ struct SynthesisExample {
   /// region kinds hold lattices (FacadeLightModel::lattice_like) carrying at least 80 % of its
   /// lights: targets that are buildings too get the lattices region by region.
   std::optional<FacadeLightModel> facade;
+  /// With a facade model: the example's principal axes lie on its major regions' normals
+  /// (axes_on_regions), so a target's principal frame tells its up only where the target's axes
+  /// do too.
+  bool facade_axes_on_regions = false;
   /// False when the texture side could not be built (every light on a tower unwrap's caps) but
   /// the facade model holds: every target then takes the facade path.
   bool quilting = true;
