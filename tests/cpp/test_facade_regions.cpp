@@ -175,6 +175,21 @@ TEST(FacadeRegions, BadInput) {
   EXPECT_THROW(lt::facade_regions(b, kUp, p), std::invalid_argument);
 }
 
+TEST(FacadeRegions, AxesOnRegionsTellsABoxsFrameFromATurnedOne) {
+  const lt::TriangleMesh box = st::stepped_block({{1, 1, 1}, {1, 1, 1}}, 3.0, 9.0);
+  const Part b = part(box, 9.0 / 48);
+  const lt::FacadeRegions r = lt::facade_regions(b.shell, kUp);
+  EXPECT_TRUE(lt::axes_on_regions(r, b.frame.axes));
+  EXPECT_TRUE(lt::axes_on_regions(r, lt::Matrix3d::Identity()));
+  auto turned = [](double deg) {
+    return lt::Matrix3d(Eigen::AngleAxisd(deg * 3.14159265358979 / 180, lt::Vector3d::UnitY()));
+  };
+  EXPECT_TRUE(lt::axes_on_regions(r, turned(8)));
+  // A box joined to a round tower turns its principal frame about 27 degrees off its walls.
+  EXPECT_FALSE(lt::axes_on_regions(r, turned(27)));
+  EXPECT_FALSE(lt::axes_on_regions(r, turned(45)));
+}
+
 TEST(FacadeRegions, LikeProportionedReadsALyingTowerInTheExamplesFrame) {
   // Principal extents in decreasing order; the example tower 8 x 6 x 18 stands along axis 0.
   const lt::Vector3d tower(18, 8, 6);

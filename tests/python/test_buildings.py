@@ -23,6 +23,7 @@ L_SHAPE = blocks([0, 6, 12, 18], [0, 6, 12], [[12, 12, 12], [12, 0, 0]])
 COURTYARD = blocks([0, 6, 12, 18], [0, 6, 12, 18], [[9, 9, 9], [9, 0, 9], [9, 9, 9]])
 LOW_WIDE = box((0, 0, 0), (30, 14, 6))
 GABLE = roofed(12, 8, 6, 10, "gable")
+SETBACK = blocks([0, 3, 12, 15], [0, 3, 9, 12], [[6, 6, 6], [6, 24, 6], [6, 6, 6]])
 
 DOORS = Rule(ground_mode="doors")
 ROOF_EDGE = Rule(upper=False, ground_mode="dark", roof_edge=1.5)
@@ -53,6 +54,19 @@ CASES = [
     # (main: lit, 18 lights for 12, found 0).
     ("one facing -> octagon", TOWER, Rule(facing=(0, -1)), prism(polygon(8, 7), 0, 9), 0.95,
      0.05),
+    # Doors 4 m apart: their least margin is the windows' (the wall rows' ranges meet), so a
+    # 5.4 m octagon facet takes two doors (session 7: the doors' own 0.3 x 4 m prior, one door
+    # per facet, found 0.80).
+    ("doors -> octagon", TOWER, DOORS, prism(polygon(8, 7), 0, 9), 0.95, 0.05),
+    # 5.4 m facets 9 m high are under a quarter of the example's smallest lit wall box (10 x 21)
+    # but as tall as a quarter of its walls: lit (main: none, found 0.00).
+    ("dark ground -> octagon", box((0, 0, 0), (12, 10, 21)), DARK_GROUND,
+     prism(polygon(8, 7), 0, 9), 0.95, 0.05),
+    # A region's box stops at its concave corners: the plinth's roof below the tower's walls and
+    # a courtyard's floor-level faces behind its inner walls do not stretch it (main: the 6 m
+    # upper walls a column too wide, found 0.88 / 0.75).
+    ("windows -> setback", TOWER, Rule(), SETBACK, 0.95, 0.05),
+    ("corners -> courtyard", TOWER, Rule(corners=True), COURTYARD, 0.95, 0.05),
 ]
 
 
@@ -170,3 +184,15 @@ def test_a_box_joined_to_a_round_tower_gets_the_box_lattice():
     got = transfer(TOWER, light_building(*TOWER, rule), target)
     check("box + round tower", target, got, light_building(*target, rule), rule, 0.95, 0.05)
 
+
+
+def test_a_box_joined_to_a_round_tower_stands_on_world_up_from_a_flat_example():
+    """The lit-roof example (16 x 12 x 6) and the box + round tower have principal boxes within
+    15 % of one ratio, but the tower turns the target's principal frame 27 degrees off its walls,
+    so the frame says nothing of its up: it stands on world up (session 7: laid about +y, its
+    roof's lattice on a wall, lights on its underside, found 0.00)."""
+    example = box((0, 0, 0), (16, 12, 6))
+    target = box_and_round_tower(10, 8, 12, 3, 15)
+    got = transfer(example, light_building(*example, LIT_ROOF), target)
+    check("lit roof -> box + round tower", target, got, light_building(*target, LIT_ROOF),
+          LIT_ROOF, 0.9, 0.1)
