@@ -120,6 +120,37 @@ double sector_position(const Vector3d& normal, const FacadeLightModel& m) {
   return (az - m.sector_azimuth) / (0.5 * kPi);
 }
 
+/// A target's s of flat roofs: the s (up x normal) of the major wall facing most nearly like the
+/// example's walls (its normal, through to_example, nearest a sector centre), among the walls of
+/// at least half the largest one's voxels (ties to the larger): an octagon's roof lattice runs
+/// along the facets facing the example's walls, not along its 45-degree facets, while a box
+/// turned about up keeps its largest wall's s.
+Vector3d target_reference_s(const FacadeRegions& regions, const Vector3d& up,
+                            const FacadeLightModel& m, const Matrix3d& to_example) {
+  std::size_t largest = 0;
+  for (int r : regions.major) {
+    const FacadeRegion& reg = regions.regions[static_cast<std::size_t>(r)];
+    if (reg.kind == FacadeKind::Wall) largest = std::max(largest, reg.voxels.size());
+  }
+  Vector3d s = reference_s(regions, up);
+  double best_off = std::numeric_limits<double>::infinity();
+  std::size_t best_size = 0;
+  for (int r : regions.major) {
+    const FacadeRegion& reg = regions.regions[static_cast<std::size_t>(r)];
+    if (reg.kind != FacadeKind::Wall || 2 * reg.voxels.size() < largest) continue;
+    const Vector3d c = up.cross(reg.normal);
+    if (c.norm() < 1e-6) continue;
+    const double rel = sector_position(to_example * reg.normal, m);
+    const double off = std::abs(rel - std::round(rel));
+    if (off < best_off - 0.01 || (off < best_off + 0.01 && reg.voxels.size() > best_size)) {
+      best_off = std::min(best_off, off);
+      best_size = reg.voxels.size();
+      s = c.normalized();
+    }
+  }
+  return s;
+}
+
 int key_of(const FacadeRegion& reg, const Vector3d& normal, const FacadeLightModel& m) {
   if (reg.kind == FacadeKind::Roof)
     return normal.dot(m.up) >= kFlatRoofCosine ? kRoofKey : kPitchedRoofKey;
@@ -649,7 +680,7 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     throw std::invalid_argument("facade lattice: the regions do not belong to this shell");
   const double h = shell.voxel_size;
   const Vector3d up = (to_example.transpose() * m.up).normalized();
-  const Vector3d ref_s = reference_s(regions, up);
+  const Vector3d ref_s = target_reference_s(regions, up, m, to_example);
   double base = std::numeric_limits<double>::infinity();
   for (int v = 0; v < shell.centers.rows(); ++v)
     base = std::min(base, shell.closest_point.row(v).dot(up));
@@ -751,16 +782,58 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
       points.push_back(best_at);
     };
     // Columns of one row: centred at the spacing, or one at each edge's margin.
-    auto columns = [&](double spacing, double m0, double m1, bool edge, bool bound) {
+    // A wall's run at height t: the s extent of its voxels' closest points near t, taken out to
+    // the box's edges where it comes within 1.5 h of them; so a row on a gable end, a shed's side
+    // or a hipped end is centred (and its edge columns put) on the wall as wide as it is there,
+    // not on its box.  A row of windows or doors (rows of some height) takes the narrower of the
+    // runs about h above and h below t (closest points within h / 2 of t +- h); a top row
+    // (roof-edge lights: points) the run within h of t.
+    // Roofs and undersides take their box.
+    std::vector<Eigen::Vector2d> st_points;
+    if (wall) {
+      st_points.reserve(reg.voxels.size());
+      for (int v : reg.voxels) {
+        const Vector3d d = shell.closest_point.row(v).transpose() - f.origin;
+        st_points.emplace_back(d.dot(f.s), d.dot(f.t));
+      }
+    }
+    auto run_at = [&](double t, bool point) {
+      std::pair<double, double> run(f.s0, f.s1);
+      if (!wall) return run;
+      constexpr double kInf = std::numeric_limits<double>::infinity();
+      double lo[2] = {kInf, kInf}, hi[2] = {-kInf, -kInf};  // below t, above t
+      for (const Eigen::Vector2d& q : st_points) {
+        const double dt = q.y() - t;
+        if (point ? std::abs(dt) > h : std::abs(std::abs(dt) - h) > 0.5 * h) continue;
+        for (int b = 0; b < 2; ++b)
+          if (point || (b == 0) == (dt < 0.0)) {
+            lo[b] = std::min(lo[b], q.x());
+            hi[b] = std::max(hi[b], q.x());
+          }
+      }
+      double a = kInf, z = -kInf;
+      for (int b = 0; b < 2; ++b)
+        if (lo[b] <= hi[b]) {
+          a = a == kInf ? lo[b] : std::max(a, lo[b]);
+          z = z == -kInf ? hi[b] : std::min(z, hi[b]);
+        }
+      if (!(a <= z)) return run;
+      if (a - f.s0 >= 1.5 * h) run.first = a;
+      if (f.s1 - z >= 1.5 * h) run.second = z;
+      return run;
+    };
+    auto columns = [&](double t, bool point, double spacing, double m0, double m1, bool edge,
+                       bool bound) {
+      const auto [s0, s1] = run_at(t, point);
       if (!edge)
-        return lattice_line(f.s0, f.s1, spacing, m0, m1, true, (bound ? 0.5 : 1.0) * h, !bound);
+        return lattice_line(s0, s1, spacing, m0, m1, true, (bound ? 0.5 : 1.0) * h, !bound);
       std::vector<double> c;
-      if (f.s1 - f.s0 - m0 - m1 >= h) c = {f.s0 + m0, f.s1 - m1};
+      if (s1 - s0 - m0 - m1 >= h) c = {s0 + m0, s1 - m1};
       return c;
     };
     auto lay_row = [&](double t, const FacadeRow& row, bool ledge_test) {
-      const std::vector<double> cols =
-          columns(row.spacing_s, row.margin_s0, row.margin_s1, row.edge, row.margin_bound);
+      const std::vector<double> cols = columns(t, !ledge_test, row.spacing_s, row.margin_s0,
+                                               row.margin_s1, row.edge, row.margin_bound);
       const int offset = (static_cast<int>(cols.size()) - row.slots_s) / 2;
       for (std::size_t i = 0; i < cols.size(); ++i) {
         const int ie = ((static_cast<int>(i) - offset) % row.slots_s + row.slots_s) % row.slots_s;
@@ -799,11 +872,11 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     } else {
       rows = lattice_line(f.t0, f.t1, L.spacing_t, L.margin_t0, L.margin_t1, true, 1.0 * h);
     }
-    const std::vector<double> cols =
-        columns(L.spacing_s, L.margin_s0, L.margin_s1, L.edge, L.margin_bound);
-    const int offset = (static_cast<int>(cols.size()) - L.slots_s) / 2;
     for (std::size_t j = 0; j < rows.size(); ++j) {
       if (rows[j] < f.t0 - 1e8) continue;  // a floor below this region (a setback's upper walls)
+      const std::vector<double> cols =
+          columns(rows[j], false, L.spacing_s, L.margin_s0, L.margin_s1, L.edge, L.margin_bound);
+      const int offset = (static_cast<int>(cols.size()) - L.slots_s) / 2;
       for (std::size_t i = 0; i < cols.size(); ++i) {
         const int ie = ((static_cast<int>(i) - offset) % L.slots_s + L.slots_s) % L.slots_s;
         const int jj = static_cast<int>(j);
