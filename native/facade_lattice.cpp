@@ -99,15 +99,20 @@ RegionFrame region_frame(const VoxelShell& shell, const detail::SynthVoxelLookup
       // A neighbour on the next face with its closest point by the edge (within h / 2 of the
       // plane): it reaches the edge, which no voxel's closest point need touch (a box edge
       // between voxel centres), so both sides of a box get the same box.  It extends the box
-      // only across that edge, towards the next face's normal in the plane, from the region
-      // voxel's own closest point: a next face that runs on past the region's ends (the plinth's
-      // roof below a setback's wall, a U's floor behind its inner wall) does not stretch the
-      // box along the edge past the region's concave corners.
+      // only across that edge (along the next face's normal in the plane: outwards at a convex
+      // edge, inwards at a concave one), from the region voxel's own closest point: a next face
+      // that runs on past the region's ends (the plinth's roof below a setback's wall, a U's floor
+      // behind its inner wall) does not stretch the box along the edge past the region's concave
+      // corners.
       Vector3d u = nw - nw.dot(f.n) * f.n;
       if (u.norm() < 1e-6) continue;
       u.normalize();
       const Vector3d d_in = d - d.dot(f.n) * f.n;
-      extend_projected(dv_in + std::max(0.0, (d_in - dv_in).dot(u)) * u);
+      Vector3d across = dv_in + (d_in - dv_in).dot(u) * u;
+      // A wall's height reaches as far as the next face's closest points do (a corner's other
+      // wall beside a cornice): only its horizontal extent is held to the region's own.
+      if (reg.kind == FacadeKind::Wall) across += (d_in - across).dot(f.t) * f.t;
+      extend_projected(across);
     }
   }
   return f;
