@@ -865,7 +865,7 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     if (wall) {
       // Regular rows from the building's base, kept inside the region between its margins.
       const double lo = (base + L.margin_t0 - height0) / k_up;
-      const double bottom = f.t0 + std::min(L.margin_t0, 0.5 * L.spacing_t) - 1.0 * h;
+      const double bottom = f.t0 + std::min(L.margin_t0, 0.1 * L.spacing_t) - 1.0 * h;
       const double top = f.t1 - L.margin_t1 + 1.0 * h;
       const double step = L.spacing_t > 0 ? L.spacing_t / k_up : 0.0;
       for (int j = 0;; ++j) {

@@ -156,7 +156,8 @@ bool lays_as_facades(const TriangleMesh& mesh, const MatrixX3d& lights, double v
 /// whose frame and ledge are another part), at most one light per voxel; regions of an unlit kind
 /// get none.  A wall's regular rows are measured from the building's base (the lowest shell
 /// point along up: floors continue across setbacks) and kept between the region's bottom (plus
-/// the smaller of the first row's height and half the row spacing) and its top margin; the
+/// the smaller of the first row's height and a tenth of the row spacing: a row of windows goes on
+/// over a setback's terrace, its sill just above it) and its top margin; the
 /// ground row goes only on regions standing on the base, the top row at its depth below each
 /// region's top edge (regular rows within half the example's gap below it give way; no ledge
 /// test there).  Edge columns go at the margins of both edges whatever the width.  A wall sector
