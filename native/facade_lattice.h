@@ -51,10 +51,11 @@ struct FacadeRow {
 
 /// The light lattice of one region kind, in region coordinates: s along the region (walls: the
 /// horizontal direction up x normal; roofs: the same on a pitched roof, else the largest wall's
-/// s), t across it (walls: up projected onto the wall; pitched roofs: upslope), both world units,
-/// measured from the lower edges of the region's box; a wall's regular rows are measured from
-/// the building's base instead (floors continue across setbacks), and a ground row and a top row
-/// that differ from them (FacadeRow) are kept apart.
+/// s, on a target the s of its wall facing most nearly like the example's walls), t across it
+/// (walls: up projected onto the wall; pitched roofs: upslope), both world units, measured from the
+/// lower edges of the region's box; a wall's regular rows are measured from the building's base
+/// instead (floors continue across setbacks), and a ground row and a top row that differ from them
+/// (FacadeRow) are kept apart.
 struct FacadeLattice {
   bool present = false;    ///< the example has a major region of this kind.
   bool lit = false;        ///< ... with at least one light on it.
@@ -144,22 +145,23 @@ bool lays_as_facades(const TriangleMesh& mesh, const MatrixX3d& lights, double v
 
 /// Lays the learned lattices on a target building's major regions: a region of a lit kind (box
 /// area at least a quarter of min_lit_area, or width and height each at least a quarter of
-/// min_lit_s and min_lit_t) gets the kind's lattice (columns centred in the box
-/// between the margins; the count that fits at the learned spacing, or one more when the real
-/// count between the margins passes it by 0.55 or more, spread evenly, packed no closer than
-/// spacing / 1.2; rows from the bottom margin up), thinned by the kind's mask (columns centred on
-/// it and repeated cyclically, rows from the bottom, rows past its top repeating all but its bottom
-/// row), each lattice point snapped to the shell voxel facing like the region (normals within 25
-/// degrees) nearest to it along the surface, within 1 h (a point off the region, e.g. past a
-/// gable's slope, is dropped, and so is one without its region's surface 1 h around it (at most
-/// half the smallest margin) in the region's plane: in a hole of its part, e.g. a window opening
-/// whose frame and ledge are another part), at most one light per voxel; regions of an unlit kind
-/// get none.  A wall's regular rows are measured from the building's base (the lowest shell
-/// point along up: floors continue across setbacks) and kept between the region's bottom (plus
-/// the smaller of the first row's height and a tenth of the row spacing: a row of windows goes on
-/// over a setback's terrace, its sill just above it) and its top margin; the
-/// ground row goes only on regions standing on the base, the top row at its depth below each
-/// region's top edge (regular rows within half the example's gap below it give way; no ledge
+/// min_lit_s and min_lit_t) gets the kind's lattice (columns centred in the box -- a wall row:
+/// on the wall's run at the row's height, so a gable end's rows narrow with it -- between the
+/// margins, which walls' rows share where their least-margin ranges meet; the count that fits at
+/// the learned spacing, or one more when the real count between the margins passes it by 0.55 or
+/// more, spread evenly, packed no closer than spacing / 1.2; rows from the bottom margin up),
+/// thinned by the kind's mask (columns centred on it and repeated cyclically, rows from the bottom,
+/// rows past its top repeating all but its bottom row), each lattice point snapped to the shell
+/// voxel facing like the region (normals within 25 degrees) nearest to it along the surface, within
+/// 1 h (a point off the region, e.g. past a gable's slope, is dropped, and so is one without its
+/// region's surface 1 h around it (at most half the smallest margin) in the region's plane: in a
+/// hole of its part, e.g. a window opening whose frame and ledge are another part), at most one
+/// light per voxel; regions of an unlit kind get none.  A wall's regular rows are measured from the
+/// building's base (the lowest shell point along up: floors continue across setbacks) and kept
+/// between the region's bottom (plus the smaller of the first row's height and a tenth of the row
+/// spacing: a row of windows goes on over a setback's terrace, its sill just above it) and its top
+/// margin; the ground row goes only on regions standing on the base, the top row at its depth below
+/// each region's top edge (regular rows within half the example's gap below it give way; no ledge
 /// test there).  Edge columns go at the margins of both edges whatever the width.  A wall sector
 /// absent from the example takes the walls' pooled lattice.  source_a = source_b = the example
 /// light of the same kind nearest in relative box position (normals compared through to_example),
