@@ -67,6 +67,16 @@ CASES = [
     # upper walls a column too wide, found 0.88 / 0.75).
     ("windows -> setback", TOWER, Rule(), SETBACK, 0.95, 0.05),
     ("corners -> courtyard", TOWER, Rule(corners=True), COURTYARD, 0.95, 0.05),
+    # A wall row is laid on the wall's run at its height: a gable end's upper corner lights at
+    # the pentagon's sides, a shed side's roof-edge light where the slope leaves room (main: on
+    # the box's corners, off the wall, found 0.80 / 0.89).
+    ("corners -> gable", TOWER, Rule(corners=True), GABLE, 0.95, 0.05),
+    ("roof edge -> shed", box((0, 0, 0), (12, 8, 9)), ROOF_EDGE, roofed(12, 8, 6, 9, "shed"),
+     0.95, 0.05),
+    # A flat roof's lattice runs along the walls facing like the example's, not along an
+    # octagon's 45-degree facets (main: turned 45 degrees, roof found 0.25).
+    ("lit roof -> octagon", box((0, 0, 0), (16, 12, 6)), LIT_ROOF, prism(polygon(8, 7), 0, 9),
+     0.95, 0.05),
 ]
 
 
