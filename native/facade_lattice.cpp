@@ -299,7 +299,7 @@ std::optional<MarginRange> least_margin_range(const std::vector<double>& margins
 /// prior, and no prior relative to the spacing or to the range serves every example: in
 /// bench_buildings.py, whose rule insets windows 0.4 m, the 1.5 m windows need 0.22-0.33 x the
 /// spacing and the 2.5 m ones 0.10-0.17; the range's midpoint lost the lit-roof example's gable
-/// ends, 0.2 and 0.25 lost 11-22 cases.)
+/// ends, and 0.2 or 0.25 made 26 or 14 cases worse.)
 constexpr double kLeastMarginPrior = 0.3;
 double least_margin_in(const MarginRange& r, double spacing) {
   return std::clamp(kLeastMarginPrior * spacing, r.lo, r.hi);
