@@ -85,17 +85,34 @@ RegionFrame region_frame(const VoxelShell& shell, const detail::SynthVoxelLookup
   const std::unordered_set<int> reg_set(reg.voxels.begin(), reg.voxels.end());
   for (int v : reg.voxels) {
     extend(v);
+    const Vector3d dv = shell.closest_point.row(v).transpose() - f.origin;
+    const Vector3d dv_in = dv - dv.dot(f.n) * f.n;
     for (int w : lookup.within(shell.centers.row(v).transpose(), 1.75 * h)) {
       const Vector3d d = shell.closest_point.row(w).transpose() - f.origin;
-      if (std::abs(d.dot(f.n)) <= 0.01 * h) {
-        extend(w);
-      } else if (std::abs(d.dot(f.n)) <= 0.5 * h && reg_set.count(w) == 0 &&
-                 shell.normal.row(w).dot(f.n) < kSameFacing) {
-        // A neighbour on the next face within h / 2 of the plane (its closest point by the
-        // edge): projected, it reaches the edge, which no voxel's closest point need touch (a
-        // box edge between voxel centres) -- so both sides of a box get the same box.
-        extend_projected(d - d.dot(f.n) * f.n);
+      const Vector3d nw = shell.normal.row(w).transpose();
+      if (std::abs(d.dot(f.n)) > 0.5 * h) continue;
+      if (std::abs(d.dot(f.n)) <= 0.01 * h && nw.dot(f.n) >= kSameFacing) {
+        extend(w);  // the region's own plane (a piece of it across a T-junction)
+        continue;
       }
+      if (reg_set.count(w) != 0 || nw.dot(f.n) >= kSameFacing) continue;
+      // A neighbour on the next face with its closest point by the edge (within h / 2 of the
+      // plane): it reaches the edge, which no voxel's closest point need touch (a box edge
+      // between voxel centres), so both sides of a box get the same box.  It extends the box
+      // only across that edge (along the next face's normal in the plane: outwards at a convex
+      // edge, inwards at a concave one), from the region voxel's own closest point: a next face
+      // that runs on past the region's ends (the plinth's roof below a setback's wall, a U's floor
+      // behind its inner wall) does not stretch the box along the edge past the region's concave
+      // corners.
+      Vector3d u = nw - nw.dot(f.n) * f.n;
+      if (u.norm() < 1e-6) continue;
+      u.normalize();
+      const Vector3d d_in = d - d.dot(f.n) * f.n;
+      Vector3d across = dv_in + (d_in - dv_in).dot(u) * u;
+      // A wall's height reaches as far as the next face's closest points do (a corner's other
+      // wall beside a cornice): only its horizontal extent is held to the region's own.
+      if (reg.kind == FacadeKind::Wall) across += (d_in - across).dot(f.t) * f.t;
+      extend_projected(across);
     }
   }
   return f;
@@ -106,6 +123,37 @@ double sector_position(const Vector3d& normal, const FacadeLightModel& m) {
   const Vector3d y = m.up.cross(m.azimuth_x);
   const double az = std::atan2(normal.dot(y), normal.dot(m.azimuth_x));
   return (az - m.sector_azimuth) / (0.5 * kPi);
+}
+
+/// A target's s of flat roofs: the s (up x normal) of the major wall facing most nearly like the
+/// example's walls (its normal, through to_example, nearest a sector centre), among the walls of
+/// at least half the largest one's voxels (ties to the larger): an octagon's roof lattice runs
+/// along the facets facing the example's walls, not along its 45-degree facets, while a box
+/// turned about up keeps its largest wall's s.
+Vector3d target_reference_s(const FacadeRegions& regions, const Vector3d& up,
+                            const FacadeLightModel& m, const Matrix3d& to_example) {
+  std::size_t largest = 0;
+  for (int r : regions.major) {
+    const FacadeRegion& reg = regions.regions[static_cast<std::size_t>(r)];
+    if (reg.kind == FacadeKind::Wall) largest = std::max(largest, reg.voxels.size());
+  }
+  Vector3d s = reference_s(regions, up);
+  double best_off = std::numeric_limits<double>::infinity();
+  std::size_t best_size = 0;
+  for (int r : regions.major) {
+    const FacadeRegion& reg = regions.regions[static_cast<std::size_t>(r)];
+    if (reg.kind != FacadeKind::Wall || 2 * reg.voxels.size() < largest) continue;
+    const Vector3d c = up.cross(reg.normal);
+    if (c.norm() < 1e-6) continue;
+    const double rel = sector_position(to_example * reg.normal, m);
+    const double off = std::abs(rel - std::round(rel));
+    if (off < best_off - 0.01 || (off < best_off + 0.01 && reg.voxels.size() > best_size)) {
+      best_off = std::min(best_off, off);
+      best_size = reg.voxels.size();
+      s = c.normalized();
+    }
+  }
+  return s;
 }
 
 int key_of(const FacadeRegion& reg, const Vector3d& normal, const FacadeLightModel& m) {
@@ -228,21 +276,33 @@ bool surrounded(const VoxelShell& shell, const detail::SynthVoxelLookup& lookup,
   return true;
 }
 
-/// The least margin of columns centred on walls at `spacing`, as many as fit: each wall's margin
-/// then lies between the least margin and it plus half a spacing, so the example's walls allow a
-/// least margin in (largest - s / 2, smallest]; 0.3 s is taken, clamped into that (0.45 s below
-/// the largest at least).  (A prior: the interval's midpoint lost the lit-roof example's gable
-/// ends, 79 against 83 cases good in bench_buildings.py; doors 4 m apart 0.4 m from the corners
-/// are lit one per octagon facet instead of two.)  std::nullopt where the margins are fixed insets
-/// instead: walls of different widths (by over h) whose margins agree within a tenth of the spacing
-/// (or h / 2). One width only (one lit facing, a square tower) is read as a least margin too.
-std::optional<double> least_margin(const std::vector<double>& margins,
-                                   const std::vector<double>& widths, double spacing, double h) {
+/// The range a least margin of columns centred on walls at `spacing`, as many as fit, can take:
+/// each wall's margin then lies between the least margin and it plus half a spacing, so the
+/// example's walls allow a least margin in (largest - s / 2, smallest] (0.45 s below the largest
+/// at least).  std::nullopt where the margins are fixed insets instead: walls of different widths
+/// (by over h) whose margins agree within a tenth of the spacing (or h / 2).  One width only (one
+/// lit facing, a square tower) is read as a least margin too.
+struct MarginRange {
+  double lo = 0, hi = 0, spacing = 0;
+};
+std::optional<MarginRange> least_margin_range(const std::vector<double>& margins,
+                                              const std::vector<double>& widths, double spacing,
+                                              double h) {
   if (margins.empty() || !(spacing > 0)) return std::nullopt;
   const auto [lo, hi] = std::minmax_element(margins.begin(), margins.end());
   const auto [wlo, whi] = std::minmax_element(widths.begin(), widths.end());
   if (*whi - *wlo > h && *hi - *lo <= std::max(0.1 * spacing, 0.5 * h)) return std::nullopt;
-  return std::clamp(0.3 * spacing, std::min(*hi - 0.45 * spacing, *lo), *lo);
+  return MarginRange{std::min(*hi - 0.45 * spacing, *lo), *lo, spacing};
+}
+
+/// The least margin taken in a range: kLeastMarginPrior x the spacing, clamped into it.  (A
+/// prior, and no prior relative to the spacing or to the range serves every example: in
+/// bench_buildings.py, whose rule insets windows 0.4 m, the 1.5 m windows need 0.22-0.33 x the
+/// spacing and the 2.5 m ones 0.10-0.17; the range's midpoint lost the lit-roof example's gable
+/// ends, and 0.2 or 0.25 made 26 or 14 cases worse.)
+constexpr double kLeastMarginPrior = 0.3;
+double least_margin_in(const MarginRange& r, double spacing) {
+  return std::clamp(kLeastMarginPrior * spacing, r.lo, r.hi);
 }
 
 }  // namespace
@@ -473,8 +533,10 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     k.t1.push_back(f.t1 - cmt.back());
     k.fill.push_back(static_cast<double>(ms.size()) / static_cast<double>(slots_s * slots_t));
     const double box = std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h);
-    L.min_lit_area =
-        best_lights[static_cast<std::size_t>(key)] == 0 ? box : std::min(L.min_lit_area, box);
+    const bool first_lit = best_lights[static_cast<std::size_t>(key)] == 0;
+    L.min_lit_area = first_lit ? box : std::min(L.min_lit_area, box);
+    L.min_lit_s = first_lit ? f.s1 - f.s0 : std::min(L.min_lit_s, f.s1 - f.s0);
+    L.min_lit_t = first_lit ? f.t1 - f.t0 : std::min(L.min_lit_t, f.t1 - f.t0);
     if (static_cast<int>(ms.size()) > best_lights[static_cast<std::size_t>(key)]) {
       best_lights[static_cast<std::size_t>(key)] = static_cast<int>(ms.size());
       L.slots_s = slots_s;
@@ -489,9 +551,52 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     }
   }
   // Margins are a lower bound (as many columns as fit, centred) unless walls of different widths
-  // show one fixed inset (least_margin).
+  // show one fixed inset (least_margin_range).  The wall rows' kinds (regular, ground, top) pooled
+  // over the facings: where their ranges meet, one least margin serves them all (the edge
+  // clearance of the building's walls), taken at the smallest of their spacings, so a row of few
+  // lights on the walls (doors 4 m apart) is told its margin by the rows of many (windows).
+  enum { kRegularRows = 0, kGroundRows = 1, kTopRows = 2 };
+  std::array<std::optional<MarginRange>, 3> ranges;
+  ranges[kRegularRows] = least_margin_range(wall_margins, wall_widths, median(wall_spacings), h);
+  for (int which = kGroundRows; which <= kTopRows; ++which) {
+    std::vector<double> pooled, widths, spacings;
+    int edge_votes = 0, votes = 0;
+    for (int w = kWallSector0; w < kWallSector0 + 4; ++w) {
+      const PerKind& k = per[static_cast<std::size_t>(w)];
+      const RowObs& o = which == kGroundRows ? k.ground : k.top;
+      pooled.insert(pooled.end(), o.s0.begin(), o.s0.end());
+      pooled.insert(pooled.end(), o.s1.begin(), o.s1.end());
+      widths.insert(widths.end(), o.width.begin(), o.width.end());
+      spacings.insert(spacings.end(), o.ss.begin(), o.ss.end());
+      edge_votes += o.edge_votes;
+      votes += o.votes;
+    }
+    if (2 * edge_votes <= votes)
+      ranges[static_cast<std::size_t>(which)] =
+          least_margin_range(pooled, widths, median(spacings), h);
+  }
+  std::optional<double> shared;
+  {
+    double lo = -std::numeric_limits<double>::infinity();
+    double hi = std::numeric_limits<double>::infinity(), spacing = hi;
+    int n = 0;
+    for (const std::optional<MarginRange>& r : ranges)
+      if (r) {
+        lo = std::max(lo, r->lo);
+        hi = std::min(hi, r->hi);
+        spacing = std::min(spacing, r->spacing);
+        ++n;
+      }
+    if (n > 1 && lo <= hi) shared = least_margin_in(MarginRange{lo, hi, spacing}, spacing);
+  }
+  auto wall_least_of = [&](int which, double spacing) -> std::optional<double> {
+    const std::optional<MarginRange>& r = ranges[static_cast<std::size_t>(which)];
+    if (!r) return std::nullopt;
+    return shared ? *shared : least_margin_in(*r, spacing);
+  };
   const std::optional<double> wall_least =
-      least_margin(wall_margins, wall_widths, median(wall_spacings), h);
+      ranges[kRegularRows] ? wall_least_of(kRegularRows, ranges[kRegularRows]->spacing)
+                           : std::nullopt;
   for (int key = 0; key < kFacadeKeys; ++key) {
     FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
     const PerKind& k = per[static_cast<std::size_t>(key)];
@@ -509,15 +614,9 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
       row.margin_s0 = median(obs.s0);
       row.margin_s1 = median(obs.s1);
       row.edge = 2 * obs.edge_votes > obs.votes;
-      std::vector<double> pooled, widths;
-      for (int w = kWallSector0; w < kWallSector0 + 4; ++w) {
-        const RowObs& o = per[static_cast<std::size_t>(w)].*which;
-        pooled.insert(pooled.end(), o.s0.begin(), o.s0.end());
-        pooled.insert(pooled.end(), o.s1.begin(), o.s1.end());
-        widths.insert(widths.end(), o.width.begin(), o.width.end());
-      }
       if (!row.edge) {
-        if (const std::optional<double> least = least_margin(pooled, widths, row.spacing_s, h)) {
+        const int kind = which == &PerKind::ground ? kGroundRows : kTopRows;
+        if (const std::optional<double> least = wall_least_of(kind, row.spacing_s)) {
           row.margin_s0 = row.margin_s1 = *least;
           row.margin_bound = true;
         }
@@ -586,7 +685,7 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     throw std::invalid_argument("facade lattice: the regions do not belong to this shell");
   const double h = shell.voxel_size;
   const Vector3d up = (to_example.transpose() * m.up).normalized();
-  const Vector3d ref_s = reference_s(regions, up);
+  const Vector3d ref_s = target_reference_s(regions, up, m, to_example);
   double base = std::numeric_limits<double>::infinity();
   for (int v = 0; v < shell.centers.rows(); ++v)
     base = std::min(base, shell.closest_point.row(v).dot(up));
@@ -623,7 +722,9 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     const FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
     if (!L.lit) continue;
     const RegionFrame f = region_frame(shell, lookup, reg, up, ref_s);
-    if (std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h) < 0.25 * L.min_lit_area) continue;
+    if (std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h) < 0.25 * L.min_lit_area &&
+        (f.s1 - f.s0 < 0.25 * L.min_lit_s || f.t1 - f.t0 < 0.25 * L.min_lit_t))
+      continue;
     const bool wall = key < kRoofKey;
     // The surface a light needs around it: kEdgeReach x h, but no more than half the example's
     // smallest margin (a coarse grid's corner windows lie about a voxel from the edges).
@@ -686,16 +787,58 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
       points.push_back(best_at);
     };
     // Columns of one row: centred at the spacing, or one at each edge's margin.
-    auto columns = [&](double spacing, double m0, double m1, bool edge, bool bound) {
+    // A wall's run at height t: the s extent of its voxels' closest points near t, taken out to
+    // the box's edges where it comes within 1.5 h of them; so a row on a gable end, a shed's side
+    // or a hipped end is centred (and its edge columns put) on the wall as wide as it is there,
+    // not on its box.  A row of windows or doors (rows of some height) takes the narrower of the
+    // runs about h above and h below t (closest points within h / 2 of t +- h); a top row
+    // (roof-edge lights: points) the run within h of t.
+    // Roofs and undersides take their box.
+    std::vector<Eigen::Vector2d> st_points;
+    if (wall) {
+      st_points.reserve(reg.voxels.size());
+      for (int v : reg.voxels) {
+        const Vector3d d = shell.closest_point.row(v).transpose() - f.origin;
+        st_points.emplace_back(d.dot(f.s), d.dot(f.t));
+      }
+    }
+    auto run_at = [&](double t, bool point) {
+      std::pair<double, double> run(f.s0, f.s1);
+      if (!wall) return run;
+      constexpr double kInf = std::numeric_limits<double>::infinity();
+      double lo[2] = {kInf, kInf}, hi[2] = {-kInf, -kInf};  // below t, above t
+      for (const Eigen::Vector2d& q : st_points) {
+        const double dt = q.y() - t;
+        if (point ? std::abs(dt) > h : std::abs(std::abs(dt) - h) > 0.5 * h) continue;
+        for (int b = 0; b < 2; ++b)
+          if (point || (b == 0) == (dt < 0.0)) {
+            lo[b] = std::min(lo[b], q.x());
+            hi[b] = std::max(hi[b], q.x());
+          }
+      }
+      double a = kInf, z = -kInf;
+      for (int b = 0; b < 2; ++b)
+        if (lo[b] <= hi[b]) {
+          a = a == kInf ? lo[b] : std::max(a, lo[b]);
+          z = z == -kInf ? hi[b] : std::min(z, hi[b]);
+        }
+      if (!(a <= z)) return run;
+      if (a - f.s0 >= 1.5 * h) run.first = a;
+      if (f.s1 - z >= 1.5 * h) run.second = z;
+      return run;
+    };
+    auto columns = [&](double t, bool point, double spacing, double m0, double m1, bool edge,
+                       bool bound) {
+      const auto [s0, s1] = run_at(t, point);
       if (!edge)
-        return lattice_line(f.s0, f.s1, spacing, m0, m1, true, (bound ? 0.5 : 1.0) * h, !bound);
+        return lattice_line(s0, s1, spacing, m0, m1, true, (bound ? 0.5 : 1.0) * h, !bound);
       std::vector<double> c;
-      if (f.s1 - f.s0 - m0 - m1 >= h) c = {f.s0 + m0, f.s1 - m1};
+      if (s1 - s0 - m0 - m1 >= h) c = {s0 + m0, s1 - m1};
       return c;
     };
     auto lay_row = [&](double t, const FacadeRow& row, bool ledge_test) {
-      const std::vector<double> cols =
-          columns(row.spacing_s, row.margin_s0, row.margin_s1, row.edge, row.margin_bound);
+      const std::vector<double> cols = columns(t, !ledge_test, row.spacing_s, row.margin_s0,
+                                               row.margin_s1, row.edge, row.margin_bound);
       const int offset = (static_cast<int>(cols.size()) - row.slots_s) / 2;
       for (std::size_t i = 0; i < cols.size(); ++i) {
         const int ie = ((static_cast<int>(i) - offset) % row.slots_s + row.slots_s) % row.slots_s;
@@ -722,7 +865,7 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     if (wall) {
       // Regular rows from the building's base, kept inside the region between its margins.
       const double lo = (base + L.margin_t0 - height0) / k_up;
-      const double bottom = f.t0 + std::min(L.margin_t0, 0.5 * L.spacing_t) - 1.0 * h;
+      const double bottom = f.t0 + std::min(L.margin_t0, 0.1 * L.spacing_t) - 1.0 * h;
       const double top = f.t1 - L.margin_t1 + 1.0 * h;
       const double step = L.spacing_t > 0 ? L.spacing_t / k_up : 0.0;
       for (int j = 0;; ++j) {
@@ -734,11 +877,11 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     } else {
       rows = lattice_line(f.t0, f.t1, L.spacing_t, L.margin_t0, L.margin_t1, true, 1.0 * h);
     }
-    const std::vector<double> cols =
-        columns(L.spacing_s, L.margin_s0, L.margin_s1, L.edge, L.margin_bound);
-    const int offset = (static_cast<int>(cols.size()) - L.slots_s) / 2;
     for (std::size_t j = 0; j < rows.size(); ++j) {
       if (rows[j] < f.t0 - 1e8) continue;  // a floor below this region (a setback's upper walls)
+      const std::vector<double> cols =
+          columns(rows[j], false, L.spacing_s, L.margin_s0, L.margin_s1, L.edge, L.margin_bound);
+      const int offset = (static_cast<int>(cols.size()) - L.slots_s) / 2;
       for (std::size_t i = 0; i < cols.size(); ++i) {
         const int ie = ((static_cast<int>(i) - offset) % L.slots_s + L.slots_s) % L.slots_s;
         const int jj = static_cast<int>(j);
