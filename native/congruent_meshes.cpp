@@ -17,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include "detail/cancel_flag.h"
 #include "detail/refine_surface_query.h"
 
 namespace light_transfer {
@@ -191,8 +192,12 @@ std::vector<Congruence> find_congruent_meshes(const std::vector<const TriangleMe
   std::vector<Shape> shapes(meshes.size());
   // Representatives by combinatorial key, in order of first appearance.
   std::unordered_map<std::uint64_t, std::vector<int>> representatives;
-  report_progress(progress, 0.0, kStage);
+  // Polled before each mesh and each fit (on a 2M-face mesh each takes tens of milliseconds),
+  // not every 64 meshes: a few huge targets were one silence.
+  detail::CancelFlag cancel(progress, kStage);
+  cancel.check(0.0);
   for (std::size_t i = 0; i < meshes.size(); ++i) {
+    cancel.tick(static_cast<double>(i) / meshes.size());
     const TriangleMesh& mesh = *meshes[i];
     shapes[i] = describe(mesh);
     result[i].representative = static_cast<int>(i);
@@ -201,6 +206,7 @@ std::vector<Congruence> find_congruent_meshes(const std::vector<const TriangleMe
       const TriangleMesh& rep = *meshes[static_cast<std::size_t>(r)];
       if (rep.V.rows() != mesh.V.rows() || !invariants_agree(shapes[r], shapes[i])) continue;
       if (!same_faces(rep.F, mesh.F)) continue;
+      cancel.tick(static_cast<double>(i) / meshes.size());
       SimilarityTransform transform;
       bool mirrored = false;
       const double error =
@@ -211,11 +217,8 @@ std::vector<Congruence> find_congruent_meshes(const std::vector<const TriangleMe
       }
     }
     if (result[i].representative == static_cast<int>(i)) candidates.push_back(static_cast<int>(i));
-    if ((i + 1) % 64 == 0) {
-      report_progress(progress, static_cast<double>(i + 1) / meshes.size(), kStage);
-    }
   }
-  report_progress(progress, 1.0, kStage);
+  cancel.check(1.0);
   return result;
 }
 

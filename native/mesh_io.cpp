@@ -3,6 +3,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/IO/polygon_soup_io.h>
 
+#include <atomic>
 #include <cctype>
 #include <cstddef>
 #include <filesystem>
@@ -11,8 +12,11 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "detail/abandonable_call.h"
+#include "detail/cancel_flag.h"
 #include "detail/off_bounds.h"
 #include "detail/ply_bounds.h"
 
@@ -31,17 +35,40 @@ struct CountPastFileSize : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Thrown inside a reading whose caller was cancelled and has returned (nobody catches it but
+/// the abandoned call's thread, which drops it).
+struct ReadingAbandoned {};
+
 /// The file size behind the reading on this thread, in bytes (0 = no reading).
 thread_local std::uintmax_t reading_file_size = 0;
+/// Set once the caller of the reading on this thread has returned on a cancel (null = never).
+thread_local const std::atomic<bool>* reading_abandoned = nullptr;
+
+/// Throws ReadingAbandoned when the reading on this thread was abandoned.
+void stop_if_abandoned() {
+  if (reading_abandoned != nullptr && reading_abandoned->load(std::memory_order_relaxed))
+    throw ReadingAbandoned{};
+}
 
 /// A std::vector whose resize() and reserve() refuse more elements than the file being read has
 /// bytes over `kBytesPerElement`: CGAL's readers size their containers from counts in the file
 /// (OFF: the header's vertex and face counts and each face's vertex count; PLY and OBJ: each
-/// face's), which a broken or hostile file may set to 2^31 for a few bytes of text.
+/// face's), which a broken or hostile file may set to 2^31 for a few bytes of text.  Each of
+/// these and push_back / emplace_back (CGAL's readers grow the soup with them, a point, a
+/// polygon or an index at a time) stop an abandoned reading (stop_if_abandoned).
 template <class T, std::uintmax_t kBytesPerElement>
 class BoundedVector : public std::vector<T> {
  public:
   using std::vector<T>::vector;
+  void push_back(const T& value) {
+    stop_if_abandoned();
+    std::vector<T>::push_back(value);
+  }
+  template <class... Args>
+  T& emplace_back(Args&&... args) {
+    stop_if_abandoned();
+    return std::vector<T>::emplace_back(std::forward<Args>(args)...);
+  }
   void resize(std::size_t n) {
     check(n);
     std::vector<T>::resize(n);
@@ -57,6 +84,7 @@ class BoundedVector : public std::vector<T> {
 
  private:
   static void check(std::size_t n) {
+    stop_if_abandoned();
     if (reading_file_size > 0 && n > reading_file_size / kBytesPerElement)
       throw CountPastFileSize("the file declares " + std::to_string(n) +
                               " elements, more than its " + std::to_string(reading_file_size) +
@@ -70,10 +98,16 @@ using FilePoints = BoundedVector<Point, 3>;
 using FilePolygon = BoundedVector<std::size_t, 1>;
 using FilePolygons = BoundedVector<FilePolygon, 2>;
 
-/// Sets reading_file_size for the lifetime of a reading.
+/// Sets reading_file_size and reading_abandoned for the lifetime of a reading.
 struct ReadingFileSize {
-  explicit ReadingFileSize(std::uintmax_t size) { reading_file_size = size; }
-  ~ReadingFileSize() { reading_file_size = 0; }
+  ReadingFileSize(std::uintmax_t size, const std::atomic<bool>& abandoned) {
+    reading_file_size = size;
+    reading_abandoned = &abandoned;
+  }
+  ~ReadingFileSize() {
+    reading_file_size = 0;
+    reading_abandoned = nullptr;
+  }
   ReadingFileSize(const ReadingFileSize&) = delete;
   ReadingFileSize& operator=(const ReadingFileSize&) = delete;
 };
@@ -94,7 +128,7 @@ std::string obj_refusal(const std::string& path) {
   std::string line;
   std::uintmax_t number = 0, vertices = 0, faces = 0;
   while (std::getline(in, line)) {
-    ++number;
+    if (++number % 4096 == 0) stop_if_abandoned();
     std::size_t i = line.find_first_not_of(" \t");
     if (i == std::string::npos || i + 1 >= line.size()) continue;
     const char tag = line[i], next = line[i + 1];
@@ -125,6 +159,7 @@ std::string obj_without_faces(const std::string& path) {
   enum { kLineStart, kAfterF, kAfterV, kInLine } state = kLineStart;
   std::uintmax_t vertices = 0;
   while (in) {
+    stop_if_abandoned();
     in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
     const std::streamsize got = in.gcount();
     for (std::streamsize i = 0; i < got; ++i) {
@@ -144,17 +179,11 @@ std::string obj_without_faces(const std::string& path) {
   return std::to_string(vertices) + " 'v' lines and no 'f' line: a point cloud, not a mesh";
 }
 
-}  // namespace
-
-MeshFile read_mesh_file(const std::string& path) {
-  std::error_code error;
-  if (!std::filesystem::exists(path, error)) fail(path, "no such file");
-  if (!std::filesystem::is_regular_file(path, error)) fail(path, "not a regular file");
-  if (!std::ifstream(path).good()) fail(path, "cannot open");
-
-  const std::uintmax_t size = std::filesystem::file_size(path, error);
-  if (error) fail(path, "cannot open");
-  if (size == 0) fail(path, "the file is empty");
+/// The reading of a regular, non-empty file of `size` bytes, on the thread that runs it;
+/// `abandoned` stops it (ReadingAbandoned) once its caller has gone.
+MeshFile read_file(const std::string& path, std::uintmax_t size,
+                   const std::atomic<bool>& abandoned) {
+  const ReadingFileSize bound(size, abandoned);
   // CGAL 5.5's OFF and PLY readers crash, read out of bounds, convert with undefined behaviour
   // or allocate from a count before reading on some broken files: refused first.
   const std::string extension = cgal_extension(path);
@@ -171,8 +200,9 @@ MeshFile read_mesh_file(const std::string& path) {
   FilePolygons polygons;
   bool ok = false;
   try {
-    const ReadingFileSize bound(size);
     ok = CGAL::IO::read_polygon_soup(path, points, polygons, CGAL::parameters::verbose(false));
+  } catch (const ReadingAbandoned&) {
+    throw;
   } catch (const CountPastFileSize& e) {
     fail(path, std::string("cannot read (") + e.what() + ")");
   } catch (const std::bad_alloc&) {
@@ -187,6 +217,7 @@ MeshFile read_mesh_file(const std::string& path) {
   if (!ok) fail(path, "cannot read (unknown format or broken file)");
   if (points.empty() || polygons.empty()) fail(path, "no vertices or no faces");
 
+  stop_if_abandoned();
   std::size_t triangle_count = 0;
   for (const auto& polygon : polygons) {
     for (std::size_t index : polygon) {
@@ -221,6 +252,29 @@ MeshFile read_mesh_file(const std::string& path) {
       file.face_to_polygon(t) = static_cast<int>(p);
     }
   }
+  return file;
+}
+
+}  // namespace
+
+MeshFile read_mesh_file(const std::string& path, const ProgressCallback& progress) {
+  std::error_code error;
+  if (!std::filesystem::exists(path, error)) fail(path, "no such file");
+  if (!std::filesystem::is_regular_file(path, error)) fail(path, "not a regular file");
+  if (!std::ifstream(path).good()) fail(path, "cannot open");
+
+  const std::uintmax_t size = std::filesystem::file_size(path, error);
+  if (error) fail(path, "cannot open");
+  if (size == 0) fail(path, "the file is empty");
+  // The guards' scans and CGAL's reader have no hook: with a callback they run as an abandonable
+  // call (a 1 GB file took its reader's whole time to notice a cancel).
+  detail::CancelFlag cancel(progress, "reading mesh file");
+  cancel.check(0.0);
+  MeshFile file =
+      detail::abandonable_call(cancel, 0.0, [path, size](const std::atomic<bool>& abandoned) {
+        return read_file(path, size, abandoned);
+      });
+  cancel.check(1.0);
   return file;
 }
 

@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "progress.h"
 #include "types.h"
 
 namespace light_transfer {
@@ -20,9 +21,15 @@ struct MeshFile {
 /// Reads a mesh file as a polygon soup with CGAL::IO::read_polygon_soup; the format is chosen
 /// by the file extension (.obj, .off, .ply, .stl, .ts, .vtp, ...).
 /// @param[in] path  file path.
+/// @param[in] progress  called as progress(fraction, "reading mesh file") at least every 0.05 s
+///            while the file is read (the fraction stays 0 until the end: CGAL's readers do not
+///            say how far they are); may be empty.  With a callback the reading runs as an
+///            abandonable call (detail/abandonable_call.h): a cancel returns within one poll,
+///            and the abandoned reading stops at its next point, polygon or index.
 /// @return the triangulated soup and the map from triangles to file polygons.
 /// @throws std::invalid_argument "mesh file: ..." naming the path when the file is missing,
-///         unreadable, of an unknown format, empty, or refers to vertices it does not have.
-MeshFile read_mesh_file(const std::string& path);
+///         unreadable, of an unknown format, empty, or refers to vertices it does not have;
+///         Cancelled when progress returns false.
+MeshFile read_mesh_file(const std::string& path, const ProgressCallback& progress = {});
 
 }  // namespace light_transfer

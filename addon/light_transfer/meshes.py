@@ -39,17 +39,19 @@ class Intake:
     flipped_components: int
 
 
-def read_mesh_file(path) -> MeshFile:
+def read_mesh_file(path, progress=None) -> MeshFile:
     """Reads OBJ, OFF, PLY, STL (any format CGAL::IO::read_polygon_soup reads).
-    Raises ValueError naming the path when the file is missing or unreadable."""
-    V, F, face_to_input, polygon_count = native().read_mesh_file(os.fspath(path))
+    Raises ValueError naming the path when the file is missing or unreadable.  progress
+    (fraction, stage) is called at least every 0.05 s while the file is read; returning False
+    raises Cancelled (within a poll, whatever the file's size)."""
+    V, F, face_to_input, polygon_count = native().read_mesh_file(os.fspath(path), progress)
     return MeshFile(V, F, face_to_input, int(polygon_count))
 
 
-def read_mesh(path):
+def read_mesh(path, progress=None):
     """Returns (V float64 (n, 3), F int32 (m, 3), face_to_input int32 (m,)): the file's
     polygons fan-triangulated, face_to_input[i] = the file polygon of triangle i."""
-    mesh = read_mesh_file(path)
+    mesh = read_mesh_file(path, progress)
     return mesh.V, mesh.F, mesh.face_to_input
 
 

@@ -12,6 +12,7 @@
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <type_traits>
 #include <utility>
 
 #include "detail/cancel_flag.h"
@@ -32,26 +33,42 @@ inline std::atomic<int>& abandoned_calls() {
 /// or by shared_ptr, never by reference to the caller's stack) and must not call the callback.
 /// The CPU it still spends is that of one call of the library (seconds at most; each caller
 /// says which call).  An exception thrown by `work` is rethrown by the caller.
+/// `work` may instead take a `const std::atomic<bool>& abandoned`, set once its caller has
+/// returned: a call that can look at it now and then (a reader's container growing) stops early
+/// and frees its memory sooner.  It stays false while the caller waits.
 /// @tparam Work  a callable returning a default-constructible, movable value.
 template <class Work>
-auto abandonable_call(CancelFlag& cancel, double fraction, Work work) -> decltype(work()) {
-  using Result = decltype(work());
-  if (!cancel.can_cancel()) return work();
+auto abandonable_call(CancelFlag& cancel, double fraction, Work work) {
+  constexpr bool kTakesFlag = std::is_invocable_v<Work&, const std::atomic<bool>&>;
+  auto run = [](Work& w, const std::atomic<bool>& abandoned) {
+    if constexpr (kTakesFlag) {
+      return w(abandoned);
+    } else {
+      (void)abandoned;
+      return w();
+    }
+  };
+  using Result = decltype(run(work, std::declval<const std::atomic<bool>&>()));
+  if (!cancel.can_cancel()) {
+    const std::atomic<bool> never{false};
+    return run(work, never);
+  }
   cancel.throw_if_cancelled();
   struct Shared {
     std::mutex mutex;
     std::condition_variable done_cv;
     bool done = false;
     bool abandoned = false;
+    std::atomic<bool> abandoned_flag{false};  // `abandoned`, for the work to read without the lock
     std::optional<Result> result;
     std::exception_ptr error;
   };
   auto shared = std::make_shared<Shared>();
-  std::thread([shared, work = std::move(work)]() mutable {
+  std::thread([shared, run, work = std::move(work)]() mutable {
     std::optional<Result> result;
     std::exception_ptr error;
     try {
-      result.emplace(work());
+      result.emplace(run(work, shared->abandoned_flag));
     } catch (...) {
       error = std::current_exception();
     }
@@ -72,6 +89,7 @@ auto abandonable_call(CancelFlag& cancel, double fraction, Work work) -> decltyp
       lock.lock();
       if (!shared->done) {
         shared->abandoned = true;
+        shared->abandoned_flag.store(true, std::memory_order_relaxed);
         abandoned_calls().fetch_add(1);
       }
       throw;

@@ -15,19 +15,21 @@ namespace light_transfer::python {
 void bind_mesh(py::module_& m) {
   m.def(
       "read_mesh_file",
-      [](const std::string& path) {
+      [](const std::string& path, const py::object& progress) {
+        const ProgressCallback callback = wrap_progress(progress);
         MeshFile file;
         {
           py::gil_scoped_release release;
-          file = read_mesh_file(path);
+          file = read_mesh_file(path, callback);
         }
         return py::make_tuple(file.mesh.V, file.mesh.F, file.face_to_polygon, file.polygon_count);
       },
-      py::arg("path"),
+      py::arg("path"), py::arg("progress") = py::none(),
       "Reads a mesh file (OBJ, OFF, PLY, STL, ...) with CGAL::IO::read_polygon_soup and\n"
       "fan-triangulates its polygons.  Returns (V float64 (n, 3), F int32 (m, 3),\n"
       "face_to_polygon int32 (m,), polygon_count).  Raises ValueError naming the path when the\n"
-      "file is missing or unreadable.");
+      "file is missing or unreadable.  progress(fraction, 'reading mesh file') is called at\n"
+      "least every 0.05 s while the file is read; returning False raises Cancelled.");
 
   m.def(
       "intake_mesh",

@@ -196,8 +196,13 @@ void bind_transfer(py::module_& m) {
 
   m.def(
       "classify_layout",
-      [](const MatrixX3d& lights) {
-        const LayoutClassification c = classify_layout(lights);
+      [](const MatrixX3d& lights, const py::object& progress) {
+        const ProgressCallback callback = wrap_progress(progress);
+        LayoutClassification c;
+        {
+          py::gil_scoped_release release;
+          c = classify_layout(lights, {}, callback);
+        }
         py::dict d;
         d["method"] = layout_method_name(c.method);
         d["chain_share"] = c.chain_share;
@@ -208,9 +213,11 @@ void bind_transfer(py::module_& m) {
         d["median_spacing"] = c.median_spacing;
         return d;
       },
-      py::arg("lights"),
+      py::arg("lights"), py::arg("progress") = py::none(),
       "Auto layout method of an example part's lights: dict with method ('mst' | 'synthesis') "
-      "and the figures it was chosen from.");
+      "and the figures it was chosen from.  progress(fraction, stage) is called as \"classifying "
+      "light layouts\" past 8,192 lights (at least every 0.05 s); returning False raises "
+      "Cancelled.");
 
   // The flat names of TransferOptions over the composed stage structs (one source of truth).
   py::class_<TransferParameters> tp(m, "TransferParameters",

@@ -5,9 +5,16 @@
 // cancel at the first progress call inside the step that had no check before and count the
 // callback's calls after the stop (none may come) and the work done.
 #include <gtest/gtest.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 #include <random>
 #include <stdexcept>
@@ -15,16 +22,24 @@
 #include <thread>
 #include <vector>
 
+#include "congruent_meshes.h"
 #include "detail/abandonable_call.h"
 #include "detail/cancel_flag.h"
 #include "layout_classifier.h"
 #include "mesh_intake.h"
+#include "mesh_io.h"
 #include "progress.h"
 #include "sdf_segmentation.h"
 #include "test_meshes.h"
 
 namespace light_transfer {
 namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 /// Waits (yielding) until no abandoned call is left running; false if one still runs after
 /// `spins` yields (a call that never ends).
@@ -176,6 +191,117 @@ TEST(CancellationCalls, LayoutClassifierOfManyLightsReportsAndStops) {
   });
   EXPECT_EQ(calls, 0);
   EXPECT_TRUE(wait_for_abandoned_calls());
+}
+
+TEST(CancellationCalls, CongruentMeshesPollsBeforeEachMeshAndEachFit) {
+  // Two copies: one fit.  The callback sleeps a poll interval each call, so that every poll
+  // reaches it; it says stop at its first call past mesh 0.  Before, the only calls were at 0
+  // and at the end (every 64 meshes): a few huge targets were one silence.
+  const TriangleMesh a = test::uv_sphere(24, [](double, double) { return 1.0; });
+  TriangleMesh b = a;
+  b.V = (2.0 * a.V).rowwise() + Eigen::RowVector3d(5.0, 0.0, 0.0);
+  const std::vector<TriangleMesh> meshes{a, b};
+  ASSERT_EQ(find_congruent_meshes(meshes)[1].representative, 0);  // the fit is reached
+  double stopped_at = -1.0;
+  int after_stop = 0;
+  const ProgressCallback stop_past_the_first = [&](double f, const std::string&) {
+    if (stopped_at >= 0.0) {
+      ++after_stop;
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::duration<double>(detail::kPollInterval));
+    if (f > 0.0) stopped_at = f;
+    return stopped_at < 0.0;
+  };
+  EXPECT_THROW(find_congruent_meshes(meshes, {}, stop_past_the_first), Cancelled);
+  EXPECT_DOUBLE_EQ(stopped_at, 0.5);  // before mesh 1 and its fit, not at the end
+  EXPECT_EQ(after_stop, 0);
+}
+
+/// An OBJ grid of n x n vertices, 2 (n - 1)^2 triangles, in the temp folder.
+std::string grid_obj(const std::string& name, int n) {
+  const auto path = std::filesystem::temp_directory_path() / ("light_transfer_test_" + name);
+  std::ofstream out(path);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) out << "v " << i << ' ' << j << ' ' << (i * j) % 7 << '\n';
+  for (int i = 0; i + 1 < n; ++i)
+    for (int j = 0; j + 1 < n; ++j) {
+      const int v = i * n + j + 1;
+      out << "f " << v << ' ' << v + n << ' ' << v + 1 << "\nf " << v + 1 << ' ' << v + n << ' '
+          << v + n + 1 << '\n';
+    }
+  return path.string();
+}
+
+TEST(CancellationCalls, ReadingAMeshFileStopsWhileCgalReads) {
+  // CGAL's readers have no hook: the reading runs as an abandonable call, and the abandoned
+  // reading stops at its next point, polygon or index.  A 7 MB OBJ (178k triangles) takes CGAL
+  // about 0.2 s idle; the callback says stop at its second call (the first poll, 0.05 s into the
+  // reading).
+  const std::string path = grid_obj("cancel_grid.obj", 300);
+  ASSERT_TRUE(wait_for_abandoned_calls());
+  Clock::time_point start = Clock::now();
+  const MeshFile whole = read_mesh_file(path);
+  const double full = seconds_since(start);
+  ASSERT_EQ(whole.mesh.F.rows(), 2 * 299 * 299);
+  int calls = 0, after_stop = 0;
+  Clock::time_point stopped;
+  const ProgressCallback stop_at_second = [&](double f, const std::string& stage) {
+    EXPECT_EQ(stage, "reading mesh file");
+    EXPECT_EQ(f, 0.0);
+    if (++calls > 2) ++after_stop;
+    if (calls == 2) stopped = Clock::now();
+    return calls < 2;
+  };
+  start = Clock::now();
+  EXPECT_THROW(read_mesh_file(path, stop_at_second), Cancelled);
+  const double latency = seconds_since(stopped);
+  EXPECT_EQ(calls, 2);
+  EXPECT_EQ(after_stop, 0);
+  EXPECT_TRUE(wait_for_abandoned_calls());
+  const double tail = seconds_since(stopped);  // until the abandoned reading had stopped
+  std::printf("[ cancel ] read %.3f s whole; cancel returned in %.4f s, reading gone in %.4f s\n",
+              full, latency, tail);
+  EXPECT_LE(latency, 0.5);  // one 10 ms poll; a loaded machine may add much
+  // The abandoned reading stopped early (at its next element), not at the end of the file.
+  if (full > 0.1) EXPECT_LT(tail, 0.5 * full);
+  // Nothing was left behind: the same mesh again, with a callback that never stops.
+  const MeshFile again = read_mesh_file(path, [](double, const std::string&) { return true; });
+  EXPECT_EQ(again.mesh.F, whole.mesh.F);
+  EXPECT_EQ(again.mesh.V, whole.mesh.V);
+  std::filesystem::remove(path);
+}
+
+TEST(CancellationCallsDeathTest, ProcessExitsCleanlyWhileAnAbandonedCallRunsInsideTbb) {
+  // A cancelled call's thread goes on after its caller returned; the process may end meanwhile
+  // (a CLI's Ctrl-C, Blender quitting).  Here the abandoned work spins in a TBB parallel_for for
+  // up to 20 s: exit(0) must end the process with code 0 at once (no abort from a joinable
+  // thread, no crash in TBB's or the C++ runtime's teardown, no wait for the work).
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  const Clock::time_point start = Clock::now();
+  EXPECT_EXIT(
+      {
+        int calls = 0;
+        const ProgressCallback stop = [&](double, const std::string&) { return ++calls < 3; };
+        detail::CancelFlag cancel(stop, "test");
+        try {
+          detail::abandonable_call(cancel, 0.0, [](const std::atomic<bool>&) {
+            const Clock::time_point end = Clock::now() + std::chrono::seconds(20);
+            std::atomic<long> spins{0};
+            while (Clock::now() < end)
+              tbb::parallel_for(tbb::blocked_range<int>(0, 64),
+                                [&](const tbb::blocked_range<int>&) {
+                                  spins.fetch_add(1, std::memory_order_relaxed);
+                                });
+            return spins.load();
+          });
+        } catch (const Cancelled&) {
+          std::exit(detail::abandoned_calls().load() == 1 ? 0 : 3);
+        }
+        std::exit(4);
+      },
+      ::testing::ExitedWithCode(0), "");
+  EXPECT_LT(seconds_since(start), 10.0);  // not the 20 s of the abandoned work
 }
 
 }  // namespace

@@ -280,3 +280,82 @@ def test_placed_per_part_budget_is_a_clear_value_error(native):
     with pytest.raises(ValueError, match="more than kMaxPlacedPerPart = 1000000 lights"):
         placed_on(1e5)
     assert time.perf_counter() - start < 5.0
+
+
+def _stop_at_call(k, seen):
+    """A callback that records (fraction, stage) and says stop at its k-th call."""
+
+    def progress(fraction, stage):
+        seen.append((fraction, stage))
+        return len(seen) < k
+
+    return progress
+
+
+def test_classify_layout_binding_takes_a_progress_callback(native):
+    """classify_layout reports "classifying light layouts" past 8,192 lights and stops on False
+    (the native binding had no callback); the figures do not depend on the callback."""
+    lights = np.random.default_rng(4).random((20_000, 3)) * [1.0, 1.0, 0.0]
+    quiet = native.classify_layout(lights)
+    seen = []
+    heard = native.classify_layout(lights, progress=lambda f, s: seen.append((f, s)))
+    assert heard == quiet
+    assert seen and {s for _, s in seen} == {"classifying light layouts"}
+    for k in (1, 2):  # at the start, and at the first poll inside the Delaunay MST or later
+        stopped = []
+        with pytest.raises(api.Cancelled):
+            native.classify_layout(lights, progress=_stop_at_call(k, stopped))
+        assert len(stopped) == k
+    with pytest.raises(ValueError, match="progress"):
+        native.classify_layout(lights, progress=3)
+
+
+def test_read_mesh_file_takes_a_progress_callback(native, tmp_path):
+    """Reading a mesh file reports "reading mesh file" and stops on False (CGAL's readers have no
+    hook: tests/cpp/test_cancellation_calls.cpp cancels one while it reads)."""
+    from light_transfer import meshes
+
+    path = tmp_path / "box.obj"
+    V, F = box((0, 0, 0), (1, 2, 3))
+    path.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in V)
+                    + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in F))
+    seen = []
+    read = meshes.read_mesh_file(path, progress=lambda f, s: seen.append((f, s)))
+    assert np.array_equal(read.F, meshes.read_mesh_file(path).F)
+    assert seen[0] == (0.0, "reading mesh file") and seen[-1] == (1.0, "reading mesh file")
+    stopped = []
+    with pytest.raises(api.Cancelled):
+        meshes.read_mesh(path, progress=_stop_at_call(1, stopped))
+    assert stopped == [(0.0, "reading mesh file")]
+
+
+def test_process_exits_cleanly_after_abandoning_calls():
+    """A cancel leaves the library call (here CGAL's Delaunay MST of 400k lights) running on its
+    own thread; the interpreter may exit meanwhile (a CLI's Ctrl-C): exit code 0, no abort, no
+    wait for the call."""
+    script = textwrap.dedent("""
+        import sys, time
+        import numpy as np
+        from light_transfer import api
+        from light_transfer._native_loader import native
+        n = native()
+        lights = np.random.default_rng(1).random((400_000, 3))
+        calls = []
+        try:
+            n.classify_layout(lights, progress=lambda f, s: calls.append(f) or len(calls) < 2)
+        except api.Cancelled:
+            print("cancelled", time.perf_counter(), flush=True)
+            sys.exit(0)
+        sys.exit(5)
+    """)
+    start = time.perf_counter()
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         cwd=ROOT, env={"PYTHONPATH": f"{ROOT / 'addon'}"}, timeout=120)
+    ended = time.perf_counter()
+    assert out.returncode == 0, (out.returncode, out.stderr)
+    assert out.stdout.startswith("cancelled"), out.stdout
+    assert "terminate" not in out.stderr and "Abort" not in out.stderr, out.stderr
+    # perf_counter is CLOCK_MONOTONIC, shared by both processes: from the cancel to the exit.
+    tail = ended - float(out.stdout.split()[1])
+    assert tail < LATENCY + LOAD_MARGIN, f"the exit waited {tail:.2f} s for the abandoned call"
+    assert ended - start < 60
