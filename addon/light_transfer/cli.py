@@ -71,6 +71,9 @@ def main(argv=None):
     except (UsageError, ValueError, OSError) as error:
         print(f"light_transfer {args._name}: error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Ctrl-C: one line, the shell's code for SIGINT
+        print(f"light_transfer {args._name}: cancelled", file=sys.stderr)
+        return 130
 
 
 def _command_module(name):

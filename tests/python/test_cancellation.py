@@ -359,3 +359,29 @@ def test_process_exits_cleanly_after_abandoning_calls():
     tail = ended - float(out.stdout.split()[1])
     assert tail < LATENCY + LOAD_MARGIN, f"the exit waited {tail:.2f} s for the abandoned call"
     assert ended - start < 60
+
+
+def test_ctrl_c_stops_the_command_line_while_cgal_reads_a_large_file(tmp_path):
+    """The command line's cancel is Ctrl-C: while CGAL reads a 100 MB OBJ (several seconds) the
+    reading now polls a callback on the main thread, so SIGINT ends the process within a second
+    with one line and code 130 (before, the reading went on to its end)."""
+    import signal
+
+    big = tmp_path / "big.obj"
+    big.write_bytes(b"v 0.123456 0.654321 0.111111\n" * 3_400_000 + b"f 1 2 3\n")
+    other = tmp_path / "t.obj"
+    other.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    child = subprocess.Popen(
+        [sys.executable, "-m", "light_transfer", "transfer", "--example", str(big),
+         "--lights", str(tmp_path / "none.json"), "--target", str(other),
+         "--out", str(tmp_path / "out.json")],
+        cwd=ROOT, env={"PYTHONPATH": f"{ROOT / 'addon'}"}, stderr=subprocess.PIPE, text=True)
+    time.sleep(2.0)  # imports done, CGAL well into the file (it needs 4-5 s idle)
+    assert child.poll() is None, child.stderr.read()
+    child.send_signal(signal.SIGINT)
+    start = time.perf_counter()
+    _, err = child.communicate(timeout=120)
+    latency = time.perf_counter() - start
+    assert child.returncode == 130, (child.returncode, err)
+    assert err.strip().splitlines()[-1] == "light_transfer transfer: cancelled", err
+    assert latency < LATENCY + LOAD_MARGIN, f"Ctrl-C took {latency:.2f} s"

@@ -175,12 +175,18 @@ def _must_exist(path, option):
         raise OSError(f"{option} {path}: no such file")
 
 
+def _interruptible(fraction, stage):
+    """Goes on.  CGAL reads the file on a thread of its own while this main thread runs the
+    callback at every poll (0.05 s), so that Ctrl-C's KeyboardInterrupt is raised at once."""
+    return True
+
+
 def _read_mesh(path, option):
     from ..meshes import read_mesh
 
     _must_exist(path, option)
     try:
-        vertices, faces, _ = read_mesh(path)
+        vertices, faces, _ = read_mesh(path, progress=_interruptible)
     except ValueError as error:
         raise ValueError(f"{option} {path}: " + " ".join(str(error).split())) from None
     return Mesh(vertices, faces, name=os.path.basename(path))
