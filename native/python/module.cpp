@@ -20,4 +20,6 @@ PYBIND11_MODULE(_native, m) {
   light_transfer::python::bind_congruent(m);
   light_transfer::python::bind_ranges(m);
   light_transfer::python::check_argument_types(m);  // after every binding
+  py::module_::import("atexit").attr("register")(
+      py::cpp_function(&light_transfer::python::stop_native_calls_at_exit));
 }

@@ -385,3 +385,68 @@ def test_ctrl_c_stops_the_command_line_while_cgal_reads_a_large_file(tmp_path):
     assert child.returncode == 130, (child.returncode, err)
     assert err.strip().splitlines()[-1] == "light_transfer transfer: cancelled", err
     assert latency < LATENCY + LOAD_MARGIN, f"Ctrl-C took {latency:.2f} s"
+
+
+def test_ctrl_c_stops_the_command_line_in_the_core(tmp_path):
+    """Ctrl-C during the core's run (the SDF of a 51k-face target, many seconds): the command
+    line runs the core on a worker thread and waits on the main thread, where Python raises the
+    KeyboardInterrupt; the callback then says stop (before, nothing was passed and the run went
+    on to its end)."""
+    import signal
+
+    V, F = uv_sphere(160)
+    target = tmp_path / "ball.obj"
+    target.write_text("".join(f"v {x:.6f} {y:.6f} {z:.6f}\n" for x, y, z in V)
+                      + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in F))
+    example = tmp_path / "cube.obj"
+    BV, BF = box((0, 0, 0), (1, 1, 1))
+    example.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in BV)
+                       + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in BF))
+    lights = tmp_path / "lights.json"
+    lights.write_text('{"lights": [{"position": [0.5, 0.5, 1.1]}]}')
+    child = subprocess.Popen(
+        [sys.executable, "-m", "light_transfer", "transfer", "--example", str(example),
+         "--lights", str(lights), "--target", str(target), "--out", str(tmp_path / "o.json")],
+        cwd=ROOT, env={"PYTHONPATH": f"{ROOT / 'addon'}"}, stderr=subprocess.PIPE, text=True)
+    time.sleep(1.5)  # imports and reading done; the SDF rays take several seconds
+    assert child.poll() is None, child.stderr.read()
+    child.send_signal(signal.SIGINT)
+    start = time.perf_counter()
+    _, err = child.communicate(timeout=300)
+    latency = time.perf_counter() - start
+    assert child.returncode == 130, (child.returncode, err)
+    assert err.strip().splitlines()[-1] == "light_transfer transfer: cancelled", err
+    assert latency < LATENCY + LOAD_MARGIN, f"Ctrl-C took {latency:.2f} s"
+
+
+def test_interpreter_exits_cleanly_while_a_daemon_thread_runs_the_core():
+    """A script that ends while a native call with a callback runs on a daemon thread (Blender
+    quitting mid-run): the module's atexit hook makes the callback say stop and waits for the
+    call, so the process exits with code 0 (before, the core's TBB worker was stopped inside the
+    callback's GIL acquisition, or the thread when it took the GIL back: glibc's "exception not
+    rethrown" or std::terminate, code 134)."""
+    script = textwrap.dedent("""
+        import sys, threading, time
+        from shapes import box
+        from light_transfer._native_loader import native
+        from test_cancellation import uv_sphere
+        V, F = uv_sphere(150)
+        started = threading.Event()
+        def run():
+            try:
+                native().segment_sdf(V, F, progress=lambda f, s: started.set() or True)
+            except Exception as error:
+                print(type(error).__name__, flush=True)
+        threading.Thread(target=run, daemon=True).start()
+        started.wait()
+        time.sleep(0.3)
+        print("exiting", time.perf_counter(), flush=True)
+    """)
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT,
+                         env={"PYTHONPATH": f"{ROOT / 'addon'}:{ROOT / 'tests/python'}"},
+                         timeout=120)
+    ended = time.perf_counter()
+    assert out.returncode == 0, (out.returncode, out.stderr[-500:])
+    lines = out.stdout.split()
+    assert lines[0] == "exiting" and lines[-1] == "Cancelled", out.stdout
+    assert ended - float(lines[1]) < LATENCY + LOAD_MARGIN + 1.0  # the import of numpy etc.

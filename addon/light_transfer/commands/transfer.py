@@ -18,6 +18,7 @@ import argparse
 import dataclasses
 import os
 import sys
+import threading
 import time
 
 from .. import distributed, lights_json
@@ -143,7 +144,8 @@ def _run(args, start, client) -> int:
     lights = lights_json.read_lights(args.lights)
     try:
         if client is None:
-            result = transfer(examples, lights, targets, options)
+            result = _until_interrupted(
+                lambda progress: transfer(examples, lights, targets, options, progress))
         else:
             result = distributed.transfer(
                 examples, lights, targets, options, client=client, shards=args.dask_shards
@@ -173,6 +175,38 @@ def _run(args, start, client) -> int:
 def _must_exist(path, option):
     if not os.path.isfile(path):
         raise OSError(f"{option} {path}: no such file")
+
+
+def _until_interrupted(work):
+    """work(progress) on a worker thread while this main thread waits: Python raises Ctrl-C's
+    KeyboardInterrupt only on the main thread, which the core's callback calls seldom or never,
+    so the wait sees it and the callback then says stop (the core obeys within its latency)."""
+    interrupted, done = threading.Event(), threading.Event()
+    box = {}
+
+    def run():
+        try:
+            box["result"] = work(lambda fraction, stage: not interrupted.is_set())
+        except BaseException as error:  # noqa: BLE001 - raised again on the main thread
+            box["error"] = error
+        finally:
+            done.set()
+
+    # Not a daemon, and waited for on an Event: Python 3.11's Thread.join, interrupted by Ctrl-C,
+    # marks the thread stopped while it runs, and the interpreter must not finalize while the
+    # core may still call back (its worker threads would be stopped inside the callback).
+    worker = threading.Thread(target=run, name="light_transfer")
+    worker.start()
+    try:
+        while not done.wait(0.05):
+            pass
+    except KeyboardInterrupt:
+        interrupted.set()
+        done.wait()
+        raise
+    if "error" in box:
+        raise box["error"]
+    return box["result"]
 
 
 def _interruptible(fraction, stage):
