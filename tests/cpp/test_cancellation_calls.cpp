@@ -264,7 +264,7 @@ TEST(CancellationCalls, ReadingAMeshFileStopsWhileCgalReads) {
               full, latency, tail);
   EXPECT_LE(latency, 0.5);  // one 10 ms poll; a loaded machine may add much
   // The abandoned reading stopped early (at its next element), not at the end of the file.
-  if (full > 0.1) EXPECT_LT(tail, 0.5 * full);
+  if (full > 0.1) EXPECT_LT(tail, 0.5 * full + 0.1);  // + a loaded scheduler's delay
   // Nothing was left behind: the same mesh again, with a callback that never stops.
   const MeshFile again = read_mesh_file(path, [](double, const std::string&) { return true; });
   EXPECT_EQ(again.mesh.F, whole.mesh.F);

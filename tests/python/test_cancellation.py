@@ -388,7 +388,7 @@ def test_ctrl_c_stops_the_command_line_while_cgal_reads_a_large_file(tmp_path):
 
 
 def test_ctrl_c_stops_the_command_line_in_the_core(tmp_path):
-    """Ctrl-C during the core's run (the SDF of a 51k-face target, many seconds): the command
+    """Ctrl-C during the core's run (the SDF of a 102k-face target, many seconds): the command
     line runs the core on a worker thread and waits on the main thread, where Python raises the
     KeyboardInterrupt; the callback then says stop (before, nothing was passed and the run went
     on to its end)."""
