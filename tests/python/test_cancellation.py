@@ -3,6 +3,7 @@ random moment stops the native run with light_transfer.Cancelled within a second
 for the shared 2-core machine), and the GIL is released while the core works.  Budgets: a clear
 ValueError before memory runs out, with the peak memory of a subprocess bounded."""
 
+import os
 import subprocess
 import sys
 import textwrap
@@ -361,6 +362,18 @@ def test_process_exits_cleanly_after_abandoning_calls():
     assert ended - start < 60
 
 
+def _wait_for_cpu(child, seconds):
+    """Waits until the child process has used `seconds` of CPU (a point in its work whatever
+    the machine's load) or has ended."""
+    tick = os.sysconf("SC_CLK_TCK")
+    while child.poll() is None:
+        with open(f"/proc/{child.pid}/stat") as stat:
+            fields = stat.read().rsplit(")", 1)[1].split()
+        if (int(fields[11]) + int(fields[12])) / tick >= seconds:
+            return
+        time.sleep(0.02)
+
+
 def test_ctrl_c_stops_the_command_line_while_cgal_reads_a_large_file(tmp_path):
     """The command line's cancel is Ctrl-C: while CGAL reads a 100 MB OBJ (several seconds) the
     reading now polls a callback on the main thread, so SIGINT ends the process within a second
@@ -376,7 +389,7 @@ def test_ctrl_c_stops_the_command_line_while_cgal_reads_a_large_file(tmp_path):
          "--lights", str(tmp_path / "none.json"), "--target", str(other),
          "--out", str(tmp_path / "out.json")],
         cwd=ROOT, env={"PYTHONPATH": f"{ROOT / 'addon'}"}, stderr=subprocess.PIPE, text=True)
-    time.sleep(2.0)  # imports done, CGAL well into the file (it needs 4-5 s idle)
+    _wait_for_cpu(child, 1.5)  # imports done (0.5 CPU-s), CGAL well into the file (5 s)
     assert child.poll() is None, child.stderr.read()
     child.send_signal(signal.SIGINT)
     start = time.perf_counter()
@@ -408,7 +421,7 @@ def test_ctrl_c_stops_the_command_line_in_the_core(tmp_path):
         [sys.executable, "-m", "light_transfer", "transfer", "--example", str(example),
          "--lights", str(lights), "--target", str(target), "--out", str(tmp_path / "o.json")],
         cwd=ROOT, env={"PYTHONPATH": f"{ROOT / 'addon'}"}, stderr=subprocess.PIPE, text=True)
-    time.sleep(1.5)  # imports and reading done; the SDF rays take several seconds
+    _wait_for_cpu(child, 2.0)  # imports and reading done, into the SDF (tens of CPU-s)
     assert child.poll() is None, child.stderr.read()
     child.send_signal(signal.SIGINT)
     start = time.perf_counter()
