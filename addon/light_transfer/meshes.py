@@ -39,9 +39,11 @@ class Intake:
     flipped_components: int
 
 
-def read_mesh_file(path) -> MeshFile:
+def read_mesh_file(path, progress=None) -> MeshFile:
     """Reads OBJ, OFF, PLY, STL (any format CGAL::IO::read_polygon_soup reads).
-    Raises ValueError naming the path when the file is missing or unreadable."""
+    Raises ValueError naming the path when the file is missing or unreadable.  progress
+    (fraction, stage) is called at least every 0.05 s while the file is read; returning False
+    raises Cancelled (within a poll, whatever the file's size)."""
     try:
         path = os.fspath(path)
     except TypeError:
@@ -53,7 +55,7 @@ def read_mesh_file(path) -> MeshFile:
     except UnicodeEncodeError:  # a file name of non-UTF-8 bytes (os.fsdecode's surrogates)
         raise ValueError(f"mesh file: the file name is not UTF-8, which the reader needs; rename "
                          f"the file: {path!r}") from None
-    V, F, face_to_input, polygon_count = native().read_mesh_file(path)
+    V, F, face_to_input, polygon_count = native().read_mesh_file(path, progress)
     # CGAL's OBJ reader drops a face it cannot read ("f 1 2 2147483648", "f 1 2 x", "f 1 2"):
     # a model with a hole, or "the mesh has no faces" for a file that has some.
     read = len(np.unique(face_to_input)) if len(face_to_input) else 0
@@ -64,10 +66,10 @@ def read_mesh_file(path) -> MeshFile:
     return MeshFile(V, F, face_to_input, int(polygon_count))
 
 
-def read_mesh(path):
+def read_mesh(path, progress=None):
     """Returns (V float64 (n, 3), F int32 (m, 3), face_to_input int32 (m,)): the file's
     polygons fan-triangulated, face_to_input[i] = the file polygon of triangle i."""
-    mesh = read_mesh_file(path)
+    mesh = read_mesh_file(path, progress)
     return mesh.V, mesh.F, mesh.face_to_input
 
 

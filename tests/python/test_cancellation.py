@@ -3,6 +3,7 @@ random moment stops the native run with light_transfer.Cancelled within a second
 for the shared 2-core machine), and the GIL is released while the core works.  Budgets: a clear
 ValueError before memory runs out, with the peak memory of a subprocess bounded."""
 
+import os
 import subprocess
 import sys
 import textwrap
@@ -280,3 +281,185 @@ def test_placed_per_part_budget_is_a_clear_value_error(native):
     with pytest.raises(ValueError, match="more than kMaxPlacedPerPart = 1000000 lights"):
         placed_on(1e5)
     assert time.perf_counter() - start < 5.0
+
+
+def _stop_at_call(k, seen):
+    """A callback that records (fraction, stage) and says stop at its k-th call."""
+
+    def progress(fraction, stage):
+        seen.append((fraction, stage))
+        return len(seen) < k
+
+    return progress
+
+
+def test_classify_layout_binding_takes_a_progress_callback(native):
+    """classify_layout reports "classifying light layouts" past 8,192 lights and stops on False
+    (the native binding had no callback); the figures do not depend on the callback."""
+    lights = np.random.default_rng(4).random((20_000, 3)) * [1.0, 1.0, 0.0]
+    quiet = native.classify_layout(lights)
+    seen = []
+    heard = native.classify_layout(lights, progress=lambda f, s: seen.append((f, s)))
+    assert heard == quiet
+    assert seen and {s for _, s in seen} == {"classifying light layouts"}
+    for k in (1, 2):  # at the start, and at the first poll inside the Delaunay MST or later
+        stopped = []
+        with pytest.raises(api.Cancelled):
+            native.classify_layout(lights, progress=_stop_at_call(k, stopped))
+        assert len(stopped) == k
+    with pytest.raises(ValueError, match="progress"):
+        native.classify_layout(lights, progress=3)
+
+
+def test_read_mesh_file_takes_a_progress_callback(native, tmp_path):
+    """Reading a mesh file reports "reading mesh file" and stops on False (CGAL's readers have no
+    hook: tests/cpp/test_cancellation_calls.cpp cancels one while it reads)."""
+    from light_transfer import meshes
+
+    path = tmp_path / "box.obj"
+    V, F = box((0, 0, 0), (1, 2, 3))
+    path.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in V)
+                    + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in F))
+    seen = []
+    read = meshes.read_mesh_file(path, progress=lambda f, s: seen.append((f, s)))
+    assert np.array_equal(read.F, meshes.read_mesh_file(path).F)
+    assert seen[0] == (0.0, "reading mesh file") and seen[-1] == (1.0, "reading mesh file")
+    stopped = []
+    with pytest.raises(api.Cancelled):
+        meshes.read_mesh(path, progress=_stop_at_call(1, stopped))
+    assert stopped == [(0.0, "reading mesh file")]
+
+
+def test_process_exits_cleanly_after_abandoning_calls():
+    """A cancel leaves the library call (here CGAL's Delaunay MST of 400k lights) running on its
+    own thread; the interpreter may exit meanwhile (a CLI's Ctrl-C): exit code 0, no abort, no
+    wait for the call."""
+    script = textwrap.dedent("""
+        import sys, time
+        import numpy as np
+        from light_transfer import api
+        from light_transfer._native_loader import native
+        n = native()
+        lights = np.random.default_rng(1).random((400_000, 3))
+        calls = []
+        try:
+            n.classify_layout(lights, progress=lambda f, s: calls.append(f) or len(calls) < 2)
+        except api.Cancelled:
+            print("cancelled", time.perf_counter(), flush=True)
+            sys.exit(0)
+        sys.exit(5)
+    """)
+    start = time.perf_counter()
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         cwd=ROOT, env={"PYTHONPATH": f"{ROOT / 'addon'}"}, timeout=120)
+    ended = time.perf_counter()
+    assert out.returncode == 0, (out.returncode, out.stderr)
+    assert out.stdout.startswith("cancelled"), out.stdout
+    assert "terminate" not in out.stderr and "Abort" not in out.stderr, out.stderr
+    # perf_counter is CLOCK_MONOTONIC, shared by both processes: from the cancel to the exit.
+    tail = ended - float(out.stdout.split()[1])
+    assert tail < LATENCY + LOAD_MARGIN, f"the exit waited {tail:.2f} s for the abandoned call"
+    assert ended - start < 60
+
+
+def _wait_for_cpu(child, seconds):
+    """Waits until the child process has used `seconds` of CPU (a point in its work whatever
+    the machine's load) or has ended."""
+    tick = os.sysconf("SC_CLK_TCK")
+    while child.poll() is None:
+        with open(f"/proc/{child.pid}/stat") as stat:
+            fields = stat.read().rsplit(")", 1)[1].split()
+        if (int(fields[11]) + int(fields[12])) / tick >= seconds:
+            return
+        time.sleep(0.02)
+
+
+def test_ctrl_c_stops_the_command_line_while_cgal_reads_a_large_file(tmp_path):
+    """The command line's cancel is Ctrl-C: while CGAL reads a 100 MB OBJ (several seconds) the
+    reading now polls a callback on the main thread, so SIGINT ends the process within a second
+    with one line and code 130 (before, the reading went on to its end)."""
+    import signal
+
+    big = tmp_path / "big.obj"
+    big.write_bytes(b"v 0.123456 0.654321 0.111111\n" * 3_400_000 + b"f 1 2 3\n")
+    other = tmp_path / "t.obj"
+    other.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    child = subprocess.Popen(
+        [sys.executable, "-m", "light_transfer", "transfer", "--example", str(big),
+         "--lights", str(tmp_path / "none.json"), "--target", str(other),
+         "--out", str(tmp_path / "out.json")],
+        cwd=ROOT, env={"PYTHONPATH": f"{ROOT / 'addon'}"}, stderr=subprocess.PIPE, text=True)
+    _wait_for_cpu(child, 1.5)  # imports done (0.5 CPU-s), CGAL well into the file (5 s)
+    assert child.poll() is None, child.stderr.read()
+    child.send_signal(signal.SIGINT)
+    start = time.perf_counter()
+    _, err = child.communicate(timeout=120)
+    latency = time.perf_counter() - start
+    assert child.returncode == 130, (child.returncode, err)
+    assert err.strip().splitlines()[-1] == "light_transfer transfer: cancelled", err
+    assert latency < LATENCY + LOAD_MARGIN, f"Ctrl-C took {latency:.2f} s"
+
+
+def test_ctrl_c_stops_the_command_line_in_the_core(tmp_path):
+    """Ctrl-C during the core's run (the SDF of a 102k-face target, many seconds): the command
+    line runs the core on a worker thread and waits on the main thread, where Python raises the
+    KeyboardInterrupt; the callback then says stop (before, nothing was passed and the run went
+    on to its end)."""
+    import signal
+
+    V, F = uv_sphere(160)
+    target = tmp_path / "ball.obj"
+    target.write_text("".join(f"v {x:.6f} {y:.6f} {z:.6f}\n" for x, y, z in V)
+                      + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in F))
+    example = tmp_path / "cube.obj"
+    BV, BF = box((0, 0, 0), (1, 1, 1))
+    example.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in BV)
+                       + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in BF))
+    lights = tmp_path / "lights.json"
+    lights.write_text('{"lights": [{"position": [0.5, 0.5, 1.1]}]}')
+    child = subprocess.Popen(
+        [sys.executable, "-m", "light_transfer", "transfer", "--example", str(example),
+         "--lights", str(lights), "--target", str(target), "--out", str(tmp_path / "o.json")],
+        cwd=ROOT, env={"PYTHONPATH": f"{ROOT / 'addon'}"}, stderr=subprocess.PIPE, text=True)
+    _wait_for_cpu(child, 2.0)  # imports and reading done, into the SDF (tens of CPU-s)
+    assert child.poll() is None, child.stderr.read()
+    child.send_signal(signal.SIGINT)
+    start = time.perf_counter()
+    _, err = child.communicate(timeout=300)
+    latency = time.perf_counter() - start
+    assert child.returncode == 130, (child.returncode, err)
+    assert err.strip().splitlines()[-1] == "light_transfer transfer: cancelled", err
+    assert latency < LATENCY + LOAD_MARGIN, f"Ctrl-C took {latency:.2f} s"
+
+
+def test_interpreter_exits_cleanly_while_a_daemon_thread_runs_the_core():
+    """A script that ends while a native call with a callback runs on a daemon thread (Blender
+    quitting mid-run): the module's atexit hook makes the callback say stop and waits for the
+    call, so the process exits with code 0 (before, the core's TBB worker was stopped inside the
+    callback's GIL acquisition, or the thread when it took the GIL back: glibc's "exception not
+    rethrown" or std::terminate, code 134)."""
+    script = textwrap.dedent("""
+        import sys, threading, time
+        from shapes import box
+        from light_transfer._native_loader import native
+        from test_cancellation import uv_sphere
+        V, F = uv_sphere(150)
+        started = threading.Event()
+        def run():
+            try:
+                native().segment_sdf(V, F, progress=lambda f, s: started.set() or True)
+            except Exception as error:
+                print(type(error).__name__, flush=True)
+        threading.Thread(target=run, daemon=True).start()
+        started.wait()
+        time.sleep(0.3)
+        print("exiting", time.perf_counter(), flush=True)
+    """)
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT,
+                         env={"PYTHONPATH": f"{ROOT / 'addon'}:{ROOT / 'tests/python'}"},
+                         timeout=120)
+    ended = time.perf_counter()
+    assert out.returncode == 0, (out.returncode, out.stderr[-500:])
+    lines = out.stdout.split()
+    assert lines[0] == "exiting" and lines[-1] == "Cancelled", out.stdout
+    assert ended - float(lines[1]) < LATENCY + LOAD_MARGIN + 1.0  # the import of numpy etc.
