@@ -64,6 +64,12 @@ Matrix3d facade_turn(const TriangleMesh& mesh) {
     area += twice;
   }
   if (!(area > 0.0)) return Matrix3d::Identity();
+  // Square enough already: a facing on the axes holds its share (a hexagon or an octagon
+  // standing on the axes keeps its world facings, which the facade rule compares).
+  double square = 0.0;
+  for (const auto& [azimuth, a] : walls)
+    if (std::abs(azimuth) <= kNear) square += a;
+  if (square >= kAgreement * area) return Matrix3d::Identity();
   std::sort(walls.begin(), walls.end());
   // The facing of the most wall area: first among faces that face exactly alike (a modelled
   // or generated building's walls), else among faces within a degree (a scanned one).

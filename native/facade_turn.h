@@ -14,9 +14,11 @@ namespace light_transfer {
 /// square building's four facings are one) onto the x and y axes.  The facing is that of the
 /// faces facing alike to 1e-6 radians (a modelled or generated building's walls), or else within
 /// a degree of each other (a scanned one), weighted by area.  Identity where the mesh has no
-/// vertical faces, where that facing holds under 0.3 of their area (a round tower, an octagon, a
-/// cactus) or where the turn is under 1e-9 radians (a building already square to the axes is
-/// unchanged to the bit).
+/// vertical faces, where faces within a degree of the axes hold 0.3 of their area already (a
+/// building square to the axes is unchanged to the bit, and so is a hexagon or an octagon with a
+/// facet on an axis: the facade rule compares facings in world directions), where the chosen
+/// facing holds under 0.3 of it (a round tower, a cactus) or where the turn is under 1e-9
+/// radians.
 /// @param[in] mesh  any triangle mesh (degenerate and non-finite faces add nothing).
 Matrix3d facade_turn(const TriangleMesh& mesh);
 
