@@ -76,6 +76,9 @@ Matrix3d facade_turn(const TriangleMesh& mesh) {
   auto [share, angle] = best_facing(walls, kSame);
   if (share < kAgreement * area) std::tie(share, angle) = best_facing(walls, kNear);
   if (share < kAgreement * area || std::abs(angle) < kSquare) return Matrix3d::Identity();
+  // Half way between two quarter turns, one way for every mesh (their noise would pick either,
+  // and the example and a target turned opposite ways would compare facings a quarter turn off).
+  if (angle < -0.5 * kQuarter + kSame) angle += kQuarter;
   return Eigen::AngleAxisd(-angle, Vector3d::UnitZ()).toRotationMatrix();
 }
 
