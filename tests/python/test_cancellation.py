@@ -439,7 +439,7 @@ def test_interpreter_exits_cleanly_while_a_daemon_thread_runs_the_core():
     callback's GIL acquisition, or the thread when it took the GIL back: glibc's "exception not
     rethrown" or std::terminate, code 134)."""
     script = textwrap.dedent("""
-        import sys, threading, time
+        import os, sys, threading, time
         from shapes import box
         from light_transfer._native_loader import native
         from test_cancellation import uv_sphere
@@ -449,7 +449,9 @@ def test_interpreter_exits_cleanly_while_a_daemon_thread_runs_the_core():
             try:
                 native().segment_sdf(V, F, progress=lambda f, s: started.set() or True)
             except Exception as error:
-                print(type(error).__name__, flush=True)
+                # os.write: the daemon thread may end while the interpreter finalizes stdout,
+                # and print()'s buffered writer then aborts the process (Python's own check).
+                os.write(1, (type(error).__name__ + "\\n").encode())
         threading.Thread(target=run, daemon=True).start()
         started.wait()
         time.sleep(0.3)
