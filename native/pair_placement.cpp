@@ -1,8 +1,13 @@
 #include "pair_placement.h"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <optional>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 #include "congruent_meshes.h"
 #include "detail/match_point_stats.h"
@@ -65,6 +70,96 @@ void map_congruent(PairPlacement& out, const SimilarityTransform& t, const Light
   out.merge_radius = std::max(merge, 0.5 * out.voxel_size);
 }
 
+/// The MST's own count rule (mst_transfer.cpp, kKeepCount): a chain measuring within this share
+/// of its example segments keeps them.
+constexpr double kMstKeepsCount = 0.08;
+
+/// Whether transfer_mst would give `t`(example part) the example's own lights, one per example
+/// light: every chain of the example tree (cut as the MST cuts it, at nodes of degree other than
+/// 2 and at non-geodesic edges), its edges measured by their feet's chords under t, keeps its
+/// count by the MST's rounding, and no chain or join collapses.  Where it would not (a string on
+/// a facade twice as wide gets more lights at the example's spacing, METHOD 6a), the stretched
+/// copy is left to the MST.
+bool mst_keeps_the_lights(const MstExample& mst, const AffineTransform& t,
+                          const MstParameters& params) {
+  const MstTree& tree = mst.tree;
+  const auto k = static_cast<int>(mst.feet.rows());
+  const auto n_edges = static_cast<int>(tree.edges.rows());
+  VectorXd ratio = VectorXd::Ones(n_edges);
+  std::vector<std::vector<std::pair<int, int>>> adj(static_cast<std::size_t>(k));
+  for (int e = 0; e < n_edges; ++e) {
+    const int a = tree.edges(e, 0), b = tree.edges(e, 1);
+    const Vector3d d = (mst.feet.row(a) - mst.feet.row(b)).transpose();
+    if (d.norm() > 0.0) ratio[e] = (t.linear * d).norm() / d.norm();
+    adj[static_cast<std::size_t>(a)].emplace_back(b, e);
+    adj[static_cast<std::size_t>(b)].emplace_back(a, e);
+  }
+  const auto geodesic = [&](int e) {
+    return tree.kind[e] == static_cast<int>(MstEdgeKind::kGeodesic);
+  };
+  std::vector<char> end(static_cast<std::size_t>(k), 0), used(static_cast<std::size_t>(n_edges), 0);
+  for (int v = 0; v < k; ++v) {
+    const auto& nb = adj[static_cast<std::size_t>(v)];
+    end[static_cast<std::size_t>(v)] =
+        nb.size() != 2 || !geodesic(nb[0].second) || !geodesic(nb[1].second);
+  }
+  const double alpha = params.insertion_factor;
+  for (int start = 0; start < k; ++start) {
+    if (!end[static_cast<std::size_t>(start)]) continue;
+    for (const auto& [first, first_edge] : adj[static_cast<std::size_t>(start)]) {
+      if (used[static_cast<std::size_t>(first_edge)]) continue;
+      if (!geodesic(first_edge)) {
+        used[static_cast<std::size_t>(first_edge)] = 1;
+        if (tree.kind[first_edge] == static_cast<int>(MstEdgeKind::kJoin) &&
+            ratio[first_edge] < params.merge_ratio)
+          return false;
+        continue;
+      }
+      double spans = 0.0;
+      int segments = 0, cur = start, e = first_edge;
+      while (true) {
+        used[static_cast<std::size_t>(e)] = 1;
+        spans += ratio[e];
+        ++segments;
+        const int next = tree.edges(e, 0) == cur ? tree.edges(e, 1) : tree.edges(e, 0);
+        if (end[static_cast<std::size_t>(next)]) break;
+        const auto& nb = adj[static_cast<std::size_t>(next)];
+        e = nb[0].second == e ? nb[1].second : nb[0].second;
+        cur = next;
+      }
+      if (spans < params.merge_ratio) return false;
+      const double expected = alpha * segments, total = alpha * spans;
+      const double wanted =
+          std::abs(total - expected) <= kMstKeepsCount * expected ? expected : total;
+      if (std::max(1L, std::lround(wanted)) != segments) return false;
+    }
+  }
+  return true;
+}
+
+/// A stretched copy's lights (METHOD 7 as the MST's own nodes get it): each example light's foot
+/// on the example part mapped by the affine map (a point of the target surface), then refined
+/// onto the target with the light's own offset in world units along its direction carried as a
+/// normal (the inverse transpose); colour, energy and radius as the example light's.
+void map_stretched(PairPlacement& out, const AffineTransform& t, const MstExample& mst,
+                   const TriangleMesh& target, const Lights& example_lights,
+                   const VectorXd& example_offsets, const std::vector<int>& example_rows,
+                   const MatrixX3d& example_directions, const ProgressCallback& progress) {
+  const Eigen::Index n = example_lights.size();
+  std::vector<int> voxels(static_cast<std::size_t>(n), 0), sources(static_cast<std::size_t>(n));
+  std::vector<Vector3d> points(static_cast<std::size_t>(n));
+  for (Eigen::Index i = 0; i < n; ++i) {
+    points[static_cast<std::size_t>(i)] = t.apply(mst.feet.row(i).transpose());
+    sources[static_cast<std::size_t>(i)] = static_cast<int>(i);
+  }
+  OffsetDirections directions;
+  directions.example = example_directions;
+  directions.to_target = t.linear.inverse().transpose();
+  out.congruent = true;
+  refine_into(out, target, copied_placements(voxels, points, sources), example_lights,
+              example_offsets, example_rows, directions, progress);
+}
+
 }  // namespace
 
 PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame& example_frame,
@@ -89,6 +184,27 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
     out.t_align = seconds_since(s);
     return out;
   }
+  // A stretched copy with the example's own triangles (a prop made taller or wider, moved),
+  // where the MST lays one light per example light (predicted from the feet's chords, else as
+  // it turns out): the lights at the stretch's image of their feet, their offsets kept in world
+  // units (the MST's).  Where the MST keeps the spacing with more or fewer lights (a string on a
+  // facade twice as wide, METHOD 6a) it stands; the synthesis repeats its lattice at the
+  // example's spacing, so its parts are laid by it.
+  std::optional<StretchedCongruence> stretched;
+  if (prep.method == LayoutMethod::mst && prep.mst &&
+      prep.mst->feet.rows() == example_lights.size())
+    stretched = stretched_by_vertex_order(example_part, target);
+  const auto lay_stretched = [&] {
+    const auto r = Clock::now();
+    map_stretched(out, stretched->transform, *prep.mst, target, example_lights, example_offsets,
+                  example_rows, prep.light_directions, progress);
+    out.t_refine = seconds_since(r);
+  };
+  if (stretched && mst_keeps_the_lights(*prep.mst, stretched->transform, params.mst)) {
+    out.t_align = seconds_since(s);
+    lay_stretched();
+    return out;
+  }
   out.t_align = seconds_since(s);
   s = Clock::now();
   Placements placed;
@@ -104,6 +220,10 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
     if (prep.method == LayoutMethod::mst) {
       placed = transfer_mst(*prep.mst, prep.frame, shell, frame, params.mst, progress);
       out.t_mst = seconds_since(s);
+      if (stretched && placed.size() == example_lights.size()) {
+        lay_stretched();
+        return out;
+      }
     } else {
       SynthesisParameters sp = params.synthesis;
       sp.seed = params.seed;
