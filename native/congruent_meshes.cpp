@@ -1228,8 +1228,12 @@ double diagonal_of(const TriangleMesh& m) {
 std::optional<StretchedCongruence> stretched_by_vertex_order(
     const TriangleMesh& source, const TriangleMesh& target,
     const StretchedCongruenceParameters& params) {
+  // Vertex i is taken to be vertex i where the vertex counts agree and the face counts nearly
+  // do (intake drops a face whose corners are collinear within rounding, which a turn can
+  // change; a mirrored copy has its winding turned): the surface test below refuses a map
+  // between unrelated vertex orders.
   if (source.V.rows() != target.V.rows() || source.V.rows() < 4 ||
-      source.F.rows() != target.F.rows() || source.F != target.F)
+      std::abs(source.F.rows() - target.F.rows()) > source.F.rows() / 20)
     return std::nullopt;
   const Eigen::RowVector3d ms = source.V.colwise().mean(), mt = target.V.colwise().mean();
   const MatrixX3d X = source.V.rowwise() - ms, Y = target.V.rowwise() - mt;

@@ -238,12 +238,13 @@ std::optional<StretchedCongruence> stretched_congruence(
     const StretchedCongruenceParameters& params = {});
 
 /// The shortcut stretched_congruence takes first, for a target with the source's own triangles
-/// (the same faces over as many vertices: a prop stretched as it is, the usual way one is made
-/// taller): the affine map taking vertex i onto vertex i by least squares, accepted as the full
-/// search accepts a map (inlier_share of each surface within the tolerance, the stretch at most
-/// max_stretch).  Of a symmetric part's images it is the one the full search prefers (vertex i
-/// nearest vertex i).  Time O(F log F) for the trees plus 4,000 closest-point queries; nullopt at
-/// once for other triangles.
+/// (as many vertices and, within 5 %, faces: a prop stretched as it is, the usual way one is made
+/// taller, mirrored with either winding, a few faces intake found degenerate on one side only):
+/// the affine map taking vertex i onto vertex i by least squares, accepted as the full search
+/// accepts a map (inlier_share of each surface within the tolerance, the stretch at most
+/// max_stretch; a map between unrelated vertex orders fails it).  Of a symmetric part's images
+/// it is the one the full search prefers (vertex i nearest vertex i).  Time O(F log F) for the
+/// trees plus 4,000 closest-point queries; nullopt at once for other vertex or face counts.
 std::optional<StretchedCongruence> stretched_by_vertex_order(
     const TriangleMesh& source, const TriangleMesh& target,
     const StretchedCongruenceParameters& params = {});

@@ -31,6 +31,12 @@ struct PairPlacement {
 /// rotated, mirrored, uniformly scaled by s, re-triangulated) gets the example part's lights
 /// mapped by it: positions by the similarity, radii x s, energies x s^2, colours as they are
 /// (the lights a copy scaled with its example would have; PairPlacement::congruent says so).
+/// A near copy (near_congruence) likewise.  Where the preparation's method is the MST, a target
+/// part with the example part's own triangles under an affine map (stretched_by_vertex_order: a
+/// prop made taller or wider, moved) on which the MST lays one light per example light
+/// (predicted from the example tree's chords under the map, else as transfer_mst turns out) gets
+/// each light at the map's image of its foot, refined with its own offset in world units along
+/// its direction carried as a normal (congruent too); otherwise the MST's lights stand.
 /// Any other target part: voxelizes it at the preparation's h, aligns its frame to the example's,
 /// places the lights by the preparation's method and refines them onto the target surface with the
 /// example offsets (merge distance a quarter of the example part's smallest light spacing).

@@ -447,19 +447,20 @@ def _lamps_off_the_surface(mesh, n=12, seed=5):
 
 @pytest.mark.parametrize(
     "linear",
-    [np.diag([1.3, 1.0, 1.0]), np.diag([1.15, 1.0, 0.9])],
-    ids=["1.3x long", "1.15x long, 0.9x wide"],
+    [np.diag([1.3, 1.0, 1.0]), np.diag([1.15, 1.0, 0.9]), np.diag([-1.3, 1.0, 1.0])],
+    ids=["1.3x long", "1.15x long, 0.9x wide", "1.3x long, mirrored"],
 )
 def test_a_stretched_copy_gets_the_lights_where_the_stretch_puts_them(native, shared_data, linear):
     # CGAL's elephant (one part) under an affine map with its own triangles (turned and moved
-    # too), 12 lamps 1 % of the diagonal off it laid
+    # too; mirrored with the winding turned outward), 12 lamps 1 % of the diagonal off it laid
     # by the MST one per example lamp: each at the stretch's image of its foot, its offset from
     # the surface kept in world units (METHOD 7), colour, energy and radius its example lamp's.
-    # Before (the MST alone): 2 and 1 of the 12 within a tenth of the spacing.
+    # Before (the MST alone): 2, 1 and 0 of the 12 within a tenth of the spacing.
     relative = "cgal/elephant.off"
     example = read(shared_data, relative)
     lights = lights_of(_lamps_off_the_surface(example))
-    target = placed(Mesh(example.vertices @ linear.T, example.faces.copy()))
+    flip = np.linalg.det(linear) < 0
+    target = placed(Mesh(example.vertices @ linear.T, example.faces.copy()), flip=flip)
     result = transfer([example], lights, [target], TransferOptions(reuse_copies=False))
     assert result.report["target_parts"][0]["method"] == "mst"
     assert len(result.lights) == len(lights)
