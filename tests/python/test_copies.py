@@ -10,9 +10,10 @@ count, every example light with an output light within a quarter of the example'
 spacing (one to one), radii x s and energies x s^2 for a copy scaled by s (issue 10 item 1's
 decision: what reuse_copies gives a scaled copy of a target).
 
-Near copies (stretched 4 % along one axis: no similarity) are solved by the layout methods; a
-sparse string along the fence keeps its 8 lights, 7 of them within a quarter spacing of where the
-stretch puts them (before the MST's chord check: 7 lights, 2 in place).
+Copies stretched along an axis (4 %, 15-30 %: no similarity) with the example's own triangles,
+whose lights the MST lays one per example light, are stretched copies: every light where the
+stretch puts its foot, its offset from the surface in world units (a sparse string along the
+fence: 8 of 8 in place, 7 by the MST alone; CGAL's elephant 1.3x: 12 of 12, 2 by the MST).
 """
 
 import numpy as np
@@ -287,11 +288,10 @@ def stretched(mesh, factor=1.04):
         ("cgal/cactus.off", scattered),
     ],
 )
-def test_near_copies_solved_by_the_methods_keep_the_lights(shared_data, relative, pattern):
+def test_near_copies_stretched_4_percent_get_the_lights_stretched(shared_data, relative, pattern):
     # A sparse string along the fence (8 lights, about 9 spike spacings apart) on a copy 4 %
-    # longer: before the chord check of the MST (kDetour) its geodesics between spike tips
-    # measured 0.88-0.9x the example's on the turned copy (the chords 1.04x) and it got 7 lights,
-    # 2 of 8 in place; now 8, one of them 0.44 (1.2 quarter spacings) off (unturned: 8 of 8).
+    # longer, turned: the MST got 7 lights, 2 of 8 in place, before its chord check (kDetour),
+    # then 8, one of them 0.44 (1.2 quarter spacings) off; as a stretched copy, all 8 in place.
     example = read(shared_data, relative)
     lights = lights_of(pattern(example))
     result = transfer([example], lights, [stretched(example)], TransferOptions(reuse_copies=False))
@@ -299,7 +299,7 @@ def test_near_copies_solved_by_the_methods_keep_the_lights(shared_data, relative
     want = lights.positions * [1.04, 1.0, 1.0]
     got = unplace(result.lights.positions)
     found, extra = found_extra(got, want, 0.25 * spacing(lights.positions))
-    assert len(got) == len(lights) and found >= 0.85, (found, extra, len(got))
+    assert len(got) == len(lights) and found == 1.0 and extra == 0.0, (found, extra, len(got))
 
 
 def joined(meshes):
