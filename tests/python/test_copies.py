@@ -10,9 +10,10 @@ count, every example light with an output light within a quarter of the example'
 spacing (one to one), radii x s and energies x s^2 for a copy scaled by s (issue 10 item 1's
 decision: what reuse_copies gives a scaled copy of a target).
 
-Near copies (stretched 4 % along one axis: no similarity) are solved by the layout methods; a
-sparse string along the fence keeps its 8 lights, 7 of them within a quarter spacing of where the
-stretch puts them (before the MST's chord check: 7 lights, 2 in place).
+Copies stretched along an axis (4 %, 15-30 %: no similarity) with the example's own triangles,
+whose lights the MST lays one per example light, are stretched copies: every light where the
+stretch puts its foot, its offset from the surface in world units (a sparse string along the
+fence: 8 of 8 in place, 7 by the MST alone; CGAL's elephant 1.3x: 12 of 12, 2 by the MST).
 """
 
 import numpy as np
@@ -287,11 +288,10 @@ def stretched(mesh, factor=1.04):
         ("cgal/cactus.off", scattered),
     ],
 )
-def test_near_copies_solved_by_the_methods_keep_the_lights(shared_data, relative, pattern):
+def test_near_copies_stretched_4_percent_get_the_lights_stretched(shared_data, relative, pattern):
     # A sparse string along the fence (8 lights, about 9 spike spacings apart) on a copy 4 %
-    # longer: before the chord check of the MST (kDetour) its geodesics between spike tips
-    # measured 0.88-0.9x the example's on the turned copy (the chords 1.04x) and it got 7 lights,
-    # 2 of 8 in place; now 8, one of them 0.44 (1.2 quarter spacings) off (unturned: 8 of 8).
+    # longer, turned: the MST got 7 lights, 2 of 8 in place, before its chord check (kDetour),
+    # then 8, one of them 0.44 (1.2 quarter spacings) off; as a stretched copy, all 8 in place.
     example = read(shared_data, relative)
     lights = lights_of(pattern(example))
     result = transfer([example], lights, [stretched(example)], TransferOptions(reuse_copies=False))
@@ -299,7 +299,7 @@ def test_near_copies_solved_by_the_methods_keep_the_lights(shared_data, relative
     want = lights.positions * [1.04, 1.0, 1.0]
     got = unplace(result.lights.positions)
     found, extra = found_extra(got, want, 0.25 * spacing(lights.positions))
-    assert len(got) == len(lights) and found >= 0.85, (found, extra, len(got))
+    assert len(got) == len(lights) and found == 1.0 and extra == 0.0, (found, extra, len(got))
 
 
 def joined(meshes):
@@ -423,3 +423,57 @@ def test_near_copies_jittered_or_with_faces_missing_get_the_examples_lights(shar
     got = unplace(result.lights.positions) if turned else result.lights.positions - SHIFT
     found, extra = found_extra(got, lights.positions, 0.25 * spacing(lights.positions))
     assert found == 1.0 and extra == 0.0, (found, extra, len(got))
+
+
+def _lamps_off_the_surface(mesh, n=12, seed=5):
+    """n lamps spread over the surface (farthest of 3,000 seeded samples), 1 % of the diagonal off
+    it along the face normal (the hidden sweep's `scattered`)."""
+    V, F = mesh.vertices, mesh.faces
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    cross = np.cross(b - a, c - a)
+    area = 0.5 * np.linalg.norm(cross, axis=1)
+    rng = np.random.default_rng(seed)
+    f = np.minimum(np.searchsorted(np.cumsum(area) / area.sum(), rng.random(3000)), len(F) - 1)
+    r1, r2 = np.sqrt(rng.random(3000))[:, None], rng.random(3000)[:, None]
+    p = (1 - r1) * a[f] + r1 * (1 - r2) * b[f] + r1 * r2 * c[f]
+    normal = cross[f] / (np.linalg.norm(cross[f], axis=1, keepdims=True) + 1e-300)
+    keep = [0]
+    d = np.linalg.norm(p - p[0], axis=1)
+    while len(keep) < n:
+        keep.append(int(np.argmax(d)))
+        d = np.minimum(d, np.linalg.norm(p - p[keep[-1]], axis=1))
+    return p[keep] + 0.01 * np.linalg.norm(np.ptp(V, axis=0)) * normal[keep]
+
+
+@pytest.mark.parametrize(
+    "linear",
+    [np.diag([1.3, 1.0, 1.0]), np.diag([1.15, 1.0, 0.9]), np.diag([-1.3, 1.0, 1.0])],
+    ids=["1.3x long", "1.15x long, 0.9x wide", "1.3x long, mirrored"],
+)
+def test_a_stretched_copy_gets_the_lights_where_the_stretch_puts_them(native, shared_data, linear):
+    # CGAL's elephant (one part) under an affine map with its own triangles (turned and moved
+    # too; mirrored with the winding turned outward), 12 lamps 1 % of the diagonal off it laid
+    # by the MST one per example lamp: each at the stretch's image of its foot, its offset from
+    # the surface kept in world units (METHOD 7), colour, energy and radius its example lamp's.
+    # Before (the MST alone): 2, 1 and 0 of the 12 within a tenth of the spacing.
+    relative = "cgal/elephant.off"
+    example = read(shared_data, relative)
+    lights = lights_of(_lamps_off_the_surface(example))
+    flip = np.linalg.det(linear) < 0
+    target = placed(Mesh(example.vertices @ linear.T, example.faces.copy()), flip=flip)
+    result = transfer([example], lights, [target], TransferOptions(reuse_copies=False))
+    assert result.report["target_parts"][0]["method"] == "mst"
+    assert len(result.lights) == len(lights)
+    want = lights.positions @ linear.T
+    got = unplace(result.lights.positions)
+    found, extra = found_extra(got, want, 0.1 * spacing(lights.positions))
+    assert found == 1.0 and extra == 0.0, (found, extra)
+    offsets = native.signed_surface_offsets(example.vertices, example.faces, lights.positions)
+    mapped = native.signed_surface_offsets(target.vertices, target.faces, result.lights.positions)
+    # The offset is laid along the lamp's direction carried as a normal: its distance to the
+    # surface is within 2 % of the example's (one lamp, where the stretched surface bends nearer,
+    # 0.8 % under); the stretch itself would have made it up to 1.3x.
+    np.testing.assert_allclose(mapped, offsets[result.source_a], rtol=0.02, atol=1e-9)
+    np.testing.assert_array_equal(result.source_a, result.source_b)
+    np.testing.assert_allclose(result.lights.radii, lights.radii[result.source_a])
+    np.testing.assert_allclose(result.lights.energies, lights.energies[result.source_a])
