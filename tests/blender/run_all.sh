@@ -16,23 +16,25 @@ jobs="${LIGHT_TRANSFER_BLENDER_JOBS:-$(nproc)}"
 logs="$(mktemp -d)"
 core_cp313="$(mktemp -d)"
 trap 'rm -rf "$core_cp313" "$logs"' EXIT
-running=()  # "pid name" of the suites still running
+running=()  # "pid log name" of the suites still running
+started=0
 
 finish_one() {  # waits for the first suite of `running` to end and reports it
-  local pid="${running[0]%% *}" name="${running[0]#* }"
+  local pid log name
+  read -r pid log name <<<"${running[0]}"
   running=("${running[@]:1}")
   printf '\033[1m[blender tests]\033[0m %s\n' "$name" >&2
   if wait "$pid"; then summary+=("PASS $name"); else summary+=("FAIL $name"); status=1; fi
-  cat "$logs/$pid.log" >&2
+  cat "$logs/$log" >&2
 }
 
 run() {  # name, command...: starts the suite once fewer than $jobs run
   local name="$1"
   shift
   [ ${#running[@]} -lt "$jobs" ] || finish_one
-  "$@" >"$logs/pending.log" 2>&1 &
-  mv "$logs/pending.log" "$logs/$!.log"
-  running+=("$! $name")
+  started=$((started + 1))
+  "$@" >"$logs/$started.log" 2>&1 &
+  running+=("$! $started.log $name")
 }
 
 if command -v blender >/dev/null; then

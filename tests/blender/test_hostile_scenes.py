@@ -40,7 +40,9 @@ EXPECTED = {
     "target_nan_location": ("error", "Target: its transform is not finite"),
     "target_inf_location": ("error", "Target: its transform is not finite"),  # 3.4e38 stored
     "target_huge_scale": ("lit", {"Target"}),
-    "target_huge_location": ("error", "voxelize: a coordinate of 1e+12"),
+    # A copy of the example 1e12 away: its vertices, rounded there, are laid by the copy's map
+    # (stretched_by_vertex_order: no voxels, which refuse it 1e9 voxels from the origin).
+    "target_huge_location": ("lit", {"Target"}),
     "example_part_nan_scale": ("error", "example part 'Part'"),
     "lamp_nan_location": ("error", "example light 'Lamp': its position is not finite"),
     "second_target_nan_scale": ("skip", {"Broken": "not finite"}),
