@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from shapes import box  # noqa: E402
+from shapes import box, obj_text  # noqa: E402
 
 CASES = []
 
@@ -37,11 +37,6 @@ def case(name, slow=False, limit=120.0):
         return fn
 
     return register
-
-
-def obj_text(V, F):
-    return ("".join(f"v {float(x)!r} {float(y)!r} {float(z)!r}\n" for x, y, z in V)
-            + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in F))
 
 
 def cube_obj(d: Path, scale=1.0, name="cube.obj"):

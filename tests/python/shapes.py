@@ -107,3 +107,9 @@ def surface_samples(V, F, n=20000, seed=0):
     r1, r2 = np.sqrt(rng.random(n))[:, None], rng.random(n)[:, None]
     f = np.minimum(face, len(F) - 1)
     return (1 - r1) * a[f] + r1 * (1 - r2) * b[f] + r1 * r2 * c[f]
+
+
+def obj_text(V, F):
+    """An OBJ file's text for the triangles (V (n, 3), F (m, 3)), coordinates written exactly."""
+    return ("".join(f"v {float(x)!r} {float(y)!r} {float(z)!r}\n" for x, y, z in V)
+            + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in F))

@@ -14,7 +14,7 @@ import light_transfer.api as api
 import numpy as np
 import pytest
 from conftest import ROOT
-from shapes import box, light_set
+from shapes import box, light_set, obj_text
 
 LATENCY = 1.0  # issue 9
 LOAD_MARGIN = 1.0  # the machine's 2 cores are shared by many jobs (load average ~15)
@@ -409,12 +409,10 @@ def test_ctrl_c_stops_the_command_line_in_the_core(tmp_path):
 
     V, F = uv_sphere(160)
     target = tmp_path / "ball.obj"
-    target.write_text("".join(f"v {x:.6f} {y:.6f} {z:.6f}\n" for x, y, z in V)
-                      + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in F))
+    target.write_text(obj_text(V, F))
     example = tmp_path / "cube.obj"
     BV, BF = box((0, 0, 0), (1, 1, 1))
-    example.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in BV)
-                       + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in BF))
+    example.write_text(obj_text(BV, BF))
     lights = tmp_path / "lights.json"
     lights.write_text('{"lights": [{"position": [0.5, 0.5, 1.1]}]}')
     child = subprocess.Popen(

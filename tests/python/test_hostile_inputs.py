@@ -17,7 +17,7 @@ from light_transfer import api, cli
 from light_transfer._native_loader import native
 from light_transfer.api import PARAMETER_RANGES, Cancelled, TransferOptions, transfer
 from light_transfer.meshes import intake, read_mesh_file
-from shapes import box
+from shapes import box, obj_text
 from test_transfer import HEAD, POLE, head_lights, lights_of
 
 NUMERIC = [f.name for f in dataclasses.fields(TransferOptions) if f.name in PARAMETER_RANGES]
@@ -704,12 +704,10 @@ def test_coordinates_past_1e100_are_refused_not_an_embree_abort(coordinate, tmp_
     with pytest.raises(ValueError, match="coordinate beyond"):
         transfer([api.Mesh(*box((0, 0, 0), (1, 1, 1)))], head_lights(), [api.Mesh(V, F)])
     obj = tmp_path / "huge.obj"
-    obj.write_text("".join(f"v {float(x)!r} {float(y)!r} {float(z)!r}\n" for x, y, z in V)
-                   + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in F))
+    obj.write_text(obj_text(V, F))
     cube = tmp_path / "cube.obj"
     Vc, Fc = box((0, 0, 0), (1, 1, 1))
-    cube.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in Vc)
-                    + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in Fc))
+    cube.write_text(obj_text(Vc, Fc))
     lights = tmp_path / "l.json"
     lights.write_text('{"lights": [{"position": [0.5, 0.5, 1.2], "color": [1, 1, 1], '
                       '"energy": 10, "radius": 0.1}]}')
