@@ -161,6 +161,57 @@ void map_stretched(PairPlacement& out, const AffineTransform& t, const MstExampl
               example_offsets, example_rows, directions, progress);
 }
 
+/// What the MST or the synthesis lays on the target's shell, and the target frame it was laid
+/// in, both in world coordinates.
+struct ShellPlacement {
+  Placements placed;
+  PartFrame frame;
+};
+
+/// Voxelizes the target, aligns its frame to the example's and lays the example's method on
+/// it; the synthesis runs with each side's walls square to the voxel axes (the example's turn
+/// was taken by prepare_example), and its placements and frame are turned back to the world.
+/// Stage timings go to `out`.
+ShellPlacement lay_on_shell(const ExamplePreparation& prep, const SurfaceFrame& example_frame,
+                            const TriangleMesh& target, const TransferParameters& params,
+                            std::int64_t voxel_budget, const ProgressCallback& progress,
+                            PairPlacement& out) {
+  ShellPlacement laid;
+  auto s = Clock::now();
+  const Matrix3d turn =
+      prep.method == LayoutMethod::synthesis ? facade_turn(target) : Matrix3d::Identity();
+  const bool turning = !turn.isIdentity() || !prep.turn.isIdentity();
+  const TriangleMesh turned_target = turning ? turned(target, turn) : TriangleMesh{};
+  const TriangleMesh& shell_mesh = turning ? turned_target : target;
+  const VoxelShell shell = voxelize_shell(shell_mesh, prep.voxel.h, voxel_budget, progress);
+  out.shell_voxels = shell.centers.rows();
+  out.t_voxelize = seconds_since(s);
+  s = Clock::now();
+  if (turning) {
+    const SurfaceFrame example_turned{turned(example_frame.frame, prep.turn),
+                                      example_frame.samples * prep.turn.transpose()};
+    laid.frame = aligned_target_frame(example_turned, shell_mesh, params.seed, progress);
+  } else {
+    laid.frame = aligned_target_frame(example_frame, target, params.seed, progress);
+  }
+  out.t_align += seconds_since(s);
+  s = Clock::now();
+  if (prep.method == LayoutMethod::mst) {
+    laid.placed = transfer_mst(*prep.mst, prep.frame, shell, laid.frame, params.mst, progress);
+    out.t_mst = seconds_since(s);
+  } else {
+    SynthesisParameters sp = params.synthesis;
+    sp.seed = params.seed;
+    laid.placed = transfer_synthesis(*prep.synthesis, shell, laid.frame, sp, progress);
+    out.t_synthesis = seconds_since(s);
+  }
+  if (turning) {
+    laid.placed.positions = laid.placed.positions * turn;  // rows: turn^T p
+    laid.frame = turned(laid.frame, turn.transpose());
+  }
+  return laid;
+}
+
 }  // namespace
 
 PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame& example_frame,
@@ -207,47 +258,11 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
     return out;
   }
   out.t_align = seconds_since(s);
-  s = Clock::now();
-  Placements placed;
-  PartFrame frame;
-  // The synthesis runs with each side's walls square to the voxel axes (the example's turn was
-  // taken by prepare_example); its placements and the target frame are turned back to the world.
-  const Matrix3d turn =
-      prep.method == LayoutMethod::synthesis ? facade_turn(target) : Matrix3d::Identity();
-  const bool turning = !turn.isIdentity() || !prep.turn.isIdentity();
-  {
-    const TriangleMesh turned_target = turning ? turned(target, turn) : TriangleMesh{};
-    const TriangleMesh& shell_mesh = turning ? turned_target : target;
-    const VoxelShell shell = voxelize_shell(shell_mesh, prep.voxel.h, voxel_budget, progress);
-    out.shell_voxels = shell.centers.rows();
-    out.t_voxelize = seconds_since(s);
-    s = Clock::now();
-    if (turning) {
-      SurfaceFrame example_turned{turned(example_frame.frame, prep.turn),
-                                  example_frame.samples * prep.turn.transpose()};
-      frame = aligned_target_frame(example_turned, shell_mesh, params.seed, progress);
-    } else {
-      frame = aligned_target_frame(example_frame, target, params.seed, progress);
-    }
-    out.t_align += seconds_since(s);
-    s = Clock::now();
-    if (prep.method == LayoutMethod::mst) {
-      placed = transfer_mst(*prep.mst, prep.frame, shell, frame, params.mst, progress);
-      out.t_mst = seconds_since(s);
-      if (stretched && placed.size() == example_lights.size()) {
-        lay_stretched();
-        return out;
-      }
-    } else {
-      SynthesisParameters sp = params.synthesis;
-      sp.seed = params.seed;
-      placed = transfer_synthesis(*prep.synthesis, shell, frame, sp, progress);
-      out.t_synthesis = seconds_since(s);
-    }
-    if (turning) {
-      placed.positions = placed.positions * turn;  // rows: turn^T p
-      frame = turned(frame, turn.transpose());
-    }
+  const auto [placed, frame] =
+      lay_on_shell(prep, example_frame, target, params, voxel_budget, progress, out);
+  if (stretched && prep.method == LayoutMethod::mst && placed.size() == example_lights.size()) {
+    lay_stretched();
+    return out;
   }
   s = Clock::now();
   // Each light's own offset direction, carried from the example into the target like a normal:
