@@ -82,6 +82,8 @@ Matrix3d facade_turn(const TriangleMesh& mesh) {
   return Eigen::AngleAxisd(-angle, Vector3d::UnitZ()).toRotationMatrix();
 }
 
+TriangleMesh squared(const TriangleMesh& mesh) { return turned(mesh, facade_turn(mesh)); }
+
 TriangleMesh turned(const TriangleMesh& mesh, const Matrix3d& turn) {
   return {mesh.V * turn.transpose(), mesh.F};
 }

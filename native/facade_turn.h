@@ -22,6 +22,9 @@ namespace light_transfer {
 /// @param[in] mesh  any triangle mesh (degenerate and non-finite faces add nothing).
 Matrix3d facade_turn(const TriangleMesh& mesh);
 
+/// The mesh turned by its facade_turn: its walls square to the axes.
+TriangleMesh squared(const TriangleMesh& mesh);
+
 /// The mesh with every vertex rotated by `turn`.
 TriangleMesh turned(const TriangleMesh& mesh, const Matrix3d& turn);
 

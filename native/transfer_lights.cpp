@@ -258,10 +258,11 @@ TransferPlan plan_transfer(const std::vector<TriangleMesh>& example_meshes, cons
     if (m.source != "auto" || m.method != LayoutMethod::mst || g.V.rows() == 0 ||
         plan.example_lights.lights[e].size() > kMaxLightsPerPart)
       continue;
-    const double extent = (g.V.colwise().maxCoeff() - g.V.colwise().minCoeff()).maxCoeff();
     const Matrix3d turn = facade_turn(g);  // read as the synthesis would lay it
+    const TriangleMesh square = turned(g, turn);
+    const double extent = longest_side(square.V);
     if (extent > 0 &&
-        lays_as_facades(turned(g, turn), plan.example_lights.lights[e].positions * turn.transpose(),
+        lays_as_facades(square, plan.example_lights.lights[e].positions * turn.transpose(),
                         extent / params.voxelization.resolution, kFacadeUp))
       m.method = LayoutMethod::synthesis;
   }
@@ -283,7 +284,8 @@ std::vector<Job> plan_jobs(const TransferPlan& plan, const TransferParameters& p
                            std::vector<TargetPartReport>* rows) {
   const PartMatches& mt = plan.matches;
   std::vector<Job> jobs;
-  std::vector<double> spacing(plan.example_parts.size(), -1.0);  // synthesis parts, on demand
+  std::vector<double> spacing(plan.example_parts.size(), -1.0);       // synthesis parts, on demand
+  std::vector<double> example_side(plan.example_parts.size(), -1.0);  // likewise
   rows->resize(plan.target_parts.size());
   for (std::size_t t = 0; t < plan.target_parts.size(); ++t) {
     const TransferPart& part = plan.target_parts[t];
@@ -303,11 +305,18 @@ std::vector<Job> plan_jobs(const TransferPlan& plan, const TransferParameters& p
     } else if (plan.example_lights.lights[e].size() == 0) {
       tr.skipped = "matched example part " + str(e) + ", which has no lights";
     } else {
-      const double es = longest_side(plan.example_parts[e].geometry.V);
-      const double ts = longest_side(part.geometry.V);
+      // The synthesis voxelizes both sides squared to the axes (facade_turn.h): their voxel is
+      // sized by the squared boxes, so that a turned building gets the voxel it gets square.
+      const bool synthesis = plan.methods[e].method == LayoutMethod::synthesis;
+      const auto side = [&](const TriangleMesh& g) {
+        return longest_side(synthesis ? squared(g).V : g.V);
+      };
+      if (example_side[e] < 0) example_side[e] = side(plan.example_parts[e].geometry);
+      const double es = example_side[e];
+      const double ts = side(part.geometry);
       // The synthesis resolves its example's light spacing (example_preparation.h).
       VoxelLimits limits;
-      if (plan.methods[e].method == LayoutMethod::synthesis) {
+      if (synthesis) {
         if (spacing[e] < 0) spacing[e] = light_spacing(plan.example_lights.lights[e].positions);
         limits.spacing = spacing[e];
         limits.min_h = finest_voxel_size(std::max(mt.example[e].area, mt.target[t].area),

@@ -144,11 +144,13 @@ PartMatches match_target_parts(const std::vector<TransferPart>& example_parts,
 }
 
 bool reads_as_building(const TriangleMesh& mesh) {
-  const Vector3d extent = mesh.V.colwise().maxCoeff() - mesh.V.colwise().minCoeff();
+  // Read with its walls square to the voxel axes, as the synthesis will lay it (facade_turn.h),
+  // the voxel sized by that squared box.
+  const TriangleMesh square = squared(mesh);
+  const Vector3d extent = square.V.colwise().maxCoeff() - square.V.colwise().minCoeff();
   const double h = extent.maxCoeff() / kBuildingResolution;
   if (!(h > 0.0)) return false;
-  // Read with its walls square to the voxel axes, as the synthesis will lay it (facade_turn.h).
-  const VoxelShell shell = voxelize_shell(turned(mesh, facade_turn(mesh)), h);
+  const VoxelShell shell = voxelize_shell(square, h);
   if (shell.centers.rows() == 0) return false;
   const FacadeRegions regions = facade_regions(shell, kFacadeUp);
   return is_building(regions, static_cast<int>(shell.centers.rows())) &&

@@ -63,7 +63,7 @@ def test_a_turned_street_is_lit_like_the_square_one(native, degrees):
     target = (Vt + [20.0, 0.0, 0.0], Ft)
     square, _ = lit_count(native, example, lights, target, 0.0)
     got, k = lit_count(native, example, lights, target, degrees)
-    assert abs(len(got) / len(square) - 1.0) <= 0.12, (degrees, len(got), len(square))
+    assert abs(len(got) / len(square) - 1.0) <= 0.06, (degrees, len(got), len(square))
     # At most one light off the walls (under a cornice), as turned 180 degrees, which no turn
     # changes.
     assert np.count_nonzero(k != "wall") <= 1, np.unique(k, return_counts=True)
