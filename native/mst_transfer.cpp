@@ -287,11 +287,6 @@ Vector3d foot_on_shell(const VoxelShell& shell, int v, const Vector3d& q) {
   return (foot - row(shell.centers, v)).norm() <= shell.voxel_size ? foot : c;
 }
 
-/// A chain whose target length is within this share of the example's keeps the example's light
-/// count (twice the 26-neighbour direction bias left after smoothing, well below the 1.4x of a
-/// stretched target).
-constexpr double kKeepCount = 0.08;
-
 /// A geodesic edge whose target / example length ratio strays from the ratio of its straight
 /// chords (the mapped feet against the example's) by more than this share took another route on
 /// one shell than on the other (thin bars or spikes voxelize differently when turned, a gap is
@@ -332,20 +327,15 @@ void place_on_chain(const ChainTarget& c, const std::vector<int>& nodes,
     for (int v : nodes) sets.unite(nodes[0], v);
     return;
   }
-  const double alpha = c.params.insertion_factor;
-  const double total = alpha * spans;
-  // The example's own count alpha * K (K = the chain's example segments) where the target
-  // measures within kKeepCount of it: path lengths of a rigid copy differ by a few per cent
-  // with the direction of the chain against the lattice, which would otherwise add or drop a
-  // light on a long chain and shift every light along it.
-  const double expected = alpha * static_cast<double>(edges.size());
-  // Either measure may say so: thin bars and spikes voxelize differently on a turned or slightly
-  // stretched copy, and their geodesics then differ by 10-15 % where the chords do not.
+  // Either measure may keep the example's count: thin bars and spikes voxelize differently on a
+  // turned or slightly stretched copy, and their geodesics then differ by 10-15 % where the
+  // chords do not.
   double chord_spans = 0.0;
   for (int ce : edges) chord_spans += c.chord[ce] > 0.0 ? c.chord[ce] : c.ratio[ce];
-  const bool keep = std::abs(total - expected) <= kKeepCount * expected ||
-                    std::abs(alpha * chord_spans - expected) <= kKeepCount * expected;
-  const double wanted = keep ? expected : total;
+  const MstChainCount count = mst_chain_count(c.params.insertion_factor,
+                                              static_cast<int>(edges.size()), spans, chord_spans);
+  const bool keep = count.keeps;
+  const double wanted = count.count;
   if (!(wanted + static_cast<double>(inserted.size()) < static_cast<double>(kMaxPlacedPerPart)))
     throw std::invalid_argument(
         "mst transfer: the target part would get more than kMaxPlacedPerPart = " +
@@ -495,6 +485,18 @@ Placements place_along_chains(const ChainTarget& c) {
 }
 
 }  // namespace
+
+MstChainCount mst_chain_count(double insertion_factor, int segments, double spans,
+                              double chord_spans) {
+  // The share: twice the 26-neighbour direction bias left after smoothing, well below the 1.4x
+  // of a stretched target; without it a long chain of a copy would gain or lose a light and
+  // shift every light along it.
+  constexpr double kKeepCount = 0.08;
+  const double expected = insertion_factor * static_cast<double>(segments);
+  const bool keeps = std::abs(insertion_factor * spans - expected) <= kKeepCount * expected ||
+                     std::abs(insertion_factor * chord_spans - expected) <= kKeepCount * expected;
+  return {keeps ? expected : insertion_factor * spans, keeps};
+}
 
 MstExample prepare_mst_example(const VoxelShell& example_shell, const MatrixX3d& example_lights,
                                const ProgressCallback& progress) {

@@ -104,4 +104,18 @@ Placements transfer_mst(const VoxelShell& example_shell, const PartFrame& exampl
                         const PartFrame& target_frame, const MstParameters& params = {},
                         const ProgressCallback& progress = {}, MstTree* tree = nullptr);
 
+/// How many lights a chain of the MST gets (METHOD 6a), before rounding.
+struct MstChainCount {
+  double count = 0.0;  ///< to be rounded, at least 1.
+  bool keeps = false;  ///< the example's own count: the target measures within 8 % of it.
+};
+
+/// The light count of a chain of `segments` example spacings whose target measures `spans` of
+/// them along its geodesics and `chord_spans` along its straight chords: insertion_factor x
+/// segments where either measure lies within 8 % of that (the lengths of a rigid copy differ by a
+/// few per cent with the chain's direction on the lattice), else insertion_factor x spans.  The
+/// MST's own rule, and what a stretched copy's prediction asks of it (pair_placement.cpp).
+MstChainCount mst_chain_count(double insertion_factor, int segments, double spans,
+                              double chord_spans);
+
 }  // namespace light_transfer

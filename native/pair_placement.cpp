@@ -71,10 +71,6 @@ void map_congruent(PairPlacement& out, const SimilarityTransform& t, const Light
   out.merge_radius = std::max(merge, 0.5 * out.voxel_size);
 }
 
-/// The MST's own count rule (mst_transfer.cpp, kKeepCount): a chain measuring within this share
-/// of its example segments keeps them.
-constexpr double kMstKeepsCount = 0.08;
-
 /// Whether transfer_mst would give `t`(example part) the example's own lights, one per example
 /// light: every chain of the example tree (cut as the MST cuts it, at nodes of degree other than
 /// 2 and at non-geodesic edges), its edges measured by their feet's chords under t, keeps its
@@ -129,10 +125,8 @@ bool mst_keeps_the_lights(const MstExample& mst, const AffineTransform& t,
         cur = next;
       }
       if (spans < params.merge_ratio) return false;
-      const double expected = alpha * segments, total = alpha * spans;
-      const double wanted =
-          std::abs(total - expected) <= kMstKeepsCount * expected ? expected : total;
-      if (std::max(1L, std::lround(wanted)) != segments) return false;
+      const MstChainCount count = mst_chain_count(alpha, segments, spans, spans);
+      if (std::max(1L, std::lround(count.count)) != segments) return false;
     }
   }
   return true;
