@@ -10,6 +10,7 @@
 #include "detail/cancel_flag.h"
 #include "detail/refine_surface_query.h"
 #include "example_preparation.h"
+#include "pca_frame.h"
 
 namespace light_transfer {
 
@@ -68,6 +69,32 @@ double normal_vote(const TriangleMesh& example, const detail::SurfaceQuery& exam
   return vote;
 }
 
+/// How much worse than the alignment its mirror through the part's sheet may fit and still
+/// count as fitting as well (unit-cube Chamfer distances of random surface samples differ by
+/// their sampling alone).
+constexpr double kSidesAlikeTolerance = 0.1;
+
+/// Whether the geometry cannot tell the target's two sides apart: the alignment turned half a
+/// turn about either in-plane axis (the least-variance axis, the sheet's normal, reversed with
+/// it; det stays +1) fits the example's samples as well as the alignment does.  A flat pane or
+/// sign board is such a part, and align_frame's choice between the two turns is then a tie that
+/// says nothing of which way the target faces: its own winding stands.
+bool sides_alike(const MatrixX3d& example_unit, const PartFrame& aligned,
+                 const MatrixX3d& target_samples) {
+  const double fit = chamfer_distance(example_unit, to_unit_cube(aligned, target_samples));
+  for (const int a : {0, 1}) {
+    PartFrame turned = aligned;
+    for (const int axis : {a, 2}) {
+      turned.axes.col(axis) *= -1.0;
+      turned.lo[axis] = -aligned.hi[axis];
+      turned.hi[axis] = -aligned.lo[axis];
+    }
+    const double other = chamfer_distance(example_unit, to_unit_cube(turned, target_samples));
+    if (other <= fit * (1.0 + kSidesAlikeTolerance) + 1e-12) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 int orient_open_parts(const std::vector<TransferPart>& example_parts,
@@ -85,10 +112,12 @@ int orient_open_parts(const std::vector<TransferPart>& example_parts,
     if (open[t]) used[matches.match[t]] = 1;
   const int ne = static_cast<int>(example_parts.size());
   std::vector<std::optional<SurfaceFrame>> frames(ne);
+  std::vector<MatrixX3d> units(ne);
   std::vector<std::unique_ptr<detail::SurfaceQuery>> queries(ne);
   tbb::parallel_for(0, ne, [&](int e) {
     if (!used[e]) return;
     frames[e] = surface_frame(example_parts[e].geometry, seed);
+    units[e] = to_unit_cube(frames[e]->frame, frames[e]->samples);
     queries[e] = std::make_unique<detail::SurfaceQuery>(example_parts[e].geometry);
   });
   std::vector<char> flip(nt, 0);
@@ -98,7 +127,8 @@ int orient_open_parts(const std::vector<TransferPart>& example_parts,
     const TriangleMesh& target = target_parts[t].geometry;
     const PartFrame frame = aligned_target_frame(*frames[e], target, seed);
     flip[t] = normal_vote(example_parts[e].geometry, *queries[e], frames[e]->frame, target, frame,
-                          max_faces) < 0.0;
+                          max_faces) < 0.0 &&
+              !sides_alike(units[e], frame, surface_frame(target, seed).samples);
   });
   cancel.check(1.0);
   int flipped = 0;

@@ -547,6 +547,8 @@ void collect(const TransferPlan& plan, const std::vector<Job>& jobs,
     tr.figures = detail::part_figures(d.lights.positions, plan.matches.target[t].area);
     if (d.lights.size() > 0)
       tr.method = method;
+    else if (d.merged_across_parts > 0)
+      tr.skipped = "its lights fell on lights of another part of the target (merged across parts)";
     else
       tr.skipped = std::string("the ") + method + " transfer placed no lights";
   }

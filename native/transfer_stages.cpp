@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -76,6 +77,38 @@ std::vector<TransferPart> split_into_parts(TriangleMesh mesh, int index, bool se
   return parts;
 }
 
+namespace {
+
+/// Relative distance within which alike parts tie for a light, and how near their areas must
+/// be to count as alike: a light at the centre of a ring of identical parts (a lantern's four
+/// panes) is as near each of them to the last digits.
+constexpr double kLightTie = 1e-3;
+constexpr double kAlikeArea = 0.02;
+
+/// The parts that take a light: the nearest (least `distance(c)`, which is infinite for a part
+/// that may not take it) and every part of about its area as near to within kLightTie.  A
+/// light shared by symmetric parts goes to each of them, so that whichever of them a target
+/// part matches brings it; merge_across_parts keeps one light where several parts of one
+/// target place it.  Given to one of them only, which target pane matched the lit one was a
+/// tie of descriptors: a double lantern got 0, 2 or 4 lights by its pose.
+template <class Distance>
+std::vector<std::size_t> parts_taking_light(std::size_t count, const Distance& distance,
+                                            const std::vector<double>& area) {
+  std::size_t best = count;
+  for (std::size_t c = 0; c < count; ++c)
+    if (std::isfinite(distance(c)) && (best == count || distance(c) < distance(best))) best = c;
+  if (best == count) return {};
+  std::vector<std::size_t> out{best};
+  const double reach = distance(best) * (1.0 + kLightTie);
+  for (std::size_t c = 0; c < count; ++c)
+    if (c != best && std::isfinite(distance(c)) && distance(c) <= reach &&
+        std::abs(area[c] - area[best]) <= kAlikeArea * std::max(area[c], area[best]))
+      out.push_back(c);
+  return out;
+}
+
+}  // namespace
+
 ExampleLights assign_example_lights(const std::vector<TransferPart>& parts, const Lights& lights) {
   if (parts.empty()) throw std::invalid_argument("transfer: no example parts");
   const int ne = static_cast<int>(parts.size());
@@ -84,17 +117,19 @@ ExampleLights assign_example_lights(const std::vector<TransferPart>& parts, cons
   tbb::parallel_for(0, ne, [&](int e) {
     offsets[e] = signed_surface_offsets(parts[e].geometry, lights.positions);
   });
-  std::vector<double> diagonal(ne);
+  std::vector<double> diagonal(ne), area(ne);
   for (int e = 0; e < ne; ++e) {
     const MatrixX3d& V = parts[e].geometry.V;
     diagonal[e] = (V.colwise().maxCoeff() - V.colwise().minCoeff()).norm();
+    area[e] = detail::mesh_area(parts[e].geometry);
   }
   ExampleLights out;
   out.rows.resize(ne);
   for (int i = 0; i < k; ++i) {
-    int best = 0;
-    for (int e = 1; e < ne; ++e)
-      if (std::abs(offsets[e][i]) < std::abs(offsets[best][i])) best = e;
+    std::vector<std::size_t> taking = parts_taking_light(
+        static_cast<std::size_t>(ne), [&](std::size_t e) { return std::abs(offsets[e][i]); }, area);
+    if (taking.empty()) taking.push_back(0);
+    const int best = static_cast<int>(taking.front());
     const double limit = kMaxLightDistance * diagonal[best];
     if (std::abs(offsets[best][i]) > limit) {
       std::ostringstream s;
@@ -104,7 +139,7 @@ ExampleLights assign_example_lights(const std::vector<TransferPart>& parts, cons
         << "); move the light next to the part it lights or add that part to the example";
       throw std::invalid_argument(s.str());
     }
-    out.rows[best].push_back(i);
+    for (const std::size_t e : taking) out.rows[e].push_back(i);
   }
   out.lights.resize(ne);
   out.offsets.resize(ne);
@@ -263,16 +298,19 @@ int append_example_segments(ExampleSegments segments, std::vector<TransferPart>&
   lights.lights.resize(static_cast<std::size_t>(ne) + kept.size());
   lights.offsets.resize(static_cast<std::size_t>(ne) + kept.size());
   lights.rows.resize(static_cast<std::size_t>(ne) + kept.size());
+  std::vector<double> area(kept.size());
+  for (std::size_t k = 0; k < kept.size(); ++k)
+    area[k] = detail::mesh_area(segments.parts[kept[k]].geometry);
   std::vector<std::vector<int>> local(kept.size());  // rows within the parent's lights
   for (int e = 0; e < ne; ++e) {
     if (!parent_used[static_cast<std::size_t>(e)]) continue;
     for (int i = 0; i < lights.lights[static_cast<std::size_t>(e)].size(); ++i) {
-      std::size_t best = kept.size();
-      for (std::size_t k = 0; k < kept.size(); ++k)
-        if (segments.parts[kept[k]].parent == e &&
-            (best == kept.size() || std::abs(offsets[k][i]) < std::abs(offsets[best][i])))
-          best = k;
-      if (best < kept.size()) local[best].push_back(i);
+      const auto distance = [&](std::size_t k) {
+        return segments.parts[kept[k]].parent == e ? std::abs(offsets[k][i])
+                                                   : std::numeric_limits<double>::infinity();
+      };
+      for (const std::size_t k : parts_taking_light(kept.size(), distance, area))
+        local[k].push_back(i);
     }
   }
   for (std::size_t k = 0; k < kept.size(); ++k) {

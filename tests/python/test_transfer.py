@@ -628,6 +628,27 @@ def test_a_double_lantern_gets_a_light_in_each_glass_with_the_default_options(sh
     np.testing.assert_allclose(copy.lights.positions, lights.positions + [3.0, 0.0, 0.0], atol=1e-9)
 
 
+@pytest.mark.parametrize("axis, degrees", [((0, 0, 1), 90), ((1, 0, 0), 37), ((1, 0, 0), -90),
+                                            ((0, 1, 0), 90)])
+def test_a_double_lantern_gets_a_light_in_each_glass_in_any_pose(shared_data, axis, degrees):
+    # The single lantern's light sits at the centre of four identical glass panes: it belongs to
+    # each (a tie of distances), so whichever pane a target pane matches brings it and the
+    # duplicates merge; and a flat pane, which the frames align to either side, keeps its own
+    # winding.  Before, both lanterns turned together got 4 lights about z and none 37 degrees
+    # about x: the light went to one pane, and which target pane matched it was a tie.
+    single, single_glass = _kenney_lantern(shared_data, "lanternSingle.obj")
+    double, double_glass = _kenney_lantern(shared_data, "lanternDouble.obj")
+    R = rotation(axis, np.radians(degrees))
+    turned = [Mesh(m.vertices @ R.T, m.faces, m.name) for m in (single, double)]
+    result = transfer([turned[0]], lights_of([R @ single_glass.mean(axis=0)]), [turned[1]])
+    positions = result.lights.positions @ R  # back in the kit's pose
+    centres = [g.mean(axis=0) for g in (double_glass[double_glass[:, 2] < 0],
+                                        double_glass[double_glass[:, 2] > 0])]  # fmt: skip
+    assert len(positions) == 2, positions
+    for centre in centres:
+        assert np.min(np.linalg.norm(positions - centre, axis=1)) < 0.05, (positions, centre)
+
+
 def _stepped_setback():
     from test_facades import stepped_block
 
