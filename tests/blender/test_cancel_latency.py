@@ -3,7 +3,8 @@ modal() fed timer and Esc events, as in test_atomic.Modal): Esc at random moment
 scene is read (hundreds of objects, many steps) and while thousands of lights are written
 (chunked steps) stops the work at the next event: no object is read and no light is placed
 after the Esc; the run ends CANCELLED, the full listing of the scene is as before, and the
-event that carries out the cancel (rollback included) takes well under a second here.
+events that carry out the cancel (the rollback over several events) take well under a second each
+here; while the lights are undone nothing more is placed and each event removes some.
 
 The core is replaced by a synthetic result (operators.TRANSFER), so that the written lights
 are many and known; the core's own cancel latency is tests/python/test_cancellation.py's."""
@@ -136,9 +137,24 @@ def test_cancel_at_random_reading_and_writing_moments(chunked):
         assert work[0] == phase and (phase == "reading" or work[1] > 0), work
         assert run.tick(bpy.context, "ESC") == {"RUNNING_MODAL"}  # Esc: no work in this event
         assert _work(run) == work
-        start = time.perf_counter()
-        result = run.tick(bpy.context)  # the next timer event carries the cancel out
-        latencies.append((phase, round(share, 2), work[1], time.perf_counter() - start))
+        # The next timer events carry the cancel out: the writing stops at once, and the lights
+        # written so far are removed over as many events as it takes (chunks of about
+        # LightWriter.UNDO_SECONDS), the bar emptying back, until the run ends CANCELLED.
+        placed, alive, bar, events, undone = work[1], len(generated_lights()), \
+            run._run.fraction, 0, 0
+        while True:
+            start = time.perf_counter()
+            result = run.tick(bpy.context)
+            latencies.append((phase, round(share, 2), work[1], time.perf_counter() - start))
+            events += 1
+            if result != {"RUNNING_MODAL"}:
+                break
+            assert run._run.phase == "undoing" and run._run.writer.done == placed
+            now = len(generated_lights())
+            assert now <= alive and run._run.writer.undone > undone, (now, alive, undone)
+            assert run._run.fraction <= bar + 1e-9
+            alive, bar, undone = now, run._run.fraction, run._run.writer.undone
+            assert events < 200, "the undo never ends"
         assert result == {"CANCELLED"}, (phase, share, result)
         assert "cancelled" in run.reports[-1][1]
         assert operators.RUNNING == []

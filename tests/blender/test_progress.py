@@ -166,10 +166,15 @@ def test_cancel_at_random_reading_and_writing_steps_restores_the_scene(open_samp
                 if seen == index:
                     break
                 seen += 1
-        start = time.perf_counter()
         run.cancel()
-        state = run.step(bpy.context)
-        latency = time.perf_counter() - start
+        latency = 0.0
+        for _ in range(1000):  # a write is undone over steps, nothing placed after the cancel
+            start = time.perf_counter()
+            state = run.step(bpy.context)
+            latency = max(latency, time.perf_counter() - start)
+            if state != "running":
+                break
+            assert run.phase == "undoing", (phase, index, run.phase)
         assert state == "cancelled", (phase, index, state)
         if run.thread is not None:
             run.thread.join()

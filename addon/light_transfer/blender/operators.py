@@ -218,24 +218,33 @@ class ModalRun:
     def phase(self):
         if self.reader is not None:
             return "reading"
-        return "core" if self.writer is None else "writing"
+        if self.writer is None:
+            return "core"
+        return "undoing" if self.cancelled else "writing"
 
     @property
     def stage(self):
         if self.reader is not None:
             return "reading the scene"
-        return self.job.stage if self.writer is None else "writing lights"
+        if self.writer is None:
+            return self.job.stage
+        return "undoing the lights" if self.cancelled else "writing lights"
 
     @property
     def stage_fraction(self):
         if self.reader is not None:
             return self.reader.fraction
-        return self.job.fraction if self.writer is None else self.writer.fraction
+        if self.writer is None:
+            return self.job.fraction
+        return self.writer.undo_fraction if self.cancelled else self.writer.fraction
 
     @property
     def fraction(self):
         """The whole run's progress: the stages' shares of the bar."""
         done = 0.0
+        if self.phase == "undoing":  # the writing's share of the bar empties as it is undone
+            written = STAGE_SHARES["writing"] * min(max(self.writer.fraction, 0.0), 1.0)
+            return 1.0 - STAGE_SHARES["writing"] + written * (1.0 - self.writer.undo_fraction)
         for phase, share in STAGE_SHARES.items():
             if phase == self.phase:
                 return done + share * min(max(self.stage_fraction, 0.0), 1.0)
@@ -285,8 +294,9 @@ class ModalRun:
                 return "failed"
             self.writer = _writer(context, self.job)
             return "running"
-        if self.cancelled:
-            self.writer.rollback()
+        if self.cancelled:  # undone over timer events: nothing is placed after the Esc
+            if not self.writer.undo_step(self.STEP_SECONDS):
+                return "running"
             self.writer = None
             return "cancelled"
         return "finished" if self.writer.step(self.STEP_SECONDS) else "running"
@@ -622,8 +632,12 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         last = wm.light_transfer_last
         last.progress, last.stage = run.stage_fraction, run.stage
         wm.progress_update(int(100 * run.fraction))
-        state = "Cancelling" if run.cancelled else \
-            f"{presets.stage_label(run.stage, run.target_names)} {100 * run.stage_fraction:.0f}%"
+        percent = f"{100 * run.stage_fraction:.0f}%"
+        if run.phase == "undoing":
+            state = f"Cancelling: undoing the lights {percent}"
+        else:
+            state = "Cancelling" if run.cancelled else \
+                f"{presets.stage_label(run.stage, run.target_names)} {percent}"
         self._status(context, f"Light Transfer: {state} (Esc to cancel)")
         for area in context.screen.areas if context.screen else ():
             if area.type == "VIEW_3D":

@@ -226,10 +226,16 @@ class MeshOutputWriter(scene_io.LightWriter):
         self._created_meshes, self._material, self._renamed = [], None, []
         return counts
 
-    def rollback(self):
-        created_meshes = self._created_meshes
-        super().rollback()
-        scene_io.remove_ids(created_meshes)
+    def _undo_size(self):
+        return super()._undo_size() + len(self._created_meshes)
+
+    def _undo_pieces(self):
+        """The point lights' undo (objects in chunks, then the light datablocks and the
+        collections), then the meshes and the names moved aside."""
+        yield from super()._undo_pieces()
+        scene_io.remove_ids(self._created_meshes)
+        self.undone += len(self._created_meshes)
         for block, name in reversed(self._renamed or []):
             block.name = name
         self._created_meshes, self._material, self._renamed = [], None, []
+        yield

@@ -691,6 +691,8 @@ class LightWriter:
     across runs.  Until commit(), rollback() puts the scene back exactly as it was."""
 
     CHECK_EVERY = 256  # lights between two looks at the clock in step()
+    UNDO_SECONDS = 0.1  # the aim for one removal chunk of an undo (undo_step)
+    UNDO_FIRST_CHUNK = 32  # objects in its first chunk (3.4: ~3 ms each among 50k objects)
 
     def __init__(self, scene, inputs: Inputs, result: api.TransferResult, run_id: str):
         self.scene, self.result, self.run_id = scene, result, run_id
@@ -737,6 +739,7 @@ class LightWriter:
         self.total = len(result.lights)
         self.done = 0
         self._work = self._placements()
+        self._undo, self.undone, self.undo_total = None, 0, 0
 
     def _placements(self):
         """(light index, target, number) for every light, grouped by target and in name order."""
@@ -908,22 +911,75 @@ class LightWriter:
         return self.counts
 
     def rollback(self):
-        """Puts back every reused light and removes everything made; the scene is as before."""
-        for obj, data, parent, inverse, location, keys in reversed(self._reused):
-            obj.data = data
-            obj.parent = parent
-            obj.matrix_parent_inverse = inverse
-            obj.location = location
-            for key in _KEYS:
-                if key in keys:
-                    obj[key] = keys[key]
-                elif key in obj:
-                    del obj[key]
-        self._reused = []
-        remove_ids(self._created)
+        """Puts back every reused light and removes everything made; the scene is as before
+        (the rest of an undo that undo_step() began, or all of it)."""
+        self.undo_step()
+
+    @property
+    def undo_fraction(self):
+        """The share of an undo (undo_step) done: lights put back and datablocks removed."""
+        if self._undo is None:
+            return 0.0
+        return self.undone / self.undo_total if self.undo_total else 1.0
+
+    def undo_step(self, seconds=None) -> bool:
+        """Undoes the writing for about `seconds` (all of it with None), then stops between two
+        pieces; True once the scene is as before.  Nothing is placed after the first call
+        (step() is never called again), so a modal loop undoes a cancelled write over timer
+        events: Blender's removal grows faster than linearly with the objects removed at once
+        and alive (see _undo_pieces), and one batch of 20k lights froze the window for seconds."""
+        if self._undo is None:
+            self._work = iter(())  # an undo begun: nothing more is placed
+            self.undo_total = len(self._reused) + self._undo_size()
+            self._undo = self._undo_pieces()
+        start = time.perf_counter()
+        for _ in self._undo:
+            if seconds is not None and time.perf_counter() - start >= seconds:
+                return False
+        return True
+
+    def _undo_size(self):
+        return len(self._created) + len(self._created_data) + len(self._created_colls)
+
+    def _undo_pieces(self):
+        """The undo as a generator that yields between pieces of about UNDO_SECONDS each.
+
+        Reused lights are put back CHECK_EVERY at a time; created objects are removed newest
+        first, in batch_remove chunks whose size follows the time the last chunk took: a
+        removed object costs Blender time for every object still alive (quadratic in 3.4) and
+        for every notifier still queued by the objects a script made (background Blender never
+        empties that queue), so chunks grow as the objects go."""
+        reused = self._reused
+        while reused:
+            for _ in range(min(self.CHECK_EVERY, len(reused))):
+                obj, data, parent, inverse, location, keys = reused.pop()
+                obj.data = data
+                obj.parent = parent
+                obj.matrix_parent_inverse = inverse
+                obj.location = location
+                for key in _KEYS:
+                    if key in keys:
+                        obj[key] = keys[key]
+                    elif key in obj:
+                        del obj[key]
+                self.undone += 1
+            yield
+        created, size = self._created, self.UNDO_FIRST_CHUNK
+        while created:
+            chunk = created[-size:]
+            start = time.perf_counter()
+            remove_ids(chunk)
+            elapsed = time.perf_counter() - start
+            del created[-len(chunk):]
+            self.undone += len(chunk)
+            scale = self.UNDO_SECONDS / elapsed if elapsed > 0 else 4.0
+            size = max(8, int(size * min(4.0, max(0.25, scale))))
+            yield
         remove_ids(self._created_data)
         remove_ids(self._created_colls + ([self._root] if self._root_created else []))
-        self._created, self._created_data, self._created_colls = [], [], []
+        self.undone += len(self._created_data) + len(self._created_colls)
+        self._created_data, self._created_colls, self._root_created = [], [], False
+        yield
 
 
 def write_lights(scene, inputs: Inputs, result: api.TransferResult, run_id: str):
