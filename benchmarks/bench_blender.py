@@ -18,7 +18,10 @@ time and the load average are printed beside):
 - --removal-lights: clear_all in the script that wrote them (Blender's notifier queue);
 - removal baseline: bpy.data.objects.remove per object on a smaller count (it is quadratic);
 - with --output-modes N: N lights of two colours on one target written in each output mode
-  (point lights the baseline) with the view-layer update, then clear_all.
+  (point lights the baseline) with the view-layer update, then clear_all;
+- with --cancel N,... (alone): undoing a cancelled write of N point lights, one batch_remove
+  (the previous undo) against LightWriter.undo_step over 0.2 s modal steps (wall seconds: the
+  total and the longest step, the longest freeze of the window).
 Prints one line per case and the ratios; --markdown prints the README table row.
 """
 
@@ -146,6 +149,43 @@ def output_mode_cases(n):
         line(f"{n} lights, output {mode}: clear_all", clear, base["clear"])
 
 
+def written_in_steps(n, seconds=0.2):
+    """A LightWriter that placed N lights in steps of `seconds` (as the modal loop does), never
+    committed: what a cancel during writing has to undo."""
+    scene, objects = fresh_scene(max(1, n // 100))
+    inputs, result = synthetic(objects, n)
+    writer = scene_io.LightWriter(scene, inputs, result, "run-1")
+    while not writer.step(seconds):
+        pass
+    return writer
+
+
+def cancel_cases(counts, step=0.2):
+    """Undoing a cancelled write of N point lights (all placed, none committed; background
+    Blender, so the notifier queue of the writing script is still full): the previous path, one
+    batch_remove of everything made (the window frozen for all of it), against undo_step over
+    modal steps of `step` seconds (the longest step is the longest freeze).  Wall seconds."""
+    for n in counts:
+        writer = written_in_steps(n, step)
+        start = time.perf_counter()
+        scene_io.remove_ids(writer._created + writer._created_data + writer._created_colls)
+        old = time.perf_counter() - start
+        line(f"{n} lights cancelled: one batch_remove (previous undo)", old)
+        writer = written_in_steps(n, step)
+        steps, worst, start = 0, 0.0, time.perf_counter()
+        while True:
+            begin = time.perf_counter()
+            done = writer.undo_step(step)
+            worst = max(worst, time.perf_counter() - begin)
+            steps += 1
+            if done:
+                break
+        total = time.perf_counter() - start
+        assert not scene_io.generated_objects()
+        line(f"{n} lights cancelled: undo_step, total", total, old)
+        line(f"{n} lights cancelled: undo_step, longest of {steps} steps", worst, old)
+
+
 def line(label, seconds, baseline=None):
     ratio = f"   ours / baseline = {seconds / baseline:.3f}" if baseline else ""
     print(f"{label:58s} {seconds:8.2f} s  (load {load():.1f}){ratio}", flush=True)
@@ -171,9 +211,15 @@ def main(argv):
                         help="skip the 1k-light baseline against bpy.ops.object.light_add")
     parser.add_argument("--output-modes", type=int, default=0, metavar="N",
                         help="also time every output mode on N lights (0: skip)")
+    parser.add_argument("--cancel", default=None, metavar="N,...",
+                        type=lambda text: [int(x) for x in text.split(",")],
+                        help="only the undo of a cancelled write of N point lights, the previous "
+                        "one-batch undo against undo_step over modal steps")
     args = parser.parse_args(argv)
     bpy.ops.wm.read_factory_settings(use_empty=True)
     print(f"Blender {bpy.app.version_string}, add-on {ADDON}", flush=True)
+    if args.cancel:
+        return cancel_cases(args.cancel)
 
     if args.light_add:
         scene, objects = fresh_scene(10)
