@@ -172,18 +172,20 @@ def cancel_cases(counts, step=0.2):
         old = time.perf_counter() - start
         line(f"{n} lights cancelled: one batch_remove (previous undo)", old)
         writer = written_in_steps(n, step)
-        steps, worst, start = 0, 0.0, time.perf_counter()
+        times, start = [], time.perf_counter()
         while True:
-            begin = time.perf_counter()
+            begin, undone = time.perf_counter(), writer.undone
             done = writer.undo_step(step)
-            worst = max(worst, time.perf_counter() - begin)
-            steps += 1
+            times.append((time.perf_counter() - begin, undone, writer.undone))
             if done:
                 break
         total = time.perf_counter() - start
         assert not scene_io.generated_objects()
         line(f"{n} lights cancelled: undo_step, total", total, old)
-        line(f"{n} lights cancelled: undo_step, longest of {steps} steps", worst, old)
+        line(f"{n} lights cancelled: undo_step, longest of {len(times)} steps", max(times)[0], old)
+        print("      (longest steps: " + ", ".join(
+            f"{t:.2f} s removing {b - a} from {a}" for t, a, b in sorted(times)[-3:]) + ")",
+            flush=True)
 
 
 def line(label, seconds, baseline=None):

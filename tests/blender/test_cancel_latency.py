@@ -9,6 +9,7 @@ here; while the lights are undone nothing more is placed and each event removes 
 The core is replaced by a synthetic result (operators.TRANSFER), so that the written lights
 are many and known; the core's own cancel latency is tests/python/test_cancellation.py's."""
 
+import itertools
 import random
 import time
 
@@ -84,6 +85,8 @@ def chunked(monkeypatch):
     steps to cancel in whatever the machine's speed; the synthetic core."""
     monkeypatch.setattr(operators.ModalRun, "STEP_SECONDS", 0.0)
     monkeypatch.setattr(scene_io.LightWriter, "CHECK_EVERY", 64)
+    # The undo in chunks over the events in every Blender (the default only in 3.x).
+    monkeypatch.setattr(scene_io.LightWriter, "UNDO_IN_CHUNKS", True)
     monkeypatch.setattr(operators, "TRANSFER", _synthetic_transfer)
 
 
@@ -142,6 +145,7 @@ def test_cancel_at_random_reading_and_writing_moments(chunked):
         # LightWriter.UNDO_SECONDS), the bar emptying back, until the run ends CANCELLED.
         placed, alive, bar, events, undone = work[1], len(generated_lights()), \
             run._run.fraction, 0, 0
+        removed = []  # lights removed per event
         while True:
             start = time.perf_counter()
             result = run.tick(bpy.context)
@@ -152,11 +156,17 @@ def test_cancel_at_random_reading_and_writing_moments(chunked):
             assert run._run.phase == "undoing" and run._run.writer.done == placed
             now = len(generated_lights())
             assert now <= alive and run._run.writer.undone > undone, (now, alive, undone)
+            removed.append(alive - now)
             assert run._run.fraction <= bar + 1e-9
             alive, bar, undone = now, run._run.fraction, run._run.writer.undone
             assert events < 200, "the undo never ends"
         assert result == {"CANCELLED"}, (phase, share, result)
         assert "cancelled" in run.reports[-1][1]
+        if phase == "writing":  # the work of an event is bounded: a chunk at most 4x the last
+            removed.append(alive)
+            assert removed[0] <= scene_io.LightWriter.UNDO_FIRST_CHUNK, removed
+            assert all(b <= 4 * max(a, 8) for a, b in itertools.pairwise(removed)), removed
+            assert len(removed) >= 2 and sum(removed) == placed, (removed, placed)
         assert operators.RUNNING == []
         after = scene_listing()
         assert after == before, f"{phase} at {share}: " + listing_difference(before, after)

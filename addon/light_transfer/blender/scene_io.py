@@ -691,8 +691,18 @@ class LightWriter:
     across runs.  Until commit(), rollback() puts the scene back exactly as it was."""
 
     CHECK_EVERY = 256  # lights between two looks at the clock in step()
-    UNDO_SECONDS = 0.1  # the aim for one removal chunk of an undo (undo_step)
-    UNDO_FIRST_CHUNK = 32  # objects in its first chunk (3.4: ~3 ms each among 50k objects)
+    UNDO_SECONDS = 0.1  # the aim for one removal chunk of a chunked undo (undo_step)
+    UNDO_FIRST_CHUNK = 16  # objects in its first chunk (3.4.1: 3-11 ms each among 20k objects)
+    # Whether undo_step removes the objects made in chunks over modal steps or in one batch.
+    # Measured (benchmarks/bench_blender.py --cancel, and removal of k objects among n): every
+    # Blender pays for each object removed in one batch_remove call a pass over the objects
+    # left in the file (0.14 us per object left in bpy 5.0, 0.125-0.55 us in 3.4.1), so chunks
+    # cost about n^2/2 of that in all.  One batch of everything costs Blender 4.5 and later
+    # about 10-30 us an object (0.1 s for 10k where the window empties its notifier queue
+    # between events), so there it is one batch; Blender 3.4's batch_remove is quadratic in
+    # itself (1.2 s for 10k, 4.4 s for 20k, idle), so there the chunks (1.5-2.5x the time in
+    # all) keep the window responsive.
+    UNDO_IN_CHUNKS = bpy.app.version < (4, 0, 0)
 
     def __init__(self, scene, inputs: Inputs, result: api.TransferResult, run_id: str):
         self.scene, self.result, self.run_id = scene, result, run_id
@@ -739,7 +749,7 @@ class LightWriter:
         self.total = len(result.lights)
         self.done = 0
         self._work = self._placements()
-        self._undo, self.undone, self.undo_total = None, 0, 0
+        self._undo, self.undone, self.undo_total, self._undo_chunked = None, 0, 0, False
 
     def _placements(self):
         """(light index, target, number) for every light, grouped by target and in name order."""
@@ -926,8 +936,10 @@ class LightWriter:
         """Undoes the writing for about `seconds` (all of it with None), then stops between two
         pieces; True once the scene is as before.  Nothing is placed after the first call
         (step() is never called again), so a modal loop undoes a cancelled write over timer
-        events: Blender's removal grows faster than linearly with the objects removed at once
-        and alive (see _undo_pieces), and one batch of 20k lights froze the window for seconds."""
+        events.  With seconds and UNDO_IN_CHUNKS (Blender 3.x, whose one batch of 20k lights
+        froze the window for 4-13 s) the objects made go in chunks over the steps; otherwise
+        in one batch_remove, the cheapest in all (see UNDO_IN_CHUNKS)."""
+        self._undo_chunked = seconds is not None and self.UNDO_IN_CHUNKS
         if self._undo is None:
             self._work = iter(())  # an undo begun: nothing more is placed
             self.undo_total = len(self._reused) + self._undo_size()
@@ -945,10 +957,11 @@ class LightWriter:
         """The undo as a generator that yields between pieces of about UNDO_SECONDS each.
 
         Reused lights are put back CHECK_EVERY at a time; created objects are removed newest
-        first, in batch_remove chunks whose size follows the time the last chunk took: a
-        removed object costs Blender time for every object still alive (quadratic in 3.4) and
-        for every notifier still queued by the objects a script made (background Blender never
-        empties that queue), so chunks grow as the objects go."""
+        first, in one batch or (chunked) in batch_remove chunks whose size follows the time the
+        last chunk took: a removed object costs Blender time for every object left in the file
+        and for every notifier still queued by the objects a script made (background Blender
+        never empties that queue), so chunks grow as the objects go; then the light
+        datablocks and the collections made, in one batch each."""
         reused = self._reused
         while reused:
             for _ in range(min(self.CHECK_EVERY, len(reused))):
@@ -966,12 +979,13 @@ class LightWriter:
             yield
         created, size = self._created, self.UNDO_FIRST_CHUNK
         while created:
-            chunk = created[-size:]
+            # undo_step(None) (rollback: nobody waits between pieces) takes the rest at once.
+            count = min(size, len(created)) if self._undo_chunked else len(created)
             start = time.perf_counter()
-            remove_ids(chunk)
+            remove_ids(created[-count:])
             elapsed = time.perf_counter() - start
-            del created[-len(chunk):]
-            self.undone += len(chunk)
+            del created[-count:]
+            self.undone += count
             scale = self.UNDO_SECONDS / elapsed if elapsed > 0 else 4.0
             size = max(8, int(size * min(4.0, max(0.25, scale))))
             yield
