@@ -174,3 +174,22 @@ def test_cancel_at_random_reading_and_writing_moments(chunked):
           [(p, s, w, round(t, 3)) for p, s, w, t in latencies])
     worst = max(latencies, key=lambda x: x[3])
     assert worst[3] < LATENCY_BOUND, f"cancel took {worst[3]:.2f} s at {worst[:3]}"
+
+
+def test_undo_during_the_undo_of_a_cancelled_write_finishes_it_first(chunked):
+    """An undo (or a file load) while a cancelled write is being undone over the events: the
+    handler finishes that undo at once (one batch), then Blender's undo restores the scene."""
+    _scene()
+    bpy.ops.ed.undo_push(message="before the run")
+    before = scene_listing()
+    run = Modal(bpy.context)
+    _until(run, "writing", 0.5)
+    assert run.tick(bpy.context, "ESC") == {"RUNNING_MODAL"}
+    assert run.tick(bpy.context) == {"RUNNING_MODAL"}  # one chunk undone, most lights left
+    assert run._run.phase == "undoing" and len(generated_lights()) > LIGHTS // 4
+    bpy.ops.ed.undo_push(message="a user's edit during the run")
+    bpy.ops.ed.undo()
+    assert operators.RUNNING == []
+    assert run.tick(bpy.context) == {"CANCELLED"}
+    after = scene_listing()
+    assert after == before, listing_difference(before, after)
