@@ -3,11 +3,13 @@ modal() fed timer and Esc events, as in test_atomic.Modal): Esc at random moment
 scene is read (hundreds of objects, many steps) and while thousands of lights are written
 (chunked steps) stops the work at the next event: no object is read and no light is placed
 after the Esc; the run ends CANCELLED, the full listing of the scene is as before, and the
-event that carries out the cancel (rollback included) takes well under a second here.
+events that carry out the cancel (the rollback over several events) take well under a second each
+here; while the lights are undone nothing more is placed and each event removes some.
 
 The core is replaced by a synthetic result (operators.TRANSFER), so that the written lights
 are many and known; the core's own cancel latency is tests/python/test_cancellation.py's."""
 
+import itertools
 import random
 import time
 
@@ -83,6 +85,8 @@ def chunked(monkeypatch):
     steps to cancel in whatever the machine's speed; the synthetic core."""
     monkeypatch.setattr(operators.ModalRun, "STEP_SECONDS", 0.0)
     monkeypatch.setattr(scene_io.LightWriter, "CHECK_EVERY", 64)
+    # The undo in chunks over the events in every Blender (the default only in 3.x).
+    monkeypatch.setattr(scene_io.LightWriter, "UNDO_IN_CHUNKS", True)
     monkeypatch.setattr(operators, "TRANSFER", _synthetic_transfer)
 
 
@@ -136,11 +140,33 @@ def test_cancel_at_random_reading_and_writing_moments(chunked):
         assert work[0] == phase and (phase == "reading" or work[1] > 0), work
         assert run.tick(bpy.context, "ESC") == {"RUNNING_MODAL"}  # Esc: no work in this event
         assert _work(run) == work
-        start = time.perf_counter()
-        result = run.tick(bpy.context)  # the next timer event carries the cancel out
-        latencies.append((phase, round(share, 2), work[1], time.perf_counter() - start))
+        # The next timer events carry the cancel out: the writing stops at once, and the lights
+        # written so far are removed over as many events as it takes (chunks of about
+        # LightWriter.UNDO_SECONDS), the bar emptying back, until the run ends CANCELLED.
+        placed, alive, bar, events, undone = work[1], len(generated_lights()), \
+            run._run.fraction, 0, 0
+        removed = []  # lights removed per event
+        while True:
+            start = time.perf_counter()
+            result = run.tick(bpy.context)
+            latencies.append((phase, round(share, 2), work[1], time.perf_counter() - start))
+            events += 1
+            if result != {"RUNNING_MODAL"}:
+                break
+            assert run._run.phase == "undoing" and run._run.writer.done == placed
+            now = len(generated_lights())
+            assert now <= alive and run._run.writer.undone > undone, (now, alive, undone)
+            removed.append(alive - now)
+            assert run._run.fraction <= bar + 1e-9
+            alive, bar, undone = now, run._run.fraction, run._run.writer.undone
+            assert events < 200, "the undo never ends"
         assert result == {"CANCELLED"}, (phase, share, result)
         assert "cancelled" in run.reports[-1][1]
+        if phase == "writing":  # the work of an event is bounded: a chunk at most 4x the last
+            removed.append(alive)
+            assert removed[0] <= scene_io.LightWriter.UNDO_FIRST_CHUNK, removed
+            assert all(b <= 4 * max(a, 8) for a, b in itertools.pairwise(removed)), removed
+            assert len(removed) >= 2 and sum(removed) == placed, (removed, placed)
         assert operators.RUNNING == []
         after = scene_listing()
         assert after == before, f"{phase} at {share}: " + listing_difference(before, after)
@@ -148,3 +174,22 @@ def test_cancel_at_random_reading_and_writing_moments(chunked):
           [(p, s, w, round(t, 3)) for p, s, w, t in latencies])
     worst = max(latencies, key=lambda x: x[3])
     assert worst[3] < LATENCY_BOUND, f"cancel took {worst[3]:.2f} s at {worst[:3]}"
+
+
+def test_undo_during_the_undo_of_a_cancelled_write_finishes_it_first(chunked):
+    """An undo (or a file load) while a cancelled write is being undone over the events: the
+    handler finishes that undo at once (one batch), then Blender's undo restores the scene."""
+    _scene()
+    bpy.ops.ed.undo_push(message="before the run")
+    before = scene_listing()
+    run = Modal(bpy.context)
+    _until(run, "writing", 0.5)
+    assert run.tick(bpy.context, "ESC") == {"RUNNING_MODAL"}
+    assert run.tick(bpy.context) == {"RUNNING_MODAL"}  # one chunk undone, most lights left
+    assert run._run.phase == "undoing" and len(generated_lights()) > LIGHTS // 4
+    bpy.ops.ed.undo_push(message="a user's edit during the run")
+    bpy.ops.ed.undo()
+    assert operators.RUNNING == []
+    assert run.tick(bpy.context) == {"CANCELLED"}
+    after = scene_listing()
+    assert after == before, listing_difference(before, after)

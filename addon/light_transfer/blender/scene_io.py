@@ -691,6 +691,18 @@ class LightWriter:
     across runs.  Until commit(), rollback() puts the scene back exactly as it was."""
 
     CHECK_EVERY = 256  # lights between two looks at the clock in step()
+    UNDO_SECONDS = 0.1  # the aim for one removal chunk of a chunked undo (undo_step)
+    UNDO_FIRST_CHUNK = 16  # objects in its first chunk (3.4.1: 3-11 ms each among 20k objects)
+    # Whether undo_step removes the objects made in chunks over modal steps or in one batch.
+    # Measured (benchmarks/bench_blender.py --cancel, and removal of k objects among n): every
+    # Blender pays for each object removed in one batch_remove call a pass over the objects
+    # left in the file (0.14 us per object left in bpy 5.0, 0.125-0.55 us in 3.4.1), so chunks
+    # cost about n^2/2 of that in all.  One batch of everything costs Blender 4.5 and later
+    # about 10-30 us an object (0.1 s for 10k where the window empties its notifier queue
+    # between events), so there it is one batch; Blender 3.4's batch_remove is quadratic in
+    # itself (1.2 s for 10k, 4.4 s for 20k, idle), so there the chunks (1.5-2.5x the time in
+    # all) keep the window responsive.
+    UNDO_IN_CHUNKS = bpy.app.version < (4, 0, 0)
 
     def __init__(self, scene, inputs: Inputs, result: api.TransferResult, run_id: str):
         self.scene, self.result, self.run_id = scene, result, run_id
@@ -737,6 +749,7 @@ class LightWriter:
         self.total = len(result.lights)
         self.done = 0
         self._work = self._placements()
+        self._undo, self.undone, self.undo_total, self._undo_chunked = None, 0, 0, False
 
     def _placements(self):
         """(light index, target, number) for every light, grouped by target and in name order."""
@@ -908,22 +921,79 @@ class LightWriter:
         return self.counts
 
     def rollback(self):
-        """Puts back every reused light and removes everything made; the scene is as before."""
-        for obj, data, parent, inverse, location, keys in reversed(self._reused):
-            obj.data = data
-            obj.parent = parent
-            obj.matrix_parent_inverse = inverse
-            obj.location = location
-            for key in _KEYS:
-                if key in keys:
-                    obj[key] = keys[key]
-                elif key in obj:
-                    del obj[key]
-        self._reused = []
-        remove_ids(self._created)
+        """Puts back every reused light and removes everything made; the scene is as before
+        (the rest of an undo that undo_step() began, or all of it)."""
+        self.undo_step()
+
+    @property
+    def undo_fraction(self):
+        """The share of an undo (undo_step) done: lights put back and datablocks removed."""
+        if self._undo is None:
+            return 0.0
+        return self.undone / self.undo_total if self.undo_total else 1.0
+
+    def undo_step(self, seconds=None) -> bool:
+        """Undoes the writing for about `seconds` (all of it with None), then stops between two
+        pieces; True once the scene is as before.  Nothing is placed after the first call
+        (step() is never called again), so a modal loop undoes a cancelled write over timer
+        events.  With seconds and UNDO_IN_CHUNKS (Blender 3.x, whose one batch of 20k lights
+        froze the window for 4-13 s) the objects made go in chunks over the steps; otherwise
+        in one batch_remove, the cheapest in all (see UNDO_IN_CHUNKS)."""
+        self._undo_chunked = seconds is not None and self.UNDO_IN_CHUNKS
+        if self._undo is None:
+            self._work = iter(())  # an undo begun: nothing more is placed
+            self.undo_total = len(self._reused) + self._undo_size()
+            self._undo = self._undo_pieces()
+        start = time.perf_counter()
+        for _ in self._undo:
+            if seconds is not None and time.perf_counter() - start >= seconds:
+                return False
+        return True
+
+    def _undo_size(self):
+        return len(self._created) + len(self._created_data) + len(self._created_colls)
+
+    def _undo_pieces(self):
+        """The undo as a generator that yields between pieces of about UNDO_SECONDS each.
+
+        Reused lights are put back CHECK_EVERY at a time; created objects are removed newest
+        first, in one batch or (chunked) in batch_remove chunks whose size follows the time the
+        last chunk took: a removed object costs Blender time for every object left in the file
+        and for every notifier still queued by the objects a script made (background Blender
+        never empties that queue), so chunks grow as the objects go; then the light
+        datablocks and the collections made, in one batch each."""
+        reused = self._reused
+        while reused:
+            for _ in range(min(self.CHECK_EVERY, len(reused))):
+                obj, data, parent, inverse, location, keys = reused.pop()
+                obj.data = data
+                obj.parent = parent
+                obj.matrix_parent_inverse = inverse
+                obj.location = location
+                for key in _KEYS:
+                    if key in keys:
+                        obj[key] = keys[key]
+                    elif key in obj:
+                        del obj[key]
+                self.undone += 1
+            yield
+        created, size = self._created, self.UNDO_FIRST_CHUNK
+        while created:
+            # undo_step(None) (rollback: nobody waits between pieces) takes the rest at once.
+            count = min(size, len(created)) if self._undo_chunked else len(created)
+            start = time.perf_counter()
+            remove_ids(created[-count:])
+            elapsed = time.perf_counter() - start
+            del created[-count:]
+            self.undone += count
+            scale = self.UNDO_SECONDS / elapsed if elapsed > 0 else 4.0
+            size = max(8, int(size * min(4.0, max(0.25, scale))))
+            yield
         remove_ids(self._created_data)
         remove_ids(self._created_colls + ([self._root] if self._root_created else []))
-        self._created, self._created_data, self._created_colls = [], [], []
+        self.undone += len(self._created_data) + len(self._created_colls)
+        self._created_data, self._created_colls, self._root_created = [], [], False
+        yield
 
 
 def write_lights(scene, inputs: Inputs, result: api.TransferResult, run_id: str):
