@@ -1,6 +1,7 @@
 #include "facade_regions.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <boost/pending/disjoint_sets.hpp>
 #include <cmath>
 #include <stdexcept>
@@ -136,12 +137,26 @@ bool is_upright(const FacadeRegions& regions, const Vector3d& up_in) {
 }
 
 bool axes_on_regions(const FacadeRegions& regions, const Matrix3d& axes) {
-  constexpr double kCos10 = 0.98480775301220806;
+  return axes_on_regions(regions, axes, Vector3d(3.0, 2.0, 1.0));
+}
+
+bool axes_on_regions(const FacadeRegions& regions, const Matrix3d& axes,
+                     const Vector3d& variances) {
+  constexpr double kCos10 = 0.98480775301220806, kSin10 = 0.17364817766693033;
+  auto tie = [&](int a, int b) {
+    return std::abs(variances[a] - variances[b]) <= 0.05 * std::max(variances[a], variances[b]);
+  };
   for (int a = 0; a < 3; ++a) {
     const Vector3d axis = axes.col(a).normalized();
+    int tied = -1;
+    for (int b = 0; b < 3; ++b)
+      if (b != a && tied < 0 && tie(a, b)) tied = b;
+    const Vector3d across = tied < 0 ? Vector3d::Zero() : axes.col(3 - a - tied).normalized();
     bool on = false;
-    for (int r : regions.major)
-      on |= std::abs(regions.regions[static_cast<std::size_t>(r)].normal.dot(axis)) >= kCos10;
+    for (int r : regions.major) {
+      const Vector3d& n = regions.regions[static_cast<std::size_t>(r)].normal;
+      on |= tied < 0 ? std::abs(n.dot(axis)) >= kCos10 : std::abs(n.dot(across)) <= kSin10;
+    }
     if (!on) return false;
   }
   return true;
@@ -169,6 +184,38 @@ bool like_proportioned(const Vector3d& example_extent, const Vector3d& target_ex
   };
   const int c = clear(example_extent);
   return c != 0 && c == clear(target_extent);
+}
+
+double end_width_ratio(const VoxelShell& shell, const Vector3d& axis) {
+  if (shell.closest_point.rows() == 0)
+    throw std::invalid_argument("facade regions: the shell is empty");
+  if (!axis.allFinite() || !(axis.norm() > 0.0))
+    throw std::invalid_argument("facade regions: the axis must be finite and non-zero");
+  const Vector3d a = axis.normalized();
+  const Eigen::VectorXd along = shell.closest_point * a;
+  const double lo = along.minCoeff(), hi = along.maxCoeff();
+  const double slab = kEndSlab * (hi - lo);
+  auto rms = [&](bool top) {
+    Vector3d c = Vector3d::Zero();
+    int n = 0;
+    for (Eigen::Index v = 0; v < along.size(); ++v)
+      if (top ? along[v] >= hi - slab : along[v] <= lo + slab) {
+        c += shell.closest_point.row(v).transpose();
+        ++n;
+      }
+    c /= std::max(n, 1);
+    double sum = 0.0;
+    for (Eigen::Index v = 0; v < along.size(); ++v)
+      if (top ? along[v] >= hi - slab : along[v] <= lo + slab) {
+        Vector3d d = shell.closest_point.row(v).transpose() - c;
+        d -= d.dot(a) * a;
+        sum += d.squaredNorm();
+      }
+    return std::sqrt(sum / std::max(n, 1));
+  };
+  const double top = rms(true), base = rms(false);
+  if (!(top > 0.0) || !(base > 0.0)) return 1.0;
+  return top / base;
 }
 
 }  // namespace light_transfer

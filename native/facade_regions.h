@@ -73,6 +73,12 @@ bool is_upright(const FacadeRegions& regions, const Vector3d& up);
 /// normals, while a box joined to a round tower has axes turned off its walls (27 degrees for a
 /// 10 x 8 x 12 box beside a 3 m tower), so its principal frame says nothing of which way is up.
 bool axes_on_regions(const FacadeRegions& regions, const Matrix3d& axes);
+/// As above, for a principal frame whose `variances` (one per column of `axes`) are given: two
+/// axes whose variances tie (within 5 %) are any pair across the third (a tower on a square
+/// footprint), so each of them passes where some major region's normal lies within 10 degrees
+/// of their plane.  (Without this, a square tower lying on its side read as off its walls where
+/// its frame fell 45 degrees between them, and stood on world up as a low block: found 0.00.)
+bool axes_on_regions(const FacadeRegions& regions, const Matrix3d& axes, const Vector3d& variances);
 
 /// True when a target building's box is a stretched copy of an example building's, so that the
 /// target is read in the example's frame (its up the principal axis the example's up lies along)
@@ -92,5 +98,19 @@ bool axes_on_regions(const FacadeRegions& regions, const Matrix3d& axes);
 bool like_proportioned(const Vector3d& example_extent, const Vector3d& target_extent, int up_axis);
 inline constexpr double kLikeProportions = 1.4;
 inline constexpr double kClearAxis = 2.0;
+
+/// How wide a shape is at its `axis` end against its other end: the RMS distance of the shell's
+/// closest points in the last kEndSlab of its extent along `axis` from their own centroid (in the
+/// plane across `axis`), over the same in the first kEndSlab.  A tower with a penthouse, a setback
+/// tower on a plinth or a spire reads under 1 along its up; a plain box about 1.  So a building
+/// lying on its side tells its top from its base where its ends differ.
+/// @param[in] shell  a non-empty shell (world units).
+/// @param[in] axis   a finite direction (normalised here), e.g. a principal axis.
+/// @returns the ratio (> 0), or 1 where either slab is a single point.
+/// @throws std::invalid_argument for an empty shell or a zero or non-finite axis.
+double end_width_ratio(const VoxelShell& shell, const Vector3d& axis);
+inline constexpr double kEndSlab = 0.1;
+/// Ends whose end_width_ratio is within this factor of 1 are read as alike.
+inline constexpr double kEndsAlike = 0.85;
 
 }  // namespace light_transfer

@@ -434,19 +434,67 @@ std::optional<Vector3d> tilted_up(const VoxelShell& shell, const PartFrame& fram
   return std::nullopt;
 }
 
-Matrix3d target_to_example(const PartFrame& ef, const PartFrame& tf) {
-  const Vector3d local = ef.axes.transpose() * kFacadeUp;
+/// A frame's principal extents, except that where the two axes other than `a` tie in variance
+/// (within 5 %: a square footprint, where PCA may put them anywhere across `a`) they are the
+/// extents of the least-area rectangle about `a` of the shell's closest points (1-degree steps),
+/// larger first.  (A 10 x 10 x 28 tower lying with its frame 45 degrees off its walls read
+/// 28 x 13.9 x 13.9, not like the example tower's proportions.)
+Vector3d principal_extents(const PartFrame& f, const VoxelShell& shell, int a) {
+  Vector3d e = (f.hi - f.lo).cwiseMax(1e-12);
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  const double vb = f.variances[b], vc = f.variances[c];
+  if (std::abs(vb - vc) > 0.05 * std::max(vb, vc) || shell.closest_point.rows() == 0) return e;
+  const MatrixX3d& p = shell.closest_point;
+  const Eigen::VectorXd pb = p * f.axes.col(b), pc = p * f.axes.col(c);
+  double best = std::numeric_limits<double>::infinity();
+  for (int deg = 0; deg < 90; ++deg) {
+    const double t = deg * 3.14159265358979323846 / 180.0, ct = std::cos(t), sn = std::sin(t);
+    const Eigen::VectorXd u = ct * pb + sn * pc, v = -sn * pb + ct * pc;
+    const double eu = u.maxCoeff() - u.minCoeff(), ev = v.maxCoeff() - v.minCoeff();
+    if (eu * ev < best) {
+      best = eu * ev;
+      e[b] = std::max({eu, ev, 1e-12});
+      e[c] = std::max(std::min(eu, ev), 1e-12);
+    }
+  }
+  if (b > c) std::swap(e[b], e[c]);  // decreasing variance order: the larger on the lower index
+  return e;
+}
+
+/// The principal axis of `f` nearest world up (its index) and how near (|cosine|).
+std::pair<int, double> up_axis_of(const PartFrame& f) {
+  const Vector3d local = f.axes.transpose() * kFacadeUp;
   Eigen::Index a = 0;
-  if (local.cwiseAbs().maxCoeff(&a) < 0.95) return Matrix3d::Identity();
+  const double c = local.cwiseAbs().maxCoeff(&a);
+  return {static_cast<int>(a), c};
+}
+
+Matrix3d target_to_example(const SynthesisExample& ex, const PartFrame& tf,
+                           const VoxelShell& target_shell) {
+  const PartFrame& ef = ex.frame;
+  const auto [a, near] = up_axis_of(ef);
+  if (near < 0.95) return Matrix3d::Identity();
   for (int b = 0; b < 3; ++b) {
     if (b == a) continue;
     const double va = tf.variances[a], vb = tf.variances[b];
     if (std::abs(va - vb) <= 0.1 * std::max(va, vb)) return Matrix3d::Identity();
   }
-  const Vector3d ee = (ef.hi - ef.lo).cwiseMax(1e-12), te = (tf.hi - tf.lo).cwiseMax(1e-12);
-  if (!like_proportioned(ee, te, static_cast<int>(a))) return Matrix3d::Identity();
+  const Vector3d te = principal_extents(tf, target_shell, a);
+  if (!like_proportioned(ex.facade_extents, te, a)) return Matrix3d::Identity();
   Vector3d up = tf.axes.col(a);
   if (up.dot(kFacadeUp) < 0) up = -up;
+  // A target lying down (its up axis over 60 degrees off world up): world up does not tell its
+  // top from its base, its ends' widths may (end_width_ratio).  Its top is the end that compares
+  // with the other as the example's top does with its base; where the example's ends are alike
+  // (a plain box), the narrower end (a penthouse, a setback, a spire).  Ends alike on the target
+  // too: the principal frame's guess stands.
+  if (std::abs(up.dot(kFacadeUp)) < 0.5) {
+    const double r = end_width_ratio(target_shell, up);
+    if (r < kEndsAlike || r > 1.0 / kEndsAlike) {
+      const bool top_wider = ex.facade_top_to_base > 1.0 / kEndsAlike;
+      if ((r > 1.0) != top_wider) up = -up;
+    }
+  }
   return Eigen::Quaterniond::FromTwoVectors(up, kFacadeUp).toRotationMatrix();
 }
 
@@ -481,9 +529,13 @@ SynthesisExample prepare_synthesis_example(const VoxelShell& example_shell,
     rep.quilting = false;
     rep.lights_painted = static_cast<int>(facade->sources.size());
   }
-  if (facade)
+  if (facade) {
     rep.facade_axes_on_regions =
         axes_on_regions(facade_regions(example_shell, facade->up), example_frame.axes);
+    rep.facade_top_to_base = end_width_ratio(example_shell, facade->up);
+    rep.facade_extents =
+        principal_extents(example_frame, example_shell, up_axis_of(example_frame).first);
+  }
   rep.facade = std::move(facade);
   return rep;
 }
@@ -501,12 +553,13 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
     // The target's up: the example's through a like-proportioned alignment, else world up,
     // else (a tilted building) its principal axis nearest world up that it stands upright on.
     const Vector3d ex_up = ex.facade->up;
-    Matrix3d to_example = target_to_example(ex.frame, target_frame);
+    Matrix3d to_example = target_to_example(ex, target_frame, target_shell);
     if (ex_up.z() < 0.999) to_example = Matrix3d::Identity();  // a tilted example
     // The frames correspond only where the target's axes lie on its planar regions as the
     // example's do (a box joined to a round tower has its principal frame turned off its walls).
     if (!to_example.isIdentity() && ex.facade_axes_on_regions &&
-        !axes_on_regions(facade_regions(target_shell, kFacadeUp), target_frame.axes))
+        !axes_on_regions(facade_regions(target_shell, kFacadeUp), target_frame.axes,
+                         target_frame.variances))
       to_example = Matrix3d::Identity();
     Vector3d up = to_example.transpose() * kFacadeUp;
     FacadeRegions regions = facade_regions(target_shell, up);

@@ -72,6 +72,12 @@ struct SynthesisExample {
   /// (axes_on_regions), so a target's principal frame tells its up only where the target's axes
   /// do too.
   bool facade_axes_on_regions = false;
+  /// With a facade model: the example's end_width_ratio along its up (its top's width over its
+  /// base's), which tells a target lying on its side which end is its top.
+  double facade_top_to_base = 1.0;
+  /// With a facade model: the example's principal extents (PartFrame hi - lo, but a square
+  /// footprint's tied axes measured on its least-area rectangle), for like_proportioned.
+  Vector3d facade_extents = Vector3d::Ones();
   /// False when the texture side could not be built (every light on a tower unwrap's caps) but
   /// the facade model holds: every target then takes the facade path.
   bool quilting = true;

@@ -338,3 +338,32 @@ TEST(FacadeSynthesis, AGroundFloorLitUnlikeTheFloorsAboveKeepsItsOwnRow) {
   std::sort(front.begin(), front.end());
   for (std::size_t q = 1; q < front.size(); ++q) EXPECT_NEAR(front[q] - front[q - 1], 3.0, h);
 }
+
+TEST(FacadeRegions, EndWidthRatioTellsATowersTopFromItsBase) {
+  // A 9 x 9 x 9 block with a 3 x 3 x 3 penthouse on its middle cell: narrower at its top.
+  const Part p = part(st::stepped_block({{3, 3, 3}, {3, 4, 3}, {3, 3, 3}}, 3.0, 3.0), 12.0 / 48);
+  EXPECT_LT(lt::end_width_ratio(p.shell, kUp), lt::kEndsAlike);
+  EXPECT_GT(lt::end_width_ratio(p.shell, -kUp), 1.0 / lt::kEndsAlike);
+  // Lying on its side, the same along its own axis.
+  const Part b = part(st::stepped_block({{3, 3, 3}, {3, 3, 3}, {3, 3, 3}}, 3.0, 3.0), 9.0 / 48);
+  const double r = lt::end_width_ratio(b.shell, kUp);
+  EXPECT_GT(r, lt::kEndsAlike);
+  EXPECT_LT(r, 1.0 / lt::kEndsAlike);
+  EXPECT_THROW(lt::end_width_ratio(b.shell, lt::Vector3d::Zero()), std::invalid_argument);
+  EXPECT_THROW(lt::end_width_ratio(lt::VoxelShell{}, kUp), std::invalid_argument);
+}
+
+TEST(FacadeRegions, AxesOnRegionsTakesTiedAxesAsAnyPairAcrossTheThird) {
+  // A 3 x 3 x 12 tower: its two short axes tie, so a frame turned 45 degrees about its long
+  // axis is as principal as one on its walls (before: read as off its walls, so a square
+  // tower lying on its side stood on world up as a low block).
+  const Part p = part(st::stepped_block({{4}}, 3.0, 3.0), 12.0 / 48);
+  const lt::FacadeRegions r = lt::facade_regions(p.shell, kUp);
+  const lt::Matrix3d turned(Eigen::AngleAxisd(3.14159265358979 / 4, lt::Vector3d::UnitZ()));
+  const lt::Matrix3d axes = turned * lt::Matrix3d::Identity().rowwise().reverse();  // z, y, x
+  const lt::Vector3d tied(12.0, 1.0, 1.0);
+  EXPECT_FALSE(lt::axes_on_regions(r, axes));
+  EXPECT_TRUE(lt::axes_on_regions(r, axes, tied));
+  // Not tied: each axis must lie on a region.
+  EXPECT_FALSE(lt::axes_on_regions(r, axes, lt::Vector3d(12.0, 2.0, 1.0)));
+}

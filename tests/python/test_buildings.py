@@ -206,3 +206,27 @@ def test_a_box_joined_to_a_round_tower_stands_on_world_up_from_a_flat_example():
     got = transfer(example, light_building(*example, LIT_ROOF), target)
     check("lit roof -> box + round tower", target, got, light_building(*target, LIT_ROOF),
           LIT_ROOF, 0.9, 0.1)
+
+
+@pytest.mark.parametrize(("axis", "degrees"), [((1, 0, 0), 90), ((0, 1, 0), -90), ((0, 1, 0), 90)],
+                         ids=["x 90", "y -90", "y 90"])  # fmt: skip
+def test_a_lying_tower_with_a_penthouse_stands_on_its_base(axis, degrees):
+    """A 10 x 10 x 24 tower with a 6 x 6 x 4 penthouse, lying on its side, from the plain tower's
+    doors: its top is its narrower end (end_width_ratio; the example's ends are alike), so its
+    doors go at its base whichever way it lies.  Its square footprint ties its short principal
+    axes, so its frame may fall 45 degrees off its walls (axes_on_regions with the variances).
+    Main: found 0.00 lying one way about y (upside down), 0.00 the other (stood on world up as
+    a low block).  One target part, as the segmentation does not decide the top."""
+    from light_transfer import api
+
+    tower = blocks([0, 2, 8, 10], [0, 2, 8, 10], [[24, 24, 24], [24, 28, 24], [24, 24, 24]])
+    lights = light_building(*TOWER, DOORS)
+    expected = light_building(*tower, DOORS)
+    about = tower[0].mean(axis=0)
+    R = rotation(axis, np.radians(degrees))
+    lying = api.Mesh((tower[0] - about) @ R.T + about, tower[1])
+    k = len(lights)
+    lit = api.Lights(lights, np.tile([1.0, 0.8, 0.5], (k, 1)), np.full(k, 20.0), np.full(k, 0.05))
+    options = api.TransferOptions(segment_targets=False)
+    got = api.transfer([api.Mesh(*TOWER)], lit, [lying], options).lights.positions
+    check(f"lying {degrees}", tower, (got - about) @ R + about, expected, DOORS, 0.9, 0.1)
