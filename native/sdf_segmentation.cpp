@@ -119,8 +119,8 @@ Segmentation segment_normalized(const TriangleMesh& mesh, CgalSurfaceMesh& surfa
     // At most one cluster per face (sdf_cluster_ids also bounds them by the distinct values).
     const auto clusters = std::min(static_cast<std::size_t>(params.clusters), m);
     detail::CancelFlag cancel(progress, kStage, 0.7, 0.9);
-    const std::vector<std::size_t> ids =
-        detail::sdf_cluster_ids(surface, normalized, clusters, params.smoothing, cancel);
+    const std::vector<std::size_t> ids = detail::sdf_cluster_ids(
+        surface, normalized, clusters, params.smoothing, params.cgal_seeding, cancel);
     // Cluster ids, not CGAL's segment ids: their connected parts are the same.
     for (std::size_t f = 0; f < m; ++f) segment[f] = static_cast<int>(ids[f]);
   }

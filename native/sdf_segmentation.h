@@ -41,6 +41,10 @@ struct SegmentationParameters {
   double concavity_weight = 5.0;  ///< see merge_contrast.  [0, 100], not a run parameter.
   /// The SDF rays' disk basis; not a run parameter (RayBasis::cgal compares with CGAL).
   RayBasis ray_basis = RayBasis::face;
+  /// true: CGAL's k-means++ seeding over the faces in index order (CGAL's segments exactly, but
+  /// a mesh whose faces come in another order can get other parts); false: over the SDF values
+  /// sorted, the same parts for any face order.  Not a run parameter.
+  bool cgal_seeding = false;
 };
 
 struct Segmentation {

@@ -151,6 +151,7 @@ TEST(SdfSegmentation, CactusEqualsADirectCgalCall) {
     params.min_part_area = 0.0;
     params.merge_contrast = 0.0;            // CGAL's segments as they are
     params.ray_basis = lt::RayBasis::cgal;  // CGAL's rays
+    params.cgal_seeding = true;             // and its k-means seeds
     const lt::TriangleMesh mesh = load("cgal/cactus.off");
     const lt::Segmentation ours = lt::segment_sdf(mesh, params);
     const Direct direct = direct_cgal("cgal/cactus.off", params);
@@ -168,6 +169,7 @@ TEST(SdfSegmentation, CactusEqualsADirectCgalCall) {
   cgal_defaults.min_part_area = 0.0;
   cgal_defaults.merge_contrast = 0.0;  // CGAL's segments as they are
   cgal_defaults.ray_basis = lt::RayBasis::cgal;
+  cgal_defaults.cgal_seeding = true;
   EXPECT_EQ(lt::segment_sdf(load("cgal/cactus.off"), cgal_defaults).part_count, 3);
 }
 
@@ -452,8 +454,8 @@ TEST(SdfSegmentation, CancellablePiecesEqualCgalsPostprocessingAndGraphCut) {
     for (const auto& [k, lambda] : std::vector<std::pair<int, double>>{{5, 0.08}, {3, 0.26}}) {
       auto ids = mesh.add_property_map<F, std::size_t>("f:ids", 0).first;
       CGAL::segmentation_from_sdf_values(mesh, sdf, ids, static_cast<std::size_t>(k), lambda, true);
-      const std::vector<std::size_t> our_ids =
-          lt::detail::sdf_cluster_ids(mesh, ours, static_cast<std::size_t>(k), lambda, cancel);
+      const std::vector<std::size_t> our_ids = lt::detail::sdf_cluster_ids(
+          mesh, ours, static_cast<std::size_t>(k), lambda, true, cancel);
       differ = 0;
       std::set<std::size_t> used;
       for (F f : mesh.faces()) {
@@ -478,7 +480,8 @@ TEST(SdfSegmentation, CancellablePiecesEqualCgalsPostprocessingAndGraphCut) {
     return f < 0.5;  // sdf_cluster_ids reports 0.3 once the edge costs are done
   };
   lt::detail::CancelFlag cut_cancel(stop_in_cut, "test");
-  EXPECT_THROW(lt::detail::sdf_cluster_ids(mesh, normalized, 5, 0.08, cut_cancel), lt::Cancelled);
+  EXPECT_THROW(lt::detail::sdf_cluster_ids(mesh, normalized, 5, 0.08, false, cut_cancel),
+               lt::Cancelled);
   EXPECT_GE(last, 0.5);
   EXPECT_LT(last, 1.0);
 }
@@ -508,6 +511,7 @@ TEST(SdfSegmentation, RaysAgreeWithCgalOnRealMeshes) {
     params.min_part_area = 0.0;
     params.merge_contrast = 0.0;            // CGAL's segments as they are
     params.ray_basis = lt::RayBasis::cgal;  // CGAL's rays
+    params.cgal_seeding = true;             // and its k-means seeds
     const lt::Segmentation segmentation = lt::segment_sdf(mesh, params);
     // Parts are connected components of CGAL's segments: compare with CGAL's components too.
     const std::vector<int> cgal_ids = cgal_segments(mesh, cgal, params);

@@ -163,6 +163,50 @@ def test_labels_follow_input_faces(shared_data):
     np.testing.assert_array_equal(again.sdf, base.sdf)
 
 
+def _turned_moved_shuffled(V, F, seed):
+    """V, F turned by a random rotation, scaled, moved, with vertices and faces (and each face's
+    corners, cyclically) in another order; returns them and the new order of the faces."""
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(seed)
+    R = Rotation.random(random_state=seed).as_matrix()
+    W = (V @ R.T) * rng.uniform(0.05, 20.0) + rng.uniform(-100.0, 100.0, 3)
+    vertices = rng.permutation(len(V))  # new vertex i is old vertices[i]
+    order = rng.permutation(len(F))
+    G = np.argsort(vertices)[np.asarray(F)[order]]
+    turn = (np.arange(3) + rng.integers(0, 3, (len(G), 1))) % 3
+    G = np.take_along_axis(G, turn, axis=1)
+    return W[vertices], G, order
+
+
+def _turned_parts_agree(V, F, seeds):
+    base = segmentation.segment(V, F)
+    for seed in seeds:
+        W, G, order = _turned_moved_shuffled(V, F, seed)
+        got = segmentation.segment(W, G)
+        # The parts of a turned, scaled, moved and re-ordered copy are the original's: the SDF
+        # rays turn with each face (their disk basis is its longest edge), and the clustering's
+        # k-means++ seeds are drawn from the values sorted, not in face order.  Before (CGAL's
+        # world-fixed ray basis, seeds in face order), the hand's Rand Index error was 0.44-0.47
+        # under turns alone, 0.35-0.43 under a re-ordering alone.
+        error = rand_index_error(got.labels, base.labels[order])
+        assert error <= 0.02, (seed, error, got.part_count, base.part_count)
+        scale = np.median(got.sdf) / np.median(base.sdf)
+        np.testing.assert_allclose(got.sdf, scale * base.sdf[order], rtol=1e-6)
+
+
+def test_parts_turn_with_the_mesh_and_ignore_its_face_order(shared_data):
+    V, F, _ = meshes.read_mesh(shared_data / "cgal" / "hand.off")
+    _turned_parts_agree(V, F, seeds=(1, 2))
+
+
+def test_princeton_parts_turn_with_the_mesh(princeton_data):
+    # The octopus (2682 faces; before: 0.58 Rand Index error re-ordered) and the glasses.
+    for stem in ("125", "52"):
+        V, F, _ = meshes.read_mesh(princeton_data / "off" / f"{stem}.off")
+        _turned_parts_agree(V, F, seeds=(3,))
+
+
 def test_degenerate_faces_get_minus_one(shared_data):
     V, F, _ = meshes.read_mesh(shared_data / "cgal" / "cactus.off")
     F = np.vstack([F, [[0, 0, 1]]])
