@@ -67,3 +67,35 @@ def test_a_turned_street_is_lit_like_the_square_one(native, degrees):
     # At most one light off the walls (under a cornice), as turned 180 degrees, which no turn
     # changes.
     assert np.count_nonzero(k != "wall") <= 1, np.unique(k, return_counts=True)
+
+
+def test_a_turned_street_with_segmented_targets_gets_the_square_parts(native):
+    # With the default options (targets segmented) the target's parts and what they match are
+    # those of the square scene in every turn: the SDF rays turn with each face.  Before (CGAL's
+    # world-fixed ray basis), small-c fell into 13 parts square, matched to the whole example,
+    # and into 18 turned 15 degrees, matched to the example's segments.
+    example = kenney("building-small-a")
+    lights = hand_windows(native, *example, 1.5)
+    k = len(lights)
+    Vt, Ft = kenney("building-small-c")
+    Vt = Vt + [20.0, 0.0, 0.0]
+
+    def parts(degrees):
+        R = turn_z(degrees)
+        lit = api.Lights(lights @ R.T, np.tile([1.0, 0.8, 0.5], (k, 1)), np.full(k, 20.0),
+                         np.full(k, 0.05))
+        out = api.transfer([api.Mesh(example[0] @ R.T, example[1])], lit,
+                           [api.Mesh(Vt @ R.T, Ft)], api.TransferOptions())
+        rows = out.report["target_parts"]
+        return [(r["face_count"], r["example_part"]) for r in rows], len(out.lights.positions)
+
+    square, square_count = parts(0.0)
+    assert len(square) >= 2  # segmented
+    for degrees in (15.0, 37.0, 180.0):
+        got, count = parts(degrees)
+        assert len(got) == len(square), (degrees, got, square)
+        # Faces whose rays graze a coincident face of another piece (walls block and roof
+        # touch) may change part: at most 2 % of a part's faces.
+        for (faces, match), (faces0, match0) in zip(got, square, strict=True):
+            assert match == match0 and abs(faces - faces0) <= max(2, 0.02 * faces0), (
+                degrees, got, square)
