@@ -6,6 +6,7 @@
 #include <CGAL/Polygon_mesh_processing/repair_polygon_soup.h>
 #include <CGAL/Surface_mesh.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -371,6 +372,20 @@ void orient_component(std::vector<Point>& points, std::vector<Polygon>& polygons
     for (int c = 0; c < 3; ++c) polygons[faces[i]][c] = global[oriented[i][c]];
 }
 
+/// Whether a face's corners are collinear up to the rounding of their coordinates: corners
+/// exactly collinear in a modeller's axis-aligned mesh stop being so once the mesh is turned, so
+/// a turned copy kept faces its original dropped (a Kenney lantern turned 37 degrees: 4 of its
+/// 8 such faces), and was then cut into other parts.  The height over the longest edge is
+/// compared with a billionth of that edge plus the coordinates' rounding (1e-13 of their size).
+bool nearly_collinear(const MatrixX3d& V, const std::array<int, 3>& v) {
+  const Eigen::Vector3d a = V.row(v[0]), b = V.row(v[1]), c = V.row(v[2]);
+  const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+  const double size =
+      std::max({a.cwiseAbs().maxCoeff(), b.cwiseAbs().maxCoeff(), c.cwiseAbs().maxCoeff()});
+  const double height = (b - a).cross(c - a).norm() / longest;
+  return height <= 1e-9 * longest + 1e-13 * size;
+}
+
 }  // namespace
 
 IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F, const IntakeParameters& params,
@@ -413,7 +428,8 @@ IntakeResult intake_mesh(const MatrixX3d& V, const MatrixX3i& F, const IntakePar
       v[c] = representative[static_cast<std::size_t>(F(f, c))];
       p[c] = Point(V(v[c], 0), V(v[c], 1), V(v[c], 2));
     }
-    if (v[0] == v[1] || v[1] == v[2] || v[0] == v[2] || CGAL::collinear(p[0], p[1], p[2])) {
+    if (v[0] == v[1] || v[1] == v[2] || v[0] == v[2] || CGAL::collinear(p[0], p[1], p[2]) ||
+        nearly_collinear(V, v)) {
       ++result.dropped_degenerate;
       continue;
     }

@@ -79,3 +79,21 @@ def test_intake_welds_a_soup():
 def test_bad_input_raises_value_error(V, F, message):
     with pytest.raises(ValueError, match=message):
         meshes.intake(V, F)
+
+
+def test_a_turned_mesh_drops_the_faces_its_original_drops(shared_data):
+    # The Kenney lanterns have faces whose corners are exactly collinear; turned 37 degrees they
+    # are collinear only up to rounding, and were kept (4 of the single lantern's 8), so that a
+    # turned copy was cut into other parts than its original.
+    from shapes import rotation
+
+    path = shared_data / "kenney_graveyard_kit" / "obj" / "lanternDouble.obj"
+    V, F, _ = meshes.read_mesh(path)
+    square = meshes.intake(V, F)
+    assert square.dropped_degenerate > 0
+    for axis, degrees in (((1, 0, 0), 37), ((0.3, 0.5, 0.8), 71)):
+        R = rotation(axis, np.radians(degrees))
+        turned = meshes.intake(V @ R.T + [1e3, -2e3, 5e2], F)
+        assert turned.dropped_degenerate == square.dropped_degenerate
+        np.testing.assert_array_equal(turned.input_to_face >= 0, square.input_to_face >= 0)
+        assert len(turned.F) == len(square.F) and turned.split_vertices == square.split_vertices
