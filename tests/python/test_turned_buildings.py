@@ -86,8 +86,12 @@ def test_a_turned_street_with_segmented_targets_gets_the_square_parts(native):
                          np.full(k, 0.05))
         out = api.transfer([api.Mesh(example[0] @ R.T, example[1])], lit,
                            [api.Mesh(Vt @ R.T, Ft)], api.TransferOptions())
-        rows = out.report["target_parts"]
-        return [(r["face_count"], r["example_part"]) for r in rows], len(out.lights.positions)
+        rows, lit = out.report["target_parts"], out.report["example_parts"]
+        # A part matched to an unlit example part is unlit whichever it is: of two such near
+        # ties (0.62 and 0.65 for a 6-face piece) either may win under a turn.
+        return [(r["face_count"], r["example_part"] if r["example_part"] >= 0
+                 and lit[r["example_part"]]["figures"]["light_count"] else "unlit")
+                for r in rows], len(out.lights.positions)  # fmt: skip
 
     square, square_count = parts(0.0)
     assert len(square) >= 2  # segmented
@@ -95,7 +99,8 @@ def test_a_turned_street_with_segmented_targets_gets_the_square_parts(native):
         got, count = parts(degrees)
         assert len(got) == len(square), (degrees, got, square)
         # Faces whose rays graze a coincident face of another piece (walls block and roof
-        # touch) may change part: at most 2 % of a part's faces.
+        # touch) may change part: at most 2 % of a part's faces (none since intake drops the
+        # faces collinear up to rounding in every turn).
         for (faces, match), (faces0, match0) in zip(got, square, strict=True):
             assert match == match0 and abs(faces - faces0) <= max(2, 0.02 * faces0), (
                 degrees, got, square)
