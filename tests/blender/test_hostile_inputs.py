@@ -310,3 +310,109 @@ def test_a_target_deleted_while_the_core_runs_fails_the_run_in_one_sentence(addo
     assert "a target was deleted while the lights were computed" in message, message
     assert "Traceback" not in capfd.readouterr().err
     assert not generated_lights() and not bpy.context.window_manager.light_transfer_last.running
+
+
+# --- Session 9 (issue 9): a script that removes what a modal run writes into.
+
+def _remove_collections(base):
+    for coll in list(bpy.data.collections):
+        bpy.data.collections.remove(coll)
+
+
+def _remove_lights_collection(base):
+    bpy.data.collections.remove(bpy.data.collections["Lights: Target"])
+
+
+def _remove_light_data(base):
+    for data in [d for d in bpy.data.lights if d.name != "Lamp"]:
+        bpy.data.lights.remove(data)
+
+
+def _remove_written_light(base):
+    from light_transfer.blender import scene_io
+
+    run_ids = sorted({o[scene_io.RUN_KEY] for o in generated_lights()})
+    newest = [o for o in generated_lights() if o[scene_io.RUN_KEY] == run_ids[-1]]
+    bpy.data.objects.remove(newest[0])
+
+
+REMOVALS = {  # name: (output mode, a run before, what the script does mid-write)
+    "every collection": ("POINT_LIGHTS", False, _remove_collections),
+    "every collection, a re-run": ("POINT_LIGHTS", True, _remove_collections),
+    "the lights' collection, a re-run": ("POINT_LIGHTS", True, _remove_lights_collection),
+    "the light datablocks": ("POINT_LIGHTS", False, _remove_light_data),
+    "a light the run wrote": ("POINT_LIGHTS", False, _remove_written_light),
+    "the target": ("POINT_LIGHTS", True, lambda b: bpy.data.objects.remove(b.target)),
+    "the target renamed": ("POINT_LIGHTS", False, lambda b: setattr(b.target, "name", "New")),
+    "every collection, instanced": ("INSTANCED", False, _remove_collections),
+    "every collection, emissive re-run": ("EMISSIVE", True, _remove_collections),
+}
+
+
+@pytest.mark.parametrize("name", list(REMOVALS))
+def test_a_script_removing_what_a_modal_write_holds_stops_the_run_cleanly(addon, capfd,
+                                                                           monkeypatch, name):
+    """A script that removed the collections a modal write goes into crashed Blender 3.4.1 (the
+    undo's bpy.data.batch_remove was given removed datablocks); removing a target, a light
+    datablock or a light, or renaming the target, between two writing steps was a traceback and
+    a raw message.  Now the run stops with one sentence and takes its own lights out again."""
+    from hostile_scenes import Base
+    from light_transfer.blender import operators, scene_io
+    from test_atomic import Modal
+
+    mode, rerun, remove = REMOVALS[name]
+    monkeypatch.setattr(operators.ModalRun, "STEP_SECONDS", 0.0)
+    monkeypatch.setattr(scene_io.LightWriter, "CHECK_EVERY", 1)
+    base = Base()
+    base.settings.output = mode
+    for i in range(3):
+        base.add(base.example, f"Lamp {i}", base.lamp.data).location = (1.1, -0.3 + 0.3 * i, -0.6)
+    context = bpy.context
+    if rerun:
+        assert bpy.ops.light_transfer.transfer("EXEC_DEFAULT") == {"FINISHED"}
+    before = {o.name for o in bpy.data.objects}
+    runs = base.settings.run_count
+    run = Modal(context)
+    run.run_until(context, lambda: run.writer is not None and run.writer.done > 0)
+    made = {o.name for o in bpy.data.objects} - before
+    remove(base)
+    after_script = {o.name for o in bpy.data.objects}
+    for _ in range(2000):
+        result = run.tick(context)
+        if result != {"RUNNING_MODAL"}:
+            break
+        run.wait(0.01)
+    assert result == {"CANCELLED"}, run.reports[-1:]
+    assert operators.REMOVED_WHILE_WRITING in run.reports[-1][1], run.reports[-1]
+    assert "Traceback" not in capfd.readouterr().err
+    # What the script left, without what the run made: the run's own changes are undone.
+    assert {o.name for o in bpy.data.objects} == after_script - made
+    assert base.settings.run_count == runs and operators.RUNNING == []
+    assert not bpy.context.window_manager.light_transfer_last.running
+
+
+@pytest.mark.parametrize("phase", ["reading", "core"])
+def test_a_script_removing_every_collection_before_the_writing_is_one_sentence(addon, capfd,
+                                                                               phase):
+    """The same script while the scene is read or the core runs."""
+    from hostile_scenes import Base
+    from light_transfer.blender import operators
+    from test_atomic import Modal
+
+    Base()
+    context = bpy.context
+    run = Modal(context)
+    run.run_until(context, lambda: run._run.phase == phase)
+    _remove_collections(None)
+    for _ in range(2000):
+        result = run.tick(context)
+        if result != {"RUNNING_MODAL"}:
+            break
+        run.wait(0.01)
+    assert "Traceback" not in capfd.readouterr().err
+    assert operators.RUNNING == [] and not context.window_manager.light_transfer_last.running
+    if result == {"FINISHED"}:  # the lights went in with their collection: a whole run
+        assert len(generated_lights()) == 1
+        assert all(o.users_collection for o in generated_lights())
+    else:
+        assert result == {"CANCELLED"} and not generated_lights(), run.reports[-1:]

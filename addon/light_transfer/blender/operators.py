@@ -27,6 +27,11 @@ PROGRESS_LISTENERS: list = []
 # the run's options; the caller clears it.
 OPTION_OVERRIDES: dict = {}
 UNCHANGED = "; the scene is unchanged"  # ends the message of a run that changed nothing
+# Why a modal run stopped when a script removed (or renamed a target), between two writing steps,
+# a collection, target, light or light datablock that the writer holds (the run's own changes
+# are undone).
+REMOVED_WHILE_WRITING = ("a collection, target or light that the lights were being written into "
+                         "was removed (or a target renamed) while they were written")
 # What Job.run calls in place of api.transfer when set (same arguments and result), e.g.
 # light_transfer.distributed.transfer bound to a Dask client by headless.py --dask-scheduler.
 TRANSFER = None
@@ -289,7 +294,15 @@ class ModalRun:
             self.writer.rollback()
             self.writer = None
             return "cancelled"
-        return "finished" if self.writer.step(self.STEP_SECONDS) else "running"
+        try:
+            self.writer.check_held()
+            done = self.writer.step(self.STEP_SECONDS)
+        except ReferenceError:  # a script removed what the writer holds, between two steps
+            self.writer.rollback()
+            self.writer = None
+            self.error = ReferenceError(REMOVED_WHILE_WRITING)
+            return "failed"
+        return "finished" if done else "running"
 
     def abort(self, why=""):
         """Stops the run, waits for the worker and undoes what the writer placed, so that the

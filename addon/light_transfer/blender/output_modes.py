@@ -231,5 +231,6 @@ class MeshOutputWriter(scene_io.LightWriter):
         super().rollback()
         scene_io.remove_ids(created_meshes)
         for block, name in reversed(self._renamed or []):
-            block.name = name
+            if scene_io.alive(block):  # a script may have removed it during a modal run
+                block.name = name
         self._created_meshes, self._material, self._renamed = [], None, []

@@ -516,11 +516,21 @@ def remove_ids(ids, chunk_seconds=None):
     With chunk_seconds this returns a generator that removes in chunks sized to take about that
     long and yields the count removed so far after each (for a modal loop); otherwise it removes
     everything at once and returns the count."""
-    ids = [i for i in ids if i is not None]
+    ids = [i for i in ids if i is not None and alive(i)]
     if chunk_seconds is None:
         _batch_remove(ids)
         return len(ids)
     return _remove_in_chunks(ids, chunk_seconds)
+
+
+def alive(block):
+    """Whether a datablock's Python object still refers to data: a script may remove it between
+    two steps of a modal run (bpy.data.batch_remove given a removed one crashed Blender 3.4.1)."""
+    try:
+        block.name  # noqa: B018 - the access is the test
+    except ReferenceError:
+        return False
+    return True
 
 
 _COLLECTION_OF = {"Object": "objects", "PointLight": "lights", "Collection": "collections",
@@ -737,6 +747,30 @@ class LightWriter:
         self.total = len(result.lights)
         self.done = 0
         self._work = self._placements()
+        self._data_at_start = (len(bpy.data.objects), len(bpy.data.meshes))
+
+    def check_held(self):
+        """Raises ReferenceError when a script removed, since the last step of a modal run, what
+        this writer holds: a target, a collection it writes into, a light datablock or material
+        it uses, a light or mesh it made or reuses (placing into a removed collection crashed
+        Blender 3.4.1's undo, or left lights in no scene).  The few are looked at every time, the
+        many objects only when bpy.data holds fewer objects or meshes than the writer left."""
+        held = [t for t in self.targets if t is not None] + self._created_colls
+        held += [coll for coll, _ in self._target_colls.values()] + self._created_data
+        held += [d for d in self._group_data if d is not None]
+        held += [self._root] if self._root is not None else []
+        meshes = getattr(self, "_created_meshes", [])
+        expected = (self._data_at_start[0] + len(self._created),
+                    self._data_at_start[1] + len(meshes))
+        counts = (len(bpy.data.objects), len(bpy.data.meshes))
+        if counts[0] < expected[0] or counts[1] < expected[1]:
+            held += self._created + meshes + list(self._old.values()) + self._others
+            held += [reused[0] for reused in self._reused]
+        for block in held:
+            if not alive(block):
+                raise ReferenceError(f"'{type(block).__name__}' removed while lights were written")
+        # Something else was removed (or added): the next look compares with what is there now.
+        self._data_at_start = (counts[0] - len(self._created), counts[1] - len(meshes))
 
     def _placements(self):
         """(light index, target, number) for every light, grouped by target and in name order."""
@@ -828,6 +862,8 @@ class LightWriter:
         return data
 
     def _collection(self, target):
+        if target.name not in self.counts:  # a script renamed it during a modal run
+            raise ReferenceError(f"the target '{target.name}' was renamed while it was lit")
         entry = self._target_colls.get(target.name)
         if entry is None:
             if self._root is None:
@@ -910,8 +946,11 @@ class LightWriter:
     def rollback(self):
         """Puts back every reused light and removes everything made; the scene is as before."""
         for obj, data, parent, inverse, location, keys in reversed(self._reused):
-            obj.data = data
-            obj.parent = parent
+            if not alive(obj):  # a script removed it during a modal run
+                continue
+            if alive(data):
+                obj.data = data
+            obj.parent = parent if parent is None or alive(parent) else None
             obj.matrix_parent_inverse = inverse
             obj.location = location
             for key in _KEYS:
