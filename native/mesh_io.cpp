@@ -1,6 +1,7 @@
 #include "mesh_io.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/IO/OBJ.h>
 #include <CGAL/IO/polygon_soup_io.h>
 
 #include <atomic>
@@ -9,7 +10,6 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -17,6 +17,7 @@
 
 #include "detail/abandonable_call.h"
 #include "detail/cancel_flag.h"
+#include "detail/obj_text.h"
 #include "detail/off_bounds.h"
 #include "detail/ply_bounds.h"
 
@@ -121,62 +122,19 @@ std::string cgal_extension(const std::string& path) {
   return extension;
 }
 
-/// Why CGAL's OBJ reader refused a file, where a line says (read only after it refused): a 'v'
-/// line of fewer than three numbers, or no 'f' line at all; "" when neither.
-std::string obj_refusal(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::string line;
-  std::uintmax_t number = 0, vertices = 0, faces = 0;
-  while (std::getline(in, line)) {
-    if (++number % 4096 == 0) stop_if_abandoned();
-    std::size_t i = line.find_first_not_of(" \t");
-    if (i == std::string::npos || i + 1 >= line.size()) continue;
-    const char tag = line[i], next = line[i + 1];
-    if (next != ' ' && next != '\t') continue;
-    if (tag == 'f') ++faces;
-    if (tag != 'v') continue;
-    ++vertices;
-    std::istringstream fields(line.substr(i + 2));
-    double x = 0.0;
-    int count = 0;
-    while (count < 3 && fields >> x) ++count;
-    if (count < 3)
-      return "line " + std::to_string(number) + ": a 'v' line with " + std::to_string(count) +
-             " coordinates, 3 needed";
+/// Reads an OBJ file with CGAL's OBJ reader through ObjNormalizedBuffer (byte order mark, tabs,
+/// CR line ends, continued lines, comments and 'l' lines as the format means them), after
+/// obj_reader_problem has found nothing wrong; false when the reader refuses it.
+bool read_obj(const std::string& path, FilePoints& points, FilePolygons& polygons) {
+  {
+    std::ifstream raw(path, std::ios::binary);
+    const std::string problem = detail::obj_reader_problem(raw, stop_if_abandoned);
+    if (!problem.empty()) fail(path, "cannot read (" + problem + ")");
   }
-  if (faces == 0)
-    return std::to_string(vertices) + " 'v' lines and no 'f' line: a point cloud, not a mesh";
-  return "";
-}
-
-/// Why an OBJ file without a single face line ('f' then a space or a tab, after leading blanks)
-/// is no mesh, or "" when it has one: a quick byte scan that stops at the first face line, so
-/// that a point cloud (10^7 'v' lines and no face took 39 s of CGAL's reading before it refused)
-/// is refused at the speed of reading the file.
-std::string obj_without_faces(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::vector<char> buffer(std::size_t{1} << 20);
-  enum { kLineStart, kAfterF, kAfterV, kInLine } state = kLineStart;
-  std::uintmax_t vertices = 0;
-  while (in) {
-    stop_if_abandoned();
-    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-    const std::streamsize got = in.gcount();
-    for (std::streamsize i = 0; i < got; ++i) {
-      const char c = buffer[static_cast<std::size_t>(i)];
-      const bool blank = c == ' ' || c == '\t';
-      if (c == '\n' || c == '\r') {
-        state = kLineStart;
-      } else if (state == kAfterF || state == kAfterV) {
-        if (blank && state == kAfterF) return "";
-        vertices += blank ? 1 : 0;
-        state = kInLine;
-      } else if (state == kLineStart && !blank) {
-        state = c == 'f' ? kAfterF : c == 'v' ? kAfterV : kInLine;
-      }
-    }
-  }
-  return std::to_string(vertices) + " 'v' lines and no 'f' line: a point cloud, not a mesh";
+  std::ifstream raw(path, std::ios::binary);
+  detail::ObjNormalizedBuffer text(raw, stop_if_abandoned);
+  std::istream in(&text);
+  return CGAL::IO::read_OBJ(in, points, polygons, CGAL::parameters::verbose(false));
 }
 
 /// The reading of a regular, non-empty file of `size` bytes, on the thread that runs it;
@@ -191,16 +149,14 @@ MeshFile read_file(const std::string& path, std::uintmax_t size,
                               : extension == "off" ? detail::off_reader_problem(path, size)
                                                    : "";
   if (!problem.empty()) fail(path, "cannot read (" + problem + ")");
-  if (extension == "obj") {
-    const std::string why = obj_without_faces(path);
-    if (!why.empty()) fail(path, "cannot read (" + why + ")");
-  }
 
   FilePoints points;
   FilePolygons polygons;
   bool ok = false;
   try {
-    ok = CGAL::IO::read_polygon_soup(path, points, polygons, CGAL::parameters::verbose(false));
+    ok = extension == "obj" ? read_obj(path, points, polygons)
+                            : CGAL::IO::read_polygon_soup(path, points, polygons,
+                                                          CGAL::parameters::verbose(false));
   } catch (const ReadingAbandoned&) {
     throw;
   } catch (const CountPastFileSize& e) {
@@ -209,10 +165,6 @@ MeshFile read_file(const std::string& path, std::uintmax_t size,
     fail(path, "cannot read (out of memory)");
   } catch (const std::exception& e) {
     fail(path, std::string("cannot read (") + e.what() + ")");
-  }
-  if (!ok && extension == "obj") {
-    const std::string why = obj_refusal(path);
-    if (!why.empty()) fail(path, "cannot read (" + why + ")");
   }
   if (!ok) fail(path, "cannot read (unknown format or broken file)");
   if (points.empty() || polygons.empty()) fail(path, "no vertices or no faces");

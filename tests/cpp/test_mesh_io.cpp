@@ -438,3 +438,51 @@ TEST(MeshIo, ObjRefusalsSayWhichLineOrThatThereIsNoFace) {
   EXPECT_EQ(message("colours.obj", "v 0 0 0 1 0 0\nv 1 0 0 1 0 0\nv 0 1 0 1 0 0\nf 1 2 3\n"),
             "read");
 }
+
+// Session 9 (issue 9): CGAL 5.5's read_OBJ reads each corner as an int and skips to the next
+// ' ' ("3.5" was vertex 3; a tab between corners hid the rest of the face), cannot read a
+// coordinate past a double's range (the message said "0 coordinates"), and refused a file that
+// starts with a UTF-8 byte order mark.  obj_text.h rewrites the text and names the line.
+TEST(MeshIo, ObjFaceCornersThatAreNotVertexIndicesAreRefusedNamingTheLine) {
+  const std::string head = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+  expect_refusal(write_temp("fraction.obj", head + "f 1 2 3.5\n"),
+                 {"line 4: a face corner '3.5' that is not a vertex index"});
+  expect_refusal(write_temp("word.obj", head + "f 1 x 3\n"), {"line 4", "'x'"});
+  expect_refusal(write_temp("zero.obj", head + "f 1 2 0\n"), {"line 4", "OBJ counts from 1"});
+  expect_refusal(write_temp("past.obj", head + "f 1 2 3\n\nf 1 2 4\n"),
+                 {"line 6: a face corner refers to vertex 4, the file has 3"});
+  expect_refusal(write_temp("back.obj", head + "f -1 -2 -4\n"),
+                 {"line 4", "'-4' refers back past the first vertex (3 so far)"});
+  expect_refusal(write_temp("huge.obj", head + "f 1 2 99999999999\n"), {"line 4", "2^31 - 1"});
+  expect_refusal(write_temp("slashes.obj", head + "f 1/1/1/1 2 3\n"), {"line 4", "'1/1/1/1'"});
+}
+
+TEST(MeshIo, ObjCoordinatesThatAreNotFiniteNumbersAreRefusedNamingTheLine) {
+  const std::string rest = "v 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  expect_refusal(write_temp("overflow.obj", "v 0 0 0\nv 1e309 0 0\n" + rest),
+                 {"line 2: 'v' coordinate '1e309' overflows a double (not finite)"});
+  expect_refusal(write_temp("nan.obj", "v nan 0 0\n" + rest), {"line 1", "'nan' is not a number"});
+  expect_refusal(write_temp("comma.obj", "v 0,5 0 0\n" + rest), {"line 1", "'0,5'"});
+  expect_refusal(write_temp("unknown.obj", "v 0 0 0\ncall other.obj\n" + rest),
+                 {"line 2: an OBJ statement 'call' that is not read"});
+}
+
+TEST(MeshIo, ObjTabsByteOrderMarkLineEndsContinuationsCommentsAndPolylinesAreRead) {
+  const std::string plain = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
+  const lt::MeshFile reference = lt::read_mesh_file(write_temp("plain.obj", plain));
+  const std::string variants[] = {
+      "v\t0\t0\t0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf\t1\t2\t3\nf 1\t 3\t\t4\n",
+      "\xEF\xBB\xBFv 0 0 0\r\nv 1 0 0\r\nv 1 1 0\r\nv 0 1 0\r\nf 1 2 3\r\nf 1 3 4\r\n",
+      "v 0 0 0\rv 1 0 0\rv 1 1 0\rv 0 1 0\rf 1 2 3\rf 1 3 4",
+      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 \\\n 3\nf 1 \\\r\n3 4\n",
+      "# a comment\nv 0 0 0 # mid-line\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3#x\nf 1 3 4\n",
+      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nl 1 2\nl 2 3 \\\n 4\nf 1 2 3\nf 1 3 4\n",
+      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3//1\nf -4 -2 -1\n"};
+  int n = 0;
+  for (const std::string& text : variants) {
+    const lt::MeshFile file =
+        lt::read_mesh_file(write_temp("variant" + std::to_string(n++) + ".obj", text));
+    EXPECT_EQ(file.mesh.V, reference.mesh.V) << text;
+    EXPECT_EQ(file.mesh.F, reference.mesh.F) << text;
+  }
+}
