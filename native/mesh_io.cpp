@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cctype>
+#include <cmath>
 #include <cstddef>
 #include <filesystem>
 #include <fstream>
@@ -170,6 +171,12 @@ MeshFile read_file(const std::string& path, std::uintmax_t size,
   if (points.empty() || polygons.empty()) fail(path, "no vertices or no faces");
 
   stop_if_abandoned();
+  // PLY and STL store NaN and infinity as any other float (OBJ's guard names its line).
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Point& p = points[i];
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z()))
+      fail(path, "vertex " + std::to_string(i) + " has a coordinate that is not finite");
+  }
   std::size_t triangle_count = 0;
   for (const auto& polygon : polygons) {
     for (std::size_t index : polygon) {

@@ -28,7 +28,8 @@ struct MeshFile {
 ///            and the abandoned reading stops at its next point, polygon or index.
 /// @return the triangulated soup and the map from triangles to file polygons.
 /// @throws std::invalid_argument "mesh file: ..." naming the path when the file is missing,
-///         unreadable, of an unknown format, empty, or refers to vertices it does not have;
+///         unreadable, of an unknown format, empty, has a vertex coordinate that is not finite
+///         (NaN or infinite), or refers to vertices it does not have;
 ///         Cancelled when progress returns false.
 MeshFile read_mesh_file(const std::string& path, const ProgressCallback& progress = {});
 

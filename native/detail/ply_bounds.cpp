@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "detail/file_position.h"
 
@@ -116,6 +117,20 @@ std::string assign_problem(ply::PLY_element& e) {
       check(wrong_type<unsigned int>(e, "source", "uint"));
       check(wrong_type<unsigned int>(e, "target", "uint"));
     }
+  }
+  if (face) {  // read_PLY: a list of int32 or uint32 named vertex_indices or vertex_index
+    bool read = false;
+    for (const char* tag : {"vertex_indices", "vertex_index"})
+      read = read || e.has_property<std::vector<std::int32_t>>(tag) ||
+             e.has_property<std::vector<std::uint32_t>>(tag);
+    const char* tag = find(e, "vertex_indices") != nullptr ? "vertex_indices"
+                      : find(e, "vertex_index") != nullptr ? "vertex_index"
+                                                           : nullptr;
+    if (!read && tag != nullptr)
+      check("PLY element '" + name + "' has a list '" + tag +
+            "' whose indices are not int or uint (the only ones CGAL reads)");
+    else if (!read && e.number_of_properties() > 0)
+      check("PLY element '" + name + "' has no list 'vertex_indices' or 'vertex_index'");
   }
   if ((vertex || face) && e.number_of_items() > 0 && e.number_of_properties() == 0)
     check("PLY element '" + name + "' has " + std::to_string(e.number_of_items()) +

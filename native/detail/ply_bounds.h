@@ -15,6 +15,8 @@ namespace light_transfer::detail {
 ///  - a property CGAL's reader would call through a failed cast (PLY_element::assign): a vertex
 ///    coordinate x, y or z that is not float or double; a colour red/green/blue (r/g/b) that is
 ///    not uchar once the element has uchar colours; a halfedge source or target that is not uint;
+///  - a face element without a vertex_indices / vertex_index list of int or uint (CGAL reads no
+///    other: a ushort or uchar list was "unknown format or broken file");
 ///  - an element declaring more items than the file has bytes, or a vertex or face element with
 ///    items and no property CGAL reads;
 ///  - where a list has a 32-bit count (CGAL allocates each list from its count before reading

@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -485,4 +487,29 @@ TEST(MeshIo, ObjTabsByteOrderMarkLineEndsContinuationsCommentsAndPolylinesAreRea
     EXPECT_EQ(file.mesh.V, reference.mesh.V) << text;
     EXPECT_EQ(file.mesh.F, reference.mesh.F) << text;
   }
+}
+
+// Session 9's sweep: a ushort index list was "unknown format or broken file"; NaN and infinite
+// PLY / STL coordinates were read and left to later stages.
+TEST(MeshIo, PlyIndexListsCgalDoesNotReadAndNonFiniteCoordinatesAreRefused) {
+  const std::string head =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\n";
+  expect_refusal(write_temp("ushort.ply", head + "property list uchar ushort vertex_indices\n"
+                                                 "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
+                 {"a list 'vertex_indices' whose indices are not int or uint"});
+  // Binary: an ASCII "nan" is refused by CGAL's number reader already.
+  std::string binary =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n";
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float coordinates[9] = {0, 0, 0, 1, nan, 0, 0, 1, 0};
+  binary.append(reinterpret_cast<const char*>(coordinates), sizeof coordinates);
+  const std::int32_t face[3] = {0, 1, 2};
+  binary += '\3';
+  binary.append(reinterpret_cast<const char*>(face), sizeof face);
+  const auto path = std::filesystem::temp_directory_path() / "light_transfer_test_nan.ply";
+  std::ofstream(path, std::ios::binary) << binary;
+  expect_refusal(path.string(), {"vertex 1 has a coordinate that is not finite"});
 }
