@@ -416,3 +416,39 @@ def test_a_script_removing_every_collection_before_the_writing_is_one_sentence(a
         assert all(o.users_collection for o in generated_lights())
     else:
         assert result == {"CANCELLED"} and not generated_lights(), run.reports[-1:]
+
+
+def test_a_transferred_light_copied_into_the_example_is_refused_not_removed(addon):
+    """Session 9's sweep: a transferred light duplicated (Shift+D, which copies its custom
+    properties) into the example collection was skipped as an example light, and the re-run took
+    it for one of its own and removed it: the user's lamp was lost."""
+    from helpers import scene_listing
+    from hostile_scenes import Base
+
+    base = Base()
+    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    copy = generated_lights()[0].copy()
+    copy.name, copy.parent, copy.location = "Lamp copy", None, (1.0, -0.4, 0.3)
+    base.example.objects.link(copy)
+    before = scene_listing()
+    with pytest.raises(RuntimeError, match="example object 'Lamp copy' carries Light Transfer"):
+        bpy.ops.light_transfer.transfer()
+    assert scene_listing() == before
+    for key in [k for k in copy.keys() if k.startswith("light_transfer")]:
+        del copy[key]  # as the message says: then it is an example light like any other
+    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    assert "Lamp copy" in bpy.data.objects and len(generated_lights()) == 2
+
+
+def test_a_rerun_after_the_lights_collection_was_removed_puts_every_light_in_the_scene(addon):
+    """Session 9's sweep: with their collection removed, the earlier lights were in no
+    collection, and the re-run reused them there: "1 lights on 1 targets", none in the scene."""
+    from hostile_scenes import Base
+
+    Base()
+    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    bpy.data.collections.remove(bpy.data.collections["Lights: Target"])
+    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    lights = generated_lights()
+    assert len(lights) == 1 and lights[0].users_collection, [o.name for o in lights]
+    assert lights[0].name == "Target light 1"

@@ -147,6 +147,20 @@ def example_objects(collection):
     return parts, lights
 
 
+def _tagged_outside_our_collections(scene, example):
+    """The name of an object of the example collection that carries the add-on's tags but is in
+    none of its output collections (a transferred light copied there with Shift+D), or None."""
+    tagged = [o for o in example.all_objects if is_generated(o)]
+    if not tagged:
+        return None
+    root = _root_collection(scene, create=False)[0]
+    ours = set()
+    for coll in [root, *root.children] if root is not None else []:
+        ours.update(o.as_pointer() for o in coll.objects)
+    outside = [o.name for o in tagged if o.as_pointer() not in ours]
+    return outside[0] if outside else None
+
+
 def _singular(matrix):
     """A transform that flattens an axis: its smallest singular value is 0 or below 1e-12 of its
     largest (relative: an object scaled by 1e-4, determinant 1e-12, is not singular)."""
@@ -291,6 +305,12 @@ class SceneReader:
         self.context = context
         self.example = example
         parts, lights = example_objects(example)
+        copied = _tagged_outside_our_collections(context.scene, example)
+        if copied is not None:
+            raise ValueError(
+                f"example object '{copied}' carries Light Transfer's tags (a transferred light or "
+                "mesh copied into the example?): a run would not read it and the next run would "
+                "take it for one of its own; delete its light_transfer_* custom properties")
         instancers = example_instancers(example)
         enabled = evaluated_objects(context.view_layer)
         for obj in (*parts, *lights, *instancers):
@@ -741,6 +761,7 @@ class LightWriter:
         self._last = (None,) * 6  # see _target_entry
         self._light_names = {d.name for d in bpy.data.lights}
         self._reused, self._created, self._created_data, self._created_colls = [], [], [], []
+        self._relinked = []  # (collection, earlier light in no collection linked there)
         self._root, self._root_created = None, False
         self._target_colls = {}
         self._pending = {}  # collection name -> (collection, [(object name, light, inverse)])
@@ -916,6 +937,9 @@ class LightWriter:
             keys = {key: obj[key] for key in _KEYS if key in obj}
             self._reused.append((obj, obj.data, obj.parent, obj.matrix_parent_inverse.copy(),
                                  obj.location.copy(), keys))
+            if obj.users == 0:  # the user removed its collection: back into the scene
+                link(obj)
+                self._relinked.append((coll, obj))
             if obj.data != data:
                 obj.data = data
             if obj.parent != target:
@@ -940,7 +964,7 @@ class LightWriter:
         # One removal, the commit's last step: an error before it leaves rollback() exact.
         removed = list(self._old.values()) + self._others
         remove_ids(removed + left_unused(removed))
-        self._old, self._reused, self._others = {}, [], []
+        self._old, self._reused, self._others, self._relinked = {}, [], [], []
         return self.counts
 
     def rollback(self):
@@ -959,6 +983,10 @@ class LightWriter:
                 elif key in obj:
                     del obj[key]
         self._reused = []
+        for coll, obj in self._relinked:
+            if alive(coll) and alive(obj) and obj.name in coll.objects:
+                coll.objects.unlink(obj)
+        self._relinked = []
         remove_ids(self._created)
         remove_ids(self._created_data)
         remove_ids(self._created_colls + ([self._root] if self._root_created else []))
