@@ -3,6 +3,7 @@
 import argparse
 import importlib
 import os
+import re
 import sys
 
 # Each command module defines add_arguments(parser) and run(args) -> exit code.
@@ -13,13 +14,21 @@ COMMANDS = {
 }
 
 
+_NEGATIVE_NUMBER = re.compile(r"^-\.?\d|^-(inf|infinity|nan)$", re.IGNORECASE)  # as Python 3.13
+
+
 class UsageError(Exception):
     """A bad argument or unreadable input: one line on stderr and exit code 2."""
 
 
 class OneLineParser(argparse.ArgumentParser):
     """An ArgumentParser whose usage errors are one line on stderr and exit code 2 (the usage
-    is in --help)."""
+    is in --help).  Any word that starts as a negative number does ("-1e-06", "-0x1", "-inf") is
+    a value, as "-1" and "-0.5" are to argparse 3.11 (it said "expected one argument")."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {' '.join(str(message).split())}\n")

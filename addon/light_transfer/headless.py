@@ -280,7 +280,11 @@ def run(argv=None):
     try:
         return main(argv)
     except (RuntimeError, ValueError, OSError) as error:
-        print(f"light_transfer: error: {' '.join(str(error).split())}", file=sys.stderr)
+        text = " ".join(str(error).split())
+        # The operator's report as bpy.ops raises it: "Error: Light Transfer: ..." once is enough.
+        for prefix in ("Error: ", "Light Transfer: "):
+            text = text.removeprefix(prefix)
+        print(f"light_transfer: error: {text}", file=sys.stderr)
         return 2
 
 

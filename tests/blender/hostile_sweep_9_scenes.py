@@ -364,9 +364,90 @@ def hundred_lamps_at_one_point(b):
         b.add(b.example, f"Same {i}", b.lamp.data).location = b.lamp.location
 
 
+# --- parameters at the edges of their range: the headless script and the panel's properties ---
+
+def _headless():
+    import importlib.util
+    path = HERE.parents[1] / "addon" / "light_transfer" / "headless.py"
+    spec = importlib.util.spec_from_file_location("light_transfer_headless_sweep", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _edges(spec):
+    """(value, inside) at and just past both ends of a range (the top of resolution, threads
+    and voxel_budget only past it: a run there is minutes long or starts 1024 threads)."""
+    lo, hi, is_int = spec["min"], spec["max"], spec["type"] == "int"
+    step = 1 if is_int else 1e-6
+    out = [(lo + step, True), (lo, False)] if spec["min_exclusive"] else \
+        [(lo, True), (lo - step, False)]
+    if hi != float("inf"):
+        out += [(hi - step, True), (hi, False)] if spec["max_exclusive"] else [(hi + step, False)]
+        if not spec["max_exclusive"] and spec["stage"] == "transfer" and spec is not None:
+            out.append((hi, True))
+    if not is_int:
+        out.append((float("nan"), False))
+    return out
+
+
+_SLOW_AT_THE_TOP = {"resolution", "threads", "voxel_budget", "seed"}
+
+
+def _headless_case(flag, value, inside):
+    def run(b):
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err):
+            try:
+                code = _headless().run([flag, str(value), "--quiet"])
+            except SystemExit as exit_info:
+                code = exit_info.code
+        text = err.getvalue().strip()
+        if "Traceback" in text:
+            return False, "traceback: " + text[-300:]
+        if inside and flag == "--voxel-budget" and value == 1000:  # too few for this pair
+            return code == 2 and text.startswith("light_transfer: error: voxelize: about"), text
+        if inside:
+            return code == 0 and bool(generated_lights()), f"exit {code}: {text[-150:]}"
+        one = code == 2 and len(text.splitlines()) == 1
+        return one and flag in text and "must be in" in text, f"exit {code}: {text}"
+    return run
+
+
+def _panel_case(name, value):
+    def run(b):
+        setattr(b.settings, name, value)
+        got = getattr(b.settings, name)
+        ok, message = transfer()
+        one = "\n" not in message.strip()
+        return one and (ok or "must be" in message or "budget" in message), \
+            f"set {value!r} -> {got!r}: {'lit' if ok else 'error'}: {message[:150]}"
+    return run
+
+
+def _register_parameter_cases():
+    from light_transfer.blender import properties
+    for name, _label, _tooltip, _extra in properties.OPTION_SPECS:
+        spec = properties.PARAMETER_RANGES.get(name)
+        if spec is None:
+            continue
+        flag = "--" + name.replace("_", "-")
+        for value, inside in _edges(spec):
+            if inside and name in _SLOW_AT_THE_TOP and value == spec["max"]:
+                continue
+            CASES[f"headless {flag} {value!r}"] = (_headless_case(flag, value, inside), None, None)
+        rna = bpy.types.Scene.bl_rna.properties["light_transfer"].fixed_type.properties[name]
+        for value in (rna.hard_min, rna.hard_max):
+            if name in _SLOW_AT_THE_TOP and value == rna.hard_max:
+                continue
+            CASES[f"panel {name} = {value!r}"] = (_panel_case(name, value), None, None)
+
+
 def run_case(name):
     fn, expect, check = CASES[name]
     base = Base()
+    if expect is None:  # a case that judges itself
+        return fn(base)
     err = io.StringIO()
     with contextlib.redirect_stderr(err):
         fn(base)
@@ -413,6 +494,7 @@ def main(names):
     import light_transfer
     if not hasattr(bpy.types.Scene, "light_transfer"):
         light_transfer.register()
+    _register_parameter_cases()
     tried = failed = 0
     for name in CASES:
         if names and not any(n in name for n in names):

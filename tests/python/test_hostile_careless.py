@@ -91,7 +91,9 @@ def test_an_obj_face_the_reader_drops_is_refused_not_a_hole(tmp_path, bad_face):
     # CGAL's OBJ reader skipped such a face: a model with a hole, or "the mesh has no faces".
     path = tmp_path / "holed.obj"
     path.write_text(_obj(V, F) + bad_face + "\n")
-    with pytest.raises(ValueError, match="mesh file: 1 of its 13 faces could not be read"):
+    # Session 9: the OBJ guard names the line of a corner that is no vertex index.
+    with pytest.raises(ValueError, match=r"mesh file: (1 of its 13 faces could not be read|"
+                                         r"cannot read \(line 21: a face corner )"):
         read_mesh_file(path)
     alone = tmp_path / "alone.obj"
     alone.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n" + bad_face + "\n")
@@ -213,3 +215,17 @@ def test_native_inputs_that_crashed_or_took_gigabytes():
     assert len(n.execute_plan(n.select_targets(plan, [2**31 - 1]), p)["positions"]) == 0
     assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 200_000  # KiB
     assert len(n.execute_plan(n.select_targets(plan, [0, 0, 7]), p)["positions"]) == 1
+
+
+@pytest.mark.parametrize("flag,value", [("--tolerance", "-1e-06"), ("--smoothing", "-1E+2"),
+                                        ("--max-match-distance", "-inf"), ("--threads", "-0x1")])
+def test_a_negative_number_in_exponent_form_is_a_value_not_an_option(flag, value, capsys):
+    """Session 9's sweep: argparse took "-1e-06" and "-inf" for options and said "expected one
+    argument" (the CLI and the headless script)."""
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["transfer", "--example", "e.obj", "--lights", "l.json", "--target", "t.obj",
+                  "--out", "o.json", flag, value])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{flag}: " in err and value in err, err
+    assert "expected one argument" not in err, err
