@@ -107,17 +107,12 @@ def target_single_face(b):
 
 @case(("lit", {"Target"}))
 def target_with_zero_area_faces(b):
-    mesh = b.target.data
-    n = len(mesh.vertices)
-    mesh.vertices.add(3)
-    for i in range(3):
-        mesh.vertices[n + i].co = (0.5, 0.5, 1.0)  # three at one point on the top face
-    mesh.polygons.add(1)
-    mesh.loops.add(3)
-    mesh.polygons[-1].loop_start, mesh.polygons[-1].loop_total = len(mesh.loops) - 3, 3
-    for k in range(3):
-        mesh.loops[len(mesh.loops) - 3 + k].vertex_index = n + k
-    mesh.update(calc_edges=True)
+    old = b.target.data
+    verts = [tuple(v.co) for v in old.vertices] + [(0.5, 0.5, 1.0)] * 3  # three at one point
+    faces = [tuple(p.vertices) for p in old.polygons] + [(len(old.vertices) + k for k in range(3))]
+    mesh = bpy.data.meshes.new("With zero-area face")
+    mesh.from_pydata(verts, [], [tuple(f) for f in faces])
+    b.target.data = mesh
 
 
 @case(("error", "Flat"))
