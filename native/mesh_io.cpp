@@ -123,15 +123,16 @@ std::string cgal_extension(const std::string& path) {
   return extension;
 }
 
+/// What obj_reader_problem finds in an OBJ file ("" when nothing).
+std::string obj_problem(const std::string& path) {
+  std::ifstream raw(path, std::ios::binary);
+  return detail::obj_reader_problem(raw, stop_if_abandoned);
+}
+
 /// Reads an OBJ file with CGAL's OBJ reader through ObjNormalizedBuffer (byte order mark, tabs,
-/// CR line ends, continued lines, comments and 'l' lines as the format means them), after
-/// obj_reader_problem has found nothing wrong; false when the reader refuses it.
+/// CR line ends, continued lines, comments and 'l' lines as the format means them); false when
+/// the reader refuses it.  Run after obj_problem has found nothing wrong.
 bool read_obj(const std::string& path, FilePoints& points, FilePolygons& polygons) {
-  {
-    std::ifstream raw(path, std::ios::binary);
-    const std::string problem = detail::obj_reader_problem(raw, stop_if_abandoned);
-    if (!problem.empty()) fail(path, "cannot read (" + problem + ")");
-  }
   std::ifstream raw(path, std::ios::binary);
   detail::ObjNormalizedBuffer text(raw, stop_if_abandoned);
   std::istream in(&text);
@@ -144,10 +145,12 @@ MeshFile read_file(const std::string& path, std::uintmax_t size,
                    const std::atomic<bool>& abandoned) {
   const ReadingFileSize bound(size, abandoned);
   // CGAL 5.5's OFF and PLY readers crash, read out of bounds, convert with undefined behaviour
-  // or allocate from a count before reading on some broken files: refused first.
+  // or allocate from a count before reading on some broken files, and its OBJ reader misreads
+  // some: refused first.
   const std::string extension = cgal_extension(path);
   const std::string problem = extension == "ply"   ? detail::ply_reader_problem(path, size)
                               : extension == "off" ? detail::off_reader_problem(path, size)
+                              : extension == "obj" ? obj_problem(path)
                                                    : "";
   if (!problem.empty()) fail(path, "cannot read (" + problem + ")");
 

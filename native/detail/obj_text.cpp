@@ -99,15 +99,19 @@ class ObjGuard {
     if (keyword == "v") return vertex(fields, where);
     if (keyword == "f") return face(fields, where, number);
     if (keyword == "vt" || keyword == "vn" || skipped_statements().count(keyword) > 0) return "";
-    // read_OBJ: "error: unrecognized line" (the whole file refused)
-    return where + "an OBJ statement " + quoted(keyword) +
-           " that is not read (v, vt, vn, f, l, o, g, s, usemtl, mtllib, ...)";
+    // read_OBJ: "error: unrecognized line" (the whole file refused); said at the end, after
+    // "no 'f' line" (a point cloud with a stray word is a point cloud).
+    if (unknown_.empty())
+      unknown_ = where + "an OBJ statement " + quoted(keyword) +
+                 " that is not read (v, vt, vn, f, l, o, g, s, usemtl, mtllib, ...)";
+    return "";
   }
 
   /// What is wrong once the whole file is walked; "" when fine.
   std::string end() const {
     if (faces_ == 0)
       return std::to_string(vertices_) + " 'v' lines and no 'f' line: a point cloud, not a mesh";
+    if (!unknown_.empty()) return unknown_;
     if (largest_index_ > vertices_)
       return "line " + std::to_string(largest_line_) + ": a face corner refers to vertex " +
              std::to_string(largest_index_) + ", the file has " + std::to_string(vertices_);
@@ -175,6 +179,7 @@ class ObjGuard {
   }
 
   std::uintmax_t vertices_ = 0, faces_ = 0, largest_index_ = 0, largest_line_ = 0;
+  std::string unknown_;  // the first statement read_OBJ does not list, with its line
 };
 
 }  // namespace
@@ -216,10 +221,16 @@ std::string obj_reader_problem(std::istream& text, const std::function<void()>& 
     line.clear();
   };
   std::vector<char> buffer(kChunk);
+  bool first = true;
   while (problem.empty() && text) {
     if (poll) poll();
     text.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
     const auto got = static_cast<std::size_t>(text.gcount());
+    if (first && got >= 2 &&
+        ((buffer[0] == '\xFF' && buffer[1] == '\xFE') ||
+         (buffer[0] == '\xFE' && buffer[1] == '\xFF')))
+      return "the file starts with a UTF-16 or UTF-32 byte order mark; save it as UTF-8 or ASCII";
+    first = false;
     for (std::size_t i = 0; i < got && problem.empty(); ++i) normalizer.feed(buffer[i], out);
   }
   if (!problem.empty()) return problem;

@@ -155,8 +155,9 @@ class ObjNormalizedBuffer : public std::streambuf {
 ///    reads as 3; "a"), an index 0, past +-2^31 - 1, a relative index before the first vertex, a
 ///    positive index past the file's vertices, or a corner of more than 200 bytes (the reader
 ///    skips at most 256 to the next corner);
-///  - a statement the reader does not list (it refuses the file without saying where);
-///  - no 'f' line at all (a point cloud).
+///  - a UTF-16 or UTF-32 byte order mark at the start (the text is not ASCII);
+///  - no 'f' line at all (a point cloud), and only then a statement the reader does not list
+///    (it refuses the file without saying where).
 /// @param[in] text  the file (opened in binary mode).
 /// @param[in] poll  called about every 64 KiB; may throw to stop the walk.
 /// @return "" when nothing is wrong, else "line N: ..." (or the point-cloud sentence).

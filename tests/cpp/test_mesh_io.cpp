@@ -513,3 +513,12 @@ TEST(MeshIo, PlyIndexListsCgalDoesNotReadAndNonFiniteCoordinatesAreRefused) {
   std::ofstream(path, std::ios::binary) << binary;
   expect_refusal(path.string(), {"vertex 1 has a coordinate that is not finite"});
 }
+
+TEST(MeshIo, ObjInUtf16IsNamedAndAStrayStatementInAPointCloudIsAPointCloud) {
+  expect_refusal(write_temp("utf16.obj", std::string("\xFF\xFEv\0 \0000\0", 9)),
+                 {"UTF-16 or UTF-32 byte order mark"});
+  expect_refusal(write_temp("stray.obj", "v 0 0 0\nv 1 0 0\nfo 1 2\n"),
+                 {"2 'v' lines and no 'f' line: a point cloud"});
+  expect_refusal(write_temp("stray_face.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nfo 1 2\nf 1 2 3\n"),
+                 {"line 4: an OBJ statement 'fo' that is not read"});
+}

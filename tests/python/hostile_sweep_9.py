@@ -163,7 +163,7 @@ for _name, _text, _expect in [
     ("an unknown statement", TRI + "call x.obj\nf 1 2 3\n", "line 4: an OBJ statement 'call'"),
     ("a keyword of non-UTF-8 bytes", TRI + "\udcff\udcfe 1\nf 1 2 3\n", "'\\xff\\xfe'"),
     ("NUL bytes in a line", TRI + "f 1 2 3\x00\n", "'3\\x00'"),
-    ("a UTF-16 file", ("\ufeff" + TRI + "f 1 2 3\n").encode("utf-16"), "line 1"),
+    ("a UTF-16 file", ("\ufeff" + TRI + "f 1 2 3\n").encode("utf-16"), "UTF-16 or UTF-32"),
     ("only 'l' lines, no face", TRI + "l 1 2 3\n", "no 'f' line"),
     ("a BOM and nothing else", "\ufeff", "the file is empty" if False else "no 'f' line"),
     ("only blank lines and tabs", "\n\t\n  \n", "no 'f' line"),
