@@ -452,3 +452,15 @@ def test_a_rerun_after_the_lights_collection_was_removed_puts_every_light_in_the
     lights = generated_lights()
     assert len(lights) == 1 and lights[0].users_collection, [o.name for o in lights]
     assert lights[0].name == "Target light 1"
+
+
+def test_a_headless_failure_of_the_run_is_one_line_without_the_operators_prefix(addon, capsys):
+    """Session 9's sweep: "light_transfer: error: Error: Light Transfer: voxelize: ..."."""
+    from hostile_scenes import Base
+
+    Base()
+    code = _headless().run(["--voxel-budget", "1000", "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    assert err.startswith("light_transfer: error: voxelize: about"), err
+    assert not generated_lights()
