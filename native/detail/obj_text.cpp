@@ -65,8 +65,9 @@ bool decimal_syntax(std::string_view token, bool& has_exponent) {
   return exponent_digits > 0 && i == token.size();
 }
 
-/// An optionally signed integer part of a face corner: its value clamped to +-2^62, in `value`;
-/// false when `token` is not one.
+/// An optionally signed integer part of a face corner: its value clamped to +-2^62, in `value`
+/// (clamped before it is multiplied: tests/fuzz found 3444...4 * 10 overflowing); false when
+/// `token` is not one.
 bool integer_part(std::string_view token, long long& value) {
   std::size_t i = 0;
   const bool negative = !token.empty() && token[0] == '-';
@@ -75,7 +76,8 @@ bool integer_part(std::string_view token, long long& value) {
   long long v = 0;
   for (; i < token.size(); ++i) {
     if (!is_digit(token[i])) return false;
-    if (v < (1LL << 62)) v = v * 10 + (token[i] - '0');
+    constexpr long long kCap = 1LL << 62;
+    v = v <= (kCap - 9) / 10 ? v * 10 + (token[i] - '0') : kCap;
   }
   value = negative ? -v : v;
   return true;

@@ -112,6 +112,7 @@ class ObjNormalizer {
         return;
       }
       out('l');
+      line_start_ = false;
     } else if (line_start_) {
       if (c == 'l') {
         pending_l_ = true;
@@ -119,7 +120,6 @@ class ObjNormalizer {
       }
       if (c != ' ') line_start_ = false;
     }
-    line_start_ = false;
     out(c);
   }
 

@@ -456,6 +456,10 @@ TEST(MeshIo, ObjFaceCornersThatAreNotVertexIndicesAreRefusedNamingTheLine) {
   expect_refusal(write_temp("back.obj", head + "f -1 -2 -4\n"),
                  {"line 4", "'-4' refers back past the first vertex (3 so far)"});
   expect_refusal(write_temp("huge.obj", head + "f 1 2 99999999999\n"), {"line 4", "2^31 - 1"});
+  // Found by tests/fuzz/fuzz_read_obj (corpus/read_obj/crash-corner-index-digits-overflow): the
+  // guard's own digit loop overflowed a long long (UBSan) on a corner of 46 digits.
+  expect_refusal(write_temp("digits.obj", head + "f 1 2 3" + std::string(45, '4') + "//1\n"),
+                 {"line 4", "2^31 - 1"});
   expect_refusal(write_temp("slashes.obj", head + "f 1/1/1/1 2 3\n"), {"line 4", "'1/1/1/1'"});
 }
 
@@ -478,7 +482,7 @@ TEST(MeshIo, ObjTabsByteOrderMarkLineEndsContinuationsCommentsAndPolylinesAreRea
       "v 0 0 0\rv 1 0 0\rv 1 1 0\rv 0 1 0\rf 1 2 3\rf 1 3 4",
       "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 \\\n 3\nf 1 \\\r\n3 4\n",
       "# a comment\nv 0 0 0 # mid-line\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3#x\nf 1 3 4\n",
-      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nl 1 2\nl 2 3 \\\n 4\nf 1 2 3\nf 1 3 4\n",
+      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nl 1 2\n \tl 2 3 \\\n 4\nf 1 2 3\nf 1 3 4\n",
       "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3//1\nf -4 -2 -1\n"};
   int n = 0;
   for (const std::string& text : variants) {

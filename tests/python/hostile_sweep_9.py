@@ -120,6 +120,8 @@ for _name, _text, _expect in [
     ("polyline 'l' statements (Blender's loose edges)", TRI + "l 1 2\nl 2 3 1\nf 1 2 3\n",
      (1, 3)),
     ("a continued polyline", TRI + "l 1 \\\n2\nf 1 2 3\n", (1, 3)),
+    ("an indented polyline", TRI + "  \tl 1 2\nf 1 2 3\n", (1, 3)),
+    ("a statement starting with l (lod)", TRI + "lod 1\nf 1 2 3\n", (1, 3)),
     ("points 'p', groups, objects, materials", TRI + "p 1\no obj\ng grp\ns 1\nusemtl m\n"
      "mtllib m.mtl\nf 1 2 3\n", (1, 3)),
     ("a vertex with w", "v 0 0 0 1\nv 1 0 0 1\nv 0 1 0 1\nf 1 2 3\n", (1, 3)),
