@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -437,4 +439,90 @@ TEST(MeshIo, ObjRefusalsSayWhichLineOrThatThereIsNoFace) {
   // six numbers (vertex colours) are a mesh
   EXPECT_EQ(message("colours.obj", "v 0 0 0 1 0 0\nv 1 0 0 1 0 0\nv 0 1 0 1 0 0\nf 1 2 3\n"),
             "read");
+}
+
+// Session 9 (issue 9): CGAL 5.5's read_OBJ reads each corner as an int and skips to the next
+// ' ' ("3.5" was vertex 3; a tab between corners hid the rest of the face), cannot read a
+// coordinate past a double's range (the message said "0 coordinates"), and refused a file that
+// starts with a UTF-8 byte order mark.  obj_text.h rewrites the text and names the line.
+TEST(MeshIo, ObjFaceCornersThatAreNotVertexIndicesAreRefusedNamingTheLine) {
+  const std::string head = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+  expect_refusal(write_temp("fraction.obj", head + "f 1 2 3.5\n"),
+                 {"line 4: a face corner '3.5' that is not a vertex index"});
+  expect_refusal(write_temp("word.obj", head + "f 1 x 3\n"), {"line 4", "'x'"});
+  expect_refusal(write_temp("zero.obj", head + "f 1 2 0\n"), {"line 4", "OBJ counts from 1"});
+  expect_refusal(write_temp("past.obj", head + "f 1 2 3\n\nf 1 2 4\n"),
+                 {"line 6: a face corner refers to vertex 4, the file has 3"});
+  expect_refusal(write_temp("back.obj", head + "f -1 -2 -4\n"),
+                 {"line 4", "'-4' refers back past the first vertex (3 so far)"});
+  expect_refusal(write_temp("huge.obj", head + "f 1 2 99999999999\n"), {"line 4", "2^31 - 1"});
+  // Found by tests/fuzz/fuzz_read_obj (corpus/read_obj/crash-corner-index-digits-overflow): the
+  // guard's own digit loop overflowed a long long (UBSan) on a corner of 46 digits.
+  expect_refusal(write_temp("digits.obj", head + "f 1 2 3" + std::string(45, '4') + "//1\n"),
+                 {"line 4", "2^31 - 1"});
+  expect_refusal(write_temp("slashes.obj", head + "f 1/1/1/1 2 3\n"), {"line 4", "'1/1/1/1'"});
+}
+
+TEST(MeshIo, ObjCoordinatesThatAreNotFiniteNumbersAreRefusedNamingTheLine) {
+  const std::string rest = "v 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  expect_refusal(write_temp("overflow.obj", "v 0 0 0\nv 1e309 0 0\n" + rest),
+                 {"line 2: 'v' coordinate '1e309' overflows a double (not finite)"});
+  expect_refusal(write_temp("nan.obj", "v nan 0 0\n" + rest), {"line 1", "'nan' is not a number"});
+  expect_refusal(write_temp("comma.obj", "v 0,5 0 0\n" + rest), {"line 1", "'0,5'"});
+  expect_refusal(write_temp("unknown.obj", "v 0 0 0\ncall other.obj\n" + rest),
+                 {"line 2: an OBJ statement 'call' that is not read"});
+}
+
+TEST(MeshIo, ObjTabsByteOrderMarkLineEndsContinuationsCommentsAndPolylinesAreRead) {
+  const std::string plain = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
+  const lt::MeshFile reference = lt::read_mesh_file(write_temp("plain.obj", plain));
+  const std::string variants[] = {
+      "v\t0\t0\t0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf\t1\t2\t3\nf 1\t 3\t\t4\n",
+      "\xEF\xBB\xBFv 0 0 0\r\nv 1 0 0\r\nv 1 1 0\r\nv 0 1 0\r\nf 1 2 3\r\nf 1 3 4\r\n",
+      "v 0 0 0\rv 1 0 0\rv 1 1 0\rv 0 1 0\rf 1 2 3\rf 1 3 4",
+      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 \\\n 3\nf 1 \\\r\n3 4\n",
+      "# a comment\nv 0 0 0 # mid-line\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3#x\nf 1 3 4\n",
+      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nl 1 2\n \tl 2 3 \\\n 4\nf 1 2 3\nf 1 3 4\n",
+      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3//1\nf -4 -2 -1\n"};
+  int n = 0;
+  for (const std::string& text : variants) {
+    const lt::MeshFile file =
+        lt::read_mesh_file(write_temp("variant" + std::to_string(n++) + ".obj", text));
+    EXPECT_EQ(file.mesh.V, reference.mesh.V) << text;
+    EXPECT_EQ(file.mesh.F, reference.mesh.F) << text;
+  }
+}
+
+// Session 9's sweep: a ushort index list was "unknown format or broken file"; NaN and infinite
+// PLY / STL coordinates were read and left to later stages.
+TEST(MeshIo, PlyIndexListsCgalDoesNotReadAndNonFiniteCoordinatesAreRefused) {
+  const std::string head =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\n";
+  expect_refusal(write_temp("ushort.ply", head + "property list uchar ushort vertex_indices\n"
+                                                 "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
+                 {"a list 'vertex_indices' whose indices are not int or uint"});
+  // Binary: an ASCII "nan" is refused by CGAL's number reader already.
+  std::string binary =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n";
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float coordinates[9] = {0, 0, 0, 1, nan, 0, 0, 1, 0};
+  binary.append(reinterpret_cast<const char*>(coordinates), sizeof coordinates);
+  const std::int32_t face[3] = {0, 1, 2};
+  binary += '\3';
+  binary.append(reinterpret_cast<const char*>(face), sizeof face);
+  const auto path = std::filesystem::temp_directory_path() / "light_transfer_test_nan.ply";
+  std::ofstream(path, std::ios::binary) << binary;
+  expect_refusal(path.string(), {"vertex 1 has a coordinate that is not finite"});
+}
+
+TEST(MeshIo, ObjInUtf16IsNamedAndAStrayStatementInAPointCloudIsAPointCloud) {
+  expect_refusal(write_temp("utf16.obj", std::string("\xFF\xFEv\0 \0000\0", 9)),
+                 {"UTF-16 or UTF-32 byte order mark"});
+  expect_refusal(write_temp("stray.obj", "v 0 0 0\nv 1 0 0\nfo 1 2\n"),
+                 {"2 'v' lines and no 'f' line: a point cloud"});
+  expect_refusal(write_temp("stray_face.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nfo 1 2\nf 1 2 3\n"),
+                 {"line 4: an OBJ statement 'fo' that is not read"});
 }

@@ -147,6 +147,20 @@ def example_objects(collection):
     return parts, lights
 
 
+def _tagged_outside_our_collections(scene, example):
+    """The name of an object of the example collection that carries the add-on's tags but is in
+    none of its output collections (a transferred light copied there with Shift+D), or None."""
+    tagged = [o for o in example.all_objects if is_generated(o)]
+    if not tagged:
+        return None
+    root = _root_collection(scene, create=False)[0]
+    ours = set()
+    for coll in [root, *root.children] if root is not None else []:
+        ours.update(o.as_pointer() for o in coll.objects)
+    outside = [o.name for o in tagged if o.as_pointer() not in ours]
+    return outside[0] if outside else None
+
+
 def _singular(matrix):
     """A transform that flattens an axis: its smallest singular value is 0 or below 1e-12 of its
     largest (relative: an object scaled by 1e-4, determinant 1e-12, is not singular)."""
@@ -291,6 +305,12 @@ class SceneReader:
         self.context = context
         self.example = example
         parts, lights = example_objects(example)
+        copied = _tagged_outside_our_collections(context.scene, example)
+        if copied is not None:
+            raise ValueError(
+                f"example object '{copied}' carries Light Transfer's tags (a transferred light or "
+                "mesh copied into the example?): a run would not read it and the next run would "
+                "take it for one of its own; delete its light_transfer_* custom properties")
         instancers = example_instancers(example)
         enabled = evaluated_objects(context.view_layer)
         for obj in (*parts, *lights, *instancers):
@@ -516,11 +536,21 @@ def remove_ids(ids, chunk_seconds=None):
     With chunk_seconds this returns a generator that removes in chunks sized to take about that
     long and yields the count removed so far after each (for a modal loop); otherwise it removes
     everything at once and returns the count."""
-    ids = [i for i in ids if i is not None]
+    ids = [i for i in ids if i is not None and alive(i)]
     if chunk_seconds is None:
         _batch_remove(ids)
         return len(ids)
     return _remove_in_chunks(ids, chunk_seconds)
+
+
+def alive(block):
+    """Whether a datablock's Python object still refers to data: a script may remove it between
+    two steps of a modal run (bpy.data.batch_remove given a removed one crashed Blender 3.4.1)."""
+    try:
+        block.name  # noqa: B018 - the access is the test
+    except ReferenceError:
+        return False
+    return True
 
 
 _COLLECTION_OF = {"Object": "objects", "PointLight": "lights", "Collection": "collections",
@@ -743,6 +773,7 @@ class LightWriter:
         self._last = (None,) * 6  # see _target_entry
         self._light_names = {d.name for d in bpy.data.lights}
         self._reused, self._created, self._created_data, self._created_colls = [], [], [], []
+        self._relinked = []  # (collection, earlier light in no collection linked there)
         self._root, self._root_created = None, False
         self._target_colls = {}
         self._pending = {}  # collection name -> (collection, [(object name, light, inverse)])
@@ -750,6 +781,30 @@ class LightWriter:
         self.done = 0
         self._work = self._placements()
         self._undo, self.undone, self.undo_total, self._undo_chunked = None, 0, 0, False
+        self._data_at_start = (len(bpy.data.objects), len(bpy.data.meshes))
+
+    def check_held(self):
+        """Raises ReferenceError when a script removed, since the last step of a modal run, what
+        this writer holds: a target, a collection it writes into, a light datablock or material
+        it uses, a light or mesh it made or reuses (placing into a removed collection crashed
+        Blender 3.4.1's undo, or left lights in no scene).  The few are looked at every time, the
+        many objects only when bpy.data holds fewer objects or meshes than the writer left."""
+        held = [t for t in self.targets if t is not None] + self._created_colls
+        held += [coll for coll, _ in self._target_colls.values()] + self._created_data
+        held += [d for d in self._group_data if d is not None]
+        held += [self._root] if self._root is not None else []
+        meshes = getattr(self, "_created_meshes", [])
+        expected = (self._data_at_start[0] + len(self._created),
+                    self._data_at_start[1] + len(meshes))
+        counts = (len(bpy.data.objects), len(bpy.data.meshes))
+        if counts[0] < expected[0] or counts[1] < expected[1]:
+            held += self._created + meshes + list(self._old.values()) + self._others
+            held += [reused[0] for reused in self._reused]
+        for block in held:
+            if not alive(block):
+                raise ReferenceError(f"'{type(block).__name__}' removed while lights were written")
+        # Something else was removed (or added): the next look compares with what is there now.
+        self._data_at_start = (counts[0] - len(self._created), counts[1] - len(meshes))
 
     def _placements(self):
         """(light index, target, number) for every light, grouped by target and in name order."""
@@ -841,6 +896,8 @@ class LightWriter:
         return data
 
     def _collection(self, target):
+        if target.name not in self.counts:  # a script renamed it during a modal run
+            raise ReferenceError(f"the target '{target.name}' was renamed while it was lit")
         entry = self._target_colls.get(target.name)
         if entry is None:
             if self._root is None:
@@ -893,6 +950,9 @@ class LightWriter:
             keys = {key: obj[key] for key in _KEYS if key in obj}
             self._reused.append((obj, obj.data, obj.parent, obj.matrix_parent_inverse.copy(),
                                  obj.location.copy(), keys))
+            if obj.users == 0:  # the user removed its collection: back into the scene
+                link(obj)
+                self._relinked.append((coll, obj))
             if obj.data != data:
                 obj.data = data
             if obj.parent != target:
@@ -917,7 +977,7 @@ class LightWriter:
         # One removal, the commit's last step: an error before it leaves rollback() exact.
         removed = list(self._old.values()) + self._others
         remove_ids(removed + left_unused(removed))
-        self._old, self._reused, self._others = {}, [], []
+        self._old, self._reused, self._others, self._relinked = {}, [], [], []
         return self.counts
 
     def rollback(self):
@@ -966,8 +1026,12 @@ class LightWriter:
         while reused:
             for _ in range(min(self.CHECK_EVERY, len(reused))):
                 obj, data, parent, inverse, location, keys = reused.pop()
-                obj.data = data
-                obj.parent = parent
+                self.undone += 1
+                if not alive(obj):  # a script removed it during a modal run
+                    continue
+                if alive(data):
+                    obj.data = data
+                obj.parent = parent if parent is None or alive(parent) else None
                 obj.matrix_parent_inverse = inverse
                 obj.location = location
                 for key in _KEYS:
@@ -975,8 +1039,11 @@ class LightWriter:
                         obj[key] = keys[key]
                     elif key in obj:
                         del obj[key]
-                self.undone += 1
             yield
+        for coll, obj in self._relinked:
+            if alive(coll) and alive(obj) and obj.name in coll.objects:
+                coll.objects.unlink(obj)
+        self._relinked = []
         created, size = self._created, self.UNDO_FIRST_CHUNK
         while created:
             # undo_step(None) (rollback: nobody waits between pieces) takes the rest at once.
