@@ -105,7 +105,7 @@ TEST(TransferStages, ADoubleLanternIsExplainedByTheSingleLanternsSegments) {
   // Default options: the single lantern is one example part, the double lantern is segmented.
   // Its whole lies 0.45 from the single lantern; its parts lie far nearer the single lantern's
   // own segments, so they are matched to those (appended as example parts with a parent), and
-  // each segment gets the lights of its parent nearest to it.
+  // each segment gets the lights of its parent nearest to it (all segments tied for a light).
   const auto load = [](const char* name) {
     const TriangleMesh m = shared_mesh(std::string("kenney_graveyard_kit/obj/") + name);
     return intake_mesh(m.V, m.F).mesh;
@@ -131,7 +131,8 @@ TEST(TransferStages, ADoubleLanternIsExplainedByTheSingleLanternsSegments) {
     EXPECT_EQ(example[e].parent, 0);
     lit += lights.lights[e].size();
   }
-  EXPECT_EQ(lit, 1);  // the one light, given to one segment
+  // The one light, amid the four identical glass panes, given to each of them (they tie).
+  EXPECT_EQ(lit, 4);
   for (Eigen::Index t = 0; t < m.match.size(); ++t) EXPECT_GE(m.match[t], -1);
   int on_segments = 0;
   for (Eigen::Index t = 0; t < m.match.size(); ++t) on_segments += m.match[t] >= 1;
