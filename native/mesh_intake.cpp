@@ -377,14 +377,15 @@ void orient_component(std::vector<Point>& points, std::vector<Polygon>& polygons
 /// a turned copy kept faces its original dropped (a Kenney lantern turned 37 degrees: 4 of its
 /// 8 such faces), and was then cut into other parts.  A turn moves each coordinate by a few
 /// units in the last place of its size, so the face's height over its longest edge is compared
-/// with 1e-13 of the coordinates' size (a needle 1e-12 wide at size 7 is kept).
+/// with 1e-14 of the coordinates' size, some 45 units in the last place (the intake test's
+/// needle, 1e-13 high at size 7, is kept).
 bool nearly_collinear(const MatrixX3d& V, const std::array<int, 3>& v) {
   const Eigen::Vector3d a = V.row(v[0]), b = V.row(v[1]), c = V.row(v[2]);
   const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
   const double size = std::max(
       {a.cwiseAbs().maxCoeff(), b.cwiseAbs().maxCoeff(), c.cwiseAbs().maxCoeff(), longest});
   const double height = (b - a).cross(c - a).norm() / longest;
-  return height <= 1e-13 * size;
+  return height <= 1e-14 * size;
 }
 
 }  // namespace
