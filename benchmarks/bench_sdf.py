@@ -7,12 +7,10 @@ Run from the project root after the build:
 Cases: ../shared/data/cgal/man.off (35k triangles) and the same mesh with every triangle split
 into four at its edge midpoints (140k triangles, the same shape).  Both run in this process on
 the same intake mesh: CGAL::sdf_values without post-processing (the baseline) and our
-sdf_ray_values with CGAL's ray basis (ray_basis="cgal", so that the values compare with
-CGAL's); the ratio is CGAL / ours, above 1 means faster; "face basis" is the segmentation's own
-rays (ray_basis="face", turning with the mesh), timed beside them.  The table also gives how
-closely the values agree (correlation, share of faces within 1e-6 of CGAL's value relative to
-the median) and the whole segmentation stage (segment_sdf: rays, CGAL post-processing, CGAL
-graph cut, parts).
+sdf_ray_values (the raw values of the segmentation stage); the ratio is CGAL / ours, above 1
+means faster.  The table also gives how closely the values agree (correlation, share of faces
+within 1e-6 of CGAL's value relative to the median) and the whole segmentation stage
+(segment_sdf: rays, CGAL post-processing, CGAL graph cut, parts).
 """
 
 from __future__ import annotations
@@ -62,15 +60,12 @@ def main():
     cases = {"man.off": (man.V, man.F), "man.off split in four": split_in_four(man.V, man.F)}
     print(f"{os.cpu_count()} cores; times are medians in seconds")
     header = ("case", "faces", "CGAL sdf_values", "ours", "CGAL/ours", "corr", "within 1e-6",
-              "face basis", "segment_sdf")  # fmt: skip
+              "segment_sdf")  # fmt: skip
     print(" | ".join(header))
     for name, (V, F) in cases.items():
         mesh = meshes.intake(V, F)
         V, F = mesh.V, mesh.F
-        ours_s, ours = timed(lambda V, F: native().sdf_ray_values(V, F, ray_basis="cgal"),
-                             args.repeat, V, F)
-        face_s, _ = timed(lambda V, F: native().sdf_ray_values(V, F, ray_basis="face"),
-                          args.repeat, V, F)
+        ours_s, ours = timed(native().sdf_ray_values, args.repeat, V, F)
         cgal_s, cgal = timed(native().cgal_sdf_values, args.cgal_repeat, V, F)
         stage_s, _ = timed(native().segment_sdf, args.repeat, V, F)
         both = (ours >= 0) & (cgal >= 0)
@@ -78,8 +73,7 @@ def main():
         scale = float(np.median(cgal[cgal >= 0]))
         close = float(np.mean(np.abs(ours - cgal) <= 1e-6 * scale))
         row = (name, f"{len(F)}", f"{cgal_s:.2f}", f"{ours_s:.3f}", f"{cgal_s / ours_s:.1f}x",
-               f"{corr:.6f}", f"{100 * close:.2f} %", f"{face_s:.3f}",
-               f"{stage_s:.2f}")  # fmt: skip
+               f"{corr:.6f}", f"{100 * close:.2f} %", f"{stage_s:.2f}")  # fmt: skip
         print(" | ".join(row), flush=True)
 
 

@@ -5,7 +5,7 @@ Run from the project root after the build (the subset is research data, not in t
 
     PYTHONPATH=addon python3 benchmarks/bench_segmentation.py \
         [--data ../shared/data] [--setting k=3,smoothing=0.03] [--setting ...] [--no-before] \
-        [--held-out] [--cgal-rays]
+        [--held-out]
 
 With PYTHONPATH pointing at another build (e.g. main's addon) the "defaults" column is that
 build's.  --held-out also sweeps the merging's two constants (merge_contrast x
@@ -14,10 +14,7 @@ alternate meshes of each category and scored on the others (both ways), and chos
 categories but one and scored on that one (leave-one-category-out).
 
 The SDF of every mesh is computed once (shape_diameter) and every setting segments from it
-(segment_from_sdf), so settings differ only in clustering, graph cut and part merging.
---cgal-rays adds a column: the defaults on the SDF cast with CGAL's world-fixed ray basis
-(ray_basis="cgal", the segmentation's before session 9) instead of the face's own, in the same
-run.  The
+(segment_from_sdf), so settings differ only in clustering, graph cut and part merging.  The
 error of a mesh is the mean over its human segmentations of the share of face pairs on which
 ours and theirs disagree about "same part" (0 = the same partition); "one part" is the error of
 leaving the mesh whole, the trivial baseline.  Humans agree with each other at about 0.10.
@@ -63,19 +60,14 @@ def parse_setting(text):
     return setting
 
 
-def evaluate(off, seg_dir, settings, cgal_rays=False):
-    """Errors and part counts of settings (and of the defaults on CGAL-basis rays last, when
-    cgal_rays) on one mesh, and the one-part error."""
+def evaluate(off, seg_dir, settings):
     V, F, _ = meshes.read_mesh(off)
     mesh = meshes.intake(V, F)
     sdf = native().shape_diameter(mesh.V, mesh.F)
     humans = [np.loadtxt(p, dtype=np.int64) for p in sorted(seg_dir.glob("*.seg"))]
     mapped = np.maximum(mesh.input_to_face, 0)
     errors, parts = [], []
-    runs = [(sdf, setting) for setting in settings]
-    if cgal_rays:
-        runs.append((native().shape_diameter(mesh.V, mesh.F, ray_basis="cgal"), settings[0]))
-    for sdf, setting in runs:
+    for setting in settings:
         labels, _, count = native().segment_from_sdf(mesh.V, mesh.F, sdf, **setting)
         ours = np.where(mesh.input_to_face >= 0, np.asarray(labels)[mapped], -1)
         errors.append(float(np.mean([rand_index_error(ours, h) for h in humans])))
@@ -95,8 +87,6 @@ def main():
     parser.add_argument("--held-out", action="store_true",
                         help="also choose the merging constants on part of the meshes and score "
                         "the rest (alternate meshes per category; leave one category out)")
-    parser.add_argument("--cgal-rays", action="store_true",
-                        help="add the defaults on SDF rays in CGAL's world-fixed basis")
     parser.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     args = parser.parse_args()
     root = args.data / "princeton_segbench"
@@ -111,25 +101,16 @@ def main():
     grid = [dict(defaults, merge_contrast=m, concavity_weight=c) for m, c in HELD_OUT_GRID]
     evaluated = settings + (grid if args.held_out else [])
     with ThreadPoolExecutor(args.threads) as pool:  # the native calls release the GIL
-        rows = list(pool.map(
-            lambda off: evaluate(off, root / "seg" / off.stem, evaluated, args.cgal_rays), offs))
-    if args.cgal_rays:  # the CGAL-basis column last, after the held-out grid's
-        rows = [(stem, e[:len(evaluated)] + e[-1:], p[:len(evaluated)] + p[-1:], w)
-                for stem, e, p, w in rows]
+        rows = list(pool.map(lambda off: evaluate(off, root / "seg" / off.stem, evaluated), offs))
     if args.held_out:
-        held_out([(stem, e[:len(evaluated)], p, w) for stem, e, p, w in rows], categories,
-                 len(settings))
-    keep = list(range(len(settings))) + ([len(evaluated)] if args.cgal_rays else [])
-    rows = [(stem, [e[i] for i in keep], [p[i] for i in keep], w) for stem, e, p, w in rows]
-    columns = len(keep)
+        held_out(rows, categories, len(settings))
+        rows = [(stem, e[:len(settings)], p[:len(settings)], w) for stem, e, p, w in rows]
 
     short = {"clusters": "k", "smoothing": "l", "min_part_area": "a", "merge_contrast": "m",
              "concavity_weight": "c"}
     names = ["defaults"] + [" ".join(f"{short[k]}={v}" for k, v in s.items()) for s in extra]
     if not args.no_before:
         names[1] = "before (session 3)"
-    if args.cgal_rays:
-        names.append("defaults, CGAL rays")
     by_category = collections.defaultdict(list)
     for stem, errors, parts, whole in rows:
         by_category[categories.get(stem, "?")].append((errors, parts, whole))
@@ -139,13 +120,13 @@ def main():
     print(f"{'category':<10} {'n':>2} {'one part':>8} " + " ".join(f"{n[:22]:>22}" for n in names))
     for category, items in sorted(by_category.items()):
         cells = []
-        for i in range(columns):
+        for i in range(len(settings)):
             error = np.mean([e[i] for e, _, _ in items])
             parts = np.median([p[i] for _, p, _ in items])
             cells.append(f"{error:>14.3f} ({parts:>3.0f} pt)")
         cells = " ".join(cells)
         print(f"{category:<10} {len(items):>2} {np.mean([w for _, _, w in items]):>8.3f} {cells}")
-    cells = " ".join(f"{np.mean([r[1][i] for r in rows]):>22.4f}" for i in range(columns))
+    cells = " ".join(f"{np.mean([r[1][i] for r in rows]):>22.4f}" for i in range(len(settings)))
     print(f"{'mean':<10} {len(rows):>2} {np.mean([r[3] for r in rows]):>8.3f} {cells}")
 
 

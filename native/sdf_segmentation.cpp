@@ -68,20 +68,18 @@ void cgal_corners(const CgalSurfaceMesh& mesh, MatrixX3d& V, MatrixX3i& F) {
   }
 }
 
-VectorXd raw_sdf(const CgalSurfaceMesh& mesh, double cone_angle, int rays, RayBasis basis,
+VectorXd raw_sdf(const CgalSurfaceMesh& mesh, double cone_angle, int rays,
                  const ProgressCallback& progress, double from, double to) {
   MatrixX3d V;
   MatrixX3i F;
   cgal_corners(mesh, V, F);
-  return detail::sdf_ray_values(V, F, cone_angle, rays, basis == RayBasis::cgal, progress, from, to,
-                                kStage);
+  return detail::sdf_ray_values(V, F, cone_angle, rays, progress, from, to, kStage);
 }
 
 SdfField compute_sdf(CgalSurfaceMesh& mesh, const SegmentationParameters& params,
                      const ProgressCallback& progress) {
   const std::size_t m = mesh.number_of_faces();
-  const VectorXd raw =
-      raw_sdf(mesh, params.cone_angle, params.rays, params.ray_basis, progress, 0.0, 0.6);
+  const VectorXd raw = raw_sdf(mesh, params.cone_angle, params.rays, progress, 0.0, 0.6);
   std::vector<double> values(raw.data(), raw.data() + raw.size());
 
   SdfField field;
@@ -119,8 +117,8 @@ Segmentation segment_normalized(const TriangleMesh& mesh, CgalSurfaceMesh& surfa
     // At most one cluster per face (sdf_cluster_ids also bounds them by the distinct values).
     const auto clusters = std::min(static_cast<std::size_t>(params.clusters), m);
     detail::CancelFlag cancel(progress, kStage, 0.7, 0.9);
-    const std::vector<std::size_t> ids = detail::sdf_cluster_ids(
-        surface, normalized, clusters, params.smoothing, params.cgal_seeding, cancel);
+    const std::vector<std::size_t> ids =
+        detail::sdf_cluster_ids(surface, normalized, clusters, params.smoothing, cancel);
     // Cluster ids, not CGAL's segment ids: their connected parts are the same.
     for (std::size_t f = 0; f < m; ++f) segment[f] = static_cast<int>(ids[f]);
   }
@@ -187,10 +185,10 @@ Segmentation segment_sdf(const TriangleMesh& mesh, const SegmentationParameters&
 }
 
 VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angle, int rays,
-                        const ProgressCallback& progress, RayBasis basis) {
+                        const ProgressCallback& progress) {
   validate_sdf_parameters(cone_angle, rays);
   CgalSurfaceMesh surface = detail::to_surface_mesh(V, F, kStage);
-  return raw_sdf(surface, cone_angle, rays, basis, progress, 0.0, 1.0);
+  return raw_sdf(surface, cone_angle, rays, progress, 0.0, 1.0);
 }
 
 VectorXd cgal_sdf_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angle, int rays) {

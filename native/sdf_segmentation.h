@@ -17,16 +17,6 @@ namespace light_transfer {
 /// each category 0.173 / 0.203 on the rest, leave-one-category-out 0.189).  Finer graph cuts
 /// (k = 3, lambda = 0.03) split the wall block of the Kenney city-builder buildings into 4-9
 /// parts (window recesses behind concave creases), so k and lambda stay.
-/// The turn of the SDF ray cones about each face's normal (detail/sdf_rays.h).
-enum class RayBasis {
-  /// The face's own: v1 along its longest edge, v2 = normal x v1.  The rays turn with the mesh,
-  /// so a rotated, uniformly scaled or moved mesh gets the same values and parts.
-  face,
-  /// CGAL's Plane_3::base1()/base2(), fixed to the world axes: CGAL::sdf_values exactly (the
-  /// comparisons with CGAL), but a turned mesh gets other values and parts.
-  cgal,
-};
-
 struct SegmentationParameters {
   double cone_angle = 2.0 * 3.14159265358979323846 / 3.0;  ///< SDF cone aperture, radians. (0, pi)
   int rays = 25;                                           ///< rays per face for SDF. [1, 1000]
@@ -39,12 +29,6 @@ struct SegmentationParameters {
   /// parameter.
   double merge_contrast = 0.5;
   double concavity_weight = 5.0;  ///< see merge_contrast.  [0, 100], not a run parameter.
-  /// The SDF rays' disk basis; not a run parameter (RayBasis::cgal compares with CGAL).
-  RayBasis ray_basis = RayBasis::face;
-  /// true: CGAL's k-means++ seeding over the faces in index order (CGAL's segments exactly, but
-  /// a mesh whose faces come in another order can get other parts); false: over the SDF values
-  /// sorted, the same parts for any face order.  Not a run parameter.
-  bool cgal_seeding = false;
 };
 
 struct Segmentation {
@@ -88,10 +72,8 @@ Segmentation segment_sdf(const TriangleMesh& mesh, const SegmentationParameters&
 /// Raw SDF values per face as CGAL::sdf_values defines them (no post-processing), the rays cast
 /// in parallel with Embree (see detail/sdf_rays.h): the same cone, ray distribution, segment
 /// length, acute-exit test, outlier rejection and averaging as CGAL, single-precision traversal
-/// with the hit distance recomputed in double.  With basis RayBasis::cgal (the default here,
-/// unlike SegmentationParameters) values agree with cgal_sdf_values up to ties between nearly
-/// equidistant hits; with RayBasis::face they are the segmentation's (turning with the mesh).
-/// They do not depend on the thread count.
+/// with the hit distance recomputed in double.  Values agree with cgal_sdf_values up to ties
+/// between nearly equidistant hits; they do not depend on the thread count.
 /// @param[in] V, F  a manifold triangle mesh (as from intake_mesh), world units.
 /// @param[in] progress  called between chunks of faces (at most about 0.1 s apart).
 /// @return #F raw SDF values in world units, -1 where no ray counted.
@@ -100,7 +82,7 @@ Segmentation segment_sdf(const TriangleMesh& mesh, const SegmentationParameters&
 VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F,
                         double cone_angle = SegmentationParameters{}.cone_angle,
                         int rays = SegmentationParameters{}.rays,
-                        const ProgressCallback& progress = {}, RayBasis basis = RayBasis::cgal);
+                        const ProgressCallback& progress = {});
 
 /// A plain call of CGAL::sdf_values (no post-processing) on the mesh built from V, F by
 /// CGAL polygon_soup_to_polygon_mesh: the baseline of the benchmark.

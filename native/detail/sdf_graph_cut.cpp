@@ -102,7 +102,7 @@ std::pair<double, double> postprocess_sdf(CgalSurfaceMesh& mesh, std::vector<dou
 
 std::vector<std::size_t> sdf_cluster_ids(const CgalSurfaceMesh& mesh,
                                          const std::vector<double>& normalized,
-                                         std::size_t clusters, double smoothing, bool cgal_seeding,
+                                         std::size_t clusters, double smoothing,
                                          CancelFlag& cancel) {
   // Surface_mesh_segmentation::partition, step by step.
   const double lambda = std::max(0.0, smoothing) * kLambdaMultiplier;
@@ -123,31 +123,14 @@ std::vector<std::size_t> sdf_cluster_ids(const CgalSurfaceMesh& mesh,
   clusters = std::max<std::size_t>(1, std::min(clusters, separated));
   // CGAL's k-means and EM fit has no hook either (1.6 s on 359k faces at load 13): an abandonable
   // call on a copy of the values.
-  // CGAL's k-means++ seeding draws faces by index: fed in face order, a mesh whose faces come in
-  // another order gets other seeds and often other clusters (the hand: Rand Index 0.6).  Fed the
-  // values sorted, the fit does not depend on the face order (equal values are interchangeable).
-  std::vector<std::size_t> order(log_values.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  if (!cgal_seeding) {
-    std::stable_sort(order.begin(), order.end(),
-                     [&](std::size_t a, std::size_t b) { return log_values[a] < log_values[b]; });
-  }
-  std::vector<double> fed(log_values.size());
-  for (std::size_t i = 0; i < order.size(); ++i) fed[i] = log_values[order[i]];
   using Fit = std::pair<std::vector<std::size_t>, std::vector<std::vector<double>>>;
   cancel.check(0.05);
-  Fit fit = abandonable_call(cancel, 0.1, [clusters, fed = std::move(fed), order] {
+  Fit fit = abandonable_call(cancel, 0.1, [clusters, log_values] {
     using EM = CGAL::internal::Expectation_maximization;
-    EM fitter(clusters, fed, EM::K_MEANS_INITIALIZATION, 1);
-    Fit sorted, out;
-    fitter.fill_with_center_ids(sorted.first);
-    fitter.fill_with_probabilities(sorted.second);
-    out.first.resize(sorted.first.size());
-    for (std::size_t i = 0; i < order.size(); ++i) out.first[order[i]] = sorted.first[i];
-    for (const auto& row : sorted.second) {
-      std::vector<double>& back = out.second.emplace_back(row.size());
-      for (std::size_t i = 0; i < order.size(); ++i) back[order[i]] = row[i];
-    }
+    EM fitter(clusters, log_values, EM::K_MEANS_INITIALIZATION, 1);
+    Fit out;
+    fitter.fill_with_center_ids(out.first);
+    fitter.fill_with_probabilities(out.second);
     return out;
   });
   std::vector<std::size_t> labels = std::move(fit.first);

@@ -34,16 +34,13 @@ std::pair<double, double> postprocess_sdf(CgalSurfaceMesh& mesh, std::vector<dou
 /// @param[in] clusters  k >= 1; fewer are used when the log-normalised values fall into fewer
 ///            groups separated by gaps over 1e-6 (CGAL's k-means++ would never return).
 /// @param[in] smoothing  CGAL's lambda, >= 0.
-/// @param[in] cgal_seeding  true: the values go to CGAL's fit in face order (CGAL's ids exactly,
-///            but its k-means++ seeds, drawn by index, change with the face order); false: in
-///            increasing order, so that the ids do not depend on the order of the faces.
 /// A face whose probability under every centre underflows to 0 (CGAL: id SIZE_MAX, NaN
 /// costs) starts in cluster 0 with equal costs, and a cut whose flow is not finite is skipped.
 /// @return #F cluster ids in 0..clusters-1, centres in increasing SDF order.
 /// @throws Cancelled (or the callback's exception) when `cancel` says stop.
 std::vector<std::size_t> sdf_cluster_ids(const CgalSurfaceMesh& mesh,
                                          const std::vector<double>& normalized,
-                                         std::size_t clusters, double smoothing, bool cgal_seeding,
+                                         std::size_t clusters, double smoothing,
                                          CancelFlag& cancel);
 
 }  // namespace light_transfer::detail

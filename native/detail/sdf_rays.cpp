@@ -32,8 +32,6 @@ constexpr double kPi = 3.14159265358979323846;
 /// Faces per chunk between progress calls from the calling thread; inside a chunk every face
 /// polls the cancel flag (a face of a few hundred rays takes well under a millisecond).
 constexpr Eigen::Index kChunk = 8192;
-/// Squared edge lengths within this share of the longest tie (the face basis's edge choice).
-constexpr double kEdgeTie = 1e-9;
 
 struct DeviceDeleter {
   void operator()(RTCDeviceTy* d) const { rtcReleaseDevice(d); }
@@ -165,7 +163,7 @@ void check_ray_overlap(const MatrixX3d& V, const MatrixX3i& F, const std::vector
 }
 
 VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angle, int rays,
-                        bool cgal_basis, const ProgressCallback& progress, double from, double to,
+                        const ProgressCallback& progress, double from, double to,
                         const std::string& stage) {
   const Eigen::Index m = F.rows();
   VectorXd values = VectorXd::Constant(m, -1.0);
@@ -251,25 +249,6 @@ VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angl
     primitive_of_face[face_of_primitive[p]] = static_cast<unsigned>(p);
   }
 
-  // The face's own disk basis (cgal_basis false): v1 along its longest edge, taken from corner
-  // i to corner i + 1 (of edges within a relative kEdgeTie of the longest, the first from
-  // corner 0, so that a rotation's rounding does not swap two equal edges), made orthogonal to
-  // the normal; v2 = inward normal x v1.  It turns, scales and moves with the mesh.
-  auto face_basis = [&V, &F](unsigned f, const Eigen::Vector3d& inward, Eigen::Vector3d& v1,
-                             Eigen::Vector3d& v2) {
-    Eigen::Vector3d edge[3];
-    double length[3];
-    for (int c = 0; c < 3; ++c) {
-      edge[c] = V.row(F(f, (c + 1) % 3)).transpose() - V.row(F(f, c)).transpose();
-      length[c] = edge[c].squaredNorm();
-    }
-    const double longest = std::max({length[0], length[1], length[2]});
-    int pick = 0;
-    while (pick < 2 && length[pick] < longest * (1.0 - kEdgeTie)) ++pick;
-    v1 = (edge[pick] - inward * inward.dot(edge[pick])).normalized();
-    v2 = inward.cross(v1);
-  };
-
   auto face_value = [&](unsigned f, std::vector<std::pair<double, double>>& distances,
                         std::vector<double>& deviation) -> double {
     if (primitive_of_face[f] == RTC_INVALID_GEOMETRY_ID) return -1.0;  // collinear
@@ -278,19 +257,11 @@ VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angl
     Vector normal = CGAL::normal(p2, p1, p3);  // inward
     normal = normal * (1.0 / std::sqrt(normal.squared_length()));
     if (!(normal == normal)) return -1.0;
-    const Eigen::Vector3d inward(normal.x(), normal.y(), normal.z());
-    Eigen::Vector3d v1, v2;
-    if (cgal_basis) {
-      const Kernel::Plane_3 plane(center, normal);
-      Vector b1 = plane.base1(), b2 = plane.base2();
-      b1 = b1 * (1.0 / std::sqrt(b1.squared_length()));
-      b2 = b2 * (1.0 / std::sqrt(b2.squared_length()));
-      v1 = Eigen::Vector3d(b1.x(), b1.y(), b1.z());
-      v2 = Eigen::Vector3d(b2.x(), b2.y(), b2.z());
-    } else {
-      face_basis(f, inward, v1, v2);
-    }
-    const Eigen::Vector3d scaled_normal = inward * normal_multiplier;
+    const Kernel::Plane_3 plane(center, normal);
+    Vector v1 = plane.base1(), v2 = plane.base2();
+    v1 = v1 * (1.0 / std::sqrt(v1.squared_length()));
+    v2 = v2 * (1.0 / std::sqrt(v2.squared_length()));
+    const Vector scaled_normal = normal * normal_multiplier;
     const Eigen::Vector3d origin(center.x(), center.y(), center.z());
 
     SkipContext ctx;
@@ -298,9 +269,10 @@ VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angl
     ctx.skip = primitive_of_face[f];
     distances.clear();
     for (const DiskSample& s : disk) {
-      const Eigen::Vector3d direction =
+      const Vector direction =
           scaled_normal + (v1 * (disk_multiplier * s.x) + v2 * (disk_multiplier * s.y));
-      const Eigen::Vector3d d = direction.normalized();
+      const Eigen::Vector3d d =
+          Eigen::Vector3d(direction.x(), direction.y(), direction.z()).normalized();
       RTCRayHit rh;
       rh.ray.org_x = static_cast<float>(origin.x() * to_scene - centre.x() * to_scene);
       rh.ray.org_y = static_cast<float>(origin.y() * to_scene - centre.y() * to_scene);

@@ -12,11 +12,7 @@ namespace light_transfer::detail {
 /// Raw SDF values as CGAL::sdf_values computes them before post-processing (CGAL 5.x
 /// SDF_calculation with use_diagonal = true and Vogel_disk_sampling<uniform = false>): for each
 /// face a cone of `rays` directions of aperture cone_angle around the inward normal at the
-/// centroid, turned about the normal by the disk basis: with cgal_basis CGAL's
-/// Plane_3(centroid, normal).base1()/base2() (fixed to the world axes: a turned mesh gets other
-/// rays, so other values), otherwise the face's own (v1 along its longest edge, v2 = normal x
-/// v1: the rays turn with the mesh, so the values are invariant under rotation, uniform scale
-/// and translation up to rounding and grazing hits); each ray is a
+/// centroid, the disk basis of CGAL's Plane_3(centroid, normal).base1()/base2(); each ray is a
 /// segment as long as the diagonal of the bounding box of the non-degenerate faces; the closest
 /// hit of another non-degenerate face counts only if the ray leaves through that face's front
 /// (acute angle with its outward normal); the kept distances are filtered by 1.5 median absolute
@@ -34,7 +30,7 @@ namespace light_transfer::detail {
 ///         check_ray_overlap refuses the mesh (before the scene is built);
 ///         std::runtime_error if Embree cannot start; Cancelled when progress says stop.
 VectorXd sdf_ray_values(const MatrixX3d& V, const MatrixX3i& F, double cone_angle, int rays,
-                        bool cgal_basis, const ProgressCallback& progress, double from, double to,
+                        const ProgressCallback& progress, double from, double to,
                         const std::string& stage);
 
 /// The ray-triangle tests per ray that the faces' bounding boxes cost beyond an ordinary mesh's,

@@ -1,9 +1,6 @@
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
-#include <stdexcept>
-#include <string>
-
 #include "bind.h"
 #include "convert.h"
 #include "sdf_segmentation.h"
@@ -25,15 +22,6 @@ SegmentationParameters make_parameters(double cone_angle, int rays, int clusters
   return params;
 }
 
-/// "face" or "cgal" -> RayBasis.
-/// @throws std::invalid_argument (ValueError) naming the function for any other text.
-RayBasis ray_basis_arg(const std::string& text, const char* function) {
-  if (text == "face") return RayBasis::face;
-  if (text == "cgal") return RayBasis::cgal;
-  throw std::invalid_argument(std::string(function) +
-                              ": ray_basis must be 'face' or 'cgal', not '" + text + "'");
-}
-
 py::tuple to_tuple(const Segmentation& s) { return py::make_tuple(s.labels, s.sdf, s.part_count); }
 
 }  // namespace
@@ -50,7 +38,7 @@ void bind_segmentation(py::module_& m) {
       [](const py::object& V, const py::object& F, const py::object& cone_angle_arg,
          const py::object& rays_arg, const py::object& clusters_arg,
          const py::object& smoothing_arg, const py::object& min_part_area_arg,
-         const py::object& progress, const std::string& ray_basis) {
+         const py::object& progress) {
         const double cone_angle = scalar_arg<double>(cone_angle_arg, "segment_sdf", "cone_angle");
         const int rays = scalar_arg<int>(rays_arg, "segment_sdf", "rays");
         const int clusters = scalar_arg<int>(clusters_arg, "segment_sdf", "clusters");
@@ -58,9 +46,8 @@ void bind_segmentation(py::module_& m) {
         const double min_part_area =
             scalar_arg<double>(min_part_area_arg, "segment_sdf", "min_part_area");
         const TriangleMesh mesh = mesh_arg(V, F, "segmentation");
-        SegmentationParameters params =
+        const SegmentationParameters params =
             make_parameters(cone_angle, rays, clusters, smoothing, min_part_area);
-        params.ray_basis = ray_basis_arg(ray_basis, "segment_sdf");
         const ProgressCallback callback = wrap_progress(progress);
         Segmentation result;
         {
@@ -72,16 +59,15 @@ void bind_segmentation(py::module_& m) {
       py::arg("V"), py::arg("F"), py::arg("cone_angle") = defaults.cone_angle,
       py::arg("rays") = defaults.rays, py::arg("clusters") = defaults.clusters,
       py::arg("smoothing") = defaults.smoothing, py::arg("min_part_area") = defaults.min_part_area,
-      py::arg("progress") = py::none(), py::arg("ray_basis") = "face",
+      py::arg("progress") = py::none(),
       "SDF segmentation of a clean mesh (from intake_mesh) with CGAL: returns (labels int32 (m,),\n"
       "sdf float64 (m,) world units, part_count).  Parts are connected components of one CGAL\n"
-      "segment; parts below min_part_area of the total area merge into their neighbour.\n"
-      "ray_basis 'face' (rays turn with the mesh) or 'cgal' (CGAL's world-fixed basis).");
+      "segment; parts below min_part_area of the total area merge into their neighbour.");
 
   m.def(
       "shape_diameter",
       [](const py::object& V, const py::object& F, const py::object& cone_angle_arg,
-         const py::object& rays_arg, const py::object& progress, const std::string& ray_basis) {
+         const py::object& rays_arg, const py::object& progress) {
         const double cone_angle =
             scalar_arg<double>(cone_angle_arg, "shape_diameter", "cone_angle");
         const int rays = scalar_arg<int>(rays_arg, "shape_diameter", "rays");
@@ -89,7 +75,6 @@ void bind_segmentation(py::module_& m) {
         SegmentationParameters params;
         params.cone_angle = cone_angle;
         params.rays = rays;
-        params.ray_basis = ray_basis_arg(ray_basis, "shape_diameter");
         const ProgressCallback callback = wrap_progress(progress);
         VectorXd sdf;
         {
@@ -100,9 +85,8 @@ void bind_segmentation(py::module_& m) {
       },
       py::arg("V"), py::arg("F"), py::arg("cone_angle") = defaults.cone_angle,
       py::arg("rays") = defaults.rays, py::arg("progress") = py::none(),
-      py::arg("ray_basis") = "face",
       "Post-processed SDF per face in world units (sdf_ray_values + CGAL "
-      "sdf_values_postprocessing); ray_basis as segment_sdf's.");
+      "sdf_values_postprocessing).");
 
   m.def(
       "segment_from_sdf",
@@ -143,28 +127,25 @@ void bind_segmentation(py::module_& m) {
   m.def(
       "sdf_ray_values",
       [](const py::object& V, const py::object& F, const py::object& cone_angle_arg,
-         const py::object& rays_arg, const py::object& progress, const std::string& ray_basis) {
+         const py::object& rays_arg, const py::object& progress) {
         const double cone_angle =
             scalar_arg<double>(cone_angle_arg, "sdf_ray_values", "cone_angle");
         const int rays = scalar_arg<int>(rays_arg, "sdf_ray_values", "rays");
         const TriangleMesh mesh = mesh_arg(V, F, "sdf");
         const MatrixX3d& vertices = mesh.V;
         const MatrixX3i& faces = mesh.F;
-        const RayBasis basis = ray_basis_arg(ray_basis, "sdf_ray_values");
         const ProgressCallback callback = wrap_progress(progress);
         VectorXd sdf;
         {
           py::gil_scoped_release release;
-          sdf = sdf_ray_values(vertices, faces, cone_angle, rays, callback, basis);
+          sdf = sdf_ray_values(vertices, faces, cone_angle, rays, callback);
         }
         return sdf;
       },
       py::arg("V"), py::arg("F"), py::arg("cone_angle") = defaults.cone_angle,
       py::arg("rays") = defaults.rays, py::arg("progress") = py::none(),
-      py::arg("ray_basis") = "cgal",
       "Raw SDF values (no post-processing; -1 = no value) with CGAL's definition, the rays cast\n"
-      "in parallel with Embree: the fast equivalent of cgal_sdf_values (ray_basis 'cgal', the\n"
-      "default here), or the segmentation's raw values (ray_basis 'face').");
+      "in parallel with Embree: the fast equivalent of cgal_sdf_values.");
 
   m.def(
       "cgal_sdf_values",

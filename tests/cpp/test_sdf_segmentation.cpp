@@ -149,9 +149,7 @@ TEST(SdfSegmentation, CactusEqualsADirectCgalCall) {
     lt::SegmentationParameters params;
     params.smoothing = smoothing;
     params.min_part_area = 0.0;
-    params.merge_contrast = 0.0;            // CGAL's segments as they are
-    params.ray_basis = lt::RayBasis::cgal;  // CGAL's rays
-    params.cgal_seeding = true;             // and its k-means seeds
+    params.merge_contrast = 0.0;  // CGAL's segments as they are
     const lt::TriangleMesh mesh = load("cgal/cactus.off");
     const lt::Segmentation ours = lt::segment_sdf(mesh, params);
     const Direct direct = direct_cgal("cgal/cactus.off", params);
@@ -168,8 +166,6 @@ TEST(SdfSegmentation, CactusEqualsADirectCgalCall) {
   cgal_defaults.smoothing = 0.26;
   cgal_defaults.min_part_area = 0.0;
   cgal_defaults.merge_contrast = 0.0;  // CGAL's segments as they are
-  cgal_defaults.ray_basis = lt::RayBasis::cgal;
-  cgal_defaults.cgal_seeding = true;
   EXPECT_EQ(lt::segment_sdf(load("cgal/cactus.off"), cgal_defaults).part_count, 3);
 }
 
@@ -454,8 +450,8 @@ TEST(SdfSegmentation, CancellablePiecesEqualCgalsPostprocessingAndGraphCut) {
     for (const auto& [k, lambda] : std::vector<std::pair<int, double>>{{5, 0.08}, {3, 0.26}}) {
       auto ids = mesh.add_property_map<F, std::size_t>("f:ids", 0).first;
       CGAL::segmentation_from_sdf_values(mesh, sdf, ids, static_cast<std::size_t>(k), lambda, true);
-      const std::vector<std::size_t> our_ids = lt::detail::sdf_cluster_ids(
-          mesh, ours, static_cast<std::size_t>(k), lambda, true, cancel);
+      const std::vector<std::size_t> our_ids =
+          lt::detail::sdf_cluster_ids(mesh, ours, static_cast<std::size_t>(k), lambda, cancel);
       differ = 0;
       std::set<std::size_t> used;
       for (F f : mesh.faces()) {
@@ -480,8 +476,7 @@ TEST(SdfSegmentation, CancellablePiecesEqualCgalsPostprocessingAndGraphCut) {
     return f < 0.5;  // sdf_cluster_ids reports 0.3 once the edge costs are done
   };
   lt::detail::CancelFlag cut_cancel(stop_in_cut, "test");
-  EXPECT_THROW(lt::detail::sdf_cluster_ids(mesh, normalized, 5, 0.08, false, cut_cancel),
-               lt::Cancelled);
+  EXPECT_THROW(lt::detail::sdf_cluster_ids(mesh, normalized, 5, 0.08, cut_cancel), lt::Cancelled);
   EXPECT_GE(last, 0.5);
   EXPECT_LT(last, 1.0);
 }
@@ -509,9 +504,7 @@ TEST(SdfSegmentation, RaysAgreeWithCgalOnRealMeshes) {
 
     lt::SegmentationParameters params;
     params.min_part_area = 0.0;
-    params.merge_contrast = 0.0;            // CGAL's segments as they are
-    params.ray_basis = lt::RayBasis::cgal;  // CGAL's rays
-    params.cgal_seeding = true;             // and its k-means seeds
+    params.merge_contrast = 0.0;  // CGAL's segments as they are
     const lt::Segmentation segmentation = lt::segment_sdf(mesh, params);
     // Parts are connected components of CGAL's segments: compare with CGAL's components too.
     const std::vector<int> cgal_ids = cgal_segments(mesh, cgal, params);
@@ -521,63 +514,8 @@ TEST(SdfSegmentation, RaysAgreeWithCgalOnRealMeshes) {
                              segmentation.labels.data() + segmentation.labels.size());
     const std::vector<int> b(cgal_parts.data(), cgal_parts.data() + cgal_parts.size());
     EXPECT_GE(rand_index(a, b), 0.95) << name;
-    EXPECT_GT(correlation(segmentation.sdf, lt::shape_diameter(mesh, params)), 0.9999) << name;
+    EXPECT_GT(correlation(segmentation.sdf, lt::shape_diameter(mesh)), 0.9999) << name;
   }
-}
-
-namespace {
-
-/// The mesh turned by the rotation about axis (unnormalised) by angle radians, scaled by scale
-/// and moved by shift.
-lt::TriangleMesh turned(const lt::TriangleMesh& mesh, const Eigen::Vector3d& axis, double angle,
-                        double scale, const Eigen::Vector3d& shift) {
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
-  lt::TriangleMesh out = mesh;
-  out.V = ((mesh.V * R.transpose()) * scale).rowwise() + shift.transpose();
-  return out;
-}
-
-std::vector<int> as_vector(const lt::VectorXi& labels) {
-  return std::vector<int>(labels.data(), labels.data() + labels.size());
-}
-
-}  // namespace
-
-TEST(SdfSegmentation, ValuesAndPartsTurnWithTheMesh) {
-  // The rays' disk basis is the face's own (its longest edge): a turned, uniformly scaled and
-  // moved mesh gets the same SDF (scaled) and the same parts.  With CGAL's basis, fixed to the
-  // world axes, the hand's parts changed under every one of these turns (Rand Index 0.68-0.72,
-  // 5 parts -> 4-6: session 8's known limit).
-  const lt::TriangleMesh hand = load("cgal/hand.off");
-  const lt::Segmentation square = lt::segment_sdf(hand);
-  const double median = [&] {
-    std::vector<double> v(square.sdf.data(), square.sdf.data() + square.sdf.size());
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
-  }();
-  struct Turn {
-    Eigen::Vector3d axis;
-    double angle, scale;
-    Eigen::Vector3d shift;
-  };
-  const std::vector<Turn> turns = {{{1, 2, 3}, 0.7, 1.0, {0, 0, 0}},
-                                   {{-0.3, 1, 0.2}, 2.9, 3.7, {5, -3, 11}},
-                                   {{0, 0, 1}, 0.2618, 0.02, {-1e3, 2e3, 0.5}}};
-  lt::SegmentationParameters cgal;
-  cgal.ray_basis = lt::RayBasis::cgal;
-  const lt::Segmentation cgal_square = lt::segment_sdf(hand, cgal);
-  double cgal_worst = 1.0;
-  for (const Turn& t : turns) {
-    const lt::TriangleMesh mesh = turned(hand, t.axis, t.angle, t.scale, t.shift);
-    const lt::Segmentation s = lt::segment_sdf(mesh);
-    ASSERT_EQ(s.sdf.size(), square.sdf.size());
-    EXPECT_LT((s.sdf / t.scale - square.sdf).cwiseAbs().maxCoeff(), 1e-8 * median) << t.angle;
-    EXPECT_GE(rand_index(as_vector(s.labels), as_vector(square.labels)), 0.999) << t.angle;
-    EXPECT_EQ(s.part_count, square.part_count) << t.angle;
-    cgal_worst = std::min(cgal_worst, rand_index(as_vector(lt::segment_sdf(mesh, cgal).labels),
-                                                 as_vector(cgal_square.labels)));
-  }
-  EXPECT_LT(cgal_worst, 0.98);  // what the option keeps: CGAL's rays do not turn
 }
 
 TEST(SdfSegmentation, RaysDoNotDependOnTheThreadCount) {
