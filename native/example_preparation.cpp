@@ -74,7 +74,11 @@ SurfaceFrame surface_frame(const TriangleMesh& part, std::uint64_t seed) {
 
 PartFrame aligned_target_frame(const SurfaceFrame& example, const TriangleMesh& target,
                                std::uint64_t seed, const ProgressCallback& progress) {
-  const SurfaceFrame t = surface_frame(target, seed);
+  return aligned_target_frame(example, surface_frame(target, seed), target, progress);
+}
+
+PartFrame aligned_target_frame(const SurfaceFrame& example, const SurfaceFrame& t,
+                               const TriangleMesh& target, const ProgressCallback& progress) {
   report_progress(progress, 0.0, "transferring lights: alignment");
   PartFrame f = align_frame(example.frame, example.samples, t.frame, t.samples, progress);
   fit_vertex_bounds(f, target.V);

@@ -45,6 +45,10 @@ SurfaceFrame surface_frame(const TriangleMesh& part, std::uint64_t seed);
 /// @param[in] progress  passed to align_frame (a cancel between candidate orientations).
 PartFrame aligned_target_frame(const SurfaceFrame& example, const TriangleMesh& target,
                                std::uint64_t seed, const ProgressCallback& progress = {});
+/// aligned_target_frame from the target's surface frame already sampled (surface_frame(target,
+/// seed)), for callers that use its samples too.
+PartFrame aligned_target_frame(const SurfaceFrame& example, const SurfaceFrame& target_frame,
+                               const TriangleMesh& target, const ProgressCallback& progress = {});
 
 /// Voxel sizes per octave of the pair voxel-size ladder (see pair_voxel_size).
 constexpr int kVoxelStepsPerOctave = 8;

@@ -125,10 +125,11 @@ int orient_open_parts(const std::vector<TransferPart>& example_parts,
     if (!open[t] || !cancel.poll(static_cast<double>(t) / nt)) return;
     const int e = matches.match[t];
     const TriangleMesh& target = target_parts[t].geometry;
-    const PartFrame frame = aligned_target_frame(*frames[e], target, seed);
+    const SurfaceFrame own = surface_frame(target, seed);
+    const PartFrame frame = aligned_target_frame(*frames[e], own, target);
     flip[t] = normal_vote(example_parts[e].geometry, *queries[e], frames[e]->frame, target, frame,
                           max_faces) < 0.0 &&
-              !sides_alike(units[e], frame, surface_frame(target, seed).samples);
+              !sides_alike(units[e], frame, own.samples);
   });
   cancel.check(1.0);
   int flipped = 0;

@@ -538,10 +538,16 @@ def _(d):
 
 
 def main(argv):
+    return run_sweep([(name, fn, slow) for name, fn, slow, _limit in CASES], argv)
+
+
+def run_sweep(cases, argv):
+    """Runs (name, fn, slow) cases, each fn(tmp dir) -> (ok, what), printing a line per case;
+    argv: names to run (substrings), --quick leaves out the slow ones.  Returns the failures."""
     quick = "--quick" in argv
     names = [a for a in argv if not a.startswith("--")]
     tried = failed = 0
-    for name, fn, slow, _limit in CASES:
+    for name, fn, slow in cases:
         if quick and slow:
             continue
         if names and not any(n in name for n in names):

@@ -19,7 +19,6 @@ import os
 import struct
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -725,21 +724,9 @@ def _(d):
 
 
 def main(argv):
-    names = [a for a in argv if not a.startswith("--")]
-    tried = failed = 0
-    for name, fn, _ci in CASES:
-        if names and not any(n in name for n in names):
-            continue
-        tried += 1
-        with tempfile.TemporaryDirectory() as tmp:
-            try:
-                ok, what = fn(Path(tmp))
-            except Exception as error:  # noqa: BLE001
-                ok, what = False, f"sweep error {type(error).__name__}: {error}"
-        failed += 0 if ok else 1
-        print(f"{'ok  ' if ok else 'FAIL'} {name}: {what}", flush=True)
-    print(f"{tried} tried, {failed} failed")
-    return failed
+    from hostile_sweep import run_sweep
+
+    return run_sweep([(name, fn, False) for name, fn, _ci in CASES], argv)
 
 
 if __name__ == "__main__":
