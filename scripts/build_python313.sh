@@ -19,7 +19,9 @@ rm -rf "$work"; mkdir -p "$work"; cd "$work"
 apt_private_source "$cache/apt-trixie" \
   "deb-src [signed-by=/usr/share/keyrings/debian-archive-keyring.gpg] http://deb.debian.org/debian trixie main" \
   python3.13
-src="$(find . -maxdepth 1 -type d -name 'python3.13-*' | head -1)"
+# The upstream tarball's folder: Python-3.13.N (older .orig tarballs: python3.13-3.13.N).
+src="$(find . -mindepth 2 -maxdepth 2 -name configure -printf '%h\n' | head -1)"
+[ -n "$src" ] || { echo "build_python313.sh: no configure script in the python3.13 source" >&2; exit 1; }
 cd "$src"
 start=$(date +%s)
 mkdir -p build && cd build
