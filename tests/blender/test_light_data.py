@@ -204,3 +204,47 @@ def test_clear_all_keeps_a_shared_datablock_that_an_artists_light_also_uses():
     assert bpy.data.objects.get("My lamp") == lamp and lamp.data == shared
     assert bpy.data.lights.get(shared.name) == shared
     assert not others & {d.name for d in bpy.data.lights}
+
+
+def _root():
+    return next(c for c in bpy.data.collections if c.get(scene_io.ROLE_KEY) == "root")
+
+
+def test_clear_all_of_a_root_linked_in_two_scenes_and_a_users_collection_keeps_theirs():
+    """Clear unlinks the collections it removes from whatever holds them first (a faster removal
+    in Blender 4.5+): an artist who also linked the lights' root into their own collection and a
+    second scene keeps both, with their other contents and links, and nothing of the run is left."""
+    scene, objects = _scene()
+    inputs, result = _result(objects, 30)
+    scene_io.write_lights(scene, inputs, result, "run-1")
+    root = _root()
+    night = bpy.data.collections.new("Night")
+    scene.collection.children.link(night)
+    night.children.link(root)
+    props = bpy.data.collections.new("Props")
+    night.children.link(props)
+    other = bpy.data.scenes.new("Other")
+    other.collection.children.link(root)
+    other.collection.children.link(props)
+    assert scene_io.clear_all() == 30
+    assert not scene_io.generated_objects()
+    assert not [c.name for c in bpy.data.collections if scene_io.ROLE_KEY in c]
+    assert [c.name for c in night.children] == ["Props"]
+    assert [c.name for c in other.collection.children] == ["Props"]
+    assert [c.name for c in scene.collection.children] == ["Night"]
+    assert {o.name for o in scene.objects} == {o.name for o in objects}
+
+
+def test_clear_all_leaves_a_root_that_still_holds_an_artists_object_where_it_was():
+    """A root collection that keeps an artist's object is not removed, so it is not unlinked
+    either: it stays in the scene with the object visible."""
+    scene, objects = _scene()
+    inputs, result = _result(objects, 20)
+    scene_io.write_lights(scene, inputs, result, "run-1")
+    root = _root()
+    own = bpy.data.objects.new("My lamp", bpy.data.lights.new("My lamp", "POINT"))
+    root.objects.link(own)
+    assert scene_io.clear_all() == 20
+    assert root in scene.collection.children[:]
+    assert own.name in bpy.context.view_layer.objects
+    assert not scene_io.generated_objects()

@@ -561,10 +561,42 @@ def _batch_remove(ids):
     if not ids:
         return
     if hasattr(bpy.data, "batch_remove"):  # feature, not version: every release we test has it
-        bpy.data.batch_remove(ids)
+        unlinked = _detach_collections([i for i in ids if isinstance(i, bpy.types.Collection)])
+        try:
+            bpy.data.batch_remove(ids)
+        except BaseException:  # nothing removed: the collections go back where they were
+            for parent, child in unlinked:
+                parent.children.link(child)
+            raise
         return
     for datablock in ids:
         getattr(bpy.data, _COLLECTION_OF[type(datablock).__name__]).remove(datablock)
+
+
+def _detach_collections(colls):
+    """Unlinks collections about to be removed from the scenes and collections that hold them,
+    and updates the view layers that showed them; returns the (parent, child) links undone.
+    Blender 4.5+ then frees the evaluated copies of their objects in that one update and
+    removes objects no view layer shows; removed while shown, they cost a slower removal and a
+    slower update after it (100k lights after a file load, bpy 4.5 / 5.0: 3.3-3.8 s in all
+    against 1.7-2.1 s detached first; 3.4.1 the same either way)."""
+    gone = set(colls)
+    if not gone:
+        return []
+    parents = [scene.collection for scene in bpy.data.scenes]
+    parents += [coll for coll in bpy.data.collections if coll not in gone]
+    unlinked = []
+    for parent in parents:
+        for child in [child for child in parent.children if child in gone]:
+            parent.children.unlink(child)
+            unlinked.append((parent, child))
+    touched = {parent for parent, _ in unlinked}
+    for scene in bpy.data.scenes:
+        inside = getattr(scene.collection, "children_recursive", None)
+        if scene.collection in touched or inside is None or any(c in touched for c in inside):
+            for view_layer in scene.view_layers:
+                view_layer.update()
+    return unlinked
 
 
 def _remove_in_chunks(ids, chunk_seconds):
