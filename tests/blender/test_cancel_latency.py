@@ -193,3 +193,37 @@ def test_undo_during_the_undo_of_a_cancelled_write_finishes_it_first(chunked):
     assert run.tick(bpy.context) == {"CANCELLED"}
     after = scene_listing()
     assert after == before, listing_difference(before, after)
+
+
+def _progressing_core(parts, lights, targets, options, progress):
+    """A core that reports often and stops when progress says so, as the real one does."""
+    for k in range(1000):
+        if not progress(k / 1000, "synthesis"):
+            raise api.Cancelled("cancelled")
+    return _synthetic_transfer(parts, lights, targets, options, progress)
+
+
+@pytest.mark.parametrize(("stage", "calls"), [("reading the scene", 5), ("synthesis", 3),
+                                              ("writing lights", 4), ("done", 1)])
+def test_cancel_requested_stops_the_synchronous_run_at_once(chunked, monkeypatch, stage, calls):
+    """operators.CANCEL_REQUESTED (headless.py's Ctrl-C) stops the synchronous run (execute) at
+    the first look after it turns true: after the object being read, at the core's progress
+    call, after the writing step, or (the core finished as it came: "done") before writing;
+    what was written is undone and the run is reported as a cancel."""
+    monkeypatch.setattr(operators, "TRANSFER", _progressing_core)
+    monkeypatch.setattr(operators, "SYNC_STEP_SECONDS", 0.0)  # CHECK_EVERY lights a step
+    _scene()
+    before = scene_listing()
+    told = []
+    monkeypatch.setattr(operators, "PROGRESS_LISTENERS", [lambda f, s: told.append(s)])
+    monkeypatch.setattr(operators, "CANCEL_REQUESTED", lambda: told.count(stage) >= calls)
+    assert bpy.ops.light_transfer.transfer() == {"CANCELLED"}
+    assert told.count(stage) == calls, told[-5:]  # no more work of the stage after the cancel
+    assert operators.LAST_REPORT["cancelled"] is True
+    assert operators.LAST_REPORT["error"] == "cancelled" + operators.UNCHANGED
+    assert not bpy.context.window_manager.light_transfer_last.ok
+    after = scene_listing()
+    assert after == before, f"{stage}: " + listing_difference(before, after)
+    monkeypatch.setattr(operators, "CANCEL_REQUESTED", lambda: False)
+    assert bpy.ops.light_transfer.transfer() == {"FINISHED"}
+    assert len(generated_lights()) == LIGHTS

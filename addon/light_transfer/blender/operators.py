@@ -32,6 +32,13 @@ UNCHANGED = "; the scene is unchanged"  # ends the message of a run that changed
 # are undone).
 REMOVED_WHILE_WRITING = ("a collection, target or light that the lights were being written into "
                          "was removed (or a target renamed) while they were written")
+# A callable () -> bool, or None: whether the caller wants the synchronous run (execute:
+# scripts, headless.py's Ctrl-C) to stop.  The run asks it after every object read, at every
+# progress call of the core (any thread) and between two writing steps of SYNC_STEP_SECONDS;
+# True stops the run there, undoes what it wrote and reports "cancelled; the scene is unchanged"
+# as a cancel (a warning, LAST_REPORT["cancelled"]).  The modal run's cancel is Esc.
+CANCEL_REQUESTED = None
+SYNC_STEP_SECONDS = 0.25  # a writing step of the synchronous run: the longest wait for a cancel
 # What Job.run calls in place of api.transfer when set (same arguments and result), e.g.
 # light_transfer.distributed.transfer bound to a Dask client by headless.py --dask-scheduler.
 TRANSFER = None
@@ -47,6 +54,17 @@ RUNNING: list = []
 def _notify(fraction, stage):
     for listener in PROGRESS_LISTENERS:
         listener(float(fraction), str(stage))
+
+
+def cancel_requested() -> bool:
+    """Whether CANCEL_REQUESTED asks the synchronous run to stop."""
+    return CANCEL_REQUESTED is not None and bool(CANCEL_REQUESTED())
+
+
+def _stop_if_requested():
+    """Raises the core's Cancelled when CANCEL_REQUESTED asks to stop (reported as a cancel)."""
+    if cancel_requested():
+        raise native().Cancelled("cancelled")
 
 
 class Job:
@@ -66,6 +84,8 @@ class Job:
         self.fraction = float(fraction)
         self.stage = str(stage)
         _notify(fraction, stage)
+        if cancel_requested():
+            self.cancel = True
         return not self.cancel
 
     def run(self):
@@ -189,8 +209,13 @@ def _job(inputs, values):
 
 def _read(context, example, targets, values):
     """Reads the scene in one go (execute path), telling the listeners as it goes."""
-    inputs = scene_io.read_inputs(context, example, targets,
-                                  lambda f: _notify(f, "reading the scene"))
+    def progress(fraction):
+        _notify(fraction, "reading the scene")
+        _stop_if_requested()
+
+    _stop_if_requested()
+    inputs = scene_io.read_inputs(context, example, targets, progress)
+    _stop_if_requested()
     return _job(inputs, values)
 
 
@@ -452,10 +477,12 @@ def _finish(op, context, job: Job, writer=None):
     saved = _saved_run(settings)
     try:
         if writer is None:
+            _stop_if_requested()  # the core finished as the cancel came
             writer = _writer(context, job)
             _notify(0.0, "writing lights")
-            while not writer.step(1.0):
+            while not writer.step(SYNC_STEP_SECONDS):
                 _notify(writer.fraction, "writing lights")
+                _stop_if_requested()
         # Every scene change of the run is made before the commit, whose removal is the last
         # step: an error anywhere before leaves the scene as it was.
         counts = dict(writer.counts)
@@ -475,6 +502,7 @@ def _finish(op, context, job: Job, writer=None):
             "method": job.options.method,
             "preset": presets.PRESETS[presets.PRESET_IDS.index(
                 presets.matching_preset(job.options))][1]})
+        _stop_if_requested()  # the last moment a cancel undoes the run
         _notify(1.0, "committing the lights")
         writer.commit()
     except Exception as error:
@@ -486,12 +514,15 @@ def _finish(op, context, job: Job, writer=None):
             first = error_message(error, "writing the lights").removesuffix(UNCHANGED)
             return _fail(op, context, f"{first}; undoing it failed too: {second}", False,
                          job.seconds)
-        return _fail(op, context, error_message(error, "writing the lights"), False, job.seconds)
+        return _fail(op, context, error_message(error, "writing the lights"),
+                     isinstance(error, native().Cancelled), job.seconds)
     _notify(1.0, "writing lights")
     run_id = writer.run_id
     last = context.window_manager.light_transfer_last
     last.running, last.valid, last.seconds = False, True, job.seconds
-    if context.view_layer is not None:
+    # A caller that cancels now throws the scene away (headless.py saves nothing): Blender's
+    # update of many new lights is one long call that no cancel can stop.
+    if context.view_layer is not None and not cancel_requested():
         _notify(1.0, "updating the view layer")
         context.view_layer.update()  # world matrices of the new lights, for scripts reading them
     last.ok = True
@@ -556,7 +587,8 @@ class LIGHTTRANSFER_OT_transfer(bpy.types.Operator):
         try:
             job = _read(context, *_prepare(self, context))
         except Exception as error:  # noqa: BLE001 - reported in one sentence, scene untouched
-            return _fail(self, context, error_message(error, "reading the scene"))
+            return _fail(self, context, error_message(error, "reading the scene"),
+                         isinstance(error, native().Cancelled))
         job.run()
         return _finish(self, context, job)
 
