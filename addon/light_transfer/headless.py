@@ -322,7 +322,10 @@ def _dask_client(args):
     return client
 
 
-def main(argv=None):
+def main(argv=None, discard_on_cancel=False):
+    """The run; returns the exit code.  discard_on_cancel: the process quits right after (the
+    script), so a cancel while lights are written leaves them instead of undoing them (see
+    operators.DISCARD_ON_CANCEL); the file on disk is untouched either way."""
     import bpy
 
     light_transfer = _import_package()
@@ -356,7 +359,7 @@ def main(argv=None):
             if printer is not None:
                 stack.enter_context(printer.running())
             stack.enter_context(cancel)
-            stack.enter_context(_cancellable(operators, cancel))
+            stack.enter_context(_cancellable(operators, cancel, discard_on_cancel))
             if args.open is not None:
                 _open(bpy, args.open, printer)
                 cancel.check("opening the file")
@@ -367,14 +370,16 @@ def main(argv=None):
 
 
 @contextlib.contextmanager
-def _cancellable(operators, cancel):
+def _cancellable(operators, cancel, discard_on_cancel):
     """The operator's run asks `cancel` whether to stop and tells it the stage."""
     operators.CANCEL_REQUESTED = cancel.requested
+    operators.DISCARD_ON_CANCEL = discard_on_cancel
     operators.PROGRESS_LISTENERS.append(cancel)
     try:
         yield
     finally:
         operators.CANCEL_REQUESTED = None
+        operators.DISCARD_ON_CANCEL = False
         operators.PROGRESS_LISTENERS.remove(cancel)
 
 
@@ -516,10 +521,10 @@ def _output_problem(path, suffix):
     return ""
 
 
-def run(argv=None):
+def run(argv=None, discard_on_cancel=False):
     """main() with a failure as one line on stderr and exit code 2 (what __main__ returns)."""
     try:
-        return main(argv)
+        return main(argv, discard_on_cancel)
     except (RuntimeError, ValueError, OSError) as error:
         text = " ".join(str(error).split())
         # The operator's report as bpy.ops raises it: "Error: Light Transfer: ..." once is enough.
@@ -530,4 +535,4 @@ def run(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(run())
+    sys.exit(run(discard_on_cancel=True))  # Blender quits next: a cancel leaves nothing to undo

@@ -30,6 +30,7 @@ LOAD_MARGIN = 1.0  # the machine's 2 cores are shared by many jobs
 SCRIPT = ROOT / "addon" / "light_transfer" / "headless.py"
 READ_TARGETS = 3000  # objects with a modifier each: seconds of reading
 WRITE_LIGHTS = 30000  # the synthetic core's lights: seconds of writing
+COLLECTIONS = ["--example", "Example", "--targets", "Targets"]
 
 
 def _headless_module():
@@ -139,6 +140,8 @@ class Run:
 
     def __init__(self, args, script=SCRIPT):
         self.lines, self.errors = [], []
+        self.times = {}  # a line's text before any ";" -> when it came
+        self.signalled = None
         self._changed = threading.Condition()
         self.child = subprocess.Popen([*_command(script), *args], stdout=subprocess.PIPE,
                                       stderr=subprocess.PIPE, text=True, bufsize=1)
@@ -152,6 +155,7 @@ class Run:
         for line in stream:
             with self._changed:
                 into.append(line.rstrip("\n"))
+                self.times[line.split(";")[0].strip()] = time.perf_counter()
                 self._changed.notify_all()
         with self._changed:
             self._changed.notify_all()
@@ -175,7 +179,7 @@ class Run:
 
     def interrupt(self, signum=signal.SIGINT):
         """Sends the signal; returns (exit code, seconds from the signal to the exit)."""
-        start = time.perf_counter()
+        start = self.signalled = time.perf_counter()
         self.child.send_signal(signum)
         code = self.child.wait(timeout=120)
         latency = time.perf_counter() - start
@@ -196,7 +200,9 @@ def _check_cancelled(run, code, latency, stage, report):
     assert "Traceback" not in "\n".join(run.errors), run.errors
     data = json.loads(report.read_text())
     assert data["cancelled"] is True and data["ok"] is False and data["stage"] == stage, data
-    print(f"\nCtrl-C while {stage}: exit {code} after {latency:.2f} s")
+    cancelled = run.times[cancel[0].split(";")[0]] - run.signalled
+    print(f"\nCtrl-C while {stage}: the cancel's line after {cancelled:.2f} s, exit {code} "
+          f"after {latency:.2f} s")
     assert latency < LATENCY + LOAD_MARGIN, f"Ctrl-C while {stage} took {latency:.2f} s"
 
 
@@ -208,7 +214,7 @@ def _copy(path, folder):
 def test_ctrl_c_while_reading_the_scene(scenes, tmp_path):
     scene = _copy(scenes["read"], tmp_path / "in")
     out, report = tmp_path / "out.blend", tmp_path / "report.json"
-    run = Run(["--open", str(scene), "--save", str(out), "--report", str(report),
+    run = Run([*COLLECTIONS, "--open", str(scene), "--save", str(out), "--report", str(report),
                "--method", "mst"])
     run.wait_for(_stage("reading the scene"))
     code, latency = run.interrupt()
@@ -221,7 +227,7 @@ def test_ctrl_c_in_the_core(scenes, tmp_path):
     scene = _copy(scenes["core"], tmp_path / "in")
     out, report = tmp_path / "out.blend", tmp_path / "report.json"
     out.write_bytes(b"an earlier OUT.blend")
-    run = Run(["--open", str(scene), "--save", str(out), "--report", str(report)])
+    run = Run([*COLLECTIONS, "--open", str(scene), "--save", str(out), "--report", str(report)])
     blender_side = ("opening the file", "reading the scene", "writing lights", "saving the file")
     _, line = run.wait_for(lambda line: not any(stage in line for stage in blender_side))
     code, latency = run.interrupt()
@@ -244,8 +250,12 @@ def test_ctrl_c_while_writing_many_lights(scenes, tmp_path):
     scene = _copy(scenes["write"], tmp_path / "in")
     out, report = tmp_path / "out.blend", tmp_path / "report.json"
     shutil.copy2(scene, out)  # an earlier OUT.blend, kept byte for byte
-    run = Run(["--open", str(scene), "--save", str(out), "--report", str(report)], wrapper)
+    run = Run([*COLLECTIONS, "--open", str(scene), "--save", str(out), "--report", str(report)],
+              wrapper)
     run.wait_for(_stage("writing lights"))
+    # A third of the lights placed (writing takes 3 s here): undoing them took 12.7 s in
+    # Blender 3.4.1, which the script, quitting next, no longer does.
+    time.sleep(1.0)
     code, latency = run.interrupt()
     _check_cancelled(run, code, latency, "writing lights", report)
     assert filecmp.cmp(out, scenes["write"], shallow=False)
@@ -259,7 +269,8 @@ def test_ctrl_c_while_saving_over_the_input_scene(scenes, tmp_path):
     wrapper = _wrapper(tmp_path)
     scene = _copy(scenes["write"], tmp_path / "in")
     report = tmp_path / "report.json"
-    run = Run(["--open", str(scene), "--save", str(scene), "--report", str(report)], wrapper)
+    run = Run([*COLLECTIONS, "--open", str(scene), "--save", str(scene), "--report",
+               str(report)], wrapper)
     run.wait_for(_stage("saving the file"))
     code, latency = run.interrupt()
     _check_cancelled(run, code, latency, "saving the file", report)
@@ -273,7 +284,8 @@ def test_a_finished_save_keeps_blenders_backup(scenes, tmp_path):
     scene = _copy(scenes["write"], tmp_path / "in")
     out = tmp_path / "out.blend"
     out.write_bytes(b"an earlier OUT.blend")
-    run = Run(["--open", str(scene), "--save", str(out), "--method", "mst", "--quiet"])
+    run = Run([*COLLECTIONS, "--open", str(scene), "--save", str(out), "--method", "mst",
+               "--quiet"])
     assert run.child.wait(timeout=300) == 0, run.errors[-10:]
     for reader in run._readers:
         reader.join(10)
@@ -321,3 +333,37 @@ def test_signal_handlers_are_the_runs_only():
     assert {s: c for s, (_, c) in after.items()} == {s: c for s, (_, c) in before.items()}
     for s, (python_handler, _) in before.items():
         assert after[s][0] == (signal.SIG_DFL if python_handler is None else python_handler)
+
+
+class _FakeBpy:
+    """bpy for headless._save: its save writes the file, then calls during() (a signal that
+    comes during Blender's call)."""
+
+    def __init__(self, during=None):
+        filepaths = type("Filepaths", (), {"save_version": 1})
+        self.context = type("Context", (), {"preferences": type("Preferences", (), {
+            "filepaths": filepaths})})
+
+        def save_as_mainfile(filepath, copy):
+            pathlib.Path(filepath).write_bytes(b"the new scene")
+            if during is not None:
+                during()
+
+        self.ops = type("Ops", (), {"wm": type("Wm", (), {
+            "save_as_mainfile": staticmethod(save_as_mainfile)})})
+
+
+def test_a_cancel_during_the_save_call_keeps_the_earlier_file(tmp_path):
+    headless = _headless_module()
+    out = tmp_path / "out.blend"
+    out.write_bytes(b"the earlier scene")
+    cancel = headless.CancelOnSignal(stream=io.StringIO())
+    with pytest.raises(headless.Cancelled, match="saving the file"):
+        headless._save(_FakeBpy(lambda: cancel.request(signal.SIGINT)), str(out), None, cancel)
+    assert out.read_bytes() == b"the earlier scene"
+    assert [p.name for p in tmp_path.iterdir()] == ["out.blend"]
+    # Without a cancel the file goes into place and the earlier one becomes the backup.
+    headless._save(_FakeBpy(), str(out), None, headless.CancelOnSignal())
+    assert out.read_bytes() == b"the new scene"
+    assert (tmp_path / "out.blend1").read_bytes() == b"the earlier scene"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.blend", "out.blend1"]

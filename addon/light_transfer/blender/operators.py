@@ -39,6 +39,12 @@ REMOVED_WHILE_WRITING = ("a collection, target or light that the lights were bei
 # as a cancel (a warning, LAST_REPORT["cancelled"]).  The modal run's cancel is Esc.
 CANCEL_REQUESTED = None
 SYNC_STEP_SECONDS = 0.25  # a writing step of the synchronous run: the longest wait for a cancel
+# True when the caller throws the scene away after a cancel (headless.py run as a script quits
+# without saving): a cancelled write is then left half done instead of undone, since the undo
+# is the one part of a cancel that can take long (18k lights: 12.7 s in Blender 3.4.1, whose
+# batch_remove is quadratic).  The caller resets it.
+DISCARD_ON_CANCEL = False
+HALF_WRITTEN = "; the lights written so far are left for the caller to discard"
 # What Job.run calls in place of api.transfer when set (same arguments and result), e.g.
 # light_transfer.distributed.transfer bound to a Dask client by headless.py --dask-scheduler.
 TRANSFER = None
@@ -506,6 +512,10 @@ def _finish(op, context, job: Job, writer=None):
         _notify(1.0, "committing the lights")
         writer.commit()
     except Exception as error:
+        cancelled = isinstance(error, native().Cancelled)
+        if cancelled and writer is not None and DISCARD_ON_CANCEL:
+            _restore_run(settings, saved)
+            return _fail(op, context, "cancelled" + HALF_WRITTEN, True, job.seconds)
         try:
             if writer is not None:
                 writer.rollback()
@@ -514,8 +524,8 @@ def _finish(op, context, job: Job, writer=None):
             first = error_message(error, "writing the lights").removesuffix(UNCHANGED)
             return _fail(op, context, f"{first}; undoing it failed too: {second}", False,
                          job.seconds)
-        return _fail(op, context, error_message(error, "writing the lights"),
-                     isinstance(error, native().Cancelled), job.seconds)
+        return _fail(op, context, error_message(error, "writing the lights"), cancelled,
+                     job.seconds)
     _notify(1.0, "writing lights")
     run_id = writer.run_id
     last = context.window_manager.light_transfer_last
