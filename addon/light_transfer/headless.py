@@ -534,5 +534,22 @@ def run(argv=None, discard_on_cancel=False):
         return 2
 
 
+def _quit_at_once(code):
+    """Ends the process now, after a cancel: Blender's own quitting frees the whole scene
+    first (1.5 s for 30k lights in bpy 4.5 at load 13), for nothing, since none of it is kept.
+    Its session's temporary folder goes if empty, as its quitting removes it."""
+    import bpy
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    with contextlib.suppress(OSError):
+        os.rmdir(bpy.app.tempdir)
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(run(discard_on_cancel=True))  # Blender quits next: a cancel leaves nothing to undo
+    # Blender quits next: a cancel leaves nothing to undo, and quits at once.
+    exit_code = run(discard_on_cancel=True)
+    if exit_code in {128 + int(s) for s in CancelOnSignal.SIGNALS}:
+        _quit_at_once(exit_code)
+    sys.exit(exit_code)
