@@ -192,7 +192,8 @@ def _stage(text):
     return lambda line: line.split("%")[0].rsplit(None, 1)[0].endswith(text)
 
 
-def _check_cancelled(run, code, latency, stage, report):
+def _check_cancelled(run, code, latency, stage, report, call=0.0):
+    """call: the longest that a Blender call the signal came in may still run (saving)."""
     cancel = [line for line in run.errors if line.startswith("light_transfer: cancelled")]
     assert code == 130, (code, run.errors[-10:])
     assert cancel == [f"light_transfer: cancelled while {stage}; nothing was saved"], run.errors
@@ -203,7 +204,7 @@ def _check_cancelled(run, code, latency, stage, report):
     cancelled = run.times[cancel[0].split(";")[0]] - run.signalled
     print(f"\nCtrl-C while {stage}: the cancel's line after {cancelled:.2f} s, exit {code} "
           f"after {latency:.2f} s")
-    assert latency < LATENCY + LOAD_MARGIN, f"Ctrl-C while {stage} took {latency:.2f} s"
+    assert latency < LATENCY + LOAD_MARGIN + call, f"Ctrl-C while {stage} took {latency:.2f} s"
 
 
 def _copy(path, folder):
@@ -273,7 +274,9 @@ def test_ctrl_c_while_saving_over_the_input_scene(scenes, tmp_path):
                str(report)], wrapper)
     run.wait_for(_stage("saving the file"))
     code, latency = run.interrupt()
-    _check_cancelled(run, code, latency, "saving the file", report)
+    # Saving 30k lights: 0.23 s in Blender 3.4.1, 0.95 s in bpy 5.0 (load 13), all of it
+    # before the cancel can take effect.
+    _check_cancelled(run, code, latency, "saving the file", report, call=1.0)
     assert filecmp.cmp(scene, scenes["write"], shallow=False)
     assert sorted(p.name for p in scene.parent.iterdir()) == [scene.name]
 

@@ -35,8 +35,9 @@ REMOVED_WHILE_WRITING = ("a collection, target or light that the lights were bei
 # A callable () -> bool, or None: whether the caller wants the synchronous run (execute:
 # scripts, headless.py's Ctrl-C) to stop.  The run asks it after every object read, at every
 # progress call of the core (any thread) and between two writing steps of SYNC_STEP_SECONDS;
-# True stops the run there, undoes what it wrote and reports "cancelled; the scene is unchanged"
-# as a cancel (a warning, LAST_REPORT["cancelled"]).  The modal run's cancel is Esc.
+# True stops the run there, undoes what it wrote (see DISCARD_ON_CANCEL) and reports "cancelled;
+# the scene is unchanged" as a cancel (a warning, LAST_REPORT["cancelled"]).  The modal run's
+# cancel is Esc.
 CANCEL_REQUESTED = None
 SYNC_STEP_SECONDS = 0.25  # a writing step of the synchronous run: the longest wait for a cancel
 # True when the caller throws the scene away after a cancel (headless.py run as a script quits
