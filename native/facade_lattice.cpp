@@ -22,6 +22,9 @@ constexpr double kSpacingStretch = 1.2;
 /// ... when the real count passes the whole count that fits by this much (a half would make a
 /// count halfway between two a toss-up: it keeps the spacing).
 constexpr double kRoundUp = 0.55;
+/// A window's height over the row spacing (floor height), for the wall's run a row is laid on:
+/// a prior (bench_buildings.py's rules: 0.8 m windows on 3 m and 4 m floors, 0.27 and 0.2).
+constexpr double kWindowHeight = 0.26;
 /// A laid light needs its region's surface this many voxels around it in the region's plane
 /// (surrounded).
 constexpr double kEdgeReach = 1.0;
@@ -280,8 +283,8 @@ bool surrounded(const VoxelShell& shell, const detail::SynthVoxelLookup& lookup,
 /// each wall's margin then lies between the least margin and it plus half a spacing, so the
 /// example's walls allow a least margin in (largest - s / 2, smallest] (0.45 s below the largest
 /// at least).  std::nullopt where the margins are fixed insets instead: walls of different widths
-/// (by over h) whose margins agree within a tenth of the spacing (or h / 2).  One width only (one
-/// lit facing, a square tower) is read as a least margin too.
+/// (by over h) whose margins agree within a tenth of the spacing.  One width only (one lit facing,
+/// a square tower) is read as a least margin too.
 struct MarginRange {
   double lo = 0, hi = 0, spacing = 0;
 };
@@ -291,7 +294,7 @@ std::optional<MarginRange> least_margin_range(const std::vector<double>& margins
   if (margins.empty() || !(spacing > 0)) return std::nullopt;
   const auto [lo, hi] = std::minmax_element(margins.begin(), margins.end());
   const auto [wlo, whi] = std::minmax_element(widths.begin(), widths.end());
-  if (*whi - *wlo > h && *hi - *lo <= std::max(0.1 * spacing, 0.5 * h)) return std::nullopt;
+  if (*whi - *wlo > h && *hi - *lo <= 0.1 * spacing) return std::nullopt;
   return MarginRange{std::min(*hi - 0.45 * spacing, *lo), *lo, spacing};
 }
 
@@ -597,6 +600,13 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
   const std::optional<double> wall_least =
       ranges[kRegularRows] ? wall_least_of(kRegularRows, ranges[kRegularRows]->spacing)
                            : std::nullopt;
+  // A fixed inset is the walls' one clearance from their edges: every facing takes the smallest
+  // margin seen on any lit wall, the rest of each wall's margin being its whole count's remainder
+  // (a 2.5 m lattice shows 1.00 m on 12 m walls and 1.25 m on 10 m walls; a 6 m wall facing like
+  // the 10 m ones took 1.25 m and two columns for three).
+  std::optional<double> fixed_inset;
+  if (!ranges[kRegularRows] && !wall_margins.empty())
+    fixed_inset = *std::min_element(wall_margins.begin(), wall_margins.end());
   for (int key = 0; key < kFacadeKeys; ++key) {
     FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
     const PerKind& k = per[static_cast<std::size_t>(key)];
@@ -634,6 +644,8 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     if (key < kRoofKey && wall_least && !L.edge) {
       L.margin_s0 = L.margin_s1 = *wall_least;
       L.margin_bound = true;
+    } else if (key < kRoofKey && fixed_inset && !L.edge) {
+      L.margin_s0 = L.margin_s1 = *fixed_inset;
     }
     L.margin_t0 = median(k.t0);
     L.margin_t1 = median(k.t1);
@@ -791,9 +803,12 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     // the box's edges where it comes within 1.5 h of them; so a row on a gable end, a shed's side
     // or a hipped end is centred (and its edge columns put) on the wall as wide as it is there,
     // not on its box.  A row of windows or doors (rows of some height) takes the narrower of the
-    // runs about h above and h below t (closest points within h / 2 of t +- h); a top row
-    // (roof-edge lights: points) the run within h of t.
+    // runs half a window's height above and below t (closest points within h / 2 of t +- that
+    // half height); a top row (roof-edge lights: points) the run within h of t.  Lights are
+    // points, so no example shows a window's height: it is taken as kWindowHeight x the row
+    // spacing (at least 2 h; 2 h where there is one row), a prior.
     // Roofs and undersides take their box.
+    const double half_window = 0.5 * std::max(2.0 * h, kWindowHeight * L.spacing_t);
     std::vector<Eigen::Vector2d> st_points;
     if (wall) {
       st_points.reserve(reg.voxels.size());
@@ -809,7 +824,7 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
       double lo[2] = {kInf, kInf}, hi[2] = {-kInf, -kInf};  // below t, above t
       for (const Eigen::Vector2d& q : st_points) {
         const double dt = q.y() - t;
-        if (point ? std::abs(dt) > h : std::abs(std::abs(dt) - h) > 0.5 * h) continue;
+        if (point ? std::abs(dt) > h : std::abs(std::abs(dt) - half_window) > 0.5 * h) continue;
         for (int b = 0; b < 2; ++b)
           if (point || (b == 0) == (dt < 0.0)) {
             lo[b] = std::min(lo[b], q.x());

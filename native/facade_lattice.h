@@ -116,9 +116,12 @@ struct FacadeLightModel {
 /// 25 %; the top row is a top row when it differs so from the row below or lies within a fifth of
 /// its gap of the top edge (a single row: when nearer the top than the bottom, within 35 % of the
 /// height); each keeps its own columns.  Per kind, spacing and margins are the medians over its
-/// lit regions; where the walls' margins differ by more than a tenth of the spacing (or h / 2)
-/// the smallest is kept (as many columns as fit, centred).  Two columns within a fifth of their
-/// gap of both edges are edge columns (corner lights).
+/// lit regions; where the walls' margins differ by more than a tenth of the spacing a least margin
+/// is kept (as many columns as fit, centred), else a fixed inset, the smallest margin of any lit
+/// wall, for every wall facing.  (No h / 2 in that tolerance: box edges and lights are measured
+/// well within it, and with it one example read as a least margin at h = 0.25 and as a fixed inset
+/// at 0.5.)  Two columns within a fifth of their gap of both edges are edge columns (corner
+/// lights).
 /// @param[in] shell    the example shell; regions = facade_regions(shell, up).
 /// @param[in] lights   K x 3 world positions.
 /// @throws std::invalid_argument "facade lattice: ..." when regions do not match the shell.
@@ -146,7 +149,9 @@ bool lays_as_facades(const TriangleMesh& mesh, const MatrixX3d& lights, double v
 /// Lays the learned lattices on a target building's major regions: a region of a lit kind (box
 /// area at least a quarter of min_lit_area, or width and height each at least a quarter of
 /// min_lit_s and min_lit_t) gets the kind's lattice (columns centred in the box -- a wall row:
-/// on the wall's run at the row's height, so a gable end's rows narrow with it -- between the
+/// on the wall's run at the row's height, the narrower of the runs half a window's height above
+/// and below it (a prior: 0.26 x the row spacing, at least h), so a gable end's rows narrow with
+/// it -- between the
 /// margins, which walls' rows share where their least-margin ranges meet; the count that fits at
 /// the learned spacing, or one more when the real count between the margins passes it by 0.55 or
 /// more, spread evenly, packed no closer than spacing / 1.2; rows from the bottom margin up),

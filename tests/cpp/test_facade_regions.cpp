@@ -367,3 +367,78 @@ TEST(FacadeRegions, AxesOnRegionsTakesTiedAxesAsAnyPairAcrossTheThird) {
   // Not tied: each axis must lie on a region.
   EXPECT_FALSE(lt::axes_on_regions(r, axes, lt::Vector3d(12.0, 2.0, 1.0)));
 }
+
+namespace {
+
+/// A w x d x height box (cells of 2 m) lit by rows of windows `spacing` apart at the heights
+/// `rows`, on each wall as many as fit 0.4 m from its edges, centred (bench_buildings.py's rule):
+/// the margins differ from wall to wall by the whole counts' remainder.
+struct RuleLitBox {
+  lt::TriangleMesh mesh;
+  lt::MatrixX3d lights;
+};
+RuleLitBox rule_lit_box(int w, int d, double height, double spacing, std::vector<double> rows) {
+  RuleLitBox b;
+  b.mesh = st::stepped_block(std::vector<std::vector<int>>(d / 2, std::vector<int>(w / 2, 1)), 2.0,
+                             height);
+  std::vector<lt::Vector3d> pts;
+  auto centred = [&](double width) {
+    const int n = static_cast<int>(std::floor((width - 0.8) / spacing + 1e-9)) + 1;
+    std::vector<double> c;
+    for (int q = 0; q < n; ++q) c.push_back(0.5 * (width - (n - 1) * spacing) + q * spacing);
+    return c;
+  };
+  for (double z : rows) {
+    for (double a : centred(w)) {
+      pts.emplace_back(a, -0.05, z);
+      pts.emplace_back(a, d + 0.05, z);
+    }
+    for (double a : centred(d)) {
+      pts.emplace_back(-0.05, a, z);
+      pts.emplace_back(w + 0.05, a, z);
+    }
+  }
+  b.lights.resize(static_cast<int>(pts.size()), 3);
+  for (std::size_t q = 0; q < pts.size(); ++q) b.lights.row(static_cast<int>(q)) = pts[q];
+  return b;
+}
+
+lt::FacadeLightModel model_of(const RuleLitBox& b, double h) {
+  const lt::VoxelShell shell = lt::voxelize_shell(b.mesh, h);
+  return lt::learn_facade_lights(shell, lt::facade_regions(shell, kUp), b.lights, kUp);
+}
+
+}  // namespace
+
+TEST(FacadeLattice, AFixedInsetIsTheSmallestMarginOnEveryFacing) {
+  // 2.5 m windows on 4 m floors above a dark 5 m ground floor: 1.00 m margins on the 12 m walls,
+  // 1.25 m on the 10 m walls, within a tenth of the spacing: a fixed inset.  Every facing takes
+  // 1.00 m (main: each facing its own, 1.25 m on the 10 m walls' facings, so a 6 m wall facing
+  // like them took two columns where the rule has three).
+  const RuleLitBox b = rule_lit_box(12, 10, 21, 2.5, {6.5, 10.5, 14.5, 18.5});
+  const lt::FacadeLightModel m = model_of(b, 21.0 / 64);
+  for (int key = lt::kWallSector0; key < lt::kWallSector0 + 4; ++key) {
+    const lt::FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
+    ASSERT_TRUE(L.lit) << key;
+    EXPECT_FALSE(L.margin_bound) << key;
+    EXPECT_NEAR(L.spacing_s, 2.5, 1e-6) << key;
+    EXPECT_NEAR(L.margin_s0, 1.0, 1e-6) << key;
+    EXPECT_NEAR(L.margin_s1, 1.0, 1e-6) << key;
+  }
+}
+
+TEST(FacadeLattice, MarginsReadAlikeAtEveryVoxelSize) {
+  // 1.5 m windows, margins 0.50 m (16 m walls) and 0.75 m (12 m walls): a sixth of the spacing
+  // apart, so a least margin, at h = 0.25 and at h = 0.5 (main: within h / 2 at 0.5, read as a
+  // fixed inset there, and a 14 m wall packed 10 columns for the rule's 9).
+  const RuleLitBox b = rule_lit_box(16, 12, 6, 1.5, {1.5, 4.5});
+  for (double h : {0.25, 0.5}) {
+    const lt::FacadeLightModel m = model_of(b, h);
+    for (int key = lt::kWallSector0; key < lt::kWallSector0 + 4; ++key) {
+      const lt::FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
+      ASSERT_TRUE(L.lit) << key << " h " << h;
+      EXPECT_TRUE(L.margin_bound) << key << " h " << h;
+      EXPECT_NEAR(L.margin_s0, 0.45, 1e-6) << key << " h " << h;
+    }
+  }
+}

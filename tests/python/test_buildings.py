@@ -77,6 +77,15 @@ CASES = [
     # octagon's 45-degree facets (main: turned 45 degrees, roof found 0.25).
     ("lit roof -> octagon", box((0, 0, 0), (16, 12, 6)), LIT_ROOF, prism(polygon(8, 7), 0, 9),
      0.95, 0.05),
+    # A fixed inset is one clearance for every facing, the smallest margin seen: the 2.5 m
+    # lattice's 1.00 m (12 m walls) and 1.25 m (10 m walls) give 6 m walls three columns on
+    # every facing (main: two on the facings of the 10 m walls, found 0.77 / 0.57).
+    ("dark ground -> L", box((0, 0, 0), (12, 10, 21)), DARK_GROUND, L_SHAPE, 0.95, 0.05),
+    ("dark ground -> setback", box((0, 0, 0), (12, 10, 21)), DARK_GROUND, SETBACK, 0.95, 0.05),
+    # A row's run is the wall's width half a window's height above and below it (a prior of
+    # 0.26 x the floor height): corner lights on a shed's sloped sides stand where the rule's
+    # windows end (main: the run a voxel above, 0.7 m nearer the slope, found 0.91 / extra 0.09).
+    ("corners -> shed", TOWER, Rule(corners=True), roofed(12, 8, 6, 9, "shed"), 0.95, 0.05),
 ]
 
 
