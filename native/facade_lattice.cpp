@@ -708,6 +708,23 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
         (pooled < 0 || m.lattice[static_cast<std::size_t>(key)].lights >
                            m.lattice[static_cast<std::size_t>(pooled)].lights))
       pooled = key;
+  // A strip too small for lights is judged against the smallest lit wall of any facing: a wall's
+  // size is no property of its facing, and a 45-degree facet falls to either sector beside it
+  // (a chamfered corner's 2.8 m facet was lit under a 10 m wall's sector and left dark under a
+  // 12 m wall's, a quarter of which it is not).
+  struct LitSize {
+    double area = 0, s = 0, t = 0;
+  };
+  LitSize wall_least_lit;
+  bool any_wall = false;
+  for (int key = kWallSector0; key < kWallSector0 + 4; ++key) {
+    const FacadeLattice& W = m.lattice[static_cast<std::size_t>(key)];
+    if (!W.lit || !W.rows) continue;  // min_lit_* are the regular rows' regions'
+    if (!any_wall || W.min_lit_area < wall_least_lit.area) wall_least_lit.area = W.min_lit_area;
+    if (!any_wall || W.min_lit_s < wall_least_lit.s) wall_least_lit.s = W.min_lit_s;
+    if (!any_wall || W.min_lit_t < wall_least_lit.t) wall_least_lit.t = W.min_lit_t;
+    any_wall = true;
+  }
   const detail::SynthVoxelLookup lookup(shell);
   std::vector<char> used(static_cast<std::size_t>(shell.centers.rows()), 0);
   std::vector<int> voxels, sources;
@@ -734,10 +751,12 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     const FacadeLattice& L = m.lattice[static_cast<std::size_t>(key)];
     if (!L.lit) continue;
     const RegionFrame f = region_frame(shell, lookup, reg, up, ref_s);
-    if (std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h) < 0.25 * L.min_lit_area &&
-        (f.s1 - f.s0 < 0.25 * L.min_lit_s || f.t1 - f.t0 < 0.25 * L.min_lit_t))
-      continue;
     const bool wall = key < kRoofKey;
+    const LitSize least =
+        wall && any_wall ? wall_least_lit : LitSize{L.min_lit_area, L.min_lit_s, L.min_lit_t};
+    if (std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h) < 0.25 * least.area &&
+        (f.s1 - f.s0 < 0.25 * least.s || f.t1 - f.t0 < 0.25 * least.t))
+      continue;
     // The surface a light needs around it: kEdgeReach x h, but no more than half the example's
     // smallest margin (a coarse grid's corner windows lie about a voxel from the edges).
     double smallest = L.rows ? std::min({L.margin_s0, L.margin_s1, L.margin_t0, L.margin_t1})

@@ -148,29 +148,28 @@ bool lays_as_facades(const TriangleMesh& mesh, const MatrixX3d& lights, double v
 
 /// Lays the learned lattices on a target building's major regions: a region of a lit kind (box
 /// area at least a quarter of min_lit_area, or width and height each at least a quarter of
-/// min_lit_s and min_lit_t) gets the kind's lattice (columns centred in the box -- a wall row:
-/// on the wall's run at the row's height, the narrower of the runs half a window's height above
-/// and below it (a prior: 0.26 x the row spacing, at least h), so a gable end's rows narrow with
-/// it -- between the
-/// margins, which walls' rows share where their least-margin ranges meet; the count that fits at
-/// the learned spacing, or one more when the real count between the margins passes it by 0.55 or
-/// more, spread evenly, packed no closer than spacing / 1.2; rows from the bottom margin up),
-/// thinned by the kind's mask (columns centred on it and repeated cyclically, rows from the bottom,
-/// rows past its top repeating all but its bottom row), each lattice point snapped to the shell
-/// voxel facing like the region (normals within 25 degrees) nearest to it along the surface, within
-/// 1 h (a point off the region, e.g. past a gable's slope, is dropped, and so is one without its
-/// region's surface 1 h around it (at most half the smallest margin) in the region's plane: in a
-/// hole of its part, e.g. a window opening whose frame and ledge are another part), at most one
-/// light per voxel; regions of an unlit kind get none.  A wall's regular rows are measured from the
-/// building's base (the lowest shell point along up: floors continue across setbacks) and kept
-/// between the region's bottom (plus the smaller of the first row's height and a tenth of the row
-/// spacing: a row of windows goes on over a setback's terrace, its sill just above it) and its top
-/// margin; the ground row goes only on regions standing on the base, the top row at its depth below
-/// each region's top edge (regular rows within half the example's gap below it give way; no ledge
-/// test there).  Edge columns go at the margins of both edges whatever the width.  A wall sector
-/// absent from the example takes the walls' pooled lattice.  source_a = source_b = the example
-/// light of the same kind nearest in relative box position (normals compared through to_example),
-/// blend 0.
+/// min_lit_s and min_lit_t; for walls the least of these over the lit wall facings) gets the kind's
+/// lattice (columns centred in the box -- a wall row: on the wall's run at the row's height, the
+/// narrower of the runs half a window's height above and below it (a prior: 0.26 x the row spacing,
+/// at least h), so a gable end's rows narrow with it -- between the margins, which walls' rows
+/// share where their least-margin ranges meet; the count that fits at the learned spacing, or one
+/// more when the real count between the margins passes it by 0.55 or more, spread evenly, packed no
+/// closer than spacing / 1.2; rows from the bottom margin up), thinned by the kind's mask (columns
+/// centred on it and repeated cyclically, rows from the bottom, rows past its top repeating all but
+/// its bottom row), each lattice point snapped to the shell voxel facing like the region (normals
+/// within 25 degrees) nearest to it along the surface, within 1 h (a point off the region, e.g.
+/// past a gable's slope, is dropped, and so is one without its region's surface 1 h around it (at
+/// most half the smallest margin) in the region's plane: in a hole of its part, e.g. a window
+/// opening whose frame and ledge are another part), at most one light per voxel; regions of an
+/// unlit kind get none.  A wall's regular rows are measured from the building's base (the lowest
+/// shell point along up: floors continue across setbacks) and kept between the region's bottom
+/// (plus the smaller of the first row's height and a tenth of the row spacing: a row of windows
+/// goes on over a setback's terrace, its sill just above it) and its top margin; the ground row
+/// goes only on regions standing on the base, the top row at its depth below each region's top edge
+/// (regular rows within half the example's gap below it give way; no ledge test there).  Edge
+/// columns go at the margins of both edges whatever the width.  A wall sector absent from the
+/// example takes the walls' pooled lattice.  source_a = source_b = the example light of the same
+/// kind nearest in relative box position (normals compared through to_example), blend 0.
 /// @param[in] to_example  rotation taking target world directions to the example's (identity
 ///                        for buildings standing the same way up).
 Placements lay_facade_lights(const FacadeLightModel& model, const VoxelShell& shell,

@@ -9,6 +9,7 @@ from buildings import (
     Rule,
     blocks,
     box_and_round_tower,
+    chamfered,
     light_building,
     polygon,
     prism,
@@ -86,6 +87,11 @@ CASES = [
     # 0.26 x the floor height): corner lights on a shed's sloped sides stand where the rule's
     # windows end (main: the run a voxel above, 0.7 m nearer the slope, found 0.91 / extra 0.09).
     ("corners -> shed", TOWER, Rule(corners=True), roofed(12, 8, 6, 9, "shed"), 0.95, 0.05),
+    # A narrow facet is judged against the smallest lit wall of any facing: a chamfer's 2.8 m
+    # facet at 45 degrees is over a quarter of the 10 m walls whichever sector it falls to (main:
+    # two of four under the 12 m walls' sector left dark, found 0.86).
+    ("dark ground -> chamfered", box((0, 0, 0), (12, 10, 21)), DARK_GROUND,
+     prism(chamfered(12, 8, 2), 0, 12), 0.95, 0.05),
 ]
 
 
