@@ -13,6 +13,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -348,6 +349,50 @@ double vertex_order_error(const TriangleMesh& source, const TriangleMesh& target
   return sum / static_cast<double>(m);
 }
 
+/// Edge agreements further apart than this tell two images apart (the maps are exact: the right
+/// image of the Kenney road with lamp posts, subdivided, keeps 0.989 of the points on edges, its
+/// half turn 0.982).
+constexpr double kClearlyMoreEdges = 0.005;
+
+/// Share of the source's edges (up to 1000, at an even stride; points a quarter, half and three
+/// quarters along each) that, mapped by t, lie on edges of the target, within `eps` world units.
+/// A re-meshed copy that splits the source's faces (subdivided, a fan per face) keeps every source
+/// edge as target edges under the right map, while a symmetry of the surface that is no symmetry
+/// of its triangulation (a quad's diagonal the other way round on the mirrored side) does not: of
+/// a symmetric part's images that fit alike, it tells the right one where intake's weld has
+/// renumbered the vertices.
+double edge_agreement(const TriangleMesh& source, const SimilarityTransform& t,
+                      const detail::SurfaceQuery& target_surface, const TriangleMesh& target,
+                      double eps) {
+  const Eigen::Index n = 3 * source.F.rows();
+  const Eigen::Index m = std::min<Eigen::Index>(n, 1000);
+  int on = 0, all = 0;
+  for (Eigen::Index k = 0; k < m; ++k) {
+    const Eigen::Index e = k * n / m;
+    const Eigen::Index f = e / 3;
+    const int c = static_cast<int>(e % 3);
+    const Vector3d a = t.apply(source.V.row(source.F(f, c)).transpose());
+    const Vector3d b = t.apply(source.V.row(source.F(f, (c + 1) % 3)).transpose());
+    for (const double s : {0.25, 0.5, 0.75}) {
+      const Vector3d q = a + s * (b - a);
+      ++all;
+      const detail::SurfaceHit hit = target_surface.closest(q);
+      if (hit.face < 0 || (hit.point - q).norm() > eps) continue;
+      for (int j = 0; j < 3; ++j) {
+        const Vector3d u = target.V.row(target.F(hit.face, j)).transpose();
+        const Vector3d v = target.V.row(target.F(hit.face, (j + 1) % 3)).transpose();
+        const double len2 = (v - u).squaredNorm();
+        const double x = len2 > 0.0 ? std::clamp((q - u).dot(v - u) / len2, 0.0, 1.0) : 0.0;
+        if ((u + x * (v - u) - q).norm() <= eps) {
+          ++on;
+          break;
+        }
+      }
+    }
+  }
+  return all > 0 ? static_cast<double>(on) / all : 0.0;
+}
+
 SimilarityTransform inverse(const SimilarityTransform& t) {
   SimilarityTransform out;
   out.rotation = t.rotation.transpose();
@@ -458,6 +503,7 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
   struct Verified {
     int side;            // 2: the map keeps the normals' side, 1: unsure, 0: it turns them over
     double order_error;  // mean |t(source vertex i) - target vertex i| where the counts agree
+    double edges;        // edge_agreement, filled where the vertex order does not tell
     double error;
     bool mirrored;
     std::size_t order;
@@ -483,17 +529,32 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
     if (back > limit) continue;
     const double agreement = normal_agreement(source, faces, t, target_surface);
     const int side = agreement > 0.5 ? 2 : (agreement > -0.5 ? 1 : 0);
-    verified.push_back({side, vertex_order_error(source, target, t), std::max(forward, back),
+    verified.push_back({side, vertex_order_error(source, target, t), 0.0, std::max(forward, back),
                         t.rotation.determinant() < 0.0, c, t});
   }
   // Sides first: of two symmetries, the one that keeps the surfaces' normals on the same side
   // (a light inside a lantern pane stays inside); then, where the meshes have the same vertex
   // count, the one that brings vertex i nearest vertex i (a mirrored copy of a symmetric arch is
   // the mirror, not the turn that also fits it); then the smaller error, proper first.
+  // The vertex order tells only where it is kept: the best map's order error under half that of
+  // the next one that differs from it (intake's weld numbers the vertices of a re-meshed copy in
+  // the order its faces use them, unrelated to the source's).  Where it does not, the images
+  // that keep the source's edges on the target's (edge_agreement) come first.
+  double best_order = std::numeric_limits<double>::infinity();
+  for (const Verified& v : verified) best_order = std::min(best_order, v.order_error);
+  double next_order = std::numeric_limits<double>::infinity();
+  for (const Verified& v : verified)
+    if (v.order_error > best_order + limit) next_order = std::min(next_order, v.order_error);
+  const bool ordered = best_order < 0.5 * next_order;
+  if (!ordered && verified.size() > 1)
+    for (Verified& v : verified)
+      v.edges = edge_agreement(source, v.transform, target_surface, target, 1e-2 * limit);
   const double tie = 1e-12 * b.diagonal;
   std::sort(verified.begin(), verified.end(), [&](const Verified& x, const Verified& y) {
     if (x.side != y.side) return x.side > y.side;
-    if (std::abs(x.order_error - y.order_error) > limit) return x.order_error < y.order_error;
+    if (ordered && std::abs(x.order_error - y.order_error) > limit)
+      return x.order_error < y.order_error;
+    if (std::abs(x.edges - y.edges) > kClearlyMoreEdges) return x.edges > y.edges;
     if (std::abs(x.error - y.error) > tie) return x.error < y.error;
     if (x.mirrored != y.mirrored) return !x.mirrored;
     return x.order < y.order;
@@ -927,6 +988,70 @@ std::optional<SimilarityTransform> polish_trimmed(SimilarityTransform t,
   return t;
 }
 
+/// Anchors tried by anchored_maps, and target triangles per anchor.
+constexpr int kAnchors = 4, kStartsPerAnchor = 16;
+
+/// Similarities that put one of the source's rarest triangles (kAnchors of the rarest shapes, the
+/// largest of each, at least 1e-3 of the area) onto a target triangle of its shape (at most
+/// kStartsPerAnchor each), those that bring 90 % of a sketch of the target's points (`sketch`)
+/// within `limit` of the source, one per image (centre and rotation).  A copy that
+/// lost some faces keeps the others exactly, so one of these is its map.
+std::vector<SimilarityTransform> anchored_maps(const TriangleMesh& source,
+                                               const TriangleMesh& target,
+                                               const detail::SurfaceQuery& source_surface,
+                                               const WeightedPoints& sketch, double limit,
+                                               bool allow_reflection) {
+  std::vector<TriangleShape> src_shapes(static_cast<std::size_t>(source.F.rows())),
+      dst_shapes(static_cast<std::size_t>(target.F.rows()));
+  double source_area = 0.0;
+  for (Eigen::Index f = 0; f < source.F.rows(); ++f) {
+    src_shapes[static_cast<std::size_t>(f)] = triangle_shape(source, f);
+    source_area += src_shapes[static_cast<std::size_t>(f)].area;
+  }
+  for (Eigen::Index f = 0; f < target.F.rows(); ++f)
+    dst_shapes[static_cast<std::size_t>(f)] = triangle_shape(target, f);
+  const ShapeIndex src_index(src_shapes), dst_index(dst_shapes);
+  // (how many source triangles share its shape, -area, face): the rarest, largest first.
+  std::vector<std::tuple<std::size_t, double, Eigen::Index>> ranked;
+  for (Eigen::Index f = 0; f < source.F.rows(); ++f) {
+    const TriangleShape& s = src_shapes[static_cast<std::size_t>(f)];
+    if (!(s.area > 1e-3 * source_area)) continue;
+    ranked.emplace_back(src_index.alike(s).size(), -s.area, f);
+  }
+  std::sort(ranked.begin(), ranked.end());
+  std::vector<SimilarityTransform> out;
+  std::vector<Vector3d> centres;
+  const Vector3d source_centre = source.V.colwise().mean().transpose();
+  std::vector<Eigen::Index> anchors;
+  for (const auto& [n, area, f] : ranked) {
+    if (static_cast<int>(anchors.size()) >= kAnchors) break;
+    bool same = false;  // one anchor per shape
+    for (Eigen::Index g : anchors)
+      same = same || src_index.alike(src_shapes[static_cast<std::size_t>(g)]).front() ==
+                         src_index.alike(src_shapes[static_cast<std::size_t>(f)]).front();
+    if (!same) anchors.push_back(f);
+  }
+  for (Eigen::Index f : anchors) {
+    const TriangleShape& fs = src_shapes[static_cast<std::size_t>(f)];
+    std::vector<int> starts = dst_index.alike(fs);
+    if (static_cast<int>(starts.size()) > kStartsPerAnchor) starts.resize(kStartsPerAnchor);
+    for (int g : starts)
+      for (const SimilarityTransform& t :
+           triangle_maps(source, f, fs, target, g, dst_shapes[static_cast<std::size_t>(g)],
+                         allow_reflection)) {
+        const Vector3d centre = t.apply(source_centre);
+        bool again = false;  // one map per image (a symmetric part's images share the centre)
+        for (std::size_t k = 0; k < out.size() && !again; ++k)
+          again = (centres[k] - centre).norm() <= limit &&
+                  (out[k].rotation - t.rotation).norm() <= 1e-3;
+        if (again) continue;
+        if (inliers(source_surface, inverse(t), sketch, limit / t.scale).first < 0.9) continue;
+        centres.push_back(centre);
+        out.push_back(t);
+      }
+  }
+  return out;
+}
 }  // namespace
 
 std::optional<Congruence> near_congruence(const TriangleMesh& source, const TriangleMesh& target,
@@ -942,12 +1067,16 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
   const SurfaceMoments a = surface_moments(source), b = surface_moments(target);
   constexpr double kSpectrumSlack = 0.05, kTie = 0.02, kRoughShortfall = 0.08;
   if (!(a.trace > 0.0) || !(b.trace > 0.0)) return std::nullopt;
-  if ((a.spectrum - b.spectrum).cwiseAbs().maxCoeff() > kSpectrumSlack) return std::nullopt;
+  // The moments give the candidates where they agree; where they do not (a copy open underneath
+  // whose missing bottom moved its centroid and turned its nearly tied axes), the triangles the
+  // two still share do, below.
+  const bool moments_agree = (a.spectrum - b.spectrum).cwiseAbs().maxCoeff() <= kSpectrumSlack;
   const double scale = std::sqrt(b.trace / a.trace);
   const bool tie01 = b.spectrum[1] - b.spectrum[0] < kTie,
              tie12 = b.spectrum[2] - b.spectrum[1] < kTie;
-  if (tie01 && tie12) return std::nullopt;
-  const std::vector<Matrix3d> middles = frame_candidates(tie01, tie12, 36);
+  const std::vector<Matrix3d> middles = moments_agree && !(tie01 && tie12)
+                                            ? frame_candidates(tie01, tie12, 36)
+                                            : std::vector<Matrix3d>{};
   const detail::SurfaceQuery target_surface(target);
   const MatrixX3d source_points = check_points(source);
   const MatrixX3d coarse = strided(source_points, 256), fine = strided(source_points, 2000);
@@ -983,7 +1112,7 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
   std::stable_sort(scored.begin(), scored.end(),
                    [](const auto& x, const auto& y) { return x.first < y.first; });
   if (scored.size() > 8) scored.resize(8);
-  if (scored.empty()) return std::nullopt;
+  if (scored.empty() && moments_agree) return std::nullopt;
   const detail::SurfaceQuery source_surface(source);
   const WeightedPoints src_pts = weighted_points(source, 2000),
                        dst_pts = weighted_points(target, 2000);
@@ -1022,6 +1151,23 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
     fits.push_back({vertex_order_error(source, target, t), std::min(forward, back),
                     std::max(fe, be * t.scale), t.rotation.determinant() < 0.0, t,
                     (t.rotation - Matrix3d::Identity()).norm()});
+  }
+  if (fits.empty()) {
+    // The anchored starts: the source's rarest triangles put onto the target's of their shape
+    // (exact where the target kept them), each accepted as the polished maps are, unpolished
+    // (a trimmed polish would pull the missing bottom onto the nearest target faces).
+    for (const SimilarityTransform& t :
+         anchored_maps(source, target, source_surface, dst_rough, limit, params.allow_reflection)) {
+      const auto [forward, fe] = inliers(target_surface, t, src_pts, limit);
+      if (forward < params.overlap_share) continue;
+      const auto [back, be] = inliers(source_surface, inverse(t), dst_pts, limit / t.scale);
+      if (std::min(forward, back) < params.overlap_share ||
+          std::max(forward, back) < params.inlier_share)
+        continue;
+      fits.push_back({vertex_order_error(source, target, t), std::min(forward, back),
+                      std::max(fe, be * t.scale), t.rotation.determinant() < 0.0, t,
+                      (t.rotation - Matrix3d::Identity()).norm()});
+    }
   }
   if (fits.empty()) return std::nullopt;
   sort_preferred_first(fits, limit);

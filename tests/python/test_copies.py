@@ -425,6 +425,52 @@ def test_near_copies_jittered_or_with_faces_missing_get_the_examples_lights(shar
     assert found == 1.0 and extra == 0.0, (found, extra, len(got))
 
 
+def subdivided(mesh):
+    """Every triangle split into four at its edge midpoints (the same surface, the same edges
+    halved; intake's weld renumbers the vertices, so vertex i no longer tells the map)."""
+    V, F = mesh.vertices, mesh.faces
+    edges = np.sort(np.r_[F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]], axis=1)
+    unique, inverse = np.unique(edges, axis=0, return_inverse=True)
+    mid = len(V) + inverse.reshape(3, -1).T
+    a, b, c, ab, bc, ca = F[:, 0], F[:, 1], F[:, 2], mid[:, 0], mid[:, 1], mid[:, 2]
+    faces = np.r_[np.c_[a, ab, ca], np.c_[ab, b, bc], np.c_[ca, bc, c], np.c_[ab, bc, ca]]
+    V = np.r_[V, 0.5 * (V[unique[:, 0]] + V[unique[:, 1]])]
+    return Mesh(V, faces.astype(np.int32))
+
+
+@pytest.mark.parametrize(
+    "relative, pattern",
+    [("kenney_castle_kit/obj/gate.obj", "lattice"),
+     ("kenney_city_builder/obj/road-straight-lightposts.obj", "lamps")],
+)  # fmt: skip
+def test_a_subdivided_copy_of_a_symmetric_part_gets_its_own_lights(shared_data, relative, pattern):
+    # surface_congruence: of a symmetric part's images that fit a re-meshed copy alike (the gate's
+    # mirror and half turn, the road's half turn), the one that keeps the example's edges on the
+    # copy's edges.  Before: every light on the symmetric image (found 0, extra 1 both).
+    example = read(shared_data, relative)
+    want = _lattice_where_hit(example) if pattern == "lattice" else _lamps_off_the_surface(example)
+    result = transfer([example], lights_of(want), [placed(subdivided(example))],
+                      TransferOptions(reuse_copies=False))  # fmt: skip
+    found, extra = found_extra(unplace(result.lights.positions), want, 0.25 * spacing(want))
+    assert found == 1.0 and extra == 0.0, (found, extra, len(result.lights.positions))
+
+
+@pytest.mark.parametrize("pattern", ["lattice", "lamps"])
+def test_a_copy_open_underneath_gets_the_examples_lights(shared_data, pattern):
+    # near_congruence: the Kenney castle wall with its downward faces gone (14 % of its area) has
+    # moments 0.07 off the example's (its nearly tied axes turned), so its map comes from the
+    # triangles the two share.  Before: the MST's lights (found 0 with either pattern).
+    example = read(shared_data, "kenney_castle_kit/obj/wall.obj")
+    want = _lattice_where_hit(example) if pattern == "lattice" else _lamps_off_the_surface(example)
+    V, F = example.vertices, example.faces
+    normal = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    down = normal[:, 1] < -0.9 * np.linalg.norm(normal, axis=1)
+    result = transfer([example], lights_of(want), [Mesh(V + SHIFT, F[~down].copy())],
+                      TransferOptions(reuse_copies=False))  # fmt: skip
+    found, extra = found_extra(result.lights.positions - SHIFT, want, 0.25 * spacing(want))
+    assert found == 1.0 and extra == 0.0, (found, extra, len(result.lights.positions))
+
+
 def _lamps_off_the_surface(mesh, n=12, seed=5):
     """n lamps spread over the surface (farthest of 3,000 seeded samples), 1 % of the diagonal off
     it along the face normal (the hidden sweep's `scattered`)."""
