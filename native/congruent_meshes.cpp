@@ -353,6 +353,9 @@ double vertex_order_error(const TriangleMesh& source, const TriangleMesh& target
 /// image of the Kenney road with lamp posts, subdivided, keeps 0.989 of the points on edges, its
 /// half turn 0.982).
 constexpr double kClearlyMoreEdges = 0.005;
+/// The best map's edge agreement from which a copy refines the example's triangulation
+/// (subdivided: 0.989-1.000; diagonals flipped: the flipped ones, about a fifth, are off).
+constexpr double kRefinedEdges = 0.985;
 
 /// Share of the source's edges (up to 1000, at an even stride; points a quarter, half and three
 /// quarters along each) that, mapped by t, lie on edges of the target, within `eps` world units.
@@ -546,15 +549,21 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
   for (const Verified& v : verified)
     if (v.order_error > best_order + limit) next_order = std::min(next_order, v.order_error);
   const bool ordered = best_order < 0.5 * next_order;
+  double best_edges = 0.0;
   if (!ordered && verified.size() > 1)
-    for (Verified& v : verified)
+    for (Verified& v : verified) {
       v.edges = edge_agreement(source, v.transform, target_surface, target, 1e-2 * limit);
+      best_edges = std::max(best_edges, v.edges);
+    }
+  // Only a copy that refines the example's triangulation (nearly every example edge on its edges
+  // under the best map) is told by them: where diagonals were flipped the mirror image of a quad's
+  // diagonal is the flipped one, and the vertex order (weld kept) tells better.
+  const bool refines = best_edges >= kRefinedEdges;
   const double tie = 1e-12 * b.diagonal;
   std::sort(verified.begin(), verified.end(), [&](const Verified& x, const Verified& y) {
     if (x.side != y.side) return x.side > y.side;
-    if (ordered && std::abs(x.order_error - y.order_error) > limit)
-      return x.order_error < y.order_error;
-    if (std::abs(x.edges - y.edges) > kClearlyMoreEdges) return x.edges > y.edges;
+    if (refines && std::abs(x.edges - y.edges) > kClearlyMoreEdges) return x.edges > y.edges;
+    if (std::abs(x.order_error - y.order_error) > limit) return x.order_error < y.order_error;
     if (std::abs(x.error - y.error) > tie) return x.error < y.error;
     if (x.mirrored != y.mirrored) return !x.mirrored;
     return x.order < y.order;
