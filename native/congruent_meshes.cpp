@@ -1134,6 +1134,19 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
     double turn;  // |R - I|
   };
   std::vector<Fit> fits;
+  // A map is kept where it brings enough of each surface onto the other (2,000 points each way),
+  // whichever start it came from.
+  const auto keep_if_it_covers = [&](const SimilarityTransform& t) {
+    const auto [forward, fe] = inliers(target_surface, t, src_pts, limit);
+    if (forward < params.overlap_share) return;
+    const auto [back, be] = inliers(source_surface, inverse(t), dst_pts, limit / t.scale);
+    if (std::min(forward, back) < params.overlap_share ||
+        std::max(forward, back) < params.inlier_share)
+      return;
+    fits.push_back({vertex_order_error(source, target, t), std::min(forward, back),
+                    std::max(fe, be * t.scale), t.rotation.determinant() < 0.0, t,
+                    (t.rotation - Matrix3d::Identity()).norm()});
+  };
   for (const auto& [score, start] : scored) {
     // Polished on the 256 coarse points first: a map that stalls off the surface there is given
     // up at an eighth of the cost, and the 2,000 points start from near their fixed point.
@@ -1149,34 +1162,15 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
             params.inlier_share - kRoughShortfall)
       continue;
     const auto polished = polish_trimmed(*rough, target_surface, fine, limit);
-    if (!polished) continue;
-    const SimilarityTransform& t = *polished;
-    const auto [forward, fe] = inliers(target_surface, t, src_pts, limit);
-    if (forward < params.overlap_share) continue;
-    const auto [back, be] = inliers(source_surface, inverse(t), dst_pts, limit / t.scale);
-    if (std::min(forward, back) < params.overlap_share ||
-        std::max(forward, back) < params.inlier_share)
-      continue;
-    fits.push_back({vertex_order_error(source, target, t), std::min(forward, back),
-                    std::max(fe, be * t.scale), t.rotation.determinant() < 0.0, t,
-                    (t.rotation - Matrix3d::Identity()).norm()});
+    if (polished) keep_if_it_covers(*polished);
   }
   if (fits.empty()) {
     // The anchored starts: the source's rarest triangles put onto the target's of their shape
     // (exact where the target kept them), each accepted as the polished maps are, unpolished
     // (a trimmed polish would pull the missing bottom onto the nearest target faces).
     for (const SimilarityTransform& t :
-         anchored_maps(source, target, source_surface, dst_rough, limit, params.allow_reflection)) {
-      const auto [forward, fe] = inliers(target_surface, t, src_pts, limit);
-      if (forward < params.overlap_share) continue;
-      const auto [back, be] = inliers(source_surface, inverse(t), dst_pts, limit / t.scale);
-      if (std::min(forward, back) < params.overlap_share ||
-          std::max(forward, back) < params.inlier_share)
-        continue;
-      fits.push_back({vertex_order_error(source, target, t), std::min(forward, back),
-                      std::max(fe, be * t.scale), t.rotation.determinant() < 0.0, t,
-                      (t.rotation - Matrix3d::Identity()).norm()});
-    }
+         anchored_maps(source, target, source_surface, dst_rough, limit, params.allow_reflection))
+      keep_if_it_covers(t);
   }
   if (fits.empty()) return std::nullopt;
   sort_preferred_first(fits, limit);

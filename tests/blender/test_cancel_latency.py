@@ -38,8 +38,9 @@ def _mesh(name, build):
     return mesh
 
 
-def _scene():
-    """An example cube lit by one light and TARGETS distinct meshes with a modifier to read."""
+def lit_cube_scene():
+    """A factory-empty scene with an Example collection (a cube lit by one light) and an empty
+    Targets collection; returns (scene, example, targets)."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     example = bpy.data.collections.new("Example")
@@ -51,6 +52,12 @@ def _scene():
     lamp = bpy.data.objects.new("Lamp", bpy.data.lights.new("Lamp", "POINT"))
     lamp.location = (1.1, 0.3, 0.2)
     example.objects.link(lamp)
+    return scene, example, targets
+
+
+def _scene():
+    """An example cube lit by one light and TARGETS distinct meshes with a modifier to read."""
+    scene, example, targets = lit_cube_scene()
     for t in range(TARGETS):
         name = f"Ball {t:02d}"
         obj = bpy.data.objects.new(name, _mesh(name, lambda bm: bmesh.ops.create_uvsphere(

@@ -23,7 +23,7 @@ import bmesh
 import bpy
 import pytest
 from conftest import ROOT
-from test_cancel_latency import _mesh
+from test_cancel_latency import _mesh, lit_cube_scene
 
 LATENCY = 1.0  # issue 9
 LOAD_MARGIN = 1.0  # the machine's 2 cores are shared by many jobs
@@ -44,17 +44,7 @@ def _headless_module():
 
 def _base_scene():
     """An example cube lit by one light, an empty Targets collection."""
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    scene = bpy.context.scene
-    example = bpy.data.collections.new("Example")
-    targets = bpy.data.collections.new("Targets")
-    scene.collection.children.link(example)
-    scene.collection.children.link(targets)
-    example.objects.link(bpy.data.objects.new(
-        "Cube", _mesh("Cube", lambda bm: bmesh.ops.create_cube(bm, size=2.0))))
-    lamp = bpy.data.objects.new("Lamp", bpy.data.lights.new("Lamp", "POINT"))
-    lamp.location = (1.1, 0.3, 0.2)
-    example.objects.link(lamp)
+    scene, _example, targets = lit_cube_scene()
     return scene, targets
 
 
