@@ -607,6 +607,20 @@ TriangleShape triangle_shape(const TriangleMesh& m, Eigen::Index f) {
   return s;
 }
 
+/// Every face's shape, in face order.
+std::vector<TriangleShape> triangle_shapes(const TriangleMesh& m) {
+  std::vector<TriangleShape> shapes(static_cast<std::size_t>(m.F.rows()));
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    shapes[static_cast<std::size_t>(f)] = triangle_shape(m, f);
+  return shapes;
+}
+
+double total_area(const std::vector<TriangleShape>& shapes) {
+  double area = 0.0;
+  for (const TriangleShape& s : shapes) area += s.area;
+  return area;
+}
+
 /// Of two maps a near or stretched copy accepts, the one with more inliers by more than this
 /// share of the area is taken before a proper one is preferred to a mirrored one.
 constexpr double kClearlyMore = 0.05;
@@ -761,16 +775,10 @@ std::vector<ContainedCopy> find_contained_copies(const TriangleMesh& source,
   validate(source, 0);
   validate(target, 1);
   std::vector<ContainedCopy> copies;
-  std::vector<TriangleShape> src_shapes(static_cast<std::size_t>(source.F.rows())),
-      dst_shapes(static_cast<std::size_t>(target.F.rows()));
-  double source_area = 0.0;
-  for (Eigen::Index f = 0; f < source.F.rows(); ++f) {
-    src_shapes[static_cast<std::size_t>(f)] = triangle_shape(source, f);
-    source_area += src_shapes[static_cast<std::size_t>(f)].area;
-  }
+  const std::vector<TriangleShape> src_shapes = triangle_shapes(source),
+                                   dst_shapes = triangle_shapes(target);
+  const double source_area = total_area(src_shapes);
   if (!(source_area > 0.0)) invalid("a mesh has no area");
-  for (Eigen::Index f = 0; f < target.F.rows(); ++f)
-    dst_shapes[static_cast<std::size_t>(f)] = triangle_shape(target, f);
   // The anchor: the source triangle whose shape is rarest in the source, the largest of those.
   const ShapeIndex src_index(src_shapes), dst_index(dst_shapes);
   Eigen::Index anchor = -1;
@@ -1010,15 +1018,9 @@ std::vector<SimilarityTransform> anchored_maps(const TriangleMesh& source,
                                                const detail::SurfaceQuery& source_surface,
                                                const WeightedPoints& sketch, double limit,
                                                bool allow_reflection) {
-  std::vector<TriangleShape> src_shapes(static_cast<std::size_t>(source.F.rows())),
-      dst_shapes(static_cast<std::size_t>(target.F.rows()));
-  double source_area = 0.0;
-  for (Eigen::Index f = 0; f < source.F.rows(); ++f) {
-    src_shapes[static_cast<std::size_t>(f)] = triangle_shape(source, f);
-    source_area += src_shapes[static_cast<std::size_t>(f)].area;
-  }
-  for (Eigen::Index f = 0; f < target.F.rows(); ++f)
-    dst_shapes[static_cast<std::size_t>(f)] = triangle_shape(target, f);
+  const std::vector<TriangleShape> src_shapes = triangle_shapes(source),
+                                   dst_shapes = triangle_shapes(target);
+  const double source_area = total_area(src_shapes);
   const ShapeIndex src_index(src_shapes), dst_index(dst_shapes);
   // (how many source triangles share its shape, -area, face): the rarest, largest first.
   std::vector<std::tuple<std::size_t, double, Eigen::Index>> ranked;
