@@ -308,6 +308,9 @@ def kinds(before, after):
         if r.get("found") is None or b.get(r["case"], {}).get("found") is None:
             continue
         groups.setdefault(kind(r["case"]), []).append((b[r["case"]], r))
+    if not groups:
+        ratio_kinds(before, after, kind)
+        return
     print("| target kind | pairs | found before | found after | extra before | extra after |")
     print("| --- | ---: | ---: | ---: | ---: | ---: |")
     rows = list(groups.items()) + [("**all**", [p for g in groups.values() for p in g])]
@@ -319,6 +322,39 @@ def kinds(before, after):
              if z["found"] < a["found"] - 1e-9 or z["extra"] > a["extra"] + 1e-9]  # fmt: skip
     for case, f0, f1, e0, e1 in worse:
         print(f"worse: {case} found {f0:.2f} -> {f1:.2f}, extra {e0:.2f} -> {e1:.2f}")
+    ratio_kinds(before, after, kind)
+
+
+SPACING_KEPT = (0.8, 1.25)
+
+
+def ratio_kinds(before, after, kind):
+    """The kinds scored by their ratios only (stretched, family members): per kind the median
+    density and spacing ratios before / after and the share of pairs whose spacing ratio lies in
+    SPACING_KEPT (the tests' 1 / 1.25 .. 1.25 band), with the pairs outside it after."""
+    b = {r["case"]: r for r in before}
+    groups = {}
+    for r in after:
+        p = b.get(r["case"], {})
+        if r.get("found") is None and "error" not in r and "error" not in p and p:
+            groups.setdefault(kind(r["case"]), []).append((p, r))
+    if not groups:
+        return
+    lo, hi = SPACING_KEPT
+    kept = lambda r: r["spacing"] is not None and lo <= r["spacing"] <= hi  # noqa: E731
+    print(f"| ratio-scored kind | pairs | density before | after | spacing before | after "
+          f"| spacing in [{lo}, {hi}] before | after |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    for name, pairs in groups.items():
+        med = [float(np.median([q[i][key] if q[i][key] is not None else np.nan for q in pairs]))
+               for key in ("density", "spacing") for i in (0, 1)]
+        share = [np.mean([kept(q[i]) for q in pairs]) for i in (0, 1)]
+        print(f"| {name} | {len(pairs)} | {med[0]:.2f} | {med[1]:.2f} | {med[2]:.2f} | "
+              f"{med[3]:.2f} | {share[0]:.2f} | {share[1]:.2f} |")
+        for _, r in pairs:
+            if not kept(r):
+                print(f"  spacing off: {r['case']} {fmt(r['spacing'])}, density "
+                      f"{fmt(r['density'])}, {r['lights']}/{r['example']} lights")
 
 
 def main():

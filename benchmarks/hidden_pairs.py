@@ -7,9 +7,13 @@ two or three copies joined in one mesh (apart and welded, one scaled) and anothe
 kit family.
 
 Each case is (name, example Mesh, example light positions, target Mesh, expected positions or
-None).  The expected lights are the example's carried by the map that made the target (for a
-stretched target the stretch, for a jittered or extended one the example's own); for a family
-member there is no map and only the density and spacing ratios are scored.
+None).  The expected lights are the example's carried by the similarity that made the target (for
+a jittered or extended one the example's own).  A target stretched 1.3x along one axis and a
+family member have no expected positions: only the density and spacing ratios are scored, since a
+stretched copy keeps the example's spacing in world units (METHOD 6a, the paper's Fig. 8
+invariance; issue 10 item 1 asks the example's exact lights of moved, turned, uniformly scaled and
+re-meshed copies only).  The MST keeps a stretched copy's lights where the stretch puts their feet
+when its own rounding keeps one light per example light (pair_placement.cpp).
 """
 
 import os
@@ -326,7 +330,7 @@ def variants(m, p, dense=False):
         *([] if dense else [("subdivided", moved(subdivided(m)), p @ R.T + T)]),
         ("diagonals flipped", moved(flipped(m)), p @ R.T + T),
         ("mirrored", moved(m, R @ MIRROR), p @ (R @ MIRROR).T + T),
-        ("stretched 1.3x", mesh(m.vertices @ STRETCH, m.faces), p @ STRETCH),
+        ("stretched 1.3x", mesh(m.vertices @ STRETCH, m.faces), None),
         ("jittered", jittered(m), p),
         ("with a base", with_base(m), p),
         ("with a sign", with_sign(m), p),
