@@ -178,3 +178,42 @@ def test_lights_json_defaults_and_round_trip(tmp_path):
     path.write_text(json.dumps({"lights": [{"position": [1, 2, 3], "energy": -1}]}))
     with pytest.raises(ValueError, match="energy"):
         lights_json.read_lights(path)
+
+
+
+def test_up_y_lights_y_up_files_as_the_same_buildings_standing_on_z(tmp_path):
+    """--up y (Kenney's kits, most OBJ exports): a 16 x 12 x 6 block with windows and a lit flat
+    roof (tests/python/buildings.py's rule) onto a 10 x 10 x 30 tower, both written y-up, gets
+    the lights the same pair standing on +Z gets (the rule's 305), turned into the files' axes.
+    Read with the default --up z the tower lies on its side, its roof a wall: 265 lights."""
+    from buildings import Rule, light_building
+    from light_transfer.api import Lights, Mesh
+    from light_transfer.commands.transfer import UP_TURNS
+    from scipy.spatial import cKDTree
+    from shapes import box
+
+    turn = UP_TURNS["y"]
+    example, target = box((0, 0, 0), (16, 12, 6)), box((0, 0, 0), (10, 10, 30))
+    points = light_building(*example, Rule(roof=2.0))
+    k = len(points)
+
+    def files(tag, to_file):
+        lit = Lights(points @ to_file, np.ones((k, 3)), np.full(k, 20.0), np.full(k, 0.05))
+        return ["--example", write_obj(tmp_path / f"ex_{tag}.obj", Mesh(example[0] @ to_file,
+                                                                         example[1])),
+                "--lights", write_lights(tmp_path / f"lights_{tag}.json", lit),
+                "--target", write_obj(tmp_path / f"t_{tag}.obj", Mesh(target[0] @ to_file,
+                                                                      target[1]))]  # fmt: skip
+
+    def positions(*args):
+        out = tmp_path / f"out{len(list(tmp_path.iterdir()))}.json"
+        r = cli(*args, "--out", out)
+        assert r.returncode == 0, r.stderr
+        return np.array([p["position"] for p in json.loads(out.read_text())["lights"]])
+
+    want = positions(*files("z", np.eye(3)))
+    got = positions(*files("y", turn), "--up", "y") @ turn.T  # back to z-up to compare
+    assert len(want) >= 290 and len(got) == len(want)
+    assert cKDTree(want).query(got)[0].max() < 1e-9
+    read_as_z = positions(*files("y", turn))
+    assert abs(len(read_as_z) - len(want)) >= 10, len(read_as_z)

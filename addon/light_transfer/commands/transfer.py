@@ -4,12 +4,14 @@
         --lights LIGHTS.json --target TARGET.obj [--target T2.obj ...]
         [--method auto|mst|synthesis] [--segment-example] [--no-segment-targets]
         [--no-reuse-copies]
-        [--resolution 64] [--insertion-factor 1.0] [--seed 0]
+        [--resolution 64] [--insertion-factor 1.0] [--seed 0] [--up y]
         --out OUT.json [--report REPORT.json]
 
 Every TransferOptions field is an option (``--max-match-distance``, ``--block-size``, ...;
-``--method-override PART=METHOD`` per example part).  The same inputs and seed give a
-byte-identical OUT.json.
+``--method-override PART=METHOD`` per example part).  ``--up`` names the files' up axis (Kenney's
+kits and most OBJ exports are y-up; the core's up is +Z, Blender's): the meshes and lights are
+turned so that it points along +Z for the run and OUT.json is turned back into the files' axes.
+The same inputs and seed give a byte-identical OUT.json.
 """
 
 from __future__ import annotations
@@ -21,8 +23,10 @@ import sys
 import threading
 import time
 
+import numpy as np
+
 from .. import distributed, lights_json
-from ..api import METHODS, PARAMETER_RANGES, Mesh, TransferOptions, transfer
+from ..api import METHODS, PARAMETER_RANGES, Lights, Mesh, TransferOptions, transfer
 from ..cli import check_output, ranged
 
 _HELP = {
@@ -98,6 +102,13 @@ def add_arguments(parser):
         help="solve targets that are moved, mirrored or uniformly scaled copies of another once "
         "(default: %(default)s)",
     )
+    parser.add_argument(
+        "--up",
+        choices=sorted(UP_TURNS),
+        default="z",
+        help="the up axis of the mesh and lights files: buildings stand on it (Kenney's kits and "
+        "most OBJ exports: y; default: %(default)s)",
+    )
     parser.add_argument("--quiet", action="store_true", help="print nothing on success")
     distributed.add_arguments(parser)  # --dask-scheduler ADDRESS (issue 12)
     for field in dataclasses.fields(TransferOptions):
@@ -139,10 +150,11 @@ def _run(args, start, client) -> int:
     }
     options = TransferOptions(**{**fields, "method_overrides": overrides})
     _check_outputs(args)
-    examples = [_read_mesh(path, "--example") for path in args.example]
-    targets = [_read_mesh(path, "--target") for path in args.target]
+    turn = UP_TURNS[args.up]
+    examples = [_turned(_read_mesh(path, "--example"), turn) for path in args.example]
+    targets = [_turned(_read_mesh(path, "--target"), turn) for path in args.target]
     _must_exist(args.lights, "--lights")
-    lights = lights_json.read_lights(args.lights)
+    lights = _turned(lights_json.read_lights(args.lights), turn)
     try:
         if client is None:
             result = _until_interrupted(
@@ -153,6 +165,7 @@ def _run(args, start, client) -> int:
             )
     except ValueError as error:
         raise ValueError(" ".join(str(error).split())) from None
+    result = dataclasses.replace(result, lights=_turned(result.lights, turn.T))
     lights_json.write_result(args.out, result)
     if args.report:
         report = dict(result.report)
@@ -171,6 +184,27 @@ def _run(args, start, client) -> int:
             file=sys.stderr,
         )
     return 0
+
+
+# Proper rotations taking each named axis onto +Z: y as Blender's OBJ import turns a y-up file
+# (x, y, z) -> (x, -z, y); the others the least turn (about the axis across both).
+UP_TURNS = {
+    "x": np.array([[0, 0, -1], [0, 1, 0], [1, 0, 0]], float),
+    "-x": np.array([[0, 0, 1], [0, 1, 0], [-1, 0, 0]], float),
+    "y": np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], float),
+    "-y": np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]], float),
+    "z": np.eye(3),
+    "-z": np.array([[1, 0, 0], [0, -1, 0], [0, 0, -1]], float),
+}
+
+
+def _turned(item, turn):
+    """A Mesh or Lights with its points turned by `turn` (the same object when it is I)."""
+    if np.array_equal(turn, np.eye(3)):
+        return item
+    if isinstance(item, Lights):
+        return dataclasses.replace(item, positions=np.asarray(item.positions, float) @ turn.T)
+    return Mesh(np.asarray(item.vertices, float) @ turn.T, item.faces, name=item.name)
 
 
 def _check_outputs(args):
