@@ -313,7 +313,12 @@ def copies_apart(m, p, count, scales=None, welded=False):
         parts.append(mesh(s * m.vertices + shift, m.faces))
         lights.append(s * p + shift)
         x += s * w * (1.0 if welded else 2.0)
-    return join(parts, welded), np.vstack(lights)
+    lights = np.vstack(lights)
+    if welded:  # a light where two copies meet is one light (METHOD 7 merges them): a cable's ends
+        d = np.linalg.norm(lights[:, None] - lights[None], axis=2)
+        close = np.triu(d <= 1e-9 * diagonal(m), 1)
+        lights = lights[~close.any(axis=0)]
+    return join(parts, welded), lights
 
 
 # ---------------------------------------------------------------- the pairs
