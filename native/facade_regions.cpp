@@ -163,14 +163,21 @@ bool axes_on_regions(const FacadeRegions& regions, const Matrix3d& axes,
 }
 
 bool like_proportioned(const Vector3d& example_extent, const Vector3d& target_extent, int up_axis) {
+  return like_proportioned(example_extent, target_extent, up_axis, kCopySpread);
+}
+
+bool like_proportioned(const Vector3d& example_extent, const Vector3d& target_extent, int up_axis,
+                       double copy_spread) {
   if (!(example_extent.allFinite() && target_extent.allFinite() &&
         example_extent.minCoeff() > 0.0 && target_extent.minCoeff() > 0.0))
     throw std::invalid_argument("facade regions: extents must be finite and > 0");
   if (up_axis < 0 || up_axis > 2)
     throw std::invalid_argument("facade regions: up_axis must be 0, 1 or 2");
+  if (!(copy_spread >= 1.0))
+    throw std::invalid_argument("facade regions: copy_spread must be >= 1");
   const Vector3d ratio = target_extent.cwiseQuotient(example_extent);
   const double spread = ratio.maxCoeff() / ratio.minCoeff();
-  if (spread <= 1.15) return true;
+  if (spread <= copy_spread) return true;
   if (spread > kLikeProportions) return false;
   // +1: clearly longer along up than along both others, -1: clearly shorter, 0: neither.
   auto clear = [&](const Vector3d& e) {

@@ -83,7 +83,7 @@ bool axes_on_regions(const FacadeRegions& regions, const Matrix3d& axes, const V
 /// True when a target building's box is a stretched copy of an example building's, so that the
 /// target is read in the example's frame (its up the principal axis the example's up lies along)
 /// rather than standing on world up: the per-axis ratios target / example of the principal
-/// extents (same axis order: decreasing variance) lie within 15 % of each other (a rotated,
+/// extents (same axis order: decreasing variance) lie within copy_spread of each other (a rotated,
 /// uniformly scaled copy), or within kLikeProportions of each other where both boxes are clearly
 /// long or clearly flat along the up axis (its extent at least kClearAxis times each other one,
 /// or at most 1 / kClearAxis, the same way in both).  So a 10 x 10 x 30 tower lying on its side
@@ -94,10 +94,22 @@ bool axes_on_regions(const FacadeRegions& regions, const Matrix3d& axes, const V
 /// @param[in] example_extent  the example's principal extents (hi - lo of its PartFrame), > 0.
 /// @param[in] target_extent   the target's, in the same axis order.
 /// @param[in] up_axis         0, 1 or 2: the example's principal axis along world up.
-/// @throws std::invalid_argument for extents that are not finite and > 0 or an axis out of range.
+/// @param[in] copy_spread     the spread of the ratios read as a copy: kCopySpread, or
+///                            kLyingCopySpread where the reading lays the target down (its
+///                            axis along the example's up over 45 degrees off world up).  >= 1.
+/// @throws std::invalid_argument for extents that are not finite and > 0, an axis out of range
+///         or a copy_spread below 1.
+bool like_proportioned(const Vector3d& example_extent, const Vector3d& target_extent, int up_axis,
+                       double copy_spread);
 bool like_proportioned(const Vector3d& example_extent, const Vector3d& target_extent, int up_axis);
 inline constexpr double kLikeProportions = 1.4;
 inline constexpr double kClearAxis = 2.0;
+inline constexpr double kCopySpread = 1.15;
+/// A copy read lying down must be a copy within the measurement (closest points' extents, a few
+/// per cent): a 10 x 8 x 12 box from a 12 x 8 x 9 example (spread 1.11) is a building standing
+/// on world up, not the example lying on its side (its roof-edge lights then ran down a corner:
+/// found 0.21, lights on its underside).  Boxes of no clear axis give no other sign of lying.
+inline constexpr double kLyingCopySpread = 1.06;
 
 /// How wide a shape is at its `axis` end against its other end: the RMS distance of the shell's
 /// closest points in the last kEndSlab of its extent along `axis` from their own centroid (in the

@@ -105,18 +105,63 @@ std::vector<Eigen::Vector3f> texel_normals(const TexelGrid& g, const VoxelShell&
   return out;
 }
 
+/// The frame axis a grid's rows (v) run along: a Cylinder's axis, a Plane's smaller other axis.
+int row_axis(const TexelGrid& g) {
+  if (g.kind == ParameterizationKind::Cylinder) return g.axis;
+  return g.axis == 0 ? 1 : 0;
+}
+
+/// The continuous row (v) of a building's base on its grid, where the grid's rows run within
+/// 25 degrees of world up (+Z or -Z): the surface_uv v of the voxel whose closest surface point is
+/// lowest (the first such voxel); std::nullopt otherwise.
+std::optional<double> base_row(const TexelGrid& g, const VoxelShell& shell,
+                               const PartFrame& frame) {
+  constexpr double kCos25 = 0.90630778703664996;
+  if (std::abs(frame.axes.col(row_axis(g)).dot(kFacadeUp)) < kCos25 || g.surface_uv.rows() == 0)
+    return std::nullopt;
+  Eigen::Index low = 0;
+  (shell.closest_point * kFacadeUp).minCoeff(&low);
+  return g.surface_uv(low, 1);
+}
+
+/// The target frame turned to stand as the example's does: where the example's grid rows run
+/// along world up (SynthesisExample::base_row) and the target frame's row axis lies within 25
+/// degrees of world up but points the other way (a round tower's axis, whose sign its shape
+/// leaves open), the frame turned 180 degrees about its larger other axis, so that a quilt of
+/// an example building's floors is not laid upside down; else the frame as given.
+PartFrame upright_like_example(const SynthesisExample& ex, const PartFrame& f) {
+  constexpr double kCos25 = 0.90630778703664996;
+  const int a = row_axis(ex.grid);
+  if (!ex.base_row || std::abs(f.axes.col(a).dot(kFacadeUp)) < kCos25 ||
+      (f.axes.col(a).dot(kFacadeUp) > 0) == (ex.frame.axes.col(a).dot(kFacadeUp) > 0))
+    return f;
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  const int flip = f.variances[b] >= f.variances[c] ? c : b;
+  PartFrame out = f;
+  for (int k : {a, flip}) {
+    out.axes.col(k) = -f.axes.col(k);
+    out.lo[k] = -f.hi[k];
+    out.hi[k] = -f.lo[k];
+  }
+  return out;
+}
+
 /// The texel offset (dr, dc) that registers the target grid onto the example's: target texel
 /// (r, c) <-> example texel (r + dr, c + dc) (dc modulo the example's width on a cylinder).  The
-/// base offset makes the two grids' frame-local coordinates agree (the PCA alignment); around it,
+/// base offset makes the two grids' frame-local coordinates agree (the PCA alignment), or, given
+/// rows_from_base, takes that row offset (a building's floors count from its base); around it,
 /// +-3 rows and +-4 columns are searched for the smallest mean squared difference of the texels'
 /// frame normals, so a wall's corners meet the example's when the frames' centroids differ a
 /// little; the smallest deviation from the base among shifts within 5 % of the best wins (walls
 /// without features keep the base).
 Eigen::Vector2i register_grids(const TexelGrid& eg, const std::vector<Eigen::Vector3f>& en,
-                               const TexelGrid& tg, const std::vector<Eigen::Vector3f>& tn) {
+                               const TexelGrid& tg, const std::vector<Eigen::Vector3f>& tn,
+                               std::optional<int> rows_from_base = std::nullopt) {
   const bool cylinder = eg.kind == ParameterizationKind::Cylinder;
   const double h = eg.texel_size;
-  const int base_r = static_cast<int>(std::lround((tg.origin.y() - eg.origin.y()) / h));
+  const int base_r = rows_from_base
+                         ? *rows_from_base
+                         : static_cast<int>(std::lround((tg.origin.y() - eg.origin.y()) / h));
   const int base_c =
       cylinder ? 0 : static_cast<int>(std::lround((tg.origin.x() - eg.origin.x()) / h));
   constexpr int kRows = 3, kCols = 4;
@@ -400,10 +445,11 @@ SynthesisExample prepare_texture_example(const VoxelShell& example_shell,
 /// Rotation taking the target's world directions to the example's: the least rotation taking
 /// the target's up onto +Z.  The target's up is +Z unless the two frames correspond along up: up
 /// within 18 degrees of a principal axis of the example, the target's variance along that axis
-/// apart from its others' by over 10 % and the two boxes of like proportions (within 15 %), as a
-/// rotated copy of a building is, or stretched within like_proportioned (a tower lying on its
-/// side); then it is that axis of the target, signed towards +Z.  (PCA frames of a tower and
-/// of a low wide block do not correspond: those stand the same way up.)
+/// apart from its others' by over 10 % and the two boxes of like proportions (within kCopySpread,
+/// kLyingCopySpread for a reading that lays the target down), as a rotated copy of a building is,
+/// or stretched within like_proportioned (a tower lying on its side); then it is that axis of the
+/// target, signed towards +Z.  (PCA frames of a tower and of a low wide block do not correspond:
+/// those stand the same way up.)
 /// Facings are compared by world azimuth once levelled.
 /// A tilted building's up: the principal axis of `frame` nearest +Z (signed towards it) along
 /// which `shell` reads as an upright building, tried in order of nearness to +Z; std::nullopt
@@ -480,7 +526,10 @@ Matrix3d target_to_example(const SynthesisExample& ex, const PartFrame& tf,
     if (std::abs(va - vb) <= 0.1 * std::max(va, vb)) return Matrix3d::Identity();
   }
   const Vector3d te = principal_extents(tf, target_shell, a);
-  if (!like_proportioned(ex.facade_extents, te, a)) return Matrix3d::Identity();
+  constexpr double kCos45 = 0.70710678118654752;
+  const bool lays_down = std::abs(tf.axes.col(a).dot(kFacadeUp)) < kCos45;
+  if (!like_proportioned(ex.facade_extents, te, a, lays_down ? kLyingCopySpread : kCopySpread))
+    return Matrix3d::Identity();
   Vector3d up = tf.axes.col(a);
   if (up.dot(kFacadeUp) < 0) up = -up;
   // A target lying down (its up axis over 60 degrees off world up): world up does not tell its
@@ -529,6 +578,8 @@ SynthesisExample prepare_synthesis_example(const VoxelShell& example_shell,
     rep.quilting = false;
     rep.lights_painted = static_cast<int>(facade->sources.size());
   }
+  if (facade && rep.quilting && facade->up.z() > 0.999)
+    rep.base_row = base_row(rep.grid, example_shell, example_frame);
   if (facade) {
     rep.facade_axes_on_regions =
         axes_on_regions(facade_regions(example_shell, facade->up), example_frame.axes);
@@ -542,7 +593,7 @@ SynthesisExample prepare_synthesis_example(const VoxelShell& example_shell,
 
 SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
                                           const VoxelShell& target_shell,
-                                          const PartFrame& target_frame,
+                                          const PartFrame& target_frame_in,
                                           const SynthesisParameters& params,
                                           const ProgressCallback& progress) {
   check_params(params);
@@ -553,13 +604,13 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
     // The target's up: the example's through a like-proportioned alignment, else world up,
     // else (a tilted building) its principal axis nearest world up that it stands upright on.
     const Vector3d ex_up = ex.facade->up;
-    Matrix3d to_example = target_to_example(ex, target_frame, target_shell);
+    Matrix3d to_example = target_to_example(ex, target_frame_in, target_shell);
     if (ex_up.z() < 0.999) to_example = Matrix3d::Identity();  // a tilted example
     // The frames correspond only where the target's axes lie on its planar regions as the
     // example's do (a box joined to a round tower has its principal frame turned off its walls).
     if (!to_example.isIdentity() && ex.facade_axes_on_regions &&
-        !axes_on_regions(facade_regions(target_shell, kFacadeUp), target_frame.axes,
-                         target_frame.variances))
+        !axes_on_regions(facade_regions(target_shell, kFacadeUp), target_frame_in.axes,
+                         target_frame_in.variances))
       to_example = Matrix3d::Identity();
     Vector3d up = to_example.transpose() * kFacadeUp;
     FacadeRegions regions = facade_regions(target_shell, up);
@@ -570,7 +621,7 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
     };
     bool facade_path = building(regions, up);
     if (!facade_path) {
-      if (const std::optional<Vector3d> tilted = tilted_up(target_shell, target_frame)) {
+      if (const std::optional<Vector3d> tilted = tilted_up(target_shell, target_frame_in)) {
         up = *tilted;
         regions = facade_regions(target_shell, up);
         facade_path = true;
@@ -586,6 +637,8 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
       return rep;
     }
   }
+  // The texture path, in the target frame standing as the example's (a building's floors).
+  const PartFrame target_frame = upright_like_example(ex, target_frame_in);
   rep.target_grid = parameterize_shell(target_shell, target_frame, ex.parameterization);
   rep.lights_painted = ex.lights_painted;
   rep.median_spacing = ex.median_spacing;
@@ -612,8 +665,19 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
   qp.seed = params.seed;
   qp.align_weight = params.align_weight;
   if (params.align_weight > 0) {
-    const Eigen::Vector2i offset =
-        register_grids(eg, ex.texel_normals, tg, texel_normals(tg, target_shell, target_frame));
+    // An example building's floors count from its base, on a target that is no building too (a
+    // round tower joined to a box): rows registered base to base where both grids' rows run
+    // along world up the same way, not middle to middle (a 15 m tower from an 18 m example
+    // had its windows half a floor down, a row on its base edge).
+    std::optional<int> rows_from_base;
+    if (ex.base_row) {
+      const std::optional<double> target_base = base_row(tg, target_shell, target_frame);
+      const int a = row_axis(tg);
+      if (target_base && (ex.frame.axes.col(a).z() > 0) == (target_frame.axes.col(a).z() > 0))
+        rows_from_base = static_cast<int>(std::lround(*ex.base_row - *target_base));
+    }
+    const Eigen::Vector2i offset = register_grids(
+        eg, ex.texel_normals, tg, texel_normals(tg, target_shell, target_frame), rows_from_base);
     qp.align_row = offset.x();
     qp.align_col = offset.y();
     if (eg.kind == ParameterizationKind::Cylinder) qp.align_col_period = eg.cols;

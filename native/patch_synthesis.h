@@ -78,6 +78,10 @@ struct SynthesisExample {
   /// With a facade model: the example's principal extents (PartFrame hi - lo, but a square
   /// footprint's tied axes measured on its least-area rectangle), for like_proportioned.
   Vector3d facade_extents = Vector3d::Ones();
+  /// With a facade model on world up and a grid whose rows run within 25 degrees of it: the
+  /// continuous row of the example's base (its lowest surface point), so that a target taking
+  /// the texture path (no building itself: a round tower) gets its rows counted from its base.
+  std::optional<double> base_row;
   /// False when the texture side could not be built (every light on a tower unwrap's caps) but
   /// the facade model holds: every target then takes the facade path.
   bool quilting = true;

@@ -203,6 +203,20 @@ TEST(FacadeRegions, LikeProportionedReadsALyingTowerInTheExamplesFrame) {
   EXPECT_THROW(lt::like_proportioned(tower, tower, 3), std::invalid_argument);
 }
 
+TEST(FacadeRegions, LikeProportionedLaysATargetDownOnlyWhenItIsACopy) {
+  // A 10 x 8 x 12 box from a 12 x 8 x 9 example standing along axis 1: the ratios lie within
+  // 15 % (1.11), but a reading that lays it down needs a copy within the measurement.
+  const lt::Vector3d example(12, 9, 8), standing(12, 10, 8);
+  EXPECT_TRUE(lt::like_proportioned(example, standing, 1, lt::kCopySpread));
+  EXPECT_FALSE(lt::like_proportioned(example, standing, 1, lt::kLyingCopySpread));
+  EXPECT_TRUE(
+      lt::like_proportioned(example, lt::Vector3d(12.3, 9.1, 8.1), 1, lt::kLyingCopySpread));
+  // A lying tower stays a tower lying down whatever the copy tolerance (its clear axis).
+  EXPECT_TRUE(lt::like_proportioned(lt::Vector3d(18, 8, 6), lt::Vector3d(30, 10, 10), 0,
+                                    lt::kLyingCopySpread));
+  EXPECT_THROW(lt::like_proportioned(example, standing, 1, 0.9), std::invalid_argument);
+}
+
 TEST(FacadeSynthesis, TowerOnItselfIsACopy) {
   const Tower tower;
   const double h = 12.0 / 64;

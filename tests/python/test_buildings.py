@@ -223,6 +223,42 @@ def test_a_box_joined_to_a_round_tower_stands_on_world_up_from_a_flat_example():
           LIT_ROOF, 0.9, 0.1)
 
 
+def test_a_box_joined_to_a_round_tower_stands_on_world_up_from_roof_edge_lights():
+    """The segmented target's box (10 x 8 x 12) and the roof-edge example (12 x 8 x 9) have
+    principal boxes within 11 % of one ratio with the example's up along the box's x: read as
+    the example lying on its side, its roof-edge row ran down the box's corner (main: found 0.21,
+    lights on its roof and underside).  A reading that lays a target down takes a copy within
+    the measurement only (kLyingCopySpread)."""
+    example = box((0, 0, 0), (12, 8, 9))
+    target = box_and_round_tower(10, 8, 12, 3, 15)
+    got = transfer(example, light_building(*example, ROOF_EDGE), target)
+    check("roof edge -> box + round tower", target, got, light_building(*target, ROOF_EDGE),
+          ROOF_EDGE, 0.95, 0.05)
+
+
+def test_a_round_tower_joined_to_a_box_gets_windows_at_the_sills():
+    """The round tower of the segmented box + round tower takes the texture synthesis from the
+    example tower (8 x 6 x 18), whose floors count from its base: rows registered base to base,
+    in a frame standing as the example's (the tower's axis sign is the alignment's guess), so
+    one row per floor that fits at the sill heights and none on its base edge or undersides
+    (main: rows at 0, 3, ..., 15 m, six rows for five floors, six lights on its underside)."""
+    from buildings import region_of
+
+    target = box_and_round_tower(10, 8, 12, 3, 15)
+    rule = Rule()
+    got = transfer(TOWER, light_building(*TOWER, rule), target)
+    regions = region_of(*target, got, rule.ground)
+    assert not any(r in ("roof", "underside") for r in regions), sorted(set(regions))
+    # The tower's lights stand 5 cm off its 3 m radius (the box's +x wall ones do not).
+    tower = got[np.abs(np.hypot(got[:, 0] - 13, got[:, 1] - 4) - 3.05) < 0.07]
+    rows, counts = np.unique(np.round((tower[:, 2] - 1.5) / 3.0), return_counts=True)
+    sills = 1.5 + 3.0 * rows[:, None]
+    assert list(rows) == [0, 1, 2, 3, 4], (rows, counts)
+    assert np.all(np.abs(tower[:, 2][None] - sills).min(axis=0) <= 0.45), tower[:, 2]
+    # The example's density: 2 pi 3 m / 1.5 m = 12.6 windows a floor.
+    assert np.all((counts >= 10) & (counts <= 14)), counts
+
+
 @pytest.mark.parametrize(("axis", "degrees"), [((1, 0, 0), 90), ((0, 1, 0), -90), ((0, 1, 0), 90)],
                          ids=["x 90", "y -90", "y 90"])  # fmt: skip
 def test_a_lying_tower_with_a_penthouse_stands_on_its_base(axis, degrees):
