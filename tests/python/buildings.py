@@ -146,12 +146,13 @@ class Rule:
     """How a building is lit.  Windows: per floor (floor height `floor`, the ground floor
     `ground` high), one row at `sill` above each floor line, columns `spacing` apart centred on
     each run of wall at that height (whole count that fits, none closer than `margin` to the
-    wall's edge), on every floor that fits under the building's top.  ground_mode: 'windows'
-    (as above), 'doors' (one row at door level, `door_spacing` apart) or 'dark'.  upper: False
-    leaves the floors above the ground floor dark.  roof_edge: a row `roof_edge` apart 0.25 m
-    below each wall's top.  corners: one light per floor 0.2 m in from each end of each run of
-    wall.  roof: a lattice `roof` apart on flat roofs.  facing: only walls whose normal is
-    within 25 degrees of this (x, y) direction."""
+    wall's edge), on every floor that fits under the top of its wall (a 12 m box beside a 15 m
+    tower gets the floors of a 12 m box standing alone, not a floor cut by its roof).
+    ground_mode: 'windows' (as above), 'doors' (one row at door level, `door_spacing` apart) or
+    'dark'.  upper: False leaves the floors above the ground floor dark.  roof_edge: a row
+    `roof_edge` apart 0.25 m below each wall's top.  corners: one light per floor 0.2 m in from
+    each end of each run of wall.  roof: a lattice `roof` apart on flat roofs.  facing: only
+    walls whose normal is within 25 degrees of this (x, y) direction."""
 
     spacing: float = 1.5
     floor: float = 3.0
@@ -223,7 +224,7 @@ def _centred(lo, hi, spacing, margin):
 def light_building(V, F, rule):
     """Positions (n x 3) of the lights `rule` gives the building (V, F)."""
     V = np.asarray(V, float)
-    zmin, zmax = V[:, 2].min(), V[:, 2].max()
+    zmin = V[:, 2].min()
     pts = []
     for nn, faces in _wall_planes(V, F).values():
         if rule.facing is not None:
@@ -260,9 +261,9 @@ def light_building(V, F, rule):
             rows.append((zmin + min(rule.sill, 0.5 * rule.ground), rule.spacing))
         elif rule.ground_mode == "doors":
             rows.append((zmin + rule.door_height, rule.door_spacing))
-        if rule.upper:  # every floor that fits under the building's top
+        if rule.upper:  # every floor that fits under its wall's top
             base = zmin + rule.ground
-            while base + rule.floor <= zmax + 1e-6:
+            while base + rule.floor <= ztop + 1e-6:
                 rows.append((base + rule.sill, rule.spacing))
                 base += rule.floor
         for z, spacing in rows:

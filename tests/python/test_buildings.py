@@ -259,6 +259,17 @@ def test_a_round_tower_joined_to_a_box_gets_windows_at_the_sills():
     assert np.all((counts >= 10) & (counts <= 14)), counts
 
 
+def test_a_rule_lights_the_floors_that_fit_under_each_wall():
+    """A wall's floors fit under its own top: the 12 m box beside a 15 m round tower gets the
+    windows of the 12 m box standing alone (the rule, by the tower's top, gave it a 9-13 m floor
+    its roof cuts, and the transfer, which lays it as a 12 m box, found 0.50)."""
+    alone = light_building(*box((0, 0, 0), (10, 8, 12)), DARK_GROUND)
+    joined = light_building(*box_and_round_tower(10, 8, 12, 3, 15), DARK_GROUND)
+    assert len(alone) == 14
+    np.testing.assert_allclose(np.unique(np.round(joined, 6), axis=0),
+                               np.unique(np.round(alone, 6), axis=0))
+
+
 @pytest.mark.parametrize(("axis", "degrees"), [((1, 0, 0), 90), ((0, 1, 0), -90), ((0, 1, 0), 90)],
                          ids=["x 90", "y -90", "y 90"])  # fmt: skip
 def test_a_lying_tower_with_a_penthouse_stands_on_its_base(axis, degrees):
