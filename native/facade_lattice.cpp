@@ -367,6 +367,16 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     }
     if (pick < 0) continue;
     on[static_cast<std::size_t>(pick)].push_back(l);
+    const RegionFrame& f = frames[static_cast<std::size_t>(pick)];
+    if (keys[static_cast<std::size_t>(pick)] < kRoofKey) {
+      const Vector3d on_plane = p - (p - f.origin).dot(f.n) * f.n;
+      for (int w : lookup.within(on_plane, 2.0 * h)) {
+        const double c = shell.normal.row(w).dot(m.up);
+        const double to_w = (on_plane - shell.closest_point.row(w).transpose()).norm();
+        if (std::abs(c) >= 0.5) m.ledge_clearance = std::min(m.ledge_clearance, to_w);
+        if (c <= -0.5) m.underside_clearance = std::min(m.underside_clearance, to_w);
+      }
+    }
   }
 
   // Lattices per region, then per kind.  A wall's rows are split into a ground row (on a region
@@ -647,7 +657,17 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     } else if (key < kRoofKey && fixed_inset && !L.edge) {
       L.margin_s0 = L.margin_s1 = *fixed_inset;
     }
-    L.margin_t0 = median(k.t0);
+    // A wall's regular rows are one lattice of floors from the building's base: a region whose
+    // lit rows start higher (a crypt's entablature above its recessed front wall, a setback's
+    // upper walls) shows a floor of that lattice, so each first-row height is taken down by
+    // whole row spacings to the lowest one's before the median (their median mixed the floors:
+    // 2.66 m for rows at 1.06 m and 4.26 m, and the lowest rows were lost).
+    std::vector<double> t0 = k.t0;
+    if (key < kRoofKey && L.spacing_t > 0 && !t0.empty()) {
+      const double lowest = *std::min_element(t0.begin(), t0.end());
+      for (double& x : t0) x -= L.spacing_t * std::round((x - lowest) / L.spacing_t);
+    }
+    L.margin_t0 = median(t0);
     L.margin_t1 = median(k.t1);
     L.fill = median(k.fill);
     if (L.fill < 0.3 && !L.edge) m.lattice_like = false;
@@ -765,6 +785,10 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
       if (row->present) smallest = std::min({smallest, row->margin_s0, row->margin_s1});
     if (L.top.present) smallest = std::min(smallest, L.top.offset);
     const double reach = std::clamp(0.5 * smallest, 0.0, kEdgeReach * h);
+    // Ledges and undersides nearer than h (2 h for a top row's undersides) drop a lattice point,
+    // but never nearer than the example's own lights stand to one (a tenth below that).
+    const double ledge_reach = std::min(h, 0.9 * m.ledge_clearance);
+    const double underside_reach = std::min(2.0 * h, 0.9 * m.underside_clearance);
 
     // ledge_test: a lattice point within h of a horizontal surface is dropped (under a window
     // box's ledge); on a top row only within 2 h of an underside (an awning, an eave), since the
@@ -778,8 +802,8 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
       for (int v : lookup.within(p, 2.0 * h)) {
         const Vector3d nv = shell.normal.row(v).transpose();
         const double to_v = (p - shell.closest_point.row(v).transpose()).norm();
-        if (wall && (ledge_test ? std::abs(nv.dot(up)) >= 0.5 && to_v < h
-                                : nv.dot(up) <= -0.5 && to_v < 2.0 * h))
+        if (wall && (ledge_test ? std::abs(nv.dot(up)) >= 0.5 && to_v < ledge_reach
+                                : nv.dot(up) <= -0.5 && to_v < underside_reach))
           ledge = true;
         if (nv.dot(f.n) < kSameFacing) continue;
         const Vector3d d = p - shell.closest_point.row(v).transpose();

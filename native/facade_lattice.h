@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -103,6 +104,13 @@ struct FacadeLightModel {
   /// not within 35 % of a whole multiple of the spacing): the caller keeps the texture synthesis
   /// then.
   bool lattice_like = true;
+  /// The nearest an example light on a wall comes to a horizontal surface (a ledge, a sill) and
+  /// to an underside (an eave, an entablature overhanging its wall), measured from its point on
+  /// its region's plane to the voxels' closest points within 2 h (world units; infinity where
+  /// none is that near).  lay_facade_lights keeps its lattice points at least this clear, no
+  /// more: a crypt's top row of lights 0.16 m under its entablature (h = 0.18 m) was dropped.
+  double ledge_clearance = std::numeric_limits<double>::infinity();
+  double underside_clearance = std::numeric_limits<double>::infinity();
 };
 
 /// Learns which region kinds of an example building are lit and with which lattice.  Each light

@@ -568,6 +568,17 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
     auto building = [&](const FacadeRegions& r, const Vector3d& u) {
       return is_building(r, n, 4, 0.4) && is_upright(r, u);
     };
+    // The principal axis of a target standing on world up is off it by a degree or two where
+    // its mass is uneven (a crypt's columns and pediment: 1.4 degrees), which tilts every row
+    // laid on its walls (0.13 m over a 4 m front): world up stands where the target is an
+    // upright building on it.
+    if (up != kFacadeUp && up.dot(kFacadeUp) >= kUpSnapCosine) {
+      FacadeRegions level = facade_regions(target_shell, kFacadeUp);
+      if (building(level, kFacadeUp)) {
+        up = kFacadeUp;
+        regions = std::move(level);
+      }
+    }
     bool facade_path = building(regions, up);
     if (!facade_path) {
       if (const std::optional<Vector3d> tilted = tilted_up(target_shell, target_frame)) {

@@ -85,6 +85,9 @@ struct SynthesisExample {
 
 /// World up for the facade regions (Blender's +Z).
 inline const Vector3d kFacadeUp = Vector3d::UnitZ();
+/// A target's up read from its principal frame within this cosine of world up (10 degrees)
+/// gives way to world up where the target stands on it as a building.
+inline constexpr double kUpSnapCosine = 0.98480775301220806;
 
 /// The example half of transfer_synthesis (parameterisation, light texture).
 /// @throws std::invalid_argument "synthesis: ..." as transfer_synthesis; Cancelled on request.
