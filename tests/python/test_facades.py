@@ -172,3 +172,54 @@ def test_kenney_houses_lit_from_a_hand_lit_one(native, target):
     ratio = (len(got) / wall_area(Vt, Ft)) / (len(lights) / wall_area(Ve, Fe))
     print(f"[ facades ] {target}: {len(got)} lights, wall density ratio {ratio:.3f}")
     assert 0.65 <= ratio <= 1.35, ratio
+
+
+def crypt_front(native):
+    """Kenney's crypt (graveyard kit, CC0) stood on z as Blender imports it, and a 4 x 4 lattice
+    of lights 2 cm in front of its front (-y; a 6 x 4 grid where it meets the crypt): three rows on the recessed wall between the
+    columns, the fourth on the pediment 0.33 m further out (bench hidden pairs' `lattice`)."""
+    from light_transfer.meshes import read_mesh
+    from test_copies import _first_hit_z
+
+    path = DATA.parents[1] / "kenney_graveyard_kit" / "obj" / "crypt.obj"
+    V, F, _ = read_mesh(path)
+    V, F = np.asarray(V, float), np.asarray(F, np.int32)
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    top = hi[2] + 1.0
+    lights = []
+    for y in np.linspace(lo[1], hi[1], 6)[1:-1]:
+        for x in np.linspace(lo[0], hi[0], 8)[1:-1]:
+            try:
+                lights.append([x, y, _first_hit_z(np.array([x, y, top]), a, b, c) + 0.02])
+            except ValueError:  # beside the crypt's body: no face on the ray
+                continue
+    to_z = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])  # y-up -> z-up
+    return V @ to_z.T, F, np.array(lights) @ to_z.T
+
+
+def test_kenney_crypt_front_identity_and_stretch(native):
+    # The front wall's rows and the pediment's row are one lattice of floors; the mixed median
+    # of their first rows (2.66 m for 1.06 m and 4.26 m) lost every row but one, the top row
+    # under the entablature fell to the ledge test at 0.16 m (under h), and the crypt's
+    # principal axis, 1.4 degrees off world up, tilted the rows: 1 light of 16 came back.
+    from shapes import found_extra
+
+    V, F, lights = crypt_front(native)
+    assert len(lights) == 16
+    spacing = np.median(np.sort(np.linalg.norm(lights[:, None] - lights[None], axis=2))[:, 1])
+    h = native.voxel_size_for(V, 64)
+    es = native.voxelize_shell(V, F, h)
+    ef = native.pca_frame(es.centers)
+    out = native.transfer_synthesis(es, ef, lights, es, ef)
+    assert out["kind"] == "facade"
+    found, extra = found_extra(out["positions"], lights, 0.25 * spacing)
+    assert len(out["positions"]) in range(14, 19) and found >= 0.75 and extra <= 0.25, (
+        len(out["positions"]), found, extra)
+    # Stretched 1.3x across its front: about 1.3x the lights at the example's spacing.
+    W = V * [1.3, 1.0, 1.0]
+    ts = native.voxelize_shell(W, F, h)
+    got = native.transfer_synthesis(es, ef, lights, ts, native.pca_frame(ts.centers))["positions"]
+    assert 1.1 * 16 <= len(got) <= 1.5 * 16, len(got)
+    nn = np.median(np.sort(np.linalg.norm(got[:, None] - got[None], axis=2))[:, 1])
+    assert 0.8 * spacing <= nn <= 1.2 * spacing, (nn, spacing)
