@@ -176,8 +176,9 @@ def test_kenney_houses_lit_from_a_hand_lit_one(native, target):
 
 def crypt_front(native):
     """Kenney's crypt (graveyard kit, CC0) stood on z as Blender imports it, and a 4 x 4 lattice
-    of lights 2 cm in front of its front (-y; a 6 x 4 grid where it meets the crypt): three rows on the recessed wall between the
-    columns, the fourth on the pediment 0.33 m further out (bench hidden pairs' `lattice`)."""
+    of lights 2 cm in front of its front (-y; of a 6 x 4 grid, where it meets the crypt): three
+    rows on the recessed wall between the columns, the fourth on the pediment 0.33 m further out
+    (bench hidden pairs' `lattice`)."""
     from light_transfer.meshes import read_mesh
     from test_copies import _first_hit_z
 
@@ -214,8 +215,8 @@ def test_kenney_crypt_front_identity_and_stretch(native):
     out = native.transfer_synthesis(es, ef, lights, es, ef)
     assert out["kind"] == "facade"
     found, extra = found_extra(out["positions"], lights, 0.25 * spacing)
-    assert len(out["positions"]) in range(14, 19) and found >= 0.75 and extra <= 0.25, (
-        len(out["positions"]), found, extra)
+    count = len(out["positions"])
+    assert count in range(14, 19) and found >= 0.75 and extra <= 0.25, (count, found, extra)
     # Stretched 1.3x across its front: about 1.3x the lights at the example's spacing.
     W = V * [1.3, 1.0, 1.0]
     ts = native.voxelize_shell(W, F, h)
