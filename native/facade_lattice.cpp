@@ -121,6 +121,30 @@ RegionFrame region_frame(const VoxelShell& shell, const detail::SynthVoxelLookup
   return f;
 }
 
+/// The middle of the shell's extent along d (its closest points), relative to origin.
+double middle_along(const VoxelShell& shell, const Vector3d& d, const Vector3d& origin) {
+  const Eigen::VectorXd x = shell.closest_point * d;
+  return 0.5 * (x.minCoeff() + x.maxCoeff()) - origin.dot(d);
+}
+
+/// Whether positions (relative to a building's middle) lie on one lattice of `spacing` (within a
+/// tenth of it), and its phase: their mean offset from the lattice of the first, in
+/// [-spacing / 2, spacing / 2) (the first position itself for one column, when all agree within
+/// a tenth of tolerance).
+bool lattice_phase(const std::vector<double>& x, double spacing, double tolerance, double& phase) {
+  if (x.empty()) return false;
+  double sum = 0;
+  for (double v : x) {
+    const double d = v - x.front();
+    const double r = spacing > 0 ? d - spacing * std::round(d / spacing) : d;
+    if (std::abs(r) > (spacing > 0 ? 0.1 * spacing : tolerance)) return false;
+    sum += r;
+  }
+  phase = x.front() + sum / static_cast<double>(x.size());
+  if (spacing > 0) phase -= spacing * std::floor(phase / spacing + 0.5);
+  return true;
+}
+
 /// A wall normal's azimuth from sector 0's centre, in quarter turns.
 double sector_position(const Vector3d& normal, const FacadeLightModel& m) {
   const Vector3d y = m.up.cross(m.azimuth_x);
@@ -392,6 +416,9 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
   };
   struct PerKind {
     std::vector<double> ss, st, s0, s1, t0, t1, fill;
+    // Regular rows' column (off walls also row) centres from the building's middle, and each
+    // region's least margin of them.
+    std::vector<double> cols, rows, col_margin, row_margin;
     int edge_votes = 0, votes = 0, main_regions = 0;
     RowObs ground, top;
   };
@@ -530,6 +557,16 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     if (sps > 0) k.ss.push_back(sps);
     if (spt > 0) k.st.push_back(spt);
     k.s0.push_back(cs.front() - f.s0);
+    {
+      const double mid_s = middle_along(shell, f.s, f.origin);
+      for (double c : cs) k.cols.push_back(c - mid_s);
+      k.col_margin.push_back(std::min(cs.front() - f.s0, f.s1 - cs.back()));
+      if (!wall) {
+        const double mid_t = middle_along(shell, f.t, f.origin);
+        for (double c : cmt) k.rows.push_back(c - mid_t);
+        k.row_margin.push_back(std::min(cmt.front() - f.t0, f.t1 - cmt.back()));
+      }
+    }
     k.s1.push_back(f.s1 - cs.back());
     if (wall) {
       wall_margins.push_back(cs.front() - f.s0);
@@ -671,6 +708,13 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     L.margin_t1 = median(k.t1);
     L.fill = median(k.fill);
     if (L.fill < 0.3 && !L.edge) m.lattice_like = false;
+    if (!L.edge && lattice_phase(k.cols, L.spacing_s, h, L.phase_s) &&
+        (key < kRoofKey || lattice_phase(k.rows, L.spacing_t, h, L.phase_t))) {
+      L.aligned = true;
+      L.least_margin_s = *std::min_element(k.col_margin.begin(), k.col_margin.end());
+      if (key >= kRoofKey)
+        L.least_margin_t = *std::min_element(k.row_margin.begin(), k.row_margin.end());
+    }
   }
   return m;
 }
@@ -684,6 +728,36 @@ std::optional<FacadeLightModel> facade_model(const VoxelShell& shell, const Matr
   if (!model.lattice_like ||
       static_cast<double>(model.sources.size()) < 0.8 * static_cast<double>(lights.rows()))
     return std::nullopt;
+  // Centred on each region, or on the building-wide lattice: the reading that lays the
+  // example's own lights back (lights within a quarter of their least spacing found, less those
+  // laid on none), centring where they tie.
+  bool any_aligned = false;
+  for (const FacadeLattice& L : model.lattice) any_aligned |= L.lit && L.aligned;
+  if (any_aligned && lights.rows() <= kSelfCheckLights) {
+    double least = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < lights.rows(); ++a)
+      for (int b = a + 1; b < lights.rows(); ++b)
+        least = std::min(least, (lights.row(a) - lights.row(b)).norm());
+    const double radius = 0.25 * least;
+    auto score = [&](const Placements& laid) {
+      std::vector<char> found(static_cast<std::size_t>(lights.rows()), 0);
+      int stray = 0;
+      for (int q = 0; q < laid.size(); ++q) {
+        bool hit = false;
+        for (int a = 0; a < lights.rows(); ++a)
+          if ((laid.positions.row(q) - lights.row(a)).norm() <= radius) {
+            found[static_cast<std::size_t>(a)] = 1;
+            hit = true;
+          }
+        stray += hit ? 0 : 1;
+      }
+      return std::count(found.begin(), found.end(), 1) - stray;
+    };
+    const long centred = score(lay_facade_lights(model, shell, regions, Matrix3d::Identity()));
+    model.aligned = true;
+    const long aligned = score(lay_facade_lights(model, shell, regions, Matrix3d::Identity()));
+    model.aligned = aligned > centred;
+  }
   return model;
 }
 
@@ -711,10 +785,14 @@ bool lays_as_facades(const TriangleMesh& mesh, const MatrixX3d& lights, double v
   return lit >= 2;
 }
 
-Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
-                             const FacadeRegions& regions, const Matrix3d& to_example) {
-  if (regions.voxel_region.size() != shell.centers.rows())
-    throw std::invalid_argument("facade lattice: the regions do not belong to this shell");
+namespace {
+
+/// lay_facade_lights with the building-wide lattices (FacadeLightModel::aligned) moved by
+/// `half` (0 or 1/2 of a spacing, along s and t); adds the area of the regions it lays lattices
+/// on (voxels x h^2 / 1.7, as FacadeLattice::area) to lit_area.
+Placements lay_lattices(const FacadeLightModel& m, const VoxelShell& shell,
+                        const FacadeRegions& regions, const Matrix3d& to_example,
+                        const Eigen::Vector2d& half, double& lit_area) {
   const double h = shell.voxel_size;
   const Vector3d up = (to_example.transpose() * m.up).normalized();
   const Vector3d ref_s = target_reference_s(regions, up, m, to_example);
@@ -777,6 +855,7 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     if (std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h) < 0.25 * least.area &&
         (f.s1 - f.s0 < 0.25 * least.s || f.t1 - f.t0 < 0.25 * least.t))
       continue;
+    lit_area += static_cast<double>(reg.voxels.size()) * h * h / 1.7;
     // The surface a light needs around it: kEdgeReach x h, but no more than half the example's
     // smallest margin (a coarse grid's corner windows lie about a voxel from the edges).
     double smallest = L.rows ? std::min({L.margin_s0, L.margin_s1, L.margin_t0, L.margin_t1})
@@ -784,6 +863,9 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     for (const FacadeRow* row : {&L.ground, &L.top})
       if (row->present) smallest = std::min({smallest, row->margin_s0, row->margin_s1});
     if (L.top.present) smallest = std::min(smallest, L.top.offset);
+    if (m.aligned && L.aligned && L.rows)  // its least margins: the example's lights by an edge
+      smallest =
+          std::min({smallest, L.least_margin_s, key < kRoofKey ? smallest : L.least_margin_t});
     const double reach = std::clamp(0.5 * smallest, 0.0, kEdgeReach * h);
     // Ledges and undersides nearer than h (2 h for a top row's undersides) drop a lattice point,
     // but never nearer than the example's own lights stand to one (a tenth below that).
@@ -919,6 +1001,22 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
         lay_row(t_ground, L.ground, true);
     }
     if (!L.rows) continue;
+    // The building-wide lattice (FacadeLightModel::aligned): its points at least the example's
+    // least margin inside the region's box (h / 2 slack), their mask slots counted from the
+    // lattice's first point in the box.
+    const bool aligned = m.aligned && L.aligned;
+    auto aligned_line = [&](double lo, double hi, double mid, double phase, double spacing,
+                            double margin) {
+      std::vector<double> out;
+      const double a = lo + margin - 0.5 * h, z = hi - margin + 0.5 * h;
+      if (spacing <= 0) {
+        if (mid + phase >= a && mid + phase <= z) out.push_back(mid + phase);
+        return out;
+      }
+      for (double k = std::ceil((a - mid - phase) / spacing); mid + phase + k * spacing <= z; ++k)
+        out.push_back(mid + phase + k * spacing);
+      return out;
+    };
     std::vector<double> rows;
     if (wall) {
       // Regular rows from the building's base, kept inside the region between its margins.
@@ -932,13 +1030,21 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
         rows.push_back(t >= bottom && t < t_top - 0.5 * top_gap ? t : f.t0 - 1e9);
         if (step == 0) break;
       }
+    } else if (aligned) {
+      rows = aligned_line(f.t0, f.t1, middle_along(shell, f.t, f.origin),
+                          L.phase_t + half.y() * L.spacing_t, L.spacing_t, L.least_margin_t);
     } else {
       rows = lattice_line(f.t0, f.t1, L.spacing_t, L.margin_t0, L.margin_t1, true, 1.0 * h);
     }
+    const std::vector<double> aligned_cols =
+        aligned ? aligned_line(f.s0, f.s1, middle_along(shell, f.s, f.origin),
+                               L.phase_s + half.x() * L.spacing_s, L.spacing_s, L.least_margin_s)
+                : std::vector<double>();
     for (std::size_t j = 0; j < rows.size(); ++j) {
       if (rows[j] < f.t0 - 1e8) continue;  // a floor below this region (a setback's upper walls)
-      const std::vector<double> cols =
-          columns(rows[j], false, L.spacing_s, L.margin_s0, L.margin_s1, L.edge, L.margin_bound);
+      const std::vector<double> cols = aligned ? aligned_cols
+                                               : columns(rows[j], false, L.spacing_s, L.margin_s0,
+                                                         L.margin_s1, L.edge, L.margin_bound);
       const int offset = (static_cast<int>(cols.size()) - L.slots_s) / 2;
       for (std::size_t i = 0; i < cols.size(); ++i) {
         const int ie = ((static_cast<int>(i) - offset) % L.slots_s + L.slots_s) % L.slots_s;
@@ -950,6 +1056,43 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     }
   }
   return copied_placements(voxels, points, sources);
+}
+
+}  // namespace
+
+Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
+                             const FacadeRegions& regions, const Matrix3d& to_example) {
+  if (regions.voxel_region.size() != shell.centers.rows())
+    throw std::invalid_argument("facade lattice: the regions do not belong to this shell");
+  double lit_area = 0.0;
+  Placements best = lay_lattices(m, shell, regions, to_example, Eigen::Vector2d::Zero(), lit_area);
+  if (!m.aligned) return best;
+  // A building-wide lattice keeps the example's phase on the example, but on a target of other
+  // proportions the phase is a half-spacing toss-up (a front 1.3x as wide takes four columns at
+  // it, five at the other): the phase whose lights per m^2 of the lit kinds' regions come
+  // nearest the example's (the example's phase where they tie).
+  double example_lights = 0.0, example_area = 0.0;
+  for (const FacadeLattice& L : m.lattice)
+    if (L.lit) {
+      example_lights += L.lights;
+      example_area += L.area;
+    }
+  if (!(example_area > 0.0) || !(lit_area > 0.0)) return best;
+  const double density = example_lights / example_area;
+  auto off = [&](const Placements& p, double area) {
+    return std::abs(std::log(std::max(p.size(), 1) / area / density));
+  };
+  double best_off = off(best, lit_area);
+  for (const Eigen::Vector2d half :
+       {Eigen::Vector2d(0.5, 0.0), Eigen::Vector2d(0.0, 0.5), Eigen::Vector2d(0.5, 0.5)}) {
+    double area = 0.0;
+    Placements p = lay_lattices(m, shell, regions, to_example, half, area);
+    if (area > 0.0 && off(p, area) < best_off - 1e-9) {
+      best_off = off(p, area);
+      best = std::move(p);
+    }
+  }
+  return best;
 }
 
 }  // namespace light_transfer

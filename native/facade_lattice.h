@@ -29,6 +29,8 @@ enum FacadeKey {
 };
 /// A roof region is flat when its normal lies within 10 degrees of up.
 inline constexpr double kFlatRoofCosine = 0.98480775301220806;
+/// facade_model's self-check compares every laid light with every example light: up to this many.
+inline constexpr int kSelfCheckLights = 2000;
 
 /// One row of lights laid apart from a wall lattice's regular rows: a ground floor lit unlike the
 /// floors above it (doors, a shop front), or a row under the wall's top edge (roof-edge lights).
@@ -85,6 +87,14 @@ struct FacadeLattice {
   bool margin_bound = false;  ///< regular rows: as FacadeRow::margin_bound.
   FacadeRow ground;           ///< walls: a ground floor lit unlike the regular rows.
   FacadeRow top;              ///< walls: a row under the top edge unlike the regular rows.
+  /// The regular rows' columns (and, off walls, their rows) of every lit region of the kind lie
+  /// on one lattice of the whole building (within a tenth of the spacing): at phase_s (phase_t)
+  /// from the middle of the building's extent along the region's s (t), modulo the spacing, and
+  /// at least least_margin_s (least_margin_t) inside a region's box on the example (a crypt's
+  /// front: the same four columns on its recessed wall and on its wider pediment).
+  bool aligned = false;
+  double phase_s = 0.0, phase_t = 0.0;
+  double least_margin_s = 0.0, least_margin_t = 0.0;
 };
 
 /// What learn_facade_lights finds on the example.
@@ -111,6 +121,10 @@ struct FacadeLightModel {
   /// more: a crypt's top row of lights 0.16 m under its entablature (h = 0.18 m) was dropped.
   double ledge_clearance = std::numeric_limits<double>::infinity();
   double underside_clearance = std::numeric_limits<double>::infinity();
+  /// Lay the aligned kinds' regular rows on their building-wide lattice (FacadeLattice::aligned)
+  /// rather than centred on each region: facade_model sets it where that lays the example's own
+  /// lights back better than centring does.
+  bool aligned = false;
 };
 
 /// Learns which region kinds of an example building are lit and with which lattice.  Each light
@@ -139,7 +153,9 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
 /// The facade model of an example part, when it has one: its shell reads as an upright building
 /// (is_building, is_upright on facade_regions(shell, up)), its lights form lattices per region
 /// kind (FacadeLightModel::lattice_like) and at least 80 % of them lie on its major regions;
-/// std::nullopt otherwise.
+/// std::nullopt otherwise.  Where a lit kind's regions share one building-wide lattice
+/// (FacadeLattice::aligned), the model is laid on the example itself both ways (up to
+/// kSelfCheckLights lights) and keeps the one that lays its lights back better.
 /// @throws std::invalid_argument as facade_regions and learn_facade_lights do.
 std::optional<FacadeLightModel> facade_model(const VoxelShell& shell, const MatrixX3d& lights,
                                              const Vector3d& up);
