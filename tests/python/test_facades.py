@@ -174,11 +174,12 @@ def test_kenney_houses_lit_from_a_hand_lit_one(native, target):
     assert 0.65 <= ratio <= 1.35, ratio
 
 
-def crypt_front(native):
-    """Kenney's crypt (graveyard kit, CC0) stood on z as Blender imports it, and a 4 x 4 lattice
-    of lights 2 cm in front of its front (-y; of a 6 x 4 grid, where it meets the crypt): three
-    rows on the recessed wall between the columns, the fourth on the pediment 0.33 m further out
-    (bench hidden pairs' `lattice`)."""
+def crypt_front(up):
+    """Kenney's crypt (graveyard kit, CC0) and a 4 x 4 lattice of lights 2 cm in front of its
+    front (of a 6 x 4 grid, where it meets the crypt): three rows on the recessed wall between
+    the columns, the fourth on the pediment 0.33 m further out (bench hidden pairs' `lattice`).
+    up "z": stood on z as Blender imports it; "y": the file's own axes (lying on its back, its
+    front a roof)."""
     from light_transfer.meshes import read_mesh
     from test_copies import _first_hit_z
 
@@ -195,18 +196,22 @@ def crypt_front(native):
                 lights.append([x, y, _first_hit_z(np.array([x, y, top]), a, b, c) + 0.02])
             except ValueError:  # beside the crypt's body: no face on the ray
                 continue
-    to_z = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])  # y-up -> z-up
-    return V @ to_z.T, F, np.array(lights) @ to_z.T
+    turn = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]]) if up == "z" else np.eye(3)
+    return V @ turn.T, F, np.array(lights) @ turn.T
 
 
-def test_kenney_crypt_front_identity_and_stretch(native):
-    # The front wall's rows and the pediment's row are one lattice of floors; the mixed median
-    # of their first rows (2.66 m for 1.06 m and 4.26 m) lost every row but one, the top row
-    # under the entablature fell to the ledge test at 0.16 m (under h), and the crypt's
-    # principal axis, 1.4 degrees off world up, tilted the rows: 1 light of 16 came back.
+@pytest.mark.parametrize("up", ["z", "y"])
+def test_kenney_crypt_front_identity_and_stretch(native, up):
+    # Standing (z): the front wall's rows and the pediment's row are one lattice of floors; the
+    # mixed median of their first rows (2.66 m for 1.06 m and 4.26 m) lost every row but one,
+    # the top row under the entablature fell to the ledge test at 0.16 m (under h), and the
+    # crypt's principal axis, 1.4 degrees off world up, tilted the rows: 1 light of 16 came
+    # back.  Lying (y, the front a roof): the two regions' margins were averaged (0.78 m for
+    # 0.27 m and 1.2 m), 9 lights of 16.  Both regions' columns lie on one lattice of the whole
+    # front, which lays them back.
     from shapes import found_extra
 
-    V, F, lights = crypt_front(native)
+    V, F, lights = crypt_front(up)
     assert len(lights) == 16
     spacing = np.median(np.sort(np.linalg.norm(lights[:, None] - lights[None], axis=2))[:, 1])
     h = native.voxel_size_for(V, 64)
@@ -215,12 +220,11 @@ def test_kenney_crypt_front_identity_and_stretch(native):
     out = native.transfer_synthesis(es, ef, lights, es, ef)
     assert out["kind"] == "facade"
     found, extra = found_extra(out["positions"], lights, 0.25 * spacing)
-    count = len(out["positions"])
-    assert count in range(14, 19) and found >= 0.75 and extra <= 0.25, (count, found, extra)
+    assert found >= 0.9 and extra <= 0.1, (len(out["positions"]), found, extra)
     # Stretched 1.3x across its front: about 1.3x the lights at the example's spacing.
     W = V * [1.3, 1.0, 1.0]
     ts = native.voxelize_shell(W, F, h)
     got = native.transfer_synthesis(es, ef, lights, ts, native.pca_frame(ts.centers))["positions"]
-    assert 1.1 * 16 <= len(got) <= 1.5 * 16, len(got)
+    assert 1.15 * 16 <= len(got) <= 1.45 * 16, len(got)
     nn = np.median(np.sort(np.linalg.norm(got[:, None] - got[None], axis=2))[:, 1])
     assert 0.8 * spacing <= nn <= 1.2 * spacing, (nn, spacing)
