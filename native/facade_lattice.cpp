@@ -708,7 +708,7 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     L.margin_t1 = median(k.t1);
     L.fill = median(k.fill);
     if (L.fill < 0.3 && !L.edge) m.lattice_like = false;
-    if (!L.edge && lattice_phase(k.cols, L.spacing_s, h, L.phase_s) &&
+    if (!L.edge && k.main_regions >= 2 && lattice_phase(k.cols, L.spacing_s, h, L.phase_s) &&
         (key < kRoofKey || lattice_phase(k.rows, L.spacing_t, h, L.phase_t))) {
       L.aligned = true;
       L.least_margin_s = *std::min_element(k.col_margin.begin(), k.col_margin.end());
@@ -720,7 +720,7 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
 }
 
 std::optional<FacadeLightModel> facade_model(const VoxelShell& shell, const MatrixX3d& lights,
-                                             const Vector3d& up) {
+                                             const Vector3d& up, bool choose_reading) {
   const FacadeRegions regions = facade_regions(shell, up);
   if (!is_building(regions, static_cast<int>(shell.centers.rows())) || !is_upright(regions, up))
     return std::nullopt;
@@ -733,7 +733,7 @@ std::optional<FacadeLightModel> facade_model(const VoxelShell& shell, const Matr
   // laid on none), centring where they tie.
   bool any_aligned = false;
   for (const FacadeLattice& L : model.lattice) any_aligned |= L.lit && L.aligned;
-  if (any_aligned && lights.rows() <= kSelfCheckLights) {
+  if (choose_reading && any_aligned && lights.rows() <= kSelfCheckLights) {
     double least = std::numeric_limits<double>::infinity();
     for (int a = 0; a < lights.rows(); ++a)
       for (int b = a + 1; b < lights.rows(); ++b)
@@ -754,9 +754,11 @@ std::optional<FacadeLightModel> facade_model(const VoxelShell& shell, const Matr
       return std::count(found.begin(), found.end(), 1) - stray;
     };
     const long centred = score(lay_facade_lights(model, shell, regions, Matrix3d::Identity()));
-    model.aligned = true;
-    const long aligned = score(lay_facade_lights(model, shell, regions, Matrix3d::Identity()));
-    model.aligned = aligned > centred;
+    if (centred < lights.rows()) {  // centring lays every light back: nothing to choose
+      model.aligned = true;
+      const long aligned = score(lay_facade_lights(model, shell, regions, Matrix3d::Identity()));
+      model.aligned = aligned > centred;
+    }
   }
   return model;
 }
@@ -768,7 +770,7 @@ bool lays_as_facades(const TriangleMesh& mesh, const MatrixX3d& lights, double v
   if (lights.rows() == 0 || mesh.F.rows() == 0) return false;
   const VoxelShell shell = voxelize_shell(mesh, voxel_size);
   if (shell.centers.rows() == 0) return false;
-  const std::optional<FacadeLightModel> model = facade_model(shell, lights, up);
+  const std::optional<FacadeLightModel> model = facade_model(shell, lights, up, false);
   if (!model) return false;
   // Lit wall facings, and a roof or underside lit as a 2-D lattice (a row of lights above a
   // facade's top edge is not one).  A region counts from kMinFacadeLights lights on: fewer,

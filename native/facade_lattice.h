@@ -87,8 +87,8 @@ struct FacadeLattice {
   bool margin_bound = false;  ///< regular rows: as FacadeRow::margin_bound.
   FacadeRow ground;           ///< walls: a ground floor lit unlike the regular rows.
   FacadeRow top;              ///< walls: a row under the top edge unlike the regular rows.
-  /// The regular rows' columns (and, off walls, their rows) of every lit region of the kind lie
-  /// on one lattice of the whole building (within a tenth of the spacing): at phase_s (phase_t)
+  /// The regular rows' columns (and, off walls, their rows) of the kind's two or more lit regions
+  /// lie on one lattice of the whole building (within a tenth of the spacing): at phase_s (phase_t)
   /// from the middle of the building's extent along the region's s (t), modulo the spacing, and
   /// at least least_margin_s (least_margin_t) inside a region's box on the example (a crypt's
   /// front: the same four columns on its recessed wall and on its wider pediment).
@@ -153,12 +153,13 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
 /// The facade model of an example part, when it has one: its shell reads as an upright building
 /// (is_building, is_upright on facade_regions(shell, up)), its lights form lattices per region
 /// kind (FacadeLightModel::lattice_like) and at least 80 % of them lie on its major regions;
-/// std::nullopt otherwise.  Where a lit kind's regions share one building-wide lattice
-/// (FacadeLattice::aligned), the model is laid on the example itself both ways (up to
+/// std::nullopt otherwise.  With choose_reading, where a lit kind's regions share one
+/// building-wide lattice (FacadeLattice::aligned) and centring on each region does not lay every
+/// example light back, the model is laid on the example itself both ways (up to
 /// kSelfCheckLights lights) and keeps the one that lays its lights back better.
 /// @throws std::invalid_argument as facade_regions and learn_facade_lights do.
 std::optional<FacadeLightModel> facade_model(const VoxelShell& shell, const MatrixX3d& lights,
-                                             const Vector3d& up);
+                                             const Vector3d& up, bool choose_reading = true);
 
 /// True when an example part's lights are laid best region by region: facade_model on its shell
 /// at `voxel_size` (world units) has a model with two or more lit wall facings or a lit wall
