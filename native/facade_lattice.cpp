@@ -121,6 +121,30 @@ RegionFrame region_frame(const VoxelShell& shell, const detail::SynthVoxelLookup
   return f;
 }
 
+/// The middle of the shell's extent along d (its closest points), relative to origin.
+double middle_along(const VoxelShell& shell, const Vector3d& d, const Vector3d& origin) {
+  const Eigen::VectorXd x = shell.closest_point * d;
+  return 0.5 * (x.minCoeff() + x.maxCoeff()) - origin.dot(d);
+}
+
+/// Whether positions (relative to a building's middle) lie on one lattice of `spacing` (within a
+/// tenth of it), and its phase: their mean offset from the lattice of the first, in
+/// [-spacing / 2, spacing / 2) (the first position itself for one column, when all agree within
+/// a tenth of tolerance).
+bool lattice_phase(const std::vector<double>& x, double spacing, double tolerance, double& phase) {
+  if (x.empty()) return false;
+  double sum = 0;
+  for (double v : x) {
+    const double d = v - x.front();
+    const double r = spacing > 0 ? d - spacing * std::round(d / spacing) : d;
+    if (std::abs(r) > (spacing > 0 ? 0.1 * spacing : tolerance)) return false;
+    sum += r;
+  }
+  phase = x.front() + sum / static_cast<double>(x.size());
+  if (spacing > 0) phase -= spacing * std::floor(phase / spacing + 0.5);
+  return true;
+}
+
 /// A wall normal's azimuth from sector 0's centre, in quarter turns.
 double sector_position(const Vector3d& normal, const FacadeLightModel& m) {
   const Vector3d y = m.up.cross(m.azimuth_x);
@@ -367,6 +391,16 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     }
     if (pick < 0) continue;
     on[static_cast<std::size_t>(pick)].push_back(l);
+    const RegionFrame& f = frames[static_cast<std::size_t>(pick)];
+    if (keys[static_cast<std::size_t>(pick)] < kRoofKey) {
+      const Vector3d on_plane = p - (p - f.origin).dot(f.n) * f.n;
+      for (int w : lookup.within(on_plane, 2.0 * h)) {
+        const double c = shell.normal.row(w).dot(m.up);
+        const double to_w = (on_plane - shell.closest_point.row(w).transpose()).norm();
+        if (std::abs(c) >= 0.5) m.ledge_clearance = std::min(m.ledge_clearance, to_w);
+        if (c <= -0.5) m.underside_clearance = std::min(m.underside_clearance, to_w);
+      }
+    }
   }
 
   // Lattices per region, then per kind.  A wall's rows are split into a ground row (on a region
@@ -382,6 +416,9 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
   };
   struct PerKind {
     std::vector<double> ss, st, s0, s1, t0, t1, fill;
+    // Regular rows' column (off walls also row) centres from the building's middle, and each
+    // region's least margin of them.
+    std::vector<double> cols, rows, col_margin, row_margin;
     int edge_votes = 0, votes = 0, main_regions = 0;
     RowObs ground, top;
   };
@@ -520,6 +557,16 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     if (sps > 0) k.ss.push_back(sps);
     if (spt > 0) k.st.push_back(spt);
     k.s0.push_back(cs.front() - f.s0);
+    {
+      const double mid_s = middle_along(shell, f.s, f.origin);
+      for (double c : cs) k.cols.push_back(c - mid_s);
+      k.col_margin.push_back(std::min(cs.front() - f.s0, f.s1 - cs.back()));
+      if (!wall) {
+        const double mid_t = middle_along(shell, f.t, f.origin);
+        for (double c : cmt) k.rows.push_back(c - mid_t);
+        k.row_margin.push_back(std::min(cmt.front() - f.t0, f.t1 - cmt.back()));
+      }
+    }
     k.s1.push_back(f.s1 - cs.back());
     if (wall) {
       wall_margins.push_back(cs.front() - f.s0);
@@ -647,16 +694,33 @@ FacadeLightModel learn_facade_lights(const VoxelShell& shell, const FacadeRegion
     } else if (key < kRoofKey && fixed_inset && !L.edge) {
       L.margin_s0 = L.margin_s1 = *fixed_inset;
     }
-    L.margin_t0 = median(k.t0);
+    // A wall's regular rows are one lattice of floors from the building's base: a region whose
+    // lit rows start higher (a crypt's entablature above its recessed front wall, a setback's
+    // upper walls) shows a floor of that lattice, so each first-row height is taken down by
+    // whole row spacings to the lowest one's before the median (their median mixed the floors:
+    // 2.66 m for rows at 1.06 m and 4.26 m, and the lowest rows were lost).
+    std::vector<double> t0 = k.t0;
+    if (key < kRoofKey && L.spacing_t > 0 && !t0.empty()) {
+      const double lowest = *std::min_element(t0.begin(), t0.end());
+      for (double& x : t0) x -= L.spacing_t * std::round((x - lowest) / L.spacing_t);
+    }
+    L.margin_t0 = median(t0);
     L.margin_t1 = median(k.t1);
     L.fill = median(k.fill);
     if (L.fill < 0.3 && !L.edge) m.lattice_like = false;
+    if (!L.edge && k.main_regions >= 2 && lattice_phase(k.cols, L.spacing_s, h, L.phase_s) &&
+        (key < kRoofKey || lattice_phase(k.rows, L.spacing_t, h, L.phase_t))) {
+      L.aligned = true;
+      L.least_margin_s = *std::min_element(k.col_margin.begin(), k.col_margin.end());
+      if (key >= kRoofKey)
+        L.least_margin_t = *std::min_element(k.row_margin.begin(), k.row_margin.end());
+    }
   }
   return m;
 }
 
 std::optional<FacadeLightModel> facade_model(const VoxelShell& shell, const MatrixX3d& lights,
-                                             const Vector3d& up) {
+                                             const Vector3d& up, bool choose_reading) {
   const FacadeRegions regions = facade_regions(shell, up);
   if (!is_building(regions, static_cast<int>(shell.centers.rows())) || !is_upright(regions, up))
     return std::nullopt;
@@ -664,6 +728,38 @@ std::optional<FacadeLightModel> facade_model(const VoxelShell& shell, const Matr
   if (!model.lattice_like ||
       static_cast<double>(model.sources.size()) < 0.8 * static_cast<double>(lights.rows()))
     return std::nullopt;
+  // Centred on each region, or on the building-wide lattice: the reading that lays the
+  // example's own lights back (lights within a quarter of their least spacing found, less those
+  // laid on none), centring where they tie.
+  bool any_aligned = false;
+  for (const FacadeLattice& L : model.lattice) any_aligned |= L.lit && L.aligned;
+  if (choose_reading && any_aligned && lights.rows() <= kSelfCheckLights) {
+    double least = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < lights.rows(); ++a)
+      for (int b = a + 1; b < lights.rows(); ++b)
+        least = std::min(least, (lights.row(a) - lights.row(b)).norm());
+    const double radius = 0.25 * least;
+    auto score = [&](const Placements& laid) {
+      std::vector<char> found(static_cast<std::size_t>(lights.rows()), 0);
+      int stray = 0;
+      for (int q = 0; q < laid.size(); ++q) {
+        bool hit = false;
+        for (int a = 0; a < lights.rows(); ++a)
+          if ((laid.positions.row(q) - lights.row(a)).norm() <= radius) {
+            found[static_cast<std::size_t>(a)] = 1;
+            hit = true;
+          }
+        stray += hit ? 0 : 1;
+      }
+      return std::count(found.begin(), found.end(), 1) - stray;
+    };
+    const long centred = score(lay_facade_lights(model, shell, regions, Matrix3d::Identity()));
+    if (centred < lights.rows()) {  // centring lays every light back: nothing to choose
+      model.aligned = true;
+      const long aligned = score(lay_facade_lights(model, shell, regions, Matrix3d::Identity()));
+      model.aligned = aligned > centred;
+    }
+  }
   return model;
 }
 
@@ -674,7 +770,7 @@ bool lays_as_facades(const TriangleMesh& mesh, const MatrixX3d& lights, double v
   if (lights.rows() == 0 || mesh.F.rows() == 0) return false;
   const VoxelShell shell = voxelize_shell(mesh, voxel_size);
   if (shell.centers.rows() == 0) return false;
-  const std::optional<FacadeLightModel> model = facade_model(shell, lights, up);
+  const std::optional<FacadeLightModel> model = facade_model(shell, lights, up, false);
   if (!model) return false;
   // Lit wall facings, and a roof or underside lit as a 2-D lattice (a row of lights above a
   // facade's top edge is not one).  A region counts from kMinFacadeLights lights on: fewer,
@@ -691,10 +787,14 @@ bool lays_as_facades(const TriangleMesh& mesh, const MatrixX3d& lights, double v
   return lit >= 2;
 }
 
-Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
-                             const FacadeRegions& regions, const Matrix3d& to_example) {
-  if (regions.voxel_region.size() != shell.centers.rows())
-    throw std::invalid_argument("facade lattice: the regions do not belong to this shell");
+namespace {
+
+/// lay_facade_lights with the building-wide lattices (FacadeLightModel::aligned) moved by
+/// `half` (0 or 1/2 of a spacing, along s and t); adds the area of the regions it lays lattices
+/// on (voxels x h^2 / 1.7, as FacadeLattice::area) to lit_area.
+Placements lay_lattices(const FacadeLightModel& m, const VoxelShell& shell,
+                        const FacadeRegions& regions, const Matrix3d& to_example,
+                        const Eigen::Vector2d& half, double& lit_area) {
   const double h = shell.voxel_size;
   const Vector3d up = (to_example.transpose() * m.up).normalized();
   const Vector3d ref_s = target_reference_s(regions, up, m, to_example);
@@ -757,6 +857,7 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     if (std::max(f.s1 - f.s0, h) * std::max(f.t1 - f.t0, h) < 0.25 * least.area &&
         (f.s1 - f.s0 < 0.25 * least.s || f.t1 - f.t0 < 0.25 * least.t))
       continue;
+    lit_area += static_cast<double>(reg.voxels.size()) * h * h / 1.7;
     // The surface a light needs around it: kEdgeReach x h, but no more than half the example's
     // smallest margin (a coarse grid's corner windows lie about a voxel from the edges).
     double smallest = L.rows ? std::min({L.margin_s0, L.margin_s1, L.margin_t0, L.margin_t1})
@@ -764,7 +865,14 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     for (const FacadeRow* row : {&L.ground, &L.top})
       if (row->present) smallest = std::min({smallest, row->margin_s0, row->margin_s1});
     if (L.top.present) smallest = std::min(smallest, L.top.offset);
+    if (m.aligned && L.aligned && L.rows)  // its least margins: the example's lights by an edge
+      smallest =
+          std::min({smallest, L.least_margin_s, key < kRoofKey ? smallest : L.least_margin_t});
     const double reach = std::clamp(0.5 * smallest, 0.0, kEdgeReach * h);
+    // Ledges and undersides nearer than h (2 h for a top row's undersides) drop a lattice point,
+    // but never nearer than the example's own lights stand to one (a tenth below that).
+    const double ledge_reach = std::min(h, 0.9 * m.ledge_clearance);
+    const double underside_reach = std::min(2.0 * h, 0.9 * m.underside_clearance);
 
     // ledge_test: a lattice point within h of a horizontal surface is dropped (under a window
     // box's ledge); on a top row only within 2 h of an underside (an awning, an eave), since the
@@ -778,8 +886,8 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
       for (int v : lookup.within(p, 2.0 * h)) {
         const Vector3d nv = shell.normal.row(v).transpose();
         const double to_v = (p - shell.closest_point.row(v).transpose()).norm();
-        if (wall && (ledge_test ? std::abs(nv.dot(up)) >= 0.5 && to_v < h
-                                : nv.dot(up) <= -0.5 && to_v < 2.0 * h))
+        if (wall && (ledge_test ? std::abs(nv.dot(up)) >= 0.5 && to_v < ledge_reach
+                                : nv.dot(up) <= -0.5 && to_v < underside_reach))
           ledge = true;
         if (nv.dot(f.n) < kSameFacing) continue;
         const Vector3d d = p - shell.closest_point.row(v).transpose();
@@ -895,6 +1003,22 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
         lay_row(t_ground, L.ground, true);
     }
     if (!L.rows) continue;
+    // The building-wide lattice (FacadeLightModel::aligned): its points at least the example's
+    // least margin inside the region's box (h / 2 slack), their mask slots counted from the
+    // lattice's first point in the box.
+    const bool aligned = m.aligned && L.aligned;
+    auto aligned_line = [&](double lo, double hi, double mid, double phase, double spacing,
+                            double margin) {
+      std::vector<double> out;
+      const double a = lo + margin - 0.5 * h, z = hi - margin + 0.5 * h;
+      if (spacing <= 0) {
+        if (mid + phase >= a && mid + phase <= z) out.push_back(mid + phase);
+        return out;
+      }
+      for (double k = std::ceil((a - mid - phase) / spacing); mid + phase + k * spacing <= z; ++k)
+        out.push_back(mid + phase + k * spacing);
+      return out;
+    };
     std::vector<double> rows;
     if (wall) {
       // Regular rows from the building's base, kept inside the region between its margins.
@@ -908,13 +1032,21 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
         rows.push_back(t >= bottom && t < t_top - 0.5 * top_gap ? t : f.t0 - 1e9);
         if (step == 0) break;
       }
+    } else if (aligned) {
+      rows = aligned_line(f.t0, f.t1, middle_along(shell, f.t, f.origin),
+                          L.phase_t + half.y() * L.spacing_t, L.spacing_t, L.least_margin_t);
     } else {
       rows = lattice_line(f.t0, f.t1, L.spacing_t, L.margin_t0, L.margin_t1, true, 1.0 * h);
     }
+    const std::vector<double> aligned_cols =
+        aligned ? aligned_line(f.s0, f.s1, middle_along(shell, f.s, f.origin),
+                               L.phase_s + half.x() * L.spacing_s, L.spacing_s, L.least_margin_s)
+                : std::vector<double>();
     for (std::size_t j = 0; j < rows.size(); ++j) {
       if (rows[j] < f.t0 - 1e8) continue;  // a floor below this region (a setback's upper walls)
-      const std::vector<double> cols =
-          columns(rows[j], false, L.spacing_s, L.margin_s0, L.margin_s1, L.edge, L.margin_bound);
+      const std::vector<double> cols = aligned ? aligned_cols
+                                               : columns(rows[j], false, L.spacing_s, L.margin_s0,
+                                                         L.margin_s1, L.edge, L.margin_bound);
       const int offset = (static_cast<int>(cols.size()) - L.slots_s) / 2;
       for (std::size_t i = 0; i < cols.size(); ++i) {
         const int ie = ((static_cast<int>(i) - offset) % L.slots_s + L.slots_s) % L.slots_s;
@@ -926,6 +1058,43 @@ Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
     }
   }
   return copied_placements(voxels, points, sources);
+}
+
+}  // namespace
+
+Placements lay_facade_lights(const FacadeLightModel& m, const VoxelShell& shell,
+                             const FacadeRegions& regions, const Matrix3d& to_example) {
+  if (regions.voxel_region.size() != shell.centers.rows())
+    throw std::invalid_argument("facade lattice: the regions do not belong to this shell");
+  double lit_area = 0.0;
+  Placements best = lay_lattices(m, shell, regions, to_example, Eigen::Vector2d::Zero(), lit_area);
+  if (!m.aligned) return best;
+  // A building-wide lattice keeps the example's phase on the example, but on a target of other
+  // proportions the phase is a half-spacing toss-up (a front 1.3x as wide takes four columns at
+  // it, five at the other): the phase whose lights per m^2 of the lit kinds' regions come
+  // nearest the example's (the example's phase where they tie).
+  double example_lights = 0.0, example_area = 0.0;
+  for (const FacadeLattice& L : m.lattice)
+    if (L.lit) {
+      example_lights += L.lights;
+      example_area += L.area;
+    }
+  if (!(example_area > 0.0) || !(lit_area > 0.0)) return best;
+  const double density = example_lights / example_area;
+  auto off = [&](const Placements& p, double area) {
+    return std::abs(std::log(std::max(p.size(), 1) / area / density));
+  };
+  double best_off = off(best, lit_area);
+  for (const Eigen::Vector2d half :
+       {Eigen::Vector2d(0.5, 0.0), Eigen::Vector2d(0.0, 0.5), Eigen::Vector2d(0.5, 0.5)}) {
+    double area = 0.0;
+    Placements p = lay_lattices(m, shell, regions, to_example, half, area);
+    if (area > 0.0 && off(p, area) < best_off - 1e-9) {
+      best_off = off(p, area);
+      best = std::move(p);
+    }
+  }
+  return best;
 }
 
 }  // namespace light_transfer
