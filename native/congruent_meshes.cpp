@@ -11,6 +11,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
+#include <memory>
+#include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <tuple>
@@ -292,13 +295,213 @@ MatrixX3d strided(const MatrixX3d& p, Eigen::Index n) {
   return out;
 }
 
+/// Points of a surface with area weights: the face centroids (weight = area) and the vertices
+/// (weight = a third of the area of their faces), at most n of each at an even stride.
+struct WeightedPoints {
+  MatrixX3d p;
+  VectorXd w;
+};
+
+WeightedPoints weighted_points(const TriangleMesh& m, Eigen::Index n) {
+  VectorXd vertex_area = VectorXd::Zero(m.V.rows());
+  MatrixX3d centroids(m.F.rows(), 3);
+  VectorXd face_area(m.F.rows());
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    const Vector3d a = m.V.row(m.F(f, 0)).transpose(), b = m.V.row(m.F(f, 1)).transpose(),
+                   c = m.V.row(m.F(f, 2)).transpose();
+    face_area[f] = 0.5 * (b - a).cross(c - a).norm();
+    centroids.row(f) = ((a + b + c) / 3.0).transpose();
+    for (int k = 0; k < 3; ++k) vertex_area[m.F(f, k)] += face_area[f] / 3.0;
+  }
+  const Eigen::Index nv = std::min(n, m.V.rows()), nf = std::min(n, m.F.rows());
+  WeightedPoints out{MatrixX3d(nv + nf, 3), VectorXd(nv + nf)};
+  for (Eigen::Index i = 0; i < nv; ++i) {
+    const Eigen::Index v = i * m.V.rows() / nv;
+    out.p.row(i) = m.V.row(v);
+    out.w[i] = vertex_area[v];
+  }
+  for (Eigen::Index i = 0; i < nf; ++i) {
+    const Eigen::Index f = i * m.F.rows() / nf;
+    out.p.row(nv + i) = centroids.row(f);
+    out.w[nv + i] = face_area[f];
+  }
+  const double total = out.w.sum();
+  if (total > 0.0) out.w /= total;
+  return out;
+}
+
+/// Weighted points per surface for the near and stretched tests' shares, and for their rough
+/// first look.
+constexpr Eigen::Index kSurfaceSamples = 2000, kSketchSamples = 128;
+
+/// A triangle's shape: its edge lengths over the longest (edge k lies opposite vertex k).
+struct TriangleShape {
+  std::array<double, 3> edge{};
+  double ratio0 = 0.0, ratio1 = 0.0;  // shortest and middle edge over the longest
+  double perimeter = 0.0;
+  double area = 0.0;
+};
+
+TriangleShape triangle_shape(const TriangleMesh& m, Eigen::Index f) {
+  const Vector3d p0 = m.V.row(m.F(f, 0)).transpose(), p1 = m.V.row(m.F(f, 1)).transpose(),
+                 p2 = m.V.row(m.F(f, 2)).transpose();
+  TriangleShape s;
+  s.edge = {(p1 - p2).norm(), (p2 - p0).norm(), (p0 - p1).norm()};
+  std::array<double, 3> e = s.edge;
+  std::sort(e.begin(), e.end());
+  s.area = 0.5 * (p1 - p0).cross(p2 - p0).norm();
+  s.perimeter = e[0] + e[1] + e[2];
+  if (e[2] > 0.0) {
+    s.ratio0 = e[0] / e[2];
+    s.ratio1 = e[1] / e[2];
+  }
+  return s;
+}
+
+/// Every face's shape, in face order.
+std::vector<TriangleShape> triangle_shapes(const TriangleMesh& m) {
+  std::vector<TriangleShape> shapes(static_cast<std::size_t>(m.F.rows()));
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    shapes[static_cast<std::size_t>(f)] = triangle_shape(m, f);
+  return shapes;
+}
+
+double total_area(const std::vector<TriangleShape>& shapes) {
+  double area = 0.0;
+  for (const TriangleShape& s : shapes) area += s.area;
+  return area;
+}
+
+/// Shapes within this of each other (in edge ratios) may be the same triangle.
+constexpr double kShapeSlack = 2e-3;
+
+/// Triangles of a mesh bucketed by shape (ratio cells of kShapeSlack).
+class ShapeIndex {
+ public:
+  explicit ShapeIndex(const std::vector<TriangleShape>& shapes) : shapes_(shapes) {
+    for (std::size_t f = 0; f < shapes.size(); ++f)
+      if (shapes[f].area > 0.0)
+        cells_[key(cell(shapes[f].ratio0), cell(shapes[f].ratio1))].push_back(static_cast<int>(f));
+  }
+  /// The triangles whose shape lies within kShapeSlack of s, ascending.
+  std::vector<int> alike(const TriangleShape& s) const {
+    std::vector<int> out;
+    const long a = cell(s.ratio0), b = cell(s.ratio1);
+    for (long i = a - 1; i <= a + 1; ++i)
+      for (long j = b - 1; j <= b + 1; ++j) {
+        const auto it = cells_.find(key(i, j));
+        if (it == cells_.end()) continue;
+        for (int f : it->second) {
+          const TriangleShape& t = shapes_[static_cast<std::size_t>(f)];
+          if (std::abs(t.ratio0 - s.ratio0) <= kShapeSlack &&
+              std::abs(t.ratio1 - s.ratio1) <= kShapeSlack)
+            out.push_back(f);
+        }
+      }
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+
+ private:
+  static long cell(double r) { return static_cast<long>(std::floor(r / kShapeSlack)); }
+  static std::uint64_t key(long a, long b) {
+    return (static_cast<std::uint64_t>(a) << 32) ^ static_cast<std::uint64_t>(b & 0xffffffffL);
+  }
+  const std::vector<TriangleShape>& shapes_;
+  std::unordered_map<std::uint64_t, std::vector<int>> cells_;
+};
+
+/// The anchor of find_contained_copies: the source triangle whose shape is rarest in the source,
+/// the largest of those (-1 when none holds 1e-6 of the area), with every face's shape.
+struct ContainedAnchor {
+  std::vector<TriangleShape> shapes;
+  double area = 0.0;
+  Eigen::Index face = -1;
+};
+
+ContainedAnchor contained_anchor(const TriangleMesh& source) {
+  ContainedAnchor out;
+  out.shapes = triangle_shapes(source);
+  out.area = total_area(out.shapes);
+  if (!(out.area > 0.0)) invalid("a mesh has no area");
+  const ShapeIndex index(out.shapes);
+  std::size_t fewest = 0;
+  for (Eigen::Index f = 0; f < source.F.rows(); ++f) {
+    const TriangleShape& s = out.shapes[static_cast<std::size_t>(f)];
+    if (!(s.area > 1e-6 * out.area)) continue;
+    const std::size_t n = index.alike(s).size();
+    if (out.face < 0 || n < fewest ||
+        (n == fewest && s.area > out.shapes[static_cast<std::size_t>(out.face)].area)) {
+      out.face = f;
+      fewest = n;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+/// The figures of a mesh the surface tests compute, each on first use (std::call_once: a
+/// figure whose computation throws is left unset, and the next use throws again).
+struct CongruenceSurface::Cache {
+  std::once_flag moments_once, tree_once, points_once, samples_once, sketch_once, anchor_once;
+  SurfaceMoments moments;
+  std::optional<detail::SurfaceQuery> tree;
+  MatrixX3d points;        // check_points
+  WeightedPoints samples;  // weighted_points(mesh, kSurfaceSamples)
+  WeightedPoints sketch;   // weighted_points(mesh, kSketchSamples)
+  ContainedAnchor anchor;  // find_contained_copies' anchor
+};
+
+CongruenceSurface::CongruenceSurface(const TriangleMesh& mesh)
+    : mesh_(mesh), cache_(std::make_unique<Cache>()) {}
+CongruenceSurface::~CongruenceSurface() = default;
+
+namespace {
+
+const SurfaceMoments& moments_of(const CongruenceSurface& s) {
+  CongruenceSurface::Cache& c = s.cache();
+  std::call_once(c.moments_once, [&] { c.moments = surface_moments(s.mesh()); });
+  return c.moments;
+}
+
+const detail::SurfaceQuery& tree_of(const CongruenceSurface& s) {
+  CongruenceSurface::Cache& c = s.cache();
+  std::call_once(c.tree_once, [&] { c.tree.emplace(s.mesh()); });
+  return *c.tree;
+}
+
+const MatrixX3d& check_points_of(const CongruenceSurface& s) {
+  CongruenceSurface::Cache& c = s.cache();
+  std::call_once(c.points_once, [&] { c.points = check_points(s.mesh()); });
+  return c.points;
+}
+
+const WeightedPoints& samples_of(const CongruenceSurface& s) {
+  CongruenceSurface::Cache& c = s.cache();
+  std::call_once(c.samples_once, [&] { c.samples = weighted_points(s.mesh(), kSurfaceSamples); });
+  return c.samples;
+}
+
+const ContainedAnchor& anchor_of(const CongruenceSurface& s) {
+  CongruenceSurface::Cache& c = s.cache();
+  std::call_once(c.anchor_once, [&] { c.anchor = contained_anchor(s.mesh()); });
+  return c.anchor;
+}
+
+const WeightedPoints& sketch_of(const CongruenceSurface& s) {
+  CongruenceSurface::Cache& c = s.cache();
+  std::call_once(c.sketch_once, [&] { c.sketch = weighted_points(s.mesh(), kSketchSamples); });
+  return c.sketch;
+}
+
 /// Mean (or, with worst, largest) distance of the mapped points to the surface.
 double distance_to(const detail::SurfaceQuery& surface, const SimilarityTransform& t,
                    const MatrixX3d& points, bool worst) {
   double sum = 0.0, most = 0.0;
   for (Eigen::Index i = 0; i < points.rows(); ++i) {
     const Vector3d q = t.apply(points.row(i).transpose());
-    const double d = (surface.closest(q).point - q).norm();
+    const double d = (surface.closest_point(q) - q).norm();
     sum += d;
     most = std::max(most, d);
   }
@@ -414,7 +617,7 @@ SimilarityTransform polish(SimilarityTransform t, const detail::SurfaceQuery& ta
     for (Eigen::Index i = 0; i < n; ++i) {
       const Vector3d q = t.apply(points.row(i).transpose());
       mapped.row(i) = q.transpose();
-      hit.row(i) = target.closest(q).point.transpose();
+      hit.row(i) = target.closest_point(q).transpose();
     }
     const Vector3d xs = points.colwise().mean().transpose(), ys = hit.colwise().mean().transpose();
     Matrix3d covariance = Matrix3d::Zero();
@@ -435,11 +638,19 @@ SimilarityTransform polish(SimilarityTransform t, const detail::SurfaceQuery& ta
 
 std::optional<Congruence> surface_congruence(const TriangleMesh& source, const TriangleMesh& target,
                                              const SurfaceCongruenceParameters& params) {
+  return surface_congruence(CongruenceSurface(source), CongruenceSurface(target), params);
+}
+
+std::optional<Congruence> surface_congruence(const CongruenceSurface& source_surfaces,
+                                             const CongruenceSurface& target_surfaces,
+                                             const SurfaceCongruenceParameters& params) {
+  const TriangleMesh &source = source_surfaces.mesh(), &target = target_surfaces.mesh();
   if (!(params.tolerance > 0.0 && params.tolerance <= 0.1))
     invalid("surface tolerance must be in (0, 0.1], got " + std::to_string(params.tolerance));
   validate(source, 0);
   validate(target, 1);
-  const SurfaceMoments a = surface_moments(source), b = surface_moments(target);
+  const SurfaceMoments& a = moments_of(source_surfaces);
+  const SurfaceMoments& b = moments_of(target_surfaces);
   constexpr double kMomentSlack = 1e-3;
   if (!(a.trace > 0.0) || !(b.trace > 0.0)) return std::nullopt;
   const double scale = std::sqrt(b.area / a.area);
@@ -452,8 +663,8 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
   // Candidate maps of the source's principal frame onto the target's.
   // M: target axes = M applied to source axes.
   const std::vector<Matrix3d> middles = frame_candidates(tie01, tie12, 72);
-  const detail::SurfaceQuery target_surface(target);
-  const MatrixX3d source_points = check_points(source);
+  const detail::SurfaceQuery& target_surface = tree_of(target_surfaces);
+  const MatrixX3d& source_points = check_points_of(source_surfaces);
   const MatrixX3d coarse = strided(source_points, 256), fine = strided(source_points, 2000);
   struct Scored {
     double score;
@@ -497,12 +708,12 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
     return true;
   };
   std::optional<Congruence> best;
-  std::optional<detail::SurfaceQuery> source_surface;
-  MatrixX3d target_points;
+  const detail::SurfaceQuery* source_surface = nullptr;
   const std::vector<int> faces = sampled_faces(source, 500);
   // Each candidate is checked on at most 2000 points each way; the preferred one that passes
   // is then checked on every vertex and face centroid (the next one if it fails).
-  const MatrixX3d target_fine = strided(check_points(target), 2000);
+  const MatrixX3d& target_points = check_points_of(target_surfaces);
+  const MatrixX3d target_fine = strided(target_points, 2000);
   struct Verified {
     int side;            // 2: the map keeps the normals' side, 1: unsure, 0: it turns them over
     double order_error;  // mean |t(source vertex i) - target vertex i| where the counts agree
@@ -527,7 +738,7 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
                                       : scored[c].transform;
     const double forward = distance_to(target_surface, t, fine, true);
     if (forward > limit) continue;
-    if (!source_surface) source_surface.emplace(source);
+    if (!source_surface) source_surface = &tree_of(source_surfaces);
     const double back = distance_to(*source_surface, inverse(t), target_fine, true) * scale;
     if (back > limit) continue;
     const double agreement = normal_agreement(source, faces, t, target_surface);
@@ -569,7 +780,6 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
     return x.order < y.order;
   });
   for (const Verified& v : verified) {
-    if (target_points.rows() == 0) target_points = check_points(target);
     const double forward = distance_to(target_surface, v.transform, source_points, true);
     if (forward > limit) continue;
     const double back =
@@ -582,44 +792,6 @@ std::optional<Congruence> surface_congruence(const TriangleMesh& source, const T
 }
 
 namespace {
-
-/// A triangle's shape: its edge lengths over the longest (edge k lies opposite vertex k).
-struct TriangleShape {
-  std::array<double, 3> edge{};
-  double ratio0 = 0.0, ratio1 = 0.0;  // shortest and middle edge over the longest
-  double perimeter = 0.0;
-  double area = 0.0;
-};
-
-TriangleShape triangle_shape(const TriangleMesh& m, Eigen::Index f) {
-  const Vector3d p0 = m.V.row(m.F(f, 0)).transpose(), p1 = m.V.row(m.F(f, 1)).transpose(),
-                 p2 = m.V.row(m.F(f, 2)).transpose();
-  TriangleShape s;
-  s.edge = {(p1 - p2).norm(), (p2 - p0).norm(), (p0 - p1).norm()};
-  std::array<double, 3> e = s.edge;
-  std::sort(e.begin(), e.end());
-  s.area = 0.5 * (p1 - p0).cross(p2 - p0).norm();
-  s.perimeter = e[0] + e[1] + e[2];
-  if (e[2] > 0.0) {
-    s.ratio0 = e[0] / e[2];
-    s.ratio1 = e[1] / e[2];
-  }
-  return s;
-}
-
-/// Every face's shape, in face order.
-std::vector<TriangleShape> triangle_shapes(const TriangleMesh& m) {
-  std::vector<TriangleShape> shapes(static_cast<std::size_t>(m.F.rows()));
-  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
-    shapes[static_cast<std::size_t>(f)] = triangle_shape(m, f);
-  return shapes;
-}
-
-double total_area(const std::vector<TriangleShape>& shapes) {
-  double area = 0.0;
-  for (const TriangleShape& s : shapes) area += s.area;
-  return area;
-}
 
 /// Of two maps a near or stretched copy accepts, the one with more inliers by more than this
 /// share of the area is taken before a proper one is preferred to a mirrored one.
@@ -647,45 +819,6 @@ void sort_preferred_first(std::vector<Fit>& fits, double limit) {
     return x.turn < y.turn - 1e-9;
   });
 }
-
-/// Shapes within this of each other (in edge ratios) may be the same triangle.
-constexpr double kShapeSlack = 2e-3;
-
-/// Triangles of a mesh bucketed by shape (ratio cells of kShapeSlack).
-class ShapeIndex {
- public:
-  explicit ShapeIndex(const std::vector<TriangleShape>& shapes) : shapes_(shapes) {
-    for (std::size_t f = 0; f < shapes.size(); ++f)
-      if (shapes[f].area > 0.0)
-        cells_[key(cell(shapes[f].ratio0), cell(shapes[f].ratio1))].push_back(static_cast<int>(f));
-  }
-  /// The triangles whose shape lies within kShapeSlack of s, ascending.
-  std::vector<int> alike(const TriangleShape& s) const {
-    std::vector<int> out;
-    const long a = cell(s.ratio0), b = cell(s.ratio1);
-    for (long i = a - 1; i <= a + 1; ++i)
-      for (long j = b - 1; j <= b + 1; ++j) {
-        const auto it = cells_.find(key(i, j));
-        if (it == cells_.end()) continue;
-        for (int f : it->second) {
-          const TriangleShape& t = shapes_[static_cast<std::size_t>(f)];
-          if (std::abs(t.ratio0 - s.ratio0) <= kShapeSlack &&
-              std::abs(t.ratio1 - s.ratio1) <= kShapeSlack)
-            out.push_back(f);
-        }
-      }
-    std::sort(out.begin(), out.end());
-    return out;
-  }
-
- private:
-  static long cell(double r) { return static_cast<long>(std::floor(r / kShapeSlack)); }
-  static std::uint64_t key(long a, long b) {
-    return (static_cast<std::uint64_t>(a) << 32) ^ static_cast<std::uint64_t>(b & 0xffffffffL);
-  }
-  const std::vector<TriangleShape>& shapes_;
-  std::unordered_map<std::uint64_t, std::vector<int>> cells_;
-};
 
 /// The similarities taking triangle f of `source` onto triangle g of `target` (every vertex
 /// correspondence whose edges agree, each proper and, when allowed, mirrored across the plane).
@@ -741,7 +874,7 @@ bool all_within(const detail::SurfaceQuery& surface, const SimilarityTransform& 
   double most = 0.0;
   for (Eigen::Index i = 0; i < points.rows(); ++i) {
     const Vector3d q = t.apply(points.row(i).transpose());
-    const double d = (surface.closest(q).point - q).norm();
+    const double d = (surface.closest_point(q) - q).norm();
     if (!(d <= limit)) return false;
     most = std::max(most, d);
   }
@@ -770,37 +903,31 @@ MatrixX3d probe_order(const MatrixX3d& p) {
 std::vector<ContainedCopy> find_contained_copies(const TriangleMesh& source,
                                                  const TriangleMesh& target,
                                                  const SurfaceCongruenceParameters& params) {
+  return find_contained_copies(CongruenceSurface(source), target, params);
+}
+
+std::vector<ContainedCopy> find_contained_copies(const CongruenceSurface& source_surfaces,
+                                                 const TriangleMesh& target,
+                                                 const SurfaceCongruenceParameters& params) {
+  const TriangleMesh& source = source_surfaces.mesh();
   if (!(params.tolerance > 0.0 && params.tolerance <= 0.1))
     invalid("surface tolerance must be in (0, 0.1], got " + std::to_string(params.tolerance));
   validate(source, 0);
   validate(target, 1);
   std::vector<ContainedCopy> copies;
-  const std::vector<TriangleShape> src_shapes = triangle_shapes(source),
-                                   dst_shapes = triangle_shapes(target);
-  const double source_area = total_area(src_shapes);
-  if (!(source_area > 0.0)) invalid("a mesh has no area");
-  // The anchor: the source triangle whose shape is rarest in the source, the largest of those.
-  const ShapeIndex src_index(src_shapes), dst_index(dst_shapes);
-  Eigen::Index anchor = -1;
-  std::size_t fewest = 0;
-  for (Eigen::Index f = 0; f < source.F.rows(); ++f) {
-    const TriangleShape& s = src_shapes[static_cast<std::size_t>(f)];
-    if (!(s.area > 1e-6 * source_area)) continue;
-    const std::size_t n = src_index.alike(s).size();
-    if (anchor < 0 || n < fewest ||
-        (n == fewest && s.area > src_shapes[static_cast<std::size_t>(anchor)].area)) {
-      anchor = f;
-      fewest = n;
-    }
-  }
+  const ContainedAnchor& source_anchor = anchor_of(source_surfaces);
+  const double source_area = source_anchor.area;
+  const Eigen::Index anchor = source_anchor.face;
+  const std::vector<TriangleShape> dst_shapes = triangle_shapes(target);
+  const ShapeIndex dst_index(dst_shapes);
   if (anchor < 0) return copies;
-  const TriangleShape& as = src_shapes[static_cast<std::size_t>(anchor)];
+  const TriangleShape& as = source_anchor.shapes[static_cast<std::size_t>(anchor)];
   const std::vector<int> starts = dst_index.alike(as);
   if (starts.empty()) return copies;
 
   const detail::SurfaceQuery target_surface(target);
-  const detail::SurfaceQuery source_surface(source);
-  const MatrixX3d points = probe_order(check_points(source));
+  const detail::SurfaceQuery& source_surface = tree_of(source_surfaces);
+  const MatrixX3d points = probe_order(check_points_of(source_surfaces));
   const double source_diagonal =
       (source.V.colwise().maxCoeff() - source.V.colwise().minCoeff()).norm();
   std::vector<int> owner(static_cast<std::size_t>(target.F.rows()), -1);
@@ -836,7 +963,7 @@ std::vector<ContainedCopy> find_contained_copies(const TriangleMesh& source,
       const auto on_copy = [&](const Vector3d& q) {
         if ((q.array() < lo.array()).any() || (q.array() > hi.array()).any()) return false;
         const Vector3d r = back.apply(q);
-        return (source_surface.closest(r).point - r).norm() * t.scale <= limit;
+        return (source_surface.closest_point(r) - r).norm() * t.scale <= limit;
       };
       std::vector<int> faces;
       double covered = 0.0;
@@ -871,7 +998,8 @@ std::vector<ContainedCopy> find_contained_copies(const TriangleMesh& source,
           for (int k = 0; k < 3; ++k)
             sub.F(static_cast<Eigen::Index>(i), k) =
                 index[static_cast<std::size_t>(target.F(faces[i], k))];
-        if (const auto better = surface_congruence(source, sub, params)) {
+        if (const auto better =
+                surface_congruence(source_surfaces, CongruenceSurface(sub), params)) {
           copy.transform = better->transform;
           copy.mirrored = better->mirrored;
           copy.error = better->error;
@@ -899,41 +1027,6 @@ std::vector<ContainedCopy> find_contained_copies(const TriangleMesh& source,
 
 namespace {
 
-/// Points of a surface with area weights: the face centroids (weight = area) and the vertices
-/// (weight = a third of the area of their faces), at most n of each at an even stride.
-struct WeightedPoints {
-  MatrixX3d p;
-  VectorXd w;
-};
-
-WeightedPoints weighted_points(const TriangleMesh& m, Eigen::Index n) {
-  VectorXd vertex_area = VectorXd::Zero(m.V.rows());
-  MatrixX3d centroids(m.F.rows(), 3);
-  VectorXd face_area(m.F.rows());
-  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
-    const Vector3d a = m.V.row(m.F(f, 0)).transpose(), b = m.V.row(m.F(f, 1)).transpose(),
-                   c = m.V.row(m.F(f, 2)).transpose();
-    face_area[f] = 0.5 * (b - a).cross(c - a).norm();
-    centroids.row(f) = ((a + b + c) / 3.0).transpose();
-    for (int k = 0; k < 3; ++k) vertex_area[m.F(f, k)] += face_area[f] / 3.0;
-  }
-  const Eigen::Index nv = std::min(n, m.V.rows()), nf = std::min(n, m.F.rows());
-  WeightedPoints out{MatrixX3d(nv + nf, 3), VectorXd(nv + nf)};
-  for (Eigen::Index i = 0; i < nv; ++i) {
-    const Eigen::Index v = i * m.V.rows() / nv;
-    out.p.row(i) = m.V.row(v);
-    out.w[i] = vertex_area[v];
-  }
-  for (Eigen::Index i = 0; i < nf; ++i) {
-    const Eigen::Index f = i * m.F.rows() / nf;
-    out.p.row(nv + i) = centroids.row(f);
-    out.w[nv + i] = face_area[f];
-  }
-  const double total = out.w.sum();
-  if (total > 0.0) out.w /= total;
-  return out;
-}
-
 /// Share of the weight of the points that, mapped by t, lie within limit of the surface, and the
 /// mean distance of those.
 template <class Map>
@@ -943,7 +1036,7 @@ std::pair<double, double> inliers(const detail::SurfaceQuery& surface, const Map
   int n = 0;
   for (Eigen::Index i = 0; i < pts.p.rows(); ++i) {
     const Vector3d q = t.apply(pts.p.row(i).transpose());
-    const double d = (surface.closest(q).point - q).norm();
+    const double d = (surface.closest_point(q) - q).norm();
     if (d <= limit) {
       share += pts.w[i];
       sum += d;
@@ -968,7 +1061,7 @@ std::optional<SimilarityTransform> polish_trimmed(SimilarityTransform t,
   for (int iteration = 0; iteration < 40; ++iteration) {
     for (Eigen::Index i = 0; i < n; ++i) {
       const Vector3d q = t.apply(points.row(i).transpose());
-      hit.row(i) = target.closest(q).point.transpose();
+      hit.row(i) = target.closest_point(q).transpose();
       order[static_cast<std::size_t>(i)] = {(hit.row(i).transpose() - q).squaredNorm(), i};
     }
     std::sort(order.begin(), order.end());
@@ -1067,6 +1160,13 @@ std::vector<SimilarityTransform> anchored_maps(const TriangleMesh& source,
 
 std::optional<Congruence> near_congruence(const TriangleMesh& source, const TriangleMesh& target,
                                           const NearCongruenceParameters& params) {
+  return near_congruence(CongruenceSurface(source), CongruenceSurface(target), params);
+}
+
+std::optional<Congruence> near_congruence(const CongruenceSurface& source_surfaces,
+                                          const CongruenceSurface& target_surfaces,
+                                          const NearCongruenceParameters& params) {
+  const TriangleMesh &source = source_surfaces.mesh(), &target = target_surfaces.mesh();
   if (!(params.tolerance > 0.0 && params.tolerance <= 0.1))
     invalid("near tolerance must be in (0, 0.1], got " + std::to_string(params.tolerance));
   if (!(params.inlier_share > 0.5 && params.inlier_share <= 1.0))
@@ -1075,7 +1175,8 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
     invalid("overlap_share must be in (0.5, 1], got " + std::to_string(params.overlap_share));
   validate(source, 0);
   validate(target, 1);
-  const SurfaceMoments a = surface_moments(source), b = surface_moments(target);
+  const SurfaceMoments& a = moments_of(source_surfaces);
+  const SurfaceMoments& b = moments_of(target_surfaces);
   constexpr double kSpectrumSlack = 0.05, kTie = 0.02, kRoughShortfall = 0.08;
   if (!(a.trace > 0.0) || !(b.trace > 0.0)) return std::nullopt;
   // The moments give the candidates where they agree; where they do not (a copy open underneath
@@ -1088,8 +1189,8 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
   const std::vector<Matrix3d> middles = moments_agree && !(tie01 && tie12)
                                             ? frame_candidates(tie01, tie12, 36)
                                             : std::vector<Matrix3d>{};
-  const detail::SurfaceQuery target_surface(target);
-  const MatrixX3d source_points = check_points(source);
+  const detail::SurfaceQuery& target_surface = tree_of(target_surfaces);
+  const MatrixX3d& source_points = check_points_of(source_surfaces);
   const MatrixX3d coarse = strided(source_points, 256), fine = strided(source_points, 2000);
   const MatrixX3d sketch = strided(coarse, 32);
   const double limit = params.tolerance * b.diagonal;
@@ -1098,7 +1199,7 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
     std::vector<double> d;
     for (Eigen::Index i = 0; i < points.rows(); ++i) {
       const Vector3d q = t.apply(points.row(i).transpose());
-      d.push_back((target_surface.closest(q).point - q).norm());
+      d.push_back((target_surface.closest_point(q) - q).norm());
     }
     std::sort(d.begin(), d.end());
     double sum = 0.0;
@@ -1124,11 +1225,11 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
                    [](const auto& x, const auto& y) { return x.first < y.first; });
   if (scored.size() > 8) scored.resize(8);
   if (scored.empty() && moments_agree) return std::nullopt;
-  const detail::SurfaceQuery source_surface(source);
-  const WeightedPoints src_pts = weighted_points(source, 2000),
-                       dst_pts = weighted_points(target, 2000);
-  const WeightedPoints src_rough = weighted_points(source, 128),
-                       dst_rough = weighted_points(target, 128);
+  const detail::SurfaceQuery& source_surface = tree_of(source_surfaces);
+  const WeightedPoints &src_pts = samples_of(source_surfaces),
+                       &dst_pts = samples_of(target_surfaces);
+  const WeightedPoints &src_rough = sketch_of(source_surfaces),
+                       &dst_rough = sketch_of(target_surfaces);
   struct Fit {
     double order_error, share, error;
     bool mirrored;
@@ -1197,7 +1298,7 @@ double trimmed_distance(const detail::SurfaceQuery& surface, const AffineTransfo
   d.reserve(static_cast<std::size_t>(points.rows()));
   for (Eigen::Index i = 0; i < points.rows(); ++i) {
     const Vector3d q = t.apply(points.row(i).transpose());
-    d.push_back((surface.closest(q).point - q).norm());
+    d.push_back((surface.closest_point(q) - q).norm());
   }
   std::sort(d.begin(), d.end());
   const std::size_t keep = std::max<std::size_t>(1, d.size() * 9 / 10);
@@ -1382,6 +1483,13 @@ double diagonal_of(const TriangleMesh& m) {
 std::optional<StretchedCongruence> stretched_by_vertex_order(
     const TriangleMesh& source, const TriangleMesh& target,
     const StretchedCongruenceParameters& params) {
+  return stretched_by_vertex_order(CongruenceSurface(source), CongruenceSurface(target), params);
+}
+
+std::optional<StretchedCongruence> stretched_by_vertex_order(
+    const CongruenceSurface& source_surfaces, const CongruenceSurface& target_surfaces,
+    const StretchedCongruenceParameters& params) {
+  const TriangleMesh &source = source_surfaces.mesh(), &target = target_surfaces.mesh();
   // Vertex i is taken to be vertex i where the vertex counts agree and the face counts nearly
   // do (intake drops a face whose corners are collinear within rounding, which a turn can
   // change; a mirrored copy has its winding turned): the surface test below refuses a map
@@ -1403,13 +1511,14 @@ std::optional<StretchedCongruence> stretched_by_vertex_order(
   // Accepted as the full search accepts a map: inlier_share of each surface's area within the
   // tolerance of the other (a stretched tower whose window recesses keep their depth is no
   // exact affine image, but lies within it).
-  const detail::SurfaceQuery source_surface(source), target_surface(target);
+  const detail::SurfaceQuery& source_surface = tree_of(source_surfaces);
+  const detail::SurfaceQuery& target_surface = tree_of(target_surfaces);
   const double limit = params.tolerance * diagonal_of(target),
                source_limit = params.tolerance * diagonal_of(source);
-  const auto [forward, fe] = inliers(target_surface, t, weighted_points(source, 2000), limit);
+  const auto [forward, fe] = inliers(target_surface, t, samples_of(source_surfaces), limit);
   if (forward < params.inlier_share) return std::nullopt;
   const auto [back, be] =
-      inliers(source_surface, t.inverse(), weighted_points(target, 2000), source_limit);
+      inliers(source_surface, t.inverse(), samples_of(target_surfaces), source_limit);
   if (back < params.inlier_share) return std::nullopt;
   const double sum = std::max(fe, be * t.mean_scale()) * static_cast<double>(source.V.rows());
   StretchedCongruence out;

@@ -2,6 +2,7 @@
 // scale, translation), so that the pipeline solves one representative and transforms its lights.
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -65,6 +66,28 @@ std::vector<Congruence> find_congruent_meshes(const std::vector<const TriangleMe
                                               const CongruenceParameters& params = {},
                                               const ProgressCallback& progress = {});
 
+/// A mesh as the surface tests below read it (surface_congruence, near_congruence,
+/// stretched_by_vertex_order): its closest-point tree, exact surface moments and point samples,
+/// each computed on first use and kept, so that a mesh tested against many (an example part
+/// against every target matched to it) builds them once.  The tests give the same results on it
+/// as on the mesh.  Const use is thread-safe.  It holds a reference: the mesh must outlive it.
+class CongruenceSurface {
+ public:
+  explicit CongruenceSurface(const TriangleMesh& mesh);
+  ~CongruenceSurface();
+  CongruenceSurface(const CongruenceSurface&) = delete;
+  CongruenceSurface& operator=(const CongruenceSurface&) = delete;
+
+  const TriangleMesh& mesh() const { return mesh_; }
+
+  struct Cache;  ///< what has been computed so far (congruent_meshes.cpp)
+  Cache& cache() const { return *cache_; }
+
+ private:
+  const TriangleMesh& mesh_;
+  std::unique_ptr<Cache> cache_;
+};
+
 /// How close two surfaces must be for surface_congruence.
 struct SurfaceCongruenceParameters {
   /// Largest distance accepted from a mapped point of one surface to the other surface, as a
@@ -100,6 +123,10 @@ struct SurfaceCongruenceParameters {
 /// @throws std::invalid_argument "congruent meshes: ..." for a tolerance out of range or a mesh
 ///         without vertices, faces or area.
 std::optional<Congruence> surface_congruence(const TriangleMesh& source, const TriangleMesh& target,
+                                             const SurfaceCongruenceParameters& params = {});
+/// surface_congruence on surfaces prepared once (the same result).
+std::optional<Congruence> surface_congruence(const CongruenceSurface& source,
+                                             const CongruenceSurface& target,
                                              const SurfaceCongruenceParameters& params = {});
 
 /// How close two surfaces must be for near_congruence.
@@ -139,6 +166,10 @@ struct NearCongruenceParameters {
 ///         without vertices, faces or area.
 std::optional<Congruence> near_congruence(const TriangleMesh& source, const TriangleMesh& target,
                                           const NearCongruenceParameters& params = {});
+/// near_congruence on surfaces prepared once (the same result).
+std::optional<Congruence> near_congruence(const CongruenceSurface& source,
+                                          const CongruenceSurface& target,
+                                          const NearCongruenceParameters& params = {});
 
 /// One copy of a source surface found inside a target mesh.
 struct ContainedCopy {
@@ -170,6 +201,11 @@ struct ContainedCopy {
 /// @throws std::invalid_argument "congruent meshes: ..." for a tolerance out of range or a mesh
 ///         without vertices, faces or area.
 std::vector<ContainedCopy> find_contained_copies(const TriangleMesh& source,
+                                                 const TriangleMesh& target,
+                                                 const SurfaceCongruenceParameters& params = {});
+/// find_contained_copies of a source prepared once (the same result): its anchor, tree and points
+/// are shared by every target it is looked for in.
+std::vector<ContainedCopy> find_contained_copies(const CongruenceSurface& source,
                                                  const TriangleMesh& target,
                                                  const SurfaceCongruenceParameters& params = {});
 
@@ -247,6 +283,10 @@ std::optional<StretchedCongruence> stretched_congruence(
 /// trees plus 4,000 closest-point queries; nullopt at once for other vertex or face counts.
 std::optional<StretchedCongruence> stretched_by_vertex_order(
     const TriangleMesh& source, const TriangleMesh& target,
+    const StretchedCongruenceParameters& params = {});
+/// stretched_by_vertex_order on surfaces prepared once (the same result).
+std::optional<StretchedCongruence> stretched_by_vertex_order(
+    const CongruenceSurface& source, const CongruenceSurface& target,
     const StretchedCongruenceParameters& params = {});
 
 /// Number of distinct representatives in a find_congruent_meshes result.

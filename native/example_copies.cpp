@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <memory>
 #include <utility>
 
 #include "congruent_meshes.h"
@@ -45,6 +46,7 @@ struct Replacement {
 };
 
 Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
+                         const std::vector<std::unique_ptr<CongruenceSurface>>& example_surfaces,
                          const ExampleLights& lights, const std::vector<TransferPart>& target_parts,
                          std::size_t begin, std::size_t end, const PartMatches& matches,
                          double max_distance, std::uint64_t seed) {
@@ -59,7 +61,7 @@ Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
     // copies all over other meshes that are no copies of the example.
     if (ex.parent >= 0 || ex.whole || e >= lights.lights.size() || lights.lights[e].size() == 0)
       continue;
-    for (const ContainedCopy& c : find_contained_copies(ex.geometry, whole)) {
+    for (const ContainedCopy& c : find_contained_copies(*example_surfaces[e], whole)) {
       std::size_t taken = 0;
       for (int f : c.faces) taken += claimed[static_cast<std::size_t>(f)] ? 1 : 0;
       if (2 * taken > c.faces.size()) continue;  // mostly another example part's copy
@@ -134,7 +136,7 @@ Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
       const auto near = [&](const detail::SurfaceQuery& surface, const MatrixX3d& points) {
         for (Eigen::Index v = 0; v < points.rows(); ++v) {
           const Vector3d q = points.row(v).transpose();
-          if ((surface.closest(q).point - q).norm() <= gaps[static_cast<std::size_t>(c)])
+          if ((surface.closest_point(q) - q).norm() <= gaps[static_cast<std::size_t>(c)])
             return true;
         }
         return false;
@@ -165,11 +167,15 @@ int split_out_example_copies(const std::vector<TransferPart>& example_parts,
                              const ProgressCallback& progress) {
   detail::CancelFlag cancel(progress, "finding copies of the example");
   const auto groups = detail::parts_by_mesh(target_parts);
+  // Each example part's anchor, tree and points, built by the first mesh that needs them.
+  std::vector<std::unique_ptr<CongruenceSurface>> example_surfaces;
+  for (const TransferPart& ex : example_parts)
+    example_surfaces.push_back(std::make_unique<CongruenceSurface>(ex.geometry));
   std::vector<Replacement> replaced(groups.size());
   tbb::parallel_for(std::size_t{0}, groups.size(), [&](std::size_t g) {
     if (!cancel.poll(static_cast<double>(g) / static_cast<double>(groups.size()))) return;
-    replaced[g] = replace_mesh(example_parts, lights, target_parts, groups[g].first,
-                               groups[g].second, matches, max_distance, seed);
+    replaced[g] = replace_mesh(example_parts, example_surfaces, lights, target_parts,
+                               groups[g].first, groups[g].second, matches, max_distance, seed);
   });
   cancel.check(1.0);
   int found = 0;

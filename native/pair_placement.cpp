@@ -209,14 +209,16 @@ ShellPlacement lay_on_shell(const ExamplePreparation& prep, const SurfaceFrame& 
 }  // namespace
 
 PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame& example_frame,
-                              const TriangleMesh& example_part, const Lights& example_lights,
+                              const CongruenceSurface& example_part, const Lights& example_lights,
                               const VectorXd& example_offsets, const std::vector<int>& example_rows,
                               const TriangleMesh& target, const TransferParameters& params,
                               std::int64_t voxel_budget, const ProgressCallback& progress) {
   PairPlacement out;
   out.voxel_size = prep.voxel.h;
   auto s = Clock::now();
-  if (const auto copy = surface_congruence(example_part, target)) {
+  // The target's tree and samples, built once for the three tests below.
+  const CongruenceSurface target_surface(target);
+  if (const auto copy = surface_congruence(example_part, target_surface)) {
     out.voxel_size = prep.voxel.h * copy->transform.scale;
     map_congruent(out, copy->transform, example_lights, example_rows);
     out.t_align = seconds_since(s);
@@ -224,7 +226,7 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
   }
   // A near copy (jittered, a few faces missing, open underneath, re-meshed a little coarser):
   // the example's lights mapped by the similarity that fits it.
-  if (const auto near = near_congruence(example_part, target)) {
+  if (const auto near = near_congruence(example_part, target_surface)) {
     out.voxel_size = prep.voxel.h * near->transform.scale;
     map_congruent(out, near->transform, example_lights, example_rows);
     out.t_align = seconds_since(s);
@@ -239,7 +241,7 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
   std::optional<StretchedCongruence> stretched;
   if (prep.method == LayoutMethod::mst && prep.mst &&
       prep.mst->feet.rows() == example_lights.size())
-    stretched = stretched_by_vertex_order(example_part, target);
+    stretched = stretched_by_vertex_order(example_part, target_surface);
   const auto lay_stretched = [&] {
     const auto r = Clock::now();
     map_stretched(out, stretched->transform, *prep.mst, target, example_lights, example_offsets,

@@ -4,6 +4,7 @@
 
 #include <vector>
 
+#include "congruent_meshes.h"
 #include "example_preparation.h"
 #include "lights.h"
 #include "progress.h"
@@ -40,7 +41,8 @@ struct PairPlacement {
 /// Any other target part: voxelizes it at the preparation's h, aligns its frame to the example's,
 /// places the lights by the preparation's method and refines them onto the target surface with the
 /// example offsets (merge distance a quarter of the example part's smallest light spacing).
-/// @param[in] example_part     the example part's geometry (after intake).
+/// @param[in] example_part     the example part's geometry (after intake), as the congruence
+///                             tests read it (one for every target part matched to it).
 /// @param[in] example_lights   the example part's lights (as ExampleLights::lights[e]).
 /// @param[in] example_offsets  their signed offsets to the example part.
 /// @param[in] example_rows     their rows in the example's whole light set.
@@ -49,7 +51,7 @@ struct PairPlacement {
 /// @throws std::invalid_argument from the stages; std::runtime_error when refinement loses
 ///         lights; Cancelled when progress says stop.
 PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame& example_frame,
-                              const TriangleMesh& example_part, const Lights& example_lights,
+                              const CongruenceSurface& example_part, const Lights& example_lights,
                               const VectorXd& example_offsets, const std::vector<int>& example_rows,
                               const TriangleMesh& target, const TransferParameters& params,
                               std::int64_t voxel_budget, const ProgressCallback& progress = {});

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <exception>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
@@ -333,6 +334,9 @@ std::vector<Job> plan_jobs(const TransferPlan& plan, const TransferParameters& p
 /// Everything the pairs share: the example frames and the preparations.
 struct Prepared {
   std::vector<SurfaceFrame> frames;  ///< per example part (filled for parts with jobs).
+  /// Per example part, its geometry as the congruence tests read it: its tree and samples are
+  /// built by the first target that needs them and shared by the others.
+  std::vector<std::unique_ptr<const CongruenceSurface>> surfaces;
   std::map<PreparationCache::Key, std::shared_ptr<const ExamplePreparation>> preps;
   int built = 0;
   double t_align = 0.0, t_voxelize = 0.0, t_mst = 0.0, t_synthesis = 0.0;
@@ -346,6 +350,9 @@ Prepared prepare_all(const TransferPlan& plan, const std::vector<Job>& jobs,
   Prepared out;
   const int ne = static_cast<int>(plan.example_parts.size());
   out.frames.resize(ne);
+  out.surfaces.resize(ne);
+  for (int e = 0; e < ne; ++e)
+    out.surfaces[e] = std::make_unique<const CongruenceSurface>(plan.example_parts[e].geometry);
   std::vector<char> used(ne, 0);
   std::vector<PreparationCache::Key> keys;
   for (const Job& j : jobs) {
@@ -406,7 +413,7 @@ std::vector<PairPlacement> place_all(const TransferPlan& plan, const std::vector
     detail::BudgetHold hold(&budget, detail::estimate_shell_voxels(
                                          plan.matches.target[job.target_part].area, job.voxel.h));
     done[j] =
-        place_on_target(prep, prepared.frames[e], plan.example_parts[e].geometry,
+        place_on_target(prep, prepared.frames[e], *prepared.surfaces[e],
                         plan.example_lights.lights[e], plan.example_lights.offsets[e],
                         plan.example_lights.rows[e], target.geometry, params, budget.total(), sub);
     progress.step(0.45, 0.95, static_cast<int>(jobs.size()),

@@ -138,15 +138,32 @@ SurfaceQuery::~SurfaceQuery() = default;
 SurfaceQuery::SurfaceQuery(SurfaceQuery&&) noexcept = default;
 SurfaceQuery& SurfaceQuery::operator=(SurfaceQuery&&) noexcept = default;
 
-SurfaceHit SurfaceQuery::closest(const Vector3d& p) const {
-  const auto& m = *impl_;
-  const Point query(p.x(), p.y(), p.z());
-  auto best = m.trees.front()->closest_point_and_primitive(query);
-  for (std::size_t k = 1; k < m.trees.size(); ++k) {
-    const auto other = m.trees[k]->closest_point_and_primitive(query, best);
+namespace {
+
+/// The closest point of the trees (the first tree's, unless a later one is strictly closer) and
+/// its triangle.
+template <class Trees>
+auto nearest_in(const Trees& trees, const Point& query) {
+  auto best = trees.front()->closest_point_and_primitive(query);
+  for (std::size_t k = 1; k < trees.size(); ++k) {
+    const auto other = trees[k]->closest_point_and_primitive(query, best);
     if (CGAL::squared_distance(query, other.first) < CGAL::squared_distance(query, best.first))
       best = other;
   }
+  return best;
+}
+
+}  // namespace
+
+Vector3d SurfaceQuery::closest_point(const Vector3d& p) const {
+  const Point cp = nearest_in(impl_->trees, Point(p.x(), p.y(), p.z())).first;
+  return Vector3d(cp.x(), cp.y(), cp.z());
+}
+
+SurfaceHit SurfaceQuery::closest(const Vector3d& p) const {
+  const auto& m = *impl_;
+  const Point query(p.x(), p.y(), p.z());
+  const auto best = nearest_in(m.trees, query);
   const auto& [cp, primitive] = best;
   const auto t = static_cast<std::size_t>(primitive - m.triangles.cbegin());
   SurfaceHit hit;

@@ -35,6 +35,8 @@ class SurfaceQuery {
   /// vertex) the closest point lies on, so points off an edge or corner of a closed mesh get the
   /// right sign.
   SurfaceHit closest(const Vector3d& p) const;
+  /// closest(p).point alone, without the feature and normal (for the many queries of a fit).
+  Vector3d closest_point(const Vector3d& p) const;
 
  private:
   struct Impl;
