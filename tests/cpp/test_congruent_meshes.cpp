@@ -440,3 +440,75 @@ TEST(StretchedCongruence, RejectsOtherShapesAndStretchesBeyondTheLimit) {
   p.tolerance = 0.0;
   EXPECT_THROW(lt::stretched_congruence(lantern, lantern, p), std::invalid_argument);
 }
+
+TEST(CongruenceSurface, SharedSurfacesGiveEachTargetTheResultOfItsMeshes) {
+  // One example surface for many targets (place_on_target, find_contained_copies): its tree,
+  // moments, samples and anchor are computed by the first test that needs them, and every test
+  // on every target must still give bit for bit what it gives on the meshes themselves.
+  const lt::TriangleMesh a = load("kenney_city_builder/obj/building-small-a.obj");
+  const double size = (a.V.colwise().maxCoeff() - a.V.colwise().minCoeff()).norm();
+  lt::TriangleMesh damaged = moved(a, rotation(0.4, {0, 0, 1}), 1.5, {3, 1, 0});
+  damaged.F.conservativeResize(damaged.F.rows() - damaged.F.rows() / 40, 3);
+  lt::TriangleMesh jittered = moved(a, rotation(-1.1, {0, 0, 1}), 0.8, {-2, 5, 0});
+  for (Eigen::Index v = 0; v < jittered.V.rows(); v += 3) jittered.V(v, 2) += 1e-4 * size;
+  lt::TriangleMesh joined = moved(a, rotation(0.9, {0, 0, 1}), 1.0, {0, 0, 0});
+  {
+    const lt::TriangleMesh second = moved(a, Eigen::Matrix3d::Identity(), 2.0, {4 * size, 0, 0});
+    const Eigen::Index nv = joined.V.rows(), nf = joined.F.rows();
+    joined.V.conservativeResize(nv + second.V.rows(), 3);
+    joined.V.bottomRows(second.V.rows()) = second.V;
+    joined.F.conservativeResize(nf + second.F.rows(), 3);
+    joined.F.bottomRows(second.F.rows()) = second.F.array() + static_cast<int>(nv);
+  }
+  const std::vector<lt::TriangleMesh> targets = {
+      moved(retriangulated(a), rotation(2.0, {0.3, 1, 0.2}), 1.2, {10, 0, 0}),
+      damaged,
+      jittered,
+      mapped(a, Eigen::Vector3d(1.3, 1, 1).asDiagonal(), {0, 7, 0}),
+      load("kenney_city_builder/obj/building-small-b.obj"),
+      joined};
+  const auto same = [](const auto& x, const auto& y) {
+    if (x.has_value() != y.has_value()) return false;
+    if (!x) return true;
+    return x->transform.rotation == y->transform.rotation &&
+           x->transform.scale == y->transform.scale &&
+           x->transform.translation == y->transform.translation && x->error == y->error &&
+           x->mirrored == y->mirrored;
+  };
+  const lt::CongruenceSurface example(a);
+  int exact_found = 0, near_found = 0, stretched_found = 0, copies_found = 0;
+  for (int pass = 0; pass < 2; ++pass)  // the second pass with everything of `example` cached
+    for (const lt::TriangleMesh& t : targets) {
+      const lt::CongruenceSurface target(t);
+      const auto exact = lt::surface_congruence(example, target);
+      EXPECT_TRUE(same(exact, lt::surface_congruence(a, t)));
+      const auto near = lt::near_congruence(example, target);
+      EXPECT_TRUE(same(near, lt::near_congruence(a, t)));
+      const auto stretched = lt::stretched_by_vertex_order(example, target);
+      const auto alone = lt::stretched_by_vertex_order(a, t);
+      ASSERT_EQ(stretched.has_value(), alone.has_value());
+      if (stretched) {
+        EXPECT_EQ(stretched->transform.linear, alone->transform.linear);
+        EXPECT_EQ(stretched->transform.translation, alone->transform.translation);
+        EXPECT_EQ(stretched->error, alone->error);
+      }
+      const auto copies = lt::find_contained_copies(example, t);
+      const auto copies_alone = lt::find_contained_copies(a, t);
+      ASSERT_EQ(copies.size(), copies_alone.size());
+      for (std::size_t k = 0; k < copies.size(); ++k) {
+        EXPECT_EQ(copies[k].faces, copies_alone[k].faces);
+        EXPECT_EQ(copies[k].transform.rotation, copies_alone[k].transform.rotation);
+        EXPECT_EQ(copies[k].transform.translation, copies_alone[k].transform.translation);
+      }
+      exact_found += exact ? 1 : 0;
+      near_found += near ? 1 : 0;
+      stretched_found += stretched ? 1 : 0;
+      copies_found += static_cast<int>(copies.size());
+    }
+  // Each kind of result is there to compare (counted on both passes): the moved copy, the near
+  // copies (faces gone, jittered), the stretch, the copies (one per copy target, two joined).
+  EXPECT_GE(exact_found, 2 * 1);
+  EXPECT_GE(near_found, 2 * 2);
+  EXPECT_GE(stretched_found, 2 * 1);
+  EXPECT_GE(copies_found, 2 * 3);
+}
