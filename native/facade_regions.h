@@ -105,11 +105,13 @@ bool like_proportioned(const Vector3d& example_extent, const Vector3d& target_ex
 inline constexpr double kLikeProportions = 1.4;
 inline constexpr double kClearAxis = 2.0;
 inline constexpr double kCopySpread = 1.15;
-/// A copy read lying down must be a copy within the measurement (closest points' extents, a few
-/// per cent): a 10 x 8 x 12 box from a 12 x 8 x 9 example (spread 1.11) is a building standing
-/// on world up, not the example lying on its side (its roof-edge lights then ran down a corner:
-/// found 0.21, lights on its underside).  Boxes of no clear axis give no other sign of lying.
-inline constexpr double kLyingCopySpread = 1.06;
+/// A copy read lying down must be a copy within the measurement (closest points' extents): a
+/// 10 x 8 x 12 box from a 12 x 8 x 9 example (spread 1.111) is a building standing on world up,
+/// not the example lying on its side (its roof-edge lights then ran down a corner: found 0.21,
+/// lights on its underside), while a building turned at random reads up to 1.077 in voxel-centre
+/// frames (tests/python/test_rigid_motion.py, random2; 1.097 read upright).  Boxes of no clear
+/// axis give no other sign of lying.
+inline constexpr double kLyingCopySpread = 1.09;
 
 /// How wide a shape is at its `axis` end against its other end: the RMS distance of the shell's
 /// closest points in the last kEndSlab of its extent along `axis` from their own centroid (in the

@@ -442,6 +442,20 @@ SynthesisExample prepare_texture_example(const VoxelShell& example_shell,
   return rep;
 }
 
+/// How far a building's major walls lean off `up`: the voxel-weighted mean |normal . up| over
+/// its major wall regions (0 for walls exactly along it).
+double wall_lean(const FacadeRegions& regions, const Vector3d& up) {
+  double lean = 0.0, count = 0.0;
+  for (int m : regions.major) {
+    const FacadeRegion& r = regions.regions[static_cast<std::size_t>(m)];
+    if (r.kind != FacadeKind::Wall) continue;
+    const auto n = static_cast<double>(r.voxels.size());
+    lean += n * std::abs(r.normal.dot(up.normalized()));
+    count += n;
+  }
+  return count > 0 ? lean / count : 1.0;
+}
+
 /// Rotation taking the target's world directions to the example's: the least rotation taking
 /// the target's up onto +Z.  The target's up is +Z unless the two frames correspond along up: up
 /// within 18 degrees of a principal axis of the example, the target's variance along that axis
@@ -622,10 +636,11 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
     // The principal axis of a target standing on world up is off it by a degree or two where
     // its mass is uneven (a crypt's columns and pediment: 1.4 degrees), which tilts every row
     // laid on its walls (0.13 m over a 4 m front): world up stands where the target is an
-    // upright building on it.
+    // upright building on it and its walls stand straighter on it than on the axis (a copy
+    // tilted by 10 degrees has its walls along its axis and keeps it).
     if (up != kFacadeUp && up.dot(kFacadeUp) >= kUpSnapCosine) {
       FacadeRegions level = facade_regions(target_shell, kFacadeUp);
-      if (building(level, kFacadeUp)) {
+      if (building(level, kFacadeUp) && wall_lean(level, kFacadeUp) < wall_lean(regions, up)) {
         up = kFacadeUp;
         regions = std::move(level);
       }

@@ -211,6 +211,10 @@ TEST(FacadeRegions, LikeProportionedLaysATargetDownOnlyWhenItIsACopy) {
   EXPECT_FALSE(lt::like_proportioned(example, standing, 1, lt::kLyingCopySpread));
   EXPECT_TRUE(
       lt::like_proportioned(example, lt::Vector3d(12.3, 9.1, 8.1), 1, lt::kLyingCopySpread));
+  // A building turned at random, its voxel-centre frame's extents off by up to 1.077
+  // (test_rigid_motion.py's random2), is still its copy lying down.
+  EXPECT_TRUE(lt::like_proportioned(example, lt::Vector3d(12 * 1.028, 9 * 1.042, 8 * 1.108), 1,
+                                    lt::kLyingCopySpread));
   // A lying tower stays a tower lying down whatever the copy tolerance (its clear axis).
   EXPECT_TRUE(lt::like_proportioned(lt::Vector3d(18, 8, 6), lt::Vector3d(30, 10, 10), 0,
                                     lt::kLyingCopySpread));
