@@ -16,6 +16,9 @@ namespace {
 
 /// A rest of the mesh within this many of a copy's bounding-box diagonals of it is attached.
 constexpr double kAttachedGap = 0.02;
+/// A rest touching an attached rest is attached too when its bounding-box diagonal is under this
+/// share of the copy's.
+constexpr double kAttachedPiece = 0.5;
 /// Surface samples each way for that test.
 constexpr int kAttachedSamples = 2000;
 
@@ -115,37 +118,68 @@ Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
   }
   VectorXd distance;
   const VectorXi match = match_parts(matches.example, described, max_distance, &distance);
-  // A rest that touches a copy (a base, a sign, a post's lamp bracket) is part of that object,
-  // which the example shows without it: it stays unlit.  A rest apart from every copy is another
-  // object in the mesh and is matched like any part.
+  // A rest that touches a copy (a base, a sign's arm, a post's lamp bracket) is part of that
+  // object, which the example shows without it: it stays unlit, and so does a smaller piece
+  // touching such a rest (a sign's board hung on its arm, not on the copy).  A rest apart from
+  // every copy and from what is attached to one is another object in the mesh and is matched
+  // like any part.
+  const auto diagonal = [](const TriangleMesh& g) {
+    return (g.V.colwise().maxCoeff() - g.V.colwise().minCoeff()).norm();
+  };
+  // Within `gap` of each other: vertices and surface samples each way (an arm through a post has
+  // no vertex near it).
+  const auto touching = [&](const TriangleMesh& a, const detail::SurfaceQuery& a_surface,
+                            const TriangleMesh& b, const detail::SurfaceQuery& b_surface,
+                            double gap) {
+    const auto near = [&](const detail::SurfaceQuery& surface, const MatrixX3d& points) {
+      for (Eigen::Index v = 0; v < points.rows(); ++v) {
+        const Vector3d q = points.row(v).transpose();
+        if ((surface.closest(q).point - q).norm() <= gap) return true;
+      }
+      return false;
+    };
+    return near(a_surface, b.V) || near(b_surface, a.V) ||
+           near(a_surface, detail::sample_surface(b, kAttachedSamples, seed)) ||
+           near(b_surface, detail::sample_surface(a, kAttachedSamples, seed));
+  };
   std::vector<detail::SurfaceQuery> copy_surfaces;
-  std::vector<double> gaps;
-  for (int k = 0; k < out.copies; ++k) {
-    const TriangleMesh& g = out.rows.parts[static_cast<std::size_t>(k)].geometry;
-    copy_surfaces.emplace_back(g);
-    gaps.push_back(kAttachedGap * (g.V.colwise().maxCoeff() - g.V.colwise().minCoeff()).norm());
+  for (int k = 0; k < out.copies; ++k)
+    copy_surfaces.emplace_back(out.rows.parts[static_cast<std::size_t>(k)].geometry);
+  std::vector<detail::SurfaceQuery> rest_surfaces;
+  for (std::size_t k = 0; k < described.size(); ++k)
+    rest_surfaces.emplace_back(out.rows.parts[static_cast<std::size_t>(out.copies) + k].geometry);
+  const auto rest_geometry = [&](std::size_t k) -> const TriangleMesh& {
+    return out.rows.parts[static_cast<std::size_t>(out.copies) + k].geometry;
+  };
+  std::vector<int> attached_to(described.size(), -1);  // the copy a rest belongs to
+  std::vector<std::size_t> reached;                    // attached rests, in the order found
+  for (std::size_t k = 0; k < described.size(); ++k)
+    for (int c = 0; c < out.copies && attached_to[k] < 0; ++c) {
+      const TriangleMesh& g = out.rows.parts[static_cast<std::size_t>(c)].geometry;
+      if (touching(g, copy_surfaces[static_cast<std::size_t>(c)], rest_geometry(k),
+                   rest_surfaces[k], kAttachedGap * diagonal(g))) {
+        attached_to[k] = c;
+        reached.push_back(k);
+      }
+    }
+  // Through attached rests, to pieces under kAttachedPiece x the copy's diagonal (a neighbouring
+  // building of the copy's size in a joined block is no piece of it).
+  for (std::size_t r = 0; r < reached.size(); ++r) {
+    const std::size_t k = reached[r];
+    const auto c = static_cast<std::size_t>(attached_to[k]);
+    const double size = diagonal(out.rows.parts[c].geometry);
+    for (std::size_t j = 0; j < described.size(); ++j) {
+      if (attached_to[j] >= 0 || !(diagonal(rest_geometry(j)) <= kAttachedPiece * size)) continue;
+      if (touching(rest_geometry(k), rest_surfaces[k], rest_geometry(j), rest_surfaces[j],
+                   kAttachedGap * size)) {
+        attached_to[j] = static_cast<int>(c);
+        reached.push_back(j);
+      }
+    }
   }
   for (std::size_t k = 0; k < described.size(); ++k) {
     TransferPart& rest = out.rows.parts[static_cast<std::size_t>(out.copies) + k];
-    const detail::SurfaceQuery rest_surface(rest.geometry);
-    bool attached = false;
-    for (int c = 0; c < out.copies && !attached; ++c) {
-      const TriangleMesh& g = out.rows.parts[static_cast<std::size_t>(c)].geometry;
-      const auto near = [&](const detail::SurfaceQuery& surface, const MatrixX3d& points) {
-        for (Eigen::Index v = 0; v < points.rows(); ++v) {
-          const Vector3d q = points.row(v).transpose();
-          if ((surface.closest(q).point - q).norm() <= gaps[static_cast<std::size_t>(c)])
-            return true;
-        }
-        return false;
-      };
-      // Vertices and surface samples each way: an arm through a post has no vertex near it.
-      attached = near(copy_surfaces[static_cast<std::size_t>(c)], rest.geometry.V) ||
-                 near(rest_surface, g.V) ||
-                 near(copy_surfaces[static_cast<std::size_t>(c)],
-                      detail::sample_surface(rest.geometry, kAttachedSamples, seed)) ||
-                 near(rest_surface, detail::sample_surface(g, kAttachedSamples, seed));
-    }
+    const bool attached = attached_to[k] >= 0;
     const bool lit = !attached && match[static_cast<Eigen::Index>(k)] >= 0;
     if (attached)
       rest.unlit_reason =

@@ -22,8 +22,10 @@ namespace light_transfer {
 /// part at distance 0 and labelled by the copy's number; then the faces of the mesh on no copy,
 /// per part they belonged to (or as one part for an unsplit mesh), described and matched to the
 /// nearest example part within max_distance, unless they hold less than 0.1 % of the mesh's area
-/// or touch a copy (within 2 % of its bounding-box diagonal: a base, a sign, a bracket, which the
-/// example shows without them; such a part stays unlit, TransferPart::unlit_reason says why).
+/// or touch a copy (within 2 % of its bounding-box diagonal: a base, a sign's arm, a bracket,
+/// which the example shows without them), or touch such a part and are smaller than half the
+/// copy's diagonal (a sign's board hung on its arm); such a part stays unlit,
+/// TransferPart::unlit_reason says why.
 /// Meshes without a copy keep their parts.
 /// A face lies on at most one copy; a copy of an earlier example part keeps its faces.
 /// @return the number of copies found.
