@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -1009,24 +1010,35 @@ std::optional<SimilarityTransform> polish_trimmed(SimilarityTransform t,
 constexpr int kAnchors = 4, kStartsPerAnchor = 16;
 
 /// Similarities that put one of the source's rarest triangles (kAnchors of the rarest shapes, the
-/// largest of each, at least 1e-3 of the area) onto a target triangle of its shape (at most
-/// kStartsPerAnchor each), those that bring 90 % of a sketch of the target's points (`sketch`)
-/// within `limit` of the source, one per image (centre and rotation).  A copy that
-/// lost some faces keeps the others exactly, so one of these is its map.
+/// largest of each, at least 1e-3 of the area or, on a dense mesh whose triangles are all
+/// smaller, among its kAnchorPool largest) onto a target triangle of its shape (at most
+/// kStartsPerAnchor each, of a size the two areas allow where at least `least_share` of the
+/// source lies on the target and the target lies on it or holds it with 1 / least_share of its
+/// area), those that bring 90 % of a sketch of the target's points (`sketch`) within `limit` of
+/// the source, one per image (centre and rotation).  A copy that lost some faces keeps the others
+/// exactly, so one of these is its map.
 std::vector<SimilarityTransform> anchored_maps(const TriangleMesh& source,
                                                const TriangleMesh& target,
                                                const detail::SurfaceQuery& source_surface,
                                                const WeightedPoints& sketch, double limit,
-                                               bool allow_reflection) {
+                                               bool allow_reflection, double least_share) {
   const std::vector<TriangleShape> src_shapes = triangle_shapes(source),
                                    dst_shapes = triangle_shapes(target);
-  const double source_area = total_area(src_shapes);
+  const double source_area = total_area(src_shapes), target_area = total_area(dst_shapes);
   const ShapeIndex src_index(src_shapes), dst_index(dst_shapes);
+  constexpr std::size_t kAnchorPool = 64;
+  double least_area = 1e-3 * source_area;
+  if (src_shapes.size() > kAnchorPool) {
+    std::vector<double> areas;
+    for (const TriangleShape& s : src_shapes) areas.push_back(s.area);
+    std::nth_element(areas.begin(), areas.begin() + kAnchorPool - 1, areas.end(), std::greater<>());
+    least_area = std::min(least_area, areas[kAnchorPool - 1]);
+  }
   // (how many source triangles share its shape, -area, face): the rarest, largest first.
   std::vector<std::tuple<std::size_t, double, Eigen::Index>> ranked;
   for (Eigen::Index f = 0; f < source.F.rows(); ++f) {
     const TriangleShape& s = src_shapes[static_cast<std::size_t>(f)];
-    if (!(s.area > 1e-3 * source_area)) continue;
+    if (!(s.area > 0.0 && s.area >= least_area)) continue;
     ranked.emplace_back(src_index.alike(s).size(), -s.area, f);
   }
   std::sort(ranked.begin(), ranked.end());
@@ -1042,10 +1054,17 @@ std::vector<SimilarityTransform> anchored_maps(const TriangleMesh& source,
                          src_index.alike(src_shapes[static_cast<std::size_t>(f)]).front();
     if (!same) anchors.push_back(f);
   }
+  // The scale s of a map: least_share s^2 A_source <= A_target <= s^2 A_source / least_share.
+  const double most_scale = std::sqrt(target_area / (least_share * source_area)),
+               least_scale = std::sqrt(least_share * target_area / source_area);
   for (Eigen::Index f : anchors) {
     const TriangleShape& fs = src_shapes[static_cast<std::size_t>(f)];
-    std::vector<int> starts = dst_index.alike(fs);
-    if (static_cast<int>(starts.size()) > kStartsPerAnchor) starts.resize(kStartsPerAnchor);
+    std::vector<int> starts;
+    for (int g : dst_index.alike(fs)) {
+      const double scale = dst_shapes[static_cast<std::size_t>(g)].perimeter / fs.perimeter;
+      if (scale >= 0.99 * least_scale && scale <= 1.01 * most_scale) starts.push_back(g);
+      if (static_cast<int>(starts.size()) >= kStartsPerAnchor) break;
+    }
     for (int g : starts)
       for (const SimilarityTransform& t :
            triangle_maps(source, f, fs, target, g, dst_shapes[static_cast<std::size_t>(g)],
@@ -1065,6 +1084,13 @@ std::vector<SimilarityTransform> anchored_maps(const TriangleMesh& source,
 }
 }  // namespace
 
+/// A partial copy keeps a lit place when the copy's surface lies within kLitReach x the light's
+/// distance to the source plus kLitMargin x the source's diagonal of the mapped light: the
+/// surface it lit is there, or the side just behind it (a string hung under the wings of the
+/// Princeton model 142, whose undersides are gone, is 1.0-2.3 x as far from the copy as from
+/// the example, 0.2-1.8 % of the diagonal further).
+constexpr double kLitReach = 2.0, kLitMargin = 0.02;
+
 std::optional<Congruence> near_congruence(const TriangleMesh& source, const TriangleMesh& target,
                                           const NearCongruenceParameters& params) {
   if (!(params.tolerance > 0.0 && params.tolerance <= 0.1))
@@ -1073,6 +1099,10 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
     invalid("inlier_share must be in (0.5, 1], got " + std::to_string(params.inlier_share));
   if (!(params.overlap_share > 0.5 && params.overlap_share <= 1.0))
     invalid("overlap_share must be in (0.5, 1], got " + std::to_string(params.overlap_share));
+  if (!(params.partial_share > 0.3 && params.partial_share <= params.overlap_share))
+    invalid("partial_share must be in (0.3, overlap_share], got " +
+            std::to_string(params.partial_share));
+  if (!params.lit_places.allFinite()) invalid("lit places must be finite");
   validate(source, 0);
   validate(target, 1);
   const SurfaceMoments a = surface_moments(source), b = surface_moments(target);
@@ -1082,6 +1112,7 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
   // whose missing bottom moved its centroid and turned its nearly tied axes), the triangles the
   // two still share do, below.
   const bool moments_agree = (a.spectrum - b.spectrum).cwiseAbs().maxCoeff() <= kSpectrumSlack;
+  const bool partial = params.lit_places.rows() > 0;
   const double scale = std::sqrt(b.trace / a.trace);
   const bool tie01 = b.spectrum[1] - b.spectrum[0] < kTie,
              tie12 = b.spectrum[2] - b.spectrum[1] < kTie;
@@ -1123,7 +1154,10 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
   std::stable_sort(scored.begin(), scored.end(),
                    [](const auto& x, const auto& y) { return x.first < y.first; });
   if (scored.size() > 8) scored.resize(8);
-  if (scored.empty() && moments_agree) return std::nullopt;
+  // Where the moments agree but no turn of the frames fits, the target is no whole near copy;
+  // a partial one moves its moments less than a third of its area suggests (a flat model open
+  // underneath), so the anchored starts are tried for it below.
+  if (scored.empty() && moments_agree && !partial) return std::nullopt;
   const detail::SurfaceQuery source_surface(source);
   const WeightedPoints src_pts = weighted_points(source, 2000),
                        dst_pts = weighted_points(target, 2000);
@@ -1138,13 +1172,32 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
   std::vector<Fit> fits;
   // A map is kept where it brings enough of each surface onto the other (2,000 points each way),
   // whichever start it came from.
+  // Each lit place's distance to the source, found once a partial copy needs it.
+  std::optional<VectorXd> lit_distance;
+  const auto keeps_the_places = [&](const SimilarityTransform& t) {
+    const MatrixX3d& lit = params.lit_places;
+    if (!lit_distance) {
+      lit_distance.emplace(lit.rows());
+      for (Eigen::Index i = 0; i < lit.rows(); ++i) {
+        const Vector3d x = lit.row(i).transpose();
+        (*lit_distance)[i] = (source_surface.closest(x).point - x).norm();
+      }
+    }
+    for (Eigen::Index i = 0; i < lit.rows(); ++i) {
+      const Vector3d q = t.apply(lit.row(i).transpose());
+      const double reach =
+          t.scale * (kLitReach * (*lit_distance)[i] + kLitMargin * a.diagonal) + limit;
+      if (!((target_surface.closest(q).point - q).norm() <= reach)) return false;
+    }
+    return true;
+  };
   const auto keep_if_it_covers = [&](const SimilarityTransform& t) {
     const auto [forward, fe] = inliers(target_surface, t, src_pts, limit);
-    if (forward < params.overlap_share) return;
+    if (forward < (partial ? params.partial_share : params.overlap_share)) return;
     const auto [back, be] = inliers(source_surface, inverse(t), dst_pts, limit / t.scale);
-    if (std::min(forward, back) < params.overlap_share ||
-        std::max(forward, back) < params.inlier_share)
-      return;
+    const bool whole = std::min(forward, back) >= params.overlap_share &&
+                       std::max(forward, back) >= params.inlier_share;
+    if (!whole && !(partial && back >= params.inlier_share && keeps_the_places(t))) return;
     fits.push_back({vertex_order_error(source, target, t), std::min(forward, back),
                     std::max(fe, be * t.scale), t.rotation.determinant() < 0.0, t,
                     (t.rotation - Matrix3d::Identity()).norm()});
@@ -1171,7 +1224,8 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
     // (exact where the target kept them), each accepted as the polished maps are, unpolished
     // (a trimmed polish would pull the missing bottom onto the nearest target faces).
     for (const SimilarityTransform& t :
-         anchored_maps(source, target, source_surface, dst_rough, limit, params.allow_reflection))
+         anchored_maps(source, target, source_surface, dst_rough, limit, params.allow_reflection,
+                       partial ? params.partial_share : params.overlap_share))
       keep_if_it_covers(t);
   }
   if (fits.empty()) return std::nullopt;

@@ -114,6 +114,17 @@ struct NearCongruenceParameters {
   /// the underside left open, a base attached). (0.5, 1]
   double overlap_share = 0.7;
   bool allow_reflection = true;
+  /// The places the source's lights are at (source coordinates), which a partial copy must keep:
+  /// one with less than overlap_share of the source on it (a model open underneath whose bottom
+  /// held a third of its area).  Such a copy is accepted when inlier_share of its own area lies
+  /// on the source, partial_share of the source's lies on it, and every mapped place lies within
+  /// 2 x its distance to the source plus 2 % of the source's diagonal (both mapped) of it: the
+  /// surface each light lit is there, or the side just behind it (a kit piece that is part of the
+  /// example, an obelisk's pillar without the spire, lacks the lights' surface by far).  Empty:
+  /// no partial copies.
+  MatrixX3d lit_places;
+  /// Share of the source's area that a partial copy keeps. (0.3, overlap_share]
+  double partial_share = 0.5;
 };
 
 /// Whether `target` is `source` up to a similarity and small differences: vertices jittered by
@@ -131,6 +142,9 @@ struct NearCongruenceParameters {
 /// its images' shares differ by 1-3 % where 5 % of the faces are gone, so a share alone would
 /// choose among them by chance).  A stretch of 3 % along
 /// one axis fails it (a third of either surface lies off by more than the tolerance).
+/// Partial copies (params.lit_places) are found from the anchored starts too: the source's
+/// rarest triangles (the largest, on a dense mesh whose triangles are all under 1e-3 of the
+/// area) put onto target triangles of their shape and of a size the areas allow.
 /// Time O(F log F) when the moments agree, O(F) otherwise.  Deterministic.
 /// surface_congruence is the exact test; this one is for targets it rejects.
 /// @return target ≈ transform(source), `error` the mean inlier distance (world units of the

@@ -223,8 +223,12 @@ PairPlacement place_on_target(const ExamplePreparation& prep, const SurfaceFrame
     return out;
   }
   // A near copy (jittered, a few faces missing, open underneath, re-meshed a little coarser):
-  // the example's lights mapped by the similarity that fits it.
-  if (const auto near = near_congruence(example_part, target)) {
+  // the example's lights mapped by the similarity that fits it.  A copy missing more of its
+  // surface (open underneath where the bottom was a third of it) is one when it keeps the place
+  // of every light (the surface near each).
+  NearCongruenceParameters near_params;
+  near_params.lit_places = example_lights.positions;
+  if (const auto near = near_congruence(example_part, target, near_params)) {
     out.voxel_size = prep.voxel.h * near->transform.scale;
     map_congruent(out, near->transform, example_lights, example_rows);
     out.t_align = seconds_since(s);

@@ -440,3 +440,97 @@ TEST(StretchedCongruence, RejectsOtherShapesAndStretchesBeyondTheLimit) {
   p.tolerance = 0.0;
   EXPECT_THROW(lt::stretched_congruence(lantern, lantern, p), std::invalid_argument);
 }
+
+namespace {
+
+/// The faces of m whose unit normal has a y component above `min_y` (min_y -0.9: open
+/// underneath, the faces looking down removed), or those with every vertex below `below_y`.
+lt::TriangleMesh kept_faces(const lt::TriangleMesh& m, double min_y, double below_y) {
+  std::vector<int> keep;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    const Eigen::Vector3d a = m.V.row(m.F(f, 0)).transpose(), b = m.V.row(m.F(f, 1)).transpose(),
+                          c = m.V.row(m.F(f, 2)).transpose();
+    const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+    if (n.y() > min_y && std::max({a.y(), b.y(), c.y()}) < below_y) keep.push_back(int(f));
+  }
+  lt::TriangleMesh out;
+  out.V = m.V;
+  out.F.resize(Eigen::Index(keep.size()), 3);
+  for (std::size_t i = 0; i < keep.size(); ++i) out.F.row(Eigen::Index(i)) = m.F.row(keep[i]);
+  return out;
+}
+
+/// n lights on a cable between the two top ends of the mesh's longest horizontal side (y up),
+/// sagging by 8 % of its length (the hidden sweep's `cable`).
+lt::MatrixX3d cable(const lt::TriangleMesh& m, int n = 10) {
+  const Eigen::Vector3d lo = m.V.colwise().minCoeff().transpose(),
+                        hi = m.V.colwise().maxCoeff().transpose();
+  const int axis = hi.x() - lo.x() >= hi.z() - lo.z() ? 0 : 2;
+  const double length = hi[axis] - lo[axis];
+  lt::MatrixX3d p(n, 3);
+  for (int i = 0; i < n; ++i) {
+    const double t = double(i) / (n - 1);
+    p(i, axis) = lo[axis] + t * length;
+    p(i, 2 - axis) = 0.5 * (lo[2 - axis] + hi[2 - axis]);
+    p(i, 1) = hi.y() + 0.02 * length - 0.32 * length * t * (1 - t);
+  }
+  return p;
+}
+
+}  // namespace
+
+TEST(NearCongruence, APartialCopyKeepingEveryLitPlaceIsACopy) {
+  // The Princeton model 142 open underneath: the faces looking down were 37 % of its area, so
+  // under overlap_share of it lies on the copy, and its triangles are all under 1e-3 of the area
+  // (the anchors are its largest).  With the places of a cable of lights hung over it (several
+  // nearer the removed undersides than the top) it is a copy, mapped exactly.
+  const std::string research = lt::test::research_data_dir();
+  if (research.empty()) GTEST_SKIP() << "research data not found (LIGHT_TRANSFER_DATA)";
+  const lt::MeshFile file = lt::read_mesh_file(research + "/princeton_segbench/off/142.off");
+  const lt::TriangleMesh a = lt::intake_mesh(file.mesh.V, file.mesh.F).mesh;
+  const double size = (a.V.colwise().maxCoeff() - a.V.colwise().minCoeff()).norm();
+  const Eigen::Matrix3d R = rotation(0.7, {0.2, 1, 0.4});
+  const Eigen::Vector3d shift(30, -4, 2);
+  const lt::TriangleMesh open = lt::intake_mesh(moved(kept_faces(a, -0.9, 1e300), R, 1.0, shift).V,
+                                                kept_faces(a, -0.9, 1e300).F)
+                                    .mesh;
+  EXPECT_FALSE(lt::near_congruence(a, open));  // no lit places: no partial copies
+  lt::NearCongruenceParameters p;
+  p.lit_places = cable(a);
+  const auto found = lt::near_congruence(a, open, p);
+  ASSERT_TRUE(found);
+  EXPECT_FALSE(found->mirrored);
+  EXPECT_LT(map_error(a, found->transform, R, 1.0, shift), 1e-4 * size);
+  p.partial_share = 0.2;
+  EXPECT_THROW(lt::near_congruence(a, open, p), std::invalid_argument);
+}
+
+TEST(NearCongruence, APieceOfTheExampleWithoutTheLitPlacesIsNoCopy) {
+  // CGAL's elephant cut at 45 % of its height: the legs and belly lie on the elephant and hold
+  // 59 % of its area (under overlap_share).  Lights at its feet keep their surface there (a copy:
+  // what is lit is all there); one on its back loses it (no copy).
+  const lt::TriangleMesh a = load("cgal/elephant.off");
+  const Eigen::Vector3d lo = a.V.colwise().minCoeff().transpose(),
+                        hi = a.V.colwise().maxCoeff().transpose();
+  const lt::TriangleMesh cut = kept_faces(a, -2.0, lo.y() + 0.45 * (hi.y() - lo.y()));
+  std::vector<Eigen::Index> low, high;
+  for (Eigen::Index v = 0; v < a.V.rows(); ++v) {
+    const double y = (a.V(v, 1) - lo.y()) / (hi.y() - lo.y());
+    if (y < 0.1 && low.size() < 4 &&
+        (low.empty() || (a.V.row(v) - a.V.row(low.back())).norm() > 0.2 * (hi - lo).norm()))
+      low.push_back(v);
+    if (y > 0.95 && high.empty()) high.push_back(v);
+  }
+  ASSERT_EQ(low.size(), 4u);
+  ASSERT_EQ(high.size(), 1u);
+  lt::NearCongruenceParameters p;
+  p.lit_places.resize(4, 3);
+  for (int i = 0; i < 4; ++i) p.lit_places.row(i) = a.V.row(low[std::size_t(i)]);
+  EXPECT_FALSE(lt::near_congruence(a, cut));
+  const auto found = lt::near_congruence(a, cut, p);
+  ASSERT_TRUE(found);
+  EXPECT_LT(map_error(a, found->transform, Eigen::Matrix3d::Identity(), 1.0, {0, 0, 0}),
+            1e-6 * (hi - lo).norm());
+  p.lit_places.row(3) = a.V.row(high[0]);
+  EXPECT_FALSE(lt::near_congruence(a, cut, p));
+}

@@ -509,6 +509,26 @@ def test_a_copy_open_underneath_gets_the_examples_lights(shared_data, pattern):
     assert found == 1.0 and extra == 0.0, (found, extra, len(result.lights.positions))
 
 
+def test_a_princeton_model_open_underneath_is_lit_as_a_copy(princeton_data):
+    # The Princeton model 142 (flat, 19,600 small triangles) without the faces looking down,
+    # 37 % of its area: under near_congruence's overlap share, but every place a light of the
+    # cable hung over it is at keeps its surface (partial copy, lit_places).  Before: found 0.4,
+    # extra 0.6 (the MST's lights).
+    example = read(princeton_data, "off/142.off")
+    V, F = example.vertices, example.faces
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    t = np.linspace(0.0, 1.0, 10)
+    length = hi[0] - lo[0]
+    cable = np.c_[lo[0] + t * length, hi[1] + 0.02 * length - 0.32 * length * t * (1 - t),
+                  np.full(10, np.median(V[:, 2]))]  # fmt: skip
+    normal = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    down = normal[:, 1] <= -0.9 * np.linalg.norm(normal, axis=1)
+    result = transfer([example], lights_of(cable), [placed(Mesh(V, F[~down].copy()))],
+                      TransferOptions(reuse_copies=False))  # fmt: skip
+    found, extra = found_extra(unplace(result.lights.positions), cable, 0.25 * spacing(cable))
+    assert found == 1.0 and extra == 0.0, (found, extra, len(result.lights.positions))
+
+
 def _lamps_off_the_surface(mesh, n=12, seed=5):
     """n lamps spread over the surface (farthest of 3,000 seeded samples), 1 % of the diagonal off
     it along the face normal (the hidden sweep's `scattered`)."""
