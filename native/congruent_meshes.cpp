@@ -1054,6 +1054,7 @@ std::vector<SimilarityTransform> anchored_maps(const TriangleMesh& source,
                          src_index.alike(src_shapes[static_cast<std::size_t>(f)]).front();
     if (!same) anchors.push_back(f);
   }
+  const WeightedPoints glance = weighted_points(target, 12);
   // The scale s of a map: least_share s^2 A_source <= A_target <= s^2 A_source / least_share.
   const double most_scale = std::sqrt(target_area / (least_share * source_area)),
                least_scale = std::sqrt(least_share * target_area / source_area);
@@ -1075,6 +1076,9 @@ std::vector<SimilarityTransform> anchored_maps(const TriangleMesh& source,
           again = (centres[k] - centre).norm() <= limit &&
                   (out[k].rotation - t.rotation).norm() <= 1e-3;
         if (again) continue;
+        // A glance first: a wrong map (most of them, on a dense mesh's many alike triangles)
+        // leaves most of 24 target points off the source.
+        if (inliers(source_surface, inverse(t), glance, limit / t.scale).first < 0.7) continue;
         if (inliers(source_surface, inverse(t), sketch, limit / t.scale).first < 0.9) continue;
         centres.push_back(centre);
         out.push_back(t);
