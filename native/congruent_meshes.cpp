@@ -1089,7 +1089,8 @@ std::vector<SimilarityTransform> anchored_maps(const TriangleMesh& source,
 }  // namespace
 
 /// A partial copy keeps a lit place when the copy's surface lies within kLitReach x the light's
-/// distance to the source plus kLitMargin x the source's diagonal of the mapped light: the
+/// distance to the source plus kLitMargin x the source's diagonal (both scaled by the map, plus
+/// the tolerance) of the mapped light: the
 /// surface it lit is there, or the side just behind it (a string hung under the wings of the
 /// Princeton model 142, whose undersides are gone, is 1.0-2.3 x as far from the copy as from
 /// the example, 0.2-1.8 % of the diagonal further).
@@ -1174,8 +1175,6 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
     double turn;  // |R - I|
   };
   std::vector<Fit> fits;
-  // A map is kept where it brings enough of each surface onto the other (2,000 points each way),
-  // whichever start it came from.
   // Each lit place's distance to the source, found once a partial copy needs it.
   std::optional<VectorXd> lit_distance;
   const auto keeps_the_places = [&](const SimilarityTransform& t) {
@@ -1195,6 +1194,8 @@ std::optional<Congruence> near_congruence(const TriangleMesh& source, const Tria
     }
     return true;
   };
+  // A map is kept where it brings enough of each surface onto the other (2,000 points each way),
+  // whichever start it came from; a partial copy where it keeps every lit place too.
   const auto keep_if_it_covers = [&](const SimilarityTransform& t) {
     const auto [forward, fe] = inliers(target_surface, t, src_pts, limit);
     if (forward < (partial ? params.partial_share : params.overlap_share)) return;
