@@ -499,7 +499,8 @@ def test_a_moved_copy_gets_the_examples_lights_with_default_options(shared_data,
 
 def test_a_3d_scatter_gets_mst_and_keeps_its_spacing():
     # Fairy lights through a tree's crown: a 3-D scatter, no lattice; the MST keeps each light
-    # where a copy's light is and the spacing on a copy 1.5x as large.
+    # where a copy's light is and the spacing on a crown 1.5 x 1.375 x 1.375 as large (a crown
+    # uniformly scaled is a copy and gets the example's lights scaled, issue 10 item 1).
     crown = box([0, 0, 2], [4, 4, 6], "crown")
     rng = np.random.default_rng(5)
     lights = lights_of(rng.uniform([0.3, 0.3, 2.3], [3.7, 3.7, 5.7], size=(40, 3)))
@@ -507,11 +508,14 @@ def test_a_3d_scatter_gets_mst_and_keeps_its_spacing():
     assert result.report["example_parts"][0]["method"] == "mst"
     found, extra = found_extra(result.lights.positions, lights.positions, 1.5 * _voxel(result))
     assert found == 1.0 and extra == 0.0, (found, extra)
-    big = transfer([crown], lights, [moved(crown, scale=1.5)], TransferOptions())
+    big = transfer([crown], lights, [box([0, 0, 2], [6, 5.5, 7.5], "big")], TransferOptions())
     nn = [np.median(np.sort(np.linalg.norm(p[:, None] - p[None], axis=2), axis=1)[:, 1])
           for p in (lights.positions, big.lights.positions)]  # fmt: skip
     assert 0.7 <= nn[1] / nn[0] <= 1.3, nn
     assert len(big.lights) > len(lights)
+    scaled = transfer([crown], lights, [moved(crown, scale=1.5)], TransferOptions())
+    found, extra = found_extra(scaled.lights.positions, 1.5 * lights.positions, 0.05)
+    assert found == 1.0 and extra == 0.0, (found, extra)  # main before session 11: 51 by the MST
 
 
 def test_a_stray_example_light_is_refused_naming_the_stage():
