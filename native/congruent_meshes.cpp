@@ -440,18 +440,56 @@ ContainedAnchor contained_anchor(const TriangleMesh& source) {
   return out;
 }
 
+/// Anchors anchored_maps tries, and target triangles per anchor.
+constexpr int kAnchors = 4, kStartsPerAnchor = 16;
+
+/// The source triangles anchored_maps starts from: the rarest shapes (one triangle per shape,
+/// kAnchors of them), the largest of each, at least 1e-3 of the area or, on a dense mesh whose
+/// triangles are all smaller, among its kAnchorPool largest.
+std::vector<Eigen::Index> anchor_faces(const std::vector<TriangleShape>& shapes, double area) {
+  const ShapeIndex index(shapes);
+  constexpr std::size_t kAnchorPool = 64;
+  double least_area = 1e-3 * area;
+  if (shapes.size() > kAnchorPool) {
+    std::vector<double> areas;
+    for (const TriangleShape& s : shapes) areas.push_back(s.area);
+    std::nth_element(areas.begin(), areas.begin() + kAnchorPool - 1, areas.end(), std::greater<>());
+    least_area = std::min(least_area, areas[kAnchorPool - 1]);
+  }
+  // (how many source triangles share its shape, -area, face): the rarest, largest first.
+  std::vector<std::tuple<std::size_t, double, Eigen::Index>> ranked;
+  for (std::size_t f = 0; f < shapes.size(); ++f) {
+    const TriangleShape& s = shapes[f];
+    if (!(s.area > 0.0 && s.area >= least_area)) continue;
+    ranked.emplace_back(index.alike(s).size(), -s.area, static_cast<Eigen::Index>(f));
+  }
+  std::sort(ranked.begin(), ranked.end());
+  std::vector<Eigen::Index> anchors;
+  for (const auto& [n, a, f] : ranked) {
+    if (static_cast<int>(anchors.size()) >= kAnchors) break;
+    bool same = false;  // one anchor per shape
+    for (Eigen::Index g : anchors)
+      same = same || index.alike(shapes[static_cast<std::size_t>(g)]).front() ==
+                         index.alike(shapes[static_cast<std::size_t>(f)]).front();
+    if (!same) anchors.push_back(f);
+  }
+  return anchors;
+}
+
 }  // namespace
 
 /// The figures of a mesh the surface tests compute, each on first use (std::call_once: a
 /// figure whose computation throws is left unset, and the next use throws again).
 struct CongruenceSurface::Cache {
-  std::once_flag moments_once, tree_once, points_once, samples_once, sketch_once, anchor_once;
+  std::once_flag moments_once, tree_once, points_once, samples_once, sketch_once, anchor_once,
+      anchor_faces_once;
   SurfaceMoments moments;
   std::optional<detail::SurfaceQuery> tree;
-  MatrixX3d points;        // check_points
-  WeightedPoints samples;  // weighted_points(mesh, kSurfaceSamples)
-  WeightedPoints sketch;   // weighted_points(mesh, kSketchSamples)
-  ContainedAnchor anchor;  // find_contained_copies' anchor
+  MatrixX3d points;                        // check_points
+  WeightedPoints samples;                  // weighted_points(mesh, kSurfaceSamples)
+  WeightedPoints sketch;                   // weighted_points(mesh, kSketchSamples)
+  ContainedAnchor anchor;                  // find_contained_copies' anchor
+  std::vector<Eigen::Index> anchor_faces;  // anchored_maps' anchors
 };
 
 CongruenceSurface::CongruenceSurface(const TriangleMesh& mesh)
@@ -488,6 +526,14 @@ const ContainedAnchor& anchor_of(const CongruenceSurface& s) {
   CongruenceSurface::Cache& c = s.cache();
   std::call_once(c.anchor_once, [&] { c.anchor = contained_anchor(s.mesh()); });
   return c.anchor;
+}
+
+const std::vector<Eigen::Index>& anchor_faces_of(const CongruenceSurface& s) {
+  const ContainedAnchor& anchor = anchor_of(s);
+  CongruenceSurface::Cache& c = s.cache();
+  std::call_once(c.anchor_faces_once,
+                 [&] { c.anchor_faces = anchor_faces(anchor.shapes, anchor.area); });
+  return c.anchor_faces;
 }
 
 const WeightedPoints& sketch_of(const CongruenceSurface& s) {
@@ -1099,54 +1145,27 @@ std::optional<SimilarityTransform> polish_trimmed(SimilarityTransform t,
   return t;
 }
 
-/// Anchors tried by anchored_maps, and target triangles per anchor.
-constexpr int kAnchors = 4, kStartsPerAnchor = 16;
-
-/// Similarities that put one of the source's rarest triangles (kAnchors of the rarest shapes, the
-/// largest of each, at least 1e-3 of the area or, on a dense mesh whose triangles are all
-/// smaller, among its kAnchorPool largest) onto a target triangle of its shape (at most
-/// kStartsPerAnchor each, of a size the two areas allow where at least `least_share` of the
-/// source lies on the target and the target lies on it or holds it with 1 / least_share of its
-/// area), those that bring 90 % of a sketch of the target's points (`sketch`) within `limit` of
-/// the source, one per image (centre and rotation).  A copy that lost some faces keeps the others
-/// exactly, so one of these is its map.
-std::vector<SimilarityTransform> anchored_maps(const TriangleMesh& source,
+/// Similarities that put one of the source's anchor triangles (anchor_faces) onto a target
+/// triangle of its shape (at most kStartsPerAnchor each, of a size the two areas allow where at
+/// least `least_share` of the source lies on the target and the target lies on it or holds it
+/// with 1 / least_share of its area), those that bring 90 % of a sketch of the target's points
+/// (`sketch`) within `limit` of the source, one per image (centre and rotation).  A copy that
+/// lost some faces keeps the others exactly, so one of these is its map.
+std::vector<SimilarityTransform> anchored_maps(const CongruenceSurface& source_surfaces,
                                                const TriangleMesh& target,
-                                               const detail::SurfaceQuery& source_surface,
                                                const WeightedPoints& sketch, double limit,
                                                bool allow_reflection, double least_share) {
-  const std::vector<TriangleShape> src_shapes = triangle_shapes(source),
-                                   dst_shapes = triangle_shapes(target);
-  const double source_area = total_area(src_shapes), target_area = total_area(dst_shapes);
-  const ShapeIndex src_index(src_shapes), dst_index(dst_shapes);
-  constexpr std::size_t kAnchorPool = 64;
-  double least_area = 1e-3 * source_area;
-  if (src_shapes.size() > kAnchorPool) {
-    std::vector<double> areas;
-    for (const TriangleShape& s : src_shapes) areas.push_back(s.area);
-    std::nth_element(areas.begin(), areas.begin() + kAnchorPool - 1, areas.end(), std::greater<>());
-    least_area = std::min(least_area, areas[kAnchorPool - 1]);
-  }
-  // (how many source triangles share its shape, -area, face): the rarest, largest first.
-  std::vector<std::tuple<std::size_t, double, Eigen::Index>> ranked;
-  for (Eigen::Index f = 0; f < source.F.rows(); ++f) {
-    const TriangleShape& s = src_shapes[static_cast<std::size_t>(f)];
-    if (!(s.area > 0.0 && s.area >= least_area)) continue;
-    ranked.emplace_back(src_index.alike(s).size(), -s.area, f);
-  }
-  std::sort(ranked.begin(), ranked.end());
+  const TriangleMesh& source = source_surfaces.mesh();
+  const detail::SurfaceQuery& source_surface = tree_of(source_surfaces);
+  const std::vector<TriangleShape>& src_shapes = anchor_of(source_surfaces).shapes;
+  const double source_area = anchor_of(source_surfaces).area;
+  const std::vector<TriangleShape> dst_shapes = triangle_shapes(target);
+  const double target_area = total_area(dst_shapes);
+  const ShapeIndex dst_index(dst_shapes);
   std::vector<SimilarityTransform> out;
   std::vector<Vector3d> centres;
   const Vector3d source_centre = source.V.colwise().mean().transpose();
-  std::vector<Eigen::Index> anchors;
-  for (const auto& [n, area, f] : ranked) {
-    if (static_cast<int>(anchors.size()) >= kAnchors) break;
-    bool same = false;  // one anchor per shape
-    for (Eigen::Index g : anchors)
-      same = same || src_index.alike(src_shapes[static_cast<std::size_t>(g)]).front() ==
-                         src_index.alike(src_shapes[static_cast<std::size_t>(f)]).front();
-    if (!same) anchors.push_back(f);
-  }
+  const std::vector<Eigen::Index>& anchors = anchor_faces_of(source_surfaces);
   const WeightedPoints glance = weighted_points(target, 12);
   // The scale s of a map: least_share s^2 A_source <= A_target <= s^2 A_source / least_share.
   const double most_scale = std::sqrt(target_area / (least_share * source_area)),
@@ -1284,14 +1303,14 @@ std::optional<Congruence> near_congruence(const CongruenceSurface& source_surfac
       lit_distance.emplace(lit.rows());
       for (Eigen::Index i = 0; i < lit.rows(); ++i) {
         const Vector3d x = lit.row(i).transpose();
-        (*lit_distance)[i] = (source_surface.closest(x).point - x).norm();
+        (*lit_distance)[i] = (source_surface.closest_point(x) - x).norm();
       }
     }
     for (Eigen::Index i = 0; i < lit.rows(); ++i) {
       const Vector3d q = t.apply(lit.row(i).transpose());
       const double reach =
           t.scale * (kLitReach * (*lit_distance)[i] + kLitMargin * a.diagonal) + limit;
-      if (!((target_surface.closest(q).point - q).norm() <= reach)) return false;
+      if (!((target_surface.closest_point(q) - q).norm() <= reach)) return false;
     }
     return true;
   };
@@ -1330,7 +1349,7 @@ std::optional<Congruence> near_congruence(const CongruenceSurface& source_surfac
     // (exact where the target kept them), each accepted as the polished maps are, unpolished
     // (a trimmed polish would pull the missing bottom onto the nearest target faces).
     for (const SimilarityTransform& t :
-         anchored_maps(source, target, source_surface, dst_rough, limit, params.allow_reflection,
+         anchored_maps(source_surfaces, target, dst_rough, limit, params.allow_reflection,
                        partial ? params.partial_share : params.overlap_share))
       keep_if_it_covers(t);
   }

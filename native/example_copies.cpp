@@ -128,11 +128,18 @@ Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
   const auto diagonal = [](const TriangleMesh& g) {
     return (g.V.colwise().maxCoeff() - g.V.colwise().minCoeff()).norm();
   };
+  // A piece of the mesh as the touching test reads it: its surface, vertices and samples.
+  struct Piece {
+    const TriangleMesh& mesh;
+    detail::SurfaceQuery surface;
+    MatrixX3d samples;
+  };
+  const auto piece = [&](const TriangleMesh& g) {
+    return Piece{g, detail::SurfaceQuery(g), detail::sample_surface(g, kAttachedSamples, seed)};
+  };
   // Within `gap` of each other: vertices and surface samples each way (an arm through a post has
   // no vertex near it).
-  const auto touching = [&](const TriangleMesh& a, const detail::SurfaceQuery& a_surface,
-                            const TriangleMesh& b, const detail::SurfaceQuery& b_surface,
-                            double gap) {
+  const auto touching = [&](const Piece& a, const Piece& b, double gap) {
     const auto near = [&](const detail::SurfaceQuery& surface, const MatrixX3d& points) {
       for (Eigen::Index v = 0; v < points.rows(); ++v) {
         const Vector3d q = points.row(v).transpose();
@@ -140,26 +147,22 @@ Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
       }
       return false;
     };
-    return near(a_surface, b.V) || near(b_surface, a.V) ||
-           near(a_surface, detail::sample_surface(b, kAttachedSamples, seed)) ||
-           near(b_surface, detail::sample_surface(a, kAttachedSamples, seed));
+    return near(a.surface, b.mesh.V) || near(b.surface, a.mesh.V) || near(a.surface, b.samples) ||
+           near(b.surface, a.samples);
   };
-  std::vector<detail::SurfaceQuery> copy_surfaces;
+  std::vector<Piece> copies, rests;
+  copies.reserve(static_cast<std::size_t>(out.copies));
+  rests.reserve(described.size());
   for (int k = 0; k < out.copies; ++k)
-    copy_surfaces.emplace_back(out.rows.parts[static_cast<std::size_t>(k)].geometry);
-  std::vector<detail::SurfaceQuery> rest_surfaces;
+    copies.push_back(piece(out.rows.parts[static_cast<std::size_t>(k)].geometry));
   for (std::size_t k = 0; k < described.size(); ++k)
-    rest_surfaces.emplace_back(out.rows.parts[static_cast<std::size_t>(out.copies) + k].geometry);
-  const auto rest_geometry = [&](std::size_t k) -> const TriangleMesh& {
-    return out.rows.parts[static_cast<std::size_t>(out.copies) + k].geometry;
-  };
+    rests.push_back(piece(out.rows.parts[static_cast<std::size_t>(out.copies) + k].geometry));
   std::vector<int> attached_to(described.size(), -1);  // the copy a rest belongs to
   std::vector<std::size_t> reached;                    // attached rests, in the order found
   for (std::size_t k = 0; k < described.size(); ++k)
     for (int c = 0; c < out.copies && attached_to[k] < 0; ++c) {
-      const TriangleMesh& g = out.rows.parts[static_cast<std::size_t>(c)].geometry;
-      if (touching(g, copy_surfaces[static_cast<std::size_t>(c)], rest_geometry(k),
-                   rest_surfaces[k], kAttachedGap * diagonal(g))) {
+      const Piece& copy = copies[static_cast<std::size_t>(c)];
+      if (touching(copy, rests[k], kAttachedGap * diagonal(copy.mesh))) {
         attached_to[k] = c;
         reached.push_back(k);
       }
@@ -169,11 +172,10 @@ Replacement replace_mesh(const std::vector<TransferPart>& example_parts,
   for (std::size_t r = 0; r < reached.size(); ++r) {
     const std::size_t k = reached[r];
     const auto c = static_cast<std::size_t>(attached_to[k]);
-    const double size = diagonal(out.rows.parts[c].geometry);
+    const double size = diagonal(copies[c].mesh);
     for (std::size_t j = 0; j < described.size(); ++j) {
-      if (attached_to[j] >= 0 || !(diagonal(rest_geometry(j)) <= kAttachedPiece * size)) continue;
-      if (touching(rest_geometry(k), rest_surfaces[k], rest_geometry(j), rest_surfaces[j],
-                   kAttachedGap * size)) {
+      if (attached_to[j] >= 0 || !(diagonal(rests[j].mesh) <= kAttachedPiece * size)) continue;
+      if (touching(rests[k], rests[j], kAttachedGap * size)) {
         attached_to[j] = static_cast<int>(c);
         reached.push_back(j);
       }

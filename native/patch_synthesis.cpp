@@ -105,6 +105,9 @@ std::vector<Eigen::Vector3f> texel_normals(const TexelGrid& g, const VoxelShell&
   return out;
 }
 
+/// A grid's rows run along world up when its row axis lies within 25 degrees of it.
+constexpr double kCos25 = 0.90630778703664996;
+
 /// The frame axis a grid's rows (v) run along: a Cylinder's axis, a Plane's smaller other axis.
 int row_axis(const TexelGrid& g) {
   if (g.kind == ParameterizationKind::Cylinder) return g.axis;
@@ -116,7 +119,6 @@ int row_axis(const TexelGrid& g) {
 /// lowest (the first such voxel); std::nullopt otherwise.
 std::optional<double> base_row(const TexelGrid& g, const VoxelShell& shell,
                                const PartFrame& frame) {
-  constexpr double kCos25 = 0.90630778703664996;
   if (std::abs(frame.axes.col(row_axis(g)).dot(kFacadeUp)) < kCos25 || g.surface_uv.rows() == 0)
     return std::nullopt;
   Eigen::Index low = 0;
@@ -130,7 +132,6 @@ std::optional<double> base_row(const TexelGrid& g, const VoxelShell& shell,
 /// leaves open), the frame turned 180 degrees about its larger other axis, so that a quilt of
 /// an example building's floors is not laid upside down; else the frame as given.
 PartFrame upright_like_example(const SynthesisExample& ex, const PartFrame& f) {
-  constexpr double kCos25 = 0.90630778703664996;
   const int a = row_axis(ex.grid);
   if (!ex.base_row || std::abs(f.axes.col(a).dot(kFacadeUp)) < kCos25 ||
       (f.axes.col(a).dot(kFacadeUp) > 0) == (ex.frame.axes.col(a).dot(kFacadeUp) > 0))
@@ -620,14 +621,19 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
     const Vector3d ex_up = ex.facade->up;
     Matrix3d to_example = target_to_example(ex, target_frame_in, target_shell);
     if (ex_up.z() < 0.999) to_example = Matrix3d::Identity();  // a tilted example
+    // The target's regions on world up, found once for the two tests below that need them.
+    std::optional<FacadeRegions> level;
+    const auto level_regions = [&]() -> const FacadeRegions& {
+      if (!level) level = facade_regions(target_shell, kFacadeUp);
+      return *level;
+    };
     // The frames correspond only where the target's axes lie on its planar regions as the
     // example's do (a box joined to a round tower has its principal frame turned off its walls).
     if (!to_example.isIdentity() && ex.facade_axes_on_regions &&
-        !axes_on_regions(facade_regions(target_shell, kFacadeUp), target_frame_in.axes,
-                         target_frame_in.variances))
+        !axes_on_regions(level_regions(), target_frame_in.axes, target_frame_in.variances))
       to_example = Matrix3d::Identity();
     Vector3d up = to_example.transpose() * kFacadeUp;
-    FacadeRegions regions = facade_regions(target_shell, up);
+    FacadeRegions regions = up == kFacadeUp ? level_regions() : facade_regions(target_shell, up);
     const int n = static_cast<int>(target_shell.centers.rows());
     // A building joined to a round tower or other curved parts: its planar regions cover less.
     auto building = [&](const FacadeRegions& r, const Vector3d& u) {
@@ -639,10 +645,10 @@ SynthesisReport transfer_synthesis_report(const SynthesisExample& ex,
     // upright building on it and its walls stand straighter on it than on the axis (a copy
     // tilted by 10 degrees has its walls along its axis and keeps it).
     if (up != kFacadeUp && up.dot(kFacadeUp) >= kUpSnapCosine) {
-      FacadeRegions level = facade_regions(target_shell, kFacadeUp);
-      if (building(level, kFacadeUp) && wall_lean(level, kFacadeUp) < wall_lean(regions, up)) {
+      const FacadeRegions& on_up = level_regions();
+      if (building(on_up, kFacadeUp) && wall_lean(on_up, kFacadeUp) < wall_lean(regions, up)) {
         up = kFacadeUp;
-        regions = std::move(level);
+        regions = on_up;
       }
     }
     bool facade_path = building(regions, up);
